@@ -1,0 +1,16 @@
+# libppd: the algorithms, plain C++ over OpenCV and Eigen. No GStreamer or GLib here.
+libppd_sources = files(
+  'camera.cpp',
+)
+
+libppd_deps = [opencv_dep, eigen_dep]
+
+libppd = static_library('ppd', libppd_sources,
+  include_directories : include_directories('.'),
+  dependencies : libppd_deps,
+  # The plugin is a shared module, so this code must be position independent.
+  pic : true)
+
+libppd_dep = declare_dependency(link_with : libppd,
+  include_directories : include_directories('.'),
+  dependencies : libppd_deps)

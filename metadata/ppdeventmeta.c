@@ -1,0 +1,202 @@
+/* SPDX-License-Identifier: LGPL-2.1-or-later */
+/**
+ * SECTION:ppdeventmeta
+ * @title: PpdEventMeta
+ * @short_description: driving events recognised or updated at a frame
+ */
+#include "ppd/ppdeventmeta.h"
+#include "ppdmetaprivate.h"
+
+#include <stddef.h>
+#include <string.h>
+
+static const PpdRecordLayout events_layout = { sizeof (PpdEvent), -1 };
+
+GType
+ppd_event_meta_api_get_type (void)
+{
+  static GType type = 0;
+  static const gchar *tags[] = { NULL };
+
+  if (g_once_init_enter (&type)) {
+    GType t = gst_meta_api_type_register ("PpdEventMetaAPI", tags);
+    g_once_init_leave (&type, t);
+  }
+  return type;
+}
+
+static gboolean
+event_meta_transform (GstBuffer * dest, GstMeta * meta, GstBuffer * src,
+    GQuark type, gpointer data)
+{
+  return ppd_record_array_meta_transform (dest, meta, src, type, data,
+      PPD_EVENT_META_INFO, &events_layout);
+}
+
+/**
+ * ppd_event_meta_get_info:
+ *
+ * Returns: (transfer none): the #GstMetaInfo of #PpdEventMeta
+ */
+const GstMetaInfo *
+ppd_event_meta_get_info (void)
+{
+  static const GstMetaInfo *info = NULL;
+
+  G_STATIC_ASSERT (offsetof (PpdEventMeta, n_events) ==
+      offsetof (PpdRecordArrayMeta, n_items));
+  G_STATIC_ASSERT (offsetof (PpdEventMeta, events) ==
+      offsetof (PpdRecordArrayMeta, items));
+  G_STATIC_ASSERT (offsetof (PpdEventMeta, capacity) ==
+      offsetof (PpdRecordArrayMeta, capacity));
+
+  if (g_once_init_enter ((GstMetaInfo **) & info)) {
+    const GstMetaInfo *i = gst_meta_register (PPD_EVENT_META_API_TYPE,
+        "PpdEventMeta", sizeof (PpdEventMeta), ppd_record_array_meta_init,
+        ppd_record_array_meta_free, event_meta_transform);
+    g_once_init_leave ((GstMetaInfo **) & info, (GstMetaInfo *) i);
+  }
+  return info;
+}
+
+/**
+ * ppd_buffer_add_event_meta:
+ * @buffer: a writable #GstBuffer
+ *
+ * Adds an empty event meta.
+ *
+ * Returns: (transfer none): the new meta
+ */
+PpdEventMeta *
+ppd_buffer_add_event_meta (GstBuffer * buffer)
+{
+  g_return_val_if_fail (GST_IS_BUFFER (buffer), NULL);
+  return (PpdEventMeta *) gst_buffer_add_meta (buffer, PPD_EVENT_META_INFO,
+      NULL);
+}
+
+/**
+ * ppd_buffer_get_event_meta:
+ * @buffer: a #GstBuffer
+ *
+ * Returns: (transfer none) (nullable): the buffer's event meta, or %NULL
+ */
+PpdEventMeta *
+ppd_buffer_get_event_meta (GstBuffer * buffer)
+{
+  g_return_val_if_fail (GST_IS_BUFFER (buffer), NULL);
+  return (PpdEventMeta *) gst_buffer_get_meta (buffer, PPD_EVENT_META_API_TYPE);
+}
+
+/**
+ * ppd_event_init:
+ * @event: the record to reset
+ *
+ * Sets every field to zero and the times to %GST_CLOCK_TIME_NONE.
+ */
+void
+ppd_event_init (PpdEvent * event)
+{
+  g_return_if_fail (event != NULL);
+  memset (event, 0, sizeof (*event));
+  event->start_running_time = event->end_running_time = GST_CLOCK_TIME_NONE;
+  event->start_stream_time = event->end_stream_time = GST_CLOCK_TIME_NONE;
+}
+
+/**
+ * ppd_event_meta_add_event:
+ * @meta: a #PpdEventMeta
+ * @event: the event to copy in
+ *
+ * Returns: (transfer none): the stored copy, valid until the next addition
+ */
+PpdEvent *
+ppd_event_meta_add_event (PpdEventMeta * meta, const PpdEvent * event)
+{
+  g_return_val_if_fail (meta != NULL && event != NULL, NULL);
+  g_return_val_if_fail (event->n_actors <= PPD_EVENT_MAX_ACTORS, NULL);
+  return ppd_record_array_meta_append ((GstMeta *) meta, &events_layout, event);
+}
+
+/**
+ * ppd_event_meta_get_n_events:
+ * @meta: a #PpdEventMeta
+ *
+ * Returns: the number of events
+ */
+guint
+ppd_event_meta_get_n_events (const PpdEventMeta * meta)
+{
+  g_return_val_if_fail (meta != NULL, 0);
+  return meta->n_events;
+}
+
+/**
+ * ppd_event_meta_get_event:
+ * @meta: a #PpdEventMeta
+ * @index: from 0 to n_events - 1
+ *
+ * Returns: (transfer none) (nullable): the event, or %NULL past the end
+ */
+PpdEvent *
+ppd_event_meta_get_event (PpdEventMeta * meta, guint index)
+{
+  g_return_val_if_fail (meta != NULL, NULL);
+  return index < meta->n_events ? &meta->events[index] : NULL;
+}
+
+/**
+ * ppd_event_get_event_type_name:
+ * @event: a #PpdEvent
+ *
+ * Returns: (nullable): the event's name, for example "overtake"
+ */
+const gchar *
+ppd_event_get_event_type_name (const PpdEvent * event)
+{
+  g_return_val_if_fail (event != NULL, NULL);
+  return g_quark_to_string (event->event_type);
+}
+
+/**
+ * ppd_event_set_event_type_name:
+ * @event: a #PpdEvent
+ * @name: (nullable): the event's name
+ */
+void
+ppd_event_set_event_type_name (PpdEvent * event, const gchar * name)
+{
+  g_return_if_fail (event != NULL);
+  event->event_type = name ? g_quark_from_string (name) : 0;
+}
+
+/**
+ * ppd_event_get_actor:
+ * @event: a #PpdEvent
+ * @index: from 0 to n_actors - 1
+ *
+ * Returns: the track id of that actor, or 0 past the end
+ */
+guint64
+ppd_event_get_actor (const PpdEvent * event, guint index)
+{
+  g_return_val_if_fail (event != NULL, 0);
+  return index < event->n_actors ? event->actors[index] : 0;
+}
+
+/**
+ * ppd_event_add_actor:
+ * @event: a #PpdEvent
+ * @track_id: the id of a track taking part
+ *
+ * Returns: %FALSE when the event already names %PPD_EVENT_MAX_ACTORS actors
+ */
+gboolean
+ppd_event_add_actor (PpdEvent * event, guint64 track_id)
+{
+  g_return_val_if_fail (event != NULL, FALSE);
+  if (event->n_actors >= PPD_EVENT_MAX_ACTORS)
+    return FALSE;
+  event->actors[event->n_actors++] = track_id;
+  return TRUE;
+}

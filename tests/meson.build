@@ -1,0 +1,65 @@
+# The test suite: GoogleTest for lib/ and the metadata library, GstHarness and
+# pipeline tests for the elements, and a Python test of the GI bindings.
+shared_data_dir = meson.project_source_root() / '..' / 'shared' / 'data'
+
+test_env = environment()
+test_env.set('GST_PLUGIN_PATH', plugins_build_dir)
+test_env.set('GST_REGISTRY_FORK', 'no')   # in-process scan: works under ASan too
+test_env.set('PPD_SHARED_DATA', shared_data_dir)
+test_env.set('PPD_SOURCE_ROOT', meson.project_source_root())
+test_env.set('UBSAN_OPTIONS', 'print_stacktrace=1:halt_on_error=1')
+test_env.set('ASAN_OPTIONS', 'detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0')
+test_env.set('LSAN_OPTIONS', 'suppressions=' + meson.current_source_dir() / 'lsan.supp' + ':print_suppressions=0')
+test_env.set('G_DEBUG', 'fatal-criticals')
+# One registry for the suite, away from the user's: the first test to start
+# scans the plugins, the rest load the cache (GStreamer writes it atomically).
+test_env.set('GST_REGISTRY', meson.current_build_dir() / 'registry.bin')
+
+gst_test_main = static_library('gst-test-main', 'support/gst_test_main.cpp',
+  dependencies : [gst_dep, dependency('gtest')])
+
+gtest_nomain = dependency('gtest', main : false)
+
+unit_tests = {
+  'lib-camera' : [files('lib/test_camera.cpp'), [libppd_dep, gtest_dep]],
+}
+gst_tests = {
+  'meta-json' : files('metadata/test_meta_json.cpp'),
+  'meta-pipeline' : files('elements/test_meta_pipeline.cpp'),
+  'element-metadump' : files('elements/test_metadump.cpp'),
+}
+
+foreach name, t : unit_tests
+  exe = executable('test-' + name, t[0], dependencies : t[1])
+  test(name, exe, env : test_env, protocol : 'gtest', timeout : 300)
+endforeach
+
+foreach name, src : gst_tests
+  exe = executable('test-' + name, src,
+    include_directories : include_directories('support'),
+    link_with : gst_test_main,
+    dependencies : [gtest_nomain, gst_dep, gstbase_dep, gstvideo_dep,
+                    gstcheck_dep, ppdmeta_dep, libppd_dep])
+  test(name, exe, env : test_env, protocol : 'gtest', timeout : 300,
+    depends : [gstppd])
+endforeach
+
+# The GI test needs Debian's python3-gi, which a separately built python3 on
+# the PATH may not see: use the system interpreter.
+system_python = find_program('/usr/bin/python3', required : false)
+if system_python.found() and ppdmeta_gir.length() > 0
+  env = test_env
+  env.set('GI_TYPELIB_PATH', meson.project_build_root() / 'metadata')
+  env.prepend('LD_LIBRARY_PATH', meson.project_build_root() / 'metadata')
+  if get_option('b_sanitize') != 'none'
+    # An instrumented library in an uninstrumented interpreter needs the
+    # sanitizer runtime loaded first; Python's own allocations are not ours.
+    asan_rt = run_command(cc, '-print-file-name=libasan.so', check : true).stdout().strip()
+    ubsan_rt = run_command(cc, '-print-file-name=libubsan.so', check : true).stdout().strip()
+    env.set('LD_PRELOAD', asan_rt + ' ' + ubsan_rt)
+    env.set('ASAN_OPTIONS', 'detect_leaks=0:abort_on_error=1')
+  endif
+  test('python-gi-metas', system_python,
+    args : [files('python/test_gi_metas.py')],
+    env : env, timeout : 300, depends : [ppdmeta_gir[1], gstppd])
+endif

@@ -1,0 +1,70 @@
+// Running small pipelines in tests: parse, play to EOS or error, with a deadline.
+#pragma once
+
+#include <gst/gst.h>
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace ppd::test {
+
+struct PipelineResult {
+  bool eos = false;
+  std::string error;  // the first error message, if any
+  std::string warning;
+};
+
+// Plays `pipeline` until EOS, an error or `timeout_s`; the pipeline is left in NULL.
+inline PipelineResult runToEos(GstElement* pipeline, double timeout_s = 60) {
+  PipelineResult r;
+  GstBus* bus = gst_element_get_bus(pipeline);
+  // A failed state change posts its reason as an error: wait briefly for it.
+  const bool failed =
+      gst_element_set_state(pipeline, GST_STATE_PLAYING) == GST_STATE_CHANGE_FAILURE;
+  if (failed) timeout_s = 2;
+  const GstClockTime deadline = gst_util_get_timestamp() + GstClockTime(timeout_s * GST_SECOND);
+  while (!r.eos) {
+    const GstClockTime now = gst_util_get_timestamp();
+    if (now >= deadline) {
+      if (r.error.empty()) r.error = failed ? "state change to PLAYING failed" : "timed out";
+      break;
+    }
+    GstMessage* msg = gst_bus_timed_pop_filtered(
+        bus, deadline - now,
+        GstMessageType(GST_MESSAGE_EOS | GST_MESSAGE_ERROR | GST_MESSAGE_WARNING));
+    if (!msg) continue;
+    if (GST_MESSAGE_TYPE(msg) == GST_MESSAGE_EOS) {
+      r.eos = true;
+    } else {
+      GError* err = nullptr;
+      gchar* dbg = nullptr;
+      if (GST_MESSAGE_TYPE(msg) == GST_MESSAGE_ERROR) {
+        gst_message_parse_error(msg, &err, &dbg);
+        if (r.error.empty()) r.error = err->message;
+      } else {
+        gst_message_parse_warning(msg, &err, &dbg);
+        if (r.warning.empty()) r.warning = err->message;
+      }
+      g_clear_error(&err);
+      g_free(dbg);
+      if (GST_MESSAGE_TYPE(msg) == GST_MESSAGE_ERROR) {
+        gst_message_unref(msg);
+        break;
+      }
+    }
+    gst_message_unref(msg);
+  }
+  gst_element_set_state(pipeline, GST_STATE_NULL);
+  gst_object_unref(bus);
+  return r;
+}
+
+inline GstElement* parseLaunch(const std::string& desc) {
+  GError* err = nullptr;
+  GstElement* p = gst_parse_launch(desc.c_str(), &err);
+  EXPECT_EQ(err, nullptr) << desc << ": " << (err ? err->message : "");
+  g_clear_error(&err);
+  return p;
+}
+
+}  // namespace ppd::test
