@@ -7,6 +7,9 @@ project('ppd', 'c', 'cpp',
     'cpp_std=c++17',
     'warning_level=2',
     'buildtype=debugoptimized',
+    # Where Debian's GStreamer looks for plugins, so that `meson install`
+    # makes the elements usable without GST_PLUGIN_PATH.
+    'prefix=/usr',
   ])
 
 gst_api_version = '1.0'
