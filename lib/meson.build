@@ -1,6 +1,12 @@
 # libppd: the algorithms, plain C++ over OpenCV and Eigen. No GStreamer or GLib here.
 libppd_sources = files(
   'camera.cpp',
+  'json.cpp',
+  'sim/scenario.cpp',
+  'sim/world.cpp',
+  'sim/labels.cpp',
+  'sim/renderer.cpp',
+  'sim/drive.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]

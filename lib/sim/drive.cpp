@@ -1,0 +1,91 @@
+#include "ppd/sim/drive.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace ppd::sim {
+
+Drive::Drive(std::vector<Scenario> chapters) : chapters_(std::move(chapters)) {
+  if (chapters_.empty()) throw ScenarioError("a drive needs at least one scenario");
+  camera_ = chapters_.front().camera;
+  setFps(camera_.fps());
+}
+
+Drive Drive::random(const std::vector<std::string>& files, uint64_t seed, double duration) {
+  if (files.empty()) throw ScenarioError("a random drive needs scenario files to draw from");
+  Random rng(seed);
+  std::vector<Scenario> chapters;
+  double total = 0;
+  while (total < duration) {
+    const std::string& f = files[std::size_t(rng.below(int(files.size())))];
+    Scenario s = Scenario::load(f, rng.next());
+    total += s.duration;
+    chapters.push_back(std::move(s));
+  }
+  // Every chapter films with the first one's camera.
+  for (Scenario& s : chapters) s.camera = chapters.front().camera;
+  return Drive(std::move(chapters));
+}
+
+void Drive::setFps(double fps) {
+  if (!(fps > 0)) throw ScenarioError("the frame rate must be positive");
+  fps_ = fps;
+  chapter_first_.clear();
+  frame_count_ = 0;
+  for (const Scenario& s : chapters_) {
+    chapter_first_.push_back(frame_count_);
+    frame_count_ += std::max<long long>(1, std::llround(s.duration * fps_));
+  }
+  started_ = false;
+  events_.clear();
+  events_chapters_ = 0;
+}
+
+void Drive::startChapter(std::size_t c) {
+  ChapterStart start;
+  start.first_frame = chapter_first_[c];
+  start.t0 = double(start.first_frame) / fps_;
+  Road road;
+  if (c == 0) {
+    // The drive frame is the ego's start pose: put the road so that the ego's
+    // lane centre passes through the origin heading +z.
+    const Scenario& s = chapters_[0];
+    Road probe(s.road, Pose2{});
+    const double d = probe.laneOffset(s.ego.lane);
+    road = Road(s.road, Pose2{-d, 0, 0});
+  } else {
+    // Go on from where the previous chapter left the ego, on its own road from there.
+    const FrameState& last = current_.frames.back();
+    const Scenario& s = chapters_[c];
+    start.ego_s = last.ego.s;
+    start.ego_speed = last.ego.speed;
+    start.ego_distance = last.ego.distance;
+    int objects = 0;
+    for (const FrameState& f : current_.frames)
+      for (const ObjectState& o : f.objects) objects = std::max(objects, o.index + 1);
+    start.first_object = objects;
+    road = current_.road.continuedWith(last.ego.s, s.road);
+  }
+  current_ = simulateChapter(chapters_[c], road, fps_, start);
+  chapter_ = c;
+  started_ = true;
+  if (c == events_chapters_) {
+    for (LabelledEvent& e : labelEvents(current_)) events_.push_back(std::move(e));
+    events_chapters_++;
+  }
+}
+
+const FrameState& Drive::frame(long long n) {
+  if (n < 0 || n >= frame_count_) throw std::out_of_range("frame beyond the drive");
+  std::size_t c = chapter_first_.size() - 1;
+  while (chapter_first_[c] > n) c--;
+  if (!started_ || c < chapter_) {
+    // Back to the start: chapters depend on the ones before them.
+    for (std::size_t i = 0; i <= c; i++) startChapter(i);
+  } else {
+    while (chapter_ < c) startChapter(chapter_ + 1);
+  }
+  return current_.frames[std::size_t(n - chapter_first_[c])];
+}
+
+}  // namespace ppd::sim
