@@ -44,3 +44,5 @@ subdir('lib')
 subdir('metadata')
 subdir('plugins')
 subdir('tests')
+
+install_subdir('scenarios', install_dir : get_option('datadir') / 'ppd')

@@ -7,6 +7,7 @@ libppd_sources = files(
   'sim/labels.cpp',
   'sim/renderer.cpp',
   'sim/drive.cpp',
+  'sim/ground_truth.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]

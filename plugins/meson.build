@@ -2,11 +2,14 @@
 gstppd_sources = files(
   'plugin.cpp',
   'gstppdmetadump.cpp',
+  'gstppdsimsrc.cpp',
 )
 
 gstppd = library('gstppd', gstppd_sources,
   cpp_args : ['-DPPD_VERSION="' + meson.project_version() + '"',
               '-DPACKAGE="ppd"',
+              '-DPPD_SCENARIO_SOURCE_DIR="' + meson.project_source_root() / 'scenarios' + '"',
+              '-DPPD_SCENARIO_INSTALL_DIR="' + get_option('prefix') / get_option('datadir') / 'ppd' / 'scenarios' + '"',
               '-DGST_USE_UNSTABLE_API'],
   dependencies : [gst_dep, gstbase_dep, gstvideo_dep, ppdmeta_dep, libppd_dep],
   install : true,

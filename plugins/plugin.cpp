@@ -7,6 +7,7 @@
 #include <gst/gst.h>
 
 #include "gstppdmetadump.h"
+#include "gstppdsimsrc.h"
 
 static gboolean
 plugin_init (GstPlugin * plugin)
@@ -14,6 +15,7 @@ plugin_init (GstPlugin * plugin)
   gboolean ok = FALSE;
 
   ok |= GST_ELEMENT_REGISTER (ppdmetadump, plugin);
+  ok |= GST_ELEMENT_REGISTER (ppdsimsrc, plugin);
   return ok;
 }
 

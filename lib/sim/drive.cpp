@@ -67,6 +67,7 @@ void Drive::startChapter(std::size_t c) {
     road = current_.road.continuedWith(last.ego.s, s.road);
   }
   current_ = simulateChapter(chapters_[c], road, fps_, start);
+  for (FrameState& f : current_.frames) f.chapter = int(c);
   chapter_ = c;
   started_ = true;
   if (c == events_chapters_) {

@@ -1,6 +1,8 @@
 #include "ppd/sim/scenario.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -349,6 +351,32 @@ Scenario Scenario::fromJson(const Json& j, uint64_t seed) {
     s.intended_events.push_back(e.asString());
   }
   return s;
+}
+
+std::string findScenario(const std::string& name, const std::vector<std::string>& dirs) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::is_regular_file(name, ec)) return name;
+  if (name.find('/') != std::string::npos) return "";
+  for (const std::string& d : dirs) {
+    const fs::path p = fs::path(d) / (name + ".json");
+    if (fs::is_regular_file(p, ec)) return p.string();
+  }
+  return "";
+}
+
+std::vector<std::string> libraryScenarios(const std::vector<std::string>& dirs) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  for (const std::string& d : dirs) {
+    if (!fs::is_directory(d, ec)) continue;
+    std::vector<std::string> out;
+    for (const auto& e : fs::directory_iterator(d, ec))
+      if (e.path().extension() == ".json") out.push_back(e.path().string());
+    std::sort(out.begin(), out.end());
+    if (!out.empty()) return out;
+  }
+  return {};
 }
 
 Scenario Scenario::load(const std::string& path, uint64_t seed) {

@@ -26,7 +26,7 @@ struct EventRules {
   double cause_pedestrian_range = 40;  // m ahead, pedestrian in the ego's path
   double cause_vehicle_range = 50;     // m ahead, vehicle in the ego's lane
   double path_half_width = 2.0;        // m: the ego's path, either side of its centre
-  double cut_in_range = 25;            // m ahead where a cut-in ends
+  double cut_in_range = 30;            // m ahead where a cut-in ends
   double lateral_motion = 0.2;         // m/s: a lane change under way
   double tailgate_headway = 1.0;       // s
   double tailgate_duration = 3.0;      // s

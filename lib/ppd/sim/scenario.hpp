@@ -116,6 +116,13 @@ struct Scenario {
   static Scenario load(const std::string& path, uint64_t seed);
 };
 
+// A scenario given by path, or by name ("overtake") from the first of `dirs`
+// that has it; "" when neither exists.
+std::string findScenario(const std::string& name_or_path, const std::vector<std::string>& dirs);
+// The scenario files of the library: every .json of the first of `dirs` that
+// exists, sorted by name.
+std::vector<std::string> libraryScenarios(const std::vector<std::string>& dirs);
+
 // Deterministic random numbers, the same on every machine (splitmix64).
 class Random {
  public:
