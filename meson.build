@@ -43,6 +43,7 @@ plugins_install_dir = get_option('libdir') / 'gstreamer-' + gst_api_version
 subdir('lib')
 subdir('metadata')
 subdir('plugins')
+subdir('tools')
 subdir('tests')
 
 install_subdir('scenarios', install_dir : get_option('datadir') / 'ppd')

@@ -19,14 +19,18 @@ gst_test_main = static_library('gst-test-main', 'support/gst_test_main.cpp',
   dependencies : [gst_dep, dependency('gtest')])
 
 gtest_nomain = dependency('gtest', main : false)
+gstapp_dep = dependency('gstreamer-app-' + gst_api_version, version : gst_req)
 
 unit_tests = {
   'lib-camera' : [files('lib/test_camera.cpp'), [libppd_dep, gtest_dep]],
+  'lib-json' : [files('lib/test_json.cpp'), [libppd_dep, gtest_dep]],
+  'lib-sim' : [files('lib/test_sim.cpp'), [libppd_dep, gtest_dep]],
 }
 gst_tests = {
   'meta-json' : files('metadata/test_meta_json.cpp'),
   'meta-pipeline' : files('elements/test_meta_pipeline.cpp'),
   'element-metadump' : files('elements/test_metadump.cpp'),
+  'element-simsrc' : files('elements/test_simsrc.cpp'),
 }
 
 foreach name, t : unit_tests
@@ -38,7 +42,7 @@ foreach name, src : gst_tests
   exe = executable('test-' + name, src,
     include_directories : include_directories('support'),
     link_with : gst_test_main,
-    dependencies : [gtest_nomain, gst_dep, gstbase_dep, gstvideo_dep,
+    dependencies : [gtest_nomain, gst_dep, gstbase_dep, gstvideo_dep, gstapp_dep,
                     gstcheck_dep, ppdmeta_dep, libppd_dep])
   test(name, exe, env : test_env, protocol : 'gtest', timeout : 300,
     depends : [gstppd])

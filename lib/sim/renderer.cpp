@@ -49,14 +49,25 @@ inline double fastFloor(double x) {
   const double t = double(int64_t(x));
   return t > x ? t - 1.0 : t;
 }
-// Fraction of a pixel of size `foot` (centred at x) inside [lo, hi]: anti-aliased edges.
-inline double coverage(double x, double lo, double hi, double foot) {
-  const double f = std::max(foot, 1e-6);
-  return clamp01((x - lo) / f + 0.5) * clamp01((hi - x) / f + 0.5);
+// The size of a pixel on a surface, in metres, with its inverse: the shaders
+// work out edge coverage several times a pixel, and multiply rather than divide.
+struct Foot {
+  double m = 1e-3, inv = 1e3;
+  static Foot of(double metres) {
+    const double f = std::max(metres, 1e-6);
+    return {f, 1.0 / f};
+  }
+  // The same pixel measured in units of `unit` metres.
+  Foot in(double unit) const { return {m / unit, inv * unit}; }
+};
+
+// Fraction of a pixel (centred at x) inside [lo, hi]: anti-aliased edges.
+inline double coverage(double x, double lo, double hi, Foot f) {
+  return clamp01((x - lo) * f.inv + 0.5) * clamp01((hi - x) * f.inv + 0.5);
 }
 // Same for a pattern repeating every `period`, with the band [lo, hi] in each period.
-inline double periodic(double x, double period, double lo, double hi, double foot) {
-  if (foot > 0.5 * period) return (hi - lo) / period;  // too fine to resolve: its mean
+inline double periodic(double x, double period, double lo, double hi, Foot foot) {
+  if (foot.m > 0.5 * period) return (hi - lo) / period;  // too fine to resolve: its mean
   const double m = x - period * fastFloor(x / period);
   return std::max(coverage(m, lo, hi, foot), coverage(m + period, lo, hi, foot));
 }
@@ -108,10 +119,10 @@ class NoiseTexture {
   }
 
   // Value near 0 with unit-ish spread, at (u, v) metres, blurred to `foot` metres per pixel.
-  float sample(double u, double v, double foot) const {
+  float sample(double u, double v, Foot foot) const {
     int level = 0;
     double texel = texel_;
-    while (level + 1 < int(levels_.size()) && texel * 2 <= foot) {
+    while (level + 1 < int(levels_.size()) && texel * 2 <= foot.m) {
       level++;
       texel *= 2;
     }
@@ -156,6 +167,7 @@ struct Target {
   cv::Mat3b colour;
   cv::Mat1f depth;
   cv::Mat1w id;
+  cv::Mat1w stamp;  // the last object that counted each pixel, so faces count once
   std::map<int, int> coverage;  // id -> pixels drawn, hidden or not
 };
 
@@ -230,15 +242,25 @@ void drawQuad(Target& tg, const Camera& cam, const Quad& q, Shader&& shade, uint
     const double den0 = N.x * (x0 - k.cx) / k.fx + N.y * bv + N.z, dden = N.x / k.fx;
     const double e10 = E1.x * (x0 - k.cx) / k.fx + E1.y * bv + E1.z, de1 = E1.x / k.fx;
     const double e20 = E2.x * (x0 - k.cx) / k.fx + E2.y * bv + E2.z, de2 = E2.x / k.fx;
-    const double dlen = std::sqrt(((x0 - k.cx) / k.fx) * ((x0 - k.cx) / k.fx) + bv * bv + 1);
+    const double inv_dlen = 1.0 / std::sqrt(((x0 - k.cx) / k.fx) * ((x0 - k.cx) / k.fx) + bv * bv + 1);
+    const double inv_NO = 1.0 / NO;
     cv::Vec3b* crow = tg.colour.ptr<cv::Vec3b>(y);
     float* zrow = tg.depth.ptr<float>(y);
     uint16_t* irow = tg.id.ptr<uint16_t>(y);
+    uint16_t* srow = tg.stamp.ptr<uint16_t>(y);
+    // An object's own pixel, counted once however many of its faces cover it.
+    auto count = [&](int x) {
+      if (srow[x] != id) {
+        srow[x] = id;
+        covered++;
+      }
+    };
     for (int x = x0; x <= x1; x++) {
       const int i = x - x0;
       const double den = den0 + dden * i;
       if (std::abs(den) < 1e-12) continue;
-      const double t = NO / den;
+      const double r = 1.0 / den;  // the one division of the pixel
+      const double t = NO * r;
       if (t <= 0) continue;
       const double a = t * (e10 + de1 * i) - OE1;
       const double b = t * (e20 + de2 * i) - OE2;
@@ -247,16 +269,17 @@ void drawQuad(Target& tg, const Camera& cam, const Quad& q, Shader&& shade, uint
       // Hidden scenery costs no shading; objects count every pixel they cover
       // (for their occlusion), so sprites are shaded for their alpha.
       if (hidden && (id == 0 || blend != Blend::AlphaTest)) {
-        if (id != 0) covered++;
+        if (id != 0) count(x);
         continue;
       }
-      // Metres per pixel on the surface, larger at grazing angles.
-      const double graze = std::max(0.15, std::abs(den) / dlen);
-      const double foot = t / (k.fx * graze);
+      // Metres per pixel on the surface, larger at grazing angles; 1/t = den/NO.
+      const double graze = std::max(0.15, std::abs(den) * inv_dlen);
+      const double inv_foot = k.fx * graze * den * inv_NO;
+      const Foot foot{1.0 / inv_foot, inv_foot};
       float alpha = 1.0f;
       const Bgr c = shade(a, b, foot, alpha);
       if (blend == Blend::AlphaTest && alpha < 0.5f) continue;
-      if (id != 0) covered++;
+      if (id != 0) count(x);
       if (hidden) continue;
       if (blend == Blend::Darken) {
         const cv::Vec3b d = crow[x];
@@ -308,6 +331,7 @@ struct Renderer::Impl {
     target.colour.create(height, width);
     target.depth.create(height, width);
     target.id.create(height, width);
+    target.stamp.create(height, width);
   }
 
   void loadCrops(const std::string& folder) {
@@ -370,13 +394,13 @@ struct Renderer::Impl {
     }
     target.depth.setTo(std::numeric_limits<float>::infinity());
     target.id.setTo(0);
+    target.stamp.setTo(0);
     (void)cam;
   }
 
-  Bgr groundColour(const RoadSpec& road, double s, double d, double foot_s, double foot_d) const {
+  Bgr groundColour(const RoadSpec& road, double s, double d, Foot foot_s, Foot foot_d, Foot foot) const {
     const double left = -road.oncoming_lanes * road.lane_width;
     const double right = road.lanes * road.lane_width;
-    const double foot = std::max(foot_s, foot_d);
     const double kerb = 0.2;
     const double side = road.sidewalk_width;
     const double out = d < left ? left - d : d > right ? d - right : 0;
@@ -385,7 +409,7 @@ struct Renderer::Impl {
       // centre line (double yellow), dashed lane lines.
       const float n = asphalt.sample(s, d, foot);
       Bgr c{float(92 + 9 * n), float(94 + 9 * n), float(96 + 9 * n)};
-      const double reach = 0.25 + foot_d;
+      const double reach = 0.25 + foot_d.m;
       double white = 0, yellow = 0;
       if (d - left < 0.3 + reach) white += coverage(d, left + 0.15, left + 0.3, foot_d);
       if (right - d < 0.3 + reach) white += coverage(d, right - 0.3, right - 0.15, foot_d);
@@ -427,8 +451,9 @@ struct Renderer::Impl {
       const double t = cam.height / yl;  // camera depth of this row's ground
       if (t > 400) continue;             // beyond the far plane: sky shows
       const double Z = t * zl;
-      const double foot_d = t / k.fx;
-      const double foot_s = cam.height / (yl * yl * k.fy);
+      const Foot foot_d = Foot::of(t / k.fx);
+      const Foot foot_s = Foot::of(cam.height / (yl * yl * k.fy));
+      const Foot foot = foot_d.m > foot_s.m ? foot_d : foot_s;
       // World point of pixel x: linear in x.
       auto world = [&](double x, double& wx, double& wz) {
         const double X = t * (x - k.cx) / k.fx;
@@ -452,7 +477,7 @@ struct Renderer::Impl {
         const double a = double(x - i * kStep) / kStep;
         const double s = ss[std::size_t(i)] + (ss[std::size_t(i + 1)] - ss[std::size_t(i)]) * a;
         const double d = dd[std::size_t(i)] + (dd[std::size_t(i + 1)] - dd[std::size_t(i)]) * a;
-        Bgr c = groundColour(rs, s, d, foot_s, foot_d);
+        Bgr c = groundColour(rs, s, d, foot_s, foot_d, foot);
         if (fog > 0) c = mix(c, haze, fog);
         crow[x] = toPixel(c);
         zrow[x] = tz;
@@ -514,7 +539,7 @@ struct Renderer::Impl {
     const double glass_top = 0.9 + floor_h * 0.5;
     const Bgr plinth = scale(base, 0.6), sill_c = scale(base, 0.7), sky_glint{200, 190, 180};
     auto facade = [&](double a_off) {
-      return [=, this](double a, double b, double foot, float&) {
+      return [=, this](double a, double b, Foot foot, float&) {
         const double aa = a + a_off;
         const float n = wall.sample(aa, b, foot);
         if (b <= 0.6) return scale(plinth, 1.0 + 0.08 * n);
@@ -564,7 +589,7 @@ struct Renderer::Impl {
       const Vec3 outward = se == s0 ? Vec3{-std::sin(A.heading), 0, -std::cos(A.heading)}
                                     : Vec3{std::sin(A.heading), 0, std::cos(A.heading)};
       if (dot(outward, eye - q.o) <= 0) continue;
-      drawQuad(target, cam, q, [&](double a, double b, double foot, float&) {
+      drawQuad(target, cam, q, [&](double a, double b, Foot foot, float&) {
         return scale(base, 0.7 + 0.05 * wall.sample(a, b, foot));
       }, 0, Blend::Opaque);
     }
@@ -585,7 +610,7 @@ struct Renderer::Impl {
     q.a_len = w;
     q.b_len = h;
     const int sw = sprite.cols, sh = sprite.rows;
-    drawQuad(target, cam, q, [&](double a, double b, double, float& alpha) {
+    drawQuad(target, cam, q, [&](double a, double b, Foot, float& alpha) {
       const int px = std::clamp(int(a / w * sw), 0, sw - 1);
       const int py = std::clamp(int((1.0 - b / h) * sh), 0, sh - 1);
       const cv::Vec4b p = sprite(py, px);
@@ -606,7 +631,7 @@ struct Renderer::Impl {
     q.e2 = fwd;
     q.a_len = W;
     q.b_len = L;
-    drawQuad(target, cam, q, [&](double a, double b, double, float& alpha) {
+    drawQuad(target, cam, q, [&](double a, double b, Foot, float& alpha) {
       const double u = 2 * a / W - 1, v = 2 * b / L - 1;
       alpha = float(0.65 * clamp01(1.6 * (1 - std::max(u * u, v * v))));
       return Bgr{0, 0, 0};
@@ -642,7 +667,7 @@ struct Renderer::Impl {
       if (dot(f.normal, eye - centre) <= 0) continue;
       Quad q{f.o, f.e1, f.e2, f.a, f.b};
       cv::Rect2d r;
-      drawQuad(target, cam, q, [&](double a, double b, double foot, float& alpha) {
+      drawQuad(target, cam, q, [&](double a, double b, Foot foot, float& alpha) {
         return shader(f.kind, a / f.a, b / f.b, foot, alpha);
       }, id, Blend::Opaque, &r);
       if (bounds && r.width > 0) *bounds = bounds->width > 0 ? (*bounds | r) : r;
@@ -658,14 +683,14 @@ struct Renderer::Impl {
     if (!crops.empty() && o.texture >= 0) crop = &crops[std::size_t(o.texture) % crops.size()];
     const double body_top = car && !crop ? 0.58 * o.height : o.height;
     // Lower body (or the whole of a bus, a truck, or a vehicle with a photo rear).
-    auto body_shader = [&](int kind, double u, double v, double foot, float&) -> Bgr {
+    auto body_shader = [&](int kind, double u, double v, Foot foot, float&) -> Bgr {
       if (crop && kind == 0) {
         const int px = std::clamp(int(u * crop->cols), 0, crop->cols - 1);
         const int py = std::clamp(int((1 - v) * crop->rows), 0, crop->rows - 1);
         const cv::Vec3b p = crop->at<cv::Vec3b>(py, px);
         return Bgr{float(p[0]), float(p[1]), float(p[2])};
       }
-      const double fu = foot / std::max(o.width, 0.5), fv = foot / std::max(body_top, 0.5);
+      const Foot fu = foot.in(std::max(o.width, 0.5)), fv = foot.in(std::max(body_top, 0.5));
       Bgr c = scale(body, 0.92 + 0.08 * v);
       if (kind == 4) return scale(body, 1.05);
       if (kind == 0 || kind == 1) {
@@ -683,12 +708,12 @@ struct Renderer::Impl {
       } else {
         // Sides: wheels, a dark sill, windows along a bus.
         const double L = o.length;
-        const double fl = foot / L;
+        const Foot fl = foot.in(L);
         const double wheel_r = 0.33 / body_top;
         for (double wu : {0.18, 0.82}) {
           const double du = (u - wu) * L / body_top, dv = v - wheel_r;
           const double r = std::sqrt(du * du + dv * dv);
-          c = mix(c, Bgr{22, 22, 24}, clamp01((wheel_r - r) / std::max(fv, 1e-3) + 0.5));
+          c = mix(c, Bgr{22, 22, 24}, clamp01((wheel_r - r) * fv.inv + 0.5));
         }
         c = mix(c, dark, coverage(v, 0.0, 0.08, fv));
         if (o.kind == ActorKind::Bus)
@@ -699,9 +724,9 @@ struct Renderer::Impl {
     drawBox(cam, o, o.length, o.width, 0.0, body_top, 0.0, id, body_shader, bounds);
     if (car && !crop) {
       // The cabin: narrower, shorter, set back, mostly glass.
-      auto cabin_shader = [&](int kind, double u, double v, double foot, float&) -> Bgr {
+      auto cabin_shader = [&](int kind, double u, double v, Foot foot, float&) -> Bgr {
         if (kind == 4) return scale(body, 1.05);
-        const double fu = foot, fv = foot / std::max(0.42 * o.height, 0.3);
+        const Foot fu = foot.in(std::max(0.86 * o.width, 0.5)), fv = foot.in(std::max(0.42 * o.height, 0.3));
         const double glass = coverage(u, 0.08, 0.92, fu) * coverage(v, 0.08, 0.9, fv);
         return mix(scale(body, 0.95), glassc, glass);
       };
@@ -808,7 +833,7 @@ struct Renderer::Impl {
           y1 = std::max(y1, y);
         }
     if (x1 < 0) return;
-    drawQuad(target, cam, q, [&](double a, double b, double, float& alpha) {
+    drawQuad(target, cam, q, [&](double a, double b, Foot, float& alpha) {
       const int px = std::clamp(int(a / w * sw), 0, sw - 1);
       const int py = std::clamp(int((1.0 - b / h) * sh), 0, sh - 1);
       const cv::Vec4b p = sprite(py, px);

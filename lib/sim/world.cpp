@@ -27,15 +27,19 @@ Pose2 advance(const Pose2& p, double curvature, double u) {
 
 }  // namespace
 
+void Road::addPiece(double s0, double length, double curvature, const Pose2& start) {
+  pieces_.push_back({s0, length, curvature, start, std::sin(start.heading), std::cos(start.heading)});
+}
+
 Road::Road(const RoadSpec& spec, const Pose2& origin) : spec_(spec) {
   Pose2 p = origin;
   double s = 0;
   for (const RoadSegment& seg : spec.segments) {
-    pieces_.push_back({s, seg.length, seg.curvature, p});
+    addPiece(s, seg.length, seg.curvature, p);
     p = advance(p, seg.curvature, seg.length);
     s += seg.length;
   }
-  pieces_.push_back({s, std::numeric_limits<double>::infinity(), 0.0, p});
+  addPiece(s, std::numeric_limits<double>::infinity(), 0.0, p);
 }
 
 const Road::Piece& Road::pieceAt(double s) const {
@@ -96,7 +100,7 @@ void Road::project(double x, double z, double s_hint, double window, double& s_o
     const double lo = i == 0 ? -INFINITY : p.s0;
     const double hi = p.s0 + p.length;
     if (hi < s_hint - window || lo > s_hint + window) continue;
-    const double sh = std::sin(p.start.heading), ch = std::cos(p.start.heading);
+    const double sh = p.sin_h, ch = p.cos_h;
     const double rx = x - p.start.x, rz = z - p.start.z;
     if (std::abs(p.curvature) < 1e-12) {
       // Along the heading and to its right.
@@ -132,11 +136,11 @@ Road Road::continuedWith(double s, const RoadSpec& next) const {
   Pose2 pose = centre(s);
   double s0 = s;
   for (const RoadSegment& seg : next.segments) {
-    r.pieces_.push_back({s0, seg.length, seg.curvature, pose});
+    r.addPiece(s0, seg.length, seg.curvature, pose);
     pose = advance(pose, seg.curvature, seg.length);
     s0 += seg.length;
   }
-  r.pieces_.push_back({s0, std::numeric_limits<double>::infinity(), 0.0, pose});
+  r.addPiece(s0, std::numeric_limits<double>::infinity(), 0.0, pose);
   return r;
 }
 

@@ -45,7 +45,9 @@ class Road {
   struct Piece {
     double s0, length, curvature;
     Pose2 start;
+    double sin_h = 0, cos_h = 1;  // of start.heading, for project()
   };
+  void addPiece(double s0, double length, double curvature, const Pose2& start);
   const Piece& pieceAt(double s) const;
   RoadSpec spec_;
   std::vector<Piece> pieces_;  // the last is the endless straight

@@ -1,0 +1,189 @@
+// ppdsimsrc: negotiates the formats it lists, stamps frames by their time,
+// is deterministic, writes valid ground truth, and fails clearly on bad input.
+#include "pipeline.hpp"
+
+#include "ppd/json.hpp"
+
+#include <gst/app/gstappsink.h>
+#include <gst/video/video.h>
+#include <glib/gstdio.h>
+
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace ppd::test;
+
+namespace {
+
+std::string tempPath(const char* name) {
+  gchar* dir = g_dir_make_tmp("ppd-simsrc-XXXXXX", nullptr);
+  std::string p = std::string(dir) + "/" + name;
+  g_free(dir);
+  return p;
+}
+
+struct Pulled {
+  std::vector<GstClockTime> pts, duration;
+  std::vector<std::string> checksums;
+  std::string caps;
+  double variance = 0;  // of the first frame's first plane
+  std::string error;
+};
+
+Pulled pull(const std::string& src_desc, const std::string& caps, int n) {
+  Pulled out;
+  GstElement* p = parseLaunch(src_desc + " num-buffers=" + std::to_string(n) + " ! " + caps +
+                              " ! appsink name=sink sync=false");
+  if (!p) return out;
+  GstElement* sink = gst_bin_get_by_name(GST_BIN(p), "sink");
+  gst_element_set_state(p, GST_STATE_PLAYING);
+  GstBus* bus = gst_element_get_bus(p);
+  const GstClockTime deadline = gst_util_get_timestamp() + 120 * GST_SECOND;
+  for (;;) {
+    GstSample* s = gst_app_sink_try_pull_sample(GST_APP_SINK(sink), GST_SECOND / 10);
+    if (!s) {
+      // No frame yet: finished, failed, or still working.
+      if (gst_app_sink_is_eos(GST_APP_SINK(sink))) break;
+      if (GstMessage* msg = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR)) {
+        GError* e = nullptr;
+        gst_message_parse_error(msg, &e, nullptr);
+        out.error = e->message;
+        g_error_free(e);
+        gst_message_unref(msg);
+        break;
+      }
+      if (gst_util_get_timestamp() > deadline) {
+        out.error = "timed out";
+        break;
+      }
+      continue;
+    }
+    GstBuffer* b = gst_sample_get_buffer(s);
+    out.pts.push_back(GST_BUFFER_PTS(b));
+    out.duration.push_back(GST_BUFFER_DURATION(b));
+    GstMapInfo m;
+    gst_buffer_map(b, &m, GST_MAP_READ);
+    gchar* sum = g_compute_checksum_for_data(G_CHECKSUM_SHA256, m.data, m.size);
+    out.checksums.push_back(sum);
+    g_free(sum);
+    if (out.pts.size() == 1) {
+      gchar* c = gst_caps_to_string(gst_sample_get_caps(s));
+      out.caps = c;
+      g_free(c);
+      GstVideoInfo info;
+      gst_video_info_from_caps(&info, gst_sample_get_caps(s));
+      const int w = GST_VIDEO_INFO_COMP_WIDTH(&info, 0), h = GST_VIDEO_INFO_COMP_HEIGHT(&info, 0);
+      const int stride = GST_VIDEO_INFO_PLANE_STRIDE(&info, 0);
+      const int ps = GST_VIDEO_INFO_COMP_PSTRIDE(&info, 0);
+      double sum1 = 0, sum2 = 0;
+      for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+          const double v = m.data[y * stride + x * ps];
+          sum1 += v;
+          sum2 += v * v;
+        }
+      const double cnt = double(w) * h;
+      out.variance = sum2 / cnt - (sum1 / cnt) * (sum1 / cnt);
+    }
+    gst_buffer_unmap(b, &m);
+    gst_sample_unref(s);
+  }
+  if (GstMessage* msg = out.error.empty() ? gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR) : nullptr) {
+    GError* e = nullptr;
+    gst_message_parse_error(msg, &e, nullptr);
+    out.error = e->message;
+    g_error_free(e);
+    gst_message_unref(msg);
+  }
+  gst_object_unref(bus);
+  gst_element_set_state(p, GST_STATE_NULL);
+  gst_object_unref(sink);
+  gst_object_unref(p);
+  return out;
+}
+
+}  // namespace
+
+TEST(PpdSimSrc, NegotiatesEveryListedFormat) {
+  for (const char* fmt : {"BGR", "RGB", "BGRx", "RGBx", "BGRA", "RGBA", "I420", "NV12", "GRAY8"}) {
+    Pulled p = pull("ppdsimsrc scenario=cruise",
+                    std::string("video/x-raw,format=") + fmt + ",width=322,height=182,framerate=10/1", 3);
+    ASSERT_EQ(p.pts.size(), 3u) << fmt << ": " << p.error;
+    EXPECT_NE(p.caps.find(fmt), std::string::npos) << p.caps;
+    EXPECT_GT(p.variance, 50.0) << fmt << ": a frame with a real picture";
+  }
+  // Odd sizes too (the chroma of I420 rounds up).
+  Pulled odd = pull("ppdsimsrc scenario=cruise", "video/x-raw,format=I420,width=161,height=91", 2);
+  EXPECT_EQ(odd.pts.size(), 2u) << odd.error;
+}
+
+TEST(PpdSimSrc, FixatesToTheScenarioCameraAndStampsFramesByTime) {
+  Pulled p = pull("ppdsimsrc scenario=cruise", "video/x-raw", 4);
+  ASSERT_EQ(p.pts.size(), 4u) << p.error;
+  EXPECT_NE(p.caps.find("width=(int)1280"), std::string::npos) << p.caps;
+  EXPECT_NE(p.caps.find("height=(int)720"), std::string::npos) << p.caps;
+  EXPECT_NE(p.caps.find("framerate=(fraction)30/1"), std::string::npos) << p.caps;
+  for (size_t i = 0; i < 4; i++) {
+    EXPECT_EQ(p.pts[i], gst_util_uint64_scale(i, GST_SECOND, 30));
+    EXPECT_EQ(p.pts[i] + p.duration[i], gst_util_uint64_scale(i + 1, GST_SECOND, 30));
+  }
+}
+
+TEST(PpdSimSrc, SameSeedSameFramesOtherSeedOtherFrames) {
+  const std::string caps = "video/x-raw,format=GRAY8,width=160,height=90,framerate=10/1";
+  Pulled a = pull("ppdsimsrc scenario=overtake seed=4", caps, 20);
+  Pulled b = pull("ppdsimsrc scenario=overtake seed=4", caps, 20);
+  Pulled c = pull("ppdsimsrc scenario=overtake seed=5", caps, 20);
+  ASSERT_EQ(a.checksums.size(), 20u);
+  EXPECT_EQ(a.checksums, b.checksums);
+  EXPECT_NE(a.checksums, c.checksums);
+}
+
+TEST(PpdSimSrc, WritesGroundTruthAndKittiPoses) {
+  const std::string path = tempPath("gt.json");
+  // 10 fps: the overtake scenario's 22 s are 220 frames.
+  Pulled p = pull("ppdsimsrc scenario=overtake seed=2 ground-truth=" + path,
+                  "video/x-raw,width=320,height=180,framerate=10/1", 1000);
+  ASSERT_TRUE(p.error.empty()) << p.error;
+  ASSERT_EQ(p.pts.size(), 220u);
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const ppd::Json gt = ppd::Json::parse(ss.str());
+  ASSERT_EQ(gt.find("frames")->size(), 220u);
+  EXPECT_EQ(gt.find("camera")->find("width")->asNumber(), 320);
+  const auto& events = gt.find("events")->asArray();
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].find("type")->asString(), "overtake");
+  // A vehicle in view in the first frame, with a box inside the frame.
+  const auto& objects = gt.find("frames")->asArray()[0].find("objects")->asArray();
+  ASSERT_FALSE(objects.empty());
+  const auto& box = objects[0].find("box")->asArray();
+  EXPECT_GE(box[0].asNumber(), 0);
+  EXPECT_LE(box[0].asNumber() + box[2].asNumber(), 320);
+  std::ifstream poses(path.substr(0, path.size() - 5) + ".poses.txt");
+  int lines = 0;
+  for (std::string l; std::getline(poses, l);) lines++;
+  EXPECT_EQ(lines, 220);
+  g_unlink(path.c_str());
+}
+
+TEST(PpdSimSrc, BadScenariosAreElementErrors) {
+  Pulled missing = pull("ppdsimsrc scenario=no-such-scenario", "video/x-raw", 2);
+  EXPECT_TRUE(missing.pts.empty());
+  EXPECT_NE(missing.error.find("no-such-scenario"), std::string::npos) << missing.error;
+
+  const std::string path = tempPath("broken.json");
+  std::ofstream(path) << "{\"duration\": \"soon\"}";
+  Pulled broken = pull("ppdsimsrc scenario=" + path, "video/x-raw", 2);
+  EXPECT_TRUE(broken.pts.empty());
+  EXPECT_NE(broken.error.find("Cannot use scenario"), std::string::npos) << broken.error;
+  g_unlink(path.c_str());
+
+  Pulled unwritable = pull("ppdsimsrc scenario=cruise ground-truth=/no/such/dir/gt.json",
+                           "video/x-raw,width=64,height=36", 2);
+  EXPECT_TRUE(unwritable.pts.empty());
+  EXPECT_NE(unwritable.error.find("/no/such/dir/gt.json"), std::string::npos) << unwritable.error;
+}

@@ -1,0 +1,8 @@
+# Command-line tools.
+executable('ppd-sim', 'ppd-sim.cpp',
+  dependencies : [gst_dep],
+  install : true)
+
+executable('ppd-bench-render', 'ppd-bench-render.cpp',
+  cpp_args : ['-DPPD_SCENARIO_SOURCE_DIR="' + meson.project_source_root() / 'scenarios' + '"'],
+  dependencies : [libppd_dep])
