@@ -4,31 +4,47 @@
 #
 #   pipelines/main-job.sh [OUTDIR]      (default: out/main-job)
 #
-# Today: a 10 s test-pattern drive through ppdmetadump, written as a WebM
-# video a browser plays and a JSON-lines file of every ppd meta per frame.
+# Today: a simulated 60 s drive (ppdsimsrc, chapters drawn from the scenario
+# library) through ppdmetadump, written as a WebM video a browser plays, the
+# drive's ground truth (events, ego trajectory, objects) and its KITTI poses.
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 OUT=${1:-$ROOT/out/main-job}
 BUILD=${PPD_BUILD_DIR:-$ROOT/build}
+DURATION=${PPD_DRIVE_DURATION:-60}
+SEED=${PPD_SEED:-1}
 mkdir -p "$OUT"
 
 export GST_PLUGIN_PATH="$BUILD/plugins${GST_PLUGIN_PATH:+:$GST_PLUGIN_PATH}"
 
-gst-inspect-1.0 ppd >/dev/null || {
+gst-inspect-1.0 ppdsimsrc >/dev/null || {
   echo "the ppd plugin is not in $BUILD/plugins: run scripts/dev.sh setup" >&2
   exit 1
 }
 
-gst-launch-1.0 -e \
-  videotestsrc num-buffers=300 pattern=ball \
-  ! video/x-raw,width=1280,height=720,framerate=30/1 \
+echo "simulating and recording a ${DURATION} s drive (seed $SEED) ..."
+gst-launch-1.0 -q -e \
+  ppdsimsrc scenario=drive drive-duration="$DURATION" seed="$SEED" ground-truth="$OUT/drive.json" \
   ! ppdmetadump location="$OUT/metas.jsonl" \
-  ! videoconvert ! vp8enc deadline=1 cpu-used=8 ! webmmux \
-  ! filesink location="$OUT/drive.webm"
+  ! videoconvert ! vp8enc deadline=1 cpu-used=8 threads=2 target-bitrate=4000000 keyframe-max-dist=30 \
+  ! webmmux ! filesink location="$OUT/drive.webm"
 
 frames=$(wc -l <"$OUT/metas.jsonl")
 echo
 echo "main job done: $frames frames"
-echo "  video: $OUT/drive.webm"
-echo "  metas: $OUT/metas.jsonl"
+echo "  video:        $OUT/drive.webm   (open it in a browser or any player)"
+echo "  ground truth: $OUT/drive.json   (events, ego trajectory, objects per frame)"
+echo "  KITTI poses:  $OUT/drive.poses.txt"
+echo "  metas:        $OUT/metas.jsonl"
+if [ -x /usr/bin/python3 ]; then
+  /usr/bin/python3 - "$OUT/drive.json" <<'PY'
+import json, sys
+gt = json.load(open(sys.argv[1]))
+print("  chapters:     " + ", ".join(c["name"] for c in gt["chapters"]))
+for e in gt["events"]:
+    print("  event: %-24s %6.1f - %6.1f s  mean speed %4.1f km/h%s" % (
+        e["type"], e["start"], e["end"], e["mean_speed"] * 3.6,
+        ("  cause: " + e["cause"]) if e["cause"] else ""))
+PY
+fi
