@@ -54,6 +54,8 @@ enum {
   PROP_IS_LIVE,
   PROP_TEXTURE_FOLDER,
   PROP_NOISE,
+  PROP_EXPOSURE_WOBBLE,
+  PROP_MOTION_BLUR,
 };
 
 struct SimState {
@@ -75,6 +77,8 @@ struct _GstPpdSimSrc {
   gboolean is_live;
   gchar *texture_folder;
   gdouble noise;
+  gdouble exposure_wobble;
+  gboolean motion_blur;
 
   /* streaming */
   SimState *state;
@@ -136,15 +140,23 @@ gst_ppd_sim_src_set_property (GObject * object, guint prop_id,
       self->ground_truth = g_value_dup_string (value);
       break;
     case PROP_IS_LIVE:
+      /* gst_base_src_set_live() takes the object lock itself. */
       self->is_live = g_value_get_boolean (value);
-      gst_base_src_set_live (GST_BASE_SRC (self), self->is_live);
-      break;
+      GST_OBJECT_UNLOCK (self);
+      gst_base_src_set_live (GST_BASE_SRC (self), g_value_get_boolean (value));
+      return;
     case PROP_TEXTURE_FOLDER:
       g_free (self->texture_folder);
       self->texture_folder = g_value_dup_string (value);
       break;
     case PROP_NOISE:
       self->noise = g_value_get_double (value);
+      break;
+    case PROP_EXPOSURE_WOBBLE:
+      self->exposure_wobble = g_value_get_double (value);
+      break;
+    case PROP_MOTION_BLUR:
+      self->motion_blur = g_value_get_boolean (value);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -182,6 +194,12 @@ gst_ppd_sim_src_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_NOISE:
       g_value_set_double (value, self->noise);
       break;
+    case PROP_EXPOSURE_WOBBLE:
+      g_value_set_double (value, self->exposure_wobble);
+      break;
+    case PROP_MOTION_BLUR:
+      g_value_set_boolean (value, self->motion_blur);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -209,23 +227,23 @@ load_drive (GstPpdSimSrc * self, const std::string & spec, guint64 seed,
               seed, duration));
     }
     std::vector<ppd::sim::Scenario> chapters;
-    gchar **names = g_strsplit (spec.c_str (), ",", -1);
+    /* Freed however the loop ends, a scenario that throws included. */
+    std::unique_ptr<gchar *, decltype (&g_strfreev)> names (g_strsplit (spec.c_str (),
+            ",", -1), g_strfreev);
     guint64 chapter_seed = seed;
-    for (gchar **n = names; *n; n++) {
+    for (gchar **n = names.get (); *n; n++) {
       gchar *name = g_strstrip (*n);
       const std::string path = ppd::sim::findScenario (name, dirs);
       if (path.empty ()) {
         GST_ELEMENT_ERROR (self, RESOURCE, NOT_FOUND,
             ("Scenario \"%s\" not found.", name),
             ("neither a file nor a name in the scenario library"));
-        g_strfreev (names);
         return nullptr;
       }
       chapters.push_back (ppd::sim::Scenario::load (path, chapter_seed));
       /* Each chapter its own randomness, all from the one seed. */
       chapter_seed = chapter_seed * 6364136223846793005ull + 1442695040888963407ull;
     }
-    g_strfreev (names);
     if (chapters.empty ()) {
       GST_ELEMENT_ERROR (self, RESOURCE, NOT_FOUND, ("No scenario given."),
           (NULL));
@@ -333,6 +351,8 @@ gst_ppd_sim_src_set_caps (GstBaseSrc * src, GstCaps * caps)
   GST_OBJECT_LOCK (self);
   ppd::sim::RenderOptions opts;
   opts.noise_sigma = self->noise;
+  opts.exposure_wobble = self->exposure_wobble;
+  opts.motion_blur = self->motion_blur;
   if (self->texture_folder)
     opts.texture_folder = self->texture_folder;
   const std::string truth = self->ground_truth ? self->ground_truth : "";
@@ -558,12 +578,20 @@ gst_ppd_sim_src_class_init (GstPpdSimSrcClass * klass)
           FALSE, rw));
   g_object_class_install_property (gobject_class, PROP_TEXTURE_FOLDER,
       g_param_spec_string ("texture-folder", "Texture folder",
-          "Folder of images (PNG, JPEG) used as the rear of vehicles whose "
-          "scenario gives a texture index; procedural when unset", NULL, rw));
+          "Folder of images (PNG, JPEG, searched recursively) used as the rears "
+          "of vehicles; procedural rears when unset", NULL, rw));
   g_object_class_install_property (gobject_class, PROP_NOISE,
       g_param_spec_double ("noise", "Noise",
           "Sensor noise, standard deviation in grey levels", 0.0, 64.0,
           DEFAULT_NOISE, rw));
+  g_object_class_install_property (gobject_class, PROP_EXPOSURE_WOBBLE,
+      g_param_spec_double ("exposure-wobble", "Exposure wobble",
+          "Slow automatic-exposure swings, relative gain amplitude "
+          "(0.05: +/- 5 %)", 0.0, 0.5, 0.0, rw));
+  g_object_class_install_property (gobject_class, PROP_MOTION_BLUR,
+      g_param_spec_boolean ("motion-blur", "Motion blur",
+          "Blend each frame with the last in proportion to the speed", FALSE,
+          rw));
 
   gst_element_class_add_static_pad_template (element_class, &src_template);
   gst_element_class_set_static_metadata (element_class,

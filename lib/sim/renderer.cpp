@@ -680,7 +680,12 @@ struct Renderer::Impl {
     const Bgr dark{30, 30, 32}, glassc{70, 55, 45};
     const bool car = o.kind == ActorKind::Car;
     const cv::Mat* crop = nullptr;
-    if (!crops.empty() && o.texture >= 0) crop = &crops[std::size_t(o.texture) % crops.size()];
+    if (!crops.empty()) {
+      // The scenario's choice, or one drawn for this vehicle for its whole life.
+      const std::size_t pick = o.texture >= 0 ? std::size_t(o.texture)
+                                              : std::size_t(hashUnit(seed, o.index, 77) * double(crops.size()));
+      crop = &crops[pick % crops.size()];
+    }
     const double body_top = car && !crop ? 0.58 * o.height : o.height;
     // Lower body (or the whole of a bus, a truck, or a vehicle with a photo rear).
     auto body_shader = [&](int kind, double u, double v, Foot foot, float&) -> Bgr {

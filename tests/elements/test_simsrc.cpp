@@ -141,6 +141,47 @@ TEST(PpdSimSrc, SameSeedSameFramesOtherSeedOtherFrames) {
   EXPECT_NE(a.checksums, c.checksums);
 }
 
+TEST(PpdSimSrc, SameSeedSameGroundTruth) {
+  const std::string a = tempPath("a.json"), b = tempPath("b.json");
+  const std::string caps = "video/x-raw,width=96,height=54,framerate=10/1";
+  pull("ppdsimsrc scenario=sudden-stop-vehicle seed=3 ground-truth=" + a, caps, 1000);
+  pull("ppdsimsrc scenario=sudden-stop-vehicle seed=3 ground-truth=" + b, caps, 1000);
+  auto slurp = [](const std::string& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  const std::string ta = slurp(a);
+  EXPECT_GT(ta.size(), 1000u);
+  EXPECT_EQ(ta, slurp(b));
+  for (const std::string& p : {a, b}) {
+    g_unlink(p.c_str());
+    g_unlink((p.substr(0, p.size() - 5) + ".poses.txt").c_str());
+  }
+}
+
+TEST(PpdSimSrc, LiveSourceDeliversFramesAtTheirTime) {
+  // With is-live the sink's own sync is not needed: frames come on the clock.
+  const gint64 start = g_get_monotonic_time();
+  Pulled p = pull("ppdsimsrc scenario=cruise is-live=true",
+                  "video/x-raw,width=64,height=36,framerate=10/1", 6);
+  const double secs = double(g_get_monotonic_time() - start) / 1e6;
+  ASSERT_EQ(p.pts.size(), 6u) << p.error;
+  EXPECT_GE(secs, 0.45);  // frame 5 is due 0.5 s after frame 0
+}
+
+TEST(PpdSimSrc, TextureFolderDressesVehicles) {
+  const char* shared = g_getenv("PPD_SHARED_DATA");
+  const std::string folder = std::string(shared ? shared : "") + "/crops/vehicles/KITTI_extracted";
+  if (!g_file_test(folder.c_str(), G_FILE_TEST_IS_DIR)) GTEST_SKIP() << "no " << folder;
+  const std::string caps = "video/x-raw,format=GRAY8,width=320,height=180,framerate=10/1";
+  Pulled plain = pull("ppdsimsrc scenario=tailgating seed=2", caps, 2);
+  Pulled dressed = pull("ppdsimsrc scenario=tailgating seed=2 texture-folder=" + folder, caps, 2);
+  ASSERT_EQ(dressed.pts.size(), 2u) << dressed.error;
+  EXPECT_NE(plain.checksums, dressed.checksums);
+}
+
 TEST(PpdSimSrc, WritesGroundTruthAndKittiPoses) {
   const std::string path = tempPath("gt.json");
   // 10 fps: the overtake scenario's 22 s are 220 frames.

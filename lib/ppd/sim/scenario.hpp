@@ -87,7 +87,7 @@ struct ActorSpec {
   double speed = 0.0;
   double length = 4.5, width = 1.8, height = 1.5;  // body size, m
   uint32_t colour = 0x3060a0;                       // body colour, 0xRRGGBB
-  int texture = -1;  // index into the renderer's texture set (rear view), -1: procedural
+  int texture = -1;  // image of the renderer's texture folder for the rear; -1: drawn at random
   double spawn_time = 0;  // seconds into the scenario; `ahead` is relative to the ego then
   std::vector<Action> plan;
 };
