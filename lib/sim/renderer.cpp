@@ -65,11 +65,17 @@ struct Foot {
 inline double coverage(double x, double lo, double hi, Foot f) {
   return clamp01((x - lo) * f.inv + 0.5) * clamp01((hi - x) * f.inv + 0.5);
 }
+// A repeat length with its inverse (shaders test patterns every pixel).
+struct Period {
+  double len = 1, inv = 1;
+  Period(double l) : len(l), inv(1.0 / l) {}  // NOLINT: implicit from metres on purpose
+};
+
 // Same for a pattern repeating every `period`, with the band [lo, hi] in each period.
-inline double periodic(double x, double period, double lo, double hi, Foot foot) {
-  if (foot.m > 0.5 * period) return (hi - lo) / period;  // too fine to resolve: its mean
-  const double m = x - period * fastFloor(x / period);
-  return std::max(coverage(m, lo, hi, foot), coverage(m + period, lo, hi, foot));
+inline double periodic(double x, Period period, double lo, double hi, Foot foot) {
+  if (foot.m > 0.5 * period.len) return (hi - lo) * period.inv;  // too fine to resolve: its mean
+  const double m = x - period.len * fastFloor(x * period.inv);
+  return std::max(coverage(m, lo, hi, foot), coverage(m + period.len, lo, hi, foot));
 }
 
 struct Bgr {
@@ -536,6 +542,7 @@ struct Renderer::Impl {
     const double floor_h = 3.0 + 0.4 * hashUnit(seed, slot, side, 8);
     const Bgr glass = fromRgb(hashUnit(seed, slot, side, 9) < 0.5 ? 0x36485a : 0x4a5866);
     const double win_lo = 0.5 * (bay - win_w), win_hi = 0.5 * (bay + win_w);
+    const Period bays(bay), floors(floor_h);
     const double glass_top = 0.9 + floor_h * 0.5;
     const Bgr plinth = scale(base, 0.6), sill_c = scale(base, 0.7), sky_glint{200, 190, 180};
     auto facade = [&](double a_off) {
@@ -546,12 +553,12 @@ struct Renderer::Impl {
         Bgr c = scale(base, 0.9 + 0.06 * n);
         // Windows in a grid of bays and floors, each with a sill below it;
         // the horizontal pattern is only worked out on rows that have glass.
-        const double vw = periodic(b, floor_h, 0.9, glass_top, foot);
-        const double vs = periodic(b, floor_h, 0.75, 0.9, foot);
+        const double vw = periodic(b, floors, 0.9, glass_top, foot);
+        const double vs = periodic(b, floors, 0.75, 0.9, foot);
         if (vw <= 0 && vs <= 0) return c;
-        if (vs > 0) c = mix(c, sill_c, clamp01(vs * periodic(aa, bay, win_lo - 0.1, win_hi + 0.1, foot)));
+        if (vs > 0) c = mix(c, sill_c, clamp01(vs * periodic(aa, bays, win_lo - 0.1, win_hi + 0.1, foot)));
         if (vw > 0) {
-          const double win = vw * periodic(aa, bay, win_lo, win_hi, foot);
+          const double win = vw * periodic(aa, bays, win_lo, win_hi, foot);
           if (win > 0) c = mix(c, mix(glass, sky_glint, clamp01(0.01 * b + 0.05 * n)), clamp01(win));
         }
         return c;
@@ -690,10 +697,19 @@ struct Renderer::Impl {
     // Lower body (or the whole of a bus, a truck, or a vehicle with a photo rear).
     auto body_shader = [&](int kind, double u, double v, Foot foot, float&) -> Bgr {
       if (crop && kind == 0) {
-        const int px = std::clamp(int(u * crop->cols), 0, crop->cols - 1);
-        const int py = std::clamp(int((1 - v) * crop->rows), 0, crop->rows - 1);
-        const cv::Vec3b p = crop->at<cv::Vec3b>(py, px);
-        return Bgr{float(p[0]), float(p[1]), float(p[2])};
+        // Bilinear: the photos are small (64x64) and seen large up close.
+        const double x = std::clamp(u * crop->cols - 0.5, 0.0, crop->cols - 1.0);
+        const double y = std::clamp((1 - v) * crop->rows - 0.5, 0.0, crop->rows - 1.0);
+        const int x0 = int(x), y0 = int(y);
+        const int x1 = std::min(x0 + 1, crop->cols - 1), y1 = std::min(y0 + 1, crop->rows - 1);
+        const float ax = float(x - x0), ay = float(y - y0);
+        const cv::Vec3b &p00 = crop->at<cv::Vec3b>(y0, x0), &p01 = crop->at<cv::Vec3b>(y0, x1);
+        const cv::Vec3b &p10 = crop->at<cv::Vec3b>(y1, x0), &p11 = crop->at<cv::Vec3b>(y1, x1);
+        Bgr c;
+        float* out[3] = {&c.b, &c.g, &c.r};
+        for (int ch = 0; ch < 3; ch++)
+          *out[ch] = (p00[ch] * (1 - ax) + p01[ch] * ax) * (1 - ay) + (p10[ch] * (1 - ax) + p11[ch] * ax) * ay;
+        return c;
       }
       const Foot fu = foot.in(std::max(o.width, 0.5)), fv = foot.in(std::max(body_top, 0.5));
       Bgr c = scale(body, 0.92 + 0.08 * v);
