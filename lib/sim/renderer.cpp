@@ -499,38 +499,30 @@ struct Renderer::Impl {
     const RoadSpec& rs = road.spec();
     const double left = -rs.oncoming_lanes * rs.lane_width - 0.2 - rs.sidewalk_width;
     const double right = rs.lanes * rs.lane_width + 0.2 + rs.sidewalk_width;
-    const double behind = 30, ahead = 260;
-    if (rs.buildings) {
-      constexpr double kSlot = 16.0;
-      for (int side = 0; side < 2; side++) {
-        const double sign = side == 0 ? 1.0 : -1.0;
-        const double kerb_out = side == 0 ? right : left;
-        for (int64_t i = int64_t(std::floor((ego_s - behind) / kSlot)); i * kSlot < ego_s + ahead; i++) {
-          const double r0 = hashUnit(seed, i, side, 1);
-          if (r0 < 0.1) continue;  // an empty lot
-          const double gap = 0.5 + 3.5 * hashUnit(seed, i, side, 2);
-          const double height = 5.0 + 18.0 * std::pow(hashUnit(seed, i, side, 3), 1.5);
-          const double setback = rs.building_setback + 3.0 * hashUnit(seed, i, side, 4);
-          const double s0 = i * kSlot + gap * 0.5, s1 = (i + 1) * kSlot - gap * 0.5;
-          const double dface = kerb_out + sign * setback;
-          drawBuilding(cam, road, i, side, s0, s1, dface, sign, height);
-        }
-      }
-    }
-    if (rs.trees) {
-      constexpr double kSlot = 12.0;
-      for (int side = 0; side < 2; side++) {
-        const double sign = side == 0 ? 1.0 : -1.0;
-        const double kerb_out = side == 0 ? right : left;
-        for (int64_t i = int64_t(std::floor((ego_s - behind) / kSlot)); i * kSlot < ego_s + ahead; i++) {
-          if (hashUnit(seed, i, side, 11) < 0.35) continue;
-          const double s = (i + 0.2 + 0.6 * hashUnit(seed, i, side, 12)) * kSlot;
-          const double h = 4.5 + 4.0 * hashUnit(seed, i, side, 13);
-          const double d = kerb_out - sign * 0.6;
-          drawBillboard(cam, road.at(s, d), h * 0.55, h, trees[std::size_t(hashUnit(seed, i, side, 14) * 4) % 4], 0);
-        }
-      }
-    }
+    // Slot i of `len` metres on each side (0 right, 1 left) within view;
+    // `out` is the sidewalk's outer edge, `sign` points away from the road.
+    auto slots = [&](double len, auto&& fn) {
+      for (int side = 0; side < 2; side++)
+        for (int64_t i = int64_t(std::floor((ego_s - 30) / len)); i * len < ego_s + 260; i++)
+          fn(i, side, side == 0 ? 1.0 : -1.0, side == 0 ? right : left);
+    };
+    if (rs.buildings)
+      slots(16.0, [&](int64_t i, int side, double sign, double out) {
+        if (hashUnit(seed, i, side, 1) < 0.1) return;  // an empty lot
+        const double gap = 0.5 + 3.5 * hashUnit(seed, i, side, 2);
+        const double height = 5.0 + 18.0 * std::pow(hashUnit(seed, i, side, 3), 1.5);
+        const double setback = rs.building_setback + 3.0 * hashUnit(seed, i, side, 4);
+        drawBuilding(cam, road, i, side, i * 16.0 + gap * 0.5, (i + 1) * 16.0 - gap * 0.5,
+                     out + sign * setback, sign, height);
+      });
+    if (rs.trees)
+      slots(12.0, [&](int64_t i, int side, double sign, double out) {
+        if (hashUnit(seed, i, side, 11) < 0.35) return;
+        const double s = (i + 0.2 + 0.6 * hashUnit(seed, i, side, 12)) * 12.0;
+        const double h = 4.5 + 4.0 * hashUnit(seed, i, side, 13);
+        drawBillboard(cam, road.at(s, out - sign * 0.6), h * 0.55, h, 0.0,
+                      trees[std::size_t(hashUnit(seed, i, side, 14) * 4) % 4], 0, nullptr);
+      });
   }
 
   void drawBuilding(const Camera& cam, const Road& road, int64_t slot, int side, double s0, double s1,
@@ -600,30 +592,6 @@ struct Renderer::Impl {
         return scale(base, 0.7 + 0.05 * wall.sample(a, b, foot));
       }, 0, Blend::Opaque);
     }
-  }
-
-  // A camera-facing vertical sprite standing at `at`, `w` x `h` metres.
-  void drawBillboard(const Camera& cam, const Pose2& at, double w, double h, const cv::Mat4b& sprite,
-                     uint16_t id, cv::Rect2d* bounds = nullptr) {
-    const double vx = at.x - cam.ego.x, vz = at.z - cam.ego.z;
-    const double len = std::hypot(vx, vz);
-    if (len < 0.3) return;
-    // Right-pointing axis perpendicular to the line of sight.
-    const Vec3 e1{vz / len, 0, -vx / len};
-    Quad q;
-    q.o = Vec3{at.x, 0, at.z} - e1 * (0.5 * w);
-    q.e1 = e1;
-    q.e2 = {0, 1, 0};
-    q.a_len = w;
-    q.b_len = h;
-    const int sw = sprite.cols, sh = sprite.rows;
-    drawQuad(target, cam, q, [&](double a, double b, Foot, float& alpha) {
-      const int px = std::clamp(int(a / w * sw), 0, sw - 1);
-      const int py = std::clamp(int((1.0 - b / h) * sh), 0, sh - 1);
-      const cv::Vec4b p = sprite(py, px);
-      alpha = p[3] / 255.0f;
-      return Bgr{float(p[0]), float(p[1]), float(p[2])};
-    }, id, Blend::AlphaTest, bounds);
   }
 
   // ---- actors ----
@@ -827,11 +795,14 @@ struct Renderer::Impl {
     // The sprite's bottom margin is below the feet: sink it so the feet touch the road.
     Pose2 at = o.pose;
     const uint16_t id = objectId(o.index);
-    drawBillboardSunk(cam, at, w_m, h_m, (sh - (top + H)) / H * o.height, sprite, id, bounds);
+    drawBillboard(cam, at, w_m, h_m, (sh - (top + H)) / H * o.height, sprite, id, bounds);
   }
 
-  void drawBillboardSunk(const Camera& cam, const Pose2& at, double w, double h, double sink,
-                         const cv::Mat4b& sprite, uint16_t id, cv::Rect2d* bounds) {
+  // A camera-facing vertical sprite standing at `at`, `w` x `h` metres, its
+  // bottom `sink` metres below the road; `bounds` gets the projection of its
+  // opaque texels (the object's true extent), when asked for.
+  void drawBillboard(const Camera& cam, const Pose2& at, double w, double h, double sink,
+                     const cv::Mat4b& sprite, uint16_t id, cv::Rect2d* bounds) {
     const double vx = at.x - cam.ego.x, vz = at.z - cam.ego.z;
     const double len = std::hypot(vx, vz);
     if (len < 0.3) return;
@@ -843,17 +814,6 @@ struct Renderer::Impl {
     q.a_len = w;
     q.b_len = h;
     const int sw = sprite.cols, sh = sprite.rows;
-    // The silhouette's extent inside the sprite gives the object's true box.
-    int x0 = sw, x1 = -1, y0 = sh, y1 = -1;
-    for (int y = 0; y < sh; y++)
-      for (int x = 0; x < sw; x++)
-        if (sprite(y, x)[3]) {
-          x0 = std::min(x0, x);
-          x1 = std::max(x1, x);
-          y0 = std::min(y0, y);
-          y1 = std::max(y1, y);
-        }
-    if (x1 < 0) return;
     drawQuad(target, cam, q, [&](double a, double b, Foot, float& alpha) {
       const int px = std::clamp(int(a / w * sw), 0, sw - 1);
       const int py = std::clamp(int((1.0 - b / h) * sh), 0, sh - 1);
@@ -862,7 +822,18 @@ struct Renderer::Impl {
       return Bgr{float(p[0]), float(p[1]), float(p[2])};
     }, id, Blend::AlphaTest);
     if (bounds) {
-      // Project the silhouette's corner texels (their outer edges).
+      // The silhouette's extent inside the sprite gives the object's true box:
+      // project its corner texels (their outer edges).
+      int x0 = sw, x1 = -1, y0 = sh, y1 = -1;
+      for (int y = 0; y < sh; y++)
+        for (int x = 0; x < sw; x++)
+          if (sprite(y, x)[3]) {
+            x0 = std::min(x0, x);
+            x1 = std::max(x1, x);
+            y0 = std::min(y0, y);
+            y1 = std::max(y1, y);
+          }
+      if (x1 < 0) return;
       double xmin = 1e30, xmax = -1e30, ymin = 1e30, ymax = -1e30;
       for (double sx : {double(x0), double(x1 + 1)})
         for (double sy : {double(y0), double(y1 + 1)}) {

@@ -13,13 +13,6 @@ using namespace ppd::test;
 
 namespace {
 
-std::string tempPath(const char* name) {
-  gchar* dir = g_dir_make_tmp("ppd-test-XXXXXX", nullptr);
-  std::string p = std::string(dir) + "/" + name;
-  g_free(dir);
-  return p;
-}
-
 std::vector<std::string> readLines(const std::string& path) {
   std::ifstream in(path);
   std::vector<std::string> lines;

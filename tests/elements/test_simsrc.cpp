@@ -17,13 +17,6 @@ using namespace ppd::test;
 
 namespace {
 
-std::string tempPath(const char* name) {
-  gchar* dir = g_dir_make_tmp("ppd-simsrc-XXXXXX", nullptr);
-  std::string p = std::string(dir) + "/" + name;
-  g_free(dir);
-  return p;
-}
-
 struct Pulled {
   std::vector<GstClockTime> pts, duration;
   std::vector<std::string> checksums;

@@ -59,6 +59,14 @@ inline PipelineResult runToEos(GstElement* pipeline, double timeout_s = 60) {
   return r;
 }
 
+// A path in a new temporary folder, for a test's output file.
+inline std::string tempPath(const char* name) {
+  gchar* dir = g_dir_make_tmp("ppd-test-XXXXXX", nullptr);
+  std::string p = std::string(dir) + "/" + name;
+  g_free(dir);
+  return p;
+}
+
 inline GstElement* parseLaunch(const std::string& desc) {
   GError* err = nullptr;
   GstElement* p = gst_parse_launch(desc.c_str(), &err);
