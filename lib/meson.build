@@ -8,6 +8,7 @@ libppd_sources = files(
   'sim/renderer.cpp',
   'sim/drive.cpp',
   'sim/ground_truth.cpp',
+  'odometry/planar.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]

@@ -25,6 +25,7 @@ unit_tests = {
   'lib-camera' : [files('lib/test_camera.cpp'), [libppd_dep, gtest_dep]],
   'lib-json' : [files('lib/test_json.cpp'), [libppd_dep, gtest_dep]],
   'lib-sim' : [files('lib/test_sim.cpp'), [libppd_dep, gtest_dep]],
+  'lib-planar' : [files('lib/test_planar.cpp'), [libppd_dep, gtest_dep]],
 }
 gst_tests = {
   'meta-json' : files('metadata/test_meta_json.cpp'),

@@ -1,0 +1,59 @@
+// The 4-DoF planar motion model of the paper (section 4.1, equations 1-2): a
+// car turns (yaw θ) and pitches a little (ε) and moves in direction φ on the
+// ground plane, so that R = Ry(θ) Rx(ε), t = (sin φ, 0, cos φ) up to scale.
+// Three correspondences fix (θ, ε, φ); the solver runs Newton's method on the
+// epipolar constraint x2' E x1 = 0, E = [t]x R, inside RANSAC with the
+// Sampson distance and an adaptive iteration count.
+//
+// Coordinates are normalised image coordinates (K^-1 [u v 1]) in OpenCV's
+// camera frame (x right, y down, z forward); a point X1 in the first camera
+// is X2 = R X1 + s t in the second.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace ppd::odo {
+
+struct PlanarMotion {
+  double yaw = 0;      // θ, radians, rotation about the camera's y axis
+  double pitch = 0;    // ε, radians, rotation about its x axis
+  double heading = 0;  // φ, radians, direction of travel in the x-z plane (0: straight ahead)
+
+  cv::Matx33d rotation() const;
+  cv::Vec3d direction() const;  // unit translation
+  cv::Matx33d essential() const;
+};
+
+// Motion from exactly three correspondences, by Newton's method from `start`.
+// False when it does not converge (degenerate or inconsistent points).
+bool solvePlanarThreePoint(const cv::Point2d x1[3], const cv::Point2d x2[3], PlanarMotion& out,
+                           const PlanarMotion& start = PlanarMotion());
+
+// First-order geometric distance of a correspondence to the epipolar
+// geometry of E, in normalised units (squared).
+double sampsonDistanceSquared(const cv::Matx33d& E, const cv::Point2d& x1, const cv::Point2d& x2);
+
+struct RansacParams {
+  double threshold = 1.5 / 700.0;  // Sampson distance for an inlier, normalised units
+  double confidence = 0.999;       // of having drawn one all-inlier sample
+  int max_iterations = 400;
+  int min_iterations = 10;
+  uint64_t seed = 1;
+};
+
+struct RansacResult {
+  bool ok = false;
+  PlanarMotion motion;
+  std::vector<uint8_t> inliers;  // per correspondence
+  int inlier_count = 0;
+  int iterations = 0;
+};
+
+// Robust planar motion from correspondences (x1[i] <-> x2[i]); needs >= 3.
+RansacResult ransacPlanar(const std::vector<cv::Point2d>& x1, const std::vector<cv::Point2d>& x2,
+                          const RansacParams& params = RansacParams());
+
+}  // namespace ppd::odo
