@@ -9,6 +9,9 @@ libppd_sources = files(
   'sim/drive.cpp',
   'sim/ground_truth.cpp',
   'odometry/planar.cpp',
+  'odometry/features.cpp',
+  'odometry/visual_odometry.cpp',
+  'odometry/kitti.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]

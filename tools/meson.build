@@ -6,3 +6,11 @@ executable('ppd-sim', 'ppd-sim.cpp',
 executable('ppd-bench-render', 'ppd-bench-render.cpp',
   cpp_args : ['-DPPD_SCENARIO_SOURCE_DIR="' + meson.project_source_root() / 'scenarios' + '"'],
   dependencies : [libppd_dep])
+
+executable('ppd-eval-odometry', 'ppd-eval-odometry.cpp',
+  dependencies : [libppd_dep],
+  install : true)
+
+executable('ppd-kitti-vo', 'ppd-kitti-vo.cpp',
+  dependencies : [libppd_dep],
+  install : true)

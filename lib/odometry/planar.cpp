@@ -64,7 +64,8 @@ bool solvePlanarThreePoint(const cv::Point2d x1[3], const cv::Point2d x2[3], Pla
   }
   const cv::Vec3d r = residuals(x1, x2, m);
   if (!(cv::norm(r) < 1e-9) || !std::isfinite(m.yaw + m.pitch + m.heading)) return false;
-  // Forward motion: of t and -t, the one along +z (the car drives forwards).
+  // The constraint cannot tell t from -t: return the representative with
+  // positive z. The sign of the motion is decided later, by cheirality.
   m.heading = std::remainder(m.heading, 2 * M_PI);
   if (std::cos(m.heading) < 0) m.heading = std::remainder(m.heading + M_PI, 2 * M_PI);
   out = m;

@@ -20,7 +20,7 @@ namespace ppd::odo {
 struct PlanarMotion {
   double yaw = 0;      // θ, radians, rotation about the camera's y axis
   double pitch = 0;    // ε, radians, rotation about its x axis
-  double heading = 0;  // φ, radians, direction of travel in the x-z plane (0: straight ahead)
+  double heading = 0;  // φ, radians, direction of t in the x-z plane, t up to sign (|φ| <= 90°)
 
   cv::Matx33d rotation() const;
   cv::Vec3d direction() const;  // unit translation

@@ -1,0 +1,90 @@
+#include "ppd/odometry/kitti.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace ppd::odo {
+
+std::vector<KittiPose> readKittiPoses(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read poses \"" + path + "\"");
+  std::vector<KittiPose> out;
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    n++;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    std::istringstream ss(line);
+    KittiPose p = KittiPose::eye();
+    for (int i = 0; i < 12; i++)
+      if (!(ss >> p(i / 4, i % 4)))
+        throw std::runtime_error(path + ":" + std::to_string(n) + ": a pose is 12 numbers");
+    out.push_back(p);
+  }
+  return out;
+}
+
+void writeKittiPose(std::FILE* f, const cv::Matx34d& p) {
+  for (int i = 0; i < 12; i++) std::fprintf(f, i < 11 ? "%.9e " : "%.9e\n", p(i / 4, i % 4));
+}
+
+Intrinsics readKittiCalibration(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read calibration \"" + path + "\"");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("P0:", 0) != 0) continue;
+    std::istringstream ss(line.substr(3));
+    double P[12];
+    for (double& v : P)
+      if (!(ss >> v)) throw std::runtime_error(path + ": P0 needs 12 numbers");
+    Intrinsics k;
+    k.fx = P[0];
+    k.cx = P[2];
+    k.fy = P[5];
+    k.cy = P[6];
+    if (!(k.fx > 0 && k.fy > 0)) throw std::runtime_error(path + ": P0 has no focal length");
+    return k;
+  }
+  throw std::runtime_error(path + ": no P0 line");
+}
+
+std::vector<SegmentError> kittiErrors(const std::vector<KittiPose>& gt, const std::vector<KittiPose>& est,
+                                      const std::vector<double>& lengths, int step) {
+  const std::size_t n = std::min(gt.size(), est.size());
+  std::vector<double> dist(n, 0.0);
+  for (std::size_t i = 1; i < n; i++) {
+    const double dx = gt[i](0, 3) - gt[i - 1](0, 3), dy = gt[i](1, 3) - gt[i - 1](1, 3),
+                 dz = gt[i](2, 3) - gt[i - 1](2, 3);
+    dist[i] = dist[i - 1] + std::sqrt(dx * dx + dy * dy + dz * dz);
+  }
+  std::vector<SegmentError> out;
+  for (double len : lengths) {
+    SegmentError e;
+    e.length = len;
+    for (std::size_t first = 0; first < n; first += std::size_t(step)) {
+      std::size_t last = first;
+      while (last < n && dist[last] <= dist[first] + len) last++;
+      if (last >= n) continue;
+      const KittiPose dg = gt[first].inv() * gt[last];
+      const KittiPose de = est[first].inv() * est[last];
+      const KittiPose err = de.inv() * dg;
+      const double c = std::max(-1.0, std::min(1.0, 0.5 * (err(0, 0) + err(1, 1) + err(2, 2) - 1.0)));
+      const double t = std::sqrt(err(0, 3) * err(0, 3) + err(1, 3) * err(1, 3) + err(2, 3) * err(2, 3));
+      e.rotation += std::acos(c) / len;
+      e.translation += t / len;
+      e.segments++;
+    }
+    if (e.segments > 0) {
+      e.rotation /= e.segments;
+      e.translation /= e.segments;
+      out.push_back(e);
+    }
+  }
+  return out;
+}
+
+}  // namespace ppd::odo

@@ -1,0 +1,194 @@
+#include "ppd/odometry/visual_odometry.hpp"
+
+#include <opencv2/calib3d.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace ppd::odo {
+
+VisualOdometry::VisualOdometry(const OdometryParams& params) : p_(params), extractor_(params.features) { reset(); }
+
+void VisualOdometry::reset() {
+  pose_ = cv::Matx34d(1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0);
+  have_prev_ = false;
+  last_speed_ = 0;
+  frames_ = 0;
+}
+
+double VisualOdometry::groundHeight(const cv::Matx33d& R, const cv::Vec3d& t, int& count) {
+  // Triangulate the inliers that should lie on the road (below the horizon,
+  // in the middle of the image) with a unit baseline, and take the mode of
+  // their heights below the camera by kernel density estimation.
+  const Intrinsics& k = p_.intrinsics;
+  const cv::Matx34d P1(1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0);
+  const cv::Matx34d P2(R(0, 0), R(0, 1), R(0, 2), t[0], R(1, 0), R(1, 1), R(1, 2), t[1], R(2, 0), R(2, 1),
+                       R(2, 2), t[2]);
+  const double sp = std::sin(p_.mount.pitch), cp = std::cos(p_.mount.pitch);
+  const double horizon = k.cy - k.fy * std::tan(p_.mount.pitch);
+  std::vector<double> heights;
+  for (std::size_t i = 0; i < p1_.size(); i++) {
+    const cv::Point2f& a = p1_[i];
+    if (a.y < horizon + 0.08 * k.height || std::abs(a.x - k.cx) > 0.35 * k.width) continue;
+    // Linear triangulation of one point (normalised coordinates).
+    const cv::Vec3d x1(n1_[i].x, n1_[i].y, 1), x2(n2_[i].x, n2_[i].y, 1);
+    cv::Matx44d A;
+    for (int c = 0; c < 4; c++) {
+      A(0, c) = x1[0] * P1(2, c) - P1(0, c);
+      A(1, c) = x1[1] * P1(2, c) - P1(1, c);
+      A(2, c) = x2[0] * P2(2, c) - P2(0, c);
+      A(3, c) = x2[1] * P2(2, c) - P2(1, c);
+    }
+    cv::Matx44d U, Vt;
+    cv::Matx41d w;
+    cv::SVD::compute(A, w, U, Vt, cv::SVD::MODIFY_A);
+    const double W = Vt(3, 3);
+    if (std::abs(W) < 1e-12) continue;
+    const cv::Vec3d X(Vt(3, 0) / W, Vt(3, 1) / W, Vt(3, 2) / W);
+    if (X[2] <= 0) continue;
+    const double h = X[1] * cp + X[2] * sp;  // along the road's normal (down)
+    if (h > 0) heights.push_back(h);
+  }
+  count = int(heights.size());
+  if (count < p_.min_ground_points) return 0;
+  std::sort(heights.begin(), heights.end());
+  const double median = heights[heights.size() / 2];
+  const double bw = 0.06 * median;  // kernel width, relative to the scale of this step
+  double best = 0, mode = median;
+  for (double c : heights) {
+    if (c > 3 * median) break;
+    double dens = 0;
+    for (double h : heights) {
+      const double u = (h - c) / bw;
+      if (u > -3 && u < 3) dens += std::exp(-0.5 * u * u);
+    }
+    if (dens > best) {
+      best = dens;
+      mode = c;
+    }
+  }
+  // Refine: mean of the points within one kernel width of the mode.
+  double sum = 0;
+  int n = 0;
+  for (double h : heights)
+    if (std::abs(h - mode) < bw) {
+      sum += h;
+      n++;
+    }
+  count = n;
+  return n >= p_.min_ground_points / 2 ? sum / n : 0;
+}
+
+bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv::Vec3d& t) {
+  const Intrinsics& k = p_.intrinsics;
+  matchFeatures(prev_, cur_, p_.features, matches_);
+  step.matches = int(matches_.size());
+  if (step.matches < p_.min_matches) return false;
+  n1_.clear();
+  n2_.clear();
+  p1_.clear();
+  p2_.clear();
+  std::vector<double> flow;
+  flow.reserve(matches_.size());
+  for (const Match& m : matches_) {
+    const cv::Point2f a = prev_.points[std::size_t(m.prev)], b = cur_.points[std::size_t(m.cur)];
+    p1_.push_back(a);
+    p2_.push_back(b);
+    n1_.emplace_back((a.x - k.cx) / k.fx, (a.y - k.cy) / k.fy);
+    n2_.emplace_back((b.x - k.cx) / k.fx, (b.y - k.cy) / k.fy);
+    flow.push_back(std::hypot(double(b.x - a.x), double(b.y - a.y)));
+  }
+  std::nth_element(flow.begin(), flow.begin() + long(flow.size() / 2), flow.end());
+  if (flow[flow.size() / 2] < p_.stationary_flow_px) {
+    step.stationary = true;
+    step.inliers = step.matches;
+    R = cv::Matx33d::eye();
+    t = cv::Vec3d(0, 0, 0);
+    return true;
+  }
+
+  // Outliers out with the planar model.
+  RansacParams rp;
+  rp.threshold = p_.ransac_threshold_px / k.fx;
+  rp.seed = frames_ + 1;
+  const RansacResult rr = ransacPlanar(n1_, n2_, rp);
+  if (!rr.ok || rr.inlier_count < p_.min_matches) return false;
+  std::vector<cv::Point2f> q1, q2;
+  std::vector<cv::Point2d> m1, m2;
+  for (std::size_t i = 0; i < rr.inliers.size(); i++)
+    if (rr.inliers[i]) {
+      q1.push_back(p1_[i]);
+      q2.push_back(p2_[i]);
+      m1.push_back(n1_[i]);
+      m2.push_back(n2_[i]);
+    }
+  step.inliers = int(q1.size());
+
+  // Relative pose: normalised 8-point on the inliers, then the sign of t by
+  // cheirality.
+  cv::Mat F = cv::findFundamentalMat(q1, q2, cv::FM_8POINT);
+  if (F.rows != 3) return false;
+  const cv::Matx33d K = k.matrix();
+  const cv::Matx33d E = K.t() * cv::Matx33d(F) * K;
+  cv::Mat Rm, tm;
+  if (cv::recoverPose(cv::Mat(E), q1, q2, cv::Mat(K), Rm, tm) < step.inliers / 2) return false;
+  R = cv::Matx33d(Rm);
+  t = cv::Vec3d(tm);
+  p1_ = q1;
+  p2_ = q2;
+  n1_ = m1;
+  n2_ = m2;
+
+  // Scale from the camera height.
+  int ground = 0;
+  const double h_unit = groundHeight(R, t, ground);
+  step.ground_points = ground;
+  double metres;
+  if (h_unit > 0) {
+    metres = p_.mount.height / h_unit;
+    step.scale_measured = true;
+  } else {
+    metres = last_speed_ * dt;  // hold the last speed
+  }
+  if (!(metres >= 0) || metres > p_.max_speed * dt) return false;
+  t *= metres;
+  step.distance = metres;
+  if (dt > 0) last_speed_ = metres / dt;
+  return true;
+}
+
+OdometryStep VisualOdometry::process(const cv::Mat& gray, double dt) {
+  OdometryStep step;
+  extractor_.extract(gray, cur_);
+  cv::Matx33d R = cv::Matx33d::eye();
+  cv::Vec3d t(0, 0, 0);
+  if (have_prev_) {
+    step.valid = estimate(dt, step, R, t);
+    if (!step.valid) {
+      // Predict: the same speed straight on.
+      t = cv::Vec3d(0, 0, -last_speed_ * dt);
+      R = cv::Matx33d::eye();
+    }
+  }
+  // X_cur = R X_prev + t: the current camera in the previous one's frame is
+  // [R^T | -R^T t]; chain it onto the trajectory.
+  const cv::Matx33d Rt = R.t();
+  const cv::Vec3d c = -(Rt * t);
+  const cv::Matx33d R0(pose_(0, 0), pose_(0, 1), pose_(0, 2), pose_(1, 0), pose_(1, 1), pose_(1, 2), pose_(2, 0),
+                       pose_(2, 1), pose_(2, 2));
+  const cv::Vec3d t0(pose_(0, 3), pose_(1, 3), pose_(2, 3));
+  const cv::Matx33d R1 = R0 * Rt;
+  const cv::Vec3d t1 = R0 * c + t0;
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) pose_(i, j) = R1(i, j);
+    pose_(i, 3) = t1[i];
+  }
+  step.yaw = -std::atan2(R(0, 2), R(2, 2));
+  step.pitch = std::atan2(-R(1, 2), R(2, 2));
+  std::swap(prev_, cur_);
+  have_prev_ = true;
+  frames_++;
+  return step;
+}
+
+}  // namespace ppd::odo

@@ -1,0 +1,36 @@
+// KITTI odometry files and the KITTI devkit's error metric: for every 10th
+// frame as a start and each path length L, the relative pose error between
+// estimate and ground truth over L metres of ground-truth path; translation
+// error as a fraction of L, rotation error in radians per metre.
+#pragma once
+
+#include "ppd/camera.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <string>
+#include <vector>
+
+namespace ppd::odo {
+
+using KittiPose = cv::Matx44d;
+
+// One 3x4 row-major pose per line; throws std::runtime_error on a bad file.
+std::vector<KittiPose> readKittiPoses(const std::string& path);
+void writeKittiPose(std::FILE* f, const cv::Matx34d& pose);
+// The P0 line of a KITTI calib.txt as intrinsics (width and height unset).
+Intrinsics readKittiCalibration(const std::string& path);
+
+struct SegmentError {
+  double length = 0;       // m
+  double translation = 0;  // mean error / length (fraction)
+  double rotation = 0;     // mean error / length (rad/m)
+  int segments = 0;
+};
+
+// Errors per length (only lengths with at least one segment are returned).
+std::vector<SegmentError> kittiErrors(const std::vector<KittiPose>& truth,
+                                      const std::vector<KittiPose>& estimate,
+                                      const std::vector<double>& lengths, int step = 10);
+
+}  // namespace ppd::odo

@@ -1,0 +1,68 @@
+// Monocular visual odometry (paper section 4.1): features and matching,
+// outlier rejection with the planar 3-point RANSAC, relative pose by the
+// normalised 8-point algorithm on the inliers, metric scale from the known
+// camera height (kernel density of the triangulated road points' heights),
+// and accumulation into the camera's trajectory.
+#pragma once
+
+#include "ppd/camera.hpp"
+#include "ppd/odometry/features.hpp"
+#include "ppd/odometry/planar.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <vector>
+
+namespace ppd::odo {
+
+struct OdometryParams {
+  Intrinsics intrinsics;
+  CameraMount mount;
+  FeatureParams features;
+  double ransac_threshold_px = 1.5;  // Sampson distance of an inlier
+  double stationary_flow_px = 0.4;   // median match displacement below this: standing still
+  int min_matches = 20;
+  int min_ground_points = 8;
+  double max_speed = 60.0;  // m/s: faster estimates are rejected
+};
+
+struct OdometryStep {
+  bool valid = false;       // the motion was measured (else predicted)
+  bool stationary = false;  // standing still (no motion applied)
+  bool scale_measured = false;
+  int matches = 0, inliers = 0, ground_points = 0;
+  double distance = 0;  // metres moved in this step
+  double yaw = 0;       // rad turned in this step, positive right
+  double pitch = 0;     // rad of pitch change between the frames
+};
+
+class VisualOdometry {
+ public:
+  explicit VisualOdometry(const OdometryParams& params);
+
+  // The next frame (8-bit grey, the calibrated size); `dt` seconds since the last.
+  OdometryStep process(const cv::Mat& gray, double dt);
+
+  // Pose of the current camera in the first camera's coordinates (KITTI style:
+  // x right, y down, z forward), 3x4 [R|t].
+  const cv::Matx34d& pose() const { return pose_; }
+  const OdometryParams& params() const { return p_; }
+  void reset();
+
+ private:
+  bool estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv::Vec3d& t);
+  double groundHeight(const cv::Matx33d& R, const cv::Vec3d& t_unit, int& count);
+
+  OdometryParams p_;
+  FeatureExtractor extractor_;
+  FeatureSet prev_, cur_;
+  bool have_prev_ = false;
+  std::vector<Match> matches_;
+  std::vector<cv::Point2d> n1_, n2_;
+  std::vector<cv::Point2f> p1_, p2_;
+  cv::Matx34d pose_;
+  double last_speed_ = 0;  // m/s, for frames whose scale cannot be measured
+  uint64_t frames_ = 0;
+};
+
+}  // namespace ppd::odo
