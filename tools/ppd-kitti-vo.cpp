@@ -1,7 +1,7 @@
 // ppd-kitti-vo: runs the visual odometry of lib/ over a KITTI image folder and
 // writes KITTI-format poses; prints the per-frame cost (one thread).
 //
-//   ppd-kitti-vo SEQ_DIR [--height 1.65] [--out poses.txt]
+//   ppd-kitti-vo SEQ_DIR [--height 1.65] [--out poses.txt] [--refine planar|8point]
 // SEQ_DIR holds calib.txt and image_0/NNNNNN.png; frames are 10 Hz.
 #include "ppd/odometry/kitti.hpp"
 #include "ppd/odometry/visual_odometry.hpp"
@@ -24,9 +24,11 @@ int main(int argc, char** argv) {
   const std::string dir = argv[1];
   double height = 1.65;
   std::string out = "poses.txt";
+  std::string refine = "8point";
   for (int i = 2; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--height")) height = std::atof(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--out")) out = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--refine")) refine = argv[i + 1];
   }
   cv::setNumThreads(1);
   try {
@@ -41,6 +43,8 @@ int main(int argc, char** argv) {
     p.intrinsics.width = first.cols;
     p.intrinsics.height = first.rows;
     p.mount.height = height;
+    p.refine = refine == "8point" ? ppd::odo::OdometryParams::Refine::EightPoint
+                                  : ppd::odo::OdometryParams::Refine::Planar;
     ppd::odo::VisualOdometry vo(p);
     std::FILE* f = std::fopen(out.c_str(), "w");
     if (!f) throw std::runtime_error("cannot write " + out);

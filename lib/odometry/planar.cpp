@@ -80,6 +80,46 @@ double sampsonDistanceSquared(const cv::Matx33d& E, const cv::Point2d& p1, const
   return den > 0 ? num * num / den : 0.0;
 }
 
+PlanarMotion refinePlanar(const std::vector<cv::Point2d>& x1, const std::vector<cv::Point2d>& x2,
+                          const std::vector<uint8_t>& use, const PlanarMotion& start, int iterations) {
+  PlanarMotion m = start;
+  auto residual = [&](const PlanarMotion& q, std::size_t i) {
+    const cv::Matx33d E = q.essential();
+    const cv::Vec3d a(x1[i].x, x1[i].y, 1.0), b(x2[i].x, x2[i].y, 1.0);
+    const cv::Vec3d Ea = E * a, Etb = E.t() * b;
+    const double den = Ea[0] * Ea[0] + Ea[1] * Ea[1] + Etb[0] * Etb[0] + Etb[1] * Etb[1];
+    return den > 0 ? b.dot(Ea) / std::sqrt(den) : 0.0;  // signed Sampson distance
+  };
+  constexpr double kStep = 1e-7;
+  for (int it = 0; it < iterations; it++) {
+    cv::Matx33d JtJ = cv::Matx33d::zeros();
+    cv::Vec3d Jtr(0, 0, 0);
+    PlanarMotion d[3][2];
+    for (int k = 0; k < 3; k++) {
+      d[k][0] = d[k][1] = m;
+      double* p0 = k == 0 ? &d[k][0].yaw : k == 1 ? &d[k][0].pitch : &d[k][0].heading;
+      double* p1 = k == 0 ? &d[k][1].yaw : k == 1 ? &d[k][1].pitch : &d[k][1].heading;
+      *p0 += kStep;
+      *p1 -= kStep;
+    }
+    for (std::size_t i = 0; i < x1.size(); i++) {
+      if (!use[i]) continue;
+      const double r = residual(m, i);
+      cv::Vec3d J;
+      for (int k = 0; k < 3; k++) J[k] = (residual(d[k][0], i) - residual(d[k][1], i)) * (0.5 / kStep);
+      JtJ += J * J.t();
+      Jtr += J * r;
+    }
+    cv::Vec3d delta;
+    if (!cv::solve(JtJ, -Jtr, delta, cv::DECOMP_CHOLESKY)) break;
+    m.yaw += delta[0];
+    m.pitch += delta[1];
+    m.heading += delta[2];
+    if (cv::norm(delta) < 1e-10) break;
+  }
+  return m;
+}
+
 RansacResult ransacPlanar(const std::vector<cv::Point2d>& x1, const std::vector<cv::Point2d>& x2,
                           const RansacParams& params) {
   RansacResult best;

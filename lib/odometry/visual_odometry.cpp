@@ -1,6 +1,7 @@
 #include "ppd/odometry/visual_odometry.hpp"
 
 #include <opencv2/calib3d.hpp>
+#include <opencv2/video/tracking.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -27,6 +28,7 @@ double VisualOdometry::groundHeight(const cv::Matx33d& R, const cv::Vec3d& t, in
   const double sp = std::sin(p_.mount.pitch), cp = std::cos(p_.mount.pitch);
   const double horizon = k.cy - k.fy * std::tan(p_.mount.pitch);
   std::vector<double> heights;
+  std::vector<cv::Vec3d> points;
   for (std::size_t i = 0; i < p1_.size(); i++) {
     const cv::Point2f& a = p1_[i];
     if (a.y < horizon + 0.08 * k.height || std::abs(a.x - k.cx) > 0.35 * k.width) continue;
@@ -47,15 +49,19 @@ double VisualOdometry::groundHeight(const cv::Matx33d& R, const cv::Vec3d& t, in
     const cv::Vec3d X(Vt(3, 0) / W, Vt(3, 1) / W, Vt(3, 2) / W);
     if (X[2] <= 0) continue;
     const double h = X[1] * cp + X[2] * sp;  // along the road's normal (down)
-    if (h > 0) heights.push_back(h);
+    if (h > 0) {
+      heights.push_back(h);
+      points.push_back(X);
+    }
   }
   count = int(heights.size());
   if (count < p_.min_ground_points) return 0;
-  std::sort(heights.begin(), heights.end());
-  const double median = heights[heights.size() / 2];
+  std::vector<double> sorted = heights;
+  std::sort(sorted.begin(), sorted.end());
+  const double median = sorted[sorted.size() / 2];
   const double bw = 0.06 * median;  // kernel width, relative to the scale of this step
   double best = 0, mode = median;
-  for (double c : heights) {
+  for (double c : sorted) {
     if (c > 3 * median) break;
     double dens = 0;
     for (double h : heights) {
@@ -67,16 +73,34 @@ double VisualOdometry::groundHeight(const cv::Matx33d& R, const cv::Vec3d& t, in
       mode = c;
     }
   }
-  // Refine: mean of the points within one kernel width of the mode.
-  double sum = 0;
-  int n = 0;
-  for (double h : heights)
-    if (std::abs(h - mode) < bw) {
-      sum += h;
-      n++;
+  // Refine: fit a plane to the points near the mode (the road need not be
+  // exactly at the mount's pitch, and a small pitch error biases heights
+  // measured along an assumed normal); its distance is the height.
+  cv::Vec3d c(0, 0, 0);
+  std::vector<cv::Vec3d> road;
+  for (std::size_t i = 0; i < heights.size(); i++)
+    if (std::abs(heights[i] - mode) < 2 * bw) {
+      road.push_back(points[i]);
+      c += points[i];
     }
-  count = n;
-  return n >= p_.min_ground_points / 2 ? sum / n : 0;
+  count = int(road.size());
+  if (count < p_.min_ground_points / 2) return 0;
+  c *= 1.0 / count;
+  cv::Matx33d cov = cv::Matx33d::zeros();
+  for (const cv::Vec3d& x : road) cov += (x - c) * (x - c).t();
+  cv::Matx31d evals;
+  cv::Matx33d evecs;
+  cv::eigen(cov, evals, evecs);
+  cv::Vec3d n(evecs(2, 0), evecs(2, 1), evecs(2, 2));  // smallest eigenvalue's vector
+  const cv::Vec3d n0(0, cp, sp);
+  if (n.dot(n0) < 0) n = -n;
+  // Trust the fit only when it is close to the mount's normal (within ~8°).
+  if (count < p_.min_ground_points || n.dot(n0) < 0.99) {
+    double sum = 0;
+    for (const cv::Vec3d& x : road) sum += x.dot(n0);
+    return sum / count;
+  }
+  return n.dot(c);
 }
 
 bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv::Vec3d& t) {
@@ -91,9 +115,36 @@ bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv:
   std::vector<double> flow;
   flow.reserve(matches_.size());
   for (const Match& m : matches_) {
-    const cv::Point2f a = prev_.points[std::size_t(m.prev)], b = cur_.points[std::size_t(m.cur)];
-    p1_.push_back(a);
-    p2_.push_back(b);
+    p1_.push_back(prev_.points[std::size_t(m.prev)]);
+    p2_.push_back(cur_.points[std::size_t(m.cur)]);
+  }
+  // Sub-pixel correspondences: the descriptor match seeds a one-level
+  // Lucas-Kanade refinement; matches it cannot confirm are dropped.
+  std::vector<cv::Point2f> refined = p2_;
+  cv::calcOpticalFlowPyrLK(prev_gray_, cur_gray_, p1_, refined, lk_status_, lk_error_, cv::Size(9, 9), 0,
+                           cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.01),
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  // Forward-backward check: tracked back, a refined point must land where it started.
+  std::vector<cv::Point2f> back = p1_;
+  std::vector<uint8_t> back_status;
+  cv::calcOpticalFlowPyrLK(cur_gray_, prev_gray_, refined, back, back_status, lk_error_, cv::Size(9, 9), 0,
+                           cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.01),
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < p1_.size(); i++) {
+    const cv::Point2f d = refined[i] - p2_[i], e = back[i] - p1_[i];
+    if (!lk_status_[i] || !back_status[i] || d.x * d.x + d.y * d.y > 4.0f || e.x * e.x + e.y * e.y > 0.25f)
+      continue;
+    p1_[kept] = p1_[i];
+    p2_[kept] = refined[i];
+    kept++;
+  }
+  p1_.resize(kept);
+  p2_.resize(kept);
+  step.matches = int(kept);
+  if (step.matches < p_.min_matches) return false;
+  for (std::size_t i = 0; i < kept; i++) {
+    const cv::Point2f a = p1_[i], b = p2_[i];
     n1_.emplace_back((a.x - k.cx) / k.fx, (a.y - k.cy) / k.fy);
     n2_.emplace_back((b.x - k.cx) / k.fx, (b.y - k.cy) / k.fy);
     flow.push_back(std::hypot(double(b.x - a.x), double(b.y - a.y)));
@@ -124,16 +175,24 @@ bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv:
     }
   step.inliers = int(q1.size());
 
-  // Relative pose: normalised 8-point on the inliers, then the sign of t by
-  // cheirality.
-  cv::Mat F = cv::findFundamentalMat(q1, q2, cv::FM_8POINT);
-  if (F.rows != 3) return false;
-  const cv::Matx33d K = k.matrix();
-  const cv::Matx33d E = K.t() * cv::Matx33d(F) * K;
-  cv::Mat Rm, tm;
-  if (cv::recoverPose(cv::Mat(E), q1, q2, cv::Mat(K), Rm, tm) < step.inliers / 2) return false;
-  R = cv::Matx33d(Rm);
-  t = cv::Vec3d(tm);
+  if (p_.refine == OdometryParams::Refine::EightPoint) {
+    // Relative pose: normalised 8-point on the inliers (the paper's step),
+    // then the sign of t by cheirality.
+    cv::Mat F = cv::findFundamentalMat(q1, q2, cv::FM_8POINT);
+    if (F.rows != 3) return false;
+    const cv::Matx33d K = k.matrix();
+    const cv::Matx33d E = K.t() * cv::Matx33d(F) * K;
+    cv::Mat Rm, tm;
+    if (cv::recoverPose(cv::Mat(E), q1, q2, cv::Mat(K), Rm, tm) < step.inliers / 2) return false;
+    R = cv::Matx33d(Rm);
+    t = cv::Vec3d(tm);
+  } else {
+    // Relative pose: the planar model refined by least squares on the inliers.
+    const PlanarMotion m = refinePlanar(n1_, n2_, rr.inliers, rr.motion);
+    R = m.rotation();
+    // X2 = R X1 + t with the camera driving forwards: t points backwards.
+    t = -m.direction();
+  }
   p1_ = q1;
   p2_ = q2;
   n1_ = m1;
@@ -160,6 +219,7 @@ bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv:
 OdometryStep VisualOdometry::process(const cv::Mat& gray, double dt) {
   OdometryStep step;
   extractor_.extract(gray, cur_);
+  gray.copyTo(cur_gray_);
   cv::Matx33d R = cv::Matx33d::eye();
   cv::Vec3d t(0, 0, 0);
   if (have_prev_) {
@@ -186,6 +246,7 @@ OdometryStep VisualOdometry::process(const cv::Mat& gray, double dt) {
   step.yaw = -std::atan2(R(0, 2), R(2, 2));
   step.pitch = std::atan2(-R(1, 2), R(2, 2));
   std::swap(prev_, cur_);
+  std::swap(prev_gray_, cur_gray_);
   have_prev_ = true;
   frames_++;
   return step;

@@ -52,6 +52,11 @@ struct RansacResult {
   int iterations = 0;
 };
 
+// Least-squares refinement of a planar motion on the correspondences marked in
+// `use` (Gauss-Newton on the Sampson distances); returns the refined motion.
+PlanarMotion refinePlanar(const std::vector<cv::Point2d>& x1, const std::vector<cv::Point2d>& x2,
+                          const std::vector<uint8_t>& use, const PlanarMotion& start, int iterations = 8);
+
 // Robust planar motion from correspondences (x1[i] <-> x2[i]); needs >= 3.
 RansacResult ransacPlanar(const std::vector<cv::Point2d>& x1, const std::vector<cv::Point2d>& x2,
                           const RansacParams& params = RansacParams());

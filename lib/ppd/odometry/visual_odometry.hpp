@@ -24,6 +24,10 @@ struct OdometryParams {
   int min_matches = 20;
   int min_ground_points = 8;
   double max_speed = 60.0;  // m/s: faster estimates are rejected
+  // The relative pose from the inliers: the paper's normalised 8-point, or
+  // the planar model refined by least squares.
+  enum class Refine { EightPoint, Planar };
+  Refine refine = Refine::EightPoint;
 };
 
 struct OdometryStep {
@@ -60,6 +64,9 @@ class VisualOdometry {
   std::vector<Match> matches_;
   std::vector<cv::Point2d> n1_, n2_;
   std::vector<cv::Point2f> p1_, p2_;
+  cv::Mat prev_gray_, cur_gray_;
+  std::vector<uint8_t> lk_status_;
+  std::vector<float> lk_error_;
   cv::Matx34d pose_;
   double last_speed_ = 0;  // m/s, for frames whose scale cannot be measured
   uint64_t frames_ = 0;
