@@ -26,6 +26,7 @@ unit_tests = {
   'lib-json' : [files('lib/test_json.cpp'), [libppd_dep, gtest_dep]],
   'lib-sim' : [files('lib/test_sim.cpp'), [libppd_dep, gtest_dep]],
   'lib-planar' : [files('lib/test_planar.cpp'), [libppd_dep, gtest_dep]],
+  'lib-odometry' : [files('lib/test_odometry.cpp'), [libppd_dep, gtest_dep]],
 }
 gst_tests = {
   'meta-json' : files('metadata/test_meta_json.cpp'),

@@ -17,7 +17,7 @@ void VisualOdometry::reset() {
   frames_ = 0;
 }
 
-double VisualOdometry::groundHeight(const cv::Matx33d& R, const cv::Vec3d& t, int& count) {
+double VisualOdometry::groundHeight(const cv::Matx33d& R, const cv::Vec3d& t, int& count, double half_width) {
   // Triangulate the inliers that should lie on the road (below the horizon,
   // in the middle of the image) with a unit baseline, and take the mode of
   // their heights below the camera by kernel density estimation.
@@ -31,7 +31,12 @@ double VisualOdometry::groundHeight(const cv::Matx33d& R, const cv::Vec3d& t, in
   std::vector<cv::Vec3d> points;
   for (std::size_t i = 0; i < p1_.size(); i++) {
     const cv::Point2f& a = p1_[i];
-    if (a.y < horizon + 0.08 * k.height || std::abs(a.x - k.cx) > 0.35 * k.width) continue;
+    if (a.y < horizon + 0.15 * k.height) continue;
+    // The ego's lane only: were the point on the road, it would be this far
+    // to the side (from the row and the known height). Sidewalks and verges
+    // beside the road often stand a kerb higher or lower.
+    const double lateral = (a.x - k.cx) / k.fx * p_.mount.height / ((a.y - horizon) / k.fy);
+    if (std::abs(lateral) > half_width) continue;
     // Linear triangulation of one point (normalised coordinates).
     const cv::Vec3d x1(n1_[i].x, n1_[i].y, 1), x2(n2_[i].x, n2_[i].y, 1);
     cv::Matx44d A;
@@ -55,7 +60,11 @@ double VisualOdometry::groundHeight(const cv::Matx33d& R, const cv::Vec3d& t, in
     }
   }
   count = int(heights.size());
-  if (count < p_.min_ground_points) return 0;
+  if (count < p_.min_ground_points) {
+    // Too few in the lane (smooth asphalt): widen the band once.
+    if (half_width < 2 * p_.ground_half_width) return groundHeight(R, t, count, 2 * half_width);
+    return 0;
+  }
   std::vector<double> sorted = heights;
   std::sort(sorted.begin(), sorted.end());
   const double median = sorted[sorted.size() / 2];
@@ -200,7 +209,7 @@ bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv:
 
   // Scale from the camera height.
   int ground = 0;
-  const double h_unit = groundHeight(R, t, ground);
+  const double h_unit = groundHeight(R, t, ground, p_.ground_half_width);
   step.ground_points = ground;
   double metres;
   if (h_unit > 0) {

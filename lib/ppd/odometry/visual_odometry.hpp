@@ -23,6 +23,7 @@ struct OdometryParams {
   double stationary_flow_px = 0.4;   // median match displacement below this: standing still
   int min_matches = 20;
   int min_ground_points = 8;
+  double ground_half_width = 2.5;  // m either side of the camera where the road is sampled
   double max_speed = 60.0;  // m/s: faster estimates are rejected
   // The relative pose from the inliers: the paper's normalised 8-point, or
   // the planar model refined by least squares.
@@ -55,7 +56,7 @@ class VisualOdometry {
 
  private:
   bool estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv::Vec3d& t);
-  double groundHeight(const cv::Matx33d& R, const cv::Vec3d& t_unit, int& count);
+  double groundHeight(const cv::Matx33d& R, const cv::Vec3d& t_unit, int& count, double half_width);
 
   OdometryParams p_;
   FeatureExtractor extractor_;

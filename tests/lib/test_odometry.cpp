@@ -1,0 +1,89 @@
+// Visual odometry on real frames (KITTI), and the KITTI metric itself.
+#include "ppd/odometry/kitti.hpp"
+#include "ppd/odometry/visual_odometry.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+
+namespace {
+
+std::string sharedData() {
+  const char* d = std::getenv("PPD_SHARED_DATA");
+  return d ? d : "";
+}
+
+// A straight 1 m/frame drive with a gentle left turn, as KITTI poses.
+std::vector<ppd::odo::KittiPose> synthetic(double scale) {
+  std::vector<ppd::odo::KittiPose> out;
+  double x = 0, z = 0, yaw = 0;
+  for (int i = 0; i < 200; i++) {
+    ppd::odo::KittiPose p = ppd::odo::KittiPose::eye();
+    p(0, 0) = std::cos(yaw);
+    p(0, 2) = std::sin(yaw);
+    p(2, 0) = -std::sin(yaw);
+    p(2, 2) = std::cos(yaw);
+    p(0, 3) = x * scale;
+    p(2, 3) = z * scale;
+    out.push_back(p);
+    yaw -= 0.002;
+    x += std::sin(yaw);
+    z += std::cos(yaw);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(KittiMetric, ZeroForTheTruthAndTheScaleErrorForAScaledCopy) {
+  const auto truth = synthetic(1.0);
+  for (const auto& e : ppd::odo::kittiErrors(truth, truth, {10, 50, 100})) {
+    EXPECT_LT(e.translation, 1e-12);
+    EXPECT_LT(e.rotation, 1e-12);
+    EXPECT_GT(e.segments, 5);
+  }
+  // 10 % too far: a 10 % error, over the devkit's segments, which end at the
+  // first frame beyond L (so a little longer than L with 1 m steps).
+  for (const auto& e : ppd::odo::kittiErrors(truth, synthetic(1.1), {10, 50, 100})) {
+    EXPECT_GE(e.translation, 0.1 - 1e-9) << e.length;
+    EXPECT_LE(e.translation, 0.1 * (e.length + 1.0) / e.length + 1e-9) << e.length;
+  }
+}
+
+TEST(VisualOdometry, KittiSequence00WithinTheMeasuredErrors) {
+  const std::string seq = sharedData() + "/kitti-odometry/00";
+  if (!std::filesystem::exists(seq + "/calib.txt")) GTEST_SKIP() << "no KITTI data at " << seq;
+  std::vector<std::string> images;
+  for (const auto& e : std::filesystem::directory_iterator(seq + "/image_0")) images.push_back(e.path().string());
+  std::sort(images.begin(), images.end());
+  ppd::odo::OdometryParams p;
+  p.intrinsics = ppd::odo::readKittiCalibration(seq + "/calib.txt");
+  p.intrinsics.width = 1241;
+  p.intrinsics.height = 376;
+  p.mount.height = 1.65;
+  ppd::odo::VisualOdometry vo(p);
+  std::vector<ppd::odo::KittiPose> est;
+  int measured = 0;
+  for (const std::string& f : images) {
+    const auto step = vo.process(cv::imread(f, cv::IMREAD_GRAYSCALE), 0.1);
+    measured += step.valid;
+    ppd::odo::KittiPose pose = ppd::odo::KittiPose::eye();
+    for (int i = 0; i < 3; i++)
+      for (int j = 0; j < 4; j++) pose(i, j) = vo.pose()(i, j);
+    est.push_back(pose);
+  }
+  auto truth = ppd::odo::readKittiPoses(sharedData() + "/kitti-odometry/poses/00.txt");
+  truth.resize(est.size());
+  EXPECT_GE(measured, 155);
+  // Regression guards at what this code measured (2.3 % and 0.038 deg/m at
+  // 50 m, 2.2 % and 0.025 deg/m at 100 m); issue 4's targets are 5 % and
+  // 0.03 deg/m, and libviso2's VISO2-M gives 16.8 % and 0.14 deg/m at 50 m.
+  for (const auto& e : ppd::odo::kittiErrors(truth, est, {50, 100})) {
+    EXPECT_LT(e.translation, 0.035) << e.length << " m";
+    EXPECT_LT(e.rotation * 180 / M_PI, 0.045) << e.length << " m";
+  }
+}
