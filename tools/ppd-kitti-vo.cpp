@@ -1,7 +1,7 @@
 // ppd-kitti-vo: runs the visual odometry of lib/ over a KITTI image folder and
 // writes KITTI-format poses; prints the per-frame cost (one thread).
 //
-//   ppd-kitti-vo SEQ_DIR [--height 1.65] [--out poses.txt] [--refine planar|8point]
+//   ppd-kitti-vo SEQ_DIR [--height 1.65] [--out poses.txt] [--refine 8point|planar] [--rejection planar3|5point]
 // SEQ_DIR holds calib.txt and image_0/NNNNNN.png; frames are 10 Hz.
 #include "ppd/odometry/kitti.hpp"
 #include "ppd/odometry/visual_odometry.hpp"
@@ -25,10 +25,12 @@ int main(int argc, char** argv) {
   double height = 1.65;
   std::string out = "poses.txt";
   std::string refine = "8point";
+  std::string rejection = "planar3";
   for (int i = 2; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--height")) height = std::atof(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--out")) out = argv[i + 1];
     else if (!std::strcmp(argv[i], "--refine")) refine = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--rejection")) rejection = argv[i + 1];
   }
   cv::setNumThreads(1);
   try {
@@ -45,6 +47,8 @@ int main(int argc, char** argv) {
     p.mount.height = height;
     p.refine = refine == "8point" ? ppd::odo::OdometryParams::Refine::EightPoint
                                   : ppd::odo::OdometryParams::Refine::Planar;
+    p.rejection = rejection == "5point" ? ppd::odo::OdometryParams::Rejection::FivePoint
+                                        : ppd::odo::OdometryParams::Rejection::Planar3Point;
     ppd::odo::VisualOdometry vo(p);
     std::FILE* f = std::fopen(out.c_str(), "w");
     if (!f) throw std::runtime_error("cannot write " + out);

@@ -167,6 +167,32 @@ bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv:
     return true;
   }
 
+  if (p_.rejection == OdometryParams::Rejection::FivePoint) {
+    // The baseline: 5-point RANSAC on all matches, pose from the essential matrix.
+    const cv::Matx33d K = k.matrix();
+    cv::Mat mask, Rm, tm;
+    cv::Mat E = cv::findEssentialMat(p1_, p2_, cv::Mat(K), cv::RANSAC, 0.999, p_.ransac_threshold_px, mask);
+    if (E.rows != 3 || E.cols != 3) return false;
+    step.inliers = cv::recoverPose(E, p1_, p2_, cv::Mat(K), Rm, tm, mask);
+    if (step.inliers < p_.min_matches) return false;
+    R = cv::Matx33d(Rm);
+    t = cv::Vec3d(tm);
+    std::vector<cv::Point2f> q1, q2;
+    std::vector<cv::Point2d> m1, m2;
+    for (int i = 0; i < mask.rows; i++)
+      if (mask.at<uchar>(i)) {
+        q1.push_back(p1_[std::size_t(i)]);
+        q2.push_back(p2_[std::size_t(i)]);
+        m1.push_back(n1_[std::size_t(i)]);
+        m2.push_back(n2_[std::size_t(i)]);
+      }
+    p1_ = q1;
+    p2_ = q2;
+    n1_ = m1;
+    n2_ = m2;
+    return applyScale(dt, step, R, t);
+  }
+
   // Outliers out with the planar model.
   RansacParams rp;
   rp.threshold = p_.ransac_threshold_px / k.fx;
@@ -207,6 +233,10 @@ bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv:
   n1_ = m1;
   n2_ = m2;
 
+  return applyScale(dt, step, R, t);
+}
+
+bool VisualOdometry::applyScale(double dt, OdometryStep& step, const cv::Matx33d& R, cv::Vec3d& t) {
   // Scale from the camera height.
   int ground = 0;
   const double h_unit = groundHeight(R, t, ground, p_.ground_half_width);

@@ -29,6 +29,10 @@ struct OdometryParams {
   // the planar model refined by least squares.
   enum class Refine { EightPoint, Planar };
   Refine refine = Refine::EightPoint;
+  // Outlier rejection: the paper's planar 3-point RANSAC, or OpenCV's general
+  // 5-point (findEssentialMat + recoverPose), kept as the measured baseline.
+  enum class Rejection { Planar3Point, FivePoint };
+  Rejection rejection = Rejection::Planar3Point;
 };
 
 struct OdometryStep {
@@ -56,6 +60,7 @@ class VisualOdometry {
 
  private:
   bool estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv::Vec3d& t);
+  bool applyScale(double dt, OdometryStep& step, const cv::Matx33d& R, cv::Vec3d& t);
   double groundHeight(const cv::Matx33d& R, const cv::Vec3d& t_unit, int& count, double half_width);
 
   OdometryParams p_;
