@@ -12,6 +12,7 @@ libppd_sources = files(
   'odometry/features.cpp',
   'odometry/visual_odometry.cpp',
   'odometry/kitti.cpp',
+  'odometry/motion_filter.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]

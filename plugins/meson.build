@@ -3,6 +3,7 @@ gstppd_sources = files(
   'plugin.cpp',
   'gstppdmetadump.cpp',
   'gstppdsimsrc.cpp',
+  'gstppdodometry.cpp',
 )
 
 gstppd = library('gstppd', gstppd_sources,

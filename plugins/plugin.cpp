@@ -8,6 +8,7 @@
 
 #include "gstppdmetadump.h"
 #include "gstppdsimsrc.h"
+#include "gstppdodometry.h"
 
 static gboolean
 plugin_init (GstPlugin * plugin)
@@ -16,6 +17,7 @@ plugin_init (GstPlugin * plugin)
 
   ok |= GST_ELEMENT_REGISTER (ppdmetadump, plugin);
   ok |= GST_ELEMENT_REGISTER (ppdsimsrc, plugin);
+  ok |= GST_ELEMENT_REGISTER (ppdodometry, plugin);
   return ok;
 }
 

@@ -217,8 +217,12 @@ bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv:
     if (F.rows != 3) return false;
     const cv::Matx33d K = k.matrix();
     const cv::Matx33d E = K.t() * cv::Matx33d(F) * K;
-    cv::Mat Rm, tm;
-    if (cv::recoverPose(cv::Mat(E), q1, q2, cv::Mat(K), Rm, tm) < step.inliers / 2) return false;
+    cv::Mat Rm, tm, mask, points;
+    // Points count for cheirality however far they are: at 30 fps the
+    // baseline is a few decimetres and most of the scene lies beyond the
+    // default 50 baselines.
+    if (cv::recoverPose(cv::Mat(E), q1, q2, cv::Mat(K), Rm, tm, 1e6, mask, points) < step.inliers / 2)
+      return false;
     R = cv::Matx33d(Rm);
     t = cv::Vec3d(tm);
   } else {

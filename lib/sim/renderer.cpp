@@ -325,7 +325,7 @@ struct Renderer::Impl {
       : spec(s),
         options(o),
         seed(sd),
-        asphalt(sd ^ 1, 256, 0.02, {{0.6, 1.0}, {2.5, 0.7}, {12.0, 0.6}}),
+        asphalt(sd ^ 1, 256, 0.02, {{0.6, 1.0}, {1.5, 0.8}, {4.0, 0.6}, {12.0, 0.5}}),
         concrete(sd ^ 2, 256, 0.02, {{0.8, 0.6}, {6.0, 0.8}}),
         grass(sd ^ 3, 256, 0.03, {{0.7, 1.0}, {4.0, 0.8}, {20.0, 0.5}}),
         wall(sd ^ 4, 256, 0.02, {{0.8, 0.5}, {5.0, 0.5}, {30.0, 0.4}}) {
@@ -413,8 +413,9 @@ struct Renderer::Impl {
     if (out <= 0) {
       // Carriageway, with its markings where a line is near: edge lines, the
       // centre line (double yellow), dashed lane lines.
+      // Asphalt: grain and aggregate, with the contrast real roads show a camera.
       const float n = asphalt.sample(s, d, foot);
-      Bgr c{float(92 + 9 * n), float(94 + 9 * n), float(96 + 9 * n)};
+      Bgr c{float(92 + 16 * n), float(94 + 16 * n), float(96 + 16 * n)};
       const double reach = 0.25 + foot_d.m;
       double white = 0, yellow = 0;
       if (d - left < 0.3 + reach) white += coverage(d, left + 0.15, left + 0.3, foot_d);

@@ -20,7 +20,7 @@ struct OdometryParams {
   CameraMount mount;
   FeatureParams features;
   double ransac_threshold_px = 1.5;  // Sampson distance of an inlier
-  double stationary_flow_px = 0.4;   // median match displacement below this: standing still
+  double stationary_flow_px = 0.12;  // median match displacement below this: standing still
   int min_matches = 20;
   int min_ground_points = 8;
   double ground_half_width = 2.5;  // m either side of the camera where the road is sampled

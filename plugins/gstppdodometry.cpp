@@ -1,0 +1,388 @@
+/* SPDX-License-Identifier: LGPL-2.1-or-later */
+/**
+ * SECTION:element-ppdodometry
+ * @title: ppdodometry
+ *
+ * Monocular visual odometry (Ryoo et al., section 4.1) and the ground-plane
+ * homography (4.2): attaches a #PpdEgoMotionMeta to every buffer with the
+ * camera car's pose since the start of the stream (x, z, yaw), its speed,
+ * accelerations and yaw rate, and the image-to-road homography. Reads the
+ * luma plane of GRAY8 and YUV video directly, without a colour conversion.
+ * Rates come from buffer timestamps, so dropped frames keep speeds right.
+ *
+ * Without a calibration (`calibration`, or `fx` and `fy`) the camera is taken
+ * as a 60 degree horizontal field of view, 1.4 m above the road, and a warning
+ * says so.
+ *
+ * ## Example launch line
+ * |[
+ * gst-launch-1.0 multifilesrc location=image_0/%06d.png caps=image/png,framerate=10/1 ! pngdec !
+ *     ppdodometry calibration=calib.txt camera-height=1.65 ! ppdmetadump location=ego.jsonl ! fakesink
+ * ]| runs the odometry over a KITTI sequence.
+ */
+#include "gstppdodometry.h"
+
+#include "ppd/camera.hpp"
+#include "ppd/odometry/kitti.hpp"
+#include "ppd/odometry/motion_filter.hpp"
+#include "ppd/odometry/visual_odometry.hpp"
+
+#include <ppd/ppdmeta.h>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <memory>
+#include <string>
+
+GST_DEBUG_CATEGORY_STATIC (gst_ppd_odometry_debug);
+#define GST_CAT_DEFAULT gst_ppd_odometry_debug
+
+#define DEFAULT_HEIGHT 1.4
+#define DEFAULT_PITCH 0.0
+#define DEFAULT_HFOV 60.0
+#define DEFAULT_RANSAC_THRESHOLD 1.5
+#define DEFAULT_FAST_THRESHOLD 15
+
+enum {
+  PROP_0,
+  PROP_CALIBRATION,
+  PROP_FX,
+  PROP_FY,
+  PROP_CX,
+  PROP_CY,
+  PROP_HFOV,
+  PROP_CAMERA_HEIGHT,
+  PROP_CAMERA_PITCH,
+  PROP_RANSAC_THRESHOLD,
+  PROP_FAST_THRESHOLD,
+};
+
+/* What the element keeps between frames. */
+struct OdometryState {
+  std::unique_ptr<ppd::odo::VisualOdometry> vo;
+  ppd::GroundPlane ground;
+  cv::Mat luma;             /* for packed formats */
+  GstClockTime last_pts = GST_CLOCK_TIME_NONE;
+  double t = 0;  /* seconds of stream seen */
+  ppd::odo::MotionFilter motion;
+  guint64 bad_frames = 0;
+};
+
+struct _GstPpdOdometry {
+  GstVideoFilter parent;
+
+  /* properties, under the object lock */
+  gchar *calibration;
+  gdouble fx, fy, cx, cy, hfov, height, pitch_deg, ransac_threshold;
+  gint fast_threshold;
+
+  OdometryState *state;
+};
+
+G_DEFINE_TYPE (GstPpdOdometry, gst_ppd_odometry, GST_TYPE_VIDEO_FILTER);
+GST_ELEMENT_REGISTER_DEFINE (ppdodometry, "ppdodometry", GST_RANK_NONE,
+    GST_TYPE_PPD_ODOMETRY);
+
+/* Formats whose first plane (or every other byte) is the luma. */
+#define ODO_CAPS "video/x-raw, format = (string) { GRAY8, I420, YV12, NV12, NV21, " \
+    "Y42B, Y444, YUY2, UYVY }, width = (int) [ 64, 4096 ], height = (int) [ 48, 4096 ], " \
+    "framerate = (fraction) [ 0/1, MAX ]"
+
+static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
+    GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS (ODO_CAPS));
+static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
+    GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS (ODO_CAPS));
+
+static void
+gst_ppd_odometry_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec)
+{
+  GstPpdOdometry *self = GST_PPD_ODOMETRY (object);
+
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_CALIBRATION:
+      g_free (self->calibration);
+      self->calibration = g_value_dup_string (value);
+      break;
+    case PROP_FX: self->fx = g_value_get_double (value); break;
+    case PROP_FY: self->fy = g_value_get_double (value); break;
+    case PROP_CX: self->cx = g_value_get_double (value); break;
+    case PROP_CY: self->cy = g_value_get_double (value); break;
+    case PROP_HFOV: self->hfov = g_value_get_double (value); break;
+    case PROP_CAMERA_HEIGHT: self->height = g_value_get_double (value); break;
+    case PROP_CAMERA_PITCH: self->pitch_deg = g_value_get_double (value); break;
+    case PROP_RANSAC_THRESHOLD: self->ransac_threshold = g_value_get_double (value); break;
+    case PROP_FAST_THRESHOLD: self->fast_threshold = g_value_get_int (value); break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
+
+static void
+gst_ppd_odometry_get_property (GObject * object, guint prop_id, GValue * value,
+    GParamSpec * pspec)
+{
+  GstPpdOdometry *self = GST_PPD_ODOMETRY (object);
+
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_CALIBRATION: g_value_set_string (value, self->calibration); break;
+    case PROP_FX: g_value_set_double (value, self->fx); break;
+    case PROP_FY: g_value_set_double (value, self->fy); break;
+    case PROP_CX: g_value_set_double (value, self->cx); break;
+    case PROP_CY: g_value_set_double (value, self->cy); break;
+    case PROP_HFOV: g_value_set_double (value, self->hfov); break;
+    case PROP_CAMERA_HEIGHT: g_value_set_double (value, self->height); break;
+    case PROP_CAMERA_PITCH: g_value_set_double (value, self->pitch_deg); break;
+    case PROP_RANSAC_THRESHOLD: g_value_set_double (value, self->ransac_threshold); break;
+    case PROP_FAST_THRESHOLD: g_value_set_int (value, self->fast_threshold); break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
+
+static gboolean
+gst_ppd_odometry_set_info (GstVideoFilter * filter, GstCaps * incaps,
+    GstVideoInfo * in_info, GstCaps * outcaps, GstVideoInfo * out_info)
+{
+  GstPpdOdometry *self = GST_PPD_ODOMETRY (filter);
+  const int w = GST_VIDEO_INFO_WIDTH (in_info), h = GST_VIDEO_INFO_HEIGHT (in_info);
+
+  GST_OBJECT_LOCK (self);
+  const std::string calib = self->calibration ? self->calibration : "";
+  ppd::Intrinsics k;
+  k.fx = self->fx;
+  k.fy = self->fy;
+  k.cx = self->cx;
+  k.cy = self->cy;
+  const double hfov = self->hfov;
+  ppd::odo::OdometryParams p;
+  p.mount.height = self->height;
+  p.mount.pitch = self->pitch_deg * M_PI / 180.0;
+  p.ransac_threshold_px = self->ransac_threshold;
+  p.features.fast_threshold = self->fast_threshold;
+  GST_OBJECT_UNLOCK (self);
+
+  bool assumed = false;
+  try {
+    if (!calib.empty ()) {
+      k = ppd::odo::readKittiCalibration (calib);
+    } else if (!(k.fx > 0 && k.fy > 0)) {
+      k = ppd::Intrinsics::fromHorizontalFov (w, h, hfov);
+      assumed = true;
+    }
+  } catch (const std::exception & e) {
+    GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS, ("Unusable calibration."),
+        ("%s", e.what ()));
+    return FALSE;
+  }
+  if (!(k.cx > 0))
+    k.cx = 0.5 * w;
+  if (!(k.cy > 0))
+    k.cy = 0.5 * h;
+  k.width = w;
+  k.height = h;
+  if (k.cx >= w || k.cy >= h) {
+    GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS,
+        ("The calibration does not fit %dx%d frames.", w, h),
+        ("principal point (%.1f, %.1f)", k.cx, k.cy));
+    return FALSE;
+  }
+  if (assumed)
+    GST_ELEMENT_WARNING (self, RESOURCE, SETTINGS,
+        ("No camera calibration: assuming a %.0f degree field of view and "
+            "%.2f m camera height; speeds and distances are approximate.", hfov,
+            p.mount.height), (NULL));
+  p.intrinsics = k;
+
+  delete self->state;
+  self->state = new OdometryState ();
+  self->state->vo = std::make_unique<ppd::odo::VisualOdometry>(p);
+  self->state->ground = ppd::GroundPlane (k, p.mount);
+  GST_INFO_OBJECT (self, "fx %.1f fy %.1f cx %.1f cy %.1f, camera %.2f m, pitch %.2f deg",
+      k.fx, k.fy, k.cx, k.cy, p.mount.height, p.mount.pitch * 180 / M_PI);
+  return TRUE;
+}
+
+/* The luma of the frame as an 8-bit image, without copying where it is a plane. */
+static cv::Mat
+luma_of (GstVideoFrame * frame, cv::Mat & scratch)
+{
+  const int w = GST_VIDEO_FRAME_WIDTH (frame), h = GST_VIDEO_FRAME_HEIGHT (frame);
+  const GstVideoFormat f = GST_VIDEO_FRAME_FORMAT (frame);
+  if (f == GST_VIDEO_FORMAT_YUY2 || f == GST_VIDEO_FORMAT_UYVY) {
+    cv::Mat packed (h, w, CV_8UC2, GST_VIDEO_FRAME_PLANE_DATA (frame, 0),
+        GST_VIDEO_FRAME_PLANE_STRIDE (frame, 0));
+    cv::extractChannel (packed, scratch, f == GST_VIDEO_FORMAT_YUY2 ? 0 : 1);
+    return scratch;
+  }
+  return cv::Mat (h, w, CV_8UC1, GST_VIDEO_FRAME_PLANE_DATA (frame, 0),
+      GST_VIDEO_FRAME_PLANE_STRIDE (frame, 0));
+}
+
+static GstFlowReturn
+gst_ppd_odometry_transform_frame_ip (GstVideoFilter * filter,
+    GstVideoFrame * frame)
+{
+  GstPpdOdometry *self = GST_PPD_ODOMETRY (filter);
+  OdometryState *st = self->state;
+  GstBuffer *buf = frame->buffer;
+
+  if (!st)
+    return GST_FLOW_NOT_NEGOTIATED;
+
+  /* Time since the last frame from the timestamps; the frame rate otherwise. */
+  double dt = 0;
+  const GstClockTime pts = GST_BUFFER_PTS (buf);
+  if (GST_CLOCK_TIME_IS_VALID (pts) && GST_CLOCK_TIME_IS_VALID (st->last_pts) && pts > st->last_pts)
+    dt = double (pts - st->last_pts) / GST_SECOND;
+  else if (GST_VIDEO_INFO_FPS_N (&filter->in_info) > 0)
+    dt = double (GST_VIDEO_INFO_FPS_D (&filter->in_info)) / GST_VIDEO_INFO_FPS_N (&filter->in_info);
+  else
+    dt = 1.0 / 30;
+  if (GST_CLOCK_TIME_IS_VALID (pts) && GST_CLOCK_TIME_IS_VALID (st->last_pts) && pts < st->last_pts)
+    GST_WARNING_OBJECT (self, "timestamps went backwards; using the frame rate");
+  if (GST_CLOCK_TIME_IS_VALID (pts))
+    st->last_pts = pts;
+
+  const cv::Mat gray = luma_of (frame, st->luma);
+  ppd::odo::OdometryStep step;
+  try {
+    step = st->vo->process (gray, dt);
+  } catch (const std::exception & e) {
+    GST_ELEMENT_ERROR (self, STREAM, FAILED, ("Odometry failed."), ("%s", e.what ()));
+    return GST_FLOW_ERROR;
+  }
+
+  /* Usable derivatives for the events: slopes over a short window. */
+  st->t += dt;
+  st->motion.push (st->t, dt, step.distance, step.yaw, step.stationary,
+      step.valid && step.scale_measured);
+  if (!step.valid && !step.stationary) {
+    st->bad_frames++;
+    if (st->bad_frames == 1 || st->bad_frames % 300 == 0)
+      GST_ELEMENT_WARNING (self, STREAM, DECODE,
+          ("No motion could be measured in %" G_GUINT64_FORMAT " frame(s) "
+              "(blank, frozen or featureless video?).", st->bad_frames),
+          ("%d matches, %d inliers", step.matches, step.inliers));
+  }
+
+  PpdEgoMotionMeta *m = ppd_buffer_add_ego_motion_meta (buf);
+  const cv::Matx34d & P = st->vo->pose ();
+  m->valid = step.valid;
+  m->x = P (0, 3);
+  m->z = P (2, 3);
+  m->yaw = std::atan2 (P (0, 2), P (2, 2));
+  m->pitch = std::atan2 (-P (1, 2), std::hypot (P (0, 2), P (2, 2)));
+  m->speed = st->motion.speed ();
+  m->accel_long = st->motion.accel ();
+  m->yaw_rate = st->motion.yawRate ();
+  m->accel_lat = m->speed * m->yaw_rate;
+  m->inliers = guint (std::max (0, step.inliers));
+  m->quality = step.valid ? (step.scale_measured ? 1.0 : 0.5) *
+      std::min (1.0, step.inliers / 100.0) : 0.0;
+  const cv::Matx33d & H = st->ground.imageToGroundMatrix ();
+  const gdouble h[9] = { H (0, 0), H (0, 1), H (0, 2), H (1, 0), H (1, 1), H (1, 2),
+    H (2, 0), H (2, 1), H (2, 2) };
+  ppd_ego_motion_meta_set_homography (m, h, GST_VIDEO_FRAME_WIDTH (frame),
+      GST_VIDEO_FRAME_HEIGHT (frame));
+  return GST_FLOW_OK;
+}
+
+static gboolean
+gst_ppd_odometry_stop (GstBaseTransform * trans)
+{
+  GstPpdOdometry *self = GST_PPD_ODOMETRY (trans);
+  delete self->state;
+  self->state = NULL;
+  return TRUE;
+}
+
+static void
+gst_ppd_odometry_finalize (GObject * object)
+{
+  GstPpdOdometry *self = GST_PPD_ODOMETRY (object);
+  g_free (self->calibration);
+  delete self->state;
+  G_OBJECT_CLASS (gst_ppd_odometry_parent_class)->finalize (object);
+}
+
+static void
+gst_ppd_odometry_class_init (GstPpdOdometryClass * klass)
+{
+  GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
+  GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
+  GstBaseTransformClass *trans_class = GST_BASE_TRANSFORM_CLASS (klass);
+  GstVideoFilterClass *filter_class = GST_VIDEO_FILTER_CLASS (klass);
+  const GParamFlags rw = (GParamFlags) (G_PARAM_READWRITE |
+      G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
+
+  gobject_class->set_property = gst_ppd_odometry_set_property;
+  gobject_class->get_property = gst_ppd_odometry_get_property;
+  gobject_class->finalize = gst_ppd_odometry_finalize;
+
+  g_object_class_install_property (gobject_class, PROP_CALIBRATION,
+      g_param_spec_string ("calibration", "Calibration",
+          "KITTI calib.txt whose P0 gives the intrinsics (overrides fx, fy, cx, cy)",
+          NULL, rw));
+  g_object_class_install_property (gobject_class, PROP_FX,
+      g_param_spec_double ("fx", "fx", "Focal length in pixels (0: from hfov)",
+          0, 100000, 0, rw));
+  g_object_class_install_property (gobject_class, PROP_FY,
+      g_param_spec_double ("fy", "fy", "Vertical focal length in pixels (0: from hfov)",
+          0, 100000, 0, rw));
+  g_object_class_install_property (gobject_class, PROP_CX,
+      g_param_spec_double ("cx", "cx", "Principal point column (0: the centre)",
+          0, 100000, 0, rw));
+  g_object_class_install_property (gobject_class, PROP_CY,
+      g_param_spec_double ("cy", "cy", "Principal point row (0: the centre)",
+          0, 100000, 0, rw));
+  g_object_class_install_property (gobject_class, PROP_HFOV,
+      g_param_spec_double ("hfov", "Horizontal field of view",
+          "Degrees, used when no focal length is given", 10, 170, DEFAULT_HFOV, rw));
+  g_object_class_install_property (gobject_class, PROP_CAMERA_HEIGHT,
+      g_param_spec_double ("camera-height", "Camera height",
+          "Metres above the road; sets the scale of every distance", 0.2, 10,
+          DEFAULT_HEIGHT, rw));
+  g_object_class_install_property (gobject_class, PROP_CAMERA_PITCH,
+      g_param_spec_double ("camera-pitch", "Camera pitch",
+          "Degrees, positive looking down at the road", -30, 30, DEFAULT_PITCH, rw));
+  g_object_class_install_property (gobject_class, PROP_RANSAC_THRESHOLD,
+      g_param_spec_double ("ransac-threshold", "RANSAC threshold",
+          "Sampson distance of an inlier, pixels", 0.1, 20, DEFAULT_RANSAC_THRESHOLD, rw));
+  g_object_class_install_property (gobject_class, PROP_FAST_THRESHOLD,
+      g_param_spec_int ("fast-threshold", "FAST threshold",
+          "Corner detector contrast threshold", 1, 255, DEFAULT_FAST_THRESHOLD, rw));
+
+  gst_element_class_add_static_pad_template (element_class, &sink_template);
+  gst_element_class_add_static_pad_template (element_class, &src_template);
+  gst_element_class_set_static_metadata (element_class, "ppd visual odometry",
+      "Filter/Analyzer/Video",
+      "Measures the camera car's motion and attaches PpdEgoMotionMeta",
+      "ppd developers");
+
+  trans_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_odometry_stop);
+  filter_class->set_info = GST_DEBUG_FUNCPTR (gst_ppd_odometry_set_info);
+  filter_class->transform_frame_ip =
+      GST_DEBUG_FUNCPTR (gst_ppd_odometry_transform_frame_ip);
+
+  GST_DEBUG_CATEGORY_INIT (gst_ppd_odometry_debug, "ppdodometry", 0,
+      "ppd visual odometry");
+}
+
+static void
+gst_ppd_odometry_init (GstPpdOdometry * self)
+{
+  self->hfov = DEFAULT_HFOV;
+  self->height = DEFAULT_HEIGHT;
+  self->pitch_deg = DEFAULT_PITCH;
+  self->ransac_threshold = DEFAULT_RANSAC_THRESHOLD;
+  self->fast_threshold = DEFAULT_FAST_THRESHOLD;
+}
