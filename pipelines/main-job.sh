@@ -5,8 +5,9 @@
 #   pipelines/main-job.sh [OUTDIR]      (default: out/main-job)
 #
 # Today: a simulated 60 s drive (ppdsimsrc, chapters drawn from the scenario
-# library) through ppdmetadump, written as a WebM video a browser plays, the
-# drive's ground truth (events, ego trajectory, objects) and its KITTI poses.
+# library) through the visual odometry (ppdodometry) and ppdmetadump, written
+# as a WebM video a browser plays, the ego motion measured per frame, and the
+# drive's ground truth (events, ego trajectory, objects) with its KITTI poses.
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -26,6 +27,8 @@ gst-inspect-1.0 ppdsimsrc >/dev/null || {
 echo "simulating and recording a ${DURATION} s drive (seed $SEED) ..."
 gst-launch-1.0 -q -e \
   ppdsimsrc scenario=drive drive-duration="$DURATION" seed="$SEED" ground-truth="$OUT/drive.json" \
+  ! video/x-raw,format=I420 \
+  ! ppdodometry fx=1108.5125 fy=1108.5125 camera-height=1.4 \
   ! ppdmetadump location="$OUT/metas.jsonl" \
   ! videoconvert ! vp8enc deadline=1 cpu-used=8 threads=2 target-bitrate=4000000 keyframe-max-dist=30 \
   ! webmmux ! filesink location="$OUT/drive.webm"
@@ -36,11 +39,18 @@ echo "main job done: $frames frames"
 echo "  video:        $OUT/drive.webm   (open it in a browser or any player)"
 echo "  ground truth: $OUT/drive.json   (events, ego trajectory, objects per frame)"
 echo "  KITTI poses:  $OUT/drive.poses.txt"
-echo "  metas:        $OUT/metas.jsonl"
+echo "  metas:        $OUT/metas.jsonl   (ego motion per frame, from ppdodometry)"
 if [ -x /usr/bin/python3 ]; then
-  /usr/bin/python3 - "$OUT/drive.json" <<'PY'
-import json, sys
+  /usr/bin/python3 - "$OUT/drive.json" "$OUT/metas.jsonl" <<'PY'
+import json, math, sys
 gt = json.load(open(sys.argv[1]))
+ego = [json.loads(l).get("ego_motion") for l in open(sys.argv[2])]
+err = [(e["speed"] - f["ego"]["speed"]) / f["ego"]["speed"] for f, e in zip(gt["frames"], ego)
+       if e and e["valid"] and f["ego"]["speed"] > 1]
+if err:
+    print("  odometry:     speed error %.1f %% RMS over %d moving frames; measured %.1f m of %.1f m driven" % (
+        100 * math.sqrt(sum(x * x for x in err) / len(err)), len(err),
+        math.hypot(ego[-1]["x"], ego[-1]["z"]), gt["frames"][-1]["ego"]["distance"]))
 print("  chapters:     " + ", ".join(c["name"] for c in gt["chapters"]))
 for e in gt["events"]:
     print("  event: %-24s %6.1f - %6.1f s  mean speed %4.1f km/h%s" % (

@@ -265,7 +265,8 @@ gst_ppd_odometry_transform_frame_ip (GstVideoFilter * filter,
   st->t += dt;
   st->motion.push (st->t, dt, step.distance, step.yaw, step.stationary,
       step.valid && step.scale_measured);
-  if (!step.valid && !step.stationary) {
+  /* The first frame has nothing to measure against: not a fault. */
+  if (!step.valid && !step.stationary && st->t > dt + 1e-9) {
     st->bad_frames++;
     if (st->bad_frames == 1 || st->bad_frames % 300 == 0)
       GST_ELEMENT_WARNING (self, STREAM, DECODE,

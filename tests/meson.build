@@ -33,6 +33,7 @@ gst_tests = {
   'meta-pipeline' : files('elements/test_meta_pipeline.cpp'),
   'element-metadump' : files('elements/test_metadump.cpp'),
   'element-simsrc' : files('elements/test_simsrc.cpp'),
+  'element-odometry' : files('elements/test_odometry.cpp'),
 }
 
 foreach name, t : unit_tests
