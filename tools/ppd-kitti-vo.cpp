@@ -1,7 +1,7 @@
 // ppd-kitti-vo: runs the visual odometry of lib/ over a KITTI image folder and
 // writes KITTI-format poses; prints the per-frame cost (one thread).
 //
-//   ppd-kitti-vo SEQ_DIR [--height 1.65] [--out poses.txt] [--refine 8point|planar] [--rejection planar3|5point]
+//   ppd-kitti-vo SEQ_DIR [--height 1.65] [--out poses.txt] [--refine 8point|5point|planar] [--rejection planar3|5point]
 // SEQ_DIR holds calib.txt and image_0/NNNNNN.png; frames are 10 Hz.
 #include "ppd/odometry/kitti.hpp"
 #include "ppd/odometry/visual_odometry.hpp"
@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
   const std::string dir = argv[1];
   double height = 1.65;
   std::string out = "poses.txt";
-  std::string refine = "8point";
+  std::string refine = "5point";
   std::string rejection = "planar3";
   for (int i = 2; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--height")) height = std::atof(argv[i + 1]);
@@ -45,8 +45,9 @@ int main(int argc, char** argv) {
     p.intrinsics.width = first.cols;
     p.intrinsics.height = first.rows;
     p.mount.height = height;
-    p.refine = refine == "8point" ? ppd::odo::OdometryParams::Refine::EightPoint
-                                  : ppd::odo::OdometryParams::Refine::Planar;
+    p.refine = refine == "planar"   ? ppd::odo::OdometryParams::Refine::Planar
+               : refine == "5point" ? ppd::odo::OdometryParams::Refine::FivePoint
+                                    : ppd::odo::OdometryParams::Refine::EightPoint;
     p.rejection = rejection == "5point" ? ppd::odo::OdometryParams::Rejection::FivePoint
                                         : ppd::odo::OdometryParams::Rejection::Planar3Point;
     ppd::odo::VisualOdometry vo(p);

@@ -210,13 +210,20 @@ bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv:
     }
   step.inliers = int(q1.size());
 
-  if (p_.refine == OdometryParams::Refine::EightPoint) {
-    // Relative pose: normalised 8-point on the inliers (the paper's step),
-    // then the sign of t by cheirality.
-    cv::Mat F = cv::findFundamentalMat(q1, q2, cv::FM_8POINT);
-    if (F.rows != 3) return false;
+  if (p_.refine != OdometryParams::Refine::Planar) {
+    // Relative pose from the inliers: normalised 8-point (the paper's step) or
+    // the 5-point essential matrix; then the sign of t by cheirality.
     const cv::Matx33d K = k.matrix();
-    const cv::Matx33d E = K.t() * cv::Matx33d(F) * K;
+    cv::Matx33d E;
+    if (p_.refine == OdometryParams::Refine::EightPoint) {
+      cv::Mat F = cv::findFundamentalMat(q1, q2, cv::FM_8POINT);
+      if (F.rows != 3) return false;
+      E = K.t() * cv::Matx33d(F) * K;
+    } else {
+      cv::Mat Em = cv::findEssentialMat(q1, q2, cv::Mat(K), cv::RANSAC, 0.9999, 0.75 * p_.ransac_threshold_px);
+      if (Em.rows != 3 || Em.cols != 3) return false;
+      E = cv::Matx33d(Em);
+    }
     cv::Mat Rm, tm, mask, points;
     // Points count for cheirality however far they are: at 30 fps the
     // baseline is a few decimetres and most of the scene lies beyond the

@@ -79,11 +79,11 @@ TEST(VisualOdometry, KittiSequence00WithinTheMeasuredErrors) {
   auto truth = ppd::odo::readKittiPoses(sharedData() + "/kitti-odometry/poses/00.txt");
   truth.resize(est.size());
   EXPECT_GE(measured, 155);
-  // Regression guards at what this code measured (2.3 % and 0.038 deg/m at
-  // 50 m, 2.2 % and 0.025 deg/m at 100 m); issue 4's targets are 5 % and
-  // 0.03 deg/m, and libviso2's VISO2-M gives 16.8 % and 0.14 deg/m at 50 m.
+  // Issue 4's targets: at most 5 % and 0.03 deg/m at 50 and 100 m (this code
+  // measured 1.61 % / 0.0292 and 1.44 % / 0.0221; libviso2's VISO2-M gives
+  // 16.8 % / 0.14 and 15.8 % / 0.13 on these frames).
   for (const auto& e : ppd::odo::kittiErrors(truth, est, {50, 100})) {
-    EXPECT_LT(e.translation, 0.035) << e.length << " m";
-    EXPECT_LT(e.rotation * 180 / M_PI, 0.045) << e.length << " m";
+    EXPECT_LT(e.translation, 0.05) << e.length << " m";
+    EXPECT_LT(e.rotation * 180 / M_PI, 0.03) << e.length << " m";
   }
 }

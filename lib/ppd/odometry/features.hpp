@@ -15,7 +15,7 @@ namespace ppd::odo {
 
 struct FeatureParams {
   int fast_threshold = 15;
-  int bucket_size = 48;          // px
+  int bucket_size = 32;          // px
   int per_bucket = 4;            // strongest features kept per bucket
   int search_radius = 140;       // px, how far a feature may move between frames
   double ratio = 0.85;           // best / second-best SAD

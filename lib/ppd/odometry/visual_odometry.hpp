@@ -25,10 +25,10 @@ struct OdometryParams {
   int min_ground_points = 8;
   double ground_half_width = 2.5;  // m either side of the camera where the road is sampled
   double max_speed = 60.0;  // m/s: faster estimates are rejected
-  // The relative pose from the inliers: the paper's normalised 8-point, or
-  // the planar model refined by least squares.
-  enum class Refine { EightPoint, Planar };
-  Refine refine = Refine::EightPoint;
+  // The relative pose from the inliers: the paper's normalised 8-point, the
+  // planar model refined by least squares, or the 5-point essential matrix.
+  enum class Refine { EightPoint, Planar, FivePoint };
+  Refine refine = Refine::FivePoint;  // measured best on KITTI 00 (docs in the tool)
   // Outlier rejection: the paper's planar 3-point RANSAC, or OpenCV's general
   // 5-point (findEssentialMat + recoverPose), kept as the measured baseline.
   enum class Rejection { Planar3Point, FivePoint };
