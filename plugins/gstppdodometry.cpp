@@ -10,6 +10,10 @@
  * luma plane of GRAY8 and YUV video directly, without a colour conversion.
  * Rates come from buffer timestamps, so dropped frames keep speeds right.
  *
+ * `calibration` takes a KITTI calib.txt or the YAML file OpenCV's camera
+ * calibration writes (`camera_matrix`, `image_width`, `image_height`; scaled
+ * when the video has another size).
+ *
  * Without a calibration (`calibration`, or `fx` and `fy`) the camera is taken
  * as a 60 degree horizontal field of view, 1.4 m above the road, and a warning
  * says so.
@@ -173,7 +177,10 @@ gst_ppd_odometry_set_info (GstVideoFilter * filter, GstCaps * incaps,
   bool assumed = false;
   try {
     if (!calib.empty ()) {
-      k = ppd::odo::readKittiCalibration (calib);
+      k = ppd::odo::readCalibration (calib);
+      /* A calibration made at another size applies scaled. */
+      if (k.width > 0 && k.height > 0 && (k.width != w || k.height != h))
+        k = k.scaledTo (w, h);
     } else if (!(k.fx > 0 && k.fy > 0)) {
       k = ppd::Intrinsics::fromHorizontalFov (w, h, hfov);
       assumed = true;
@@ -331,7 +338,9 @@ gst_ppd_odometry_class_init (GstPpdOdometryClass * klass)
 
   g_object_class_install_property (gobject_class, PROP_CALIBRATION,
       g_param_spec_string ("calibration", "Calibration",
-          "KITTI calib.txt whose P0 gives the intrinsics (overrides fx, fy, cx, cy)",
+          "Camera calibration: a KITTI calib.txt (its P0), or an OpenCV YAML/XML "
+          "file with camera_matrix (and image_width, image_height); overrides "
+          "fx, fy, cx, cy",
           NULL, rw));
   g_object_class_install_property (gobject_class, PROP_FX,
       g_param_spec_double ("fx", "fx", "Focal length in pixels (0: from hfov)",

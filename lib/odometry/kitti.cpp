@@ -52,6 +52,42 @@ Intrinsics readKittiCalibration(const std::string& path) {
   throw std::runtime_error(path + ": no P0 line");
 }
 
+Intrinsics readCalibration(const std::string& path) {
+  {
+    std::ifstream in(path);
+    if (!in) throw std::runtime_error("cannot read calibration \"" + path + "\"");
+    std::string line;
+    while (std::getline(in, line))
+      if (line.rfind("P0:", 0) == 0) return readKittiCalibration(path);
+  }
+  Intrinsics k;
+  try {
+    cv::FileStorage fs(path, cv::FileStorage::READ);
+    if (!fs.isOpened()) throw std::runtime_error(path + ": neither a KITTI calib.txt nor an OpenCV YAML/XML/JSON file");
+    cv::Mat m;
+    fs["camera_matrix"] >> m;
+    if (!m.empty()) {
+      if (m.rows != 3 || m.cols != 3) throw std::runtime_error(path + ": camera_matrix must be 3x3");
+      m.convertTo(m, CV_64F);
+      k.fx = m.at<double>(0, 0);
+      k.fy = m.at<double>(1, 1);
+      k.cx = m.at<double>(0, 2);
+      k.cy = m.at<double>(1, 2);
+    } else {
+      fs["fx"] >> k.fx;
+      fs["fy"] >> k.fy;
+      fs["cx"] >> k.cx;
+      fs["cy"] >> k.cy;
+    }
+    fs["image_width"] >> k.width;
+    fs["image_height"] >> k.height;
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error(path + ": not a readable calibration file (" + e.msg + ")");
+  }
+  if (!(k.fx > 0 && k.fy > 0)) throw std::runtime_error(path + ": no focal length (camera_matrix or fx, fy)");
+  return k;
+}
+
 std::vector<SegmentError> kittiErrors(const std::vector<KittiPose>& gt, const std::vector<KittiPose>& est,
                                       const std::vector<double>& lengths, int step) {
   const std::size_t n = std::min(gt.size(), est.size());

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstdio>
 #include <filesystem>
 
 namespace {
@@ -52,6 +53,33 @@ TEST(KittiMetric, ZeroForTheTruthAndTheScaleErrorForAScaledCopy) {
     EXPECT_GE(e.translation, 0.1 - 1e-9) << e.length;
     EXPECT_LE(e.translation, 0.1 * (e.length + 1.0) / e.length + 1e-9) << e.length;
   }
+}
+
+TEST(Calibration, ReadsKittiAndOpenCvFilesAndRefusesGarbage) {
+  const std::string dir = testing::TempDir();
+  const std::string kitti = dir + "/calib-k.txt", yaml = dir + "/calib.yaml", bad = dir + "/calib-bad.yaml";
+  std::FILE* f = std::fopen(kitti.c_str(), "w");
+  std::fputs("P0: 718.856 0 607.1928 0 0 718.856 185.2157 0 0 0 1 0\n", f);
+  std::fclose(f);
+  auto k = ppd::odo::readCalibration(kitti);
+  EXPECT_DOUBLE_EQ(k.fx, 718.856);
+  EXPECT_DOUBLE_EQ(k.cy, 185.2157);
+  {
+    cv::FileStorage fs(yaml, cv::FileStorage::WRITE);
+    fs << "image_width" << 1280 << "image_height" << 720;
+    fs << "camera_matrix" << cv::Mat(cv::Matx33d(1000, 0, 640, 0, 1001, 360, 0, 0, 1));
+  }
+  k = ppd::odo::readCalibration(yaml);
+  EXPECT_DOUBLE_EQ(k.fy, 1001);
+  EXPECT_EQ(k.width, 1280);
+  f = std::fopen(bad.c_str(), "w");
+  std::fputs("%YAML:1.0\ncamera_matrix: [1, 2\n", f);
+  std::fclose(f);
+  EXPECT_THROW(ppd::odo::readCalibration(bad), std::runtime_error);
+  EXPECT_THROW(ppd::odo::readCalibration(dir + "/none.yaml"), std::runtime_error);
+  std::remove(kitti.c_str());
+  std::remove(yaml.c_str());
+  std::remove(bad.c_str());
 }
 
 TEST(VisualOdometry, KittiSequence00WithinTheMeasuredErrors) {

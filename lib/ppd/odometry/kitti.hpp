@@ -20,6 +20,11 @@ std::vector<KittiPose> readKittiPoses(const std::string& path);
 void writeKittiPose(std::FILE* f, const cv::Matx34d& pose);
 // The P0 line of a KITTI calib.txt as intrinsics (width and height unset).
 Intrinsics readKittiCalibration(const std::string& path);
+// A camera calibration: a KITTI calib.txt, or an OpenCV YAML/XML/JSON file with
+// `camera_matrix` (3x3, as cv::calibrateCamera writes it) or `fx`, `fy`, `cx`,
+// `cy`, and optionally `image_width`, `image_height` (0 when absent). Throws
+// std::runtime_error with the reason.
+Intrinsics readCalibration(const std::string& path);
 
 struct SegmentError {
   double length = 0;       // m
