@@ -177,19 +177,7 @@ bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv:
     if (step.inliers < p_.min_matches) return false;
     R = cv::Matx33d(Rm);
     t = cv::Vec3d(tm);
-    std::vector<cv::Point2f> q1, q2;
-    std::vector<cv::Point2d> m1, m2;
-    for (int i = 0; i < mask.rows; i++)
-      if (mask.at<uchar>(i)) {
-        q1.push_back(p1_[std::size_t(i)]);
-        q2.push_back(p2_[std::size_t(i)]);
-        m1.push_back(n1_[std::size_t(i)]);
-        m2.push_back(n2_[std::size_t(i)]);
-      }
-    p1_ = q1;
-    p2_ = q2;
-    n1_ = m1;
-    n2_ = m2;
+    keepInliers(mask.ptr<uchar>());
     return applyScale(dt, step, R, t);
   }
 
@@ -199,16 +187,12 @@ bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv:
   rp.seed = frames_ + 1;
   const RansacResult rr = ransacPlanar(n1_, n2_, rp);
   if (!rr.ok || rr.inlier_count < p_.min_matches) return false;
-  std::vector<cv::Point2f> q1, q2;
-  std::vector<cv::Point2d> m1, m2;
-  for (std::size_t i = 0; i < rr.inliers.size(); i++)
-    if (rr.inliers[i]) {
-      q1.push_back(p1_[i]);
-      q2.push_back(p2_[i]);
-      m1.push_back(n1_[i]);
-      m2.push_back(n2_[i]);
-    }
-  step.inliers = int(q1.size());
+  PlanarMotion planar_refined;
+  if (p_.refine == OdometryParams::Refine::Planar)
+    planar_refined = refinePlanar(n1_, n2_, rr.inliers, rr.motion);
+  keepInliers(rr.inliers.data());
+  step.inliers = int(p1_.size());
+  const std::vector<cv::Point2f>&q1 = p1_, &q2 = p2_;
 
   if (p_.refine != OdometryParams::Refine::Planar) {
     // Relative pose from the inliers: normalised 8-point (the paper's step) or
@@ -234,17 +218,27 @@ bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv:
     t = cv::Vec3d(tm);
   } else {
     // Relative pose: the planar model refined by least squares on the inliers.
-    const PlanarMotion m = refinePlanar(n1_, n2_, rr.inliers, rr.motion);
-    R = m.rotation();
+    R = planar_refined.rotation();
     // X2 = R X1 + t with the camera driving forwards: t points backwards.
-    t = -m.direction();
+    t = -planar_refined.direction();
   }
-  p1_ = q1;
-  p2_ = q2;
-  n1_ = m1;
-  n2_ = m2;
-
   return applyScale(dt, step, R, t);
+}
+
+void VisualOdometry::keepInliers(const uint8_t* inlier) {
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < p1_.size(); i++) {
+    if (!inlier[i]) continue;
+    p1_[kept] = p1_[i];
+    p2_[kept] = p2_[i];
+    n1_[kept] = n1_[i];
+    n2_[kept] = n2_[i];
+    kept++;
+  }
+  p1_.resize(kept);
+  p2_.resize(kept);
+  n1_.resize(kept);
+  n2_.resize(kept);
 }
 
 bool VisualOdometry::applyScale(double dt, OdometryStep& step, const cv::Matx33d& R, cv::Vec3d& t) {

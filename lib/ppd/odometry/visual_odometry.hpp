@@ -61,6 +61,8 @@ class VisualOdometry {
  private:
   bool estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv::Vec3d& t);
   bool applyScale(double dt, OdometryStep& step, const cv::Matx33d& R, cv::Vec3d& t);
+  // Keeps the correspondences whose flag is set, in order, in place.
+  void keepInliers(const uint8_t* inlier);
   double groundHeight(const cv::Matx33d& R, const cv::Vec3d& t_unit, int& count, double half_width);
 
   OdometryParams p_;
