@@ -107,11 +107,6 @@ TEST(PpdMetaDump, PipelineWithMetaSourcePrintsOneValidLinePerBuffer) {
 }
 
 TEST(PpdMetaDump, UnwritableLocationIsAnElementError) {
-  GstElement* pipeline = parseLaunch(
-      "videotestsrc num-buffers=5 ! ppdmetadump location=/nonexistent-dir/x.jsonl ! fakesink");
-  ASSERT_NE(pipeline, nullptr);
-  PipelineResult r = runToEos(pipeline, 20);
-  gst_object_unref(pipeline);
-  EXPECT_FALSE(r.eos);
-  EXPECT_NE(r.error.find("/nonexistent-dir/x.jsonl"), std::string::npos) << r.error;
+  expectPipelineError("videotestsrc num-buffers=5 ! ppdmetadump location=/nonexistent-dir/x.jsonl ! fakesink",
+                      "/nonexistent-dir/x.jsonl");
 }

@@ -107,11 +107,7 @@ TEST(PpdOdometry, RefusesFramesTooSmallAtNegotiation) {
 }
 
 TEST(PpdOdometry, UnusableCalibrationIsAnElementError) {
-  GstElement* p = parseLaunch("videotestsrc num-buffers=3 ! video/x-raw,format=GRAY8,width=320,height=240 "
-                              "! ppdodometry calibration=/no/such/calib.txt ! fakesink");
-  ASSERT_NE(p, nullptr);
-  PipelineResult r = runToEos(p, 20);
-  gst_object_unref(p);
-  EXPECT_FALSE(r.eos);
-  EXPECT_NE(r.error.find("calibration"), std::string::npos) << r.error;
+  expectPipelineError("videotestsrc num-buffers=3 ! video/x-raw,format=GRAY8,width=320,height=240 "
+                      "! ppdodometry calibration=/no/such/calib.txt ! fakesink",
+                      "calibration");
 }

@@ -75,4 +75,14 @@ inline GstElement* parseLaunch(const std::string& desc) {
   return p;
 }
 
+// `desc` must fail with an error mentioning `mention`, not reach EOS.
+inline void expectPipelineError(const std::string& desc, const std::string& mention) {
+  GstElement* p = parseLaunch(desc);
+  ASSERT_NE(p, nullptr);
+  PipelineResult r = runToEos(p, 20);
+  gst_object_unref(p);
+  EXPECT_FALSE(r.eos) << desc;
+  EXPECT_NE(r.error.find(mention), std::string::npos) << r.error;
+}
+
 }  // namespace ppd::test
