@@ -22,12 +22,13 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::string dir = argv[1];
-  double height = 1.65;
+  double height = 1.65, pitch_deg = 0;
   std::string out = "poses.txt";
   std::string refine = "5point";
   std::string rejection = "planar3";
   for (int i = 2; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--height")) height = std::atof(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--pitch")) pitch_deg = std::atof(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--out")) out = argv[i + 1];
     else if (!std::strcmp(argv[i], "--refine")) refine = argv[i + 1];
     else if (!std::strcmp(argv[i], "--rejection")) rejection = argv[i + 1];
@@ -45,6 +46,7 @@ int main(int argc, char** argv) {
     p.intrinsics.width = first.cols;
     p.intrinsics.height = first.rows;
     p.mount.height = height;
+    p.mount.pitch = pitch_deg * CV_PI / 180;
     p.refine = refine == "planar"   ? ppd::odo::OdometryParams::Refine::Planar
                : refine == "5point" ? ppd::odo::OdometryParams::Refine::FivePoint
                                     : ppd::odo::OdometryParams::Refine::EightPoint;

@@ -15,6 +15,8 @@ void VisualOdometry::reset() {
   have_prev_ = false;
   last_speed_ = 0;
   frames_ = 0;
+  road_pitch_ = p_.mount.pitch;
+  road_pitch_weight_ = 1;  // the mount's pitch counts as one measured step
 }
 
 double VisualOdometry::groundHeight(const cv::Matx33d& R, const cv::Vec3d& t, int& count, double half_width) {
@@ -25,10 +27,11 @@ double VisualOdometry::groundHeight(const cv::Matx33d& R, const cv::Vec3d& t, in
   const cv::Matx34d P1(1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0);
   const cv::Matx34d P2(R(0, 0), R(0, 1), R(0, 2), t[0], R(1, 0), R(1, 1), R(1, 2), t[1], R(2, 0), R(2, 1),
                        R(2, 2), t[2]);
-  const double sp = std::sin(p_.mount.pitch), cp = std::cos(p_.mount.pitch);
-  const double horizon = k.cy - k.fy * std::tan(p_.mount.pitch);
+  const double sp = std::sin(road_pitch_), cp = std::cos(road_pitch_);
+  const double horizon = k.cy - k.fy * std::tan(road_pitch_);
   std::vector<double> heights;
   std::vector<cv::Vec3d> points;
+  road_.clear();
   for (std::size_t i = 0; i < p1_.size(); i++) {
     const cv::Point2f& a = p1_[i];
     if (a.y < horizon + 0.15 * k.height) continue;
@@ -57,6 +60,7 @@ double VisualOdometry::groundHeight(const cv::Matx33d& R, const cv::Vec3d& t, in
     if (h > 0) {
       heights.push_back(h);
       points.push_back(X);
+      road_.push_back(int(i));
     }
   }
   count = int(heights.size());
@@ -87,11 +91,14 @@ double VisualOdometry::groundHeight(const cv::Matx33d& R, const cv::Vec3d& t, in
   // measured along an assumed normal); its distance is the height.
   cv::Vec3d c(0, 0, 0);
   std::vector<cv::Vec3d> road;
+  std::size_t kept = 0;
   for (std::size_t i = 0; i < heights.size(); i++)
     if (std::abs(heights[i] - mode) < 2 * bw) {
       road.push_back(points[i]);
       c += points[i];
+      road_[kept++] = road_[i];
     }
+  road_.resize(kept);
   count = int(road.size());
   if (count < p_.min_ground_points / 2) return 0;
   c *= 1.0 / count;
@@ -241,14 +248,76 @@ void VisualOdometry::keepInliers(const uint8_t* inlier) {
   n2_.resize(kept);
 }
 
+double VisualOdometry::fitGroundScale(const cv::Matx33d& R, const cv::Vec3d& t_unit, double metres) const {
+  // The road points seen in the first frame lie on the plane `height` below
+  // the camera at the road pitch; they must reproject onto their matches
+  // through that plane's homography. Gauss-Newton (Huber-weighted) on two
+  // unknowns: the step length and a small pitch correction of R, to which
+  // the far points' vertical flow is very sensitive.
+  const double h = p_.mount.height;
+  const double sp = std::sin(road_pitch_), cp = std::cos(road_pitch_);
+  const double huber = 1.5 / p_.intrinsics.fx;
+  cv::Vec2d prm(metres, 0.0);
+  const auto residual = [&](const cv::Vec2d& q, int i, cv::Vec2d& r) {
+    const cv::Point2d a = n1_[std::size_t(i)], b = n2_[std::size_t(i)];
+    const double den = a.y * cp + sp;
+    if (den <= 1e-6) return false;
+    const cv::Vec3d X = R * (cv::Vec3d(a.x, a.y, 1) * (h / den)) + q[0] * t_unit;
+    const double cd = std::cos(q[1]), sd = std::sin(q[1]);
+    const double y = cd * X[1] - sd * X[2], z = sd * X[1] + cd * X[2];
+    if (z <= 0.1) return false;
+    r = cv::Vec2d(X[0] / z - b.x, y / z - b.y);
+    return true;
+  };
+  const cv::Vec2d eps(1e-4 * std::max(metres, 0.01), 1e-5);
+  for (int it = 0; it < 10; it++) {
+    cv::Matx22d H = cv::Matx22d::zeros();
+    cv::Vec2d g(0, 0);
+    int used = 0;
+    for (int i : road_) {
+      cv::Vec2d r, r0, r1;
+      if (!residual(prm, i, r) || !residual(prm + cv::Vec2d(eps[0], 0), i, r0) ||
+          !residual(prm + cv::Vec2d(0, eps[1]), i, r1))
+        continue;
+      const cv::Vec2d j0 = (r0 - r) / eps[0], j1 = (r1 - r) / eps[1];
+      const double n = cv::norm(r), w = n < huber ? 1.0 : huber / n;
+      H += w * cv::Matx22d(j0.dot(j0), j0.dot(j1), j0.dot(j1), j1.dot(j1));
+      g += w * cv::Vec2d(j0.dot(r), j1.dot(r));
+      used++;
+    }
+    cv::Vec2d d;
+    if (used < p_.min_ground_points / 2 || !cv::solve(H, -g, d, cv::DECOMP_CHOLESKY)) return metres;
+    prm += d;
+    if (std::abs(d[0]) < 1e-5 * std::abs(prm[0])) break;
+  }
+  // A fit far from the triangulated estimate is a degenerate one: keep the estimate.
+  if (!(prm[0] > 0) || std::abs(prm[0] - metres) > 0.5 * metres) return metres;
+  return prm[0];
+}
+
+void VisualOdometry::updateRoadPitch(const cv::Vec3d& t_unit, double dt) {
+  // The car moves parallel to the road, so the direction of travel seen by
+  // the camera gives its pitch to the road; a running mean over a few
+  // seconds, starting from the mount's value. Implausible steps (more than
+  // ~6 degrees off the mount) are not counted.
+  const double measured = std::atan2(t_unit[1], -t_unit[2]);
+  if (!(std::abs(measured - p_.mount.pitch) < 0.1)) return;
+  const double forget = std::exp(-std::max(dt, 0.0) / kRoadPitchTimeConstant);
+  road_pitch_weight_ = road_pitch_weight_ * forget + 1;
+  road_pitch_ += (measured - road_pitch_) / road_pitch_weight_;
+}
+
 bool VisualOdometry::applyScale(double dt, OdometryStep& step, const cv::Matx33d& R, cv::Vec3d& t) {
-  // Scale from the camera height.
+  // Scale from the camera height: triangulated road points' height, then
+  // the plane fit on the same points.
+  updateRoadPitch(t, dt);
   int ground = 0;
   const double h_unit = groundHeight(R, t, ground, p_.ground_half_width);
   step.ground_points = ground;
   double metres;
   if (h_unit > 0) {
     metres = p_.mount.height / h_unit;
+    metres = fitGroundScale(R, t, metres);
     step.scale_measured = true;
   } else {
     metres = last_speed_ * dt;  // hold the last speed

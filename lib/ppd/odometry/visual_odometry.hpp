@@ -63,6 +63,8 @@ class VisualOdometry {
   bool applyScale(double dt, OdometryStep& step, const cv::Matx33d& R, cv::Vec3d& t);
   // Keeps the correspondences whose flag is set, in order, in place.
   void keepInliers(const uint8_t* inlier);
+  double fitGroundScale(const cv::Matx33d& R, const cv::Vec3d& t_unit, double metres) const;
+  void updateRoadPitch(const cv::Vec3d& t_unit, double dt);
   double groundHeight(const cv::Matx33d& R, const cv::Vec3d& t_unit, int& count, double half_width);
 
   OdometryParams p_;
@@ -73,11 +75,16 @@ class VisualOdometry {
   std::vector<cv::Point2d> n1_, n2_;
   std::vector<cv::Point2f> p1_, p2_;
   cv::Mat prev_gray_, cur_gray_;
+  std::vector<int> road_;  // indices of the correspondences taken as road
   std::vector<uint8_t> lk_status_;
   std::vector<float> lk_error_;
   cv::Matx34d pose_;
   double last_speed_ = 0;  // m/s, for frames whose scale cannot be measured
   uint64_t frames_ = 0;
+  // The camera's pitch to the road, learnt from the direction of travel
+  // (the mount's value is a prior: dashcams are rarely mounted level).
+  static constexpr double kRoadPitchTimeConstant = 5.0;  // s
+  double road_pitch_ = 0, road_pitch_weight_ = 0;
 };
 
 }  // namespace ppd::odo
