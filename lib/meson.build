@@ -13,6 +13,7 @@ libppd_sources = files(
   'odometry/visual_odometry.cpp',
   'odometry/kitti.cpp',
   'odometry/motion_filter.cpp',
+  'odometry/ego_motion.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]

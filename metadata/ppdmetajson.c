@@ -46,9 +46,11 @@ typedef struct {
 static const Field ego_fields[] = {
   F ("valid", FIELD_BOOL, PpdEgoMotionMeta, valid),
   F ("x", FIELD_DOUBLE, PpdEgoMotionMeta, x),
+  F ("y", FIELD_DOUBLE, PpdEgoMotionMeta, y),
   F ("z", FIELD_DOUBLE, PpdEgoMotionMeta, z),
   F ("yaw", FIELD_DOUBLE, PpdEgoMotionMeta, yaw),
   F ("pitch", FIELD_DOUBLE, PpdEgoMotionMeta, pitch),
+  F ("roll", FIELD_DOUBLE, PpdEgoMotionMeta, roll),
   F ("speed", FIELD_DOUBLE, PpdEgoMotionMeta, speed),
   F ("accel_long", FIELD_DOUBLE, PpdEgoMotionMeta, accel_long),
   F ("accel_lat", FIELD_DOUBLE, PpdEgoMotionMeta, accel_lat),

@@ -26,18 +26,23 @@ gst-launch-1.0 -q \
   ! pngdec ! ppdodometry calibration="$SEQ/calib.txt" camera-height="$HEIGHT" \
   ! ppdmetadump location="$metas" ! fakesink
 
-# Ego pose (x, z, yaw positive right, pitch positive down) -> camera pose in
+# Ego pose (x, y, z; attitude R = Ry(yaw) Rx(-pitch) Rz(roll)) -> camera pose in
 # the first camera's coordinates (x right, y down, z forward).
 /usr/bin/python3 - "$metas" "$OUT" <<'PY'
 import json, math, sys
+
+def mul(a, b):
+    return [[sum(a[i][k] * b[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+
 with open(sys.argv[2], "w") as out:
     for line in open(sys.argv[1]):
         e = json.loads(line)["ego_motion"]
         cy, sy = math.cos(e["yaw"]), math.sin(e["yaw"])
         cp, sp = math.cos(e["pitch"]), math.sin(e["pitch"])
-        # R = Ry(yaw) Rx(-pitch): turn about the vertical, then tip.
-        r = [[cy, sy * sp, sy * cp], [0.0, cp, -sp], [-sy, cy * sp, cy * cp]]
-        t = [e["x"], 0.0, e["z"]]
+        cr, sr = math.cos(e.get("roll", 0.0)), math.sin(e.get("roll", 0.0))
+        r = mul(mul([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]], [[1, 0, 0], [0, cp, sp], [0, -sp, cp]]),
+                [[cr, -sr, 0], [sr, cr, 0], [0, 0, 1]])
+        t = [e["x"], e.get("y", 0.0), e["z"]]
         out.write(" ".join("%.9e" % v for v in
                            [r[0][0], r[0][1], r[0][2], t[0], r[1][0], r[1][1], r[1][2], t[1],
                             r[2][0], r[2][1], r[2][2], t[2]]) + "\n")

@@ -27,9 +27,8 @@
 #include "gstppdodometry.h"
 
 #include "ppd/camera.hpp"
+#include "ppd/odometry/ego_motion.hpp"
 #include "ppd/odometry/kitti.hpp"
-#include "ppd/odometry/motion_filter.hpp"
-#include "ppd/odometry/visual_odometry.hpp"
 
 #include <ppd/ppdmeta.h>
 
@@ -48,6 +47,55 @@ GST_DEBUG_CATEGORY_STATIC (gst_ppd_odometry_debug);
 #define DEFAULT_HFOV 60.0
 #define DEFAULT_RANSAC_THRESHOLD 1.5
 #define DEFAULT_FAST_THRESHOLD 15
+#define DEFAULT_RELATIVE_POSE PPD_ODOMETRY_RELATIVE_POSE_5POINT
+#define DEFAULT_REJECTION PPD_ODOMETRY_REJECTION_PLANAR_3POINT
+
+/* How the relative pose is taken from the inliers (lib's OdometryParams::Refine). */
+typedef enum {
+  PPD_ODOMETRY_RELATIVE_POSE_5POINT,
+  PPD_ODOMETRY_RELATIVE_POSE_8POINT,
+  PPD_ODOMETRY_RELATIVE_POSE_PLANAR,
+} PpdOdometryRelativePose;
+
+/* How outliers are rejected (lib's OdometryParams::Rejection). */
+typedef enum {
+  PPD_ODOMETRY_REJECTION_PLANAR_3POINT,
+  PPD_ODOMETRY_REJECTION_5POINT,
+} PpdOdometryRejection;
+
+static GType
+ppd_odometry_relative_pose_get_type (void)
+{
+  static GType type = 0;
+  static const GEnumValue values[] = {
+    {PPD_ODOMETRY_RELATIVE_POSE_5POINT,
+        "5-point essential matrix on the inliers (most accurate)", "5point"},
+    {PPD_ODOMETRY_RELATIVE_POSE_8POINT,
+        "Normalised 8-point on the inliers (the paper's step)", "8point"},
+    {PPD_ODOMETRY_RELATIVE_POSE_PLANAR,
+        "The planar 4-DoF model refined by least squares (fastest)", "planar"},
+    {0, NULL, NULL}
+  };
+  if (g_once_init_enter (&type))
+    g_once_init_leave (&type, g_enum_register_static ("PpdOdometryRelativePose", values));
+  return type;
+}
+
+static GType
+ppd_odometry_rejection_get_type (void)
+{
+  static GType type = 0;
+  static const GEnumValue values[] = {
+    {PPD_ODOMETRY_REJECTION_PLANAR_3POINT,
+        "The paper's planar 3-point RANSAC", "planar3"},
+    {PPD_ODOMETRY_REJECTION_5POINT,
+        "OpenCV's general 5-point RANSAC (the baseline)", "5point"},
+    {0, NULL, NULL}
+  };
+  if (g_once_init_enter (&type))
+    g_once_init_leave (&type, g_enum_register_static ("PpdOdometryRejection", values));
+  return type;
+}
 
 enum {
   PROP_0,
@@ -61,16 +109,17 @@ enum {
   PROP_CAMERA_PITCH,
   PROP_RANSAC_THRESHOLD,
   PROP_FAST_THRESHOLD,
+  PROP_RELATIVE_POSE,
+  PROP_REJECTION,
 };
 
 /* What the element keeps between frames. */
 struct OdometryState {
-  std::unique_ptr<ppd::odo::VisualOdometry> vo;
+  std::unique_ptr<ppd::odo::EgoMotionEstimator> ego;
   ppd::GroundPlane ground;
   cv::Mat luma;             /* for packed formats */
   GstClockTime last_pts = GST_CLOCK_TIME_NONE;
-  double t = 0;  /* seconds of stream seen */
-  ppd::odo::MotionFilter motion;
+  guint64 frames = 0;
   guint64 bad_frames = 0;
 };
 
@@ -81,6 +130,8 @@ struct _GstPpdOdometry {
   gchar *calibration;
   gdouble fx, fy, cx, cy, hfov, height, pitch_deg, ransac_threshold;
   gint fast_threshold;
+  PpdOdometryRelativePose relative_pose;
+  PpdOdometryRejection rejection;
 
   OdometryState *state;
 };
@@ -120,6 +171,12 @@ gst_ppd_odometry_set_property (GObject * object, guint prop_id,
     case PROP_CAMERA_PITCH: self->pitch_deg = g_value_get_double (value); break;
     case PROP_RANSAC_THRESHOLD: self->ransac_threshold = g_value_get_double (value); break;
     case PROP_FAST_THRESHOLD: self->fast_threshold = g_value_get_int (value); break;
+    case PROP_RELATIVE_POSE:
+      self->relative_pose = (PpdOdometryRelativePose) g_value_get_enum (value);
+      break;
+    case PROP_REJECTION:
+      self->rejection = (PpdOdometryRejection) g_value_get_enum (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -145,6 +202,8 @@ gst_ppd_odometry_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_CAMERA_PITCH: g_value_set_double (value, self->pitch_deg); break;
     case PROP_RANSAC_THRESHOLD: g_value_set_double (value, self->ransac_threshold); break;
     case PROP_FAST_THRESHOLD: g_value_set_int (value, self->fast_threshold); break;
+    case PROP_RELATIVE_POSE: g_value_set_enum (value, self->relative_pose); break;
+    case PROP_REJECTION: g_value_set_enum (value, self->rejection); break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -172,6 +231,13 @@ gst_ppd_odometry_set_info (GstVideoFilter * filter, GstCaps * incaps,
   p.mount.pitch = self->pitch_deg * M_PI / 180.0;
   p.ransac_threshold_px = self->ransac_threshold;
   p.features.fast_threshold = self->fast_threshold;
+  p.refine = self->relative_pose == PPD_ODOMETRY_RELATIVE_POSE_8POINT ?
+      ppd::odo::OdometryParams::Refine::EightPoint :
+      self->relative_pose == PPD_ODOMETRY_RELATIVE_POSE_PLANAR ?
+      ppd::odo::OdometryParams::Refine::Planar : ppd::odo::OdometryParams::Refine::FivePoint;
+  p.rejection = self->rejection == PPD_ODOMETRY_REJECTION_5POINT ?
+      ppd::odo::OdometryParams::Rejection::FivePoint :
+      ppd::odo::OdometryParams::Rejection::Planar3Point;
   GST_OBJECT_UNLOCK (self);
 
   bool assumed = false;
@@ -211,7 +277,7 @@ gst_ppd_odometry_set_info (GstVideoFilter * filter, GstCaps * incaps,
 
   delete self->state;
   self->state = new OdometryState ();
-  self->state->vo = std::make_unique<ppd::odo::VisualOdometry>(p);
+  self->state->ego = std::make_unique<ppd::odo::EgoMotionEstimator>(p);
   self->state->ground = ppd::GroundPlane (k, p.mount);
   GST_INFO_OBJECT (self, "fx %.1f fy %.1f cx %.1f cy %.1f, camera %.2f m, pitch %.2f deg",
       k.fx, k.fy, k.cx, k.cy, p.mount.height, p.mount.pitch * 180 / M_PI);
@@ -260,20 +326,17 @@ gst_ppd_odometry_transform_frame_ip (GstVideoFilter * filter,
     st->last_pts = pts;
 
   const cv::Mat gray = luma_of (frame, st->luma);
-  ppd::odo::OdometryStep step;
+  ppd::odo::EgoMotion e;
   try {
-    step = st->vo->process (gray, dt);
-  } catch (const std::exception & e) {
-    GST_ELEMENT_ERROR (self, STREAM, FAILED, ("Odometry failed."), ("%s", e.what ()));
+    e = st->ego->process (gray, dt);
+  } catch (const std::exception & ex) {
+    GST_ELEMENT_ERROR (self, STREAM, FAILED, ("Odometry failed."), ("%s", ex.what ()));
     return GST_FLOW_ERROR;
   }
+  const ppd::odo::OdometryStep & step = e.step;
 
-  /* Usable derivatives for the events: slopes over a short window. */
-  st->t += dt;
-  st->motion.push (st->t, dt, step.distance, step.yaw, step.stationary,
-      step.valid && step.scale_measured);
   /* The first frame has nothing to measure against: not a fault. */
-  if (!step.valid && !step.stationary && st->t > dt + 1e-9) {
+  if (!step.valid && !step.stationary && st->frames > 0) {
     st->bad_frames++;
     if (st->bad_frames == 1 || st->bad_frames % 300 == 0)
       GST_ELEMENT_WARNING (self, STREAM, DECODE,
@@ -281,21 +344,22 @@ gst_ppd_odometry_transform_frame_ip (GstVideoFilter * filter,
               "(blank, frozen or featureless video?).", st->bad_frames),
           ("%d matches, %d inliers", step.matches, step.inliers));
   }
+  st->frames++;
 
   PpdEgoMotionMeta *m = ppd_buffer_add_ego_motion_meta (buf);
-  const cv::Matx34d & P = st->vo->pose ();
   m->valid = step.valid;
-  m->x = P (0, 3);
-  m->z = P (2, 3);
-  m->yaw = std::atan2 (P (0, 2), P (2, 2));
-  m->pitch = std::atan2 (-P (1, 2), std::hypot (P (0, 2), P (2, 2)));
-  m->speed = st->motion.speed ();
-  m->accel_long = st->motion.accel ();
-  m->yaw_rate = st->motion.yawRate ();
-  m->accel_lat = m->speed * m->yaw_rate;
+  m->x = e.x;
+  m->y = e.y;
+  m->z = e.z;
+  m->yaw = e.yaw;
+  m->pitch = e.pitch;
+  m->roll = e.roll;
+  m->speed = e.speed;
+  m->accel_long = e.accel_long;
+  m->accel_lat = e.accel_lat;
+  m->yaw_rate = e.yaw_rate;
   m->inliers = guint (std::max (0, step.inliers));
-  m->quality = step.valid ? (step.scale_measured ? 1.0 : 0.5) *
-      std::min (1.0, step.inliers / 100.0) : 0.0;
+  m->quality = e.quality;
   const cv::Matx33d & H = st->ground.imageToGroundMatrix ();
   const gdouble h[9] = { H (0, 0), H (0, 1), H (0, 2), H (1, 0), H (1, 1), H (1, 2),
     H (2, 0), H (2, 1), H (2, 2) };
@@ -370,6 +434,14 @@ gst_ppd_odometry_class_init (GstPpdOdometryClass * klass)
   g_object_class_install_property (gobject_class, PROP_FAST_THRESHOLD,
       g_param_spec_int ("fast-threshold", "FAST threshold",
           "Corner detector contrast threshold", 1, 255, DEFAULT_FAST_THRESHOLD, rw));
+  g_object_class_install_property (gobject_class, PROP_RELATIVE_POSE,
+      g_param_spec_enum ("relative-pose", "Relative pose",
+          "How the frame-to-frame rotation and direction are taken from the inliers",
+          ppd_odometry_relative_pose_get_type (), DEFAULT_RELATIVE_POSE, rw));
+  g_object_class_install_property (gobject_class, PROP_REJECTION,
+      g_param_spec_enum ("outlier-rejection", "Outlier rejection",
+          "How matches that do not fit the car's motion are rejected",
+          ppd_odometry_rejection_get_type (), DEFAULT_REJECTION, rw));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -383,6 +455,9 @@ gst_ppd_odometry_class_init (GstPpdOdometryClass * klass)
   filter_class->transform_frame_ip =
       GST_DEBUG_FUNCPTR (gst_ppd_odometry_transform_frame_ip);
 
+  gst_type_mark_as_plugin_api (ppd_odometry_relative_pose_get_type (), (GstPluginAPIFlags) 0);
+  gst_type_mark_as_plugin_api (ppd_odometry_rejection_get_type (), (GstPluginAPIFlags) 0);
+
   GST_DEBUG_CATEGORY_INIT (gst_ppd_odometry_debug, "ppdodometry", 0,
       "ppd visual odometry");
 }
@@ -395,4 +470,6 @@ gst_ppd_odometry_init (GstPpdOdometry * self)
   self->pitch_deg = DEFAULT_PITCH;
   self->ransac_threshold = DEFAULT_RANSAC_THRESHOLD;
   self->fast_threshold = DEFAULT_FAST_THRESHOLD;
+  self->relative_pose = DEFAULT_RELATIVE_POSE;
+  self->rejection = DEFAULT_REJECTION;
 }

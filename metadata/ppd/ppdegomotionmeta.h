@@ -17,9 +17,14 @@ typedef struct _PpdEgoMotionMeta PpdEgoMotionMeta;
  * @valid: whether the motion of this frame was measured; when %FALSE the pose
  *   and rates are a prediction from earlier frames (or zero at the start)
  * @x: lateral position relative to the drive start, metres (right positive)
+ * @y: vertical position relative to the drive start, metres (down positive:
+ *   a climb reads negative)
  * @z: forward position relative to the drive start, metres
  * @yaw: heading relative to the drive start, radians (positive turns right)
- * @pitch: camera pitch of this frame relative to the mount, radians (positive down)
+ * @pitch: camera pitch relative to the drive start, radians (positive down)
+ * @roll: camera roll relative to the drive start, radians (positive clockwise
+ *   as seen from behind the camera); with @yaw and @pitch the camera's
+ *   attitude R = Ry(@yaw) Rx(-@pitch) Rz(@roll)
  * @speed: forward speed, m/s
  * @accel_long: longitudinal acceleration, m/s² (negative when braking)
  * @accel_lat: lateral acceleration, m/s² (positive to the right)
@@ -41,9 +46,11 @@ struct _PpdEgoMotionMeta {
 
   gboolean valid;
   gdouble x;
+  gdouble y;
   gdouble z;
   gdouble yaw;
   gdouble pitch;
+  gdouble roll;
   gdouble speed;
   gdouble accel_long;
   gdouble accel_lat;

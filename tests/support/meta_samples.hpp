@@ -17,7 +17,7 @@ inline bool sameDouble(double a, double b) {
 
 inline void expectEqual(const PpdEgoMotionMeta& a, const PpdEgoMotionMeta& b) {
   EXPECT_EQ(a.valid, b.valid);
-  for (auto [x, y] : {std::pair{a.x, b.x}, {a.z, b.z}, {a.yaw, b.yaw}, {a.pitch, b.pitch},
+  for (auto [x, y] : {std::pair{a.x, b.x}, {a.y, b.y}, {a.z, b.z}, {a.yaw, b.yaw}, {a.pitch, b.pitch}, {a.roll, b.roll},
                       {a.speed, b.speed}, {a.accel_long, b.accel_long},
                       {a.accel_lat, b.accel_lat}, {a.yaw_rate, b.yaw_rate},
                       {a.quality, b.quality}})
@@ -86,9 +86,11 @@ inline void expectEqual(const PpdEvent& a, const PpdEvent& b) {
 inline void fillEgo(PpdEgoMotionMeta* m) {
   m->valid = TRUE;
   m->x = 1.25;
+  m->y = -0.375;
   m->z = 104.5;
   m->yaw = -0.0312;
   m->pitch = 0.0021;
+  m->roll = -0.0007;
   m->speed = 13.9;
   m->accel_long = -4.2;
   m->accel_lat = 0.35;

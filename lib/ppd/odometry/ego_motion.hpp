@@ -1,0 +1,44 @@
+// The ego motion of a stream of frames: visual odometry, then the motion
+// filter's speed and derivatives, as one value per frame. This is what
+// ppdodometry attaches; tools and tests use it to get the element's numbers
+// without a pipeline.
+#pragma once
+
+#include "ppd/odometry/motion_filter.hpp"
+#include "ppd/odometry/visual_odometry.hpp"
+
+namespace ppd::odo {
+
+struct EgoMotion {
+  OdometryStep step;             // what this frame's odometry measured
+  double x = 0, y = 0, z = 0;    // m, relative to the first frame (right, down, forward)
+  double yaw = 0, pitch = 0, roll = 0;  // rad: attitude R = Ry(yaw) Rx(-pitch) Rz(roll)
+  double speed = 0;              // m/s
+  double accel_long = 0;         // m/s²
+  double accel_lat = 0;          // m/s², positive right
+  double yaw_rate = 0;           // rad/s, positive right
+  double quality = 0;            // 0 (no estimate) to 1
+};
+
+// Yaw (positive right), pitch (positive nose down) and roll (positive
+// clockwise seen from behind) of a camera rotation, R = Ry(yaw) Rx(-pitch) Rz(roll).
+void attitudeAngles(const cv::Matx33d& R, double& yaw, double& pitch, double& roll);
+cv::Matx33d attitudeMatrix(double yaw, double pitch, double roll);
+
+class EgoMotionEstimator {
+ public:
+  explicit EgoMotionEstimator(const OdometryParams& params, double filter_window_s = 0.4);
+
+  // The next frame (8-bit grey, the calibrated size), `dt` seconds after the last.
+  EgoMotion process(const cv::Mat& gray, double dt);
+  void reset();
+  const VisualOdometry& odometry() const { return vo_; }
+
+ private:
+  VisualOdometry vo_;
+  MotionFilter filter_;
+  double window_;
+  double t_ = 0;  // seconds since the first frame
+};
+
+}  // namespace ppd::odo
