@@ -14,6 +14,7 @@ libppd_sources = files(
   'odometry/kitti.cpp',
   'odometry/motion_filter.cpp',
   'odometry/ego_motion.cpp',
+  'odometry/trajectory_metrics.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]

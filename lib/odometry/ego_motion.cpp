@@ -22,12 +22,12 @@ cv::Matx33d attitudeMatrix(double yaw, double pitch, double roll) {
   return Ry * Rx * Rz;
 }
 
-EgoMotionEstimator::EgoMotionEstimator(const OdometryParams& params, double filter_window_s)
-    : vo_(params), filter_(filter_window_s), window_(filter_window_s) {}
+EgoMotionEstimator::EgoMotionEstimator(const OdometryParams& params, const MotionFilterParams& filter)
+    : vo_(params), filter_(filter), filter_params_(filter) {}
 
 void EgoMotionEstimator::reset() {
   vo_.reset();
-  filter_ = MotionFilter(window_);
+  filter_ = MotionFilter(filter_params_);
   t_ = 0;
 }
 

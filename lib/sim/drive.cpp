@@ -55,16 +55,16 @@ void Drive::startChapter(std::size_t c) {
     road = Road(s.road, Pose2{-d, 0, 0});
   } else {
     // Go on from where the previous chapter left the ego, on its own road from there.
-    const FrameState& last = current_.frames.back();
+    const EgoState& next = current_.next_ego;
     const Scenario& s = chapters_[c];
-    start.ego_s = last.ego.s;
-    start.ego_speed = last.ego.speed;
-    start.ego_distance = last.ego.distance;
+    start.ego_s = next.s;
+    start.ego_speed = next.speed;
+    start.ego_distance = next.distance;
     int objects = 0;
     for (const FrameState& f : current_.frames)
       for (const ObjectState& o : f.objects) objects = std::max(objects, o.index + 1);
     start.first_object = objects;
-    road = current_.road.continuedWith(last.ego.s, s.road);
+    road = current_.road.continuedWith(next.s, s.road);
   }
   current_ = simulateChapter(chapters_[c], road, fps_, start);
   for (FrameState& f : current_.frames) f.chapter = int(c);

@@ -443,6 +443,8 @@ ChapterTrajectory simulateChapter(const Scenario& sc, const Road& road, double f
     }
     t = double(i + 1) / fps;
   }
+  out.next_ego = world.snapshot(t).ego;
+  out.next_ego.distance += start.ego_distance;
   return out;
 }
 

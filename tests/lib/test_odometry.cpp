@@ -1,9 +1,14 @@
 // Visual odometry on real frames (KITTI), and the KITTI metric itself.
+#include "ppd/odometry/ego_motion.hpp"
 #include "ppd/odometry/kitti.hpp"
+#include "ppd/odometry/trajectory_metrics.hpp"
 #include "ppd/odometry/visual_odometry.hpp"
+#include "ppd/sim/drive.hpp"
+#include "ppd/sim/renderer.hpp"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -82,20 +87,22 @@ TEST(Calibration, ReadsKittiAndOpenCvFilesAndRefusesGarbage) {
   std::remove(bad.c_str());
 }
 
-TEST(VisualOdometry, KittiSequence00WithinTheMeasuredErrors) {
-  const std::string seq = sharedData() + "/kitti-odometry/00";
-  if (!std::filesystem::exists(seq + "/calib.txt")) GTEST_SKIP() << "no KITTI data at " << seq;
+// The odometry over a KITTI sequence of the shared data, as KITTI errors over `lengths`.
+std::vector<ppd::odo::SegmentError> kittiRun(const std::string& name, const std::vector<double>& lengths,
+                                             int& measured) {
+  const std::string seq = sharedData() + "/kitti-odometry/" + name;
   std::vector<std::string> images;
   for (const auto& e : std::filesystem::directory_iterator(seq + "/image_0")) images.push_back(e.path().string());
   std::sort(images.begin(), images.end());
   ppd::odo::OdometryParams p;
   p.intrinsics = ppd::odo::readKittiCalibration(seq + "/calib.txt");
-  p.intrinsics.width = 1241;
-  p.intrinsics.height = 376;
+  const cv::Mat first = cv::imread(images.at(0), cv::IMREAD_GRAYSCALE);
+  p.intrinsics.width = first.cols;
+  p.intrinsics.height = first.rows;
   p.mount.height = 1.65;
   ppd::odo::VisualOdometry vo(p);
   std::vector<ppd::odo::KittiPose> est;
-  int measured = 0;
+  measured = 0;
   for (const std::string& f : images) {
     const auto step = vo.process(cv::imread(f, cv::IMREAD_GRAYSCALE), 0.1);
     measured += step.valid;
@@ -104,14 +111,125 @@ TEST(VisualOdometry, KittiSequence00WithinTheMeasuredErrors) {
       for (int j = 0; j < 4; j++) pose(i, j) = vo.pose()(i, j);
     est.push_back(pose);
   }
-  auto truth = ppd::odo::readKittiPoses(sharedData() + "/kitti-odometry/poses/00.txt");
+  auto truth = ppd::odo::readKittiPoses(sharedData() + "/kitti-odometry/poses/" + name + ".txt");
   truth.resize(est.size());
+  return ppd::odo::kittiErrors(truth, est, lengths);
+}
+
+bool haveKitti() { return std::filesystem::exists(sharedData() + "/kitti-odometry/00/calib.txt"); }
+
+TEST(VisualOdometry, KittiSequence00WithinTheTargets) {
+  if (!haveKitti()) GTEST_SKIP() << "no KITTI data under PPD_SHARED_DATA=" << sharedData();
+  // Issue 4: at most 5 % and 0.03 deg/m at 50 and 100 m (this code measured
+  // 1.37 % / 0.0292 and 1.43 % / 0.0221; libviso2's VISO2-M gives 16.8 % / 0.14
+  // and 15.8 % / 0.13 on these frames).
+  int measured = 0;
+  const auto errors = kittiRun("00", {50, 100}, measured);
   EXPECT_GE(measured, 155);
-  // Issue 4's targets: at most 5 % and 0.03 deg/m at 50 and 100 m (this code
-  // measured 1.61 % / 0.0292 and 1.44 % / 0.0221; libviso2's VISO2-M gives
-  // 16.8 % / 0.14 and 15.8 % / 0.13 on these frames).
-  for (const auto& e : ppd::odo::kittiErrors(truth, est, {50, 100})) {
+  ASSERT_EQ(errors.size(), 2u);
+  for (const auto& e : errors) {
     EXPECT_LT(e.translation, 0.05) << e.length << " m";
     EXPECT_LT(e.rotation * 180 / M_PI, 0.03) << e.length << " m";
   }
+}
+
+TEST(VisualOdometry, KittiSequence06WithinTheTarget) {
+  if (!haveKitti()) GTEST_SKIP() << "no KITTI data under PPD_SHARED_DATA=" << sharedData();
+  // Issue 4: at most 6 % at 25 m (measured 4.06 %; VISO2-M 28.5 %). The
+  // camera looks about 1 degree down at this road: the learnt road pitch matters.
+  int measured = 0;
+  const auto errors = kittiRun("06", {25}, measured);
+  EXPECT_GE(measured, 49);
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_LT(errors[0].translation, 0.06);
+}
+
+namespace {
+
+std::string scenarioFile(const char* name) {
+  const char* root = std::getenv("PPD_SOURCE_ROOT");
+  return std::string(root ? root : ".") + "/scenarios/" + name + ".json";
+}
+
+}  // namespace
+
+TEST(EgoMotion, RenderedDriveWithATurnAndAStop) {
+  // Issue 4's simulator targets: speed error below 3 % RMS while moving,
+  // stopped frames below 0.1 m/s, end point within 2 % of the distance driven.
+  using namespace ppd::sim;
+  Drive drive({Scenario::load(scenarioFile("turn-left"), 4), Scenario::load(scenarioFile("normal-stop"), 4)});
+  // 960x540 at 15 fps: a quarter of the cost of the simulator's default
+  // 1280x720 at 30 fps, and as accurate (1.1 % / 0.13 % measured there).
+  drive.setFps(15);
+  RenderOptions ro;
+  ro.noise_sigma = 2.0;
+  ro.exposure_wobble = 0.03;
+  Renderer renderer(drive.camera(), 960, 540, 4, ro);
+  ppd::odo::OdometryParams p;
+  p.intrinsics = renderer.intrinsics();
+  p.mount = renderer.mount();
+  ppd::odo::EgoMotionEstimator ego(p);
+  std::vector<ppd::odo::EgoSample> truth, est;
+  cv::Mat bgr, gray;
+  const Pose2 start = drive.frame(0).ego.pose;
+  for (long long n = 0; n < drive.frameCount(); n++) {
+    const FrameState& f = drive.frame(n);
+    renderer.render(f, drive.road(), bgr);
+    cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
+    const ppd::odo::EgoMotion m = ego.process(gray, 1.0 / drive.fps());
+    truth.push_back({f.ego.pose.x - start.x, f.ego.pose.z - start.z, f.ego.speed, true});
+    est.push_back({m.x, m.z, m.speed, m.step.valid});
+  }
+  const auto c = ppd::odo::compareTrajectories(truth, est);
+  EXPECT_GT(c.moving, drive.frameCount() / 2);
+  EXPECT_GT(c.stopped, 40);
+  EXPECT_LT(c.speed_rms, 0.03);
+  EXPECT_EQ(c.stopped_over, 0) << "largest " << c.stopped_max << " m/s";
+  EXPECT_LT(c.endpoint_error, 0.02 * c.distance) << "driven " << c.distance << " m";
+  std::printf("speed %.2f %% RMS, stopped max %.3f m/s, end point %.2f %%, ATE %.2f m over %.0f m\n",
+              100 * c.speed_rms, c.stopped_max, 100 * c.endpoint_error / c.distance, c.ate_rms, c.distance);
+}
+
+TEST(MotionFilter, SmoothsNoisyStepsAndFollowsBrakingWithoutLag) {
+  // 30 fps: 12 m/s for 2 s, braking at 4 m/s² to a stop, standing 1 s; each
+  // step's length carries 8 % noise, as at 640x360.
+  ppd::odo::MotionFilter f;
+  cv::RNG rng(7);
+  const double dt = 1.0 / 30;
+  double v = 12, t = 0, worst_speed = 0, sq = 0;
+  int n = 0;
+  for (int i = 0; i < 30 * 7; i++) {
+    t += dt;
+    const double a = t > 2 ? -4.0 : 0.0;
+    v = std::max(0.0, v + a * dt);
+    const bool stopped = v == 0;
+    f.push(t, dt, v * dt * (1 + rng.gaussian(0.08)), 0, stopped, !stopped);
+    if (t > 0.5 && v > 3) {
+      const double e = (f.speed() - v) / v;
+      sq += e * e;
+      n++;
+      worst_speed = std::max(worst_speed, std::abs(f.speed() - v));
+      if (t > 3) {
+        EXPECT_NEAR(f.accel(), -4.0, 2.0) << "t " << t;
+      }
+    }
+    if (stopped) {
+      EXPECT_EQ(f.speed(), 0.0);
+      EXPECT_EQ(f.accel(), 0.0);
+    }
+  }
+  EXPECT_LT(std::sqrt(sq / n), 0.05);  // the raw steps: 8 %; measured 4.1 %
+  EXPECT_LT(worst_speed, 1.0);
+}
+
+TEST(TrajectoryMetrics, ScaledEstimateGivesItsScaleAsSpeedBiasAndEndPointError) {
+  const auto truth = ppd::odo::egoSamplesFromPoses(synthetic(1.0), 0.1);
+  const auto est = ppd::odo::egoSamplesFromPoses(synthetic(1.03), 0.1);
+  const auto c = ppd::odo::compareTrajectories(truth, est);
+  EXPECT_EQ(c.frames, 200);
+  EXPECT_NEAR(c.distance, 199.0, 0.5);
+  EXPECT_NEAR(c.speed_mean, 0.03, 1e-9);
+  EXPECT_NEAR(c.speed_rms, 0.03, 1e-9);
+  EXPECT_NEAR(c.endpoint_error, 0.03 * c.distance, 0.01 * c.distance);
+  EXPECT_EQ(ppd::odo::compareTrajectories(truth, truth).ate_rms, 0.0);
 }

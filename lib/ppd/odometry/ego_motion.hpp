@@ -27,7 +27,7 @@ cv::Matx33d attitudeMatrix(double yaw, double pitch, double roll);
 
 class EgoMotionEstimator {
  public:
-  explicit EgoMotionEstimator(const OdometryParams& params, double filter_window_s = 0.4);
+  explicit EgoMotionEstimator(const OdometryParams& params, const MotionFilterParams& filter = MotionFilterParams());
 
   // The next frame (8-bit grey, the calibrated size), `dt` seconds after the last.
   EgoMotion process(const cv::Mat& gray, double dt);
@@ -37,7 +37,7 @@ class EgoMotionEstimator {
  private:
   VisualOdometry vo_;
   MotionFilter filter_;
-  double window_;
+  MotionFilterParams filter_params_;
   double t_ = 0;  // seconds since the first frame
 };
 

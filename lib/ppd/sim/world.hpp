@@ -92,6 +92,9 @@ struct ChapterTrajectory {
   Road road;
   std::vector<FrameState> frames;
   double t0 = 0;  // drive time of the first frame
+  // The ego one frame after the last: where the next chapter's first frame is
+  // (starting it at the last frame's state would show the same pose twice).
+  EgoState next_ego;
 };
 
 // Where the ego car is when a chapter starts.
