@@ -1,5 +1,9 @@
 #include "ppd/camera.hpp"
 
+#include <opencv2/calib3d.hpp>
+
+#include <stdexcept>
+
 #include <cmath>
 
 namespace ppd {
@@ -45,6 +49,32 @@ GroundPlane::GroundPlane(const cv::Matx33d& image_to_ground)
     image_to_ground_ = -image_to_ground_;
     ground_to_image_ = -ground_to_image_;
   }
+}
+
+GroundPlane GroundPlane::fromCorrespondences(const std::vector<cv::Point2d>& pixels,
+                                             const std::vector<cv::Point2d>& ground, double* rms_m) {
+  if (pixels.size() != ground.size()) throw std::invalid_argument("as many pixels as ground points are needed");
+  if (pixels.size() < 4) throw std::invalid_argument("at least four point pairs are needed");
+  const cv::Mat H = cv::findHomography(pixels, ground, 0);
+  if (H.empty()) throw std::invalid_argument("the points are degenerate (three or more on a line?)");
+  const GroundPlane plane{cv::Matx33d(H)};
+  if (rms_m) {
+    double sq = 0;
+    for (std::size_t i = 0; i < pixels.size(); i++) {
+      const auto g = plane.imageToGround(pixels[i]);
+      if (!g) throw std::invalid_argument("a point maps beyond the horizon: check the pairs");
+      const cv::Point2d d = *g - ground[i];
+      sq += d.dot(d);
+    }
+    *rms_m = std::sqrt(sq / double(pixels.size()));
+  }
+  return plane;
+}
+
+GroundPlane GroundPlane::scaled(cv::Size from, cv::Size to) const {
+  // A pixel of the resized frame is S times one of the original.
+  const cv::Matx33d S_inv(double(from.width) / to.width, 0, 0, 0, double(from.height) / to.height, 0, 0, 0, 1);
+  return GroundPlane(image_to_ground_ * S_inv);
 }
 
 std::optional<cv::Point2d> GroundPlane::imageToGround(const cv::Point2d& p) const {

@@ -14,6 +14,12 @@
  * calibration writes (`camera_matrix`, `image_width`, `image_height`; scaled
  * when the video has another size).
  *
+ * The ground homography in the meta maps pixels to the road. By default it
+ * comes from the intrinsics, `camera-height` and the camera's pitch to the road,
+ * which the element learns from the direction of travel (starting from
+ * `camera-pitch`); `ground-calibration` instead takes the file
+ * ppd-calibrate-ground writes from points measured on the road.
+ *
  * Without a calibration (`calibration`, or `fx` and `fy`) the camera is taken
  * as a 60 degree horizontal field of view, 1.4 m above the road, and a warning
  * says so.
@@ -100,6 +106,7 @@ ppd_odometry_rejection_get_type (void)
 enum {
   PROP_0,
   PROP_CALIBRATION,
+  PROP_GROUND_CALIBRATION,
   PROP_FX,
   PROP_FY,
   PROP_CX,
@@ -116,6 +123,9 @@ enum {
 /* What the element keeps between frames. */
 struct OdometryState {
   std::unique_ptr<ppd::odo::EgoMotionEstimator> ego;
+  ppd::Intrinsics intrinsics;
+  double camera_height = 0;
+  bool measured_ground = false;  /* from ground-calibration: fixed */
   ppd::GroundPlane ground;
   cv::Mat luma;             /* for packed formats */
   GstClockTime last_pts = GST_CLOCK_TIME_NONE;
@@ -128,6 +138,7 @@ struct _GstPpdOdometry {
 
   /* properties, under the object lock */
   gchar *calibration;
+  gchar *ground_calibration;
   gdouble fx, fy, cx, cy, hfov, height, pitch_deg, ransac_threshold;
   gint fast_threshold;
   PpdOdometryRelativePose relative_pose;
@@ -162,6 +173,10 @@ gst_ppd_odometry_set_property (GObject * object, guint prop_id,
       g_free (self->calibration);
       self->calibration = g_value_dup_string (value);
       break;
+    case PROP_GROUND_CALIBRATION:
+      g_free (self->ground_calibration);
+      self->ground_calibration = g_value_dup_string (value);
+      break;
     case PROP_FX: self->fx = g_value_get_double (value); break;
     case PROP_FY: self->fy = g_value_get_double (value); break;
     case PROP_CX: self->cx = g_value_get_double (value); break;
@@ -193,6 +208,7 @@ gst_ppd_odometry_get_property (GObject * object, guint prop_id, GValue * value,
   GST_OBJECT_LOCK (self);
   switch (prop_id) {
     case PROP_CALIBRATION: g_value_set_string (value, self->calibration); break;
+    case PROP_GROUND_CALIBRATION: g_value_set_string (value, self->ground_calibration); break;
     case PROP_FX: g_value_set_double (value, self->fx); break;
     case PROP_FY: g_value_set_double (value, self->fy); break;
     case PROP_CX: g_value_set_double (value, self->cx); break;
@@ -220,6 +236,7 @@ gst_ppd_odometry_set_info (GstVideoFilter * filter, GstCaps * incaps,
 
   GST_OBJECT_LOCK (self);
   const std::string calib = self->calibration ? self->calibration : "";
+  const std::string ground_calib = self->ground_calibration ? self->ground_calibration : "";
   ppd::Intrinsics k;
   k.fx = self->fx;
   k.fy = self->fy;
@@ -275,10 +292,25 @@ gst_ppd_odometry_set_info (GstVideoFilter * filter, GstCaps * incaps,
             p.mount.height), (NULL));
   p.intrinsics = k;
 
+  ppd::GroundPlane measured;
+  if (!ground_calib.empty ()) {
+    try {
+      const ppd::odo::GroundCalibration g = ppd::odo::readGroundCalibration (ground_calib);
+      measured = ppd::GroundPlane (g.image_to_ground).scaled (g.size, cv::Size (w, h));
+    } catch (const std::exception & e) {
+      GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS, ("Unusable ground calibration."),
+          ("%s", e.what ()));
+      return FALSE;
+    }
+  }
+
   delete self->state;
   self->state = new OdometryState ();
   self->state->ego = std::make_unique<ppd::odo::EgoMotionEstimator>(p);
-  self->state->ground = ppd::GroundPlane (k, p.mount);
+  self->state->intrinsics = k;
+  self->state->camera_height = p.mount.height;
+  self->state->measured_ground = !ground_calib.empty ();
+  self->state->ground = self->state->measured_ground ? measured : ppd::GroundPlane (k, p.mount);
   GST_INFO_OBJECT (self, "fx %.1f fy %.1f cx %.1f cy %.1f, camera %.2f m, pitch %.2f deg",
       k.fx, k.fy, k.cx, k.cy, p.mount.height, p.mount.pitch * 180 / M_PI);
   return TRUE;
@@ -360,6 +392,9 @@ gst_ppd_odometry_transform_frame_ip (GstVideoFilter * filter,
   m->yaw_rate = e.yaw_rate;
   m->inliers = guint (std::max (0, step.inliers));
   m->quality = e.quality;
+  /* The road as the camera sees it now: its learnt pitch, unless measured. */
+  if (!st->measured_ground)
+    st->ground = ppd::GroundPlane (st->intrinsics, { st->camera_height, e.road_pitch });
   const cv::Matx33d & H = st->ground.imageToGroundMatrix ();
   const gdouble h[9] = { H (0, 0), H (0, 1), H (0, 2), H (1, 0), H (1, 1), H (1, 2),
     H (2, 0), H (2, 1), H (2, 2) };
@@ -382,6 +417,7 @@ gst_ppd_odometry_finalize (GObject * object)
 {
   GstPpdOdometry *self = GST_PPD_ODOMETRY (object);
   g_free (self->calibration);
+  g_free (self->ground_calibration);
   delete self->state;
   G_OBJECT_CLASS (gst_ppd_odometry_parent_class)->finalize (object);
 }
@@ -406,6 +442,11 @@ gst_ppd_odometry_class_init (GstPpdOdometryClass * klass)
           "file with camera_matrix (and image_width, image_height); overrides "
           "fx, fy, cx, cy",
           NULL, rw));
+  g_object_class_install_property (gobject_class, PROP_GROUND_CALIBRATION,
+      g_param_spec_string ("ground-calibration", "Ground calibration",
+          "The image-to-road homography measured with ppd-calibrate-ground (a "
+          "YAML file; scaled to the video's size); replaces the one from the "
+          "camera height and pitch in the meta", NULL, rw));
   g_object_class_install_property (gobject_class, PROP_FX,
       g_param_spec_double ("fx", "fx", "Focal length in pixels (0: from hfov)",
           0, 100000, 0, rw));

@@ -14,3 +14,7 @@ executable('ppd-eval-odometry', 'ppd-eval-odometry.cpp',
 executable('ppd-kitti-vo', 'ppd-kitti-vo.cpp',
   dependencies : [libppd_dep],
   install : true)
+
+executable('ppd-calibrate-ground', 'ppd-calibrate-ground.cpp',
+  dependencies : [libppd_dep],
+  install : true)

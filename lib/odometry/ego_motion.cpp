@@ -42,6 +42,7 @@ EgoMotion EgoMotionEstimator::process(const cv::Mat& gray, double dt) {
   m.y = P(1, 3);
   m.z = P(2, 3);
   attitudeAngles(P.get_minor<3, 3>(0, 0), m.yaw, m.pitch, m.roll);
+  m.road_pitch = vo_.roadPitch();
   m.speed = filter_.speed();
   m.accel_long = filter_.accel();
   m.yaw_rate = filter_.yawRate();

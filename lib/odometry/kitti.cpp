@@ -88,6 +88,35 @@ Intrinsics readCalibration(const std::string& path) {
   return k;
 }
 
+GroundCalibration readGroundCalibration(const std::string& path) {
+  GroundCalibration c;
+  try {
+    cv::FileStorage fs(path, cv::FileStorage::READ);
+    if (!fs.isOpened()) throw std::runtime_error("cannot read ground calibration \"" + path + "\"");
+    cv::Mat m;
+    fs["image_to_ground"] >> m;
+    if (m.rows != 3 || m.cols != 3) throw std::runtime_error(path + ": image_to_ground must be a 3x3 matrix");
+    m.convertTo(m, CV_64F);
+    c.image_to_ground = cv::Matx33d(m);
+    fs["image_width"] >> c.size.width;
+    fs["image_height"] >> c.size.height;
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error(path + ": not a readable ground calibration (" + e.msg + ")");
+  }
+  if (c.size.width <= 0 || c.size.height <= 0) throw std::runtime_error(path + ": no image_width and image_height");
+  if (!(std::abs(cv::determinant(c.image_to_ground)) > 0)) throw std::runtime_error(path + ": singular homography");
+  return c;
+}
+
+void writeGroundCalibration(const std::string& path, const GroundCalibration& c, double rms_m, int points) {
+  cv::FileStorage fs(path, cv::FileStorage::WRITE);
+  if (!fs.isOpened()) throw std::runtime_error("cannot write " + path);
+  fs.writeComment("image pixel (u, v, 1) -> ground (X right, Z forward, 1) in metres, up to scale");
+  fs << "image_to_ground" << cv::Mat(c.image_to_ground);
+  fs << "image_width" << c.size.width << "image_height" << c.size.height;
+  fs << "points" << points << "rms_error_m" << rms_m;
+}
+
 std::vector<SegmentError> kittiErrors(const std::vector<KittiPose>& gt, const std::vector<KittiPose>& est,
                                       const std::vector<double>& lengths, int step) {
   const std::size_t n = std::min(gt.size(), est.size());

@@ -9,6 +9,7 @@
 #include <opencv2/core.hpp>
 
 #include <optional>
+#include <vector>
 
 namespace ppd {
 
@@ -36,6 +37,15 @@ class GroundPlane {
   GroundPlane(const Intrinsics& k, const CameraMount& mount);
   // From an image->ground homography (for example one estimated from measured points).
   explicit GroundPlane(const cv::Matx33d& image_to_ground);
+  // Estimated from four or more pixels and the measured ground points (X
+  // lateral, Z forward, metres) seen there: least squares over all of them
+  // (cv::findHomography). `rms_m`, if given, receives the RMS distance on the
+  // ground between the measured points and the mapped pixels. Throws
+  // std::invalid_argument for fewer than four or degenerate points.
+  static GroundPlane fromCorrespondences(const std::vector<cv::Point2d>& pixels,
+                                         const std::vector<cv::Point2d>& ground, double* rms_m = nullptr);
+  // The same road seen in frames resized from `from` to `to`.
+  GroundPlane scaled(cv::Size from, cv::Size to) const;
 
   // Ground point (X lateral, Z forward) seen at pixel (u, v); nothing at or above the horizon.
   std::optional<cv::Point2d> imageToGround(const cv::Point2d& pixel) const;

@@ -2,11 +2,16 @@
 // speeds on a rendered drive, and blank or frozen video handled calmly.
 #include "pipeline.hpp"
 
+#include "ppd/camera.hpp"
+#include "ppd/odometry/kitti.hpp"
+
 #include <ppd/ppdmeta.h>
 
 #include <gst/check/gstharness.h>
 
 #include <cmath>
+#include <cstdio>
+#include <string>
 #include <vector>
 
 using namespace ppd::test;
@@ -110,4 +115,33 @@ TEST(PpdOdometry, UnusableCalibrationIsAnElementError) {
   expectPipelineError("videotestsrc num-buffers=3 ! video/x-raw,format=GRAY8,width=320,height=240 "
                       "! ppdodometry calibration=/no/such/calib.txt ! fakesink",
                       "calibration");
+}
+
+TEST(PpdOdometry, MeasuredGroundCalibrationReplacesTheModelHomography) {
+  // A road measured on 1280x720 frames, used on 640x360 video: a pixel of the
+  // small frame maps to the road point measured at twice its coordinates.
+  const ppd::Intrinsics k = ppd::Intrinsics::fromHorizontalFov(1280, 720, 60.0);
+  const ppd::GroundPlane road(k, {1.2, 0.05});
+  const std::string file = tempPath("ground.yaml");
+  ppd::odo::writeGroundCalibration(file, {road.imageToGroundMatrix(), {1280, 720}}, 0.0, 8);
+  GstHarness* h = gst_harness_new_parse(("ppdodometry ground-calibration=" + file).c_str());
+  gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=640,height=360,framerate=30/1");
+  GstBuffer* out = gst_harness_push_and_pull(h, gst_buffer_new_wrapped(g_new0(guint8, 640 * 360), 640 * 360));
+  ASSERT_NE(out, nullptr);
+  PpdEgoMotionMeta* m = ppd_buffer_get_ego_motion_meta(out);
+  ASSERT_NE(m, nullptr);
+  const cv::Point2d px = *road.groundToImage({1.0, 15.0});
+  double gx = 0, gz = 0;
+  ASSERT_TRUE(ppd_ego_motion_meta_image_to_ground(m, px.x / 2, px.y / 2, 640, 360, &gx, &gz));
+  EXPECT_NEAR(gx, 1.0, 1e-6);
+  EXPECT_NEAR(gz, 15.0, 1e-6);
+  gst_buffer_unref(out);
+  gst_harness_teardown(h);
+  std::remove(file.c_str());
+}
+
+TEST(PpdOdometry, UnreadableGroundCalibrationIsAnElementError) {
+  expectPipelineError("videotestsrc num-buffers=3 ! video/x-raw,format=GRAY8,width=320,height=240 "
+                      "! ppdodometry ground-calibration=/no/such/ground.yaml ! fakesink",
+                      "ground calibration");
 }

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <tuple>
+#include <vector>
 
 using ppd::CameraMount;
 using ppd::GroundPlane;
@@ -77,4 +79,44 @@ TEST(GroundPlane, FromHomographyOfEitherSign) {
     EXPECT_NEAR(q->x, 1.0, 1e-9);
     EXPECT_NEAR(q->y, 12.0, 1e-9);
   }
+}
+
+TEST(GroundPlane, EstimatedFromMeasuredPointsLikeTheCalibratedOne) {
+  // Eight road points a user might tape-measure, seen by a known camera; the
+  // pixels rounded to 0.5 px as a person clicking them would.
+  const Intrinsics k = Intrinsics::fromHorizontalFov(1280, 720, 60.0);
+  const GroundPlane truth(k, {1.3, 0.03});
+  std::vector<cv::Point2d> pixels, ground;
+  for (double X : {-2.0, 2.0})
+    for (double Z : {5.0, 8.0, 12.0, 20.0}) {
+      const cv::Point2d px = *truth.groundToImage({X, Z});
+      pixels.emplace_back(std::round(px.x * 2) / 2, std::round(px.y * 2) / 2);
+      ground.emplace_back(X, Z);
+    }
+  double rms = -1;
+  const GroundPlane g = GroundPlane::fromCorrespondences(pixels, ground, &rms);
+  EXPECT_LT(rms, 0.05);
+  // Within 1 cm at 10 m straight ahead, and a few cm beside the lane.
+  for (auto [X, Z, tol] : {std::tuple{0.0, 10.0, 0.01}, {1.5, 10.0, 0.02}, {-3.0, 15.0, 0.05}}) {
+    const auto q = g.imageToGround(*truth.groundToImage({X, Z}));
+    ASSERT_TRUE(q.has_value());
+    EXPECT_NEAR(q->x, X, tol) << X << ", " << Z;
+    EXPECT_NEAR(q->y, Z, tol) << X << ", " << Z;
+  }
+  // Half-size frames see the same road.
+  const GroundPlane half = g.scaled({1280, 720}, {640, 360});
+  const cv::Point2d px = *truth.groundToImage({0.5, 9.0});
+  const auto q = half.imageToGround(px * 0.5);
+  ASSERT_TRUE(q.has_value());
+  EXPECT_NEAR(q->y, 9.0, 0.02);
+  // Too few, or all on one line: refused with a reason.
+  EXPECT_THROW(GroundPlane::fromCorrespondences({pixels.begin(), pixels.begin() + 3},
+                                                {ground.begin(), ground.begin() + 3}),
+               std::invalid_argument);
+  std::vector<cv::Point2d> line_px, line_g;
+  for (double Z : {5.0, 8.0, 12.0, 20.0, 30.0}) {
+    line_px.push_back(*truth.groundToImage({0.0, Z}));
+    line_g.emplace_back(0.0, Z);
+  }
+  EXPECT_THROW(GroundPlane::fromCorrespondences(line_px, line_g), std::invalid_argument);
 }

@@ -18,6 +18,7 @@ struct EgoMotion {
   double accel_lat = 0;          // m/s², positive right
   double yaw_rate = 0;           // rad/s, positive right
   double quality = 0;            // 0 (no estimate) to 1
+  double road_pitch = 0;         // rad: the camera's pitch to the road, learnt from the motion
 };
 
 // Yaw (positive right), pitch (positive nose down) and roll (positive

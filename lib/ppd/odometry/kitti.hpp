@@ -26,6 +26,17 @@ Intrinsics readKittiCalibration(const std::string& path);
 // std::runtime_error with the reason.
 Intrinsics readCalibration(const std::string& path);
 
+// A measured road: the image->ground homography ppd-calibrate-ground
+// estimates, for frames of `size`. OpenCV YAML/XML/JSON with
+// `image_to_ground` (3x3), `image_width`, `image_height`. Throws
+// std::runtime_error with the reason.
+struct GroundCalibration {
+  cv::Matx33d image_to_ground = cv::Matx33d::eye();
+  cv::Size size;
+};
+GroundCalibration readGroundCalibration(const std::string& path);
+void writeGroundCalibration(const std::string& path, const GroundCalibration& c, double rms_m, int points);
+
 struct SegmentError {
   double length = 0;       // m
   double translation = 0;  // mean error / length (fraction)

@@ -56,6 +56,9 @@ class VisualOdometry {
   // x right, y down, z forward), 3x4 [R|t].
   const cv::Matx34d& pose() const { return pose_; }
   const OdometryParams& params() const { return p_; }
+  // The camera's pitch to the road learnt so far (rad, positive down); the
+  // mount's until the car has moved.
+  double roadPitch() const { return road_pitch_; }
   void reset();
 
  private:
