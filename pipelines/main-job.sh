@@ -40,17 +40,12 @@ echo "  video:        $OUT/drive.webm   (open it in a browser or any player)"
 echo "  ground truth: $OUT/drive.json   (events, ego trajectory, objects per frame)"
 echo "  KITTI poses:  $OUT/drive.poses.txt"
 echo "  metas:        $OUT/metas.jsonl   (ego motion per frame, from ppdodometry)"
+echo "  odometry against the ground truth (ppd-eval-odometry --sim):"
+"$BUILD/tools/ppd-eval-odometry" --sim "$OUT/drive.json" "$OUT/metas.jsonl" | sed 's/^/    /'
 if [ -x /usr/bin/python3 ]; then
-  /usr/bin/python3 - "$OUT/drive.json" "$OUT/metas.jsonl" <<'PY'
-import json, math, sys
+  /usr/bin/python3 - "$OUT/drive.json" <<'PY'
+import json, sys
 gt = json.load(open(sys.argv[1]))
-ego = [json.loads(l).get("ego_motion") for l in open(sys.argv[2])]
-err = [(e["speed"] - f["ego"]["speed"]) / f["ego"]["speed"] for f, e in zip(gt["frames"], ego)
-       if e and e["valid"] and f["ego"]["speed"] > 1]
-if err:
-    print("  odometry:     speed error %.1f %% RMS over %d moving frames; measured %.1f m of %.1f m driven" % (
-        100 * math.sqrt(sum(x * x for x in err) / len(err)), len(err),
-        math.hypot(ego[-1]["x"], ego[-1]["z"]), gt["frames"][-1]["ego"]["distance"]))
 print("  chapters:     " + ", ".join(c["name"] for c in gt["chapters"]))
 for e in gt["events"]:
     print("  event: %-24s %6.1f - %6.1f s  mean speed %4.1f km/h%s" % (

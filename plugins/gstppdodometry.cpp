@@ -246,7 +246,7 @@ gst_ppd_odometry_set_info (GstVideoFilter * filter, GstCaps * incaps,
   ppd::odo::OdometryParams p;
   p.mount.height = self->height;
   p.mount.pitch = self->pitch_deg * M_PI / 180.0;
-  p.ransac_threshold_px = self->ransac_threshold;
+  p.ransac_threshold_px = p.planar_threshold_px = self->ransac_threshold;
   p.features.fast_threshold = self->fast_threshold;
   p.refine = self->relative_pose == PPD_ODOMETRY_RELATIVE_POSE_8POINT ?
       ppd::odo::OdometryParams::Refine::EightPoint :
@@ -471,7 +471,8 @@ gst_ppd_odometry_class_init (GstPpdOdometryClass * klass)
           "Degrees, positive looking down at the road", -30, 30, DEFAULT_PITCH, rw));
   g_object_class_install_property (gobject_class, PROP_RANSAC_THRESHOLD,
       g_param_spec_double ("ransac-threshold", "RANSAC threshold",
-          "Sampson distance of an inlier, pixels", 0.1, 20, DEFAULT_RANSAC_THRESHOLD, rw));
+          "Sampson distance of an inlier, pixels (planar and 5-point models)", 0.1, 20,
+          DEFAULT_RANSAC_THRESHOLD, rw));
   g_object_class_install_property (gobject_class, PROP_FAST_THRESHOLD,
       g_param_spec_int ("fast-threshold", "FAST threshold",
           "Corner detector contrast threshold", 1, 255, DEFAULT_FAST_THRESHOLD, rw));

@@ -190,7 +190,7 @@ bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv:
 
   // Outliers out with the planar model.
   RansacParams rp;
-  rp.threshold = p_.ransac_threshold_px / k.fx;
+  rp.threshold = p_.planar_threshold_px / k.fx;
   rp.seed = frames_ + 1;
   const RansacResult rr = ransacPlanar(n1_, n2_, rp);
   if (!rr.ok || rr.inlier_count < p_.min_matches) return false;

@@ -19,7 +19,12 @@ struct OdometryParams {
   Intrinsics intrinsics;
   CameraMount mount;
   FeatureParams features;
-  double ransac_threshold_px = 1.5;  // Sampson distance of an inlier
+  double ransac_threshold_px = 1.5;  // Sampson distance of an inlier of the general (5-point) model
+  // Of the planar model. The model ignores roll and bumps, so a looser
+  // threshold keeps more of a real car's inliers (KITTI 00 @100 m: 0.0221
+  // deg/m at 1.5 px, 0.0172 at 4.5 px) but lets in points of vehicles moving
+  // along the road (rendered drive end point: 0.44 % at 1.5 px, 1.39 % at 4.5).
+  double planar_threshold_px = 1.5;
   double stationary_flow_px = 0.12;  // median match displacement below this: standing still
   int min_matches = 20;
   int min_ground_points = 8;
