@@ -15,6 +15,8 @@ libppd_sources = files(
   'odometry/motion_filter.cpp',
   'odometry/ego_motion.cpp',
   'odometry/trajectory_metrics.cpp',
+  'detect/detection.cpp',
+  'detect/dnn_detector.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]

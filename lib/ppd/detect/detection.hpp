@@ -1,0 +1,32 @@
+// A detected road user in one frame, and what every detector shares: the
+// COCO-to-road-user class map and non-maximum suppression.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <vector>
+
+namespace ppd::det {
+
+// Values as PpdObjectClass and PpdVehicleType in the metadata library.
+enum class ObjectClass { None = 0, Pedestrian = 1, Vehicle = 2, Cyclist = 3 };
+enum class VehicleType { None = 0, Car = 1, Bus = 2, Truck = 3 };
+
+struct Detection {
+  cv::Rect2f box;  // pixels of the frame given to the detector
+  ObjectClass object_class = ObjectClass::None;
+  VehicleType vehicle_type = VehicleType::None;
+  float score = 0;  // 0 to 1
+};
+
+// The road user a COCO class id stands for: person, bicycle, car, motorbike,
+// bus, truck (0, 1, 2, 3, 5, 7). False for every other class.
+bool roadUserOfCocoClass(int coco_id, ObjectClass& object_class, VehicleType& vehicle_type);
+
+// Greedy non-maximum suppression within each class: of boxes overlapping
+// more than `iou`, the highest score stays. In place, best first.
+void suppressOverlaps(std::vector<Detection>& detections, float iou);
+
+float intersectionOverUnion(const cv::Rect2f& a, const cv::Rect2f& b);
+
+}  // namespace ppd::det

@@ -1,0 +1,63 @@
+// Road users from a small pretrained COCO detector run by OpenCV's dnn module:
+// Yolo-Fastest (darknet .cfg + .weights), Yolo-FastestV2, YOLOX and NanoDet
+// (ONNX). Each family has its own input convention and output decoding; the
+// family is recognised from the file and the network's output shapes.
+#pragma once
+
+#include "ppd/detect/detection.hpp"
+
+#include <opencv2/dnn.hpp>
+
+#include <string>
+#include <vector>
+
+namespace ppd::det {
+
+enum class DnnFamily { Auto, YoloDarknet, YoloFastestV2, Yolox, NanoDet };
+const char* dnnFamilyName(DnnFamily f);
+
+struct DnnParams {
+  std::string model;   // .weights (with `config`) or .onnx
+  std::string config;  // darknet .cfg; empty: the model's name with .cfg
+  DnnFamily family = DnnFamily::Auto;
+  float confidence = 0.3f;  // minimum score kept
+  float nms = 0.45f;        // IoU above which the weaker of two boxes goes
+  // Frames wider than this many heights run as overlapping tiles: the
+  // networks take squares, and squeezing a 3.3:1 KITTI frame into one
+  // shrinks a car 30 m ahead to a few pixels wide.
+  float max_aspect = 1.8f;
+};
+
+class DnnDetector {
+ public:
+  // Loads and checks the model (one forward pass on a blank image). Throws
+  // std::runtime_error saying what is wrong with the file.
+  explicit DnnDetector(const DnnParams& params);
+
+  // Road users in a BGR frame (CV_8UC3), boxes in its pixels.
+  void detect(const cv::Mat& bgr, std::vector<Detection>& out);
+  DnnFamily family() const { return family_; }
+  cv::Size inputSize() const { return input_; }
+
+ private:
+  void forward(const cv::Mat& bgr);
+  void detectTile(const cv::Mat& bgr, std::vector<Detection>& out);
+  void decodeDarknet(cv::Size frame, std::vector<Detection>& out) const;
+  void decodeFastestV2(cv::Size frame, std::vector<Detection>& out) const;
+  void decodeYolox(cv::Size frame, std::vector<Detection>& out) const;
+  void decodeNanoDet(cv::Size frame, std::vector<Detection>& out) const;
+  void add(std::vector<Detection>& out, const float* class_scores, int classes, float objectness, float x0,
+           float y0, float x1, float y1, cv::Size frame) const;
+
+  DnnParams p_;
+  DnnFamily family_ = DnnFamily::Auto;
+  cv::dnn::Net net_;
+  cv::Size input_;
+  std::vector<std::string> out_names_;
+  std::vector<cv::Mat> outs_;
+  cv::Mat blob_, letterbox_;
+  std::vector<Detection> tile_;
+  float letterbox_scale_ = 1;  // YOLOX: input pixels per frame pixel
+};
+
+}  // namespace ppd::det

@@ -1,0 +1,140 @@
+// The DNN backend on real frames: every model family finds the labelled cars
+// of the KITTI object frames and the two cars of the dashcam clip; bad model
+// files are refused with a reason; a blank frame gives nothing.
+#include "ppd/detect/dnn_detector.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace ppd::det;
+
+namespace {
+
+std::string sharedData() {
+  const char* d = std::getenv("PPD_SHARED_DATA");
+  return d ? d : "";
+}
+
+struct Family {
+  const char* model;
+  DnnFamily family;
+  float confidence;
+};
+
+// Yolo-FastestV2 is the least sure of the small KITTI car (36x22 px): 0.2.
+const Family kFamilies[] = {
+    {"yolo-fastest/yolo-fastest-1.1-xl.weights", DnnFamily::YoloDarknet, 0.3f},
+    {"yolo-fastestv2/model.onnx", DnnFamily::YoloFastestV2, 0.2f},
+    {"yolox-nano/yolox_nano.onnx", DnnFamily::Yolox, 0.3f},
+    {"nanodet/nanodet.onnx", DnnFamily::NanoDet, 0.3f},
+};
+
+std::vector<cv::Rect2f> kittiCars(const std::string& label_file) {
+  std::ifstream in(label_file);
+  std::vector<cv::Rect2f> cars;
+  for (std::string line; std::getline(in, line);) {
+    std::istringstream s(line);
+    std::string type;
+    float trunc, occ, alpha, x0, y0, x1, y1;
+    s >> type >> trunc >> occ >> alpha >> x0 >> y0 >> x1 >> y1;
+    if (type == "Car") cars.emplace_back(x0, y0, x1 - x0, y1 - y0);
+  }
+  return cars;
+}
+
+bool found(const std::vector<Detection>& dets, const cv::Rect2f& truth, float iou = 0.5f) {
+  for (const Detection& d : dets)
+    if (d.object_class == ObjectClass::Vehicle && intersectionOverUnion(d.box, truth) >= iou) return true;
+  return false;
+}
+
+class DnnFamilies : public testing::TestWithParam<Family> {};
+
+}  // namespace
+
+TEST_P(DnnFamilies, FindsTheLabelledKittiCarsAndTheDashcamCars) {
+  const std::string models = sharedData() + "/models/";
+  if (!std::filesystem::exists(models + GetParam().model)) GTEST_SKIP() << "no models under " << models;
+  DnnParams p;
+  p.model = models + GetParam().model;
+  p.confidence = GetParam().confidence;
+  DnnDetector det(p);
+  EXPECT_EQ(det.family(), GetParam().family);
+  std::vector<Detection> out;
+  const std::string kitti = sharedData() + "/detection/kitti-object/";
+  int cars = 0;
+  for (const char* frame : {"000000", "000001", "000002"}) {
+    det.detect(cv::imread(kitti + "image_2/" + frame + ".png"), out);
+    for (const cv::Rect2f& car : kittiCars(kitti + "label_2/" + frame + ".txt")) {
+      EXPECT_TRUE(found(out, car)) << "frame " << frame << " car at " << car;
+      cars++;
+    }
+  }
+  EXPECT_EQ(cars, 2);
+  // test_video.mp4: two cars ahead on the right, in every frame; boxes
+  // checked against the first frame's (measured by all four families).
+  cv::VideoCapture clip(sharedData() + "/dashcam/test_video.mp4");
+  ASSERT_TRUE(clip.isOpened());
+  cv::Mat frame;
+  ASSERT_TRUE(clip.read(frame));
+  det.detect(frame, out);
+  EXPECT_TRUE(found(out, cv::Rect2f(813, 406, 131, 89), 0.6f));
+  EXPECT_TRUE(found(out, cv::Rect2f(1010, 405, 187, 92), 0.6f));
+  // Nothing in a blank frame.
+  det.detect(cv::Mat(720, 1280, CV_8UC3, cv::Scalar::all(0)), out);
+  EXPECT_TRUE(out.empty());
+  det.detect(cv::Mat(), out);
+  EXPECT_TRUE(out.empty());
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, DnnFamilies, testing::ValuesIn(kFamilies),
+                         [](const testing::TestParamInfo<Family>& i) {
+                           std::string name = dnnFamilyName(i.param.family);
+                           name.erase(std::remove(name.begin(), name.end(), '-'), name.end());
+                           return name;
+                         });
+
+TEST(DnnDetector, MissingOrCorruptModelsAreRefusedWithAReason) {
+  DnnParams p;
+  p.model = "/no/such/model.onnx";
+  try {
+    DnnDetector d(p);
+    FAIL() << "a missing model loaded";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot read model"), std::string::npos) << e.what();
+  }
+  const std::string bad = (std::filesystem::temp_directory_path() / "ppd-corrupt.onnx").string();
+  {
+    std::ofstream f(bad);
+    f << "this is not a network";
+  }
+  p.model = bad;
+  EXPECT_THROW(DnnDetector{p}, std::runtime_error);
+  std::remove(bad.c_str());
+}
+
+TEST(Detection, OverlapsSuppressedWithinAClassOnly) {
+  std::vector<Detection> d(3);
+  d[0].box = {0, 0, 100, 100};
+  d[0].score = 0.5f;
+  d[0].object_class = ObjectClass::Vehicle;
+  d[1] = d[0];
+  d[1].box.x = 10;
+  d[1].score = 0.9f;
+  d[2] = d[0];
+  d[2].object_class = ObjectClass::Pedestrian;
+  suppressOverlaps(d, 0.45f);
+  ASSERT_EQ(d.size(), 2u);
+  EXPECT_FLOAT_EQ(d[0].score, 0.9f);
+  EXPECT_EQ(d[1].object_class, ObjectClass::Pedestrian);
+}
