@@ -17,6 +17,9 @@ libppd_sources = files(
   'odometry/trajectory_metrics.cpp',
   'detect/detection.cpp',
   'detect/dnn_detector.cpp',
+  'detect/ground_constraint.cpp',
+  'detect/hog_people.cpp',
+  'detect/road_user_detector.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]

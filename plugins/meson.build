@@ -4,6 +4,7 @@ gstppd_sources = files(
   'gstppdmetadump.cpp',
   'gstppdsimsrc.cpp',
   'gstppdodometry.cpp',
+  'gstppddetect.cpp',
 )
 
 gstppd = library('gstppd', gstppd_sources,

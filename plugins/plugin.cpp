@@ -9,6 +9,7 @@
 #include "gstppdmetadump.h"
 #include "gstppdsimsrc.h"
 #include "gstppdodometry.h"
+#include "gstppddetect.h"
 
 static gboolean
 plugin_init (GstPlugin * plugin)
@@ -18,6 +19,7 @@ plugin_init (GstPlugin * plugin)
   ok |= GST_ELEMENT_REGISTER (ppdmetadump, plugin);
   ok |= GST_ELEMENT_REGISTER (ppdsimsrc, plugin);
   ok |= GST_ELEMENT_REGISTER (ppdodometry, plugin);
+  ok |= GST_ELEMENT_REGISTER (ppddetect, plugin);
   return ok;
 }
 

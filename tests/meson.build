@@ -35,6 +35,7 @@ gst_tests = {
   'element-metadump' : files('elements/test_metadump.cpp'),
   'element-simsrc' : files('elements/test_simsrc.cpp'),
   'element-odometry' : files('elements/test_odometry.cpp'),
+  'element-detect' : files('elements/test_detect.cpp'),
 }
 
 foreach name, t : unit_tests

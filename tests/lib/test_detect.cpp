@@ -2,6 +2,8 @@
 // of the KITTI object frames and the two cars of the dashcam clip; bad model
 // files are refused with a reason; a blank frame gives nothing.
 #include "ppd/detect/dnn_detector.hpp"
+#include "ppd/detect/ground_constraint.hpp"
+#include "ppd/detect/hog_people.hpp"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -137,4 +139,70 @@ TEST(Detection, OverlapsSuppressedWithinAClassOnly) {
   ASSERT_EQ(d.size(), 2u);
   EXPECT_FLOAT_EQ(d[0].score, 0.9f);
   EXPECT_EQ(d[1].object_class, ObjectClass::Pedestrian);
+}
+
+TEST(GroundConstraint, KnownBoxesMapToTheirRoadPositionsAndImpossibleOnesAreRejected) {
+  const ppd::Intrinsics k = ppd::Intrinsics::fromHorizontalFov(1280, 720, 60.0);
+  const ppd::GroundPlane road(k, {1.4, 0.0});
+  const GroundConstraint c(road, {1280, 720});
+  // A 1.7 m person 12 m ahead and 1.5 m to the right.
+  const cv::Point2d feet = *road.groundToImage({1.5, 12.0});
+  const double px = k.fy * 1.7 / 12.0;
+  const cv::Rect2f person(float(feet.x - 0.2 * px), float(feet.y - px), float(0.4 * px), float(px));
+  const auto g = c.groundPoint(person);
+  ASSERT_TRUE(g.has_value());
+  EXPECT_NEAR(g->x, 1.5, 0.01);
+  EXPECT_NEAR(g->y, 12.0, 0.01);
+  EXPECT_NEAR(c.pixelsPerMetre(feet.y), k.fx / 12.0, 0.02 * k.fx / 12.0);
+  EXPECT_TRUE(c.plausible(person, ObjectClass::Pedestrian));
+  // The same box three times as tall (a 5 m person), or lifted above the
+  // horizon, cannot be a pedestrian; a 4 m box there can be a lorry.
+  cv::Rect2f giant = person;
+  giant.height *= 3;
+  giant.y -= 2 * person.height;
+  EXPECT_FALSE(c.plausible(giant, ObjectClass::Pedestrian));
+  cv::Rect2f floating = person;
+  floating.y = float(c.horizonRow() - 2 * person.height);
+  EXPECT_FALSE(c.plausible(floating, ObjectClass::Pedestrian));
+  cv::Rect2f lorry = person;
+  lorry.height = float(k.fy * 3.8 / 12.0);
+  lorry.y = float(feet.y - lorry.height);
+  EXPECT_TRUE(c.plausible(lorry, ObjectClass::Vehicle));
+  EXPECT_FALSE(c.plausible(lorry, ObjectClass::Pedestrian));
+  // A person as tall as the frame stands nowhere on this road.
+  EXPECT_FALSE(c.bottomRows(720.0, typicalHeight(ObjectClass::Pedestrian)).has_value());
+  const auto rows = c.bottomRows(px, typicalHeight(ObjectClass::Pedestrian));
+  ASSERT_TRUE(rows.has_value());
+  EXPECT_LE(rows->first, feet.y);
+  EXPECT_GE(rows->second, feet.y);
+}
+
+TEST(HogPeople, TheRoadConstraintSearchesFewerWindowsAndStillFindsTheKittiPedestrian) {
+  const std::string image = sharedData() + "/detection/kitti-object/image_2/000000.png";
+  if (!std::filesystem::exists(image)) GTEST_SKIP() << "no KITTI object frames under " << sharedData();
+  const cv::Mat gray = cv::imread(image, cv::IMREAD_GRAYSCALE);
+  ppd::Intrinsics k;  // calib/000000.txt P2, camera 1.65 m up
+  k.fx = k.fy = 707.0493;
+  k.cx = 604.0814;
+  k.cy = 180.5066;
+  k.width = gray.cols;
+  k.height = gray.rows;
+  const GroundConstraint road(ppd::GroundPlane(k, {1.65, 0.0}), gray.size());
+  // A 4-pixel window step: at 8 this one pedestrian falls between windows.
+  HogParams hp;
+  hp.stride = 4;
+  HogPeopleDetector hog(hp);
+  std::vector<Detection> full, constrained;
+  hog.detect(gray, nullptr, full);
+  const long long full_windows = hog.windowsEvaluated();
+  hog.detect(gray, &road, constrained);
+  const long long constrained_windows = hog.windowsEvaluated();
+  std::printf("windows: %lld full, %lld constrained; detections %zu / %zu\n", full_windows, constrained_windows,
+              full.size(), constrained.size());
+  EXPECT_LT(constrained_windows * 2, full_windows);
+  // label_2/000000.txt: a pedestrian 712-811 x 143-308 px.
+  bool found = false;
+  for (const Detection& d : constrained)
+    found |= intersectionOverUnion(d.box, cv::Rect2f(712, 143, 99, 165)) > 0.3f;
+  EXPECT_TRUE(found);
 }

@@ -17,6 +17,8 @@ struct Detection {
   ObjectClass object_class = ObjectClass::None;
   VehicleType vehicle_type = VehicleType::None;
   float score = 0;  // 0 to 1
+  bool has_ground = false;
+  cv::Point2d ground;  // bottom centre on the road: X lateral, Z forward, metres (ego frame)
 };
 
 // The road user a COCO class id stands for: person, bicycle, car, motorbike,

@@ -1,0 +1,51 @@
+// The detection step of a frame, as ppddetect runs it: a backend (HOG people
+// detectors or a DNN), the road's constraints on what can stand where, and
+// each detection's place on the road.
+#pragma once
+
+#include "ppd/camera.hpp"
+#include "ppd/detect/dnn_detector.hpp"
+#include "ppd/detect/ground_constraint.hpp"
+#include "ppd/detect/hog_people.hpp"
+
+#include <memory>
+#include <vector>
+
+namespace ppd::det {
+
+enum class Backend { HogDalalTriggs, HogDaimler, Dnn };
+
+struct RoadUserParams {
+  Backend backend = Backend::HogDalalTriggs;
+  DnnParams dnn;       // for Backend::Dnn
+  HogParams hog;       // for the HOG backends (its model follows `backend`)
+  bool geometry = true;  // search and keep only what can stand on the road
+};
+
+class RoadUserDetector {
+ public:
+  // Throws std::runtime_error when the backend cannot start (a bad model file).
+  explicit RoadUserDetector(const RoadUserParams& params);
+
+  // Whether detect() needs the colour frame (else only the grey one).
+  bool needsColour() const { return params_.backend == Backend::Dnn; }
+  const char* name() const;
+
+  // Road users in a frame: `bgr` (CV_8UC3; may be empty when !needsColour())
+  // and `gray` (CV_8UC1), both the same size. `road`, when given, maps that
+  // frame's pixels to the road.
+  void detect(const cv::Mat& bgr, const cv::Mat& gray, const GroundPlane* road, std::vector<Detection>& out);
+  // Detections of the last frame dropped as impossible on the road.
+  int rejectedByGeometry() const { return rejected_; }
+
+ private:
+  RoadUserParams params_;
+  std::unique_ptr<DnnDetector> dnn_;
+  std::unique_ptr<HogPeopleDetector> hog_;
+  GroundConstraint constraint_;
+  cv::Matx33d constraint_h_ = cv::Matx33d::zeros();
+  cv::Size constraint_size_;
+  int rejected_ = 0;
+};
+
+}  // namespace ppd::det

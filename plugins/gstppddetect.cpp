@@ -1,0 +1,429 @@
+/* SPDX-License-Identifier: LGPL-2.1-or-later */
+/**
+ * SECTION:element-ppddetect
+ * @title: ppddetect
+ *
+ * Pedestrians and vehicles in each frame (Ryoo et al., section 5), with their
+ * place on the road: attaches a #PpdObjectsMeta (and a
+ * GstVideoRegionOfInterestMeta per detection) to every frame it searched,
+ * even when it found nothing.
+ *
+ * `detector` picks the backend: OpenCV's HOG people detectors (Dalal-Triggs,
+ * Daimler; built in, nothing to download) or `dnn`, a small COCO detector
+ * given by `model` (Yolo-Fastest darknet `.weights` with its `.cfg` beside it,
+ * or a Yolo-FastestV2, YOLOX or NanoDet `.onnx`), recognised from the file.
+ *
+ * The road comes from the #PpdEgoMotionMeta that ppdodometry attaches
+ * upstream: with it each detection gets its metric ground position (the
+ * bottom centre of its box through the homography) and, with `geometry`, only
+ * boxes of a size that a road user standing on the road at that row can have
+ * are searched (HOG) and kept (all backends). Without it there are no ground
+ * positions, and a warning says so once.
+ *
+ * `interval` runs the detector every N frames; ppdtrack fills the gaps.
+ *
+ * ## Example launch line
+ * |[
+ * gst-launch-1.0 filesrc location=drive.mp4 ! decodebin ! videoconvert ! video/x-raw,format=I420 !
+ *     ppdodometry ! ppddetect detector=dnn model=yolox_nano.onnx ! ppdmetadump location=objects.jsonl ! fakesink
+ * ]|
+ */
+#include "gstppddetect.h"
+
+#include "ppd/detect/road_user_detector.hpp"
+
+#include <ppd/ppdmeta.h>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+GST_DEBUG_CATEGORY_STATIC (gst_ppd_detect_debug);
+#define GST_CAT_DEFAULT gst_ppd_detect_debug
+
+typedef enum {
+  PPD_DETECT_BACKEND_HOG_DALAL_TRIGGS,
+  PPD_DETECT_BACKEND_HOG_DAIMLER,
+  PPD_DETECT_BACKEND_DNN,
+} PpdDetectBackend;
+
+#define DEFAULT_BACKEND PPD_DETECT_BACKEND_HOG_DALAL_TRIGGS
+#define DEFAULT_CONFIDENCE 0.3
+#define DEFAULT_NMS 0.45
+#define DEFAULT_INTERVAL 1
+#define DEFAULT_GEOMETRY TRUE
+
+enum {
+  PROP_0,
+  PROP_DETECTOR,
+  PROP_MODEL,
+  PROP_CONFIG,
+  PROP_CONFIDENCE,
+  PROP_NMS,
+  PROP_INTERVAL,
+  PROP_GEOMETRY,
+};
+
+static GType
+ppd_detect_backend_get_type (void)
+{
+  static GType type = 0;
+  static const GEnumValue values[] = {
+    {PPD_DETECT_BACKEND_HOG_DALAL_TRIGGS,
+        "OpenCV's Dalal-Triggs HOG people detector (64x128)", "hog-dalal-triggs"},
+    {PPD_DETECT_BACKEND_HOG_DAIMLER,
+        "OpenCV's Daimler HOG people detector (48x96, smaller people)", "hog-daimler"},
+    {PPD_DETECT_BACKEND_DNN,
+        "A COCO detector run by OpenCV's dnn module (model=)", "dnn"},
+    {0, NULL, NULL}
+  };
+  if (g_once_init_enter (&type))
+    g_once_init_leave (&type, g_enum_register_static ("PpdDetectBackend", values));
+  return type;
+}
+
+/* What the element keeps while running. */
+struct DetectState {
+  std::unique_ptr<ppd::det::RoadUserDetector> detector;
+  GQuark detector_name = 0;
+  guint interval = 1;
+  guint64 frames = 0;
+  bool warned_no_road = false;
+  cv::Mat bgr, gray, yuv;  /* conversions, reused */
+  std::vector<ppd::det::Detection> found;
+};
+
+struct _GstPpdDetect {
+  GstVideoFilter parent;
+
+  /* properties, under the object lock */
+  PpdDetectBackend backend;
+  gchar *model;
+  gchar *config;
+  gdouble confidence, nms;
+  guint interval;
+  gboolean geometry;
+
+  DetectState *state;
+};
+
+G_DEFINE_TYPE (GstPpdDetect, gst_ppd_detect, GST_TYPE_VIDEO_FILTER);
+GST_ELEMENT_REGISTER_DEFINE (ppddetect, "ppddetect", GST_RANK_NONE, GST_TYPE_PPD_DETECT);
+
+#define DETECT_CAPS "video/x-raw, format = (string) { I420, NV12, GRAY8, BGR, RGB, " \
+    "BGRx, BGRA, RGBx, RGBA }, width = (int) [ 64, 8192 ], height = (int) [ 48, 8192 ], " \
+    "framerate = (fraction) [ 0/1, MAX ]"
+
+static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
+    GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS (DETECT_CAPS));
+static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
+    GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS (DETECT_CAPS));
+
+static void
+gst_ppd_detect_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec)
+{
+  GstPpdDetect *self = GST_PPD_DETECT (object);
+
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_DETECTOR: self->backend = (PpdDetectBackend) g_value_get_enum (value); break;
+    case PROP_MODEL:
+      g_free (self->model);
+      self->model = g_value_dup_string (value);
+      break;
+    case PROP_CONFIG:
+      g_free (self->config);
+      self->config = g_value_dup_string (value);
+      break;
+    case PROP_CONFIDENCE: self->confidence = g_value_get_double (value); break;
+    case PROP_NMS: self->nms = g_value_get_double (value); break;
+    case PROP_INTERVAL: self->interval = g_value_get_uint (value); break;
+    case PROP_GEOMETRY: self->geometry = g_value_get_boolean (value); break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
+
+static void
+gst_ppd_detect_get_property (GObject * object, guint prop_id, GValue * value,
+    GParamSpec * pspec)
+{
+  GstPpdDetect *self = GST_PPD_DETECT (object);
+
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_DETECTOR: g_value_set_enum (value, self->backend); break;
+    case PROP_MODEL: g_value_set_string (value, self->model); break;
+    case PROP_CONFIG: g_value_set_string (value, self->config); break;
+    case PROP_CONFIDENCE: g_value_set_double (value, self->confidence); break;
+    case PROP_NMS: g_value_set_double (value, self->nms); break;
+    case PROP_INTERVAL: g_value_set_uint (value, self->interval); break;
+    case PROP_GEOMETRY: g_value_set_boolean (value, self->geometry); break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
+
+/* Loads the detector when the element starts, so that a bad model fails the
+ * state change with its reason instead of the first frame. */
+static gboolean
+gst_ppd_detect_start (GstBaseTransform * trans)
+{
+  GstPpdDetect *self = GST_PPD_DETECT (trans);
+  ppd::det::RoadUserParams p;
+
+  GST_OBJECT_LOCK (self);
+  p.backend = self->backend == PPD_DETECT_BACKEND_DNN ? ppd::det::Backend::Dnn :
+      self->backend == PPD_DETECT_BACKEND_HOG_DAIMLER ? ppd::det::Backend::HogDaimler :
+      ppd::det::Backend::HogDalalTriggs;
+  p.dnn.model = self->model ? self->model : "";
+  p.dnn.config = self->config ? self->config : "";
+  p.dnn.confidence = float (self->confidence);
+  p.dnn.nms = float (self->nms);
+  p.geometry = self->geometry;
+  const guint interval = self->interval;
+  GST_OBJECT_UNLOCK (self);
+
+  if (p.backend == ppd::det::Backend::Dnn && p.dnn.model.empty ()) {
+    GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS,
+        ("detector=dnn needs a model file (model=)."), (NULL));
+    return FALSE;
+  }
+  auto *st = new DetectState ();
+  try {
+    st->detector = std::make_unique<ppd::det::RoadUserDetector>(p);
+  } catch (const std::exception & e) {
+    delete st;
+    GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ, ("Cannot load the detector: %s", e.what ()),
+        (NULL));
+    return FALSE;
+  }
+  st->detector_name = g_quark_from_string (st->detector->name ());
+  st->interval = interval;
+  GST_INFO_OBJECT (self, "detector %s, every %u frame(s)", st->detector->name (), interval);
+  delete self->state;
+  self->state = st;
+  return TRUE;
+}
+
+static gboolean
+gst_ppd_detect_stop (GstBaseTransform * trans)
+{
+  GstPpdDetect *self = GST_PPD_DETECT (trans);
+  delete self->state;
+  self->state = NULL;
+  return TRUE;
+}
+
+static cv::Mat
+plane (GstVideoFrame * frame, int p, int type, int w, int h)
+{
+  return cv::Mat (h, w, type, GST_VIDEO_FRAME_PLANE_DATA (frame, p),
+      GST_VIDEO_FRAME_PLANE_STRIDE (frame, p));
+}
+
+/* The frame as grey (always) and BGR (when the backend wants colour),
+ * without copies where the frame already is one of them. */
+static void
+frame_images (GstVideoFrame * frame, bool colour, DetectState * st, cv::Mat & bgr, cv::Mat & gray)
+{
+  const int w = GST_VIDEO_FRAME_WIDTH (frame), h = GST_VIDEO_FRAME_HEIGHT (frame);
+  switch (GST_VIDEO_FRAME_FORMAT (frame)) {
+    case GST_VIDEO_FORMAT_GRAY8:
+      gray = plane (frame, 0, CV_8UC1, w, h);
+      if (colour)
+        cv::cvtColor (gray, st->bgr, cv::COLOR_GRAY2BGR);
+      bgr = st->bgr;
+      return;
+    case GST_VIDEO_FORMAT_NV12:
+      gray = plane (frame, 0, CV_8UC1, w, h);
+      if (colour)
+        cv::cvtColorTwoPlane (gray, plane (frame, 1, CV_8UC2, (w + 1) / 2, (h + 1) / 2),
+            st->bgr, cv::COLOR_YUV2BGR_NV12);
+      bgr = st->bgr;
+      return;
+    case GST_VIDEO_FORMAT_I420:
+      gray = plane (frame, 0, CV_8UC1, w, h);
+      if (colour) {
+        /* OpenCV wants the three planes one after another, unpadded, and
+         * even sizes: an odd last row or column is repeated. */
+        const int ew = w & ~1, eh = h & ~1;
+        st->yuv.create (eh + eh / 2, ew, CV_8UC1);
+        gray (cv::Rect (0, 0, ew, eh)).copyTo (st->yuv.rowRange (0, eh));
+        const cv::Mat u = plane (frame, 1, CV_8UC1, ew / 2, eh / 2);
+        const cv::Mat v = plane (frame, 2, CV_8UC1, ew / 2, eh / 2);
+        u.copyTo (cv::Mat (eh / 2, ew / 2, CV_8UC1, st->yuv.ptr (eh)));
+        v.copyTo (cv::Mat (eh / 2, ew / 2, CV_8UC1, st->yuv.ptr (eh) + (eh / 2) * (ew / 2)));
+        cv::cvtColor (st->yuv, st->bgr, cv::COLOR_YUV2BGR_I420);
+        if (ew != w || eh != h)
+          cv::copyMakeBorder (st->bgr, st->bgr, 0, h - eh, 0, w - ew, cv::BORDER_REPLICATE);
+      }
+      bgr = st->bgr;
+      return;
+    case GST_VIDEO_FORMAT_BGR:
+      bgr = plane (frame, 0, CV_8UC3, w, h);
+      if (!colour)
+        cv::cvtColor (bgr, st->gray, cv::COLOR_BGR2GRAY);
+      gray = st->gray;
+      return;
+    case GST_VIDEO_FORMAT_RGB:
+      cv::cvtColor (plane (frame, 0, CV_8UC3, w, h), st->bgr, cv::COLOR_RGB2BGR);
+      break;
+    case GST_VIDEO_FORMAT_BGRx:
+    case GST_VIDEO_FORMAT_BGRA:
+      cv::cvtColor (plane (frame, 0, CV_8UC4, w, h), st->bgr, cv::COLOR_BGRA2BGR);
+      break;
+    default: /* RGBx, RGBA */
+      cv::cvtColor (plane (frame, 0, CV_8UC4, w, h), st->bgr, cv::COLOR_RGBA2BGR);
+      break;
+  }
+  bgr = st->bgr;
+  if (!colour)
+    cv::cvtColor (bgr, st->gray, cv::COLOR_BGR2GRAY);
+  gray = st->gray;
+}
+
+static GstFlowReturn
+gst_ppd_detect_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * frame)
+{
+  GstPpdDetect *self = GST_PPD_DETECT (filter);
+  DetectState *st = self->state;
+  GstBuffer *buf = frame->buffer;
+
+  if (!st)
+    return GST_FLOW_NOT_NEGOTIATED;
+  if (st->frames++ % st->interval != 0)
+    return GST_FLOW_OK;
+
+  const int w = GST_VIDEO_FRAME_WIDTH (frame), h = GST_VIDEO_FRAME_HEIGHT (frame);
+  /* The road, as ppdodometry saw it, mapped to this frame's size. */
+  ppd::GroundPlane road;
+  bool have_road = false;
+  const PpdEgoMotionMeta *ego = ppd_buffer_get_ego_motion_meta (buf);
+  const gdouble *hm = ego ? ppd_ego_motion_meta_get_homography (ego) : NULL;
+  if (hm) {
+    road = ppd::GroundPlane (cv::Matx33d (hm)).scaled (
+        cv::Size (ego->homography_width, ego->homography_height), cv::Size (w, h));
+    have_road = true;
+  } else if (!st->warned_no_road) {
+    st->warned_no_road = true;
+    GST_ELEMENT_WARNING (self, STREAM, FORMAT,
+        ("No ground homography on the video (put ppdodometry before ppddetect): "
+            "detections get no road positions and the search is not constrained."), (NULL));
+  }
+
+  cv::Mat bgr, gray;
+  try {
+    frame_images (frame, st->detector->needsColour (), st, bgr, gray);
+    st->detector->detect (bgr, gray, have_road ? &road : nullptr, st->found);
+  } catch (const std::exception & e) {
+    GST_ELEMENT_ERROR (self, STREAM, FAILED, ("Detection failed."), ("%s", e.what ()));
+    return GST_FLOW_ERROR;
+  }
+
+  PpdObjectsMeta *meta = ppd_buffer_add_objects_meta (buf);
+  guint id = 0;
+  for (const ppd::det::Detection & d : st->found) {
+    PpdObject o = { };
+    o.id = id++;
+    o.object_class = PpdObjectClass (d.object_class);
+    o.vehicle_type = PpdVehicleType (d.vehicle_type);
+    o.x = int (std::lround (d.box.x));
+    o.y = int (std::lround (d.box.y));
+    o.w = int (std::lround (d.box.width));
+    o.h = int (std::lround (d.box.height));
+    o.score = d.score;
+    o.detector = st->detector_name;
+    o.has_ground = d.has_ground;
+    o.ground_x = d.ground.x;
+    o.ground_z = d.ground.y;
+    ppd_objects_meta_add_object (meta, &o);
+  }
+  ppd_buffer_add_objects_roi_metas (buf, meta);
+  GST_LOG_OBJECT (self, "%zu detection(s), %d impossible on the road",
+      st->found.size (), st->detector->rejectedByGeometry ());
+  return GST_FLOW_OK;
+}
+
+static void
+gst_ppd_detect_finalize (GObject * object)
+{
+  GstPpdDetect *self = GST_PPD_DETECT (object);
+  g_free (self->model);
+  g_free (self->config);
+  delete self->state;
+  G_OBJECT_CLASS (gst_ppd_detect_parent_class)->finalize (object);
+}
+
+static void
+gst_ppd_detect_class_init (GstPpdDetectClass * klass)
+{
+  GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
+  GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
+  GstBaseTransformClass *trans_class = GST_BASE_TRANSFORM_CLASS (klass);
+  GstVideoFilterClass *filter_class = GST_VIDEO_FILTER_CLASS (klass);
+  const GParamFlags rw = (GParamFlags) (G_PARAM_READWRITE |
+      G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
+
+  gobject_class->set_property = gst_ppd_detect_set_property;
+  gobject_class->get_property = gst_ppd_detect_get_property;
+  gobject_class->finalize = gst_ppd_detect_finalize;
+
+  g_object_class_install_property (gobject_class, PROP_DETECTOR,
+      g_param_spec_enum ("detector", "Detector", "The detection backend",
+          ppd_detect_backend_get_type (), DEFAULT_BACKEND, rw));
+  g_object_class_install_property (gobject_class, PROP_MODEL,
+      g_param_spec_string ("model", "Model",
+          "For detector=dnn: a darknet .weights (its .cfg beside it, or config=) "
+          "or an ONNX file of Yolo-FastestV2, YOLOX or NanoDet", NULL, rw));
+  g_object_class_install_property (gobject_class, PROP_CONFIG,
+      g_param_spec_string ("config", "Config",
+          "Darknet .cfg of model (default: the model's name with .cfg)", NULL, rw));
+  g_object_class_install_property (gobject_class, PROP_CONFIDENCE,
+      g_param_spec_double ("confidence", "Confidence",
+          "Lowest detection score kept (detector=dnn)", 0, 1, DEFAULT_CONFIDENCE, rw));
+  g_object_class_install_property (gobject_class, PROP_NMS,
+      g_param_spec_double ("nms-threshold", "NMS threshold",
+          "Overlap (IoU) above which the weaker of two boxes of a class is dropped "
+          "(detector=dnn)", 0, 1, DEFAULT_NMS, rw));
+  g_object_class_install_property (gobject_class, PROP_INTERVAL,
+      g_param_spec_uint ("interval", "Interval",
+          "Run the detector on every N-th frame (the others get no PpdObjectsMeta)",
+          1, 1000, DEFAULT_INTERVAL, rw));
+  g_object_class_install_property (gobject_class, PROP_GEOMETRY,
+      g_param_spec_boolean ("geometry", "Geometry",
+          "Search and keep only boxes that a road user standing on the road can "
+          "have (needs the ego-motion meta's homography)", DEFAULT_GEOMETRY, rw));
+
+  gst_element_class_add_static_pad_template (element_class, &sink_template);
+  gst_element_class_add_static_pad_template (element_class, &src_template);
+  gst_element_class_set_static_metadata (element_class, "ppd road-user detector",
+      "Filter/Analyzer/Video",
+      "Detects pedestrians and vehicles and attaches PpdObjectsMeta with their road positions",
+      "ppd developers");
+
+  trans_class->start = GST_DEBUG_FUNCPTR (gst_ppd_detect_start);
+  trans_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_detect_stop);
+  filter_class->transform_frame_ip = GST_DEBUG_FUNCPTR (gst_ppd_detect_transform_frame_ip);
+
+  gst_type_mark_as_plugin_api (ppd_detect_backend_get_type (), (GstPluginAPIFlags) 0);
+  GST_DEBUG_CATEGORY_INIT (gst_ppd_detect_debug, "ppddetect", 0, "ppd road-user detector");
+}
+
+static void
+gst_ppd_detect_init (GstPpdDetect * self)
+{
+  self->backend = DEFAULT_BACKEND;
+  self->confidence = DEFAULT_CONFIDENCE;
+  self->nms = DEFAULT_NMS;
+  self->interval = DEFAULT_INTERVAL;
+  self->geometry = DEFAULT_GEOMETRY;
+}

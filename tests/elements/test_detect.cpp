@@ -1,0 +1,145 @@
+// ppddetect: road users found with the right road positions, every searched
+// frame metered, bad models refused at start, blank frames handled calmly.
+#include "pipeline.hpp"
+
+#include "ppd/camera.hpp"
+
+#include <ppd/ppdmeta.h>
+
+#include <gst/check/gstharness.h>
+#include <gst/video/gstvideometa.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+using namespace ppd::test;
+
+namespace {
+
+std::string sharedData() {
+  const char* d = std::getenv("PPD_SHARED_DATA");
+  return d ? d : "";
+}
+
+// A BGR video buffer of `bgr`, rows padded as GStreamer lays them out.
+GstBuffer* bgrBuffer(const cv::Mat& bgr) {
+  GstVideoInfo info;
+  gst_video_info_set_format(&info, GST_VIDEO_FORMAT_BGR, guint(bgr.cols), guint(bgr.rows));
+  GstBuffer* b = gst_buffer_new_allocate(nullptr, GST_VIDEO_INFO_SIZE(&info), nullptr);
+  GstMapInfo map;
+  gst_buffer_map(b, &map, GST_MAP_WRITE);
+  for (int y = 0; y < bgr.rows; y++)
+    std::memcpy(map.data + y * GST_VIDEO_INFO_PLANE_STRIDE(&info, 0), bgr.ptr(y), std::size_t(bgr.cols) * 3);
+  gst_buffer_unmap(b, &map);
+  return b;
+}
+
+// Counts the warnings and errors an element posted on its own bus.
+void countMessages(GstBus* bus, int& warnings, int& errors) {
+  warnings = errors = 0;
+  while (GstMessage* msg = gst_bus_pop(bus)) {
+    warnings += GST_MESSAGE_TYPE(msg) == GST_MESSAGE_WARNING;
+    errors += GST_MESSAGE_TYPE(msg) == GST_MESSAGE_ERROR;
+    gst_message_unref(msg);
+  }
+}
+
+}  // namespace
+
+TEST(PpdDetect, FindsTheKittiCarAtItsPlaceOnTheRoad) {
+  const std::string model = sharedData() + "/models/yolox-nano/yolox_nano.onnx";
+  const std::string image = sharedData() + "/detection/kitti-object/image_2/000002.png";
+  if (!std::filesystem::exists(model)) GTEST_SKIP() << "no models under PPD_SHARED_DATA=" << sharedData();
+  const cv::Mat bgr = cv::imread(image);
+  ASSERT_FALSE(bgr.empty());
+  GstHarness* h = gst_harness_new_parse(("ppddetect detector=dnn model=" + model).c_str());
+  gst_harness_set_src_caps_str(h, ("video/x-raw,format=BGR,width=" + std::to_string(bgr.cols) +
+                                   ",height=" + std::to_string(bgr.rows) + ",framerate=10/1")
+                                      .c_str());
+  // The road as ppdodometry would give it for KITTI's colour camera (P2), 1.65 m up.
+  ppd::Intrinsics k;
+  k.fx = k.fy = 707.0493;
+  k.cx = 604.0814;
+  k.cy = 180.5066;
+  k.width = bgr.cols;
+  k.height = bgr.rows;
+  const cv::Matx33d H = ppd::GroundPlane(k, {1.65, 0.0}).imageToGroundMatrix();
+  GstBuffer* in = bgrBuffer(bgr);
+  PpdEgoMotionMeta* ego = ppd_buffer_add_ego_motion_meta(in);
+  ppd_ego_motion_meta_set_homography(ego, H.val, guint(bgr.cols), guint(bgr.rows));
+  GstBuffer* out = gst_harness_push_and_pull(h, in);
+  ASSERT_NE(out, nullptr);
+  PpdObjectsMeta* m = ppd_buffer_get_objects_meta(out);
+  ASSERT_NE(m, nullptr);
+  // label_2/000002.txt: a car 657-700 x 190-223 px. The road there lies
+  // 2.27 m below the camera, not 1.65 (it runs downhill), so a flat road puts
+  // the car nearer than its label's 32 m: the element must give where the
+  // labelled box's bottom centre falls on that flat road, within 10 %.
+  const auto expected = ppd::GroundPlane(k, {1.65, 0.0}).imageToGround({678.7, 223.4});
+  ASSERT_TRUE(expected.has_value());
+  bool found = false;
+  for (guint i = 0; i < m->n_objects; i++) {
+    const PpdObject& o = m->objects[i];
+    if (o.object_class != PPD_OBJECT_CLASS_VEHICLE || std::abs(o.x + o.w / 2 - 678) > 15) continue;
+    found = true;
+    EXPECT_EQ(o.vehicle_type, PPD_VEHICLE_TYPE_CAR);
+    EXPECT_STREQ(ppd_object_get_detector_name(&o), "yolox");
+    ASSERT_TRUE(o.has_ground);
+    EXPECT_NEAR(o.ground_z, expected->y, 0.1 * expected->y);
+    EXPECT_NEAR(o.ground_x, expected->x, 0.1 * expected->y);
+  }
+  EXPECT_TRUE(found);
+  // One region-of-interest meta per object, for elements that know only those.
+  guint rois = 0;
+  gpointer state = nullptr;
+  while (gst_buffer_iterate_meta_filtered(out, &state, GST_VIDEO_REGION_OF_INTEREST_META_API_TYPE)) rois++;
+  EXPECT_EQ(rois, m->n_objects);
+  gst_buffer_unref(out);
+  gst_harness_teardown(h);
+}
+
+TEST(PpdDetect, BlankFramesGiveEmptyMetasOnEveryIntervalAndOneWarningWithoutARoad) {
+  GstHarness* h = gst_harness_new_parse("ppddetect interval=3");
+  GstBus* bus = gst_bus_new();
+  gst_element_set_bus(h->element, bus);
+  gst_harness_set_src_caps_str(h, "video/x-raw,format=I420,width=320,height=240,framerate=30/1");
+  int searched = 0;
+  for (int i = 0; i < 9; i++) {
+    GstBuffer* in = gst_harness_create_buffer(h, 320 * 240 * 3 / 2);
+    gst_buffer_memset(in, 0, 16, 320 * 240 * 3 / 2);
+    GstBuffer* out = gst_harness_push_and_pull(h, in);
+    ASSERT_NE(out, nullptr);
+    if (PpdObjectsMeta* m = ppd_buffer_get_objects_meta(out)) {
+      searched++;
+      EXPECT_EQ(m->n_objects, 0u);
+      EXPECT_EQ(i % 3, 0) << "frame " << i;
+    }
+    gst_buffer_unref(out);
+  }
+  EXPECT_EQ(searched, 3);
+  int warnings, errors;
+  countMessages(bus, warnings, errors);
+  EXPECT_EQ(warnings, 1);  // no ego-motion meta: said once, not per frame
+  EXPECT_EQ(errors, 0);
+  gst_element_set_bus(h->element, nullptr);
+  gst_object_unref(bus);
+  gst_harness_teardown(h);
+}
+
+TEST(PpdDetect, MissingOrCorruptModelIsAnErrorAtStart) {
+  expectPipelineError("videotestsrc num-buffers=3 ! ppddetect detector=dnn model=/no/such/model.onnx ! fakesink",
+                      "cannot read model");
+  expectPipelineError("videotestsrc num-buffers=3 ! ppddetect detector=dnn ! fakesink", "needs a model");
+  const std::string bad = tempPath("corrupt.onnx");
+  FILE* f = std::fopen(bad.c_str(), "w");
+  ASSERT_NE(f, nullptr);
+  std::fputs("not a network at all", f);
+  std::fclose(f);
+  expectPipelineError("videotestsrc num-buffers=3 ! ppddetect detector=dnn model=" + bad + " ! fakesink",
+                      "not a model OpenCV can read");
+  std::remove(bad.c_str());
+}
