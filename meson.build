@@ -47,3 +47,4 @@ subdir('tools')
 subdir('tests')
 
 install_subdir('scenarios', install_dir : get_option('datadir') / 'ppd')
+install_data('models/vehicle-hog-svm.yaml', install_dir : get_option('datadir') / 'ppd' / 'models')

@@ -18,7 +18,8 @@ libppd_sources = files(
   'detect/detection.cpp',
   'detect/dnn_detector.cpp',
   'detect/ground_constraint.cpp',
-  'detect/hog_people.cpp',
+  'detect/hog_detector.cpp',
+  'detect/crop_dataset.cpp',
   'detect/road_user_detector.cpp',
 )
 

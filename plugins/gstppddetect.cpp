@@ -9,7 +9,9 @@
  * even when it found nothing.
  *
  * `detector` picks the backend: OpenCV's HOG people detectors (Dalal-Triggs,
- * Daimler; built in, nothing to download) or `dnn`, a small COCO detector
+ * Daimler; built in, nothing to download) with the vehicle-rear model
+ * ppd-train-detector trained (`vehicle-model`; one comes with ppd), or
+ * `dnn`, a small COCO detector
  * given by `model` (Yolo-Fastest darknet `.weights` with its `.cfg` beside it,
  * or a Yolo-FastestV2, YOLOX or NanoDet `.onnx`), recognised from the file.
  *
@@ -65,6 +67,7 @@ enum {
   PROP_NMS,
   PROP_INTERVAL,
   PROP_GEOMETRY,
+  PROP_VEHICLE_MODEL,
 };
 
 static GType
@@ -106,6 +109,7 @@ struct _GstPpdDetect {
   gdouble confidence, nms;
   guint interval;
   gboolean geometry;
+  gchar *vehicle_model;
 
   DetectState *state;
 };
@@ -143,6 +147,10 @@ gst_ppd_detect_set_property (GObject * object, guint prop_id,
     case PROP_NMS: self->nms = g_value_get_double (value); break;
     case PROP_INTERVAL: self->interval = g_value_get_uint (value); break;
     case PROP_GEOMETRY: self->geometry = g_value_get_boolean (value); break;
+    case PROP_VEHICLE_MODEL:
+      g_free (self->vehicle_model);
+      self->vehicle_model = g_value_dup_string (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -165,6 +173,7 @@ gst_ppd_detect_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_NMS: g_value_set_double (value, self->nms); break;
     case PROP_INTERVAL: g_value_set_uint (value, self->interval); break;
     case PROP_GEOMETRY: g_value_set_boolean (value, self->geometry); break;
+    case PROP_VEHICLE_MODEL: g_value_set_string (value, self->vehicle_model); break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -190,7 +199,24 @@ gst_ppd_detect_start (GstBaseTransform * trans)
   p.dnn.nms = float (self->nms);
   p.geometry = self->geometry;
   const guint interval = self->interval;
+  const bool bundled = self->vehicle_model == NULL;
+  p.vehicle_model = self->vehicle_model ? self->vehicle_model : "";
   GST_OBJECT_UNLOCK (self);
+
+  /* The model trained by ppd-train-detector that comes with ppd: from the
+   * source tree when uninstalled, else where meson installed it. */
+  if (bundled && p.backend != ppd::det::Backend::Dnn) {
+    for (const char *dir : { PPD_MODEL_SOURCE_DIR, PPD_MODEL_INSTALL_DIR }) {
+      gchar *path = g_build_filename (dir, "vehicle-hog-svm.yaml", NULL);
+      if (g_file_test (path, G_FILE_TEST_EXISTS) && p.vehicle_model.empty ())
+        p.vehicle_model = path;
+      g_free (path);
+    }
+    if (p.vehicle_model.empty ())
+      GST_ELEMENT_WARNING (self, RESOURCE, NOT_FOUND,
+          ("The bundled vehicle model is missing: detecting pedestrians only."),
+          ("looked in %s and %s", PPD_MODEL_SOURCE_DIR, PPD_MODEL_INSTALL_DIR));
+  }
 
   if (p.backend == ppd::det::Backend::Dnn && p.dnn.model.empty ()) {
     GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS,
@@ -359,6 +385,7 @@ gst_ppd_detect_finalize (GObject * object)
   GstPpdDetect *self = GST_PPD_DETECT (object);
   g_free (self->model);
   g_free (self->config);
+  g_free (self->vehicle_model);
   delete self->state;
   G_OBJECT_CLASS (gst_ppd_detect_parent_class)->finalize (object);
 }
@@ -402,6 +429,11 @@ gst_ppd_detect_class_init (GstPpdDetectClass * klass)
       g_param_spec_boolean ("geometry", "Geometry",
           "Search and keep only boxes that a road user standing on the road can "
           "have (needs the ego-motion meta's homography)", DEFAULT_GEOMETRY, rw));
+
+  g_object_class_install_property (gobject_class, PROP_VEHICLE_MODEL,
+      g_param_spec_string ("vehicle-model", "Vehicle model",
+          "For the HOG detectors: the vehicle model ppd-train-detector wrote "
+          "(default: the one that comes with ppd; \"\": pedestrians only)", NULL, rw));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);

@@ -18,3 +18,7 @@ executable('ppd-kitti-vo', 'ppd-kitti-vo.cpp',
 executable('ppd-calibrate-ground', 'ppd-calibrate-ground.cpp',
   dependencies : [libppd_dep],
   install : true)
+
+executable('ppd-train-detector', 'ppd-train-detector.cpp',
+  dependencies : [libppd_dep],
+  install : true)

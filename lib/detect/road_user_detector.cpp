@@ -7,15 +7,20 @@ namespace ppd::det {
 RoadUserDetector::RoadUserDetector(const RoadUserParams& p) : params_(p) {
   if (p.backend == Backend::Dnn) {
     dnn_ = std::make_unique<DnnDetector>(p.dnn);
+    name_ = dnnFamilyName(dnn_->family());
   } else {
-    HogParams hp = p.hog;
-    hp.model = p.backend == Backend::HogDaimler ? HogModel::Daimler : HogModel::DalalTriggs;
-    hog_ = std::make_unique<HogPeopleDetector>(hp);
+    people_ = std::make_unique<HogDetector>(
+        p.backend == Backend::HogDaimler ? HogWindowModel::daimler() : HogWindowModel::dalalTriggs(), p.hog);
+    name_ = people_->model().name;
+    if (!p.vehicle_model.empty()) {
+      // Vehicles are searched on a coarser scale ladder: their boxes are
+      // wider than people's, and the verifier settles the fit.
+      HogSearch vs = p.hog;
+      vs.scale_step = std::max(vs.scale_step, 1.1);
+      vehicles_ = std::make_unique<HogDetector>(HogWindowModel::load(p.vehicle_model), vs);
+      name_ += "+" + vehicles_->model().name;
+    }
   }
-}
-
-const char* RoadUserDetector::name() const {
-  return dnn_ ? dnnFamilyName(dnn_->family()) : hog_->name();
 }
 
 void RoadUserDetector::detect(const cv::Mat& bgr, const cv::Mat& gray, const GroundPlane* road,
@@ -31,10 +36,12 @@ void RoadUserDetector::detect(const cv::Mat& bgr, const cv::Mat& gray, const Gro
     constraint_size_ = size;
   }
   const GroundConstraint* constraint = road && params_.geometry ? &constraint_ : nullptr;
-  if (dnn_)
+  if (dnn_) {
     dnn_->detect(bgr, out);
-  else
-    hog_->detect(gray, constraint, out);
+  } else {
+    people_->detect(gray, constraint, out);
+    if (vehicles_) vehicles_->detect(needsColour() ? bgr : gray, constraint, out);
+  }
   if (constraint) {
     const std::size_t before = out.size();
     out.erase(std::remove_if(out.begin(), out.end(),

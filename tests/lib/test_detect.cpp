@@ -1,12 +1,15 @@
 // The DNN backend on real frames: every model family finds the labelled cars
 // of the KITTI object frames and the two cars of the dashcam clip; bad model
 // files are refused with a reason; a blank frame gives nothing.
+#include "ppd/detect/crop_dataset.hpp"
 #include "ppd/detect/dnn_detector.hpp"
 #include "ppd/detect/ground_constraint.hpp"
-#include "ppd/detect/hog_people.hpp"
+#include "ppd/detect/hog_detector.hpp"
+#include "ppd/detect/road_user_detector.hpp"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
 #include <algorithm>
@@ -189,11 +192,11 @@ TEST(HogPeople, TheRoadConstraintSearchesFewerWindowsAndStillFindsTheKittiPedest
   k.height = gray.rows;
   const GroundConstraint road(ppd::GroundPlane(k, {1.65, 0.0}), gray.size());
   // A 4-pixel window step: at 8 this one pedestrian falls between windows.
-  HogParams hp;
-  hp.stride = 4;
-  HogPeopleDetector hog(hp);
+  HogSearch hs;
+  hs.stride = 4;
+  HogDetector hog(HogWindowModel::dalalTriggs(), hs);
   std::vector<Detection> full, constrained;
-  hog.detect(gray, nullptr, full);
+  hog.detect(gray, nullptr, full);  // appends
   const long long full_windows = hog.windowsEvaluated();
   hog.detect(gray, &road, constrained);
   const long long constrained_windows = hog.windowsEvaluated();
@@ -205,4 +208,56 @@ TEST(HogPeople, TheRoadConstraintSearchesFewerWindowsAndStillFindsTheKittiPedest
   for (const Detection& d : constrained)
     found |= intersectionOverUnion(d.box, cv::Rect2f(712, 143, 99, 165)) > 0.3f;
   EXPECT_TRUE(found);
+}
+
+namespace {
+
+std::string bundledVehicleModel() {
+  const char* root = std::getenv("PPD_SOURCE_ROOT");
+  return std::string(root ? root : ".") + "/models/vehicle-hog-svm.yaml";
+}
+
+}  // namespace
+
+TEST(VehicleModel, TheBundledModelClassifiesTheHeldOutCropsAtLeast97PercentRight) {
+  // Issue 5: at least 97 % on held-out crop folders (every fifth block of 50
+  // of each folder, as ppd-train-detector split them; measured 97.99 %).
+  const std::string crops = sharedData() + "/crops";
+  if (!std::filesystem::exists(crops + "/vehicles")) GTEST_SKIP() << "no crops under " << sharedData();
+  const HogWindowModel m = HogWindowModel::load(bundledVehicleModel());
+  EXPECT_EQ(m.object_class, ObjectClass::Vehicle);
+  ASSERT_FALSE(m.verifier.empty());
+  const cv::HOGDescriptor hog = m.descriptor();
+  std::vector<float> f;
+  cv::Mat scratch;
+  int right = 0, total = 0;
+  for (const char* kind : {"vehicles", "non-vehicles"})
+    for (const std::string& folder : cropFolders(crops + "/" + kind))
+      for (const std::string& p : splitCropFolder(folder).test) {
+        right += classifyCrop(m, hog, cv::imread(p), f, scratch) == (std::string(kind) == "vehicles");
+        total++;
+      }
+  EXPECT_EQ(total, 1742);
+  EXPECT_GE(double(right) / total, 0.97) << right << " of " << total;
+}
+
+TEST(VehicleModel, HogBackendFindsTheDashcamCarsOnTheRoad) {
+  const std::string clip = sharedData() + "/dashcam/test_video.mp4";
+  if (!std::filesystem::exists(clip)) GTEST_SKIP() << "no dashcam clips under " << sharedData();
+  cv::VideoCapture cap(clip);
+  cv::Mat bgr, gray;
+  ASSERT_TRUE(cap.read(bgr));
+  cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
+  RoadUserParams p;
+  p.vehicle_model = bundledVehicleModel();
+  RoadUserDetector det(p);
+  EXPECT_TRUE(det.needsColour());
+  // An uncalibrated dashcam: 70 degrees across, 1.3 m up.
+  const ppd::Intrinsics k = ppd::Intrinsics::fromHorizontalFov(bgr.cols, bgr.rows, 70.0);
+  const ppd::GroundPlane road(k, {1.3, 0.0});
+  std::vector<Detection> out;
+  det.detect(bgr, gray, &road, out);
+  EXPECT_TRUE(found(out, cv::Rect2f(813, 406, 131, 89), 0.5f));
+  EXPECT_TRUE(found(out, cv::Rect2f(1010, 405, 187, 92), 0.5f));
+  for (const Detection& d : out) EXPECT_TRUE(d.has_ground);
 }

@@ -6,7 +6,7 @@
 #include "ppd/camera.hpp"
 #include "ppd/detect/dnn_detector.hpp"
 #include "ppd/detect/ground_constraint.hpp"
-#include "ppd/detect/hog_people.hpp"
+#include "ppd/detect/hog_detector.hpp"
 
 #include <memory>
 #include <vector>
@@ -18,7 +18,9 @@ enum class Backend { HogDalalTriggs, HogDaimler, Dnn };
 struct RoadUserParams {
   Backend backend = Backend::HogDalalTriggs;
   DnnParams dnn;       // for Backend::Dnn
-  HogParams hog;       // for the HOG backends (its model follows `backend`)
+  HogSearch hog;       // for the HOG backends
+  // For the HOG backends: a vehicle model (ppd-train-detector); empty: pedestrians only.
+  std::string vehicle_model;
   bool geometry = true;  // search and keep only what can stand on the road
 };
 
@@ -28,8 +30,8 @@ class RoadUserDetector {
   explicit RoadUserDetector(const RoadUserParams& params);
 
   // Whether detect() needs the colour frame (else only the grey one).
-  bool needsColour() const { return params_.backend == Backend::Dnn; }
-  const char* name() const;
+  bool needsColour() const { return params_.backend == Backend::Dnn || vehicles_; }
+  const char* name() const { return name_.c_str(); }
 
   // Road users in a frame: `bgr` (CV_8UC3; may be empty when !needsColour())
   // and `gray` (CV_8UC1), both the same size. `road`, when given, maps that
@@ -41,7 +43,8 @@ class RoadUserDetector {
  private:
   RoadUserParams params_;
   std::unique_ptr<DnnDetector> dnn_;
-  std::unique_ptr<HogPeopleDetector> hog_;
+  std::unique_ptr<HogDetector> people_, vehicles_;
+  std::string name_;
   GroundConstraint constraint_;
   cv::Matx33d constraint_h_ = cv::Matx33d::zeros();
   cv::Size constraint_size_;

@@ -1,0 +1,252 @@
+#include "ppd/detect/hog_detector.hpp"
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/ml.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace ppd::det {
+
+HogWindowModel HogWindowModel::dalalTriggs() {
+  HogWindowModel m;
+  m.name = "hog-dalal-triggs";
+  m.window = {64, 128};
+  m.weights = cv::HOGDescriptor::getDefaultPeopleDetector();
+  return m;
+}
+
+HogWindowModel HogWindowModel::daimler() {
+  HogWindowModel m;
+  m.name = "hog-daimler";
+  m.window = {48, 96};
+  m.weights = cv::HOGDescriptor::getDaimlerPeopleDetector();
+  // Its margins are wider than Dalal-Triggs': at 0 it fires on most textures.
+  m.threshold = 1.0;
+  return m;
+}
+
+cv::HOGDescriptor HogWindowModel::descriptor() const {
+  return cv::HOGDescriptor(window, block, block_stride, cell, bins);
+}
+
+HogWindowModel HogWindowModel::load(const std::string& path) {
+  HogWindowModel m;
+  try {
+    cv::FileStorage fs(path, cv::FileStorage::READ);
+    if (!fs.isOpened()) throw std::runtime_error("cannot read HOG model \"" + path + "\"");
+    std::string cls;
+    fs["name"] >> m.name;
+    fs["class"] >> cls;
+    m.object_class = cls == "vehicle" ? ObjectClass::Vehicle : cls == "cyclist" ? ObjectClass::Cyclist
+                                                                                  : ObjectClass::Pedestrian;
+    if (cls == "vehicle") m.vehicle_type = VehicleType::Car;
+    fs["window"] >> m.window;
+    fs["block"] >> m.block;
+    fs["block_stride"] >> m.block_stride;
+    fs["cell"] >> m.cell;
+    fs["bins"] >> m.bins;
+    fs["object"] >> m.object;
+    fs["threshold"] >> m.threshold;
+    fs["weights"] >> m.weights;
+    fs["verifier"] >> m.verifier;
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error(path + ": not a readable HOG model (" + e.msg + ")");
+  }
+  const std::size_t expected = m.descriptor().getDescriptorSize() + 1;
+  if (m.window.area() <= 0 || m.weights.size() != expected)
+    throw std::runtime_error(path + ": " + std::to_string(m.weights.size()) + " weights, the layout needs " +
+                             std::to_string(expected));
+  if (!m.verifier.empty()) {
+    std::vector<float> f;
+    cv::Mat scratch;
+    verifierFeatures(cv::Mat(64, 64, CV_8UC3, cv::Scalar::all(0)), f, verifierDescriptor(), scratch);
+    if (m.verifier.size() != f.size() + 1)
+      throw std::runtime_error(path + ": the verifier has " + std::to_string(m.verifier.size()) + " weights, not " +
+                               std::to_string(f.size() + 1));
+  }
+  return m;
+}
+
+void HogWindowModel::save(const std::string& path, const std::string& comment) const {
+  cv::FileStorage fs(path, cv::FileStorage::WRITE);
+  if (!fs.isOpened()) throw std::runtime_error("cannot write " + path);
+  if (!comment.empty()) fs.writeComment(comment);
+  fs << "name" << name;
+  fs << "class" << (object_class == ObjectClass::Vehicle ? "vehicle" : object_class == ObjectClass::Cyclist
+                                                                          ? "cyclist"
+                                                                          : "pedestrian");
+  fs << "window" << window << "block" << block << "block_stride" << block_stride << "cell" << cell;
+  fs << "bins" << bins << "object" << object << "threshold" << threshold;
+  fs << "weights" << weights;
+  if (!verifier.empty()) fs << "verifier" << verifier;
+}
+
+HogDetector::HogDetector(const HogWindowModel& model, const HogSearch& search)
+    : model_(model), s_(search), hog_(model.descriptor()), verifier_hog_(verifierDescriptor()) {
+  hog_.setSVMDetector(model_.weights);
+}
+
+void HogDetector::detect(const cv::Mat& image, const GroundConstraint* road, std::vector<Detection>& out) {
+  windows_ = 0;
+  if (image.empty()) return;
+  CV_Assert(image.depth() == CV_8U);
+  found_.clear();
+  windows_of_found_.clear();
+  const cv::Size win = model_.window;
+  const cv::Rect2f& obj = model_.object;
+  const bool constrained = road && road->valid();
+  const HeightRange range = typicalHeight(model_.object_class);
+  for (double s = 1.0; s <= s_.max_scale; s *= s_.scale_step) {
+    const double win_w = win.width * s, win_h = win.height * s;
+    if (win_w > image.cols || win_h > image.rows) break;
+    // The rows this scale looks at: where the object's bottom can be.
+    int top = 0, bottom = image.rows;
+    if (constrained) {
+      const auto rows = road->bottomRows(obj.height * win_h, range);
+      if (!rows) continue;
+      top = std::max(0, int(std::floor(rows->first - (obj.y + obj.height) * win_h)));
+      bottom = std::min(image.rows, int(std::ceil(rows->second + (1 - obj.y - obj.height) * win_h)) + 1);
+      if (bottom - top < win_h) continue;
+    }
+    const cv::Mat strip = image.rowRange(top, bottom);
+    const cv::Size size(int(std::lround(strip.cols / s)), int(std::lround(strip.rows / s)));
+    if (size.width < win.width || size.height < win.height) continue;
+    cv::resize(strip, scaled_, size, 0, 0, cv::INTER_LINEAR);
+    hog_.detect(scaled_, hits_, weights_, model_.threshold, cv::Size(s_.stride, s_.stride));
+    windows_ += (long long)((size.width - win.width) / s_.stride + 1) * ((size.height - win.height) / s_.stride + 1);
+    for (std::size_t i = 0; i < hits_.size(); i++) {
+      Detection d;
+      d.object_class = model_.object_class;
+      d.vehicle_type = model_.vehicle_type;
+      d.box = cv::Rect2f(float((hits_[i].x + obj.x * win.width) * s), float(top + (hits_[i].y + obj.y * win.height) * s),
+                         float(obj.width * win_w), float(obj.height * win_h));
+      if (constrained && !road->plausible(d.box, d.object_class)) continue;
+      d.score = float(weights_[i] - model_.threshold);  // the margin, for now
+      found_.push_back(d);
+      windows_of_found_.emplace_back(float(hits_[i].x * s), float(top + hits_[i].y * s), float(win_w), float(win_h));
+    }
+  }
+  if (!model_.verifier.empty()) verify(image);
+  // SVM margin above the threshold to 0..1: 0.5 at the threshold.
+  for (Detection& d : found_) d.score = float(1.0 / (1.0 + std::exp(-2.0 * d.score)));
+  suppressOverlaps(found_, s_.nms);
+  out.insert(out.end(), found_.begin(), found_.end());
+}
+
+void HogDetector::verify(const cv::Mat& image) {
+  // Best first-stage candidates first. A candidate that overlaps an accepted
+  // box would lose to it in non-maximum suppression anyway, and one nearly
+  // the same as a rejected window would be rejected too: neither is
+  // verified. This keeps the verifier to a few dozen windows a frame.
+  order_.resize(found_.size());
+  for (std::size_t i = 0; i < order_.size(); i++) order_[i] = int(i);
+  std::sort(order_.begin(), order_.end(), [&](int a, int b) { return found_[std::size_t(a)].score > found_[std::size_t(b)].score; });
+  accepted_.clear();
+  rejected_.clear();
+  const cv::Rect frame(0, 0, image.cols, image.rows);
+  for (int i : order_) {
+    Detection& d = found_[std::size_t(i)];
+    const cv::Rect2f& w = windows_of_found_[std::size_t(i)];
+    bool skip = false;
+    for (int a : accepted_) skip = skip || intersectionOverUnion(found_[std::size_t(a)].box, d.box) > s_.nms;
+    for (const cv::Rect2f& r : rejected_) skip = skip || intersectionOverUnion(r, w) > 0.7f;
+    if (skip) continue;
+    const cv::Rect window = cv::Rect(w) & frame;
+    if (window.area() == 0) continue;
+    verifierFeatures(image(window), features_, verifier_hog_, crop_);
+    const double margin = linearMargin(model_.verifier, features_);
+    if (margin > 0) {
+      d.score = float(margin);
+      accepted_.push_back(i);
+    } else {
+      rejected_.push_back(w);
+    }
+  }
+  std::vector<Detection> kept;
+  kept.reserve(accepted_.size());
+  for (int a : accepted_) kept.push_back(found_[std::size_t(a)]);
+  found_.swap(kept);
+}
+
+double linearMargin(const std::vector<float>& w, const std::vector<float>& x) {
+  double m = w.back();
+  for (std::size_t i = 0; i < x.size(); i++) m += double(w[i]) * x[i];
+  return m;
+}
+
+cv::HOGDescriptor verifierDescriptor() {
+  return cv::HOGDescriptor(cv::Size(64, 64), cv::Size(16, 16), cv::Size(8, 8), cv::Size(8, 8), 9);
+}
+
+void verifierFeatures(const cv::Mat& bgr, std::vector<float>& out, const cv::HOGDescriptor& hog, cv::Mat& scratch) {
+  out.clear();
+  if (bgr.size() != cv::Size(64, 64))
+    cv::resize(bgr, scratch, cv::Size(64, 64), 0, 0, cv::INTER_AREA);
+  else
+    bgr.copyTo(scratch);
+  if (scratch.channels() == 1) cv::cvtColor(scratch, scratch, cv::COLOR_GRAY2BGR);
+  cv::cvtColor(scratch, scratch, cv::COLOR_BGR2YCrCb);
+  cv::Mat channel;
+  std::vector<float> f;
+  for (int c = 0; c < 3; c++) {
+    cv::extractChannel(scratch, channel, c);
+    hog.compute(channel, f);
+    out.insert(out.end(), f.begin(), f.end());
+    // 32-bin histogram of the channel, as fractions.
+    float hist[32] = {};
+    for (int y = 0; y < 64; y++)
+      for (const uint8_t *p = channel.ptr(y), *e = p + 64; p < e; p++) hist[*p >> 3] += 1.0f / 4096;
+    out.insert(out.end(), hist, hist + 32);
+  }
+  // A 16x16 thumbnail: the rough colour layout.
+  cv::Mat small;
+  cv::resize(scratch, small, cv::Size(16, 16), 0, 0, cv::INTER_AREA);
+  for (int y = 0; y < 16; y++)
+    for (const uint8_t *p = small.ptr(y), *e = p + 48; p < e; p++) out.push_back(*p / 255.0f);
+}
+
+double windowMargin(const HogWindowModel& m, const cv::HOGDescriptor& hog, const cv::Mat& crop,
+                    std::vector<float>& f) {
+  hog.compute(crop, f);
+  return linearMargin(m.weights, f);
+}
+
+bool classifyCrop(const HogWindowModel& m, const cv::HOGDescriptor& hog, const cv::Mat& crop, std::vector<float>& f,
+                  cv::Mat& scratch) {
+  if (windowMargin(m, hog, crop, f) <= m.threshold) return false;
+  if (m.verifier.empty()) return true;
+  verifierFeatures(crop, f, verifierDescriptor(), scratch);
+  return linearMargin(m.verifier, f) > 0;
+}
+
+std::vector<float> trainLinearSvm(const cv::Mat& positives, const cv::Mat& negatives, double C) {
+  cv::Mat samples, labels;
+  cv::vconcat(positives, negatives, samples);
+  labels.create(samples.rows, 1, CV_32S);
+  labels.rowRange(0, positives.rows).setTo(1);
+  labels.rowRange(positives.rows, samples.rows).setTo(-1);
+  cv::Ptr<cv::ml::SVM> svm = cv::ml::SVM::create();
+  svm->setType(cv::ml::SVM::C_SVC);
+  svm->setKernel(cv::ml::SVM::LINEAR);
+  svm->setC(C);
+  svm->setTermCriteria(cv::TermCriteria(cv::TermCriteria::MAX_ITER | cv::TermCriteria::EPS, 20000, 1e-6));
+  svm->train(samples, cv::ml::ROW_SAMPLE, labels);
+  // A linear SVM keeps one compressed support vector: w . x - rho.
+  const cv::Mat sv = svm->getSupportVectors();
+  cv::Mat alpha, svidx;
+  const double rho = svm->getDecisionFunction(0, alpha, svidx);
+  std::vector<float> w(sv.ptr<float>(0), sv.ptr<float>(0) + sv.cols);
+  w.push_back(float(-rho));
+  // OpenCV's decision sign follows the order it met the classes: make the
+  // weights positive for the positives.
+  double mean = 0;
+  for (int i = 0; i < positives.rows; i++)
+    mean += linearMargin(w, std::vector<float>(positives.ptr<float>(i), positives.ptr<float>(i) + positives.cols));
+  if (mean < 0)
+    for (float& x : w) x = -x;
+  return w;
+}
+
+}  // namespace ppd::det

@@ -1,0 +1,97 @@
+// HOG + linear SVM sliding-window detectors: OpenCV's built-in people models
+// (Dalal-Triggs 64x128, Daimler 48x96) and the vehicle-rear model this project
+// trains (ppd-train-detector), searched over scales. With a road
+// (GroundConstraint) each scale is searched only in the band of rows where an
+// object of that size can stand (paper section 5.3): most scales cover a thin
+// strip, and people floating above the road or giants are never considered.
+#pragma once
+
+#include "ppd/detect/detection.hpp"
+#include "ppd/detect/ground_constraint.hpp"
+
+#include <opencv2/objdetect.hpp>
+
+#include <string>
+#include <vector>
+
+namespace ppd::det {
+
+// A trained window: its HOG layout, SVM weights (bias last) and where the
+// object lies inside it.
+struct HogWindowModel {
+  std::string name;
+  ObjectClass object_class = ObjectClass::Pedestrian;
+  VehicleType vehicle_type = VehicleType::None;
+  cv::Size window{64, 128};
+  cv::Size block{16, 16}, block_stride{8, 8}, cell{8, 8};
+  int bins = 9;
+  std::vector<float> weights;
+  cv::Rect2f object{0.25f, 0.125f, 0.5f, 0.75f};  // fractions of the window
+  double threshold = 0;  // SVM margin a window needs
+  // A second, richer linear SVM that every window passing the first must
+  // pass too (colour models: HOG of each YCrCb channel, colour histograms and
+  // a 16x16 thumbnail of the window resized to 64x64); empty: none.
+  std::vector<float> verifier;
+
+  static HogWindowModel dalalTriggs();
+  static HogWindowModel daimler();
+  // OpenCV YAML written by save(); throws std::runtime_error with the reason.
+  static HogWindowModel load(const std::string& path);
+  void save(const std::string& path, const std::string& comment = "") const;
+  cv::HOGDescriptor descriptor() const;
+};
+
+struct HogSearch {
+  double scale_step = 1.05;  // window growth between scales
+  int stride = 8;            // window step, pixels of the scaled image
+  float nms = 0.3f;          // boxes of one object overlap this much
+  double max_scale = 8.0;    // largest window, in multiples of the model's
+};
+
+class HogDetector {
+ public:
+  HogDetector(const HogWindowModel& model, const HogSearch& search = HogSearch());
+
+  // Objects in an 8-bit frame (grey, or BGR for a model trained on colour).
+  // `road`, when valid, confines the search. Appends to `out`.
+  void detect(const cv::Mat& image, const GroundConstraint* road, std::vector<Detection>& out);
+  // Windows the last detect() evaluated (the cost the constraint saves).
+  long long windowsEvaluated() const { return windows_; }
+  const HogWindowModel& model() const { return model_; }
+
+ private:
+  HogWindowModel model_;
+  HogSearch s_;
+  cv::HOGDescriptor hog_;
+  cv::Mat scaled_;
+  std::vector<cv::Point> hits_;
+  std::vector<double> weights_;
+  std::vector<Detection> found_;
+  void verify(const cv::Mat& image);
+  std::vector<cv::Rect2f> windows_of_found_, rejected_;
+  std::vector<int> order_, accepted_;
+  cv::HOGDescriptor verifier_hog_;
+  cv::Mat crop_;
+  std::vector<float> features_;
+  long long windows_ = 0;
+};
+
+// Linear SVM weights (bias last) separating rows of `positives` from rows
+// of `negatives` (CV_32F, one sample a row), positive for the first. `C` is
+// the SVM's cost.
+std::vector<float> trainLinearSvm(const cv::Mat& positives, const cv::Mat& negatives, double C);
+// w . x + b.
+double linearMargin(const std::vector<float>& weights, const std::vector<float>& x);
+
+// The verifier's features of a BGR crop (any size; resized to 64x64).
+void verifierFeatures(const cv::Mat& bgr, std::vector<float>& out, const cv::HOGDescriptor& hog64, cv::Mat& scratch);
+cv::HOGDescriptor verifierDescriptor();
+
+// The first-stage margin of a crop of the model's window size (positive: object).
+double windowMargin(const HogWindowModel& m, const cv::HOGDescriptor& hog, const cv::Mat& crop,
+                    std::vector<float>& scratch);
+// Whether a crop of the window size is an object: both stages.
+bool classifyCrop(const HogWindowModel& m, const cv::HOGDescriptor& hog, const cv::Mat& crop,
+                  std::vector<float>& scratch, cv::Mat& scratch_image);
+
+}  // namespace ppd::det

@@ -1,0 +1,145 @@
+// ppd-train-detector: trains the vehicle-rear HOG + linear SVM window that
+// ppddetect's HOG backends use, on folders of 64x64 crops.
+//
+//   ppd-train-detector CROPS_DIR [--out vehicle-hog-svm.yaml] [--C 0.1] [--seed 1] [--grey] [--flip] [--bins 9]
+//
+// CROPS_DIR holds vehicles/<source>/ and non-vehicles/<source>/ (the layout of
+// shared/data/crops). Each source folder is split by blocks of consecutive
+// file numbers (every fifth block of 50 held out: GTI crops are video frames,
+// neighbours are near-duplicates). Prints the held-out accuracy per folder
+// and in all, and writes the model.
+#include "ppd/detect/crop_dataset.hpp"
+#include "ppd/detect/hog_detector.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace {
+
+cv::Mat readCrop(const std::string& path, bool grey, cv::Size size) {
+  cv::Mat m = cv::imread(path, grey ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
+  if (m.empty()) throw std::runtime_error("cannot read " + path);
+  if (m.size() != size) cv::resize(m, m, size, 0, 0, cv::INTER_AREA);
+  return m;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: ppd-train-detector CROPS_DIR [--out vehicle-hog-svm.yaml] [--C 0.1] [--seed 1] [--grey] [--flip] [--bins 9]\n");
+    return 2;
+  }
+  const std::string dir = argv[1];
+  std::string out = "vehicle-hog-svm.yaml";
+  double C = 0.1;
+  unsigned seed = 1;
+  bool grey = false, flip = false;
+  int bins = 9;
+  for (int i = 2; i < argc; i++) {
+    if (!std::strcmp(argv[i], "--grey")) grey = true;
+    else if (!std::strcmp(argv[i], "--flip")) flip = true;
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--bins")) bins = std::atoi(argv[++i]);
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--out")) out = argv[++i];
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--C")) C = std::atof(argv[++i]);
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--seed")) seed = unsigned(std::atoi(argv[++i]));
+  }
+  try {
+    using namespace ppd::det;
+    HogWindowModel shape;
+    shape.name = "hog-svm-vehicle";
+    shape.object_class = ObjectClass::Vehicle;
+    shape.vehicle_type = VehicleType::Car;
+    shape.window = {64, 64};
+    shape.bins = bins;
+    shape.object = {0.03f, 0.06f, 0.94f, 0.88f};  // the crops are tight around the rear
+    struct Folder {
+      std::string path;
+      bool vehicle;
+      CropSplit split;
+    };
+    std::vector<Folder> folders;
+    for (const char* kind : {"vehicles", "non-vehicles"})
+      for (const std::string& f : cropFolders(dir + "/" + kind))
+        folders.push_back({f, std::string(kind) == "vehicles", splitCropFolder(f)});
+    std::vector<cv::Mat> pos, neg;
+    for (const Folder& f : folders)
+      for (const std::string& p : f.split.train) {
+        const cv::Mat crop = readCrop(p, grey, shape.window);
+        auto& set = f.vehicle ? pos : neg;
+        set.push_back(crop);
+        // --flip: mirrored too (a car from the rear left is one from the rear
+        // right); measured slightly worse on the held-out blocks (97.76 % vs 97.99 %).
+        if (flip) {
+          set.emplace_back();
+          cv::flip(crop, set.back(), 1);
+        }
+      }
+    // The order of the samples is the only randomness in the SVM's solver.
+    std::mt19937 rng(seed);
+    std::shuffle(pos.begin(), pos.end(), rng);
+    std::shuffle(neg.begin(), neg.end(), rng);
+    std::printf("training on %zu vehicles and %zu non-vehicles (%s HOG, C %.4g, seed %u) ...\n", pos.size(),
+                neg.size(), grey ? "grey" : "colour", C, seed);
+    // Stage one: the sliding window's HOG. Stage two: the verifier.
+    HogWindowModel model = shape;
+    const cv::HOGDescriptor hog = model.descriptor(), vhog = verifierDescriptor();
+    std::vector<float> f;
+    cv::Mat scratch;
+    auto rows = [&](const std::vector<cv::Mat>& crops, bool verifier) {
+      cv::Mat m;
+      for (const cv::Mat& c : crops) {
+        if (verifier)
+          verifierFeatures(c, f, vhog, scratch);
+        else
+          hog.compute(c, f);
+        m.push_back(cv::Mat(f).reshape(1, 1));
+      }
+      return m;
+    };
+    model.weights = trainLinearSvm(rows(pos, false), rows(neg, false), C);
+    if (!grey) model.verifier = trainLinearSvm(rows(pos, true), rows(neg, true), C);
+    // With a verifier the first stage only proposes: let 99 % of the
+    // training vehicles through it.
+    if (!model.verifier.empty()) {
+      std::vector<double> margins;
+      for (const cv::Mat& c : pos) margins.push_back(windowMargin(model, hog, c, f));
+      std::sort(margins.begin(), margins.end());
+      model.threshold = std::min(0.0, margins[margins.size() / 100]);
+    }
+    int right = 0, total = 0;
+    std::printf("%-40s %8s %9s\n", "held-out folder", "crops", "accuracy");
+    for (const Folder& fo : folders) {
+      int r = 0;
+      for (const std::string& p : fo.split.test)
+        r += classifyCrop(model, hog, readCrop(p, grey, shape.window), f, scratch) == fo.vehicle;
+      std::printf("%-40s %8zu %8.2f%%\n", std::filesystem::path(fo.path).lexically_relative(dir).c_str(),
+                  fo.split.test.size(), 100.0 * r / std::max<std::size_t>(1, fo.split.test.size()));
+      right += r;
+      total += int(fo.split.test.size());
+    }
+    const double accuracy = double(right) / std::max(1, total);
+    std::printf("held-out accuracy %.2f%% over %d crops (first-stage threshold %.3f)\n", 100 * accuracy, total,
+                model.threshold);
+    char comment[512];
+    std::snprintf(comment, sizeof comment,
+                  "Trained by ppd-train-detector (seed %u, C %g, %s) on the Udacity vehicle-detection crops "
+                  "(GTI vehicle database, research use; KITTI, CC BY-NC-SA 3.0): %zu vehicles, %zu "
+                  "non-vehicles. Held-out accuracy %.2f %% over %d crops.",
+                  seed, C, grey ? "grey" : "colour", pos.size(), neg.size(), 100 * accuracy, total);
+    model.save(out, comment);
+    std::printf("written: %s\n", out.c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ppd-train-detector: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
