@@ -22,3 +22,7 @@ executable('ppd-calibrate-ground', 'ppd-calibrate-ground.cpp',
 executable('ppd-train-detector', 'ppd-train-detector.cpp',
   dependencies : [libppd_dep],
   install : true)
+
+executable('ppd-bench-detect', 'ppd-bench-detect.cpp',
+  cpp_args : ['-DPPD_SOURCE_ROOT="' + meson.project_source_root() + '"'],
+  dependencies : [libppd_dep])

@@ -1,0 +1,102 @@
+// ppd-bench-detect: per-frame cost of ppddetect's backends at 1280x720 on one
+// core, side by side in one run on the same frames of a real dashcam clip:
+// plain multi-scale HOG, HOG confined to the road, the default (people and
+// vehicles on the road), and each DNN family found under MODELS_DIR.
+//
+//   ppd-bench-detect CLIP.mp4 [MODELS_DIR] [--frames 30] [--hfov 70] [--height 1.3]
+#include "ppd/detect/road_user_detector.hpp"
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: ppd-bench-detect CLIP.mp4 [MODELS_DIR] [--frames 30] [--hfov 70] [--height 1.3]\n");
+    return 2;
+  }
+  std::string models;
+  int max_frames = 30;
+  double hfov = 70, height = 1.3;
+  for (int i = 2; i < argc; i++) {
+    if (i + 1 < argc && !std::strcmp(argv[i], "--frames")) max_frames = std::atoi(argv[++i]);
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--hfov")) hfov = std::atof(argv[++i]);
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--height")) height = std::atof(argv[++i]);
+    else models = argv[i];
+  }
+  cv::setNumThreads(1);
+  try {
+    using namespace ppd::det;
+    cv::VideoCapture cap(argv[1]);
+    if (!cap.isOpened()) throw std::runtime_error(std::string("cannot open ") + argv[1]);
+    std::vector<cv::Mat> bgr, gray;
+    for (cv::Mat f; int(bgr.size()) < max_frames && cap.read(f);) {
+      cv::Mat s;
+      cv::resize(f, s, cv::Size(1280, 720), 0, 0, cv::INTER_LINEAR);
+      bgr.push_back(s);
+      gray.emplace_back();
+      cv::cvtColor(s, gray.back(), cv::COLOR_BGR2GRAY);
+    }
+    if (bgr.empty()) throw std::runtime_error("no frames");
+    const ppd::GroundPlane road(ppd::Intrinsics::fromHorizontalFov(1280, 720, hfov), {height, 0.0});
+    const std::string root = PPD_SOURCE_ROOT;
+    struct Config {
+      const char* name;
+      RoadUserParams params;
+      bool use_road;
+    };
+    std::vector<Config> configs;
+    RoadUserParams people;
+    people.geometry = false;
+    configs.push_back({"HOG Dalal-Triggs, whole frame (plain)", people, false});
+    people.geometry = true;
+    configs.push_back({"HOG Dalal-Triggs, road-constrained", people, true});
+    RoadUserParams both = people;
+    both.vehicle_model = root + "/models/vehicle-hog-svm.yaml";
+    configs.push_back({"HOG people + vehicles, road (default)", both, true});
+    both.geometry = false;
+    configs.push_back({"HOG people + vehicles, whole frame", both, false});
+    const std::pair<const char*, const char*> dnns[] = {{"Yolo-Fastest 1.1 (darknet)", "yolo-fastest/yolo-fastest-1.1.weights"},
+                                                        {"Yolo-FastestV2 (onnx)", "yolo-fastestv2/model.onnx"},
+                                                        {"NanoDet (onnx)", "nanodet/nanodet.onnx"},
+                                                        {"YOLOX-nano (onnx)", "yolox-nano/yolox_nano.onnx"}};
+    for (const auto& [name, file] : dnns)
+      if (!models.empty() && std::filesystem::exists(models + "/" + file)) {
+        RoadUserParams d;
+        d.backend = Backend::Dnn;
+        d.dnn.model = models + "/" + file;
+        configs.push_back({name, d, true});
+      }
+    std::printf("%zu frames of %s at 1280x720, one thread\n", bgr.size(), argv[1]);
+    std::printf("%-42s %10s %10s %12s\n", "configuration", "mean ms", "max ms", "objects/frame");
+    double plain = 0;
+    for (const Config& c : configs) {
+      RoadUserDetector det(c.params);
+      std::vector<Detection> out;
+      double sum = 0, worst = 0;
+      std::size_t objects = 0;
+      for (std::size_t i = 0; i < bgr.size(); i++) {
+        const auto t0 = std::chrono::steady_clock::now();
+        det.detect(bgr[i], gray[i], c.use_road ? &road : nullptr, out);
+        const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        sum += ms;
+        worst = std::max(worst, ms);
+        objects += out.size();
+      }
+      const double mean = sum / double(bgr.size());
+      if (plain == 0) plain = mean;
+      std::printf("%-42s %10.1f %10.1f %12.1f   (%.1fx faster than plain HOG)\n", c.name, mean, worst,
+                  double(objects) / double(bgr.size()), plain / mean);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ppd-bench-detect: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
