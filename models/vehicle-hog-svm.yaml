@@ -1,6 +1,6 @@
 %YAML:1.0
 ---
-# Trained by ppd-train-detector (seed 1, C 0.1, colour) on the Udacity vehicle-detection crops (GTI vehicle database, research use; KITTI, CC BY-NC-SA 3.0): 3576 vehicles, 4167 non-vehicles. Held-out accuracy 97.99 % over 1742 crops.
+# Trained by ppd-train-detector (seed 1, C 0.1, colour) on the Udacity vehicle-detection crops (GTI vehicle database, research use; KITTI, CC BY-NC-SA 3.0): 3576 vehicles, 4167 non-vehicles. Held-out accuracy 97.47 % over 1742 crops.
 name: hog-svm-vehicle
 class: vehicle
 window: [ 64, 64 ]
@@ -10,7 +10,7 @@ cell: [ 8, 8 ]
 bins: 9
 object: [ 2.9999999329447746e-02, 5.9999998658895493e-02,
     9.3999999761581421e-01, 8.7999999523162842e-01 ]
-threshold: -1.0213991597561625e+00
+threshold: -5.0712368700507227e-01
 weights: [ 3.48273426e-01, 5.09726465e-01, -2.51668058e-02,
     -1.38710991e-01, -3.18792343e-01, -1.51519537e-01, -3.49744409e-02,
     -3.01243752e-01, -4.81299683e-02, 2.54880339e-01, 4.60931301e-01,

@@ -107,13 +107,13 @@ int main(int argc, char** argv) {
     };
     model.weights = trainLinearSvm(rows(pos, false), rows(neg, false), C);
     if (!grey) model.verifier = trainLinearSvm(rows(pos, true), rows(neg, true), C);
-    // With a verifier the first stage only proposes: let 99 % of the
+    // With a verifier the first stage only proposes: let 98 % of the
     // training vehicles through it.
     if (!model.verifier.empty()) {
       std::vector<double> margins;
       for (const cv::Mat& c : pos) margins.push_back(windowMargin(model, hog, c, f));
       std::sort(margins.begin(), margins.end());
-      model.threshold = std::min(0.0, margins[margins.size() / 100]);
+      model.threshold = std::min(0.0, margins[margins.size() * 2 / 100]);
     }
     int right = 0, total = 0;
     std::printf("%-40s %8s %9s\n", "held-out folder", "crops", "accuracy");
