@@ -20,6 +20,7 @@ libppd_sources = files(
   'detect/ground_constraint.cpp',
   'detect/hog_detector.cpp',
   'detect/crop_dataset.cpp',
+  'detect/evaluation.cpp',
   'detect/road_user_detector.cpp',
 )
 

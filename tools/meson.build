@@ -26,3 +26,8 @@ executable('ppd-train-detector', 'ppd-train-detector.cpp',
 executable('ppd-bench-detect', 'ppd-bench-detect.cpp',
   cpp_args : ['-DPPD_SOURCE_ROOT="' + meson.project_source_root() + '"'],
   dependencies : [libppd_dep])
+
+executable('ppd-eval-detection', 'ppd-eval-detection.cpp',
+  cpp_args : ['-DPPD_SOURCE_ROOT="' + meson.project_source_root() + '"'],
+  dependencies : [libppd_dep],
+  install : true)

@@ -2,14 +2,21 @@
 // ppddetect's HOG backends use, on folders of 64x64 crops.
 //
 //   ppd-train-detector CROPS_DIR [--out vehicle-hog-svm.yaml] [--C 0.1] [--seed 1] [--grey] [--flip] [--bins 9]
+//                      [--mine-scenarios scenarios/ [--mine-rounds 2] [--mine-frames 300]]
 //
 // CROPS_DIR holds vehicles/<source>/ and non-vehicles/<source>/ (the layout of
 // shared/data/crops). Each source folder is split by blocks of consecutive
 // file numbers (every fifth block of 50 held out: GTI crops are video frames,
 // neighbours are near-duplicates). Prints the held-out accuracy per folder
-// and in all, and writes the model.
+// and in all, and writes the model. With --mine-scenarios, windows it takes
+// for vehicles on rendered road scenes away from every object are added as
+// non-vehicles and it trains again (hard-negative mining), so that a frame's
+// scenery does not light up.
 #include "ppd/detect/crop_dataset.hpp"
 #include "ppd/detect/hog_detector.hpp"
+#include "ppd/sim/drive.hpp"
+#include "ppd/sim/renderer.hpp"
+#include "ppd/sim/scenario.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -43,10 +50,15 @@ int main(int argc, char** argv) {
   double C = 0.1;
   unsigned seed = 1;
   bool grey = false, flip = false;
+  std::string scenarios;
+  int mine_rounds = 2, mine_frames = 300;
   int bins = 9;
   for (int i = 2; i < argc; i++) {
     if (!std::strcmp(argv[i], "--grey")) grey = true;
     else if (!std::strcmp(argv[i], "--flip")) flip = true;
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--mine-scenarios")) scenarios = argv[++i];
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--mine-rounds")) mine_rounds = std::atoi(argv[++i]);
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--mine-frames")) mine_frames = std::atoi(argv[++i]);
     else if (i + 1 < argc && !std::strcmp(argv[i], "--bins")) bins = std::atoi(argv[++i]);
     else if (i + 1 < argc && !std::strcmp(argv[i], "--out")) out = argv[++i];
     else if (i + 1 < argc && !std::strcmp(argv[i], "--C")) C = std::atof(argv[++i]);
@@ -90,8 +102,7 @@ int main(int argc, char** argv) {
     std::printf("training on %zu vehicles and %zu non-vehicles (%s HOG, C %.4g, seed %u) ...\n", pos.size(),
                 neg.size(), grey ? "grey" : "colour", C, seed);
     // Stage one: the sliding window's HOG. Stage two: the verifier.
-    HogWindowModel model = shape;
-    const cv::HOGDescriptor hog = model.descriptor(), vhog = verifierDescriptor();
+    const cv::HOGDescriptor hog = shape.descriptor(), vhog = verifierDescriptor();
     std::vector<float> f;
     cv::Mat scratch;
     auto rows = [&](const std::vector<cv::Mat>& crops, bool verifier) {
@@ -105,15 +116,67 @@ int main(int argc, char** argv) {
       }
       return m;
     };
-    model.weights = trainLinearSvm(rows(pos, false), rows(neg, false), C);
-    if (!grey) model.verifier = trainLinearSvm(rows(pos, true), rows(neg, true), C);
-    // With a verifier the first stage only proposes: let 98 % of the
-    // training vehicles through it.
-    if (!model.verifier.empty()) {
-      std::vector<double> margins;
-      for (const cv::Mat& c : pos) margins.push_back(windowMargin(model, hog, c, f));
-      std::sort(margins.begin(), margins.end());
-      model.threshold = std::min(0.0, margins[margins.size() * 2 / 100]);
+    auto train = [&]() {
+      HogWindowModel model = shape;
+      model.weights = trainLinearSvm(rows(pos, false), rows(neg, false), C);
+      if (!grey) model.verifier = trainLinearSvm(rows(pos, true), rows(neg, true), C);
+      // With a verifier the first stage only proposes: let 98 % of the
+      // training vehicles through it.
+      if (!model.verifier.empty()) {
+        std::vector<double> margins;
+        for (const cv::Mat& c : pos) margins.push_back(windowMargin(model, hog, c, f));
+        std::sort(margins.begin(), margins.end());
+        model.threshold = std::min(0.0, margins[margins.size() * 2 / 100]);
+      }
+      return model;
+    };
+    HogWindowModel model = train();
+    // Hard negatives: windows the model takes for vehicles on rendered road
+    // scenes, away from every real object (the simulator knows where they
+    // are), added as non-vehicles and trained again.
+    std::size_t mined_total = 0;
+    for (int round = 0; round < mine_rounds && !scenarios.empty(); round++) {
+      const auto files = ppd::sim::libraryScenarios({scenarios});
+      ppd::sim::Drive drive = ppd::sim::Drive::random(files, seed + unsigned(round), mine_frames + 1.0);
+      drive.setFps(1.0);  // one frame a second: varied scenes
+      // Rendered as ppdsimsrc does by default (sensor noise), then through
+      // 4:2:0 chroma as a decoded video would be.
+      ppd::sim::RenderOptions ro;
+      ro.noise_sigma = 1.0;
+      ppd::sim::Renderer renderer(drive.camera(), 1280, 720, seed + unsigned(round), ro);
+      const ppd::GroundPlane road(renderer.intrinsics(), renderer.mount());
+      const GroundConstraint constraint(road, {1280, 720});
+      HogDetector det(model);
+      cv::Mat bgr, yuv;
+      std::vector<ppd::sim::ObjectView> views;
+      std::vector<Detection> found;
+      std::size_t mined = 0;
+      for (long long n = 0; n < drive.frameCount(); n++) {
+        renderer.render(drive.frame(n), drive.road(), bgr, &views);
+        cv::cvtColor(bgr, yuv, cv::COLOR_BGR2YUV_I420);
+        cv::cvtColor(yuv, bgr, cv::COLOR_YUV2BGR_I420);
+        found.clear();
+        det.detect(bgr, &constraint, found);
+        int kept = 0;
+        for (const Detection& d : found) {
+          bool near_object = false;
+          for (const auto& v : views) near_object |= intersectionOverUnion(d.box, cv::Rect2f(v.box)) > 0.1f;
+          if (near_object || kept >= 20) continue;
+          const cv::Rect r = cv::Rect(d.box) & cv::Rect(0, 0, bgr.cols, bgr.rows);
+          if (r.area() < 64) continue;
+          cv::Mat crop;
+          cv::resize(bgr(r), crop, shape.window, 0, 0, cv::INTER_AREA);
+          if (grey) cv::cvtColor(crop, crop, cv::COLOR_BGR2GRAY);
+          neg.push_back(crop);
+          kept++;
+          mined++;
+        }
+      }
+      mined_total += mined;
+      std::printf("round %d: %zu false detections mined from %lld rendered frames; training again ...\n", round + 1,
+                  mined, drive.frameCount());
+      if (mined == 0) break;
+      model = train();
     }
     int right = 0, total = 0;
     std::printf("%-40s %8s %9s\n", "held-out folder", "crops", "accuracy");
@@ -129,12 +192,12 @@ int main(int argc, char** argv) {
     const double accuracy = double(right) / std::max(1, total);
     std::printf("held-out accuracy %.2f%% over %d crops (first-stage threshold %.3f)\n", 100 * accuracy, total,
                 model.threshold);
-    char comment[512];
+    char comment[640];
     std::snprintf(comment, sizeof comment,
                   "Trained by ppd-train-detector (seed %u, C %g, %s) on the Udacity vehicle-detection crops "
                   "(GTI vehicle database, research use; KITTI, CC BY-NC-SA 3.0): %zu vehicles, %zu "
-                  "non-vehicles. Held-out accuracy %.2f %% over %d crops.",
-                  seed, C, grey ? "grey" : "colour", pos.size(), neg.size(), 100 * accuracy, total);
+                  "non-vehicles (%zu of them mined from rendered scenes). Held-out accuracy %.2f %% over %d crops.",
+                  seed, C, grey ? "grey" : "colour", pos.size(), neg.size(), mined_total, 100 * accuracy, total);
     model.save(out, comment);
     std::printf("written: %s\n", out.c_str());
   } catch (const std::exception& e) {

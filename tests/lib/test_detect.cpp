@@ -221,7 +221,7 @@ std::string bundledVehicleModel() {
 
 TEST(VehicleModel, TheBundledModelClassifiesTheHeldOutCropsAtLeast97PercentRight) {
   // Issue 5: at least 97 % on held-out crop folders (every fifth block of 50
-  // of each folder, as ppd-train-detector split them; measured 97.47 %).
+  // of each folder, as ppd-train-detector split them; measured 97.65 %).
   const std::string crops = sharedData() + "/crops";
   if (!std::filesystem::exists(crops + "/vehicles")) GTEST_SKIP() << "no crops under " << sharedData();
   const HogWindowModel m = HogWindowModel::load(bundledVehicleModel());

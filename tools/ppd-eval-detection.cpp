@@ -1,0 +1,178 @@
+// ppd-eval-detection: average precision (PASCAL VOC, IoU 0.5) of detections.
+//
+//   ppd-eval-detection --sim DRIVE.json OBJECTS.jsonl [--min-height 25] [--max-occlusion 0.5]
+//       a simulated drive's ground truth (ppdsimsrc ground-truth=) against the
+//       objects lines ppdmetadump wrote (frames without a PpdObjectsMeta, not
+//       searched, are left out).
+//   ppd-eval-detection --kitti DIR [--detector hog|dnn] [--model FILE] [--min-height 25]
+//       runs the detector over DIR/image_2 against DIR/label_2 (KITTI object
+//       format), the road from DIR/calib (P2) and a 1.65 m camera.
+#include "ppd/detect/evaluation.hpp"
+#include "ppd/detect/road_user_detector.hpp"
+#include "ppd/json.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace ppd::det;
+
+namespace {
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+ObjectClass classOf(const std::string& name) {
+  if (name == "pedestrian") return ObjectClass::Pedestrian;
+  if (name == "vehicle") return ObjectClass::Vehicle;
+  if (name == "cyclist") return ObjectClass::Cyclist;
+  return ObjectClass::None;
+}
+
+cv::Rect2f boxOf(const ppd::Json& a) {
+  if (!a.isArray() || a.size() != 4) throw std::runtime_error("a box is not [x, y, w, h]");
+  const auto& v = a.asArray();
+  return {float(v[0].asNumber()), float(v[1].asNumber()), float(v[2].asNumber()), float(v[3].asNumber())};
+}
+
+double num(const ppd::Json& o, const char* key, double fallback = 0) {
+  const ppd::Json* v = o.find(key);
+  return v && v->isNumber() ? v->asNumber() : fallback;
+}
+
+void report(const std::vector<std::vector<Detection>>& dets, const std::vector<std::vector<TruthBox>>& truth) {
+  std::printf("%zu frames\n%-12s %7s %7s %7s %8s %8s %8s\n", dets.size(), "class", "AP", "truths", "dets",
+              "TP", "precision", "recall");
+  for (auto [name, c] : {std::pair{"pedestrian", ObjectClass::Pedestrian}, {"vehicle", ObjectClass::Vehicle},
+                         {"cyclist", ObjectClass::Cyclist}}) {
+    const ApResult r = averagePrecision(dets, truth, c);
+    if (r.truths == 0 && r.detections == 0) continue;
+    std::printf("%-12s %7.3f %7d %7d %8d %8.3f %8.3f\n", name, r.ap, r.truths, r.detections, r.true_positives,
+                r.precision, r.recall);
+  }
+}
+
+int usage() {
+  std::fprintf(stderr,
+               "usage: ppd-eval-detection --sim DRIVE.json OBJECTS.jsonl [--min-height 25] [--max-occlusion 0.5]\n"
+               "       ppd-eval-detection --kitti DIR [--detector hog|dnn] [--model FILE] [--min-height 25]\n");
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 3) return usage();
+  const std::string mode = argv[1];
+  float min_height = 25;
+  double max_occlusion = 0.5;
+  std::string detector = "hog", model;
+  std::vector<std::string> positional;
+  for (int i = 2; i < argc; i++) {
+    if (i + 1 < argc && !std::strcmp(argv[i], "--min-height")) min_height = float(std::atof(argv[++i]));
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--max-occlusion")) max_occlusion = std::atof(argv[++i]);
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--detector")) detector = argv[++i];
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--model")) model = argv[++i];
+    else positional.push_back(argv[i]);
+  }
+  try {
+    std::vector<std::vector<Detection>> dets;
+    std::vector<std::vector<TruthBox>> truth;
+    if (mode == "--sim" && positional.size() == 2) {
+      const ppd::Json gt = ppd::Json::parse(slurp(positional[0]));
+      const ppd::Json* frames = gt.find("frames");
+      if (!frames || !frames->isArray()) throw std::runtime_error(positional[0] + ": no frames");
+      std::ifstream in(positional[1]);
+      if (!in) throw std::runtime_error("cannot read " + positional[1]);
+      std::size_t f = 0;
+      for (std::string line; std::getline(in, line); f++) {
+        if (f >= frames->size()) break;
+        const ppd::Json meta = ppd::Json::parse(line);
+        const ppd::Json* objects = meta.find("objects");
+        if (!objects) continue;  // not searched
+        dets.emplace_back();
+        for (const ppd::Json& o : objects->asArray()) {
+          Detection d;
+          d.box = cv::Rect2f(float(num(o, "x")), float(num(o, "y")), float(num(o, "w")), float(num(o, "h")));
+          d.score = float(num(o, "score"));
+          const ppd::Json* c = o.find("class");
+          d.object_class = c && c->isString() ? classOf(c->asString()) : ObjectClass::None;
+          dets.back().push_back(d);
+        }
+        truth.emplace_back();
+        if (const ppd::Json* gobjs = frames->asArray()[f].find("objects"))
+          for (const ppd::Json& o : gobjs->asArray()) {
+            TruthBox t;
+            const ppd::Json* c = o.find("class");
+            t.object_class = c && c->isString() ? classOf(c->asString()) : ObjectClass::None;
+            const ppd::Json* box = o.find("box");
+            if (!box) continue;
+            t.box = boxOf(*box);
+            const ppd::Json* visible = o.find("visible_box");
+            const float visible_h = visible ? boxOf(*visible).height : t.box.height;
+            t.ignore = visible_h < min_height || num(o, "occlusion") > max_occlusion;
+            truth.back().push_back(t);
+          }
+      }
+    } else if (mode == "--kitti" && positional.size() == 1) {
+      const std::string dir = positional[0];
+      RoadUserParams p;
+      if (detector == "dnn") {
+        p.backend = Backend::Dnn;
+        p.dnn.model = model;
+      } else {
+        p.vehicle_model = model.empty() ? std::string(PPD_SOURCE_ROOT) + "/models/vehicle-hog-svm.yaml" : model;
+      }
+      RoadUserDetector det(p);
+      std::vector<std::string> images;
+      for (const auto& e : std::filesystem::directory_iterator(dir + "/image_2"))
+        if (e.path().extension() == ".png") images.push_back(e.path().stem().string());
+      std::sort(images.begin(), images.end());
+      for (const std::string& id : images) {
+        const cv::Mat bgr = cv::imread(dir + "/image_2/" + id + ".png");
+        cv::Mat gray;
+        cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
+        // P2 of the calibration: fx, cx, cy.
+        ppd::Intrinsics k;
+        std::ifstream calib(dir + "/calib/" + id + ".txt");
+        for (std::string line; std::getline(calib, line);)
+          if (line.rfind("P2:", 0) == 0) {
+            std::istringstream s(line.substr(3));
+            double v[12];
+            for (double& x : v) s >> x;
+            k.fx = v[0];
+            k.cx = v[2];
+            k.fy = v[5];
+            k.cy = v[6];
+          }
+        k.width = bgr.cols;
+        k.height = bgr.rows;
+        if (!(k.fx > 0)) throw std::runtime_error("no P2 in " + dir + "/calib/" + id + ".txt");
+        const ppd::GroundPlane road(k, {1.65, 0.0});
+        dets.emplace_back();
+        det.detect(bgr, gray, &road, dets.back());
+        truth.push_back(readKittiLabels(dir + "/label_2/" + id + ".txt", min_height));
+      }
+    } else {
+      return usage();
+    }
+    report(dets, truth);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ppd-eval-detection: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
