@@ -39,7 +39,8 @@ gst_tests = {
 }
 
 foreach name, t : unit_tests
-  exe = executable('test-' + name, t[0], dependencies : t[1])
+  exe = executable('test-' + name, t[0], dependencies : t[1],
+    include_directories : include_directories('support'))
   test(name, exe, env : test_env, protocol : 'gtest', timeout : 300)
 endforeach
 

@@ -1,6 +1,7 @@
 // ppddetect: road users found with the right road positions, every searched
 // frame metered, bad models refused at start, blank frames handled calmly.
 #include "pipeline.hpp"
+#include "test_paths.hpp"
 
 #include "ppd/camera.hpp"
 
@@ -19,11 +20,6 @@
 using namespace ppd::test;
 
 namespace {
-
-std::string sharedData() {
-  const char* d = std::getenv("PPD_SHARED_DATA");
-  return d ? d : "";
-}
 
 // A BGR video buffer of `bgr`, rows padded as GStreamer lays them out.
 GstBuffer* bgrBuffer(const cv::Mat& bgr) {

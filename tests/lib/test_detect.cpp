@@ -7,6 +7,8 @@
 #include "ppd/detect/hog_detector.hpp"
 #include "ppd/detect/road_user_detector.hpp"
 
+#include "test_paths.hpp"
+
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -22,13 +24,10 @@
 #include <vector>
 
 using namespace ppd::det;
+using ppd::test::sharedData;
+using ppd::test::sourceRoot;
 
 namespace {
-
-std::string sharedData() {
-  const char* d = std::getenv("PPD_SHARED_DATA");
-  return d ? d : "";
-}
 
 struct Family {
   const char* model;
@@ -212,10 +211,7 @@ TEST(HogPeople, TheRoadConstraintSearchesFewerWindowsAndStillFindsTheKittiPedest
 
 namespace {
 
-std::string bundledVehicleModel() {
-  const char* root = std::getenv("PPD_SOURCE_ROOT");
-  return std::string(root ? root : ".") + "/models/vehicle-hog-svm.yaml";
-}
+std::string bundledVehicleModel() { return sourceRoot() + "/models/vehicle-hog-svm.yaml"; }
 
 }  // namespace
 

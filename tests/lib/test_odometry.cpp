@@ -6,6 +6,8 @@
 #include "ppd/sim/drive.hpp"
 #include "ppd/sim/renderer.hpp"
 
+#include "test_paths.hpp"
+
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -16,12 +18,10 @@
 #include <cstdio>
 #include <filesystem>
 
-namespace {
+using ppd::test::sharedData;
+using ppd::test::sourceRoot;
 
-std::string sharedData() {
-  const char* d = std::getenv("PPD_SHARED_DATA");
-  return d ? d : "";
-}
+namespace {
 
 // A straight 1 m/frame drive with a gentle left turn, as KITTI poses.
 std::vector<ppd::odo::KittiPose> synthetic(double scale) {
@@ -146,10 +146,7 @@ TEST(VisualOdometry, KittiSequence06WithinTheTarget) {
 
 namespace {
 
-std::string scenarioFile(const char* name) {
-  const char* root = std::getenv("PPD_SOURCE_ROOT");
-  return std::string(root ? root : ".") + "/scenarios/" + name + ".json";
-}
+std::string scenarioFile(const char* name) { return sourceRoot() + "/scenarios/" + name + ".json"; }
 
 }  // namespace
 

@@ -4,6 +4,8 @@
 #include "ppd/sim/ground_truth.hpp"
 #include "ppd/sim/renderer.hpp"
 
+#include "test_paths.hpp"
+
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -19,10 +21,7 @@ using namespace ppd::sim;
 
 namespace {
 
-std::string scenarioDir() {
-  const char* root = std::getenv("PPD_SOURCE_ROOT");
-  return std::string(root ? root : ".") + "/scenarios";
-}
+std::string scenarioDir() { return ppd::test::sourceRoot() + "/scenarios"; }
 
 Scenario parse(const std::string& text, uint64_t seed = 1) {
   return Scenario::fromJson(ppd::Json::parse(text), seed);
