@@ -23,6 +23,8 @@ libppd_sources = files(
   'detect/evaluation.cpp',
   'detect/road_user_detector.cpp',
   'track/assignment.cpp',
+  'track/mot_format.cpp',
+  'track/mot_metrics.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]

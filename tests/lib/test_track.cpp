@@ -1,13 +1,20 @@
-// Tracking: the assignment solvers against brute force.
+// Tracking: the assignment solvers against brute force, and the
+// MOTChallenge scores against the devkit's figures for the CEM tracker on
+// TUD-Campus.
 #include "ppd/track/assignment.hpp"
+#include "ppd/track/mot_metrics.hpp"
+
+#include "test_paths.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <random>
 
 using namespace ppd::track;
+using ppd::test::sharedData;
 
 namespace {
 
@@ -37,6 +44,9 @@ void bruteForce(const CostMatrix& c, double gate, int row, std::vector<char>& us
     used[j] = 0;
   }
 }
+
+bool haveTud() { return std::filesystem::exists(sharedData() + "/mot/TUD-Campus/gt.txt"); }
+std::string tud(const char* file) { return sharedData() + "/mot/TUD-Campus/" + file; }
 
 }  // namespace
 
@@ -100,4 +110,74 @@ TEST(Assignment, GreedyTakesTheBestPairFirstAndRespectsTheGate) {
   EXPECT_EQ(greedyAssignment(CostMatrix(0, 3)).matches, 0);
   EXPECT_EQ(hungarianAssignment(CostMatrix(3, 0)).matches, 0);
   EXPECT_EQ(hungarianAssignment(CostMatrix(2, 2, kInf)).matches, 0);
+}
+
+TEST(MotMetrics, SwitchesFragmentationsAndTheDevkitRules) {
+  // One object over six frames; the result misses frame 3, has another id
+  // in frame 4 and the first id again from frame 5: two switches (to 11, and
+  // back to 10), one fragmentation (the miss between matches).
+  std::vector<MotBox> gt, res;
+  const int ids[] = {10, 10, 0, 11, 10, 10};
+  for (int f = 1; f <= 6; f++) {
+    gt.push_back({f, 1, cv::Rect2d(100, 100, 50, 100), 1, -1, -1});
+    if (ids[f - 1]) res.push_back({f, ids[f - 1], cv::Rect2d(105, 100, 50, 100), -1, -1, -1});
+  }
+  MotMetrics m = evaluateMot(gt, res);
+  EXPECT_EQ(m.misses, 1);
+  EXPECT_EQ(m.false_positives, 0);
+  EXPECT_EQ(m.id_switches, 2);
+  EXPECT_EQ(m.fragmentations, 1);
+  EXPECT_NEAR(m.mota, 0.5, 1e-12);
+  EXPECT_NEAR(m.motp, 10.0 / 55.0, 1e-12);  // IoU 45/55 in every matched frame
+  EXPECT_EQ(m.idtp, 4);  // id 10 shares four frames with the object
+  EXPECT_EQ(m.mostly_tracked, 1);
+
+  // Ground truth with conf 0 is not scored; with MOT16 classes, a result on
+  // a static person (7) is dropped rather than counted false.
+  gt = {{1, 1, cv::Rect2d(0, 0, 10, 20), 1, 1, 1.0}, {1, 2, cv::Rect2d(100, 0, 10, 20), 0, 1, 1.0},
+        {1, 3, cv::Rect2d(200, 0, 10, 20), 0, 7, 1.0}};
+  res = {{1, 5, cv::Rect2d(0, 0, 10, 20), -1, -1, -1}, {1, 6, cv::Rect2d(200, 0, 10, 20), -1, -1, -1}};
+  m = evaluateMot(gt, res);
+  EXPECT_EQ(m.gt_boxes, 1);
+  EXPECT_EQ(m.dropped_gt, 2);
+  EXPECT_EQ(m.dropped_results, 1);
+  EXPECT_EQ(m.false_positives, 0);
+  EXPECT_NEAR(m.mota, 1.0, 1e-12);
+}
+
+TEST(MotMetrics, ReproducesTheDevkitOnTheCemTrackerOnTudCampus) {
+  if (!haveTud()) GTEST_SKIP() << "no mot/TUD-Campus under PPD_SHARED_DATA=" << sharedData();
+  const MotMetrics m = evaluateMot(readMotCsv(tud("gt.txt")), readMotCsv(tud("cem-tracker.txt")));
+  // ../shared/data/README.md, section mot/.
+  EXPECT_NEAR(m.idf1, 0.557659, 1e-3);
+  EXPECT_NEAR(m.idp, 0.729730, 1e-3);
+  EXPECT_NEAR(m.idr, 0.451253, 1e-3);
+  EXPECT_NEAR(m.recall, 0.582173, 1e-3);
+  EXPECT_NEAR(m.precision, 0.941441, 1e-3);
+  EXPECT_EQ(m.gt_tracks, 8);
+  EXPECT_EQ(m.mostly_tracked, 1);
+  EXPECT_EQ(m.partially_tracked, 6);
+  EXPECT_EQ(m.mostly_lost, 1);
+  EXPECT_EQ(m.false_positives, 13);
+  EXPECT_EQ(m.misses, 150);
+  EXPECT_EQ(m.id_switches, 7);
+  EXPECT_EQ(m.fragmentations, 7);
+  EXPECT_NEAR(m.mota, 0.526462, 1e-3);
+  EXPECT_NEAR(m.motp, 0.277201, 1e-3);
+}
+
+TEST(MotMetrics, SingleObjectMeasures) {
+  // Overlaps 1, 0.6, 1/3 and 0 (no result box in frame 4).
+  const std::vector<MotBox> truth = {{1, 1, cv::Rect2d(0, 0, 10, 10)},
+                                     {2, 1, cv::Rect2d(0, 0, 10, 10)},
+                                     {3, 1, cv::Rect2d(0, 0, 10, 10)},
+                                     {4, 1, cv::Rect2d(0, 0, 10, 10)}};
+  const std::vector<MotBox> result = {{1, 7, cv::Rect2d(0, 0, 10, 10)},
+                                      {2, 7, cv::Rect2d(0, 0, 10, 6)},
+                                      {3, 7, cv::Rect2d(5, 0, 10, 10)}};
+  const SingleObjectScore s = scoreSingleObject(truth, result);
+  EXPECT_EQ(s.frames, 4);
+  EXPECT_EQ(s.successes, 2);
+  EXPECT_NEAR(s.accuracy, (1 + 0.6 + 1.0 / 3) / 4, 1e-12);
+  EXPECT_NEAR(s.success_rate, 0.5, 1e-12);
 }
