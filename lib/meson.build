@@ -25,6 +25,9 @@ libppd_sources = files(
   'track/assignment.cpp',
   'track/mot_format.cpp',
   'track/mot_metrics.cpp',
+  'track/box_filter.cpp',
+  'track/multi_object_tracker.cpp',
+  'track/mot_sequence.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]

@@ -1,20 +1,41 @@
-// Tracking: the assignment solvers against brute force, and the
-// MOTChallenge scores against the devkit's figures for the CEM tracker on
-// TUD-Campus.
+// Tracking: the assignment solvers against brute force, the MOTChallenge
+// scores against the devkit's figures for the CEM tracker on TUD-Campus, and
+// the tracker itself: identities through a crossing and through missed
+// detections, nothing from nothing, bad input refused or skipped, and a
+// steady state that allocates nothing.
 #include "ppd/track/assignment.hpp"
 #include "ppd/track/mot_metrics.hpp"
+#include "ppd/track/mot_sequence.hpp"
+#include "ppd/track/multi_object_tracker.hpp"
 
 #include "test_paths.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <limits>
+#include <map>
+#include <new>
 #include <random>
+#include <sstream>
+#include <stdexcept>
 
 using namespace ppd::track;
+using ppd::det::Detection;
+using ppd::det::ObjectClass;
 using ppd::test::sharedData;
+
+// Counts allocations, for the steady-state test.
+static long g_allocations = 0;
+void* operator new(std::size_t n) {
+  g_allocations++;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace {
 
@@ -43,6 +64,21 @@ void bruteForce(const CostMatrix& c, double gate, int row, std::vector<char>& us
     bruteForce(c, gate, row + 1, used, pairs + 1, value + (std::isfinite(gate) ? gate - v : v), best);
     used[j] = 0;
   }
+}
+
+Detection pedestrian(float x, float y, float w = 40, float h = 100, float score = 0.95f) {
+  Detection d;
+  d.box = cv::Rect2f(x, y, w, h);
+  d.object_class = ObjectClass::Pedestrian;
+  d.score = score;
+  return d;
+}
+
+// The id reported on detection `index` of the last frame, or 0.
+int idOn(const std::vector<TrackedObject>& report, int index) {
+  for (const TrackedObject& o : report)
+    if (o.detection == index) return o.id;
+  return 0;
 }
 
 bool haveTud() { return std::filesystem::exists(sharedData() + "/mot/TUD-Campus/gt.txt"); }
@@ -180,4 +216,208 @@ TEST(MotMetrics, SingleObjectMeasures) {
   EXPECT_EQ(s.successes, 2);
   EXPECT_NEAR(s.accuracy, (1 + 0.6 + 1.0 / 3) / 4, 1e-12);
   EXPECT_NEAR(s.success_rate, 0.5, 1e-12);
+}
+
+TEST(Tracker, BeatsSortOnTudCampusDetectionsAlone) {
+  if (!haveTud()) GTEST_SKIP() << "no mot/TUD-Campus under PPD_SHARED_DATA=" << sharedData();
+  const auto det = readMotCsv(tud("det.txt"));
+  const auto gt = readMotCsv(tud("gt.txt"));
+  for (AssignmentMethod method : {AssignmentMethod::Greedy, AssignmentMethod::Hungarian}) {
+    TrackerParams p;
+    p.method = method;
+    const MotMetrics m = evaluateMot(gt, trackMotDetections(det, p, 25));
+    EXPECT_GT(m.mota, 0.627) << "method " << int(method);  // SORT on the same detections
+    EXPECT_LE(m.id_switches, 6);
+  }
+}
+
+TEST(Tracker, TwoObjectsCrossingKeepTheirIdentities) {
+  // A walks right, B left, 8 px a frame, crossing at frame 20 a few pixels
+  // apart vertically; in the second run B is hidden behind A for frames 18-22.
+  for (bool occluded : {false, true}) {
+    for (AssignmentMethod method : {AssignmentMethod::Greedy, AssignmentMethod::Hungarian}) {
+      TrackerParams p;
+      p.method = method;
+      MultiObjectTracker tracker(p);
+      int id_a = 0, id_b = 0;
+      for (int k = 0; k < 40; k++) {
+        std::vector<Detection> d = {pedestrian(140 + 8.0f * k, 200), pedestrian(460 - 8.0f * k, 206)};
+        if (occluded && k >= 18 && k <= 22) d.pop_back();
+        const auto& report = tracker.update(k / 25.0, d);
+        if (k < 3) continue;  // not confirmed yet
+        const int a = idOn(report, 0), b = d.size() > 1 ? idOn(report, 1) : -1;
+        if (k == 3) id_a = a, id_b = b;
+        ASSERT_EQ(a, id_a) << "frame " << k << " occluded " << occluded;
+        if (b >= 0) {
+          ASSERT_EQ(b, id_b) << "frame " << k << " occluded " << occluded;
+        }
+      }
+      EXPECT_NE(id_a, 0);
+      EXPECT_NE(id_b, 0);
+      EXPECT_NE(id_a, id_b);
+    }
+  }
+}
+
+TEST(Tracker, NothingFromAnEmptyStream) {
+  MultiObjectTracker tracker;
+  const std::vector<Detection> none;
+  for (int k = 0; k < 100; k++) EXPECT_TRUE(tracker.update(k / 25.0, none).empty());
+  EXPECT_TRUE(tracker.tracks().empty());
+  EXPECT_TRUE(trackMotDetections({}, TrackerParams()).empty());
+}
+
+TEST(Tracker, CoastsThroughMissedDetectionsKeepingTheId) {
+  TrackerParams p;
+  MultiObjectTracker tracker(p);
+  int id = 0;
+  for (int k = 0; k < 30; k++) {
+    std::vector<Detection> d;
+    const bool hidden = k >= 10 && k < 16;  // six frames missed
+    if (!hidden) d.push_back(pedestrian(100 + 5.0f * k, 200));
+    const auto& report = tracker.update(k / 25.0, d);
+    if (k < p.min_hits - 1) {
+      EXPECT_TRUE(report.empty()) << "frame " << k;  // tentative
+    } else if (hidden) {
+      // Reported at its prediction for `report_lost` frames, then kept quietly.
+      const int missed = k - 9;
+      ASSERT_EQ(report.size(), missed <= p.report_lost ? 1u : 0u) << "frame " << k;
+      if (!report.empty()) {
+        EXPECT_TRUE(report[0].predicted);
+        EXPECT_EQ(report[0].id, id);
+        EXPECT_NEAR(report[0].box.x, 100 + 5.0f * k, 3.0f);  // where it would be
+      }
+      ASSERT_EQ(tracker.tracks().size(), 1u);
+      EXPECT_EQ(tracker.tracks()[0].state, TrackState::Lost);
+    } else {
+      ASSERT_EQ(report.size(), 1u) << "frame " << k;
+      if (!id) id = report[0].id;
+      EXPECT_EQ(report[0].id, id) << "frame " << k;
+      EXPECT_FALSE(report[0].predicted);
+    }
+  }
+  // Missed longer than max_age, it is removed (and says so once).
+  const std::vector<Detection> none;
+  for (int k = 30; k <= 30 + p.max_age; k++) tracker.update(k / 25.0, none);
+  EXPECT_TRUE(tracker.tracks().empty());
+  ASSERT_EQ(tracker.removedIds().size(), 1u);
+  EXPECT_EQ(tracker.removedIds()[0], id);
+}
+
+TEST(Tracker, ClassesStayApartAndTheRoadDistanceCounts) {
+  TrackerParams p;
+  p.min_hits = 1;
+  MultiObjectTracker tracker(p);
+  Detection person = pedestrian(100, 100);
+  Detection car = person;
+  car.object_class = ObjectClass::Vehicle;
+  const int person_id = tracker.update(0.0, {person})[0].id;
+  const auto& report = tracker.update(0.04, {car});
+  // A new vehicle track; the pedestrian's is lost (reported at its prediction).
+  ASSERT_EQ(report.size(), 2u);
+  EXPECT_EQ(idOn(report, -1), person_id);
+  EXPECT_NE(idOn(report, 0), person_id);
+  EXPECT_EQ(tracker.tracks()[0].state, TrackState::Lost);
+  EXPECT_EQ(tracker.tracks()[1].object_class, ObjectClass::Vehicle);
+
+  // Two equally overlapping detections: the one near on the road wins.
+  MultiObjectTracker t2(p);
+  Detection a = pedestrian(100, 100);
+  a.has_ground = true;
+  a.ground = {0, 10};
+  const int id = t2.update(0.0, {a})[0].id;
+  Detection left = pedestrian(95, 100), right = pedestrian(105, 100);
+  left.has_ground = right.has_ground = true;
+  left.ground = {-3, 10};
+  right.ground = {0.2, 10};
+  EXPECT_EQ(idOn(t2.update(0.04, {left, right}), 1), id);
+}
+
+TEST(Tracker, AVisualMeasurementKeepsATrackAliveButDoesNotConfirmIt) {
+  TrackerParams p;
+  p.max_age = 2;
+  MultiObjectTracker tracker(p);
+  for (int k = 0; k < 3; k++) tracker.update(k / 25.0, {pedestrian(100, 100)});
+  ASSERT_EQ(tracker.tracks()[0].state, TrackState::Confirmed);
+  for (int k = 3; k < 10; k++) {
+    tracker.predict(k / 25.0);
+    tracker.associate({});
+    ASSERT_EQ(tracker.unmatchedTracks().size(), 1u);
+    tracker.correct(tracker.unmatchedTracks()[0], cv::Rect2f(100, 100, 40, 100));
+    const auto& report = tracker.finish();
+    ASSERT_EQ(report.size(), 1u) << "frame " << k;
+    EXPECT_FALSE(report[0].predicted);
+  }
+  EXPECT_EQ(tracker.tracks()[0].hits, 3);
+  EXPECT_THROW(tracker.correct(5, cv::Rect2f(0, 0, 1, 1)), std::out_of_range);
+}
+
+TEST(Tracker, DegenerateInputIsSkippedOrRefused) {
+  MultiObjectTracker tracker(TrackerParams{});
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int k = 0; k < 10; k++) {
+    std::vector<Detection> d = {pedestrian(10, 10, 0, 0), pedestrian(50, 10, 40, 0), pedestrian(90, 10, 40, 100, nan),
+                                pedestrian(nan, 10), pedestrian(200, 10, -5, 100)};
+    EXPECT_TRUE(tracker.update(k / 25.0, d).empty());
+  }
+  EXPECT_TRUE(tracker.tracks().empty());
+  EXPECT_THROW(tracker.update(0.1, {}), std::invalid_argument);  // back in time
+  EXPECT_THROW(tracker.update(nan, {}), std::invalid_argument);
+
+  // A malformed line names the file and the line.
+  for (const char* bad : {"1,2,3\n", "1,-1,a,b,c,d\n", "1.5,1,0,0,1,1\n", "1,1,0,0,-1,1\n", "1,1,nan,0,1,1\n"}) {
+    std::istringstream in(std::string("1,1,0,0,10,10,1\n") + bad);
+    try {
+      parseMotCsv(in, "x.csv");
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("x.csv:2"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(readMotCsv("/nonexistent/gt.txt"), std::runtime_error);
+  // Blank lines are fine; zero-size boxes count as objects nothing matches.
+  std::istringstream ok("\n1,1,0,0,0,0,1\n\n2,1,0,0,10,10,1\n");
+  const auto boxes = parseMotCsv(ok);
+  ASSERT_EQ(boxes.size(), 2u);
+  const MotMetrics m = evaluateMot(boxes, boxes);
+  EXPECT_EQ(m.misses, 1);
+  EXPECT_EQ(m.false_positives, 1);
+  // Duplicate ids within a frame are refused.
+  EXPECT_THROW(evaluateMot(boxes, {boxes[1], boxes[1]}), std::invalid_argument);
+
+  // Unsorted frames: the same scores and the same tracks as sorted ones.
+  std::vector<MotBox> det, shuffled;
+  for (int f = 1; f <= 20; f++) det.push_back({f, -1, cv::Rect2d(10.0 * f, 50, 40, 100), 0.99, -1, -1});
+  shuffled.assign(det.rbegin(), det.rend());
+  const auto sorted_run = trackMotDetections(det, TrackerParams());
+  const auto shuffled_run = trackMotDetections(shuffled, TrackerParams());
+  ASSERT_EQ(sorted_run.size(), shuffled_run.size());
+  for (std::size_t i = 0; i < sorted_run.size(); i++) {
+    EXPECT_EQ(sorted_run[i].frame, shuffled_run[i].frame);
+    EXPECT_EQ(sorted_run[i].id, shuffled_run[i].id);
+  }
+  std::vector<MotBox> truth = det;
+  for (MotBox& b : truth) b.id = 1, b.confidence = 1;
+  const MotMetrics in_order = evaluateMot(truth, sorted_run);
+  EXPECT_GT(in_order.mota, 0.8);
+  EXPECT_EQ(evaluateMot(std::vector<MotBox>(truth.rbegin(), truth.rend()), shuffled_run).mota, in_order.mota);
+}
+
+TEST(Tracker, SteadyStateAllocatesNothing) {
+  for (AssignmentMethod method : {AssignmentMethod::Greedy, AssignmentMethod::Hungarian}) {
+    TrackerParams p;
+    p.method = method;
+    MultiObjectTracker tracker(p);
+    std::vector<Detection> d;
+    for (int i = 0; i < 20; i++) d.push_back(pedestrian(60.0f * i, 100 + 10.0f * (i % 3)));
+    auto step = [&](int k) {
+      for (int i = 0; i < 20; i++) d[i].box.x = 60.0f * i + 2.0f * k;
+      tracker.update(k / 25.0, d);
+    };
+    for (int k = 0; k < 10; k++) step(k);
+    const long before = g_allocations;
+    for (int k = 10; k < 100; k++) step(k);
+    EXPECT_EQ(g_allocations - before, 0) << "method " << int(method);
+    EXPECT_EQ(tracker.tracks().size(), 20u);
+  }
 }

@@ -1,0 +1,142 @@
+// The tracking component (paper section 6): one hypothesis per road user,
+// detections of each frame matched to the hypotheses' predicted boxes
+// greedily, best pair first (or optimally, as an option), new hypotheses
+// from the unmatched detections.
+//
+// Life cycle: a track is Tentative until `min_hits` detections in a row,
+// then Confirmed; a Tentative track missed once is removed (most are false
+// alarms). A Confirmed track without a detection is Lost: it coasts on its
+// prediction and may be matched again, keeping its id, until it has been
+// missed more than `max_age` frames in a row; then it is Removed.
+//
+// Association cost of a track and a detection of the same class:
+//   (1 - IoU(predicted box, detection box)) + ground_weight * d / ground_scale
+// where d is the distance on the road between the track's ground point and
+// the detection's, when both have one. A pair matches only if its cost is
+// at most 1 - min_iou: the road distance eats into the overlap a pair
+// needs. Classes never mix. The optimal (Hungarian) matching maximises the
+// sum of (1 - min_iou - cost) over its pairs.
+//
+// Extension points: the ground point of a track is its last measured one
+// (trackGround()); a metric EKF fed by ego motion replaces that prediction.
+// Between associate() and finish() the caller may measure the tracks left
+// without a detection itself (a visual tracker) and correct() them.
+#pragma once
+
+#include "ppd/detect/detection.hpp"
+#include "ppd/track/assignment.hpp"
+#include "ppd/track/box_filter.hpp"
+
+#include <vector>
+
+namespace ppd::track {
+
+// Values as PpdTrackState in the metadata library; Removed is never reported.
+enum class TrackState { Tentative = 0, Confirmed = 1, Lost = 2, Removed = 3 };
+
+struct TrackerParams {
+  AssignmentMethod method = AssignmentMethod::Greedy;
+  int min_hits = 3;            // detections in a row that confirm a track
+  int max_age = 30;            // frames in a row a confirmed track may go undetected before removal
+  float min_iou = 0.3f;        // association gate: the least overlap with the predicted box
+  float min_score = 0;         // detections scoring less are ignored
+  // A track starts only from a detection scoring at least this. In the
+  // detector's own score scale: 0.85 suits the Faster R-CNN scores of the
+  // MOTChallenge detections (docs/tracking.md); set it per detector.
+  float birth_score = 0.85f;
+  double ground_weight = 0.2;  // cost of `ground_scale` metres apart on the road
+  double ground_scale = 2.0;   // m
+  int report_lost = 2;         // frames a Lost track is still reported, at its predicted box
+  BoxFilterParams filter;
+};
+
+struct Track {
+  int id = 0;
+  det::ObjectClass object_class = det::ObjectClass::None;
+  det::VehicleType vehicle_type = det::VehicleType::None;
+  TrackState state = TrackState::Tentative;
+  int hits = 0;        // frames with a detection
+  int hit_streak = 0;  // of those, in a row up to now
+  int age = 0;         // frames since the track started
+  int misses = 0;      // frames in a row without a detection
+  float score = 0;     // of the last detection
+  double first_seen = 0, last_seen = 0;  // s: times of the first and the latest detection
+  bool has_ground = false;
+  cv::Point2d ground;  // last measured road position (ego frame, metres)
+  BoxFilter filter;
+  cv::Rect2f box;        // this frame: the corrected box, or the prediction
+  bool updated = false;  // measured this frame
+  int detection = -1;    // index (in the frame's input) of the detection it got, or -1
+};
+
+// What the tracker reports for one track in one frame.
+struct TrackedObject {
+  int id = 0;
+  cv::Rect2f box;
+  det::ObjectClass object_class = det::ObjectClass::None;
+  det::VehicleType vehicle_type = det::VehicleType::None;
+  TrackState state = TrackState::Confirmed;
+  bool predicted = false;  // no measurement this frame: the box is the prediction
+  float score = 0;
+  int age = 0, misses = 0;
+  double first_seen = 0, last_seen = 0;
+  bool has_ground = false;
+  cv::Point2d ground;  // last measured road position
+  int detection = -1;  // index of this frame's detection, or -1
+};
+
+class MultiObjectTracker {
+ public:
+  explicit MultiObjectTracker(const TrackerParams& p = TrackerParams());
+
+  // One frame at time `t` (seconds, increasing): the phases below in order.
+  // Returns the Confirmed tracks (and Lost ones within `report_lost`).
+  const std::vector<TrackedObject>& update(double t, const std::vector<det::Detection>& detections);
+
+  // Moves every track to time `t`. std::invalid_argument if `t` is not
+  // finite or earlier than the previous frame's.
+  void predict(double t);
+  // Matches the frame's detections to the tracks and corrects the matched
+  // ones. Detections with an empty or non-finite box, or a score below
+  // `min_score` (or NaN), are ignored. `detections` must outlive finish().
+  void associate(const std::vector<det::Detection>& detections);
+  // Indices into tracks() of those that got no detection in associate().
+  const std::vector<int>& unmatchedTracks() const { return unmatched_tracks_; }
+  // A measurement of track `index` from elsewhere (a visual tracker): it
+  // keeps the track alive like a detection but does not count towards
+  // confirming it.
+  void correct(int index, const cv::Rect2f& box);
+  // Ages the unmatched tracks, starts tracks from unmatched detections,
+  // drops the removed ones and returns the report of the frame.
+  const std::vector<TrackedObject>& finish();
+
+  const std::vector<Track>& tracks() const { return tracks_; }
+  // Ids of the tracks removed by the last finish().
+  const std::vector<int>& removedIds() const { return removed_ids_; }
+  const TrackerParams& params() const { return p_; }
+  void reset();
+
+ private:
+  // Where the track is expected on the road: for now its last measurement.
+  bool trackGround(const Track& t, cv::Point2d& ground) const;
+  double cost(const Track& t, const det::Detection& d) const;
+  // The bookkeeping of a detection given to `t` (its filter already has it).
+  void count(Track& t, const det::Detection& d, int index);
+
+  TrackerParams p_;
+  std::vector<Track> tracks_;
+  int next_id_ = 1;
+  bool started_ = false;
+  double time_ = 0;
+  const std::vector<det::Detection>* frame_ = nullptr;  // the detections of associate(), until finish()
+  // Reused frame after frame.
+  std::vector<int> usable_;  // indices of the detections taken into account
+  std::vector<char> detection_used_;
+  std::vector<int> unmatched_tracks_, removed_ids_;
+  std::vector<TrackedObject> report_;
+  CostMatrix cost_;
+  Assignment assignment_;
+  Assigner assigner_;
+};
+
+}  // namespace ppd::track

@@ -1,0 +1,185 @@
+#include "ppd/track/multi_object_tracker.hpp"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace ppd::track {
+
+namespace {
+
+bool usable(const det::Detection& d, float min_score) {
+  const cv::Rect2f& b = d.box;
+  return d.score >= min_score && std::isfinite(b.x) && std::isfinite(b.y) && std::isfinite(b.width) &&
+         std::isfinite(b.height) && b.width > 0 && b.height > 0;
+}
+
+}  // namespace
+
+MultiObjectTracker::MultiObjectTracker(const TrackerParams& p) : p_(p) {}
+
+void MultiObjectTracker::reset() {
+  tracks_.clear();
+  next_id_ = 1;
+  started_ = false;
+  time_ = 0;
+  frame_ = nullptr;
+  unmatched_tracks_.clear();
+  removed_ids_.clear();
+  report_.clear();
+}
+
+const std::vector<TrackedObject>& MultiObjectTracker::update(double t, const std::vector<det::Detection>& detections) {
+  predict(t);
+  associate(detections);
+  return finish();
+}
+
+void MultiObjectTracker::predict(double t) {
+  if (!std::isfinite(t)) throw std::invalid_argument("MultiObjectTracker: the timestamp is not finite");
+  if (started_ && t < time_)
+    throw std::invalid_argument("MultiObjectTracker: time went back from " + std::to_string(time_) + " to " +
+                                std::to_string(t) + " s");
+  const double dt = started_ ? t - time_ : 0;
+  started_ = true;
+  time_ = t;
+  for (Track& tr : tracks_) {
+    tr.filter.predict(dt);
+    tr.box = tr.filter.box();
+    tr.updated = false;
+    tr.detection = -1;
+  }
+}
+
+bool MultiObjectTracker::trackGround(const Track& t, cv::Point2d& ground) const {
+  ground = t.ground;
+  return t.has_ground;
+}
+
+double MultiObjectTracker::cost(const Track& t, const det::Detection& d) const {
+  if (t.object_class != d.object_class) return std::numeric_limits<double>::infinity();
+  double c = 1.0 - det::intersectionOverUnion(t.box, d.box);
+  cv::Point2d g;
+  if (d.has_ground && trackGround(t, g)) c += p_.ground_weight * cv::norm(d.ground - g) / p_.ground_scale;
+  return c;
+}
+
+void MultiObjectTracker::count(Track& t, const det::Detection& d, int index) {
+  t.box = t.filter.box();
+  t.updated = true;
+  t.detection = index;
+  t.score = d.score;
+  if (t.hits++ == 0) t.first_seen = time_;
+  t.last_seen = time_;
+  t.hit_streak++;
+  t.misses = 0;
+  if (d.has_ground) {
+    t.has_ground = true;
+    t.ground = d.ground;
+  }
+  if (d.object_class == det::ObjectClass::Vehicle && d.vehicle_type != det::VehicleType::None)
+    t.vehicle_type = d.vehicle_type;
+  if (t.state == TrackState::Lost || (t.state == TrackState::Tentative && t.hit_streak >= p_.min_hits))
+    t.state = TrackState::Confirmed;
+}
+
+void MultiObjectTracker::associate(const std::vector<det::Detection>& detections) {
+  frame_ = &detections;
+  usable_.clear();
+  for (int i = 0; i < static_cast<int>(detections.size()); i++)
+    if (usable(detections[i], p_.min_score)) usable_.push_back(i);
+  detection_used_.assign(detections.size(), 0);
+
+  const int nt = static_cast<int>(tracks_.size()), nd = static_cast<int>(usable_.size());
+  cost_.assign(nt, nd);
+  for (int i = 0; i < nt; i++)
+    for (int j = 0; j < nd; j++) cost_(i, j) = cost(tracks_[i], detections[usable_[j]]);
+  assigner_.solve(p_.method, cost_, 1.0 - p_.min_iou, assignment_);
+
+  unmatched_tracks_.clear();
+  for (int i = 0; i < nt; i++) {
+    const int j = assignment_.col_of_row[i];
+    if (j < 0) {
+      unmatched_tracks_.push_back(i);
+      continue;
+    }
+    tracks_[i].filter.correct(detections[usable_[j]].box);
+    count(tracks_[i], detections[usable_[j]], usable_[j]);
+    detection_used_[usable_[j]] = 1;
+  }
+}
+
+void MultiObjectTracker::correct(int index, const cv::Rect2f& box) {
+  if (index < 0 || index >= static_cast<int>(tracks_.size()))
+    throw std::out_of_range("MultiObjectTracker::correct: no track " + std::to_string(index));
+  Track& t = tracks_[index];
+  t.filter.correct(box);
+  t.box = t.filter.box();
+  t.updated = true;
+  t.misses = 0;
+  if (t.state == TrackState::Lost) t.state = TrackState::Confirmed;
+}
+
+const std::vector<TrackedObject>& MultiObjectTracker::finish() {
+  for (Track& t : tracks_) {
+    t.age++;
+    if (t.updated) continue;
+    t.misses++;
+    t.hit_streak = 0;
+    if (t.state == TrackState::Tentative) t.state = TrackState::Removed;
+    else if (t.misses > p_.max_age) t.state = TrackState::Removed;
+    else t.state = TrackState::Lost;
+  }
+
+  if (frame_) {
+    for (int i : usable_) {
+      const det::Detection& d = (*frame_)[i];
+      if (detection_used_[i] || d.score < p_.birth_score) continue;
+      Track t;
+      t.id = next_id_++;
+      t.object_class = d.object_class;
+      t.filter = BoxFilter(d.box, p_.filter);
+      t.age = 1;
+      count(t, d, i);
+      tracks_.push_back(t);
+    }
+  }
+  frame_ = nullptr;
+
+  removed_ids_.clear();
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < tracks_.size(); k++) {
+    if (tracks_[k].state == TrackState::Removed) {
+      removed_ids_.push_back(tracks_[k].id);
+      continue;
+    }
+    if (kept != k) tracks_[kept] = tracks_[k];
+    kept++;
+  }
+  tracks_.resize(kept);
+
+  report_.clear();
+  for (const Track& t : tracks_) {
+    const bool shown = t.state == TrackState::Confirmed || (t.state == TrackState::Lost && t.misses <= p_.report_lost);
+    if (!shown) continue;
+    TrackedObject o;
+    o.id = t.id;
+    o.box = t.box;
+    o.object_class = t.object_class;
+    o.vehicle_type = t.vehicle_type;
+    o.state = t.state;
+    o.predicted = !t.updated;
+    o.score = t.score;
+    o.age = t.age;
+    o.misses = t.misses;
+    o.first_seen = t.first_seen;
+    o.last_seen = t.last_seen;
+    o.has_ground = t.has_ground;
+    o.ground = t.ground;
+    o.detection = t.detection;
+    report_.push_back(o);
+  }
+  return report_;
+}
+
+}  // namespace ppd::track
