@@ -35,3 +35,6 @@ executable('ppd-eval-detection', 'ppd-eval-detection.cpp',
 executable('ppd-eval-mot', 'ppd-eval-mot.cpp',
   dependencies : [libppd_dep],
   install : true)
+
+executable('ppd-bench-track', 'ppd-bench-track.cpp',
+  dependencies : [libppd_dep])
