@@ -28,6 +28,9 @@ libppd_sources = files(
   'track/box_filter.cpp',
   'track/multi_object_tracker.cpp',
   'track/mot_sequence.cpp',
+  'track/ground_ekf.cpp',
+  'track/visual_trackers.cpp',
+  'track/road_user_tracker.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]

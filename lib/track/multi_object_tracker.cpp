@@ -22,7 +22,10 @@ void MultiObjectTracker::reset() {
   tracks_.clear();
   next_id_ = 1;
   started_ = false;
+  searched_ = true;
   time_ = 0;
+  ego_ = EgoPose();
+  has_road_ = false;
   frame_ = nullptr;
   unmatched_tracks_.clear();
   removed_ids_.clear();
@@ -35,6 +38,12 @@ const std::vector<TrackedObject>& MultiObjectTracker::update(double t, const std
   return finish();
 }
 
+void MultiObjectTracker::setGeometry(const EgoPose* ego, const GroundPlane* road) {
+  ego_ = ego ? *ego : EgoPose();
+  has_road_ = road != nullptr;
+  if (road) road_ = *road;
+}
+
 void MultiObjectTracker::predict(double t) {
   if (!std::isfinite(t)) throw std::invalid_argument("MultiObjectTracker: the timestamp is not finite");
   if (started_ && t < time_)
@@ -45,6 +54,7 @@ void MultiObjectTracker::predict(double t) {
   time_ = t;
   for (Track& tr : tracks_) {
     tr.filter.predict(dt);
+    tr.motion.predict(dt);
     tr.box = tr.filter.box();
     tr.updated = false;
     tr.detection = -1;
@@ -52,8 +62,24 @@ void MultiObjectTracker::predict(double t) {
 }
 
 bool MultiObjectTracker::trackGround(const Track& t, cv::Point2d& ground) const {
+  if (t.motion.initialised()) {
+    const cv::Vec2d e = ego_.toEgo(t.motion.position());
+    ground = {e[0], e[1]};
+    return true;
+  }
   ground = t.ground;
   return t.has_ground;
+}
+
+void MultiObjectTracker::measureGround(Track& t, const det::Detection& d) {
+  if (!d.has_ground) return;
+  const cv::Vec2d g(d.ground.x, d.ground.y);
+  const double h = d.box.height;
+  if (has_road_)
+    t.motion.correct(g, {d.box.x + d.box.width / 2.0, double(d.box.y) + h}, h, road_, ego_);
+  else
+    t.motion.correct(g, GroundKalmanFilter::nominalCovariance(g, p_.ground.pixel_noise + p_.ground.pixel_noise_height * h),
+                     ego_);
 }
 
 double MultiObjectTracker::cost(const Track& t, const det::Detection& d) const {
@@ -73,18 +99,29 @@ void MultiObjectTracker::count(Track& t, const det::Detection& d, int index) {
   t.last_seen = time_;
   t.hit_streak++;
   t.misses = 0;
+  t.undetected = 0;
   if (d.has_ground) {
     t.has_ground = true;
     t.ground = d.ground;
   }
+  measureGround(t, d);
   if (d.object_class == det::ObjectClass::Vehicle && d.vehicle_type != det::VehicleType::None)
     t.vehicle_type = d.vehicle_type;
   if (t.state == TrackState::Lost || (t.state == TrackState::Tentative && t.hit_streak >= p_.min_hits))
     t.state = TrackState::Confirmed;
 }
 
+void MultiObjectTracker::skipDetection() {
+  frame_ = nullptr;
+  searched_ = false;
+  usable_.clear();
+  unmatched_tracks_.clear();
+  for (int i = 0; i < static_cast<int>(tracks_.size()); i++) unmatched_tracks_.push_back(i);
+}
+
 void MultiObjectTracker::associate(const std::vector<det::Detection>& detections) {
   frame_ = &detections;
+  searched_ = true;
   usable_.clear();
   for (int i = 0; i < static_cast<int>(detections.size()); i++)
     if (usable(detections[i], p_.min_score)) usable_.push_back(i);
@@ -118,12 +155,23 @@ void MultiObjectTracker::correct(int index, const cv::Rect2f& box) {
   t.updated = true;
   t.misses = 0;
   if (t.state == TrackState::Lost) t.state = TrackState::Confirmed;
+  if (has_road_) {
+    const cv::Point2d bottom(box.x + box.width / 2.0, double(box.y) + box.height);
+    if (const auto g = road_.imageToGround(bottom)) t.motion.correct({g->x, g->y}, bottom, box.height, road_, ego_);
+  }
 }
 
 const std::vector<TrackedObject>& MultiObjectTracker::finish() {
   for (Track& t : tracks_) {
     t.age++;
+    if (t.detection < 0) t.undetected++;
+    if (t.undetected > p_.max_undetected) {
+      t.state = TrackState::Removed;
+      continue;
+    }
     if (t.updated) continue;
+    // A frame nobody searched is no evidence against a track that was not lost.
+    if (!searched_ && t.state != TrackState::Lost) continue;
     t.misses++;
     t.hit_streak = 0;
     if (t.state == TrackState::Tentative) t.state = TrackState::Removed;
@@ -145,6 +193,7 @@ const std::vector<TrackedObject>& MultiObjectTracker::finish() {
     }
   }
   frame_ = nullptr;
+  searched_ = true;
 
   removed_ids_.clear();
   std::size_t kept = 0;
@@ -169,13 +218,17 @@ const std::vector<TrackedObject>& MultiObjectTracker::finish() {
     o.vehicle_type = t.vehicle_type;
     o.state = t.state;
     o.predicted = !t.updated;
+    o.visual = t.updated && t.detection < 0;
     o.score = t.score;
     o.age = t.age;
     o.misses = t.misses;
+    o.undetected = t.undetected;
     o.first_seen = t.first_seen;
     o.last_seen = t.last_seen;
     o.has_ground = t.has_ground;
     o.ground = t.ground;
+    o.has_motion = t.motion.initialised();
+    if (o.has_motion) o.motion = t.motion.state(ego_);
     o.detection = t.detection;
     report_.push_back(o);
   }

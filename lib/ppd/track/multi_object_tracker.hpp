@@ -17,15 +17,22 @@
 // needs. Classes never mix. The optimal (Hungarian) matching maximises the
 // sum of (1 - min_iou - cost) over its pairs.
 //
-// Extension points: the ground point of a track is its last measured one
-// (trackGround()); a metric EKF fed by ego motion replaces that prediction.
-// Between associate() and finish() the caller may measure the tracks left
-// without a detection itself (a visual tracker) and correct() them.
+// Road positions: with setGeometry() (the frame's ego pose and ground
+// homography) every track has a GroundKalmanFilter in the drive frame, fed
+// with its detections' road points and its visual measurements' box
+// bottoms; the association compares a detection's road point with the
+// filter's prediction moved into the current ego frame (trackGround()).
+// Without geometry the ego pose is the identity (the ego frame is taken for
+// the world) and only detections' own road points feed the filter.
+// Between associate() (or skipDetection() on a frame the detector did not
+// search) and finish() the caller may measure the tracks left without a
+// detection itself (a visual tracker) and correct() them.
 #pragma once
 
 #include "ppd/detect/detection.hpp"
 #include "ppd/track/assignment.hpp"
 #include "ppd/track/box_filter.hpp"
+#include "ppd/track/ground_ekf.hpp"
 
 #include <vector>
 
@@ -47,7 +54,11 @@ struct TrackerParams {
   double ground_weight = 0.2;  // cost of `ground_scale` metres apart on the road
   double ground_scale = 2.0;   // m
   int report_lost = 2;         // frames a Lost track is still reported, at its predicted box
+  // Frames a track may go without a detection at all, visual measurements
+  // or not, before removal (a visual tracker alone would hold on forever).
+  int max_undetected = 60;
   BoxFilterParams filter;
+  GroundFilterParams ground;
 };
 
 struct Track {
@@ -61,9 +72,11 @@ struct Track {
   int misses = 0;      // frames in a row without a detection
   float score = 0;     // of the last detection
   double first_seen = 0, last_seen = 0;  // s: times of the first and the latest detection
+  int undetected = 0;  // frames in a row without a detection (visual measurements do not count)
   bool has_ground = false;
-  cv::Point2d ground;  // last measured road position (ego frame, metres)
+  cv::Point2d ground;  // last measured road position (ego frame of that frame, metres)
   BoxFilter filter;
+  GroundKalmanFilter motion;  // road position and velocity, drive frame
   cv::Rect2f box;        // this frame: the corrected box, or the prediction
   bool updated = false;  // measured this frame
   int detection = -1;    // index (in the frame's input) of the detection it got, or -1
@@ -77,11 +90,15 @@ struct TrackedObject {
   det::VehicleType vehicle_type = det::VehicleType::None;
   TrackState state = TrackState::Confirmed;
   bool predicted = false;  // no measurement this frame: the box is the prediction
+  bool visual = false;     // measured this frame by a visual tracker, not a detection
   float score = 0;
   int age = 0, misses = 0;
+  int undetected = 0;  // frames in a row without a detection
   double first_seen = 0, last_seen = 0;
   bool has_ground = false;
   cv::Point2d ground;  // last measured road position
+  bool has_motion = false;  // `motion` holds the road filter's state
+  GroundState motion;
   int detection = -1;  // index of this frame's detection, or -1
 };
 
@@ -93,6 +110,10 @@ class MultiObjectTracker {
   // Returns the Confirmed tracks (and Lost ones within `report_lost`).
   const std::vector<TrackedObject>& update(double t, const std::vector<det::Detection>& detections);
 
+  // The ego pose and road of the next frames (until set again); nullptr
+  // for either: none (identity pose; no road, so visual measurements give
+  // no road positions). Call before predict().
+  void setGeometry(const EgoPose* ego, const GroundPlane* road);
   // Moves every track to time `t`. std::invalid_argument if `t` is not
   // finite or earlier than the previous frame's.
   void predict(double t);
@@ -100,6 +121,10 @@ class MultiObjectTracker {
   // ones. Detections with an empty or non-finite box, or a score below
   // `min_score` (or NaN), are ignored. `detections` must outlive finish().
   void associate(const std::vector<det::Detection>& detections);
+  // Instead of associate() on a frame the detector did not search: every
+  // track is unmatched, and finish() does not count the frame as a miss
+  // for tracks still Tentative or Confirmed (a Lost one ages on).
+  void skipDetection();
   // Indices into tracks() of those that got no detection in associate().
   const std::vector<int>& unmatchedTracks() const { return unmatched_tracks_; }
   // A measurement of track `index` from elsewhere (a visual tracker): it
@@ -117,8 +142,10 @@ class MultiObjectTracker {
   void reset();
 
  private:
-  // Where the track is expected on the road: for now its last measurement.
+  // Where the track is expected on the road in this frame's ego frame: its
+  // filter's prediction, else its last measurement.
   bool trackGround(const Track& t, cv::Point2d& ground) const;
+  void measureGround(Track& t, const det::Detection& d);
   double cost(const Track& t, const det::Detection& d) const;
   // The bookkeeping of a detection given to `t` (its filter already has it).
   void count(Track& t, const det::Detection& d, int index);
@@ -127,7 +154,11 @@ class MultiObjectTracker {
   std::vector<Track> tracks_;
   int next_id_ = 1;
   bool started_ = false;
+  bool searched_ = true;  // this frame had detections (associate), not skipDetection()
   double time_ = 0;
+  EgoPose ego_;
+  bool has_road_ = false;
+  GroundPlane road_;
   const std::vector<det::Detection>* frame_ = nullptr;  // the detections of associate(), until finish()
   // Reused frame after frame.
   std::vector<int> usable_;  // indices of the detections taken into account

@@ -1,0 +1,85 @@
+// The tracking component as ppdtrack runs it (paper section 6): the
+// multi-object tracker on each frame's detections, and for every track the
+// detector missed a visual tracker built from its last detection, the
+// partition-based histogram tracker for pedestrians and the HSV template
+// for vehicles (and cyclists). Road positions and velocities come from the
+// tracks' ground filters, in the drive frame given the ego poses.
+//
+// A model is (re)built from the frame at every detection a track gets, so
+// it follows slow changes of appearance; a track without a detection is
+// searched for near its predicted box, and a find good enough
+// (VisualTrackerParams::min_confidence, most of the box in the frame)
+// measures it like a detection that does not count towards confirming it.
+// Tentative tracks are not searched on frames the detector saw (a miss
+// there removes them), only on frames it did not search.
+#pragma once
+
+#include "ppd/track/multi_object_tracker.hpp"
+#include "ppd/track/visual_trackers.hpp"
+
+#include <memory>
+#include <unordered_map>
+#include <vector>
+
+namespace ppd::track {
+
+// The pixels of one frame, region by region, as BGR: a caller whose frames
+// are YUV converts only the regions asked for.
+class FrameRegions {
+ public:
+  virtual ~FrameRegions() = default;
+  virtual cv::Size size() const = 0;
+  // BGR 8-bit pixels of `r` (inside size()); valid until the next call.
+  virtual cv::Mat bgr(const cv::Rect& r) = 0;
+};
+
+// A BGR cv::Mat as FrameRegions.
+class MatRegions : public FrameRegions {
+ public:
+  explicit MatRegions(const cv::Mat& bgr) : bgr_(bgr) {}
+  cv::Size size() const override { return bgr_.size(); }
+  cv::Mat bgr(const cv::Rect& r) override { return bgr_(r); }
+
+ private:
+  cv::Mat bgr_;
+};
+
+struct RoadUserTrackerParams {
+  TrackerParams tracker;
+  bool visual = true;  // visual trackers for missed detections
+  VisualTrackerParams visual_params;
+  VisualTrackerKind pedestrian = VisualTrackerKind::PartitionHistogram;
+  VisualTrackerKind vehicle = VisualTrackerKind::HsvTemplate;  // and cyclists
+};
+
+struct VisualStats {
+  long searches = 0, finds = 0, models = 0;
+};
+
+class RoadUserTracker {
+ public:
+  explicit RoadUserTracker(const RoadUserTrackerParams& p = RoadUserTrackerParams());
+
+  // One frame at time `t`: `detections` (nullptr: the detector did not run
+  // on this frame), the frame's pixels (nullptr: no visual tracking), its
+  // ego pose and road (either may be nullptr, see
+  // MultiObjectTracker::setGeometry). Returns the tracker's report.
+  const std::vector<TrackedObject>& update(double t, const std::vector<det::Detection>* detections,
+                                           FrameRegions* frame, const EgoPose* ego, const GroundPlane* road);
+
+  const MultiObjectTracker& tracker() const { return tracker_; }
+  const VisualStats& visualStats() const { return stats_; }
+  const RoadUserTrackerParams& params() const { return p_; }
+  void reset();
+
+ private:
+  VisualTracker* model(const Track& t);
+  void buildModel(const Track& t, const cv::Rect2f& box, FrameRegions& frame);
+
+  RoadUserTrackerParams p_;
+  MultiObjectTracker tracker_;
+  std::unordered_map<int, std::unique_ptr<VisualTracker>> models_;  // by track id
+  VisualStats stats_;
+};
+
+}  // namespace ppd::track

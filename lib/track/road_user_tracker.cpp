@@ -1,0 +1,72 @@
+#include "ppd/track/road_user_tracker.hpp"
+
+namespace ppd::track {
+
+RoadUserTracker::RoadUserTracker(const RoadUserTrackerParams& p) : p_(p), tracker_(p.tracker) {}
+
+void RoadUserTracker::reset() {
+  tracker_.reset();
+  models_.clear();
+  stats_ = VisualStats();
+}
+
+VisualTracker* RoadUserTracker::model(const Track& t) {
+  auto it = models_.find(t.id);
+  if (it == models_.end()) {
+    const VisualTrackerKind kind = t.object_class == det::ObjectClass::Pedestrian ? p_.pedestrian : p_.vehicle;
+    it = models_.emplace(t.id, makeVisualTracker(kind, p_.visual_params)).first;
+  }
+  return it->second.get();
+}
+
+void RoadUserTracker::buildModel(const Track& t, const cv::Rect2f& box, FrameRegions& frame) {
+  VisualTracker* v = model(t);
+  const cv::Rect r = v->region(box, frame.size());
+  if (r.empty()) return;
+  if (v->init(frame.bgr(r), r.tl(), box)) stats_.models++;
+}
+
+const std::vector<TrackedObject>& RoadUserTracker::update(double t, const std::vector<det::Detection>* detections,
+                                                           FrameRegions* frame, const EgoPose* ego,
+                                                           const GroundPlane* road) {
+  tracker_.setGeometry(ego, road);
+  tracker_.predict(t);
+  if (detections) tracker_.associate(*detections);
+  else tracker_.skipDetection();
+
+  const bool visual = p_.visual && frame && !frame->size().empty();
+  if (visual) {
+    const std::vector<Track>& tracks = tracker_.tracks();
+    // Fresh models of the tracks detected in this frame.
+    for (const Track& tr : tracks)
+      if (tr.detection >= 0) buildModel(tr, (*detections)[tr.detection].box, *frame);
+    const cv::Rect2f whole(0, 0, float(frame->size().width), float(frame->size().height));
+    for (int index : tracker_.unmatchedTracks()) {
+      const Track& tr = tracks[index];
+      if (tr.state == TrackState::Tentative && detections) continue;
+      auto it = models_.find(tr.id);
+      if (it == models_.end() || !it->second->ready()) continue;
+      VisualTracker& v = *it->second;
+      const cv::Rect r = v.region(tr.box, frame->size());
+      if (r.empty()) continue;
+      stats_.searches++;
+      cv::Rect2f found;
+      double confidence = 0;
+      if (!v.track(frame->bgr(r), r.tl(), tr.box, found, confidence)) continue;
+      if ((found & whole).area() < 0.5f * found.area()) continue;  // leaving the picture
+      stats_.finds++;
+      tracker_.correct(index, found);
+    }
+  }
+
+  const std::vector<TrackedObject>& report = tracker_.finish();
+  for (int id : tracker_.removedIds()) models_.erase(id);
+  if (visual && detections) {
+    // Tracks born this frame: their first model.
+    for (const Track& tr : tracker_.tracks())
+      if (tr.hits == 1 && tr.detection >= 0 && tr.age == 1) buildModel(tr, (*detections)[tr.detection].box, *frame);
+  }
+  return report;
+}
+
+}  // namespace ppd::track
