@@ -1,0 +1,531 @@
+/* SPDX-License-Identifier: LGPL-2.1-or-later */
+/**
+ * SECTION:element-ppdtrack
+ * @title: ppdtrack
+ *
+ * Tracks the road users ppddetect finds (Ryoo et al., section 6): one
+ * hypothesis per object, detections matched to the predicted boxes greedily
+ * (or optimally, `association`), and for an object the detector missed a
+ * visual tracker built from its last detection — partition-based colour
+ * histograms with the paper's likelihood (equation 5) for pedestrians, an
+ * HSV template for vehicles. Every track's road position is filtered in the
+ * drive frame (constant velocity) from the ground points, compensated with
+ * the ego motion that ppdodometry attaches.
+ *
+ * Attaches a #PpdTracksMeta (and a GstVideoRegionOfInterestMeta per track)
+ * to every frame, also to frames that carry no #PpdObjectsMeta (ppddetect
+ * `interval`): there the tracks are predicted and searched for visually.
+ * Positions and velocities are given in the ego frame and in the drive
+ * frame; they are NaN for a track that has no road position yet.
+ *
+ * Without a #PpdEgoMotionMeta (no ppdodometry upstream) the ego frame is
+ * taken for the drive frame, visual finds give no road positions, and a
+ * warning says so once. The video passes through unchanged; only the
+ * regions the visual trackers search are converted to colour.
+ *
+ * ## Example launch line
+ * |[
+ * gst-launch-1.0 filesrc location=drive.mp4 ! decodebin ! videoconvert ! video/x-raw,format=I420 !
+ *     ppdodometry ! ppddetect detector=dnn model=yolox_nano.onnx interval=2 ! ppdtrack !
+ *     ppdmetadump location=tracks.jsonl ! fakesink
+ * ]|
+ */
+#include "gstppdtrack.h"
+
+#include "ppd/track/road_user_tracker.hpp"
+
+#include <ppd/ppdmeta.h>
+#include <ppd/ppdmeta.hpp>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <vector>
+
+GST_DEBUG_CATEGORY_STATIC (gst_ppd_track_debug);
+#define GST_CAT_DEFAULT gst_ppd_track_debug
+
+typedef enum {
+  PPD_TRACK_ASSOCIATION_GREEDY,
+  PPD_TRACK_ASSOCIATION_HUNGARIAN,
+} PpdTrackAssociation;
+
+#define DEFAULT_MIN_HITS 3
+#define DEFAULT_MAX_AGE 30
+#define DEFAULT_ASSOCIATION PPD_TRACK_ASSOCIATION_GREEDY
+#define DEFAULT_VISUAL_TRACKING TRUE
+#define DEFAULT_BIRTH_SCORE 0.5
+
+enum {
+  PROP_0,
+  PROP_MIN_HITS,
+  PROP_MAX_AGE,
+  PROP_ASSOCIATION,
+  PROP_VISUAL_TRACKING,
+  PROP_BIRTH_SCORE,
+};
+
+static GType
+ppd_track_association_get_type (void)
+{
+  static GType type = 0;
+  static const GEnumValue values[] = {
+    {PPD_TRACK_ASSOCIATION_GREEDY,
+        "Best pair first, as the paper does", "greedy"},
+    {PPD_TRACK_ASSOCIATION_HUNGARIAN,
+        "The optimal assignment (Hungarian)", "hungarian"},
+    {0, NULL, NULL}
+  };
+  if (g_once_init_enter (&type))
+    g_once_init_leave (&type, g_enum_register_static ("PpdTrackAssociation", values));
+  return type;
+}
+
+/* What the element keeps while running. */
+struct TrackState {
+  std::unique_ptr<ppd::track::RoadUserTracker> tracker;
+  std::vector<ppd::det::Detection> detections;  /* reused */
+  guint64 id_base = 0;      /* ids of earlier tracker runs (after a reset) come below */
+  guint64 max_id = 0;       /* highest id handed out */
+  bool have_time = false;
+  double last_time = 0;     /* s, running time of the last frame */
+  guint64 frames = 0;
+  bool warned_no_ego = false, warned_empty_box = false, warned_time = false;
+  cv::Mat yuv, bgr, out;    /* conversions of regions, reused */
+};
+
+struct _GstPpdTrack {
+  GstVideoFilter parent;
+
+  /* properties, under the object lock */
+  guint min_hits, max_age;
+  PpdTrackAssociation association;
+  gboolean visual_tracking;
+  gdouble birth_score;
+
+  TrackState *state;
+};
+
+G_DEFINE_TYPE (GstPpdTrack, gst_ppd_track, GST_TYPE_VIDEO_FILTER);
+GST_ELEMENT_REGISTER_DEFINE (ppdtrack, "ppdtrack", GST_RANK_NONE, GST_TYPE_PPD_TRACK);
+
+#define TRACK_CAPS "video/x-raw, format = (string) { I420, NV12, GRAY8, BGR, RGB, " \
+    "BGRx, BGRA, RGBx, RGBA }, width = (int) [ 16, 8192 ], height = (int) [ 16, 8192 ], " \
+    "framerate = (fraction) [ 0/1, MAX ]"
+
+static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
+    GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS (TRACK_CAPS));
+static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
+    GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS (TRACK_CAPS));
+
+static void
+gst_ppd_track_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec)
+{
+  GstPpdTrack *self = GST_PPD_TRACK (object);
+
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_MIN_HITS: self->min_hits = g_value_get_uint (value); break;
+    case PROP_MAX_AGE: self->max_age = g_value_get_uint (value); break;
+    case PROP_ASSOCIATION:
+      self->association = (PpdTrackAssociation) g_value_get_enum (value);
+      break;
+    case PROP_VISUAL_TRACKING: self->visual_tracking = g_value_get_boolean (value); break;
+    case PROP_BIRTH_SCORE: self->birth_score = g_value_get_double (value); break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
+
+static void
+gst_ppd_track_get_property (GObject * object, guint prop_id, GValue * value,
+    GParamSpec * pspec)
+{
+  GstPpdTrack *self = GST_PPD_TRACK (object);
+
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_MIN_HITS: g_value_set_uint (value, self->min_hits); break;
+    case PROP_MAX_AGE: g_value_set_uint (value, self->max_age); break;
+    case PROP_ASSOCIATION: g_value_set_enum (value, self->association); break;
+    case PROP_VISUAL_TRACKING: g_value_set_boolean (value, self->visual_tracking); break;
+    case PROP_BIRTH_SCORE: g_value_set_double (value, self->birth_score); break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
+
+/* A new tracker run; ids go on from the last run's so that they stay
+ * unique within the drive. */
+static void
+restart (GstPpdTrack * self, TrackState * st)
+{
+  ppd::track::RoadUserTrackerParams p;
+  GST_OBJECT_LOCK (self);
+  p.tracker.min_hits = int (self->min_hits);
+  p.tracker.max_age = int (self->max_age);
+  p.tracker.method = self->association == PPD_TRACK_ASSOCIATION_HUNGARIAN ?
+      ppd::track::AssignmentMethod::Hungarian : ppd::track::AssignmentMethod::Greedy;
+  p.tracker.birth_score = float (self->birth_score);
+  p.visual = self->visual_tracking;
+  GST_OBJECT_UNLOCK (self);
+  st->tracker = std::make_unique<ppd::track::RoadUserTracker>(p);
+  st->id_base = st->max_id;
+  st->have_time = false;
+}
+
+static gboolean
+gst_ppd_track_start (GstBaseTransform * trans)
+{
+  GstPpdTrack *self = GST_PPD_TRACK (trans);
+  auto *st = new TrackState ();
+  restart (self, st);
+  GST_INFO_OBJECT (self, "min-hits %d, max-age %d, visual tracking %s",
+      st->tracker->params ().tracker.min_hits, st->tracker->params ().tracker.max_age,
+      st->tracker->params ().visual ? "on" : "off");
+  delete self->state;
+  self->state = st;
+  return TRUE;
+}
+
+static gboolean
+gst_ppd_track_stop (GstBaseTransform * trans)
+{
+  GstPpdTrack *self = GST_PPD_TRACK (trans);
+  delete self->state;
+  self->state = NULL;
+  return TRUE;
+}
+
+/* A new frame size: the tracks' boxes mean nothing in the new pixels. */
+static gboolean
+gst_ppd_track_set_info (GstVideoFilter * filter, GstCaps * incaps,
+    GstVideoInfo * in_info, GstCaps * outcaps, GstVideoInfo * out_info)
+{
+  GstPpdTrack *self = GST_PPD_TRACK (filter);
+  TrackState *st = self->state;
+  const bool resized = filter->in_info.width != 0 &&
+      (filter->in_info.width != in_info->width || filter->in_info.height != in_info->height);
+  if (st && resized && !st->tracker->tracker ().tracks ().empty ()) {
+    GST_ELEMENT_WARNING (self, STREAM, FORMAT,
+        ("The frame size changed from %dx%d to %dx%d: tracks start again with new ids.",
+            filter->in_info.width, filter->in_info.height, in_info->width, in_info->height),
+        (NULL));
+    restart (self, st);
+  }
+  return TRUE;
+}
+
+static gboolean
+gst_ppd_track_sink_event (GstBaseTransform * trans, GstEvent * event)
+{
+  GstPpdTrack *self = GST_PPD_TRACK (trans);
+  if (GST_EVENT_TYPE (event) == GST_EVENT_FLUSH_STOP && self->state) {
+    GST_DEBUG_OBJECT (self, "flushed: tracks start again");
+    restart (self, self->state);
+  }
+  return GST_BASE_TRANSFORM_CLASS (gst_ppd_track_parent_class)->sink_event (trans, event);
+}
+
+static cv::Mat
+plane (GstVideoFrame * frame, int p, int type, int w, int h)
+{
+  return cv::Mat (h, w, type, GST_VIDEO_FRAME_PLANE_DATA (frame, p),
+      GST_VIDEO_FRAME_PLANE_STRIDE (frame, p));
+}
+
+/* The frame's pixels as BGR, converting only the regions asked for. YUV
+ * regions are widened to even coordinates (chroma is subsampled 2x2). */
+class VideoFrameRegions : public ppd::track::FrameRegions {
+ public:
+  VideoFrameRegions (GstVideoFrame * frame, TrackState * st) : frame_ (frame), st_ (st),
+      w_ (GST_VIDEO_FRAME_WIDTH (frame)), h_ (GST_VIDEO_FRAME_HEIGHT (frame)) {}
+  cv::Size size () const override { return cv::Size (w_, h_); }
+  cv::Mat bgr (const cv::Rect & r) override;
+
+ private:
+  cv::Mat yuvRegion (const cv::Rect & r);
+  GstVideoFrame *frame_;
+  TrackState *st_;
+  int w_, h_;
+};
+
+cv::Mat
+VideoFrameRegions::yuvRegion (const cv::Rect & r)
+{
+  const bool nv12 = GST_VIDEO_FRAME_FORMAT (frame_) == GST_VIDEO_FORMAT_NV12;
+  const int x0 = r.x & ~1, y0 = r.y & ~1;
+  const int x1 = std::min ((r.x + r.width + 1) & ~1, w_ & ~1);
+  const int y1 = std::min ((r.y + r.height + 1) & ~1, h_ & ~1);
+  const int ew = x1 - x0, eh = y1 - y0;
+  if (ew < 2 || eh < 2) {
+    st_->out = cv::Mat (r.size (), CV_8UC3, cv::Scalar::all (0));
+    return st_->out;
+  }
+  const cv::Mat y = plane (frame_, 0, CV_8UC1, w_, h_) (cv::Rect (x0, y0, ew, eh));
+  if (nv12) {
+    const cv::Mat uv = plane (frame_, 1, CV_8UC2, (w_ + 1) / 2, (h_ + 1) / 2)
+        (cv::Rect (x0 / 2, y0 / 2, ew / 2, eh / 2));
+    cv::cvtColorTwoPlane (y, uv, st_->bgr, cv::COLOR_YUV2BGR_NV12);
+  } else {
+    /* I420 as OpenCV wants it: the three planes one after another. */
+    st_->yuv.create (eh + eh / 2, ew, CV_8UC1);
+    y.copyTo (st_->yuv.rowRange (0, eh));
+    const cv::Rect c (x0 / 2, y0 / 2, ew / 2, eh / 2);
+    const cv::Mat u = plane (frame_, 1, CV_8UC1, (w_ + 1) / 2, (h_ + 1) / 2) (c);
+    const cv::Mat v = plane (frame_, 2, CV_8UC1, (w_ + 1) / 2, (h_ + 1) / 2) (c);
+    u.copyTo (cv::Mat (eh / 2, ew / 2, CV_8UC1, st_->yuv.ptr (eh)));
+    v.copyTo (cv::Mat (eh / 2, ew / 2, CV_8UC1, st_->yuv.ptr (eh) + (eh / 2) * (ew / 2)));
+    cv::cvtColor (st_->yuv, st_->bgr, cv::COLOR_YUV2BGR_I420);
+  }
+  /* An odd last row or column of the frame: repeat its neighbour. */
+  const int right = std::max (0, r.x + r.width - x1), bottom = std::max (0, r.y + r.height - y1);
+  if (right || bottom)
+    cv::copyMakeBorder (st_->bgr, st_->bgr, 0, bottom, 0, right, cv::BORDER_REPLICATE);
+  return st_->bgr (cv::Rect (r.x - x0, r.y - y0, r.width, r.height));
+}
+
+cv::Mat
+VideoFrameRegions::bgr (const cv::Rect & r)
+{
+  switch (GST_VIDEO_FRAME_FORMAT (frame_)) {
+    case GST_VIDEO_FORMAT_I420:
+    case GST_VIDEO_FORMAT_NV12:
+      return yuvRegion (r);
+    case GST_VIDEO_FORMAT_BGR:
+      return plane (frame_, 0, CV_8UC3, w_, h_) (r);
+    case GST_VIDEO_FORMAT_GRAY8:
+      cv::cvtColor (plane (frame_, 0, CV_8UC1, w_, h_) (r), st_->out, cv::COLOR_GRAY2BGR);
+      break;
+    case GST_VIDEO_FORMAT_RGB:
+      cv::cvtColor (plane (frame_, 0, CV_8UC3, w_, h_) (r), st_->out, cv::COLOR_RGB2BGR);
+      break;
+    case GST_VIDEO_FORMAT_BGRx:
+    case GST_VIDEO_FORMAT_BGRA:
+      cv::cvtColor (plane (frame_, 0, CV_8UC4, w_, h_) (r), st_->out, cv::COLOR_BGRA2BGR);
+      break;
+    default: /* RGBx, RGBA */
+      cv::cvtColor (plane (frame_, 0, CV_8UC4, w_, h_) (r), st_->out, cv::COLOR_RGBA2BGR);
+      break;
+  }
+  return st_->out;
+}
+
+/* The frame's time on the running clock, seconds; frame count over the
+ * frame rate when the buffer has no timestamp. */
+static double
+frame_time (GstPpdTrack * self, TrackState * st, GstBuffer * buf)
+{
+  GstBaseTransform *trans = GST_BASE_TRANSFORM (self);
+  const GstVideoInfo *info = &GST_VIDEO_FILTER (self)->in_info;
+  GstClockTime rt = GST_CLOCK_TIME_NONE;
+  if (GST_BUFFER_PTS_IS_VALID (buf))
+    rt = gst_segment_to_running_time (&trans->segment, GST_FORMAT_TIME, GST_BUFFER_PTS (buf));
+  if (GST_CLOCK_TIME_IS_VALID (rt))
+    return double (rt) / GST_SECOND;
+  const double fps = info->fps_n > 0 && info->fps_d > 0 ? double (info->fps_n) / info->fps_d : 25.0;
+  return double (st->frames) / fps;
+}
+
+static GstClockTime
+clock_time (double seconds)
+{
+  return seconds >= 0 ? GstClockTime (std::llround (seconds * GST_SECOND)) : GST_CLOCK_TIME_NONE;
+}
+
+static GstFlowReturn
+gst_ppd_track_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * frame)
+{
+  GstPpdTrack *self = GST_PPD_TRACK (filter);
+  TrackState *st = self->state;
+  GstBuffer *buf = frame->buffer;
+
+  if (!st)
+    return GST_FLOW_NOT_NEGOTIATED;
+  const int w = GST_VIDEO_FRAME_WIDTH (frame), h = GST_VIDEO_FRAME_HEIGHT (frame);
+
+  /* The ego pose and the road, as ppdodometry gave them. */
+  ppd::track::EgoPose pose;
+  ppd::GroundPlane road;
+  bool have_road = false;
+  const PpdEgoMotionMeta *ego = ppd_buffer_get_ego_motion_meta (buf);
+  if (ego) {
+    pose.x = ego->x;
+    pose.z = ego->z;
+    pose.yaw = ego->yaw;
+    pose.speed = ego->speed;
+    pose.yaw_rate = ego->yaw_rate;
+    if (const gdouble * hm = ppd_ego_motion_meta_get_homography (ego)) {
+      road = ppd::GroundPlane (cv::Matx33d (hm)).scaled (
+          cv::Size (ego->homography_width, ego->homography_height), cv::Size (w, h));
+      have_road = true;
+    }
+  } else if (!st->warned_no_ego) {
+    st->warned_no_ego = true;
+    GST_ELEMENT_WARNING (self, STREAM, FORMAT,
+        ("No ego motion on the video (put ppdodometry before ppddetect): tracking "
+            "in the ego frame, without compensating the car's own motion."), (NULL));
+  }
+
+  /* This frame's detections, if the detector ran on it. */
+  PpdObjectsMeta *objects = ppd_buffer_get_objects_meta (buf);
+  st->detections.clear ();
+  int empty = 0;
+  for (const PpdObject & o : ppd::meta::objects (objects)) {
+    ppd::det::Detection d;
+    d.box = cv::Rect2f (float (o.x), float (o.y), float (o.w), float (o.h));
+    d.object_class = ppd::det::ObjectClass (o.object_class);
+    d.vehicle_type = ppd::det::VehicleType (o.vehicle_type);
+    d.score = o.score;
+    d.has_ground = o.has_ground;
+    d.ground = cv::Point2d (o.ground_x, o.ground_z);
+    empty += o.w <= 0 || o.h <= 0;
+    st->detections.push_back (d);
+  }
+  if (empty && !st->warned_empty_box) {
+    st->warned_empty_box = true;
+    GST_ELEMENT_WARNING (self, STREAM, FORMAT,
+        ("%d detection(s) with an empty box: ignored.", empty),
+        ("first on frame %" G_GUINT64_FORMAT, st->frames));
+  }
+
+  double t = frame_time (self, st, buf);
+  if (st->have_time && t < st->last_time) {
+    if (!st->warned_time) {
+      st->warned_time = true;
+      GST_ELEMENT_WARNING (self, STREAM, FORMAT,
+          ("Time went back from %.3f s to %.3f s: tracks start again with new ids.",
+              st->last_time, t), (NULL));
+    }
+    restart (self, st);
+  }
+  st->have_time = true;
+  st->last_time = t;
+  st->frames++;
+
+  VideoFrameRegions regions (frame, st);
+  const std::vector<ppd::track::TrackedObject> *report;
+  try {
+    report = &st->tracker->update (t, objects ? &st->detections : nullptr, &regions,
+        ego ? &pose : nullptr, have_road ? &road : nullptr);
+  } catch (const std::exception & e) {
+    GST_ELEMENT_ERROR (self, STREAM, FAILED, ("Tracking failed."), ("%s", e.what ()));
+    return GST_FLOW_ERROR;
+  }
+
+  PpdTracksMeta *meta = ppd_buffer_add_tracks_meta (buf);
+  const double nan = std::numeric_limits<double>::quiet_NaN ();
+  for (const ppd::track::TrackedObject & o : *report) {
+    PpdTrack tr;
+    ppd_track_init (&tr);
+    tr.id = st->id_base + guint64 (o.id);
+    st->max_id = std::max (st->max_id, tr.id);
+    tr.object_class = PpdObjectClass (o.object_class);
+    tr.vehicle_type = PpdVehicleType (o.vehicle_type);
+    tr.x = int (std::lround (o.box.x));
+    tr.y = int (std::lround (o.box.y));
+    tr.w = int (std::lround (o.box.width));
+    tr.h = int (std::lround (o.box.height));
+    tr.score = o.score;
+    tr.state = PpdTrackState (o.state);
+    tr.age = guint (o.age);
+    tr.missed = guint (o.undetected);
+    tr.first_seen = clock_time (o.first_seen);
+    tr.last_seen = clock_time (o.last_seen);
+    const ppd::track::GroundState & m = o.motion;
+    tr.ego_x = o.has_motion ? m.ego[0] : nan;
+    tr.ego_z = o.has_motion ? m.ego[1] : nan;
+    tr.ego_vx = o.has_motion ? m.ego_velocity[0] : nan;
+    tr.ego_vz = o.has_motion ? m.ego_velocity[1] : nan;
+    tr.world_x = o.has_motion ? m.world[0] : nan;
+    tr.world_z = o.has_motion ? m.world[1] : nan;
+    tr.world_vx = o.has_motion ? m.world_velocity[0] : nan;
+    tr.world_vz = o.has_motion ? m.world_velocity[1] : nan;
+    ppd_tracks_meta_add_track (meta, &tr);
+  }
+  ppd_buffer_add_tracks_roi_metas (buf, meta);
+  GST_LOG_OBJECT (self, "%s frame: %zu track(s) reported, %zu held",
+      objects ? "detected" : "undetected", report->size (),
+      st->tracker->tracker ().tracks ().size ());
+  return GST_FLOW_OK;
+}
+
+static void
+gst_ppd_track_finalize (GObject * object)
+{
+  GstPpdTrack *self = GST_PPD_TRACK (object);
+  delete self->state;
+  G_OBJECT_CLASS (gst_ppd_track_parent_class)->finalize (object);
+}
+
+static void
+gst_ppd_track_class_init (GstPpdTrackClass * klass)
+{
+  GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
+  GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
+  GstBaseTransformClass *trans_class = GST_BASE_TRANSFORM_CLASS (klass);
+  GstVideoFilterClass *filter_class = GST_VIDEO_FILTER_CLASS (klass);
+  const GParamFlags rw = (GParamFlags) (G_PARAM_READWRITE |
+      G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
+
+  gobject_class->set_property = gst_ppd_track_set_property;
+  gobject_class->get_property = gst_ppd_track_get_property;
+  gobject_class->finalize = gst_ppd_track_finalize;
+
+  g_object_class_install_property (gobject_class, PROP_MIN_HITS,
+      g_param_spec_uint ("min-hits", "Min hits",
+          "Detections in a row (on frames the detector ran on) that confirm a track",
+          1, 100, DEFAULT_MIN_HITS, rw));
+  g_object_class_install_property (gobject_class, PROP_MAX_AGE,
+      g_param_spec_uint ("max-age", "Max age",
+          "Searched frames in a row a confirmed track may be missed by the detector "
+          "and the visual tracker before it is removed", 0, 10000, DEFAULT_MAX_AGE, rw));
+  g_object_class_install_property (gobject_class, PROP_ASSOCIATION,
+      g_param_spec_enum ("association", "Association",
+          "How detections are matched to tracks", ppd_track_association_get_type (),
+          DEFAULT_ASSOCIATION, rw));
+  g_object_class_install_property (gobject_class, PROP_VISUAL_TRACKING,
+      g_param_spec_boolean ("visual-tracking", "Visual tracking",
+          "Search for tracks the detector missed by their appearance (pedestrians: "
+          "partition histograms, vehicles: HSV template)", DEFAULT_VISUAL_TRACKING, rw));
+  g_object_class_install_property (gobject_class, PROP_BIRTH_SCORE,
+      g_param_spec_double ("birth-score", "Birth score",
+          "Lowest detection score that starts a track (weaker detections still "
+          "feed existing tracks); in the detector's score scale", 0, 1,
+          DEFAULT_BIRTH_SCORE, rw));
+
+  gst_element_class_add_static_pad_template (element_class, &sink_template);
+  gst_element_class_add_static_pad_template (element_class, &src_template);
+  gst_element_class_set_static_metadata (element_class, "ppd road-user tracker",
+      "Filter/Analyzer/Video",
+      "Tracks detected pedestrians and vehicles and attaches PpdTracksMeta with "
+      "their positions and velocities on the road",
+      "ppd developers");
+
+  trans_class->start = GST_DEBUG_FUNCPTR (gst_ppd_track_start);
+  trans_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_track_stop);
+  trans_class->sink_event = GST_DEBUG_FUNCPTR (gst_ppd_track_sink_event);
+  filter_class->set_info = GST_DEBUG_FUNCPTR (gst_ppd_track_set_info);
+  filter_class->transform_frame_ip = GST_DEBUG_FUNCPTR (gst_ppd_track_transform_frame_ip);
+
+  gst_type_mark_as_plugin_api (ppd_track_association_get_type (), (GstPluginAPIFlags) 0);
+  GST_DEBUG_CATEGORY_INIT (gst_ppd_track_debug, "ppdtrack", 0, "ppd road-user tracker");
+}
+
+static void
+gst_ppd_track_init (GstPpdTrack * self)
+{
+  self->min_hits = DEFAULT_MIN_HITS;
+  self->max_age = DEFAULT_MAX_AGE;
+  self->association = DEFAULT_ASSOCIATION;
+  self->visual_tracking = DEFAULT_VISUAL_TRACKING;
+  self->birth_score = DEFAULT_BIRTH_SCORE;
+}
