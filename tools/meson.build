@@ -38,3 +38,7 @@ executable('ppd-eval-mot', 'ppd-eval-mot.cpp',
 
 executable('ppd-bench-track', 'ppd-bench-track.cpp',
   dependencies : [libppd_dep])
+
+executable('ppd-eval-visual', 'ppd-eval-visual.cpp',
+  cpp_args : ['-DPPD_SCENARIO_SOURCE_DIR="' + meson.project_source_root() / 'scenarios' + '"'],
+  dependencies : [libppd_dep])

@@ -7,14 +7,31 @@
 //                [--accel-noise A] [--measurement-noise M] [--initial-rate R] [--out RESULT.csv]
 //       runs the tracker on the detections alone (no images), then scores it;
 //       unset options keep the TrackerParams defaults.
+//   ppd-eval-mot --sim DRIVE.json TRACKS.jsonl [--min-height 25] [--max-occlusion 0.5] [--max-range 40]
+//       a simulated drive's ground truth (ppdsimsrc ground-truth=) against
+//       the tracks ppdmetadump wrote (one line per frame): CLEAR MOT and
+//       IDF1 per class on the ground-truth boxes (objects whose visible box
+//       is under --min-height px or more hidden than --max-occlusion are
+//       neither scored nor held against a track on them), identity switches
+//       per 100 m driven, and for vehicles matched at IoU 0.5 within
+//       --max-range metres the RMS error of the ego-relative and the
+//       world-frame position as a share of the range, and of the velocity
+//       over the ground. The drive frame is the ground truth's ego pose at
+//       the first frame.
 //   ppd-eval-mot --single GT.csv RESULT.csv [--gt-id N] [--result-id N]
 //       the paper's single-object measures (mean VOC overlap, success rate
 //       at 0.5) of one ground-truth track (the only one, or --gt-id) against
 //       one result track (--result-id, or the one overlapping it most).
 //
 // One line per metric, `NAME VALUE`, then a one-line `summary`.
+#include "ppd/json.hpp"
+#include "ppd/track/ground_ekf.hpp"
 #include "ppd/track/mot_metrics.hpp"
 #include "ppd/track/mot_sequence.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
 
 #include <cstdio>
 #include <cstdlib>
@@ -35,6 +52,7 @@ int usage() {
                "       ppd-eval-mot --track DET.csv GT.csv [--hungarian] [--min-score S] [--birth-score S]\n"
                "                    [--min-hits N] [--max-age N] [--min-iou X] [--report-lost N] [--fps F]\n"
                "                    [--accel-noise A] [--measurement-noise M] [--initial-rate R] [--out RESULT.csv]\n"
+               "       ppd-eval-mot --sim DRIVE.json TRACKS.jsonl [--min-height 25] [--max-occlusion 0.5] [--max-range 40]\n"
                "       ppd-eval-mot --single GT.csv RESULT.csv [--gt-id N] [--result-id N]\n");
   return 2;
 }
@@ -106,11 +124,152 @@ int single(const std::vector<MotBox>& gt, const std::vector<MotBox>& res, const 
   return 0;
 }
 
+// ---- --sim ---------------------------------------------------------------------
+
+double field(const ppd::Json& o, const char* key, double fallback = std::nan("")) {
+  const ppd::Json* v = o.find(key);
+  return v && v->isNumber() ? v->asNumber() : fallback;
+}
+
+std::string text(const ppd::Json& o, const char* key) {
+  const ppd::Json* v = o.find(key);
+  return v && v->isString() ? v->asString() : std::string();
+}
+
+cv::Rect2d boxOf(const ppd::Json& o, const char* key) {
+  const ppd::Json* a = o.find(key);
+  if (!a || !a->isArray() || a->size() != 4) return {};
+  const auto& v = a->asArray();
+  return {v[0].asNumber(), v[1].asNumber(), v[2].asNumber(), v[3].asNumber()};
+}
+
+// Root mean square of a list, 0 for none.
+double rms(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x * x;
+  return v.empty() ? 0 : std::sqrt(s / double(v.size()));
+}
+
+int simulated(const std::string& drive_path, const std::string& tracks_path, double min_height, double max_occlusion,
+              double max_range) {
+  std::ifstream gin(drive_path);
+  if (!gin) throw std::runtime_error("cannot read " + drive_path);
+  std::stringstream buffer;
+  buffer << gin.rdbuf();
+  const ppd::Json gt = ppd::Json::parse(buffer.str());
+  const ppd::Json* frames = gt.find("frames");
+  if (!frames || !frames->isArray() || frames->size() == 0) throw std::runtime_error(drive_path + ": no frames");
+  std::ifstream tin(tracks_path);
+  if (!tin) throw std::runtime_error("cannot read " + tracks_path);
+
+  ppd::track::EgoPose origin;  // ground truth's first ego pose: the drive frame
+  if (const ppd::Json* e = frames->asArray()[0].find("ego")) origin = {field(*e, "x", 0), field(*e, "z", 0), field(*e, "yaw", 0), 0, 0};
+  const char* classes[] = {"vehicle", "pedestrian"};
+  std::map<std::string, int> ids;
+  std::vector<MotBox> truth[2], result[2];
+  std::vector<double> ego_err, world_err, speed_err, near_err, far_err;
+  double first_distance = 0, last_distance = 0;
+  int scored_frames = 0, dropped = 0;
+  std::string line;
+  for (std::size_t f = 0; f < frames->size() && std::getline(tin, line); f++) {
+    const ppd::Json& fr = frames->asArray()[f];
+    if (const ppd::Json* e = fr.find("ego")) {
+      if (f == 0) first_distance = field(*e, "distance", 0);
+      last_distance = field(*e, "distance", last_distance);
+    }
+    const ppd::Json meta = ppd::Json::parse(line);
+    const ppd::Json* tracks = meta.find("tracks");
+    if (!tracks || !tracks->isArray()) continue;
+    scored_frames++;
+    struct Gt {
+      int cls;
+      cv::Rect2d box;
+      bool ignore;
+      const ppd::Json* o;
+    };
+    std::vector<Gt> g;
+    if (const ppd::Json* objs = fr.find("objects"))
+      for (const ppd::Json& o : objs->asArray()) {
+        const std::string c = text(o, "class");
+        const int k = c == "vehicle" ? 0 : c == "pedestrian" ? 1 : -1;
+        if (k < 0) continue;
+        const cv::Rect2d vis = boxOf(o, "visible_box");
+        const bool ignore = vis.height < min_height || field(o, "occlusion", 0) > max_occlusion;
+        g.push_back({k, boxOf(o, "box"), ignore, &o});
+        if (!ignore) {
+          const auto id = ids.emplace(text(o, "id") + "/" + std::to_string(int(field(o, "index", 0))), int(ids.size()) + 1);
+          truth[k].push_back({int(f), id.first->second, g.back().box, 1, -1, -1});
+        }
+      }
+    for (const ppd::Json& t : tracks->asArray()) {
+      const std::string c = text(t, "class");
+      const int k = c == "vehicle" ? 0 : c == "pedestrian" ? 1 : -1;
+      if (k < 0) continue;
+      const cv::Rect2d box(field(t, "x", 0), field(t, "y", 0), field(t, "w", 0), field(t, "h", 0));
+      // The best ground-truth object of the class under it.
+      double best = 0;
+      const Gt* on = nullptr;
+      for (const Gt& q : g)
+        if (q.cls == k && boxOverlap(q.box, box) > best) best = boxOverlap(q.box, box), on = &q;
+      if (on && best >= 0.5 && on->ignore) {
+        dropped++;
+        continue;
+      }
+      result[k].push_back({int(f), int(field(t, "id", 0)), box, 1, -1, -1});
+      if (k != 0 || !on || best < 0.5) continue;
+      // Metric accuracy of a matched vehicle.
+      const double range = field(*on->o, "range", 0);
+      const double ex = field(t, "ego_x"), ez = field(t, "ego_z");
+      if (!(range > 0) || range > max_range || !std::isfinite(ex) || !std::isfinite(ez)) continue;
+      const double e = std::hypot(ex - field(*on->o, "ego_x", 0), ez - field(*on->o, "ego_z", 0)) / range;
+      ego_err.push_back(e);
+      (range <= 20 ? near_err : far_err).push_back(e);
+      const cv::Vec2d w = origin.toEgo({field(*on->o, "world_x", 0), field(*on->o, "world_z", 0)});
+      const double wx = field(t, "world_x"), wz = field(t, "world_z");
+      if (std::isfinite(wx) && std::isfinite(wz)) world_err.push_back(std::hypot(wx - w[0], wz - w[1]) / range);
+      const double heading = field(*on->o, "heading", 0) - origin.yaw, speed = field(*on->o, "speed", 0);
+      const double vx = field(t, "world_vx"), vz = field(t, "world_vz");
+      if (std::isfinite(vx) && std::isfinite(vz))
+        speed_err.push_back(std::hypot(vx - speed * std::sin(heading), vz - speed * std::cos(heading)));
+    }
+  }
+  const double km = (last_distance - first_distance) / 1000;
+  std::printf("frames %d\ndistance_m %.1f\ndropped_on_ignored %d\n", scored_frames, 1000 * km, dropped);
+  for (int k = 0; k < 2; k++) {
+    const MotMetrics m = evaluateMot(truth[k], result[k]);
+    std::printf("%s MOTA %.4f IDF1 %.4f MOTP %.3f recall %.3f precision %.3f GT %d boxes %d FP %d FN %d IDSW %d "
+                "IDSW/100m %.2f MT %d ML %d\n",
+                classes[k], m.mota, m.idf1, m.motp, m.recall, m.precision, m.gt_tracks, m.gt_boxes, m.false_positives,
+                m.misses, m.id_switches, km > 0 ? m.id_switches / (10 * km) : 0.0, m.mostly_tracked,
+                m.mostly_lost);
+  }
+  std::printf("vehicle position (<= %.0f m, %zu matches): ego-relative RMS %.2f %% of range (<= 20 m %.2f %%, "
+              "20-%.0f m %.2f %%), world-frame RMS %.2f %%; velocity RMS %.2f m/s (%zu)\n",
+              max_range, ego_err.size(), 100 * rms(ego_err), 100 * rms(near_err), max_range, 100 * rms(far_err),
+              100 * rms(world_err), rms(speed_err), speed_err.size());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 3) return usage();
   try {
+    if (!std::strcmp(argv[1], "--sim")) {
+      if (argc < 4) return usage();
+      double min_height = 25, max_occlusion = 0.5, max_range = 40;
+      for (int i = 4; i < argc; i++) {
+        if (i + 1 >= argc) return usage();
+        const std::string a = argv[i];
+        const double v = number(argv[i], argv[i + 1]);
+        i++;
+        if (a == "--min-height") min_height = v;
+        else if (a == "--max-occlusion") max_occlusion = v;
+        else if (a == "--max-range") max_range = v;
+        else return usage();
+      }
+      return simulated(argv[2], argv[3], min_height, max_occlusion, max_range);
+    }
     const bool track = !std::strcmp(argv[1], "--track"), one = !std::strcmp(argv[1], "--single");
     const int first = track || one ? 2 : 1;
     if (argc < first + 2) return usage();

@@ -71,9 +71,35 @@ bool MultiObjectTracker::trackGround(const Track& t, cv::Point2d& ground) const 
   return t.has_ground;
 }
 
+cv::Vec2d MultiObjectTracker::centreBehind(const Track& t, const cv::Vec2d& g) const {
+  const double r = std::hypot(g[0], g[1]);
+  if (!p_.footprint_centre || !(r > 1e-6)) return g;
+  // Nominal footprints (length, width), m.
+  double length = 0.3, width = 0.5;
+  if (t.object_class == det::ObjectClass::Cyclist) length = 1.8, width = 0.6;
+  if (t.object_class == det::ObjectClass::Vehicle) {
+    length = t.vehicle_type == det::VehicleType::Bus ? 12.0 : t.vehicle_type == det::VehicleType::Truck ? 9.0 : 4.5;
+    width = t.vehicle_type == det::VehicleType::Car || t.vehicle_type == det::VehicleType::None ? 1.8 : 2.5;
+  }
+  // The object's axis in the ego frame: along its velocity, or along the
+  // road ahead for one that does not move.
+  double heading = 0;
+  if (t.motion.initialised()) {
+    const cv::Vec2d v = t.motion.velocity();
+    if (std::hypot(v[0], v[1]) >= p_.ground.min_heading_speed) heading = std::atan2(v[0], v[1]) - ego_.yaw;
+  }
+  const cv::Vec2d along(std::sin(heading), std::cos(heading)), across(std::cos(heading), -std::sin(heading));
+  const cv::Vec2d sight = g * (1 / r);
+  // The face turned to the camera is an end or a side; the centre lies half
+  // the footprint behind it, away from the camera.
+  const double end = sight.dot(along), side = sight.dot(across);
+  if (std::abs(end) * length >= std::abs(side) * width) return g + along * (std::copysign(0.5 * length, end));
+  return g + across * (std::copysign(0.5 * width, side));
+}
+
 void MultiObjectTracker::measureGround(Track& t, const det::Detection& d) {
   if (!d.has_ground) return;
-  const cv::Vec2d g(d.ground.x, d.ground.y);
+  const cv::Vec2d g = centreBehind(t, {d.ground.x, d.ground.y});
   const double h = d.box.height;
   if (has_road_)
     t.motion.correct(g, {d.box.x + d.box.width / 2.0, double(d.box.y) + h}, h, road_, ego_);
@@ -104,9 +130,9 @@ void MultiObjectTracker::count(Track& t, const det::Detection& d, int index) {
     t.has_ground = true;
     t.ground = d.ground;
   }
-  measureGround(t, d);
   if (d.object_class == det::ObjectClass::Vehicle && d.vehicle_type != det::VehicleType::None)
     t.vehicle_type = d.vehicle_type;
+  measureGround(t, d);
   if (t.state == TrackState::Lost || (t.state == TrackState::Tentative && t.hit_streak >= p_.min_hits))
     t.state = TrackState::Confirmed;
 }
@@ -157,7 +183,8 @@ void MultiObjectTracker::correct(int index, const cv::Rect2f& box) {
   if (t.state == TrackState::Lost) t.state = TrackState::Confirmed;
   if (has_road_) {
     const cv::Point2d bottom(box.x + box.width / 2.0, double(box.y) + box.height);
-    if (const auto g = road_.imageToGround(bottom)) t.motion.correct({g->x, g->y}, bottom, box.height, road_, ego_);
+    if (const auto g = road_.imageToGround(bottom))
+      t.motion.correct(centreBehind(t, {g->x, g->y}), bottom, box.height, road_, ego_);
   }
 }
 

@@ -53,7 +53,9 @@ bool VisualTracker::workImage(const cv::Mat& bgr, cv::Point origin, const cv::Re
   if (inside.area() < 0.5 * double(box.area())) return false;
   scale = std::min(kMaxWorkScale, p_.work_height / double(box.height));
   const cv::Size size(std::max(2, int(std::lround(have.width * scale))), std::max(2, int(std::lround(have.height * scale))));
-  cv::resize(bgr(have), resized_, size, 0, 0, scale < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
+  // Area averaging only for moderate reductions: for large ones its cost
+  // grows with the source pixels, and bilinear sampling is enough for colour statistics.
+  cv::resize(bgr(have), resized_, size, 0, 0, scale < 1 && scale > 0.34 ? cv::INTER_AREA : cv::INTER_LINEAR);
   cv::cvtColor(resized_, hsv, cv::COLOR_BGR2HSV);
   const double sx = double(size.width) / have.width, sy = double(size.height) / have.height;
   work_box = cv::Rect2d((box.x - origin.x - have.x) * sx, (box.y - origin.y - have.y) * sy, box.width * sx,

@@ -7,6 +7,10 @@
 #include "ppd/track/mot_metrics.hpp"
 #include "ppd/track/mot_sequence.hpp"
 #include "ppd/track/multi_object_tracker.hpp"
+#include "ppd/track/road_user_tracker.hpp"
+#include "ppd/track/visual_trackers.hpp"
+
+#include <opencv2/imgproc.hpp>
 
 #include "test_paths.hpp"
 
@@ -34,8 +38,13 @@ void* operator new(std::size_t n) {
   if (void* p = std::malloc(n ? n : 1)) return p;
   throw std::bad_alloc();
 }
+// GCC 12 takes the malloc behind operator new for a mismatch once these are
+// inlined into std::vector's code; they are the matching pair.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
 
 namespace {
 
@@ -420,4 +429,270 @@ TEST(Tracker, SteadyStateAllocatesNothing) {
     EXPECT_EQ(g_allocations - before, 0) << "method " << int(method);
     EXPECT_EQ(tracker.tracks().size(), 20u);
   }
+}
+
+// ---- road positions, visual trackers, the tracker with both --------------------
+
+namespace {
+
+// A road 1.4 m under a level 1000 px camera, 1280x720.
+ppd::GroundPlane testRoad() {
+  ppd::Intrinsics k;
+  k.fx = k.fy = 1000;
+  k.cx = 640;
+  k.cy = 360;
+  k.width = 1280;
+  k.height = 720;
+  return ppd::GroundPlane(k, {1.4, 0.0});
+}
+
+// Blocks of random colour, the same every call, and on it `boxes`, each an
+// upper and a lower half of two colours with a little pattern.
+cv::Mat scene(const std::vector<cv::Rect>& boxes, cv::Size size = {640, 360}) {
+  cv::Mat small(size.height / 8, size.width / 8, CV_8UC3);
+  cv::RNG rng(7);
+  rng.fill(small, cv::RNG::UNIFORM, cv::Scalar::all(0), cv::Scalar::all(256));
+  cv::Mat img;
+  cv::resize(small, img, size, 0, 0, cv::INTER_NEAREST);
+  for (const cv::Rect& b : boxes) {
+    const cv::Rect upper(b.x, b.y, b.width, b.height / 2), lower(b.x, b.y + b.height / 2, b.width, b.height - b.height / 2);
+    img(upper & cv::Rect(cv::Point(), size)).setTo(cv::Scalar(30, 40, 220));
+    img(lower & cv::Rect(cv::Point(), size)).setTo(cv::Scalar(200, 60, 20));
+    cv::rectangle(img, cv::Rect(b.x + b.width / 4, b.y + b.height / 8, b.width / 2, b.height / 6), cv::Scalar(20, 200, 230),
+                  cv::FILLED);
+  }
+  return img;
+}
+
+}  // namespace
+
+TEST(GroundFilter, ConvergesOnAConstantVelocityTargetSeenFromAMovingCar) {
+  // The ego car drives at 12 m/s, turning gently; the target drives at
+  // (1.5, 10) m/s from 20 m ahead. Measurements: its road point seen through
+  // the homography with 1.5 px noise, every 1/30 s for 4 s.
+  const ppd::GroundPlane road = testRoad();
+  GroundKalmanFilter f;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n(0, 1.5);
+  const double dt = 1 / 30.0, yaw_rate = 0.05;
+  GroundState s;
+  EgoPose ego;
+  for (int k = 0; k <= 120; k++) {
+    const double t = k * dt;
+    ego.yaw = yaw_rate * t;
+    ego.speed = 12;
+    ego.yaw_rate = yaw_rate;
+    // Exact for a constant turn: the arc.
+    ego.x = 12 / yaw_rate * (1 - std::cos(ego.yaw));
+    ego.z = 12 / yaw_rate * std::sin(ego.yaw);
+    const cv::Vec2d target(-3 + 1.5 * t, 20 + 10 * t);
+    const cv::Vec2d seen = ego.toEgo(target);
+    const auto pixel = road.groundToImage({seen[0], seen[1]});
+    ASSERT_TRUE(pixel.has_value());
+    const cv::Point2d noisy(pixel->x + n(rng), pixel->y + n(rng));
+    const auto g = road.imageToGround(noisy);
+    ASSERT_TRUE(g.has_value());
+    f.predict(k ? dt : 0);
+    ASSERT_TRUE(f.correct({g->x, g->y}, noisy, 0, road, ego));
+    s = f.state(ego);
+    if (k == 120) {
+      EXPECT_NEAR(s.world[0], target[0], 0.3);
+      EXPECT_NEAR(s.world[1], target[1], 0.5);
+      EXPECT_NEAR(s.ego[0], seen[0], 0.5);
+      EXPECT_NEAR(s.ego[1], seen[1], 0.5);
+    }
+  }
+  EXPECT_NEAR(s.world_velocity[0], 1.5, 0.3);
+  EXPECT_NEAR(s.world_velocity[1], 10.0, 0.3);
+  EXPECT_NEAR(s.heading, std::atan2(1.5, 10.0), 0.05);
+  EXPECT_LT(cv::norm(s.world_acceleration), 1.0);
+  // Relative velocity is d/dt of the ego-relative position: compare with a difference.
+  EgoPose later = ego;
+  const double h = 1e-3;
+  later.yaw += yaw_rate * h;
+  later.x = 12 / yaw_rate * (1 - std::cos(later.yaw));
+  later.z = 12 / yaw_rate * std::sin(later.yaw);
+  const cv::Vec2d moved = later.toEgo(s.world + s.world_velocity * h);
+  EXPECT_NEAR((moved[0] - s.ego[0]) / h, s.ego_velocity[0], 0.05);
+  EXPECT_NEAR((moved[1] - s.ego[1]) / h, s.ego_velocity[1], 0.05);
+}
+
+TEST(GroundFilter, MeasurementNoiseGrowsWithRangeSquaredAlongTheLineOfSight) {
+  const ppd::GroundPlane road = testRoad();
+  const auto sigma_z = [&](double z) {
+    const auto p = road.groundToImage({0, z});
+    return std::sqrt(GroundKalmanFilter::measurementCovariance(road, *p, 1.0)(1, 1));
+  };
+  EXPECT_NEAR(sigma_z(40) / sigma_z(10), 16.0, 0.5);
+  EXPECT_NEAR(sigma_z(10), 100.0 / (1000 * 1.4), 0.005);  // Z² σ / (f h)
+  const cv::Matx22d nominal = GroundKalmanFilter::nominalCovariance({0, 10}, 1.0);
+  EXPECT_NEAR(std::sqrt(nominal(1, 1)), sigma_z(10), 0.005);
+  // At the horizon there is no measurement.
+  const cv::Matx22d above = GroundKalmanFilter::measurementCovariance(road, {640, 300}, 1.0);
+  EXPECT_FALSE(std::isfinite(above(0, 0)));
+  GroundKalmanFilter f;
+  EXPECT_FALSE(f.correct({0, 10}, above, EgoPose()));
+  EXPECT_FALSE(f.correct({0, 500}, nominal, EgoPose()));  // beyond max_range
+  EXPECT_FALSE(f.initialised());
+}
+
+TEST(VisualTrackers, FollowAnObjectOverClutterEachInItsOwnWay) {
+  // The object moves 3 px right and 1 px down a frame and grows 0.5 % a frame.
+  for (VisualTrackerKind kind :
+       {VisualTrackerKind::PartitionHistogram, VisualTrackerKind::HsvTemplate, VisualTrackerKind::MeanShift}) {
+    auto tracker = makeVisualTracker(kind);
+    cv::Rect2f truth(200, 120, 40, 100);
+    ASSERT_TRUE(tracker->init(scene({cv::Rect(truth)}), {0, 0}, truth));
+    cv::Rect2f box = truth;
+    double overlap = 0;
+    for (int k = 1; k <= 30; k++) {
+      const float grow = 1.005f;
+      truth = cv::Rect2f(truth.x + 3, truth.y + 1, truth.width * grow, truth.height * grow);
+      const cv::Mat img = scene({cv::Rect(truth)});
+      const cv::Rect r = tracker->region(box, img.size());
+      cv::Rect2f found;
+      double confidence = 0;
+      ASSERT_TRUE(tracker->track(img(r), r.tl(), box, found, confidence)) << int(kind) << " frame " << k << " confidence " << confidence << " found " << found;
+      EXPECT_GT(confidence, 0.5);
+      box = found;
+      overlap += boxOverlap(cv::Rect2d(box), cv::Rect2d(truth)) / 30;
+    }
+    EXPECT_GT(overlap, kind == VisualTrackerKind::MeanShift ? 0.4 : 0.8) << int(kind);  // the baseline drifts
+  }
+  // Bad input: nothing to model, nothing found.
+  PartitionHistogramTracker p;
+  const cv::Mat img = scene({});
+  EXPECT_FALSE(p.init(img, {0, 0}, cv::Rect2f(0, 0, 0, 0)));
+  EXPECT_FALSE(p.init(img, {0, 0}, cv::Rect2f(2000, 10, 40, 100)));
+  cv::Rect2f found;
+  double confidence = 1;
+  EXPECT_FALSE(p.track(img, {0, 0}, cv::Rect2f(10, 10, 40, 100), found, confidence));
+  EXPECT_TRUE(p.region(cv::Rect2f(5000, 5000, 10, 10), img.size()).empty());
+}
+
+TEST(VisualTrackers, EquationFivePrefersTheWindowFullOfObjectPixels) {
+  // Partition model of a two-colour object; the likelihood of a window is
+  // highest on the object and falls as the window slides off it.
+  PartitionHistogramTracker p;
+  const cv::Rect obj(200, 120, 40, 100);
+  const cv::Mat img = scene({obj});
+  ASSERT_TRUE(p.init(img, {0, 0}, cv::Rect2f(obj)));
+  cv::Rect2f found;
+  double confidence = 0;
+  ASSERT_TRUE(p.track(img, {0, 0}, cv::Rect2f(obj) + cv::Point2f(12, -8), found, confidence));
+  EXPECT_NEAR(found.x, obj.x, 2);
+  EXPECT_NEAR(found.y, obj.y, 2);
+  EXPECT_GT(confidence, 0.95);
+  // Upside down, the halves' colours swap: each part's own histogram says no.
+  cv::Mat flipped = img.clone();
+  cv::flip(img(obj), flipped(obj), 0);
+  EXPECT_FALSE(p.track(flipped, {0, 0}, cv::Rect2f(obj), found, confidence) && confidence > 0.8);
+}
+
+TEST(RoadUserTracker, ATrackSurvivesTenMissedDetectionsOnTheVisualTracker) {
+  // Detected for 10 frames walking right; then the detector misses it for
+  // 10 frames while it stands still. Only the visual tracker can follow:
+  // the box filter alone coasts on to the right.
+  for (bool visual : {true, false}) {
+    RoadUserTrackerParams p;
+    p.visual = visual;
+    RoadUserTracker tracker(p);
+    int id = 0;
+    double overlap_in_gap = 0;
+    cv::Rect2f truth(100, 120, 40, 100);
+    for (int k = 0; k < 25; k++) {
+      truth.x += k < 10 ? 6 : 0;
+      const cv::Mat img = scene({cv::Rect(truth)});
+      MatRegions frame(img);
+      std::vector<Detection> d;
+      if (k < 10 || k >= 20) d.push_back(pedestrian(truth.x, truth.y, truth.width, truth.height));
+      const auto& report = tracker.update(k / 25.0, &d, &frame, nullptr, nullptr);
+      if (k < 2) continue;
+      if (k == 2) {
+        ASSERT_EQ(report.size(), 1u);
+        id = report[0].id;
+      }
+      if (k >= 10 && k < 20) {
+        if (!visual) continue;
+        ASSERT_EQ(report.size(), 1u) << "frame " << k;
+        EXPECT_EQ(report[0].id, id);
+        EXPECT_TRUE(report[0].visual);
+        EXPECT_EQ(report[0].undetected, k - 9);
+        overlap_in_gap += boxOverlap(cv::Rect2d(report[0].box), cv::Rect2d(truth)) / 10;
+      }
+      if (k >= 20 && visual) {
+        ASSERT_EQ(report.size(), 1u) << "frame " << k;
+        EXPECT_EQ(report[0].id, id) << "frame " << k;
+      }
+    }
+    if (visual) {
+      EXPECT_GT(overlap_in_gap, 0.6);
+      EXPECT_GT(tracker.visualStats().finds, 9);
+    } else {
+      // Coasting on, the track is lost and a new one starts when it is seen again.
+      EXPECT_GT(tracker.tracker().tracks().back().id, id);
+    }
+  }
+}
+
+TEST(RoadUserTracker, FramesTheDetectorSkippedAreNoMisses) {
+  // ppddetect interval=3: detections on every third frame only. Tracks are
+  // confirmed after three of them and reported on every frame in between.
+  RoadUserTracker tracker;
+  const cv::Rect2f box(300, 100, 40, 100);
+  int reported = 0, id = 0;
+  for (int k = 0; k < 30; k++) {
+    const cv::Mat img = scene({cv::Rect(box)});
+    MatRegions frame(img);
+    const std::vector<Detection> d = {pedestrian(box.x, box.y, box.width, box.height)};
+    const auto& report = tracker.update(k / 25.0, k % 3 == 0 ? &d : nullptr, &frame, nullptr, nullptr);
+    if (k >= 6) {
+      ASSERT_EQ(report.size(), 1u) << "frame " << k;
+      if (!id) id = report[0].id;
+      EXPECT_EQ(report[0].id, id);
+      reported++;
+    }
+  }
+  EXPECT_EQ(reported, 24);
+  // And nothing comes of an empty stream, searched or not, with or without pixels.
+  RoadUserTracker empty;
+  const std::vector<Detection> none;
+  const cv::Mat img = scene({});
+  MatRegions frame(img);
+  for (int k = 0; k < 50; k++) EXPECT_TRUE(empty.update(k / 25.0, k % 2 ? &none : nullptr, k % 3 ? &frame : nullptr, nullptr, nullptr).empty());
+  EXPECT_TRUE(empty.tracker().tracks().empty());
+}
+
+TEST(RoadUserTracker, RoadPositionsFollowTheEgoMotion) {
+  // A car parked 20 m ahead while the ego car drives towards it at 10 m/s:
+  // its world position stays put, its ego-relative one closes at 10 m/s.
+  const ppd::GroundPlane road = testRoad();
+  RoadUserTrackerParams p;
+  RoadUserTracker tracker(p);
+  TrackedObject last;
+  for (int k = 0; k < 30; k++) {
+    EgoPose ego;
+    ego.z = 10.0 * k / 25.0;
+    ego.speed = 10;
+    const cv::Vec2d rear = ego.toEgo({1.0, 20.0 - 2.25});  // the face seen: 2.25 m before the centre
+    const auto bottom = road.groundToImage({rear[0], rear[1]});
+    ASSERT_TRUE(bottom.has_value());
+    const double h = 1.5 * 1000 / rear[1];
+    Detection d;
+    d.object_class = ObjectClass::Vehicle;
+    d.vehicle_type = ppd::det::VehicleType::Car;
+    d.score = 0.9f;
+    d.box = cv::Rect2f(float(bottom->x - 0.6 * h), float(bottom->y - h), float(1.2 * h), float(h));
+    d.has_ground = true;
+    d.ground = {rear[0], rear[1]};
+    const std::vector<Detection> dets = {d};
+    const auto& report = tracker.update(k / 25.0, &dets, nullptr, &ego, &road);
+    if (!report.empty()) last = report[0];
+  }
+  ASSERT_TRUE(last.has_motion);
+  EXPECT_NEAR(last.motion.world[0], 1.0, 0.1);
+  EXPECT_NEAR(last.motion.world[1], 20.0, 0.3);
+  EXPECT_NEAR(cv::norm(last.motion.world_velocity), 0, 0.5);
+  EXPECT_NEAR(last.motion.ego_velocity[1], -10, 0.5);
+  EXPECT_NEAR(last.motion.ego[1], 20.0 - 10.0 * 29 / 25.0, 0.3);
 }

@@ -37,7 +37,7 @@ struct EgoPose {
 };
 
 struct GroundFilterParams {
-  double accel_noise = 1.5;       // white-acceleration spectral density, m / s^1.5
+  double accel_noise = 0.6;       // white-acceleration spectral density, m / s^1.5
   double initial_speed = 8.0;     // std of the unknown velocity of a new track, m/s
   // Std of the box's bottom-centre pixel: a floor plus a share of the box height.
   double pixel_noise = 1.0;       // px

@@ -57,6 +57,11 @@ struct TrackerParams {
   // Frames a track may go without a detection at all, visual measurements
   // or not, before removal (a visual tracker alone would hold on forever).
   int max_undetected = 60;
+  // A box's bottom centre is the nearest face of the object, not its
+  // centre: road points are moved away from the camera by the half extent
+  // of a nominal footprint along the line of sight (true: the filter tracks
+  // footprint centres; false: the faces seen).
+  bool footprint_centre = true;
   BoxFilterParams filter;
   GroundFilterParams ground;
 };
@@ -146,6 +151,8 @@ class MultiObjectTracker {
   // filter's prediction, else its last measurement.
   bool trackGround(const Track& t, cv::Point2d& ground) const;
   void measureGround(Track& t, const det::Detection& d);
+  // The footprint centre behind the face seen at `g` (ego frame).
+  cv::Vec2d centreBehind(const Track& t, const cv::Vec2d& g) const;
   double cost(const Track& t, const det::Detection& d) const;
   // The bookkeeping of a detection given to `t` (its filter already has it).
   void count(Track& t, const det::Detection& d, int index);

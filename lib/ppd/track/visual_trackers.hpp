@@ -54,7 +54,7 @@ struct VisualTrackerParams {
   double min_confidence = 0.5;
   // HsvTemplate: mean squared cone distance that gives confidence 0.5 (cone
   // coordinates in [0, 1]).
-  double template_half_difference = 0.01;
+  double template_half_difference = 0.03;
 };
 
 class VisualTracker {

@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Tracking scores on a rendered drive whose vehicles wear crops the vehicle
+# detector never saw (the held-out blocks of shared/data/crops):
+#
+#   tools/eval-track-sim.sh [BUILD_DIR] [ppdtrack properties...]
+#   env: DETECTOR (dnn | hog), SCENARIOS (overtake,pedestrian-crossing), SEED (2),
+#        SIZE (1280x720), INTERVAL (1), OUT (a temporary folder)
+#
+# Renders the drive with ppdsimsrc, runs ppdodometry ! ppddetect ! ppdtrack
+# on it, and scores the tracks against the drive's ground truth with
+# ppd-eval-mot --sim. DETECTOR=dnn is YOLOX-nano from shared/data/models.
+set -euo pipefail
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+BUILD=${1:-$ROOT/build}
+[ $# -gt 0 ] && shift
+DATA=${PPD_SHARED_DATA:-$ROOT/../shared/data}
+[ -d "$DATA/crops" ] || { echo "no $DATA/crops: nothing to texture vehicles with" >&2; exit 77; }
+OUT=${OUT:-$(mktemp -d)}
+mkdir -p "$OUT/textures"
+W=${SIZE:-1280x720}; W=${W%x*}; H=${SIZE:-1280x720}; H=${H#*x}
+
+# The held-out crops, as ppd-train-detector splits them: in file-number order,
+# the fifth of every five blocks of 50.
+for dir in "$DATA"/crops/vehicles/*/; do
+  src=$(basename "$dir")
+  ls "$dir" | grep '\.png$' | sort -V | awk 'int((NR-1)/50) % 5 == 4' |
+    while read -r f; do ln -sf "$dir$f" "$OUT/textures/${src}_$f"; done
+done
+
+case ${DETECTOR:-dnn} in
+  dnn) DETECT=(detector=dnn model="$DATA/models/yolox-nano/yolox_nano.onnx") ;;
+  hog) DETECT=() ;;
+  *) echo "DETECTOR is dnn or hog" >&2; exit 2 ;;
+esac
+export GST_PLUGIN_PATH=$BUILD/plugins
+gst-launch-1.0 -q ppdsimsrc scenario="${SCENARIOS:-overtake,pedestrian-crossing}" seed="${SEED:-2}" \
+    ground-truth="$OUT/drive.json" texture-folder="$OUT/textures" \
+  ! "video/x-raw,width=$W,height=$H" ! videoconvert ! ppdodometry \
+  ! ppddetect interval="${INTERVAL:-1}" "${DETECT[@]}" ! ppdtrack "$@" \
+  ! ppdmetadump location="$OUT/tracks.jsonl" ! fakesink
+"$BUILD/tools/ppd-eval-mot" --sim "$OUT/drive.json" "$OUT/tracks.jsonl"
