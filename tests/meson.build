@@ -37,6 +37,7 @@ gst_tests = {
   'element-simsrc' : files('elements/test_simsrc.cpp'),
   'element-odometry' : files('elements/test_odometry.cpp'),
   'element-detect' : files('elements/test_detect.cpp'),
+  'element-track' : files('elements/test_track.cpp'),
 }
 
 foreach name, t : unit_tests

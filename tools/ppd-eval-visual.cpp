@@ -4,7 +4,7 @@
 //   ppd-eval-visual [--scenarios overtake,pedestrian-crossing] [--seed 2] [--textures DIR]
 //                   [--width 1280] [--height 720] [--min-height 25] [--max-frames 150]
 //
-// Renders the scenarios (ppd's scenario library) and makes one sequence of
+// Renders the scenarios (ppd's scenario library, or JSON files) and makes one sequence of
 // every road user: from the first frame where it is at least --min-height
 // pixels tall and less than 20 % hidden, for up to --max-frames frames
 // while it stays in view. Each tracker starts from the ground-truth box of
@@ -25,6 +25,7 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -37,7 +38,6 @@ struct Sequence {
   int object = 0;
   bool pedestrian = false;
   long long first = 0;
-  std::vector<cv::Rect> truth;  // visible boxes, frame first + k
 };
 
 struct Score {
@@ -90,93 +90,106 @@ int main(int argc, char** argv) {
     opts.texture_folder = textures;
     sim::Renderer renderer(drive.camera(), width, height, seed, opts);
 
-    // Pass 1: the sequences, from the ground truth.
-    std::map<int, Sequence> open;
-    std::vector<Sequence> done;
-    std::vector<sim::ObjectView> views;
-    std::vector<cv::Mat> frames;
-    cv::Mat img;
-    for (long long f = 0; f < drive.frameCount(); f++) {
-      const sim::FrameState& state = drive.frame(f);
-      renderer.render(state, drive.road(), img, &views);
-      frames.push_back(img.clone());
-      std::map<int, const sim::ObjectView*> seen;
-      for (const sim::ObjectView& v : views) seen[v.index] = &v;
-      for (auto it = open.begin(); it != open.end();) {
-        const auto s = seen.find(it->first);
-        const bool full = int(it->second.truth.size()) >= max_frames;
-        if (s == seen.end() || s->second->visible_box.area() == 0 || full) {
-          if (it->second.truth.size() >= 10) done.push_back(it->second);
-          it = open.erase(it);
-        } else {
-          it->second.truth.push_back(s->second->visible_box);
-          ++it;
-        }
-      }
-      std::map<int, bool> started;
-      for (const Sequence& s : done) started[s.object] = true;
-      for (const sim::ObjectState& o : state.objects) {
-        const auto s = seen.find(o.index);
-        if (s == seen.end() || open.count(o.index) || started.count(o.index)) continue;
-        const sim::ObjectView& v = *s->second;
-        if (v.visible_box.height < min_height || v.occlusion > 0.2) continue;
-        // Not cut by the frame's edge.
-        if (v.box.x <= 0 || v.box.y <= 0 || v.box.x + v.box.width >= width || v.box.y + v.box.height >= height) continue;
-        Sequence q;
-        q.object = o.index;
-        q.pedestrian = o.kind == sim::ActorKind::Pedestrian;
-        q.first = f;
-        q.truth.push_back(v.visible_box);
-        open[o.index] = q;
-      }
-    }
-    for (auto& [id, s] : open)
-      if (s.truth.size() >= 10) done.push_back(s);
-
-    // Pass 2: each tracker over each sequence.
+    // One pass: a sequence opens when an object first qualifies; its
+    // trackers start from that frame's ground truth and step on every frame
+    // it stays in view.
     const std::pair<const char*, track::VisualTrackerKind> kinds[] = {
         {"P-ML", track::VisualTrackerKind::PartitionHistogram},
         {"TM", track::VisualTrackerKind::HsvTemplate},
         {"MS", track::VisualTrackerKind::MeanShift}};
-    std::map<std::string, Score> scores;
-    std::printf("%zu frames %dx%d, %zu sequences\n%-10s %-6s %6s %6s %8s %8s\n", frames.size(), width, height,
-                done.size(), "class", "tracker", "object", "frames", "accuracy", "success");
-    for (const Sequence& s : done) {
-      const char* cls = s.pedestrian ? "pedestrian" : "vehicle";
+    struct Run {
+      std::unique_ptr<track::VisualTracker> tracker;
+      cv::Rect2f box;
+      bool lost = false;
+      std::vector<track::MotBox> result;
+    };
+    struct Open {
+      Sequence seq;
       std::vector<track::MotBox> truth;
-      for (std::size_t k = 1; k < s.truth.size(); k++)
-        truth.push_back({int(s.first + k), 1, cv::Rect2d(s.truth[k]), 1, -1, -1});
-      for (const auto& [name, kind] : kinds) {
-        track::VisualTrackerParams p;
-        p.min_confidence = 0;  // on its own: always take the best place
-        auto tracker = track::makeVisualTracker(kind, p);
-        cv::Rect2f box(s.truth[0]);
-        std::vector<track::MotBox> result;
-        Score& sc = scores[std::string(cls) + " " + name];
-        if (tracker->init(frames[s.first], {0, 0}, box)) {
-          for (std::size_t k = 1; k < s.truth.size(); k++) {
-            const cv::Mat& frame = frames[s.first + k];
-            const cv::Rect r = tracker->region(box, frame.size());
-            if (r.empty()) break;
-            cv::Rect2f found;
-            double confidence = 0;
-            const auto t0 = std::chrono::steady_clock::now();
-            const bool ok = tracker->track(frame(r), r.tl(), box, found, confidence);
-            sc.ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-            sc.calls++;
-            if (!ok) break;
-            box = found;
-            result.push_back({int(s.first + k), 1, cv::Rect2d(box), 1, -1, -1});
-          }
-        }
-        const track::SingleObjectScore one = track::scoreSingleObject(truth, result);
-        std::printf("%-10s %-6s %6d %6d %8.3f %8.3f\n", cls, name, s.object, one.frames, one.accuracy,
+      std::vector<Run> runs;
+    };
+    std::map<int, Open> open;
+    std::map<int, bool> started;
+    std::map<std::string, Score> scores;
+    int sequences = 0;
+    const auto close = [&](Open& o) {
+      if (o.truth.size() < 10) return;
+      sequences++;
+      const char* cls = o.seq.pedestrian ? "pedestrian" : "vehicle";
+      for (std::size_t k = 0; k < o.runs.size(); k++) {
+        const track::SingleObjectScore one = track::scoreSingleObject(o.truth, o.runs[k].result);
+        std::printf("%-10s %-6s %6d %6d %8.3f %8.3f\n", cls, kinds[k].first, o.seq.object, one.frames, one.accuracy,
                     one.success_rate);
+        Score& sc = scores[std::string(cls) + " " + kinds[k].first];
         sc.accuracy += one.accuracy;
         sc.success += one.success_rate;
         sc.sequences++;
       }
+    };
+    std::printf("%-10s %-6s %6s %6s %8s %8s\n", "class", "tracker", "object", "frames", "accuracy", "success");
+    std::vector<sim::ObjectView> views;
+    cv::Mat img;
+    long long frames = 0;
+    for (long long f = 0; f < drive.frameCount(); f++, frames++) {
+      const sim::FrameState& state = drive.frame(f);
+      renderer.render(state, drive.road(), img, &views);
+      std::map<int, const sim::ObjectView*> seen;
+      for (const sim::ObjectView& v : views) seen[v.index] = &v;
+      for (auto it = open.begin(); it != open.end();) {
+        Open& o = it->second;
+        const auto s = seen.find(it->first);
+        if (s == seen.end() || s->second->visible_box.area() == 0 || int(o.truth.size()) >= max_frames) {
+          close(o);
+          it = open.erase(it);
+          continue;
+        }
+        o.truth.push_back({int(f), 1, cv::Rect2d(s->second->visible_box), 1, -1, -1});
+        for (std::size_t k = 0; k < o.runs.size(); k++) {
+          Run& run = o.runs[k];
+          if (run.lost) continue;
+          const cv::Rect r = run.tracker->region(run.box, img.size());
+          cv::Rect2f found;
+          double confidence = 0;
+          const auto t0 = std::chrono::steady_clock::now();
+          const bool ok = !r.empty() && run.tracker->track(img(r), r.tl(), run.box, found, confidence);
+          Score& sc = scores[std::string(o.seq.pedestrian ? "pedestrian" : "vehicle") + " " + kinds[k].first];
+          sc.ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+          sc.calls++;
+          if (!ok) {
+            run.lost = true;
+            continue;
+          }
+          run.box = found;
+          run.result.push_back({int(f), 1, cv::Rect2d(found), 1, -1, -1});
+        }
+        ++it;
+      }
+      for (const sim::ObjectState& obj : state.objects) {
+        const auto s = seen.find(obj.index);
+        if (s == seen.end() || open.count(obj.index) || started.count(obj.index)) continue;
+        const sim::ObjectView& v = *s->second;
+        if (v.visible_box.height < min_height || v.occlusion > 0.2) continue;
+        // Not cut by the frame's edge.
+        if (v.box.x <= 0 || v.box.y <= 0 || v.box.x + v.box.width >= width || v.box.y + v.box.height >= height) continue;
+        started[obj.index] = true;
+        Open o;
+        o.seq.object = obj.index;
+        o.seq.pedestrian = obj.kind == sim::ActorKind::Pedestrian;
+        o.seq.first = f;
+        for (const auto& kind : kinds) {
+          track::VisualTrackerParams p;
+          p.min_confidence = 0;  // on its own: always take the best place
+          Run run;
+          run.tracker = track::makeVisualTracker(kind.second, p);
+          run.box = cv::Rect2f(v.visible_box);
+          run.lost = !run.tracker->init(img, {0, 0}, run.box);
+          o.runs.push_back(std::move(run));
+        }
+        open[obj.index] = std::move(o);
+      }
     }
+    for (auto& [id, o] : open) close(o);
+    std::printf("%lld frames %dx%d, %d sequences\n", frames, width, height, sequences);
     std::printf("\nmean over sequences\n%-10s %-6s %9s %8s %8s %10s\n", "class", "tracker", "sequences", "accuracy",
                 "success", "ms/frame");
     for (const auto& [key, sc] : scores) {
