@@ -81,13 +81,10 @@ cv::Vec2d MultiObjectTracker::centreBehind(const Track& t, const cv::Vec2d& g) c
     length = t.vehicle_type == det::VehicleType::Bus ? 12.0 : t.vehicle_type == det::VehicleType::Truck ? 9.0 : 4.5;
     width = t.vehicle_type == det::VehicleType::Car || t.vehicle_type == det::VehicleType::None ? 1.8 : 2.5;
   }
-  // The object's axis in the ego frame: along its velocity, or along the
-  // road ahead for one that does not move.
-  double heading = 0;
-  if (t.motion.initialised()) {
-    const cv::Vec2d v = t.motion.velocity();
-    if (std::hypot(v[0], v[1]) >= p_.ground.min_heading_speed) heading = std::atan2(v[0], v[1]) - ego_.yaw;
-  }
+  // The object's axis: along the road, taken as the ego car's heading. Its
+  // own velocity would be better for a crossing vehicle, but while the
+  // filter is young that feeds the filter's noise back into its input.
+  const double heading = 0;
   const cv::Vec2d along(std::sin(heading), std::cos(heading)), across(std::cos(heading), -std::sin(heading));
   const cv::Vec2d sight = g * (1 / r);
   // The face turned to the camera is an end or a side; the centre lies half
@@ -112,7 +109,11 @@ double MultiObjectTracker::cost(const Track& t, const det::Detection& d) const {
   if (t.object_class != d.object_class) return std::numeric_limits<double>::infinity();
   double c = 1.0 - det::intersectionOverUnion(t.box, d.box);
   cv::Point2d g;
-  if (d.has_ground && trackGround(t, g)) c += p_.ground_weight * cv::norm(d.ground - g) / p_.ground_scale;
+  if (d.has_ground && trackGround(t, g)) {
+    // The filter holds footprint centres: compare like with like.
+    const cv::Vec2d seen = t.motion.initialised() ? centreBehind(t, {d.ground.x, d.ground.y}) : cv::Vec2d(d.ground.x, d.ground.y);
+    c += p_.ground_weight * std::hypot(seen[0] - g.x, seen[1] - g.y) / p_.ground_scale;
+  }
   return c;
 }
 

@@ -10,20 +10,24 @@ void RoadUserTracker::reset() {
   stats_ = VisualStats();
 }
 
-VisualTracker* RoadUserTracker::model(const Track& t) {
+RoadUserTracker::Model& RoadUserTracker::model(const Track& t) {
   auto it = models_.find(t.id);
   if (it == models_.end()) {
     const VisualTrackerKind kind = t.object_class == det::ObjectClass::Pedestrian ? p_.pedestrian : p_.vehicle;
-    it = models_.emplace(t.id, makeVisualTracker(kind, p_.visual_params)).first;
+    it = models_.emplace(t.id, Model{makeVisualTracker(kind, p_.visual_params), 0}).first;
   }
-  return it->second.get();
+  return it->second;
 }
 
 void RoadUserTracker::buildModel(const Track& t, const cv::Rect2f& box, FrameRegions& frame) {
-  VisualTracker* v = model(t);
-  const cv::Rect r = v->region(box, frame.size());
+  Model& m = model(t);
+  if (m.tracker->ready() && m.age < p_.model_refresh) return;
+  const cv::Rect r = m.tracker->region(box, frame.size());
   if (r.empty()) return;
-  if (v->init(frame.bgr(r), r.tl(), box)) stats_.models++;
+  if (m.tracker->init(frame.bgr(r), r.tl(), box)) {
+    stats_.models++;
+    m.age = 0;
+  }
 }
 
 const std::vector<TrackedObject>& RoadUserTracker::update(double t, const std::vector<det::Detection>* detections,
@@ -35,26 +39,37 @@ const std::vector<TrackedObject>& RoadUserTracker::update(double t, const std::v
   else tracker_.skipDetection();
 
   const bool visual = p_.visual && frame && !frame->size().empty();
+  for (auto& entry : models_) entry.second.age++;
   if (visual) {
     const std::vector<Track>& tracks = tracker_.tracks();
     // Fresh models of the tracks detected in this frame.
     for (const Track& tr : tracks)
       if (tr.detection >= 0) buildModel(tr, (*detections)[tr.detection].box, *frame);
     const cv::Rect2f whole(0, 0, float(frame->size().width), float(frame->size().height));
+    // Places already taken this frame: by a detection, or by an earlier find.
+    taken_.clear();
+    for (const Track& tr : tracks)
+      if (tr.detection >= 0) taken_.push_back(tr.box);
     for (int index : tracker_.unmatchedTracks()) {
       const Track& tr = tracks[index];
       if (tr.state == TrackState::Tentative && detections) continue;
+      if (tr.misses >= p_.search_misses) continue;  // not found for a while: it coasts
+      if ((tr.box & whole).area() < 0.6f * tr.box.area()) continue;  // leaving the picture
       auto it = models_.find(tr.id);
-      if (it == models_.end() || !it->second->ready()) continue;
-      VisualTracker& v = *it->second;
+      if (it == models_.end() || !it->second.tracker->ready()) continue;
+      VisualTracker& v = *it->second.tracker;
       const cv::Rect r = v.region(tr.box, frame->size());
       if (r.empty()) continue;
       stats_.searches++;
       cv::Rect2f found;
       double confidence = 0;
       if (!v.track(frame->bgr(r), r.tl(), tr.box, found, confidence)) continue;
-      if ((found & whole).area() < 0.5f * found.area()) continue;  // leaving the picture
+      // On an object another track has: a duplicate, left to die out.
+      bool duplicate = false;
+      for (const cv::Rect2f& b : taken_) duplicate = duplicate || det::intersectionOverUnion(b, found) > p_.max_shared;
+      if (duplicate) continue;
       stats_.finds++;
+      taken_.push_back(found);
       tracker_.correct(index, found);
     }
   }

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace ppd::track {
 
@@ -256,41 +257,76 @@ bool HsvTemplateTracker::build(const cv::Mat& hsv, const cv::Rect2d& box) {
   return true;
 }
 
+double HsvTemplateTracker::difference(const cv::Mat& templ, int x, int y, double bound) const {
+  // Sum of squared cone distances, given up once past `bound`.
+  const int n = templ.cols * 3;
+  double sum = 0;
+  for (int r = 0; r < templ.rows; r++) {
+    const float* a = templ.ptr<float>(r);
+    const float* b = cone_.ptr<float>(y + r) + 3 * x;
+    // Four partial sums, so that the compiler may vectorise.
+    float part[4] = {0, 0, 0, 0};
+    int i = 0;
+    for (; i + 4 <= n; i += 4)
+      for (int k = 0; k < 4; k++) {
+        const float d = a[i + k] - b[i + k];
+        part[k] += d * d;
+      }
+    for (; i < n; i++) part[0] += (a[i] - b[i]) * (a[i] - b[i]);
+    sum += double(part[0]) + part[1] + part[2] + part[3];
+    if (sum > bound) return sum;
+  }
+  return sum;
+}
+
 bool HsvTemplateTracker::search(const cv::Mat& hsv, const cv::Rect2d& predicted, cv::Rect2d& found,
                                 double& confidence) {
   toCone(hsv, cone_);
-  const double cx = predicted.x + predicted.width / 2, cy = predicted.y + predicted.height / 2;
-  double best = -1;
+  const double inf = std::numeric_limits<double>::infinity();
+  double best = inf;  // mean squared distance per pixel
+  const cv::Point2d centre(predicted.x + predicted.width / 2, predicted.y + predicted.height / 2);
+  // At the predicted size: every other place over the search area, then
+  // the neighbours of the best. The other sizes only next to it.
+  cv::Point at;
+  cv::Size size;
+  int step = 0;
   for (double s : {1.0, 1 - p_.scale_step, 1 + p_.scale_step}) {
-    if (s != 1.0 && !p_.adapt_scale) continue;
+    if (step++ && !p_.adapt_scale) break;
     const int tw = std::max(3, int(std::lround(predicted.width * s))), th = std::max(3, int(std::lround(predicted.height * s)));
     if (tw > cone_.cols || th > cone_.rows) continue;
     cv::resize(template_, scaled_, cv::Size(tw, th), 0, 0, cv::INTER_LINEAR);
-    // Only placements within the search radius of the prediction.
-    const int rx = std::max(1, int(std::lround(p_.search * tw))), ry = std::max(1, int(std::lround(p_.search * th)));
-    const int x0 = int(std::lround(cx - tw / 2.0)), y0 = int(std::lround(cy - th / 2.0));
-    const cv::Rect area = cv::Rect(x0 - rx, y0 - ry, tw + 2 * rx, th + 2 * ry) & cv::Rect(0, 0, cone_.cols, cone_.rows);
-    if (area.width < tw || area.height < th) continue;
-    cv::matchTemplate(cone_(area), scaled_, response_, cv::TM_SQDIFF);
-    double lo = 0;
-    cv::Point at;
-    cv::minMaxLoc(response_, &lo, nullptr, &at, nullptr);
-    const double mean = std::max(0.0, lo) / (double(tw) * th);
-    if (best >= 0 && mean >= best) continue;
-    best = mean;
-    // Sub-pixel: a parabola through the neighbours of the minimum.
-    const auto offset = [&](float a, float b, float c) {
-      const double d = double(a) - 2.0 * b + c;
-      return d > 1e-12 ? 0.5 * (double(a) - c) / d : 0.0;
+    const double area = double(tw) * th;
+    const cv::Point2d c = s == 1.0 ? centre : cv::Point2d(at.x + size.width / 2.0, at.y + size.height / 2.0);
+    const int x0 = int(std::lround(c.x - tw / 2.0)), y0 = int(std::lround(c.y - th / 2.0));
+    const int rx = s == 1.0 ? std::max(1, int(std::lround(p_.search * tw))) : 1;
+    const int ry = s == 1.0 ? std::max(1, int(std::lround(p_.search * th))) : 1;
+    const int xmin = std::max(0, x0 - rx), xmax = std::min(cone_.cols - tw, x0 + rx);
+    const int ymin = std::max(0, y0 - ry), ymax = std::min(cone_.rows - th, y0 + ry);
+    if (xmin > xmax || ymin > ymax) continue;
+    double local = inf;
+    cv::Point local_at;
+    const auto consider = [&](int x, int y) {
+      const double d = difference(scaled_, x, y, local * area) / area;
+      if (d < local) local = d, local_at = {x, y};
     };
-    double dx = 0, dy = 0;
-    if (at.x > 0 && at.x + 1 < response_.cols)
-      dx = offset(response_.at<float>(at.y, at.x - 1), response_.at<float>(at.y, at.x), response_.at<float>(at.y, at.x + 1));
-    if (at.y > 0 && at.y + 1 < response_.rows)
-      dy = offset(response_.at<float>(at.y - 1, at.x), response_.at<float>(at.y, at.x), response_.at<float>(at.y + 1, at.x));
-    found = cv::Rect2d(area.x + at.x + dx, area.y + at.y + dy, tw, th);
+    const int stride = s == 1.0 ? 2 : 1;
+    // The prediction first: a good bound early cuts most places short.
+    consider(std::clamp(x0, xmin, xmax), std::clamp(y0, ymin, ymax));
+    for (int y = ymin; y <= ymax; y += stride)
+      for (int x = xmin; x <= xmax; x += stride) consider(x, y);
+    if (stride > 1) {
+      const cv::Point coarse = local_at;
+      for (int y = std::max(ymin, coarse.y - 1); y <= std::min(ymax, coarse.y + 1); y++)
+        for (int x = std::max(xmin, coarse.x - 1); x <= std::min(xmax, coarse.x + 1); x++) consider(x, y);
+    }
+    if (local < best) {
+      best = local;
+      at = local_at;
+      size = cv::Size(tw, th);
+    }
   }
-  if (best < 0) return false;
+  if (!std::isfinite(best)) return false;
+  found = cv::Rect2d(at.x, at.y, size.width, size.height);
   confidence = p_.template_half_difference / (p_.template_half_difference + best);
   return true;
 }

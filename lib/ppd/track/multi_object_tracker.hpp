@@ -56,7 +56,7 @@ struct TrackerParams {
   int report_lost = 2;         // frames a Lost track is still reported, at its predicted box
   // Frames a track may go without a detection at all, visual measurements
   // or not, before removal (a visual tracker alone would hold on forever).
-  int max_undetected = 60;
+  int max_undetected = 30;
   // A box's bottom centre is the nearest face of the object, not its
   // centre: road points are moved away from the camera by the half extent
   // of a nominal footprint along the line of sight (true: the filter tracks

@@ -5,11 +5,13 @@
 // for vehicles (and cyclists). Road positions and velocities come from the
 // tracks' ground filters, in the drive frame given the ego poses.
 //
-// A model is (re)built from the frame at every detection a track gets, so
-// it follows slow changes of appearance; a track without a detection is
+// A model is built from the frame at a track's first detection and rebuilt
+// from a later one every `model_refresh` frames, so it follows slow changes
+// of appearance; a track without a detection is
 // searched for near its predicted box, and a find good enough
 // (VisualTrackerParams::min_confidence, most of the box in the frame)
-// measures it like a detection that does not count towards confirming it.
+// measures it like a detection that does not count towards confirming it,
+// unless the place is another track's (its detection or an earlier find).
 // Tentative tracks are not searched on frames the detector saw (a miss
 // there removes them), only on frames it did not search.
 #pragma once
@@ -50,6 +52,15 @@ struct RoadUserTrackerParams {
   VisualTrackerParams visual_params;
   VisualTrackerKind pedestrian = VisualTrackerKind::PartitionHistogram;
   VisualTrackerKind vehicle = VisualTrackerKind::HsvTemplate;  // and cyclists
+  // A detected track's model is rebuilt from its detection when it is at
+  // least this many frames old (and always at birth).
+  int model_refresh = 5;
+  // A find overlapping a box another track got this frame by more than
+  // this (IoU) is refused: two tracks on one object.
+  float max_shared = 0.3f;
+  // A track neither detected nor found for this many frames in a row is no
+  // longer searched for (it coasts, and is matched again if detected).
+  int search_misses = 5;
 };
 
 struct VisualStats {
@@ -73,12 +84,17 @@ class RoadUserTracker {
   void reset();
 
  private:
-  VisualTracker* model(const Track& t);
+  struct Model {
+    std::unique_ptr<VisualTracker> tracker;
+    int age = 0;  // frames since it was built
+  };
+  Model& model(const Track& t);
   void buildModel(const Track& t, const cv::Rect2f& box, FrameRegions& frame);
 
   RoadUserTrackerParams p_;
   MultiObjectTracker tracker_;
-  std::unordered_map<int, std::unique_ptr<VisualTracker>> models_;  // by track id
+  std::unordered_map<int, Model> models_;  // by track id
+  std::vector<cv::Rect2f> taken_;          // reused
   VisualStats stats_;
 };
 

@@ -20,7 +20,8 @@
 //   HSV template; the object is the window of least mean colour difference
 //   to it (squared distance in the HSV cone (S cos H, S sin H, V), which
 //   needs no hue wrap and ignores the hue of grey pixels), over positions
-//   near the prediction and three scales.
+//   near the prediction (every other one, then the best one's neighbours)
+//   and three scales (the other two next to the best place).
 // - MeanShiftTracker, the baseline (Comaniciu et al. 2003 as OpenCV has
 //   it): a hue histogram back-projected, cv::meanShift from the prediction,
 //   window of fixed size.
@@ -51,10 +52,10 @@ struct VisualTrackerParams {
   double scale_step = 0.05;
   // A result is accepted when its confidence (1: as good as the model on
   // its own frame) is at least this.
-  double min_confidence = 0.5;
+  double min_confidence = 0.6;
   // HsvTemplate: mean squared cone distance that gives confidence 0.5 (cone
   // coordinates in [0, 1]).
-  double template_half_difference = 0.03;
+  double template_half_difference = 0.04;
 };
 
 class VisualTracker {
@@ -130,8 +131,10 @@ class HsvTemplateTracker : public VisualTracker {
   bool search(const cv::Mat& hsv, const cv::Rect2d& predicted, cv::Rect2d& found, double& confidence) override;
 
  private:
-  cv::Mat template_;                  // cone coordinates, CV_32FC3
-  cv::Mat cone_, scaled_, response_;  // reused
+  // Squared distance of `templ` to the window at (x, y); stops once past `bound`.
+  double difference(const cv::Mat& templ, int x, int y, double bound) const;
+  cv::Mat template_;       // cone coordinates, CV_32FC3
+  cv::Mat cone_, scaled_;  // reused
 };
 
 class MeanShiftTracker : public VisualTracker {
