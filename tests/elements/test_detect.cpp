@@ -2,6 +2,7 @@
 // frame metered, bad models refused at start, blank frames handled calmly.
 #include "pipeline.hpp"
 #include "test_paths.hpp"
+#include "video_buffers.hpp"
 
 #include "ppd/camera.hpp"
 
@@ -18,33 +19,6 @@
 #include <string>
 
 using namespace ppd::test;
-
-namespace {
-
-// A BGR video buffer of `bgr`, rows padded as GStreamer lays them out.
-GstBuffer* bgrBuffer(const cv::Mat& bgr) {
-  GstVideoInfo info;
-  gst_video_info_set_format(&info, GST_VIDEO_FORMAT_BGR, guint(bgr.cols), guint(bgr.rows));
-  GstBuffer* b = gst_buffer_new_allocate(nullptr, GST_VIDEO_INFO_SIZE(&info), nullptr);
-  GstMapInfo map;
-  gst_buffer_map(b, &map, GST_MAP_WRITE);
-  for (int y = 0; y < bgr.rows; y++)
-    std::memcpy(map.data + y * GST_VIDEO_INFO_PLANE_STRIDE(&info, 0), bgr.ptr(y), std::size_t(bgr.cols) * 3);
-  gst_buffer_unmap(b, &map);
-  return b;
-}
-
-// Counts the warnings and errors an element posted on its own bus.
-void countMessages(GstBus* bus, int& warnings, int& errors) {
-  warnings = errors = 0;
-  while (GstMessage* msg = gst_bus_pop(bus)) {
-    warnings += GST_MESSAGE_TYPE(msg) == GST_MESSAGE_WARNING;
-    errors += GST_MESSAGE_TYPE(msg) == GST_MESSAGE_ERROR;
-    gst_message_unref(msg);
-  }
-}
-
-}  // namespace
 
 TEST(PpdDetect, FindsTheKittiCarAtItsPlaceOnTheRoad) {
   const std::string model = sharedData() + "/models/yolox-nano/yolox_nano.onnx";

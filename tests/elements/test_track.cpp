@@ -3,6 +3,7 @@
 // and bad input (no detections ever, empty boxes, a new frame size) met
 // with clear warnings instead of crashes.
 #include "pipeline.hpp"
+#include "video_buffers.hpp"
 
 #include <ppd/ppdmeta.h>
 #include <ppd/ppdmeta.hpp>
@@ -35,14 +36,7 @@ cv::Mat frameWith(const cv::Rect& box, cv::Size size = {320, 240}) {
 }
 
 GstBuffer* bgrBuffer(const cv::Mat& bgr, int frame) {
-  GstVideoInfo info;
-  gst_video_info_set_format(&info, GST_VIDEO_FORMAT_BGR, guint(bgr.cols), guint(bgr.rows));
-  GstBuffer* b = gst_buffer_new_allocate(nullptr, GST_VIDEO_INFO_SIZE(&info), nullptr);
-  GstMapInfo map;
-  gst_buffer_map(b, &map, GST_MAP_WRITE);
-  for (int y = 0; y < bgr.rows; y++)
-    std::memcpy(map.data + y * GST_VIDEO_INFO_PLANE_STRIDE(&info, 0), bgr.ptr(y), std::size_t(bgr.cols) * 3);
-  gst_buffer_unmap(b, &map);
+  GstBuffer* b = ppd::test::bgrBuffer(bgr);
   GST_BUFFER_PTS(b) = GstClockTime(frame) * GST_SECOND / 25;
   GST_BUFFER_DURATION(b) = GST_SECOND / 25;
   return b;
@@ -60,23 +54,6 @@ void addDetection(GstBuffer* b, const cv::Rect& box, PpdObjectClass cls = PPD_OB
   o.h = box.height;
   o.score = 0.9f;
   ppd_objects_meta_add_object(m, &o);
-}
-
-void countMessages(GstBus* bus, int& warnings, int& errors, std::string* first_warning = nullptr) {
-  warnings = errors = 0;
-  while (GstMessage* msg = gst_bus_pop(bus)) {
-    if (GST_MESSAGE_TYPE(msg) == GST_MESSAGE_WARNING) {
-      if (first_warning && first_warning->empty()) {
-        GError* err = nullptr;
-        gst_message_parse_warning(msg, &err, nullptr);
-        *first_warning = err->message;
-        g_clear_error(&err);
-      }
-      warnings++;
-    }
-    errors += GST_MESSAGE_TYPE(msg) == GST_MESSAGE_ERROR;
-    gst_message_unref(msg);
-  }
 }
 
 struct Harness {
