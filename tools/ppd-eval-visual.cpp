@@ -2,14 +2,16 @@
 // with the paper's single-object measures (section 8.2.3).
 //
 //   ppd-eval-visual [--scenarios overtake,pedestrian-crossing] [--seed 2] [--textures DIR]
-//                   [--width 1280] [--height 720] [--min-height 25] [--max-frames 150]
+//                   [--width 1280] [--height 720] [--min-height 25] [--max-frames 150] [--motion 0.7]
 //
 // Renders the scenarios (ppd's scenario library, or JSON files) and makes one sequence of
 // every road user: from the first frame where it is at least --min-height
 // pixels tall and less than 20 % hidden, for up to --max-frames frames
 // while it stays in view. Each tracker starts from the ground-truth box of
-// that first frame and is then on its own (each frame's prediction is its
-// last find); it is scored against the ground-truth visible boxes of the
+// that first frame and is then on its own: each frame it searches near its
+// last find moved on by --motion times the change between its last two
+// finds (position and size; 0: the last find itself), the same for every
+// tracker. It is scored against the ground-truth visible boxes of the
 // following frames: mean VOC overlap (accuracy) and the share of frames
 // above 0.5 (success rate), averaged over the sequences of each class, as
 // the paper's tables are. Trackers: partition histograms with equation 5
@@ -21,6 +23,7 @@
 #include "ppd/track/visual_trackers.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -47,6 +50,16 @@ struct Score {
   long calls = 0;
 };
 
+// Where the next find is expected: the last one moved and scaled on by
+// `motion` times the change between the last two (0: where it was).
+cv::Rect2f predict(const cv::Rect2f& previous, const cv::Rect2f& last, double motion) {
+  const double grow = std::pow(double(last.height) / std::max(1.0f, previous.height), motion);
+  const double cx = last.x + last.width / 2.0 + motion * ((last.x + last.width / 2.0) - (previous.x + previous.width / 2.0));
+  const double cy = last.y + last.height / 2.0 + motion * ((last.y + last.height / 2.0) - (previous.y + previous.height / 2.0));
+  const double w = last.width * grow, h = last.height * grow;
+  return cv::Rect2f(float(cx - w / 2), float(cy - h / 2), float(w), float(h));
+}
+
 std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> out;
   std::stringstream in(s);
@@ -60,6 +73,7 @@ std::vector<std::string> split(const std::string& s) {
 int main(int argc, char** argv) {
   std::string scenarios = "overtake,pedestrian-crossing", textures;
   int width = 1280, height = 720, min_height = 25, max_frames = 150;
+  double motion = 0.7;
   uint64_t seed = 2;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
@@ -71,9 +85,10 @@ int main(int argc, char** argv) {
     else if (a == "--height") height = std::atoi(v);
     else if (a == "--min-height") min_height = std::atoi(v);
     else if (a == "--max-frames") max_frames = std::atoi(v);
+    else if (a == "--motion") motion = std::atof(v);
     else {
       std::fprintf(stderr, "usage: ppd-eval-visual [--scenarios a,b] [--seed N] [--textures DIR] [--width W] "
-                           "[--height H] [--min-height PX] [--max-frames N]\n");
+                           "[--height H] [--min-height PX] [--max-frames N] [--motion 0.7]\n");
       return 2;
     }
   }
@@ -99,7 +114,7 @@ int main(int argc, char** argv) {
         {"MS", track::VisualTrackerKind::MeanShift}};
     struct Run {
       std::unique_ptr<track::VisualTracker> tracker;
-      cv::Rect2f box;
+      cv::Rect2f box, previous;  // the last two finds (the first frame's truth before that)
       bool lost = false;
       std::vector<track::MotBox> result;
     };
@@ -147,11 +162,12 @@ int main(int argc, char** argv) {
         for (std::size_t k = 0; k < o.runs.size(); k++) {
           Run& run = o.runs[k];
           if (run.lost) continue;
-          const cv::Rect r = run.tracker->region(run.box, img.size());
+          const cv::Rect2f predicted = predict(run.previous, run.box, motion);
+          const cv::Rect r = run.tracker->region(predicted, img.size());
           cv::Rect2f found;
           double confidence = 0;
           const auto t0 = std::chrono::steady_clock::now();
-          const bool ok = !r.empty() && run.tracker->track(img(r), r.tl(), run.box, found, confidence);
+          const bool ok = !r.empty() && run.tracker->track(img(r), r.tl(), predicted, found, confidence);
           Score& sc = scores[std::string(o.seq.pedestrian ? "pedestrian" : "vehicle") + " " + kinds[k].first];
           sc.ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
           sc.calls++;
@@ -159,6 +175,7 @@ int main(int argc, char** argv) {
             run.lost = true;
             continue;
           }
+          run.previous = run.box;
           run.box = found;
           run.result.push_back({int(f), 1, cv::Rect2d(found), 1, -1, -1});
         }
@@ -181,7 +198,7 @@ int main(int argc, char** argv) {
           p.min_confidence = 0;  // on its own: always take the best place
           Run run;
           run.tracker = track::makeVisualTracker(kind.second, p);
-          run.box = cv::Rect2f(v.visible_box);
+          run.box = run.previous = cv::Rect2f(v.visible_box);
           run.lost = !run.tracker->init(img, {0, 0}, run.box);
           o.runs.push_back(std::move(run));
         }
