@@ -698,3 +698,38 @@ TEST(RoadUserTracker, RoadPositionsFollowTheEgoMotion) {
   EXPECT_NEAR(last.motion.ego_velocity[1], -10, 0.5);
   EXPECT_NEAR(last.motion.ego[1], 20.0 - 10.0 * 29 / 25.0, 0.3);
 }
+
+TEST(RoadUserTracker, TwoFiguresCrossingKeepTheirIdentitiesWithTheVisualTrackers) {
+  // A walks right, B left, 6 px a frame, crossing at frame 20; B is hidden
+  // behind A (drawn last) and not detected for frames 17-23. The visual
+  // trackers run on B meanwhile: they must not put B's track on A.
+  RoadUserTracker tracker;
+  int id_a = 0, id_b = 0;
+  for (int k = 0; k < 40; k++) {
+    const cv::Rect a(180 + 6 * k, 120, 40, 100), b(420 - 6 * k, 124, 40, 100);
+    cv::Mat img = scene({b});
+    img(a).setTo(cv::Scalar(40, 200, 40));  // A: one green figure over B
+    img(cv::Rect(a.x, a.y, a.width, a.height / 2)).setTo(cv::Scalar(200, 200, 40));
+    MatRegions frame(img);
+    std::vector<Detection> d = {pedestrian(float(a.x), float(a.y)), pedestrian(float(b.x), float(b.y))};
+    const bool hidden = k >= 17 && k <= 23;
+    if (hidden) d.pop_back();
+    const auto& report = tracker.update(k / 25.0, &d, &frame, nullptr, nullptr);
+    if (k < 3) continue;
+    const int ra = idOn(report, 0), rb = hidden ? -1 : idOn(report, 1);
+    if (k == 3) id_a = ra, id_b = rb;
+    ASSERT_EQ(ra, id_a) << "frame " << k;
+    if (!hidden) {
+      ASSERT_EQ(rb, id_b) << "frame " << k;
+    }
+    // While B is hidden, its track (when reported) stays where B is, not
+    // dragged along with A.
+    for (const TrackedObject& o : report) {
+      if (o.id != id_b || !hidden) continue;
+      EXPECT_LT(std::abs(o.box.x - b.x), 15) << "frame " << k;
+    }
+  }
+  EXPECT_NE(id_a, 0);
+  EXPECT_NE(id_b, 0);
+  EXPECT_NE(id_a, id_b);
+}
