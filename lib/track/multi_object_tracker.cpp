@@ -1,5 +1,6 @@
 #include "ppd/track/multi_object_tracker.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -131,8 +132,13 @@ void MultiObjectTracker::count(Track& t, const det::Detection& d, int index) {
     t.has_ground = true;
     t.ground = d.ground;
   }
-  if (d.object_class == det::ObjectClass::Vehicle && d.vehicle_type != det::VehicleType::None)
-    t.vehicle_type = d.vehicle_type;
+  if (d.object_class == det::ObjectClass::Vehicle && d.vehicle_type != det::VehicleType::None) {
+    t.type_votes[int(d.vehicle_type)] += std::max(d.score, 1e-3f);
+    int best = int(d.vehicle_type);
+    for (int k = 1; k < 4; k++)
+      if (t.type_votes[k] > t.type_votes[best]) best = k;
+    t.vehicle_type = det::VehicleType(best);
+  }
   measureGround(t, d);
   if (t.state == TrackState::Lost || (t.state == TrackState::Tentative && t.hit_streak >= p_.min_hits))
     t.state = TrackState::Confirmed;

@@ -733,3 +733,19 @@ TEST(RoadUserTracker, TwoFiguresCrossingKeepTheirIdentitiesWithTheVisualTrackers
   EXPECT_NE(id_b, 0);
   EXPECT_NE(id_a, id_b);
 }
+
+TEST(Tracker, AVehicleKeepsTheTypeMostDetectionsGaveIt) {
+  // Near the camera a detector calls the car a truck now and then; the
+  // type, which sets the footprint the road point is moved by, holds.
+  TrackerParams p;
+  p.min_hits = 1;
+  MultiObjectTracker tracker(p);
+  for (int k = 0; k < 8; k++) {
+    Detection d = pedestrian(100 + 2.0f * k, 100, 120, 90);
+    d.object_class = ObjectClass::Vehicle;
+    d.vehicle_type = k == 5 || k == 6 ? ppd::det::VehicleType::Truck : ppd::det::VehicleType::Car;
+    const auto& report = tracker.update(k / 25.0, {d});
+    ASSERT_EQ(report.size(), 1u);
+    EXPECT_EQ(report[0].vehicle_type, ppd::det::VehicleType::Car) << "frame " << k;
+  }
+}

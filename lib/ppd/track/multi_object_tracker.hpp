@@ -69,7 +69,11 @@ struct TrackerParams {
 struct Track {
   int id = 0;
   det::ObjectClass object_class = det::ObjectClass::None;
+  // The type most detections said (scores summed per type): detectors
+  // flip between car, bus and truck as a vehicle comes near, and the type
+  // sets the footprint the road point is moved by.
   det::VehicleType vehicle_type = det::VehicleType::None;
+  float type_votes[4] = {0, 0, 0, 0};  // per det::VehicleType
   TrackState state = TrackState::Tentative;
   int hits = 0;        // frames with a detection
   int hit_streak = 0;  // of those, in a row up to now
