@@ -113,7 +113,7 @@ G_DEFINE_TYPE (GstPpdTrack, gst_ppd_track, GST_TYPE_VIDEO_FILTER);
 GST_ELEMENT_REGISTER_DEFINE (ppdtrack, "ppdtrack", GST_RANK_NONE, GST_TYPE_PPD_TRACK);
 
 #define TRACK_CAPS "video/x-raw, format = (string) { I420, NV12, GRAY8, BGR, RGB, " \
-    "BGRx, BGRA, RGBx, RGBA }, width = (int) [ 16, 8192 ], height = (int) [ 16, 8192 ], " \
+    "BGRx, BGRA, RGBx, RGBA }, width = (int) [ 64, 8192 ], height = (int) [ 48, 8192 ], " \
     "framerate = (fraction) [ 0/1, MAX ]"
 
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
