@@ -243,10 +243,15 @@ int simulated(const std::string& drive_path, const std::string& tracks_path, dou
                 m.misses, m.id_switches, km > 0 ? m.id_switches / (10 * km) : 0.0, m.mostly_tracked,
                 m.mostly_lost);
   }
-  std::printf("vehicle position (<= %.0f m, %zu matches): ego-relative RMS %.2f %% of range (<= 20 m %.2f %%, "
-              "20-%.0f m %.2f %%), world-frame RMS %.2f %%; velocity RMS %.2f m/s (%zu)\n",
-              max_range, ego_err.size(), 100 * rms(ego_err), 100 * rms(near_err), max_range, 100 * rms(far_err),
-              100 * rms(world_err), rms(speed_err), speed_err.size());
+  const auto percent = [](const std::vector<double>& v) {
+    char text[32] = "none";
+    if (!v.empty()) std::snprintf(text, sizeof text, "%.2f %%", 100 * rms(v));
+    return std::string(text);
+  };
+  std::printf("vehicle position (<= %.0f m, %zu matches): ego-relative RMS %s of range (<= 20 m %s, "
+              "20-%.0f m %s), world-frame RMS %s; velocity RMS %.2f m/s (%zu)\n",
+              max_range, ego_err.size(), percent(ego_err).c_str(), percent(near_err).c_str(), max_range,
+              percent(far_err).c_str(), percent(world_err).c_str(), rms(speed_err), speed_err.size());
   return 0;
 }
 
