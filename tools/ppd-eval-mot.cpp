@@ -17,7 +17,12 @@
 //       --max-range metres the RMS error of the ego-relative and the
 //       world-frame position as a share of the range, and of the velocity
 //       over the ground. The drive frame is the ground truth's ego pose at
-//       the first frame.
+//       the first frame. With --replay the tracks are not read but made again
+//       from the recorded detections and ego motion of TRACKS.jsonl by the
+//       tracker without pixels (no visual tracking), with --birth-score S,
+//       --min-hits N, --accel-noise A, --measurement-noise M (box filter) and
+//       --ground-accel-noise G (ground filter) if given: for trying tracker
+//       settings without rendering and detecting again.
 //   ppd-eval-mot --single GT.csv RESULT.csv [--gt-id N] [--result-id N]
 //       the paper's single-object measures (mean VOC overlap, success rate
 //       at 0.5) of one ground-truth track (the only one, or --gt-id) against
@@ -28,6 +33,7 @@
 #include "ppd/track/ground_ekf.hpp"
 #include "ppd/track/mot_metrics.hpp"
 #include "ppd/track/mot_sequence.hpp"
+#include "ppd/track/road_user_tracker.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -53,6 +59,8 @@ int usage() {
                "                    [--min-hits N] [--max-age N] [--min-iou X] [--report-lost N] [--fps F]\n"
                "                    [--accel-noise A] [--measurement-noise M] [--initial-rate R] [--out RESULT.csv]\n"
                "       ppd-eval-mot --sim DRIVE.json TRACKS.jsonl [--min-height 25] [--max-occlusion 0.5] [--max-range 40]\n"
+               "                    [--replay [--birth-score S] [--min-hits N] [--accel-noise A] [--measurement-noise M]\n"
+               "                     [--ground-accel-noise G]]\n"
                "       ppd-eval-mot --single GT.csv RESULT.csv [--gt-id N] [--result-id N]\n");
   return 2;
 }
@@ -150,8 +158,72 @@ double rms(const std::vector<double>& v) {
   return v.empty() ? 0 : std::sqrt(s / double(v.size()));
 }
 
+ppd::det::ObjectClass classNamed(const std::string& c) {
+  return c == "vehicle" ? ppd::det::ObjectClass::Vehicle : c == "pedestrian" ? ppd::det::ObjectClass::Pedestrian
+         : c == "cyclist" ? ppd::det::ObjectClass::Cyclist : ppd::det::ObjectClass::None;
+}
+
+// The tracks of one recorded frame made again: its detections (if it has
+// them) and ego motion through `tracker`, as ppdmetadump would write them.
+ppd::Json replayFrame(ppd::track::RoadUserTracker& tracker, const ppd::Json& meta) {
+  using namespace ppd;
+  std::vector<det::Detection> dets;
+  const Json* objects = meta.find("objects");
+  if (objects)
+    for (const Json& o : objects->asArray()) {
+      det::Detection d;
+      d.box = cv::Rect2f(float(field(o, "x", 0)), float(field(o, "y", 0)), float(field(o, "w", 0)), float(field(o, "h", 0)));
+      d.object_class = classNamed(text(o, "class"));
+      const std::string type = text(o, "vehicle_type");
+      d.vehicle_type = type == "car" ? det::VehicleType::Car : type == "bus" ? det::VehicleType::Bus
+                       : type == "truck" ? det::VehicleType::Truck : det::VehicleType::None;
+      d.score = float(field(o, "score", 0));
+      const Json* g = o.find("has_ground");
+      d.has_ground = g && g->isBool() && g->asBool();
+      d.ground = {field(o, "ground_x", 0), field(o, "ground_z", 0)};
+      dets.push_back(d);
+    }
+  track::EgoPose ego;
+  GroundPlane road;
+  bool have_ego = false, have_road = false;
+  if (const Json* e = meta.find("ego_motion")) {
+    have_ego = true;
+    ego = {field(*e, "x", 0), field(*e, "z", 0), field(*e, "yaw", 0), field(*e, "speed", 0), field(*e, "yaw_rate", 0)};
+    const Json* h = e->find("homography");
+    if (h && h->isArray() && h->size() == 9 && field(*e, "homography_width", 0) > 0) {
+      cv::Matx33d H;
+      for (int i = 0; i < 9; i++) H.val[i] = h->asArray()[i].asNumber();
+      road = GroundPlane(H);
+      have_road = true;
+    }
+  }
+  const auto& report = tracker.update(field(meta, "pts", 0) / 1e9, objects ? &dets : nullptr, nullptr,
+                                      have_ego ? &ego : nullptr, have_road ? &road : nullptr);
+  Json tracks = Json::array();
+  const char* names[] = {"none", "pedestrian", "vehicle", "cyclist"};
+  for (const track::TrackedObject& o : report) {
+    Json t = Json::object();
+    t["id"] = o.id;
+    t["class"] = names[int(o.object_class)];
+    t["x"] = double(o.box.x);
+    t["y"] = double(o.box.y);
+    t["w"] = double(o.box.width);
+    t["h"] = double(o.box.height);
+    if (o.has_motion) {
+      t["ego_x"] = o.motion.ego[0];
+      t["ego_z"] = o.motion.ego[1];
+      t["world_x"] = o.motion.world[0];
+      t["world_z"] = o.motion.world[1];
+      t["world_vx"] = o.motion.world_velocity[0];
+      t["world_vz"] = o.motion.world_velocity[1];
+    }
+    tracks.push(std::move(t));
+  }
+  return tracks;
+}
+
 int simulated(const std::string& drive_path, const std::string& tracks_path, double min_height, double max_occlusion,
-              double max_range) {
+              double max_range, ppd::track::RoadUserTracker* replay) {
   std::ifstream gin(drive_path);
   if (!gin) throw std::runtime_error("cannot read " + drive_path);
   std::stringstream buffer;
@@ -178,7 +250,9 @@ int simulated(const std::string& drive_path, const std::string& tracks_path, dou
       last_distance = field(*e, "distance", last_distance);
     }
     const ppd::Json meta = ppd::Json::parse(line);
-    const ppd::Json* tracks = meta.find("tracks");
+    ppd::Json replayed;
+    if (replay) replayed = replayFrame(*replay, meta);
+    const ppd::Json* tracks = replay ? &replayed : meta.find("tracks");
     if (!tracks || !tracks->isArray()) continue;
     scored_frames++;
     struct Gt {
@@ -263,17 +337,30 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[1], "--sim")) {
       if (argc < 4) return usage();
       double min_height = 25, max_occlusion = 0.5, max_range = 40;
+      bool replay = false;
+      ppd::track::RoadUserTrackerParams rp;
+      rp.tracker.birth_score = 0.5f;  // ppdtrack's default
       for (int i = 4; i < argc; i++) {
-        if (i + 1 >= argc) return usage();
         const std::string a = argv[i];
+        if (a == "--replay") {
+          replay = true;
+          continue;
+        }
+        if (i + 1 >= argc) return usage();
         const double v = number(argv[i], argv[i + 1]);
         i++;
         if (a == "--min-height") min_height = v;
         else if (a == "--max-occlusion") max_occlusion = v;
         else if (a == "--max-range") max_range = v;
+        else if (a == "--birth-score") rp.tracker.birth_score = float(v);
+        else if (a == "--min-hits") rp.tracker.min_hits = int(v);
+        else if (a == "--accel-noise") rp.tracker.filter.accel_noise = v;
+        else if (a == "--measurement-noise") rp.tracker.filter.measurement_noise = v;
+        else if (a == "--ground-accel-noise") rp.tracker.ground.accel_noise = v;
         else return usage();
       }
-      return simulated(argv[2], argv[3], min_height, max_occlusion, max_range);
+      ppd::track::RoadUserTracker tracker(rp);
+      return simulated(argv[2], argv[3], min_height, max_occlusion, max_range, replay ? &tracker : nullptr);
     }
     const bool track = !std::strcmp(argv[1], "--track"), one = !std::strcmp(argv[1], "--single");
     const int first = track || one ? 2 : 1;

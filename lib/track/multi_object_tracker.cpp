@@ -221,6 +221,7 @@ const std::vector<TrackedObject>& MultiObjectTracker::finish() {
       t.id = next_id_++;
       t.object_class = d.object_class;
       t.filter = BoxFilter(d.box, p_.filter);
+      t.motion = GroundKalmanFilter(p_.ground);
       t.age = 1;
       count(t, d, i);
       tracks_.push_back(t);

@@ -749,3 +749,19 @@ TEST(Tracker, AVehicleKeepsTheTypeMostDetectionsGaveIt) {
     EXPECT_EQ(report[0].vehicle_type, ppd::det::VehicleType::Car) << "frame " << k;
   }
 }
+
+TEST(Tracker, TheGroundFilterTakesTheTrackersParameters) {
+  // max_range 5 m: a road point 10 m ahead is not used, so no motion state.
+  TrackerParams p;
+  p.min_hits = 1;
+  p.ground.max_range = 5;
+  MultiObjectTracker tracker(p);
+  Detection d = pedestrian(100, 100);
+  d.has_ground = true;
+  d.ground = {0, 10};
+  const auto& report = tracker.update(0, {d});
+  ASSERT_EQ(report.size(), 1u);
+  EXPECT_FALSE(report[0].has_motion);
+  d.ground = {0, 4};
+  EXPECT_TRUE(tracker.update(0.04, {d})[0].has_motion);
+}
