@@ -22,6 +22,12 @@
  * are searched (HOG) and kept (all backends). Without it there are no ground
  * positions, and a warning says so once.
  *
+ * With the road known, the DNN backend looks twice: at the whole frame and,
+ * magnified `zoom` times, at the region around the horizon, where far road
+ * users are only a few pixels tall in the network's input. The HOG backends
+ * find objects down to their window's size (`min-height` upsamples for
+ * smaller ones).
+ *
  * `interval` runs the detector every N frames; ppdtrack fills the gaps.
  *
  * ## Example launch line
@@ -57,6 +63,9 @@ typedef enum {
 #define DEFAULT_NMS 0.45
 #define DEFAULT_INTERVAL 1
 #define DEFAULT_GEOMETRY TRUE
+#define DEFAULT_ZOOM 2.5
+#define DEFAULT_MIN_HEIGHT 0
+#define DEFAULT_SCALE_STEP 1.05
 
 enum {
   PROP_0,
@@ -68,6 +77,9 @@ enum {
   PROP_INTERVAL,
   PROP_GEOMETRY,
   PROP_VEHICLE_MODEL,
+  PROP_ZOOM,
+  PROP_MIN_HEIGHT,
+  PROP_SCALE_STEP,
 };
 
 static GType
@@ -106,7 +118,8 @@ struct _GstPpdDetect {
   PpdDetectBackend backend;
   gchar *model;
   gchar *config;
-  gdouble confidence, nms;
+  gdouble confidence, nms, zoom, scale_step;
+  guint min_height;
   guint interval;
   gboolean geometry;
   gchar *vehicle_model;
@@ -145,6 +158,9 @@ gst_ppd_detect_set_property (GObject * object, guint prop_id,
       break;
     case PROP_CONFIDENCE: self->confidence = g_value_get_double (value); break;
     case PROP_NMS: self->nms = g_value_get_double (value); break;
+    case PROP_ZOOM: self->zoom = g_value_get_double (value); break;
+    case PROP_MIN_HEIGHT: self->min_height = g_value_get_uint (value); break;
+    case PROP_SCALE_STEP: self->scale_step = g_value_get_double (value); break;
     case PROP_INTERVAL: self->interval = g_value_get_uint (value); break;
     case PROP_GEOMETRY: self->geometry = g_value_get_boolean (value); break;
     case PROP_VEHICLE_MODEL:
@@ -171,6 +187,9 @@ gst_ppd_detect_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_CONFIG: g_value_set_string (value, self->config); break;
     case PROP_CONFIDENCE: g_value_set_double (value, self->confidence); break;
     case PROP_NMS: g_value_set_double (value, self->nms); break;
+    case PROP_ZOOM: g_value_set_double (value, self->zoom); break;
+    case PROP_MIN_HEIGHT: g_value_set_uint (value, self->min_height); break;
+    case PROP_SCALE_STEP: g_value_set_double (value, self->scale_step); break;
     case PROP_INTERVAL: g_value_set_uint (value, self->interval); break;
     case PROP_GEOMETRY: g_value_set_boolean (value, self->geometry); break;
     case PROP_VEHICLE_MODEL: g_value_set_string (value, self->vehicle_model); break;
@@ -197,6 +216,9 @@ gst_ppd_detect_start (GstBaseTransform * trans)
   p.dnn.config = self->config ? self->config : "";
   p.dnn.confidence = float (self->confidence);
   p.dnn.nms = float (self->nms);
+  p.dnn.zoom = float (self->zoom);
+  p.hog.min_object_height = self->min_height;
+  p.hog.scale_step = self->scale_step;
   p.geometry = self->geometry;
   const guint interval = self->interval;
   const bool bundled = self->vehicle_model == NULL;
@@ -421,6 +443,22 @@ gst_ppd_detect_class_init (GstPpdDetectClass * klass)
       g_param_spec_double ("nms-threshold", "NMS threshold",
           "Overlap (IoU) above which the weaker of two boxes of a class is dropped "
           "(detector=dnn)", 0, 1, DEFAULT_NMS, rw));
+  g_object_class_install_property (gobject_class, PROP_ZOOM,
+      g_param_spec_double ("zoom", "Zoom",
+          "For detector=dnn with the road known: search the region around the "
+          "horizon a second time at this magnification (1/zoom of the frame), "
+          "where far road users are too small for the network; 1: no second pass",
+          1, 8, DEFAULT_ZOOM, rw));
+  g_object_class_install_property (gobject_class, PROP_MIN_HEIGHT,
+      g_param_spec_uint ("min-height", "Minimum height",
+          "For the HOG detectors: the smallest object searched, in pixels; below "
+          "the model's own size (96 for Dalal-Triggs, 72 for Daimler, 56 for "
+          "vehicles) the frame is upsampled, at a cost; 0: the model's size",
+          0, 1024, DEFAULT_MIN_HEIGHT, rw));
+  g_object_class_install_property (gobject_class, PROP_SCALE_STEP,
+      g_param_spec_double ("scale-step", "Scale step",
+          "For the HOG detectors: window growth between searched sizes "
+          "(vehicles use at least 1.1)", 1.01, 2.0, DEFAULT_SCALE_STEP, rw));
   g_object_class_install_property (gobject_class, PROP_INTERVAL,
       g_param_spec_uint ("interval", "Interval",
           "Run the detector on every N-th frame (the others get no PpdObjectsMeta)",
@@ -456,6 +494,9 @@ gst_ppd_detect_init (GstPpdDetect * self)
   self->backend = DEFAULT_BACKEND;
   self->confidence = DEFAULT_CONFIDENCE;
   self->nms = DEFAULT_NMS;
+  self->zoom = DEFAULT_ZOOM;
+  self->min_height = DEFAULT_MIN_HEIGHT;
+  self->scale_step = DEFAULT_SCALE_STEP;
   self->interval = DEFAULT_INTERVAL;
   self->geometry = DEFAULT_GEOMETRY;
 }

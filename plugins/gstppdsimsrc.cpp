@@ -578,8 +578,9 @@ gst_ppd_sim_src_class_init (GstPpdSimSrcClass * klass)
           FALSE, rw));
   g_object_class_install_property (gobject_class, PROP_TEXTURE_FOLDER,
       g_param_spec_string ("texture-folder", "Texture folder",
-          "Folder of images (PNG, JPEG, searched recursively) used as the rears "
-          "of vehicles; procedural rears when unset", NULL, rw));
+          "Folder of images (PNG, JPEG, searched recursively), or a text file "
+          "listing them one per line, used as the rears of vehicles; procedural "
+          "rears when unset", NULL, rw));
   g_object_class_install_property (gobject_class, PROP_NOISE,
       g_param_spec_double ("noise", "Noise",
           "Sensor noise, standard deviation in grey levels", 0.0, 64.0,

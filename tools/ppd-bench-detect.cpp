@@ -47,7 +47,7 @@ int main(int argc, char** argv) {
     const ppd::GroundPlane road(ppd::Intrinsics::fromHorizontalFov(1280, 720, hfov), {height, 0.0});
     const std::string root = PPD_SOURCE_ROOT;
     struct Config {
-      const char* name;
+      std::string name;
       RoadUserParams params;
       bool use_road;
     };
@@ -60,6 +60,11 @@ int main(int argc, char** argv) {
     RoadUserParams both = people;
     both.vehicle_model = root + "/models/vehicle-hog-svm.yaml";
     configs.push_back({"HOG people + vehicles, road (default)", both, true});
+    both.hog.scale_step = 1.1;
+    configs.push_back({"HOG people + vehicles, road, step 1.1", both, true});
+    both.hog.scale_step = 1.2;
+    configs.push_back({"HOG people + vehicles, road, step 1.2", both, true});
+    both.hog.scale_step = 1.05;
     both.geometry = false;
     configs.push_back({"HOG people + vehicles, whole frame", both, false});
     const std::pair<const char*, const char*> dnns[] = {{"Yolo-Fastest 1.1 (darknet)", "yolo-fastest/yolo-fastest-1.1.weights"},
@@ -71,7 +76,10 @@ int main(int argc, char** argv) {
         RoadUserParams d;
         d.backend = Backend::Dnn;
         d.dnn.model = models + "/" + file;
+        d.dnn.zoom = 1;
         configs.push_back({name, d, true});
+        d.dnn.zoom = 2.5;  // the default: a second look at the horizon
+        configs.push_back({std::string(name) + ", zoom 2.5", d, true});
       }
     std::printf("%zu frames of %s at 1280x720, one thread\n", bgr.size(), argv[1]);
     std::printf("%-42s %10s %10s %12s\n", "configuration", "mean ms", "max ms", "objects/frame");
@@ -91,7 +99,7 @@ int main(int argc, char** argv) {
       }
       const double mean = sum / double(bgr.size());
       if (plain == 0) plain = mean;
-      std::printf("%-42s %10.1f %10.1f %12.1f   (%.1fx faster than plain HOG)\n", c.name, mean, worst,
+      std::printf("%-42s %10.1f %10.1f %12.1f   (%.1fx faster than plain HOG)\n", c.name.c_str(), mean, worst,
                   double(objects) / double(bgr.size()), plain / mean);
     }
   } catch (const std::exception& e) {

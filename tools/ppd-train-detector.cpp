@@ -3,6 +3,11 @@
 //
 //   ppd-train-detector CROPS_DIR [--out vehicle-hog-svm.yaml] [--C 0.1] [--seed 1] [--grey] [--flip] [--bins 9]
 //                      [--mine-scenarios scenarios/ [--mine-rounds 2] [--mine-frames 300]]
+//   ppd-train-detector CROPS_DIR --write-split DIR
+//       writes the split, trains nothing: DIR/vehicles-train.txt,
+//       vehicles-held-out.txt, non-vehicles-train.txt, non-vehicles-held-out.txt,
+//       one image path per line (ppdsimsrc texture-folder= takes such a list, so
+//       rendered drives can wear only crops the model never saw).
 //
 // CROPS_DIR holds vehicles/<source>/ and non-vehicles/<source>/ (the layout of
 // shared/data/crops). Each source folder is split by blocks of consecutive
@@ -25,6 +30,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <random>
 #include <string>
 #include <vector>
@@ -42,7 +48,8 @@ cv::Mat readCrop(const std::string& path, bool grey, cv::Size size) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: ppd-train-detector CROPS_DIR [--out vehicle-hog-svm.yaml] [--C 0.1] [--seed 1] [--grey] [--flip] [--bins 9]\n");
+    std::fprintf(stderr, "usage: ppd-train-detector CROPS_DIR [--out vehicle-hog-svm.yaml] [--C 0.1] [--seed 1] [--grey] [--flip] [--bins 9]\n"
+                         "       ppd-train-detector CROPS_DIR --write-split DIR\n");
     return 2;
   }
   const std::string dir = argv[1];
@@ -53,6 +60,7 @@ int main(int argc, char** argv) {
   std::string scenarios;
   int mine_rounds = 2, mine_frames = 300;
   int bins = 9;
+  std::string split_dir;
   for (int i = 2; i < argc; i++) {
     if (!std::strcmp(argv[i], "--grey")) grey = true;
     else if (!std::strcmp(argv[i], "--flip")) flip = true;
@@ -61,6 +69,7 @@ int main(int argc, char** argv) {
     else if (i + 1 < argc && !std::strcmp(argv[i], "--mine-frames")) mine_frames = std::atoi(argv[++i]);
     else if (i + 1 < argc && !std::strcmp(argv[i], "--bins")) bins = std::atoi(argv[++i]);
     else if (i + 1 < argc && !std::strcmp(argv[i], "--out")) out = argv[++i];
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--write-split")) split_dir = argv[++i];
     else if (i + 1 < argc && !std::strcmp(argv[i], "--C")) C = std::atof(argv[++i]);
     else if (i + 1 < argc && !std::strcmp(argv[i], "--seed")) seed = unsigned(std::atoi(argv[++i]));
   }
@@ -82,6 +91,25 @@ int main(int argc, char** argv) {
     for (const char* kind : {"vehicles", "non-vehicles"})
       for (const std::string& f : cropFolders(dir + "/" + kind))
         folders.push_back({f, std::string(kind) == "vehicles", splitCropFolder(f)});
+    if (!split_dir.empty()) {
+      std::filesystem::create_directories(split_dir);
+      for (const char* kind : {"vehicles", "non-vehicles"})
+        for (const char* part : {"train", "held-out"}) {
+          const std::string path = split_dir + "/" + kind + "-" + part + ".txt";
+          std::ofstream list(path);
+          std::size_t n = 0;
+          for (const Folder& f : folders) {
+            if (f.vehicle != (std::string(kind) == "vehicles")) continue;
+            for (const std::string& p : std::string(part) == "train" ? f.split.train : f.split.test) {
+              list << std::filesystem::absolute(p).string() << '\n';
+              n++;
+            }
+          }
+          if (!list.flush()) throw std::runtime_error("cannot write " + path);
+          std::printf("%s: %zu images\n", path.c_str(), n);
+        }
+      return 0;
+    }
     std::vector<cv::Mat> pos, neg;
     for (const Folder& f : folders)
       for (const std::string& p : f.split.train) {

@@ -263,7 +263,15 @@ void DnnDetector::decodeNanoDet(cv::Size f, std::vector<Detection>& out) const {
   }
 }
 
-void DnnDetector::detect(const cv::Mat& bgr, std::vector<Detection>& out) {
+cv::Rect focusRegion(cv::Size frame, cv::Point2f centre, float zoom) {
+  if (zoom <= 1 || centre.x < 0 || centre.y < 0 || frame.empty()) return {};
+  const int w = int(std::lround(frame.width / zoom)), h = int(std::lround(frame.height / zoom));
+  const int x = std::clamp(int(std::lround(centre.x - 0.5f * w)), 0, frame.width - w);
+  const int y = std::clamp(int(std::lround(centre.y - 0.5f * h)), 0, frame.height - h);
+  return {x, y, w, h};
+}
+
+void DnnDetector::detect(const cv::Mat& bgr, std::vector<Detection>& out, cv::Point2f focus_centre) {
   out.clear();
   if (bgr.empty()) return;
   CV_Assert(bgr.type() == CV_8UC3);
@@ -281,6 +289,33 @@ void DnnDetector::detect(const cv::Mat& bgr, std::vector<Detection>& out) {
         d.box.x += float(x);
         out.push_back(d);
       }
+    }
+  }
+  const cv::Rect focus = focusRegion(bgr.size(), focus_centre, p_.zoom);
+  if (!focus.empty()) {
+    detectTile(bgr(focus), tile_);
+    const std::size_t whole = out.size();
+    const float edge = 2;
+    for (Detection& d : tile_) {
+      // A box cut by the region's edge is part of something bigger, which the
+      // whole-frame pass sees; the frame's own edges cut nothing further.
+      const bool cut = (d.box.x < edge && focus.x > 0) || (d.box.y < edge && focus.y > 0) ||
+                       (d.box.x + d.box.width > focus.width - edge && focus.x + focus.width < bgr.cols) ||
+                       (d.box.y + d.box.height > focus.height - edge && focus.y + focus.height < bgr.rows);
+      if (cut) continue;
+      d.box.x += float(focus.x);
+      d.box.y += float(focus.y);
+      // Magnified, the parts of a near road user (a window, a wheel, a
+      // reflection in its rear) look like small ones of its kind: a box mostly
+      // inside a much bigger one of the same class that the whole frame saw is
+      // one of those parts.
+      bool part = false;
+      for (std::size_t i = 0; i < whole && !part; i++) {
+        const Detection& big = out[i];
+        part = big.object_class == d.object_class && big.box.area() > 2 * d.box.area() &&
+               (big.box & d.box).area() > 0.7f * d.box.area();
+      }
+      if (!part) out.push_back(d);
     }
   }
   suppressOverlaps(out, p_.nms);

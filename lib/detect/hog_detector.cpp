@@ -98,7 +98,9 @@ void HogDetector::detect(const cv::Mat& image, const GroundConstraint* road, std
   const cv::Rect2f& obj = model_.object;
   const bool constrained = road && road->valid();
   const HeightRange range = typicalHeight(model_.object_class);
-  for (double s = 1.0; s <= s_.max_scale; s *= s_.scale_step) {
+  const double model_height = obj.height * win.height;
+  const double first = s_.min_object_height > 0 ? std::min(1.0, s_.min_object_height / model_height) : 1.0;
+  for (double s = first; s <= s_.max_scale; s *= s_.scale_step) {
     const double win_w = win.width * s, win_h = win.height * s;
     if (win_w > image.cols || win_h > image.rows) break;
     // The rows this scale looks at: where the object's bottom can be.

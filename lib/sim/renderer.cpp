@@ -5,8 +5,10 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <map>
 
 namespace ppd::sim {
@@ -340,15 +342,29 @@ struct Renderer::Impl {
     target.stamp.create(height, width);
   }
 
-  void loadCrops(const std::string& folder) {
+  // `source`: a folder searched recursively, or a text file listing images one
+  // per line (relative paths from the list's folder).
+  void loadCrops(const std::string& source) {
+    namespace fs = std::filesystem;
     std::vector<std::string> files;
     std::error_code ec;
-    for (const auto& e : std::filesystem::recursive_directory_iterator(folder, ec)) {
-      const std::string ext = e.path().extension().string();
-      if (e.is_regular_file() && (ext == ".png" || ext == ".jpg" || ext == ".jpeg"))
-        files.push_back(e.path().string());
+    if (fs::is_regular_file(source, ec)) {
+      std::ifstream list(source);
+      const fs::path base = fs::path(source).parent_path();
+      for (std::string line; std::getline(list, line);) {
+        while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back()))) line.pop_back();
+        if (line.empty() || line[0] == '#') continue;
+        const fs::path p(line);
+        files.push_back(p.is_absolute() ? line : (base / p).string());
+      }
+    } else {
+      for (const auto& e : fs::recursive_directory_iterator(source, ec)) {
+        const std::string ext = e.path().extension().string();
+        if (e.is_regular_file() && (ext == ".png" || ext == ".jpg" || ext == ".jpeg"))
+          files.push_back(e.path().string());
+      }
+      std::sort(files.begin(), files.end());  // the same order on every machine
     }
-    std::sort(files.begin(), files.end());  // the same order on every machine
     for (const std::string& f : files) {
       cv::Mat img = cv::imread(f, cv::IMREAD_COLOR);
       if (!img.empty()) crops.push_back(img);
@@ -792,6 +808,29 @@ struct Renderer::Impl {
         cv::Vec4b& p = sprite(y, x);
         p[3] = p[3] >= 128 ? 255 : 0;
       }
+    // Round bodies, lit from above: each horizontal run of the figure is
+    // shaded as a cylinder, and the light falls off towards the feet. Real
+    // clothes have these gradients inside the outline, which is what
+    // gradient-based detectors (HOG) see of a person besides the outline.
+    for (int y = 0; y < sh; y++) {
+      const double light = 1.05 - 0.25 * std::clamp((y - top) / H, 0.0, 1.0);
+      cv::Vec4b* row = sprite.ptr<cv::Vec4b>(y);
+      for (int x = 0; x < sw;) {
+        if (!row[x][3]) {
+          x++;
+          continue;
+        }
+        int end = x;
+        while (end < sw && row[end][3]) end++;
+        const double n = end - x;
+        for (int i = x; i < end; i++) {
+          const double t = (i - x + 0.5) / n;  // 0..1 across the run
+          const double f = light * (0.62 + 0.45 * std::sin(M_PI * std::pow(t, 0.8)));
+          for (int ch = 0; ch < 3; ch++) row[i][ch] = cv::saturate_cast<uint8_t>(row[i][ch] * f);
+        }
+        x = end;
+      }
+    }
     const double w_m = o.height * sw / H, h_m = o.height * sh / H;
     // The sprite's bottom margin is below the feet: sink it so the feet touch the road.
     Pose2 at = o.pose;

@@ -94,6 +94,16 @@ TEST_P(DnnFamilies, FindsTheLabelledKittiCarsAndTheDashcamCars) {
   det.detect(frame, out);
   EXPECT_TRUE(found(out, cv::Rect2f(813, 406, 131, 89), 0.6f));
   EXPECT_TRUE(found(out, cv::Rect2f(1010, 405, 187, 92), 0.6f));
+  // The same cars a third the size, far ahead near the horizon: the second,
+  // magnified look at the focus region finds them.
+  cv::Mat far(720, 1280, CV_8UC3, cv::Scalar(110, 115, 120));
+  cv::Mat small;
+  cv::resize(frame, small, frame.size() / 3, 0, 0, cv::INTER_AREA);
+  small.copyTo(far(cv::Rect(640 - small.cols / 2, 300, small.cols, small.rows)));
+  const cv::Point2f at(640 - small.cols / 2.f, 300);
+  det.detect(far, out, cv::Point2f(640, 360));
+  EXPECT_TRUE(found(out, cv::Rect2f(at.x + 813 / 3.f, at.y + 406 / 3.f, 131 / 3.f, 89 / 3.f), 0.5f));
+  EXPECT_TRUE(found(out, cv::Rect2f(at.x + 1010 / 3.f, at.y + 405 / 3.f, 187 / 3.f, 92 / 3.f), 0.5f));
   // Nothing in a blank frame.
   det.detect(cv::Mat(720, 1280, CV_8UC3, cv::Scalar::all(0)), out);
   EXPECT_TRUE(out.empty());
@@ -107,6 +117,15 @@ INSTANTIATE_TEST_SUITE_P(Models, DnnFamilies, testing::ValuesIn(kFamilies),
                            name.erase(std::remove(name.begin(), name.end(), '-'), name.end());
                            return name;
                          });
+
+TEST(DnnDetector, TheFocusRegionIsAZoomthOfTheFrameInsideIt) {
+  EXPECT_EQ(focusRegion({1280, 720}, {640, 360}, 2.5f), cv::Rect(384, 216, 512, 288));
+  // Pushed inside the frame near its edges.
+  EXPECT_EQ(focusRegion({1280, 720}, {10, 700}, 2.f), cv::Rect(0, 360, 640, 360));
+  EXPECT_TRUE(focusRegion({1280, 720}, {640, 360}, 1.f).empty());
+  EXPECT_TRUE(focusRegion({1280, 720}, {-1, -1}, 2.f).empty());
+  EXPECT_TRUE(focusRegion({0, 0}, {0, 0}, 2.f).empty());
+}
 
 TEST(DnnDetector, MissingOrCorruptModelsAreRefusedWithAReason) {
   DnnParams p;

@@ -26,7 +26,16 @@ struct DnnParams {
   // networks take squares, and squeezing a 3.3:1 KITTI frame into one
   // shrinks a car 30 m ahead to a few pixels wide.
   float max_aspect = 1.8f;
+  // Magnification of the second pass over the focus region (see detect());
+  // 1 or less: no second pass.
+  float zoom = 2.5f;
 };
+
+// The region of a `frame`-sized image that DnnDetector::detect() searches
+// again at `zoom` times the magnification: 1/zoom of the frame each way,
+// centred on `centre` as far as the frame allows. Empty when zoom <= 1 or
+// the centre is negative (no focus).
+cv::Rect focusRegion(cv::Size frame, cv::Point2f centre, float zoom);
 
 class DnnDetector {
  public:
@@ -34,8 +43,11 @@ class DnnDetector {
   // std::runtime_error saying what is wrong with the file.
   explicit DnnDetector(const DnnParams& params);
 
-  // Road users in a BGR frame (CV_8UC3), boxes in its pixels.
-  void detect(const cv::Mat& bgr, std::vector<Detection>& out);
+  // Road users in a BGR frame (CV_8UC3), boxes in its pixels. `focus`, when
+  // not empty, is searched a second time on its own at `zoom` times the
+  // magnification: far road users, a few pixels tall in the network's input,
+  // are all near the horizon. Its size is the frame's over zoom.
+  void detect(const cv::Mat& bgr, std::vector<Detection>& out, cv::Point2f focus_centre = {-1, -1});
   DnnFamily family() const { return family_; }
   cv::Size inputSize() const { return input_; }
 

@@ -46,6 +46,10 @@ struct HogSearch {
   int stride = 8;            // window step, pixels of the scaled image
   float nms = 0.3f;          // boxes of one object overlap this much
   double max_scale = 8.0;    // largest window, in multiples of the model's
+  // Smallest object searched, pixels tall; below the model's own object
+  // height the frame is upsampled (costly: each halving of it costs about
+  // two full-resolution scales). 0: the model's own height.
+  double min_object_height = 0;
 };
 
 class HogDetector {

@@ -19,7 +19,9 @@ struct RenderOptions {
   double noise_sigma = 0.0;    // sensor noise, grey levels (Gaussian)
   double exposure_wobble = 0;  // relative gain change amplitude (0.05 = ±5 %), slow
   bool motion_blur = false;    // blur along the image by the ego's motion
-  std::string texture_folder;  // images for vehicle rears (for example crops/vehicles)
+  // Images for vehicle rears: a folder (for example crops/vehicles), or a text
+  // file listing them (ppd-train-detector --write-split).
+  std::string texture_folder;
 };
 
 // Where an object is in a rendered frame.

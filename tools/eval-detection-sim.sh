@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Detection AP on a rendered drive whose vehicles wear crops the vehicle model
+# never saw (the held-out blocks of shared/data/crops):
+#
+#   tools/eval-detection-sim.sh [BUILD_DIR] [ppddetect properties...]
+#   env: SCENARIOS (overtake,pedestrian-crossing), SEED (2), SIZE (1280x720),
+#        INTERVAL (5), MIN_HEIGHT (25), OUT (a temporary folder)
+#
+# Renders the drive with ppdsimsrc, runs ppdodometry ! ppddetect on it and
+# scores the objects against the drive's ground truth with ppd-eval-detection.
+set -euo pipefail
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+BUILD=${1:-$ROOT/build}
+[ $# -gt 0 ] && shift
+DATA=${PPD_SHARED_DATA:-$ROOT/../shared/data}
+[ -d "$DATA/crops" ] || { echo "no $DATA/crops: nothing to texture vehicles with" >&2; exit 77; }
+OUT=${OUT:-$(mktemp -d)}
+mkdir -p "$OUT"
+W=${SIZE:-1280x720}; W=${W%x*}; H=${SIZE:-1280x720}; H=${H#*x}
+"$BUILD/tools/ppd-train-detector" "$DATA/crops" --write-split "$OUT/split" >/dev/null
+export GST_PLUGIN_PATH=$BUILD/plugins
+gst-launch-1.0 -q ppdsimsrc scenario="${SCENARIOS:-overtake,pedestrian-crossing}" seed="${SEED:-2}" \
+    ground-truth="$OUT/drive.json" texture-folder="$OUT/split/vehicles-held-out.txt" \
+  ! "video/x-raw,width=$W,height=$H" ! videoconvert ! ppdodometry \
+  ! ppddetect interval="${INTERVAL:-5}" "$@" ! ppdmetadump location="$OUT/objects.jsonl" ! fakesink
+"$BUILD/tools/ppd-eval-detection" --sim "$OUT/drive.json" "$OUT/objects.jsonl" --min-height "${MIN_HEIGHT:-25}"
