@@ -4,12 +4,12 @@
 // vehicles on the road), and each DNN family found under MODELS_DIR.
 //
 //   ppd-bench-detect CLIP.mp4 [MODELS_DIR] [--frames 30] [--hfov 70] [--height 1.3]
+#include "cpu_clock.hpp"
 #include "ppd/detect/road_user_detector.hpp"
 
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
-#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -81,7 +81,7 @@ int main(int argc, char** argv) {
         d.dnn.zoom = 2.5;  // the default: a second look at the horizon
         configs.push_back({std::string(name) + ", zoom 2.5", d, true});
       }
-    std::printf("%zu frames of %s at 1280x720, one thread\n", bgr.size(), argv[1]);
+    std::printf("%zu frames of %s at 1280x720, one thread, CPU time\n", bgr.size(), argv[1]);
     std::printf("%-42s %10s %10s %12s\n", "configuration", "mean ms", "max ms", "objects/frame");
     double plain = 0;
     for (const Config& c : configs) {
@@ -90,9 +90,9 @@ int main(int argc, char** argv) {
       double sum = 0, worst = 0;
       std::size_t objects = 0;
       for (std::size_t i = 0; i < bgr.size(); i++) {
-        const auto t0 = std::chrono::steady_clock::now();
+        const double t0 = ppd::bench::threadCpuMs();
         det.detect(bgr[i], gray[i], c.use_road ? &road : nullptr, out);
-        const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        const double ms = ppd::bench::threadCpuMs() - t0;
         sum += ms;
         worst = std::max(worst, ms);
         objects += out.size();

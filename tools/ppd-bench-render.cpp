@@ -2,13 +2,13 @@
 // scenario and overall. Prints frames per second and the median frame time.
 //
 //   ppd-bench-render [--width 1280 --height 720 --frames 300 --dir scenarios]
+#include "cpu_clock.hpp"
 #include "ppd/sim/drive.hpp"
 #include "ppd/sim/renderer.hpp"
 
 #include <opencv2/core.hpp>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -38,9 +38,9 @@ int main(int argc, char** argv) {
     std::vector<double> ms;
     const long long n = std::min<long long>(frames, drive.frameCount());
     for (long long f = 0; f < n; f++) {
-      const auto t0 = std::chrono::steady_clock::now();
+      const double t0 = ppd::bench::threadCpuMs();
       renderer.render(drive.frame(f), drive.road(), img, &views);
-      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      ms.push_back(ppd::bench::threadCpuMs() - t0);
     }
     double total = 0;
     for (double m : ms) total += m;

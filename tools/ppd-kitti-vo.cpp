@@ -3,13 +3,13 @@
 //
 //   ppd-kitti-vo SEQ_DIR [--height 1.65] [--out poses.txt] [--refine 8point|5point|planar] [--rejection planar3|5point]
 // SEQ_DIR holds calib.txt and image_0/NNNNNN.png; frames are 10 Hz.
+#include "cpu_clock.hpp"
 #include "ppd/odometry/kitti.hpp"
 #include "ppd/odometry/visual_odometry.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -59,9 +59,9 @@ int main(int argc, char** argv) {
     int valid = 0, scaled = 0;
     for (const std::string& path : images) {
       const cv::Mat img = cv::imread(path, cv::IMREAD_GRAYSCALE);
-      const auto t0 = std::chrono::steady_clock::now();
+      const double t0 = ppd::bench::threadCpuMs();
       const auto step = vo.process(img, 0.1);
-      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      ms.push_back(ppd::bench::threadCpuMs() - t0);
       valid += step.valid;
       scaled += step.scale_measured;
       ppd::odo::writeKittiPose(f, vo.pose());
