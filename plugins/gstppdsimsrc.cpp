@@ -226,13 +226,14 @@ load_drive (GstPpdSimSrc * self, const std::string & spec, guint64 seed,
       return std::make_unique<ppd::sim::Drive>(ppd::sim::Drive::random (files,
               seed, duration));
     }
-    std::vector<ppd::sim::Scenario> chapters;
-    /* Freed however the loop ends, a scenario that throws included. */
+    std::vector<std::string> files;
+    /* Freed however the loop ends. */
     std::unique_ptr<gchar *, decltype (&g_strfreev)> names (g_strsplit (spec.c_str (),
             ",", -1), g_strfreev);
-    guint64 chapter_seed = seed;
     for (gchar **n = names.get (); *n; n++) {
       gchar *name = g_strstrip (*n);
+      if (!*name)
+        continue;
       const std::string path = ppd::sim::findScenario (name, dirs);
       if (path.empty ()) {
         GST_ELEMENT_ERROR (self, RESOURCE, NOT_FOUND,
@@ -240,18 +241,15 @@ load_drive (GstPpdSimSrc * self, const std::string & spec, guint64 seed,
             ("neither a file nor a name in the scenario library"));
         return nullptr;
       }
-      chapters.push_back (ppd::sim::Scenario::load (path, chapter_seed));
-      /* Each chapter its own randomness, all from the one seed. */
-      chapter_seed = chapter_seed * 6364136223846793005ull + 1442695040888963407ull;
+      files.push_back (path);
     }
-    if (chapters.empty ()) {
+    if (files.empty ()) {
       GST_ELEMENT_ERROR (self, RESOURCE, NOT_FOUND, ("No scenario given."),
           (NULL));
       return nullptr;
     }
-    for (auto & c:chapters)
-      c.camera = chapters.front ().camera;
-    return std::make_unique<ppd::sim::Drive>(std::move (chapters));
+    return std::make_unique<ppd::sim::Drive>(ppd::sim::Drive::sequence (files,
+            seed));
   } catch (const std::exception & e) {
     GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS,
         ("Cannot use scenario \"%s\".", spec.c_str ()), ("%s", e.what ()));

@@ -4,12 +4,24 @@
 //       a simulated drive's ground truth (ppdsimsrc ground-truth=) against the
 //       objects lines ppdmetadump wrote (frames without a PpdObjectsMeta, not
 //       searched, are left out).
-//   ppd-eval-detection --kitti DIR [--detector hog|dnn] [--model FILE] [--min-height 25]
+//   ppd-eval-detection --kitti DIR [DETECTOR OPTIONS] [--min-height 25]
 //       runs the detector over DIR/image_2 against DIR/label_2 (KITTI object
 //       format), the road from DIR/calib (P2) and a 1.65 m camera.
+//   ppd-eval-detection --render SCENARIOS [--seed 2] [--textures LIST] [--every 5]
+//                      [--size 1280x720] [DETECTOR OPTIONS] [--min-height 25] [--max-occlusion 0.5]
+//       renders the drive (SCENARIOS as ppdsimsrc scenario=, comma-separated)
+//       and runs the detector in-process on every N-th frame with the true
+//       road: the quick way to compare detector settings; also prints the
+//       detector's CPU ms per frame. LIST: vehicle textures (a folder or the
+//       list ppd-train-detector --write-split writes).
+//   DETECTOR OPTIONS: [--detector hog|hog-daimler|dnn] [--model FILE]
+//       [--zoom 2.5] [--scale-step 1.05] [--min-object-height 0] [--no-geometry]
 #include "ppd/detect/evaluation.hpp"
 #include "ppd/detect/road_user_detector.hpp"
 #include "ppd/json.hpp"
+#include "ppd/sim/drive.hpp"
+#include "ppd/sim/renderer.hpp"
+#include "cpu_clock.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -68,7 +80,11 @@ void report(const std::vector<std::vector<Detection>>& dets, const std::vector<s
 int usage() {
   std::fprintf(stderr,
                "usage: ppd-eval-detection --sim DRIVE.json OBJECTS.jsonl [--min-height 25] [--max-occlusion 0.5]\n"
-               "       ppd-eval-detection --kitti DIR [--detector hog|dnn] [--model FILE] [--min-height 25]\n");
+               "       ppd-eval-detection --kitti DIR [DETECTOR OPTIONS] [--min-height 25]\n"
+               "       ppd-eval-detection --render SCENARIOS [--seed 2] [--textures LIST] [--every 5] [--size 1280x720]\n"
+               "                          [DETECTOR OPTIONS] [--min-height 25] [--max-occlusion 0.5]\n"
+               "DETECTOR OPTIONS: [--detector hog|hog-daimler|dnn] [--model FILE] [--zoom 2.5]\n"
+               "                  [--scale-step 1.05] [--min-object-height 0] [--no-geometry]\n");
   return 2;
 }
 
@@ -79,14 +95,34 @@ int main(int argc, char** argv) {
   const std::string mode = argv[1];
   float min_height = 25;
   double max_occlusion = 0.5;
-  std::string detector = "hog", model;
+  std::string detector = "hog", model, textures;
+  RoadUserParams p;
+  uint64_t seed = 2;
+  int every = 5;
+  cv::Size size(1280, 720);
   std::vector<std::string> positional;
   for (int i = 2; i < argc; i++) {
     if (i + 1 < argc && !std::strcmp(argv[i], "--min-height")) min_height = float(std::atof(argv[++i]));
     else if (i + 1 < argc && !std::strcmp(argv[i], "--max-occlusion")) max_occlusion = std::atof(argv[++i]);
     else if (i + 1 < argc && !std::strcmp(argv[i], "--detector")) detector = argv[++i];
     else if (i + 1 < argc && !std::strcmp(argv[i], "--model")) model = argv[++i];
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--zoom")) p.dnn.zoom = float(std::atof(argv[++i]));
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--scale-step")) p.hog.scale_step = std::atof(argv[++i]);
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--min-object-height")) p.hog.min_object_height = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--no-geometry")) p.geometry = false;
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--seed")) seed = std::strtoull(argv[++i], nullptr, 10);
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--textures")) textures = argv[++i];
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--every")) every = std::max(1, std::atoi(argv[++i]));
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--size") &&
+             std::sscanf(argv[i + 1], "%dx%d", &size.width, &size.height) == 2) i++;
     else positional.push_back(argv[i]);
+  }
+  if (detector == "dnn") {
+    p.backend = Backend::Dnn;
+    p.dnn.model = model;
+  } else {
+    p.backend = detector == "hog-daimler" ? Backend::HogDaimler : Backend::HogDalalTriggs;
+    p.vehicle_model = model.empty() ? std::string(PPD_SOURCE_ROOT) + "/models/vehicle-hog-svm.yaml" : model;
   }
   try {
     std::vector<std::vector<Detection>> dets;
@@ -118,24 +154,57 @@ int main(int argc, char** argv) {
             TruthBox t;
             const ppd::Json* c = o.find("class");
             t.object_class = c && c->isString() ? classOf(c->asString()) : ObjectClass::None;
-            const ppd::Json* box = o.find("box");
+            // The tight box of its pixels that others do not hide: what a
+            // detector can see (as KITTI's labels), not the whole projection.
+            const ppd::Json* box = o.find("visible_box");
+            if (!box) box = o.find("box");
             if (!box) continue;
             t.box = boxOf(*box);
-            const ppd::Json* visible = o.find("visible_box");
-            const float visible_h = visible ? boxOf(*visible).height : t.box.height;
-            t.ignore = visible_h < min_height || num(o, "occlusion") > max_occlusion;
+            t.ignore = t.box.height < min_height || num(o, "occlusion") > max_occlusion;
             truth.back().push_back(t);
           }
       }
+    } else if (mode == "--render" && positional.size() == 1) {
+      std::vector<std::string> files;
+      std::stringstream names(positional[0]);
+      for (std::string name; std::getline(names, name, ',');) {
+        const std::string path = ppd::sim::findScenario(name, {std::string(PPD_SOURCE_ROOT) + "/scenarios"});
+        if (path.empty()) throw std::runtime_error("no scenario " + name);
+        files.push_back(path);
+      }
+      ppd::sim::Drive drive = ppd::sim::Drive::sequence(files, seed);
+      ppd::sim::RenderOptions ro;
+      ro.noise_sigma = 1.0;  // as ppdsimsrc's default
+      ro.texture_folder = textures;
+      ppd::sim::Renderer renderer(drive.camera(), size.width, size.height, seed, ro);
+      const ppd::GroundPlane road(renderer.intrinsics(), renderer.mount());
+      RoadUserDetector det(p);
+      cv::Mat bgr, gray;
+      std::vector<ppd::sim::ObjectView> views;
+      double cpu_ms = 0;
+      for (long long n = 0; n < drive.frameCount(); n += every) {
+        const ppd::sim::FrameState& frame = drive.frame(n);
+        renderer.render(frame, drive.road(), bgr, &views);
+        cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
+        dets.emplace_back();
+        const double t0 = ppd::bench::threadCpuMs();
+        det.detect(bgr, gray, &road, dets.back());
+        cpu_ms += ppd::bench::threadCpuMs() - t0;
+        truth.emplace_back();
+        for (const ppd::sim::ObjectView& v : views) {
+          TruthBox t;
+          for (const ppd::sim::ObjectState& o : frame.objects)
+            if (o.index == v.index)
+              t.object_class = o.kind == ppd::sim::ActorKind::Pedestrian ? ObjectClass::Pedestrian : ObjectClass::Vehicle;
+          t.box = cv::Rect2f(v.visible_box);
+          t.ignore = float(v.visible_box.height) < min_height || v.occlusion > max_occlusion;
+          truth.back().push_back(t);
+        }
+      }
+      std::printf("%s, %.1f ms per frame (CPU, %s)\n", det.name(), cpu_ms / double(std::max<std::size_t>(1, dets.size())),
+                  positional[0].c_str());
     } else if (mode == "--kitti" && positional.size() == 1) {
       const std::string dir = positional[0];
-      RoadUserParams p;
-      if (detector == "dnn") {
-        p.backend = Backend::Dnn;
-        p.dnn.model = model;
-      } else {
-        p.vehicle_model = model.empty() ? std::string(PPD_SOURCE_ROOT) + "/models/vehicle-hog-svm.yaml" : model;
-      }
       RoadUserDetector det(p);
       std::vector<std::string> images;
       for (const auto& e : std::filesystem::directory_iterator(dir + "/image_2"))

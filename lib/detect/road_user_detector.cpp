@@ -38,8 +38,9 @@ void RoadUserDetector::detect(const cv::Mat& bgr, const cv::Mat& gray, const Gro
   const GroundConstraint* constraint = road && params_.geometry ? &constraint_ : nullptr;
   if (dnn_) {
     // The second, magnified look goes to where the road meets the horizon.
-    const cv::Point2f focus = constraint ? cv::Point2f(0.5f * float(size.width), float(constraint->horizonRow()))
-                                         : cv::Point2f(-1, -1);
+    const cv::Point2f focus = road && constraint_.valid()
+                                  ? cv::Point2f(0.5f * float(size.width), float(constraint_.horizonRow()))
+                                  : cv::Point2f(-1, -1);
     dnn_->detect(bgr, out, focus);
   } else {
     people_->detect(gray, constraint, out);

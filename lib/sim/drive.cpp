@@ -27,6 +27,19 @@ Drive Drive::random(const std::vector<std::string>& files, uint64_t seed, double
   return Drive(std::move(chapters));
 }
 
+Drive Drive::sequence(const std::vector<std::string>& files, uint64_t seed) {
+  if (files.empty()) throw ScenarioError("no scenario given");
+  std::vector<Scenario> chapters;
+  uint64_t chapter_seed = seed;
+  for (const std::string& f : files) {
+    chapters.push_back(Scenario::load(f, chapter_seed));
+    // Each chapter its own randomness, all from the one seed.
+    chapter_seed = chapter_seed * 6364136223846793005ull + 1442695040888963407ull;
+  }
+  for (Scenario& s : chapters) s.camera = chapters.front().camera;
+  return Drive(std::move(chapters));
+}
+
 void Drive::setFps(double fps) {
   if (!(fps > 0)) throw ScenarioError("the frame rate must be positive");
   fps_ = fps;

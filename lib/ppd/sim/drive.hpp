@@ -18,6 +18,9 @@ class Drive {
   explicit Drive(std::vector<Scenario> chapters);
   // Scenarios drawn at random (with `seed`) from `files` until `duration` seconds.
   static Drive random(const std::vector<std::string>& files, uint64_t seed, double duration);
+  // The scenario `files` in order, the first sampled with `seed` and each
+  // next with a seed drawn from it; all film with the first one's camera.
+  static Drive sequence(const std::vector<std::string>& files, uint64_t seed);
 
   const CameraSpec& camera() const { return camera_; }
   // Frames are simulated at this rate (by default the camera's).
