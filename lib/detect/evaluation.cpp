@@ -1,6 +1,7 @@
 #include "ppd/detect/evaluation.hpp"
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -85,6 +86,33 @@ std::vector<TruthBox> readKittiLabels(const std::string& path, float min_height)
     out.push_back(t);
   }
   return out;
+}
+
+Intrinsics readKittiColourCamera(const std::string& path, cv::Size size) {
+  std::ifstream in(path);
+  Intrinsics k;
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("P2:", 0) == 0) {
+      std::istringstream s(line.substr(3));
+      double v[12] = {};
+      for (double& x : v) s >> x;
+      k.fx = v[0];
+      k.cx = v[2];
+      k.fy = v[5];
+      k.cy = v[6];
+    }
+  if (!(k.fx > 0)) throw std::runtime_error("no P2 in " + path);
+  k.width = size.width;
+  k.height = size.height;
+  return k;
+}
+
+std::vector<std::string> kittiFrameIds(const std::string& dir) {
+  std::vector<std::string> ids;
+  for (const auto& e : std::filesystem::directory_iterator(dir + "/image_2"))
+    if (e.path().extension() == ".png") ids.push_back(e.path().stem().string());
+  std::sort(ids.begin(), ids.end());
+  return ids;
 }
 
 }  // namespace ppd::det

@@ -6,6 +6,7 @@
 // detection on it false.
 #pragma once
 
+#include "ppd/camera.hpp"
 #include "ppd/detect/detection.hpp"
 
 #include <string>
@@ -36,5 +37,11 @@ ApResult averagePrecision(const std::vector<std::vector<Detection>>& detections,
 // Pedestrian -> pedestrian, Cyclist -> cyclist, DontCare and the rest ignored;
 // boxes under `min_height` pixels or occluded "largely" (2) and worse are ignored.
 std::vector<TruthBox> readKittiLabels(const std::string& path, float min_height = 25);
+
+// The colour camera (P2: fx, fy, cx, cy) of a KITTI object calib/*.txt, for
+// frames of `size`; throws std::runtime_error when the file has no P2.
+Intrinsics readKittiColourCamera(const std::string& path, cv::Size size);
+// The frame ids (file stems) of DIR/image_2/*.png, sorted.
+std::vector<std::string> kittiFrameIds(const std::string& dir);
 
 }  // namespace ppd::det
