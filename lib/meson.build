@@ -22,6 +22,7 @@ libppd_sources = files(
   'detect/crop_dataset.cpp',
   'detect/evaluation.cpp',
   'detect/road_user_detector.cpp',
+  'detect/inpainting_verifier.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]

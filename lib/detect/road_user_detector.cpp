@@ -1,16 +1,30 @@
 #include "ppd/detect/road_user_detector.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace ppd::det {
+
+namespace {
+
+// Erases the detections `drop` says, returning how many went.
+template <class Drop>
+int dropIf(std::vector<Detection>& v, Drop drop) {
+  const std::size_t before = v.size();
+  v.erase(std::remove_if(v.begin(), v.end(), drop), v.end());
+  return int(before - v.size());
+}
+
+}  // namespace
 
 RoadUserDetector::RoadUserDetector(const RoadUserParams& p) : params_(p) {
   if (p.backend == Backend::Dnn) {
     dnn_ = std::make_unique<DnnDetector>(p.dnn);
     name_ = dnnFamilyName(dnn_->family());
   } else {
-    people_ = std::make_unique<HogDetector>(
-        p.backend == Backend::HogDaimler ? HogWindowModel::daimler() : HogWindowModel::dalalTriggs(), p.hog);
+    HogWindowModel people = p.backend == Backend::HogDaimler ? HogWindowModel::daimler() : HogWindowModel::dalalTriggs();
+    if (!std::isnan(p.people_threshold)) people.threshold = p.people_threshold;
+    people_ = std::make_unique<HogDetector>(people, p.hog);
     name_ = people_->model().name;
     if (!p.vehicle_model.empty()) {
       // Vehicles are searched on a coarser scale ladder: their boxes are
@@ -21,12 +35,13 @@ RoadUserDetector::RoadUserDetector(const RoadUserParams& p) : params_(p) {
       name_ += "+" + vehicles_->model().name;
     }
   }
+  if (p.verify_pedestrians) verifier_ = std::make_unique<InpaintingVerifier>(p.inpainting);
 }
 
 void RoadUserDetector::detect(const cv::Mat& bgr, const cv::Mat& gray, const GroundPlane* road,
                               std::vector<Detection>& out) {
   out.clear();
-  rejected_ = 0;
+  rejected_ = verified_ = rejected_inpainting_ = 0;
   const cv::Size size = gray.empty() ? bgr.size() : gray.size();
   if (size.area() == 0) return;
   // The constraint's row table is rebuilt only when the road changes.
@@ -42,12 +57,17 @@ void RoadUserDetector::detect(const cv::Mat& bgr, const cv::Mat& gray, const Gro
     people_->detect(gray, constraint, out);
     if (vehicles_) vehicles_->detect(needsColour() ? bgr : gray, constraint, out);
   }
-  if (constraint) {
-    const std::size_t before = out.size();
-    out.erase(std::remove_if(out.begin(), out.end(),
-                             [&](const Detection& d) { return !constraint->plausible(d.box, d.object_class); }),
-              out.end());
-    rejected_ = int(before - out.size());
+  if (constraint)
+    rejected_ = dropIf(out, [&](const Detection& d) { return !constraint->plausible(d.box, d.object_class); });
+  // After the road's cut: inpainting is the dearest step, so it sees only
+  // what the cheap ones let through.
+  if (verifier_) {
+    const cv::Mat& image = bgr.empty() ? gray : bgr;
+    rejected_inpainting_ = dropIf(out, [&](const Detection& d) {
+      if (d.object_class != ObjectClass::Pedestrian) return false;
+      verified_++;
+      return !verifier_->keep(image, cv::Rect(d.box));
+    });
   }
   if (road)
     for (Detection& d : out) {

@@ -7,7 +7,9 @@
 #include "ppd/detect/dnn_detector.hpp"
 #include "ppd/detect/ground_constraint.hpp"
 #include "ppd/detect/hog_detector.hpp"
+#include "ppd/detect/inpainting_verifier.hpp"
 
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -19,9 +21,16 @@ struct RoadUserParams {
   Backend backend = Backend::HogDalalTriggs;
   DnnParams dnn;       // for Backend::Dnn
   HogSearch hog;       // for the HOG backends
+  // For the HOG backends: the people model's SVM margin a window needs; NaN:
+  // the model's own (0 Dalal-Triggs, 1 Daimler). Lower finds more, wrongly too.
+  double people_threshold = std::numeric_limits<double>::quiet_NaN();
   // For the HOG backends: a vehicle model (ppd-train-detector); empty: pedestrians only.
   std::string vehicle_model;
   bool geometry = true;  // search and keep only what can stand on the road
+  // The paper's inpainting verification of every pedestrian candidate that
+  // the road allows (any backend); `inpainting.threshold` decides.
+  bool verify_pedestrians = false;
+  InpaintingParams inpainting;
 };
 
 class RoadUserDetector {
@@ -35,10 +44,15 @@ class RoadUserDetector {
 
   // Road users in a frame: `bgr` (CV_8UC3; may be empty when !needsColour())
   // and `gray` (CV_8UC1), both the same size. `road`, when given, maps that
-  // frame's pixels to the road.
+  // frame's pixels to the road. The inpainting verification works on `bgr`
+  // when given, else on `gray`.
   void detect(const cv::Mat& bgr, const cv::Mat& gray, const GroundPlane* road, std::vector<Detection>& out);
   // Detections of the last frame dropped as impossible on the road.
   int rejectedByGeometry() const { return rejected_; }
+  // Pedestrian candidates of the last frame the inpainting verification
+  // looked at, and dropped as background.
+  int verified() const { return verified_; }
+  int rejectedByInpainting() const { return rejected_inpainting_; }
 
  private:
   RoadUserParams params_;
@@ -49,6 +63,8 @@ class RoadUserDetector {
   cv::Matx33d constraint_h_ = cv::Matx33d::zeros();
   cv::Size constraint_size_;
   int rejected_ = 0;
+  std::unique_ptr<InpaintingVerifier> verifier_;
+  int verified_ = 0, rejected_inpainting_ = 0;
 };
 
 }  // namespace ppd::det
