@@ -22,6 +22,12 @@
  * are searched (HOG) and kept (all backends). Without it there are no ground
  * positions, and a warning says so once.
  *
+ * `inpainting-verification` checks every pedestrian candidate as the paper
+ * does (Figure 5, equation 4): its box is inpainted from the surroundings,
+ * and a box that comes back much like itself was background (a pole, a
+ * facade edge) and is dropped; `inpainting-threshold` says how unlike it
+ * must be.
+ *
  * `interval` runs the detector every N frames; ppdtrack fills the gaps.
  *
  * ## Example launch line
@@ -57,6 +63,8 @@ typedef enum {
 #define DEFAULT_NMS 0.45
 #define DEFAULT_INTERVAL 1
 #define DEFAULT_GEOMETRY TRUE
+#define DEFAULT_INPAINTING_VERIFICATION TRUE
+#define DEFAULT_INPAINTING_THRESHOLD 0.35
 
 enum {
   PROP_0,
@@ -68,6 +76,8 @@ enum {
   PROP_INTERVAL,
   PROP_GEOMETRY,
   PROP_VEHICLE_MODEL,
+  PROP_INPAINTING_VERIFICATION,
+  PROP_INPAINTING_THRESHOLD,
 };
 
 static GType
@@ -110,6 +120,8 @@ struct _GstPpdDetect {
   guint interval;
   gboolean geometry;
   gchar *vehicle_model;
+  gboolean inpainting_verification;
+  gdouble inpainting_threshold;
 
   DetectState *state;
 };
@@ -151,6 +163,12 @@ gst_ppd_detect_set_property (GObject * object, guint prop_id,
       g_free (self->vehicle_model);
       self->vehicle_model = g_value_dup_string (value);
       break;
+    case PROP_INPAINTING_VERIFICATION:
+      self->inpainting_verification = g_value_get_boolean (value);
+      break;
+    case PROP_INPAINTING_THRESHOLD:
+      self->inpainting_threshold = g_value_get_double (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -174,6 +192,12 @@ gst_ppd_detect_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_INTERVAL: g_value_set_uint (value, self->interval); break;
     case PROP_GEOMETRY: g_value_set_boolean (value, self->geometry); break;
     case PROP_VEHICLE_MODEL: g_value_set_string (value, self->vehicle_model); break;
+    case PROP_INPAINTING_VERIFICATION:
+      g_value_set_boolean (value, self->inpainting_verification);
+      break;
+    case PROP_INPAINTING_THRESHOLD:
+      g_value_set_double (value, self->inpainting_threshold);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -198,6 +222,8 @@ gst_ppd_detect_start (GstBaseTransform * trans)
   p.dnn.confidence = float (self->confidence);
   p.dnn.nms = float (self->nms);
   p.geometry = self->geometry;
+  p.verify_pedestrians = self->inpainting_verification;
+  p.inpainting.threshold = float (self->inpainting_threshold);
   const guint interval = self->interval;
   const bool bundled = self->vehicle_model == NULL;
   p.vehicle_model = self->vehicle_model ? self->vehicle_model : "";
@@ -374,8 +400,10 @@ gst_ppd_detect_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * fram
     ppd_objects_meta_add_object (meta, &o);
   }
   ppd_buffer_add_objects_roi_metas (buf, meta);
-  GST_LOG_OBJECT (self, "%zu detection(s), %d impossible on the road",
-      st->found.size (), st->detector->rejectedByGeometry ());
+  GST_LOG_OBJECT (self, "%zu detection(s), %d impossible on the road, "
+      "%d of %d pedestrian(s) background by inpainting", st->found.size (),
+      st->detector->rejectedByGeometry (), st->detector->rejectedByInpainting (),
+      st->detector->verified ());
   return GST_FLOW_OK;
 }
 
@@ -435,6 +463,18 @@ gst_ppd_detect_class_init (GstPpdDetectClass * klass)
           "For the HOG detectors: the vehicle model ppd-train-detector wrote "
           "(default: the one that comes with ppd; \"\": pedestrians only)", NULL, rw));
 
+  g_object_class_install_property (gobject_class, PROP_INPAINTING_VERIFICATION,
+      g_param_spec_boolean ("inpainting-verification", "Inpainting verification",
+          "Keep a pedestrian only if inpainting its box from the surroundings "
+          "gives something unlike it (paper section 5, equation 4; ~1 ms a "
+          "candidate; docs/detection.md has what it removes)",
+          DEFAULT_INPAINTING_VERIFICATION, rw));
+  g_object_class_install_property (gobject_class, PROP_INPAINTING_THRESHOLD,
+      g_param_spec_double ("inpainting-threshold", "Inpainting threshold",
+          "Dissimilarity between a pedestrian box and its inpainting (1 - d of "
+          "equation 4: 0 is the background itself) above which it is kept; "
+          "0 keeps all, 1 none", 0, 1, DEFAULT_INPAINTING_THRESHOLD, rw));
+
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
   gst_element_class_set_static_metadata (element_class, "ppd road-user detector",
@@ -458,4 +498,6 @@ gst_ppd_detect_init (GstPpdDetect * self)
   self->nms = DEFAULT_NMS;
   self->interval = DEFAULT_INTERVAL;
   self->geometry = DEFAULT_GEOMETRY;
+  self->inpainting_verification = DEFAULT_INPAINTING_VERIFICATION;
+  self->inpainting_threshold = DEFAULT_INPAINTING_THRESHOLD;
 }

@@ -5,8 +5,11 @@
 //       objects lines ppdmetadump wrote (frames without a PpdObjectsMeta, not
 //       searched, are left out).
 //   ppd-eval-detection --kitti DIR [--detector hog|dnn] [--model FILE] [--min-height 25]
+//                      [--inpainting] [--inpainting-threshold T]
 //       runs the detector over DIR/image_2 against DIR/label_2 (KITTI object
-//       format), the road from DIR/calib (P2) and a 1.65 m camera.
+//       format), the road from DIR/calib (P2) and a 1.65 m camera;
+//       --inpainting verifies pedestrian candidates by inpainting (paper
+//       equation 4) and says how many it removed.
 #include "ppd/detect/evaluation.hpp"
 #include "ppd/detect/road_user_detector.hpp"
 #include "ppd/json.hpp"
@@ -17,7 +20,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -68,7 +70,8 @@ void report(const std::vector<std::vector<Detection>>& dets, const std::vector<s
 int usage() {
   std::fprintf(stderr,
                "usage: ppd-eval-detection --sim DRIVE.json OBJECTS.jsonl [--min-height 25] [--max-occlusion 0.5]\n"
-               "       ppd-eval-detection --kitti DIR [--detector hog|dnn] [--model FILE] [--min-height 25]\n");
+               "       ppd-eval-detection --kitti DIR [--detector hog|dnn] [--model FILE] [--min-height 25]\n"
+               "                          [--inpainting] [--inpainting-threshold T]\n");
   return 2;
 }
 
@@ -80,12 +83,17 @@ int main(int argc, char** argv) {
   float min_height = 25;
   double max_occlusion = 0.5;
   std::string detector = "hog", model;
+  bool inpainting = false;
+  float inpainting_threshold = InpaintingParams().threshold;
   std::vector<std::string> positional;
   for (int i = 2; i < argc; i++) {
     if (i + 1 < argc && !std::strcmp(argv[i], "--min-height")) min_height = float(std::atof(argv[++i]));
     else if (i + 1 < argc && !std::strcmp(argv[i], "--max-occlusion")) max_occlusion = std::atof(argv[++i]);
     else if (i + 1 < argc && !std::strcmp(argv[i], "--detector")) detector = argv[++i];
     else if (i + 1 < argc && !std::strcmp(argv[i], "--model")) model = argv[++i];
+    else if (!std::strcmp(argv[i], "--inpainting")) inpainting = true;
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--inpainting-threshold"))
+      inpainting = true, inpainting_threshold = float(std::atof(argv[++i]));
     else positional.push_back(argv[i]);
   }
   try {
@@ -136,36 +144,25 @@ int main(int argc, char** argv) {
       } else {
         p.vehicle_model = model.empty() ? std::string(PPD_SOURCE_ROOT) + "/models/vehicle-hog-svm.yaml" : model;
       }
+      p.verify_pedestrians = inpainting;
+      p.inpainting.threshold = inpainting_threshold;
       RoadUserDetector det(p);
-      std::vector<std::string> images;
-      for (const auto& e : std::filesystem::directory_iterator(dir + "/image_2"))
-        if (e.path().extension() == ".png") images.push_back(e.path().stem().string());
-      std::sort(images.begin(), images.end());
-      for (const std::string& id : images) {
+      int verified = 0, removed = 0;
+      for (const std::string& id : kittiFrameIds(dir)) {
         const cv::Mat bgr = cv::imread(dir + "/image_2/" + id + ".png");
         cv::Mat gray;
         cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
-        // P2 of the calibration: fx, cx, cy.
-        ppd::Intrinsics k;
-        std::ifstream calib(dir + "/calib/" + id + ".txt");
-        for (std::string line; std::getline(calib, line);)
-          if (line.rfind("P2:", 0) == 0) {
-            std::istringstream s(line.substr(3));
-            double v[12];
-            for (double& x : v) s >> x;
-            k.fx = v[0];
-            k.cx = v[2];
-            k.fy = v[5];
-            k.cy = v[6];
-          }
-        k.width = bgr.cols;
-        k.height = bgr.rows;
-        if (!(k.fx > 0)) throw std::runtime_error("no P2 in " + dir + "/calib/" + id + ".txt");
+        const ppd::Intrinsics k = readKittiColourCamera(dir + "/calib/" + id + ".txt", bgr.size());
         const ppd::GroundPlane road(k, {1.65, 0.0});
         dets.emplace_back();
         det.detect(bgr, gray, &road, dets.back());
+        verified += det.verified();
+        removed += det.rejectedByInpainting();
         truth.push_back(readKittiLabels(dir + "/label_2/" + id + ".txt", min_height));
       }
+      if (inpainting)
+        std::printf("inpainting verification (threshold %.2f): %d of %d pedestrian candidates removed\n",
+                    double(inpainting_threshold), removed, verified);
     } else {
       return usage();
     }

@@ -10,12 +10,14 @@
 #include <gst/check/gstharness.h>
 #include <gst/video/gstvideometa.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
 
 #include <cmath>
 #include <cstring>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 using namespace ppd::test;
 
@@ -138,4 +140,58 @@ TEST(PpdDetect, MissingOrCorruptModelIsAnErrorAtStart) {
   expectPipelineError("videotestsrc num-buffers=3 ! ppddetect detector=dnn model=" + bad + " ! fakesink",
                       "not a model OpenCV can read");
   std::remove(bad.c_str());
+}
+
+namespace {
+
+// Pedestrians ppddetect finds in `frames` (BGR, one size) with these extra properties.
+int pedestrians(const std::vector<cv::Mat>& frames, const std::string& properties) {
+  GstHarness* h = gst_harness_new_parse(("ppddetect vehicle-model=\"\" " + properties).c_str());
+  gst_harness_set_src_caps_str(h, ("video/x-raw,format=BGR,width=" + std::to_string(frames[0].cols) +
+                                   ",height=" + std::to_string(frames[0].rows) + ",framerate=10/1")
+                                      .c_str());
+  int n = 0;
+  for (const cv::Mat& bgr : frames) {
+    GstBuffer* out = gst_harness_push_and_pull(h, bgrBuffer(bgr));
+    if (!out) break;
+    if (PpdObjectsMeta* m = ppd_buffer_get_objects_meta(out))
+      for (guint i = 0; i < m->n_objects; i++) n += m->objects[i].object_class == PPD_OBJECT_CLASS_PEDESTRIAN;
+    gst_buffer_unref(out);
+  }
+  gst_harness_teardown(h);
+  return n;
+}
+
+}  // namespace
+
+TEST(PpdDetect, InpaintingVerificationIsAPropertyAndDropsWhatItJudgesBackground) {
+  GstElement* e = gst_element_factory_make("ppddetect", nullptr);
+  ASSERT_NE(e, nullptr);
+  gboolean on = FALSE;
+  gdouble threshold = -1;
+  g_object_get(e, "inpainting-verification", &on, "inpainting-threshold", &threshold, nullptr);
+  EXPECT_TRUE(on);  // the default: it removes many more false pedestrians than true ones
+  EXPECT_GT(threshold, 0.0);
+  EXPECT_LT(threshold, 1.0);
+  g_object_set(e, "inpainting-verification", FALSE, "inpainting-threshold", 0.5, nullptr);
+  g_object_get(e, "inpainting-verification", &on, "inpainting-threshold", &threshold, nullptr);
+  EXPECT_FALSE(on);
+  EXPECT_DOUBLE_EQ(threshold, 0.5);
+  gst_object_unref(e);
+
+  // Dashcam frames without a pedestrian, searched without a road: the HOG
+  // people detector finds some anyway. Threshold 0 keeps every one, 1 none
+  // (nothing is more unlike its inpainting than 1).
+  const std::string clip = sharedData() + "/dashcam/test_video.mp4";
+  if (!std::filesystem::exists(clip)) GTEST_SKIP() << "no dashcam clips under PPD_SHARED_DATA=" << sharedData();
+  cv::VideoCapture cap(clip);
+  std::vector<cv::Mat> frames;
+  cv::Mat f;
+  for (int i = 0; i < 40 && cap.read(f); i++)
+    if (i % 20 == 0) frames.push_back(f.clone());  // 1280x720: at half size HOG finds nothing there
+  ASSERT_FALSE(frames.empty());
+  const int plain = pedestrians(frames, "inpainting-verification=false");
+  ASSERT_GT(plain, 0);
+  EXPECT_EQ(pedestrians(frames, "inpainting-threshold=0"), plain);
+  EXPECT_EQ(pedestrians(frames, "inpainting-threshold=1"), 0);
 }
