@@ -31,3 +31,7 @@ executable('ppd-eval-detection', 'ppd-eval-detection.cpp',
   cpp_args : ['-DPPD_SOURCE_ROOT="' + meson.project_source_root() + '"'],
   dependencies : [libppd_dep],
   install : true)
+
+executable('ppd-eval-inpainting', 'ppd-eval-inpainting.cpp',
+  cpp_args : ['-DPPD_SOURCE_ROOT="' + meson.project_source_root() + '"'],
+  dependencies : [libppd_dep])
