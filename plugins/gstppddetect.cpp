@@ -322,8 +322,7 @@ frame_images (GstVideoFrame * frame, bool colour, DetectState * st, cv::Mat & bg
       return;
     case GST_VIDEO_FORMAT_BGR:
       bgr = plane (frame, 0, CV_8UC3, w, h);
-      if (!colour)
-        cv::cvtColor (bgr, st->gray, cv::COLOR_BGR2GRAY);
+      cv::cvtColor (bgr, st->gray, cv::COLOR_BGR2GRAY);
       gray = st->gray;
       return;
     case GST_VIDEO_FORMAT_RGB:
@@ -338,8 +337,7 @@ frame_images (GstVideoFrame * frame, bool colour, DetectState * st, cv::Mat & bg
       break;
   }
   bgr = st->bgr;
-  if (!colour)
-    cv::cvtColor (bgr, st->gray, cv::COLOR_BGR2GRAY);
+  cv::cvtColor (bgr, st->gray, cv::COLOR_BGR2GRAY);
   gray = st->gray;
 }
 
