@@ -38,8 +38,10 @@ class RoadUserDetector {
   // Throws std::runtime_error when the backend cannot start (a bad model file).
   explicit RoadUserDetector(const RoadUserParams& params);
 
-  // Whether detect() needs the colour frame (else only the grey one).
-  bool needsColour() const { return params_.backend == Backend::Dnn || vehicles_; }
+  // Whether detect() needs the colour frame (else only the grey one). The
+  // inpainting verification does: in grey, rendered pedestrians look like
+  // their background and most would be lost (docs/detection.md).
+  bool needsColour() const { return params_.backend == Backend::Dnn || vehicles_ || verifier_; }
   const char* name() const { return name_.c_str(); }
 
   // Road users in a frame: `bgr` (CV_8UC3; may be empty when !needsColour())
