@@ -121,6 +121,7 @@ struct _GstPpdDetect {
   gboolean geometry;
   gchar *vehicle_model;
   gboolean inpainting_verification;
+  gboolean inpainting_verification_set;  /* else: on for HOG, off for DNN */
   gdouble inpainting_threshold;
 
   DetectState *state;
@@ -137,6 +138,17 @@ static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
     GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS (DETECT_CAPS));
 static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
     GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS (DETECT_CAPS));
+
+/* Unless set, verification is on for the HOG detectors and off for the
+ * DNN: it removes most of HOG's false pedestrians, while YOLOX has few and
+ * would lose true ones (docs/detection.md). Under the object lock. */
+static gboolean
+inpainting_verification (GstPpdDetect * self)
+{
+  if (self->inpainting_verification_set)
+    return self->inpainting_verification;
+  return self->backend != PPD_DETECT_BACKEND_DNN;
+}
 
 static void
 gst_ppd_detect_set_property (GObject * object, guint prop_id,
@@ -165,6 +177,7 @@ gst_ppd_detect_set_property (GObject * object, guint prop_id,
       break;
     case PROP_INPAINTING_VERIFICATION:
       self->inpainting_verification = g_value_get_boolean (value);
+      self->inpainting_verification_set = TRUE;
       break;
     case PROP_INPAINTING_THRESHOLD:
       self->inpainting_threshold = g_value_get_double (value);
@@ -193,7 +206,7 @@ gst_ppd_detect_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_GEOMETRY: g_value_set_boolean (value, self->geometry); break;
     case PROP_VEHICLE_MODEL: g_value_set_string (value, self->vehicle_model); break;
     case PROP_INPAINTING_VERIFICATION:
-      g_value_set_boolean (value, self->inpainting_verification);
+      g_value_set_boolean (value, inpainting_verification (self));
       break;
     case PROP_INPAINTING_THRESHOLD:
       g_value_set_double (value, self->inpainting_threshold);
@@ -222,7 +235,7 @@ gst_ppd_detect_start (GstBaseTransform * trans)
   p.dnn.confidence = float (self->confidence);
   p.dnn.nms = float (self->nms);
   p.geometry = self->geometry;
-  p.verify_pedestrians = self->inpainting_verification;
+  p.verify_pedestrians = inpainting_verification (self);
   p.inpainting.threshold = float (self->inpainting_threshold);
   const guint interval = self->interval;
   const bool bundled = self->vehicle_model == NULL;
@@ -464,8 +477,11 @@ gst_ppd_detect_class_init (GstPpdDetectClass * klass)
   g_object_class_install_property (gobject_class, PROP_INPAINTING_VERIFICATION,
       g_param_spec_boolean ("inpainting-verification", "Inpainting verification",
           "Keep a pedestrian only if inpainting its box from the surroundings "
-          "gives something unlike it (paper section 5, equation 4; ~1 ms a "
-          "candidate; docs/detection.md has what it removes)",
+          "gives something unlike it (paper section 5, equation 4; 1-2 ms a "
+          "candidate). Default: on for the HOG detectors (74.5 % of false "
+          "pedestrians removed, 3.4 % of true ones lost on rendered drives), "
+          "off for detector=dnn (YOLOX has few false ones and would lose "
+          "8.4 % of true ones); see docs/detection.md",
           DEFAULT_INPAINTING_VERIFICATION, rw));
   g_object_class_install_property (gobject_class, PROP_INPAINTING_THRESHOLD,
       g_param_spec_double ("inpainting-threshold", "Inpainting threshold",

@@ -170,13 +170,20 @@ TEST(PpdDetect, InpaintingVerificationIsAPropertyAndDropsWhatItJudgesBackground)
   gboolean on = FALSE;
   gdouble threshold = -1;
   g_object_get(e, "inpainting-verification", &on, "inpainting-threshold", &threshold, nullptr);
-  EXPECT_TRUE(on);  // the default: it removes many more false pedestrians than true ones
+  EXPECT_TRUE(on);  // HOG: it removes many more false pedestrians than true ones
   EXPECT_GT(threshold, 0.0);
   EXPECT_LT(threshold, 1.0);
-  g_object_set(e, "inpainting-verification", FALSE, "inpainting-threshold", 0.5, nullptr);
+  gst_util_set_object_arg(G_OBJECT(e), "detector", "dnn");
+  g_object_get(e, "inpainting-verification", &on, nullptr);
+  EXPECT_FALSE(on);  // the DNN: it would lose more true pedestrians than it removes false ones
+  g_object_set(e, "inpainting-verification", TRUE, "inpainting-threshold", 0.5, nullptr);
   g_object_get(e, "inpainting-verification", &on, "inpainting-threshold", &threshold, nullptr);
-  EXPECT_FALSE(on);
+  EXPECT_TRUE(on);  // once set, whatever the backend
   EXPECT_DOUBLE_EQ(threshold, 0.5);
+  gst_util_set_object_arg(G_OBJECT(e), "detector", "hog-daimler");
+  g_object_set(e, "inpainting-verification", FALSE, nullptr);
+  g_object_get(e, "inpainting-verification", &on, nullptr);
+  EXPECT_FALSE(on);
   gst_object_unref(e);
 
   // Dashcam frames without a pedestrian, searched without a road: the HOG
