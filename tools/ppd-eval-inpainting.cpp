@@ -1,6 +1,7 @@
 // ppd-eval-inpainting: what the inpainting verification of pedestrian
 // candidates (paper section 5, equation 4) removes and what it costs, at the
-// same detector threshold with and without it, on three kinds of frames:
+// same detector threshold with and without it (times in CPU ms of one
+// thread), on three kinds of frames:
 //   - rendered drives (the simulator in-process: the same frames and ground
 //     truth as ppdsimsrc scenario=NAME seed=N, the road from the camera),
 //   - the labelled KITTI object frames (the road from P2, 1.65 m up),
@@ -12,10 +13,11 @@
 //       [--hog-threshold M]
 //       [--method exemplar|telea|navier-stokes|shift-map[,...]] [--threshold 0.35]
 //       [--working-height 48] [--shift 2] [--tolerance 24] [--margin 0.25]
-//       [--no-shape] [--gray] [--sweep]
+//       [--no-shape] [--gray] [--sweep] [--timing]
 //
 // --method, --working-height, --shift and --tolerance take comma-separated
-// lists: every combination is verified and reported.
+// lists: every combination is verified and reported. --timing only times
+// each on boxes 40 to 320 px tall in a KITTI frame.
 //
 // The detector runs once per frame without verification; every pedestrian
 // candidate it returns is then verified exactly as RoadUserDetector does
@@ -33,11 +35,11 @@
 #include <opencv2/videoio.hpp>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <sstream>
 #include <string>
@@ -47,8 +49,17 @@ using namespace ppd::det;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+// CPU time of this thread, ms: the machine is shared, and wall-clock time
+// would count the other jobs' share of it.
+struct Clock {
+  using time_point = double;
+  static double now() {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+  }
+};
+double msSince(double t0) { return Clock::now() - t0; }
 
 std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> out;
@@ -73,6 +84,7 @@ struct Tally {
 struct Counts {
   int tp = 0, fp = 0;
   double ap = 0;
+  int near = 0;  // kept boxes on a real pedestrian but misplaced (IoU 0.1 to 0.5)
 };
 
 // `verifier` < 0: no verification.
@@ -82,7 +94,15 @@ Counts count(const Tally& t, float threshold, int verifier) {
     for (std::size_t i = 0; i < t.dets[f].size(); i++)
       if (verifier < 0 || t.scores[std::size_t(verifier)][f][i] > threshold) kept[f].push_back(t.dets[f][i]);
   const ApResult r = averagePrecision(kept, t.truth, ObjectClass::Pedestrian);
-  return {r.true_positives, r.false_positives, r.ap};
+  Counts c{r.true_positives, r.false_positives, r.ap, 0};
+  for (std::size_t f = 0; f < kept.size(); f++)
+    for (const Detection& d : kept[f]) {
+      float best = 0;
+      for (const TruthBox& g : t.truth[f])
+        if (g.object_class == ObjectClass::Pedestrian) best = std::max(best, intersectionOverUnion(d.box, g.box));
+      c.near += best > 0.1f && best < 0.5f;
+    }
+  return c;
 }
 
 double percentDrop(int before, int after) { return before ? 100.0 * (before - after) / before : 0.0; }
@@ -92,16 +112,17 @@ void report(const Tally& t, const std::vector<InpaintingVerifier>& verifiers, fl
   if (frames == 0) return;
   const Counts off = count(t, threshold, -1);
   std::printf("\n%s: %zu frames, %lld pedestrian candidates\n", t.name.c_str(), frames, t.candidates);
-  std::printf("  without       TP %d  FP %d  AP %.3f; detection %.1f ms per frame\n", off.tp, off.fp, off.ap,
-              t.detect_ms / frames);
+  std::printf("  without       TP %d  FP %d (%d on a pedestrian, misplaced)  AP %.3f; detection %.1f CPU ms per frame\n",
+              off.tp, off.fp, off.near, off.ap, t.detect_ms / frames);
   for (std::size_t v = 0; v < verifiers.size(); v++) {
     const Counts on = count(t, threshold, int(v));
     const InpaintingParams& vp = verifiers[v].params();
     std::printf("  %s, working height %d, shift %d, tolerance %d:\n", inpaintMethodName(vp.method), vp.working_height,
                 vp.shift_radius, vp.pixel_tolerance);
-    std::printf("  %-13s TP %d  FP %d  AP %.3f (threshold %.2f): FP removed %.1f %%, TP lost %.1f %%\n", "",
-                on.tp, on.fp, on.ap, double(threshold), percentDrop(off.fp, on.fp), percentDrop(off.tp, on.tp));
-    std::printf("  %-13s verification %.2f ms per frame (+%.1f %%), %.3f ms per candidate\n", "",
+    std::printf("  %-13s TP %d  FP %d (%d misplaced)  AP %.3f (threshold %.2f): FP removed %.1f %%, TP lost %.1f %%\n",
+                "", on.tp, on.fp, on.near, on.ap, double(threshold), percentDrop(off.fp, on.fp),
+                percentDrop(off.tp, on.tp));
+    std::printf("  %-13s verification %.2f CPU ms per frame (+%.1f %%), %.3f ms per candidate\n", "",
                 t.verify_ms[v] / frames, t.detect_ms > 0 ? 100.0 * t.verify_ms[v] / t.detect_ms : 0.0,
                 t.candidates ? t.verify_ms[v] / t.candidates : 0.0);
     if (!sweep) continue;
@@ -198,15 +219,16 @@ void clip(Runner& run, const std::string& path, int every, Tally& t) {
 void timeBySize(InpaintingVerifier& v, const cv::Mat& bgr, bool gray_only) {
   cv::Mat image = bgr;
   if (gray_only) cv::cvtColor(bgr, image, cv::COLOR_BGR2GRAY);
-  std::printf("\nms per candidate by box height (%s, %s, working height %d, shift %d):\n",
+  std::printf("\nCPU ms per candidate by box height (%s, %s, working height %d, shift %d):\n",
               inpaintMethodName(v.params().method), gray_only ? "grey" : "colour", v.params().working_height,
               v.params().shift_radius);
   for (int h : {40, 80, 160, 320}) {
     if (h > image.rows) break;
-    const int reps = 40;
+    // 40 boxes across the frame, or as many as fit in half a second (shift-map).
+    int reps = 0;
     const auto t0 = Clock::now();
-    for (int i = 0; i < reps; i++) {
-      const int x = (97 * i) % std::max(1, image.cols - h / 3);
+    for (; reps < 40 && (reps == 0 || msSince(t0) < 500); reps++) {
+      const int x = (97 * reps) % std::max(1, image.cols - h / 3);
       v.dissimilarity(image, cv::Rect(x, std::max(0, image.rows / 2 - h / 2), h / 3, h));
     }
     std::printf("  %3d px: %.3f ms\n", h, msSince(t0) / reps);
@@ -218,7 +240,7 @@ int usage() {
                "usage: ppd-eval-inpainting [--data DIR] [--scenarios a,b] [--seeds 1,2] [--every 5] [--clip-every 10]\n"
                "         [--detector hog-dalal-triggs|hog-daimler|dnn] [--model FILE] [--hog-threshold M]\n"
                "         [--method exemplar|telea|navier-stokes|shift-map[,...]] [--threshold T] [--working-height H]\n"
-               "         [--shift R] [--tolerance T] [--margin M] [--no-shape] [--gray] [--sweep]\n"
+               "         [--shift R] [--tolerance T] [--margin M] [--no-shape] [--gray] [--sweep] [--timing]\n"
                "       (--method, --working-height, --shift, --tolerance: comma-separated lists)\n");
   return 2;
 }
@@ -231,7 +253,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> scenarios = {"pedestrian-crossing", "sudden-stop-pedestrian"};
   std::vector<std::string> seeds = {"1", "2", "3"};
   int every = 5, clip_every = 10;
-  bool sweep = false, gray_only = false;
+  bool sweep = false, gray_only = false, timing = false;
   RoadUserParams rp;
   InpaintingParams ip;
   std::vector<InpaintMethod> methods = {ip.method};
@@ -241,6 +263,7 @@ int main(int argc, char** argv) {
     const std::string a = argv[i];
     const bool has = i + 1 < argc;
     if (a == "--sweep") sweep = true;
+    else if (a == "--timing") timing = true;
     else if (a == "--gray") gray_only = true;
     else if (a == "--no-shape") ip.shape_prior = false;
     else if (has && a == "--data") data = argv[++i];
@@ -285,6 +308,13 @@ int main(int argc, char** argv) {
     std::printf("ppd-eval-inpainting: %s (HOG people threshold %s), %s, margin %.2f, shape prior %s\n",
                 run.detector.name(), std::isnan(rp.people_threshold) ? "the model's" : std::to_string(rp.people_threshold).c_str(),
                 gray_only ? "grey" : "colour", double(ip.margin), ip.shape_prior ? "on" : "off");
+    const std::string kitti_dir = data + "/detection/kitti-object";
+    const std::string frame = kitti_dir + "/image_2/000000.png";
+    if (timing) {
+      if (!std::filesystem::exists(frame)) throw std::runtime_error("no KITTI frame " + frame);
+      for (InpaintingVerifier& v : run.verifiers) timeBySize(v, cv::imread(frame), gray_only);
+      return 0;
+    }
     std::vector<Tally> sets;
     Tally sim{"rendered drives (" + std::to_string(scenarios.size()) + " scenarios x " + std::to_string(seeds.size()) +
               " seeds, every " + std::to_string(every) + "th frame)"};
@@ -292,7 +322,6 @@ int main(int argc, char** argv) {
       for (const std::string& seed : seeds)
         renderedDrive(run, std::string(PPD_SOURCE_ROOT) + "/scenarios/" + s + ".json", std::stoull(seed), every, sim);
     sets.push_back(std::move(sim));
-    const std::string kitti_dir = data + "/detection/kitti-object";
     if (std::filesystem::exists(kitti_dir)) {
       Tally k{"KITTI object frames"};
       kitti(run, kitti_dir, k);
@@ -310,7 +339,6 @@ int main(int argc, char** argv) {
       sets.push_back(std::move(c));
     }
     for (const Tally& t : sets) report(t, run.verifiers, ip.threshold, sweep);
-    const std::string frame = kitti_dir + "/image_2/000000.png";
     if (std::filesystem::exists(frame))
       for (InpaintingVerifier& v : run.verifiers) timeBySize(v, cv::imread(frame), gray_only);
   } catch (const std::exception& e) {

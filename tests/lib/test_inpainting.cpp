@@ -90,26 +90,35 @@ TEST(InpaintingVerifier, GreyFramesWorkToo) {
   EXPECT_FALSE(v.keep(gray, cv::Rect(180, 90, 44, 128)));
 }
 
-TEST(InpaintingVerifier, BordersEmptyAndOutsideBoxesAreHandled) {
-  InpaintingVerifier v;
-  cv::Mat scene = texture({320, 240}, 5);
-  // Empty, outside, degenerate: nothing to judge, so kept.
-  EXPECT_EQ(v.dissimilarity(scene, cv::Rect(10, 10, 0, 0)), 1.0f);
-  EXPECT_EQ(v.dissimilarity(scene, cv::Rect(-50, -50, 20, 40)), 1.0f);
-  EXPECT_EQ(v.dissimilarity(scene, cv::Rect(500, 10, 20, 40)), 1.0f);
-  EXPECT_EQ(v.dissimilarity(scene, cv::Rect(5, 5, 1, 40)), 1.0f);
-  // The whole frame: no context left.
-  EXPECT_EQ(v.dissimilarity(scene, cv::Rect(0, 0, 320, 240)), 1.0f);
-  // Touching or crossing each border, tiny and huge: a value in [0, 1].
-  for (const cv::Rect& b : {cv::Rect(0, 0, 30, 90), cv::Rect(300, 200, 40, 120), cv::Rect(-10, 100, 30, 90),
-                            cv::Rect(150, -20, 30, 90), cv::Rect(100, 100, 2, 3), cv::Rect(0, 0, 320, 200),
-                            cv::Rect(10, 0, 300, 240)}) {
-    const float d = v.dissimilarity(scene, b);
-    EXPECT_GE(d, 0.0f) << b;
-    EXPECT_LE(d, 1.0f) << b;
+TEST(InpaintingVerifier, BordersEmptyAndOutsideBoxesAreHandledByEveryMethod) {
+  for (InpaintMethod m : {InpaintMethod::Exemplar, InpaintMethod::Telea, InpaintMethod::NavierStokes,
+                          InpaintMethod::ShiftMap}) {
+    SCOPED_TRACE(inpaintMethodName(m));
+    InpaintingParams p;
+    p.method = m;
+    InpaintingVerifier v(p);
+    cv::Mat scene = texture({320, 240}, 5);
+    // Empty, outside, degenerate: nothing to judge, so kept.
+    EXPECT_EQ(v.dissimilarity(scene, cv::Rect(10, 10, 0, 0)), 1.0f);
+    EXPECT_EQ(v.dissimilarity(scene, cv::Rect(-50, -50, 20, 40)), 1.0f);
+    EXPECT_EQ(v.dissimilarity(scene, cv::Rect(500, 10, 20, 40)), 1.0f);
+    EXPECT_EQ(v.dissimilarity(scene, cv::Rect(5, 5, 1, 40)), 1.0f);
+    // The whole frame: no context left.
+    EXPECT_EQ(v.dissimilarity(scene, cv::Rect(0, 0, 320, 240)), 1.0f);
+    // Touching or crossing each border, tiny and huge: a value in [0, 1].
+    for (const cv::Rect& b : {cv::Rect(0, 0, 30, 90), cv::Rect(300, 200, 40, 120), cv::Rect(-10, 100, 30, 90),
+                              cv::Rect(150, -20, 30, 90), cv::Rect(100, 100, 2, 3), cv::Rect(0, 0, 320, 200),
+                              cv::Rect(10, 0, 300, 240)}) {
+      const float d = v.dissimilarity(scene, b);
+      EXPECT_GE(d, 0.0f) << b;
+      EXPECT_LE(d, 1.0f) << b;
+    }
+    // A tiny frame, narrower than a patch, in grey too.
+    EXPECT_LE(v.dissimilarity(texture({12, 30}, 6), cv::Rect(4, 5, 4, 20)), 1.0f);
+    cv::Mat gray;
+    cv::cvtColor(scene, gray, cv::COLOR_BGR2GRAY);
+    EXPECT_LE(v.dissimilarity(gray, cv::Rect(300, 200, 40, 120)), 1.0f);
   }
-  // A tiny frame, narrower than a patch.
-  EXPECT_LE(v.dissimilarity(texture({12, 30}, 6), cv::Rect(4, 5, 4, 20)), 1.0f);
 }
 
 TEST(InpaintingVerifier, TheShapeWeightHasMeanOneAndPeaksOnTheBodyAxis) {
