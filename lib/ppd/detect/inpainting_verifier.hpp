@@ -27,7 +27,7 @@ enum class InpaintMethod {
   Exemplar,      // patches copied from the context (Criminisi-like), this file's own
   Telea,         // cv::inpaint, fast marching diffusion: smooth, not textured
   NavierStokes,  // cv::inpaint, fluid-flow diffusion
-  ShiftMap,      // cv::xphoto::inpaint shift-map: exemplar-based, 200-700 ms a box
+  ShiftMap,      // cv::xphoto::inpaint shift-map: exemplar-based, 40-80 ms a box
 };
 const char* inpaintMethodName(InpaintMethod m);
 
