@@ -22,8 +22,9 @@
  * are searched (HOG) and kept (all backends). Without it there are no ground
  * positions, and a warning says so once.
  *
- * `inpainting-verification` checks every pedestrian candidate as the paper
- * does (Figure 5, equation 4): its box is inpainted from the surroundings,
+ * `inpainting-verification` (by default with the HOG detectors, not the
+ * DNN) checks every pedestrian candidate as the paper does (Figure 5,
+ * equation 4): its box is inpainted from the surroundings,
  * and a box that comes back much like itself was background (a pole, a
  * facade edge) and is dropped; `inpainting-threshold` says how unlike it
  * must be.
@@ -477,7 +478,7 @@ gst_ppd_detect_class_init (GstPpdDetectClass * klass)
   g_object_class_install_property (gobject_class, PROP_INPAINTING_VERIFICATION,
       g_param_spec_boolean ("inpainting-verification", "Inpainting verification",
           "Keep a pedestrian only if inpainting its box from the surroundings "
-          "gives something unlike it (paper section 5, equation 4; 1-2 ms a "
+          "gives something unlike it (paper section 5, equation 4; about 1 CPU ms a "
           "candidate). Default: on for the HOG detectors (74.5 % of false "
           "pedestrians removed, 3.4 % of true ones lost on rendered drives), "
           "off for detector=dnn (YOLOX has few false ones and would lose "
@@ -487,7 +488,8 @@ gst_ppd_detect_class_init (GstPpdDetectClass * klass)
       g_param_spec_double ("inpainting-threshold", "Inpainting threshold",
           "Dissimilarity between a pedestrian box and its inpainting (1 - d of "
           "equation 4: 0 is the background itself) above which it is kept; "
-          "0 keeps all, 1 none", 0, 1, DEFAULT_INPAINTING_THRESHOLD, rw));
+          "0 keeps all but perfect copies of the background, 1 none", 0, 1,
+          DEFAULT_INPAINTING_THRESHOLD, rw));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
