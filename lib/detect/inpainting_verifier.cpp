@@ -112,7 +112,7 @@ void InpaintingVerifier::inpaintExemplar() {
   const int P = p_.patch, half = P / 2, cn = original_.channels();
   const cv::Size size = original_.size();
   // Candidate patches: every patch of pure context, thinned evenly to at
-  // most kSources (the search is the cost; more sources barely change d).
+  // most kSources: the search over them is the cost of the fill.
   sources_.clear();
   for (int y = 0; y + P <= size.height; y++)
     for (int x = 0; x + P <= size.width; x++)
