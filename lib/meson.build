@@ -28,6 +28,7 @@ libppd_sources = files(
   'track/box_filter.cpp',
   'track/multi_object_tracker.cpp',
   'track/mot_sequence.cpp',
+  'detect/inpainting_verifier.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]

@@ -38,3 +38,7 @@ executable('ppd-eval-mot', 'ppd-eval-mot.cpp',
 
 executable('ppd-bench-track', 'ppd-bench-track.cpp',
   dependencies : [libppd_dep])
+
+executable('ppd-eval-inpainting', 'ppd-eval-inpainting.cpp',
+  cpp_args : ['-DPPD_SOURCE_ROOT="' + meson.project_source_root() + '"'],
+  dependencies : [libppd_dep])

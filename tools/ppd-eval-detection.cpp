@@ -16,6 +16,10 @@
 //       list ppd-train-detector --write-split writes).
 //   DETECTOR OPTIONS: [--detector hog|hog-daimler|dnn] [--model FILE]
 //       [--zoom 2.5] [--scale-step 1.05] [--min-object-height 0] [--no-geometry]
+//       [--inpainting | --no-inpainting] [--inpainting-threshold T]
+//       --inpainting verifies pedestrian candidates by inpainting (paper
+//       equation 4; by default as ppddetect: with HOG, not with the DNN) and
+//       says how many it removed.
 #include "ppd/detect/evaluation.hpp"
 #include "ppd/detect/road_user_detector.hpp"
 #include "ppd/json.hpp"
@@ -29,7 +33,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -84,7 +87,8 @@ int usage() {
                "       ppd-eval-detection --render SCENARIOS [--seed 2] [--textures LIST] [--every 5] [--size 1280x720]\n"
                "                          [DETECTOR OPTIONS] [--min-height 25] [--max-occlusion 0.5]\n"
                "DETECTOR OPTIONS: [--detector hog|hog-daimler|dnn] [--model FILE] [--zoom 2.5]\n"
-               "                  [--scale-step 1.05] [--min-object-height 0] [--no-geometry]\n");
+               "                  [--scale-step 1.05] [--min-object-height 0] [--no-geometry]\n"
+               "                  [--inpainting | --no-inpainting] [--inpainting-threshold T]\n");
   return 2;
 }
 
@@ -100,6 +104,8 @@ int main(int argc, char** argv) {
   uint64_t seed = 2;
   int every = 5;
   cv::Size size(1280, 720);
+  int inpainting = -1;  // -1: as ppddetect (on for HOG)
+  float inpainting_threshold = InpaintingParams().threshold;
   std::vector<std::string> positional;
   for (int i = 2; i < argc; i++) {
     if (i + 1 < argc && !std::strcmp(argv[i], "--min-height")) min_height = float(std::atof(argv[++i]));
@@ -115,6 +121,10 @@ int main(int argc, char** argv) {
     else if (i + 1 < argc && !std::strcmp(argv[i], "--every")) every = std::max(1, std::atoi(argv[++i]));
     else if (i + 1 < argc && !std::strcmp(argv[i], "--size") &&
              std::sscanf(argv[i + 1], "%dx%d", &size.width, &size.height) == 2) i++;
+    else if (!std::strcmp(argv[i], "--inpainting")) inpainting = 1;
+    else if (!std::strcmp(argv[i], "--no-inpainting")) inpainting = 0;
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--inpainting-threshold"))
+      inpainting = 1, inpainting_threshold = float(std::atof(argv[++i]));
     else positional.push_back(argv[i]);
   }
   if (detector == "dnn") {
@@ -124,6 +134,8 @@ int main(int argc, char** argv) {
     p.backend = detector == "hog-daimler" ? Backend::HogDaimler : Backend::HogDalalTriggs;
     p.vehicle_model = model.empty() ? std::string(PPD_SOURCE_ROOT) + "/models/vehicle-hog-svm.yaml" : model;
   }
+  p.verify_pedestrians = inpainting < 0 ? p.backend != Backend::Dnn : inpainting == 1;
+  p.inpainting.threshold = inpainting_threshold;
   try {
     std::vector<std::vector<Detection>> dets;
     std::vector<std::vector<TruthBox>> truth;
@@ -206,35 +218,22 @@ int main(int argc, char** argv) {
     } else if (mode == "--kitti" && positional.size() == 1) {
       const std::string dir = positional[0];
       RoadUserDetector det(p);
-      std::vector<std::string> images;
-      for (const auto& e : std::filesystem::directory_iterator(dir + "/image_2"))
-        if (e.path().extension() == ".png") images.push_back(e.path().stem().string());
-      std::sort(images.begin(), images.end());
-      for (const std::string& id : images) {
+      int verified = 0, removed = 0;
+      for (const std::string& id : kittiFrameIds(dir)) {
         const cv::Mat bgr = cv::imread(dir + "/image_2/" + id + ".png");
         cv::Mat gray;
         cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
-        // P2 of the calibration: fx, cx, cy.
-        ppd::Intrinsics k;
-        std::ifstream calib(dir + "/calib/" + id + ".txt");
-        for (std::string line; std::getline(calib, line);)
-          if (line.rfind("P2:", 0) == 0) {
-            std::istringstream s(line.substr(3));
-            double v[12];
-            for (double& x : v) s >> x;
-            k.fx = v[0];
-            k.cx = v[2];
-            k.fy = v[5];
-            k.cy = v[6];
-          }
-        k.width = bgr.cols;
-        k.height = bgr.rows;
-        if (!(k.fx > 0)) throw std::runtime_error("no P2 in " + dir + "/calib/" + id + ".txt");
+        const ppd::Intrinsics k = readKittiColourCamera(dir + "/calib/" + id + ".txt", bgr.size());
         const ppd::GroundPlane road(k, {1.65, 0.0});
         dets.emplace_back();
         det.detect(bgr, gray, &road, dets.back());
+        verified += det.verified();
+        removed += det.rejectedByInpainting();
         truth.push_back(readKittiLabels(dir + "/label_2/" + id + ".txt", min_height));
       }
+      if (p.verify_pedestrians)
+        std::printf("inpainting verification (threshold %.2f): %d of %d pedestrian candidates removed\n",
+                    double(inpainting_threshold), removed, verified);
     } else {
       return usage();
     }
