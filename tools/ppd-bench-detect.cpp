@@ -53,20 +53,22 @@ int main(int argc, char** argv) {
     };
     std::vector<Config> configs;
     RoadUserParams people;
+    people.hog.scale_step = 1.05;  // as Dalal and Triggs search
+    people.verify_pedestrians = false;
     people.geometry = false;
-    configs.push_back({"HOG Dalal-Triggs, whole frame (plain)", people, false});
+    configs.push_back({"HOG Dalal-Triggs, whole frame (plain, 1.05)", people, false});
     people.geometry = true;
-    configs.push_back({"HOG Dalal-Triggs, road-constrained", people, true});
-    RoadUserParams both = people;
+    configs.push_back({"HOG Dalal-Triggs, road, step 1.05", people, true});
+    people.hog.scale_step = 1.15;
+    configs.push_back({"HOG Dalal-Triggs, road, step 1.15", people, true});
+    RoadUserParams both;  // the element's default
+    both.verify_pedestrians = true;
     both.vehicle_model = root + "/models/vehicle-hog-svm.yaml";
     configs.push_back({"HOG people + vehicles, road (default)", both, true});
-    both.hog.scale_step = 1.1;
-    configs.push_back({"HOG people + vehicles, road, step 1.1", both, true});
-    both.hog.scale_step = 1.2;
-    configs.push_back({"HOG people + vehicles, road, step 1.2", both, true});
     both.hog.scale_step = 1.05;
+    configs.push_back({"HOG people + vehicles, road, step 1.05", both, true});
     both.geometry = false;
-    configs.push_back({"HOG people + vehicles, whole frame", both, false});
+    configs.push_back({"HOG people + vehicles, whole frame, 1.05", both, false});
     const std::pair<const char*, const char*> dnns[] = {{"Yolo-Fastest 1.1 (darknet)", "yolo-fastest/yolo-fastest-1.1.weights"},
                                                         {"Yolo-FastestV2 (onnx)", "yolo-fastestv2/model.onnx"},
                                                         {"NanoDet (onnx)", "nanodet/nanodet.onnx"},
