@@ -22,6 +22,11 @@ libppd_sources = files(
   'detect/crop_dataset.cpp',
   'detect/evaluation.cpp',
   'detect/road_user_detector.cpp',
+  'events/interval.cpp',
+  'events/subevents.cpp',
+  'events/str_tree.cpp',
+  'events/recogniser.cpp',
+  'events/sim_input.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]

@@ -1,0 +1,472 @@
+#include "ppd/events/recogniser.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace ppd::ev {
+
+namespace {
+
+const Json& need(const Json& j, const char* key) {
+  const Json* v = j.find(key);
+  if (!v) throw ModelError(std::string("missing \"") + key + "\"");
+  return *v;
+}
+double number(const Json& j, const char* key, double lo, double hi) {
+  const Json& v = need(j, key);
+  if (!v.isNumber() || !(v.asNumber() >= lo && v.asNumber() <= hi))
+    throw ModelError(std::string("\"") + key + "\" is not a number in [" + std::to_string(lo) + ", " +
+                     std::to_string(hi) + "]");
+  return v.asNumber();
+}
+std::string text(const Json& j, const char* key) {
+  const Json& v = need(j, key);
+  if (!v.isString()) throw ModelError(std::string("\"") + key + "\" is not a string");
+  return v.asString();
+}
+bool sameInterval(const SubEventInterval& a, const SubEventInterval& b) {
+  return a.type == b.type && a.actor == b.actor && a.start == b.start && a.end == b.end;
+}
+bool overlap(const Detection& a, const Detection& b) { return a.start <= b.end && b.start <= a.end; }
+
+}  // namespace
+
+const EventModel* Model::find(const std::string& name) const {
+  for (const EventModel& e : events)
+    if (e.name == name) return &e;
+  return nullptr;
+}
+
+Json Model::toJson() const {
+  Json j = Json::object();
+  j["format"] = Json("ppd-events-model");
+  j["version"] = Json(kVersion);
+  j["subevents"] = subevents.toJson();
+  Json c = Json::object();
+  c["before"] = Json(context.before);
+  c["after"] = Json(context.after);
+  c["lookback"] = Json(context.lookback);
+  j["context"] = std::move(c);
+  Json t = Json::object();
+  t["tolerance"] = Json(tree.tolerance);
+  t["interval_scale"] = Json(tree.interval_scale);
+  j["tree"] = std::move(t);
+  Json ev = Json::array();
+  for (const EventModel& e : events) {
+    Json o = Json::object();
+    o["name"] = Json(e.name);
+    o["anchor"] = Json(vocabulary()[std::size_t(e.anchor)].name);
+    o["threshold"] = Json(e.threshold);
+    o["start_offset"] = Json(e.start_offset);
+    o["end_offset"] = Json(e.end_offset);
+    o["offset_count"] = Json(e.offset_count);
+    o["tree"] = e.tree.toJson();
+    ev.push(std::move(o));
+  }
+  j["events"] = std::move(ev);
+  Json pool_j = Json::array();
+  for (const Clip& cl : pool) {
+    Json o = Json::object();
+    o["id"] = Json(cl.id);
+    Json iv = Json::array();
+    for (const SubEventInterval& s : cl.intervals) iv.push(intervalToJson(s));
+    o["intervals"] = std::move(iv);
+    Json lb = Json::array();
+    for (const LabelledInterval& l : cl.labels) {
+      Json x = Json::object();
+      x["event"] = Json(l.event);
+      x["start"] = Json(l.start);
+      x["end"] = Json(l.end);
+      lb.push(std::move(x));
+    }
+    o["labels"] = std::move(lb);
+    pool_j.push(std::move(o));
+  }
+  j["pool"] = std::move(pool_j);
+  return j;
+}
+
+Model Model::fromJson(const Json& j) {
+  if (!j.isObject()) throw ModelError("not a JSON object");
+  const Json* fmt = j.find("format");
+  if (!fmt || !fmt->isString() || fmt->asString() != "ppd-events-model")
+    throw ModelError("not a ppd events model (\"format\" is not \"ppd-events-model\")");
+  const double version = number(j, "version", 0, 1e9);
+  if (version != kVersion)
+    throw ModelError("model version " + std::to_string(int(version)) + " (this build reads version " +
+                     std::to_string(kVersion) + ")");
+  Model m;
+  try {
+    m.subevents = SubEventModel::fromJson(need(j, "subevents"));
+  } catch (const ModelError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw ModelError(std::string("subevents: ") + e.what());
+  }
+  const Json& c = need(j, "context");
+  m.context.before = number(c, "before", 0, 3600);
+  m.context.after = number(c, "after", 0, 60);
+  m.context.lookback = number(c, "lookback", 1, 86400);
+  const Json& t = need(j, "tree");
+  m.tree.tolerance = number(t, "tolerance", 0, 60);
+  m.tree.interval_scale = number(t, "interval_scale", 1e-3, 60);
+  const Json& ev = need(j, "events");
+  if (!ev.isArray()) throw ModelError("\"events\" is not an array");
+  for (const Json& o : ev.asArray()) {
+    EventModel e;
+    e.name = text(o, "name");
+    if (e.name.empty()) throw ModelError("an event has an empty name");
+    try {
+      e.anchor = subEventIndex(text(o, "anchor"));
+      if (e.anchor < 0) throw ModelError("unknown anchor sub-event \"" + text(o, "anchor") + "\"");
+      e.threshold = number(o, "threshold", 0, 1);
+      e.start_offset = number(o, "start_offset", -3600, 3600);
+      e.end_offset = number(o, "end_offset", -3600, 3600);
+      e.offset_count = int(number(o, "offset_count", 0, 1e9));
+      e.tree = StrTree::fromJson(need(o, "tree"), m.tree);
+    } catch (const ModelError& x) {
+      throw ModelError("event \"" + e.name + "\": " + x.what());
+    } catch (const std::exception& x) {
+      throw ModelError("event \"" + e.name + "\": " + x.what());
+    }
+    m.events.push_back(std::move(e));
+  }
+  const Json& pool = need(j, "pool");
+  if (!pool.isArray()) throw ModelError("\"pool\" is not an array");
+  for (const Json& o : pool.asArray()) {
+    Clip cl;
+    cl.id = text(o, "id");
+    try {
+      const Json& iv = need(o, "intervals");
+      if (!iv.isArray()) throw ModelError("\"intervals\" is not an array");
+      for (const Json& s : iv.asArray()) cl.intervals.push_back(intervalFromJson(s));
+      const Json& lb = need(o, "labels");
+      if (!lb.isArray()) throw ModelError("\"labels\" is not an array");
+      for (const Json& l : lb.asArray())
+        cl.labels.push_back({text(l, "event"), number(l, "start", -1e12, 1e12), number(l, "end", -1e12, 1e12)});
+    } catch (const std::exception& x) {
+      throw ModelError("pool clip \"" + cl.id + "\": " + x.what());
+    }
+    m.pool.push_back(std::move(cl));
+  }
+  return m;
+}
+
+Model Model::load(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ModelError("cannot read " + path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  Json j;
+  try {
+    j = Json::parse(ss.str());
+  } catch (const JsonError& e) {
+    throw ModelError(path + ": not JSON (" + e.what() + ")");
+  }
+  try {
+    return fromJson(j);
+  } catch (const ModelError& e) {
+    throw ModelError(path + ": " + e.what());
+  }
+}
+
+void Model::save(const std::string& path) const {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw ModelError("cannot write " + tmp);
+    out << toJson().dump() << "\n";
+    if (!out) throw ModelError("cannot write " + tmp);
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw ModelError("cannot replace " + path);
+}
+
+// ---------------------------------------------------------------------------
+
+Example contextOf(const std::vector<SubEventInterval>& all, const SubEventInterval& anchor,
+                  const ContextSettings& c) {
+  Example e;
+  e.anchor = anchor;
+  const double decision = anchor.end + c.after;
+  for (const SubEventInterval& s : all) {
+    if (sameInterval(s, anchor) || s.start > decision) continue;
+    if (s.end < anchor.start - c.before || s.end < decision - c.lookback) continue;
+    SubEventInterval x = s;
+    x.end = std::min(x.end, decision);
+    e.context.push_back(x);
+  }
+  return e;
+}
+
+namespace {
+
+Interval shifted(const EventModel& ev, const SubEventInterval& a) {
+  Interval i{a.start + ev.start_offset, a.end + ev.end_offset};
+  if (i.end < i.start) i.end = i.start = 0.5 * (i.start + i.end);
+  return i;
+}
+
+std::vector<Example> candidatesOf(const Clip& clip, const EventModel& ev, const ContextSettings& c) {
+  std::vector<Example> out;
+  for (const SubEventInterval& a : clip.intervals) {
+    if (a.type != ev.anchor) continue;
+    Example x = contextOf(clip.intervals, a, c);
+    const Interval d = shifted(ev, a);
+    for (const LabelledInterval& l : clip.labels)
+      if (l.event == ev.name && iou(d, {l.start, l.end}) >= 0.5) x.positive = true;
+    out.push_back(std::move(x));
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<Example> examplesOf(const Clip& clip, const std::string& event, int anchor,
+                                const ContextSettings& c) {
+  EventModel ev;
+  ev.name = event;
+  ev.anchor = anchor;
+  return candidatesOf(clip, ev, c);
+}
+
+int chooseAnchor(const std::vector<const Clip*>& clips, const std::string& event) {
+  int best = 0;
+  double best_score = -1;
+  for (int k = 0; k < int(vocabulary().size()); k++) {
+    // Labels matched at IoU >= 0.5 count most; mean best IoU breaks ties.
+    double matched = 0, sum = 0;
+    int labels = 0;
+    for (const Clip* c : clips)
+      for (const LabelledInterval& l : c->labels) {
+        if (l.event != event) continue;
+        labels++;
+        double b = 0;
+        for (const SubEventInterval& s : c->intervals)
+          if (s.type == k) b = std::max(b, iou(s.interval(), {l.start, l.end}));
+        matched += b >= 0.5;
+        sum += b;
+      }
+    const double score = labels ? matched + sum / labels : 0;
+    if (score > best_score) {
+      best_score = score;
+      best = k;
+    }
+  }
+  return best;
+}
+
+void teach(Model& model, const std::string& event, const std::vector<Clip>& clips) {
+  EventModel* ev = nullptr;
+  for (EventModel& e : model.events)
+    if (e.name == event) ev = &e;
+  const bool fresh = !ev;
+  if (fresh) {
+    std::vector<const Clip*> p;
+    for (const Clip& c : clips) p.push_back(&c);
+    EventModel e;
+    e.name = event;
+    e.anchor = chooseAnchor(p, event);
+    e.tree = StrTree(model.tree);
+    model.events.push_back(std::move(e));
+    ev = &model.events.back();
+  }
+  // The interval offsets: running means over the labels' best-matching anchors.
+  for (const Clip& c : clips)
+    for (const LabelledInterval& l : c.labels) {
+      if (l.event != event) continue;
+      const SubEventInterval* best = nullptr;
+      double b = 0;
+      for (const SubEventInterval& s : c.intervals)
+        if (s.type == ev->anchor && iou(s.interval(), {l.start, l.end}) > b) {
+          b = iou(s.interval(), {l.start, l.end});
+          best = &s;
+        }
+      if (!best) continue;
+      const int n = ++ev->offset_count;
+      ev->start_offset += (l.start - best->start - ev->start_offset) / n;
+      ev->end_offset += (l.end - best->end - ev->end_offset) / n;
+    }
+  std::set<std::string> given;
+  for (const Clip& c : clips) {
+    given.insert(c.id);
+    for (Example& x : candidatesOf(c, *ev, model.context)) ev->tree.add(std::move(x));
+  }
+  if (fresh)  // what was learned before is evidence too: its clips give negatives
+    for (const Clip& c : model.pool)
+      if (!given.count(c.id))
+        for (Example& x : candidatesOf(c, *ev, model.context)) ev->tree.add(std::move(x));
+  for (const Clip& c : clips) {
+    auto it = std::find_if(model.pool.begin(), model.pool.end(), [&](const Clip& p) { return p.id == c.id; });
+    if (it == model.pool.end()) {
+      model.pool.push_back(c);
+    } else {
+      for (const LabelledInterval& l : c.labels) it->labels.push_back(l);
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------
+
+void EgoHistory::push(const FrameObs& f) {
+  double dist = 0;
+  if (!s_.empty()) dist = s_.back().distance + 0.5 * (s_.back().speed + f.speed) * std::max(0.0, f.t - s_.back().t);
+  s_.push_back({f.t, f.x, f.z, f.speed, f.accel, dist});
+}
+
+void EgoHistory::forget(double before) {
+  while (s_.size() > 1 && s_.front().t < before) s_.pop_front();
+}
+
+void EgoHistory::fill(Detection& d) const {
+  if (s_.empty()) return;
+  auto at = [&](double t) {
+    auto it = std::lower_bound(s_.begin(), s_.end(), t, [](const Sample& s, double v) { return s.t < v; });
+    if (it == s_.end()) --it;
+    return it;
+  };
+  auto a = at(d.start), b = at(d.end);
+  double sum = 0, min_accel = 0;
+  int n = 0;
+  for (auto it = a;; ++it) {
+    sum += it->speed;
+    min_accel = std::min(min_accel, it->accel);
+    n++;
+    if (it == b) break;
+  }
+  d.mean_speed = sum / n;
+  d.distance = b->distance - a->distance;
+  d.start_x = a->x;
+  d.start_z = a->z;
+  d.end_x = b->x;
+  d.end_z = b->z;
+  d.peak_deceleration = -min_accel;
+  // A stop: the event ends at a standstill (docs/events.md's stop speed).
+  d.stop_distance = b->speed < 0.5 ? d.distance : 0.0;
+}
+
+Detection score(const EventModel& ev, const Example& ex) {
+  Detection d;
+  d.event = ev.name;
+  const Interval i = shifted(ev, ex.anchor);
+  d.start = i.start;
+  d.end = i.end;
+  std::vector<const SubEventInterval*> used;
+  d.deterministic = ev.tree.decide(ex, &used);
+  d.confidence = ev.tree.probability(ex);
+  auto addActor = [&](const SubEventInterval& s) {
+    if (!s.actor || d.actors.size() >= 4) return;
+    if (std::find(d.actors.begin(), d.actors.end(), s.actor) != d.actors.end()) return;
+    d.actors.push_back(s.actor);
+    if (d.cause == ObjectClass::None) d.cause = s.actor_class;
+  };
+  addActor(ex.anchor);
+  for (const SubEventInterval* s : used) addActor(*s);
+  return d;
+}
+
+std::vector<Detection> suppress(std::vector<Detection> d) {
+  std::stable_sort(d.begin(), d.end(), [](const Detection& a, const Detection& b) { return a.decided_at < b.decided_at; });
+  std::vector<Detection> kept;
+  for (Detection& x : d) {
+    bool clash = false;
+    for (const Detection& k : kept) clash |= k.event == x.event && overlap(k, x);
+    if (!clash) kept.push_back(std::move(x));
+  }
+  return kept;
+}
+
+std::vector<Detection> candidates(const Model& model, const std::vector<SubEventInterval>& intervals,
+                                  const EgoHistory* ego) {
+  std::vector<Detection> out;
+  for (const SubEventInterval& a : intervals)
+    for (const EventModel& ev : model.events) {
+      if (ev.anchor != a.type) continue;
+      Detection d = score(ev, contextOf(intervals, a, model.context));
+      d.decided_at = a.end + model.context.after;
+      if (ego) ego->fill(d);
+      out.push_back(std::move(d));
+    }
+  std::stable_sort(out.begin(), out.end(), [](const Detection& a, const Detection& b) { return a.decided_at < b.decided_at; });
+  return out;
+}
+
+// ---------------------------------------------------------------------------
+
+Recogniser::Recogniser(const Model& model, RecogniserOptions options)
+    : model_(model), opt_(options), ctx_(model.context), detector_(&model_.subevents) {
+  if (opt_.lookback > 0) ctx_.lookback = opt_.lookback;
+  model_.context = ctx_;
+  is_anchor_.assign(vocabulary().size(), 0);
+  for (const EventModel& e : model_.events) is_anchor_[std::size_t(e.anchor)] = 1;
+}
+
+std::vector<Detection> Recogniser::push(const FrameObs& f) {
+  ego_.push(f);
+  detector_.push(f);
+  now_ = detector_.now();
+  for (SubEventInterval& s : detector_.takeClosed()) {
+    if (is_anchor_[std::size_t(s.type)]) pending_.push_back(s);
+    closed_.push_back(s);
+  }
+  // Keep a margin beyond the look-back: examples cut at the decision time
+  // need what ended up to a look-back before it.
+  const double horizon = now_ - ctx_.lookback - ctx_.after - 2 * model_.subevents.settings.gap - 1.0;
+  closed_.erase(std::remove_if(closed_.begin(), closed_.end(), [&](const SubEventInterval& s) { return s.end < horizon; }),
+                closed_.end());
+  ego_.forget(horizon - 1.0);
+  reported_.erase(std::remove_if(reported_.begin(), reported_.end(), [&](const Detection& d) { return d.end < horizon; }),
+                  reported_.end());
+  return decide(false);
+}
+
+std::vector<Detection> Recogniser::finish() {
+  detector_.finish();
+  for (SubEventInterval& s : detector_.takeClosed()) {
+    if (is_anchor_[std::size_t(s.type)]) pending_.push_back(s);
+    closed_.push_back(s);
+  }
+  return decide(true);
+}
+
+std::vector<Detection> Recogniser::decide(bool all) {
+  std::vector<Detection> out;
+  if (pending_.empty()) return out;
+  // Every interval's part up to the decision time is final once the detector
+  // is a gap past it: wait that long.
+  const double wait = ctx_.after + model_.subevents.settings.gap;
+  std::stable_sort(pending_.begin(), pending_.end(),
+                   [](const SubEventInterval& a, const SubEventInterval& b) { return a.end < b.end; });
+  std::vector<SubEventInterval> known;
+  bool have_known = false;
+  std::size_t done = 0;
+  for (; done < pending_.size(); done++) {
+    const SubEventInterval& a = pending_[done];
+    if (!all && a.end + wait > now_) break;
+    if (!have_known) {
+      known = closed_;
+      for (SubEventInterval& s : detector_.openIntervals()) known.push_back(s);
+      have_known = true;
+    }
+    const Example ex = contextOf(known, a, ctx_);
+    for (const EventModel& ev : model_.events) {
+      if (ev.anchor != a.type) continue;
+      Detection d = score(ev, ex);
+      const double thr = opt_.threshold >= 0 ? opt_.threshold : ev.threshold;
+      if (!(opt_.probabilistic ? d.confidence >= thr : d.deterministic)) continue;
+      d.decided_at = a.end + ctx_.after;
+      bool clash = false;
+      for (const Detection& r : reported_) clash |= r.event == d.event && overlap(r, d);
+      if (clash) continue;
+      ego_.fill(d);
+      reported_.push_back(d);
+      out.push_back(std::move(d));
+    }
+  }
+  pending_.erase(pending_.begin(), pending_.begin() + long(done));
+  return out;
+}
+
+}  // namespace ppd::ev

@@ -1,0 +1,37 @@
+// What the event recogniser sees of one frame: the ego state and the tracks.
+// Filled from simulator ground truth with a noise model (ppd/events/sim_input.hpp)
+// for training and evaluation, or by the ppdevents element from the
+// PpdEgoMotionMeta and PpdTracksMeta of a buffer.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+namespace ppd::ev {
+
+// The numbers are those of PpdObjectClass.
+enum class ObjectClass : uint8_t { None = 0, Pedestrian = 1, Vehicle = 2, Cyclist = 3 };
+const char* objectClassName(ObjectClass c);
+
+struct TrackObs {
+  uint64_t id = 0;
+  ObjectClass cls = ObjectClass::Vehicle;
+  // Ego frame (X lateral, right positive; Z forward), metres: the ground point
+  // of the object's face nearest the camera (the rear of a car ahead).
+  double x = 0, z = 0;
+  double vx = 0, vz = 0;  // velocity relative to the ego car, m/s
+  double world_x = 0, world_z = 0;  // drive frame, m
+};
+
+struct FrameObs {
+  int64_t index = 0;  // frame number in the stream
+  double t = 0;       // seconds
+  bool ego_valid = true;
+  double x = 0, z = 0, yaw = 0;  // ego pose, drive frame (yaw positive turns right)
+  double speed = 0;              // m/s
+  double accel = 0;              // longitudinal, m/s², negative braking
+  double yaw_rate = 0;           // rad/s, positive turning right
+  std::vector<TrackObs> tracks;
+};
+
+}  // namespace ppd::ev

@@ -1,0 +1,162 @@
+// Driving events from sub-events: the model (sub-event classifiers, one STR
+// tree per event, the clips it learned from), learning an event from labelled
+// intervals, and the online recogniser the ppdevents element runs.
+//
+// Candidates: an event is anchored on one sub-event type (learned: the one
+// whose intervals best match the labelled intervals). Every interval of that
+// type is a candidate; its example is the sub-event intervals around it, as
+// known `after` seconds past its end, and the tree decides whether it is the
+// event. The reported interval is the anchor's, shifted by the mean offsets
+// learned from the labels.
+#pragma once
+
+#include "ppd/events/str_tree.hpp"
+#include "ppd/events/subevents.hpp"
+#include "ppd/json.hpp"
+
+#include <deque>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace ppd::ev {
+
+// A model file that cannot be used.
+class ModelError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ContextSettings {
+  double before = 10.0;   // s of sub-events before the anchor that examples hold
+  double after = 0.6;     // s after the anchor's end before deciding
+  double lookback = 60.0; // s: nothing older than this is kept
+};
+
+struct LabelledInterval {
+  std::string event;
+  double start = 0, end = 0;
+};
+
+// A training clip as the learner keeps it: its detected sub-events and labels.
+struct Clip {
+  std::string id;
+  std::vector<SubEventInterval> intervals;
+  std::vector<LabelledInterval> labels;
+};
+
+struct EventModel {
+  std::string name;
+  int anchor = 0;           // vocabulary index
+  double threshold = 0.5;   // P(event | video) to report (probabilistic version)
+  double start_offset = 0, end_offset = 0;  // s, label minus anchor, averaged
+  int offset_count = 0;     // labels the offsets average
+  StrTree tree;
+};
+
+struct Model {
+  static constexpr int kVersion = 1;
+  SubEventModel subevents;
+  ContextSettings context;
+  TreeSettings tree;
+  std::vector<EventModel> events;
+  std::vector<Clip> pool;  // every clip learned from: negatives for events taught later
+
+  const EventModel* find(const std::string& name) const;
+  Json toJson() const;
+  // Throws ModelError naming what is wrong.
+  static Model fromJson(const Json& j);
+  static Model load(const std::string& path);
+  void save(const std::string& path) const;
+};
+
+// The example of candidate `anchor` from all of a clip's intervals: those
+// starting by the decision time (anchor end + after) and ending within
+// `before` of its start (and the look-back of the decision), ends cut at the
+// decision time. The online recogniser builds exactly this.
+Example contextOf(const std::vector<SubEventInterval>& all, const SubEventInterval& anchor,
+                  const ContextSettings& c);
+
+// The candidates of an event in a clip, positive when the anchor matches one of
+// the clip's labels of that event (IoU >= 0.5).
+std::vector<Example> examplesOf(const Clip& clip, const std::string& event, int anchor,
+                                const ContextSettings& c);
+
+// The sub-event type whose intervals match the labels of `event` best.
+int chooseAnchor(const std::vector<const Clip*>& clips, const std::string& event);
+
+// Learns `event` from clips (new event: anchor chosen, negatives also mined
+// from the pool; known event: more examples added by ITI). Adds the clips to
+// the pool. Examples are added in the clips' order.
+void teach(Model& model, const std::string& event, const std::vector<Clip>& clips);
+
+// A recognised event with its context (paper Figure 1).
+struct Detection {
+  std::string event;
+  double start = 0, end = 0;
+  double confidence = 0;      // P(event | video)
+  bool deterministic = false; // what the hard tree says
+  std::vector<uint64_t> actors;
+  ObjectClass cause = ObjectClass::None;
+  double mean_speed = 0, distance = 0;
+  double start_x = 0, start_z = 0, end_x = 0, end_z = 0;
+  double stop_distance = 0, peak_deceleration = 0;
+  double decided_at = 0;  // s: when it was recognised
+};
+
+// The ego motion the recogniser remembers, for the events' context.
+class EgoHistory {
+ public:
+  void push(const FrameObs& f);
+  void forget(double before);
+  void fill(Detection& d) const;
+
+ private:
+  struct Sample { double t, x, z, speed, accel, distance; };
+  std::deque<Sample> s_;
+};
+
+// Scores one candidate against one event: the deterministic and probabilistic
+// answers, interval and actors (context is filled by EgoHistory).
+Detection score(const EventModel& ev, const Example& ex);
+
+// Keeps, of overlapping detections of one event, the most confident.
+std::vector<Detection> suppress(std::vector<Detection> d);
+
+struct RecogniserOptions {
+  bool probabilistic = true;
+  double threshold = -1;     // < 0: each event's own
+  double lookback = -1;      // < 0: the model's
+};
+
+// Online: frames in order; returns the events recognised at each frame. An
+// event is reported once, `after` + the sub-event gap + half a window after its
+// anchor ends (1.45 s with the defaults).
+class Recogniser {
+ public:
+  explicit Recogniser(const Model& model, RecogniserOptions options = {});
+  std::vector<Detection> push(const FrameObs& f);
+  std::vector<Detection> finish();
+  const Model& model() const { return model_; }
+
+ private:
+  std::vector<Detection> decide(bool all);
+  Model model_;
+  RecogniserOptions opt_;
+  ContextSettings ctx_;
+  SubEventDetector detector_;
+  EgoHistory ego_;
+  std::vector<SubEventInterval> closed_;   // within the look-back
+  std::vector<SubEventInterval> pending_;  // anchors awaiting their decision
+  std::vector<Detection> reported_;        // for suppression, within the look-back
+  std::vector<uint8_t> is_anchor_;
+  double now_ = 0;
+};
+
+// Offline, over a whole clip: what Recogniser reports (without suppression
+// against earlier reports); candidates of every event with their scores.
+std::vector<Detection> candidates(const Model& model, const std::vector<SubEventInterval>& intervals,
+                                  const EgoHistory* ego);
+
+}  // namespace ppd::ev
