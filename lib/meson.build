@@ -27,6 +27,7 @@ libppd_sources = files(
   'events/str_tree.cpp',
   'events/recogniser.cpp',
   'events/sim_input.cpp',
+  'events/evaluation.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]

@@ -31,3 +31,8 @@ executable('ppd-eval-detection', 'ppd-eval-detection.cpp',
   cpp_args : ['-DPPD_SOURCE_ROOT="' + meson.project_source_root() + '"'],
   dependencies : [libppd_dep],
   install : true)
+
+executable('ppd-eval-events', 'ppd-eval-events.cpp',
+  cpp_args : ['-DPPD_SCENARIO_SOURCE_DIR="' + meson.project_source_root() / 'scenarios' + '"'],
+  dependencies : [libppd_dep],
+  install : true)

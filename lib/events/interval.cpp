@@ -40,24 +40,68 @@ std::optional<Allen> allenFromName(const std::string& name) {
   return std::nullopt;
 }
 
-double allenViolation(Allen r, const Interval& a, const Interval& b, double tol) {
+namespace {
+
+// A relation as its endpoint conditions: "x < y" (less) or "x = y".
+struct Condition {
+  bool less;
+  double x, y;
+};
+
+int conditions(Allen r, const Interval& a, const Interval& b, Condition* c) {
   switch (r) {
-    case Allen::Before: return lessBy(a.end, b.start, tol);
-    case Allen::Meets: return equalBy(a.end, b.start, tol);
+    case Allen::Before: c[0] = {true, a.end, b.start}; return 1;
+    case Allen::Meets: c[0] = {false, a.end, b.start}; return 1;
     case Allen::Overlaps:
-      return lessBy(a.start, b.start, tol) + lessBy(b.start, a.end, tol) + lessBy(a.end, b.end, tol);
-    case Allen::During: return lessBy(b.start, a.start, tol) + lessBy(a.end, b.end, tol);
-    case Allen::Starts: return equalBy(a.start, b.start, tol) + lessBy(a.end, b.end, tol);
-    case Allen::Finishes: return equalBy(a.end, b.end, tol) + lessBy(b.start, a.start, tol);
-    case Allen::Equals: return equalBy(a.start, b.start, tol) + equalBy(a.end, b.end, tol);
-    case Allen::After: return allenViolation(Allen::Before, b, a, tol);
-    case Allen::MetBy: return allenViolation(Allen::Meets, b, a, tol);
-    case Allen::OverlappedBy: return allenViolation(Allen::Overlaps, b, a, tol);
-    case Allen::Contains: return allenViolation(Allen::During, b, a, tol);
-    case Allen::StartedBy: return allenViolation(Allen::Starts, b, a, tol);
-    case Allen::FinishedBy: return allenViolation(Allen::Finishes, b, a, tol);
+      c[0] = {true, a.start, b.start};
+      c[1] = {true, b.start, a.end};
+      c[2] = {true, a.end, b.end};
+      return 3;
+    case Allen::During:
+      c[0] = {true, b.start, a.start};
+      c[1] = {true, a.end, b.end};
+      return 2;
+    case Allen::Starts:
+      c[0] = {false, a.start, b.start};
+      c[1] = {true, a.end, b.end};
+      return 2;
+    case Allen::Finishes:
+      c[0] = {false, a.end, b.end};
+      c[1] = {true, b.start, a.start};
+      return 2;
+    case Allen::Equals:
+      c[0] = {false, a.start, b.start};
+      c[1] = {false, a.end, b.end};
+      return 2;
+    case Allen::After: return conditions(Allen::Before, b, a, c);
+    case Allen::MetBy: return conditions(Allen::Meets, b, a, c);
+    case Allen::OverlappedBy: return conditions(Allen::Overlaps, b, a, c);
+    case Allen::Contains: return conditions(Allen::During, b, a, c);
+    case Allen::StartedBy: return conditions(Allen::Starts, b, a, c);
+    case Allen::FinishedBy: return conditions(Allen::Finishes, b, a, c);
   }
-  return 1e9;
+  return 0;
+}
+
+}  // namespace
+
+double allenViolation(Allen r, const Interval& a, const Interval& b, double tol) {
+  Condition c[3];
+  const int n = conditions(r, a, b, c);
+  double v = 0;
+  for (int i = 0; i < n; i++) v += c[i].less ? lessBy(c[i].x, c[i].y, tol) : equalBy(c[i].x, c[i].y, tol);
+  return v;
+}
+
+double allenMargin(Allen r, const Interval& a, const Interval& b, double tol) {
+  const double v = allenViolation(r, a, b, tol);
+  if (v > 0) return -v;
+  Condition c[3];
+  const int n = conditions(r, a, b, c);
+  double m = 1e300;
+  for (int i = 0; i < n; i++)
+    m = std::min(m, c[i].less ? (c[i].y - c[i].x) - tol : tol - std::abs(c[i].x - c[i].y));
+  return m;
 }
 
 }  // namespace ppd::ev

@@ -258,7 +258,7 @@ int chooseAnchor(const std::vector<const Clip*>& clips, const std::string& event
   return best;
 }
 
-void teach(Model& model, const std::string& event, const std::vector<Clip>& clips) {
+void teach(Model& model, const std::string& event, const std::vector<Clip>& clips, bool incremental) {
   EventModel* ev = nullptr;
   for (EventModel& e : model.events)
     if (e.name == event) ev = &e;
@@ -290,14 +290,20 @@ void teach(Model& model, const std::string& event, const std::vector<Clip>& clip
       ev->end_offset += (l.end - best->end - ev->end_offset) / n;
     }
   std::set<std::string> given;
+  std::vector<Example> examples;
   for (const Clip& c : clips) {
     given.insert(c.id);
-    for (Example& x : candidatesOf(c, *ev, model.context)) ev->tree.add(std::move(x));
+    for (Example& x : candidatesOf(c, *ev, model.context)) examples.push_back(std::move(x));
   }
   if (fresh)  // what was learned before is evidence too: its clips give negatives
     for (const Clip& c : model.pool)
       if (!given.count(c.id))
-        for (Example& x : candidatesOf(c, *ev, model.context)) ev->tree.add(std::move(x));
+        for (Example& x : candidatesOf(c, *ev, model.context)) examples.push_back(std::move(x));
+  if (fresh && !incremental) {
+    ev->tree = StrTree::batch(std::move(examples), model.tree);
+  } else {
+    for (Example& x : examples) ev->tree.add(std::move(x));
+  }
   for (const Clip& c : clips) {
     auto it = std::find_if(model.pool.begin(), model.pool.end(), [&](const Clip& p) { return p.id == c.id; });
     if (it == model.pool.end()) {

@@ -91,20 +91,23 @@ Binding bind(const Predicate& p, const Example& e, double tol) {
   if (p.kind != Predicate::Kind::Relation) {
     forSlot(e, p.a, [&](const SubEventInterval& s) {
       const double d = s.end - s.start;
-      double v;
-      if (p.kind == Predicate::Kind::Longer) v = d > p.threshold ? 0.0 : p.threshold - d + 1e-9;
-      else v = d < p.threshold ? 0.0 : d - p.threshold + 1e-9;
-      if (v < best.violation) best = {v, &s, nullptr};
+      // Signed margin: positive inside the test, minus the violation outside.
+      const double m = p.kind == Predicate::Kind::Longer
+                           ? (d > p.threshold ? d - p.threshold : -(p.threshold - d + 1e-9))
+                           : (d < p.threshold ? p.threshold - d : -(d - p.threshold + 1e-9));
+      if (best.a == nullptr || m > best.margin) best = {m > 0 ? 0.0 : -m, m, &s, nullptr};
     });
-    return best;
+  } else {
+    forSlot(e, p.a, [&](const SubEventInterval& x) {
+      forSlot(e, p.b, [&](const SubEventInterval& y) {
+        if (x.actor && y.actor && x.actor != y.actor) return;  // two tracks: the same one
+        double m = allenMargin(p.relation, x.interval(), y.interval(), tol);
+        if (m == 0) m = 1e-12;  // on the boundary, inside
+        if (best.a == nullptr || m > best.margin) best = {m > 0 ? 0.0 : -m, m, &x, &y};
+      });
+    });
   }
-  forSlot(e, p.a, [&](const SubEventInterval& x) {
-    forSlot(e, p.b, [&](const SubEventInterval& y) {
-      if (x.actor && y.actor && x.actor != y.actor) return;  // two tracks: the same one
-      const double v = allenViolation(p.relation, x.interval(), y.interval(), tol);
-      if (v < best.violation) best = {v, &x, &y};
-    });
-  });
+  if (best.a && best.margin < 0) best.margin = 0;
   return best;
 }
 
@@ -198,12 +201,13 @@ std::optional<Predicate> StrTree::bestTest(const std::vector<int>& ids) const {
     }
   };
   const auto& rel = relationTests();
-  for (std::size_t i = 0; i < rel.size(); i++) {
-    int pt = 0, nt = 0;
-    for (int id : ids)
-      if (features_[std::size_t(id)].relations[i]) (examples_[std::size_t(id)].positive ? pt : nt)++;
-    consider(rel[i], pt, nt);
+  std::vector<int> pt(rel.size(), 0), nt(rel.size(), 0);
+  for (int id : ids) {  // example-major: each example's tests lie together
+    const std::vector<uint8_t>& r = features_[std::size_t(id)].relations;
+    std::vector<int>& c = examples_[std::size_t(id)].positive ? pt : nt;
+    for (std::size_t i = 0; i < r.size(); i++) c[i] += r[i];
   }
+  for (std::size_t i = 0; i < rel.size(); i++) consider(rel[i], pt[i], nt[i]);
   // Durations: thresholds halfway between the values seen at this node, so
   // that they depend on the node's examples only (and ITI stays exact).
   std::vector<std::pair<double, bool>> vals;
@@ -361,13 +365,20 @@ bool StrTree::decide(const Example& e, std::vector<const SubEventInterval*>* use
   return posterior(*n) > 0.5;
 }
 
-// Equation 12 read as: P(T_n | v) is that of the interval set closest to
-// satisfying the node's test (equation 11, exp(-distance)), the left child
-// weighted by it and the right by its complement.
+// Equation 12, read symmetrically: the test holds with probability
+// 0.5 exp(-d) when the closest interval set misses it by d (equation 11's
+// distance, in units of interval_scale), and 1 - 0.5 exp(-m) when the best one
+// is m inside it; the left child is weighted by that, the right by the rest.
+// (Read literally, a test that fails on the detected intervals would send
+// nothing right.) An unseen sub-event fails for certain.
 double StrTree::fValue(const Node& n, const Example& e) const {
   if (n.leaf) return posterior(n);  // equation 13
   const Binding b = bind(n.test, e, settings_.tolerance);
-  const double p = b.violation <= 0.0 ? 1.0 : std::exp(-b.violation / settings_.interval_scale);
+  const double tau = settings_.interval_scale;
+  double p;
+  if (!b.a) p = 0.0;  // the sub-event was not seen at all
+  else if (b.violation > 0.0) p = 0.5 * std::exp(-b.violation / tau);
+  else p = 1.0 - 0.5 * std::exp(-b.margin / tau);
   return p * fValue(*n.yes, e) + (1.0 - p) * fValue(*n.no, e);
 }
 

@@ -55,9 +55,12 @@ const std::vector<SubEventSpec>& vocabulary() {
   using C = ObjectClass;
   static const std::vector<SubEventSpec> v = {
       // The paper's nine, the ego car being "the car".
-      {"passing-car", true, {C::Vehicle}, {"abs_x", "z", "vz", "obj_speed"}},
+      // Few features each: naive Bayes counts correlated ones twice (closing
+      // speed and the car's own speed would both say "the car being passed"
+      // long before it is near).
+      {"passing-car", true, {C::Vehicle}, {"abs_x", "z", "vz"}},
       {"passed-by-car", true, {C::Vehicle}, {"abs_x", "z", "vz", "obj_speed"}},
-      {"in-front-of-car", true, {C::Vehicle}, {"abs_x", "z", "vz", "obj_speed"}},
+      {"in-front-of-car", true, {C::Vehicle}, {"abs_x", "z", "vz"}},
       {"behind-car", true, {C::Vehicle}, {"x", "z", "vz", "obj_speed"}},
       {"side-by-side", true, {C::Vehicle}, {"abs_x", "z", "obj_speed"}},
       {"accelerating", false, {}, {"accel", "speed"}},

@@ -36,6 +36,9 @@ std::optional<Allen> allenFromName(const std::string& name);
 // 2 tol. The sum bounds the smallest endpoint shift that makes r hold; the
 // probabilistic trees use it as the distance of equation 11.
 double allenViolation(Allen r, const Interval& a, const Interval& b, double tol);
+// How far inside the relation a and b are: the smallest slack of its
+// conditions (>= 0) when it holds, else minus allenViolation().
+double allenMargin(Allen r, const Interval& a, const Interval& b, double tol);
 inline bool allenHolds(Allen r, const Interval& a, const Interval& b, double tol) {
   return allenViolation(r, a, b, tol) <= 0.0;
 }

@@ -30,7 +30,7 @@ class ModelError : public std::runtime_error {
 
 struct ContextSettings {
   double before = 10.0;   // s of sub-events before the anchor that examples hold
-  double after = 0.6;     // s after the anchor's end before deciding
+  double after = 0.5;     // s after the anchor's end before deciding
   double lookback = 60.0; // s: nothing older than this is kept
 };
 
@@ -88,8 +88,10 @@ int chooseAnchor(const std::vector<const Clip*>& clips, const std::string& event
 
 // Learns `event` from clips (new event: anchor chosen, negatives also mined
 // from the pool; known event: more examples added by ITI). Adds the clips to
-// the pool. Examples are added in the clips' order.
-void teach(Model& model, const std::string& event, const std::vector<Clip>& clips);
+// the pool. Examples are added in the clips' order; `incremental` false grows
+// a new event's tree in one batch instead (the same tree, faster).
+void teach(Model& model, const std::string& event, const std::vector<Clip>& clips,
+           bool incremental = true);
 
 // A recognised event with its context (paper Figure 1).
 struct Detection {

@@ -52,6 +52,7 @@ struct TreeSettings {
 // that came closest (nullptr for the anchor or when none exists).
 struct Binding {
   double violation = 1e300;  // s; 0 when it holds; huge when a slot is empty
+  double margin = 0;         // s, when it holds: how far inside the best binding is
   const SubEventInterval* a = nullptr;
   const SubEventInterval* b = nullptr;
 };

@@ -89,7 +89,7 @@ struct SubEventInterval {
 struct SubEventSettings {
   double window = 0.5;      // s, sliding window of the features
   double threshold = 0.5;   // posterior above which a window shows the sub-event
-  double gap = 0.3;         // s below threshold that ends an interval
+  double gap = 0.5;         // s below threshold that ends an interval
   double track_timeout = 1.0;  // s without a track before it is forgotten
 };
 
