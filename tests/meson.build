@@ -28,6 +28,7 @@ unit_tests = {
   'lib-planar' : [files('lib/test_planar.cpp'), [libppd_dep, gtest_dep]],
   'lib-odometry' : [files('lib/test_odometry.cpp'), [libppd_dep, gtest_dep]],
   'lib-detect' : [files('lib/test_detect.cpp'), [libppd_dep, gtest_dep]],
+  'lib-events' : [files('lib/test_events.cpp'), [libppd_dep, gtest_dep]],
 }
 gst_tests = {
   'meta-json' : files('metadata/test_meta_json.cpp'),

@@ -27,7 +27,9 @@ constexpr std::array<const char*, kAllenCount> kNames = {
     "after", "met-by", "overlapped-by", "contains", "started-by", "finished-by"};
 
 // Violation of "x < y" and of "x = y" under the tolerance.
-double lessBy(double x, double y, double tol) { return std::max(0.0, tol - (y - x)); }
+// Strict: at exactly tol apart the endpoints are equal, not ordered, so that
+// one relation holds.
+double lessBy(double x, double y, double tol) { return y - x > tol ? 0.0 : tol - (y - x) + 1e-9; }
 double equalBy(double x, double y, double tol) { return std::max(0.0, std::abs(x - y) - tol); }
 
 }  // namespace

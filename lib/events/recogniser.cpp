@@ -63,6 +63,7 @@ Json Model::toJson() const {
     o["start_offset"] = Json(e.start_offset);
     o["end_offset"] = Json(e.end_offset);
     o["offset_count"] = Json(e.offset_count);
+    o["actor_subevent"] = e.actor_subevent >= 0 ? Json(vocabulary()[std::size_t(e.actor_subevent)].name) : Json();
     o["tree"] = e.tree.toJson();
     ev.push(std::move(o));
   }
@@ -126,6 +127,12 @@ Model Model::fromJson(const Json& j) {
       e.start_offset = number(o, "start_offset", -3600, 3600);
       e.end_offset = number(o, "end_offset", -3600, 3600);
       e.offset_count = int(number(o, "offset_count", 0, 1e9));
+      const Json& as = need(o, "actor_subevent");
+      if (!as.isNull()) {
+        e.actor_subevent = as.isString() ? subEventIndex(as.asString()) : -1;
+        if (e.actor_subevent < 0 || !vocabulary()[std::size_t(e.actor_subevent)].per_track)
+          throw ModelError("\"actor_subevent\" is not a per-track sub-event");
+      }
       e.tree = StrTree::fromJson(need(o, "tree"), m.tree);
     } catch (const ModelError& x) {
       throw ModelError("event \"" + e.name + "\": " + x.what());
@@ -304,6 +311,26 @@ void teach(Model& model, const std::string& event, const std::vector<Clip>& clip
   } else {
     for (Example& x : examples) ev->tree.add(std::move(x));
   }
+  ev->actor_subevent = -1;
+  if (!vocabulary()[std::size_t(ev->anchor)].per_track) {
+    // The track sub-event seen beside the anchor in most positives names the actor.
+    std::vector<int> beside(vocabulary().size(), 0);
+    int positives = 0;
+    for (const Example& x : ev->tree.examples()) {
+      if (!x.positive) continue;
+      positives++;
+      std::vector<uint8_t> seen(vocabulary().size(), 0);
+      for (const SubEventInterval& s : x.context)
+        if (s.actor && s.start <= x.anchor.end + 1.0 && s.end >= x.anchor.start - 1.0) seen[std::size_t(s.type)] = 1;
+      for (std::size_t k = 0; k < seen.size(); k++) beside[k] += seen[k];
+    }
+    int best = 0;
+    for (std::size_t k = 0; k < beside.size(); k++)
+      if (beside[k] > best && 10 * beside[k] >= 6 * positives) {
+        best = beside[k];
+        ev->actor_subevent = int(k);
+      }
+  }
   for (const Clip& c : clips) {
     auto it = std::find_if(model.pool.begin(), model.pool.end(), [&](const Clip& p) { return p.id == c.id; });
     if (it == model.pool.end()) {
@@ -349,8 +376,14 @@ void EgoHistory::fill(Detection& d) const {
   d.end_x = b->x;
   d.end_z = b->z;
   d.peak_deceleration = -min_accel;
-  // A stop: the event ends at a standstill (docs/events.md's stop speed).
-  d.stop_distance = b->speed < 0.5 ? d.distance : 0.0;
+  // A stop: the ego comes to a standstill (docs/events.md's stop speed) by a
+  // second after the interval; the distance is from its start to there.
+  d.stop_distance = 0;
+  for (auto it = a; it != s_.end() && it->t <= d.end + 1.0; ++it)
+    if (it->speed < 0.5) {
+      d.stop_distance = it->distance - a->distance;
+      break;
+    }
 }
 
 Detection score(const EventModel& ev, const Example& ex) {
@@ -369,6 +402,20 @@ Detection score(const EventModel& ev, const Example& ex) {
     if (d.cause == ObjectClass::None) d.cause = s.actor_class;
   };
   addActor(ex.anchor);
+  if (ev.actor_subevent >= 0) {
+    // The track of that sub-event overlapping the anchor most (or nearest it).
+    const SubEventInterval* best = nullptr;
+    double best_v = -1e300;
+    for (const SubEventInterval& s : ex.context) {
+      if (s.type != ev.actor_subevent) continue;
+      const double v = std::min(s.end, ex.anchor.end) - std::max(s.start, ex.anchor.start);
+      if (v > best_v) {
+        best_v = v;
+        best = &s;
+      }
+    }
+    if (best) addActor(*best);
+  }
   for (const SubEventInterval* s : used) addActor(*s);
   return d;
 }

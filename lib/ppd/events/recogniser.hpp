@@ -52,6 +52,10 @@ struct EventModel {
   double threshold = 0.5;   // P(event | video) to report (probabilistic version)
   double start_offset = 0, end_offset = 0;  // s, label minus anchor, averaged
   int offset_count = 0;     // labels the offsets average
+  // The per-track sub-event that names the actor and the cause when the
+  // anchor is the ego's own (learned: the one most often beside the anchor in
+  // the positives); -1 for none.
+  int actor_subevent = -1;
   StrTree tree;
 };
 

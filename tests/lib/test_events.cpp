@@ -1,0 +1,379 @@
+// The event recogniser's pieces: Allen relations with tolerance, information
+// gain, ITI against batch induction, a sub-event classifier on a toy case, the
+// probabilistic recursion on a hand-built tree, the model file, and the online
+// recogniser against the offline one.
+#include "ppd/events/evaluation.hpp"
+#include "ppd/events/recogniser.hpp"
+#include "ppd/events/sim_input.hpp"
+#include "ppd/sim/scenario.hpp"
+#include "test_paths.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+using namespace ppd;
+using namespace ppd::ev;
+
+namespace {
+
+std::string scenario(const std::string& name) { return test::sourceRoot() + "/scenarios/" + name + ".json"; }
+
+SubEventInterval iv(const char* type, double s, double e, uint64_t actor = 0) {
+  SubEventInterval x;
+  x.type = subEventIndex(type);
+  x.actor = actor;
+  x.actor_class = actor ? ObjectClass::Vehicle : ObjectClass::None;
+  x.start = s;
+  x.end = e;
+  x.confidence = 0.9;
+  return x;
+}
+
+}  // namespace
+
+TEST(Allen, ToleranceLetsNearlyEqualEndpointsMeet) {
+  const Interval a{0, 2}, b{2.1, 4};
+  EXPECT_TRUE(allenHolds(Allen::Meets, a, b, 0.2));
+  EXPECT_FALSE(allenHolds(Allen::Before, a, b, 0.2));
+  EXPECT_FALSE(allenHolds(Allen::Meets, a, b, 0.05));
+  EXPECT_TRUE(allenHolds(Allen::Before, a, b, 0.05));
+  EXPECT_NEAR(allenViolation(Allen::Meets, a, b, 0.05), 0.05, 1e-9);
+  // Starts, finishes, equals within a frame or two.
+  EXPECT_TRUE(allenHolds(Allen::Starts, {1.0, 2.0}, {1.1, 5.0}, 0.2));
+  EXPECT_TRUE(allenHolds(Allen::Finishes, {3.0, 4.95}, {1.0, 5.0}, 0.2));
+  EXPECT_TRUE(allenHolds(Allen::Equals, {1.0, 4.9}, {1.1, 5.0}, 0.2));
+  EXPECT_TRUE(allenHolds(Allen::During, {2, 3}, {1, 5}, 0.2));
+  EXPECT_TRUE(allenHolds(Allen::Overlaps, {1, 3}, {2, 5}, 0.2));
+}
+
+TEST(Allen, ExactlyOneRelationHoldsAndInversesAgree) {
+  sim::Random rng(5);
+  for (int n = 0; n < 2000; n++) {
+    // Frame-quantised intervals longer than twice the tolerance.
+    auto pick = [&] {
+      const double s = std::round(rng.uniform(0, 10) * 10) / 10;
+      return Interval{s, s + std::round(rng.uniform(0.5, 4) * 10) / 10};
+    };
+    const Interval a = pick(), b = pick();
+    int holding = 0;
+    for (int r = 0; r < kAllenCount; r++) {
+      const bool h = allenHolds(Allen(r), a, b, 0.2);
+      holding += h;
+      const Allen inv = Allen(r < 6 ? r + 7 : r > 6 ? r - 7 : 6);
+      EXPECT_EQ(h, allenHolds(inv, b, a, 0.2)) << allenName(Allen(r));
+      EXPECT_EQ(h, allenMargin(Allen(r), a, b, 0.2) >= 0);
+    }
+    EXPECT_EQ(holding, 1) << a.start << "," << a.end << " vs " << b.start << "," << b.end;
+  }
+  for (int r = 0; r < kAllenCount; r++) EXPECT_EQ(allenFromName(allenName(Allen(r))), Allen(r));
+}
+
+TEST(Trees, InformationGainFollowsEquations6And7) {
+  EXPECT_DOUBLE_EQ(entropy(5, 5), 1.0);
+  EXPECT_DOUBLE_EQ(entropy(7, 0), 0.0);
+  EXPECT_NEAR(entropy(1, 3), 0.811278, 1e-6);
+  EXPECT_DOUBLE_EQ(informationGain(5, 0, 0, 5), 1.0);  // a perfect split
+  EXPECT_DOUBLE_EQ(informationGain(2, 2, 3, 3), 0.0);  // one that tells nothing
+  EXPECT_NEAR(informationGain(3, 1, 0, 4), entropy(3, 5) - 0.5 * entropy(3, 1), 1e-12);
+}
+
+namespace {
+
+// A random example: sub-events around an anchor, labelled by a rule that
+// needs two tests (the anchor long enough, and decelerating overlapping it),
+// with some labels flipped so that trees have to be deeper.
+Example randomExample(sim::Random& rng) {
+  Example e;
+  const double s = rng.uniform(0, 5);
+  e.anchor = iv("stopped", s, s + rng.uniform(0.5, 6));
+  const int n = 1 + rng.below(4);
+  const char* types[] = {"decelerating", "accelerating", "pedestrian-in-front", "behind-car"};
+  for (int i = 0; i < n; i++) {
+    const double a = rng.uniform(-3, 10);
+    const char* t = types[rng.below(4)];
+    e.context.push_back(iv(t, a, a + rng.uniform(0.2, 5), std::string(t).find('-') != std::string::npos ? 7 : 0));
+  }
+  bool overlap = false;
+  for (const SubEventInterval& c : e.context)
+    overlap |= c.type == subEventIndex("decelerating") && c.start < e.anchor.start && c.end > e.anchor.start;
+  e.positive = (e.anchor.end - e.anchor.start > 2.0 && overlap) != (rng.below(10) == 0);
+  return e;
+}
+
+}  // namespace
+
+TEST(Trees, ItiEqualsBatchAfterEveryOneOf30RandomExamples) {
+  for (uint64_t seed = 1; seed <= 3; seed++) {
+    sim::Random rng(seed);
+    std::vector<Example> all;
+    for (int i = 0; i < 30; i++) all.push_back(randomExample(rng));
+    StrTree iti;
+    std::vector<Example> seen;
+    for (const Example& e : all) {
+      iti.add(e);
+      seen.push_back(e);
+      const StrTree batch = StrTree::batch(seen);
+      ASSERT_TRUE(iti.sameAs(batch)) << "seed " << seed << " after " << seen.size() << " examples\nITI:\n"
+                                     << iti.describe() << "batch:\n" << batch.describe();
+    }
+    EXPECT_GT(iti.nodes(), 3u);  // the case needs more than one test
+  }
+}
+
+TEST(Trees, LearnsTheRuleAndSurvivesJson) {
+  sim::Random rng(9);
+  StrTree t;
+  for (int i = 0; i < 200; i++) t.add(randomExample(rng));
+  int right = 0;
+  sim::Random test_rng(99);
+  for (int i = 0; i < 200; i++) {
+    const Example e = randomExample(test_rng);
+    right += t.decide(e) == e.positive;
+  }
+  EXPECT_GT(right, 150);  // 10 % of the labels are flipped
+  const StrTree back = StrTree::fromJson(Json::parse(t.toJson().dump()), TreeSettings());
+  EXPECT_TRUE(back.sameAs(t));
+  // ITI goes on from a loaded tree as from the original.
+  StrTree a = t, b = back;
+  for (int i = 0; i < 20; i++) {
+    const Example e = randomExample(rng);
+    a.add(e);
+    b.add(e);
+  }
+  EXPECT_TRUE(a.sameAs(b));
+}
+
+TEST(Trees, ProbabilisticRecursionOnAHandBuiltTree) {
+  // Positives: the anchor lasts more than 2 s. The tree is one test at the
+  // midpoint of 1.5 and 2.5 s, two pure leaves.
+  std::vector<Example> ex;
+  for (double d : {1.0, 1.5, 2.5, 3.0}) {
+    Example e;
+    e.anchor = iv("stopped", 0, d);
+    e.positive = d > 2;
+    ex.push_back(e);
+  }
+  TreeSettings s;
+  s.interval_scale = 0.5;
+  const StrTree t = StrTree::batch(ex, s);
+  ASSERT_EQ(t.nodes(), 3u);
+  auto p = [&](double d) {
+    Example e;
+    e.anchor = iv("stopped", 0, d);
+    return t.probability(e);
+  };
+  // Equation 12 with leaf posteriors 1 and 0 (equation 9): the weight of the
+  // left branch, 1 - exp(-m / 0.5) / 2 inside by m, exp(-d / 0.5) / 2 outside by d.
+  EXPECT_NEAR(p(2.0 + 0.3), 1 - 0.5 * std::exp(-0.3 / 0.5), 1e-9);
+  EXPECT_NEAR(p(2.0 - 0.2), 0.5 * std::exp(-0.2 / 0.5), 1e-6);
+  EXPECT_NEAR(p(10), 1.0, 1e-6);
+  EXPECT_NEAR(p(0.1), 0.5 * std::exp(-1.9 / 0.5), 1e-6);
+
+  // Two levels: also needs a pedestrian in front overlapping the anchor.
+  std::vector<Example> ex2;
+  for (double d : {1.0, 3.0})
+    for (bool ped : {false, true}) {
+      Example e;
+      e.anchor = iv("decelerating", 0, d);
+      if (ped) e.context.push_back(iv("pedestrian-in-front", -1, 1.5 * d, 4));
+      e.positive = d > 2 && ped;
+      ex2.push_back(e);
+    }
+  const StrTree t2 = StrTree::batch(ex2, s);
+  Example q;
+  q.anchor = iv("decelerating", 0, 3.0);
+  q.context.push_back(iv("pedestrian-in-front", -1, 4.5, 4));
+  EXPECT_GT(t2.probability(q), 0.95);
+  EXPECT_TRUE(t2.decide(q));
+  q.context.clear();
+  EXPECT_LT(t2.probability(q), 0.05);  // no pedestrian seen: the test fails for certain
+  EXPECT_FALSE(t2.decide(q));
+}
+
+TEST(SubEvents, ClassifierLearnsAToyCase) {
+  // "Slow": a window's mean speed below 4 m/s, whatever the acceleration,
+  // from noisy labels.
+  NaiveBayes c({featureIndex("speed"), featureIndex("accel")});
+  sim::Random rng(3);
+  std::vector<double> f;
+  for (int i = 0; i < 4000; i++) {
+    const EgoWindow w{rng.uniform(0, 20), rng.uniform(-2, 2), 0};
+    windowFeatures(w, nullptr, f);
+    c.add(f, (w.speed < 4) != (rng.below(20) == 0));
+  }
+  int right = 0;
+  for (int i = 0; i < 1000; i++) {
+    const EgoWindow w{rng.uniform(0, 20), rng.uniform(-2, 2), 0};
+    windowFeatures(w, nullptr, f);
+    right += (c.posterior(f) > 0.5) == (w.speed < 4);
+  }
+  EXPECT_GT(right, 980);
+  const NaiveBayes back = NaiveBayes::fromJson(Json::parse(c.toJson().dump()), c.features());
+  windowFeatures(EgoWindow{1.0, 0, 0}, nullptr, f);
+  EXPECT_DOUBLE_EQ(back.posterior(f), c.posterior(f));
+  EXPECT_GT(c.posterior(f), 0.9);
+}
+
+TEST(SubEvents, DetectorTurnsPosteriorsIntoIntervals) {
+  // A car that stands still from 3 s to 8 s, at 30 fps.
+  SubEventModel m;
+  std::vector<FrameObs> frames;
+  for (int i = 0; i < 330; i++) {
+    FrameObs f;
+    f.index = i;
+    f.t = i / 30.0;
+    f.speed = f.t > 3 && f.t < 8 ? 0.0 : 10.0;
+    frames.push_back(f);
+  }
+  std::vector<double> feat;
+  for (const FrameObs& f : frames) {
+    windowFeatures(EgoWindow{f.speed, 0, 0}, nullptr, feat);
+    m.classifiers[std::size_t(subEventIndex("stopped"))].add(feat, f.speed < 0.3);
+  }
+  std::vector<SubEventInterval> got;
+  for (const SubEventInterval& s : detectSubEvents(m, frames))
+    if (s.type == subEventIndex("stopped")) got.push_back(s);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_NEAR(got[0].start, 3.0, 0.3);
+  EXPECT_NEAR(got[0].end, 8.0, 0.3);
+  EXPECT_GT(got[0].confidence, 0.9);
+}
+
+TEST(Model, ContextIsCutAtTheDecisionTime) {
+  ContextSettings c;
+  c.before = 5;
+  c.after = 0.5;
+  const SubEventInterval a = iv("decelerating", 10, 12);
+  const std::vector<SubEventInterval> all = {a, iv("stopped", 11.5, 20), iv("accelerating", 13, 15),
+                                             iv("behind-car", 0, 4, 3), iv("behind-car", 4, 6, 3)};
+  const Example e = contextOf(all, a, c);
+  ASSERT_EQ(e.context.size(), 2u);  // not the anchor, not what starts later, not what ended long before
+  EXPECT_EQ(e.context[0].type, subEventIndex("stopped"));
+  EXPECT_DOUBLE_EQ(e.context[0].end, 12.5);
+  EXPECT_EQ(e.context[1].type, subEventIndex("behind-car"));
+}
+
+namespace {
+
+// Sub-event classifiers from a few clips of a few scenarios, and the clips.
+struct Fixture {
+  SubEventModel sub;
+  std::vector<Clip> clips;
+  std::vector<ObservedClip> observed;
+};
+
+const Fixture& fixture() {
+  static const Fixture f = [] {
+    Fixture x;
+    const NoiseModel noise;
+    for (const char* s : {"sudden-stop-pedestrian", "normal-stop", "pedestrian-crossing", "sudden-stop-vehicle"})
+      for (uint64_t seed = 101; seed <= 104; seed++) learnSubEvents(x.sub, observeScenario(scenario(s), seed, noise, 10));
+    for (const char* s : {"sudden-stop-pedestrian", "normal-stop", "pedestrian-crossing", "sudden-stop-vehicle"})
+      for (uint64_t seed = 1; seed <= 4; seed++) {
+        x.observed.push_back(observeScenario(scenario(s), seed, noise, 10));
+        x.clips.push_back(toClip(x.sub, x.observed.back()));
+      }
+    return x;
+  }();
+  return f;
+}
+
+}  // namespace
+
+TEST(Model, LearnsSuddenStopsAndTheOnlineRecogniserAgrees) {
+  const Fixture& f = fixture();
+  const Model m = learnModel(f.sub, f.clips, {"sudden-stop-pedestrian", "sudden-stop-vehicle"}, true);
+  ASSERT_EQ(m.events.size(), 2u);
+  for (std::size_t i = 0; i < f.observed.size(); i++) {
+    const ObservedClip& c = f.observed[i];
+    EgoHistory ego;
+    for (const FrameObs& o : c.frames) ego.push(o);
+    std::vector<Detection> offline;
+    for (const Detection& d : candidates(m, f.clips[i].intervals, &ego))
+      if (d.confidence >= m.find(d.event)->threshold) offline.push_back(d);
+    offline = suppress(offline);
+    Recogniser r(m);
+    std::vector<Detection> online;
+    for (const FrameObs& o : c.frames)
+      for (Detection& d : r.push(o)) {
+        // Reported within 2 s of the end of the event.
+        EXPECT_LE(o.t - d.end, 2.0) << c.id;
+        online.push_back(d);
+      }
+    for (Detection& d : r.finish()) online.push_back(d);
+    ASSERT_EQ(online.size(), offline.size()) << c.id;
+    for (std::size_t k = 0; k < online.size(); k++) {
+      EXPECT_EQ(online[k].event, offline[k].event);
+      EXPECT_DOUBLE_EQ(online[k].start, offline[k].start);
+      EXPECT_DOUBLE_EQ(online[k].confidence, offline[k].confidence);
+    }
+    // The training clips' own events are found, with their context.
+    for (const LabelledInterval& l : c.labels) {
+      bool found = false;
+      for (const Detection& d : online) {
+        if (d.event != l.event || iou({d.start, d.end}, {l.start, l.end}) < 0.5) continue;
+        found = true;
+        EXPECT_EQ(d.cause, l.event == "sudden-stop-pedestrian" ? ObjectClass::Pedestrian : ObjectClass::Vehicle);
+        EXPECT_FALSE(d.actors.empty());
+        EXPECT_GT(d.peak_deceleration, 3.0);
+        EXPECT_GT(d.stop_distance, 3.0);
+        EXPECT_GT(d.mean_speed, 1.0);
+      }
+      EXPECT_TRUE(found) << c.id << " " << l.event;
+    }
+  }
+}
+
+TEST(Model, FileRoundTripsAndACorruptOneIsAClearError) {
+  const Fixture& f = fixture();
+  const Model m = learnModel(f.sub, f.clips, {"sudden-stop-pedestrian"}, false);
+  const std::string path = testing::TempDir() + "/events-model.json";
+  m.save(path);
+  const Model back = Model::load(path);
+  EXPECT_EQ(back.toJson(), m.toJson());
+  ASSERT_EQ(back.events.size(), 1u);
+  EXPECT_TRUE(back.events[0].tree.sameAs(m.events[0].tree));
+
+  auto fails = [&](const std::string& text, const std::string& says) {
+    std::ofstream(path, std::ios::binary) << text;
+    try {
+      Model::load(path);
+      ADD_FAILURE() << "loaded: " << text.substr(0, 60);
+    } catch (const ModelError& e) {
+      EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+    }
+  };
+  const std::string good = m.toJson().dump();
+  fails(good.substr(0, good.size() / 2), "not JSON");
+  fails("{\"format\":\"something-else\"}", "not a ppd events model");
+  fails("{\"format\":\"ppd-events-model\",\"version\":2}", "version 2");
+  Json j = m.toJson();
+  j["events"].asArray()[0]["anchor"] = Json("no-such-sub-event");
+  fails(j.dump(), "unknown anchor sub-event");
+  std::remove(path.c_str());
+  EXPECT_THROW(Model::load(path), ModelError);
+}
+
+TEST(Evaluation, MatchingIsOneToOne) {
+  auto det = [](double s, double e, double c) {
+    Detection d;
+    d.start = s;
+    d.end = e;
+    d.confidence = c;
+    return d;
+  };
+  const std::vector<LabelledInterval> labels = {{"x", 0, 4}, {"x", 10, 12}};
+  Counts c = match({det(0, 4, 0.9), det(0.5, 4, 0.8), det(20, 22, 0.7)}, labels, Overlap::IoU);
+  EXPECT_EQ(c.tp, 1);
+  EXPECT_EQ(c.fp, 2);
+  EXPECT_EQ(c.fn, 1);
+  // Covering most of a label counts by coverage even at a low IoU.
+  c = match({det(9, 15, 0.9)}, labels, Overlap::IoU);
+  EXPECT_EQ(c.tp, 0);
+  c = match({det(9, 15, 0.9)}, labels, Overlap::Coverage);
+  EXPECT_EQ(c.tp, 1);
+}
