@@ -47,4 +47,5 @@ subdir('tools')
 subdir('tests')
 
 install_subdir('scenarios', install_dir : get_option('datadir') / 'ppd')
-install_data('models/vehicle-hog-svm.yaml', install_dir : get_option('datadir') / 'ppd' / 'models')
+install_data('models/vehicle-hog-svm.yaml', 'models/events-default.json',
+  install_dir : get_option('datadir') / 'ppd' / 'models')

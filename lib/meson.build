@@ -28,6 +28,7 @@ libppd_sources = files(
   'events/recogniser.cpp',
   'events/sim_input.cpp',
   'events/evaluation.cpp',
+  'events/trajectories.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]

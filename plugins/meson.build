@@ -5,6 +5,7 @@ gstppd_sources = files(
   'gstppdsimsrc.cpp',
   'gstppdodometry.cpp',
   'gstppddetect.cpp',
+  'gstppdevents.cpp',
 )
 
 gstppd = library('gstppd', gstppd_sources,

@@ -10,6 +10,7 @@
 #include "gstppdsimsrc.h"
 #include "gstppdodometry.h"
 #include "gstppddetect.h"
+#include "gstppdevents.h"
 
 static gboolean
 plugin_init (GstPlugin * plugin)
@@ -20,6 +21,7 @@ plugin_init (GstPlugin * plugin)
   ok |= GST_ELEMENT_REGISTER (ppdsimsrc, plugin);
   ok |= GST_ELEMENT_REGISTER (ppdodometry, plugin);
   ok |= GST_ELEMENT_REGISTER (ppddetect, plugin);
+  ok |= GST_ELEMENT_REGISTER (ppdevents, plugin);
   return ok;
 }
 

@@ -14,6 +14,7 @@ test_env.set('G_DEBUG', 'fatal-criticals')
 # One registry for the suite, away from the user's: the first test to start
 # scans the plugins, the rest load the cache (GStreamer writes it atomically).
 test_env.set('GST_REGISTRY', meson.current_build_dir() / 'registry.bin')
+test_env.set('PPD_TRAIN', ppd_train_exe.full_path())
 
 gst_test_main = static_library('gst-test-main', 'support/gst_test_main.cpp',
   dependencies : [gst_dep, dependency('gtest')])
@@ -37,6 +38,7 @@ gst_tests = {
   'element-simsrc' : files('elements/test_simsrc.cpp'),
   'element-odometry' : files('elements/test_odometry.cpp'),
   'element-detect' : files('elements/test_detect.cpp'),
+  'element-events' : files('elements/test_events.cpp'),
 }
 
 foreach name, t : unit_tests
@@ -52,7 +54,7 @@ foreach name, src : gst_tests
     dependencies : [gtest_nomain, gst_dep, gstbase_dep, gstvideo_dep, gstapp_dep,
                     gstcheck_dep, ppdmeta_dep, libppd_dep])
   test(name, exe, env : test_env, protocol : 'gtest', timeout : 300,
-    depends : [gstppd])
+    depends : [gstppd, ppd_train_exe])
 endforeach
 
 # The GI test needs Debian's python3-gi, which a separately built python3 on

@@ -36,3 +36,11 @@ executable('ppd-eval-events', 'ppd-eval-events.cpp',
   cpp_args : ['-DPPD_SCENARIO_SOURCE_DIR="' + meson.project_source_root() / 'scenarios' + '"'],
   dependencies : [libppd_dep],
   install : true)
+
+ppd_train_exe = executable('ppd-train', 'ppd-train.cpp',
+  cpp_args : ['-DPPD_SCENARIO_SOURCE_DIR="' + meson.project_source_root() / 'scenarios' + '"',
+              '-DPPD_SCENARIO_INSTALL_DIR="' + get_option('prefix') / get_option('datadir') / 'ppd' / 'scenarios' + '"',
+              '-DPPD_MODEL_SOURCE_DIR="' + meson.project_source_root() / 'models' + '"',
+              '-DPPD_MODEL_INSTALL_DIR="' + get_option('prefix') / get_option('datadir') / 'ppd' / 'models' + '"'],
+  dependencies : [libppd_dep],
+  install : true)

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <set>
 #include <sstream>
 
 namespace ppd::ev {
@@ -68,25 +67,6 @@ Json Model::toJson() const {
     ev.push(std::move(o));
   }
   j["events"] = std::move(ev);
-  Json pool_j = Json::array();
-  for (const Clip& cl : pool) {
-    Json o = Json::object();
-    o["id"] = Json(cl.id);
-    Json iv = Json::array();
-    for (const SubEventInterval& s : cl.intervals) iv.push(intervalToJson(s));
-    o["intervals"] = std::move(iv);
-    Json lb = Json::array();
-    for (const LabelledInterval& l : cl.labels) {
-      Json x = Json::object();
-      x["event"] = Json(l.event);
-      x["start"] = Json(l.start);
-      x["end"] = Json(l.end);
-      lb.push(std::move(x));
-    }
-    o["labels"] = std::move(lb);
-    pool_j.push(std::move(o));
-  }
-  j["pool"] = std::move(pool_j);
   return j;
 }
 
@@ -140,24 +120,6 @@ Model Model::fromJson(const Json& j) {
       throw ModelError("event \"" + e.name + "\": " + x.what());
     }
     m.events.push_back(std::move(e));
-  }
-  const Json& pool = need(j, "pool");
-  if (!pool.isArray()) throw ModelError("\"pool\" is not an array");
-  for (const Json& o : pool.asArray()) {
-    Clip cl;
-    cl.id = text(o, "id");
-    try {
-      const Json& iv = need(o, "intervals");
-      if (!iv.isArray()) throw ModelError("\"intervals\" is not an array");
-      for (const Json& s : iv.asArray()) cl.intervals.push_back(intervalFromJson(s));
-      const Json& lb = need(o, "labels");
-      if (!lb.isArray()) throw ModelError("\"labels\" is not an array");
-      for (const Json& l : lb.asArray())
-        cl.labels.push_back({text(l, "event"), number(l, "start", -1e12, 1e12), number(l, "end", -1e12, 1e12)});
-    } catch (const std::exception& x) {
-      throw ModelError("pool clip \"" + cl.id + "\": " + x.what());
-    }
-    m.pool.push_back(std::move(cl));
   }
   return m;
 }
@@ -296,16 +258,9 @@ void teach(Model& model, const std::string& event, const std::vector<Clip>& clip
       ev->start_offset += (l.start - best->start - ev->start_offset) / n;
       ev->end_offset += (l.end - best->end - ev->end_offset) / n;
     }
-  std::set<std::string> given;
   std::vector<Example> examples;
-  for (const Clip& c : clips) {
-    given.insert(c.id);
+  for (const Clip& c : clips)
     for (Example& x : candidatesOf(c, *ev, model.context)) examples.push_back(std::move(x));
-  }
-  if (fresh)  // what was learned before is evidence too: its clips give negatives
-    for (const Clip& c : model.pool)
-      if (!given.count(c.id))
-        for (Example& x : candidatesOf(c, *ev, model.context)) examples.push_back(std::move(x));
   if (fresh && !incremental) {
     ev->tree = StrTree::batch(std::move(examples), model.tree);
   } else {
@@ -330,14 +285,6 @@ void teach(Model& model, const std::string& event, const std::vector<Clip>& clip
         best = beside[k];
         ev->actor_subevent = int(k);
       }
-  }
-  for (const Clip& c : clips) {
-    auto it = std::find_if(model.pool.begin(), model.pool.end(), [&](const Clip& p) { return p.id == c.id; });
-    if (it == model.pool.end()) {
-      model.pool.push_back(c);
-    } else {
-      for (const LabelledInterval& l : c.labels) it->labels.push_back(l);
-    }
   }
 }
 

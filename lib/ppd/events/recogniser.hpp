@@ -39,7 +39,9 @@ struct LabelledInterval {
   double start = 0, end = 0;
 };
 
-// A training clip as the learner keeps it: its detected sub-events and labels.
+// A training clip as the learner sees it: its detected sub-events and labels.
+// A clip is evidence only for the events labelled in it (or taught from it):
+// what is not labelled there is a negative of those, and unknown for others.
 struct Clip {
   std::string id;
   std::vector<SubEventInterval> intervals;
@@ -65,7 +67,6 @@ struct Model {
   ContextSettings context;
   TreeSettings tree;
   std::vector<EventModel> events;
-  std::vector<Clip> pool;  // every clip learned from: negatives for events taught later
 
   const EventModel* find(const std::string& name) const;
   Json toJson() const;
@@ -90,10 +91,11 @@ std::vector<Example> examplesOf(const Clip& clip, const std::string& event, int 
 // The sub-event type whose intervals match the labels of `event` best.
 int chooseAnchor(const std::vector<const Clip*>& clips, const std::string& event);
 
-// Learns `event` from clips (new event: anchor chosen, negatives also mined
-// from the pool; known event: more examples added by ITI). Adds the clips to
-// the pool. Examples are added in the clips' order; `incremental` false grows
-// a new event's tree in one batch instead (the same tree, faster).
+// Learns `event` from clips, its labels positive and every other candidate in
+// them negative (new event: anchor chosen; known event: more examples added by
+// ITI). Examples are added in the clips' order; `incremental` false grows a
+// new event's tree in one batch instead (the same tree, faster). Other events
+// are left as they are.
 void teach(Model& model, const std::string& event, const std::vector<Clip>& clips,
            bool incremental = true);
 

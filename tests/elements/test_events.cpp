@@ -1,0 +1,237 @@
+// ppdevents: events recognised from ego-motion and track metas, attached as
+// PpdEventMeta and posted as ppd-event messages within 2 s of their end;
+// missing ego motion and a corrupt model handled; and a user-taught event
+// (ppd-train) found in unseen drives.
+#include "pipeline.hpp"
+#include "test_paths.hpp"
+
+#include "ppd/events/recogniser.hpp"
+#include "ppd/events/sim_input.hpp"
+#include "ppd/sim/drive.hpp"
+
+#include <ppd/ppdmeta.h>
+#include <ppd/ppdmeta.hpp>
+
+#include <gst/check/gstharness.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+#include <vector>
+
+using namespace ppd;
+using namespace ppd::test;
+
+namespace {
+
+std::string scenario(const std::string& name) { return sourceRoot() + "/scenarios/" + name + ".json"; }
+
+struct Seen {
+  std::string type;
+  double start, end, confidence, at;  // s; `at`: pts of the buffer that carried it
+  guint n_actors;
+  PpdObjectClass cause;
+  double stop_distance;
+};
+
+struct Output {
+  std::vector<Seen> metas;
+  std::vector<GstStructure*> messages;
+  int warnings = 0, buffers = 0;
+  ~Output() {
+    for (GstStructure* s : messages) gst_structure_free(s);
+  }
+};
+
+// Feeds a clip's frames as buffers carrying the metas ppdodometry and
+// ppdtrack would attach, then EOS.
+void feed(const std::string& launch, const std::vector<ev::FrameObs>& frames, Output& run, bool with_metas = true) {
+  GstHarness* h = gst_harness_new_parse(launch.c_str());
+  GstBus* bus = gst_bus_new();
+  gst_element_set_bus(h->element, bus);
+  gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=16,height=16,framerate=10/1");
+  for (const ev::FrameObs& f : frames) {
+    GstBuffer* b = gst_buffer_new_allocate(nullptr, 256, nullptr);
+    GST_BUFFER_PTS(b) = GstClockTime(f.t * GST_SECOND + 0.5);
+    GST_BUFFER_DURATION(b) = GST_SECOND / 10;
+    if (with_metas) {
+      PpdEgoMotionMeta* e = ppd_buffer_add_ego_motion_meta(b);
+      e->valid = TRUE;
+      e->x = f.x;
+      e->z = f.z;
+      e->yaw = f.yaw;
+      e->speed = f.speed;
+      e->accel_long = f.accel;
+      e->yaw_rate = f.yaw_rate;
+      PpdTracksMeta* tm = ppd_buffer_add_tracks_meta(b);
+      for (const ev::TrackObs& o : f.tracks) {
+        PpdTrack t;
+        ppd_track_init(&t);
+        t.id = o.id;
+        t.object_class = o.cls == ev::ObjectClass::Pedestrian ? PPD_OBJECT_CLASS_PEDESTRIAN : PPD_OBJECT_CLASS_VEHICLE;
+        t.state = PPD_TRACK_STATE_CONFIRMED;
+        t.ego_x = o.x;
+        t.ego_z = o.z;
+        t.ego_vx = o.vx;
+        t.ego_vz = o.vz;
+        t.world_x = o.world_x;
+        t.world_z = o.world_z;
+        ppd_tracks_meta_add_track(tm, &t);
+      }
+    }
+    GstBuffer* out = gst_harness_push_and_pull(h, b);
+    EXPECT_NE(out, nullptr);
+    if (!out) break;
+    run.buffers++;
+    for (const PpdEvent& e : meta::events(meta::get<PpdEventMeta>(out)))
+      run.metas.push_back({ppd_event_get_event_type_name(&e), e.start_running_time / 1e9, e.end_running_time / 1e9,
+                           e.confidence, GST_BUFFER_PTS(out) / 1e9, e.n_actors, e.cause, e.stop_distance});
+    gst_buffer_unref(out);
+  }
+  gst_harness_push_event(h, gst_event_new_eos());
+  while (GstMessage* m = gst_bus_pop(bus)) {
+    run.warnings += GST_MESSAGE_TYPE(m) == GST_MESSAGE_WARNING;
+    const GstStructure* s = gst_message_get_structure(m);
+    if (GST_MESSAGE_TYPE(m) == GST_MESSAGE_ELEMENT && gst_structure_has_name(s, "ppd-event"))
+      run.messages.push_back(gst_structure_copy(s));
+    gst_message_unref(m);
+  }
+  gst_element_set_bus(h->element, nullptr);
+  gst_object_unref(bus);
+  gst_harness_teardown(h);
+}
+
+double iou(double a0, double a1, double b0, double b1) {
+  const double inter = std::min(a1, b1) - std::max(a0, b0);
+  return inter <= 0 ? 0 : inter / (std::max(a1, b1) - std::min(a0, b0));
+}
+
+}  // namespace
+
+TEST(PpdEvents, RecognisesASuddenStopWithMetaAndMessage) {
+  const ev::ObservedClip clip = ev::observeScenario(scenario("sudden-stop-pedestrian"), 31, ev::NoiseModel(), 10);
+  ASSERT_EQ(clip.labels.size(), 1u);
+  const ev::LabelledInterval& truth = clip.labels[0];
+  Output run;
+  feed("ppdevents", clip.frames, run);
+  EXPECT_EQ(run.buffers, int(clip.frames.size()));
+  ASSERT_EQ(run.metas.size(), 1u);
+  const Seen& s = run.metas[0];
+  EXPECT_EQ(s.type, "sudden-stop-pedestrian");
+  EXPECT_GE(iou(s.start, s.end, truth.start, truth.end), 0.5);
+  EXPECT_LE(s.at - s.end, 2.0);  // recognised no later than 2 s after it ends
+  EXPECT_EQ(s.cause, PPD_OBJECT_CLASS_PEDESTRIAN);
+  EXPECT_GE(s.n_actors, 1u);
+  EXPECT_GT(s.stop_distance, 2.0);
+
+  ASSERT_EQ(run.messages.size(), 1u);
+  const GstStructure* m = run.messages[0];
+  EXPECT_STREQ(gst_structure_get_string(m, "type"), "sudden-stop-pedestrian");
+  EXPECT_STREQ(gst_structure_get_string(m, "cause"), "pedestrian");
+  double conf = -1, peak = 0;
+  guint64 start = 0, stream_start = 0;
+  EXPECT_TRUE(gst_structure_get_double(m, "confidence", &conf));
+  EXPECT_GE(conf, 0.5);
+  EXPECT_LE(conf, 1.0);
+  EXPECT_TRUE(gst_structure_get_double(m, "peak-deceleration", &peak));
+  EXPECT_GT(peak, 3.92 * 0.8);
+  EXPECT_TRUE(gst_structure_get_uint64(m, "start", &start));
+  EXPECT_TRUE(gst_structure_get_uint64(m, "stream-start", &stream_start));
+  EXPECT_EQ(start, stream_start);  // one segment from 0
+  const GValue* actors = gst_structure_get_value(m, "actors");
+  ASSERT_NE(actors, nullptr);
+  EXPECT_GE(gst_value_array_get_size(actors), 1u);
+}
+
+TEST(PpdEvents, NothingInACruise) {
+  const ev::ObservedClip clip = ev::observeScenario(scenario("cruise"), 32, ev::NoiseModel(), 10);
+  Output run;
+  feed("ppdevents", clip.frames, run);
+  EXPECT_TRUE(run.metas.empty());
+  EXPECT_TRUE(run.messages.empty());
+}
+
+TEST(PpdEvents, WithoutEgoMotionWarnsOnceAndPassesBuffers) {
+  std::vector<ev::FrameObs> frames(12);
+  for (std::size_t i = 0; i < frames.size(); i++) frames[i].t = i / 10.0;
+  Output run;
+  feed("ppdevents", frames, run, false);
+  EXPECT_EQ(run.buffers, 12);
+  EXPECT_EQ(run.warnings, 1);
+}
+
+TEST(PpdEvents, CorruptModelIsAnErrorAtStart) {
+  const std::string path = tempPath("corrupt.json");
+  std::ofstream(path) << "{\"format\": \"ppd-events-model\", \"version\": 1, \"subevents\": [";
+  expectPipelineError("fakesrc num-buffers=1 ! ppdevents model=" + path + " ! fakesink",
+                      "Cannot load the events model");
+  expectPipelineError("fakesrc num-buffers=1 ! ppdevents model=/nonexistent/model.json ! fakesink",
+                      "Cannot load the events model");
+}
+
+namespace {
+
+// The user's notion of a harsh left turn: lateral acceleration of 3 m/s² or
+// more to the left, from the simulated motion.
+bool harshTurn(const std::string& file, uint64_t seed, double& start, double& end) {
+  sim::Drive drive({sim::Scenario::load(file, seed)});
+  drive.setFps(10);
+  start = end = -1;
+  for (long long n = 0; n < drive.frameCount(); n++) {
+    const sim::FrameState& f = drive.frame(n);
+    if (f.ego.accel_lat <= -3.0) {
+      if (start < 0) start = f.t;
+      end = f.t;
+    }
+  }
+  return start >= 0 && end > start;
+}
+
+}  // namespace
+
+TEST(PpdEvents, UserTaughtEventWorksEndToEnd) {
+  const char* train = std::getenv("PPD_TRAIN");
+  ASSERT_NE(train, nullptr) << "PPD_TRAIN (the ppd-train tool) is not set";
+  const std::string labels = tempPath("labels.json");
+  const std::string model = labels.substr(0, labels.rfind('/')) + "/taught.json";
+  const std::string bundled = sourceRoot() + "/models/events-default.json";
+  {
+    std::ofstream out(labels);
+    out << "[";
+    for (int seed = 1; seed <= 5; seed++) {
+      double s, e;
+      ASSERT_TRUE(harshTurn(scenario("turn-left"), uint64_t(seed), s, e));
+      out << (seed > 1 ? ",\n" : "\n") << "{\"scenario\": \"turn-left\", \"seed\": " << seed
+          << ", \"event\": \"harsh-left-turn\", \"start\": " << s << ", \"end\": " << e << "}";
+    }
+    out << "]\n";
+  }
+  const std::string cmd = std::string(train) + " --model " + bundled + " --output " + model + " " + labels;
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+
+  // The other events are untouched: their trees, and so their F1, are the same.
+  const ev::Model before = ev::Model::load(bundled), after = ev::Model::load(model);
+  ASSERT_EQ(after.events.size(), before.events.size() + 1);
+  for (const ev::EventModel& e : before.events) {
+    const ev::EventModel* a = after.find(e.name);
+    ASSERT_NE(a, nullptr);
+    EXPECT_EQ(a->tree.toJson(), e.tree.toJson()) << e.name;
+  }
+
+  // Found in unseen turns, and not in drives without one.
+  for (uint64_t seed : {41, 42, 43}) {
+    double s, e;
+    ASSERT_TRUE(harshTurn(scenario("turn-left"), seed, s, e));
+    Output run;
+    feed("ppdevents model=" + model, ev::observeScenario(scenario("turn-left"), seed, ev::NoiseModel(), 10).frames, run);
+    int found = 0;
+    for (const Seen& m : run.metas) found += m.type == "harsh-left-turn" && iou(m.start, m.end, s, e) >= 0.5;
+    EXPECT_EQ(found, 1) << "turn-left seed " << seed;
+  }
+  for (const char* other : {"cruise", "overtake", "normal-stop"}) {
+    Output run;
+    feed("ppdevents model=" + model, ev::observeScenario(scenario(other), 44, ev::NoiseModel(), 10).frames, run);
+    for (const Seen& m : run.metas) EXPECT_NE(m.type, "harsh-left-turn") << other;
+  }
+}

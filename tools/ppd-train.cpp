@@ -1,0 +1,196 @@
+// ppd-train: teaches the event recogniser (docs/events.md).
+//
+// Add an event, or more examples of a known one, from labelled intervals:
+//   ppd-train --model my-model.json labels.json
+// where labels.json is a JSON list of
+//   {"trajectories": "drive.jsonl", "event": "harsh-left-turn", "start": 12.3, "end": 15.0}
+//   {"scenario": "turn-left", "seed": 4, "event": "harsh-left-turn", "start": 5.1, "end": 8.0}
+// (trajectories: ppdmetadump records with ego motion and tracks; scenario: a
+// library name or file, simulated with the noise model; times in seconds of
+// the drive; relative paths from the labels file). Intervals of one source
+// are one clip; everything in a clip that is not labelled is a negative.
+// The model is updated in place (or written to --output); without --model
+// the bundled default model is the start.
+//
+// Build a model from the scenario library (how models/events-default.json is made):
+//   ppd-train --library scenarios --output models/events-default.json
+#include "ppd/events/evaluation.hpp"
+#include "ppd/events/sim_input.hpp"
+#include "ppd/events/trajectories.hpp"
+#include "ppd/sim/scenario.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace ppd;
+using namespace ppd::ev;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::vector<std::string> kLibraryEvents = {
+    "long-stopping", "overtake", "overtaken", "sudden-acceleration", "sudden-stop-pedestrian",
+    "sudden-stop-vehicle", "cut-in", "tailgating", "near-collision"};
+
+[[noreturn]] void fail(const std::string& msg) {
+  std::fprintf(stderr, "ppd-train: %s\n", msg.c_str());
+  std::exit(1);
+}
+
+void usage() {
+  std::fprintf(stderr,
+               "usage: ppd-train [--model FILE] [--output FILE] [--fps HZ] [--no-noise] LABELS.json\n"
+               "       ppd-train --library DIR --output FILE [--occurrences N] [--subevent-clips N] [--seed N]\n");
+  std::exit(2);
+}
+
+std::string defaultModel() {
+  for (const char* dir : {PPD_MODEL_SOURCE_DIR, PPD_MODEL_INSTALL_DIR}) {
+    const fs::path p = fs::path(dir) / "events-default.json";
+    if (fs::exists(p)) return p.string();
+  }
+  fail("no --model given and the bundled events model is missing");
+}
+
+int fromLibrary(const std::string& dir, const std::string& output, int occurrences, int sub_clips, uint64_t seed,
+                double fps, const NoiseModel& noise) {
+  const std::vector<std::string> files = sim::libraryScenarios({dir});
+  if (files.empty()) fail("no scenarios in " + dir);
+  SubEventModel sub;
+  for (const std::string& f : files)
+    for (int s = 0; s < sub_clips; s++) learnSubEvents(sub, observeScenario(f, 1001 + uint64_t(s), noise, fps));
+  std::vector<Clip> clips;
+  for (const std::string& f : files)
+    for (int s = 1; s <= occurrences; s++) clips.push_back(toClip(sub, observeScenario(f, uint64_t(s), noise, fps)));
+  sim::Random rng(seed);  // the examples arrive in a random but reproducible order
+  for (std::size_t i = clips.size() - 1; i > 0; i--) std::swap(clips[i], clips[std::size_t(rng.below(int(i + 1)))]);
+  const Model m = learnModel(sub, clips, kLibraryEvents, true);
+  m.save(output);
+  for (const EventModel& e : m.events)
+    std::printf("%-24s anchor %-20s %3zu examples, %2zu nodes\n", e.name.c_str(),
+                vocabulary()[std::size_t(e.anchor)].name.c_str(), e.tree.examples().size(), e.tree.nodes());
+  std::printf("wrote %s (%zu clips of %zu scenarios)\n", output.c_str(), clips.size(), files.size());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string model_path, output, labels_path, library;
+  int occurrences = 10, sub_clips = 10;
+  uint64_t seed = 1;
+  double fps = 10;
+  NoiseModel noise;
+  for (int i = 1; i < argc; i++) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) usage();
+      return argv[++i];
+    };
+    if (a == "--model") model_path = value();
+    else if (a == "--output") output = value();
+    else if (a == "--library") library = value();
+    else if (a == "--occurrences") occurrences = std::atoi(value().c_str());
+    else if (a == "--subevent-clips") sub_clips = std::atoi(value().c_str());
+    else if (a == "--seed") seed = std::strtoull(value().c_str(), nullptr, 10);
+    else if (a == "--fps") fps = std::atof(value().c_str());
+    else if (a == "--no-noise") noise.enabled = false;
+    else if (a == "--help" || a == "-h") usage();
+    else if (!a.empty() && a[0] == '-') usage();
+    else if (labels_path.empty()) labels_path = a;
+    else usage();
+  }
+  if (!(fps > 0)) usage();
+  try {
+    if (!library.empty()) {
+      if (output.empty() || occurrences < 1 || sub_clips < 1) usage();
+      return fromLibrary(library, output, occurrences, sub_clips, seed, fps, noise);
+    }
+    if (labels_path.empty()) usage();
+    if (model_path.empty()) model_path = defaultModel();
+    if (output.empty()) output = model_path;
+    Model model = Model::load(model_path);
+
+    std::ifstream in(labels_path);
+    if (!in) fail("cannot read " + labels_path);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    Json labels;
+    try {
+      labels = Json::parse(ss.str());
+    } catch (const JsonError& e) {
+      fail(labels_path + ": not JSON (" + e.what() + ")");
+    }
+    if (!labels.isArray() || labels.size() == 0) fail(labels_path + ": not a non-empty JSON list of labelled intervals");
+    const fs::path base = fs::path(labels_path).parent_path();
+    auto resolve = [&](const std::string& p) { return fs::path(p).is_absolute() ? p : (base / p).string(); };
+
+    // Group the intervals by source: one clip each.
+    std::vector<std::string> order;
+    std::map<std::string, Clip> clips;
+    std::map<std::string, std::vector<FrameObs>> frames;
+    std::vector<std::string> events;
+    for (std::size_t i = 0; i < labels.size(); i++) {
+      const Json& l = labels.asArray()[i];
+      const std::string where = labels_path + ": entry " + std::to_string(i) + ": ";
+      if (!l.isObject()) fail(where + "not an object");
+      const Json* ev = l.find("event");
+      const Json* s = l.find("start");
+      const Json* e = l.find("end");
+      if (!ev || !ev->isString() || ev->asString().empty()) fail(where + "needs \"event\", a name");
+      if (!s || !s->isNumber() || !e || !e->isNumber() || !(e->asNumber() > s->asNumber()))
+        fail(where + "needs \"start\" and \"end\", seconds, start before end");
+      std::string key;
+      if (const Json* t = l.find("trajectories"); t && t->isString()) {
+        key = "trajectories:" + resolve(t->asString());
+        if (!frames.count(key)) frames[key] = readTrajectories(resolve(t->asString()));
+      } else if (const Json* sc = l.find("scenario"); sc && sc->isString()) {
+        const Json* sd = l.find("seed");
+        const uint64_t sv = sd && sd->isNumber() ? uint64_t(sd->asNumber()) : 1;
+        std::string file = sim::findScenario(sc->asString(), {base.string(), PPD_SCENARIO_SOURCE_DIR,
+                                                               PPD_SCENARIO_INSTALL_DIR});
+        if (file.empty()) fail(where + "no scenario \"" + sc->asString() + "\"");
+        key = "scenario:" + fs::path(file).stem().string() + "#" + std::to_string(sv);
+        if (!frames.count(key)) frames[key] = observeScenario(file, sv, noise, fps).frames;
+      } else if (l.find("video")) {
+        fail(where + "video input needs the tracker (ppdtrack), which this build does not have yet: "
+                     "record trajectories with ppdmetadump and give \"trajectories\"");
+      } else {
+        fail(where + "needs \"trajectories\" (a ppdmetadump file) or \"scenario\"");
+      }
+      if (!clips.count(key)) {
+        order.push_back(key);
+        clips[key].id = key;
+      }
+      clips[key].labels.push_back({ev->asString(), s->asNumber(), e->asNumber()});
+      if (std::find(events.begin(), events.end(), ev->asString()) == events.end()) events.push_back(ev->asString());
+    }
+    std::vector<Clip> list;
+    for (const std::string& k : order) {
+      Clip c = clips[k];
+      c.intervals = detectSubEvents(model.subevents, frames[k]);
+      list.push_back(std::move(c));
+    }
+    for (const std::string& e : events) {
+      const bool known = model.find(e) != nullptr;
+      teach(model, e, list);
+      const EventModel* em = model.find(e);
+      std::printf("%s %-24s anchor %-20s %3zu examples, %2zu nodes\n", known ? "more:" : "new: ", e.c_str(),
+                  vocabulary()[std::size_t(em->anchor)].name.c_str(), em->tree.examples().size(), em->tree.nodes());
+    }
+    model.save(output);
+    std::printf("wrote %s\n", output.c_str());
+  } catch (const ModelError& e) {
+    fail(e.what());
+  } catch (const std::exception& e) {
+    fail(e.what());
+  }
+  return 0;
+}
