@@ -44,3 +44,8 @@ ppd_train_exe = executable('ppd-train', 'ppd-train.cpp',
               '-DPPD_MODEL_INSTALL_DIR="' + get_option('prefix') / get_option('datadir') / 'ppd' / 'models' + '"'],
   dependencies : [libppd_dep],
   install : true)
+
+executable('ppd-bench-events', 'ppd-bench-events.cpp',
+  cpp_args : ['-DPPD_SCENARIO_SOURCE_DIR="' + meson.project_source_root() / 'scenarios' + '"',
+              '-DPPD_MODEL_SOURCE_DIR="' + meson.project_source_root() / 'models' + '"'],
+  dependencies : [libppd_dep])
