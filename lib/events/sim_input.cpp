@@ -123,6 +123,8 @@ ObservedClip observe(sim::Drive& drive, const NoiseModel& nm, uint64_t seed, con
   std::map<int, TrackSim> tracks;
   std::map<int, double> prev_d;
   Ar1 n_speed, n_accel;
+  bool standing = false;  // the odometry's deadband, see NoiseModel
+  double catch_up_left = 0, last_speed = 0;
   double yaw = 0, x = 0, z = 0;
   const std::size_t nvoc = vocabulary().size();
 
@@ -137,6 +139,23 @@ ObservedClip observe(sim::Drive& drive, const NoiseModel& nm, uint64_t seed, con
     const double na = nm.enabled ? n_accel.step(g, dt, nm.ego_correlation) : 0.0;
     o.speed = std::max(0.0, e.speed * scale + (nm.speed_sigma + nm.speed_per_mps * e.speed) * ns);
     o.accel = e.accel_long + nm.accel_sigma * na;
+    if (nm.enabled) {
+      if (e.speed < 0.05) standing = true;
+      if (standing && e.speed < nm.deadband_speed) {
+        o.speed = o.accel = 0;  // reads as standing still
+        catch_up_left = nm.catch_up;
+      } else if (standing) {
+        // Catching up: the speed closes the gap in catch_up, the acceleration
+        // is that slope.
+        const double gap = o.speed - last_speed;
+        const double k = std::min(1.0, dt / std::max(catch_up_left, dt));
+        o.speed = last_speed + k * gap;
+        o.accel = std::max(o.accel, k * gap / dt);
+        catch_up_left -= dt;
+        if (catch_up_left <= 0) standing = false;
+      }
+      last_speed = o.speed;
+    }
     o.yaw_rate = e.yaw_rate + (nm.enabled ? nm.yaw_rate_sigma * g() : 0.0);
     if (n == 0) {
       yaw = e.pose.heading;

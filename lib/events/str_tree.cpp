@@ -191,14 +191,16 @@ std::optional<Predicate> StrTree::bestTest(const std::vector<int>& ids) const {
   int P = 0, N = 0;
   for (int id : ids) (examples_[std::size_t(id)].positive ? P : N)++;
   if (P == 0 || N == 0) return std::nullopt;
-  std::optional<Predicate> best;
-  double best_gain = 1e-12;  // a test must separate something
+  // Every test with the best gain; a test must separate something.
+  std::vector<Predicate> best;
+  double best_gain = 1e-12;
   auto consider = [&](const Predicate& p, int pt, int nt) {
     const double g = informationGain(pt, nt, P - pt, N - nt);
-    if (g > best_gain) {
+    if (g > best_gain + 1e-12) {
       best_gain = g;
-      best = p;
+      best.clear();
     }
+    if (g >= best_gain - 1e-12 && g > 1e-12) best.push_back(p);
   };
   const auto& rel = relationTests();
   std::vector<int> pt(rel.size(), 0), nt(rel.size(), 0);
@@ -241,7 +243,26 @@ std::optional<Predicate> StrTree::bestTest(const std::vector<int>& ids) const {
       }
     }
   }
-  return best;
+  if (best.empty()) return std::nullopt;
+  if (best.size() == 1) return best.front();
+  // Of equally good tests, the one the node's examples are farthest from
+  // flipping (the smallest margin or violation, in seconds, is largest):
+  // noise in the intervals is least likely to send an example the wrong way.
+  std::size_t pick = 0;
+  double pick_margin = -1;
+  for (std::size_t k = 0; k < best.size(); k++) {
+    double m = 1e300;
+    for (int id : ids) {
+      const Binding b = bind(best[k], examples_[std::size_t(id)], settings_.tolerance);
+      if (!b.a) continue;  // the sub-event is absent: that is not near the boundary
+      m = std::min(m, b.violation > 0 ? b.violation : b.margin);
+    }
+    if (m > pick_margin) {
+      pick_margin = m;
+      pick = k;
+    }
+  }
+  return best[pick];
 }
 
 void StrTree::split(Node& n, const Predicate& p) {

@@ -322,7 +322,7 @@ TEST_P(LibraryScenario, LabelsExactlyItsIntendedEvents) {
       if (e.type.rfind("sudden-stop", 0) == 0) {
         EXPECT_GE(e.peak_deceleration, 0.4 * 9.81);
         EXPECT_GT(e.stop_distance, 0);
-        EXPECT_FALSE(e.actors.empty());
+        EXPECT_EQ(e.actors.empty(), e.type == "sudden-stop");  // it has no cause by definition
       }
     }
   }

@@ -36,6 +36,10 @@ struct NoiseModel {
   double accel_sigma = 0.3;         // m/s²
   double yaw_rate_sigma = 0.01;     // rad/s
   double ego_correlation = 0.3;     // s
+  // Visual odometry reads a creeping car as standing (too little image
+  // motion), then catches up within a few frames, its acceleration spiking.
+  double deadband_speed = 1.0;      // m/s below which a car that stood reads 0
+  double catch_up = 0.2;            // s to catch up once above it
 };
 
 // Ground truth of each sub-event at one frame: for the ego car, and for each
