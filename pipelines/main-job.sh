@@ -5,9 +5,11 @@
 #   pipelines/main-job.sh [OUTDIR]      (default: out/main-job)
 #
 # Today: a simulated 60 s drive (ppdsimsrc, chapters drawn from the scenario
-# library) through the visual odometry (ppdodometry) and ppdmetadump, written
-# as a WebM video a browser plays, the ego motion measured per frame, and the
-# drive's ground truth (events, ego trajectory, objects) with its KITTI poses.
+# library) through the visual odometry (ppdodometry), the event recogniser
+# (ppdevents, on the ego motion alone until ppdtrack exists) and ppdmetadump,
+# written as a WebM video a browser plays, the ego motion and events per
+# frame, and the drive's ground truth (events, ego trajectory, objects) with
+# its KITTI poses; then the recogniser scored by the paper's protocol.
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -29,15 +31,25 @@ gst-launch-1.0 -q -e \
   ppdsimsrc scenario=drive drive-duration="$DURATION" seed="$SEED" ground-truth="$OUT/drive.json" \
   ! video/x-raw,format=I420 \
   ! ppdodometry fx=1108.5125 fy=1108.5125 camera-height=1.4 \
+  ! ppdevents \
   ! ppdmetadump location="$OUT/metas.jsonl" \
   ! videoconvert ! vp8enc deadline=1 cpu-used=8 threads=2 target-bitrate=4000000 keyframe-max-dist=30 \
   ! webmmux ! filesink location="$OUT/drive.webm"
 
 frames=$(wc -l <"$OUT/metas.jsonl")
+# Events found on the way (from the ego motion alone until ppdtrack exists):
+# one line per recognised event.
+grep -o '"events":\[[^]]*\]' "$OUT/metas.jsonl" | grep -o '"type":"[^"]*"' | sed 's/"type":/  recognised /' || true
+
+echo "scoring the event recogniser by the paper's protocol (noisy simulated trajectories) ..."
+"$BUILD/tools/ppd-eval-events" --rounds 50 --csv "$OUT/events-pr.csv" --plot "$OUT/events-pr.png" \
+  >"$OUT/events-eval.txt" 2>/dev/null
+sed -n '/paper/,/^total/p' "$OUT/events-eval.txt"
 echo
 echo "main job done: $frames frames"
 echo "  video:        $OUT/drive.webm   (open it in a browser or any player)"
 echo "  ground truth: $OUT/drive.json   (events, ego trajectory, objects per frame)"
+echo "  events:       $OUT/events-eval.txt, $OUT/events-pr.png   (recogniser scores, PR curves)"
 echo "  KITTI poses:  $OUT/drive.poses.txt"
 echo "  metas:        $OUT/metas.jsonl   (ego motion per frame, from ppdodometry)"
 echo "  odometry against the ground truth (ppd-eval-odometry --sim):"

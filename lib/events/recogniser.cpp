@@ -1,5 +1,7 @@
 #include "ppd/events/recogniser.hpp"
 
+#include "json_fields.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -9,23 +11,10 @@ namespace ppd::ev {
 
 namespace {
 
-const Json& need(const Json& j, const char* key) {
-  const Json* v = j.find(key);
-  if (!v) throw ModelError(std::string("missing \"") + key + "\"");
-  return *v;
-}
-double number(const Json& j, const char* key, double lo, double hi) {
-  const Json& v = need(j, key);
-  if (!v.isNumber() || !(v.asNumber() >= lo && v.asNumber() <= hi))
-    throw ModelError(std::string("\"") + key + "\" is not a number in [" + std::to_string(lo) + ", " +
-                     std::to_string(hi) + "]");
-  return v.asNumber();
-}
-std::string text(const Json& j, const char* key) {
-  const Json& v = need(j, key);
-  if (!v.isString()) throw ModelError(std::string("\"") + key + "\" is not a string");
-  return v.asString();
-}
+using fields::need;
+using fields::number;
+using fields::text;
+
 bool sameInterval(const SubEventInterval& a, const SubEventInterval& b) {
   return a.type == b.type && a.actor == b.actor && a.start == b.start && a.end == b.end;
 }
@@ -70,15 +59,17 @@ Json Model::toJson() const {
   return j;
 }
 
-Model Model::fromJson(const Json& j) {
+namespace {
+
+Model readModel(const Json& j) {
   if (!j.isObject()) throw ModelError("not a JSON object");
   const Json* fmt = j.find("format");
   if (!fmt || !fmt->isString() || fmt->asString() != "ppd-events-model")
     throw ModelError("not a ppd events model (\"format\" is not \"ppd-events-model\")");
   const double version = number(j, "version", 0, 1e9);
-  if (version != kVersion)
+  if (version != Model::kVersion)
     throw ModelError("model version " + std::to_string(int(version)) + " (this build reads version " +
-                     std::to_string(kVersion) + ")");
+                     std::to_string(Model::kVersion) + ")");
   Model m;
   try {
     m.subevents = SubEventModel::fromJson(need(j, "subevents"));
@@ -122,6 +113,18 @@ Model Model::fromJson(const Json& j) {
     m.events.push_back(std::move(e));
   }
   return m;
+}
+
+}  // namespace
+
+Model Model::fromJson(const Json& j) {
+  try {
+    return readModel(j);
+  } catch (const ModelError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw ModelError(e.what());
+  }
 }
 
 Model Model::load(const std::string& path) {

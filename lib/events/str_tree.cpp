@@ -1,5 +1,7 @@
 #include "ppd/events/str_tree.hpp"
 
+#include "json_fields.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -454,21 +456,9 @@ Json intervalToJson(const SubEventInterval& s) {
 }
 
 namespace {
-const Json& need(const Json& j, const char* key) {
-  const Json* v = j.find(key);
-  if (!v) throw std::runtime_error(std::string("missing \"") + key + "\"");
-  return *v;
-}
-double number(const Json& j, const char* key) {
-  const Json& v = need(j, key);
-  if (!v.isNumber()) throw std::runtime_error(std::string("\"") + key + "\" is not a number");
-  return v.asNumber();
-}
-std::string text(const Json& j, const char* key) {
-  const Json& v = need(j, key);
-  if (!v.isString()) throw std::runtime_error(std::string("\"") + key + "\" is not a string");
-  return v.asString();
-}
+using fields::need;
+using fields::number;
+using fields::text;
 ObjectClass classFromName(const std::string& n) {
   for (ObjectClass c : {ObjectClass::None, ObjectClass::Pedestrian, ObjectClass::Vehicle, ObjectClass::Cyclist})
     if (n == objectClassName(c)) return c;

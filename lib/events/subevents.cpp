@@ -1,5 +1,7 @@
 #include "ppd/events/subevents.hpp"
 
+#include "json_fields.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -161,11 +163,7 @@ Json NaiveBayes::toJson() const {
 }
 
 namespace {
-const Json& need(const Json& j, const char* key) {
-  const Json* v = j.find(key);
-  if (!v) throw std::runtime_error(std::string("missing \"") + key + "\"");
-  return *v;
-}
+using fields::need;
 long long toCount(const Json& v) {
   if (!v.isNumber() || v.asNumber() < 0 || v.asNumber() != std::floor(v.asNumber()))
     throw std::runtime_error("a count is not a non-negative integer");
@@ -223,12 +221,7 @@ Json SubEventModel::toJson() const {
 
 SubEventModel SubEventModel::fromJson(const Json& j) {
   SubEventModel m;
-  auto num = [&](const char* key, double lo, double hi) {
-    const Json& v = need(j, key);
-    if (!v.isNumber() || !(v.asNumber() >= lo && v.asNumber() <= hi))
-      throw std::runtime_error(std::string("sub-event setting \"") + key + "\" is out of range");
-    return v.asNumber();
-  };
+  auto num = [&](const char* key, double lo, double hi) { return fields::number(j, key, lo, hi); };
   m.settings.window = num("window", 0.05, 10);
   m.settings.threshold = num("threshold", 0, 1);
   m.settings.gap = num("gap", 0, 10);
