@@ -235,3 +235,14 @@ TEST(PpdEvents, UserTaughtEventWorksEndToEnd) {
     for (const Seen& m : run.metas) EXPECT_NE(m.type, "harsh-left-turn") << other;
   }
 }
+
+TEST(PpdEvents, BundledModelIsWhatTheLibraryTrainingWrites) {
+  const char* train = std::getenv("PPD_TRAIN");
+  ASSERT_NE(train, nullptr) << "PPD_TRAIN (the ppd-train tool) is not set";
+  const std::string out = tempPath("library.json");
+  const std::string cmd = std::string(train) + " --library " + sourceRoot() + "/scenarios --seed 1 --output " + out +
+                          " >/dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  EXPECT_EQ(ev::Model::load(out).toJson(), ev::Model::load(sourceRoot() + "/models/events-default.json").toJson())
+      << "models/events-default.json is stale: run scripts/train-events-model.sh";
+}
