@@ -41,7 +41,7 @@ const std::vector<std::string> kExtraEvents = {"cut-in", "tailgating", "near-col
 void usage() {
   std::fprintf(stderr,
                "usage: ppd-eval-events [--scenarios DIR] [--occurrences N] [--train N] [--rounds N]\n"
-               "       [--fps HZ] [--seed N] [--subevent-clips N] [--no-noise] [--incremental]\n"
+               "       [--fps HZ] [--seed N] [--subevent-clips N] [--no-noise] [--noise-scale K] [--incremental]\n"
                "       [--csv FILE] [--plot FILE.png] [--events a,b,...] [--explain EVENT]\n");
 }
 
@@ -113,6 +113,15 @@ int main(int argc, char** argv) {
     else if (a == "--seed") seed = std::strtoull(value().c_str(), nullptr, 10);
     else if (a == "--subevent-clips") sub_clips = std::atoi(value().c_str());
     else if (a == "--no-noise") noise.enabled = false;
+    else if (a == "--noise-scale") {
+      // Every sigma and the miss rate times K: how the recogniser degrades.
+      const double k = std::atof(value().c_str());
+      for (double* v : {&noise.lateral_sigma, &noise.lateral_per_m, &noise.forward_sigma, &noise.forward_per_m,
+                        &noise.range_bias, &noise.velocity_sigma, &noise.velocity_per_m, &noise.speed_scale,
+                        &noise.speed_sigma, &noise.speed_per_mps, &noise.accel_sigma, &noise.yaw_rate_sigma})
+        *v *= k;
+      noise.miss_rate = std::min(0.9, noise.miss_rate * k);
+    }
     else if (a == "--incremental") incremental = true;
     else if (a == "--csv") csv = value();
     else if (a == "--plot") png = value();
