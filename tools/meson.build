@@ -33,7 +33,8 @@ executable('ppd-eval-detection', 'ppd-eval-detection.cpp',
   install : true)
 
 executable('ppd-eval-events', 'ppd-eval-events.cpp',
-  cpp_args : ['-DPPD_SCENARIO_SOURCE_DIR="' + meson.project_source_root() / 'scenarios' + '"'],
+  cpp_args : ['-DPPD_SCENARIO_SOURCE_DIR="' + meson.project_source_root() / 'scenarios' + '"',
+              '-DPPD_MODEL_SOURCE_DIR="' + meson.project_source_root() / 'models' + '"'],
   dependencies : [libppd_dep],
   install : true)
 

@@ -9,8 +9,11 @@
 // probabilistic trees (each event's threshold) and the deterministic ones, a
 // detection being correct at IoU >= 0.5 and, separately, at coverage of the
 // label > 0.5; writes the probabilistic precision-recall curves as CSV and PNG.
+// With --drive, scores a trained model (default: the bundled one) online over
+// one long random drive instead.
 //
 //   ppd-eval-events --rounds 50 --csv pr.csv --plot pr.png
+//   ppd-eval-events --drive 3600 --drive-seed 1000
 #include "ppd/events/evaluation.hpp"
 #include "ppd/events/sim_input.hpp"
 #include "ppd/sim/scenario.hpp"
@@ -42,7 +45,8 @@ void usage() {
   std::fprintf(stderr,
                "usage: ppd-eval-events [--scenarios DIR] [--occurrences N] [--train N] [--rounds N]\n"
                "       [--fps HZ] [--seed N] [--subevent-clips N] [--no-noise] [--noise-scale K] [--incremental]\n"
-               "       [--csv FILE] [--plot FILE.png] [--events a,b,...] [--explain EVENT]\n");
+               "       [--csv FILE] [--plot FILE.png] [--events a,b,...] [--explain EVENT]\n"
+               "   or: ppd-eval-events --model FILE --drive SECONDS [--drive-seed N] [--fps HZ]\n");
 }
 
 struct Result {
@@ -88,7 +92,9 @@ void plot(const std::string& path, const std::map<std::string, std::vector<std::
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string dir = PPD_SCENARIO_SOURCE_DIR, csv, png, explain;
+  std::string dir = PPD_SCENARIO_SOURCE_DIR, csv, png, explain, model_path;
+  double drive_s = 0;
+  uint64_t drive_seed = 1000;
   int occurrences = 10, train = 5, rounds = 50, sub_clips = 10;
   double fps = 10;
   uint64_t seed = 1;
@@ -126,6 +132,9 @@ int main(int argc, char** argv) {
     else if (a == "--csv") csv = value();
     else if (a == "--plot") png = value();
     else if (a == "--explain") explain = value();
+    else if (a == "--model") model_path = value();
+    else if (a == "--drive") drive_s = std::atof(value().c_str());
+    else if (a == "--drive-seed") drive_seed = std::strtoull(value().c_str(), nullptr, 10);
     else if (a == "--events") {
       events.clear();
       std::string s = value();
@@ -148,6 +157,44 @@ int main(int argc, char** argv) {
   if (files.empty()) {
     std::fprintf(stderr, "ppd-eval-events: no scenarios in %s\n", dir.c_str());
     return 1;
+  }
+  if (drive_s > 0) {
+    // A trained model, online, over one continuous drive of chapters drawn at
+    // random from the library (seeds it was not trained on).
+    if (model_path.empty()) model_path = std::string(PPD_MODEL_SOURCE_DIR) + "/events-default.json";
+    const Model model = Model::load(model_path);
+    sim::Drive drive = sim::Drive::random(files, drive_seed, drive_s);
+    drive.setFps(fps);
+    const ObservedClip clip = observe(drive, noise, drive_seed, "drive");
+    Recogniser rec(model);
+    std::vector<Detection> found;
+    double late = 0;
+    for (const FrameObs& f : clip.frames)
+      for (Detection& d : rec.push(f)) {
+        late = std::max(late, f.t - d.end);
+        found.push_back(std::move(d));
+      }
+    for (Detection& d : rec.finish()) found.push_back(std::move(d));
+    std::printf("ppd-eval-events: %s online over a %.0f s drive (seed %llu, %zu chapters, %.0f fps, noise %s); "
+                "latest report %.2f s after an event's end\n%-24s %6s %6s %6s %8s %8s %8s\n",
+                model_path.c_str(), drive.duration(), (unsigned long long)drive_seed, drive.chapters().size(), fps,
+                noise.enabled ? "on" : "off", late, "event", "labels", "found", "right", "P", "R", "F1");
+    Counts all;
+    for (const std::string& e : events) {
+      std::vector<Detection> d;
+      for (const Detection& x : found)
+        if (x.event == e) d.push_back(x);
+      std::vector<LabelledInterval> l;
+      for (const LabelledInterval& x : clip.labels)
+        if (x.event == e) l.push_back(x);
+      const Counts c = match(d, l, Overlap::IoU);
+      all += c;
+      std::printf("%-24s %6zu %6zu %6d %8.3f %8.3f %8.3f\n", e.c_str(), l.size(), d.size(), c.tp, c.precision(),
+                  c.recall(), c.f1());
+    }
+    std::printf("%-24s %6d %6d %6d %8.3f %8.3f %8.3f\n", "total", all.tp + all.fn, all.tp + all.fp, all.tp,
+                all.precision(), all.recall(), all.f1());
+    return 0;
   }
 
   // Sub-event classifiers from seeds the evaluation never uses.

@@ -204,23 +204,32 @@ std::vector<Example> examplesOf(const Clip& clip, const std::string& event, int 
   return candidatesOf(clip, ev, c);
 }
 
-int chooseAnchor(const std::vector<const Clip*>& clips, const std::string& event) {
+int chooseAnchor(const std::vector<const Clip*>& clips, const std::string& event, double max_end_delay) {
   int best = 0;
   double best_score = -1;
   for (int k = 0; k < int(vocabulary().size()); k++) {
     // Labels matched at IoU >= 0.5 count most; mean best IoU breaks ties.
-    double matched = 0, sum = 0;
-    int labels = 0;
+    double matched = 0, sum = 0, delay = 0;
+    int labels = 0, found = 0;
     for (const Clip* c : clips)
       for (const LabelledInterval& l : c->labels) {
         if (l.event != event) continue;
         labels++;
         double b = 0;
+        const SubEventInterval* at = nullptr;
         for (const SubEventInterval& s : c->intervals)
-          if (s.type == k) b = std::max(b, iou(s.interval(), {l.start, l.end}));
+          if (s.type == k && iou(s.interval(), {l.start, l.end}) > b) {
+            b = iou(s.interval(), {l.start, l.end});
+            at = &s;
+          }
         matched += b >= 0.5;
         sum += b;
+        if (at) {
+          delay += at->end - l.end;
+          found++;
+        }
       }
+    if (found && delay / found > max_end_delay) continue;  // it would be reported too late
     const double score = labels ? matched + sum / labels : 0;
     if (score > best_score) {
       best_score = score;

@@ -88,8 +88,11 @@ Example contextOf(const std::vector<SubEventInterval>& all, const SubEventInterv
 std::vector<Example> examplesOf(const Clip& clip, const std::string& event, int anchor,
                                 const ContextSettings& c);
 
-// The sub-event type whose intervals match the labels of `event` best.
-int chooseAnchor(const std::vector<const Clip*>& clips, const std::string& event);
+// The sub-event type whose intervals match the labels of `event` best, of
+// those that end at most `max_end_delay` seconds after the labels on average:
+// an event is reported 1.25 s after its anchor ends, and must be within 2 s
+// of its own end.
+int chooseAnchor(const std::vector<const Clip*>& clips, const std::string& event, double max_end_delay = 0.7);
 
 // Learns `event` from clips, its labels positive and every other candidate in
 // them negative (new event: anchor chosen; known event: more examples added by
