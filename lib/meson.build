@@ -29,6 +29,13 @@ libppd_sources = files(
   'track/multi_object_tracker.cpp',
   'track/mot_sequence.cpp',
   'detect/inpainting_verifier.cpp',
+  'events/interval.cpp',
+  'events/subevents.cpp',
+  'events/str_tree.cpp',
+  'events/recogniser.cpp',
+  'events/sim_input.cpp',
+  'events/evaluation.cpp',
+  'events/trajectories.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]
