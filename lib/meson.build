@@ -36,6 +36,9 @@ libppd_sources = files(
   'events/sim_input.cpp',
   'events/evaluation.cpp',
   'events/trajectories.cpp',
+  'track/ground_ekf.cpp',
+  'track/visual_trackers.cpp',
+  'track/road_user_tracker.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]

@@ -6,6 +6,7 @@ gstppd_sources = files(
   'gstppdodometry.cpp',
   'gstppddetect.cpp',
   'gstppdevents.cpp',
+  'gstppdtrack.cpp',
 )
 
 gstppd = library('gstppd', gstppd_sources,

@@ -11,6 +11,7 @@
 #include "gstppdodometry.h"
 #include "gstppddetect.h"
 #include "gstppdevents.h"
+#include "gstppdtrack.h"
 
 static gboolean
 plugin_init (GstPlugin * plugin)
@@ -22,6 +23,7 @@ plugin_init (GstPlugin * plugin)
   ok |= GST_ELEMENT_REGISTER (ppdodometry, plugin);
   ok |= GST_ELEMENT_REGISTER (ppddetect, plugin);
   ok |= GST_ELEMENT_REGISTER (ppdevents, plugin);
+  ok |= GST_ELEMENT_REGISTER (ppdtrack, plugin);
   return ok;
 }
 

@@ -41,6 +41,7 @@ gst_tests = {
   'element-odometry' : files('elements/test_odometry.cpp'),
   'element-detect' : files('elements/test_detect.cpp'),
   'element-events' : files('elements/test_events.cpp'),
+  'element-track' : files('elements/test_track.cpp'),
 }
 
 foreach name, t : unit_tests

@@ -61,3 +61,7 @@ executable('ppd-bench-events', 'ppd-bench-events.cpp',
   cpp_args : ['-DPPD_SCENARIO_SOURCE_DIR="' + meson.project_source_root() / 'scenarios' + '"',
               '-DPPD_MODEL_SOURCE_DIR="' + meson.project_source_root() / 'models' + '"'],
   dependencies : [libppd_dep])
+
+executable('ppd-eval-visual', 'ppd-eval-visual.cpp',
+  cpp_args : ['-DPPD_SCENARIO_SOURCE_DIR="' + meson.project_source_root() / 'scenarios' + '"'],
+  dependencies : [libppd_dep])

@@ -1,5 +1,6 @@
 #include "ppd/track/multi_object_tracker.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -22,7 +23,10 @@ void MultiObjectTracker::reset() {
   tracks_.clear();
   next_id_ = 1;
   started_ = false;
+  searched_ = true;
   time_ = 0;
+  ego_ = EgoPose();
+  has_road_ = false;
   frame_ = nullptr;
   unmatched_tracks_.clear();
   removed_ids_.clear();
@@ -35,6 +39,12 @@ const std::vector<TrackedObject>& MultiObjectTracker::update(double t, const std
   return finish();
 }
 
+void MultiObjectTracker::setGeometry(const EgoPose* ego, const GroundPlane* road) {
+  ego_ = ego ? *ego : EgoPose();
+  has_road_ = road != nullptr;
+  if (road) road_ = *road;
+}
+
 void MultiObjectTracker::predict(double t) {
   if (!std::isfinite(t)) throw std::invalid_argument("MultiObjectTracker: the timestamp is not finite");
   if (started_ && t < time_)
@@ -45,6 +55,7 @@ void MultiObjectTracker::predict(double t) {
   time_ = t;
   for (Track& tr : tracks_) {
     tr.filter.predict(dt);
+    tr.motion.predict(dt);
     tr.box = tr.filter.box();
     tr.updated = false;
     tr.detection = -1;
@@ -52,15 +63,58 @@ void MultiObjectTracker::predict(double t) {
 }
 
 bool MultiObjectTracker::trackGround(const Track& t, cv::Point2d& ground) const {
+  if (t.motion.initialised()) {
+    const cv::Vec2d e = ego_.toEgo(t.motion.position());
+    ground = {e[0], e[1]};
+    return true;
+  }
   ground = t.ground;
   return t.has_ground;
+}
+
+cv::Vec2d MultiObjectTracker::centreBehind(const Track& t, const cv::Vec2d& g) const {
+  const double r = std::hypot(g[0], g[1]);
+  if (!p_.footprint_centre || !(r > 1e-6)) return g;
+  // Nominal footprints (length, width), m.
+  double length = 0.3, width = 0.5;
+  if (t.object_class == det::ObjectClass::Cyclist) length = 1.8, width = 0.6;
+  if (t.object_class == det::ObjectClass::Vehicle) {
+    length = t.vehicle_type == det::VehicleType::Bus ? 12.0 : t.vehicle_type == det::VehicleType::Truck ? 9.0 : 4.5;
+    width = t.vehicle_type == det::VehicleType::Car || t.vehicle_type == det::VehicleType::None ? 1.8 : 2.5;
+  }
+  // The object's axis: along the road, taken as the ego car's heading. Its
+  // own velocity would be better for a crossing vehicle, but while the
+  // filter is young that feeds the filter's noise back into its input.
+  const double heading = 0;
+  const cv::Vec2d along(std::sin(heading), std::cos(heading)), across(std::cos(heading), -std::sin(heading));
+  const cv::Vec2d sight = g * (1 / r);
+  // The face turned to the camera is an end or a side; the centre lies half
+  // the footprint behind it, away from the camera.
+  const double end = sight.dot(along), side = sight.dot(across);
+  if (std::abs(end) * length >= std::abs(side) * width) return g + along * (std::copysign(0.5 * length, end));
+  return g + across * (std::copysign(0.5 * width, side));
+}
+
+void MultiObjectTracker::measureGround(Track& t, const det::Detection& d) {
+  if (!d.has_ground) return;
+  const cv::Vec2d g = centreBehind(t, {d.ground.x, d.ground.y});
+  const double h = d.box.height;
+  if (has_road_)
+    t.motion.correct(g, {d.box.x + d.box.width / 2.0, double(d.box.y) + h}, h, road_, ego_);
+  else
+    t.motion.correct(g, GroundKalmanFilter::nominalCovariance(g, p_.ground.pixel_noise + p_.ground.pixel_noise_height * h),
+                     ego_);
 }
 
 double MultiObjectTracker::cost(const Track& t, const det::Detection& d) const {
   if (t.object_class != d.object_class) return std::numeric_limits<double>::infinity();
   double c = 1.0 - det::intersectionOverUnion(t.box, d.box);
   cv::Point2d g;
-  if (d.has_ground && trackGround(t, g)) c += p_.ground_weight * cv::norm(d.ground - g) / p_.ground_scale;
+  if (d.has_ground && trackGround(t, g)) {
+    // The filter holds footprint centres: compare like with like.
+    const cv::Vec2d seen = t.motion.initialised() ? centreBehind(t, {d.ground.x, d.ground.y}) : cv::Vec2d(d.ground.x, d.ground.y);
+    c += p_.ground_weight * std::hypot(seen[0] - g.x, seen[1] - g.y) / p_.ground_scale;
+  }
   return c;
 }
 
@@ -73,18 +127,34 @@ void MultiObjectTracker::count(Track& t, const det::Detection& d, int index) {
   t.last_seen = time_;
   t.hit_streak++;
   t.misses = 0;
+  t.undetected = 0;
   if (d.has_ground) {
     t.has_ground = true;
     t.ground = d.ground;
   }
-  if (d.object_class == det::ObjectClass::Vehicle && d.vehicle_type != det::VehicleType::None)
-    t.vehicle_type = d.vehicle_type;
+  if (d.object_class == det::ObjectClass::Vehicle && d.vehicle_type != det::VehicleType::None) {
+    t.type_votes[int(d.vehicle_type)] += std::max(d.score, 1e-3f);
+    int best = int(d.vehicle_type);
+    for (int k = 1; k < 4; k++)
+      if (t.type_votes[k] > t.type_votes[best]) best = k;
+    t.vehicle_type = det::VehicleType(best);
+  }
+  measureGround(t, d);
   if (t.state == TrackState::Lost || (t.state == TrackState::Tentative && t.hit_streak >= p_.min_hits))
     t.state = TrackState::Confirmed;
 }
 
+void MultiObjectTracker::skipDetection() {
+  frame_ = nullptr;
+  searched_ = false;
+  usable_.clear();
+  unmatched_tracks_.clear();
+  for (int i = 0; i < static_cast<int>(tracks_.size()); i++) unmatched_tracks_.push_back(i);
+}
+
 void MultiObjectTracker::associate(const std::vector<det::Detection>& detections) {
   frame_ = &detections;
+  searched_ = true;
   usable_.clear();
   for (int i = 0; i < static_cast<int>(detections.size()); i++)
     if (usable(detections[i], p_.min_score)) usable_.push_back(i);
@@ -118,12 +188,24 @@ void MultiObjectTracker::correct(int index, const cv::Rect2f& box) {
   t.updated = true;
   t.misses = 0;
   if (t.state == TrackState::Lost) t.state = TrackState::Confirmed;
+  if (has_road_) {
+    const cv::Point2d bottom(box.x + box.width / 2.0, double(box.y) + box.height);
+    if (const auto g = road_.imageToGround(bottom))
+      t.motion.correct(centreBehind(t, {g->x, g->y}), bottom, box.height, road_, ego_);
+  }
 }
 
 const std::vector<TrackedObject>& MultiObjectTracker::finish() {
   for (Track& t : tracks_) {
     t.age++;
+    if (t.detection < 0) t.undetected++;
+    if (t.undetected > p_.max_undetected) {
+      t.state = TrackState::Removed;
+      continue;
+    }
     if (t.updated) continue;
+    // A frame nobody searched is no evidence against a track that was not lost.
+    if (!searched_ && t.state != TrackState::Lost) continue;
     t.misses++;
     t.hit_streak = 0;
     if (t.state == TrackState::Tentative) t.state = TrackState::Removed;
@@ -145,6 +227,7 @@ const std::vector<TrackedObject>& MultiObjectTracker::finish() {
     }
   }
   frame_ = nullptr;
+  searched_ = true;
 
   removed_ids_.clear();
   std::size_t kept = 0;
@@ -169,13 +252,17 @@ const std::vector<TrackedObject>& MultiObjectTracker::finish() {
     o.vehicle_type = t.vehicle_type;
     o.state = t.state;
     o.predicted = !t.updated;
+    o.visual = t.updated && t.detection < 0;
     o.score = t.score;
     o.age = t.age;
     o.misses = t.misses;
+    o.undetected = t.undetected;
     o.first_seen = t.first_seen;
     o.last_seen = t.last_seen;
     o.has_ground = t.has_ground;
     o.ground = t.ground;
+    o.has_motion = t.motion.initialised();
+    if (o.has_motion) o.motion = t.motion.state(ego_);
     o.detection = t.detection;
     report_.push_back(o);
   }
