@@ -22,6 +22,19 @@
  * are searched (HOG) and kept (all backends). Without it there are no ground
  * positions, and a warning says so once.
  *
+ * With the road known, the DNN backend looks twice: at the whole frame and,
+ * magnified `zoom` times, at the region around the horizon, where far road
+ * users are only a few pixels tall in the network's input. The HOG backends
+ * find objects down to their window's size (`min-height` upsamples for
+ * smaller ones).
+ *
+ * `inpainting-verification` (by default with the HOG detectors, not the
+ * DNN) checks every pedestrian candidate as the paper does (Figure 5,
+ * equation 4): its box is inpainted from the surroundings,
+ * and a box that comes back much like itself was background (a pole, a
+ * facade edge) and is dropped; `inpainting-threshold` says how unlike it
+ * must be.
+ *
  * `interval` runs the detector every N frames; ppdtrack fills the gaps.
  *
  * ## Example launch line
@@ -57,6 +70,11 @@ typedef enum {
 #define DEFAULT_NMS 0.45
 #define DEFAULT_INTERVAL 1
 #define DEFAULT_GEOMETRY TRUE
+#define DEFAULT_ZOOM 2.5
+#define DEFAULT_MIN_HEIGHT 0
+#define DEFAULT_SCALE_STEP 1.15
+#define DEFAULT_INPAINTING_VERIFICATION TRUE
+#define DEFAULT_INPAINTING_THRESHOLD 0.35
 
 enum {
   PROP_0,
@@ -68,6 +86,11 @@ enum {
   PROP_INTERVAL,
   PROP_GEOMETRY,
   PROP_VEHICLE_MODEL,
+  PROP_ZOOM,
+  PROP_MIN_HEIGHT,
+  PROP_SCALE_STEP,
+  PROP_INPAINTING_VERIFICATION,
+  PROP_INPAINTING_THRESHOLD,
 };
 
 static GType
@@ -106,10 +129,14 @@ struct _GstPpdDetect {
   PpdDetectBackend backend;
   gchar *model;
   gchar *config;
-  gdouble confidence, nms;
+  gdouble confidence, nms, zoom, scale_step;
+  guint min_height;
   guint interval;
   gboolean geometry;
   gchar *vehicle_model;
+  gboolean inpainting_verification;
+  gboolean inpainting_verification_set;  /* else: on for HOG, off for DNN */
+  gdouble inpainting_threshold;
 
   DetectState *state;
 };
@@ -125,6 +152,17 @@ static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
     GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS (DETECT_CAPS));
 static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
     GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS (DETECT_CAPS));
+
+/* Unless set, verification is on for the HOG detectors and off for the
+ * DNN: it removes most of HOG's false pedestrians, while YOLOX has few and
+ * would lose true ones (docs/detection.md). Under the object lock. */
+static gboolean
+inpainting_verification (GstPpdDetect * self)
+{
+  if (self->inpainting_verification_set)
+    return self->inpainting_verification;
+  return self->backend != PPD_DETECT_BACKEND_DNN;
+}
 
 static void
 gst_ppd_detect_set_property (GObject * object, guint prop_id,
@@ -145,11 +183,21 @@ gst_ppd_detect_set_property (GObject * object, guint prop_id,
       break;
     case PROP_CONFIDENCE: self->confidence = g_value_get_double (value); break;
     case PROP_NMS: self->nms = g_value_get_double (value); break;
+    case PROP_ZOOM: self->zoom = g_value_get_double (value); break;
+    case PROP_MIN_HEIGHT: self->min_height = g_value_get_uint (value); break;
+    case PROP_SCALE_STEP: self->scale_step = g_value_get_double (value); break;
     case PROP_INTERVAL: self->interval = g_value_get_uint (value); break;
     case PROP_GEOMETRY: self->geometry = g_value_get_boolean (value); break;
     case PROP_VEHICLE_MODEL:
       g_free (self->vehicle_model);
       self->vehicle_model = g_value_dup_string (value);
+      break;
+    case PROP_INPAINTING_VERIFICATION:
+      self->inpainting_verification = g_value_get_boolean (value);
+      self->inpainting_verification_set = TRUE;
+      break;
+    case PROP_INPAINTING_THRESHOLD:
+      self->inpainting_threshold = g_value_get_double (value);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -171,9 +219,18 @@ gst_ppd_detect_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_CONFIG: g_value_set_string (value, self->config); break;
     case PROP_CONFIDENCE: g_value_set_double (value, self->confidence); break;
     case PROP_NMS: g_value_set_double (value, self->nms); break;
+    case PROP_ZOOM: g_value_set_double (value, self->zoom); break;
+    case PROP_MIN_HEIGHT: g_value_set_uint (value, self->min_height); break;
+    case PROP_SCALE_STEP: g_value_set_double (value, self->scale_step); break;
     case PROP_INTERVAL: g_value_set_uint (value, self->interval); break;
     case PROP_GEOMETRY: g_value_set_boolean (value, self->geometry); break;
     case PROP_VEHICLE_MODEL: g_value_set_string (value, self->vehicle_model); break;
+    case PROP_INPAINTING_VERIFICATION:
+      g_value_set_boolean (value, inpainting_verification (self));
+      break;
+    case PROP_INPAINTING_THRESHOLD:
+      g_value_set_double (value, self->inpainting_threshold);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -197,7 +254,12 @@ gst_ppd_detect_start (GstBaseTransform * trans)
   p.dnn.config = self->config ? self->config : "";
   p.dnn.confidence = float (self->confidence);
   p.dnn.nms = float (self->nms);
+  p.dnn.zoom = float (self->zoom);
+  p.hog.min_object_height = self->min_height;
+  p.hog.scale_step = self->scale_step;
   p.geometry = self->geometry;
+  p.verify_pedestrians = inpainting_verification (self);
+  p.inpainting.threshold = float (self->inpainting_threshold);
   const guint interval = self->interval;
   const bool bundled = self->vehicle_model == NULL;
   p.vehicle_model = self->vehicle_model ? self->vehicle_model : "";
@@ -296,8 +358,7 @@ frame_images (GstVideoFrame * frame, bool colour, DetectState * st, cv::Mat & bg
       return;
     case GST_VIDEO_FORMAT_BGR:
       bgr = plane (frame, 0, CV_8UC3, w, h);
-      if (!colour)
-        cv::cvtColor (bgr, st->gray, cv::COLOR_BGR2GRAY);
+      cv::cvtColor (bgr, st->gray, cv::COLOR_BGR2GRAY);
       gray = st->gray;
       return;
     case GST_VIDEO_FORMAT_RGB:
@@ -312,8 +373,7 @@ frame_images (GstVideoFrame * frame, bool colour, DetectState * st, cv::Mat & bg
       break;
   }
   bgr = st->bgr;
-  if (!colour)
-    cv::cvtColor (bgr, st->gray, cv::COLOR_BGR2GRAY);
+  cv::cvtColor (bgr, st->gray, cv::COLOR_BGR2GRAY);
   gray = st->gray;
 }
 
@@ -374,8 +434,10 @@ gst_ppd_detect_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * fram
     ppd_objects_meta_add_object (meta, &o);
   }
   ppd_buffer_add_objects_roi_metas (buf, meta);
-  GST_LOG_OBJECT (self, "%zu detection(s), %d impossible on the road",
-      st->found.size (), st->detector->rejectedByGeometry ());
+  GST_LOG_OBJECT (self, "%zu detection(s), %d impossible on the road, "
+      "%d of %d pedestrian(s) background by inpainting", st->found.size (),
+      st->detector->rejectedByGeometry (), st->detector->rejectedByInpainting (),
+      st->detector->verified ());
   return GST_FLOW_OK;
 }
 
@@ -421,6 +483,22 @@ gst_ppd_detect_class_init (GstPpdDetectClass * klass)
       g_param_spec_double ("nms-threshold", "NMS threshold",
           "Overlap (IoU) above which the weaker of two boxes of a class is dropped "
           "(detector=dnn)", 0, 1, DEFAULT_NMS, rw));
+  g_object_class_install_property (gobject_class, PROP_ZOOM,
+      g_param_spec_double ("zoom", "Zoom",
+          "For detector=dnn with the road known: search the region around the "
+          "horizon a second time at this magnification (1/zoom of the frame), "
+          "where far road users are too small for the network; 1: no second pass",
+          1, 8, DEFAULT_ZOOM, rw));
+  g_object_class_install_property (gobject_class, PROP_MIN_HEIGHT,
+      g_param_spec_uint ("min-height", "Minimum height",
+          "For the HOG detectors: the smallest object searched, in pixels; below "
+          "the model's own size (96 for Dalal-Triggs, 72 for Daimler, 56 for "
+          "vehicles) the frame is upsampled, at a cost; 0: the model's size",
+          0, 1024, DEFAULT_MIN_HEIGHT, rw));
+  g_object_class_install_property (gobject_class, PROP_SCALE_STEP,
+      g_param_spec_double ("scale-step", "Scale step",
+          "For the HOG detectors: window growth between searched sizes "
+          "(vehicles use at least 1.1)", 1.01, 2.0, DEFAULT_SCALE_STEP, rw));
   g_object_class_install_property (gobject_class, PROP_INTERVAL,
       g_param_spec_uint ("interval", "Interval",
           "Run the detector on every N-th frame (the others get no PpdObjectsMeta)",
@@ -434,6 +512,22 @@ gst_ppd_detect_class_init (GstPpdDetectClass * klass)
       g_param_spec_string ("vehicle-model", "Vehicle model",
           "For the HOG detectors: the vehicle model ppd-train-detector wrote "
           "(default: the one that comes with ppd; \"\": pedestrians only)", NULL, rw));
+
+  g_object_class_install_property (gobject_class, PROP_INPAINTING_VERIFICATION,
+      g_param_spec_boolean ("inpainting-verification", "Inpainting verification",
+          "Keep a pedestrian only if inpainting its box from the surroundings "
+          "gives something unlike it (paper section 5, equation 4; about 1 CPU ms a "
+          "candidate). Default: on for the HOG detectors (74.5 % of false "
+          "pedestrians removed, 3.4 % of true ones lost on rendered drives), "
+          "off for detector=dnn (YOLOX has few false ones and would lose "
+          "8.4 % of true ones); see docs/detection.md",
+          DEFAULT_INPAINTING_VERIFICATION, rw));
+  g_object_class_install_property (gobject_class, PROP_INPAINTING_THRESHOLD,
+      g_param_spec_double ("inpainting-threshold", "Inpainting threshold",
+          "Dissimilarity between a pedestrian box and its inpainting (1 - d of "
+          "equation 4: 0 is the background itself) above which it is kept; "
+          "0 keeps all but perfect copies of the background, 1 none", 0, 1,
+          DEFAULT_INPAINTING_THRESHOLD, rw));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -456,6 +550,11 @@ gst_ppd_detect_init (GstPpdDetect * self)
   self->backend = DEFAULT_BACKEND;
   self->confidence = DEFAULT_CONFIDENCE;
   self->nms = DEFAULT_NMS;
+  self->zoom = DEFAULT_ZOOM;
+  self->min_height = DEFAULT_MIN_HEIGHT;
+  self->scale_step = DEFAULT_SCALE_STEP;
   self->interval = DEFAULT_INTERVAL;
   self->geometry = DEFAULT_GEOMETRY;
+  self->inpainting_verification = DEFAULT_INPAINTING_VERIFICATION;
+  self->inpainting_threshold = DEFAULT_INPAINTING_THRESHOLD;
 }

@@ -4,12 +4,12 @@
 // vehicles on the road), and each DNN family found under MODELS_DIR.
 //
 //   ppd-bench-detect CLIP.mp4 [MODELS_DIR] [--frames 30] [--hfov 70] [--height 1.3]
+#include "cpu_clock.hpp"
 #include "ppd/detect/road_user_detector.hpp"
 
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
-#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -47,21 +47,28 @@ int main(int argc, char** argv) {
     const ppd::GroundPlane road(ppd::Intrinsics::fromHorizontalFov(1280, 720, hfov), {height, 0.0});
     const std::string root = PPD_SOURCE_ROOT;
     struct Config {
-      const char* name;
+      std::string name;
       RoadUserParams params;
       bool use_road;
     };
     std::vector<Config> configs;
     RoadUserParams people;
+    people.hog.scale_step = 1.05;  // as Dalal and Triggs search
+    people.verify_pedestrians = false;
     people.geometry = false;
-    configs.push_back({"HOG Dalal-Triggs, whole frame (plain)", people, false});
+    configs.push_back({"HOG Dalal-Triggs, whole frame (plain, 1.05)", people, false});
     people.geometry = true;
-    configs.push_back({"HOG Dalal-Triggs, road-constrained", people, true});
-    RoadUserParams both = people;
+    configs.push_back({"HOG Dalal-Triggs, road, step 1.05", people, true});
+    people.hog.scale_step = 1.15;
+    configs.push_back({"HOG Dalal-Triggs, road, step 1.15", people, true});
+    RoadUserParams both;  // the element's default
+    both.verify_pedestrians = true;
     both.vehicle_model = root + "/models/vehicle-hog-svm.yaml";
     configs.push_back({"HOG people + vehicles, road (default)", both, true});
+    both.hog.scale_step = 1.05;
+    configs.push_back({"HOG people + vehicles, road, step 1.05", both, true});
     both.geometry = false;
-    configs.push_back({"HOG people + vehicles, whole frame", both, false});
+    configs.push_back({"HOG people + vehicles, whole frame, 1.05", both, false});
     const std::pair<const char*, const char*> dnns[] = {{"Yolo-Fastest 1.1 (darknet)", "yolo-fastest/yolo-fastest-1.1.weights"},
                                                         {"Yolo-FastestV2 (onnx)", "yolo-fastestv2/model.onnx"},
                                                         {"NanoDet (onnx)", "nanodet/nanodet.onnx"},
@@ -71,9 +78,12 @@ int main(int argc, char** argv) {
         RoadUserParams d;
         d.backend = Backend::Dnn;
         d.dnn.model = models + "/" + file;
+        d.dnn.zoom = 1;
         configs.push_back({name, d, true});
+        d.dnn.zoom = 2.5;  // the default: a second look at the horizon
+        configs.push_back({std::string(name) + ", zoom 2.5", d, true});
       }
-    std::printf("%zu frames of %s at 1280x720, one thread\n", bgr.size(), argv[1]);
+    std::printf("%zu frames of %s at 1280x720, one thread, CPU time\n", bgr.size(), argv[1]);
     std::printf("%-42s %10s %10s %12s\n", "configuration", "mean ms", "max ms", "objects/frame");
     double plain = 0;
     for (const Config& c : configs) {
@@ -82,16 +92,16 @@ int main(int argc, char** argv) {
       double sum = 0, worst = 0;
       std::size_t objects = 0;
       for (std::size_t i = 0; i < bgr.size(); i++) {
-        const auto t0 = std::chrono::steady_clock::now();
+        const double t0 = ppd::bench::threadCpuMs();
         det.detect(bgr[i], gray[i], c.use_road ? &road : nullptr, out);
-        const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        const double ms = ppd::bench::threadCpuMs() - t0;
         sum += ms;
         worst = std::max(worst, ms);
         objects += out.size();
       }
       const double mean = sum / double(bgr.size());
       if (plain == 0) plain = mean;
-      std::printf("%-42s %10.1f %10.1f %12.1f   (%.1fx faster than plain HOG)\n", c.name, mean, worst,
+      std::printf("%-42s %10.1f %10.1f %12.1f   (%.1fx faster than plain HOG)\n", c.name.c_str(), mean, worst,
                   double(objects) / double(bgr.size()), plain / mean);
     }
   } catch (const std::exception& e) {
