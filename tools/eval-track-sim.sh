@@ -16,16 +16,10 @@ BUILD=${1:-$ROOT/build}
 DATA=${PPD_SHARED_DATA:-$ROOT/../shared/data}
 [ -d "$DATA/crops" ] || { echo "no $DATA/crops: nothing to texture vehicles with" >&2; exit 77; }
 OUT=${OUT:-$(mktemp -d)}
-mkdir -p "$OUT/textures"
+mkdir -p "$OUT"
 W=${SIZE:-1280x720}; W=${W%x*}; H=${SIZE:-1280x720}; H=${H#*x}
-
-# The held-out crops, as ppd-train-detector splits them: in file-number order,
-# the fifth of every five blocks of 50.
-for dir in "$DATA"/crops/vehicles/*/; do
-  src=$(basename "$dir")
-  ls "$dir" | grep '\.png$' | sort -V | awk 'int((NR-1)/50) % 5 == 4' |
-    while read -r f; do ln -sf "$dir$f" "$OUT/textures/${src}_$f"; done
-done
+# The crops the vehicle model never saw, as ppd-train-detector splits them.
+"$BUILD/tools/ppd-train-detector" "$DATA/crops" --write-split "$OUT/split" >/dev/null
 
 case ${DETECTOR:-dnn} in
   dnn) DETECT=(detector=dnn model="$DATA/models/yolox-nano/yolox_nano.onnx") ;;
@@ -34,7 +28,7 @@ case ${DETECTOR:-dnn} in
 esac
 export GST_PLUGIN_PATH=$BUILD/plugins
 gst-launch-1.0 -q ppdsimsrc scenario="${SCENARIOS:-overtake,pedestrian-crossing}" seed="${SEED:-2}" \
-    ground-truth="$OUT/drive.json" texture-folder="$OUT/textures" \
+    ground-truth="$OUT/drive.json" texture-folder="$OUT/split/vehicles-held-out.txt" \
   ! "video/x-raw,width=$W,height=$H" ! videoconvert ! ppdodometry \
   ! ppddetect interval="${INTERVAL:-1}" "${DETECT[@]}" ! ppdtrack "$@" \
   ! ppdmetadump location="$OUT/tracks.jsonl" ! fakesink
