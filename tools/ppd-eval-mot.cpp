@@ -21,7 +21,8 @@
 //       from the recorded detections and ego motion of TRACKS.jsonl by the
 //       tracker without pixels (no visual tracking), with --birth-score S,
 //       --min-hits N, --accel-noise A, --measurement-noise M (box filter) and
-//       --ground-accel-noise G (ground filter) if given: for trying tracker
+//       --ground-accel-noise G (ground filter), --ground-sigmas K (association)
+//       if given: for trying tracker
 //       settings without rendering and detecting again.
 //   ppd-eval-mot --single GT.csv RESULT.csv [--gt-id N] [--result-id N]
 //       the paper's single-object measures (mean VOC overlap, success rate
@@ -60,7 +61,7 @@ int usage() {
                "                    [--accel-noise A] [--measurement-noise M] [--initial-rate R] [--out RESULT.csv]\n"
                "       ppd-eval-mot --sim DRIVE.json TRACKS.jsonl [--min-height 25] [--max-occlusion 0.5] [--max-range 40]\n"
                "                    [--replay [--birth-score S] [--min-hits N] [--accel-noise A] [--measurement-noise M]\n"
-               "                     [--ground-accel-noise G]]\n"
+               "                     [--ground-accel-noise G] [--ground-sigmas K]]\n"
                "       ppd-eval-mot --single GT.csv RESULT.csv [--gt-id N] [--result-id N]\n");
   return 2;
 }
@@ -357,6 +358,7 @@ int main(int argc, char** argv) {
         else if (a == "--accel-noise") rp.tracker.filter.accel_noise = v;
         else if (a == "--measurement-noise") rp.tracker.filter.measurement_noise = v;
         else if (a == "--ground-accel-noise") rp.tracker.ground.accel_noise = v;
+        else if (a == "--ground-sigmas") rp.tracker.ground_sigmas = v;
         else return usage();
       }
       ppd::track::RoadUserTracker tracker(rp);

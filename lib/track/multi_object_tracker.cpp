@@ -109,12 +109,24 @@ void MultiObjectTracker::measureGround(Track& t, const det::Detection& d) {
 double MultiObjectTracker::cost(const Track& t, const det::Detection& d) const {
   if (t.object_class != d.object_class) return std::numeric_limits<double>::infinity();
   double c = 1.0 - det::intersectionOverUnion(t.box, d.box);
-  cv::Point2d g;
-  if (d.has_ground && trackGround(t, g)) {
-    // The filter holds footprint centres: compare like with like.
-    const cv::Vec2d seen = t.motion.initialised() ? centreBehind(t, {d.ground.x, d.ground.y}) : cv::Vec2d(d.ground.x, d.ground.y);
-    c += p_.ground_weight * std::hypot(seen[0] - g.x, seen[1] - g.y) / p_.ground_scale;
+  if (!d.has_ground) return c;
+  if (t.motion.initialised()) {
+    // In standard deviations of the filter's prediction and the detection's
+    // road point (the filter holds footprint centres: compare like with
+    // like), so that metres at 80 m, where a pixel is metres, count as
+    // little as centimetres near by; `ground_scale` of them cost
+    // `ground_weight`, and no more than that however far apart.
+    const cv::Vec2d g(d.ground.x, d.ground.y);
+    const double sigma = p_.ground.pixel_noise + p_.ground.pixel_noise_height * d.box.height;
+    const cv::Point2d bottom(d.box.x + d.box.width / 2.0, double(d.box.y) + d.box.height);
+    const cv::Matx22d cov = has_road_ ? GroundKalmanFilter::measurementCovariance(road_, bottom, sigma)
+                                      : GroundKalmanFilter::nominalCovariance(g, sigma);
+    const double m2 = t.motion.mahalanobis2(centreBehind(t, g), cov, ego_);
+    if (std::isfinite(m2)) c += p_.ground_weight * std::min(1.0, std::sqrt(m2) / p_.ground_sigmas);
+    return c;
   }
+  cv::Point2d g;
+  if (trackGround(t, g)) c += p_.ground_weight * cv::norm(d.ground - g) / p_.ground_scale;
   return c;
 }
 

@@ -10,9 +10,10 @@
 // missed more than `max_age` frames in a row; then it is Removed.
 //
 // Association cost of a track and a detection of the same class:
-//   (1 - IoU(predicted box, detection box)) + ground_weight * d / ground_scale
-// where d is the distance on the road between the track's ground point and
-// the detection's, when both have one. A pair matches only if its cost is
+//   (1 - IoU(predicted box, detection box)) + ground_weight * min(1, m / ground_sigmas)
+// where m is the Mahalanobis distance of the detection's road point from the
+// track's ground filter (d / ground_scale, d in metres from its last road
+// point, before the filter has a state), when both have one. A pair matches only if its cost is
 // at most 1 - min_iou: the road distance eats into the overlap a pair
 // needs. Classes never mix. The optimal (Hungarian) matching maximises the
 // sum of (1 - min_iou - cost) over its pairs.
@@ -51,7 +52,12 @@ struct TrackerParams {
   // detector's own score scale: 0.85 suits the Faster R-CNN scores of the
   // MOTChallenge detections (docs/tracking.md); set it per detector.
   float birth_score = 0.85f;
-  double ground_weight = 0.2;  // cost of `ground_scale` metres apart on the road
+  // The road term of the association cost: `ground_weight` for a detection
+  // `ground_sigmas` standard deviations from the track's ground filter
+  // (capped there), or, before the filter has a state, for `ground_scale`
+  // metres from the track's last road point.
+  double ground_weight = 0.2;
+  double ground_sigmas = 10.0;
   double ground_scale = 2.0;   // m
   int report_lost = 2;         // frames a Lost track is still reported, at its predicted box
   // Frames a track may go without a detection at all, visual measurements
