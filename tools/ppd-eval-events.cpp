@@ -10,12 +10,17 @@
 // detection being correct at IoU >= 0.5 and, separately, at coverage of the
 // label > 0.5; writes the probabilistic precision-recall curves as CSV and PNG.
 // With --drive, scores a trained model (default: the bundled one) online over
-// one long random drive instead.
+// one long random drive instead. With --score, scores what ppdevents found in
+// rendered drives (ppdmetadump records) against the drives' ground truth;
+// with --replay as well, recognises the events again from the records'
+// trajectories with --model (for trying a model without rendering again).
 //
 //   ppd-eval-events --rounds 50 --csv pr.csv --plot pr.png
 //   ppd-eval-events --drive 3600 --drive-seed 1000
+//   ppd-eval-events --score drive1.json metas1.jsonl [drive2.json metas2.jsonl ...]
 #include "ppd/events/evaluation.hpp"
 #include "ppd/events/sim_input.hpp"
+#include "ppd/events/trajectories.hpp"
 #include "ppd/sim/scenario.hpp"
 
 #include <opencv2/imgcodecs.hpp>
@@ -28,6 +33,7 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -46,7 +52,83 @@ void usage() {
                "usage: ppd-eval-events [--scenarios DIR] [--occurrences N] [--train N] [--rounds N]\n"
                "       [--fps HZ] [--seed N] [--subevent-clips N] [--no-noise] [--noise-scale K] [--incremental]\n"
                "       [--csv FILE] [--plot FILE.png] [--events a,b,...] [--explain EVENT]\n"
-               "   or: ppd-eval-events --model FILE --drive SECONDS [--drive-seed N] [--fps HZ]\n");
+               "   or: ppd-eval-events --model FILE --drive SECONDS [--drive-seed N] [--fps HZ]\n"
+               "   or: ppd-eval-events --score [--replay] [--model FILE] [--events a,b,...] DRIVE.json METAS.jsonl ...\n");
+}
+
+// Per-event and total precision, recall and F1 at IoU 0.5, one line each.
+Counts printScores(const std::vector<std::string>& events, const std::vector<Detection>& found,
+                   const std::vector<LabelledInterval>& labels) {
+  std::printf("%-24s %6s %6s %6s %8s %8s %8s\n", "event", "labels", "found", "right", "P", "R", "F1");
+  Counts all;
+  for (const std::string& e : events) {
+    std::vector<Detection> d;
+    for (const Detection& x : found)
+      if (x.event == e) d.push_back(x);
+    std::vector<LabelledInterval> l;
+    for (const LabelledInterval& x : labels)
+      if (x.event == e) l.push_back(x);
+    const Counts c = match(d, l, Overlap::IoU);
+    all += c;
+    if (l.empty() && d.empty()) continue;
+    std::printf("%-24s %6zu %6zu %6d %8.3f %8.3f %8.3f\n", e.c_str(), l.size(), d.size(), c.tp, c.precision(),
+                c.recall(), c.f1());
+  }
+  std::printf("%-24s %6d %6d %6d %8.3f %8.3f %8.3f\n", "total", all.tp + all.fn, all.tp + all.fp, all.tp,
+              all.precision(), all.recall(), all.f1());
+  return all;
+}
+
+std::vector<Detection> recogniseAll(const Model& model, const std::vector<FrameObs>& frames, double* late = nullptr) {
+  Recogniser rec(model);
+  std::vector<Detection> found;
+  for (const FrameObs& f : frames)
+    for (Detection& d : rec.push(f)) {
+      if (late) *late = std::max(*late, f.t - d.end);
+      found.push_back(std::move(d));
+    }
+  for (Detection& d : rec.finish()) found.push_back(std::move(d));
+  return found;
+}
+
+// --score: drives and their records, pairwise. The matching is per drive
+// (an interval of one drive never matches a label of another).
+int scoreRecorded(const std::vector<std::string>& files, const std::vector<std::string>& events, bool replay,
+                  const std::string& model_path) {
+  if (files.empty() || files.size() % 2) {
+    usage();
+    return 2;
+  }
+  std::unique_ptr<Model> model;
+  if (replay) model = std::make_unique<Model>(Model::load(model_path));
+  std::vector<Detection> found;
+  std::vector<LabelledInterval> labels;
+  try {
+    for (std::size_t i = 0; i < files.size(); i += 2) {
+      std::vector<LabelledInterval> l = readGroundTruthEvents(files[i]);
+      std::vector<Detection> d = replay ? recogniseAll(*model, readTrajectories(files[i + 1]))
+                                        : readRecordedEvents(files[i + 1]);
+      // Drives follow one another on one time line, 1e6 s apart.
+      const double offset = 1e6 * double(i / 2);
+      for (LabelledInterval& x : l) {
+        x.start += offset;
+        x.end += offset;
+        labels.push_back(x);
+      }
+      for (Detection& x : d) {
+        x.start += offset;
+        x.end += offset;
+        found.push_back(std::move(x));
+      }
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ppd-eval-events: %s\n", e.what());
+    return 1;
+  }
+  std::printf("ppd-eval-events: %zu drives, events %s\n", files.size() / 2,
+              replay ? ("recognised again with " + model_path).c_str() : "as recorded");
+  printScores(events, found, labels);
+  return 0;
 }
 
 struct Result {
@@ -98,7 +180,8 @@ int main(int argc, char** argv) {
   int occurrences = 10, train = 5, rounds = 50, sub_clips = 10;
   double fps = 10;
   uint64_t seed = 1;
-  bool incremental = false;
+  bool incremental = false, score = false, replay = false;
+  std::vector<std::string> score_files;
   NoiseModel noise;
   std::vector<std::string> events = kPaperEvents;
   events.insert(events.end(), kExtraEvents.begin(), kExtraEvents.end());
@@ -135,6 +218,8 @@ int main(int argc, char** argv) {
     else if (a == "--model") model_path = value();
     else if (a == "--drive") drive_s = std::atof(value().c_str());
     else if (a == "--drive-seed") drive_seed = std::strtoull(value().c_str(), nullptr, 10);
+    else if (a == "--score") score = true;
+    else if (a == "--replay") replay = true;
     else if (a == "--events") {
       events.clear();
       std::string s = value();
@@ -143,10 +228,16 @@ int main(int argc, char** argv) {
         if (q > p) events.push_back(s.substr(p, q - p));
         p = q + 1;
       }
+    } else if (score && !a.empty() && a[0] != '-') {
+      score_files.push_back(a);
     } else {
       usage();
       return 2;
     }
+  }
+  if (score) {
+    if (model_path.empty()) model_path = std::string(PPD_MODEL_SOURCE_DIR) + "/events-default.json";
+    return scoreRecorded(score_files, events, replay, model_path);
   }
   if (occurrences < 2 || train < 1 || train >= occurrences || rounds < 1 || !(fps > 0)) {
     usage();
@@ -166,34 +257,13 @@ int main(int argc, char** argv) {
     sim::Drive drive = sim::Drive::random(files, drive_seed, drive_s);
     drive.setFps(fps);
     const ObservedClip clip = observe(drive, noise, drive_seed, "drive");
-    Recogniser rec(model);
-    std::vector<Detection> found;
     double late = 0;
-    for (const FrameObs& f : clip.frames)
-      for (Detection& d : rec.push(f)) {
-        late = std::max(late, f.t - d.end);
-        found.push_back(std::move(d));
-      }
-    for (Detection& d : rec.finish()) found.push_back(std::move(d));
+    const std::vector<Detection> found = recogniseAll(model, clip.frames, &late);
     std::printf("ppd-eval-events: %s online over a %.0f s drive (seed %llu, %zu chapters, %.0f fps, noise %s); "
-                "latest report %.2f s after an event's end\n%-24s %6s %6s %6s %8s %8s %8s\n",
+                "latest report %.2f s after an event's end\n",
                 model_path.c_str(), drive.duration(), (unsigned long long)drive_seed, drive.chapters().size(), fps,
-                noise.enabled ? "on" : "off", late, "event", "labels", "found", "right", "P", "R", "F1");
-    Counts all;
-    for (const std::string& e : events) {
-      std::vector<Detection> d;
-      for (const Detection& x : found)
-        if (x.event == e) d.push_back(x);
-      std::vector<LabelledInterval> l;
-      for (const LabelledInterval& x : clip.labels)
-        if (x.event == e) l.push_back(x);
-      const Counts c = match(d, l, Overlap::IoU);
-      all += c;
-      std::printf("%-24s %6zu %6zu %6d %8.3f %8.3f %8.3f\n", e.c_str(), l.size(), d.size(), c.tp, c.precision(),
-                  c.recall(), c.f1());
-    }
-    std::printf("%-24s %6d %6d %6d %8.3f %8.3f %8.3f\n", "total", all.tp + all.fn, all.tp + all.fp, all.tp,
-                all.precision(), all.recall(), all.f1());
+                noise.enabled ? "on" : "off", late);
+    printScores(events, found, clip.labels);
     return 0;
   }
 

@@ -3,6 +3,8 @@
 #include "ppd/json.hpp"
 
 #include <fstream>
+#include <iterator>
+#include <map>
 
 namespace ppd::ev {
 
@@ -13,20 +15,19 @@ double num(const Json& o, const char* key, double fallback = 0) {
   return v && v->isNumber() ? v->asNumber() : fallback;
 }
 
-ObjectClass classOf(const Json& o) {
-  const Json* c = o.find("class");
+ObjectClass classOf(const Json& o, const char* key = "class") {
+  const Json* c = o.find(key);
   if (!c || !c->isString()) return ObjectClass::None;
   for (ObjectClass k : {ObjectClass::Pedestrian, ObjectClass::Vehicle, ObjectClass::Cyclist})
     if (c->asString() == objectClassName(k)) return k;
   return ObjectClass::None;
 }
 
-}  // namespace
-
-std::vector<FrameObs> readTrajectories(const std::string& path) {
+// Every non-blank line of a JSON-lines file, parsed.
+template <typename Visit>
+void forEachRecord(const std::string& path, Visit visit) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot read " + path);
-  std::vector<FrameObs> out;
   std::string line;
   int n = 0;
   while (std::getline(in, line)) {
@@ -38,9 +39,18 @@ std::vector<FrameObs> readTrajectories(const std::string& path) {
     } catch (const JsonError& e) {
       throw std::runtime_error(path + ":" + std::to_string(n) + ": " + e.what());
     }
+    visit(r);
+  }
+}
+
+}  // namespace
+
+std::vector<FrameObs> readTrajectories(const std::string& path) {
+  std::vector<FrameObs> out;
+  forEachRecord(path, [&](const Json& r) {
     const Json* ego = r.find("ego_motion");
     const Json* pts = r.find("pts");
-    if (!ego || !ego->isObject()) continue;
+    if (!ego || !ego->isObject()) return;
     FrameObs f;
     f.index = int64_t(out.size());
     f.t = pts && pts->isNumber() ? pts->asNumber() * 1e-9 : out.size() / 30.0;
@@ -68,6 +78,60 @@ std::vector<FrameObs> readTrajectories(const std::string& path) {
         f.tracks.push_back(o);
       }
     out.push_back(std::move(f));
+  });
+  return out;
+}
+
+std::vector<Detection> readRecordedEvents(const std::string& path) {
+  std::vector<Detection> out;
+  std::map<uint64_t, std::size_t> slot;  // event id -> index in out
+  forEachRecord(path, [&](const Json& r) {
+    const Json* events = r.find("events");
+    if (!events || !events->isArray()) return;
+    for (const Json& e : events->asArray()) {
+      const Json* type = e.find("type");
+      if (!type || !type->isString()) continue;
+      Detection d;
+      d.event = type->asString();
+      d.start = num(e, "start_stream_time") * 1e-9;
+      d.end = num(e, "end_stream_time") * 1e-9;
+      d.confidence = num(e, "confidence");
+      d.cause = classOf(e, "cause");
+      d.mean_speed = num(e, "mean_speed");
+      d.distance = num(e, "distance");
+      d.start_x = num(e, "start_x");
+      d.start_z = num(e, "start_z");
+      d.end_x = num(e, "end_x");
+      d.end_z = num(e, "end_z");
+      if (const Json* actors = e.find("actors"); actors && actors->isArray())
+        for (const Json& a : actors->asArray())
+          if (a.isNumber()) d.actors.push_back(uint64_t(a.asNumber()));
+      const uint64_t id = uint64_t(num(e, "id"));
+      const auto [it, fresh] = slot.emplace(id, out.size());
+      if (fresh) out.push_back(std::move(d));
+      else out[it->second] = std::move(d);
+    }
+  });
+  return out;
+}
+
+std::vector<LabelledInterval> readGroundTruthEvents(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  Json j;
+  try {
+    j = Json::parse(text);
+  } catch (const JsonError& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
+  const Json* events = j.find("events");
+  if (!events || !events->isArray()) throw std::runtime_error(path + ": no \"events\" list");
+  std::vector<LabelledInterval> out;
+  for (const Json& e : events->asArray()) {
+    const Json* type = e.find("type");
+    if (!type || !type->isString()) continue;
+    out.push_back({type->asString(), num(e, "start"), num(e, "end")});
   }
   return out;
 }

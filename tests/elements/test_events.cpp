@@ -5,8 +5,10 @@
 #include "pipeline.hpp"
 #include "test_paths.hpp"
 
+#include "ppd/events/evaluation.hpp"
 #include "ppd/events/recogniser.hpp"
 #include "ppd/events/sim_input.hpp"
+#include "ppd/events/trajectories.hpp"
 #include "ppd/sim/drive.hpp"
 
 #include <ppd/ppdmeta.h>
@@ -245,4 +247,33 @@ TEST(PpdEvents, BundledModelIsWhatTheLibraryTrainingWrites) {
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   EXPECT_EQ(ev::Model::load(out).toJson(), ev::Model::load(sourceRoot() + "/models/events-default.json").toJson())
       << "models/events-default.json is stale: run scripts/train-events-model.sh";
+}
+
+TEST(PpdEvents, RecordedDriveScoresAgainstItsGroundTruth) {
+  // A rendered drive through the odometry and the recogniser, recorded by
+  // ppdmetadump: what ppd-eval-events --score reads back, the drive's labels
+  // and the events' final updates, must match one to one.
+  const std::string truth = tempPath("drive.json"), records = tempPath("metas.jsonl");
+  GstElement* p = parseLaunch(
+      "ppdsimsrc scenario=sudden-acceleration seed=33 ground-truth=" + truth +
+      " ! video/x-raw,format=I420,width=640,height=360 ! ppdodometry fx=554.256 fy=554.256 camera-height=1.4"
+      " ! ppdevents ! ppdmetadump location=" + records + " ! fakesink");
+  ASSERT_NE(p, nullptr);
+  PipelineResult r = runToEos(p, 300);
+  gst_object_unref(p);
+  ASSERT_TRUE(r.eos) << r.error;
+  const std::vector<ev::LabelledInterval> labels = ev::readGroundTruthEvents(truth);
+  const std::vector<ev::Detection> found = ev::readRecordedEvents(records);
+  ASSERT_EQ(labels.size(), 1u);
+  EXPECT_EQ(labels[0].event, "sudden-acceleration");
+  std::vector<ev::Detection> same;
+  for (const ev::Detection& d : found) {
+    EXPECT_GE(d.end, d.start);
+    EXPECT_LE(d.end, 14.1);  // stream seconds of a 14 s scenario
+    if (d.event == labels[0].event) same.push_back(d);
+  }
+  const ev::Counts c = ev::match(same, labels, ev::Overlap::IoU);
+  EXPECT_EQ(c.tp, 1) << found.size() << " events recorded";
+  EXPECT_EQ(c.fp, 0);
+  EXPECT_THROW(ev::readRecordedEvents(truth + ".absent"), std::runtime_error);
 }

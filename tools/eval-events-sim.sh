@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# End-to-end event scores: rendered drives (vehicles wearing crops the vehicle
+# detector never saw) through the whole chain, ppdodometry ! ppddetect !
+# ppdtrack ! ppdevents, scored against the drives' ground truth by the
+# paper's protocol (IoU 0.5, one to one):
+#
+#   tools/eval-events-sim.sh [BUILD_DIR] [ppdevents properties...]
+#   env: SCENARIOS (comma list, one drive per seed; default: every library
+#        scenario), SEEDS (space list, default "101 102": seeds the bundled
+#        event model was not trained on, which are 1-10 and 1001-1010),
+#        DETECTOR (dnn | hog), SIZE (1280x720), INTERVAL (1), OUT (a temporary folder)
+#
+# Each drive's records stay in OUT (drive-SEED.json, metas-SEED.jsonl), so
+# `ppd-eval-events --score --replay --model M ...` can try another model on
+# them without rendering again.
+set -euo pipefail
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+BUILD=${1:-$ROOT/build}
+[ $# -gt 0 ] && shift
+DATA=${PPD_SHARED_DATA:-$ROOT/../shared/data}
+[ -d "$DATA/crops" ] || { echo "no $DATA/crops: nothing to texture vehicles with" >&2; exit 77; }
+OUT=${OUT:-$(mktemp -d)}
+mkdir -p "$OUT"
+W=${SIZE:-1280x720}; W=${W%x*}; H=${SIZE:-1280x720}; H=${H#*x}
+ALL=$(cd "$ROOT/scenarios" && ls *.json | sed 's/\.json$//' | paste -sd, -)
+"$BUILD/tools/ppd-train-detector" "$DATA/crops" --write-split "$OUT/split" >/dev/null
+
+case ${DETECTOR:-dnn} in
+  dnn) DETECT=(detector=dnn model="$DATA/models/yolox-nano/yolox_nano.onnx") ;;
+  hog) DETECT=() ;;
+  *) echo "DETECTOR is dnn or hog" >&2; exit 2 ;;
+esac
+export GST_PLUGIN_PATH=$BUILD/plugins
+PAIRS=()
+for seed in ${SEEDS:-101 102}; do
+  [ -s "$OUT/metas-$seed.jsonl" ] && [ "${REUSE:-0}" = 1 ] || {
+    start=$(date +%s)
+    gst-launch-1.0 -q ppdsimsrc scenario="${SCENARIOS:-$ALL}" seed="$seed" \
+        ground-truth="$OUT/drive-$seed.json" texture-folder="$OUT/split/vehicles-held-out.txt" \
+      ! "video/x-raw,width=$W,height=$H" ! videoconvert ! ppdodometry \
+      ! ppddetect interval="${INTERVAL:-1}" "${DETECT[@]}" ! ppdtrack ! ppdevents "$@" \
+      ! ppdmetadump location="$OUT/metas-$seed.jsonl" ! fakesink
+    echo "seed $seed: $(wc -l <"$OUT/metas-$seed.jsonl") frames in $(( $(date +%s) - start )) s" >&2
+  }
+  PAIRS+=("$OUT/drive-$seed.json" "$OUT/metas-$seed.jsonl")
+done
+"$BUILD/tools/ppd-eval-events" --score "${PAIRS[@]}"
