@@ -96,6 +96,12 @@ inline cv::Vec3b toPixel(Bgr c) {
 
 // ---- textures ------------------------------------------------------------------
 
+// Fraction of a vehicle photo's height below the car's wheels: the median
+// bottom of YOLOX-nano's car box on the held-out crops of shared/data/crops
+// is at 0.952 of the photo's height (110 of 149 crops found; 10 % of the
+// photos end above 0.81, so a detector sees some cars end higher).
+constexpr double kCropRoadMargin = 0.048;
+
 // A tileable grey noise texture with a mip pyramid, sampled bilinearly in metres.
 class NoiseTexture {
  public:
@@ -683,8 +689,10 @@ struct Renderer::Impl {
     auto body_shader = [&](int kind, double u, double v, Foot foot, float&) -> Bgr {
       if (crop && kind == 0) {
         // Bilinear: the photos are small (64x64) and seen large up close.
+        // The photos show some road below the car; that strip is left out so
+        // that the wheels in the photo touch the road, not float above it.
         const double x = std::clamp(u * crop->cols - 0.5, 0.0, crop->cols - 1.0);
-        const double y = std::clamp((1 - v) * crop->rows - 0.5, 0.0, crop->rows - 1.0);
+        const double y = std::clamp((1 - v) * (1 - kCropRoadMargin) * crop->rows - 0.5, 0.0, crop->rows - 1.0);
         const int x0 = int(x), y0 = int(y);
         const int x1 = std::min(x0 + 1, crop->cols - 1), y1 = std::min(y0 + 1, crop->rows - 1);
         const float ax = float(x - x0), ay = float(y - y0);
