@@ -172,8 +172,9 @@ ppd_tracks_meta_find_track (PpdTracksMeta * meta, guint64 id)
  * @buffer: a writable #GstBuffer
  * @meta: the tracks meta of @buffer
  *
- * Adds a #GstVideoRegionOfInterestMeta for every track, with a "tracking"
- * param holding its id, so that stock elements and tools see the boxes.
+ * Adds a #GstVideoRegionOfInterestMeta for every track in the picture (not
+ * those with an empty box), with a "tracking" param holding its id, so that
+ * stock elements and tools see the boxes.
  */
 void
 ppd_buffer_add_tracks_roi_metas (GstBuffer * buffer, const PpdTracksMeta * meta)
@@ -183,6 +184,8 @@ ppd_buffer_add_tracks_roi_metas (GstBuffer * buffer, const PpdTracksMeta * meta)
   g_return_if_fail (GST_IS_BUFFER (buffer) && meta != NULL);
   for (i = 0; i < meta->n_tracks; i++) {
     const PpdTrack *t = &meta->tracks[i];
+    if (t->w <= 0 || t->h <= 0)
+      continue;
     ppd_add_roi_meta (buffer, t->object_class, t->vehicle_type, (gint) i,
         t->x, t->y, t->w, t->h, t->score, TRUE, t->id);
   }

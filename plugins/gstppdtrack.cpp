@@ -16,7 +16,10 @@
  * to every frame, also to frames that carry no #PpdObjectsMeta (ppddetect
  * `interval`): there the tracks are predicted and searched for visually.
  * Positions and velocities are given in the ego frame and in the drive
- * frame; they are NaN for a track that has no road position yet.
+ * frame; they are NaN for a track that has no road position yet. A track
+ * that leaves the picture (a car being overtaken goes out at the side) stays
+ * listed for `out-of-view-coast` seconds, state lost, with an empty box and
+ * its predicted road position, which is what the events need.
  *
  * Without a #PpdEgoMotionMeta (no ppdodometry upstream) the ego frame is
  * taken for the drive frame, visual finds give no road positions, and a
@@ -58,6 +61,7 @@ typedef enum {
 #define DEFAULT_ASSOCIATION PPD_TRACK_ASSOCIATION_GREEDY
 #define DEFAULT_VISUAL_TRACKING TRUE
 #define DEFAULT_BIRTH_SCORE 0.5
+#define DEFAULT_OUT_OF_VIEW_COAST 2.5
 
 enum {
   PROP_0,
@@ -66,6 +70,7 @@ enum {
   PROP_ASSOCIATION,
   PROP_VISUAL_TRACKING,
   PROP_BIRTH_SCORE,
+  PROP_OUT_OF_VIEW_COAST,
 };
 
 static GType
@@ -105,6 +110,7 @@ struct _GstPpdTrack {
   PpdTrackAssociation association;
   gboolean visual_tracking;
   gdouble birth_score;
+  gdouble out_of_view_coast;
 
   TrackState *state;
 };
@@ -136,6 +142,7 @@ gst_ppd_track_set_property (GObject * object, guint prop_id,
       break;
     case PROP_VISUAL_TRACKING: self->visual_tracking = g_value_get_boolean (value); break;
     case PROP_BIRTH_SCORE: self->birth_score = g_value_get_double (value); break;
+    case PROP_OUT_OF_VIEW_COAST: self->out_of_view_coast = g_value_get_double (value); break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -156,6 +163,7 @@ gst_ppd_track_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_ASSOCIATION: g_value_set_enum (value, self->association); break;
     case PROP_VISUAL_TRACKING: g_value_set_boolean (value, self->visual_tracking); break;
     case PROP_BIRTH_SCORE: g_value_set_double (value, self->birth_score); break;
+    case PROP_OUT_OF_VIEW_COAST: g_value_set_double (value, self->out_of_view_coast); break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -175,6 +183,7 @@ restart (GstPpdTrack * self, TrackState * st)
   p.tracker.method = self->association == PPD_TRACK_ASSOCIATION_HUNGARIAN ?
       ppd::track::AssignmentMethod::Hungarian : ppd::track::AssignmentMethod::Greedy;
   p.tracker.birth_score = float (self->birth_score);
+  p.tracker.coast_out_of_view = self->out_of_view_coast;
   p.visual = self->visual_tracking;
   GST_OBJECT_UNLOCK (self);
   st->tracker = std::make_unique<ppd::track::RoadUserTracker>(p);
@@ -501,6 +510,11 @@ gst_ppd_track_class_init (GstPpdTrackClass * klass)
           "Lowest detection score that starts a track (weaker detections still "
           "feed existing tracks); in the detector's score scale", 0, 1,
           DEFAULT_BIRTH_SCORE, rw));
+  g_object_class_install_property (gobject_class, PROP_OUT_OF_VIEW_COAST,
+      g_param_spec_double ("out-of-view-coast", "Out-of-view coast",
+          "Seconds a track that left the picture (a car passed beside and "
+          "behind) is still reported from its road filter, with an empty box; "
+          "0: not at all", 0, 10, DEFAULT_OUT_OF_VIEW_COAST, rw));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -528,4 +542,5 @@ gst_ppd_track_init (GstPpdTrack * self)
   self->association = DEFAULT_ASSOCIATION;
   self->visual_tracking = DEFAULT_VISUAL_TRACKING;
   self->birth_score = DEFAULT_BIRTH_SCORE;
+  self->out_of_view_coast = DEFAULT_OUT_OF_VIEW_COAST;
 }

@@ -21,7 +21,8 @@
 //       from the recorded detections and ego motion of TRACKS.jsonl by the
 //       tracker without pixels (no visual tracking), with --birth-score S,
 //       --min-hits N, --accel-noise A, --measurement-noise M (box filter) and
-//       --ground-accel-noise G (ground filter), --ground-sigmas K (association)
+//       --ground-accel-noise G, --ground-pixel-noise P, --ground-pixel-noise-height K,
+//       --ground-initial-speed S (ground filter), --ground-sigmas K (association)
 //       if given: for trying tracker
 //       settings without rendering and detecting again.
 //   ppd-eval-mot --single GT.csv RESULT.csv [--gt-id N] [--result-id N]
@@ -61,7 +62,8 @@ int usage() {
                "                    [--accel-noise A] [--measurement-noise M] [--initial-rate R] [--out RESULT.csv]\n"
                "       ppd-eval-mot --sim DRIVE.json TRACKS.jsonl [--min-height 25] [--max-occlusion 0.5] [--max-range 40]\n"
                "                    [--replay [--birth-score S] [--min-hits N] [--accel-noise A] [--measurement-noise M]\n"
-               "                     [--ground-accel-noise G] [--ground-sigmas K]]\n"
+               "                     [--ground-accel-noise G] [--ground-pixel-noise P] [--ground-pixel-noise-height K]\n"
+               "                     [--ground-initial-speed S] [--ground-sigmas K]]\n"
                "       ppd-eval-mot --single GT.csv RESULT.csv [--gt-id N] [--result-id N]\n");
   return 2;
 }
@@ -196,6 +198,7 @@ ppd::Json replayFrame(ppd::track::RoadUserTracker& tracker, const ppd::Json& met
       for (int i = 0; i < 9; i++) H.val[i] = h->asArray()[i].asNumber();
       road = GroundPlane(H);
       have_road = true;
+      tracker.setFrameSize({int(field(*e, "homography_width", 0)), int(field(*e, "homography_height", 0))});
     }
   }
   const auto& report = tracker.update(field(meta, "pts", 0) / 1e9, objects ? &dets : nullptr, nullptr,
@@ -281,6 +284,7 @@ int simulated(const std::string& drive_path, const std::string& tracks_path, dou
       const int k = c == "vehicle" ? 0 : c == "pedestrian" ? 1 : -1;
       if (k < 0) continue;
       const cv::Rect2d box(field(t, "x", 0), field(t, "y", 0), field(t, "w", 0), field(t, "h", 0));
+      if (box.empty()) continue;  // out of the picture: a road position only
       // The best ground-truth object of the class under it.
       double best = 0;
       const Gt* on = nullptr;
@@ -358,6 +362,9 @@ int main(int argc, char** argv) {
         else if (a == "--accel-noise") rp.tracker.filter.accel_noise = v;
         else if (a == "--measurement-noise") rp.tracker.filter.measurement_noise = v;
         else if (a == "--ground-accel-noise") rp.tracker.ground.accel_noise = v;
+        else if (a == "--ground-pixel-noise") rp.tracker.ground.pixel_noise = v;
+        else if (a == "--ground-pixel-noise-height") rp.tracker.ground.pixel_noise_height = v;
+        else if (a == "--ground-initial-speed") rp.tracker.ground.initial_speed = v;
         else if (a == "--ground-sigmas") rp.tracker.ground_sigmas = v;
         else return usage();
       }

@@ -106,8 +106,18 @@ void MultiObjectTracker::measureGround(Track& t, const det::Detection& d) {
                      ego_);
 }
 
+bool MultiObjectTracker::leftPicture(const Track& t) const {
+  if (t.out_of_view) return true;  // it does not come back: a new track would
+  if (!(p_.coast_out_of_view > 0) || frame_size_.empty() || t.state == TrackState::Tentative ||
+      !t.motion.initialised())
+    return false;
+  const cv::Rect2f whole(0, 0, float(frame_size_.width), float(frame_size_.height));
+  if ((t.box & whole).area() < 0.5f * t.box.area()) return true;
+  return ego_.toEgo(t.motion.position())[1] < p_.min_forward;
+}
+
 double MultiObjectTracker::cost(const Track& t, const det::Detection& d) const {
-  if (t.object_class != d.object_class) return std::numeric_limits<double>::infinity();
+  if (t.out_of_view || t.object_class != d.object_class) return std::numeric_limits<double>::infinity();
   double c = 1.0 - det::intersectionOverUnion(t.box, d.box);
   if (!d.has_ground) return c;
   if (t.motion.initialised()) {
@@ -195,6 +205,7 @@ void MultiObjectTracker::correct(int index, const cv::Rect2f& box) {
   if (index < 0 || index >= static_cast<int>(tracks_.size()))
     throw std::out_of_range("MultiObjectTracker::correct: no track " + std::to_string(index));
   Track& t = tracks_[index];
+  if (t.out_of_view) return;
   t.filter.correct(box);
   t.box = t.filter.box();
   t.updated = true;
@@ -211,6 +222,14 @@ const std::vector<TrackedObject>& MultiObjectTracker::finish() {
   for (Track& t : tracks_) {
     t.age++;
     if (t.detection < 0) t.undetected++;
+    if (!t.updated && leftPicture(t)) {
+      // Out of sight, not lost: its road filter goes on alone for a while.
+      t.out_of_view = true;
+      t.state = time_ - t.last_seen > p_.coast_out_of_view ? TrackState::Removed : TrackState::Lost;
+      t.misses++;
+      t.hit_streak = 0;
+      continue;
+    }
     if (t.undetected > p_.max_undetected) {
       t.state = TrackState::Removed;
       continue;
@@ -256,11 +275,13 @@ const std::vector<TrackedObject>& MultiObjectTracker::finish() {
 
   report_.clear();
   for (const Track& t : tracks_) {
-    const bool shown = t.state == TrackState::Confirmed || (t.state == TrackState::Lost && t.misses <= p_.report_lost);
+    const bool shown = t.state == TrackState::Confirmed || t.out_of_view ||
+                       (t.state == TrackState::Lost && t.misses <= p_.report_lost);
     if (!shown) continue;
     TrackedObject o;
     o.id = t.id;
-    o.box = t.box;
+    o.box = t.out_of_view ? cv::Rect2f() : t.box;
+    o.out_of_view = t.out_of_view;
     o.object_class = t.object_class;
     o.vehicle_type = t.vehicle_type;
     o.state = t.state;

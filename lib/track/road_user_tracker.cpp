@@ -34,6 +34,7 @@ const std::vector<TrackedObject>& RoadUserTracker::update(double t, const std::v
                                                            FrameRegions* frame, const EgoPose* ego,
                                                            const GroundPlane* road) {
   tracker_.setGeometry(ego, road);
+  if (frame && !frame->size().empty()) tracker_.setFrameSize(frame->size());
   tracker_.predict(t);
   if (detections) tracker_.associate(*detections);
   else tracker_.skipDetection();

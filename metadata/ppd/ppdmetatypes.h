@@ -42,7 +42,10 @@ typedef enum {
  * PpdTrackState:
  * @PPD_TRACK_STATE_TENTATIVE: seen too few times to be trusted yet
  * @PPD_TRACK_STATE_CONFIRMED: an established track, updated this frame
- * @PPD_TRACK_STATE_LOST: not seen lately; its position is a prediction
+ * @PPD_TRACK_STATE_LOST: not seen lately; its position is a prediction. A lost
+ *   track that has left the picture (passed beside or behind the car) is
+ *   still listed for a while with its predicted road position and an empty
+ *   box (@w and @h 0)
  *
  * Life cycle of a track. Removed tracks are simply no longer listed.
  */

@@ -17,7 +17,7 @@ G_BEGIN_DECLS
  * @vehicle_type: subtype when @object_class is %PPD_OBJECT_CLASS_VEHICLE
  * @x: left edge of the box in this frame, pixels
  * @y: top edge of the box, pixels
- * @w: box width, pixels
+ * @w: box width, pixels; 0 when the track is out of the picture
  * @h: box height, pixels
  * @score: confidence that the track is a real object, 0 to 1
  * @state: life-cycle state

@@ -699,6 +699,66 @@ TEST(RoadUserTracker, RoadPositionsFollowTheEgoMotion) {
   EXPECT_NEAR(last.motion.ego[1], 20.0 - 10.0 * 29 / 25.0, 0.3);
 }
 
+TEST(RoadUserTracker, ACarOvertakenGoesOnOutOfThePictureThenEnds) {
+  // The ego car at 15 m/s passes a car parked in the next lane 3.5 m to the
+  // right, 30 m ahead. The camera sees it until its box leaves the 1280x720
+  // picture; then the track is still reported, with an empty box, from its
+  // road filter (beside and behind the ego car, where the events need it),
+  // until `coast_out_of_view` after its last detection.
+  const ppd::GroundPlane road = testRoad();
+  RoadUserTrackerParams p;
+  p.tracker.coast_out_of_view = 1.5;
+  RoadUserTracker tracker(p);
+  tracker.setFrameSize({1280, 720});
+  const cv::Rect2f picture(0, 0, 1280, 720);
+  double last_detected = -1, last_reported = -1, min_ego_z = 1e9;
+  int id = 0, boxes_after = 0;
+  for (int k = 0; k < 150; k++) {
+    const double t = k / 30.0;
+    EgoPose ego;
+    ego.z = 15.0 * t;
+    ego.speed = 15;
+    const cv::Vec2d rear = ego.toEgo({3.5, 30.0 - 2.25});
+    std::vector<Detection> dets;
+    if (const auto bottom = road.groundToImage({rear[0], rear[1]}); bottom && rear[1] > 1.5) {
+      const double h = 1.5 * 1000 / rear[1];
+      Detection d;
+      d.object_class = ObjectClass::Vehicle;
+      d.vehicle_type = ppd::det::VehicleType::Car;
+      d.score = 0.9f;
+      d.box = cv::Rect2f(float(bottom->x - 0.6 * h), float(bottom->y - h), float(1.2 * h), float(h));
+      // The detector finds it while most of it is in the picture.
+      if ((d.box & picture).area() > 0.7f * d.box.area()) {
+        d.has_ground = true;
+        d.ground = {rear[0], rear[1]};
+        dets.push_back(d);
+        last_detected = t;
+      }
+    }
+    const auto& report = tracker.update(t, &dets, nullptr, &ego, &road);
+    for (const TrackedObject& o : report) {
+      if (!id) id = o.id;
+      EXPECT_EQ(o.id, id);  // one car, one track
+      last_reported = t;
+      if (o.out_of_view) {
+        EXPECT_TRUE(o.box.empty());
+        EXPECT_EQ(o.state, TrackState::Lost);
+        ASSERT_TRUE(o.has_motion);
+        min_ego_z = std::min(min_ego_z, o.motion.ego[1]);
+        EXPECT_NEAR(o.motion.world[0], 3.5, 0.5);  // it stays where it is parked
+      } else if (t > last_detected) {
+        boxes_after++;
+      }
+    }
+  }
+  ASSERT_GT(last_detected, 0.5);
+  EXPECT_LE(boxes_after, p.tracker.report_lost);
+  // Reported until 1.5 s after the last detection, and no longer.
+  EXPECT_NEAR(last_reported, last_detected + 1.5, 2 / 30.0);
+  // By then the car is behind the ego car (centre 30 m ahead at t = 0).
+  EXPECT_LT(min_ego_z, 0.0);
+}
+
 TEST(RoadUserTracker, TwoFiguresCrossingKeepTheirIdentitiesWithTheVisualTrackers) {
   // A walks right, B left, 6 px a frame, crossing at frame 20; B is hidden
   // behind A (drawn last) and not detected for frames 17-23. The visual

@@ -60,6 +60,14 @@ struct TrackerParams {
   double ground_sigmas = 10.0;
   double ground_scale = 2.0;   // m
   int report_lost = 2;         // frames a Lost track is still reported, at its predicted box
+  // Seconds a confirmed track that has left the picture (its predicted box
+  // mostly outside the frame, or its road position beside or behind the
+  // camera) is still reported from its road filter alone, with an empty
+  // box: a car being overtaken passes beside the ego car and behind it out
+  // of sight, and the events need where it went. 0: never. Needs the
+  // frame's size (setFrameSize) and a road filter with a state.
+  double coast_out_of_view = 2.5;
+  double min_forward = 1.5;    // m: closer than this ahead the camera cannot see the road
   // Frames a track may go without a detection at all, visual measurements
   // or not, before removal (a visual tracker alone would hold on forever).
   int max_undetected = 30;
@@ -95,6 +103,7 @@ struct Track {
   cv::Rect2f box;        // this frame: the corrected box, or the prediction
   bool updated = false;  // measured this frame
   int detection = -1;    // index (in the frame's input) of the detection it got, or -1
+  bool out_of_view = false;  // has left the picture: coasting on its road filter
 };
 
 // What the tracker reports for one track in one frame.
@@ -105,6 +114,7 @@ struct TrackedObject {
   det::VehicleType vehicle_type = det::VehicleType::None;
   TrackState state = TrackState::Confirmed;
   bool predicted = false;  // no measurement this frame: the box is the prediction
+  bool out_of_view = false;  // out of the picture: empty box, road state predicted
   bool visual = false;     // measured this frame by a visual tracker, not a detection
   float score = 0;
   int age = 0, misses = 0;
@@ -129,6 +139,9 @@ class MultiObjectTracker {
   // for either: none (identity pose; no road, so visual measurements give
   // no road positions). Call before predict().
   void setGeometry(const EgoPose* ego, const GroundPlane* road);
+  // The picture's size, for telling tracks that left it (see
+  // TrackerParams::coast_out_of_view); empty (the default): unknown.
+  void setFrameSize(cv::Size size) { frame_size_ = size; }
   // Moves every track to time `t`. std::invalid_argument if `t` is not
   // finite or earlier than the previous frame's.
   void predict(double t);
@@ -164,6 +177,8 @@ class MultiObjectTracker {
   // The footprint centre behind the face seen at `g` (ego frame).
   cv::Vec2d centreBehind(const Track& t, const cv::Vec2d& g) const;
   double cost(const Track& t, const det::Detection& d) const;
+  // `t` (not measured this frame) has left the picture.
+  bool leftPicture(const Track& t) const;
   // The bookkeeping of a detection given to `t` (its filter already has it).
   void count(Track& t, const det::Detection& d, int index);
 
@@ -176,6 +191,7 @@ class MultiObjectTracker {
   EgoPose ego_;
   bool has_road_ = false;
   GroundPlane road_;
+  cv::Size frame_size_;
   const std::vector<det::Detection>* frame_ = nullptr;  // the detections of associate(), until finish()
   // Reused frame after frame.
   std::vector<int> usable_;  // indices of the detections taken into account

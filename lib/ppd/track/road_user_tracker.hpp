@@ -78,6 +78,9 @@ class RoadUserTracker {
   const std::vector<TrackedObject>& update(double t, const std::vector<det::Detection>* detections,
                                            FrameRegions* frame, const EgoPose* ego, const GroundPlane* road);
 
+  // For callers without pixels: the picture's size (update() takes it from
+  // `frame` otherwise), see MultiObjectTracker::setFrameSize.
+  void setFrameSize(cv::Size size) { tracker_.setFrameSize(size); }
   const MultiObjectTracker& tracker() const { return tracker_; }
   const VisualStats& visualStats() const { return stats_; }
   const RoadUserTrackerParams& params() const { return p_; }
