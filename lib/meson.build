@@ -52,3 +52,15 @@ libppd = static_library('ppd', libppd_sources,
 libppd_dep = declare_dependency(link_with : libppd,
   include_directories : include_directories('.'),
   dependencies : libppd_deps)
+
+# libppd-diary: the diary's SQLite storage, queries and exports (docs/diary.md).
+# Apart from libppd so that only the diary's users link SQLite.
+sqlite_dep = dependency('sqlite3', version : '>= 3.35')  # RETURNING, sqlite_schema
+libppd_diary = static_library('ppd-diary', files('diary/diary.cpp', 'diary/export.cpp'),
+  include_directories : include_directories('.'),
+  dependencies : [sqlite_dep, libppd_dep],
+  pic : true)
+
+libppd_diary_dep = declare_dependency(link_with : libppd_diary,
+  include_directories : include_directories('.'),
+  dependencies : [sqlite_dep, libppd_dep])

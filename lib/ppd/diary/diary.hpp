@@ -1,0 +1,221 @@
+// The personal driving diary on disk (paper Figures 1 and 18): drives, their
+// subsampled ego trajectory, the events with their context, the tracks that
+// took part in them and the event clips, in one SQLite file that holds many
+// drives. Plain C++ over SQLite3; no GStreamer or GLib (docs/diary.md).
+//
+// Durability: WAL journal, synchronous=FULL, one transaction per event (with
+// the trajectory samples buffered before it), so that a killed process or a
+// power cut keeps everything up to the last commit.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+struct sqlite3;
+struct sqlite3_stmt;
+
+namespace ppd::diary {
+
+// Times are nanoseconds (as GStreamer's clock times); kNoTime when unknown.
+constexpr int64_t kNoTime = -1;
+
+// Why the diary could not be read or written. `kind` lets a caller word a
+// warning (a full disk is not a corrupt file).
+class DiaryError : public std::runtime_error {
+ public:
+  enum class Kind { ReadOnly, Full, Corrupt, CannotOpen, NewerSchema, Busy, Io, Other };
+  DiaryError(Kind kind, const std::string& what) : std::runtime_error(what), kind_(kind) {}
+  Kind kind() const { return kind_; }
+
+ private:
+  Kind kind_;
+};
+
+struct DriveInfo {
+  std::string source_uri;               // "" when unknown
+  int64_t start_wall_ns = kNoTime;      // Unix time at running time 0
+  std::string wall_clock = "system";    // "reference" (GstReferenceTimestampMeta) or "system"
+  std::string camera_json = "{}";       // camera settings, a JSON object
+};
+
+// Running totals of a drive, exact (summed frame by frame by the writer, not
+// from the subsampled trajectory).
+struct DriveTotals {
+  double duration = 0;  // s of video seen
+  double distance = 0;  // m travelled
+  double stopped = 0;   // s at a standstill; duration - stopped is time driving
+};
+
+struct Drive {
+  int64_t id = 0;
+  DriveInfo info;
+  DriveTotals totals;
+};
+
+// One subsampled ego pose. Stored in centimetres, milliradians and
+// milliseconds (integers take 1 to 4 bytes in SQLite, reals 8), which is
+// what keeps an hour of driving well under 2 MB.
+struct TrajectorySample {
+  double t = 0;         // running time, s
+  double x = 0, z = 0;  // drive frame, m
+  double yaw = 0;       // rad
+  double speed = 0;     // m/s
+  double odometer = 0;  // m travelled since the drive start
+  double stopped = 0;   // s stood still since the drive start
+};
+
+struct TrackSample {
+  double t = 0;  // running time, s
+  double world_x = 0, world_z = 0;
+};
+
+// A track that took part in an event, with where it went.
+struct Track {
+  uint64_t track_id = 0;
+  std::string object_class;  // "pedestrian", "vehicle", "cyclist", "none"
+  std::string vehicle_type;  // "car", "bus", "truck", "none"
+  int64_t first_seen_ns = kNoTime, last_seen_ns = kNoTime;
+  std::vector<TrackSample> samples;
+};
+
+struct Clip {
+  std::string path;
+  int64_t start_stream_ns = kNoTime, end_stream_ns = kNoTime;
+};
+
+struct Event {
+  int64_t drive_id = 0;
+  uint64_t event_id = 0;  // the stream's id; an update keeps it
+  std::string type;
+  bool complete = false;
+  int64_t start_running_ns = kNoTime, end_running_ns = kNoTime;
+  int64_t start_stream_ns = kNoTime, end_stream_ns = kNoTime;
+  // Filled in by the diary from the drive's start wall clock when stored.
+  int64_t start_wall_ns = kNoTime, end_wall_ns = kNoTime;
+  double confidence = 0;
+  std::string cause;  // "pedestrian", "vehicle", "cyclist" or "" (the ego car alone)
+  double mean_speed = 0, distance = 0;
+  double start_x = 0, start_z = 0, end_x = 0, end_z = 0;
+  double stop_distance = 0, peak_deceleration = 0;
+  std::vector<uint64_t> actors;
+  // Read back only:
+  int updates = 0;          // how many times the event was written
+  std::vector<Clip> clips;
+};
+
+struct Place {
+  double x = 0, z = 0, radius = 0;  // drive frame, m
+};
+
+// What `events()` returns; every field that is set must hold.
+struct EventFilter {
+  std::optional<std::string> type;
+  std::optional<int64_t> from_wall_ns, to_wall_ns;  // events overlapping [from, to]
+  std::optional<double> min_speed;                  // mean speed, m/s
+  std::optional<Place> near;                        // the event's path passes within radius
+  std::optional<int64_t> drive_id;
+};
+
+struct Summary {
+  int drives = 0;
+  double duration = 0, distance = 0, stopped = 0;  // s, m, s
+  double driving() const { return duration - stopped; }
+  int events = 0;
+  std::map<std::string, int> by_type;
+  // Events per hour of video and per 100 km; 0 when there is no time or distance.
+  double perHour() const { return duration > 0 ? events / (duration / 3600.0) : 0; }
+  double per100km() const { return distance > 0 ? events / (distance / 100000.0) : 0; }
+};
+
+class Diary {
+ public:
+  static constexpr int kSchemaVersion = 1;
+  // Samples held in memory while commits fail; beyond, the oldest are dropped.
+  static constexpr std::size_t kMaxPendingSamples = 20000;
+
+  enum class Mode { ReadWrite, ReadOnly };
+  // Opens (and in ReadWrite mode creates) the diary at `path`. `max_bytes` > 0
+  // caps the file's size: writes beyond it fail as a full disk would.
+  explicit Diary(const std::string& path, Mode mode = Mode::ReadWrite, int64_t max_bytes = 0);
+  ~Diary();
+  Diary(const Diary&) = delete;
+  Diary& operator=(const Diary&) = delete;
+
+  const std::string& path() const { return path_; }
+
+  // --- writing -----------------------------------------------------------
+  int64_t beginDrive(const DriveInfo& info);
+  // Buffered until the next commit() or putEvent().
+  void addSample(int64_t drive_id, const TrajectorySample& s);
+  void setTotals(int64_t drive_id, const DriveTotals& totals);
+  // Writes the buffered samples and totals in one transaction. On failure the
+  // buffer is kept (bounded) for the next try and the error thrown.
+  void commit();
+  // Inserts the event, or updates it if the drive already has its id, with
+  // its actor tracks, in one transaction that also commits the buffer.
+  void putEvent(const Event& e, const std::vector<Track>& actor_tracks = {});
+  // Records a clip of an event (the event must be stored). Its own transaction.
+  void addClip(int64_t drive_id, uint64_t event_id, const Clip& clip);
+  std::size_t pendingSamples() const { return pending_.size(); }
+  std::size_t droppedSamples() const { return dropped_; }
+
+  // --- reading -----------------------------------------------------------
+  std::vector<Drive> drives() const;
+  std::optional<Drive> drive(int64_t id) const;
+  std::vector<Event> events(const EventFilter& f = {}) const;
+  std::vector<TrajectorySample> trajectory(int64_t drive_id) const;
+  std::vector<Track> tracks(int64_t drive_id) const;
+  Summary summary(std::optional<int64_t> drive_id = std::nullopt) const;
+  // `PRAGMA integrity_check` and the foreign keys: "ok" or what is wrong.
+  std::string check() const;
+  int schemaVersion() const;
+
+ private:
+  void exec(const char* sql) const;
+  void createSchema();
+  void prepareWriters();
+  void writePending();
+  [[noreturn]] void fail(const std::string& doing) const;
+  sqlite3_stmt* prepare(const std::string& sql) const;
+
+  std::string path_;
+  Mode mode_;
+  sqlite3* db_ = nullptr;
+  // The write path's statements, prepared once and reset after each use.
+  sqlite3_stmt* insert_drive_ = nullptr;
+  sqlite3_stmt* insert_sample_ = nullptr;
+  sqlite3_stmt* update_totals_ = nullptr;
+  sqlite3_stmt* upsert_event_ = nullptr;
+  sqlite3_stmt* event_pk_ = nullptr;
+  sqlite3_stmt* drive_wall_ = nullptr;
+  sqlite3_stmt* delete_actors_ = nullptr;
+  sqlite3_stmt* insert_actor_ = nullptr;
+  sqlite3_stmt* upsert_track_ = nullptr;
+  sqlite3_stmt* insert_track_sample_ = nullptr;
+  sqlite3_stmt* insert_clip_ = nullptr;
+
+  std::vector<std::pair<int64_t, TrajectorySample>> pending_;
+  std::map<int64_t, DriveTotals> pending_totals_;
+  std::size_t dropped_ = 0;
+};
+
+// Exports (docs/diary.md). Times in seconds; wall-clock times as ISO 8601 UTC.
+std::string eventsToJson(const std::vector<Event>& events);
+std::string eventsToCsv(const std::vector<Event>& events);
+struct DriveTrajectory {
+  Drive drive;
+  std::vector<TrajectorySample> samples;
+};
+// One FeatureCollection in local metres of each drive's frame (GeoJSON x = the
+// drive frame's x, y = its z; no geographic reference): per drive the
+// trajectory as a LineString, and each event as a Point at its start.
+std::string trajectoryToGeoJson(const std::vector<DriveTrajectory>& drives, const std::vector<Event>& events);
+// Unix ns -> "2026-12-14T12:21:19.500Z"; "" for kNoTime.
+std::string isoUtc(int64_t wall_ns);
+
+}  // namespace ppd::diary
