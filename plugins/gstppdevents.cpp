@@ -26,8 +26,9 @@
  * - `start-x`, `start-z`, `end-x`, `end-z` (gdouble): ego position, drive frame, m
  * - `stop-distance`, `peak-deceleration` (gdouble): m, m/s²
  *
- * Events that end with the stream are posted as messages at EOS (there is no
- * buffer left to carry them). `model` takes a model file written by
+ * Events that end with the stream are posted as messages at EOS and sent
+ * downstream, before the EOS, as custom events named `ppd-event` with the
+ * same fields (there is no buffer left to carry them). `model` takes a model file written by
  * ppd-train; by default the one trained from the simulator's scenario
  * library that comes with ppd. A buffer without ego motion is passed on and
  * ignored (one warning).
@@ -297,6 +298,11 @@ report (GstPpdEvents * self, GstBuffer * buffer, const std::vector<ppd::ev::Dete
         "stop-distance", G_TYPE_DOUBLE, d.stop_distance,
         "peak-deceleration", G_TYPE_DOUBLE, d.peak_deceleration, NULL);
     gst_structure_take_value (s, "actors", &actors);
+    /* At EOS no buffer is left to carry the event: it goes downstream as a
+     * custom event too, so that a sink (ppddiarysink) sees it. */
+    if (!buffer)
+      gst_pad_push_event (GST_BASE_TRANSFORM_SRC_PAD (trans),
+          gst_event_new_custom (GST_EVENT_CUSTOM_DOWNSTREAM, gst_structure_copy (s)));
     GST_INFO_OBJECT (self, "%s from %.2f s to %.2f s, P = %.3f", d.event.c_str (),
         d.start, d.end, d.confidence);
     gst_element_post_message (GST_ELEMENT (self),

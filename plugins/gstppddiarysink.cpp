@@ -1,0 +1,874 @@
+/* SPDX-License-Identifier: LGPL-2.1-or-later */
+/**
+ * SECTION:element-ppddiarysink
+ * @title: ppddiarysink
+ *
+ * Writes the personal driving diary (paper Figures 1 and 18) of the drive it
+ * sees into an SQLite database that holds many drives (docs/diary.md):
+ *
+ * - the drive: source URI (the upstream URI query, else a `location` tag),
+ *   its wall-clock start (from a #GstReferenceTimestampMeta with caps
+ *   `timestamp/x-unix` or `timestamp/x-ntp` on the first buffer, else the
+ *   system clock when the first buffer arrives), and the camera settings
+ *   (the caps);
+ * - the ego trajectory of #PpdEgoMotionMeta, subsampled every
+ *   #GstPpdDiarySink:sample-interval seconds or #GstPpdDiarySink:sample-distance
+ *   metres, whichever comes first, with the drive's exact distance and time
+ *   stopped summed frame by frame;
+ * - every event of #PpdEventMeta (and the `ppd-event` custom events ppdevents
+ *   sends before EOS), inserted or updated by its id, one transaction each;
+ * - the tracks of #PpdTracksMeta that an event names as actors, with their
+ *   path over the last minute.
+ *
+ * The database is in WAL mode with synchronous=FULL; the trajectory is
+ * committed with every event and every #GstPpdDiarySink:commit-interval
+ * seconds of running time, so a crash or power cut keeps everything up to
+ * the last commit. A storage failure (read-only or full location, a corrupt
+ * file) is posted as a warning, once per run of failures, and the element
+ * goes on accepting buffers: the video pipeline never stops for the diary.
+ *
+ * Event clips are written by another element; their paths reach the diary
+ * through the #GstPpdDiarySink::add-clip action signal or a
+ * `ppd-clip` custom downstream event (fields `event-id` guint64, `location`
+ * string, `stream-start` and `stream-end` guint64 nanoseconds).
+ *
+ * ## Example launch line
+ * |[
+ * gst-launch-1.0 filesrc location=drive.mp4 ! decodebin ! videoconvert ! ppdodometry !
+ *     ppddetect ! ppdtrack ! ppdevents ! ppddiarysink location=diary.db
+ * ]| adds the drive to diary.db; `ppd-diary list diary.db` shows its events.
+ */
+#include "gstppddiarysink.h"
+
+#include "ppd/diary/diary.hpp"
+
+#include <ppd/ppdmeta.h>
+
+#include <cmath>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+GST_DEBUG_CATEGORY_STATIC (gst_ppd_diary_sink_debug);
+#define GST_CAT_DEFAULT gst_ppd_diary_sink_debug
+
+#define DEFAULT_LOCATION "diary.db"
+#define DEFAULT_SAMPLE_INTERVAL 0.5
+#define DEFAULT_SAMPLE_DISTANCE 5.0
+#define DEFAULT_COMMIT_INTERVAL 2.0
+#define DEFAULT_MAX_SIZE 0
+#define DEFAULT_STOPPED_SPEED 0.5
+
+/* A track's path is kept this long, so that an event recognised after its
+ * end (ppdevents takes up to 2 s) still finds where its actors went. */
+#define TRACK_HISTORY_S 60.0
+#define TRACK_SAMPLE_S 0.5
+/* Clips announced before their event is stored wait, up to this many. */
+#define MAX_PENDING_CLIPS 256
+
+enum {
+  PROP_0,
+  PROP_LOCATION,
+  PROP_SAMPLE_INTERVAL,
+  PROP_SAMPLE_DISTANCE,
+  PROP_COMMIT_INTERVAL,
+  PROP_MAX_SIZE,
+  PROP_DRIVE_ID,
+};
+
+enum {
+  SIGNAL_ADD_CLIP,
+  LAST_SIGNAL,
+};
+static guint signals[LAST_SIGNAL];
+
+namespace diary = ppd::diary;
+
+struct TrackHistory {
+  diary::Track track;
+  double last_update = 0;  /* running time, s */
+};
+
+struct PendingClip {
+  guint64 event_id;
+  diary::Clip clip;
+};
+
+/* What the element keeps while running; `lock` guards it, since add-clip may
+ * be emitted from any thread. */
+struct DiarySinkState {
+  std::mutex lock;
+  std::unique_ptr<diary::Diary> diary;
+  bool failing = false;         /* the last write failed; warn again only after a success */
+  int64_t drive_id = 0;
+  bool drive_started = false;
+  std::string tag_uri;
+  guint64 frames = 0;
+
+  bool have_pose = false;
+  double last_t = 0, last_x = 0, last_z = 0, last_speed = 0;
+  diary::DriveTotals totals;
+  bool have_sample = false;
+  double sample_t = 0, sample_odometer = 0;
+  double commit_t = 0;
+
+  std::map<guint64, TrackHistory> tracks;
+  double tracks_pruned_t = 0;
+  std::deque<PendingClip> clips;
+};
+
+struct _GstPpdDiarySink {
+  GstBaseSink parent;
+
+  /* properties, under the object lock */
+  gchar *location;
+  gdouble sample_interval;
+  gdouble sample_distance;
+  gdouble commit_interval;
+  guint64 max_size;
+
+  DiarySinkState *state;
+};
+
+G_DEFINE_TYPE (GstPpdDiarySink, gst_ppd_diary_sink, GST_TYPE_BASE_SINK);
+GST_ELEMENT_REGISTER_DEFINE (ppddiarysink, "ppddiarysink", GST_RANK_NONE,
+    GST_TYPE_PPD_DIARY_SINK);
+
+static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
+    GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS_ANY);
+
+static void
+gst_ppd_diary_sink_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec)
+{
+  GstPpdDiarySink *self = GST_PPD_DIARY_SINK (object);
+
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_LOCATION:
+      g_free (self->location);
+      self->location = g_value_dup_string (value);
+      break;
+    case PROP_SAMPLE_INTERVAL:
+      self->sample_interval = g_value_get_double (value);
+      break;
+    case PROP_SAMPLE_DISTANCE:
+      self->sample_distance = g_value_get_double (value);
+      break;
+    case PROP_COMMIT_INTERVAL:
+      self->commit_interval = g_value_get_double (value);
+      break;
+    case PROP_MAX_SIZE:
+      self->max_size = g_value_get_uint64 (value);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
+
+static void
+gst_ppd_diary_sink_get_property (GObject * object, guint prop_id,
+    GValue * value, GParamSpec * pspec)
+{
+  GstPpdDiarySink *self = GST_PPD_DIARY_SINK (object);
+
+  if (prop_id == PROP_DRIVE_ID) {
+    gint64 id = 0;
+    if (self->state) {
+      std::lock_guard < std::mutex > g (self->state->lock);
+      id = self->state->drive_id;
+    }
+    g_value_set_int64 (value, id);
+    return;
+  }
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_LOCATION:
+      g_value_set_string (value, self->location);
+      break;
+    case PROP_SAMPLE_INTERVAL:
+      g_value_set_double (value, self->sample_interval);
+      break;
+    case PROP_SAMPLE_DISTANCE:
+      g_value_set_double (value, self->sample_distance);
+      break;
+    case PROP_COMMIT_INTERVAL:
+      g_value_set_double (value, self->commit_interval);
+      break;
+    case PROP_MAX_SIZE:
+      g_value_set_uint64 (value, self->max_size);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
+
+/* A storage failure: a warning on the bus, once per run of failures (a full
+ * disk would otherwise post one per frame), never an error. */
+static void
+storage_failed (GstPpdDiarySink * self, const diary::DiaryError & e, const char *doing)
+{
+  DiarySinkState *st = self->state;
+  if (st->failing) {
+    GST_DEBUG_OBJECT (self, "still failing: %s", e.what ());
+    return;
+  }
+  st->failing = true;
+  switch (e.kind ()) {
+    case diary::DiaryError::Kind::Full:
+      GST_ELEMENT_WARNING (self, RESOURCE, NO_SPACE_LEFT,
+          ("The diary's disk is full: %s is not being saved.", doing), ("%s", e.what ()));
+      break;
+    case diary::DiaryError::Kind::ReadOnly:
+    case diary::DiaryError::Kind::CannotOpen:
+      GST_ELEMENT_WARNING (self, RESOURCE, OPEN_WRITE,
+          ("Cannot write the diary: %s is not being saved.", doing), ("%s", e.what ()));
+      break;
+    case diary::DiaryError::Kind::Corrupt:
+    case diary::DiaryError::Kind::NewerSchema:
+      GST_ELEMENT_WARNING (self, RESOURCE, OPEN_READ_WRITE,
+          ("The diary file is not usable: %s is not being saved.", doing), ("%s", e.what ()));
+      break;
+    default:
+      GST_ELEMENT_WARNING (self, RESOURCE, WRITE,
+          ("Writing the diary failed: %s is not being saved.", doing), ("%s", e.what ()));
+      break;
+  }
+}
+
+static void
+storage_ok (DiarySinkState * st)
+{
+  st->failing = false;
+}
+
+static gboolean
+gst_ppd_diary_sink_start (GstBaseSink * sink)
+{
+  GstPpdDiarySink *self = GST_PPD_DIARY_SINK (sink);
+
+  GST_OBJECT_LOCK (self);
+  std::string location = self->location ? self->location : "";
+  const gint64 max_size = (gint64) MIN (self->max_size, (guint64) G_MAXINT64);
+  GST_OBJECT_UNLOCK (self);
+
+  auto *st = new DiarySinkState ();
+  delete self->state;
+  self->state = st;
+  if (location.empty ()) {
+    GST_ELEMENT_WARNING (self, RESOURCE, NOT_FOUND,
+        ("No diary location set: the drive is not being saved."), (NULL));
+    st->failing = true;
+    return TRUE;
+  }
+  try {
+    st->diary = std::make_unique < diary::Diary > (location,
+        diary::Diary::Mode::ReadWrite, max_size);
+    GST_INFO_OBJECT (self, "diary %s, schema %d", location.c_str (),
+        diary::Diary::kSchemaVersion);
+  } catch (const diary::DiaryError & e) {
+    /* The video goes on; the diary is lost for this run, and said so. */
+    storage_failed (self, e, "the drive");
+  }
+  return TRUE;
+}
+
+static gboolean
+gst_ppd_diary_sink_stop (GstBaseSink * sink)
+{
+  GstPpdDiarySink *self = GST_PPD_DIARY_SINK (sink);
+  DiarySinkState *st = self->state;
+  if (!st)
+    return TRUE;
+  {
+    std::lock_guard < std::mutex > g (st->lock);
+    if (st->diary) {
+      try {
+        st->diary->commit ();
+      } catch (const diary::DiaryError & e) {
+        storage_failed (self, e, "the end of the drive");
+      }
+      if (!st->clips.empty ())
+        GST_WARNING_OBJECT (self, "%zu clips of events never stored were dropped",
+            st->clips.size ());
+    }
+    st->diary.reset ();
+  }
+  delete st;
+  self->state = NULL;
+  return TRUE;
+}
+
+/* Running time of a buffer, in seconds; frames without timestamps count as
+ * 30 per second, as in ppdevents. */
+static double
+running_seconds (GstBaseSink * sink, GstBuffer * buf, guint64 frame, GstClockTime * rt_out)
+{
+  const GstClockTime pts = GST_BUFFER_PTS (buf);
+  GstClockTime rt = GST_CLOCK_TIME_IS_VALID (pts) && sink->segment.format == GST_FORMAT_TIME ?
+      gst_segment_to_running_time (&sink->segment, GST_FORMAT_TIME, pts) : GST_CLOCK_TIME_NONE;
+  *rt_out = rt;
+  return GST_CLOCK_TIME_IS_VALID (rt) ? (double) rt / GST_SECOND : frame / 30.0;
+}
+
+/* The source's URI: asked upstream, else a location tag seen earlier. */
+static std::string
+source_uri (GstPpdDiarySink * self)
+{
+  std::string uri;
+  GstQuery *q = gst_query_new_uri ();
+  if (gst_pad_peer_query (GST_BASE_SINK_PAD (self), q)) {
+    gchar *u = NULL;
+    gst_query_parse_uri (q, &u);
+    if (u)
+      uri = u;
+    g_free (u);
+  }
+  gst_query_unref (q);
+  return uri.empty ()? self->state->tag_uri : uri;
+}
+
+/* The caps as the drive's camera settings, a JSON object. */
+static std::string
+camera_json (GstPpdDiarySink * self)
+{
+  GstCaps *caps = gst_pad_get_current_caps (GST_BASE_SINK_PAD (self));
+  std::string json = "{}";
+  if (caps && gst_caps_get_size (caps) > 0) {
+    const GstStructure *s = gst_caps_get_structure (caps, 0);
+    gint w = 0, h = 0, fn = 0, fd = 1;
+    gst_structure_get_int (s, "width", &w);
+    gst_structure_get_int (s, "height", &h);
+    gst_structure_get_fraction (s, "framerate", &fn, &fd);
+    gchar *text = gst_caps_to_string (caps);
+    /* The caps string goes through a JSON string escape: it is ours to quote. */
+    std::string escaped;
+    for (const char *c = text; *c; c++) {
+      if (*c == '"' || *c == '\\')
+        escaped += '\\';
+      if ((unsigned char) *c >= 0x20)
+        escaped += *c;
+    }
+    g_free (text);
+    gchar *j = g_strdup_printf ("{\"width\":%d,\"height\":%d,\"framerate\":%.6g,\"caps\":\"%s\"}",
+        w, h, fd ? (double) fn / fd : 0.0, escaped.c_str ());
+    json = j;
+    g_free (j);
+  }
+  if (caps)
+    gst_caps_unref (caps);
+  return json;
+}
+
+/* Unix time in ns of the buffer's reference timestamp, or -1. */
+static gint64
+reference_wall_ns (GstBuffer * buf)
+{
+  gpointer iter = NULL;
+  GstMeta *m;
+  while ((m = gst_buffer_iterate_meta_filtered (buf, &iter,
+              GST_REFERENCE_TIMESTAMP_META_API_TYPE))) {
+    GstReferenceTimestampMeta *r = (GstReferenceTimestampMeta *) m;
+    const GstStructure *s = r->reference ? gst_caps_get_structure (r->reference, 0) : NULL;
+    if (!s)
+      continue;
+    if (gst_structure_has_name (s, "timestamp/x-unix"))
+      return (gint64) r->timestamp;
+    /* NTP counts from 1900. */
+    if (gst_structure_has_name (s, "timestamp/x-ntp"))
+      return (gint64) r->timestamp - (gint64) G_GUINT64_CONSTANT (2208988800) * GST_SECOND;
+  }
+  return -1;
+}
+
+static void
+start_drive (GstPpdDiarySink * self, GstBuffer * buf, GstClockTime rt)
+{
+  DiarySinkState *st = self->state;
+  st->drive_started = true;
+  diary::DriveInfo info;
+  const gint64 rt_ns = GST_CLOCK_TIME_IS_VALID (rt) ? (gint64) rt : 0;
+  const gint64 ref = reference_wall_ns (buf);
+  if (ref >= 0) {
+    info.start_wall_ns = ref - rt_ns;
+    info.wall_clock = "reference";
+  } else {
+    info.start_wall_ns = g_get_real_time () * 1000 - rt_ns;
+    info.wall_clock = "system";
+  }
+  info.source_uri = source_uri (self);
+  info.camera_json = camera_json (self);
+  if (!st->diary)
+    return;
+  try {
+    st->drive_id = st->diary->beginDrive (info);
+    storage_ok (st);
+    GST_INFO_OBJECT (self, "drive %" G_GINT64_FORMAT " from %s (%s clock)",
+        st->drive_id, info.source_uri.c_str (), info.wall_clock.c_str ());
+  } catch (const diary::DiaryError & e) {
+    storage_failed (self, e, "the drive");
+  }
+}
+
+static const char *
+class_name (PpdObjectClass c)
+{
+  switch (c) {
+    case PPD_OBJECT_CLASS_PEDESTRIAN:
+      return "pedestrian";
+    case PPD_OBJECT_CLASS_VEHICLE:
+      return "vehicle";
+    case PPD_OBJECT_CLASS_CYCLIST:
+      return "cyclist";
+    default:
+      return "none";
+  }
+}
+
+static const char *
+vehicle_name (PpdVehicleType v)
+{
+  switch (v) {
+    case PPD_VEHICLE_TYPE_CAR:
+      return "car";
+    case PPD_VEHICLE_TYPE_BUS:
+      return "bus";
+    case PPD_VEHICLE_TYPE_TRUCK:
+      return "truck";
+    default:
+      return "none";
+  }
+}
+
+static gint64
+to_ns (GstClockTime t)
+{
+  return GST_CLOCK_TIME_IS_VALID (t) ? (gint64) t : diary::kNoTime;
+}
+
+/* Clips whose event is now stored. */
+static void
+flush_clips (GstPpdDiarySink * self)
+{
+  DiarySinkState *st = self->state;
+  for (auto it = st->clips.begin (); it != st->clips.end ();) {
+    try {
+      st->diary->addClip (st->drive_id, it->event_id, it->clip);
+      it = st->clips.erase (it);
+    } catch (const diary::DiaryError & e) {
+      if (e.kind () != diary::DiaryError::Kind::Other) {
+        storage_failed (self, e, "a clip");
+        return;
+      }
+      ++it;                     /* its event has not come yet */
+    }
+  }
+}
+
+static void
+store_event (GstPpdDiarySink * self, diary::Event & e)
+{
+  DiarySinkState *st = self->state;
+  if (!st->diary || !st->drive_started || st->drive_id == 0)
+    return;
+  e.drive_id = st->drive_id;
+  std::vector < diary::Track > actors;
+  for (uint64_t a:e.actors) {
+    auto it = st->tracks.find (a);
+    if (it != st->tracks.end ())
+      actors.push_back (it->second.track);
+  }
+  try {
+    st->diary->putEvent (e, actors);
+    storage_ok (st);
+    GST_INFO_OBJECT (self, "event %" G_GUINT64_FORMAT " %s stored", (guint64) e.event_id,
+        e.type.c_str ());
+    if (!st->clips.empty ())
+      flush_clips (self);
+  } catch (const diary::DiaryError & e2) {
+    storage_failed (self, e2, "an event");
+  }
+}
+
+static void
+update_totals (GstPpdDiarySink * self, const PpdEgoMotionMeta * ego, double t)
+{
+  DiarySinkState *st = self->state;
+  if (st->have_pose && t > st->last_t) {
+    /* The interval since the last frame is the last frame's: driving or stopped. */
+    const double dt = t - st->last_t;
+    st->totals.duration += dt;
+    if (std::fabs (st->last_speed) < DEFAULT_STOPPED_SPEED)
+      st->totals.stopped += dt;
+    st->totals.distance += std::hypot (ego->x - st->last_x, ego->z - st->last_z);
+  }
+  st->have_pose = true;
+  st->last_t = t;
+  st->last_x = ego->x;
+  st->last_z = ego->z;
+  st->last_speed = ego->speed;
+}
+
+static void
+update_tracks (GstPpdDiarySink * self, PpdTracksMeta * tm, double t)
+{
+  DiarySinkState *st = self->state;
+  for (guint i = 0; tm && i < tm->n_tracks; i++) {
+    const PpdTrack & p = tm->tracks[i];
+    if (p.state == PPD_TRACK_STATE_TENTATIVE)
+      continue;
+    TrackHistory & h = st->tracks[p.id];
+    diary::Track & tr = h.track;
+    tr.track_id = p.id;
+    tr.object_class = class_name (p.object_class);
+    tr.vehicle_type = vehicle_name (p.vehicle_type);
+    if (tr.first_seen_ns == diary::kNoTime)
+      tr.first_seen_ns = to_ns (p.first_seen);
+    tr.last_seen_ns = to_ns (p.last_seen);
+    h.last_update = t;
+    if ((tr.samples.empty () || t - tr.samples.back ().t >= TRACK_SAMPLE_S)
+        && std::isfinite (p.world_x) && std::isfinite (p.world_z)) {
+      tr.samples.push_back ({t, p.world_x, p.world_z});
+      while (!tr.samples.empty () && t - tr.samples.front ().t > TRACK_HISTORY_S)
+        tr.samples.erase (tr.samples.begin ());
+    }
+  }
+  /* Once a second: forget tracks gone for longer than any event looks back. */
+  if (t - st->tracks_pruned_t >= 1.0) {
+    st->tracks_pruned_t = t;
+    for (auto it = st->tracks.begin (); it != st->tracks.end ();)
+      it = t - it->second.last_update > TRACK_HISTORY_S ? st->tracks.erase (it) : std::next (it);
+  }
+}
+
+static GstFlowReturn
+gst_ppd_diary_sink_render (GstBaseSink * sink, GstBuffer * buf)
+{
+  GstPpdDiarySink *self = GST_PPD_DIARY_SINK (sink);
+  DiarySinkState *st = self->state;
+
+  GST_OBJECT_LOCK (self);
+  const double sample_interval = self->sample_interval;
+  const double sample_distance = self->sample_distance;
+  const double commit_interval = self->commit_interval;
+  GST_OBJECT_UNLOCK (self);
+
+  std::lock_guard < std::mutex > g (st->lock);
+  GstClockTime rt;
+  const double t = running_seconds (sink, buf, st->frames++, &rt);
+  if (!st->drive_started)
+    start_drive (self, buf, rt);
+
+  if (PpdEgoMotionMeta * ego = ppd_buffer_get_ego_motion_meta (buf)) {
+    update_totals (self, ego, t);
+    if (!st->have_sample || t - st->sample_t >= sample_interval
+        || st->totals.distance - st->sample_odometer >= sample_distance) {
+      st->have_sample = true;
+      st->sample_t = t;
+      st->sample_odometer = st->totals.distance;
+      diary::TrajectorySample s;
+      s.t = t;
+      s.x = ego->x;
+      s.z = ego->z;
+      s.yaw = ego->yaw;
+      s.speed = ego->speed;
+      s.odometer = st->totals.distance;
+      s.stopped = st->totals.stopped;
+      if (st->diary && st->drive_id) {
+        st->diary->addSample (st->drive_id, s);
+        st->diary->setTotals (st->drive_id, st->totals);
+      }
+    }
+  }
+  update_tracks (self, ppd_buffer_get_tracks_meta (buf), t);
+
+  if (PpdEventMeta * em = ppd_buffer_get_event_meta (buf)) {
+    for (guint i = 0; i < em->n_events; i++) {
+      const PpdEvent & p = em->events[i];
+      diary::Event e;
+      e.event_id = p.id;
+      e.type = ppd_event_get_event_type_name (&p) ? ppd_event_get_event_type_name (&p) : "";
+      e.complete = p.complete;
+      e.start_running_ns = to_ns (p.start_running_time);
+      e.end_running_ns = to_ns (p.end_running_time);
+      e.start_stream_ns = to_ns (p.start_stream_time);
+      e.end_stream_ns = to_ns (p.end_stream_time);
+      e.confidence = p.confidence;
+      e.cause = class_name (p.cause);
+      e.mean_speed = p.mean_speed;
+      e.distance = p.distance;
+      e.start_x = p.start_x;
+      e.start_z = p.start_z;
+      e.end_x = p.end_x;
+      e.end_z = p.end_z;
+      e.stop_distance = p.stop_distance;
+      e.peak_deceleration = p.peak_deceleration;
+      for (guint a = 0; a < p.n_actors && a < PPD_EVENT_MAX_ACTORS; a++)
+        e.actors.push_back (p.actors[a]);
+      store_event (self, e);
+    }
+  }
+
+  if (st->diary && st->drive_id && t - st->commit_t >= commit_interval) {
+    st->commit_t = t;
+    try {
+      if (st->diary->droppedSamples () > 0)
+        GST_DEBUG_OBJECT (self, "%zu trajectory samples dropped while failing",
+            st->diary->droppedSamples ());
+      st->diary->commit ();
+      storage_ok (st);
+    } catch (const diary::DiaryError & e) {
+      storage_failed (self, e, "the trajectory");
+    }
+  }
+  return GST_FLOW_OK;
+}
+
+/* A `ppd-event` structure (ppdevents' message and its custom event at EOS). */
+static bool
+event_from_structure (const GstStructure * s, diary::Event & e)
+{
+  guint64 id = 0, start = GST_CLOCK_TIME_NONE, end = GST_CLOCK_TIME_NONE,
+      sstart = GST_CLOCK_TIME_NONE, send = GST_CLOCK_TIME_NONE;
+  const gchar *type = gst_structure_get_string (s, "type");
+  if (!gst_structure_get_uint64 (s, "id", &id) || !type)
+    return false;
+  gst_structure_get_uint64 (s, "start", &start);
+  gst_structure_get_uint64 (s, "end", &end);
+  gst_structure_get_uint64 (s, "stream-start", &sstart);
+  gst_structure_get_uint64 (s, "stream-end", &send);
+  e.event_id = id;
+  e.type = type;
+  gboolean complete = TRUE;
+  gst_structure_get_boolean (s, "complete", &complete);
+  e.complete = complete;
+  e.start_running_ns = to_ns (start);
+  e.end_running_ns = to_ns (end);
+  e.start_stream_ns = to_ns (sstart);
+  e.end_stream_ns = to_ns (send);
+  const gchar *cause = gst_structure_get_string (s, "cause");
+  e.cause = cause ? cause : "none";
+  gst_structure_get_double (s, "confidence", &e.confidence);
+  gst_structure_get_double (s, "mean-speed", &e.mean_speed);
+  gst_structure_get_double (s, "distance", &e.distance);
+  gst_structure_get_double (s, "start-x", &e.start_x);
+  gst_structure_get_double (s, "start-z", &e.start_z);
+  gst_structure_get_double (s, "end-x", &e.end_x);
+  gst_structure_get_double (s, "end-z", &e.end_z);
+  gst_structure_get_double (s, "stop-distance", &e.stop_distance);
+  gst_structure_get_double (s, "peak-deceleration", &e.peak_deceleration);
+  const GValue *actors = gst_structure_get_value (s, "actors");
+  if (actors && GST_VALUE_HOLDS_ARRAY (actors)) {
+    for (guint i = 0; i < gst_value_array_get_size (actors); i++) {
+      const GValue *v = gst_value_array_get_value (actors, i);
+      if (G_VALUE_HOLDS_UINT64 (v))
+        e.actors.push_back (g_value_get_uint64 (v));
+    }
+  }
+  return true;
+}
+
+static gboolean
+add_clip_locked (GstPpdDiarySink * self, guint64 event_id, const gchar * location,
+    guint64 stream_start, guint64 stream_end)
+{
+  DiarySinkState *st = self->state;
+  if (!location || !*location)
+    return FALSE;
+  diary::Clip c;
+  c.path = location;
+  c.start_stream_ns = to_ns (stream_start);
+  c.end_stream_ns = to_ns (stream_end);
+  if (st->clips.size () >= MAX_PENDING_CLIPS)
+    st->clips.pop_front ();
+  st->clips.push_back ({event_id, c});
+  if (st->diary && st->drive_id)
+    flush_clips (self);
+  return TRUE;
+}
+
+static gboolean
+gst_ppd_diary_sink_add_clip (GstPpdDiarySink * self, guint64 event_id,
+    const gchar * location, guint64 stream_start, guint64 stream_end)
+{
+  DiarySinkState *st = self->state;
+  if (!st) {
+    GST_WARNING_OBJECT (self, "add-clip while not running: ignored");
+    return FALSE;
+  }
+  std::lock_guard < std::mutex > g (st->lock);
+  return add_clip_locked (self, event_id, location, stream_start, stream_end);
+}
+
+static gboolean
+gst_ppd_diary_sink_event (GstBaseSink * sink, GstEvent * event)
+{
+  GstPpdDiarySink *self = GST_PPD_DIARY_SINK (sink);
+  DiarySinkState *st = self->state;
+  const GstStructure *s = gst_event_get_structure (event);
+
+  if (st) {
+    std::lock_guard < std::mutex > g (st->lock);
+    if (GST_EVENT_TYPE (event) == GST_EVENT_CUSTOM_DOWNSTREAM && s
+        && gst_structure_has_name (s, "ppd-event")) {
+      diary::Event e;
+      if (event_from_structure (s, e))
+        store_event (self, e);
+    } else if (GST_EVENT_TYPE (event) == GST_EVENT_CUSTOM_DOWNSTREAM && s
+        && gst_structure_has_name (s, "ppd-clip")) {
+      guint64 id = 0, start = GST_CLOCK_TIME_NONE, end = GST_CLOCK_TIME_NONE;
+      gst_structure_get_uint64 (s, "event-id", &id);
+      gst_structure_get_uint64 (s, "stream-start", &start);
+      gst_structure_get_uint64 (s, "stream-end", &end);
+      add_clip_locked (self, id, gst_structure_get_string (s, "location"), start, end);
+    } else if (GST_EVENT_TYPE (event) == GST_EVENT_TAG && st->tag_uri.empty ()) {
+      GstTagList *tags = NULL;
+      gchar *loc = NULL;
+      gst_event_parse_tag (event, &tags);
+      if (tags && gst_tag_list_get_string (tags, GST_TAG_LOCATION, &loc) && loc)
+        st->tag_uri = loc;
+      g_free (loc);
+    } else if (GST_EVENT_TYPE (event) == GST_EVENT_EOS && st->diary) {
+      try {
+        st->diary->commit ();
+        storage_ok (st);
+      } catch (const diary::DiaryError & e) {
+        storage_failed (self, e, "the end of the drive");
+      }
+    }
+  }
+  return GST_BASE_SINK_CLASS (gst_ppd_diary_sink_parent_class)->event (sink, event);
+}
+
+static void
+gst_ppd_diary_sink_finalize (GObject * object)
+{
+  GstPpdDiarySink *self = GST_PPD_DIARY_SINK (object);
+  g_free (self->location);
+  delete self->state;
+  G_OBJECT_CLASS (gst_ppd_diary_sink_parent_class)->finalize (object);
+}
+
+static void
+gst_ppd_diary_sink_class_init (GstPpdDiarySinkClass * klass)
+{
+  GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
+  GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
+  GstBaseSinkClass *sink_class = GST_BASE_SINK_CLASS (klass);
+  const GParamFlags rw = (GParamFlags) (G_PARAM_READWRITE |
+      G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
+
+  gobject_class->set_property = gst_ppd_diary_sink_set_property;
+  gobject_class->get_property = gst_ppd_diary_sink_get_property;
+  gobject_class->finalize = gst_ppd_diary_sink_finalize;
+
+  /**
+   * GstPpdDiarySink:location:
+   *
+   * The diary database; created when missing. Each run adds a drive.
+   */
+  g_object_class_install_property (gobject_class, PROP_LOCATION,
+      g_param_spec_string ("location", "Location",
+          "SQLite diary file to add the drive to (created when missing)",
+          DEFAULT_LOCATION, rw));
+  /**
+   * GstPpdDiarySink:sample-interval:
+   *
+   * Longest running time between two stored trajectory samples.
+   */
+  g_object_class_install_property (gobject_class, PROP_SAMPLE_INTERVAL,
+      g_param_spec_double ("sample-interval", "Sample interval",
+          "A trajectory sample at least every this many seconds", 0.01, 60.0,
+          DEFAULT_SAMPLE_INTERVAL, rw));
+  /**
+   * GstPpdDiarySink:sample-distance:
+   *
+   * Longest distance between two stored trajectory samples. With the
+   * defaults an hour at 100 km/h stores 7200 + 20000 samples, about 1 MB.
+   */
+  g_object_class_install_property (gobject_class, PROP_SAMPLE_DISTANCE,
+      g_param_spec_double ("sample-distance", "Sample distance",
+          "A trajectory sample at least every this many metres travelled",
+          0.1, 10000.0, DEFAULT_SAMPLE_DISTANCE, rw));
+  /**
+   * GstPpdDiarySink:commit-interval:
+   *
+   * Running time between commits of the trajectory (events are committed
+   * at once); what a crash can lose of the trajectory at most.
+   */
+  g_object_class_install_property (gobject_class, PROP_COMMIT_INTERVAL,
+      g_param_spec_double ("commit-interval", "Commit interval",
+          "Seconds of running time between trajectory commits", 0.0, 600.0,
+          DEFAULT_COMMIT_INTERVAL, rw));
+  /**
+   * GstPpdDiarySink:max-size:
+   *
+   * Largest size the diary file may grow to, in bytes; writes beyond fail
+   * as on a full disk (a warning, the video goes on). 0: no limit.
+   */
+  g_object_class_install_property (gobject_class, PROP_MAX_SIZE,
+      g_param_spec_uint64 ("max-size", "Maximum size",
+          "Largest diary file in bytes (0: unlimited)", 0, G_MAXINT64,
+          DEFAULT_MAX_SIZE, rw));
+  /**
+   * GstPpdDiarySink:drive-id:
+   *
+   * Row id of the drive being written in the diary's drives table; 0 until
+   * the first buffer (or when the diary cannot be written).
+   */
+  g_object_class_install_property (gobject_class, PROP_DRIVE_ID,
+      g_param_spec_int64 ("drive-id", "Drive id",
+          "Id of the drive being written (0: none yet)", 0, G_MAXINT64, 0,
+          (GParamFlags) (G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
+
+  /**
+   * GstPpdDiarySink::add-clip:
+   * @sink: the element
+   * @event_id: the stream's id of the event (#PpdEvent.id)
+   * @location: path of the clip file
+   * @stream_start: stream time of the clip's first frame, ns
+   * @stream_end: stream time of its last frame, ns
+   *
+   * Records a clip of an event of the current drive. If the event is not
+   * stored yet the clip waits for it (up to 256 clips). Any thread.
+   *
+   * Returns: %TRUE when the clip was accepted
+   */
+  signals[SIGNAL_ADD_CLIP] = g_signal_new_class_handler ("add-clip",
+      G_TYPE_FROM_CLASS (klass), (GSignalFlags) (G_SIGNAL_RUN_LAST | G_SIGNAL_ACTION),
+      G_CALLBACK (gst_ppd_diary_sink_add_clip), NULL, NULL, NULL,
+      G_TYPE_BOOLEAN, 4, G_TYPE_UINT64, G_TYPE_STRING, G_TYPE_UINT64, G_TYPE_UINT64);
+
+  gst_element_class_add_static_pad_template (element_class, &sink_template);
+  gst_element_class_set_static_metadata (element_class, "ppd driving diary sink",
+      "Sink/Analyzer",
+      "Stores the drive's trajectory, events and their actors in an SQLite diary",
+      "ppd developers");
+
+  sink_class->start = GST_DEBUG_FUNCPTR (gst_ppd_diary_sink_start);
+  sink_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_diary_sink_stop);
+  sink_class->render = GST_DEBUG_FUNCPTR (gst_ppd_diary_sink_render);
+  sink_class->event = GST_DEBUG_FUNCPTR (gst_ppd_diary_sink_event);
+
+  GST_DEBUG_CATEGORY_INIT (gst_ppd_diary_sink_debug, "ppddiarysink", 0,
+      "ppd driving diary sink");
+}
+
+static void
+gst_ppd_diary_sink_init (GstPpdDiarySink * self)
+{
+  self->location = g_strdup (DEFAULT_LOCATION);
+  self->sample_interval = DEFAULT_SAMPLE_INTERVAL;
+  self->sample_distance = DEFAULT_SAMPLE_DISTANCE;
+  self->commit_interval = DEFAULT_COMMIT_INTERVAL;
+  self->max_size = DEFAULT_MAX_SIZE;
+  /* A recorder, not a renderer: as fast as upstream goes (like filesink). */
+  gst_base_sink_set_sync (GST_BASE_SINK (self), FALSE);
+}
