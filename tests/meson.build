@@ -15,6 +15,7 @@ test_env.set('G_DEBUG', 'fatal-criticals')
 # scans the plugins, the rest load the cache (GStreamer writes it atomically).
 test_env.set('GST_REGISTRY', meson.current_build_dir() / 'registry.bin')
 test_env.set('PPD_TRAIN', ppd_train_exe.full_path())
+test_env.set('PPD_DIARY', ppd_diary_exe.full_path())
 
 gst_test_main = static_library('gst-test-main', 'support/gst_test_main.cpp',
   dependencies : [gst_dep, dependency('gtest')])

@@ -65,3 +65,7 @@ executable('ppd-bench-events', 'ppd-bench-events.cpp',
 executable('ppd-eval-visual', 'ppd-eval-visual.cpp',
   cpp_args : ['-DPPD_SCENARIO_SOURCE_DIR="' + meson.project_source_root() / 'scenarios' + '"'],
   dependencies : [libppd_dep])
+
+ppd_diary_exe = executable('ppd-diary', 'ppd-diary.cpp',
+  dependencies : [libppd_diary_dep],
+  install : true)

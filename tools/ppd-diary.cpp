@@ -1,0 +1,368 @@
+// ppd-diary: reads the driving diary ppddiarysink writes (docs/diary.md).
+//
+//   ppd-diary list    [DIARY] [--drive N]
+//   ppd-diary search  [DIARY] [--type T] [--from TIME] [--to TIME] [--min-speed KMH]
+//                             [--near X,Z --radius M] [--drive N]
+//   ppd-diary summary [DIARY] [--drive N]
+//   ppd-diary export  [DIARY] --format json|csv|geojson [--output FILE] [search options]
+//   ppd-diary teach   [DIARY] --drive N --from S --to S --event NAME --output LABELS.json
+//                             [--trajectories METAS.jsonl] [--margin S] [--fps HZ]
+//
+// DIARY defaults to diary.db. TIME is "YYYY-MM-DD[THH:MM[:SS]]" in local
+// time, with a trailing Z for UTC, or "@" and Unix seconds. The diary is
+// opened read-only, so these commands are safe while a pipeline writes it.
+#include "ppd/diary/diary.hpp"
+#include "ppd/json.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+using namespace ppd;
+using namespace ppd::diary;
+namespace fs = std::filesystem;
+
+namespace {
+
+[[noreturn]] void usage() {
+  std::fprintf(stderr,
+               "usage: ppd-diary list    [DIARY] [--drive N]\n"
+               "       ppd-diary search  [DIARY] [--type T] [--from TIME] [--to TIME] [--min-speed KMH]\n"
+               "                                 [--near X,Z --radius M] [--drive N]\n"
+               "       ppd-diary summary [DIARY] [--drive N]\n"
+               "       ppd-diary export  [DIARY] --format json|csv|geojson [--output FILE] [search options]\n"
+               "       ppd-diary teach   [DIARY] --drive N --from S --to S --event NAME --output LABELS.json\n"
+               "                                 [--trajectories METAS.jsonl] [--margin S] [--fps HZ]\n"
+               "TIME: YYYY-MM-DD[THH:MM[:SS]] local time (Z: UTC) or @UNIX-SECONDS; DIARY: diary.db by default\n");
+  std::exit(2);
+}
+
+[[noreturn]] void fail(const std::string& msg) {
+  std::fprintf(stderr, "ppd-diary: %s\n", msg.c_str());
+  std::exit(1);
+}
+
+double number(const std::string& opt, const std::string& v) {
+  char* end = nullptr;
+  const double d = std::strtod(v.c_str(), &end);
+  if (v.empty() || *end || !std::isfinite(d)) fail(opt + " takes a number, not \"" + v + "\"");
+  return d;
+}
+
+int64_t wallTime(const std::string& opt, const std::string& v) {
+  if (!v.empty() && v[0] == '@') return int64_t(std::llround(number(opt, v.substr(1)) * 1e9));
+  std::tm tm{};
+  tm.tm_isdst = -1;
+  std::string text = v;
+  const bool utc = !text.empty() && (text.back() == 'Z' || text.back() == 'z');
+  if (utc) text.pop_back();
+  const char* rest = nullptr;
+  for (const char* f : {"%Y-%m-%dT%H:%M:%S", "%Y-%m-%d %H:%M:%S", "%Y-%m-%dT%H:%M", "%Y-%m-%d %H:%M", "%Y-%m-%d"}) {
+    tm = std::tm{};
+    tm.tm_isdst = -1;
+    rest = strptime(text.c_str(), f, &tm);
+    if (rest && !*rest) break;
+    rest = nullptr;
+  }
+  if (!rest) fail(opt + " takes YYYY-MM-DD[THH:MM[:SS]][Z] or @SECONDS, not \"" + v + "\"");
+  const std::time_t t = utc ? timegm(&tm) : std::mktime(&tm);
+  return int64_t(t) * 1000000000;
+}
+
+std::string localTime(int64_t ns) {
+  if (ns == kNoTime) return "(no time)";
+  const std::time_t t = std::time_t(ns / 1000000000);
+  std::tm tm{};
+  localtime_r(&t, &tm);
+  char buf[48];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S%z", &tm);
+  return buf;
+}
+
+std::string duration(double s) {
+  const long total = std::lround(s);
+  char buf[48];
+  if (total >= 3600)
+    std::snprintf(buf, sizeof buf, "%ldh %02ldm %02lds", total / 3600, total / 60 % 60, total % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%ldm %02lds", total / 60, total % 60);
+  return buf;
+}
+
+double seconds(int64_t ns) { return ns == kNoTime ? NAN : ns / 1e9; }
+
+struct Options {
+  std::string command, diary = "diary.db";
+  EventFilter filter;
+  std::string format, output, event, trajectories;
+  std::optional<double> from_s, to_s;  // teach: drive seconds
+  std::string from_text, to_text;
+  double margin = 30, fps = 10;
+  std::optional<double> radius;
+};
+
+Options parse(int argc, char** argv) {
+  if (argc < 2) usage();
+  Options o;
+  o.command = argv[1];
+  if (o.command == "--help" || o.command == "-h") usage();
+  bool have_diary = false;
+  std::optional<std::pair<double, double>> near;
+  for (int i = 2; i < argc; i++) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) fail(a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--drive") o.filter.drive_id = int64_t(number(a, value()));
+    else if (a == "--type") o.filter.type = value();
+    else if (a == "--from") o.from_text = value();
+    else if (a == "--to") o.to_text = value();
+    else if (a == "--min-speed") o.filter.min_speed = number(a, value()) / 3.6;
+    else if (a == "--near") {
+      const std::string v = value();
+      const auto comma = v.find(',');
+      if (comma == std::string::npos) fail("--near takes X,Z in metres");
+      near = std::make_pair(number(a, v.substr(0, comma)), number(a, v.substr(comma + 1)));
+    } else if (a == "--radius") o.radius = number(a, value());
+    else if (a == "--format") o.format = value();
+    else if (a == "--output") o.output = value();
+    else if (a == "--event") o.event = value();
+    else if (a == "--trajectories") o.trajectories = value();
+    else if (a == "--margin") o.margin = number(a, value());
+    else if (a == "--fps") o.fps = number(a, value());
+    else if (a == "--help" || a == "-h") usage();
+    else if (!a.empty() && a[0] == '-') fail("unknown option " + a);
+    else if (!have_diary) {
+      o.diary = a;
+      have_diary = true;
+    } else usage();
+  }
+  if (near) {
+    if (!o.radius || *o.radius < 0) fail("--near needs --radius M");
+    o.filter.near = Place{near->first, near->second, *o.radius};
+  } else if (o.radius) fail("--radius goes with --near X,Z");
+  if (o.command == "teach") {
+    // Drive seconds here: the interval to label, as ppd-train takes it.
+    if (!o.from_text.empty()) o.from_s = number("--from", o.from_text);
+    if (!o.to_text.empty()) o.to_s = number("--to", o.to_text);
+  } else {
+    if (!o.from_text.empty()) o.filter.from_wall_ns = wallTime("--from", o.from_text);
+    if (!o.to_text.empty()) o.filter.to_wall_ns = wallTime("--to", o.to_text);
+  }
+  return o;
+}
+
+void printEvents(const Diary& d, const std::vector<Event>& events) {
+  int64_t drive = -1;
+  for (const Event& e : events) {
+    if (e.drive_id != drive) {
+      drive = e.drive_id;
+      const std::optional<Drive> dr = d.drive(drive);
+      std::printf("drive %lld  %s  %s\n", (long long)drive, dr ? localTime(dr->info.start_wall_ns).c_str() : "",
+                  dr && !dr->info.source_uri.empty() ? dr->info.source_uri.c_str() : "(unknown source)");
+    }
+    std::printf("  #%-4llu %s  %-24s %7.1f-%7.1f s  %5.1f km/h  %6.1f m  at (%.1f, %.1f)",
+                (unsigned long long)e.event_id, localTime(e.start_wall_ns).c_str(), e.type.c_str(),
+                seconds(e.start_running_ns), seconds(e.end_running_ns), e.mean_speed * 3.6, e.distance, e.start_x,
+                e.start_z);
+    if (!e.cause.empty() && e.cause != "none") std::printf("  cause %s", e.cause.c_str());
+    if (e.stop_distance > 0) std::printf("  stop %.1f m", e.stop_distance);
+    std::printf("  P=%.2f%s", e.confidence, e.complete ? "" : "  (growing)");
+    for (const Clip& c : e.clips) std::printf("  clip %s", c.path.c_str());
+    std::printf("\n");
+  }
+  if (events.empty()) std::printf("no events\n");
+}
+
+void printSummary(const char* title, const Summary& s) {
+  std::printf("%s: %d drive%s, %s, %.2f km, driving %s, stopped %s\n", title, s.drives, s.drives == 1 ? "" : "s",
+              duration(s.duration).c_str(), s.distance / 1000, duration(s.driving()).c_str(),
+              duration(s.stopped).c_str());
+  std::printf("  events %d: %.1f per hour, %.1f per 100 km\n", s.events, s.perHour(), s.per100km());
+  for (const auto& [type, n] : s.by_type) std::printf("    %-24s %d\n", type.c_str(), n);
+}
+
+void writeOut(const Options& o, const std::string& text) {
+  if (o.output.empty()) {
+    std::fwrite(text.data(), 1, text.size(), stdout);
+    return;
+  }
+  std::ofstream out(o.output, std::ios::binary);
+  out << text;
+  if (!out.flush()) fail("cannot write " + o.output);
+}
+
+// The stored trajectory around a marked interval, as ppdmetadump records at
+// `fps` (linear between samples), with the actor tracks that were stored,
+// for ppd-train's "trajectories" input.
+void writeTrajectories(const std::string& path, const std::vector<TrajectorySample>& traj,
+                       const std::vector<Track>& tracks, double from, double to, double fps) {
+  std::ofstream out(path);
+  if (!out) fail("cannot write " + path);
+  std::size_t k = 0;
+  double prev_speed = NAN, prev_yaw = NAN;
+  const double dt = 1.0 / fps;
+  for (double t = from; t <= to + 1e-9; t += dt) {
+    while (k + 1 < traj.size() && traj[k + 1].t < t) k++;
+    if (k + 1 >= traj.size()) break;
+    const TrajectorySample& a = traj[k];
+    const TrajectorySample& b = traj[k + 1];
+    if (t < a.t) continue;
+    const double u = b.t > a.t ? (t - a.t) / (b.t - a.t) : 0;
+    auto mix = [u](double p, double q) { return p + (q - p) * u; };
+    const double x = mix(a.x, b.x), z = mix(a.z, b.z), yaw = mix(a.yaw, b.yaw), speed = mix(a.speed, b.speed);
+    const double accel = std::isnan(prev_speed) ? 0 : (speed - prev_speed) / dt;
+    const double yaw_rate = std::isnan(prev_yaw) ? 0 : (yaw - prev_yaw) / dt;
+    prev_speed = speed;
+    prev_yaw = yaw;
+    Json r = Json::object();
+    r["version"] = 1;
+    r["pts"] = (long long)std::llround(t * 1e9);
+    Json ego = Json::object();
+    ego["valid"] = true;
+    ego["x"] = x;
+    ego["z"] = z;
+    ego["yaw"] = yaw;
+    ego["speed"] = speed;
+    ego["accel_long"] = accel;
+    ego["yaw_rate"] = yaw_rate;
+    r["ego_motion"] = std::move(ego);
+    Json tj = Json::array();
+    for (const Track& tr : tracks) {
+      const auto& s = tr.samples;
+      if (s.size() < 2 || t < s.front().t || t > s.back().t) continue;
+      std::size_t j = 0;
+      while (j + 2 < s.size() && s[j + 1].t < t) j++;
+      const double w = s[j + 1].t > s[j].t ? (t - s[j].t) / (s[j + 1].t - s[j].t) : 0;
+      const double wx = s[j].world_x + (s[j + 1].world_x - s[j].world_x) * w;
+      const double wz = s[j].world_z + (s[j + 1].world_z - s[j].world_z) * w;
+      const double span = s[j + 1].t - s[j].t;
+      const double vx = span > 0 ? (s[j + 1].world_x - s[j].world_x) / span : 0;
+      const double vz = span > 0 ? (s[j + 1].world_z - s[j].world_z) / span : 0;
+      // Into the ego frame: yaw positive turns right, x right, z forward.
+      const double dx = wx - x, dz = wz - z, c = std::cos(yaw), sn = std::sin(yaw);
+      const double evx = vx - speed * sn, evz = vz - speed * c;
+      Json o = Json::object();
+      o["id"] = tr.track_id;
+      o["class"] = tr.object_class;
+      o["state"] = "confirmed";
+      o["ego_x"] = dx * c - dz * sn;
+      o["ego_z"] = dx * sn + dz * c;
+      o["ego_vx"] = evx * c - evz * sn;
+      o["ego_vz"] = evx * sn + evz * c;
+      o["world_x"] = wx;
+      o["world_z"] = wz;
+      tj.push(std::move(o));
+    }
+    r["tracks"] = std::move(tj);
+    out << r.dump() << "\n";
+  }
+  if (!out.flush()) fail("cannot write " + path);
+}
+
+int teach(const Diary& d, const Options& o) {
+  if (!o.filter.drive_id || !o.from_s || !o.to_s || o.event.empty() || o.output.empty())
+    fail("teach needs --drive N --from S --to S --event NAME --output LABELS.json");
+  if (!(*o.to_s > *o.from_s)) fail("teach: --to must be after --from");
+  const std::optional<Drive> drive = d.drive(*o.filter.drive_id);
+  if (!drive) fail("no drive " + std::to_string(*o.filter.drive_id) + " in " + d.path());
+  Json label = Json::object();
+  std::string traj_path = o.trajectories;
+  if (traj_path.empty()) {
+    // No recording of the metas: the diary's own trajectory, resampled.
+    const std::vector<TrajectorySample> traj = d.trajectory(drive->id);
+    if (traj.size() < 2) fail("drive " + std::to_string(drive->id) + " has no trajectory to teach from");
+    const double from = std::max(traj.front().t, *o.from_s - o.margin);
+    const double to = std::min(traj.back().t, *o.to_s + o.margin);
+    if (*o.from_s < traj.front().t || *o.to_s > traj.back().t)
+      fail("the interval is outside the drive's trajectory (" + std::to_string(traj.front().t) + " to " +
+           std::to_string(traj.back().t) + " s)");
+    fs::path out = fs::path(o.output);
+    traj_path = (out.parent_path() / (out.stem().string() + ".trajectories.jsonl")).string();
+    writeTrajectories(traj_path, traj, d.tracks(drive->id), from, to, o.fps);
+  }
+  // ppd-train resolves a relative path from the labels file's folder.
+  const fs::path labels_dir = fs::absolute(fs::path(o.output)).parent_path();
+  const fs::path traj_abs = fs::absolute(traj_path);
+  std::error_code ec;
+  const fs::path rel = fs::relative(traj_abs, labels_dir, ec);
+  label["trajectories"] = ec || rel.empty() ? traj_abs.string() : rel.string();
+  label["event"] = o.event;
+  label["start"] = *o.from_s;
+  label["end"] = *o.to_s;
+  // Appends to an existing labels file, so that several marks teach together.
+  Json all = Json::array();
+  if (std::ifstream in(o.output); in) {
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    try {
+      Json old = Json::parse(text);
+      if (old.isArray()) all = old;
+    } catch (const JsonError&) {
+      fail(o.output + " exists and is not a JSON list of labels");
+    }
+  }
+  all.push(std::move(label));
+  std::ofstream out(o.output);
+  out << all.dump() << "\n";
+  if (!out.flush()) fail("cannot write " + o.output);
+  std::printf("labelled %s from %.2f to %.2f s of drive %lld in %s (%zu labels); teach it with:\n"
+              "  ppd-train --model MODEL.json %s\n",
+              o.event.c_str(), *o.from_s, *o.to_s, (long long)drive->id, o.output.c_str(), all.size(),
+              o.output.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse(argc, argv);
+  try {
+    if (o.command != "list" && o.command != "search" && o.command != "summary" && o.command != "export" &&
+        o.command != "teach")
+      usage();
+    if (!fs::exists(o.diary)) fail("no diary at " + o.diary);
+    const Diary d(o.diary, Diary::Mode::ReadOnly);
+    if (o.command == "list" || o.command == "search") {
+      printEvents(d, d.events(o.filter));
+    } else if (o.command == "summary") {
+      if (o.filter.drive_id) {
+        printSummary(("drive " + std::to_string(*o.filter.drive_id)).c_str(), d.summary(*o.filter.drive_id));
+      } else {
+        for (const Drive& dr : d.drives()) {
+          std::printf("drive %lld  %s  %s\n", (long long)dr.id, localTime(dr.info.start_wall_ns).c_str(),
+                      dr.info.source_uri.empty() ? "(unknown source)" : dr.info.source_uri.c_str());
+          printSummary("  summary", d.summary(dr.id));
+        }
+        printSummary("overall", d.summary());
+      }
+    } else if (o.command == "export") {
+      const std::vector<Event> events = d.events(o.filter);
+      if (o.format == "json") {
+        writeOut(o, eventsToJson(events));
+      } else if (o.format == "csv") {
+        writeOut(o, eventsToCsv(events));
+      } else if (o.format == "geojson") {
+        std::vector<DriveTrajectory> drives;
+        for (const Drive& dr : d.drives())
+          if (!o.filter.drive_id || dr.id == *o.filter.drive_id) drives.push_back({dr, d.trajectory(dr.id)});
+        writeOut(o, trajectoryToGeoJson(drives, events));
+      } else {
+        fail("export needs --format json, csv or geojson");
+      }
+    } else {
+      return teach(d, o);
+    }
+  } catch (const DiaryError& e) {
+    fail(e.what());
+  }
+  return 0;
+}
