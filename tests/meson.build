@@ -33,6 +33,7 @@ unit_tests = {
   'lib-track' : [files('lib/test_track.cpp'), [libppd_dep, gtest_dep]],
   'lib-inpainting' : [files('lib/test_inpainting.cpp'), [libppd_dep, gtest_dep]],
   'lib-events' : [files('lib/test_events.cpp'), [libppd_dep, gtest_dep]],
+  'lib-diary' : [files('lib/test_diary.cpp'), [libppd_diary_dep, gtest_dep]],
 }
 gst_tests = {
   'meta-json' : files('metadata/test_meta_json.cpp'),
@@ -43,6 +44,7 @@ gst_tests = {
   'element-detect' : files('elements/test_detect.cpp'),
   'element-events' : files('elements/test_events.cpp'),
   'element-track' : files('elements/test_track.cpp'),
+  'element-diarysink' : files('elements/test_diarysink.cpp'),
 }
 
 foreach name, t : unit_tests
@@ -56,9 +58,9 @@ foreach name, src : gst_tests
     include_directories : include_directories('support'),
     link_with : gst_test_main,
     dependencies : [gtest_nomain, gst_dep, gstbase_dep, gstvideo_dep, gstapp_dep,
-                    gstcheck_dep, ppdmeta_dep, libppd_dep])
+                    gstcheck_dep, ppdmeta_dep, libppd_dep, libppd_diary_dep])
   test(name, exe, env : test_env, protocol : 'gtest', timeout : 300,
-    depends : [gstppd, ppd_train_exe])
+    depends : [gstppd, ppd_train_exe, ppd_diary_exe])
 endforeach
 
 # The GI test needs Debian's python3-gi, which a separately built python3 on
