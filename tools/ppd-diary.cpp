@@ -74,6 +74,8 @@ int64_t wallTime(const std::string& opt, const std::string& v) {
   }
   if (!rest) fail(opt + " takes YYYY-MM-DD[THH:MM[:SS]][Z] or @SECONDS, not \"" + v + "\"");
   const std::time_t t = utc ? timegm(&tm) : std::mktime(&tm);
+  // Nanoseconds in 64 bits reach the year 2262.
+  if (t < -9200000000LL || t > 9200000000LL) fail(opt + " is out of range: " + v);
   return int64_t(t) * 1000000000;
 }
 
