@@ -871,4 +871,6 @@ gst_ppd_diary_sink_init (GstPpdDiarySink * self)
   self->max_size = DEFAULT_MAX_SIZE;
   /* A recorder, not a renderer: as fast as upstream goes (like filesink). */
   gst_base_sink_set_sync (GST_BASE_SINK (self), FALSE);
+  /* Nothing reads our last frame; holding one would pin a video buffer. */
+  gst_base_sink_set_last_sample_enabled (GST_BASE_SINK (self), FALSE);
 }
