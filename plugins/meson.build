@@ -7,6 +7,8 @@ gstppd_sources = files(
   'gstppddetect.cpp',
   'gstppdevents.cpp',
   'gstppdtrack.cpp',
+  'gstppdeventclips.cpp',
+  'ppdcliprecorder.cpp',
 )
 
 gstppd = library('gstppd', gstppd_sources,
@@ -17,7 +19,7 @@ gstppd = library('gstppd', gstppd_sources,
               '-DPPD_MODEL_SOURCE_DIR="' + meson.project_source_root() / 'models' + '"',
               '-DPPD_MODEL_INSTALL_DIR="' + get_option('prefix') / get_option('datadir') / 'ppd' / 'models' + '"',
               '-DGST_USE_UNSTABLE_API'],
-  dependencies : [gst_dep, gstbase_dep, gstvideo_dep, ppdmeta_dep, libppd_dep],
+  dependencies : [gst_dep, gstbase_dep, gstvideo_dep, gstapp_dep, ppdmeta_dep, libppd_dep],
   install : true,
   install_dir : plugins_install_dir)
 

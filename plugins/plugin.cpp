@@ -12,6 +12,7 @@
 #include "gstppddetect.h"
 #include "gstppdevents.h"
 #include "gstppdtrack.h"
+#include "gstppdeventclips.h"
 
 static gboolean
 plugin_init (GstPlugin * plugin)
@@ -24,6 +25,7 @@ plugin_init (GstPlugin * plugin)
   ok |= GST_ELEMENT_REGISTER (ppddetect, plugin);
   ok |= GST_ELEMENT_REGISTER (ppdevents, plugin);
   ok |= GST_ELEMENT_REGISTER (ppdtrack, plugin);
+  ok |= GST_ELEMENT_REGISTER (ppdeventclips, plugin);
   return ok;
 }
 

@@ -1,0 +1,492 @@
+/* SPDX-License-Identifier: LGPL-2.1-or-later */
+/**
+ * SECTION:element-ppdeventclips
+ * @title: ppdeventclips
+ *
+ * A sink that writes a browser-playable WebM (VP8) clip of every driving
+ * event it sees in the #PpdEventMeta of its buffers, from `pre-roll` seconds
+ * before the event's start to `post-roll` seconds after its end, from any raw
+ * video source (file, RTSP, camera). Put it on a branch of a tee after
+ * ppdevents.
+ *
+ * Every frame is encoded once (VP8, realtime, a keyframe forced every
+ * `keyframe-interval` seconds) into a ring of encoded frames in memory that
+ * spans `ring-duration` seconds and at most `ring-max-bytes`: memory stays
+ * bounded whatever the drive's length. When an event is reported (ppdevents
+ * reports it up to 2 s after its end, with its start further back), the ring
+ * is written into a new file from the last keyframe at or before the start
+ * of the pre-roll, without re-encoding, and the following frames are added
+ * as they come until the post-roll is over. Events whose clips would overlap
+ * (less than pre-roll + post-roll apart) share one clip. An update of an
+ * event (same id, not yet complete) lengthens its clip.
+ *
+ * For each clip written the element posts an element message named
+ * `ppd-clip`, before EOS for clips that EOS finishes:
+ *
+ * - `path` (string): the file, `folder/<file-prefix>event-<first id>.webm`
+ * - `event-ids` (GstValueArray of guint64): the events it shows
+ * - `start`, `end` (guint64, GstClockTime): running time of the clip's first
+ *   frame and of the end of its last frame
+ * - `stream-start`, `stream-end` (guint64, GstClockTime): the same in stream
+ *   time (position in a file source)
+ * - `duration` (guint64, GstClockTime): `end` - `start`; the file's
+ *   timestamps start at 0
+ * - `frames`, `bytes` (guint64)
+ * - `pre-roll-short` (gboolean): the clip starts after the first event's start
+ *   minus the pre-roll (the stream began later, or the event is older than
+ *   the ring)
+ * - `post-roll-short` (gboolean): EOS (or a flush or format change) came
+ *   before the post-roll was over; the file is finished and playable
+ *
+ * A clip that cannot be written (folder not writable, disk full) is a
+ * warning on the bus naming its events; the video keeps flowing. Events
+ * that a custom downstream event named `ppd-event` (fields `id`, `start`,
+ * `end` as running times, optional `complete`) announces are taken too.
+ *
+ * ## Example launch line
+ * |[
+ * gst-launch-1.0 filesrc location=drive.mp4 ! decodebin ! videoconvert ! ppdodometry !
+ *     ppddetect ! ppdtrack ! ppdevents ! tee name=t t. ! queue ! ppdmetadump location=m.jsonl !
+ *     fakesink t. ! queue ! ppdeventclips folder=clips pre-roll=5 post-roll=5
+ * ]| writes a clip of every event recognised in the drive to clips/.
+ */
+#include "gstppdeventclips.h"
+
+#include "ppdcliprecorder.h"
+
+#include <ppd/ppdmeta.h>
+
+#include <glib/gstdio.h>
+
+#include <cerrno>
+#include <ctime>
+
+GST_DEBUG_CATEGORY_STATIC (gst_ppd_event_clips_debug);
+#define GST_CAT_DEFAULT gst_ppd_event_clips_debug
+
+#define DEFAULT_FOLDER "clips"
+#define DEFAULT_PRE_ROLL 5.0
+#define DEFAULT_POST_ROLL 5.0
+#define DEFAULT_KEYFRAME_INTERVAL 1.0
+#define DEFAULT_BITRATE 1000
+#define DEFAULT_MAX_WIDTH 640
+#define DEFAULT_RING_DURATION 70.0
+#define DEFAULT_RING_MAX_BYTES (32 * 1024 * 1024)
+
+enum {
+  PROP_0,
+  PROP_FOLDER,
+  PROP_FILE_PREFIX,
+  PROP_PRE_ROLL,
+  PROP_POST_ROLL,
+  PROP_KEYFRAME_INTERVAL,
+  PROP_BITRATE,
+  PROP_MAX_WIDTH,
+  PROP_RING_DURATION,
+  PROP_RING_MAX_BYTES,
+  PROP_STATS,
+};
+
+struct _GstPpdEventClips {
+  GstBin parent;
+
+  GstPad *sinkpad;              /* ghost pad onto the recorder's bin */
+
+  /* properties, under the object lock */
+  gchar *folder;
+  gchar *file_prefix;
+  gdouble pre_roll;
+  gdouble post_roll;
+  gdouble keyframe_interval;
+  guint bitrate;
+  guint max_width;
+  gdouble ring_duration;
+  guint64 ring_max_bytes;
+
+  /* from READY to NULL; created and freed in change_state only */
+  PpdClipRecorder *recorder;
+};
+
+G_DEFINE_TYPE (GstPpdEventClips, gst_ppd_event_clips, GST_TYPE_BIN);
+GST_ELEMENT_REGISTER_DEFINE (ppdeventclips, "ppdeventclips", GST_RANK_NONE,
+    GST_TYPE_PPD_EVENT_CLIPS);
+
+static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
+    GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS ("video/x-raw"));
+
+static void
+gst_ppd_event_clips_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec)
+{
+  GstPpdEventClips *self = GST_PPD_EVENT_CLIPS (object);
+
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_FOLDER:
+      g_free (self->folder);
+      self->folder = g_value_dup_string (value);
+      break;
+    case PROP_FILE_PREFIX:
+      g_free (self->file_prefix);
+      self->file_prefix = g_value_dup_string (value);
+      break;
+    case PROP_PRE_ROLL:
+      self->pre_roll = g_value_get_double (value);
+      break;
+    case PROP_POST_ROLL:
+      self->post_roll = g_value_get_double (value);
+      break;
+    case PROP_KEYFRAME_INTERVAL:
+      self->keyframe_interval = g_value_get_double (value);
+      break;
+    case PROP_BITRATE:
+      self->bitrate = g_value_get_uint (value);
+      break;
+    case PROP_MAX_WIDTH:
+      self->max_width = g_value_get_uint (value);
+      break;
+    case PROP_RING_DURATION:
+      self->ring_duration = g_value_get_double (value);
+      break;
+    case PROP_RING_MAX_BYTES:
+      self->ring_max_bytes = g_value_get_uint64 (value);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
+
+static GstStructure *
+stats_structure (GstPpdEventClips * self)
+{
+  PpdClipRecorderStats st = { };
+  if (self->recorder)
+    ppd_clip_recorder_get_stats (self->recorder, &st);
+  return gst_structure_new ("ppd-clip-stats",
+      "ring-frames", G_TYPE_UINT64, st.ring_frames,
+      "ring-bytes", G_TYPE_UINT64, st.ring_bytes,
+      "ring-span", G_TYPE_UINT64, st.ring_span,
+      "frames-encoded", G_TYPE_UINT64, st.frames_encoded,
+      "clips-written", G_TYPE_UINT64, st.clips_written,
+      "clips-failed", G_TYPE_UINT64, st.clips_failed,
+      "open-clips", G_TYPE_UINT, st.open_clips,
+      "pending-clips", G_TYPE_UINT, st.pending_clips, NULL);
+}
+
+static void
+gst_ppd_event_clips_get_property (GObject * object, guint prop_id, GValue * value,
+    GParamSpec * pspec)
+{
+  GstPpdEventClips *self = GST_PPD_EVENT_CLIPS (object);
+
+  if (prop_id == PROP_STATS) {
+    /* The recorder has its own lock; it only changes with the state. */
+    g_value_take_boxed (value, stats_structure (self));
+    return;
+  }
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_FOLDER:
+      g_value_set_string (value, self->folder);
+      break;
+    case PROP_FILE_PREFIX:
+      g_value_set_string (value, self->file_prefix);
+      break;
+    case PROP_PRE_ROLL:
+      g_value_set_double (value, self->pre_roll);
+      break;
+    case PROP_POST_ROLL:
+      g_value_set_double (value, self->post_roll);
+      break;
+    case PROP_KEYFRAME_INTERVAL:
+      g_value_set_double (value, self->keyframe_interval);
+      break;
+    case PROP_BITRATE:
+      g_value_set_uint (value, self->bitrate);
+      break;
+    case PROP_MAX_WIDTH:
+      g_value_set_uint (value, self->max_width);
+      break;
+    case PROP_RING_DURATION:
+      g_value_set_double (value, self->ring_duration);
+      break;
+    case PROP_RING_MAX_BYTES:
+      g_value_set_uint64 (value, self->ring_max_bytes);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
+
+/* Called by the recorder, from the streaming thread or the one changing state. */
+static void
+clip_done (const PpdClipInfo * clip, gpointer user_data)
+{
+  GstPpdEventClips *self = GST_PPD_EVENT_CLIPS (user_data);
+  GString *ids = g_string_new (NULL);
+  GValue id_array = G_VALUE_INIT;
+  gst_value_array_init (&id_array, clip->n_events);
+  for (guint i = 0; i < clip->n_events; i++) {
+    GValue v = G_VALUE_INIT;
+    g_value_init (&v, G_TYPE_UINT64);
+    g_value_set_uint64 (&v, clip->event_ids[i]);
+    gst_value_array_append_and_take_value (&id_array, &v);
+    g_string_append_printf (ids, "%s%" G_GUINT64_FORMAT, i ? ", " : "", clip->event_ids[i]);
+  }
+
+  if (clip->error) {
+    GST_ELEMENT_WARNING (self, RESOURCE, WRITE,
+        ("Could not write the clip of events %s.", ids->str),
+        ("%s: %s", clip->path ? clip->path : "(no file)", clip->error->message));
+    g_value_unset (&id_array);
+    g_string_free (ids, TRUE);
+    return;
+  }
+  const GstClockTime duration = clip->end_running_time - clip->start_running_time;
+  GstStructure *s = gst_structure_new ("ppd-clip",
+      "path", G_TYPE_STRING, clip->path,
+      "start", G_TYPE_UINT64, clip->start_running_time,
+      "end", G_TYPE_UINT64, clip->end_running_time,
+      "stream-start", G_TYPE_UINT64, clip->start_stream_time,
+      "stream-end", G_TYPE_UINT64, clip->end_stream_time,
+      "duration", G_TYPE_UINT64, duration,
+      "frames", G_TYPE_UINT64, clip->frames,
+      "bytes", G_TYPE_UINT64, clip->bytes,
+      "pre-roll-short", G_TYPE_BOOLEAN, clip->pre_roll_short,
+      "post-roll-short", G_TYPE_BOOLEAN, clip->post_roll_short, NULL);
+  gst_structure_take_value (s, "event-ids", &id_array);
+  GST_INFO_OBJECT (self, "clip %s of events %s: %.2f s from %" GST_TIME_FORMAT,
+      clip->path, ids->str, (double) duration / GST_SECOND,
+      GST_TIME_ARGS (clip->start_stream_time));
+  g_string_free (ids, TRUE);
+  gst_element_post_message (GST_ELEMENT (self), gst_message_new_element (GST_OBJECT (self), s));
+}
+
+/* Reads the events off the buffers (and custom events) going into the bin. */
+static GstPadProbeReturn
+watch_events (GstPad * pad, GstPadProbeInfo * info, gpointer user_data)
+{
+  GstPpdEventClips *self = GST_PPD_EVENT_CLIPS (user_data);
+  if (!self->recorder)
+    return GST_PAD_PROBE_OK;
+  if (info->type & GST_PAD_PROBE_TYPE_BUFFER) {
+    PpdEventMeta *meta = ppd_buffer_get_event_meta (GST_PAD_PROBE_INFO_BUFFER (info));
+    for (guint i = 0; meta && i < meta->n_events; i++) {
+      const PpdEvent & e = meta->events[i];
+      ppd_clip_recorder_request (self->recorder, e.id, e.start_running_time,
+          e.end_running_time, e.complete);
+    }
+    return GST_PAD_PROBE_OK;
+  }
+  GstEvent *ev = GST_PAD_PROBE_INFO_EVENT (info);
+  const GstStructure *s = gst_event_get_structure (ev);
+  if (GST_EVENT_TYPE (ev) == GST_EVENT_CUSTOM_DOWNSTREAM && s &&
+      gst_structure_has_name (s, "ppd-event")) {
+    guint64 id = 0, start = GST_CLOCK_TIME_NONE, end = GST_CLOCK_TIME_NONE;
+    gboolean complete = TRUE;
+    gst_structure_get_uint64 (s, "id", &id);
+    gst_structure_get_uint64 (s, "start", &start);
+    gst_structure_get_uint64 (s, "end", &end);
+    gst_structure_get_boolean (s, "complete", &complete);
+    ppd_clip_recorder_request (self->recorder, id, start, end, complete);
+  }
+  return GST_PAD_PROBE_OK;
+}
+
+/* The folder must exist and take files before the first event needs it;
+ * saying so at start gives the user a chance before clips are lost. */
+static void
+check_folder (GstPpdEventClips * self, const gchar * folder)
+{
+  if (g_mkdir_with_parents (folder, 0755) != 0 || g_access (folder, W_OK) != 0) {
+    const int err = errno;
+    GST_ELEMENT_WARNING (self, RESOURCE, OPEN_WRITE,
+        ("Cannot write clips into \"%s\": event clips will be lost.", folder),
+        ("%s", g_strerror (err)));
+  }
+}
+
+static gboolean
+start_recorder (GstPpdEventClips * self)
+{
+  PpdClipRecorderSettings s;
+  ppd_clip_recorder_settings_init (&s);
+  GST_OBJECT_LOCK (self);
+  gchar *folder = g_strdup (self->folder && *self->folder ? self->folder : ".");
+  gchar *prefix = g_strdup (self->file_prefix);
+  s.pre_roll = self->pre_roll;
+  s.post_roll = self->post_roll;
+  s.keyframe_interval = self->keyframe_interval;
+  s.bitrate = self->bitrate * 1000;
+  s.max_width = self->max_width;
+  s.ring_duration = self->ring_duration;
+  s.ring_max_bytes = self->ring_max_bytes;
+  GST_OBJECT_UNLOCK (self);
+
+  if (!prefix) {
+    /* Clips of many drives may share a folder: name them after the drive's
+     * start unless told otherwise. */
+    GDateTime *now = g_date_time_new_now_local ();
+    prefix = g_date_time_format (now, "drive-%Y%m%d-%H%M%S-");
+    g_date_time_unref (now);
+  }
+  s.folder = folder;
+  s.file_prefix = prefix;
+  check_folder (self, folder);
+  self->recorder = ppd_clip_recorder_new (&s, clip_done, self);
+  g_free (folder);
+  g_free (prefix);
+  if (!self->recorder) {
+    GST_ELEMENT_ERROR (self, CORE, MISSING_PLUGIN,
+        ("The clip recorder needs videoconvert, videoscale, vp8enc, appsink, "
+            "appsrc, webmmux and filesink (gst-plugins-base and -good)."), (NULL));
+    return FALSE;
+  }
+  GstElement *bin = ppd_clip_recorder_get_bin (self->recorder);
+  gst_bin_add (GST_BIN (self), bin);
+  GstPad *target = gst_element_get_static_pad (bin, "sink");
+  gst_ghost_pad_set_target (GST_GHOST_PAD (self->sinkpad), target);
+  gst_object_unref (target);
+  return TRUE;
+}
+
+static void
+stop_recorder (GstPpdEventClips * self)
+{
+  if (!self->recorder)
+    return;
+  gst_ghost_pad_set_target (GST_GHOST_PAD (self->sinkpad), NULL);
+  GstElement *bin = ppd_clip_recorder_get_bin (self->recorder);
+  gst_element_set_state (bin, GST_STATE_NULL);
+  gst_bin_remove (GST_BIN (self), bin);
+  GST_OBJECT_FLAG_SET (self, GST_ELEMENT_FLAG_SINK);   /* removing the bin cleared it */
+  ppd_clip_recorder_free (self->recorder);
+  self->recorder = NULL;
+}
+
+static GstStateChangeReturn
+gst_ppd_event_clips_change_state (GstElement * element, GstStateChange transition)
+{
+  GstPpdEventClips *self = GST_PPD_EVENT_CLIPS (element);
+
+  if (transition == GST_STATE_CHANGE_NULL_TO_READY && !start_recorder (self))
+    return GST_STATE_CHANGE_FAILURE;
+  GstStateChangeReturn ret =
+      GST_ELEMENT_CLASS (gst_ppd_event_clips_parent_class)->change_state (element, transition);
+  if (ret == GST_STATE_CHANGE_FAILURE) {
+    if (transition == GST_STATE_CHANGE_NULL_TO_READY)
+      stop_recorder (self);
+    return ret;
+  }
+  switch (transition) {
+    case GST_STATE_CHANGE_PAUSED_TO_READY:
+      /* Stopped without EOS: finish the clips being written so that they play. */
+      if (self->recorder)
+        ppd_clip_recorder_finish (self->recorder);
+      break;
+    case GST_STATE_CHANGE_READY_TO_NULL:
+      stop_recorder (self);
+      break;
+    default:
+      break;
+  }
+  return ret;
+}
+
+static void
+gst_ppd_event_clips_finalize (GObject * object)
+{
+  GstPpdEventClips *self = GST_PPD_EVENT_CLIPS (object);
+  g_free (self->folder);
+  g_free (self->file_prefix);
+  G_OBJECT_CLASS (gst_ppd_event_clips_parent_class)->finalize (object);
+}
+
+static void
+gst_ppd_event_clips_class_init (GstPpdEventClipsClass * klass)
+{
+  GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
+  GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
+  const GParamFlags rw = (GParamFlags) (G_PARAM_READWRITE |
+      G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
+
+  gobject_class->set_property = gst_ppd_event_clips_set_property;
+  gobject_class->get_property = gst_ppd_event_clips_get_property;
+  gobject_class->finalize = gst_ppd_event_clips_finalize;
+
+  g_object_class_install_property (gobject_class, PROP_FOLDER,
+      g_param_spec_string ("folder", "Folder",
+          "Folder the clips are written to, created if missing", DEFAULT_FOLDER, rw));
+  g_object_class_install_property (gobject_class, PROP_FILE_PREFIX,
+      g_param_spec_string ("file-prefix", "File prefix",
+          "Start of each clip's file name, before \"event-<id>.webm\" (default: "
+          "\"drive-<local start time YYYYmmdd-HHMMSS>-\")", NULL, rw));
+  g_object_class_install_property (gobject_class, PROP_PRE_ROLL,
+      g_param_spec_double ("pre-roll", "Pre-roll",
+          "Seconds of video before the event's start", 0, 60, DEFAULT_PRE_ROLL, rw));
+  g_object_class_install_property (gobject_class, PROP_POST_ROLL,
+      g_param_spec_double ("post-roll", "Post-roll",
+          "Seconds of video after the event's end", 0, 60, DEFAULT_POST_ROLL, rw));
+  g_object_class_install_property (gobject_class, PROP_KEYFRAME_INTERVAL,
+      g_param_spec_double ("keyframe-interval", "Keyframe interval",
+          "Seconds between forced keyframes; a clip may start up to this much "
+          "before its pre-roll", 0.1, 10, DEFAULT_KEYFRAME_INTERVAL, rw));
+  g_object_class_install_property (gobject_class, PROP_BITRATE,
+      g_param_spec_uint ("bitrate", "Bitrate",
+          "VP8 target bitrate, kbit/s", 16, 100000, DEFAULT_BITRATE, rw));
+  g_object_class_install_property (gobject_class, PROP_MAX_WIDTH,
+      g_param_spec_uint ("max-width", "Maximum width",
+          "Wider frames are scaled down to this width, aspect kept (0: never)",
+          0, 8192, DEFAULT_MAX_WIDTH, rw));
+  g_object_class_install_property (gobject_class, PROP_RING_DURATION,
+      g_param_spec_double ("ring-duration", "Ring duration",
+          "Seconds of encoded video kept in memory to look back from an event "
+          "(at least pre-roll + keyframe-interval): must cover the pre-roll plus "
+          "how long after its start an event is reported", 1, 3600,
+          DEFAULT_RING_DURATION, rw));
+  g_object_class_install_property (gobject_class, PROP_RING_MAX_BYTES,
+      g_param_spec_uint64 ("ring-max-bytes", "Ring maximum bytes",
+          "Bound of the encoded bytes kept in memory, whatever ring-duration says",
+          1024 * 1024, G_MAXUINT64, DEFAULT_RING_MAX_BYTES, rw));
+  g_object_class_install_property (gobject_class, PROP_STATS,
+      g_param_spec_boxed ("stats", "Statistics",
+          "ring-frames, ring-bytes, ring-span (ns), frames-encoded, clips-written, "
+          "clips-failed, open-clips, pending-clips", GST_TYPE_STRUCTURE,
+          (GParamFlags) (G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
+
+  gst_element_class_add_static_pad_template (element_class, &sink_template);
+  gst_element_class_set_static_metadata (element_class, "ppd event clips",
+      "Sink/Video",
+      "Writes a WebM clip with pre- and post-roll of every event in PpdEventMeta",
+      "ppd developers");
+  element_class->change_state = GST_DEBUG_FUNCPTR (gst_ppd_event_clips_change_state);
+
+  GST_DEBUG_CATEGORY_INIT (gst_ppd_event_clips_debug, "ppdeventclips", 0,
+      "ppd event clips");
+}
+
+static void
+gst_ppd_event_clips_init (GstPpdEventClips * self)
+{
+  self->folder = g_strdup (DEFAULT_FOLDER);
+  self->pre_roll = DEFAULT_PRE_ROLL;
+  self->post_roll = DEFAULT_POST_ROLL;
+  self->keyframe_interval = DEFAULT_KEYFRAME_INTERVAL;
+  self->bitrate = DEFAULT_BITRATE;
+  self->max_width = DEFAULT_MAX_WIDTH;
+  self->ring_duration = DEFAULT_RING_DURATION;
+  self->ring_max_bytes = DEFAULT_RING_MAX_BYTES;
+
+  GstPadTemplate *templ = gst_static_pad_template_get (&sink_template);
+  self->sinkpad = gst_ghost_pad_new_no_target_from_template ("sink", templ);
+  gst_object_unref (templ);
+  gst_pad_add_probe (self->sinkpad, (GstPadProbeType) (GST_PAD_PROBE_TYPE_BUFFER |
+          GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM), watch_events, self, NULL);
+  gst_element_add_pad (GST_ELEMENT (self), self->sinkpad);
+  /* A sink: the pipeline's EOS waits for the clips inside. */
+  GST_OBJECT_FLAG_SET (self, GST_ELEMENT_FLAG_SINK);
+}
