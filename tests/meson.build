@@ -20,7 +20,6 @@ gst_test_main = static_library('gst-test-main', 'support/gst_test_main.cpp',
   dependencies : [gst_dep, dependency('gtest')])
 
 gtest_nomain = dependency('gtest', main : false)
-gstapp_dep = dependency('gstreamer-app-' + gst_api_version, version : gst_req)
 
 unit_tests = {
   'lib-camera' : [files('lib/test_camera.cpp'), [libppd_dep, gtest_dep]],
@@ -42,6 +41,7 @@ gst_tests = {
   'element-detect' : files('elements/test_detect.cpp'),
   'element-events' : files('elements/test_events.cpp'),
   'element-track' : files('elements/test_track.cpp'),
+  'element-event-clips' : files('elements/test_event_clips.cpp'),
 }
 
 foreach name, t : unit_tests
