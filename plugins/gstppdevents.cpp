@@ -27,7 +27,8 @@
  * - `stop-distance`, `peak-deceleration` (gdouble): m, m/s²
  *
  * Events that end with the stream are posted as messages at EOS (there is no
- * buffer left to carry them). `model` takes a model file written by
+ * buffer left to carry them), and sent downstream before EOS as custom
+ * downstream events named `ppd-event` with the message's fields. `model` takes a model file written by
  * ppd-train; by default the one trained from the simulator's scenario
  * library that comes with ppd. A buffer without ego motion is passed on and
  * ignored (one warning).
@@ -299,6 +300,11 @@ report (GstPpdEvents * self, GstBuffer * buffer, const std::vector<ppd::ev::Dete
     gst_structure_take_value (s, "actors", &actors);
     GST_INFO_OBJECT (self, "%s from %.2f s to %.2f s, P = %.3f", d.event.c_str (),
         d.start, d.end, d.confidence);
+    /* At EOS no buffer is left to carry the event: downstream elements
+     * (ppdeventclips) hear of it from a custom event of the same fields. */
+    if (!buffer)
+      gst_pad_push_event (GST_BASE_TRANSFORM_SRC_PAD (trans),
+          gst_event_new_custom (GST_EVENT_CUSTOM_DOWNSTREAM, gst_structure_copy (s)));
     gst_element_post_message (GST_ELEMENT (self),
         gst_message_new_element (GST_OBJECT (self), s));
   }

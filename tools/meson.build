@@ -65,3 +65,7 @@ executable('ppd-bench-events', 'ppd-bench-events.cpp',
 executable('ppd-eval-visual', 'ppd-eval-visual.cpp',
   cpp_args : ['-DPPD_SCENARIO_SOURCE_DIR="' + meson.project_source_root() / 'scenarios' + '"'],
   dependencies : [libppd_dep])
+
+# Memory of ppdeventclips over a long drive, run fast (not a unit test: minutes).
+executable('ppd-soak-clips', 'ppd-soak-clips.cpp',
+  dependencies : [gst_dep, ppdmeta_dep])

@@ -38,6 +38,7 @@ struct Seen {
 struct Output {
   std::vector<Seen> metas;
   std::vector<GstStructure*> messages;
+  std::vector<guint64> announced;  // ids of the custom ppd-event events sent downstream
   int warnings = 0, buffers = 0;
   ~Output() {
     for (GstStructure* s : messages) gst_structure_free(s);
@@ -90,6 +91,14 @@ void feed(const std::string& launch, const std::vector<ev::FrameObs>& frames, Ou
     gst_buffer_unref(out);
   }
   gst_harness_push_event(h, gst_event_new_eos());
+  while (GstEvent* ev = gst_harness_try_pull_event(h)) {
+    const GstStructure* s = gst_event_get_structure(ev);
+    guint64 id = 0;
+    if (GST_EVENT_TYPE(ev) == GST_EVENT_CUSTOM_DOWNSTREAM && gst_structure_has_name(s, "ppd-event") &&
+        gst_structure_get_uint64(s, "id", &id))
+      run.announced.push_back(id);
+    gst_event_unref(ev);
+  }
   while (GstMessage* m = gst_bus_pop(bus)) {
     run.warnings += GST_MESSAGE_TYPE(m) == GST_MESSAGE_WARNING;
     const GstStructure* s = gst_message_get_structure(m);
@@ -142,6 +151,23 @@ TEST(PpdEvents, RecognisesASuddenStopWithMetaAndMessage) {
   const GValue* actors = gst_structure_get_value(m, "actors");
   ASSERT_NE(actors, nullptr);
   EXPECT_GE(gst_value_array_get_size(actors), 1u);
+}
+
+// An event still going on at EOS has no buffer left to carry it: it goes
+// downstream as a custom event too (ppdeventclips makes its clip from it).
+TEST(PpdEvents, EventsFoundAtEosAreSentDownstream) {
+  const ev::ObservedClip clip = ev::observeScenario(scenario("sudden-stop-pedestrian"), 31, ev::NoiseModel(), 10);
+  ASSERT_EQ(clip.labels.size(), 1u);
+  std::vector<ev::FrameObs> cut;
+  for (const ev::FrameObs& f : clip.frames)
+    if (f.t <= clip.labels[0].end + 0.2) cut.push_back(f);
+  Output run;
+  feed("ppdevents", cut, run);
+  ASSERT_EQ(run.messages.size(), 1u);
+  EXPECT_TRUE(run.metas.empty()) << "the stream ended before the event could be on a buffer";
+  guint64 id = 0;
+  EXPECT_TRUE(gst_structure_get_uint64(run.messages[0], "id", &id));
+  EXPECT_EQ(run.announced, std::vector<guint64>{id});
 }
 
 TEST(PpdEvents, NothingInACruise) {
