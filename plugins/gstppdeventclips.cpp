@@ -17,7 +17,8 @@
  * is written into a new file from the last keyframe at or before the start
  * of the pre-roll, without re-encoding, and the following frames are added
  * as they come until the post-roll is over. Events whose clips would overlap
- * (less than pre-roll + post-roll apart) share one clip. An update of an
+ * (less than pre-roll + post-roll apart) share one clip, even when the second
+ * is reported after the first clip was finished (see `replaces`). An update of an
  * event (same id, not yet complete) lengthens its clip.
  *
  * For each clip written the element posts an element message named
@@ -37,6 +38,15 @@
  *   the ring)
  * - `post-roll-short` (gboolean): EOS (or a flush or format change) came
  *   before the post-roll was over; the file is finished and playable
+ * - `replaces` (gboolean): this clip rewrote the one an earlier `ppd-clip`
+ *   message gave at the same `path`, because an event reported after that
+ *   clip was finished overlaps it (a long event, recognised late); its
+ *   `event-ids` are the earlier ones and the new. Possible while the ring
+ *   still holds all of the earlier clip's video; later, the event gets a
+ *   clip of its own.
+ *
+ * Files are written as `PATH.part` and renamed to `PATH` when finished, so
+ * `PATH` is always a whole clip.
  *
  * A clip that cannot be written (folder not writable, disk full) is a
  * warning on the bus naming its events; the video keeps flowing. Events
@@ -257,7 +267,8 @@ clip_done (const PpdClipInfo * clip, gpointer user_data)
       "frames", G_TYPE_UINT64, clip->frames,
       "bytes", G_TYPE_UINT64, clip->bytes,
       "pre-roll-short", G_TYPE_BOOLEAN, clip->pre_roll_short,
-      "post-roll-short", G_TYPE_BOOLEAN, clip->post_roll_short, NULL);
+      "post-roll-short", G_TYPE_BOOLEAN, clip->post_roll_short,
+      "replaces", G_TYPE_BOOLEAN, clip->replaces, NULL);
   gst_structure_take_value (s, "event-ids", &id_array);
   GST_INFO_OBJECT (self, "clip %s of events %s: %.2f s from %" GST_TIME_FORMAT,
       clip->path, ids->str, (double) duration / GST_SECOND,

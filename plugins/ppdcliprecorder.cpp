@@ -8,6 +8,7 @@
 #include <glib/gstdio.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <deque>
 #include <list>
 #include <mutex>
@@ -54,7 +55,8 @@ struct Clip {
   bool open = false;
   GstElement *pipeline = nullptr;
   GstElement *src = nullptr;
-  std::string path;
+  std::string path;             /* set before opening when it rewrites a clip */
+  bool replaces = false;
   GstClockTime first_running = GST_CLOCK_TIME_NONE;
   GstClockTime first_stream = GST_CLOCK_TIME_NONE;
   GstClockTime end_running = GST_CLOCK_TIME_NONE;
@@ -75,8 +77,18 @@ struct FinishedClip {
   std::vector<guint64> event_ids;
   GstClockTime start_running, end_running, start_stream, end_stream;
   guint64 frames, bytes;
-  bool pre_roll_short, post_roll_short;
+  bool pre_roll_short, post_roll_short, replaces;
   std::string error;
+};
+
+/* A clip already written whose video is still all in the ring: an event
+ * reported late that overlaps it (a long one, recognised after the clip's
+ * post-roll was over) rewrites it with both instead of starting another. */
+struct WrittenClip {
+  std::string path;
+  std::vector<EventSpan> events;
+  gint64 want_start, want_end;
+  GstClockTime first_running;
 };
 
 }  // namespace
@@ -108,6 +120,7 @@ struct _PpdClipRecorder {
   guint64 ring_bytes = 0;
   GstCaps *ring_caps = nullptr;
   std::list<Clip> clips;
+  std::list<WrittenClip> written;
   guint64 frames_encoded = 0;
   guint64 clips_written = 0;
   guint64 clips_failed = 0;
@@ -138,6 +151,7 @@ ppd_clip_recorder_settings_init (PpdClipRecorderSettings * s)
 static void
 ring_clear (PpdClipRecorder * rec)
 {
+  rec->written.clear ();
   for (EncodedFrame & f : rec->ring)
     gst_buffer_unref (f.buffer);
   rec->ring.clear ();
@@ -174,6 +188,10 @@ ring_trim (PpdClipRecorder * rec)
       break;
     ring_drop_front (rec, next_key);
   }
+  /* A written clip whose first frame left the ring can no longer be rewritten whole. */
+  rec->written.remove_if ([rec](const WrittenClip & w) {
+        return rec->ring.empty () || rec->ring.front ().running > w.first_running;
+      });
   /* One group alone over the bound (keyframes not coming): start again at
    * the next keyframe rather than grow. */
   if (rec->ring_bytes > rec->ring_max_bytes) {
@@ -217,8 +235,10 @@ clips_merge (PpdClipRecorder * rec)
         if ((a->open && b->open) ||
             !intervals_touch (a->want_start, a->want_end, b->want_start, b->want_end))
           continue;
-        auto into = b->open ? b : a;
-        auto from = b->open ? a : b;
+        /* The open one, else one that rewrites a written clip, keeps its file. */
+        const bool b_first = b->open || (!a->open && b->replaces && !a->replaces);
+        auto into = b_first ? b : a;
+        auto from = b_first ? a : b;
         into->events.insert (into->events.end (), from->events.begin (), from->events.end ());
         clip_update_wanted (rec, *into);
         rec->clips.erase (from);
@@ -256,6 +276,17 @@ ppd_clip_recorder_request (PpdClipRecorder * rec, guint64 event_id,
   Clip fresh;
   fresh.events.push_back ({event_id, start, end, complete != FALSE});
   clip_update_wanted (rec, fresh);
+  for (auto w = rec->written.begin (); w != rec->written.end (); ++w) {
+    if (!intervals_touch (w->want_start, w->want_end, fresh.want_start, fresh.want_end))
+      continue;
+    GST_DEBUG ("event %" G_GUINT64_FORMAT " overlaps %s: rewriting it", event_id, w->path.c_str ());
+    fresh.events.insert (fresh.events.begin (), w->events.begin (), w->events.end ());
+    fresh.path = w->path;
+    fresh.replaces = true;
+    clip_update_wanted (rec, fresh);
+    rec->written.erase (w);
+    break;
+  }
   GST_DEBUG ("event %" G_GUINT64_FORMAT ": %" GST_TIME_FORMAT " - %" GST_TIME_FORMAT,
       event_id, GST_TIME_ARGS (start), GST_TIME_ARGS (end));
   rec->clips.push_back (std::move (fresh));
@@ -278,7 +309,8 @@ clip_file_name (PpdClipRecorder * rec, const Clip & c)
     path = p;
     g_free (p);
     g_free (name);
-    if (!g_file_test (path.c_str (), G_FILE_TEST_EXISTS) || n > 1000)
+    if ((!g_file_test (path.c_str (), G_FILE_TEST_EXISTS) &&
+            !g_file_test ((path + ".part").c_str (), G_FILE_TEST_EXISTS)) || n > 1000)
       break;
   }
   g_free (base);
@@ -306,11 +338,14 @@ first_bus_error (GstElement * pipeline)
 }
 
 /* appsrc ! webmmux ! filesink: the encoded frames go into the file as they
- * are, so a clip costs a mux, never a second encode. */
+ * are, so a clip costs a mux, never a second encode. The file is written as
+ * PATH.part and renamed when finished: a reader of PATH never sees half a
+ * clip, and a rewrite replaces the old one whole. */
 static bool
 clip_start_writer (PpdClipRecorder * rec, Clip & c)
 {
-  c.path = clip_file_name (rec, c);
+  if (c.path.empty ())
+    c.path = clip_file_name (rec, c);
   GstElement *pipeline = gst_pipeline_new (NULL);
   GstElement *src = gst_element_factory_make ("appsrc", NULL);
   GstElement *mux = gst_element_factory_make ("webmmux", NULL);
@@ -326,7 +361,7 @@ clip_start_writer (PpdClipRecorder * rec, Clip & c)
   g_object_set (src, "caps", rec->ring_caps, "format", GST_FORMAT_TIME,
       "block", TRUE, "max-bytes", (guint64) CLIP_QUEUE_BYTES, NULL);
   g_object_set (mux, "writing-app", "ppd", NULL);
-  g_object_set (sink, "location", c.path.c_str (), "sync", FALSE, "async", FALSE, NULL);
+  g_object_set (sink, "location", (c.path + ".part").c_str (), "sync", FALSE, "async", FALSE, NULL);
   gst_bin_add_many (GST_BIN (pipeline), src, mux, sink, NULL);
   if (!gst_element_link_many (src, mux, sink, NULL)) {
     c.error = "cannot link appsrc ! webmmux ! filesink for the encoded caps";
@@ -382,8 +417,9 @@ clip_open (PpdClipRecorder * rec, Clip & c)
   for (size_t i = 0; i < rec->ring.size (); i++)
     if (rec->ring[i].keyframe && (gint64) rec->ring[i].running <= c.want_start)
       from = i;
+  const bool growing = !c.all_complete ();
   for (size_t i = from; i < rec->ring.size (); i++)
-    if ((gint64) rec->ring[i].running <= c.want_end)
+    if ((gint64) rec->ring[i].running <= c.want_end || growing)
       clip_push (c, rec->ring[i]);
 }
 
@@ -414,8 +450,13 @@ clip_close (PpdClipRecorder * rec, Clip & c, bool cut_short)
   }
   if (c.error.empty () && c.frames == 0)
     c.error = "the events ended before the oldest video kept (ring-duration)";
+  const std::string part = c.path + ".part";
+  if (c.error.empty () && g_rename (part.c_str (), c.path.c_str ()) != 0)
+    c.error = std::string ("cannot rename the finished clip: ") + g_strerror (errno);
   if (!c.error.empty () && !c.path.empty ())
-    g_unlink (c.path.c_str ());
+    g_unlink (part.c_str ());
+  if (c.error.empty ())
+    rec->written.push_back ({c.path, c.events, c.want_start, c.want_end, c.first_running});
 
   FinishedClip f;
   f.path = c.path;
@@ -433,6 +474,7 @@ clip_close (PpdClipRecorder * rec, Clip & c, bool cut_short)
    * end came; it only lost post-roll if that came before the wanted end. */
   f.post_roll_short = cut_short && (!GST_CLOCK_TIME_IS_VALID (c.end_running) ||
       (gint64) c.end_running < c.want_end);
+  f.replaces = c.replaces;
   f.error = c.error;
   if (f.error.empty ())
     rec->clips_written++;
@@ -480,7 +522,7 @@ report (PpdClipRecorder * rec, const std::vector<FinishedClip> &finished)
     PpdClipInfo info = {
       f.path.c_str (), (guint) f.event_ids.size (), f.event_ids.data (),
       f.start_running, f.end_running, f.start_stream, f.end_stream,
-      f.frames, f.bytes, f.pre_roll_short, f.post_roll_short, err
+      f.frames, f.bytes, f.pre_roll_short, f.post_roll_short, f.replaces, err
     };
     if (rec->done)
       rec->done (&info, rec->user_data);
@@ -527,13 +569,14 @@ handle_frame (PpdClipRecorder * rec, GstSample * sample, std::vector<FinishedCli
 
   for (auto it = rec->clips.begin (); it != rec->clips.end ();) {
     Clip & c = *it;
+    /* An event not complete yet may still grow: its clip goes on. */
+    const bool growing = !c.all_complete ();
     if (!c.open && (gint64) running >= c.want_start) {
       clip_open (rec, c);       /* the ring's frames up to this one */
-    } else if (c.open && (gint64) running <= c.want_end) {
+    } else if (c.open && ((gint64) running <= c.want_end || growing)) {
       clip_push (c, f);
     }
-    /* Open events (not complete) keep their clip going. */
-    if (c.open && (gint64) running > c.want_end && c.all_complete ()) {
+    if (c.open && (gint64) running > c.want_end && !growing) {
       finished.push_back (clip_close (rec, c, false));
       it = rec->clips.erase (it);
     } else {

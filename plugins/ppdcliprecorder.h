@@ -11,7 +11,8 @@
  * start, the ring is written from the last keyframe at or before it into a
  * WebM file (no re-encoding), then the following frames as they come, until
  * the first frame after the clip's end. Requests whose clips overlap share
- * one clip. EOS on the bin finishes every clip with what there is before the
+ * one clip; one that comes after an overlapping clip was finished rewrites
+ * that clip with both while the ring still holds all of its video. EOS on the bin finishes every clip with what there is before the
  * bin posts EOS.
  *
  * Threads: requests come from any thread; frames are handled, and clips
@@ -67,6 +68,9 @@ typedef struct {
  *   pre-roll (the stream began later, or the event was older than the ring)
  * @post_roll_short: the clip ends before the latest event's end plus the
  *   post-roll (EOS, a flush or a format change came first)
+ * @replaces: this clip rewrote the one already reported at @path: an event
+ *   reported after that clip was finished overlaps it; @event_ids holds the
+ *   earlier clip's events and the new ones
  * @error: why the clip could not be written; %NULL when it was
  *
  * A finished clip, as handed to the #PpdClipDoneFunc. Valid during the call only.
@@ -83,6 +87,7 @@ typedef struct {
   guint64 bytes;
   gboolean pre_roll_short;
   gboolean post_roll_short;
+  gboolean replaces;
   const GError *error;
 } PpdClipInfo;
 

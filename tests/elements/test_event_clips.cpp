@@ -69,7 +69,7 @@ struct Clip {
   std::string path;
   std::vector<guint64> ids;
   GstClockTime start = 0, end = 0, stream_start = 0, stream_end = 0, duration = 0;
-  bool pre_short = false, post_short = false;
+  bool pre_short = false, post_short = false, replaces = false;
 };
 
 struct Recording {
@@ -95,6 +95,8 @@ Clip parseClip(const GstStructure* s) {
   c.pre_short = b;
   gst_structure_get_boolean(s, "post-roll-short", &b);
   c.post_short = b;
+  gst_structure_get_boolean(s, "replaces", &b);
+  c.replaces = b;
   const GValue* ids = gst_structure_get_value(s, "event-ids");
   for (guint i = 0; ids && i < gst_value_array_get_size(ids); i++)
     c.ids.push_back(g_value_get_uint64(gst_value_array_get_value(ids, i)));
@@ -291,8 +293,9 @@ TEST(PpdEventClips, KeyframesComeEveryIntervalOfRunningTime) {
 TEST(PpdEventClips, OverlappingEventsShareOneClip) {
   const std::string folder = newFolder();
   Recording run;
-  // 1 and 2 are 3 s apart (< pre + post roll): one clip [3, 18]. 3 is far: its own.
-  record(40, {{1, 8, 9, 10}, {2, 12, 13, 15}, {3, 30, 31, 32}}, folder, run);
+  // 1 and 2 are 3 s apart (< pre + post roll): one clip [3, 18]; 2 is
+  // reported while 1's clip is still being written. 3 is far: its own.
+  record(40, {{1, 8, 9, 10}, {2, 12, 13, 13.5}, {3, 30, 31, 32}}, folder, run);
   EXPECT_TRUE(run.eos);
   ASSERT_EQ(run.clips.size(), 2u);
   EXPECT_EQ(run.clips[0].ids, (std::vector<guint64>{1, 2}));
@@ -305,6 +308,31 @@ TEST(PpdEventClips, OverlappingEventsShareOneClip) {
   expectUnbroken(b);
   EXPECT_LE(b.indices.front(), frameAt(25));
   EXPECT_EQ(b.indices.back(), frameAt(36));
+}
+
+// A long event that began during an earlier clip but is reported after that
+// clip was finished rewrites it with both events, at the same path.
+TEST(PpdEventClips, ALateOverlappingEventRewritesTheClip) {
+  const std::string folder = newFolder();
+  Recording run;
+  record(40, {{1, 8, 9, 10}, {2, 13, 20, 21}}, folder, run);
+  EXPECT_TRUE(run.eos);
+  ASSERT_EQ(run.clips.size(), 2u);
+  EXPECT_EQ(run.clips[0].ids, std::vector<guint64>{1});
+  EXPECT_FALSE(run.clips[0].replaces);
+  EXPECT_EQ(run.clips[1].path, run.clips[0].path);
+  EXPECT_TRUE(run.clips[1].replaces);
+  EXPECT_EQ(run.clips[1].ids, (std::vector<guint64>{1, 2}));
+  const Decoded d = decode(run.clips[1].path);
+  expectUnbroken(d);
+  EXPECT_LE(d.indices.front(), frameAt(3));
+  EXPECT_EQ(d.indices.back(), frameAt(25));
+  // Only whole clips in the folder: the .part files were renamed.
+  GDir* dir = g_dir_open(folder.c_str(), 0, nullptr);
+  std::vector<std::string> names;
+  while (const gchar* n = g_dir_read_name(dir)) names.push_back(n);
+  g_dir_close(dir);
+  EXPECT_EQ(names, std::vector<std::string>{"t-event-1.webm"});
 }
 
 // An event reported a second time (not complete the first) keeps its clip
