@@ -106,6 +106,8 @@ struct _PpdClipRecorder {
   gpointer user_data;
 
   GstElement *bin;
+  GstElement *size_filter;      /* the encoded size, set from each input format */
+  guint max_width;
   GstElement *encoder;
   GstElement *appsink;
   gulong keyframe_probe;
@@ -280,7 +282,10 @@ ppd_clip_recorder_request (PpdClipRecorder * rec, guint64 event_id,
     if (!intervals_touch (w->want_start, w->want_end, fresh.want_start, fresh.want_end))
       continue;
     GST_DEBUG ("event %" G_GUINT64_FORMAT " overlaps %s: rewriting it", event_id, w->path.c_str ());
-    fresh.events.insert (fresh.events.begin (), w->events.begin (), w->events.end ());
+    /* The written clip's events first, but this one (an update) as it is now. */
+    for (auto e = w->events.rbegin (); e != w->events.rend (); ++e)
+      if (e->id != event_id)
+        fresh.events.insert (fresh.events.begin (), *e);
     fresh.path = w->path;
     fresh.replaces = true;
     clip_update_wanted (rec, fresh);
@@ -635,7 +640,7 @@ static GstPadProbeReturn
 force_keyframes (GstPad * pad, GstPadProbeInfo * info, gpointer data)
 {
   PpdClipRecorder *rec = (PpdClipRecorder *) data;
-  if (info->type & GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM) {
+  if (!(info->type & GST_PAD_PROBE_TYPE_BUFFER)) {
     GstEvent *ev = GST_PAD_PROBE_INFO_EVENT (info);
     if (GST_EVENT_TYPE (ev) == GST_EVENT_SEGMENT)
       gst_event_copy_segment (ev, &rec->encoder_segment);
@@ -657,6 +662,39 @@ force_keyframes (GstPad * pad, GstPadProbeInfo * info, gpointer data)
   gst_pad_send_event (pad, gst_video_event_new_downstream_force_key_unit (GST_BUFFER_PTS (buf),
           gst_segment_to_stream_time (&rec->encoder_segment, GST_FORMAT_TIME,
               GST_BUFFER_PTS (buf)), running, FALSE, 0));
+  return GST_PAD_PROBE_OK;
+}
+
+/* Sets the encoded frame size for each new input format, before the scaler
+ * negotiates it: square pixels, the picture's shape kept, no wider than
+ * max_width, even sizes for I420. (A width range in the caps filter leaves
+ * the height to the scaler's fixation, which kept the input height for
+ * some sources: 1280x720 became 640x720.) */
+static GstPadProbeReturn
+choose_size (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+{
+  PpdClipRecorder *rec = (PpdClipRecorder *) data;
+  GstEvent *ev = GST_PAD_PROBE_INFO_EVENT (info);
+  if (GST_EVENT_TYPE (ev) != GST_EVENT_CAPS)
+    return GST_PAD_PROBE_OK;
+  GstCaps *in = NULL;
+  gst_event_parse_caps (ev, &in);
+  GstVideoInfo vi;
+  if (!gst_video_info_from_caps (&vi, in) || vi.width <= 0 || vi.height <= 0)
+    return GST_PAD_PROBE_OK;
+  const double display_width = (double) vi.width * MAX (vi.par_n, 1) / MAX (vi.par_d, 1);
+  double width = display_width;
+  if (rec->max_width > 0 && width > rec->max_width)
+    width = rec->max_width;
+  const double height = vi.height * width / display_width;
+  const gint w = MAX (2, ((gint) (width + 0.5)) & ~1);
+  const gint h = MAX (2, ((gint) (height + 0.5)) & ~1);
+  GstCaps *out = gst_caps_new_simple ("video/x-raw", "format", G_TYPE_STRING, "I420",
+      "width", G_TYPE_INT, w, "height", G_TYPE_INT, h,
+      "pixel-aspect-ratio", GST_TYPE_FRACTION, 1, 1, NULL);
+  GST_DEBUG ("input %dx%d, encoding %dx%d", vi.width, vi.height, w, h);
+  g_object_set (rec->size_filter, "caps", out, NULL);
+  gst_caps_unref (out);
   return GST_PAD_PROBE_OK;
 }
 
@@ -715,13 +753,14 @@ ppd_clip_recorder_new (const PpdClipRecorderSettings * s, PpdClipDoneFunc done,
     return NULL;
   }
 
-  /* Square pixels so that the scaler keeps the picture's shape when it
-   * narrows the frame; I420 for the encoder. */
+  rec->size_filter = filter;
+  rec->max_width = s->max_width;
   GstCaps *caps = gst_caps_from_string ("video/x-raw,format=I420,pixel-aspect-ratio=1/1");
-  if (s->max_width > 0)
-    gst_caps_set_simple (caps, "width", GST_TYPE_INT_RANGE, 16, (gint) s->max_width, NULL);
   g_object_set (filter, "caps", caps, NULL);
   gst_caps_unref (caps);
+  GstPad *scale_sink = gst_element_get_static_pad (scale, "sink");
+  gst_pad_add_probe (scale_sink, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, choose_size, rec, NULL);
+  gst_object_unref (scale_sink);
   /* Realtime, fastest settings: the recorder runs beside the analysis on
    * every frame of the drive. Keyframes come from force_keyframes(). */
   g_object_set (rec->encoder, "deadline", (gint64) 1, "cpu-used", 8, "threads", 1,

@@ -223,6 +223,45 @@ Decoded decode(const std::string& path) {
   return d;
 }
 
+// Just before EOS reaches `clips`, announces an event as ppdevents does at
+// EOS: a custom downstream event.
+void announceBeforeEos(GstElement* clips, guint64 id, GstClockTime start, GstClockTime end) {
+  GstPad* sink = gst_element_get_static_pad(clips, "sink");
+  GstStructure* fields = gst_structure_new("ppd-event", "id", G_TYPE_UINT64, id, "start", G_TYPE_UINT64, start,
+                                           "end", G_TYPE_UINT64, end, nullptr);
+  gst_pad_add_probe(
+      sink, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM,
+      [](GstPad* pad, GstPadProbeInfo* info, gpointer data) {
+        if (GST_EVENT_TYPE(GST_PAD_PROBE_INFO_EVENT(info)) == GST_EVENT_EOS)
+          gst_pad_send_event(pad, gst_event_new_custom(GST_EVENT_CUSTOM_DOWNSTREAM,
+                                                       gst_structure_copy(static_cast<GstStructure*>(data))));
+        return GST_PAD_PROBE_OK;
+      },
+      fields, reinterpret_cast<GDestroyNotify>(gst_structure_free));
+  gst_object_unref(sink);
+}
+
+// Width and height of a clip's decoded frames.
+std::pair<int, int> clipSize(const std::string& path) {
+  gchar* escaped = g_strescape(path.c_str(), nullptr);
+  GstElement* p = parseLaunch(std::string("filesrc location=\"") + escaped +
+                              "\" ! matroskademux ! vp8dec ! appsink name=out sync=false");
+  g_free(escaped);
+  GstElement* out = gst_bin_get_by_name(GST_BIN(p), "out");
+  gst_element_set_state(p, GST_STATE_PLAYING);
+  std::pair<int, int> size{0, 0};
+  if (GstSample* s = gst_app_sink_try_pull_sample(GST_APP_SINK(out), 10 * GST_SECOND)) {
+    const GstStructure* st = gst_caps_get_structure(gst_sample_get_caps(s), 0);
+    gst_structure_get_int(st, "width", &size.first);
+    gst_structure_get_int(st, "height", &size.second);
+    gst_sample_unref(s);
+  }
+  gst_element_set_state(p, GST_STATE_NULL);
+  gst_object_unref(out);
+  gst_object_unref(p);
+  return size;
+}
+
 std::string newFolder() {
   gchar* dir = g_dir_make_tmp("ppd-clips-XXXXXX", nullptr);
   std::string s = dir;
@@ -391,20 +430,7 @@ TEST(PpdEventClips, TakesEventsAnnouncedByCustomEvents) {
                               "ppdeventclips name=clips file-prefix=v- folder=\"" + folder + "\"");
   ASSERT_NE(p, nullptr);
   GstElement* clips = gst_bin_get_by_name(GST_BIN(p), "clips");
-  GstPad* sink = gst_element_get_static_pad(clips, "sink");
-  // Before EOS passes, announce an event of 8-9 s as a custom downstream event.
-  gst_pad_add_probe(sink, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM,
-                    [](GstPad* pad, GstPadProbeInfo* info, gpointer) {
-                      if (GST_EVENT_TYPE(GST_PAD_PROBE_INFO_EVENT(info)) == GST_EVENT_EOS) {
-                        GstStructure* s = gst_structure_new("ppd-event", "id", G_TYPE_UINT64, guint64(9),
-                                                            "start", G_TYPE_UINT64, 8 * GST_SECOND, "end",
-                                                            G_TYPE_UINT64, 9 * GST_SECOND, nullptr);
-                        gst_pad_send_event(pad, gst_event_new_custom(GST_EVENT_CUSTOM_DOWNSTREAM, s));
-                      }
-                      return GST_PAD_PROBE_OK;
-                    },
-                    nullptr, nullptr);
-  gst_object_unref(sink);
+  announceBeforeEos(clips, 9, 8 * GST_SECOND, 9 * GST_SECOND);
   Recording run;
   gst_element_set_state(p, GST_STATE_PLAYING);
   collect(p, run);
@@ -453,4 +479,27 @@ TEST(PpdEventClips, TheRingStaysWithinItsDuration) {
   EXPECT_GE(span, 8 * GST_SECOND);
   EXPECT_LE(span, 9 * GST_SECOND);
   EXPECT_LE(frames, guint64(9 * kFps + 1));
+}
+
+// Big frames are scaled down to max-width with their shape kept, whatever
+// the source (ppdsimsrc once came out 640x720 from a width-only limit).
+TEST(PpdEventClips, WideFramesAreScaledDownKeepingTheirShape) {
+  for (const std::string& source : {std::string("ppdsimsrc scenario=cruise num-buffers=45"),
+                                     std::string("videotestsrc num-buffers=45 ! video/x-raw,width=1280,height=720,"
+                                                 "framerate=30/1")}) {
+    const std::string folder = newFolder();
+    GstElement* p = parseLaunch(source + " ! ppdeventclips name=clips pre-roll=0.5 post-roll=0.5 max-width=640 "
+                                         "file-prefix=s- folder=\"" + folder + "\"");
+    ASSERT_NE(p, nullptr);
+    GstElement* clips = gst_bin_get_by_name(GST_BIN(p), "clips");
+    announceBeforeEos(clips, 1, GST_SECOND / 2, GST_SECOND);
+    Recording run;
+    gst_element_set_state(p, GST_STATE_PLAYING);
+    collect(p, run);
+    gst_element_set_state(p, GST_STATE_NULL);
+    gst_object_unref(clips);
+    gst_object_unref(p);
+    ASSERT_EQ(run.clips.size(), 1u) << source;
+    EXPECT_EQ(clipSize(run.clips[0].path), std::make_pair(640, 360)) << source;
+  }
 }
