@@ -229,24 +229,25 @@ intervals_touch (gint64 a0, gint64 a1, gint64 b0, gint64 b1)
 static void
 clips_merge (PpdClipRecorder * rec)
 {
-  bool merged = true;
-  while (merged) {
-    merged = false;
-    for (auto a = rec->clips.begin (); a != rec->clips.end () && !merged; ++a) {
-      for (auto b = std::next (a); b != rec->clips.end () && !merged; ++b) {
+  for (;;) {
+    auto into = rec->clips.end (), from = rec->clips.end ();
+    for (auto a = rec->clips.begin (); a != rec->clips.end () && from == rec->clips.end (); ++a) {
+      for (auto b = std::next (a); b != rec->clips.end (); ++b) {
         if ((a->open && b->open) ||
             !intervals_touch (a->want_start, a->want_end, b->want_start, b->want_end))
           continue;
         /* The open one, else one that rewrites a written clip, keeps its file. */
         const bool b_first = b->open || (!a->open && b->replaces && !a->replaces);
-        auto into = b_first ? b : a;
-        auto from = b_first ? a : b;
-        into->events.insert (into->events.end (), from->events.begin (), from->events.end ());
-        clip_update_wanted (rec, *into);
-        rec->clips.erase (from);
-        merged = true;
+        into = b_first ? b : a;
+        from = b_first ? a : b;
+        break;
       }
     }
+    if (from == rec->clips.end ())
+      return;
+    into->events.insert (into->events.end (), from->events.begin (), from->events.end ());
+    clip_update_wanted (rec, *into);
+    rec->clips.erase (from);
   }
 }
 

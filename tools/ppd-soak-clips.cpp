@@ -8,8 +8,8 @@
 // --event-every seconds of stream time a frame carries a PpdEventMeta for a
 // 2 s event that ended a second before (every third one with a second event
 // close behind, to exercise shared clips). The process's resident memory is
-// printed at start, once the ring is full (the warm-up: ring-duration of
-// stream), every stream hour and at the end; the growth after warm-up is
+// printed at start, once the ring is full and the first clip written (the
+// warm-up), every stream hour and at the end; the growth after warm-up is
 // what must stay flat. Clips go to a temporary folder, removed at the end
 // unless --keep. Needs GST_PLUGIN_PATH to find the ppd plugin.
 #include <ppd/ppdmeta.h>
@@ -174,7 +174,8 @@ int main(int argc, char** argv) {
   while (!done) {
     GstMessage* m = gst_bus_timed_pop(bus, GST_SECOND / 2);
     const double stream_s = in.position / 1e9;
-    if (rss_warm < 0 && stream_s >= 2 * ring_duration) rss_warm = line("warm");
+    // Warm: the ring full and the first clip written (its muxer loaded).
+    if (rss_warm < 0 && stream_s >= 2 * ring_duration && clip_files > 0) rss_warm = line("warm");
     if (stream_s / 3600 >= next_hour) {
       rss_peak = std::max(rss_peak, line("hour"));
       next_hour += 1;
