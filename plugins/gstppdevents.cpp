@@ -299,7 +299,8 @@ report (GstPpdEvents * self, GstBuffer * buffer, const std::vector<ppd::ev::Dete
         "peak-deceleration", G_TYPE_DOUBLE, d.peak_deceleration, NULL);
     gst_structure_take_value (s, "actors", &actors);
     /* At EOS no buffer is left to carry the event: it goes downstream as a
-     * custom event too, so that a sink (ppddiarysink) sees it. */
+     * custom event too, so that downstream elements (ppddiarysink,
+     * ppdeventclips) see it. */
     if (!buffer)
       gst_pad_push_event (GST_BASE_TRANSFORM_SRC_PAD (trans),
           gst_event_new_custom (GST_EVENT_CUSTOM_DOWNSTREAM, gst_structure_copy (s)));

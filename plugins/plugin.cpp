@@ -13,6 +13,7 @@
 #include "gstppdevents.h"
 #include "gstppdtrack.h"
 #include "gstppddiarysink.h"
+#include "gstppdeventclips.h"
 
 static gboolean
 plugin_init (GstPlugin * plugin)
@@ -26,6 +27,7 @@ plugin_init (GstPlugin * plugin)
   ok |= GST_ELEMENT_REGISTER (ppdevents, plugin);
   ok |= GST_ELEMENT_REGISTER (ppdtrack, plugin);
   ok |= GST_ELEMENT_REGISTER (ppddiarysink, plugin);
+  ok |= GST_ELEMENT_REGISTER (ppdeventclips, plugin);
   return ok;
 }
 

@@ -69,3 +69,6 @@ executable('ppd-eval-visual', 'ppd-eval-visual.cpp',
 ppd_diary_exe = executable('ppd-diary', 'ppd-diary.cpp',
   dependencies : [libppd_diary_dep],
   install : true)
+# Memory of ppdeventclips over a long drive, run fast (not a unit test: minutes).
+executable('ppd-soak-clips', 'ppd-soak-clips.cpp',
+  dependencies : [gst_dep, ppdmeta_dep])
