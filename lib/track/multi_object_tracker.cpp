@@ -140,6 +140,19 @@ double MultiObjectTracker::cost(const Track& t, const det::Detection& d) const {
   return c;
 }
 
+det::VehicleType MultiObjectTracker::measuredVehicleType(const det::Detection& d) const {
+  if (d.vehicle_type == det::VehicleType::Car || !has_road_ || !d.has_ground || !(d.ground.y > 0))
+    return d.vehicle_type;
+  // Pixels per metre across the road where the box stands; the box's height
+  // in metres follows (an upright face, small pitch).
+  const auto a = road_.groundToImage({d.ground.x - 0.5, d.ground.y});
+  const auto b = road_.groundToImage({d.ground.x + 0.5, d.ground.y});
+  if (!a || !b) return d.vehicle_type;
+  const double per_metre = cv::norm(*b - *a);
+  if (!(per_metre > 0)) return d.vehicle_type;
+  return d.box.height / per_metre < p_.max_car_height ? det::VehicleType::Car : d.vehicle_type;
+}
+
 void MultiObjectTracker::count(Track& t, const det::Detection& d, int index) {
   t.box = t.filter.box();
   t.updated = true;
@@ -155,7 +168,7 @@ void MultiObjectTracker::count(Track& t, const det::Detection& d, int index) {
     t.ground = d.ground;
   }
   if (d.object_class == det::ObjectClass::Vehicle && d.vehicle_type != det::VehicleType::None) {
-    t.type_votes[int(d.vehicle_type)] += std::max(d.score, 1e-3f);
+    t.type_votes[int(measuredVehicleType(d))] += std::max(d.score, 1e-3f);
     int best = int(d.vehicle_type);
     for (int k = 1; k < 4; k++)
       if (t.type_votes[k] > t.type_votes[best]) best = k;

@@ -699,6 +699,43 @@ TEST(RoadUserTracker, RoadPositionsFollowTheEgoMotion) {
   EXPECT_NEAR(last.motion.ego[1], 20.0 - 10.0 * 29 / 25.0, 0.3);
 }
 
+TEST(RoadUserTracker, ANearCarCalledATruckKeepsACarsFootprint) {
+  // COCO detectors call a near car a truck. A 1.5 m tall box standing 10 m
+  // ahead is a car whatever the label, so its centre is half a car (2.25 m)
+  // behind the face seen, not half a truck (4.5 m); a 3.2 m tall one stays
+  // a truck.
+  const ppd::GroundPlane road = testRoad();
+  for (const double height : {1.5, 3.2}) {
+    RoadUserTracker tracker;
+    TrackedObject last;
+    const double face = 10.0;
+    for (int k = 0; k < 20; k++) {
+      EgoPose ego;
+      const auto bottom = road.groundToImage({0.0, face});
+      ASSERT_TRUE(bottom.has_value());
+      const double h = height * 1000 / face;
+      Detection d;
+      d.object_class = ObjectClass::Vehicle;
+      d.vehicle_type = ppd::det::VehicleType::Truck;
+      d.score = 0.9f;
+      d.box = cv::Rect2f(float(bottom->x - 0.9 * 1000 / face), float(bottom->y - h), float(1.8 * 1000 / face), float(h));
+      d.has_ground = true;
+      d.ground = {0.0, face};
+      const std::vector<Detection> dets = {d};
+      const auto& report = tracker.update(k / 30.0, &dets, nullptr, &ego, &road);
+      if (!report.empty()) last = report[0];
+    }
+    ASSERT_TRUE(last.has_motion);
+    if (height < 2) {
+      EXPECT_EQ(last.vehicle_type, ppd::det::VehicleType::Car);
+      EXPECT_NEAR(last.motion.world[1], face + 2.25, 0.1);
+    } else {
+      EXPECT_EQ(last.vehicle_type, ppd::det::VehicleType::Truck);
+      EXPECT_NEAR(last.motion.world[1], face + 4.5, 0.1);
+    }
+  }
+}
+
 TEST(RoadUserTracker, ACarOvertakenGoesOnOutOfThePictureThenEnds) {
   // The ego car at 15 m/s passes a car parked in the next lane 3.5 m to the
   // right, 30 m ahead. The camera sees it until its box leaves the 1280x720

@@ -38,7 +38,10 @@ struct EgoPose {
 
 struct GroundFilterParams {
   double accel_noise = 0.6;       // white-acceleration spectral density, m / s^1.5
-  double initial_speed = 8.0;     // std of the unknown velocity of a new track, m/s
+  // Std of the unknown velocity of a new track, m/s: anything a road user
+  // does (a tighter prior pulled new tracks towards standing still, and a
+  // car 37 m ahead took 0.5 s to shake it off).
+  double initial_speed = 30.0;
   // Std of the box's bottom-centre pixel: a floor plus a share of the box height.
   double pixel_noise = 1.0;       // px
   double pixel_noise_height = 0.04;

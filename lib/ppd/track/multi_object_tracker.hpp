@@ -76,6 +76,10 @@ struct TrackerParams {
   // of a nominal footprint along the line of sight (true: the filter tracks
   // footprint centres; false: the faces seen).
   bool footprint_centre = true;
+  // A vehicle whose box is less than this many metres tall where it stands
+  // counts as a car whatever the detector called it: COCO detectors call a
+  // near car a truck, and a truck's footprint puts its centre 2 m too far.
+  double max_car_height = 2.4;
   BoxFilterParams filter;
   GroundFilterParams ground;
 };
@@ -179,6 +183,8 @@ class MultiObjectTracker {
   double cost(const Track& t, const det::Detection& d) const;
   // `t` (not measured this frame) has left the picture.
   bool leftPicture(const Track& t) const;
+  // The detection's vehicle type, corrected by its height on the road.
+  det::VehicleType measuredVehicleType(const det::Detection& d) const;
   // The bookkeeping of a detection given to `t` (its filter already has it).
   void count(Track& t, const det::Detection& d, int index);
 
