@@ -19,6 +19,7 @@ libppd_sources = files(
   'detect/dnn_detector.cpp',
   'detect/ground_constraint.cpp',
   'detect/hog_detector.cpp',
+  'detect/hog_features.cpp',
   'detect/crop_dataset.cpp',
   'detect/evaluation.cpp',
   'detect/road_user_detector.cpp',
