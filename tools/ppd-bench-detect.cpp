@@ -56,7 +56,10 @@ int main(int argc, char** argv) {
     people.hog.scale_step = 1.05;  // as Dalal and Triggs search
     people.verify_pedestrians = false;
     people.geometry = false;
+    people.hog.opencv_features = true;  // plain: OpenCV's HOGDescriptor::detect at every scale
     configs.push_back({"HOG Dalal-Triggs, whole frame (plain, 1.05)", people, false});
+    people.hog.opencv_features = false;
+    configs.push_back({"  same, own HOG features", people, false});
     people.geometry = true;
     configs.push_back({"HOG Dalal-Triggs, road, step 1.05", people, true});
     people.hog.scale_step = 1.15;
@@ -65,6 +68,9 @@ int main(int argc, char** argv) {
     both.verify_pedestrians = true;
     both.vehicle_model = root + "/models/vehicle-hog-svm.yaml";
     configs.push_back({"HOG people + vehicles, road (default)", both, true});
+    both.hog.opencv_features = true;
+    configs.push_back({"  same, OpenCV HOG features", both, true});
+    both.hog.opencv_features = false;
     both.hog.scale_step = 1.05;
     configs.push_back({"HOG people + vehicles, road, step 1.05", both, true});
     both.geometry = false;

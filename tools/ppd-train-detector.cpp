@@ -130,14 +130,14 @@ int main(int argc, char** argv) {
     std::printf("training on %zu vehicles and %zu non-vehicles (%s HOG, C %.4g, seed %u) ...\n", pos.size(),
                 neg.size(), grey ? "grey" : "colour", C, seed);
     // Stage one: the sliding window's HOG. Stage two: the verifier.
-    const cv::HOGDescriptor hog = shape.descriptor(), vhog = verifierDescriptor();
+    const cv::HOGDescriptor hog = shape.descriptor();
     std::vector<float> f;
-    cv::Mat scratch;
+    VerifierScratch scratch;
     auto rows = [&](const std::vector<cv::Mat>& crops, bool verifier) {
       cv::Mat m;
       for (const cv::Mat& c : crops) {
         if (verifier)
-          verifierFeatures(c, f, vhog, scratch);
+          verifierFeatures(c, f, scratch);
         else
           hog.compute(c, f);
         m.push_back(cv::Mat(f).reshape(1, 1));

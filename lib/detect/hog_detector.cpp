@@ -60,8 +60,8 @@ HogWindowModel HogWindowModel::load(const std::string& path) {
                              std::to_string(expected));
   if (!m.verifier.empty()) {
     std::vector<float> f;
-    cv::Mat scratch;
-    verifierFeatures(cv::Mat(64, 64, CV_8UC3, cv::Scalar::all(0)), f, verifierDescriptor(), scratch);
+    VerifierScratch scratch;
+    verifierFeatures(cv::Mat(64, 64, CV_8UC3, cv::Scalar::all(0)), f, scratch);
     if (m.verifier.size() != f.size() + 1)
       throw std::runtime_error(path + ": the verifier has " + std::to_string(m.verifier.size()) + " weights, not " +
                                std::to_string(f.size() + 1));
@@ -84,12 +84,37 @@ void HogWindowModel::save(const std::string& path, const std::string& comment) c
 }
 
 HogDetector::HogDetector(const HogWindowModel& model, const HogSearch& search)
-    : model_(model), s_(search), hog_(model.descriptor()), verifier_hog_(verifierDescriptor()) {
+    : model_(model), s_(search), hog_(model.descriptor()) {
   hog_.setSVMDetector(model_.weights);
+  own_hog_ = !s_.opencv_features && HogBlockGrid::supports(model_.block, model_.block_stride, model_.cell, model_.bins) &&
+             s_.stride % HogBlockGrid::kStride == 0 && model_.window.width % HogBlockGrid::kStride == 0 &&
+             model_.window.height % HogBlockGrid::kStride == 0;
+  if (own_hog_) scorer_ = HogWindowScorer(model_.weights, model_.window);
+}
+
+void HogDetector::searchScaled() {
+  if (!own_hog_) {
+    hog_.detect(scaled_, hits_, weights_, model_.threshold, cv::Size(s_.stride, s_.stride));
+    return;
+  }
+  // The same windows and margins as cv::HOGDescriptor::detect, each block computed once.
+  hits_.clear();
+  weights_.clear();
+  grid_.compute(scaled_);
+  const int step = s_.stride / HogBlockGrid::kStride;
+  for (int by = 0; by + scorer_.rows() <= grid_.rows(); by += step)
+    for (int bx = 0; bx + scorer_.cols() <= grid_.cols(); bx += step) {
+      const float margin = scorer_.margin(grid_, bx, by);
+      if (margin >= model_.threshold) {
+        hits_.emplace_back(bx * HogBlockGrid::kStride, by * HogBlockGrid::kStride);
+        weights_.push_back(margin);
+      }
+    }
 }
 
 void HogDetector::detect(const cv::Mat& image, const GroundConstraint* road, std::vector<Detection>& out) {
   windows_ = 0;
+  verified_ = 0;
   if (image.empty()) return;
   CV_Assert(image.depth() == CV_8U);
   found_.clear();
@@ -116,7 +141,7 @@ void HogDetector::detect(const cv::Mat& image, const GroundConstraint* road, std
     const cv::Size size(int(std::lround(strip.cols / s)), int(std::lround(strip.rows / s)));
     if (size.width < win.width || size.height < win.height) continue;
     cv::resize(strip, scaled_, size, 0, 0, cv::INTER_LINEAR);
-    hog_.detect(scaled_, hits_, weights_, model_.threshold, cv::Size(s_.stride, s_.stride));
+    searchScaled();
     windows_ += (long long)((size.width - win.width) / s_.stride + 1) * ((size.height - win.height) / s_.stride + 1);
     for (std::size_t i = 0; i < hits_.size(); i++) {
       Detection d;
@@ -164,7 +189,8 @@ void HogDetector::verify(const cv::Mat& image) {
     if (skip) continue;
     const cv::Rect window = cv::Rect(w) & frame;
     if (window.area() == 0) continue;
-    verifierFeatures(image(window), features_, verifier_hog_, crop_);
+    verifierFeatures(image(window), features_, verifier_scratch_);
+    verified_++;
     const double margin = linearMargin(model_.verifier, features_);
     if (margin > 0) {
       d.score = float(margin);
@@ -189,31 +215,28 @@ cv::HOGDescriptor verifierDescriptor() {
   return cv::HOGDescriptor(cv::Size(64, 64), cv::Size(16, 16), cv::Size(8, 8), cv::Size(8, 8), 9);
 }
 
-void verifierFeatures(const cv::Mat& bgr, std::vector<float>& out, const cv::HOGDescriptor& hog, cv::Mat& scratch) {
+void verifierFeatures(const cv::Mat& bgr, std::vector<float>& out, VerifierScratch& s) {
   out.clear();
   if (bgr.size() != cv::Size(64, 64))
-    cv::resize(bgr, scratch, cv::Size(64, 64), 0, 0, cv::INTER_AREA);
+    cv::resize(bgr, s.resized, cv::Size(64, 64), 0, 0, cv::INTER_AREA);
   else
-    bgr.copyTo(scratch);
-  if (scratch.channels() == 1) cv::cvtColor(scratch, scratch, cv::COLOR_GRAY2BGR);
-  cv::cvtColor(scratch, scratch, cv::COLOR_BGR2YCrCb);
-  cv::Mat channel;
-  std::vector<float> f;
+    bgr.copyTo(s.resized);
+  if (s.resized.channels() == 1) cv::cvtColor(s.resized, s.resized, cv::COLOR_GRAY2BGR);
+  cv::cvtColor(s.resized, s.ycrcb, cv::COLOR_BGR2YCrCb);
   for (int c = 0; c < 3; c++) {
-    cv::extractChannel(scratch, channel, c);
-    hog.compute(channel, f);
-    out.insert(out.end(), f.begin(), f.end());
+    cv::extractChannel(s.ycrcb, s.channel, c);
+    s.grid.compute(s.channel);
+    s.grid.appendWindow(0, 0, cv::Size(64, 64), out);
     // 32-bin histogram of the channel, as fractions.
     float hist[32] = {};
     for (int y = 0; y < 64; y++)
-      for (const uint8_t *p = channel.ptr(y), *e = p + 64; p < e; p++) hist[*p >> 3] += 1.0f / 4096;
+      for (const uint8_t *p = s.channel.ptr(y), *e = p + 64; p < e; p++) hist[*p >> 3] += 1.0f / 4096;
     out.insert(out.end(), hist, hist + 32);
   }
   // A 16x16 thumbnail: the rough colour layout.
-  cv::Mat small;
-  cv::resize(scratch, small, cv::Size(16, 16), 0, 0, cv::INTER_AREA);
+  cv::resize(s.ycrcb, s.thumbnail, cv::Size(16, 16), 0, 0, cv::INTER_AREA);
   for (int y = 0; y < 16; y++)
-    for (const uint8_t *p = small.ptr(y), *e = p + 48; p < e; p++) out.push_back(*p / 255.0f);
+    for (const uint8_t *p = s.thumbnail.ptr(y), *e = p + 48; p < e; p++) out.push_back(*p / 255.0f);
 }
 
 double windowMargin(const HogWindowModel& m, const cv::HOGDescriptor& hog, const cv::Mat& crop,
@@ -223,10 +246,10 @@ double windowMargin(const HogWindowModel& m, const cv::HOGDescriptor& hog, const
 }
 
 bool classifyCrop(const HogWindowModel& m, const cv::HOGDescriptor& hog, const cv::Mat& crop, std::vector<float>& f,
-                  cv::Mat& scratch) {
+                  VerifierScratch& scratch) {
   if (windowMargin(m, hog, crop, f) <= m.threshold) return false;
   if (m.verifier.empty()) return true;
-  verifierFeatures(crop, f, verifierDescriptor(), scratch);
+  verifierFeatures(crop, f, scratch);
   return linearMargin(m.verifier, f) > 0;
 }
 

@@ -198,6 +198,41 @@ TEST(GroundConstraint, KnownBoxesMapToTheirRoadPositionsAndImpossibleOnesAreReje
   EXPECT_GE(rows->second, feet.y);
 }
 
+TEST(HogBlockGrid, GivesOpenCvsDescriptorsAndMargins) {
+  // A textured image: the grid's blocks must be cv::HOGDescriptor's, for
+  // grey and colour, so that weights trained on OpenCV's features apply.
+  cv::Mat image(200, 300, CV_8UC3);
+  cv::RNG rng(3);
+  rng.fill(image, cv::RNG::UNIFORM, 0, 256);
+  cv::GaussianBlur(image, image, cv::Size(5, 5), 1.5);
+  cv::rectangle(image, cv::Rect(60, 40, 90, 110), cv::Scalar(250, 20, 120), -1);
+  for (int channels : {1, 3})
+    for (const cv::Size window : {cv::Size(64, 64), cv::Size(64, 128)}) {
+      cv::Mat img = image;
+      if (channels == 1) cv::cvtColor(image, img, cv::COLOR_BGR2GRAY);
+      cv::HOGDescriptor hog(window, {16, 16}, {8, 8}, {8, 8}, 9);
+      std::vector<float> weights(hog.getDescriptorSize() + 1);
+      cv::randn(weights, 0.0, 0.1);
+      hog.setSVMDetector(weights);
+      std::vector<cv::Point> hits;
+      std::vector<double> margins;
+      hog.detect(img, hits, margins, -1e9, cv::Size(8, 8));
+      HogBlockGrid grid;
+      grid.compute(img);
+      const HogWindowScorer scorer(weights, window);
+      ASSERT_EQ(hits.size(), std::size_t((grid.cols() - scorer.cols() + 1) * (grid.rows() - scorer.rows() + 1)));
+      for (std::size_t i = 0; i < hits.size(); i++)
+        ASSERT_NEAR(scorer.margin(grid, hits[i].x / 8, hits[i].y / 8), margins[i], 1e-4) << hits[i];
+      // One window's descriptor, value by value.
+      std::vector<float> expected, mine;
+      hog.compute(img(cv::Rect(cv::Point(40, 24), window)).clone(), expected);
+      grid.compute(img(cv::Rect(cv::Point(40, 24), window)).clone());
+      grid.appendWindow(0, 0, window, mine);
+      ASSERT_EQ(mine.size(), expected.size());
+      for (std::size_t i = 0; i < mine.size(); i++) ASSERT_NEAR(mine[i], expected[i], 1e-5) << i;
+    }
+}
+
 TEST(HogPeople, TheRoadConstraintSearchesFewerWindowsAndStillFindsTheKittiPedestrian) {
   const std::string image = sharedData() + "/detection/kitti-object/image_2/000000.png";
   if (!std::filesystem::exists(image)) GTEST_SKIP() << "no KITTI object frames under " << sharedData();
@@ -244,7 +279,7 @@ TEST(VehicleModel, TheBundledModelClassifiesTheHeldOutCropsAtLeast97PercentRight
   ASSERT_FALSE(m.verifier.empty());
   const cv::HOGDescriptor hog = m.descriptor();
   std::vector<float> f;
-  cv::Mat scratch;
+  VerifierScratch scratch;
   int right = 0, total = 0;
   for (const char* kind : {"vehicles", "non-vehicles"})
     for (const std::string& folder : cropFolders(crops + "/" + kind))

@@ -8,6 +8,7 @@
 
 #include "ppd/detect/detection.hpp"
 #include "ppd/detect/ground_constraint.hpp"
+#include "ppd/detect/hog_features.hpp"
 
 #include <opencv2/objdetect.hpp>
 
@@ -53,6 +54,17 @@ struct HogSearch {
   // height the frame is upsampled (costly: each halving of it costs about
   // two full-resolution scales). 0: the model's own height.
   double min_object_height = 0;
+  // cv::HOGDescriptor::detect on every scale, as plain OpenCV HOG does (the
+  // benchmark's baseline); false: the project's own features (hog_features.hpp),
+  // the same margins computed once per block, when the layout allows.
+  bool opencv_features = false;
+};
+
+// What computing the verifier's features needs, kept between calls so that
+// verifying a window allocates nothing.
+struct VerifierScratch {
+  cv::Mat resized, ycrcb, channel, thumbnail;
+  HogBlockGrid grid;
 };
 
 class HogDetector {
@@ -64,6 +76,8 @@ class HogDetector {
   void detect(const cv::Mat& image, const GroundConstraint* road, std::vector<Detection>& out);
   // Windows the last detect() evaluated (the cost the constraint saves).
   long long windowsEvaluated() const { return windows_; }
+  // First-stage windows the last detect() passed to the verifier.
+  int windowsVerified() const { return verified_; }
   const HogWindowModel& model() const { return model_; }
 
  private:
@@ -75,12 +89,18 @@ class HogDetector {
   std::vector<double> weights_;
   std::vector<Detection> found_;
   void verify(const cv::Mat& image);
+  void searchScaled();  // windows of scaled_ into hits_ and weights_
   std::vector<cv::Rect2f> windows_of_found_, rejected_;
   std::vector<int> order_, accepted_;
-  cv::HOGDescriptor verifier_hog_;
-  cv::Mat crop_;
+  VerifierScratch verifier_scratch_;
+  // The project's own HOG (hog_features.hpp) when the model's layout and the
+  // stride allow it, else OpenCV's.
+  bool own_hog_ = false;
+  HogBlockGrid grid_;
+  HogWindowScorer scorer_;
   std::vector<float> features_;
   long long windows_ = 0;
+  int verified_ = 0;
 };
 
 // Linear SVM weights (bias last) separating rows of `positives` from rows
@@ -90,8 +110,10 @@ std::vector<float> trainLinearSvm(const cv::Mat& positives, const cv::Mat& negat
 // w . x + b.
 double linearMargin(const std::vector<float>& weights, const std::vector<float>& x);
 
-// The verifier's features of a BGR crop (any size; resized to 64x64).
-void verifierFeatures(const cv::Mat& bgr, std::vector<float>& out, const cv::HOGDescriptor& hog64, cv::Mat& scratch);
+// The verifier's features of a BGR crop (any size; resized to 64x64): the
+// HOG of the 64x64 window (cv::HOGDescriptor's layout of verifierDescriptor())
+// and a 32-bin histogram of each YCrCb channel, then a 16x16 thumbnail.
+void verifierFeatures(const cv::Mat& bgr, std::vector<float>& out, VerifierScratch& scratch);
 cv::HOGDescriptor verifierDescriptor();
 
 // The first-stage margin of a crop of the model's window size (positive: object).
@@ -99,6 +121,6 @@ double windowMargin(const HogWindowModel& m, const cv::HOGDescriptor& hog, const
                     std::vector<float>& scratch);
 // Whether a crop of the window size is an object: both stages.
 bool classifyCrop(const HogWindowModel& m, const cv::HOGDescriptor& hog, const cv::Mat& crop,
-                  std::vector<float>& scratch, cv::Mat& scratch_image);
+                  std::vector<float>& scratch, VerifierScratch& verifier_scratch);
 
 }  // namespace ppd::det
