@@ -3,7 +3,9 @@
 // plain multi-scale HOG, HOG confined to the road, the default (people and
 // vehicles on the road), and each DNN family found under MODELS_DIR.
 //
-//   ppd-bench-detect CLIP.mp4 [MODELS_DIR] [--frames 30] [--hfov 70] [--height 1.3]
+//   ppd-bench-detect CLIP.mp4 [MODELS_DIR] [--frames 30] [--hfov 70] [--height 1.3] [--only TEXT]
+//
+// --only runs just the configurations whose name contains TEXT (profiling).
 #include "cpu_clock.hpp"
 #include "ppd/detect/road_user_detector.hpp"
 
@@ -18,16 +20,18 @@
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: ppd-bench-detect CLIP.mp4 [MODELS_DIR] [--frames 30] [--hfov 70] [--height 1.3]\n");
+    std::fprintf(stderr, "usage: ppd-bench-detect CLIP.mp4 [MODELS_DIR] [--frames 30] [--hfov 70] [--height 1.3] [--only TEXT]\n");
     return 2;
   }
   std::string models;
   int max_frames = 30;
   double hfov = 70, height = 1.3;
+  std::string only;
   for (int i = 2; i < argc; i++) {
     if (i + 1 < argc && !std::strcmp(argv[i], "--frames")) max_frames = std::atoi(argv[++i]);
     else if (i + 1 < argc && !std::strcmp(argv[i], "--hfov")) hfov = std::atof(argv[++i]);
     else if (i + 1 < argc && !std::strcmp(argv[i], "--height")) height = std::atof(argv[++i]);
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--only")) only = argv[++i];
     else models = argv[i];
   }
   cv::setNumThreads(1);
@@ -93,6 +97,7 @@ int main(int argc, char** argv) {
     std::printf("%-42s %10s %10s %12s\n", "configuration", "mean ms", "max ms", "objects/frame");
     double plain = 0;
     for (const Config& c : configs) {
+      if (!only.empty() && c.name.find(only) == std::string::npos) continue;
       RoadUserDetector det(c.params);
       std::vector<Detection> out;
       double sum = 0, worst = 0;

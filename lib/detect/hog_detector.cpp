@@ -166,9 +166,9 @@ void HogDetector::verify(const cv::Mat& image) {
   // Best first-stage candidates first. A candidate that overlaps an accepted
   // box would lose to it in non-maximum suppression anyway, and one nearly
   // the same as a rejected window would be rejected too: neither is
-  // verified. Nor is one overlapping two rejected windows: a cluster of
-  // first-stage hits gets two tries. The verifier costs a third of a
-  // millisecond a window, and real scenery leaves dozens of clusters.
+  // verified. Nor is one overlapping a rejected window: a cluster of
+  // first-stage hits gets one try, its best. The verifier is the dearest
+  // step per window, and real scenery leaves dozens of clusters.
   order_.resize(found_.size());
   for (std::size_t i = 0; i < order_.size(); i++) order_[i] = int(i);
   std::sort(order_.begin(), order_.end(), [&](int a, int b) { return found_[std::size_t(a)].score > found_[std::size_t(b)].score; });
@@ -180,12 +180,7 @@ void HogDetector::verify(const cv::Mat& image) {
     const cv::Rect2f& w = windows_of_found_[std::size_t(i)];
     bool skip = false;
     for (int a : accepted_) skip = skip || intersectionOverUnion(found_[std::size_t(a)].box, d.box) > s_.nms;
-    int near_rejected = 0;
-    for (const cv::Rect2f& r : rejected_) {
-      const float o = intersectionOverUnion(r, w);
-      near_rejected += o > s_.nms ? 1 : 0;
-      skip = skip || o > 0.7f || near_rejected >= 2;
-    }
+    for (const cv::Rect2f& r : rejected_) skip = skip || intersectionOverUnion(r, w) > s_.nms;
     if (skip) continue;
     const cv::Rect window = cv::Rect(w) & frame;
     if (window.area() == 0) continue;
