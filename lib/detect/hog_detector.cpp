@@ -9,6 +9,10 @@
 
 namespace ppd::det {
 
+namespace {
+constexpr int kVerifierSide = 64;  // the verifier's window, pixels square
+}  // namespace
+
 HogWindowModel HogWindowModel::dalalTriggs() {
   HogWindowModel m;
   m.name = "hog-dalal-triggs";
@@ -175,6 +179,7 @@ void HogDetector::verify(const cv::Mat& image) {
   accepted_.clear();
   rejected_.clear();
   const cv::Rect frame(0, 0, image.cols, image.rows);
+  halves_built_ = 0;
   for (int i : order_) {
     Detection& d = found_[std::size_t(i)];
     const cv::Rect2f& w = windows_of_found_[std::size_t(i)];
@@ -184,7 +189,19 @@ void HogDetector::verify(const cv::Mat& image) {
     if (skip) continue;
     const cv::Rect window = cv::Rect(w) & frame;
     if (window.area() == 0) continue;
-    verifierFeatures(image(window), features_, verifier_scratch_);
+    int level = 0;
+    while (std::min(window.width, window.height) >> (level + 1) >= kVerifierSide) level++;
+    if (level == 0) {
+      verifierFeatures(image(window), features_, verifier_scratch_);
+    } else {
+      const cv::Mat& small = half(image, level);
+      const double f = 1.0 / double(1 << level);
+      const int x0 = int(std::lround(window.x * f)), y0 = int(std::lround(window.y * f));
+      const int x1 = int(std::lround(window.br().x * f)), y1 = int(std::lround(window.br().y * f));
+      const cv::Rect cut = cv::Rect(x0, y0, x1 - x0, y1 - y0) & cv::Rect(0, 0, small.cols, small.rows);
+      if (cut.area() == 0) continue;
+      verifierFeatures(small(cut), features_, verifier_scratch_);
+    }
     verified_++;
     const double margin = linearMargin(model_.verifier, features_);
     if (margin > 0) {
@@ -198,6 +215,16 @@ void HogDetector::verify(const cv::Mat& image) {
   kept.reserve(accepted_.size());
   for (int a : accepted_) kept.push_back(found_[std::size_t(a)]);
   found_.swap(kept);
+}
+
+const cv::Mat& HogDetector::half(const cv::Mat& image, int level) {
+  if (int(halves_.size()) < level) halves_.resize(std::size_t(level));
+  for (; halves_built_ < level; halves_built_++) {
+    const cv::Mat& from = halves_built_ == 0 ? image : halves_[std::size_t(halves_built_ - 1)];
+    // An exact 2:1 area resize: every pixel the mean of four.
+    cv::resize(from, halves_[std::size_t(halves_built_)], cv::Size(from.cols / 2, from.rows / 2), 0, 0, cv::INTER_AREA);
+  }
+  return halves_[std::size_t(level - 1)];
 }
 
 double linearMargin(const std::vector<float>& w, const std::vector<float>& x) {

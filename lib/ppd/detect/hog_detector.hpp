@@ -93,6 +93,13 @@ class HogDetector {
   std::vector<cv::Rect2f> windows_of_found_, rejected_;
   std::vector<int> order_, accepted_;
   VerifierScratch verifier_scratch_;
+  // The frame halved again and again (area means), built as the verifier
+  // first needs each level: a large window is cut from the smallest level
+  // where it is still at least 64 px, so shrinking it to 64x64 reads a few
+  // thousand pixels, not all of its own. halves_[k] is the frame / 2^(k+1).
+  std::vector<cv::Mat> halves_;
+  int halves_built_ = 0;
+  const cv::Mat& half(const cv::Mat& image, int level);
   // The project's own HOG (hog_features.hpp) when the model's layout and the
   // stride allow it, else OpenCV's.
   bool own_hog_ = false;
