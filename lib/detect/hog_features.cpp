@@ -53,6 +53,19 @@ void normaliseBlock(float* h) {
   for (int i = 0; i < kBlockFloats; i++) h[i] *= scale;
 }
 
+// dst[i] += w src[i], i < n.
+void addScaled(float* dst, const float* src, float w, int n) {
+  int i = 0;
+#if CV_SIMD128
+  const cv::v_float32x4 vw = cv::v_setall_f32(w);
+  for (; i + 8 <= n; i += 8) {
+    cv::v_store(dst + i, cv::v_muladd(cv::v_load(src + i), vw, cv::v_load(dst + i)));
+    cv::v_store(dst + i + 4, cv::v_muladd(cv::v_load(src + i + 4), vw, cv::v_load(dst + i + 4)));
+  }
+#endif
+  for (; i < n; i++) dst[i] += w * src[i];
+}
+
 inline int reflect101(int i, int n) { return i < 0 ? std::min(-i, n - 1) : i >= n ? std::max(2 * n - 2 - i, 0) : i; }
 
 }  // namespace
@@ -76,7 +89,29 @@ void HogBlockGrid::gradientRow(const cv::Mat& image, int y) {
     gy = float(int(down[i]) - int(up[i]));
   };
   if (ch == 1) {
-    for (int x = 1; x + 1 < w; x++) {
+    int x = 1;
+#if CV_SIMD128
+    // 16 pixels at a time; the differences of 8-bit values are exact in 16 bits.
+    for (; x + 17 <= w; x += 16) {
+      cv::v_uint16x8 l[2], r[2], u[2], d[2];
+      cv::v_expand(cv::v_load(mid + x - 1), l[0], l[1]);
+      cv::v_expand(cv::v_load(mid + x + 1), r[0], r[1]);
+      cv::v_expand(cv::v_load(up + x), u[0], u[1]);
+      cv::v_expand(cv::v_load(down + x), d[0], d[1]);
+      for (int h = 0; h < 2; h++) {
+        const cv::v_int16x8 gx = cv::v_reinterpret_as_s16(r[h]) - cv::v_reinterpret_as_s16(l[h]);
+        const cv::v_int16x8 gy = cv::v_reinterpret_as_s16(d[h]) - cv::v_reinterpret_as_s16(u[h]);
+        cv::v_int32x4 gx32[2], gy32[2];
+        cv::v_expand(gx, gx32[0], gx32[1]);
+        cv::v_expand(gy, gy32[0], gy32[1]);
+        for (int q = 0; q < 2; q++) {
+          cv::v_store(dx + x + 8 * h + 4 * q, cv::v_cvt_f32(gx32[q]));
+          cv::v_store(dy + x + 8 * h + 4 * q, cv::v_cvt_f32(gy32[q]));
+        }
+      }
+    }
+#endif
+    for (; x + 1 < w; x++) {
       dx[x] = float(int(mid[x + 1]) - int(mid[x - 1]));
       dy[x] = float(int(down[x]) - int(up[x]));
     }
@@ -100,7 +135,55 @@ void HogBlockGrid::gradientRow(const cv::Mat& image, int y) {
     dx[x] = best_dx;
     dy[x] = best_dy;
   };
-  for (int x = 1; x + 1 < w; x++) {
+  int x = 1;
+#if CV_SIMD128
+  // 16 pixels at a time, channels split by the loads. Per pixel the squared
+  // magnitude of each channel's gradient (a pairwise dot product of the
+  // interleaved dx, dy), and the first strongest channel wins, as below.
+  for (; x + 17 <= w; x += 16) {
+    cv::v_uint8x16 l[3], r[3], u[3], d[3];
+    cv::v_load_deinterleave(mid + 3 * (x - 1), l[0], l[1], l[2]);
+    cv::v_load_deinterleave(mid + 3 * (x + 1), r[0], r[1], r[2]);
+    cv::v_load_deinterleave(up + 3 * x, u[0], u[1], u[2]);
+    cv::v_load_deinterleave(down + 3 * x, d[0], d[1], d[2]);
+    cv::v_int32x4 best_m[4], best_gx[4], best_gy[4];
+    for (int c = 0; c < 3; c++) {
+      cv::v_uint16x8 l16[2], r16[2], u16[2], d16[2];
+      cv::v_expand(l[c], l16[0], l16[1]);
+      cv::v_expand(r[c], r16[0], r16[1]);
+      cv::v_expand(u[c], u16[0], u16[1]);
+      cv::v_expand(d[c], d16[0], d16[1]);
+      for (int h = 0; h < 2; h++) {
+        const cv::v_int16x8 gx = cv::v_reinterpret_as_s16(r16[h]) - cv::v_reinterpret_as_s16(l16[h]);
+        const cv::v_int16x8 gy = cv::v_reinterpret_as_s16(d16[h]) - cv::v_reinterpret_as_s16(u16[h]);
+        cv::v_int16x8 z[2];
+        cv::v_zip(gx, gy, z[0], z[1]);
+        cv::v_int32x4 gx32[2], gy32[2];
+        cv::v_expand(gx, gx32[0], gx32[1]);
+        cv::v_expand(gy, gy32[0], gy32[1]);
+        for (int q = 0; q < 2; q++) {
+          const int i = 2 * h + q;
+          const cv::v_int32x4 m = cv::v_dotprod(z[q], z[q]);
+          if (c == 0) {
+            best_m[i] = m;
+            best_gx[i] = gx32[q];
+            best_gy[i] = gy32[q];
+          } else {
+            const cv::v_int32x4 stronger = m > best_m[i];
+            best_m[i] = cv::v_select(stronger, m, best_m[i]);
+            best_gx[i] = cv::v_select(stronger, gx32[q], best_gx[i]);
+            best_gy[i] = cv::v_select(stronger, gy32[q], best_gy[i]);
+          }
+        }
+      }
+    }
+    for (int i = 0; i < 4; i++) {
+      cv::v_store(dx + x + 4 * i, cv::v_cvt_f32(best_gx[i]));
+      cv::v_store(dy + x + 4 * i, cv::v_cvt_f32(best_gy[i]));
+    }
+  }
+#endif
+  for (; x + 1 < w; x++) {
     const uint8_t *l = mid + 3 * (x - 1), *r = mid + 3 * (x + 1), *u = up + 3 * x, *d = down + 3 * x;
     float bx = float(int(r[0]) - int(l[0])), by = float(int(d[0]) - int(u[0]));
     float best = bx * bx + by * by;
@@ -124,8 +207,9 @@ void HogBlockGrid::compute(const cv::Mat& image) {
   const int w = image.cols, h = image.rows;
   cols_ = w >= kBlock ? (w - kBlock) / kStride + 1 : 0;
   rows_ = h >= kBlock ? (h - kBlock) / kStride + 1 : 0;
-  blocks_.assign(std::size_t(cols_) * std::size_t(rows_) * kBlockFloats, 0.0f);
+  blocks_.resize(std::size_t(cols_) * std::size_t(rows_) * kBlockFloats);
   if (cols_ == 0 || rows_ == 0) return;
+  cell_rows_.assign(blocks_.size(), 0.0f);
   const AxisWeights& aw = axisWeights();
   const int used_w = (cols_ - 1) * kStride + kBlock, used_h = (rows_ - 1) * kStride + kBlock;
   // The gradients of every used row first, then their polar form in one
@@ -151,7 +235,26 @@ void HogBlockGrid::compute(const cv::Mat& image) {
     const float* magnitude = magnitude_.data() + std::size_t(y) * std::size_t(w);
     // Each pixel's two orientation votes (bin and weight of the lower, the
     // upper bin takes the rest).
-    for (int x = 0; x < used_w; x++) {
+    int x = 0;
+#if CV_SIMD128
+    {
+      const cv::v_float32x4 per_radian = cv::v_setall_f32(bins_per_radian), half = cv::v_setall_f32(0.5f),
+                            one = cv::v_setall_f32(1.0f);
+      const cv::v_int32x4 bins = cv::v_setall_s32(kBins), zero = cv::v_setzero_s32();
+      for (; x + 4 <= used_w; x += 4) {
+        const cv::v_float32x4 a = cv::v_load(angle + x) * per_radian - half;
+        const cv::v_int32x4 lower = cv::v_floor(a);
+        const cv::v_float32x4 share = a - cv::v_cvt_f32(lower);
+        const cv::v_float32x4 m = cv::v_load(magnitude + x);
+        // lower is -1 to 17: fold past either end.
+        const cv::v_int32x4 folded = lower + (bins & (lower < zero)) - (bins & (lower >= bins));
+        cv::v_store(bin_.data() + x, folded);
+        cv::v_store(vote_.data() + x, m * (one - share));
+        cv::v_store(upper_vote_.data() + x, m * share);
+      }
+    }
+#endif
+    for (; x < used_w; x++) {
       const float a = angle[x] * bins_per_radian - 0.5f;  // -0.5 to 17.5
       const int lower = int(a + 1.0f) - 1;                               // floor
       const float share = a - float(lower);
@@ -178,25 +281,34 @@ void HogBlockGrid::compute(const cv::Mat& image) {
       for (int j = 0; j < kBlock - kCell / 2; j++) vote(first, j);
       for (int j = kCell / 2; j < kBlock; j++) vote(second, j);
     }
-    // Down: this row into the cell rows of the (up to) two block rows it lies in.
+    // Down: this row into the cell rows of the (up to) two block rows it
+    // lies in. Each cell row of a block row is a plane laid out as the
+    // row's votes are, so adding them is one long contiguous loop.
     const int by = y / kStride, i = y % kStride;
     for (int k = 0; k < 2; k++) {
       const int block_row = by - k, offset = i + k * kStride;
       if (block_row < 0 || block_row >= rows_) continue;
-      float* dst_row = blocks_.data() + std::size_t(block_row) * std::size_t(cols_) * kBlockFloats;
       for (int cy = 0; cy < 2; cy++) {
         const float wgt = aw.w[std::size_t(offset)][std::size_t(cy)];
         if (wgt == 0) continue;
-        for (int bx = 0; bx < cols_; bx++) {
-          const float* src = row_votes_.data() + std::size_t(bx) * 2 * kBins;
-          float* dst = dst_row + std::size_t(bx) * kBlockFloats;
-          for (int cx = 0; cx < 2; cx++)
-            for (int b = 0; b < kBins; b++) dst[cellOffset(cx, cy) + b] += wgt * src[cx * kBins + b];
-        }
+        addScaled(cellRowPlane(block_row, cy), row_votes_.data(), wgt, int(row_votes_.size()));
       }
     }
   }
-  for (std::size_t b = 0; b < blocks_.size(); b += kBlockFloats) normaliseBlock(blocks_.data() + b);
+  // The planes into OpenCV's order within a block (cells column by column), normalised.
+  for (int by = 0; by < rows_; by++)
+    for (int bx = 0; bx < cols_; bx++) {
+      float* dst = blocks_.data() + (std::size_t(by) * std::size_t(cols_) + std::size_t(bx)) * kBlockFloats;
+      for (int cy = 0; cy < 2; cy++) {
+        const float* src = cellRowPlane(by, cy) + std::size_t(bx) * 2 * kBins;
+        for (int cx = 0; cx < 2; cx++) std::copy_n(src + cx * kBins, kBins, dst + cellOffset(cx, cy));
+      }
+      normaliseBlock(dst);
+    }
+}
+
+float* HogBlockGrid::cellRowPlane(int block_row, int cy) {
+  return cell_rows_.data() + (std::size_t(block_row) * 2 + std::size_t(cy)) * std::size_t(cols_) * 2 * kBins;
 }
 
 void HogBlockGrid::appendWindow(int bx, int by, cv::Size window, std::vector<float>& out) const {

@@ -43,8 +43,11 @@ class HogBlockGrid {
 
  private:
   void gradientRow(const cv::Mat& image, int y);
+  // The votes of cell row `cy` (0, 1) of a row of blocks, [block x][cell x][bin].
+  float* cellRowPlane(int block_row, int cy);
   int cols_ = 0, rows_ = 0;
   std::vector<float> blocks_;          // row-major grid of blocks
+  std::vector<float> cell_rows_;       // the blocks while they are summed: [block row][cell y][block x][cell x][bin]
   std::vector<float> dx_, dy_, magnitude_, angle_;  // of the whole image
   std::vector<float> vote_, upper_vote_;            // of one row: the lower and upper bins' votes
   std::vector<int> bin_;
