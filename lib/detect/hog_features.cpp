@@ -12,6 +12,7 @@ namespace {
 
 constexpr int kCell = HogBlockGrid::kCell, kBlock = HogBlockGrid::kBlock, kBins = HogBlockGrid::kBins;
 constexpr int kBlockFloats = HogBlockGrid::kBlockFloats;
+constexpr int kCopies = 4;  // of one row's votes: see compute()
 
 // A pixel's vote in a block, along one axis: its offset j (0-15) in the
 // block gives the Gaussian weight of the block (sigma = block size / 4, as
@@ -41,6 +42,25 @@ inline int cellOffset(int cx, int cy) { return (cx * 2 + cy) * kBins; }
 
 // L2-Hys as cv::HOGDescriptor: L2 with a small floor, clipped at 0.2, again L2.
 void normaliseBlock(float* h) {
+  static_assert(kBlockFloats % 4 == 0, "a block is whole vectors of 4");
+#if CV_SIMD128
+  // Branch-free: a scalar min mispredicts on every other value.
+  cv::v_float32x4 acc = cv::v_setzero_f32();
+  for (int i = 0; i < kBlockFloats; i += 4) {
+    const cv::v_float32x4 v = cv::v_load(h + i);
+    acc = cv::v_muladd(v, v, acc);
+  }
+  const cv::v_float32x4 scale = cv::v_setall_f32(1.0f / (std::sqrt(cv::v_reduce_sum(acc)) + 0.1f * kBlockFloats));
+  const cv::v_float32x4 clip = cv::v_setall_f32(0.2f);
+  acc = cv::v_setzero_f32();
+  for (int i = 0; i < kBlockFloats; i += 4) {
+    const cv::v_float32x4 v = cv::v_min(cv::v_load(h + i) * scale, clip);
+    cv::v_store(h + i, v);
+    acc = cv::v_muladd(v, v, acc);
+  }
+  const cv::v_float32x4 rescale = cv::v_setall_f32(1.0f / (std::sqrt(cv::v_reduce_sum(acc)) + 1e-3f));
+  for (int i = 0; i < kBlockFloats; i += 4) cv::v_store(h + i, cv::v_load(h + i) * rescale);
+#else
   float sum = 0;
   for (int i = 0; i < kBlockFloats; i++) sum += h[i] * h[i];
   float scale = 1.0f / (std::sqrt(sum) + 0.1f * kBlockFloats);
@@ -51,6 +71,7 @@ void normaliseBlock(float* h) {
   }
   scale = 1.0f / (std::sqrt(sum) + 1e-3f);
   for (int i = 0; i < kBlockFloats; i++) h[i] *= scale;
+#endif
 }
 
 // dst[i] += w src[i], i < n.
@@ -222,7 +243,8 @@ void HogBlockGrid::compute(const cv::Mat& image) {
   bin_.resize(std::size_t(w));
   vote_.resize(std::size_t(w));
   upper_vote_.resize(std::size_t(w));
-  row_votes_.resize(std::size_t(cols_) * 2 * kBins);
+  upper_bin_.resize(std::size_t(w));
+  row_votes_.resize(std::size_t(kCopies) * std::size_t(cols_) * 2 * kBins);
   for (int y = 0; y < used_h; y++) gradientRow(image, y);
   {
     cv::Mat dx(used_h, w, CV_32F, dx_.data()), dy(used_h, w, CV_32F, dy_.data());
@@ -249,6 +271,8 @@ void HogBlockGrid::compute(const cv::Mat& image) {
         // lower is -1 to 17: fold past either end.
         const cv::v_int32x4 folded = lower + (bins & (lower < zero)) - (bins & (lower >= bins));
         cv::v_store(bin_.data() + x, folded);
+        const cv::v_int32x4 next = folded + cv::v_setall_s32(1);
+        cv::v_store(upper_bin_.data() + x, next - (bins & (next == bins)));
         cv::v_store(vote_.data() + x, m * (one - share));
         cv::v_store(upper_vote_.data() + x, m * share);
       }
@@ -261,26 +285,35 @@ void HogBlockGrid::compute(const cv::Mat& image) {
       const float m = magnitude[x];
       // Unsigned gradients: angles past pi fold onto the same bins.
       bin_[std::size_t(x)] = lower < 0 ? lower + kBins : lower >= kBins ? lower - kBins : lower;
+      upper_bin_[std::size_t(x)] = bin_[std::size_t(x)] + 1 == kBins ? 0 : bin_[std::size_t(x)] + 1;
       vote_[std::size_t(x)] = m * (1.0f - share);
       upper_vote_[std::size_t(x)] = m * share;
     }
     // Across: the votes into the two cell columns of each block; a block
     // spans 16 pixels, the first 4 voting into its first cell only, the last
-    // 4 into its second only.
+    // 4 into its second only. Neighbouring pixels often share a bin, and a
+    // chain of adds to one address waits on each store: pixel j of a block
+    // adds to copy j % 4 of the votes, and the copies are summed after.
     std::fill(row_votes_.begin(), row_votes_.end(), 0.0f);
+    const std::size_t plane = std::size_t(cols_) * 2 * kBins;
     for (int bx = 0; bx < cols_; bx++) {
-      float* first = row_votes_.data() + std::size_t(bx) * 2 * kBins;
-      float* second = first + kBins;
+      float* votes = row_votes_.data() + std::size_t(bx) * 2 * kBins;
       const int x0 = bx * kStride;
-      auto vote = [&](float* cell, int j) {
-        const int x = x0 + j, b0 = bin_[std::size_t(x)];
-        const float wgt = aw.w[std::size_t(j)][cell == first ? 0 : 1];
-        cell[b0] += wgt * vote_[std::size_t(x)];
-        cell[b0 + 1 == kBins ? 0 : b0 + 1] += wgt * upper_vote_[std::size_t(x)];
+      auto vote = [&](int j, int cell) {
+        const std::size_t x = std::size_t(x0 + j);
+        float* h = votes + std::size_t(j % kCopies) * plane + cell * kBins;
+        const float wgt = aw.w[std::size_t(j)][std::size_t(cell)];
+        h[bin_[x]] += wgt * vote_[x];
+        h[upper_bin_[x]] += wgt * upper_vote_[x];
       };
-      for (int j = 0; j < kBlock - kCell / 2; j++) vote(first, j);
-      for (int j = kCell / 2; j < kBlock; j++) vote(second, j);
+      for (int j = 0; j < kCell / 2; j++) vote(j, 0);
+      for (int j = kCell / 2; j < kBlock - kCell / 2; j++) {
+        vote(j, 0);
+        vote(j, 1);
+      }
+      for (int j = kBlock - kCell / 2; j < kBlock; j++) vote(j, 1);
     }
+    for (int c = 1; c < kCopies; c++) addScaled(row_votes_.data(), row_votes_.data() + std::size_t(c) * plane, 1.0f, int(plane));
     // Down: this row into the cell rows of the (up to) two block rows it
     // lies in. Each cell row of a block row is a plane laid out as the
     // row's votes are, so adding them is one long contiguous loop.
@@ -291,7 +324,7 @@ void HogBlockGrid::compute(const cv::Mat& image) {
       for (int cy = 0; cy < 2; cy++) {
         const float wgt = aw.w[std::size_t(offset)][std::size_t(cy)];
         if (wgt == 0) continue;
-        addScaled(cellRowPlane(block_row, cy), row_votes_.data(), wgt, int(row_votes_.size()));
+        addScaled(cellRowPlane(block_row, cy), row_votes_.data(), wgt, int(plane));
       }
     }
   }

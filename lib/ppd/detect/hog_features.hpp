@@ -50,8 +50,8 @@ class HogBlockGrid {
   std::vector<float> cell_rows_;       // the blocks while they are summed: [block row][cell y][block x][cell x][bin]
   std::vector<float> dx_, dy_, magnitude_, angle_;  // of the whole image
   std::vector<float> vote_, upper_vote_;            // of one row: the lower and upper bins' votes
-  std::vector<int> bin_;
-  std::vector<float> row_votes_;       // one image row filtered across: [block x][cell x][bin]
+  std::vector<int> bin_, upper_bin_;   // of one row: each pixel's two orientation bins
+  std::vector<float> row_votes_;       // one image row filtered across: [copy][block x][cell x][bin]
 };
 
 // A linear model of a `window`-pixel window (cv::HOGDescriptor order, bias
