@@ -96,19 +96,17 @@ HogDetector::HogDetector(const HogWindowModel& model, const HogSearch& search)
   if (own_hog_) scorer_ = HogWindowScorer(model_.weights, model_.window);
 }
 
-void HogDetector::searchScaled() {
-  if (!own_hog_) {
-    hog_.detect(scaled_, hits_, weights_, model_.threshold, cv::Size(s_.stride, s_.stride));
-    return;
-  }
+void HogDetector::searchScaled() { hog_.detect(scaled_, hits_, weights_, model_.threshold, cv::Size(s_.stride, s_.stride)); }
+
+void HogDetector::searchGrid(const HogBlockGrid& grid, int first_row, int end_row) {
   // The same windows and margins as cv::HOGDescriptor::detect, each block computed once.
   hits_.clear();
   weights_.clear();
-  grid_.compute(scaled_);
   const int step = s_.stride / HogBlockGrid::kStride;
-  for (int by = 0; by + scorer_.rows() <= grid_.rows(); by += step)
-    for (int bx = 0; bx + scorer_.cols() <= grid_.cols(); bx += step) {
-      const float margin = scorer_.margin(grid_, bx, by);
+  end_row = std::min(end_row, grid.rows() - scorer_.rows() + 1);
+  for (int by = first_row; by < end_row; by += step)
+    for (int bx = 0; bx + scorer_.cols() <= grid.cols(); bx += step) {
+      const float margin = scorer_.margin(grid, bx, by);
       if (margin >= model_.threshold) {
         hits_.emplace_back(bx * HogBlockGrid::kStride, by * HogBlockGrid::kStride);
         weights_.push_back(margin);
@@ -116,7 +114,27 @@ void HogDetector::searchScaled() {
     }
 }
 
-void HogDetector::detect(const cv::Mat& image, const GroundConstraint* road, std::vector<Detection>& out) {
+const HogFrameGrids::Level* HogFrameGrids::find(const cv::Mat& image, double scale, int top, int bottom) const {
+  if (image.data != image_ || image.size() != image_size_) return nullptr;
+  for (std::size_t i = 0; i < used_; i++) {
+    const Level& l = levels_[i];
+    if (l.scale == scale && l.top <= top && l.bottom >= bottom) return &l;
+  }
+  return nullptr;
+}
+
+HogFrameGrids::Level& HogFrameGrids::add(const cv::Mat& image) {
+  if (image.data != image_ || image.size() != image_size_) {
+    used_ = 0;
+    image_ = image.data;
+    image_size_ = image.size();
+  }
+  if (used_ == levels_.size()) levels_.emplace_back();
+  return levels_[used_++];
+}
+
+void HogDetector::detect(const cv::Mat& image, const GroundConstraint* road, std::vector<Detection>& out,
+                         const cv::Mat& verifier_image) {
   windows_ = 0;
   verified_ = 0;
   if (image.empty()) return;
@@ -141,12 +159,40 @@ void HogDetector::detect(const cv::Mat& image, const GroundConstraint* road, std
       bottom = std::min(image.rows, int(std::ceil(rows->second + (1 - obj.y - obj.height) * win_h)) + 1);
       if (bottom - top < win_h) continue;
     }
-    const cv::Mat strip = image.rowRange(top, bottom);
-    const cv::Size size(int(std::lround(strip.cols / s)), int(std::lround(strip.rows / s)));
-    if (size.width < win.width || size.height < win.height) continue;
-    cv::resize(strip, scaled_, size, 0, 0, cv::INTER_LINEAR);
-    searchScaled();
-    windows_ += (long long)((size.width - win.width) / s_.stride + 1) * ((size.height - win.height) / s_.stride + 1);
+    // Another detector's grid of this scale covering these rows, if shared;
+    // windows start on its block rows from the first that reaches ours. (A
+    // block row of slack either side, for its other 8-pixel phase, only
+    // added false vehicles on the rendered drives: AP 0.288 -> 0.281.)
+    const HogFrameGrids::Level* level = own_hog_ && shared_ ? shared_->find(image, s, top, bottom) : nullptr;
+    if (level) {
+      const double offset = (top - level->top) / s;  // our first row in its scaled strip
+      const int first_row = std::max(0, int(std::floor(offset / HogBlockGrid::kStride)));
+      const int end_row = int(std::floor(((bottom - level->top) / s - win.height) / HogBlockGrid::kStride)) + 1;
+      searchGrid(level->grid, first_row, end_row);
+      windows_ += (long long)std::max(0, std::min(end_row, level->grid.rows() - scorer_.rows() + 1) - first_row) *
+                  ((level->grid.cols() - scorer_.cols()) / (s_.stride / HogBlockGrid::kStride) + 1);
+      top = level->top;
+    } else {
+      const cv::Mat strip = image.rowRange(top, bottom);
+      const cv::Size size(int(std::lround(strip.cols / s)), int(std::lround(strip.rows / s)));
+      if (size.width < win.width || size.height < win.height) continue;
+      cv::resize(strip, scaled_, size, 0, 0, cv::INTER_LINEAR);
+      if (own_hog_) {
+        HogFrameGrids::Level* mine = nullptr;
+        if (shared_) {
+          mine = &shared_->add(image);
+          mine->scale = s;
+          mine->top = top;
+          mine->bottom = bottom;
+        }
+        HogBlockGrid& grid = mine ? mine->grid : grid_;
+        grid.compute(scaled_);
+        searchGrid(grid, 0, grid.rows());
+      } else {
+        searchScaled();
+      }
+      windows_ += (long long)((size.width - win.width) / s_.stride + 1) * ((size.height - win.height) / s_.stride + 1);
+    }
     for (std::size_t i = 0; i < hits_.size(); i++) {
       Detection d;
       d.object_class = model_.object_class;
@@ -159,7 +205,7 @@ void HogDetector::detect(const cv::Mat& image, const GroundConstraint* road, std
       windows_of_found_.emplace_back(float(hits_[i].x * s), float(top + hits_[i].y * s), float(win_w), float(win_h));
     }
   }
-  if (!model_.verifier.empty()) verify(image);
+  if (!model_.verifier.empty()) verify(verifier_image.empty() ? image : verifier_image);
   // SVM margin above the threshold to 0..1: 0.5 at the threshold.
   for (Detection& d : found_) d.score = float(1.0 / (1.0 + std::exp(-2.0 * d.score)));
   suppressOverlaps(found_, s_.nms);

@@ -32,6 +32,8 @@ RoadUserDetector::RoadUserDetector(const RoadUserParams& p) : params_(p) {
       HogSearch vs = p.hog;
       vs.scale_step = std::max(vs.scale_step, 1.1);
       vehicles_ = std::make_unique<HogDetector>(HogWindowModel::load(p.vehicle_model), vs);
+      people_->shareGrids(&grids_);
+      vehicles_->shareGrids(&grids_);
       name_ += "+" + vehicles_->model().name;
     }
   }
@@ -58,8 +60,14 @@ void RoadUserDetector::detect(const cv::Mat& bgr, const cv::Mat& gray, const Gro
                                   : cv::Point2f(-1, -1);
     dnn_->detect(bgr, out, focus);
   } else {
+    grids_.reset();
     people_->detect(gray, constraint, out);
-    if (vehicles_) vehicles_->detect(needsColour() ? bgr : gray, constraint, out);
+    // The vehicles' first stage searches the grey frame on the people's
+    // grids (same scales, same blocks; their rows hold the vehicles'), and
+    // only the verifier sees colour. Measured on the rendered drives: vehicle
+    // AP 0.286 on colour gradients, 0.306 on grey ones in its own strips,
+    // 0.288 on the people's grids (docs/detection.md), at 9 ms less a frame.
+    if (vehicles_) vehicles_->detect(gray, constraint, out, bgr);
   }
   if (constraint)
     rejected_ = dropIf(out, [&](const Detection& d) { return !constraint->plausible(d.box, d.object_class); });

@@ -233,6 +233,36 @@ TEST(HogBlockGrid, GivesOpenCvsDescriptorsAndMargins) {
     }
 }
 
+TEST(HogFrameGrids, ADetectorOnAnothersGridsFindsWhatItFindsAlone) {
+  // Two detectors of the same scales on the same image: the second reads the
+  // first's recorded grids instead of computing its own, and must find the
+  // same windows with the same margins.
+  cv::Mat image(240, 320, CV_8UC1);
+  cv::RNG rng(5);
+  rng.fill(image, cv::RNG::UNIFORM, 0, 256);
+  cv::GaussianBlur(image, image, cv::Size(7, 7), 2.0);
+  HogWindowModel model = HogWindowModel::dalalTriggs();
+  model.threshold = -3.0;  // many windows pass: something to compare
+  HogDetector alone(model), first(model), second(model);
+  HogFrameGrids grids;
+  first.shareGrids(&grids);
+  second.shareGrids(&grids);
+  std::vector<Detection> expected, recorded, reused;
+  alone.detect(image, nullptr, expected);
+  grids.reset();
+  first.detect(image, nullptr, recorded);
+  ASSERT_NE(grids.find(image, 1.0, 0, image.rows), nullptr);
+  EXPECT_EQ(grids.find(image.clone(), 1.0, 0, image.rows), nullptr);  // another image: nothing to share
+  second.detect(image, nullptr, reused);
+  ASSERT_FALSE(expected.empty());
+  ASSERT_EQ(reused.size(), expected.size());
+  EXPECT_EQ(second.windowsEvaluated(), alone.windowsEvaluated());
+  for (std::size_t i = 0; i < expected.size(); i++) {
+    EXPECT_EQ(reused[i].box, expected[i].box);
+    EXPECT_FLOAT_EQ(reused[i].score, expected[i].score);
+  }
+}
+
 TEST(HogPeople, TheRoadConstraintSearchesFewerWindowsAndStillFindsTheKittiPedestrian) {
   const std::string image = sharedData() + "/detection/kitti-object/image_2/000000.png";
   if (!std::filesystem::exists(image)) GTEST_SKIP() << "no KITTI object frames under " << sharedData();

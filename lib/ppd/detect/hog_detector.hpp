@@ -67,18 +67,50 @@ struct VerifierScratch {
   HogBlockGrid grid;
 };
 
+// The block grids of one frame's scaled strips, kept for the frame so that
+// a second detector searching the same scales of the same image (the people
+// and vehicle first stages share the scale ladder and the 8-pixel block
+// layout) reads the blocks instead of computing them again.
+class HogFrameGrids {
+ public:
+  struct Level {
+    double scale = 0;
+    int top = 0, bottom = 0;  // the frame rows it covers
+    HogBlockGrid grid;
+  };
+  // A new frame: forget the levels (their memory is kept).
+  void reset() { used_ = 0; image_ = nullptr; }
+  // The level of `image` at `scale` whose rows include [top, bottom), if any.
+  const Level* find(const cv::Mat& image, double scale, int top, int bottom) const;
+  // A level to fill for `image`; discards the levels of any other image.
+  Level& add(const cv::Mat& image);
+
+ private:
+  std::vector<Level> levels_;
+  std::size_t used_ = 0;
+  const uchar* image_ = nullptr;
+  cv::Size image_size_;
+};
+
 class HogDetector {
  public:
   HogDetector(const HogWindowModel& model, const HogSearch& search = HogSearch());
 
-  // Objects in an 8-bit frame (grey, or BGR for a model trained on colour).
-  // `road`, when valid, confines the search. Appends to `out`.
-  void detect(const cv::Mat& image, const GroundConstraint* road, std::vector<Detection>& out);
+  // Objects in an 8-bit frame (grey or BGR; a model trained on colour HOG
+  // still scores grey gradients, a little differently). `road`, when valid,
+  // confines the search. Appends to `out`.
+  // `verifier_image`, when not empty, is the colour frame the verifier
+  // looks at while the first stage searches `image` (the grey frame).
+  void detect(const cv::Mat& image, const GroundConstraint* road, std::vector<Detection>& out,
+              const cv::Mat& verifier_image = cv::Mat());
   // Windows the last detect() evaluated (the cost the constraint saves).
   long long windowsEvaluated() const { return windows_; }
   // First-stage windows the last detect() passed to the verifier.
   int windowsVerified() const { return verified_; }
   const HogWindowModel& model() const { return model_; }
+  // Grids to record this detector's levels in and to take levels from (not
+  // owned; nullptr: none). Whoever shares them resets them every frame.
+  void shareGrids(HogFrameGrids* grids) { shared_ = grids; }
 
  private:
   HogWindowModel model_;
@@ -89,7 +121,10 @@ class HogDetector {
   std::vector<double> weights_;
   std::vector<Detection> found_;
   void verify(const cv::Mat& image);
-  void searchScaled();  // windows of scaled_ into hits_ and weights_
+  void searchScaled();  // windows of scaled_ into hits_ and weights_ (OpenCV's HOG)
+  // Windows of `grid` whose top block row is in [first_row, end_row) into hits_ and weights_.
+  void searchGrid(const HogBlockGrid& grid, int first_row, int end_row);
+  HogFrameGrids* shared_ = nullptr;
   std::vector<cv::Rect2f> windows_of_found_, rejected_;
   std::vector<int> order_, accepted_;
   VerifierScratch verifier_scratch_;

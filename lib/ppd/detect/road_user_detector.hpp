@@ -60,6 +60,7 @@ class RoadUserDetector {
   RoadUserParams params_;
   std::unique_ptr<DnnDetector> dnn_;
   std::unique_ptr<HogDetector> people_, vehicles_;
+  HogFrameGrids grids_;  // the people's block grids, which the vehicles' first stage reuses
   std::string name_;
   GroundConstraint constraint_;
   cv::Matx33d constraint_h_ = cv::Matx33d::zeros();
