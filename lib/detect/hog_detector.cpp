@@ -186,7 +186,7 @@ void HogDetector::detect(const cv::Mat& image, const GroundConstraint* road, std
           mine->bottom = bottom;
         }
         HogBlockGrid& grid = mine ? mine->grid : grid_;
-        grid.compute(scaled_);
+        grid.compute(scaled_, grid_scratch_);
         searchGrid(grid, 0, grid.rows());
       } else {
         searchScaled();

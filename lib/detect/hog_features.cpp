@@ -96,13 +96,13 @@ bool HogBlockGrid::supports(cv::Size block, cv::Size block_stride, cv::Size cell
          cell == cv::Size(kCell, kCell) && bins == kBins;
 }
 
-void HogBlockGrid::gradientRow(const cv::Mat& image, int y) {
+void HogBlockGrid::gradientRow(const cv::Mat& image, int y, HogGridScratch& t) const {
   const int w = image.cols, ch = image.channels();
   const uint8_t* up = image.ptr(reflect101(y - 1, image.rows));
   const uint8_t* mid = image.ptr(y);
   const uint8_t* down = image.ptr(reflect101(y + 1, image.rows));
-  float* dx = dx_.data() + std::size_t(y) * std::size_t(w);
-  float* dy = dy_.data() + std::size_t(y) * std::size_t(w);
+  float* dx = t.dx.data() + std::size_t(y) * std::size_t(w);
+  float* dy = t.dy.data() + std::size_t(y) * std::size_t(w);
   // The first and last columns reflect: their neighbours across are the same pixel.
   auto at = [&](int x, int c, float& gx, float& gy) {
     const int left = reflect101(x - 1, w) * ch + c, right = reflect101(x + 1, w) * ch + c, i = x * ch + c;
@@ -223,38 +223,38 @@ void HogBlockGrid::gradientRow(const cv::Mat& image, int y) {
   strongest(w - 1);
 }
 
-void HogBlockGrid::compute(const cv::Mat& image) {
+void HogBlockGrid::compute(const cv::Mat& image, HogGridScratch& t) {
   CV_Assert(image.depth() == CV_8U && (image.channels() == 1 || image.channels() == 3));
   const int w = image.cols, h = image.rows;
   cols_ = w >= kBlock ? (w - kBlock) / kStride + 1 : 0;
   rows_ = h >= kBlock ? (h - kBlock) / kStride + 1 : 0;
   blocks_.resize(std::size_t(cols_) * std::size_t(rows_) * kBlockFloats);
   if (cols_ == 0 || rows_ == 0) return;
-  cell_rows_.assign(blocks_.size(), 0.0f);
+  t.cell_rows.assign(blocks_.size(), 0.0f);
   const AxisWeights& aw = axisWeights();
   const int used_w = (cols_ - 1) * kStride + kBlock, used_h = (rows_ - 1) * kStride + kBlock;
   // The gradients of every used row first, then their polar form in one
   // call: cv::cartToPolar's per-call cost exceeds a short row's work.
   const std::size_t n = std::size_t(w) * std::size_t(used_h);
-  dx_.resize(n);
-  dy_.resize(n);
-  magnitude_.resize(n);
-  angle_.resize(n);
-  bin_.resize(std::size_t(w));
-  vote_.resize(std::size_t(w));
-  upper_vote_.resize(std::size_t(w));
-  upper_bin_.resize(std::size_t(w));
-  row_votes_.resize(std::size_t(kCopies) * std::size_t(cols_) * 2 * kBins);
-  for (int y = 0; y < used_h; y++) gradientRow(image, y);
+  t.dx.resize(n);
+  t.dy.resize(n);
+  t.magnitude.resize(n);
+  t.angle.resize(n);
+  t.bin.resize(std::size_t(w));
+  t.vote.resize(std::size_t(w));
+  t.upper_vote.resize(std::size_t(w));
+  t.upper_bin.resize(std::size_t(w));
+  t.row_votes.resize(std::size_t(kCopies) * std::size_t(cols_) * 2 * kBins);
+  for (int y = 0; y < used_h; y++) gradientRow(image, y, t);
   {
-    cv::Mat dx(used_h, w, CV_32F, dx_.data()), dy(used_h, w, CV_32F, dy_.data());
-    cv::Mat magnitude(used_h, w, CV_32F, magnitude_.data()), angle(used_h, w, CV_32F, angle_.data());
+    cv::Mat dx(used_h, w, CV_32F, t.dx.data()), dy(used_h, w, CV_32F, t.dy.data());
+    cv::Mat magnitude(used_h, w, CV_32F, t.magnitude.data()), angle(used_h, w, CV_32F, t.angle.data());
     cv::cartToPolar(dx, dy, magnitude, angle, false);
   }
   const float bins_per_radian = float(kBins / CV_PI);
   for (int y = 0; y < used_h; y++) {
-    const float* angle = angle_.data() + std::size_t(y) * std::size_t(w);
-    const float* magnitude = magnitude_.data() + std::size_t(y) * std::size_t(w);
+    const float* angle = t.angle.data() + std::size_t(y) * std::size_t(w);
+    const float* magnitude = t.magnitude.data() + std::size_t(y) * std::size_t(w);
     // Each pixel's two orientation votes (bin and weight of the lower, the
     // upper bin takes the rest).
     int x = 0;
@@ -270,11 +270,11 @@ void HogBlockGrid::compute(const cv::Mat& image) {
         const cv::v_float32x4 m = cv::v_load(magnitude + x);
         // lower is -1 to 17: fold past either end.
         const cv::v_int32x4 folded = lower + (bins & (lower < zero)) - (bins & (lower >= bins));
-        cv::v_store(bin_.data() + x, folded);
+        cv::v_store(t.bin.data() + x, folded);
         const cv::v_int32x4 next = folded + cv::v_setall_s32(1);
-        cv::v_store(upper_bin_.data() + x, next - (bins & (next == bins)));
-        cv::v_store(vote_.data() + x, m * (one - share));
-        cv::v_store(upper_vote_.data() + x, m * share);
+        cv::v_store(t.upper_bin.data() + x, next - (bins & (next == bins)));
+        cv::v_store(t.vote.data() + x, m * (one - share));
+        cv::v_store(t.upper_vote.data() + x, m * share);
       }
     }
 #endif
@@ -284,27 +284,27 @@ void HogBlockGrid::compute(const cv::Mat& image) {
       const float share = a - float(lower);
       const float m = magnitude[x];
       // Unsigned gradients: angles past pi fold onto the same bins.
-      bin_[std::size_t(x)] = lower < 0 ? lower + kBins : lower >= kBins ? lower - kBins : lower;
-      upper_bin_[std::size_t(x)] = bin_[std::size_t(x)] + 1 == kBins ? 0 : bin_[std::size_t(x)] + 1;
-      vote_[std::size_t(x)] = m * (1.0f - share);
-      upper_vote_[std::size_t(x)] = m * share;
+      t.bin[std::size_t(x)] = lower < 0 ? lower + kBins : lower >= kBins ? lower - kBins : lower;
+      t.upper_bin[std::size_t(x)] = t.bin[std::size_t(x)] + 1 == kBins ? 0 : t.bin[std::size_t(x)] + 1;
+      t.vote[std::size_t(x)] = m * (1.0f - share);
+      t.upper_vote[std::size_t(x)] = m * share;
     }
     // Across: the votes into the two cell columns of each block; a block
     // spans 16 pixels, the first 4 voting into its first cell only, the last
     // 4 into its second only. Neighbouring pixels often share a bin, and a
     // chain of adds to one address waits on each store: pixel j of a block
     // adds to copy j % 4 of the votes, and the copies are summed after.
-    std::fill(row_votes_.begin(), row_votes_.end(), 0.0f);
+    std::fill(t.row_votes.begin(), t.row_votes.end(), 0.0f);
     const std::size_t plane = std::size_t(cols_) * 2 * kBins;
     for (int bx = 0; bx < cols_; bx++) {
-      float* votes = row_votes_.data() + std::size_t(bx) * 2 * kBins;
+      float* votes = t.row_votes.data() + std::size_t(bx) * 2 * kBins;
       const int x0 = bx * kStride;
       auto vote = [&](int j, int cell) {
         const std::size_t x = std::size_t(x0 + j);
         float* h = votes + std::size_t(j % kCopies) * plane + cell * kBins;
         const float wgt = aw.w[std::size_t(j)][std::size_t(cell)];
-        h[bin_[x]] += wgt * vote_[x];
-        h[upper_bin_[x]] += wgt * upper_vote_[x];
+        h[t.bin[x]] += wgt * t.vote[x];
+        h[t.upper_bin[x]] += wgt * t.upper_vote[x];
       };
       for (int j = 0; j < kCell / 2; j++) vote(j, 0);
       for (int j = kCell / 2; j < kBlock - kCell / 2; j++) {
@@ -313,7 +313,7 @@ void HogBlockGrid::compute(const cv::Mat& image) {
       }
       for (int j = kBlock - kCell / 2; j < kBlock; j++) vote(j, 1);
     }
-    for (int c = 1; c < kCopies; c++) addScaled(row_votes_.data(), row_votes_.data() + std::size_t(c) * plane, 1.0f, int(plane));
+    for (int c = 1; c < kCopies; c++) addScaled(t.row_votes.data(), t.row_votes.data() + std::size_t(c) * plane, 1.0f, int(plane));
     // Down: this row into the cell rows of the (up to) two block rows it
     // lies in. Each cell row of a block row is a plane laid out as the
     // row's votes are, so adding them is one long contiguous loop.
@@ -324,7 +324,7 @@ void HogBlockGrid::compute(const cv::Mat& image) {
       for (int cy = 0; cy < 2; cy++) {
         const float wgt = aw.w[std::size_t(offset)][std::size_t(cy)];
         if (wgt == 0) continue;
-        addScaled(cellRowPlane(block_row, cy), row_votes_.data(), wgt, int(plane));
+        addScaled(cellRowPlane(t, block_row, cy), t.row_votes.data(), wgt, int(plane));
       }
     }
   }
@@ -333,15 +333,15 @@ void HogBlockGrid::compute(const cv::Mat& image) {
     for (int bx = 0; bx < cols_; bx++) {
       float* dst = blocks_.data() + (std::size_t(by) * std::size_t(cols_) + std::size_t(bx)) * kBlockFloats;
       for (int cy = 0; cy < 2; cy++) {
-        const float* src = cellRowPlane(by, cy) + std::size_t(bx) * 2 * kBins;
+        const float* src = cellRowPlane(t, by, cy) + std::size_t(bx) * 2 * kBins;
         for (int cx = 0; cx < 2; cx++) std::copy_n(src + cx * kBins, kBins, dst + cellOffset(cx, cy));
       }
       normaliseBlock(dst);
     }
 }
 
-float* HogBlockGrid::cellRowPlane(int block_row, int cy) {
-  return cell_rows_.data() + (std::size_t(block_row) * 2 + std::size_t(cy)) * std::size_t(cols_) * 2 * kBins;
+float* HogBlockGrid::cellRowPlane(HogGridScratch& t, int block_row, int cy) const {
+  return t.cell_rows.data() + (std::size_t(block_row) * 2 + std::size_t(cy)) * std::size_t(cols_) * 2 * kBins;
 }
 
 void HogBlockGrid::appendWindow(int bx, int by, cv::Size window, std::vector<float>& out) const {

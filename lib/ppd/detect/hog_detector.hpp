@@ -139,6 +139,7 @@ class HogDetector {
   // stride allow it, else OpenCV's.
   bool own_hog_ = false;
   HogBlockGrid grid_;
+  HogGridScratch grid_scratch_;  // for the grids it records in shared_
   HogWindowScorer scorer_;
   std::vector<float> features_;
   long long windows_ = 0;

@@ -18,6 +18,16 @@
 
 namespace ppd::det {
 
+// The working memory of computing a grid (a few MB for a wide strip): one
+// per detector serves all the grids it fills, which keep only their blocks.
+struct HogGridScratch {
+  std::vector<float> cell_rows;        // the blocks while they are summed: [block row][cell y][block x][cell x][bin]
+  std::vector<float> dx, dy, magnitude, angle;  // of the whole image
+  std::vector<float> vote, upper_vote;          // of one row: the lower and upper bins' votes
+  std::vector<int> bin, upper_bin;     // of one row: each pixel's two orientation bins
+  std::vector<float> row_votes;        // one image row filtered across: [copy][block x][cell x][bin]
+};
+
 class HogBlockGrid {
  public:
   static constexpr int kCell = 8, kBlock = 16, kStride = 8, kBins = 9;
@@ -28,7 +38,8 @@ class HogBlockGrid {
 
   // The blocks of an 8-bit image, 1 or 3 channels (per pixel the channel of
   // the strongest gradient, as OpenCV does), its borders reflected.
-  void compute(const cv::Mat& image);
+  void compute(const cv::Mat& image) { compute(image, scratch_); }
+  void compute(const cv::Mat& image, HogGridScratch& scratch);
   // Blocks across and down: (size - 16) / 8 + 1; block (bx, by) covers the
   // pixels from (8 bx, 8 by).
   int cols() const { return cols_; }
@@ -42,16 +53,12 @@ class HogBlockGrid {
   void appendWindow(int bx, int by, cv::Size window, std::vector<float>& out) const;
 
  private:
-  void gradientRow(const cv::Mat& image, int y);
+  void gradientRow(const cv::Mat& image, int y, HogGridScratch& t) const;
   // The votes of cell row `cy` (0, 1) of a row of blocks, [block x][cell x][bin].
-  float* cellRowPlane(int block_row, int cy);
+  float* cellRowPlane(HogGridScratch& t, int block_row, int cy) const;
   int cols_ = 0, rows_ = 0;
-  std::vector<float> blocks_;          // row-major grid of blocks
-  std::vector<float> cell_rows_;       // the blocks while they are summed: [block row][cell y][block x][cell x][bin]
-  std::vector<float> dx_, dy_, magnitude_, angle_;  // of the whole image
-  std::vector<float> vote_, upper_vote_;            // of one row: the lower and upper bins' votes
-  std::vector<int> bin_, upper_bin_;   // of one row: each pixel's two orientation bins
-  std::vector<float> row_votes_;       // one image row filtered across: [copy][block x][cell x][bin]
+  std::vector<float> blocks_;  // row-major grid of blocks
+  HogGridScratch scratch_;     // for compute(image)
 };
 
 // A linear model of a `window`-pixel window (cv::HOGDescriptor order, bias
