@@ -6,6 +6,10 @@
 //   ppd-bench-detect CLIP.mp4 [MODELS_DIR] [--frames 30] [--hfov 70] [--height 1.3] [--only TEXT]
 //
 // --only runs just the configurations whose name contains TEXT (profiling).
+//
+// Each configuration's first frame is timed apart ("first ms") and left out
+// of the mean and max: it pays the one-time setup (buffers first touched,
+// the road's row table), which a stream pays once, not per frame.
 #include "cpu_clock.hpp"
 #include "ppd/detect/road_user_detector.hpp"
 
@@ -93,27 +97,33 @@ int main(int argc, char** argv) {
         d.dnn.zoom = 2.5;  // the default: a second look at the horizon
         configs.push_back({std::string(name) + ", zoom 2.5", d, true});
       }
-    std::printf("%zu frames of %s at 1280x720, one thread, CPU time\n", bgr.size(), argv[1]);
-    std::printf("%-42s %10s %10s %12s\n", "configuration", "mean ms", "max ms", "objects/frame");
+    std::printf("%zu frames of %s at 1280x720, one thread, CPU time, after one warm-up frame\n", bgr.size(), argv[1]);
+    std::printf("%-42s %10s %10s %10s %12s\n", "configuration", "mean ms", "max ms", "first ms", "objects/frame");
     double plain = 0;
     for (const Config& c : configs) {
       if (!only.empty() && c.name.find(only) == std::string::npos) continue;
       RoadUserDetector det(c.params);
       std::vector<Detection> out;
-      double sum = 0, worst = 0;
+      double sum = 0, worst = 0, first = 0;
       std::size_t objects = 0;
-      for (std::size_t i = 0; i < bgr.size(); i++) {
+      // Frame 0 is the warm-up, then every frame is timed, frame 0 again last.
+      for (std::size_t n = 0; n <= bgr.size(); n++) {
+        const std::size_t i = n % bgr.size();
         const double t0 = ppd::bench::threadCpuMs();
         det.detect(bgr[i], gray[i], c.use_road ? &road : nullptr, out);
         const double ms = ppd::bench::threadCpuMs() - t0;
+        if (n == 0) {
+          first = ms;
+          continue;
+        }
         sum += ms;
         worst = std::max(worst, ms);
         objects += out.size();
       }
       const double mean = sum / double(bgr.size());
       if (plain == 0) plain = mean;
-      std::printf("%-42s %10.1f %10.1f %12.1f   (%.1fx faster than plain HOG)\n", c.name.c_str(), mean, worst,
-                  double(objects) / double(bgr.size()), plain / mean);
+      std::printf("%-42s %10.1f %10.1f %10.1f %12.1f   (%.1fx faster than plain HOG)\n", c.name.c_str(), mean, worst,
+                  first, double(objects) / double(bgr.size()), plain / mean);
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ppd-bench-detect: %s\n", e.what());
