@@ -3,7 +3,13 @@
 // plain multi-scale HOG, HOG confined to the road, the default (people and
 // vehicles on the road), and each DNN family found under MODELS_DIR.
 //
-//   ppd-bench-detect CLIP.mp4 [MODELS_DIR] [--frames 30] [--hfov 70] [--height 1.3]
+//   ppd-bench-detect CLIP.mp4 [MODELS_DIR] [--frames 30] [--hfov 70] [--height 1.3] [--only TEXT]
+//
+// --only runs just the configurations whose name contains TEXT (profiling).
+//
+// Each configuration's first frame is timed apart ("first ms") and left out
+// of the mean and max: it pays the one-time setup (buffers first touched,
+// the road's row table), which a stream pays once, not per frame.
 #include "cpu_clock.hpp"
 #include "ppd/detect/road_user_detector.hpp"
 
@@ -18,16 +24,18 @@
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: ppd-bench-detect CLIP.mp4 [MODELS_DIR] [--frames 30] [--hfov 70] [--height 1.3]\n");
+    std::fprintf(stderr, "usage: ppd-bench-detect CLIP.mp4 [MODELS_DIR] [--frames 30] [--hfov 70] [--height 1.3] [--only TEXT]\n");
     return 2;
   }
   std::string models;
   int max_frames = 30;
   double hfov = 70, height = 1.3;
+  std::string only;
   for (int i = 2; i < argc; i++) {
     if (i + 1 < argc && !std::strcmp(argv[i], "--frames")) max_frames = std::atoi(argv[++i]);
     else if (i + 1 < argc && !std::strcmp(argv[i], "--hfov")) hfov = std::atof(argv[++i]);
     else if (i + 1 < argc && !std::strcmp(argv[i], "--height")) height = std::atof(argv[++i]);
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--only")) only = argv[++i];
     else models = argv[i];
   }
   cv::setNumThreads(1);
@@ -56,7 +64,10 @@ int main(int argc, char** argv) {
     people.hog.scale_step = 1.05;  // as Dalal and Triggs search
     people.verify_pedestrians = false;
     people.geometry = false;
+    people.hog.opencv_features = true;  // plain: OpenCV's HOGDescriptor::detect at every scale
     configs.push_back({"HOG Dalal-Triggs, whole frame (plain, 1.05)", people, false});
+    people.hog.opencv_features = false;
+    configs.push_back({"  same, own HOG features", people, false});
     people.geometry = true;
     configs.push_back({"HOG Dalal-Triggs, road, step 1.05", people, true});
     people.hog.scale_step = 1.15;
@@ -65,6 +76,9 @@ int main(int argc, char** argv) {
     both.verify_pedestrians = true;
     both.vehicle_model = root + "/models/vehicle-hog-svm.yaml";
     configs.push_back({"HOG people + vehicles, road (default)", both, true});
+    both.hog.opencv_features = true;
+    configs.push_back({"  same, OpenCV HOG features", both, true});
+    both.hog.opencv_features = false;
     both.hog.scale_step = 1.05;
     configs.push_back({"HOG people + vehicles, road, step 1.05", both, true});
     both.geometry = false;
@@ -83,26 +97,33 @@ int main(int argc, char** argv) {
         d.dnn.zoom = 2.5;  // the default: a second look at the horizon
         configs.push_back({std::string(name) + ", zoom 2.5", d, true});
       }
-    std::printf("%zu frames of %s at 1280x720, one thread, CPU time\n", bgr.size(), argv[1]);
-    std::printf("%-42s %10s %10s %12s\n", "configuration", "mean ms", "max ms", "objects/frame");
+    std::printf("%zu frames of %s at 1280x720, one thread, CPU time, after one warm-up frame\n", bgr.size(), argv[1]);
+    std::printf("%-42s %10s %10s %10s %12s\n", "configuration", "mean ms", "max ms", "first ms", "objects/frame");
     double plain = 0;
     for (const Config& c : configs) {
+      if (!only.empty() && c.name.find(only) == std::string::npos) continue;
       RoadUserDetector det(c.params);
       std::vector<Detection> out;
-      double sum = 0, worst = 0;
+      double sum = 0, worst = 0, first = 0;
       std::size_t objects = 0;
-      for (std::size_t i = 0; i < bgr.size(); i++) {
+      // Frame 0 is the warm-up, then every frame is timed, frame 0 again last.
+      for (std::size_t n = 0; n <= bgr.size(); n++) {
+        const std::size_t i = n % bgr.size();
         const double t0 = ppd::bench::threadCpuMs();
         det.detect(bgr[i], gray[i], c.use_road ? &road : nullptr, out);
         const double ms = ppd::bench::threadCpuMs() - t0;
+        if (n == 0) {
+          first = ms;
+          continue;
+        }
         sum += ms;
         worst = std::max(worst, ms);
         objects += out.size();
       }
       const double mean = sum / double(bgr.size());
       if (plain == 0) plain = mean;
-      std::printf("%-42s %10.1f %10.1f %12.1f   (%.1fx faster than plain HOG)\n", c.name.c_str(), mean, worst,
-                  double(objects) / double(bgr.size()), plain / mean);
+      std::printf("%-42s %10.1f %10.1f %10.1f %12.1f   (%.1fx faster than plain HOG)\n", c.name.c_str(), mean, worst,
+                  first, double(objects) / double(bgr.size()), plain / mean);
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ppd-bench-detect: %s\n", e.what());

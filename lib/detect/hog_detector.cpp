@@ -9,6 +9,10 @@
 
 namespace ppd::det {
 
+namespace {
+constexpr int kVerifierSide = 64;  // the verifier's window, pixels square
+}  // namespace
+
 HogWindowModel HogWindowModel::dalalTriggs() {
   HogWindowModel m;
   m.name = "hog-dalal-triggs";
@@ -60,8 +64,8 @@ HogWindowModel HogWindowModel::load(const std::string& path) {
                              std::to_string(expected));
   if (!m.verifier.empty()) {
     std::vector<float> f;
-    cv::Mat scratch;
-    verifierFeatures(cv::Mat(64, 64, CV_8UC3, cv::Scalar::all(0)), f, verifierDescriptor(), scratch);
+    VerifierScratch scratch;
+    verifierFeatures(cv::Mat(64, 64, CV_8UC3, cv::Scalar::all(0)), f, scratch);
     if (m.verifier.size() != f.size() + 1)
       throw std::runtime_error(path + ": the verifier has " + std::to_string(m.verifier.size()) + " weights, not " +
                                std::to_string(f.size() + 1));
@@ -84,12 +88,55 @@ void HogWindowModel::save(const std::string& path, const std::string& comment) c
 }
 
 HogDetector::HogDetector(const HogWindowModel& model, const HogSearch& search)
-    : model_(model), s_(search), hog_(model.descriptor()), verifier_hog_(verifierDescriptor()) {
+    : model_(model), s_(search), hog_(model.descriptor()) {
   hog_.setSVMDetector(model_.weights);
+  own_hog_ = !s_.opencv_features && HogBlockGrid::supports(model_.block, model_.block_stride, model_.cell, model_.bins) &&
+             s_.stride % HogBlockGrid::kStride == 0 && model_.window.width % HogBlockGrid::kStride == 0 &&
+             model_.window.height % HogBlockGrid::kStride == 0;
+  if (own_hog_) scorer_ = HogWindowScorer(model_.weights, model_.window);
 }
 
-void HogDetector::detect(const cv::Mat& image, const GroundConstraint* road, std::vector<Detection>& out) {
+void HogDetector::searchScaled() { hog_.detect(scaled_, hits_, weights_, model_.threshold, cv::Size(s_.stride, s_.stride)); }
+
+void HogDetector::searchGrid(const HogBlockGrid& grid, int first_row, int end_row) {
+  // The same windows and margins as cv::HOGDescriptor::detect, each block computed once.
+  hits_.clear();
+  weights_.clear();
+  const int step = s_.stride / HogBlockGrid::kStride;
+  end_row = std::min(end_row, grid.rows() - scorer_.rows() + 1);
+  for (int by = first_row; by < end_row; by += step)
+    for (int bx = 0; bx + scorer_.cols() <= grid.cols(); bx += step) {
+      const float margin = scorer_.margin(grid, bx, by);
+      if (margin >= model_.threshold) {
+        hits_.emplace_back(bx * HogBlockGrid::kStride, by * HogBlockGrid::kStride);
+        weights_.push_back(margin);
+      }
+    }
+}
+
+const HogFrameGrids::Level* HogFrameGrids::find(const cv::Mat& image, double scale, int top, int bottom) const {
+  if (image.data != image_ || image.size() != image_size_) return nullptr;
+  for (std::size_t i = 0; i < used_; i++) {
+    const Level& l = levels_[i];
+    if (l.scale == scale && l.top <= top && l.bottom >= bottom) return &l;
+  }
+  return nullptr;
+}
+
+HogFrameGrids::Level& HogFrameGrids::add(const cv::Mat& image) {
+  if (image.data != image_ || image.size() != image_size_) {
+    used_ = 0;
+    image_ = image.data;
+    image_size_ = image.size();
+  }
+  if (used_ == levels_.size()) levels_.emplace_back();
+  return levels_[used_++];
+}
+
+void HogDetector::detect(const cv::Mat& image, const GroundConstraint* road, std::vector<Detection>& out,
+                         const cv::Mat& verifier_image) {
   windows_ = 0;
+  verified_ = 0;
   if (image.empty()) return;
   CV_Assert(image.depth() == CV_8U);
   found_.clear();
@@ -112,12 +159,40 @@ void HogDetector::detect(const cv::Mat& image, const GroundConstraint* road, std
       bottom = std::min(image.rows, int(std::ceil(rows->second + (1 - obj.y - obj.height) * win_h)) + 1);
       if (bottom - top < win_h) continue;
     }
-    const cv::Mat strip = image.rowRange(top, bottom);
-    const cv::Size size(int(std::lround(strip.cols / s)), int(std::lround(strip.rows / s)));
-    if (size.width < win.width || size.height < win.height) continue;
-    cv::resize(strip, scaled_, size, 0, 0, cv::INTER_LINEAR);
-    hog_.detect(scaled_, hits_, weights_, model_.threshold, cv::Size(s_.stride, s_.stride));
-    windows_ += (long long)((size.width - win.width) / s_.stride + 1) * ((size.height - win.height) / s_.stride + 1);
+    // Another detector's grid of this scale covering these rows, if shared;
+    // windows start on its block rows from the first that reaches ours. (A
+    // block row of slack either side, for its other 8-pixel phase, only
+    // added false vehicles on the rendered drives: AP 0.288 -> 0.281.)
+    const HogFrameGrids::Level* level = own_hog_ && shared_ ? shared_->find(image, s, top, bottom) : nullptr;
+    if (level) {
+      const double offset = (top - level->top) / s;  // our first row in its scaled strip
+      const int first_row = std::max(0, int(std::floor(offset / HogBlockGrid::kStride)));
+      const int end_row = int(std::floor(((bottom - level->top) / s - win.height) / HogBlockGrid::kStride)) + 1;
+      searchGrid(level->grid, first_row, end_row);
+      windows_ += (long long)std::max(0, std::min(end_row, level->grid.rows() - scorer_.rows() + 1) - first_row) *
+                  ((level->grid.cols() - scorer_.cols()) / (s_.stride / HogBlockGrid::kStride) + 1);
+      top = level->top;
+    } else {
+      const cv::Mat strip = image.rowRange(top, bottom);
+      const cv::Size size(int(std::lround(strip.cols / s)), int(std::lround(strip.rows / s)));
+      if (size.width < win.width || size.height < win.height) continue;
+      cv::resize(strip, scaled_, size, 0, 0, cv::INTER_LINEAR);
+      if (own_hog_) {
+        HogFrameGrids::Level* mine = nullptr;
+        if (shared_) {
+          mine = &shared_->add(image);
+          mine->scale = s;
+          mine->top = top;
+          mine->bottom = bottom;
+        }
+        HogBlockGrid& grid = mine ? mine->grid : grid_;
+        grid.compute(scaled_, grid_scratch_);
+        searchGrid(grid, 0, grid.rows());
+      } else {
+        searchScaled();
+      }
+      windows_ += (long long)((size.width - win.width) / s_.stride + 1) * ((size.height - win.height) / s_.stride + 1);
+    }
     for (std::size_t i = 0; i < hits_.size(); i++) {
       Detection d;
       d.object_class = model_.object_class;
@@ -130,7 +205,7 @@ void HogDetector::detect(const cv::Mat& image, const GroundConstraint* road, std
       windows_of_found_.emplace_back(float(hits_[i].x * s), float(top + hits_[i].y * s), float(win_w), float(win_h));
     }
   }
-  if (!model_.verifier.empty()) verify(image);
+  if (!model_.verifier.empty()) verify(verifier_image.empty() ? image : verifier_image);
   // SVM margin above the threshold to 0..1: 0.5 at the threshold.
   for (Detection& d : found_) d.score = float(1.0 / (1.0 + std::exp(-2.0 * d.score)));
   suppressOverlaps(found_, s_.nms);
@@ -141,30 +216,39 @@ void HogDetector::verify(const cv::Mat& image) {
   // Best first-stage candidates first. A candidate that overlaps an accepted
   // box would lose to it in non-maximum suppression anyway, and one nearly
   // the same as a rejected window would be rejected too: neither is
-  // verified. Nor is one overlapping two rejected windows: a cluster of
-  // first-stage hits gets two tries. The verifier costs a third of a
-  // millisecond a window, and real scenery leaves dozens of clusters.
+  // verified. Nor is one overlapping a rejected window: a cluster of
+  // first-stage hits gets one try, its best. The verifier is the dearest
+  // step per window, and real scenery leaves dozens of clusters.
   order_.resize(found_.size());
   for (std::size_t i = 0; i < order_.size(); i++) order_[i] = int(i);
   std::sort(order_.begin(), order_.end(), [&](int a, int b) { return found_[std::size_t(a)].score > found_[std::size_t(b)].score; });
   accepted_.clear();
   rejected_.clear();
   const cv::Rect frame(0, 0, image.cols, image.rows);
+  halves_built_ = 0;
   for (int i : order_) {
     Detection& d = found_[std::size_t(i)];
     const cv::Rect2f& w = windows_of_found_[std::size_t(i)];
     bool skip = false;
     for (int a : accepted_) skip = skip || intersectionOverUnion(found_[std::size_t(a)].box, d.box) > s_.nms;
-    int near_rejected = 0;
-    for (const cv::Rect2f& r : rejected_) {
-      const float o = intersectionOverUnion(r, w);
-      near_rejected += o > s_.nms ? 1 : 0;
-      skip = skip || o > 0.7f || near_rejected >= 2;
-    }
+    for (const cv::Rect2f& r : rejected_) skip = skip || intersectionOverUnion(r, w) > s_.nms;
     if (skip) continue;
     const cv::Rect window = cv::Rect(w) & frame;
     if (window.area() == 0) continue;
-    verifierFeatures(image(window), features_, verifier_hog_, crop_);
+    int level = 0;
+    while (std::min(window.width, window.height) >> (level + 1) >= kVerifierSide) level++;
+    if (level == 0) {
+      verifierFeatures(image(window), features_, verifier_scratch_);
+    } else {
+      const cv::Mat& small = half(image, level);
+      const double f = 1.0 / double(1 << level);
+      const int x0 = int(std::lround(window.x * f)), y0 = int(std::lround(window.y * f));
+      const int x1 = int(std::lround(window.br().x * f)), y1 = int(std::lround(window.br().y * f));
+      const cv::Rect cut = cv::Rect(x0, y0, x1 - x0, y1 - y0) & cv::Rect(0, 0, small.cols, small.rows);
+      if (cut.area() == 0) continue;
+      verifierFeatures(small(cut), features_, verifier_scratch_);
+    }
+    verified_++;
     const double margin = linearMargin(model_.verifier, features_);
     if (margin > 0) {
       d.score = float(margin);
@@ -179,6 +263,16 @@ void HogDetector::verify(const cv::Mat& image) {
   found_.swap(kept);
 }
 
+const cv::Mat& HogDetector::half(const cv::Mat& image, int level) {
+  if (int(halves_.size()) < level) halves_.resize(std::size_t(level));
+  for (; halves_built_ < level; halves_built_++) {
+    const cv::Mat& from = halves_built_ == 0 ? image : halves_[std::size_t(halves_built_ - 1)];
+    // An exact 2:1 area resize: every pixel the mean of four.
+    cv::resize(from, halves_[std::size_t(halves_built_)], cv::Size(from.cols / 2, from.rows / 2), 0, 0, cv::INTER_AREA);
+  }
+  return halves_[std::size_t(level - 1)];
+}
+
 double linearMargin(const std::vector<float>& w, const std::vector<float>& x) {
   double m = w.back();
   for (std::size_t i = 0; i < x.size(); i++) m += double(w[i]) * x[i];
@@ -189,31 +283,28 @@ cv::HOGDescriptor verifierDescriptor() {
   return cv::HOGDescriptor(cv::Size(64, 64), cv::Size(16, 16), cv::Size(8, 8), cv::Size(8, 8), 9);
 }
 
-void verifierFeatures(const cv::Mat& bgr, std::vector<float>& out, const cv::HOGDescriptor& hog, cv::Mat& scratch) {
+void verifierFeatures(const cv::Mat& bgr, std::vector<float>& out, VerifierScratch& s) {
   out.clear();
   if (bgr.size() != cv::Size(64, 64))
-    cv::resize(bgr, scratch, cv::Size(64, 64), 0, 0, cv::INTER_AREA);
+    cv::resize(bgr, s.resized, cv::Size(64, 64), 0, 0, cv::INTER_AREA);
   else
-    bgr.copyTo(scratch);
-  if (scratch.channels() == 1) cv::cvtColor(scratch, scratch, cv::COLOR_GRAY2BGR);
-  cv::cvtColor(scratch, scratch, cv::COLOR_BGR2YCrCb);
-  cv::Mat channel;
-  std::vector<float> f;
+    bgr.copyTo(s.resized);
+  if (s.resized.channels() == 1) cv::cvtColor(s.resized, s.resized, cv::COLOR_GRAY2BGR);
+  cv::cvtColor(s.resized, s.ycrcb, cv::COLOR_BGR2YCrCb);
   for (int c = 0; c < 3; c++) {
-    cv::extractChannel(scratch, channel, c);
-    hog.compute(channel, f);
-    out.insert(out.end(), f.begin(), f.end());
+    cv::extractChannel(s.ycrcb, s.channel, c);
+    s.grid.compute(s.channel);
+    s.grid.appendWindow(0, 0, cv::Size(64, 64), out);
     // 32-bin histogram of the channel, as fractions.
     float hist[32] = {};
     for (int y = 0; y < 64; y++)
-      for (const uint8_t *p = channel.ptr(y), *e = p + 64; p < e; p++) hist[*p >> 3] += 1.0f / 4096;
+      for (const uint8_t *p = s.channel.ptr(y), *e = p + 64; p < e; p++) hist[*p >> 3] += 1.0f / 4096;
     out.insert(out.end(), hist, hist + 32);
   }
   // A 16x16 thumbnail: the rough colour layout.
-  cv::Mat small;
-  cv::resize(scratch, small, cv::Size(16, 16), 0, 0, cv::INTER_AREA);
+  cv::resize(s.ycrcb, s.thumbnail, cv::Size(16, 16), 0, 0, cv::INTER_AREA);
   for (int y = 0; y < 16; y++)
-    for (const uint8_t *p = small.ptr(y), *e = p + 48; p < e; p++) out.push_back(*p / 255.0f);
+    for (const uint8_t *p = s.thumbnail.ptr(y), *e = p + 48; p < e; p++) out.push_back(*p / 255.0f);
 }
 
 double windowMargin(const HogWindowModel& m, const cv::HOGDescriptor& hog, const cv::Mat& crop,
@@ -223,10 +314,10 @@ double windowMargin(const HogWindowModel& m, const cv::HOGDescriptor& hog, const
 }
 
 bool classifyCrop(const HogWindowModel& m, const cv::HOGDescriptor& hog, const cv::Mat& crop, std::vector<float>& f,
-                  cv::Mat& scratch) {
+                  VerifierScratch& scratch) {
   if (windowMargin(m, hog, crop, f) <= m.threshold) return false;
   if (m.verifier.empty()) return true;
-  verifierFeatures(crop, f, verifierDescriptor(), scratch);
+  verifierFeatures(crop, f, scratch);
   return linearMargin(m.verifier, f) > 0;
 }
 

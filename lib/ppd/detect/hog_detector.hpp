@@ -8,6 +8,7 @@
 
 #include "ppd/detect/detection.hpp"
 #include "ppd/detect/ground_constraint.hpp"
+#include "ppd/detect/hog_features.hpp"
 
 #include <opencv2/objdetect.hpp>
 
@@ -53,18 +54,63 @@ struct HogSearch {
   // height the frame is upsampled (costly: each halving of it costs about
   // two full-resolution scales). 0: the model's own height.
   double min_object_height = 0;
+  // cv::HOGDescriptor::detect on every scale, as plain OpenCV HOG does (the
+  // benchmark's baseline); false: the project's own features (hog_features.hpp),
+  // the same margins computed once per block, when the layout allows.
+  bool opencv_features = false;
+};
+
+// What computing the verifier's features needs, kept between calls so that
+// verifying a window allocates nothing.
+struct VerifierScratch {
+  cv::Mat resized, ycrcb, channel, thumbnail;
+  HogBlockGrid grid;
+};
+
+// The block grids of one frame's scaled strips, kept for the frame so that
+// a second detector searching the same scales of the same image (the people
+// and vehicle first stages share the scale ladder and the 8-pixel block
+// layout) reads the blocks instead of computing them again.
+class HogFrameGrids {
+ public:
+  struct Level {
+    double scale = 0;
+    int top = 0, bottom = 0;  // the frame rows it covers
+    HogBlockGrid grid;
+  };
+  // A new frame: forget the levels (their memory is kept).
+  void reset() { used_ = 0; image_ = nullptr; }
+  // The level of `image` at `scale` whose rows include [top, bottom), if any.
+  const Level* find(const cv::Mat& image, double scale, int top, int bottom) const;
+  // A level to fill for `image`; discards the levels of any other image.
+  Level& add(const cv::Mat& image);
+
+ private:
+  std::vector<Level> levels_;
+  std::size_t used_ = 0;
+  const uchar* image_ = nullptr;
+  cv::Size image_size_;
 };
 
 class HogDetector {
  public:
   HogDetector(const HogWindowModel& model, const HogSearch& search = HogSearch());
 
-  // Objects in an 8-bit frame (grey, or BGR for a model trained on colour).
-  // `road`, when valid, confines the search. Appends to `out`.
-  void detect(const cv::Mat& image, const GroundConstraint* road, std::vector<Detection>& out);
+  // Objects in an 8-bit frame (grey or BGR; a model trained on colour HOG
+  // still scores grey gradients, a little differently). `road`, when valid,
+  // confines the search. Appends to `out`.
+  // `verifier_image`, when not empty, is the colour frame the verifier
+  // looks at while the first stage searches `image` (the grey frame).
+  void detect(const cv::Mat& image, const GroundConstraint* road, std::vector<Detection>& out,
+              const cv::Mat& verifier_image = cv::Mat());
   // Windows the last detect() evaluated (the cost the constraint saves).
   long long windowsEvaluated() const { return windows_; }
+  // First-stage windows the last detect() passed to the verifier.
+  int windowsVerified() const { return verified_; }
   const HogWindowModel& model() const { return model_; }
+  // Grids to record this detector's levels in and to take levels from (not
+  // owned; nullptr: none). Whoever shares them resets them every frame.
+  void shareGrids(HogFrameGrids* grids) { shared_ = grids; }
 
  private:
   HogWindowModel model_;
@@ -75,12 +121,29 @@ class HogDetector {
   std::vector<double> weights_;
   std::vector<Detection> found_;
   void verify(const cv::Mat& image);
+  void searchScaled();  // windows of scaled_ into hits_ and weights_ (OpenCV's HOG)
+  // Windows of `grid` whose top block row is in [first_row, end_row) into hits_ and weights_.
+  void searchGrid(const HogBlockGrid& grid, int first_row, int end_row);
+  HogFrameGrids* shared_ = nullptr;
   std::vector<cv::Rect2f> windows_of_found_, rejected_;
   std::vector<int> order_, accepted_;
-  cv::HOGDescriptor verifier_hog_;
-  cv::Mat crop_;
+  VerifierScratch verifier_scratch_;
+  // The frame halved again and again (area means), built as the verifier
+  // first needs each level: a large window is cut from the smallest level
+  // where it is still at least 64 px, so shrinking it to 64x64 reads a few
+  // thousand pixels, not all of its own. halves_[k] is the frame / 2^(k+1).
+  std::vector<cv::Mat> halves_;
+  int halves_built_ = 0;
+  const cv::Mat& half(const cv::Mat& image, int level);
+  // The project's own HOG (hog_features.hpp) when the model's layout and the
+  // stride allow it, else OpenCV's.
+  bool own_hog_ = false;
+  HogBlockGrid grid_;
+  HogGridScratch grid_scratch_;  // for the grids it records in shared_
+  HogWindowScorer scorer_;
   std::vector<float> features_;
   long long windows_ = 0;
+  int verified_ = 0;
 };
 
 // Linear SVM weights (bias last) separating rows of `positives` from rows
@@ -90,8 +153,10 @@ std::vector<float> trainLinearSvm(const cv::Mat& positives, const cv::Mat& negat
 // w . x + b.
 double linearMargin(const std::vector<float>& weights, const std::vector<float>& x);
 
-// The verifier's features of a BGR crop (any size; resized to 64x64).
-void verifierFeatures(const cv::Mat& bgr, std::vector<float>& out, const cv::HOGDescriptor& hog64, cv::Mat& scratch);
+// The verifier's features of a BGR crop (any size; resized to 64x64): the
+// HOG of the 64x64 window (cv::HOGDescriptor's layout of verifierDescriptor())
+// and a 32-bin histogram of each YCrCb channel, then a 16x16 thumbnail.
+void verifierFeatures(const cv::Mat& bgr, std::vector<float>& out, VerifierScratch& scratch);
 cv::HOGDescriptor verifierDescriptor();
 
 // The first-stage margin of a crop of the model's window size (positive: object).
@@ -99,6 +164,6 @@ double windowMargin(const HogWindowModel& m, const cv::HOGDescriptor& hog, const
                     std::vector<float>& scratch);
 // Whether a crop of the window size is an object: both stages.
 bool classifyCrop(const HogWindowModel& m, const cv::HOGDescriptor& hog, const cv::Mat& crop,
-                  std::vector<float>& scratch, cv::Mat& scratch_image);
+                  std::vector<float>& scratch, VerifierScratch& verifier_scratch);
 
 }  // namespace ppd::det
