@@ -1,5 +1,6 @@
 // The diary's exports: events as JSON and CSV, trajectories as GeoJSON.
 #include "ppd/diary/diary.hpp"
+#include "ppd/diary/event_json.hpp"
 #include "ppd/json.hpp"
 
 #include <cstdio>
@@ -31,7 +32,9 @@ namespace {
 Json seconds(int64_t ns) { return ns == kNoTime ? Json() : Json(double(ns) / 1e9); }
 Json wall(int64_t ns) { return ns == kNoTime ? Json() : Json(isoUtc(ns)); }
 
-Json eventJson(const Event& e) {
+}  // namespace
+
+Json eventToJson(const Event& e) {
   Json j = Json::object();
   j["drive"] = e.drive_id;
   j["id"] = e.event_id;
@@ -68,6 +71,8 @@ Json eventJson(const Event& e) {
   return j;
 }
 
+namespace {
+
 // RFC 4180: quoted when it holds a separator, a quote or a line break; inner
 // quotes doubled. Nothing else is changed, so a name reads back verbatim.
 std::string csvField(const std::string& s) {
@@ -87,7 +92,7 @@ std::string timeField(int64_t ns) { return ns == kNoTime ? "" : number(double(ns
 
 std::string eventsToJson(const std::vector<Event>& events) {
   Json all = Json::array();
-  for (const Event& e : events) all.push(eventJson(e));
+  for (const Event& e : events) all.push(eventToJson(e));
   return all.dump() + "\n";
 }
 
@@ -149,7 +154,7 @@ std::string trajectoryToGeoJson(const std::vector<DriveTrajectory>& drives, cons
     f["geometry"] = Json::object();
     f["geometry"]["type"] = "Point";
     f["geometry"]["coordinates"] = Json(Json::Array{Json(e.start_x), Json(e.start_z)});
-    f["properties"] = eventJson(e);
+    f["properties"] = eventToJson(e);
     f["properties"]["kind"] = "event";
     features.push(std::move(f));
   }
