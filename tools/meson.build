@@ -66,6 +66,15 @@ executable('ppd-eval-visual', 'ppd-eval-visual.cpp',
   cpp_args : ['-DPPD_SCENARIO_SOURCE_DIR="' + meson.project_source_root() / 'scenarios' + '"'],
   dependencies : [libppd_dep])
 
-ppd_diary_exe = executable('ppd-diary', 'ppd-diary.cpp',
-  dependencies : [libppd_diary_dep],
+# ppd-diary serve: libsoup 3 for HTTP, and the viewer's page compiled in
+# with GResource, so the installed command needs no files beside it.
+soup_dep = dependency('libsoup-3.0', version : '>= 3.0')
+gio_dep = dependency('gio-2.0')
+gnome = import('gnome')
+viewer_resources = gnome.compile_resources('viewer-resources', 'viewer/viewer.gresource.xml',
+  source_dir : 'viewer', c_name : 'ppd_viewer')
+ppd_serve_sources = files('serve/server.cpp', 'serve/api.cpp', 'serve/clip_files.cpp')
+
+ppd_diary_exe = executable('ppd-diary', 'ppd-diary.cpp', ppd_serve_sources, viewer_resources,
+  dependencies : [libppd_diary_dep, soup_dep, gio_dep],
   install : true)

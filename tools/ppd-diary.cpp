@@ -7,12 +7,14 @@
 //   ppd-diary export  [DIARY] --format json|csv|geojson [--output FILE] [search options]
 //   ppd-diary teach   [DIARY] --drive N --from S --to S --event NAME --output LABELS.json
 //                             [--trajectories METAS.jsonl] [--margin S] [--fps HZ]
+//   ppd-diary serve   [DIARY] [--port N] [--address IP] [--clips DIR]
 //
 // DIARY defaults to diary.db. TIME is "YYYY-MM-DD[THH:MM[:SS]]" in local
 // time, with a trailing Z for UTC, or "@" and Unix seconds. The diary is
 // opened read-only, so these commands are safe while a pipeline writes it.
 #include "ppd/diary/diary.hpp"
 #include "ppd/json.hpp"
+#include "serve/server.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -41,6 +43,7 @@ namespace {
                "       ppd-diary export  [DIARY] --format json|csv|geojson [--output FILE] [search options]\n"
                "       ppd-diary teach   [DIARY] --drive N --from S --to S --event NAME --output LABELS.json\n"
                "                                 [--trajectories METAS.jsonl] [--margin S] [--fps HZ]\n"
+               "       ppd-diary serve   [DIARY] [--port N (8470)] [--address IP (127.0.0.1)] [--clips DIR]\n"
                "TIME: YYYY-MM-DD[THH:MM[:SS]] local time (Z: UTC) or @UNIX-SECONDS; DIARY: diary.db by default\n");
   std::exit(2);
 }
@@ -109,6 +112,7 @@ struct Options {
   std::string from_text, to_text;
   double margin = 30, fps = 10;
   std::optional<double> radius;
+  serve::ServeOptions serve;
 };
 
 Options parse(int argc, char** argv) {
@@ -141,6 +145,12 @@ Options parse(int argc, char** argv) {
     else if (a == "--trajectories") o.trajectories = value();
     else if (a == "--margin") o.margin = number(a, value());
     else if (a == "--fps") o.fps = number(a, value());
+    else if (a == "--port") {
+      const double port = number(a, value());
+      if (port < 0 || port > 65535 || port != std::floor(port)) fail("--port takes 0 to 65535");
+      o.serve.port = int(port);
+    } else if (a == "--address") o.serve.address = value();
+    else if (a == "--clips") o.serve.clips = value();
     else if (a == "--help" || a == "-h") usage();
     else if (!a.empty() && a[0] == '-') fail("unknown option " + a);
     else if (!have_diary) {
@@ -326,8 +336,12 @@ int teach(const Diary& d, const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Options o = parse(argc, argv);
+  Options o = parse(argc, argv);
   try {
+    if (o.command == "serve") {
+      o.serve.diary = o.diary;
+      return serve::serveDiary(o.serve);
+    }
     if (o.command != "list" && o.command != "search" && o.command != "summary" && o.command != "export" &&
         o.command != "teach")
       usage();

@@ -1,0 +1,222 @@
+#include "api.hpp"
+
+#include "ppd/diary/event_json.hpp"
+#include "ppd/json.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdlib>
+#include <optional>
+#include <vector>
+
+namespace ppd::serve {
+
+using namespace ppd::diary;
+
+namespace {
+
+double number(const QueryParams& q, const std::string& name) {
+  const std::string& v = q.at(name);
+  char* end = nullptr;
+  const double d = std::strtod(v.c_str(), &end);
+  if (v.empty() || *end || !std::isfinite(d)) throw ApiError(400, name + " takes a number, not \"" + v + "\"");
+  return d;
+}
+
+std::optional<double> optionalNumber(const QueryParams& q, const std::string& name) {
+  const auto it = q.find(name);
+  if (it == q.end() || it->second.empty()) return std::nullopt;  // an empty form field is no filter
+  return number(q, name);
+}
+
+int64_t wholeNumber(const std::string& text, const std::string& what) {
+  char* end = nullptr;
+  const long long v = std::strtoll(text.c_str(), &end, 10);
+  if (text.empty() || *end) throw ApiError(404, "no " + what + " \"" + text + "\"");
+  return v;
+}
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return s;
+}
+
+std::vector<std::string> segments(const std::string& path) {
+  std::vector<std::string> out;
+  std::size_t begin = 0;
+  while (begin <= path.size()) {
+    const std::size_t slash = path.find('/', begin);
+    const std::string part = path.substr(begin, slash == std::string::npos ? std::string::npos : slash - begin);
+    if (!part.empty()) out.push_back(part);
+    if (slash == std::string::npos) break;
+    begin = slash + 1;
+  }
+  return out;
+}
+
+Json driveJson(const Drive& d) {
+  Json j = Json::object();
+  j["id"] = d.id;
+  j["source"] = d.info.source_uri;
+  j["wall_start"] = d.info.start_wall_ns == kNoTime ? Json() : Json(isoUtc(d.info.start_wall_ns));
+  j["wall_clock"] = d.info.wall_clock;
+  j["duration"] = d.totals.duration;
+  j["distance"] = d.totals.distance;
+  j["stopped"] = d.totals.stopped;
+  return j;
+}
+
+Json summaryJson(const Summary& s) {
+  Json j = Json::object();
+  j["drives"] = s.drives;
+  j["duration"] = s.duration;
+  j["distance"] = s.distance;
+  j["driving"] = s.driving();
+  j["stopped"] = s.stopped;
+  j["events"] = s.events;
+  j["per_hour"] = s.perHour();
+  j["per_100km"] = s.per100km();
+  Json by_type = Json::object();
+  for (const auto& [type, n] : s.by_type) by_type[type] = n;
+  j["by_type"] = std::move(by_type);
+  return j;
+}
+
+}  // namespace
+
+EventFilter filterFrom(const QueryParams& q) {
+  EventFilter f;
+  if (auto it = q.find("type"); it != q.end() && !it->second.empty()) f.type = it->second;
+  // Unix seconds; the page converts its local-time fields.
+  if (auto v = optionalNumber(q, "from")) f.from_wall_ns = int64_t(std::llround(*v * 1e9));
+  if (auto v = optionalNumber(q, "to")) f.to_wall_ns = int64_t(std::llround(*v * 1e9));
+  if (auto v = optionalNumber(q, "min_speed")) f.min_speed = *v / 3.6;
+  if (auto v = optionalNumber(q, "drive")) f.drive_id = int64_t(*v);
+  const auto near = q.find("near");
+  const std::optional<double> radius = optionalNumber(q, "radius");
+  if (near != q.end() && !near->second.empty()) {
+    const std::size_t comma = near->second.find(',');
+    if (comma == std::string::npos || !radius || *radius < 0)
+      throw ApiError(400, "near takes \"x,z\" in metres with a radius");
+    const QueryParams parts{{"near x", near->second.substr(0, comma)}, {"near z", near->second.substr(comma + 1)}};
+    f.near = Place{number(parts, "near x"), number(parts, "near z"), *radius};
+  } else if (radius) {
+    throw ApiError(400, "radius goes with near=x,z");
+  }
+  return f;
+}
+
+bool matchesText(const Event& e, const std::string& text) {
+  const std::string needle = lower(text);
+  if (needle.empty()) return true;
+  for (const std::string& hay : {e.type, e.cause, isoUtc(e.start_wall_ns), "#" + std::to_string(e.event_id)})
+    if (lower(hay).find(needle) != std::string::npos) return true;
+  return false;
+}
+
+DiaryApi::DiaryApi(const Diary& diary, const ClipFolder& clips, std::string diary_dir)
+    : diary_(diary), clips_(clips), diary_dir_(std::move(diary_dir)) {}
+
+std::string DiaryApi::get(const std::string& path, const QueryParams& query) const {
+  const std::vector<std::string> parts = segments(path);
+  // Each clip gets the URL the viewer plays it from, or null when the file
+  // is outside the served folder.
+  auto eventWithUrls = [this](const Event& e) {
+    Json j = eventToJson(e);
+    Json& clips = j["clips"];
+    for (std::size_t i = 0; i < e.clips.size(); i++) {
+      const std::optional<std::string> url = clips_.urlFor(e.clips[i].path, diary_dir_);
+      clips.asArray()[i]["url"] = url ? Json(*url) : Json();
+    }
+    return j;
+  };
+
+  if (parts.size() == 1 && parts[0] == "events") {
+    const auto text = query.find("q");
+    Json out = Json::array();
+    for (const Event& e : diary_.events(filterFrom(query)))
+      if (text == query.end() || matchesText(e, text->second)) out.push(eventWithUrls(e));
+    return out.dump();
+  }
+  if (parts.size() == 1 && parts[0] == "summary") {
+    std::optional<int64_t> drive;
+    if (auto v = optionalNumber(query, "drive")) drive = int64_t(*v);
+    return summaryJson(diary_.summary(drive)).dump();
+  }
+  if (parts.size() == 1 && parts[0] == "drives") {
+    Json out = Json::array();
+    for (const Drive& d : diary_.drives()) {
+      Json j = driveJson(d);
+      j["events"] = diary_.summary(d.id).events;
+      out.push(std::move(j));
+    }
+    return out.dump();
+  }
+  if (parts.size() >= 2 && parts[0] == "drives") {
+    const int64_t id = wholeNumber(parts[1], "drive");
+    const std::optional<Drive> drive = diary_.drive(id);
+    if (!drive) throw ApiError(404, "no drive " + parts[1]);
+    if (parts.size() == 2) {
+      Json j = driveJson(*drive);
+      j["summary"] = summaryJson(diary_.summary(id));
+      return j.dump();
+    }
+    if (parts.size() == 3 && parts[2] == "trajectory") {
+      // Columns rather than one object per sample: a third of the bytes.
+      Json t = Json::array(), x = Json::array(), z = Json::array(), speed = Json::array(),
+           odometer = Json::array(), stopped = Json::array();
+      for (const TrajectorySample& s : diary_.trajectory(id)) {
+        t.push(s.t);
+        x.push(s.x);
+        z.push(s.z);
+        speed.push(s.speed);
+        odometer.push(s.odometer);
+        stopped.push(s.stopped);
+      }
+      Json j = Json::object();
+      j["drive"] = id;
+      j["t"] = std::move(t);
+      j["x"] = std::move(x);
+      j["z"] = std::move(z);
+      j["speed"] = std::move(speed);
+      j["odometer"] = std::move(odometer);
+      j["stopped"] = std::move(stopped);
+      return j.dump();
+    }
+    if (parts.size() == 4 && parts[2] == "events") {
+      const int64_t event_id = wholeNumber(parts[3], "event");
+      EventFilter f;
+      f.drive_id = id;
+      for (const Event& e : diary_.events(f)) {
+        if (int64_t(e.event_id) != event_id) continue;
+        Json j = eventWithUrls(e);
+        // The actors' paths, for the map (the paper's Figure 18).
+        Json tracks = Json::array();
+        for (const Track& tr : diary_.tracks(id)) {
+          if (std::find(e.actors.begin(), e.actors.end(), tr.track_id) == e.actors.end()) continue;
+          Json tj = Json::object();
+          tj["id"] = tr.track_id;
+          tj["class"] = tr.object_class;
+          tj["vehicle_type"] = tr.vehicle_type;
+          Json t = Json::array(), x = Json::array(), z = Json::array();
+          for (const TrackSample& s : tr.samples) {
+            t.push(s.t);
+            x.push(s.world_x);
+            z.push(s.world_z);
+          }
+          tj["t"] = std::move(t);
+          tj["x"] = std::move(x);
+          tj["z"] = std::move(z);
+          tracks.push(std::move(tj));
+        }
+        j["tracks"] = std::move(tracks);
+        return j.dump();
+      }
+      throw ApiError(404, "drive " + parts[1] + " has no event " + parts[3]);
+    }
+  }
+  throw ApiError(404, "no such API path: /api" + path);
+}
+
+}  // namespace ppd::serve

@@ -1,0 +1,22 @@
+// `ppd-diary serve`: the diary viewer over HTTP with libsoup 3 — the JSON
+// API (api.hpp), the page's files compiled into the binary (GResource,
+// tools/viewer/), and the clips from one folder (clip_files.hpp).
+#pragma once
+
+#include <string>
+
+namespace ppd::serve {
+
+struct ServeOptions {
+  std::string diary = "diary.db";
+  // Loopback unless the user says otherwise: the diary is personal.
+  std::string address = "127.0.0.1";
+  int port = 8470;    // 0: any free port (printed)
+  std::string clips;  // "" : the folder "clips" beside the diary
+};
+
+// Serves until SIGINT or SIGTERM; prints "serving DIARY at http://ADDRESS:PORT/"
+// on stdout once listening. Returns the process's exit status.
+int serveDiary(const ServeOptions& options);
+
+}  // namespace ppd::serve
