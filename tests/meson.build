@@ -82,3 +82,22 @@ if system_python.found() and ppdmeta_gir.length() > 0
     args : [files('python/test_gi_metas.py')],
     env : env, timeout : 300, depends : [ppdmeta_gir[1], gstppd])
 endif
+
+# ppd-diary serve over real HTTP (raw sockets): binding, the page, the API,
+# clips with Range, and every way out of the clip folder.
+test('tool-diary-serve',
+  executable('test-tool-diary-serve', 'tools/test_diary_serve.cpp', '../tools/serve/clip_files.cpp',
+    include_directories : include_directories('../tools'), dependencies : [libppd_diary_dep, gtest_dep]),
+  env : test_env, protocol : 'gtest', timeout : 120, depends : [ppd_diary_exe])
+
+# The viewer in headless Chromium, driven by playwright-core from npm
+# (tests/browser/package-lock.json), installed into the build folder.
+viewer_diary_exe = executable('ppd-test-viewer-diary', 'browser/make_viewer_diary.cpp',
+  dependencies : [libppd_diary_dep, gst_dep])
+browser_env = test_env
+browser_env.set('PPD_VIEWER_DIARY', viewer_diary_exe.full_path())
+browser_env.set('PPD_BROWSER_DEPS', meson.current_build_dir() / 'browser-node')
+browser_env.set('PPD_TEST_LOG_DIR', meson.project_build_root() / 'meson-logs')
+test('browser-viewer', find_program('bash'),
+  args : [files('browser/run-browser-test.sh')],
+  env : browser_env, timeout : 240, depends : [ppd_diary_exe, viewer_diary_exe])

@@ -1,0 +1,558 @@
+// ppd-diary serve over real HTTP: the process is started as a user would
+// (PPD_DIARY), and every request is written byte for byte on a raw socket,
+// so that no client library tidies a hostile path ("..", "%2e%2e", "%2f")
+// before the server sees it. What is checked: loopback binding, the page
+// from the binary, the API against lib/diary's own queries, hostile names
+// returned verbatim and inert SQL, clips with Range and their types, and
+// every way out of the clip folder refused.
+#include "serve/clip_files.hpp"
+
+#include "ppd/diary/diary.hpp"
+#include "ppd/json.hpp"
+
+#include <gtest/gtest.h>
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cctype>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <regex>
+#include <string>
+#include <thread>
+#include <vector>
+
+using namespace ppd;
+using namespace ppd::diary;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int64_t kSecond = 1000000000;
+constexpr int64_t kStart = 1765000000LL * kSecond;
+const char* const kScriptName = "<script>window.__ppdInjected=1</script>";
+const char* const kQuoteName = "x' OR '1'='1";
+const std::string kSecret = "SECRET-OUTSIDE-THE-CLIP-FOLDER";
+
+struct Response {
+  int status = 0;
+  std::map<std::string, std::string> headers;  // lower-case names
+  std::string body;
+  bool connected = false;
+};
+
+// One request on a fresh connection; `raw` is sent as it is.
+Response rawRequest(const std::string& address, int port, const std::string& raw) {
+  Response r;
+  const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_in sa{};
+  sa.sin_family = AF_INET;
+  sa.sin_port = htons(uint16_t(port));
+  inet_pton(AF_INET, address.c_str(), &sa.sin_addr);
+  if (connect(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa) != 0) {
+    close(fd);
+    return r;
+  }
+  r.connected = true;
+  std::size_t sent = 0;
+  while (sent < raw.size()) {
+    const ssize_t n = send(fd, raw.data() + sent, raw.size() - sent, MSG_NOSIGNAL);
+    if (n <= 0) break;
+    sent += std::size_t(n);
+  }
+  std::string text;
+  char buf[65536];
+  // "Connection: close": the server ends the response by closing.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (std::chrono::steady_clock::now() < deadline) {
+    pollfd p{fd, POLLIN, 0};
+    if (poll(&p, 1, 200) <= 0) continue;
+    const ssize_t n = recv(fd, buf, sizeof buf, 0);
+    if (n <= 0) break;
+    text.append(buf, std::size_t(n));
+  }
+  close(fd);
+  const std::size_t end = text.find("\r\n\r\n");
+  if (end == std::string::npos) return r;
+  const std::string head = text.substr(0, end);
+  r.body = text.substr(end + 4);
+  std::size_t line_end = head.find("\r\n");
+  const std::string status_line = head.substr(0, line_end);
+  if (status_line.size() >= 12) r.status = std::atoi(status_line.substr(9, 3).c_str());
+  while (line_end != std::string::npos) {
+    const std::size_t next = head.find("\r\n", line_end + 2);
+    const std::string line = head.substr(line_end + 2, next == std::string::npos ? std::string::npos : next - line_end - 2);
+    const std::size_t colon = line.find(':');
+    if (colon != std::string::npos) {
+      std::string name = line.substr(0, colon);
+      for (char& c : name) c = char(std::tolower(static_cast<unsigned char>(c)));
+      std::string value = line.substr(colon + 1);
+      value.erase(0, value.find_first_not_of(' '));
+      r.headers[name] = value;
+    }
+    line_end = next;
+  }
+  return r;
+}
+
+Response get(int port, const std::string& target, const std::string& extra_headers = "",
+             const std::string& method = "GET", const std::string& address = "127.0.0.1") {
+  return rawRequest(address, port,
+                    method + " " + target + " HTTP/1.1\r\nHost: " + address + ":" + std::to_string(port) +
+                        "\r\nConnection: close\r\n" + extra_headers + "\r\n");
+}
+
+void writeFile(const fs::path& p, const std::string& bytes) {
+  fs::create_directories(p.parent_path());
+  std::ofstream out(p, std::ios::binary);
+  out << bytes;
+}
+
+// Bytes that differ at every offset, so a wrong range shows.
+std::string pattern(std::size_t n) {
+  std::string s(n, '\0');
+  for (std::size_t i = 0; i < n; i++) s[i] = char((i * 7 + i / 256) & 0xff);
+  return s;
+}
+
+Event makeEvent(int64_t drive, uint64_t id, const std::string& type, double start, double end, double speed,
+                double x, double z) {
+  Event e;
+  e.drive_id = drive;
+  e.event_id = id;
+  e.type = type;
+  e.complete = true;
+  e.start_running_ns = e.start_stream_ns = int64_t(start * kSecond);
+  e.end_running_ns = e.end_stream_ns = int64_t(end * kSecond);
+  e.confidence = 0.8;
+  e.cause = "none";
+  e.mean_speed = speed;
+  e.distance = speed * (end - start);
+  e.start_x = x;
+  e.start_z = z;
+  e.end_x = x;
+  e.end_z = z + e.distance;
+  return e;
+}
+
+// A diary with two drives, hostile names, clips inside and outside the clip
+// folder, and the traps: a secret beside the folder, symlinks out of it.
+class ServeTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    char tmpl[] = "/tmp/ppd-serve-test-XXXXXX";
+    dir_ = new fs::path(mkdtemp(tmpl));
+    const fs::path& d = *dir_;
+    {
+      Diary diary((d / "diary.db").string());
+      DriveInfo info;
+      info.source_uri = "file:///drive.mp4";
+      info.start_wall_ns = kStart;
+      info.wall_clock = "reference";
+      const int64_t one = diary.beginDrive(info);
+      for (int i = 0; i <= 120; i++)
+        diary.addSample(one, {i * 0.5, 0, i * 0.5 * 10, 0, 10, i * 0.5 * 10, 0});
+      diary.setTotals(one, {60, 600, 0});
+      diary.putEvent(makeEvent(one, 1, "overtake", 10, 16, 15, 0, 100));
+      Event stop = makeEvent(one, 2, "sudden-stop-pedestrian", 30, 33, 8, 0, 300);
+      stop.cause = "pedestrian";
+      stop.stop_distance = 9.5;
+      stop.actors = {7};
+      Track walker;
+      walker.track_id = 7;
+      walker.object_class = "pedestrian";
+      walker.vehicle_type = "none";
+      walker.samples = {{29, 3, 310}, {30, 2, 310}, {31, 1, 310}};
+      diary.putEvent(stop, {walker});
+      diary.putEvent(makeEvent(one, 3, kScriptName, 40, 42, 20, 0, 400));
+      diary.putEvent(makeEvent(one, 4, kQuoteName, 44, 46, 5, 0, 440));
+      diary.addClip(one, 1, {"clips/event-1.webm", 5 * kSecond, 21 * kSecond});
+      diary.addClip(one, 2, {(d / "clips" / "sub" / "event 2.mp4").string(), 25 * kSecond, 38 * kSecond});
+      diary.addClip(one, 3, {"secret.webm", 35 * kSecond, 45 * kSecond});  // beside the folder: not served
+      info.start_wall_ns = kStart + 3600 * kSecond;
+      const int64_t two = diary.beginDrive(info);
+      diary.addSample(two, {0, 0, 0, 0, 0, 0, 0});
+      diary.setTotals(two, {30, 100, 10});
+      diary.putEvent(makeEvent(two, 1, "overtake", 5, 9, 25, 0, 50));
+      diary.putEvent(makeEvent(two, 2, "sudden-stop-vehicle", 20, 24, 12, 0, 80));
+    }
+    webm_ = new std::string(pattern(10000));
+    writeFile(d / "clips" / "event-1.webm", *webm_);
+    writeFile(d / "clips" / "sub" / "event 2.mp4", pattern(3000));
+    writeFile(d / "clips" / ".hidden.webm", kSecret);
+    writeFile(d / "clips" / "notes.txt", kSecret);
+    writeFile(d / "secret.webm", kSecret);
+    fs::create_symlink(d / "secret.webm", d / "clips" / "escape.webm");
+    fs::create_symlink(d, d / "clips" / "escape-dir");
+    fs::create_symlink("event-1.webm", d / "clips" / "alias.webm");  // inside: fine
+    server_ = new Server(start({"--clips", (d / "clips").string()}));
+  }
+
+  static void TearDownTestSuite() {
+    stop(*server_);
+    EXPECT_EQ(server_->exit_status, 0) << "the server should stop cleanly on SIGTERM";
+    delete server_;
+    fs::remove_all(*dir_);
+    delete dir_;
+    delete webm_;
+  }
+
+  struct Server {
+    pid_t pid = -1;
+    int port = 0;
+    std::string url;
+    int exit_status = -1;
+  };
+
+  // Starts `ppd-diary serve DIARY --port 0 ARGS...` and reads where it listens.
+  static Server start(const std::vector<std::string>& args) {
+    Server s;
+    const char* tool = std::getenv("PPD_DIARY");
+    EXPECT_NE(tool, nullptr) << "PPD_DIARY (the ppd-diary tool) is not set";
+    if (!tool) return s;
+    int out[2];
+    EXPECT_EQ(pipe2(out, O_CLOEXEC), 0);
+    std::vector<std::string> argv = {tool, "serve", (*dir_ / "diary.db").string(), "--port", "0"};
+    argv.insert(argv.end(), args.begin(), args.end());
+    s.pid = fork();
+    if (s.pid == 0) {
+      dup2(out[1], 1);
+      std::vector<char*> cargv;
+      for (std::string& a : argv) cargv.push_back(a.data());
+      cargv.push_back(nullptr);
+      execv(tool, cargv.data());
+      _exit(127);
+    }
+    close(out[1]);
+    std::string text;
+    const std::regex listening("at http://([0-9.]+):([0-9]+)/");
+    std::smatch m;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (!std::regex_search(text, m, listening) && std::chrono::steady_clock::now() < deadline) {
+      pollfd p{out[0], POLLIN, 0};
+      if (poll(&p, 1, 200) <= 0) continue;
+      char buf[512];
+      const ssize_t n = read(out[0], buf, sizeof buf);
+      if (n <= 0) break;
+      text.append(buf, std::size_t(n));
+    }
+    close(out[0]);
+    EXPECT_TRUE(std::regex_search(text, m, listening)) << "ppd-diary serve printed: " << text;
+    if (std::regex_search(text, m, listening)) {
+      s.url = m[0];
+      s.port = std::stoi(m[2]);
+    }
+    return s;
+  }
+
+  static void stop(Server& s) {
+    if (s.pid <= 0) return;
+    kill(s.pid, SIGTERM);
+    int status = 0;
+    waitpid(s.pid, &status, 0);
+    s.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    s.pid = -1;
+  }
+
+  static int port() { return server_->port; }
+  static Diary diary() { return Diary((*dir_ / "diary.db").string(), Diary::Mode::ReadOnly); }
+
+  static fs::path* dir_;
+  static std::string* webm_;
+  static Server* server_;
+};
+
+fs::path* ServeTest::dir_ = nullptr;
+std::string* ServeTest::webm_ = nullptr;
+ServeTest::Server* ServeTest::server_ = nullptr;
+
+std::vector<std::pair<int64_t, uint64_t>> eventKeys(const Json& list) {
+  std::vector<std::pair<int64_t, uint64_t>> out;
+  for (const Json& e : list.asArray())
+    out.emplace_back(int64_t(e.find("drive")->asNumber()), uint64_t(e.find("id")->asNumber()));
+  return out;
+}
+
+std::vector<std::pair<int64_t, uint64_t>> eventKeys(const std::vector<Event>& list) {
+  std::vector<std::pair<int64_t, uint64_t>> out;
+  for (const Event& e : list) out.emplace_back(e.drive_id, e.event_id);
+  return out;
+}
+
+// Is the socket listening on exactly this IPv4 address and port?
+bool listeningOn(const std::string& hex_address, int port) {
+  std::ifstream tcp("/proc/net/tcp");
+  char want[32];
+  std::snprintf(want, sizeof want, "%s:%04X", hex_address.c_str(), port);
+  std::string line;
+  while (std::getline(tcp, line))
+    if (line.find(want) != std::string::npos && line.find(" 0A ") != std::string::npos) return true;
+  return false;
+}
+
+}  // namespace
+
+TEST_F(ServeTest, ListensOnLoopbackOnlyUnlessTold) {
+  EXPECT_EQ(server_->url.rfind("at http://127.0.0.1:", 0), 0u) << server_->url;
+  EXPECT_TRUE(listeningOn("0100007F", port())) << "not listening on 127.0.0.1:" << port();
+  EXPECT_FALSE(listeningOn("00000000", port())) << "listening on every interface";
+  // Another loopback address of this machine does not reach it.
+  EXPECT_FALSE(get(port(), "/api/drives", "", "GET", "127.0.0.2").connected);
+  EXPECT_EQ(get(port(), "/api/drives").status, 200);
+
+  Server other = start({"--address", "127.0.0.2", "--clips", (*dir_ / "clips").string()});
+  ASSERT_GT(other.port, 0);
+  EXPECT_NE(other.url.find("127.0.0.2"), std::string::npos);
+  EXPECT_EQ(get(other.port, "/api/drives", "", "GET", "127.0.0.2").status, 200);
+  EXPECT_FALSE(get(other.port, "/api/drives").connected);
+  stop(other);
+  EXPECT_EQ(other.exit_status, 0);
+}
+
+TEST_F(ServeTest, ThePageComesFromTheBinaryWithAStrictPolicy) {
+  Response page = get(port(), "/");
+  ASSERT_EQ(page.status, 200);
+  EXPECT_EQ(page.headers.at("content-type"), "text/html; charset=utf-8");
+  EXPECT_NE(page.body.find("viewer.js"), std::string::npos);
+  const std::string policy = page.headers["content-security-policy"];
+  EXPECT_NE(policy.find("script-src 'self'"), std::string::npos) << policy;
+  EXPECT_EQ(policy.find("unsafe-inline"), std::string::npos) << policy;
+  EXPECT_EQ(page.headers["x-content-type-options"], "nosniff");
+  Response script = get(port(), "/viewer.js");
+  ASSERT_EQ(script.status, 200);
+  EXPECT_EQ(script.headers.at("content-type"), "text/javascript; charset=utf-8");
+  // The page writes data as text only: none of the ways to parse it as markup.
+  for (const char* sink : {"innerHTML", "outerHTML", "insertAdjacentHTML", "document.write", "eval("})
+    EXPECT_EQ(script.body.find(sink), std::string::npos) << "viewer.js uses " << sink;
+  EXPECT_EQ(get(port(), "/viewer.css").headers["content-type"], "text/css; charset=utf-8");
+  EXPECT_EQ(get(port(), "/missing.js").status, 404);
+  EXPECT_EQ(get(port(), "/viewer.gresource.xml").status, 404);
+}
+
+TEST_F(ServeTest, EventsApiAppliesTheSearchFiltersAsTheLibraryDoes) {
+  const Diary d = diary();
+  auto api = [](const std::string& query) {
+    Response r = get(port(), "/api/events" + query);
+    EXPECT_EQ(r.status, 200) << query << ": " << r.body;
+    EXPECT_EQ(r.headers["content-type"], "application/json; charset=utf-8");
+    return Json::parse(r.body);
+  };
+  EXPECT_EQ(eventKeys(api("")), eventKeys(d.events()));
+  EventFilter type;
+  type.type = "overtake";
+  EXPECT_EQ(eventKeys(api("?type=overtake")), eventKeys(d.events(type)));
+  EXPECT_EQ(eventKeys(api("?type=overtake")).size(), 2u);
+  EventFilter speed;
+  speed.min_speed = 50 / 3.6;
+  EXPECT_EQ(eventKeys(api("?min_speed=50")), eventKeys(d.events(speed)));
+  EventFilter drive;
+  drive.drive_id = 2;
+  EXPECT_EQ(eventKeys(api("?drive=2")), eventKeys(d.events(drive)));
+  EventFilter time;
+  time.from_wall_ns = kStart + 3000 * kSecond;
+  time.to_wall_ns = kStart + 3610 * kSecond;
+  EXPECT_EQ(eventKeys(api("?from=" + std::to_string(kStart / kSecond + 3000) +
+                          "&to=" + std::to_string(kStart / kSecond + 3610))),
+            eventKeys(d.events(time)));
+  EXPECT_EQ(eventKeys(api("?from=" + std::to_string(kStart / kSecond + 3000))).size(), 2u);
+  EventFilter near;
+  near.near = Place{0, 300, 5};
+  EXPECT_EQ(eventKeys(api("?near=0,300&radius=5")), eventKeys(d.events(near)));
+  // Empty form fields are no filter.
+  EXPECT_EQ(eventKeys(api("?type=&min_speed=&drive=&from=&to=&q=")), eventKeys(d.events()));
+  // Text search: type, cause, id.
+  EXPECT_EQ(eventKeys(api("?q=PEDESTRIAN")), (std::vector<std::pair<int64_t, uint64_t>>{{1, 2}}));
+  EXPECT_EQ(eventKeys(api("?q=stop&drive=2")), (std::vector<std::pair<int64_t, uint64_t>>{{2, 2}}));
+  EXPECT_EQ(eventKeys(api("?q=%231&type=overtake")).size(), 2u);
+
+  EXPECT_EQ(get(port(), "/api/events?min_speed=fast").status, 400);
+  EXPECT_EQ(get(port(), "/api/events?radius=5").status, 400);
+  EXPECT_EQ(get(port(), "/api/nothing").status, 404);
+  EXPECT_EQ(get(port(), "/api/drives/9/trajectory").status, 404);
+  EXPECT_EQ(get(port(), "/api/drives/1/events/99").status, 404);
+}
+
+TEST_F(ServeTest, DrivesTrajectorySummaryAndOneEventsDetails) {
+  const Json drives = Json::parse(get(port(), "/api/drives").body);
+  ASSERT_EQ(drives.asArray().size(), 2u);
+  EXPECT_EQ(drives.asArray()[0].find("events")->asNumber(), 4);
+  EXPECT_EQ(drives.asArray()[0].find("wall_start")->asString(), isoUtc(kStart));
+
+  const Json traj = Json::parse(get(port(), "/api/drives/1/trajectory").body);
+  ASSERT_EQ(traj.find("t")->asArray().size(), 121u);
+  EXPECT_DOUBLE_EQ(traj.find("t")->asArray()[10].asNumber(), 5.0);
+  EXPECT_DOUBLE_EQ(traj.find("z")->asArray()[10].asNumber(), 50.0);
+  EXPECT_DOUBLE_EQ(traj.find("speed")->asArray()[10].asNumber(), 10.0);
+
+  const Json summary = Json::parse(get(port(), "/api/summary?drive=2").body);
+  EXPECT_EQ(summary.find("events")->asNumber(), 2);
+  EXPECT_DOUBLE_EQ(summary.find("driving")->asNumber(), 20.0);
+  EXPECT_DOUBLE_EQ(summary.find("per_100km")->asNumber(), 2 / (100 / 100000.0));
+  EXPECT_EQ(Json::parse(get(port(), "/api/summary").body).find("events")->asNumber(), 6);
+
+  Response one = get(port(), "/api/drives/1/events/2");
+  ASSERT_EQ(one.status, 200) << one.body;
+  const Json e = Json::parse(one.body);
+  EXPECT_EQ(e.find("cause")->asString(), "pedestrian");
+  EXPECT_DOUBLE_EQ(e.find("stop_distance")->asNumber(), 9.5);
+  ASSERT_EQ(e.find("tracks")->asArray().size(), 1u);
+  EXPECT_EQ(e.find("tracks")->asArray()[0].find("class")->asString(), "pedestrian");
+  // The absolute clip path inside the folder, as a URL under /clips/.
+  EXPECT_EQ(e.find("clips")->asArray()[0].find("url")->asString(), "/clips/sub/event%202.mp4");
+  const Json first = Json::parse(get(port(), "/api/drives/1/events/1").body);
+  EXPECT_EQ(first.find("clips")->asArray()[0].find("url")->asString(), "/clips/event-1.webm");
+  // A clip recorded outside the clip folder has no URL.
+  const Json outside = Json::parse(get(port(), "/api/drives/1/events/3").body);
+  EXPECT_TRUE(outside.find("clips")->asArray()[0].find("url")->isNull());
+}
+
+TEST_F(ServeTest, HostileNamesComeBackVerbatimAndParametersStayData) {
+  Response script = get(port(), "/api/events?type=%3Cscript%3Ewindow.__ppdInjected%3D1%3C%2Fscript%3E");
+  ASSERT_EQ(script.status, 200);
+  const Json list = Json::parse(script.body);
+  ASSERT_EQ(list.asArray().size(), 1u);
+  EXPECT_EQ(list.asArray()[0].find("type")->asString(), kScriptName);
+  // SQL in a parameter matches only the event literally named so.
+  const Json quote = Json::parse(get(port(), "/api/events?type=x%27%20OR%20%271%27%3D%271").body);
+  ASSERT_EQ(quote.asArray().size(), 1u);
+  EXPECT_EQ(quote.asArray()[0].find("type")->asString(), kQuoteName);
+  EXPECT_EQ(Json::parse(get(port(), "/api/events?type=overtake%27%20OR%201%3D1--").body).asArray().size(), 0u);
+  EXPECT_EQ(get(port(), "/api/drives/1%20OR%201=1/trajectory").status, 404);
+  EXPECT_EQ(get(port(), "/api/events?drive=1%20OR%201").status, 400);
+  EXPECT_EQ(diary().check(), "ok");
+}
+
+TEST_F(ServeTest, ClipsAreServedWithRangesAndTheirVideoTypes) {
+  const std::string& file = *webm_;
+  Response whole = get(port(), "/clips/event-1.webm");
+  ASSERT_EQ(whole.status, 200);
+  EXPECT_EQ(whole.headers["content-type"], "video/webm");
+  EXPECT_EQ(whole.headers["accept-ranges"], "bytes");
+  EXPECT_EQ(whole.headers["content-length"], std::to_string(file.size()));
+  EXPECT_EQ(whole.body, file);
+
+  Response part = get(port(), "/clips/event-1.webm", "Range: bytes=100-1099\r\n");
+  ASSERT_EQ(part.status, 206);
+  EXPECT_EQ(part.headers["content-range"], "bytes 100-1099/" + std::to_string(file.size()));
+  EXPECT_EQ(part.body, file.substr(100, 1000));
+  EXPECT_EQ(part.headers["content-type"], "video/webm");
+
+  Response open = get(port(), "/clips/event-1.webm", "Range: bytes=9000-\r\n");
+  ASSERT_EQ(open.status, 206);
+  EXPECT_EQ(open.body, file.substr(9000));
+  Response suffix = get(port(), "/clips/event-1.webm", "Range: bytes=-16\r\n");
+  ASSERT_EQ(suffix.status, 206);
+  EXPECT_EQ(suffix.body, file.substr(file.size() - 16));
+  EXPECT_EQ(get(port(), "/clips/event-1.webm", "Range: bytes=20000-\r\n").status, 416);
+
+  Response head = get(port(), "/clips/event-1.webm", "", "HEAD");
+  EXPECT_EQ(head.status, 200);
+  EXPECT_EQ(head.headers["content-length"], std::to_string(file.size()));
+  EXPECT_TRUE(head.body.empty());
+
+  Response mp4 = get(port(), "/clips/sub/event%202.mp4", "Range: bytes=0-9\r\n");
+  EXPECT_EQ(mp4.status, 206);
+  EXPECT_EQ(mp4.headers["content-type"], "video/mp4");
+  // A symlink whose target is inside the folder is the same file.
+  EXPECT_EQ(get(port(), "/clips/alias.webm").body, file);
+}
+
+TEST_F(ServeTest, NothingOutsideTheClipFolderIsServed) {
+  const std::vector<std::string> attempts = {
+      "/clips/../secret.webm",
+      "/clips/../diary.db",
+      "/clips/%2e%2e/secret.webm",
+      "/clips/%2E%2E/secret.webm",
+      "/clips/.%2e/secret.webm",
+      "/clips/..%2fsecret.webm",
+      "/clips/..%2Fsecret.webm",
+      "/clips/%2e%2e%2fsecret.webm",
+      "/clips/sub/..%2f..%2fsecret.webm",
+      "/clips/sub/%2e%2e/%2e%2e/secret.webm",
+      "/clips/%252e%252e/secret.webm",
+      "/clips//etc/passwd",
+      "/clips/%2fetc%2fpasswd",
+      "/clips/%2F" + (*dir_ / "secret.webm").relative_path().string(),
+      "/clips" + (*dir_ / "secret.webm").string(),
+      "/clips/..%5csecret.webm",
+      "/clips/escape.webm",
+      "/clips/escape-dir/secret.webm",
+      "/clips/.hidden.webm",
+      "/clips/notes.txt",
+      "/clips/event-1.webm%00.txt",
+      "/clips/%zz.webm",
+      "/clips/",
+      "/../secret.webm",
+      "/%2e%2e/secret.webm",
+      "/secret.webm",
+      "/diary.db",
+      "http://127.0.0.1/clips/../secret.webm",
+  };
+  for (const std::string& target : attempts) {
+    Response r = get(port(), target);
+    EXPECT_TRUE(r.status == 400 || r.status == 403 || r.status == 404) << target << " -> " << r.status;
+    EXPECT_EQ(r.body.find(kSecret), std::string::npos) << target << " served the secret";
+    EXPECT_EQ(r.body.find("SQLite format"), std::string::npos) << target << " served the diary";
+  }
+  EXPECT_EQ(get(port(), "/clips/escape.webm").status, 404);
+  EXPECT_EQ(get(port(), "/clips/escape-dir/secret.webm").status, 404);
+  // The server is still there and still serves what it should.
+  EXPECT_EQ(get(port(), "/clips/event-1.webm").status, 200);
+}
+
+// GLib's URI parser already drops some of these before the handler sees
+// them (a dot segment, "%2e%2e"); the clip folder refuses them on its own.
+TEST_F(ServeTest, TheClipFolderRefusesEveryWayOutByItself) {
+  const serve::ClipFolder folder((*dir_ / "clips").string());
+  ASSERT_TRUE(folder.exists());
+  for (const char* forbidden : {"..", "../secret.webm", "%2e%2e/secret.webm", "%2E%2E/secret.webm", ".%2e/secret.webm",
+                                "..%2fsecret.webm", "%2e%2e%2fsecret.webm", "sub/..%2f..%2fsecret.webm",
+                                "%2fetc%2fpasswd", "/etc/passwd", "..%5csecret.webm", "event-1.webm%00.txt",
+                                ".hidden.webm", "sub//event%202.mp4", ""})
+    EXPECT_EQ(folder.lookup(forbidden).refusal, serve::ClipRefusal::Forbidden) << forbidden;
+  for (const char* malformed : {"%zz.webm", "event-1.webm%2", "%"})
+    EXPECT_EQ(folder.lookup(malformed).refusal, serve::ClipRefusal::Malformed) << malformed;
+  for (const char* missing : {"escape.webm", "escape-dir/secret.webm", "notes.txt", "none.webm", "sub"})
+    EXPECT_EQ(folder.lookup(missing).refusal, serve::ClipRefusal::NotFound) << missing;
+  const serve::ClipLookup ok = folder.lookup("sub/event%202.mp4");
+  EXPECT_EQ(ok.refusal, serve::ClipRefusal::None);
+  EXPECT_EQ(ok.content_type, "video/mp4");
+  EXPECT_EQ(folder.lookup("alias.webm").file, fs::canonical(*dir_ / "clips" / "event-1.webm").string());
+  // URLs of stored paths: relative to the diary's folder, or absolute.
+  EXPECT_EQ(folder.urlFor("clips/event-1.webm", dir_->string()).value_or(""), "/clips/event-1.webm");
+  EXPECT_EQ(folder.urlFor((*dir_ / "clips/sub/event 2.mp4").string(), "/elsewhere").value_or(""),
+            "/clips/sub/event%202.mp4");
+  EXPECT_FALSE(folder.urlFor("clips/../secret.webm", dir_->string()));
+  EXPECT_FALSE(folder.urlFor("/etc/passwd", dir_->string()));
+  EXPECT_FALSE(folder.urlFor("clips", dir_->string()));
+  // A folder beside it whose name starts the same is not inside it.
+  EXPECT_FALSE(folder.urlFor("clips-old/a.webm", dir_->string()));
+}
+
+TEST_F(ServeTest, ReadOnlyMethodsAndLoopbackHostNamesOnly) {
+  Response post = get(port(), "/api/events", "Content-Length: 0\r\n", "POST");
+  EXPECT_EQ(post.status, 405);
+  EXPECT_EQ(post.headers["allow"], "GET, HEAD");
+  EXPECT_EQ(get(port(), "/clips/event-1.webm", "Content-Length: 0\r\n", "DELETE").status, 405);
+  // A page on another site rebinding its name to 127.0.0.1 is refused.
+  Response rebound = rawRequest("127.0.0.1", port(),
+                                      "GET /api/events HTTP/1.1\r\nHost: attacker.example:" +
+                                          std::to_string(port()) + "\r\nConnection: close\r\n\r\n");
+  EXPECT_EQ(rebound.status, 403);
+  Response local = rawRequest("127.0.0.1", port(),
+                                    "GET /api/drives HTTP/1.1\r\nHost: localhost:" + std::to_string(port()) +
+                                        "\r\nConnection: close\r\n\r\n");
+  EXPECT_EQ(local.status, 200);
+}
