@@ -18,7 +18,7 @@ cd "$ROOT"
 # Debian 12 packages. Build tools and libraries first, then what runs.
 PACKAGES=(
   meson ninja-build pkg-config g++ git
-  libglib2.0-dev libjson-glib-dev libsqlite3-dev
+  libglib2.0-dev libjson-glib-dev libsqlite3-dev libsoup-3.0-dev
   libgstreamer1.0-dev libgstreamer-plugins-base1.0-dev libgstreamer-plugins-bad1.0-dev
   libopencv-dev libopencv-contrib-dev libeigen3-dev
   libgtest-dev libgmock-dev
@@ -26,15 +26,24 @@ PACKAGES=(
   gir1.2-gst-plugins-base-1.0 gir1.2-json-1.0 python3-gi python3-gst-1.0
   gstreamer1.0-tools gstreamer1.0-plugins-base gstreamer1.0-plugins-good
   gstreamer1.0-plugins-bad gstreamer1.0-libav
+  chromium nodejs
 )
+# Wanted as commands, from Debian's package only when no other install has
+# them (a Node.js build that bundles npm conflicts with Debian's npm).
+COMMANDS=(npm)
 
 log() { printf '\033[1m[ppd]\033[0m %s\n' "$*" >&2; }
 
 install_deps() {
   local missing=() p
   for p in "${PACKAGES[@]}"; do
+    # A package another one provides (nodejs from elsewhere) counts as there.
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' ||
+      { [ "$p" = nodejs ] && command -v node >/dev/null; } ||
       missing+=("$p")
+  done
+  for p in "${COMMANDS[@]}"; do
+    command -v "$p" >/dev/null || missing+=("$p")
   done
   [ ${#missing[@]} -eq 0 ] && return 0
   log "installing ${#missing[@]} Debian packages: ${missing[*]}"
