@@ -29,7 +29,6 @@
 #include <fstream>
 #include <map>
 #include <optional>
-#include <regex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -237,10 +236,18 @@ class ServeTest : public ::testing::Test {
     }
     close(out[1]);
     std::string text;
-    const std::regex listening("at http://([0-9.]+):([0-9]+)/");
-    std::smatch m;
+    // "... at http://ADDRESS:PORT/" once it listens.
+    auto parsed = [&text, &s]() {
+      const std::size_t at = text.find("at http://");
+      if (at == std::string::npos) return false;
+      const std::size_t colon = text.find(':', at + 10), slash = text.find('/', at + 10);
+      if (colon == std::string::npos || slash == std::string::npos || slash < colon) return false;
+      s.url = text.substr(at, slash + 1 - at);
+      s.port = std::atoi(text.substr(colon + 1, slash - colon - 1).c_str());
+      return s.port > 0;
+    };
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-    while (!std::regex_search(text, m, listening) && std::chrono::steady_clock::now() < deadline) {
+    while (!parsed() && std::chrono::steady_clock::now() < deadline) {
       pollfd p{out[0], POLLIN, 0};
       if (poll(&p, 1, 200) <= 0) continue;
       char buf[512];
@@ -249,11 +256,7 @@ class ServeTest : public ::testing::Test {
       text.append(buf, std::size_t(n));
     }
     close(out[0]);
-    EXPECT_TRUE(std::regex_search(text, m, listening)) << "ppd-diary serve printed: " << text;
-    if (std::regex_search(text, m, listening)) {
-      s.url = m[0];
-      s.port = std::stoi(m[2]);
-    }
+    EXPECT_GT(s.port, 0) << "ppd-diary serve printed: " << text;
     return s;
   }
 
