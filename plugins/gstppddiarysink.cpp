@@ -27,24 +27,41 @@
  * file) is posted as a warning, once per run of failures, and the element
  * goes on accepting buffers: the video pipeline never stops for the diary.
  *
- * Event clips are written by another element; their paths reach the diary
- * through the #GstPpdDiarySink::add-clip action signal or a
- * `ppd-clip` custom downstream event (fields `event-id` guint64, `location`
- * string, `stream-start` and `stream-end` guint64 nanoseconds).
+ * With #GstPpdDiarySink:clip-folder set, the sink records a WebM clip of
+ * every event itself: the frames it receives go on to a #PpdClipRecorder
+ * (ppdcliprecorder.h, the recorder of ppdeventclips), which gets a request
+ * for each event, and each finished clip is stored for its events with its
+ * path relative to the diary's folder. The sink then takes the raw video
+ * caps the recorder takes; without a clip folder it takes any caps.
+ *
+ * Clips written elsewhere (`tee ! ppdeventclips`) reach the diary through
+ * the #GstPpdDiarySink::add-clip action signal or a `ppd-clip` custom
+ * downstream event (fields `event-id` guint64, `location` string,
+ * `stream-start` and `stream-end` guint64 nanoseconds).
  *
  * ## Example launch line
  * |[
  * gst-launch-1.0 filesrc location=drive.mp4 ! decodebin ! videoconvert ! ppdodometry !
  *     ppddetect ! ppdtrack ! ppdevents ! ppddiarysink location=diary.db
  * ]| adds the drive to diary.db; `ppd-diary list diary.db` shows its events.
+ * |[
+ * gst-launch-1.0 ... ! ppdevents ! ppddiarysink location=out/diary.db clip-folder=out/clips
+ * ]| also writes a clip of every event into out/clips, stored as `clips/...` in the diary.
  */
 #include "gstppddiarysink.h"
+
+#include "ppdcliprecorder.h"
 
 #include "ppd/diary/diary.hpp"
 
 #include <ppd/ppdmeta.h>
 
+#include <glib/gstdio.h>
+
+#include <cerrno>
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <deque>
 #include <map>
 #include <memory>
@@ -61,6 +78,13 @@ GST_DEBUG_CATEGORY_STATIC (gst_ppd_diary_sink_debug);
 #define DEFAULT_COMMIT_INTERVAL 2.0
 #define DEFAULT_MAX_SIZE 0
 #define DEFAULT_STOPPED_SPEED 0.5
+#define DEFAULT_PRE_ROLL 5.0
+#define DEFAULT_POST_ROLL 5.0
+
+/* At EOS the sink waits for the recorder to finish its clips (the frames
+ * still queued in it are encoded first): seconds, not minutes, on any
+ * machine; beyond this something is stuck, and the drive must still end. */
+#define CLIP_EOS_TIMEOUT_S 120
 
 /* A track's path is kept this long, so that an event recognised after its
  * end (ppdevents takes up to 2 s) still finds where its actors went. */
@@ -77,6 +101,9 @@ enum {
   PROP_COMMIT_INTERVAL,
   PROP_MAX_SIZE,
   PROP_DRIVE_ID,
+  PROP_CLIP_FOLDER,
+  PROP_PRE_ROLL,
+  PROP_POST_ROLL,
 };
 
 enum {
@@ -120,6 +147,26 @@ struct DiarySinkState {
   std::deque<PendingClip> clips;
 };
 
+/* The clip recorder behind the sink while clip-folder is set. A GstBaseSink
+ * holds no elements, so the recorder's bin runs in a pipeline of its own,
+ * fed through `pad`, a source pad of ours linked to the bin's sink pad.
+ * Made in start(), gone after stop(); the streaming thread pushes into it,
+ * the recorder's encoder thread calls clip_done() and its bus handler. */
+struct ClipFeed {
+  PpdClipRecorder *recorder = nullptr;
+  GstElement *pipeline = nullptr;
+  GstPad *pad = nullptr;
+  std::string diary_folder;     /* clip paths are stored relative to it */
+  bool push_failed = false;     /* warned once; no more frames go in */
+
+  /* The recorder's pipeline posted EOS (its clips are done) or an error;
+   * or the sink is unlocking (flush, stop): the EOS wait ends. */
+  std::mutex lock;
+  std::condition_variable cond;
+  bool done = false;
+  bool unlocking = false;
+};
+
 struct _GstPpdDiarySink {
   GstBaseSink parent;
 
@@ -129,8 +176,14 @@ struct _GstPpdDiarySink {
   gdouble sample_distance;
   gdouble commit_interval;
   guint64 max_size;
+  gchar *clip_folder;
+  gdouble pre_roll;
+  gdouble post_roll;
 
   DiarySinkState *state;
+  /* Set and cleared under the object lock, so that a caps query from any
+   * thread sees a whole one; used without it by the streaming thread. */
+  ClipFeed *clips;
 };
 
 G_DEFINE_TYPE (GstPpdDiarySink, gst_ppd_diary_sink, GST_TYPE_BASE_SINK);
@@ -163,6 +216,16 @@ gst_ppd_diary_sink_set_property (GObject * object, guint prop_id,
       break;
     case PROP_MAX_SIZE:
       self->max_size = g_value_get_uint64 (value);
+      break;
+    case PROP_CLIP_FOLDER:
+      g_free (self->clip_folder);
+      self->clip_folder = g_value_dup_string (value);
+      break;
+    case PROP_PRE_ROLL:
+      self->pre_roll = g_value_get_double (value);
+      break;
+    case PROP_POST_ROLL:
+      self->post_roll = g_value_get_double (value);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -202,6 +265,15 @@ gst_ppd_diary_sink_get_property (GObject * object, guint prop_id,
       break;
     case PROP_MAX_SIZE:
       g_value_set_uint64 (value, self->max_size);
+      break;
+    case PROP_CLIP_FOLDER:
+      g_value_set_string (value, self->clip_folder);
+      break;
+    case PROP_PRE_ROLL:
+      g_value_set_double (value, self->pre_roll);
+      break;
+    case PROP_POST_ROLL:
+      g_value_set_double (value, self->post_roll);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -249,6 +321,286 @@ storage_ok (DiarySinkState * st)
   st->failing = false;
 }
 
+/* ---- event clips: a PpdClipRecorder fed with the frames the sink gets ---- */
+
+static gboolean add_clip_locked (GstPpdDiarySink * self, guint64 event_id,
+    const gchar * location, guint64 stream_start, guint64 stream_end);
+
+/* The path a clip is stored under: relative to the diary's folder when the
+ * clip is inside it, so that the diary and its clips move together and the
+ * viewer serves them from there; absolute otherwise. */
+static std::string
+stored_clip_path (const ClipFeed * feed, const gchar * path)
+{
+  gchar *canonical = g_canonicalize_filename (path, NULL);
+  std::string p = canonical;
+  g_free (canonical);
+  std::string base = feed->diary_folder;
+  if (base.empty () || base.back () != G_DIR_SEPARATOR)
+    base += G_DIR_SEPARATOR;
+  if (p.size () > base.size () && p.compare (0, base.size (), base) == 0)
+    return p.substr (base.size ());
+  return p;
+}
+
+/* From the recorder's encoder thread (or the one stopping the sink), outside
+ * the recorder's lock: the clip goes into the diary for each of its events.
+ * A rewritten clip (`replaces`) has the same path, which the diary updates
+ * per event rather than adding a second row. */
+static void
+clip_done (const PpdClipInfo * clip, gpointer user_data)
+{
+  GstPpdDiarySink *self = GST_PPD_DIARY_SINK (user_data);
+  GString *ids = g_string_new (NULL);
+  for (guint i = 0; i < clip->n_events; i++)
+    g_string_append_printf (ids, "%s%" G_GUINT64_FORMAT, i ? ", " : "", clip->event_ids[i]);
+  if (clip->error) {
+    GST_ELEMENT_WARNING (self, RESOURCE, WRITE,
+        ("Could not write the clip of events %s.", ids->str),
+        ("%s: %s", clip->path ? clip->path : "(no file)", clip->error->message));
+    g_string_free (ids, TRUE);
+    return;
+  }
+  /* The state outlives the recorder: stop() ends the recorder first. */
+  DiarySinkState *st = self->state;
+  const std::string path = stored_clip_path (self->clips, clip->path);
+  GST_INFO_OBJECT (self, "clip %s of events %s%s", path.c_str (), ids->str,
+      clip->replaces ? " (rewritten)" : "");
+  g_string_free (ids, TRUE);
+  std::lock_guard < std::mutex > g (st->lock);
+  for (guint i = 0; i < clip->n_events; i++)
+    add_clip_locked (self, clip->event_ids[i], path.c_str (), clip->start_stream_time,
+        clip->end_stream_time);
+}
+
+static void
+clips_end_wait (ClipFeed * feed)
+{
+  std::lock_guard < std::mutex > g (feed->lock);
+  feed->done = true;
+  feed->cond.notify_all ();
+}
+
+/* The recorder's pipeline has no one reading its bus: every message is
+ * handled here, in the thread posting it, and dropped, so none pile up
+ * over a long drive. */
+static GstBusSyncReply
+recorder_bus_message (GstBus * bus, GstMessage * m, gpointer user_data)
+{
+  GstPpdDiarySink *self = GST_PPD_DIARY_SINK (user_data);
+  ClipFeed *feed = self->clips;
+  if (GST_MESSAGE_TYPE (m) == GST_MESSAGE_ERROR) {
+    GError *err = NULL;
+    gchar *dbg = NULL;
+    gst_message_parse_error (m, &err, &dbg);
+    GST_ELEMENT_WARNING (self, STREAM, FAILED,
+        ("The event clip recorder failed: %s", err->message), ("%s", dbg ? dbg : ""));
+    g_clear_error (&err);
+    g_free (dbg);
+    if (feed)
+      clips_end_wait (feed);
+  } else if (GST_MESSAGE_TYPE (m) == GST_MESSAGE_EOS && feed) {
+    clips_end_wait (feed);
+  }
+  return GST_BUS_DROP;
+}
+
+/* The recorder does not take our frames: the diary goes on without clips. */
+static void
+clips_failed (GstPpdDiarySink * self, const char *why)
+{
+  self->clips->push_failed = true;
+  GST_ELEMENT_WARNING (self, STREAM, FAILED,
+      ("Event clips are not being recorded: %s.", why), (NULL));
+}
+
+static void
+clips_start (GstPpdDiarySink * self, const std::string & location)
+{
+  PpdClipRecorderSettings settings;
+  ppd_clip_recorder_settings_init (&settings);
+  GST_OBJECT_LOCK (self);
+  const std::string folder = self->clip_folder ? self->clip_folder : "";
+  settings.pre_roll = self->pre_roll;
+  settings.post_roll = self->post_roll;
+  GST_OBJECT_UNLOCK (self);
+  if (folder.empty ())
+    return;
+
+  /* Said at start, when the user can still do something; each lost clip
+   * is a warning of its own later. */
+  if (g_mkdir_with_parents (folder.c_str (), 0755) != 0 || g_access (folder.c_str (), W_OK) != 0) {
+    const int err = errno;
+    GST_ELEMENT_WARNING (self, RESOURCE, OPEN_WRITE,
+        ("Cannot write clips into \"%s\": event clips will be lost.", folder.c_str ()),
+        ("%s", g_strerror (err)));
+  }
+  /* One folder may take the clips of many drives, as one diary does. */
+  GDateTime *now = g_date_time_new_now_local ();
+  gchar *prefix = g_date_time_format (now, "drive-%Y%m%d-%H%M%S-");
+  g_date_time_unref (now);
+  settings.folder = folder.c_str ();
+  settings.file_prefix = prefix;
+
+  auto *feed = new ClipFeed ();
+  gchar *diary_path = g_canonicalize_filename (location.empty ()? "." : location.c_str (), NULL);
+  gchar *diary_folder = g_path_get_dirname (diary_path);
+  feed->diary_folder = diary_folder;
+  g_free (diary_folder);
+  g_free (diary_path);
+  feed->recorder = ppd_clip_recorder_new (&settings, clip_done, self);
+  g_free (prefix);
+  if (!feed->recorder) {
+    GST_ELEMENT_WARNING (self, CORE, MISSING_PLUGIN,
+        ("Event clips are not being recorded: they need videoconvert, videoscale, vp8enc, "
+            "appsink, appsrc, webmmux and filesink (gst-plugins-base and -good)."), (NULL));
+    delete feed;
+    return;
+  }
+  feed->pipeline = gst_pipeline_new (NULL);
+  GstElement *bin = ppd_clip_recorder_get_bin (feed->recorder);
+  gst_bin_add (GST_BIN (feed->pipeline), bin);
+  feed->pad = gst_pad_new ("clips", GST_PAD_SRC);
+  GstPad *bin_sink = gst_element_get_static_pad (bin, "sink");
+  gst_pad_link (feed->pad, bin_sink);
+  gst_object_unref (bin_sink);
+  gst_pad_set_active (feed->pad, TRUE);
+  GstBus *bus = gst_element_get_bus (feed->pipeline);
+  gst_bus_set_sync_handler (bus, recorder_bus_message, self, NULL);
+  gst_object_unref (bus);
+
+  GST_OBJECT_LOCK (self);
+  self->clips = feed;
+  GST_OBJECT_UNLOCK (self);
+  /* ASYNC until the first frame prerolls the recorder's appsink. */
+  if (gst_element_set_state (feed->pipeline, GST_STATE_PLAYING) == GST_STATE_CHANGE_FAILURE)
+    clips_failed (self, "the recorder does not start");
+  GST_INFO_OBJECT (self, "clips into %s, stored relative to %s", folder.c_str (),
+      feed->diary_folder.c_str ());
+}
+
+static void
+clips_stop (GstPpdDiarySink * self)
+{
+  ClipFeed *feed = self->clips;
+  if (!feed)
+    return;
+  gst_element_set_state (feed->pipeline, GST_STATE_NULL);
+  /* Stopped before the recorder saw EOS: the clips it holds are finished
+   * with what there is, so that they play, and stored. */
+  ppd_clip_recorder_finish (feed->recorder);
+  ppd_clip_recorder_free (feed->recorder);
+  GstBus *bus = gst_element_get_bus (feed->pipeline);
+  gst_bus_set_sync_handler (bus, NULL, NULL, NULL);
+  gst_object_unref (bus);
+  gst_pad_set_active (feed->pad, FALSE);
+  GstPad *peer = gst_pad_get_peer (feed->pad);
+  if (peer) {
+    gst_pad_unlink (feed->pad, peer);
+    gst_object_unref (peer);
+  }
+  GST_OBJECT_LOCK (self);
+  self->clips = NULL;
+  GST_OBJECT_UNLOCK (self);
+  gst_object_unref (feed->pad);
+  gst_object_unref (feed->pipeline);
+  delete feed;
+}
+
+/* A frame for the recorder, from the streaming thread. */
+static void
+clips_push (GstPpdDiarySink * self, GstBuffer * buf)
+{
+  ClipFeed *feed = self->clips;
+  if (!feed || feed->push_failed)
+    return;
+  const GstFlowReturn ret = gst_pad_push (feed->pad, gst_buffer_ref (buf));
+  if (ret != GST_FLOW_OK && ret != GST_FLOW_FLUSHING)
+    clips_failed (self, gst_flow_get_name (ret));
+}
+
+/* The events that make the recorder's stream: its start, format, segment,
+ * flushes and end. At EOS the sink waits until the recorder's pipeline
+ * posts EOS: by then every clip is written and stored, before the
+ * application hears of the end. */
+static void
+clips_forward_event (GstPpdDiarySink * self, GstEvent * event)
+{
+  ClipFeed *feed = self->clips;
+  if (!feed)
+    return;
+  const GstEventType type = GST_EVENT_TYPE (event);
+  if (type != GST_EVENT_STREAM_START && type != GST_EVENT_CAPS && type != GST_EVENT_SEGMENT
+      && type != GST_EVENT_FLUSH_START && type != GST_EVENT_FLUSH_STOP && type != GST_EVENT_EOS)
+    return;
+  if (type == GST_EVENT_FLUSH_STOP) {
+    std::lock_guard < std::mutex > g (feed->lock);
+    feed->done = false;
+  }
+  if (feed->push_failed)
+    return;
+  const gboolean pushed = gst_pad_push_event (feed->pad, gst_event_ref (event));
+  if (!pushed && type == GST_EVENT_CAPS) {
+    clips_failed (self, "the recorder does not take the video's format");
+    return;
+  }
+  if (type != GST_EVENT_EOS || !pushed)
+    return;
+  std::unique_lock < std::mutex > g (feed->lock);
+  if (!feed->cond.wait_for (g, std::chrono::seconds (CLIP_EOS_TIMEOUT_S),
+          [feed] { return feed->done || feed->unlocking; }))
+    GST_ELEMENT_WARNING (self, RESOURCE, WRITE,
+        ("The event clips were not finished within %d s of the end of the drive.",
+            CLIP_EOS_TIMEOUT_S), (NULL));
+}
+
+/* A flush or a state change away from PAUSED must not wait on clips. */
+static gboolean
+gst_ppd_diary_sink_unlock (GstBaseSink * sink)
+{
+  ClipFeed *feed = GST_PPD_DIARY_SINK (sink)->clips;
+  if (feed) {
+    std::lock_guard < std::mutex > g (feed->lock);
+    feed->unlocking = true;
+    feed->cond.notify_all ();
+  }
+  return TRUE;
+}
+
+static gboolean
+gst_ppd_diary_sink_unlock_stop (GstBaseSink * sink)
+{
+  ClipFeed *feed = GST_PPD_DIARY_SINK (sink)->clips;
+  if (feed) {
+    std::lock_guard < std::mutex > g (feed->lock);
+    feed->unlocking = false;
+  }
+  return TRUE;
+}
+
+/* Any caps without clips; with them, what the recorder takes (raw video). */
+static GstCaps *
+gst_ppd_diary_sink_get_caps (GstBaseSink * sink, GstCaps * filter)
+{
+  GstPpdDiarySink *self = GST_PPD_DIARY_SINK (sink);
+  GST_OBJECT_LOCK (self);
+  const bool want_clips = self->clip_folder && *self->clip_folder;
+  GstPad *feed_pad = self->clips ? GST_PAD (gst_object_ref (self->clips->pad)) : NULL;
+  GST_OBJECT_UNLOCK (self);
+  if (feed_pad) {
+    GstCaps *caps = gst_pad_peer_query_caps (feed_pad, filter);
+    gst_object_unref (feed_pad);
+    return caps;
+  }
+  GstCaps *caps = want_clips ? gst_caps_new_empty_simple ("video/x-raw") : gst_caps_new_any ();
+  if (filter) {
+    GstCaps *both = gst_caps_intersect_full (filter, caps, GST_CAPS_INTERSECT_FIRST);
+    gst_caps_unref (caps);
+    caps = both;
+  }
+  return caps;
+}
+
 static gboolean
 gst_ppd_diary_sink_start (GstBaseSink * sink)
 {
@@ -262,6 +614,7 @@ gst_ppd_diary_sink_start (GstBaseSink * sink)
   auto *st = new DiarySinkState ();
   delete self->state;
   self->state = st;
+  clips_start (self, location);
   if (location.empty ()) {
     GST_ELEMENT_WARNING (self, RESOURCE, NOT_FOUND,
         ("No diary location set: the drive is not being saved."), (NULL));
@@ -287,6 +640,9 @@ gst_ppd_diary_sink_stop (GstBaseSink * sink)
   DiarySinkState *st = self->state;
   if (!st)
     return TRUE;
+  /* First, while the diary is open: the recorder stores the clips that
+   * stopping finishes. */
+  clips_stop (self);
   {
     std::lock_guard < std::mutex > g (st->lock);
     if (st->diary) {
@@ -560,7 +916,9 @@ gst_ppd_diary_sink_render (GstBaseSink * sink, GstBuffer * buf)
   const double commit_interval = self->commit_interval;
   GST_OBJECT_UNLOCK (self);
 
-  std::lock_guard < std::mutex > g (st->lock);
+  /* The lock is let go before the frame goes on to the clip recorder: its
+   * queue may block the push, and its thread takes the lock to store clips. */
+  std::unique_lock < std::mutex > g (st->lock);
   GstClockTime rt;
   const double t = running_seconds (sink, buf, st->frames++, &rt);
   if (!st->drive_started)
@@ -613,6 +971,9 @@ gst_ppd_diary_sink_render (GstBaseSink * sink, GstBuffer * buf)
       for (guint a = 0; a < p.n_actors && a < PPD_EVENT_MAX_ACTORS; a++)
         e.actors.push_back (p.actors[a]);
       store_event (self, e);
+      if (self->clips)
+        ppd_clip_recorder_request (self->clips->recorder, p.id, p.start_running_time,
+            p.end_running_time, p.complete);
     }
   }
 
@@ -628,6 +989,8 @@ gst_ppd_diary_sink_render (GstBaseSink * sink, GstBuffer * buf)
       storage_failed (self, e, "the trajectory");
     }
   }
+  g.unlock ();
+  clips_push (self, buf);
   return GST_FLOW_OK;
 }
 
@@ -714,13 +1077,21 @@ gst_ppd_diary_sink_event (GstBaseSink * sink, GstEvent * event)
   DiarySinkState *st = self->state;
   const GstStructure *s = gst_event_get_structure (event);
 
+  /* Outside the diary's lock: at EOS this waits for the recorder, whose
+   * thread stores the clips it finishes. */
+  clips_forward_event (self, event);
   if (st) {
     std::lock_guard < std::mutex > g (st->lock);
     if (GST_EVENT_TYPE (event) == GST_EVENT_CUSTOM_DOWNSTREAM && s
         && gst_structure_has_name (s, "ppd-event")) {
       diary::Event e;
-      if (event_from_structure (s, e))
+      if (event_from_structure (s, e)) {
         store_event (self, e);
+        /* Events still going on at EOS come this way, just before it. */
+        if (self->clips)
+          ppd_clip_recorder_request (self->clips->recorder, e.event_id,
+              (GstClockTime) e.start_running_ns, (GstClockTime) e.end_running_ns, e.complete);
+      }
     } else if (GST_EVENT_TYPE (event) == GST_EVENT_CUSTOM_DOWNSTREAM && s
         && gst_structure_has_name (s, "ppd-clip")) {
       guint64 id = 0, start = GST_CLOCK_TIME_NONE, end = GST_CLOCK_TIME_NONE;
@@ -752,6 +1123,7 @@ gst_ppd_diary_sink_finalize (GObject * object)
 {
   GstPpdDiarySink *self = GST_PPD_DIARY_SINK (object);
   g_free (self->location);
+  g_free (self->clip_folder);
   delete self->state;
   G_OBJECT_CLASS (gst_ppd_diary_sink_parent_class)->finalize (object);
 }
@@ -827,6 +1199,34 @@ gst_ppd_diary_sink_class_init (GstPpdDiarySinkClass * klass)
       g_param_spec_int64 ("drive-id", "Drive id",
           "Id of the drive being written (0: none yet)", 0, G_MAXINT64, 0,
           (GParamFlags) (G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
+  /**
+   * GstPpdDiarySink:clip-folder:
+   *
+   * Where the sink writes a WebM clip of every event (created if missing);
+   * empty: no clips. The diary stores each clip's path relative to its own
+   * folder, so a clip folder inside it (e.g. `clips` beside `diary.db`)
+   * moves with the diary and is what the viewer serves.
+   */
+  g_object_class_install_property (gobject_class, PROP_CLIP_FOLDER,
+      g_param_spec_string ("clip-folder", "Clip folder",
+          "Folder to write a WebM clip of every event into (empty: no clips)", NULL, rw));
+  /**
+   * GstPpdDiarySink:pre-roll:
+   *
+   * Seconds of video in a clip before its event's start (the clip starts
+   * at the keyframe at or before, at most a second earlier).
+   */
+  g_object_class_install_property (gobject_class, PROP_PRE_ROLL,
+      g_param_spec_double ("pre-roll", "Pre-roll",
+          "Seconds of video before the event's start in its clip", 0, 60, DEFAULT_PRE_ROLL, rw));
+  /**
+   * GstPpdDiarySink:post-roll:
+   *
+   * Seconds of video in a clip after its event's end.
+   */
+  g_object_class_install_property (gobject_class, PROP_POST_ROLL,
+      g_param_spec_double ("post-roll", "Post-roll",
+          "Seconds of video after the event's end in its clip", 0, 60, DEFAULT_POST_ROLL, rw));
 
   /**
    * GstPpdDiarySink::add-clip:
@@ -856,6 +1256,9 @@ gst_ppd_diary_sink_class_init (GstPpdDiarySinkClass * klass)
   sink_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_diary_sink_stop);
   sink_class->render = GST_DEBUG_FUNCPTR (gst_ppd_diary_sink_render);
   sink_class->event = GST_DEBUG_FUNCPTR (gst_ppd_diary_sink_event);
+  sink_class->get_caps = GST_DEBUG_FUNCPTR (gst_ppd_diary_sink_get_caps);
+  sink_class->unlock = GST_DEBUG_FUNCPTR (gst_ppd_diary_sink_unlock);
+  sink_class->unlock_stop = GST_DEBUG_FUNCPTR (gst_ppd_diary_sink_unlock_stop);
 
   GST_DEBUG_CATEGORY_INIT (gst_ppd_diary_sink_debug, "ppddiarysink", 0,
       "ppd driving diary sink");
@@ -869,6 +1272,8 @@ gst_ppd_diary_sink_init (GstPpdDiarySink * self)
   self->sample_distance = DEFAULT_SAMPLE_DISTANCE;
   self->commit_interval = DEFAULT_COMMIT_INTERVAL;
   self->max_size = DEFAULT_MAX_SIZE;
+  self->pre_roll = DEFAULT_PRE_ROLL;
+  self->post_roll = DEFAULT_POST_ROLL;
   /* A recorder, not a renderer: as fast as upstream goes (like filesink). */
   gst_base_sink_set_sync (GST_BASE_SINK (self), FALSE);
   /* Nothing reads our last frame; holding one would pin a video buffer. */

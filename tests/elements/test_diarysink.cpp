@@ -1,6 +1,6 @@
 // ppddiarysink: the drive, trajectory, events, actor tracks and clips of
-// buffers in the diary; a real simulated drive's events end up in it; a
-// kill -9 mid-drive keeps every event committed before it; read-only,
+// buffers in the diary; a real simulated drive's events, and the clips the
+// sink records of them, end up in it (each clip decoded); a kill -9 mid-drive keeps every event committed before it; read-only,
 // corrupt and full locations are warnings and the pipeline reaches EOS; the
 // summary agrees with the simulator's ground truth; an hour's size.
 #include "pipeline.hpp"
@@ -16,6 +16,7 @@
 
 #include <gst/check/gstharness.h>
 
+#include <algorithm>
 #include <csignal>
 #include <cmath>
 #include <cstdio>
@@ -298,11 +299,51 @@ TEST(PpdDiarySink, StorageFailuresAreWarningsAndThePipelinePlaysToEos) {
   EXPECT_LE(fs::file_size(full), 100000u);
 }
 
-TEST(PpdDiarySink, ARenderedDrivesEventsEndUpInTheDiary) {
+namespace {
+
+struct Decoded {
+  bool eos = false;
+  std::string error;
+  guint64 frames = 0;
+  GstClockTime first = GST_CLOCK_TIME_NONE, end = 0;  // first frame's PTS, last frame's end
+};
+
+// Plays a WebM clip through the VP8 decoder: what a player would show.
+Decoded decodeClip(const std::string& file) {
+  Decoded d;
+  GstElement* p = parseLaunch("filesrc location=\"" + file + "\" ! matroskademux ! vp8dec ! fakesink name=out");
+  if (!p) return d;
+  GstElement* out = gst_bin_get_by_name(GST_BIN(p), "out");
+  GstPad* pad = gst_element_get_static_pad(out, "sink");
+  gst_pad_add_probe(
+      pad, GST_PAD_PROBE_TYPE_BUFFER,
+      [](GstPad*, GstPadProbeInfo* info, gpointer data) -> GstPadProbeReturn {
+        Decoded* dec = static_cast<Decoded*>(data);
+        GstBuffer* b = GST_PAD_PROBE_INFO_BUFFER(info);
+        dec->frames++;
+        if (!GST_CLOCK_TIME_IS_VALID(dec->first)) dec->first = GST_BUFFER_PTS(b);
+        const GstClockTime dur = GST_BUFFER_DURATION_IS_VALID(b) ? GST_BUFFER_DURATION(b) : 0;
+        dec->end = std::max(dec->end, GST_BUFFER_PTS(b) + dur);
+        return GST_PAD_PROBE_OK;
+      },
+      &d, nullptr);
+  gst_object_unref(pad);
+  gst_object_unref(out);
+  const PipelineResult r = runToEos(p, 60);
+  gst_object_unref(p);
+  d.eos = r.eos;
+  d.error = r.error;
+  return d;
+}
+
+}  // namespace
+
+TEST(PpdDiarySink, ARenderedDrivesEventsAndTheirClipsEndUpInTheDiary) {
   const std::string path = tempPath("diary.db");
-  Watched w = play("ppdsimsrc scenario=sudden-acceleration seed=2 ! video/x-raw,format=I420,width=640,height=360 "
+  const std::string folder = fs::path(path).parent_path().string();
+  Watched w = play("ppdsimsrc scenario=sudden-acceleration seed=2 ! video/x-raw,format=I420,width=640,height=360,framerate=30/1 "
                    "! ppdodometry fx=554.256 fy=554.256 camera-height=1.4 ! ppdevents ! ppddiarysink location=" +
-                       path,
+                       path + " clip-folder=" + folder + "/clips",
                    280);
   ASSERT_TRUE(w.result.eos) << w.result.error;
   EXPECT_TRUE(w.result.warning.empty()) << w.result.warning;
@@ -314,6 +355,34 @@ TEST(PpdDiarySink, ARenderedDrivesEventsEndUpInTheDiary) {
   const diary::Drive drive = d.drives().at(0);
   EXPECT_GT(drive.totals.distance, 50);
   EXPECT_GT(d.trajectory(drive.id).size(), 10u);
+
+  // Every event has one clip (a rewritten clip updates its row), stored
+  // relative to the diary's folder, that plays from the pre-roll before
+  // the event to the post-roll after it, cut only by the drive's start or
+  // end. The drive starts at stream time 0; its last frame starts at
+  // `duration` (the frame intervals summed).
+  constexpr double kRoll = 5.0, kFrame = 1.0 / 30;
+  for (const diary::Event& e : d.events()) {
+    ASSERT_EQ(e.clips.size(), 1u) << "event " << e.event_id;
+    const diary::Clip& c = e.clips[0];
+    EXPECT_EQ(c.path.rfind("clips/", 0), 0u) << c.path;
+    const std::string file = folder + "/" + c.path;
+    ASSERT_TRUE(fs::exists(file)) << file;
+    const double want_start = std::max(0.0, e.start_stream_ns / 1e9 - kRoll);
+    const double want_end = std::min(drive.totals.duration, e.end_stream_ns / 1e9 + kRoll);
+    const double clip_start = c.start_stream_ns / 1e9, clip_end = c.end_stream_ns / 1e9;
+    EXPECT_LE(clip_start, want_start + 1e-3) << c.path;
+    EXPECT_GE(clip_end, want_end) << c.path;
+    const Decoded dec = decodeClip(file);
+    ASSERT_TRUE(dec.eos) << file << ": " << dec.error;
+    const double decoded = (dec.end - dec.first) / 1e9;
+    std::printf("event %ju %s %.2f-%.2f s: clip %s %.2f-%.2f s, decoded %ju frames, %.2f s\n",
+                std::uintmax_t(e.event_id), e.type.c_str(), e.start_stream_ns / 1e9, e.end_stream_ns / 1e9,
+                c.path.c_str(), clip_start, clip_end, std::uintmax_t(dec.frames), decoded);
+    EXPECT_GE(decoded, want_end - want_start) << file;
+    EXPECT_NEAR(decoded, clip_end - clip_start, 2 * kFrame) << file;
+    EXPECT_NEAR(double(dec.frames), decoded / kFrame, 2) << file;
+  }
 }
 
 TEST(PpdDiarySink, KillNineMidDriveKeepsEveryCommittedEvent) {
