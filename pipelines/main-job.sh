@@ -8,8 +8,10 @@
 # library) through the visual odometry (ppdodometry), the event recogniser
 # (ppdevents, on the ego motion alone until ppdtrack exists) and ppdmetadump,
 # written as a WebM video a browser plays, the ego motion and events per
-# frame, and the drive's ground truth (events, ego trajectory, objects) with
-# its KITTI poses; then the recogniser scored by the paper's protocol.
+# frame, the driving diary (ppddiarysink: the drive, its trajectory and
+# events, a WebM clip of each event) and the drive's ground truth (events,
+# ego trajectory, objects) with its KITTI poses; then the recogniser scored
+# by the paper's protocol, and the diary listed and summarised.
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -26,6 +28,10 @@ gst-inspect-1.0 ppdsimsrc >/dev/null || {
   exit 1
 }
 
+# The diary of this run only: a diary holds many drives, and a second run
+# into the same folder would otherwise list the first one's too.
+rm -rf "$OUT/diary.db" "$OUT/diary.db-wal" "$OUT/diary.db-shm" "$OUT/clips"
+
 echo "simulating and recording a ${DURATION} s drive (seed $SEED) ..."
 gst-launch-1.0 -q -e \
   ppdsimsrc scenario=drive drive-duration="$DURATION" seed="$SEED" ground-truth="$OUT/drive.json" \
@@ -33,8 +39,10 @@ gst-launch-1.0 -q -e \
   ! ppdodometry fx=1108.5125 fy=1108.5125 camera-height=1.4 \
   ! ppdevents \
   ! ppdmetadump location="$OUT/metas.jsonl" \
-  ! videoconvert ! vp8enc deadline=1 cpu-used=8 threads=2 target-bitrate=4000000 keyframe-max-dist=30 \
-  ! webmmux ! filesink location="$OUT/drive.webm"
+  ! tee name=t \
+  t. ! queue ! videoconvert ! vp8enc deadline=1 cpu-used=8 threads=2 target-bitrate=4000000 keyframe-max-dist=30 \
+     ! webmmux ! filesink location="$OUT/drive.webm" \
+  t. ! queue ! ppddiarysink location="$OUT/diary.db" clip-folder="$OUT/clips"
 
 frames=$(wc -l <"$OUT/metas.jsonl")
 # Events found on the way (from the ego motion alone until ppdtrack exists):
@@ -52,6 +60,7 @@ echo "  ground truth: $OUT/drive.json   (events, ego trajectory, objects per fra
 echo "  events:       $OUT/events-eval.txt, $OUT/events-pr.png   (recogniser scores, PR curves)"
 echo "  KITTI poses:  $OUT/drive.poses.txt"
 echo "  metas:        $OUT/metas.jsonl   (ego motion per frame, from ppdodometry)"
+echo "  diary:        $OUT/diary.db   (clips in $OUT/clips; ppd-diary list|search|summary|export)"
 echo "  odometry against the ground truth (ppd-eval-odometry --sim):"
 "$BUILD/tools/ppd-eval-odometry" --sim "$OUT/drive.json" "$OUT/metas.jsonl" | sed 's/^/    /'
 if [ -x /usr/bin/python3 ]; then
@@ -65,3 +74,13 @@ for e in gt["events"]:
         ("  cause: " + e["cause"]) if e["cause"] else ""))
 PY
 fi
+
+echo
+echo "the driving diary (ppd-diary list):"
+"$BUILD/tools/ppd-diary" list "$OUT/diary.db" | sed 's/^/  /'
+echo "driving habits (ppd-diary summary):"
+"$BUILD/tools/ppd-diary" summary "$OUT/diary.db" | sed 's/^/  /'
+
+# VIEWER: when `ppd-diary serve` lands (issue 8 part 4, the viewer branch),
+# print here the one command that opens this diary in a browser, e.g.
+#   echo "open the diary in a browser: $BUILD/tools/ppd-diary serve $OUT/diary.db"
