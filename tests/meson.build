@@ -16,6 +16,14 @@ test_env.set('G_DEBUG', 'fatal-criticals')
 test_env.set('GST_REGISTRY', meson.current_build_dir() / 'registry.bin')
 test_env.set('PPD_TRAIN', ppd_train_exe.full_path())
 test_env.set('PPD_DIARY', ppd_diary_exe.full_path())
+# Uninstrumented programs a test starts (gst-launch-1.0) load our
+# instrumented plugin: they need the sanitizer runtimes preloaded.
+sanitizer_preload = ''
+if get_option('b_sanitize') != 'none'
+  sanitizer_preload = run_command(cc, '-print-file-name=libasan.so', check : true).stdout().strip() + ' ' + \
+    run_command(cc, '-print-file-name=libubsan.so', check : true).stdout().strip()
+  test_env.set('PPD_SANITIZER_PRELOAD', sanitizer_preload)
+endif
 
 gst_test_main = static_library('gst-test-main', 'support/gst_test_main.cpp',
   dependencies : [gst_dep, dependency('gtest')])
@@ -73,9 +81,7 @@ if system_python.found() and ppdmeta_gir.length() > 0
   if get_option('b_sanitize') != 'none'
     # An instrumented library in an uninstrumented interpreter needs the
     # sanitizer runtime loaded first; Python's own allocations are not ours.
-    asan_rt = run_command(cc, '-print-file-name=libasan.so', check : true).stdout().strip()
-    ubsan_rt = run_command(cc, '-print-file-name=libubsan.so', check : true).stdout().strip()
-    env.set('LD_PRELOAD', asan_rt + ' ' + ubsan_rt)
+    env.set('LD_PRELOAD', sanitizer_preload)
     env.set('ASAN_OPTIONS', 'detect_leaks=0:abort_on_error=1')
   endif
   test('python-gi-metas', system_python,

@@ -397,11 +397,20 @@ TEST(PpdDiarySink, KillNineMidDriveKeepsEveryCommittedEvent) {
   ASSERT_TRUE(g_shell_parse_argv(("gst-launch-1.0 -q " + pipeline).c_str(), nullptr, &argv, nullptr));
   GPid pid = 0;
   GError* err = nullptr;
-  const gboolean spawned = g_spawn_async(nullptr, argv, nullptr,
+  // gst-launch-1.0 is not instrumented; under the sanitizers it loads our
+  // instrumented plugin only with their runtimes preloaded (its own leaks
+  // are not ours).
+  gchar** envp = g_get_environ();
+  if (const char* preload = g_getenv("PPD_SANITIZER_PRELOAD")) {
+    envp = g_environ_setenv(envp, "LD_PRELOAD", preload, TRUE);
+    envp = g_environ_setenv(envp, "ASAN_OPTIONS", "detect_leaks=0:abort_on_error=1", TRUE);
+  }
+  const gboolean spawned = g_spawn_async(nullptr, argv, envp,
                                          GSpawnFlags(G_SPAWN_SEARCH_PATH | G_SPAWN_DO_NOT_REAP_CHILD |
                                                      G_SPAWN_STDOUT_TO_DEV_NULL),
                                          nullptr, nullptr, &pid, &err);
   g_strfreev(argv);
+  g_strfreev(envp);
   ASSERT_TRUE(spawned) << (err ? err->message : "");
 
   // Poll the diary read-only, as a viewer would, until an event is in.
