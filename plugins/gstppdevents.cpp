@@ -15,7 +15,11 @@
  * speed, ego positions, distance, actor tracks, cause, stop distance and peak
  * deceleration), and the element posts an element message named `ppd-event`:
  *
- * - `id` (guint64): identity of the event in the stream
+ * - `id` (guint64): identity of the event in the stream. An event is posted
+ *   again with the same id when a later detection continues it (the same
+ *   actor, starting within a second of its end): its interval and context are
+ *   then the updated ones, and consumers replace what they had for that id
+ *   (ppddiarysink updates the row, ppdeventclips lengthens the clip).
  * - `type` (string): `sudden-stop-pedestrian`, `overtake`, … or a taught name
  * - `start`, `end` (GstClockTime): the interval, running time
  * - `stream-start`, `stream-end` (GstClockTime): the interval, stream time
@@ -68,7 +72,6 @@ enum {
 struct EventsState {
   std::unique_ptr<ppd::ev::Recogniser> recogniser;
   guint64 frames = 0;
-  guint64 next_id = 1;
   bool warned_no_ego = false;
 };
 
@@ -250,7 +253,7 @@ report (GstPpdEvents * self, GstBuffer * buffer, const std::vector<ppd::ev::Dete
   for (const ppd::ev::Detection & d : found) {
     PpdEvent e;
     ppd_event_init (&e);
-    e.id = self->state->next_id++;
+    e.id = d.id;
     ppd_event_set_event_type_name (&e, d.event.c_str ());
     e.complete = TRUE;
     e.start_running_time = to_clock (d.start);

@@ -88,7 +88,7 @@ std::vector<Detection> recogniseAll(const Model& model, const std::vector<FrameO
       found.push_back(std::move(d));
     }
   for (Detection& d : rec.finish()) found.push_back(std::move(d));
-  return found;
+  return latestReports(std::move(found));
 }
 
 // --score: drives and their records, pairwise. The matching is per drive
@@ -334,8 +334,8 @@ int main(int argc, char** argv) {
           if (d.confidence >= (em ? em->threshold : 0.5)) prob.push_back(d);
           if (d.deterministic) det.push_back(d);
         }
-        prob = suppress(prob);
-        det = suppress(det);
+        prob = suppress(prob, model.context.join);
+        det = suppress(det, model.context.join);
         Result& x = res[e];
         for (int o = 0; o < 2; o++) {
           const Overlap ov = o ? Overlap::Coverage : Overlap::IoU;
@@ -346,7 +346,7 @@ int main(int argc, char** argv) {
           std::vector<Detection> at;
           for (const Detection& d : cand)
             if (d.event == e && d.confidence >= double(k) / (n_thr - 1)) at.push_back(d);
-          thr_counts[e][std::size_t(k)] += match(suppress(at), labels, Overlap::IoU);
+          thr_counts[e][std::size_t(k)] += match(suppress(at, model.context.join), labels, Overlap::IoU);
         }
       }
     }

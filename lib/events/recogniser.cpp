@@ -20,6 +20,39 @@ bool sameInterval(const SubEventInterval& a, const SubEventInterval& b) {
 }
 bool overlap(const Detection& a, const Detection& b) { return a.start <= b.end && b.start <= a.end; }
 
+bool shareAnActor(const Detection& a, const Detection& b) {
+  if (a.actors.empty() && b.actors.empty()) return true;
+  for (uint64_t x : a.actors)
+    if (std::find(b.actors.begin(), b.actors.end(), x) != b.actors.end()) return true;
+  return false;
+}
+
+enum class Placement { New, Dropped, Continued };
+
+// Where a newly decided detection goes among the reported ones: merged into
+// the one of its event it continues (`*which` set), dropped when it overlaps
+// one without continuing it, or new. The one place both the online
+// recogniser and the offline `suppress` decide this.
+Placement place(std::vector<Detection>& reported, const Detection& d, double join, std::size_t* which) {
+  for (std::size_t i = 0; i < reported.size(); i++) {
+    Detection& r = reported[i];
+    if (r.event != d.event || d.start < r.start || d.start > r.end + join || !shareAnActor(r, d)) continue;
+    if (d.end <= r.end) return Placement::Dropped;  // nothing new
+    r.end = d.end;
+    r.confidence = std::max(r.confidence, d.confidence);
+    r.deterministic = r.deterministic || d.deterministic;
+    for (uint64_t a : d.actors)
+      if (r.actors.size() < 4 && std::find(r.actors.begin(), r.actors.end(), a) == r.actors.end()) r.actors.push_back(a);
+    if (r.cause == ObjectClass::None) r.cause = d.cause;
+    r.decided_at = d.decided_at;
+    *which = i;
+    return Placement::Continued;
+  }
+  for (const Detection& r : reported)
+    if (r.event == d.event && overlap(r, d)) return Placement::Dropped;
+  return Placement::New;
+}
+
 }  // namespace
 
 const EventModel* Model::find(const std::string& name) const {
@@ -37,6 +70,7 @@ Json Model::toJson() const {
   c["before"] = Json(context.before);
   c["after"] = Json(context.after);
   c["lookback"] = Json(context.lookback);
+  c["join"] = Json(context.join);
   j["context"] = std::move(c);
   Json t = Json::object();
   t["tolerance"] = Json(tree.tolerance);
@@ -82,6 +116,8 @@ Model readModel(const Json& j) {
   m.context.before = number(c, "before", 0, 3600);
   m.context.after = number(c, "after", 0, 60);
   m.context.lookback = number(c, "lookback", 1, 86400);
+  // Models written before joining existed: the default.
+  m.context.join = c.find("join") ? number(c, "join", 0, 60) : ContextSettings().join;
   const Json& t = need(j, "tree");
   m.tree.tolerance = number(t, "tolerance", 0, 60);
   m.tree.interval_scale = number(t, "interval_scale", 1e-3, 60);
@@ -379,15 +415,27 @@ Detection score(const EventModel& ev, const Example& ex) {
   return d;
 }
 
-std::vector<Detection> suppress(std::vector<Detection> d) {
+std::vector<Detection> suppress(std::vector<Detection> d, double join) {
   std::stable_sort(d.begin(), d.end(), [](const Detection& a, const Detection& b) { return a.decided_at < b.decided_at; });
   std::vector<Detection> kept;
   for (Detection& x : d) {
-    bool clash = false;
-    for (const Detection& k : kept) clash |= k.event == x.event && overlap(k, x);
-    if (!clash) kept.push_back(std::move(x));
+    std::size_t which = 0;
+    if (place(kept, x, join, &which) != Placement::New) continue;
+    x.id = kept.size() + 1;
+    kept.push_back(std::move(x));
   }
   return kept;
+}
+
+std::vector<Detection> latestReports(std::vector<Detection> reports) {
+  std::vector<Detection> out;
+  std::map<uint64_t, std::size_t> slot;  // id -> index in out
+  for (Detection& d : reports) {
+    const auto [it, fresh] = slot.emplace(d.id, out.size());
+    if (fresh) out.push_back(std::move(d));
+    else out[it->second] = std::move(d);
+  }
+  return out;
 }
 
 std::vector<Detection> candidates(const Model& model, const std::vector<SubEventInterval>& intervals,
@@ -469,12 +517,21 @@ std::vector<Detection> Recogniser::decide(bool all) {
       const double thr = opt_.threshold >= 0 ? opt_.threshold : ev.threshold;
       if (!(opt_.probabilistic ? d.confidence >= thr : d.deterministic)) continue;
       d.decided_at = a.end + ctx_.after;
-      bool clash = false;
-      for (const Detection& r : reported_) clash |= r.event == d.event && overlap(r, d);
-      if (clash) continue;
-      ego_.fill(d);
-      reported_.push_back(d);
-      out.push_back(std::move(d));
+      std::size_t which = 0;
+      switch (place(reported_, d, ctx_.join, &which)) {
+        case Placement::Dropped:
+          break;
+        case Placement::Continued:
+          ego_.fill(reported_[which]);
+          out.push_back(reported_[which]);
+          break;
+        case Placement::New:
+          d.id = next_id_++;
+          ego_.fill(d);
+          reported_.push_back(d);
+          out.push_back(std::move(d));
+          break;
+      }
     }
   }
   pending_.erase(pending_.begin(), pending_.begin() + long(done));

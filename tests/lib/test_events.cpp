@@ -295,7 +295,7 @@ TEST(Model, LearnsSuddenStopsAndTheOnlineRecogniserAgrees) {
     std::vector<Detection> offline;
     for (const Detection& d : candidates(m, f.clips[i].intervals, &ego))
       if (d.confidence >= m.find(d.event)->threshold) offline.push_back(d);
-    offline = suppress(offline);
+    offline = suppress(offline, m.context.join);
     Recogniser r(m);
     std::vector<Detection> online;
     for (const FrameObs& o : c.frames)
@@ -305,10 +305,13 @@ TEST(Model, LearnsSuddenStopsAndTheOnlineRecogniserAgrees) {
         online.push_back(d);
       }
     for (Detection& d : r.finish()) online.push_back(d);
+    online = latestReports(online);
     ASSERT_EQ(online.size(), offline.size()) << c.id;
     for (std::size_t k = 0; k < online.size(); k++) {
       EXPECT_EQ(online[k].event, offline[k].event);
+      EXPECT_EQ(online[k].id, offline[k].id);
       EXPECT_DOUBLE_EQ(online[k].start, offline[k].start);
+      EXPECT_DOUBLE_EQ(online[k].end, offline[k].end);
       EXPECT_DOUBLE_EQ(online[k].confidence, offline[k].confidence);
     }
     // The training clips' own events are found, with their context.

@@ -32,6 +32,11 @@ struct ContextSettings {
   double before = 10.0;   // s of sub-events before the anchor that examples hold
   double after = 0.5;     // s after the anchor's end before deciding
   double lookback = 60.0; // s: nothing older than this is kept
+  // s: a detection of an event starting this soon after the end of one
+  // already reported, with an actor in common (or neither with one),
+  // continues it: a tracker losing its car for a moment, or a stop with a
+  // short creep, must not split one event in two.
+  double join = 1.0;
 };
 
 struct LabelledInterval {
@@ -104,6 +109,7 @@ void teach(Model& model, const std::string& event, const std::vector<Clip>& clip
 
 // A recognised event with its context (paper Figure 1).
 struct Detection {
+  uint64_t id = 0;  // the recogniser's; a later report with the same id updates the event
   std::string event;
   double start = 0, end = 0;
   double confidence = 0;      // P(event | video)
@@ -132,8 +138,15 @@ class EgoHistory {
 // answers, interval and actors (context is filled by EgoHistory).
 Detection score(const EventModel& ev, const Example& ex);
 
-// Keeps, of overlapping detections of one event, the most confident.
-std::vector<Detection> suppress(std::vector<Detection> d);
+// What the online recogniser reports, offline: in the order they are decided,
+// a detection continuing an earlier one of its event (ContextSettings::join)
+// is merged into it, one overlapping an earlier one is dropped. Ids are given
+// from 1 in that order.
+std::vector<Detection> suppress(std::vector<Detection> d, double join = ContextSettings().join);
+
+// The events of a stream of reports: the last report of each id, in the order
+// the ids first appeared.
+std::vector<Detection> latestReports(std::vector<Detection> reports);
 
 struct RecogniserOptions {
   bool probabilistic = true;
@@ -142,8 +155,10 @@ struct RecogniserOptions {
 };
 
 // Online: frames in order; returns the events recognised at each frame. An
-// event is reported once, `after` + the sub-event gap + half a window after its
-// anchor ends (1.45 s with the defaults).
+// event is reported `after` + the sub-event gap + half a window after its
+// anchor ends (1.45 s with the defaults), and reported again, with the same
+// id and its interval and context updated, when a later detection continues
+// it (ContextSettings::join).
 class Recogniser {
  public:
   explicit Recogniser(const Model& model, RecogniserOptions options = {});
@@ -163,6 +178,7 @@ class Recogniser {
   std::vector<Detection> reported_;        // for suppression, within the look-back
   std::vector<uint8_t> is_anchor_;
   double now_ = 0;
+  uint64_t next_id_ = 1;
 };
 
 // Offline, over a whole clip: what Recogniser reports (without suppression
