@@ -4,21 +4,37 @@
 #
 #   pipelines/main-job.sh [OUTDIR]      (default: out/main-job)
 #
-# Today: a simulated 60 s drive (ppdsimsrc, chapters drawn from the scenario
-# library) through the visual odometry (ppdodometry), the event recogniser
-# (ppdevents, on the ego motion alone until ppdtrack exists) and ppdmetadump,
-# written as a WebM video a browser plays, the ego motion and events per
-# frame, the driving diary (ppddiarysink: the drive, its trajectory and
-# events, a WebM clip of each event) and the drive's ground truth (events,
-# ego trajectory, objects) with its KITTI poses; then the recogniser scored
-# by the paper's protocol, and the diary listed and summarised.
+# A simulated 149 s drive through the paper's six events (ppdsimsrc: long
+# stopping, overtake, overtaken, sudden acceleration, sudden stops for a
+# pedestrian and for a car; seed 201, which the bundled event model never
+# saw) at 1280x720, through the whole chain: visual odometry (ppdodometry),
+# detection (ppddetect: YOLOX-nano from ../shared/data/models when it is
+# there, else the bundled HOG models), tracking (ppdtrack), event
+# recognition (ppdevents) and ppdmetadump, into the driving diary
+# (ppddiarysink: the drive, its trajectory, events and actor tracks, a WebM
+# clip of each event) and a WebM video of the whole drive; the drive's ground
+# truth (events, ego trajectory, objects) with its KITTI poses beside. Then
+# the recognised events are scored against the ground truth, the diary is
+# checked against it (ppd-eval-diary: every recognised event with a clip that
+# covers it plus the rolls, the summary within 2 %), the recogniser is
+# scored by the paper's protocol, and the diary is listed and summarised.
+#
+#   env: PPD_SCENARIOS (comma list of library scenarios), PPD_SEED (201),
+#        PPD_DETECTOR (dnn | hog; default dnn when the model is there)
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 OUT=${1:-$ROOT/out/main-job}
 BUILD=${PPD_BUILD_DIR:-$ROOT/build}
-DURATION=${PPD_DRIVE_DURATION:-60}
-SEED=${PPD_SEED:-1}
+SCENARIOS=${PPD_SCENARIOS:-long-stopping,overtake,overtaken,sudden-acceleration,sudden-stop-pedestrian,sudden-stop-vehicle}
+SEED=${PPD_SEED:-201}
+YOLOX=${PPD_SHARED_DATA:-$ROOT/../shared/data}/models/yolox-nano/yolox_nano.onnx
+DETECTOR=${PPD_DETECTOR:-$([ -f "$YOLOX" ] && echo dnn || echo hog)}
+case $DETECTOR in
+  dnn) DETECT=(detector=dnn model="$YOLOX") ;;
+  hog) DETECT=() ;;
+  *) echo "PPD_DETECTOR is dnn or hog" >&2; exit 2 ;;
+esac
 mkdir -p "$OUT"
 
 export GST_PLUGIN_PATH="$BUILD/plugins${GST_PLUGIN_PATH:+:$GST_PLUGIN_PATH}"
@@ -32,11 +48,14 @@ gst-inspect-1.0 ppdsimsrc >/dev/null || {
 # into the same folder would otherwise list the first one's too.
 rm -rf "$OUT/diary.db" "$OUT/diary.db-wal" "$OUT/diary.db-shm" "$OUT/clips"
 
-echo "simulating and recording a ${DURATION} s drive (seed $SEED) ..."
+echo "simulating and recording a drive of $SCENARIOS (seed $SEED; detector $DETECTOR) ..."
+start=$(date +%s)
 gst-launch-1.0 -q -e \
-  ppdsimsrc scenario=drive drive-duration="$DURATION" seed="$SEED" ground-truth="$OUT/drive.json" \
-  ! video/x-raw,format=I420 \
+  ppdsimsrc scenario="$SCENARIOS" seed="$SEED" ground-truth="$OUT/drive.json" \
+  ! video/x-raw,format=I420,width=1280,height=720 \
   ! ppdodometry fx=1108.5125 fy=1108.5125 camera-height=1.4 \
+  ! ppddetect "${DETECT[@]}" \
+  ! ppdtrack \
   ! ppdevents \
   ! ppdmetadump location="$OUT/metas.jsonl" \
   ! tee name=t \
@@ -45,9 +64,12 @@ gst-launch-1.0 -q -e \
   t. ! queue ! ppddiarysink location="$OUT/diary.db" clip-folder="$OUT/clips"
 
 frames=$(wc -l <"$OUT/metas.jsonl")
-# Events found on the way (from the ego motion alone until ppdtrack exists):
-# one line per recognised event.
-grep -o '"events":\[[^]]*\]' "$OUT/metas.jsonl" | grep -o '"type":"[^"]*"' | sed 's/"type":/  recognised /' || true
+echo "$frames frames in $(( $(date +%s) - start )) s"
+
+echo "the recognised events against the drive's ground truth (IoU >= 0.5, one to one):"
+"$BUILD/tools/ppd-eval-events" --score "$OUT/drive.json" "$OUT/metas.jsonl" | sed 's/^/  /'
+echo "the diary against the drive's ground truth (ppd-eval-diary):"
+"$BUILD/tools/ppd-eval-diary" "$OUT/diary.db" "$OUT/drive.json" | sed 's/^/  /' || true
 
 echo "scoring the event recogniser by the paper's protocol (noisy simulated trajectories) ..."
 "$BUILD/tools/ppd-eval-events" --rounds 50 --csv "$OUT/events-pr.csv" --plot "$OUT/events-pr.png" \
@@ -59,7 +81,7 @@ echo "  video:        $OUT/drive.webm   (open it in a browser or any player)"
 echo "  ground truth: $OUT/drive.json   (events, ego trajectory, objects per frame)"
 echo "  events:       $OUT/events-eval.txt, $OUT/events-pr.png   (recogniser scores, PR curves)"
 echo "  KITTI poses:  $OUT/drive.poses.txt"
-echo "  metas:        $OUT/metas.jsonl   (ego motion per frame, from ppdodometry)"
+echo "  metas:        $OUT/metas.jsonl   (ego motion, objects, tracks and events per frame)"
 echo "  diary:        $OUT/diary.db   (clips in $OUT/clips; ppd-diary list|search|summary|export)"
 echo "  odometry against the ground truth (ppd-eval-odometry --sim):"
 "$BUILD/tools/ppd-eval-odometry" --sim "$OUT/drive.json" "$OUT/metas.jsonl" | sed 's/^/    /'

@@ -16,6 +16,7 @@ test_env.set('G_DEBUG', 'fatal-criticals')
 test_env.set('GST_REGISTRY', meson.current_build_dir() / 'registry.bin')
 test_env.set('PPD_TRAIN', ppd_train_exe.full_path())
 test_env.set('PPD_DIARY', ppd_diary_exe.full_path())
+test_env.set('PPD_EVAL_DIARY', ppd_eval_diary_exe.full_path())
 # Uninstrumented programs a test starts (gst-launch-1.0) load our
 # instrumented plugin: they need the sanitizer runtimes preloaded.
 sanitizer_preload = ''
@@ -68,7 +69,7 @@ foreach name, src : gst_tests
     dependencies : [gtest_nomain, gst_dep, gstbase_dep, gstvideo_dep, gstapp_dep,
                     gstcheck_dep, ppdmeta_dep, libppd_dep, libppd_diary_dep])
   test(name, exe, env : test_env, protocol : 'gtest', timeout : 300,
-    depends : [gstppd, ppd_train_exe, ppd_diary_exe])
+    depends : [gstppd, ppd_train_exe, ppd_diary_exe, ppd_eval_diary_exe])
 endforeach
 
 # The GI test needs Debian's python3-gi, which a separately built python3 on

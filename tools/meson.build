@@ -78,6 +78,10 @@ ppd_serve_sources = files('serve/server.cpp', 'serve/api.cpp', 'serve/clip_files
 ppd_diary_exe = executable('ppd-diary', 'ppd-diary.cpp', ppd_serve_sources, viewer_resources,
   dependencies : [libppd_diary_dep, soup_dep, gio_dep],
   install : true)
+# A recorded diary against the simulator's ground truth: events, clips, summary.
+ppd_eval_diary_exe = executable('ppd-eval-diary', 'ppd-eval-diary.cpp',
+  dependencies : [libppd_diary_dep, gst_dep],
+  install : true)
 # Memory of ppdeventclips over a long drive, run fast (not a unit test: minutes).
 executable('ppd-soak-clips', 'ppd-soak-clips.cpp',
   dependencies : [gst_dep, ppdmeta_dep])

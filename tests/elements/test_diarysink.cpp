@@ -338,10 +338,29 @@ Decoded decodeClip(const std::string& file) {
 
 }  // namespace
 
+namespace {
+
+// Runs a command; its standard output and exit status.
+std::string run(const std::string& cmd, int& status) {
+  std::string out;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return out;
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+  const int rc = pclose(p);
+  status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  return out;
+}
+
+}  // namespace
+
 TEST(PpdDiarySink, ARenderedDrivesEventsAndTheirClipsEndUpInTheDiary) {
   const std::string path = tempPath("diary.db");
   const std::string folder = fs::path(path).parent_path().string();
-  Watched w = play("ppdsimsrc scenario=sudden-acceleration seed=2 ! video/x-raw,format=I420,width=640,height=360,framerate=30/1 "
+  const std::string truth = folder + "/drive.json";
+  Watched w = play("ppdsimsrc scenario=sudden-acceleration seed=2 ground-truth=" + truth +
+                       " ! video/x-raw,format=I420,width=640,height=360,framerate=30/1 "
                    "! ppdodometry fx=554.256 fy=554.256 camera-height=1.4 ! ppdevents ! ppddiarysink location=" +
                        path + " clip-folder=" + folder + "/clips",
                    280);
@@ -383,6 +402,27 @@ TEST(PpdDiarySink, ARenderedDrivesEventsAndTheirClipsEndUpInTheDiary) {
     EXPECT_NEAR(decoded, clip_end - clip_start, 2 * kFrame) << file;
     EXPECT_NEAR(double(dec.frames), decoded / kFrame, 2) << file;
   }
+
+  // ppd-eval-diary (the main job's check) agrees: the ground-truth event is
+  // recognised with a clip that covers it. The summary is held to 5 % here:
+  // on this 14 s drive the odometry's stop ends 4 frames late, 3.6 % of the
+  // 3.7 s stopped.
+  const char* eval = std::getenv("PPD_EVAL_DIARY");
+  ASSERT_NE(eval, nullptr) << "PPD_EVAL_DIARY (the ppd-eval-diary tool) is not set";
+  int status = -1;
+  const std::string check = std::string(eval) + " " + path + " " + truth + " --tolerance 0.05";
+  std::string out = run(check, status);
+  std::printf("%s", out.c_str());
+  EXPECT_EQ(status, 0) << out;
+  EXPECT_NE(out.find("1 of 1 ground-truth events recognised, 1 with a clip that covers them"), std::string::npos) << out;
+  // A clip gone from the folder, or a tighter summary tolerance than the
+  // drive meets, fails the check.
+  out = run(std::string(eval) + " " + path + " " + truth + " --tolerance 0.001", status);
+  EXPECT_EQ(status, 1) << out;
+  EXPECT_NE(out.find("FAIL"), std::string::npos) << out;
+  fs::remove(folder + "/" + d.events().at(0).clips.at(0).path);
+  out = run(check, status);
+  EXPECT_EQ(status, 1) << out;
 }
 
 TEST(PpdDiarySink, KillNineMidDriveKeepsEveryCommittedEvent) {
@@ -556,22 +596,6 @@ TEST(PpdDiarySink, AnHourOfSimulatedDrivingStaysUnderTwoMegabytes) {
   EXPECT_LT(bytes, 2u * 1024 * 1024);
 }
 
-namespace {
-
-// Runs a command; its standard output and exit status.
-std::string run(const std::string& cmd, int& status) {
-  std::string out;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return out;
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  const int rc = pclose(p);
-  status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  return out;
-}
-
-}  // namespace
 
 TEST(PpdDiaryCommand, ListsSearchesSummarisesExportsAndTeaches) {
   const char* tool = std::getenv("PPD_DIARY");
