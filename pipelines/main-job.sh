@@ -31,8 +31,10 @@ SEED=${PPD_SEED:-201}
 YOLOX=${PPD_SHARED_DATA:-$ROOT/../shared/data}/models/yolox-nano/yolox_nano.onnx
 DETECTOR=${PPD_DETECTOR:-$([ -f "$YOLOX" ] && echo dnn || echo hog)}
 case $DETECTOR in
-  dnn) DETECT=(detector=dnn model="$YOLOX") ;;
-  hog) DETECT=() ;;
+  # YOLOX scores the rendered cars 0.3-0.6: tracks start from 0.3 (ppdtrack's
+  # default 0.5 suits the HOG detectors' scale).
+  dnn) DETECT=(detector=dnn model="$YOLOX"); TRACK=(birth-score=0.3) ;;
+  hog) DETECT=(); TRACK=() ;;
   *) echo "PPD_DETECTOR is dnn or hog" >&2; exit 2 ;;
 esac
 mkdir -p "$OUT"
@@ -55,7 +57,7 @@ gst-launch-1.0 -q -e \
   ! video/x-raw,format=I420,width=1280,height=720 \
   ! ppdodometry fx=1108.5125 fy=1108.5125 camera-height=1.4 \
   ! ppddetect "${DETECT[@]}" \
-  ! ppdtrack \
+  ! ppdtrack "${TRACK[@]}" \
   ! ppdevents \
   ! ppdmetadump location="$OUT/metas.jsonl" \
   ! tee name=t \

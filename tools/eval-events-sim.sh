@@ -8,7 +8,9 @@
 #   env: SCENARIOS (comma list, one drive per seed; default: every library
 #        scenario), SEEDS (space list, default "101 102": seeds the bundled
 #        event model was not trained on, which are 1-10 and 1001-1010),
-#        DETECTOR (dnn | hog), SIZE (1280x720), INTERVAL (1), OUT (a temporary folder)
+#        DETECTOR (dnn | hog), SIZE (1280x720), INTERVAL (1), OUT (a temporary folder),
+#        TRACK (ppdtrack properties; with dnn, default birth-score=0.3: YOLOX
+#        scores the rendered cars 0.3-0.6, below the default 0.5 made for HOG)
 #
 # Each drive's records stay in OUT (drive-SEED.json, metas-SEED.jsonl), so
 # `ppd-eval-events --score --replay --model M ...` can try another model on
@@ -26,8 +28,8 @@ ALL=$(cd "$ROOT/scenarios" && ls *.json | sed 's/\.json$//' | paste -sd, -)
 "$BUILD/tools/ppd-train-detector" "$DATA/crops" --write-split "$OUT/split" >/dev/null
 
 case ${DETECTOR:-dnn} in
-  dnn) DETECT=(detector=dnn model="$DATA/models/yolox-nano/yolox_nano.onnx") ;;
-  hog) DETECT=() ;;
+  dnn) DETECT=(detector=dnn model="$DATA/models/yolox-nano/yolox_nano.onnx"); TRACK_DEFAULT="birth-score=0.3" ;;
+  hog) DETECT=(); TRACK_DEFAULT="" ;;
   *) echo "DETECTOR is dnn or hog" >&2; exit 2 ;;
 esac
 export GST_PLUGIN_PATH=$BUILD/plugins
@@ -38,7 +40,7 @@ for seed in ${SEEDS:-101 102}; do
     gst-launch-1.0 -q ppdsimsrc scenario="${SCENARIOS:-$ALL}" seed="$seed" \
         ground-truth="$OUT/drive-$seed.json" texture-folder="$OUT/split/vehicles-held-out.txt" \
       ! "video/x-raw,width=$W,height=$H" ! videoconvert ! ppdodometry \
-      ! ppddetect interval="${INTERVAL:-1}" "${DETECT[@]}" ! ppdtrack ! ppdevents "$@" \
+      ! ppddetect interval="${INTERVAL:-1}" "${DETECT[@]}" ! ppdtrack ${TRACK-$TRACK_DEFAULT} ! ppdevents "$@" \
       ! ppdmetadump location="$OUT/metas-$seed.jsonl" ! fakesink
     echo "seed $seed: $(wc -l <"$OUT/metas-$seed.jsonl") frames in $(( $(date +%s) - start )) s" >&2
   }

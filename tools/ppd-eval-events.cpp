@@ -53,7 +53,8 @@ void usage() {
                "       [--fps HZ] [--seed N] [--subevent-clips N] [--no-noise] [--noise-scale K] [--incremental]\n"
                "       [--csv FILE] [--plot FILE.png] [--events a,b,...] [--explain EVENT]\n"
                "   or: ppd-eval-events --model FILE --drive SECONDS [--drive-seed N] [--fps HZ]\n"
-               "   or: ppd-eval-events --score [--replay] [--model FILE] [--events a,b,...] DRIVE.json METAS.jsonl ...\n");
+               "   or: ppd-eval-events --score [--replay [--subevents]] [--model FILE] [--events a,b,...] DRIVE.json METAS.jsonl ...\n"
+               "       (--subevents: also list the sub-event intervals the replay detected, to see why an event was missed)\n");
 }
 
 // Per-event and total precision, recall and F1 at IoU 0.5, one line each.
@@ -93,8 +94,26 @@ std::vector<Detection> recogniseAll(const Model& model, const std::vector<FrameO
 
 // --score: drives and their records, pairwise. The matching is per drive
 // (an interval of one drive never matches a label of another).
+// The sub-event intervals of one drive's frames, in order of start.
+void printSubEvents(const Model& model, const std::vector<FrameObs>& frames, const std::string& name) {
+  SubEventDetector det(&model.subevents);
+  std::vector<SubEventInterval> all;
+  for (const FrameObs& f : frames) {
+    det.push(f);
+    for (SubEventInterval& i : det.takeClosed()) all.push_back(i);
+  }
+  det.finish();
+  for (SubEventInterval& i : det.takeClosed()) all.push_back(i);
+  std::stable_sort(all.begin(), all.end(), [](const SubEventInterval& a, const SubEventInterval& b) { return a.start < b.start; });
+  std::printf("sub-events of %s:\n", name.c_str());
+  for (const SubEventInterval& i : all)
+    std::printf("  %8.2f %8.2f  %-22s track %-4ju %-10s P %.2f\n", i.start, i.end,
+                vocabulary()[std::size_t(i.type)].name.c_str(), std::uintmax_t(i.actor), objectClassName(i.actor_class),
+                i.confidence);
+}
+
 int scoreRecorded(const std::vector<std::string>& files, const std::vector<std::string>& events, bool replay,
-                  const std::string& model_path) {
+                  const std::string& model_path, bool subevents) {
   if (files.empty() || files.size() % 2) {
     usage();
     return 2;
@@ -106,8 +125,12 @@ int scoreRecorded(const std::vector<std::string>& files, const std::vector<std::
   try {
     for (std::size_t i = 0; i < files.size(); i += 2) {
       std::vector<LabelledInterval> l = readGroundTruthEvents(files[i]);
-      std::vector<Detection> d = replay ? recogniseAll(*model, readTrajectories(files[i + 1]))
-                                        : readRecordedEvents(files[i + 1]);
+      std::vector<Detection> d;
+      if (replay) {
+        const std::vector<FrameObs> frames = readTrajectories(files[i + 1]);
+        d = recogniseAll(*model, frames);
+        if (subevents) printSubEvents(*model, frames, files[i + 1]);
+      } else d = readRecordedEvents(files[i + 1]);
       // Drives follow one another on one time line, 1e6 s apart.
       const double offset = 1e6 * double(i / 2);
       for (LabelledInterval& x : l) {
@@ -180,7 +203,7 @@ int main(int argc, char** argv) {
   int occurrences = 10, train = 5, rounds = 50, sub_clips = 10;
   double fps = 10;
   uint64_t seed = 1;
-  bool incremental = false, score = false, replay = false;
+  bool incremental = false, score = false, replay = false, subevents = false;
   std::vector<std::string> score_files;
   NoiseModel noise;
   std::vector<std::string> events = kPaperEvents;
@@ -220,6 +243,7 @@ int main(int argc, char** argv) {
     else if (a == "--drive-seed") drive_seed = std::strtoull(value().c_str(), nullptr, 10);
     else if (a == "--score") score = true;
     else if (a == "--replay") replay = true;
+    else if (a == "--subevents") subevents = true;
     else if (a == "--events") {
       events.clear();
       std::string s = value();
@@ -237,7 +261,7 @@ int main(int argc, char** argv) {
   }
   if (score) {
     if (model_path.empty()) model_path = std::string(PPD_MODEL_SOURCE_DIR) + "/events-default.json";
-    return scoreRecorded(score_files, events, replay, model_path);
+    return scoreRecorded(score_files, events, replay, model_path, subevents);
   }
   if (occurrences < 2 || train < 1 || train >= occurrences || rounds < 1 || !(fps > 0)) {
     usage();
