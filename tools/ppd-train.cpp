@@ -5,10 +5,13 @@
 // where labels.json is a JSON list of
 //   {"trajectories": "drive.jsonl", "event": "harsh-left-turn", "start": 12.3, "end": 15.0}
 //   {"scenario": "turn-left", "seed": 4, "event": "harsh-left-turn", "start": 5.1, "end": 8.0}
+//   {"trajectories": "metas.jsonl", "ground-truth": "drive.json"}
 // (trajectories: ppdmetadump records with ego motion and tracks; scenario: a
-// library name or file, simulated with the noise model; times in seconds of
-// the drive; relative paths from the labels file). Intervals of one source
-// are one clip; everything in a clip that is not labelled is a negative.
+// library name or file, simulated with the noise model; ground-truth: every
+// event of a simulated drive's ground truth, for trajectories recorded
+// through the chain from that drive; times in seconds of the drive; relative
+// paths from the labels file). Intervals of one source are one clip;
+// everything in a clip that is not labelled is a negative.
 // The model is updated in place (or written to --output); without --model
 // the bundled default model is the start.
 //
@@ -141,12 +144,23 @@ int main(int argc, char** argv) {
       const Json& l = labels.asArray()[i];
       const std::string where = labels_path + ": entry " + std::to_string(i) + ": ";
       if (!l.isObject()) fail(where + "not an object");
-      const Json* ev = l.find("event");
-      const Json* s = l.find("start");
-      const Json* e = l.find("end");
-      if (!ev || !ev->isString() || ev->asString().empty()) fail(where + "needs \"event\", a name");
-      if (!s || !s->isNumber() || !e || !e->isNumber() || !(e->asNumber() > s->asNumber()))
-        fail(where + "needs \"start\" and \"end\", seconds, start before end");
+      // The intervals of this entry: one, or a ground truth's every event.
+      std::vector<LabelledInterval> given;
+      const Json* gt = l.find("ground-truth");
+      if (gt) {
+        if (!gt->isString()) fail(where + "\"ground-truth\" is a file name");
+        if (!l.find("trajectories")) fail(where + "\"ground-truth\" needs \"trajectories\" recorded from that drive");
+        given = readGroundTruthEvents(resolve(gt->asString()));
+        if (given.empty()) fail(where + gt->asString() + " has no events");
+      } else {
+        const Json* ev = l.find("event");
+        const Json* s = l.find("start");
+        const Json* e = l.find("end");
+        if (!ev || !ev->isString() || ev->asString().empty()) fail(where + "needs \"event\", a name");
+        if (!s || !s->isNumber() || !e || !e->isNumber() || !(e->asNumber() > s->asNumber()))
+          fail(where + "needs \"start\" and \"end\", seconds, start before end");
+        given.push_back({ev->asString(), s->asNumber(), e->asNumber()});
+      }
       std::string key;
       if (const Json* t = l.find("trajectories"); t && t->isString()) {
         key = "trajectories:" + resolve(t->asString());
@@ -160,8 +174,8 @@ int main(int argc, char** argv) {
         key = "scenario:" + fs::path(file).stem().string() + "#" + std::to_string(sv);
         if (!frames.count(key)) frames[key] = observeScenario(file, sv, noise, fps).frames;
       } else if (l.find("video")) {
-        fail(where + "video input needs the tracker (ppdtrack), which this build does not have yet: "
-                     "record trajectories with ppdmetadump and give \"trajectories\"");
+        fail(where + "video is not read here: record its trajectories through the chain "
+                     "(ppdodometry ! ppddetect ! ppdtrack ! ppdmetadump) and give \"trajectories\"");
       } else {
         fail(where + "needs \"trajectories\" (a ppdmetadump file) or \"scenario\"");
       }
@@ -169,8 +183,10 @@ int main(int argc, char** argv) {
         order.push_back(key);
         clips[key].id = key;
       }
-      clips[key].labels.push_back({ev->asString(), s->asNumber(), e->asNumber()});
-      if (std::find(events.begin(), events.end(), ev->asString()) == events.end()) events.push_back(ev->asString());
+      for (const LabelledInterval& g : given) {
+        clips[key].labels.push_back(g);
+        if (std::find(events.begin(), events.end(), g.event) == events.end()) events.push_back(g.event);
+      }
     }
     std::vector<Clip> list;
     for (const std::string& k : order) {

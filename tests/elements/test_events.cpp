@@ -302,4 +302,24 @@ TEST(PpdEvents, RecordedDriveScoresAgainstItsGroundTruth) {
   EXPECT_EQ(c.tp, 1) << found.size() << " events recorded";
   EXPECT_EQ(c.fp, 0);
   EXPECT_THROW(ev::readRecordedEvents(truth + ".absent"), std::runtime_error);
+
+  // The recording and its ground truth teach the model: every labelled event
+  // gets its examples from the drive, the others stay as they were.
+  const char* train = std::getenv("PPD_TRAIN");
+  ASSERT_NE(train, nullptr) << "PPD_TRAIN (the ppd-train tool) is not set";
+  const std::string list = tempPath("chain-labels.json"), taught = tempPath("chain-model.json");
+  std::ofstream(list) << "[{\"trajectories\": \"" << records << "\", \"ground-truth\": \"" << truth << "\"}]\n";
+  const std::string bundled = sourceRoot() + "/models/events-default.json";
+  const std::string cmd = std::string(train) + " --model " + bundled + " --output " + taught + " " + list;
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const ev::Model before = ev::Model::load(bundled), after = ev::Model::load(taught);
+  for (const ev::EventModel& e : before.events) {
+    const ev::EventModel* a = after.find(e.name);
+    ASSERT_NE(a, nullptr) << e.name;
+    if (e.name == "sudden-acceleration") EXPECT_GT(a->tree.examples().size(), e.tree.examples().size());
+    else EXPECT_EQ(a->tree.toJson(), e.tree.toJson()) << e.name;
+  }
+  // A ground truth without trajectories is refused.
+  std::ofstream(list) << "[{\"ground-truth\": \"" << truth << "\"}]\n";
+  EXPECT_NE(std::system((cmd + " 2>/dev/null").c_str()), 0);
 }
