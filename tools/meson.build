@@ -85,3 +85,8 @@ ppd_eval_diary_exe = executable('ppd-eval-diary', 'ppd-eval-diary.cpp',
 # Memory of ppdeventclips over a long drive, run fast (not a unit test: minutes).
 executable('ppd-soak-clips', 'ppd-soak-clips.cpp',
   dependencies : [gst_dep, ppdmeta_dep])
+# The recorder: any file, URI, V4L2 camera or KITTI sequence through the
+# whole chain into the diary, stopped cleanly by Ctrl-C (docs/pipelines.md).
+ppd_record_exe = executable('ppd-record', 'ppd-record.cpp',
+  dependencies : [gst_dep],
+  install : true)

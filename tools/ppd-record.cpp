@@ -1,0 +1,776 @@
+// ppd-record: records a drive into the personal driving diary, from a video
+// file, a network stream, a V4L2 camera or a KITTI image sequence, through
+// the whole ppd chain (docs/pipelines.md):
+//
+//   SOURCE ! decode ! [clocksync] ! queue ! videoconvert ! ppdodometry ! queue
+//     ! ppddetect ! ppdtrack ! ppdevents ! ppddiarysink location=DIARY clip-folder=CLIPS
+//
+//   ppd-record [options] SOURCE
+//
+// SOURCE is one of
+//   - a file path (any container and codec GStreamer decodes) or a URI
+//     (file://, http://, https://, rtsp://; uridecodebin picks the source);
+//   - a V4L2 device, /dev/videoN (v4l2src; raw or compressed formats);
+//   - a KITTI odometry sequence folder (calib.txt with image_2/ or image_0/
+//     of NNNNNN.png at 10 Hz), or one of its image folders: its calib.txt is
+//     the calibration and the camera height 1.65 m unless given.
+//
+// Options:
+//   --diary FILE          the diary (default diary.db); each run adds a drive
+//   --clips DIR           clip folder (default: clips/ beside the diary)
+//   --no-clips            no event clips
+//   --fx PX --fy PX --cx PX --cy PX   camera intrinsics, pixels of the video
+//   --camera-height M     camera height above the road (sets every distance)
+//   --camera-pitch DEG    positive looking down
+//   --calibration FILE    KITTI calib.txt or OpenCV YAML camera matrix
+//                         (ppdodometry calibration=; overrides --fx ...)
+//   --ground-calibration FILE   the road homography of ppd-calibrate-ground
+//   --detector dnn|hog|hog-daimler   (default hog)
+//   --model FILE          the DNN model (needed with --detector dnn)
+//   --detect-interval N   run the detector every N frames (ppdtrack fills in)
+//   --events-model FILE   events model written by ppd-train
+//   --realtime            play a file at its own speed, as a camera would,
+//                         dropping frames when the chain falls behind
+//   --queue-frames N      frames a live source may queue before the chain
+//                         drops the oldest (default 3: bounds the latency)
+//   --latency MS          RTSP jitter buffer (default 200)
+//   --eos-timeout S       after Ctrl-C, how long to wait for the diary and
+//                         the last clip to be finished (default 30)
+//   --quiet               print errors only
+//
+// Live sources (RTSP, V4L2, and files with --realtime) get a leaky queue
+// before the heavy elements, so that when the chain cannot keep up the
+// oldest frames are dropped and the latency stays bounded; a file without
+// --realtime is read as fast as the chain goes and never drops a frame.
+//
+// Ctrl-C (SIGINT) or SIGTERM sends EOS through the pipeline: ppdevents
+// reports the events still going on, the diary sink commits them and
+// finishes the last clip, and the program exits 0. If that takes longer than
+// --eos-timeout, the pipeline is stopped and the exit status is 1 (the diary
+// keeps every commit). A second Ctrl-C exits at once (status 130).
+//
+// Progress goes to stderr about once a second (frames, fps, stream time,
+// events, frames dropped and latency on live sources), each event as it is
+// recognised, and a summary at the end. An error from the pipeline is
+// printed with the element it came from and gives exit status 1; usage
+// errors give 2.
+//
+// Example:
+//   ppd-record --fx 1108.5 --fy 1108.5 --camera-height 1.4 --diary out/diary.db drive.mp4
+//   ppd-record --detector dnn --model yolox_nano.onnx rtsp://192.168.1.20:8554/cam
+//   ppd-record ../shared/data/kitti-odometry/00
+//   ppd-diary list out/diary.db
+#include <gst/gst.h>
+
+#include <glib-unix.h>
+#include <glib/gstdio.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <climits>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <map>
+#include <string>
+#include <vector>
+
+GST_DEBUG_CATEGORY_STATIC (ppd_record_debug);
+#define GST_CAT_DEFAULT ppd_record_debug
+
+namespace {
+
+enum class SourceKind { Uri, V4l2, Kitti };
+
+struct Options {
+  std::string source;
+  std::string diary = "diary.db";
+  std::string clips;  // "" : beside the diary
+  bool no_clips = false;
+  double fx = 0, fy = 0, cx = 0, cy = 0;
+  double camera_height = 0, camera_pitch = NAN;
+  std::string calibration, ground_calibration;
+  std::string detector = "hog";
+  std::string model;
+  int detect_interval = 0;
+  std::string events_model;
+  bool realtime = false;
+  int queue_frames = 3;
+  int latency_ms = 200;
+  int eos_timeout_s = 30;
+  bool quiet = false;
+};
+
+struct Source {
+  SourceKind kind = SourceKind::Uri;
+  std::string uri;                      // Uri
+  std::string device;                   // V4l2
+  std::string kitti_images, kitti_calib;  // Kitti
+  int kitti_first = 0, kitti_last = 0;
+  bool live = false;
+};
+
+struct Recorder {
+  Options opt;
+  Source src;
+  GstElement *pipeline = nullptr;
+  GstElement *head = nullptr;        // where the decoded video enters the chain
+  GstElement *entry_queue = nullptr;
+  GstElement *sink = nullptr;
+  GMainLoop *loop = nullptr;
+  bool video_linked = false;
+  bool tty = false;
+  int exit_status = 0;
+  int signals = 0;
+  guint progress_id = 0;
+
+  // Written by the streaming threads, read by the main loop.
+  std::atomic<guint64> frames_in{0};    // into the entry queue
+  std::atomic<guint64> queue_out{0};    // out of the entry queue
+  std::atomic<guint64> frames{0};       // into the diary sink
+  std::atomic<gint64> stream_time{-1};  // of the last frame at the sink, ns
+  std::atomic<gint64> lag{-1};          // live: capture to the sink, ns
+  GstSegment sink_segment;              // the sink pad's streaming thread only
+
+  gint64 start_us = 0, tick_us = 0;
+  guint64 tick_frames = 0;
+  std::map<guint64, std::string> events;  // id -> type
+  std::map<std::string, int> per_type;
+};
+
+void usage(FILE *out) {
+  std::fputs(
+      "usage: ppd-record [options] SOURCE\n"
+      "  SOURCE: a video file or URI (file://, http://, rtsp://), a V4L2 device (/dev/videoN),\n"
+      "          or a KITTI sequence folder (calib.txt, image_2/ or image_0/)\n"
+      "  --diary FILE (diary.db)  --clips DIR (clips/ beside the diary)  --no-clips\n"
+      "  --fx PX --fy PX --cx PX --cy PX  --camera-height M  --camera-pitch DEG\n"
+      "  --calibration FILE  --ground-calibration FILE\n"
+      "  --detector dnn|hog|hog-daimler  --model FILE  --detect-interval N  --events-model FILE\n"
+      "  --realtime  --queue-frames N (3)  --latency MS (200)  --eos-timeout S (30)  --quiet\n",
+      out);
+}
+
+bool parseDouble(const char *s, double &v) {
+  char *end = nullptr;
+  errno = 0;
+  v = std::strtod(s, &end);
+  return errno == 0 && end != s && *end == '\0' && std::isfinite(v);
+}
+
+bool parseInt(const char *s, int &v, int lo, int hi) {
+  char *end = nullptr;
+  errno = 0;
+  const long l = std::strtol(s, &end, 10);
+  if (errno || end == s || *end || l < lo || l > hi) return false;
+  v = int(l);
+  return true;
+}
+
+// Returns false (after a message) on a usage error.
+bool parseArgs(int argc, char **argv, Options &o) {
+  std::vector<std::string> positional;
+  for (int i = 1; i < argc; i++) {
+    const std::string a = argv[i];
+    auto value = [&]() -> const char * {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "ppd-record: %s needs a value\n", a.c_str());
+        return nullptr;
+      }
+      return argv[++i];
+    };
+    auto number = [&](double &d, double lo) {
+      const char *v = value();
+      if (!v) return false;
+      if (!parseDouble(v, d) || d < lo) {
+        std::fprintf(stderr, "ppd-record: %s: not a valid number: %s\n", a.c_str(), v);
+        return false;
+      }
+      return true;
+    };
+    auto integer = [&](int &n, int lo, int hi) {
+      const char *v = value();
+      if (!v) return false;
+      if (!parseInt(v, n, lo, hi)) {
+        std::fprintf(stderr, "ppd-record: %s: expected an integer from %d to %d: %s\n", a.c_str(), lo, hi, v);
+        return false;
+      }
+      return true;
+    };
+    auto text = [&](std::string &s) {
+      const char *v = value();
+      if (!v) return false;
+      s = v;
+      return true;
+    };
+    bool ok = true;
+    if (a == "--help" || a == "-h") {
+      usage(stdout);
+      std::exit(0);
+    } else if (a == "--diary") ok = text(o.diary);
+    else if (a == "--clips") ok = text(o.clips);
+    else if (a == "--no-clips") o.no_clips = true;
+    else if (a == "--fx") ok = number(o.fx, 1);
+    else if (a == "--fy") ok = number(o.fy, 1);
+    else if (a == "--cx") ok = number(o.cx, 0);
+    else if (a == "--cy") ok = number(o.cy, 0);
+    else if (a == "--camera-height") ok = number(o.camera_height, 0.2);
+    else if (a == "--camera-pitch") ok = number(o.camera_pitch, -30);
+    else if (a == "--calibration") ok = text(o.calibration);
+    else if (a == "--ground-calibration") ok = text(o.ground_calibration);
+    else if (a == "--detector") ok = text(o.detector);
+    else if (a == "--model") ok = text(o.model);
+    else if (a == "--detect-interval") ok = integer(o.detect_interval, 1, 1000);
+    else if (a == "--events-model") ok = text(o.events_model);
+    else if (a == "--realtime") o.realtime = true;
+    else if (a == "--queue-frames") ok = integer(o.queue_frames, 1, 1000);
+    else if (a == "--latency") ok = integer(o.latency_ms, 0, 60000);
+    else if (a == "--eos-timeout") ok = integer(o.eos_timeout_s, 1, 3600);
+    else if (a == "--quiet" || a == "-q") o.quiet = true;
+    else if (a.size() > 1 && a[0] == '-') {
+      std::fprintf(stderr, "ppd-record: unknown option %s\n", a.c_str());
+      ok = false;
+    } else positional.push_back(a);
+    if (!ok) return false;
+  }
+  if (positional.size() != 1) {
+    usage(stderr);
+    return false;
+  }
+  o.source = positional[0];
+  if (o.detector == "hog") o.detector = "hog-dalal-triggs";
+  if (o.detector != "dnn" && o.detector != "hog-dalal-triggs" && o.detector != "hog-daimler") {
+    std::fprintf(stderr, "ppd-record: --detector is dnn, hog or hog-daimler, not %s\n", o.detector.c_str());
+    return false;
+  }
+  if (o.detector == "dnn" && o.model.empty()) {
+    std::fprintf(stderr, "ppd-record: --detector dnn needs --model FILE (e.g. yolox_nano.onnx)\n");
+    return false;
+  }
+  if (!std::isnan(o.camera_pitch) && o.camera_pitch > 30) {
+    std::fprintf(stderr, "ppd-record: --camera-pitch is from -30 to 30 degrees\n");
+    return false;
+  }
+  return true;
+}
+
+// The NNNNNN.png range of a KITTI image folder; false when it has none.
+bool kittiRange(const std::string &dir, int &first, int &last) {
+  GDir *d = g_dir_open(dir.c_str(), 0, nullptr);
+  if (!d) return false;
+  first = INT_MAX;
+  last = -1;
+  while (const char *name = g_dir_read_name(d)) {
+    if (std::strlen(name) != 10 || !g_str_has_suffix(name, ".png")) continue;
+    bool digits = true;
+    for (int i = 0; i < 6; i++) digits = digits && g_ascii_isdigit(name[i]);
+    if (!digits) continue;
+    const int n = std::atoi(name);
+    first = std::min(first, n);
+    last = std::max(last, n);
+  }
+  g_dir_close(d);
+  return last >= 0;
+}
+
+// What SOURCE is; false (after a message) when it is nothing we can read.
+bool classifySource(const Options &o, Source &s) {
+  const std::string &in = o.source;
+  if (gst_uri_is_valid(in.c_str())) {
+    s.kind = SourceKind::Uri;
+    s.uri = in;
+    // A network camera: pace and drop as live. (A file:// or http:// file
+    // is read as fast as the chain goes unless --realtime.)
+    s.live = g_str_has_prefix(in.c_str(), "rtsp");
+    if (g_str_has_prefix(in.c_str(), "file://")) {
+      gchar *path = g_filename_from_uri(in.c_str(), nullptr, nullptr);
+      const bool exists = path && g_file_test(path, G_FILE_TEST_EXISTS);
+      if (!exists) std::fprintf(stderr, "ppd-record: no such file: %s\n", path ? path : in.c_str());
+      g_free(path);
+      if (!exists) return false;
+    }
+    return true;
+  }
+  if (!g_file_test(in.c_str(), G_FILE_TEST_EXISTS)) {
+    std::fprintf(stderr, "ppd-record: no such file or device: %s\n", in.c_str());
+    return false;
+  }
+  if (g_str_has_prefix(in.c_str(), "/dev/")) {
+    s.kind = SourceKind::V4l2;
+    s.device = in;
+    s.live = true;
+    return true;
+  }
+  if (g_file_test(in.c_str(), G_FILE_TEST_IS_DIR)) {
+    s.kind = SourceKind::Kitti;
+    gchar *calib = g_build_filename(in.c_str(), "calib.txt", nullptr);
+    std::string images;
+    if (g_file_test(calib, G_FILE_TEST_EXISTS)) {
+      // Colour (image_2) for the detector when the sequence has it.
+      for (const char *sub : {"image_2", "image_0"}) {
+        gchar *dir = g_build_filename(in.c_str(), sub, nullptr);
+        if (images.empty() && kittiRange(dir, s.kitti_first, s.kitti_last)) images = dir;
+        g_free(dir);
+      }
+    } else {
+      // An image folder itself: the calibration is one level up.
+      gchar *parent = g_path_get_dirname(in.c_str());
+      g_free(calib);
+      calib = g_build_filename(parent, "calib.txt", nullptr);
+      g_free(parent);
+      if (g_file_test(calib, G_FILE_TEST_EXISTS) && kittiRange(in, s.kitti_first, s.kitti_last)) images = in;
+    }
+    s.kitti_calib = calib;
+    g_free(calib);
+    if (images.empty()) {
+      std::fprintf(stderr,
+                   "ppd-record: %s is a folder but not a KITTI sequence (calib.txt with image_2/ or "
+                   "image_0/ of NNNNNN.png)\n",
+                   in.c_str());
+      return false;
+    }
+    s.kitti_images = images;
+    return true;
+  }
+  gchar *uri = gst_filename_to_uri(in.c_str(), nullptr);
+  s.kind = SourceKind::Uri;
+  s.uri = uri ? uri : "";
+  g_free(uri);
+  return !s.uri.empty();
+}
+
+GstElement *make(const char *factory, const char *name = nullptr) {
+  GstElement *e = gst_element_factory_make(factory, name);
+  if (!e)
+    std::fprintf(stderr,
+                 "ppd-record: the GStreamer element '%s' is missing (%s)\n", factory,
+                 g_str_has_prefix(factory, "ppd")
+                     ? "is GST_PLUGIN_PATH set to the ppd plugin's folder?"
+                     : "install the GStreamer plugin package that has it");
+  return e;
+}
+
+std::string clockString(gint64 ns) {
+  if (ns < 0) return "-";
+  const double s = double(ns) / GST_SECOND;
+  const int h = int(s / 3600), m = int(std::fmod(s, 3600) / 60);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%d:%02d:%04.1f", h, m, std::fmod(s, 60));
+  return buf;
+}
+
+// A line of its own, clearing the progress line a terminal shows.
+void printLine(Recorder &r, const std::string &line) {
+  std::fprintf(stderr, "%s%s\n", r.tty ? "\r\033[K" : "", line.c_str());
+}
+
+GstPadProbeReturn countIn(GstPad *, GstPadProbeInfo *, gpointer data) {
+  static_cast<Recorder *>(data)->frames_in++;
+  return GST_PAD_PROBE_OK;
+}
+
+GstPadProbeReturn countQueueOut(GstPad *, GstPadProbeInfo *, gpointer data) {
+  static_cast<Recorder *>(data)->queue_out++;
+  return GST_PAD_PROBE_OK;
+}
+
+// Frames, stream time and (live) lag at the diary sink.
+GstPadProbeReturn atSink(GstPad *pad, GstPadProbeInfo *info, gpointer data) {
+  Recorder &r = *static_cast<Recorder *>(data);
+  if (GST_PAD_PROBE_INFO_TYPE(info) & GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM) {
+    GstEvent *ev = GST_PAD_PROBE_INFO_EVENT(info);
+    if (GST_EVENT_TYPE(ev) == GST_EVENT_SEGMENT) gst_event_copy_segment(ev, &r.sink_segment);
+    return GST_PAD_PROBE_OK;
+  }
+  GstBuffer *buf = GST_PAD_PROBE_INFO_BUFFER(info);
+  r.frames++;
+  const GstClockTime pts = GST_BUFFER_PTS(buf);
+  if (!GST_CLOCK_TIME_IS_VALID(pts) || r.sink_segment.format != GST_FORMAT_TIME) return GST_PAD_PROBE_OK;
+  const guint64 st = gst_segment_to_stream_time(&r.sink_segment, GST_FORMAT_TIME, pts);
+  if (GST_CLOCK_TIME_IS_VALID(st)) r.stream_time = gint64(st);
+  if (r.src.live) {
+    GstElement *parent = gst_pad_get_parent_element(pad);
+    GstClock *clock = parent ? gst_element_get_clock(parent) : nullptr;
+    if (clock) {
+      const GstClockTime now = gst_clock_get_time(clock) - gst_element_get_base_time(parent);
+      const guint64 rt = gst_segment_to_running_time(&r.sink_segment, GST_FORMAT_TIME, pts);
+      if (GST_CLOCK_TIME_IS_VALID(rt)) r.lag = gint64(now) - gint64(rt);
+      gst_object_unref(clock);
+    }
+    if (parent) gst_object_unref(parent);
+  }
+  return GST_PAD_PROBE_OK;
+}
+
+std::string eventLine(const GstStructure *s, bool update) {
+  guint64 id = 0, start = GST_CLOCK_TIME_NONE, end = GST_CLOCK_TIME_NONE;
+  double speed = 0, confidence = 0;
+  gst_structure_get_uint64(s, "id", &id);
+  gst_structure_get_uint64(s, "stream-start", &start);
+  gst_structure_get_uint64(s, "stream-end", &end);
+  gst_structure_get_double(s, "mean-speed", &speed);
+  gst_structure_get_double(s, "confidence", &confidence);
+  const char *type = gst_structure_get_string(s, "type");
+  const char *cause = gst_structure_get_string(s, "cause");
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "event %" G_GUINT64_FORMAT "%s: %s  %s - %s  %.0f km/h  P %.2f%s%s", id,
+                update ? " (updated)" : "", type ? type : "?",
+                clockString(GST_CLOCK_TIME_IS_VALID(start) ? gint64(start) : -1).c_str(),
+                clockString(GST_CLOCK_TIME_IS_VALID(end) ? gint64(end) : -1).c_str(), speed * 3.6, confidence,
+                cause && std::strcmp(cause, "none") ? "  cause: " : "", cause && std::strcmp(cause, "none") ? cause : "");
+  return buf;
+}
+
+gboolean onBus(GstBus *, GstMessage *msg, gpointer data) {
+  Recorder &r = *static_cast<Recorder *>(data);
+  switch (GST_MESSAGE_TYPE(msg)) {
+    case GST_MESSAGE_ERROR: {
+      GError *err = nullptr;
+      gchar *debug = nullptr;
+      gst_message_parse_error(msg, &err, &debug);
+      gchar *from = gst_object_get_path_string(GST_MESSAGE_SRC(msg));
+      printLine(r, std::string("ppd-record: error: ") + err->message + " (from " + from + ")");
+      // The details help; a decoder's dump of codec headers does not.
+      if (debug) std::fprintf(stderr, "  %.400s%s\n", debug, std::strlen(debug) > 400 ? " ..." : "");
+      g_free(from);
+      g_free(debug);
+      g_error_free(err);
+      r.exit_status = 1;
+      g_main_loop_quit(r.loop);
+      break;
+    }
+    case GST_MESSAGE_WARNING: {
+      GError *err = nullptr;
+      gst_message_parse_warning(msg, &err, nullptr);
+      gchar *from = gst_object_get_path_string(GST_MESSAGE_SRC(msg));
+      printLine(r, std::string("ppd-record: warning: ") + err->message + " (from " + from + ")");
+      g_free(from);
+      g_error_free(err);
+      break;
+    }
+    case GST_MESSAGE_EOS:
+      g_main_loop_quit(r.loop);
+      break;
+    case GST_MESSAGE_ELEMENT: {
+      const GstStructure *s = gst_message_get_structure(msg);
+      if (!s || !gst_structure_has_name(s, "ppd-event")) break;
+      guint64 id = 0;
+      gst_structure_get_uint64(s, "id", &id);
+      const char *type = gst_structure_get_string(s, "type");
+      const bool update = r.events.count(id) > 0;
+      if (!update) r.per_type[type ? type : "?"]++;
+      r.events[id] = type ? type : "?";
+      if (!r.opt.quiet) printLine(r, eventLine(s, update));
+      break;
+    }
+    case GST_MESSAGE_LATENCY:
+      gst_bin_recalculate_latency(GST_BIN(r.pipeline));
+      break;
+    case GST_MESSAGE_CLOCK_LOST:
+      // The clock provider went away (a live source restarted): pick another.
+      gst_element_set_state(r.pipeline, GST_STATE_PAUSED);
+      gst_element_set_state(r.pipeline, GST_STATE_PLAYING);
+      break;
+    default:
+      break;
+  }
+  return G_SOURCE_CONTINUE;
+}
+
+gboolean onProgress(gpointer data) {
+  Recorder &r = *static_cast<Recorder *>(data);
+  const gint64 now = g_get_monotonic_time();
+  const guint64 frames = r.frames;
+  const double dt = double(now - r.tick_us) / G_USEC_PER_SEC;
+  const double fps = dt > 0 ? double(frames - r.tick_frames) / dt : 0;
+  r.tick_us = now;
+  r.tick_frames = frames;
+  char buf[256];
+  int n = std::snprintf(buf, sizeof buf, "frames %" G_GUINT64_FORMAT "  %.1f fps  stream %s  events %zu", frames,
+                        fps, clockString(r.stream_time).c_str(), r.events.size());
+  if (r.src.live && r.entry_queue) {
+    guint level = 0;
+    g_object_get(r.entry_queue, "current-level-buffers", &level, nullptr);
+    const guint64 in = r.frames_in, out = r.queue_out;
+    const gint64 dropped = gint64(in) - gint64(out) - gint64(level);
+    n += std::snprintf(buf + n, sizeof buf - n, "  dropped %" G_GINT64_FORMAT, std::max<gint64>(0, dropped));
+    if (r.lag >= 0) std::snprintf(buf + n, sizeof buf - n, "  latency %.2f s", double(r.lag) / GST_SECOND);
+  }
+  if (r.tty) std::fprintf(stderr, "\r\033[K%s", buf);
+  else std::fprintf(stderr, "%s\n", buf);
+  return G_SOURCE_CONTINUE;
+}
+
+gboolean onEosTimeout(gpointer data) {
+  Recorder &r = *static_cast<Recorder *>(data);
+  printLine(r, "ppd-record: the pipeline did not finish within " + std::to_string(r.opt.eos_timeout_s) +
+                   " s; stopping it (the diary keeps every commit, the last clip may be lost)");
+  r.exit_status = 1;
+  g_main_loop_quit(r.loop);
+  return G_SOURCE_REMOVE;
+}
+
+gboolean onSignal(gpointer data) {
+  Recorder &r = *static_cast<Recorder *>(data);
+  if (++r.signals > 1) {
+    // The user does not want to wait: the diary's commits are on disk
+    // already (WAL, synchronous=FULL); only the open clip is lost.
+    printLine(r, "ppd-record: aborted");
+    _exit(130);
+  }
+  if (!r.opt.quiet)
+    printLine(r, "ppd-record: stopping: finishing the diary and the last clip (again to abort)");
+  // EOS from the sources, so that every element finishes its work in order.
+  gst_element_send_event(r.pipeline, gst_event_new_eos());
+  g_timeout_add_seconds(guint(r.opt.eos_timeout_s), onEosTimeout, &r);
+  return G_SOURCE_CONTINUE;
+}
+
+// The decoder's pads: the first raw video one goes into the chain.
+void onPadAdded(GstElement *, GstPad *pad, gpointer data) {
+  Recorder &r = *static_cast<Recorder *>(data);
+  GstCaps *caps = gst_pad_get_current_caps(pad);
+  if (!caps) caps = gst_pad_query_caps(pad, nullptr);
+  const GstStructure *s = caps && !gst_caps_is_empty(caps) ? gst_caps_get_structure(caps, 0) : nullptr;
+  const bool video = s && g_str_has_prefix(gst_structure_get_name(s), "video/");
+  if (caps) gst_caps_unref(caps);
+  if (!video || r.video_linked) return;
+  GstPad *sinkpad = gst_element_get_static_pad(r.head, "sink");
+  if (gst_pad_link(pad, sinkpad) == GST_PAD_LINK_OK) r.video_linked = true;
+  gst_object_unref(sinkpad);
+}
+
+// All streams are known: no video among them is an error.
+void onNoMorePads(GstElement *decoder, gpointer data) {
+  Recorder &r = *static_cast<Recorder *>(data);
+  if (!r.video_linked)
+    GST_ELEMENT_ERROR(decoder, STREAM, WRONG_TYPE, ("%s has no video stream that can be decoded", r.opt.source.c_str()),
+                      (nullptr));
+}
+
+void onSourceSetup(GstElement *, GstElement *source, gpointer data) {
+  Recorder &r = *static_cast<Recorder *>(data);
+  // rtspsrc buffers 2 s by default: a diary wants it closer to real time.
+  if (g_object_class_find_property(G_OBJECT_GET_CLASS(source), "latency"))
+    g_object_set(source, "latency", guint(r.opt.latency_ms), nullptr);
+}
+
+void setDouble(GstElement *e, const char *prop, double v) {
+  if (v > 0) g_object_set(e, prop, v, nullptr);
+}
+
+// Builds the pipeline; false (after a message) when an element is missing.
+bool build(Recorder &r) {
+  const Options &o = r.opt;
+  r.pipeline = gst_pipeline_new("ppd-record");
+  GstBin *bin = GST_BIN(r.pipeline);
+
+  // The source and its decoder, ending at `decoded` (static) or at pads
+  // linked when they appear (uridecodebin, decodebin).
+  GstElement *decoded = nullptr, *dynamic = nullptr;
+  if (r.src.kind == SourceKind::Uri) {
+    dynamic = make("uridecodebin", "source");
+    if (!dynamic) return false;
+    GstCaps *caps = gst_caps_from_string("video/x-raw(ANY)");
+    // Only video is decoded and exposed: audio and subtitles are left alone.
+    g_object_set(dynamic, "uri", r.src.uri.c_str(), "caps", caps, "expose-all-streams", FALSE, nullptr);
+    gst_caps_unref(caps);
+    g_signal_connect(dynamic, "source-setup", G_CALLBACK(onSourceSetup), &r);
+    gst_bin_add(bin, dynamic);
+  } else if (r.src.kind == SourceKind::V4l2) {
+    GstElement *v4l2 = make("v4l2src", "source");
+    dynamic = make("decodebin", "decode");
+    if (!v4l2 || !dynamic) return false;
+    g_object_set(v4l2, "device", r.src.device.c_str(), nullptr);
+    gst_bin_add_many(bin, v4l2, dynamic, nullptr);
+    if (!gst_element_link(v4l2, dynamic)) return false;
+  } else {
+    GstElement *files = make("multifilesrc", "source");
+    decoded = make("pngdec", "decode");
+    if (!files || !decoded) return false;
+    gchar *location = g_build_filename(r.src.kitti_images.c_str(), "%06d.png", nullptr);
+    GstCaps *caps = gst_caps_from_string("image/png,framerate=10/1");
+    g_object_set(files, "location", location, "index", r.src.kitti_first, "stop-index", r.src.kitti_last, "caps",
+                 caps, nullptr);
+    gst_caps_unref(caps);
+    g_free(location);
+    gst_bin_add_many(bin, files, decoded, nullptr);
+    if (!gst_element_link(files, decoded)) return false;
+  }
+  if (dynamic) {
+    g_signal_connect(dynamic, "pad-added", G_CALLBACK(onPadAdded), &r);
+    g_signal_connect(dynamic, "no-more-pads", G_CALLBACK(onNoMorePads), &r);
+  }
+
+  std::vector<GstElement *> chain;
+  if (o.realtime) {
+    // A file at its own pace: the frames are released at their timestamps,
+    // as a camera would deliver them, and the leaky queue drops from there.
+    GstElement *sync = make("clocksync", "realtime");
+    if (!sync) return false;
+    chain.push_back(sync);
+  }
+  r.entry_queue = make("queue", "entry");
+  GstElement *convert = make("videoconvert", "convert");
+  GstElement *format = make("capsfilter", "format");
+  GstElement *odometry = make("ppdodometry", "odometry");
+  GstElement *mid_queue = make("queue", "analysis");
+  GstElement *detect = make("ppddetect", "detect");
+  GstElement *track = make("ppdtrack", "track");
+  GstElement *events = make("ppdevents", "events");
+  r.sink = make("ppddiarysink", "diary");
+  for (GstElement *e : {r.entry_queue, convert, format, odometry, mid_queue, detect, track, events, r.sink})
+    if (!e) return false;
+
+  if (r.src.live || o.realtime) {
+    // Bounded in frames only; when the chain is behind, the oldest go first.
+    g_object_set(r.entry_queue, "max-size-buffers", guint(o.queue_frames), "max-size-bytes", 0u, "max-size-time",
+                 guint64(0), nullptr);
+    gst_util_set_object_arg(G_OBJECT(r.entry_queue), "leaky", "downstream");
+  }
+  // A thread of its own for odometry and one for the rest, a few frames
+  // apart: blocking, so that a frame is dropped before odometry or not at all.
+  g_object_set(mid_queue, "max-size-buffers", 3u, "max-size-bytes", 0u, "max-size-time", guint64(0), nullptr);
+
+  GstCaps *i420 = gst_caps_from_string("video/x-raw,format=I420");
+  g_object_set(format, "caps", i420, nullptr);
+  gst_caps_unref(i420);
+
+  std::string calibration = o.calibration;
+  double height = o.camera_height;
+  if (r.src.kind == SourceKind::Kitti) {
+    if (calibration.empty() && o.fx <= 0) calibration = r.src.kitti_calib;
+    if (height <= 0) height = 1.65;  // KITTI's camera
+  }
+  setDouble(odometry, "fx", o.fx);
+  setDouble(odometry, "fy", o.fy);
+  setDouble(odometry, "cx", o.cx);
+  setDouble(odometry, "cy", o.cy);
+  setDouble(odometry, "camera-height", height);
+  if (!std::isnan(o.camera_pitch)) g_object_set(odometry, "camera-pitch", o.camera_pitch, nullptr);
+  if (!calibration.empty()) g_object_set(odometry, "calibration", calibration.c_str(), nullptr);
+  if (!o.ground_calibration.empty())
+    g_object_set(odometry, "ground-calibration", o.ground_calibration.c_str(), nullptr);
+
+  gst_util_set_object_arg(G_OBJECT(detect), "detector", o.detector.c_str());
+  if (!o.model.empty()) g_object_set(detect, "model", o.model.c_str(), nullptr);
+  if (o.detect_interval > 0) g_object_set(detect, "interval", guint(o.detect_interval), nullptr);
+  // The DNN scores road users lower than HOG does (docs/tracking.md): tracks
+  // start from 0.3, as in the main job.
+  if (o.detector == "dnn") g_object_set(track, "birth-score", 0.3, nullptr);
+  if (!o.events_model.empty()) g_object_set(events, "model", o.events_model.c_str(), nullptr);
+
+  g_object_set(r.sink, "location", o.diary.c_str(), nullptr);
+  if (!o.no_clips) {
+    std::string clips = o.clips;
+    if (clips.empty()) {
+      gchar *dir = g_path_get_dirname(o.diary.c_str());
+      gchar *path = g_build_filename(dir, "clips", nullptr);
+      clips = path;
+      g_free(path);
+      g_free(dir);
+    }
+    g_object_set(r.sink, "clip-folder", clips.c_str(), nullptr);
+  }
+
+  for (GstElement *e : {r.entry_queue, convert, format, odometry, mid_queue, detect, track, events, r.sink})
+    chain.push_back(e);
+  for (GstElement *e : chain) gst_bin_add(bin, e);
+  for (std::size_t i = 0; i + 1 < chain.size(); i++)
+    if (!gst_element_link(chain[i], chain[i + 1])) {
+      std::fprintf(stderr, "ppd-record: cannot link %s to %s\n", GST_ELEMENT_NAME(chain[i]),
+                   GST_ELEMENT_NAME(chain[i + 1]));
+      return false;
+    }
+  r.head = chain.front();
+  if (decoded && !gst_element_link(decoded, r.head)) {
+    std::fprintf(stderr, "ppd-record: cannot link the decoder to the chain\n");
+    return false;
+  }
+
+  GstPad *pad = gst_element_get_static_pad(r.entry_queue, "sink");
+  gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_BUFFER, countIn, &r, nullptr);
+  gst_object_unref(pad);
+  pad = gst_element_get_static_pad(r.entry_queue, "src");
+  gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_BUFFER, countQueueOut, &r, nullptr);
+  gst_object_unref(pad);
+  gst_segment_init(&r.sink_segment, GST_FORMAT_UNDEFINED);
+  pad = gst_element_get_static_pad(r.sink, "sink");
+  gst_pad_add_probe(pad, GstPadProbeType(GST_PAD_PROBE_TYPE_BUFFER | GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM), atSink, &r,
+                    nullptr);
+  gst_object_unref(pad);
+  return true;
+}
+
+void printSummary(Recorder &r, gint64 drive_id) {
+  const double wall = double(g_get_monotonic_time() - r.start_us) / G_USEC_PER_SEC;
+  const guint64 frames = r.frames;
+  std::string types;
+  for (const auto &[type, n] : r.per_type) types += (types.empty() ? " (" : ", ") + std::to_string(n) + " " + type;
+  if (!types.empty()) types += ")";
+  std::fprintf(stderr,
+               "%srecorded %" G_GUINT64_FORMAT " frames, stream %s, in %.1f s (%.1f fps); %zu events%s\n",
+               r.tty ? "\r\033[K" : "", frames, clockString(r.stream_time).c_str(), wall,
+               wall > 0 ? double(frames) / wall : 0.0, r.events.size(), types.c_str());
+  gchar *clips = nullptr;
+  g_object_get(r.sink, "clip-folder", &clips, nullptr);
+  if (drive_id > 0)
+    std::fprintf(stderr, "diary: %s (drive %" G_GINT64_FORMAT ")%s%s\n", r.opt.diary.c_str(), drive_id,
+                 clips && *clips ? ", clips in " : "", clips && *clips ? clips : "");
+  else
+    std::fprintf(stderr, "diary: %s (no drive recorded)\n", r.opt.diary.c_str());
+  g_free(clips);
+}
+
+}  // namespace
+
+int main(int argc, char **argv) {
+  gst_init(&argc, &argv);
+  GST_DEBUG_CATEGORY_INIT(ppd_record_debug, "ppd-record", 0, "the ppd-record application");
+  Recorder r;
+  if (!parseArgs(argc, argv, r.opt)) return 2;
+  if (!classifySource(r.opt, r.src)) return 1;
+  if (r.opt.realtime) r.src.live = true;
+  r.tty = isatty(STDERR_FILENO) && !r.opt.quiet;
+  if (!build(r)) {
+    if (r.pipeline) gst_object_unref(r.pipeline);
+    return 1;
+  }
+
+  r.loop = g_main_loop_new(nullptr, FALSE);
+  GstBus *bus = gst_element_get_bus(r.pipeline);
+  gst_bus_add_watch(bus, onBus, &r);
+  g_unix_signal_add(SIGINT, onSignal, &r);
+  g_unix_signal_add(SIGTERM, onSignal, &r);
+
+  r.start_us = r.tick_us = g_get_monotonic_time();
+  if (gst_element_set_state(r.pipeline, GST_STATE_PLAYING) == GST_STATE_CHANGE_FAILURE) {
+    // The reason is on the bus, unless the element gave none.
+    GstMessage *msg = gst_bus_pop_filtered(bus, GST_MESSAGE_ERROR);
+    if (msg) {
+      onBus(bus, msg, &r);
+      gst_message_unref(msg);
+    } else {
+      std::fprintf(stderr, "ppd-record: the pipeline could not start\n");
+    }
+    r.exit_status = 1;
+  } else {
+    if (!r.opt.quiet) r.progress_id = g_timeout_add_seconds(1, onProgress, &r);
+    g_main_loop_run(r.loop);
+  }
+  if (r.progress_id) g_source_remove(r.progress_id);
+
+  gint64 drive_id = 0;
+  g_object_get(r.sink, "drive-id", &drive_id, nullptr);
+  gst_element_set_state(r.pipeline, GST_STATE_NULL);
+  if (!r.opt.quiet) printSummary(r, drive_id);
+  gst_bus_remove_watch(bus);
+  gst_object_unref(bus);
+  gst_object_unref(r.pipeline);
+  g_main_loop_unref(r.loop);
+  return r.exit_status;
+}
