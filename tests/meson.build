@@ -97,6 +97,16 @@ test('tool-diary-serve',
     include_directories : include_directories('../tools'), dependencies : [libppd_diary_dep, gtest_dep]),
   env : test_env, protocol : 'gtest', timeout : 120, depends : [ppd_diary_exe])
 
+# ppd-record as a child process: SIGINT mid-drive into a valid diary with
+# playable clips; sources that are missing or not video.
+record_env = test_env
+record_env.set('PPD_RECORD', ppd_record_exe.full_path())
+test('tool-record',
+  executable('test-tool-record', 'tools/test_record.cpp',
+    link_with : gst_test_main,
+    dependencies : [gtest_nomain, gst_dep, libppd_diary_dep]),
+  env : record_env, protocol : 'gtest', timeout : 600, depends : [gstppd, ppd_record_exe])
+
 # The viewer in headless Chromium, driven by playwright-core from npm
 # (tests/browser/package-lock.json), installed into the build folder.
 viewer_diary_exe = executable('ppd-test-viewer-diary', 'browser/make_viewer_diary.cpp',
