@@ -1,0 +1,30 @@
+# Sourced by file.sh, rtsp.sh, v4l2.sh and kitti.sh: finds the build, picks
+# the detector, runs ppd-record into OUT/diary.db with clips in OUT/clips,
+# then lists the diary.
+#
+#   record_into OUT SOURCE [PPD-RECORD OPTIONS...]
+#
+#   env: PPD_BUILD_DIR (build), PPD_DETECTOR (dnn | hog; default dnn when
+#        the YOLOX model is in ../shared/data), PPD_SHARED_DATA
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+BUILD=${PPD_BUILD_DIR:-$ROOT/build}
+export GST_PLUGIN_PATH="$BUILD/plugins${GST_PLUGIN_PATH:+:$GST_PLUGIN_PATH}"
+
+record_into() {
+  local out=$1 source=$2
+  shift 2
+  if [ ! -x "$BUILD/tools/ppd-record" ]; then
+    echo "no $BUILD/tools/ppd-record: build first (scripts/dev.sh setup), or set PPD_BUILD_DIR" >&2
+    return 1
+  fi
+  local yolox=${PPD_SHARED_DATA:-$ROOT/../shared/data}/models/yolox-nano/yolox_nano.onnx
+  local detector=${PPD_DETECTOR:-$([ -f "$yolox" ] && echo dnn || echo hog)}
+  local detect=(--detector "$detector")
+  [ "$detector" = dnn ] && detect+=(--model "$yolox")
+  mkdir -p "$out"
+  # The caller's options come after these defaults: ppd-record takes the
+  # last of a repeated option, so they win.
+  "$BUILD/tools/ppd-record" --diary "$out/diary.db" --clips "$out/clips" "${detect[@]}" "$@" "$source"
+  echo "the diary (ppd-diary list $out/diary.db):"
+  "$BUILD/tools/ppd-diary" list "$out/diary.db" | sed 's/^/  /'
+}
