@@ -258,6 +258,45 @@ TEST_F(PpdRecord, SigintMidDriveLeavesAValidDiaryAndPlayableClips) {
               d.events().size(), clips);
 }
 
+// A second Ctrl-C is the user who will not wait: out at once, status 130,
+// and the diary still as the last commit left it.
+TEST_F(PpdRecord, ASecondSigintAbortsAtOnce) {
+  const fs::path out = dir_ / "abort";
+  fs::create_directories(out);
+  const fs::path db = out / "diary.db";
+  Child c = startRecord({"--diary", db.string(), "--fx", "554.256", "--fy", "554.256", "--detector", "hog",
+                         "--realtime", video_.string()},
+                        out / "record.log");
+  ASSERT_GT(c.pid, 0);
+  // Until the first progress line: the pipeline is running.
+  const gint64 deadline = g_get_monotonic_time() + kStartTimeoutS * G_USEC_PER_SEC;
+  int code = 0;
+  while (readFile(c.log).find("frames ") == std::string::npos && g_get_monotonic_time() < deadline) {
+    ASSERT_FALSE(exited(c, &code)) << "ended (status " << code << "):\n" << readFile(c.log);
+    g_usleep(100000);
+  }
+  ASSERT_EQ(kill(c.pid, SIGINT), 0);
+  // The first one is being handled once it says so.
+  while (readFile(c.log).find("stopping") == std::string::npos && g_get_monotonic_time() < deadline) {
+    if (exited(c, &code)) break;
+    g_usleep(5000);
+  }
+  if (c.pid > 0) {
+    kill(c.pid, SIGINT);
+    code = waitChild(c, 60);
+  }
+  // 0 when the first one had already finished the drive (a fast machine).
+  std::printf("[ status  ] %d after the second SIGINT\n", code);
+  EXPECT_TRUE(code == 130 || code == 0) << code << "\n" << readFile(c.log);
+  if (code == 130) {
+    EXPECT_NE(readFile(c.log).find("aborted"), std::string::npos) << readFile(c.log);
+  }
+  if (fs::exists(db)) {
+    diary::Diary d(db.string(), diary::Diary::Mode::ReadOnly);
+    EXPECT_EQ(d.check(), "ok");
+  }
+}
+
 TEST_F(PpdRecord, AMissingSourceExitsOneAndSaysSo) {
   const fs::path out = dir_ / "missing";
   fs::create_directories(out);
