@@ -11,7 +11,7 @@
 # The same as a launch line (docs/pipelines.md explains each element):
 #   gst-launch-1.0 -e uridecodebin uri=file:///.../dashcam.mp4 caps='video/x-raw(ANY)' \
 #     ! queue ! videoconvert ! video/x-raw,format=I420 ! ppdodometry fx=... fy=... camera-height=1.4 \
-#     ! queue max-size-buffers=3 ! ppddetect ! ppdtrack ! ppdevents \
+#     ! queue max-size-buffers=1 ! ppddetect ! ppdtrack ! ppdevents \
 #     ! ppddiarysink location=out/file/diary.db clip-folder=out/file/clips
 set -euo pipefail
 VIDEO=${1:?usage: file.sh VIDEO [OUTDIR] [PPD-RECORD OPTIONS...]}

@@ -10,7 +10,7 @@
 # As a launch line (pipelines/kitti-odometry.sh does the same into poses):
 #   gst-launch-1.0 -e multifilesrc location=SEQ/image_2/%06d.png index=0 stop-index=LAST \
 #       caps=image/png,framerate=10/1 ! pngdec ! queue ! videoconvert ! video/x-raw,format=I420 \
-#     ! ppdodometry calibration=SEQ/calib.txt camera-height=1.65 ! queue max-size-buffers=3 \
+#     ! ppdodometry calibration=SEQ/calib.txt camera-height=1.65 ! queue max-size-buffers=1 \
 #     ! ppddetect ! ppdtrack ! ppdevents ! ppddiarysink location=diary.db clip-folder=clips
 set -euo pipefail
 SEQ=${1:?usage: kitti.sh SEQUENCE_DIR [OUTDIR] [PPD-RECORD OPTIONS...]}

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # An RTSP camera (or any rtsp:// stream) into the driving diary, live: the
-# jitter buffer is 200 ms, and a leaky queue of 3 frames before the analysis
+# jitter buffer is 200 ms, and a leaky queue of 2 frames before the analysis
 # drops the oldest frames when the chain falls behind, so that the latency
 # stays bounded. Ctrl-C ends the drive: the diary and the last clip are
 # finished before it exits.
@@ -11,9 +11,9 @@
 #
 # As a launch line:
 #   gst-launch-1.0 -e rtspsrc location=URL latency=200 ! decodebin \
-#     ! queue leaky=downstream max-size-buffers=3 max-size-bytes=0 max-size-time=0 \
+#     ! queue leaky=downstream max-size-buffers=2 max-size-bytes=0 max-size-time=0 \
 #     ! videoconvert ! video/x-raw,format=I420 ! ppdodometry fx=... fy=... camera-height=... \
-#     ! queue max-size-buffers=3 ! ppddetect ! ppdtrack ! ppdevents \
+#     ! queue max-size-buffers=1 ! ppddetect ! ppdtrack ! ppdevents \
 #     ! ppddiarysink location=out/rtsp/diary.db clip-folder=out/rtsp/clips
 set -euo pipefail
 URL=${1:?usage: rtsp.sh URL [OUTDIR] [PPD-RECORD OPTIONS...]}

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # A V4L2 camera (a USB webcam, a capture card) into the driving diary, live:
-# raw or MJPEG frames are decoded, a leaky queue of 3 frames drops the
+# raw or MJPEG frames are decoded, a leaky queue of 2 frames drops the
 # oldest when the chain falls behind. Ctrl-C ends the drive cleanly.
 #
 #   pipelines/v4l2.sh [DEVICE] [OUTDIR] [PPD-RECORD OPTIONS...]   (/dev/video0, out/v4l2)
@@ -10,9 +10,9 @@
 # The camera's own size and rate are used; to ask for one, record with a
 # launch line instead:
 #   gst-launch-1.0 -e v4l2src device=/dev/video0 ! image/jpeg,width=1280,height=720,framerate=30/1 \
-#     ! decodebin ! queue leaky=downstream max-size-buffers=3 max-size-bytes=0 max-size-time=0 \
+#     ! decodebin ! queue leaky=downstream max-size-buffers=2 max-size-bytes=0 max-size-time=0 \
 #     ! videoconvert ! video/x-raw,format=I420 ! ppdodometry fx=... fy=... camera-height=... \
-#     ! queue max-size-buffers=3 ! ppddetect ! ppdtrack ! ppdevents \
+#     ! queue max-size-buffers=1 ! ppddetect ! ppdtrack ! ppdevents \
 #     ! ppddiarysink location=out/v4l2/diary.db clip-folder=out/v4l2/clips
 set -euo pipefail
 DEVICE=/dev/video0

@@ -32,7 +32,7 @@
 //   --realtime            play a file at its own speed, as a camera would,
 //                         dropping frames when the chain falls behind
 //   --queue-frames N      frames a live source may queue before the chain
-//                         drops the oldest (default 3: bounds the latency)
+//                         drops the oldest (default 2: bounds the latency)
 //   --latency MS          RTSP jitter buffer (default 200)
 //   --eos-timeout S       after Ctrl-C, how long to wait for the diary and
 //                         the last clip to be finished (default 30)
@@ -99,7 +99,7 @@ struct Options {
   int detect_interval = 0;
   std::string events_model;
   bool realtime = false;
-  int queue_frames = 3;
+  int queue_frames = 2;
   int latency_ms = 200;
   int eos_timeout_s = 30;
   bool quiet = false;
@@ -151,7 +151,7 @@ void usage(FILE *out) {
       "  --fx PX --fy PX --cx PX --cy PX  --camera-height M  --camera-pitch DEG\n"
       "  --calibration FILE  --ground-calibration FILE\n"
       "  --detector dnn|hog|hog-daimler  --model FILE  --detect-interval N  --events-model FILE\n"
-      "  --realtime  --queue-frames N (3)  --latency MS (200)  --eos-timeout S (30)  --quiet\n",
+      "  --realtime  --queue-frames N (2)  --latency MS (200)  --eos-timeout S (30)  --quiet\n",
       out);
 }
 
@@ -632,9 +632,11 @@ bool build(Recorder &r) {
                  guint64(0), nullptr);
     gst_util_set_object_arg(G_OBJECT(r.entry_queue), "leaky", "downstream");
   }
-  // A thread of its own for odometry and one for the rest, a few frames
-  // apart: blocking, so that a frame is dropped before odometry or not at all.
-  g_object_set(mid_queue, "max-size-buffers", 3u, "max-size-bytes", 0u, "max-size-time", guint64(0), nullptr);
+  // A thread of its own for odometry and one for the rest, one frame apart
+  // (every frame more here is a frame more of latency when the detector is
+  // the slow one); blocking, so that a frame is dropped before odometry or
+  // not at all.
+  g_object_set(mid_queue, "max-size-buffers", 1u, "max-size-bytes", 0u, "max-size-time", guint64(0), nullptr);
 
   GstCaps *i420 = gst_caps_from_string("video/x-raw,format=I420");
   g_object_set(format, "caps", i420, nullptr);
