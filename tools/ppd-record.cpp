@@ -122,7 +122,7 @@ struct Recorder {
   GstElement *entry_queue = nullptr;
   GstElement *sink = nullptr;
   GMainLoop *loop = nullptr;
-  bool video_linked = false;
+  std::atomic<bool> video_linked{false};  // set by a streaming thread
   bool tty = false;
   int exit_status = 0;
   int signals = 0;
@@ -436,6 +436,13 @@ gboolean onBus(GstBus *, GstMessage *msg, gpointer data) {
       printLine(r, std::string("ppd-record: error: ") + err->message + " (from " + from + ")");
       // The details help; a decoder's dump of codec headers does not.
       if (debug) std::fprintf(stderr, "  %.400s%s\n", debug, std::strlen(debug) > 400 ? " ..." : "");
+      // decodebin words "nothing decodable" as a missing plug-in even when
+      // the file has no video at all (an audio file): say what it means here.
+      if (!r.video_linked &&
+          (g_error_matches(err, GST_CORE_ERROR, GST_CORE_ERROR_MISSING_PLUGIN) ||
+           g_error_matches(err, GST_STREAM_ERROR, GST_STREAM_ERROR_CODEC_NOT_FOUND) ||
+           g_error_matches(err, GST_STREAM_ERROR, GST_STREAM_ERROR_TYPE_NOT_FOUND)))
+        printLine(r, "ppd-record: " + r.opt.source + " has no video stream that GStreamer can decode here");
       g_free(from);
       g_free(debug);
       g_error_free(err);
@@ -538,9 +545,14 @@ void onPadAdded(GstElement *, GstPad *pad, gpointer data) {
   const GstStructure *s = caps && !gst_caps_is_empty(caps) ? gst_caps_get_structure(caps, 0) : nullptr;
   const bool video = s && g_str_has_prefix(gst_structure_get_name(s), "video/");
   if (caps) gst_caps_unref(caps);
-  if (!video || r.video_linked) return;
+  if (!video || r.video_linked) {
+    GST_INFO("not linking %s:%s (%s)", GST_DEBUG_PAD_NAME(pad), video ? "a second video stream" : "not video");
+    return;
+  }
   GstPad *sinkpad = gst_element_get_static_pad(r.head, "sink");
-  if (gst_pad_link(pad, sinkpad) == GST_PAD_LINK_OK) r.video_linked = true;
+  const GstPadLinkReturn ret = gst_pad_link(pad, sinkpad);
+  if (ret == GST_PAD_LINK_OK) r.video_linked = true;
+  else GST_WARNING("cannot link %s:%s: %s", GST_DEBUG_PAD_NAME(pad), gst_pad_link_get_name(ret));
   gst_object_unref(sinkpad);
 }
 

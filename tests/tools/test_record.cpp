@@ -324,6 +324,39 @@ TEST_F(PpdRecord, ASourceThatIsNotVideoExitsOne) {
   EXPECT_EQ(waitChild(c, 120), 1);
   const std::string log = readFile(c.log);
   EXPECT_NE(log.find("error"), std::string::npos) << log;
+  EXPECT_NE(log.find("no video stream"), std::string::npos) << log;
+}
+
+// A KITTI-style sequence folder (calib.txt, image_0/NNNNNN.png at 10 Hz),
+// made from the simulator so that no shared data is needed: the camera
+// comes from calib.txt, the drive plays to its end, exit 0.
+TEST_F(PpdRecord, AKittiFolderRecordsToItsEnd) {
+  const fs::path seq = dir_ / "kitti" / "07";
+  fs::create_directories(seq / "image_0");
+  // 60 frames from index 5: the range is read from the names.
+  const std::string err = runToEos(
+      "ppdsimsrc scenario=sudden-acceleration seed=2 num-buffers=60 ! video/x-raw,width=640,height=360,framerate=10/1 "
+      "! videoconvert ! video/x-raw,format=GRAY8 ! pngenc ! multifilesink index=5 location=" +
+      (seq / "image_0" / "%06d.png").string());
+  ASSERT_EQ(err, "");
+  std::ofstream(seq / "calib.txt") << "P0: 554.256 0 320 0 0 554.256 180 0 0 0 1 0\n"
+                                      "P1: 554.256 0 320 -300 0 554.256 180 0 0 0 1 0\n";
+  const fs::path db = dir_ / "kitti" / "diary.db";
+  Child c = startRecord({"--diary", db.string(), "--no-clips", "--detector", "hog", seq.string()},
+                        dir_ / "kitti" / "record.log");
+  ASSERT_GT(c.pid, 0);
+  const int code = waitChild(c, kStartTimeoutS);
+  const std::string log = readFile(c.log);
+  ASSERT_EQ(code, 0) << log;
+  EXPECT_NE(log.find("recorded 60 frames"), std::string::npos) << log;
+  diary::Diary d(db.string(), diary::Diary::Mode::ReadOnly);
+  EXPECT_EQ(d.check(), "ok");
+  ASSERT_EQ(d.drives().size(), 1u);
+  // 59 intervals of 0.1 s, less the first frames, before the odometry has a pose.
+  EXPECT_GT(d.drives()[0].totals.duration, 4.5);
+  EXPECT_LT(d.drives()[0].totals.duration, 6.0);
+  EXPECT_FALSE(d.trajectory(d.drives()[0].id).empty());
+  EXPECT_NE(d.drives()[0].info.camera_json.find("\"width\":640"), std::string::npos) << d.drives()[0].info.camera_json;
 }
 
 TEST_F(PpdRecord, UsageErrorsExitTwo) {
