@@ -750,6 +750,15 @@ int main(int argc, char **argv) {
   if (!classifySource(r.opt, r.src)) return 1;
   if (r.opt.realtime) r.src.live = true;
   r.tty = isatty(STDERR_FILENO) && !r.opt.quiet;
+  {
+    // The sink creates the diary, not its folder; a recorder that saves
+    // nothing is worth stopping for before the drive starts.
+    gchar *dir = g_path_get_dirname(r.opt.diary.c_str());
+    const int rc = g_mkdir_with_parents(dir, 0755);
+    if (rc != 0) std::fprintf(stderr, "ppd-record: cannot create %s: %s\n", dir, g_strerror(errno));
+    g_free(dir);
+    if (rc != 0) return 1;
+  }
   if (!build(r)) {
     if (r.pipeline) gst_object_unref(r.pipeline);
     return 1;

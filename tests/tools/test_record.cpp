@@ -359,6 +359,17 @@ TEST_F(PpdRecord, AKittiFolderRecordsToItsEnd) {
   EXPECT_NE(d.drives()[0].info.camera_json.find("\"width\":640"), std::string::npos) << d.drives()[0].info.camera_json;
 }
 
+// A diary folder that cannot be made: nothing would be saved, so the
+// recorder stops before the drive (the sink alone would only warn).
+TEST_F(PpdRecord, ADiaryThatCannotBeCreatedExitsOne) {
+  const fs::path out = dir_ / "unwritable";
+  fs::create_directories(out);
+  std::ofstream(out / "a-file") << "x";
+  Child c = startRecord({"--diary", (out / "a-file" / "diary.db").string(), video_.string()}, out / "record.log");
+  EXPECT_EQ(waitChild(c, 60), 1);
+  EXPECT_NE(readFile(c.log).find("cannot create"), std::string::npos) << readFile(c.log);
+}
+
 TEST_F(PpdRecord, UsageErrorsExitTwo) {
   const fs::path out = dir_ / "usage";
   fs::create_directories(out);
