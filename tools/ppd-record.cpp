@@ -356,10 +356,11 @@ GstElement *make(const char *factory, const char *name = nullptr) {
 
 std::string clockString(gint64 ns) {
   if (ns < 0) return "-";
-  const double s = double(ns) / GST_SECOND;
-  const int h = int(s / 3600), m = int(std::fmod(s, 3600) / 60);
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%d:%02d:%04.1f", h, m, std::fmod(s, 60));
+  // In tenths first, so that 59.96 s reads 0:01:00.0, not 0:00:60.0.
+  const gint64 tenths = (ns + GST_SECOND / 20) / (GST_SECOND / 10);
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%d:%02d:%02d.%d", int(tenths / 36000), int(tenths / 600 % 60),
+                int(tenths / 10 % 60), int(tenths % 10));
   return buf;
 }
 
