@@ -103,6 +103,7 @@ record_env = test_env
 record_env.set('PPD_RECORD', ppd_record_exe.full_path())
 test('tool-record',
   executable('test-tool-record', 'tools/test_record.cpp',
+    include_directories : include_directories('support'),
     link_with : gst_test_main,
     dependencies : [gtest_nomain, gst_dep, libppd_diary_dep]),
   env : record_env, protocol : 'gtest', timeout : 600, depends : [gstppd, ppd_record_exe])

@@ -4,12 +4,16 @@
 // playable clips, and exit 0; a missing source and one that is not video
 // must exit 1 with a message that says so.
 #include "ppd/diary/diary.hpp"
+#include "test_paths.hpp"
 
 #include <gst/gst.h>
 #include <gtest/gtest.h>
 
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -295,6 +299,104 @@ TEST_F(PpdRecord, ASecondSigintAbortsAtOnce) {
     diary::Diary d(db.string(), diary::Diary::Mode::ReadOnly);
     EXPECT_EQ(d.check(), "ok");
   }
+}
+
+// A free TCP port on 127.0.0.1 (the kernel's pick; released for the server).
+int freePort() {
+  const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_in sa{};
+  sa.sin_family = AF_INET;
+  sa.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof sa;
+  int port = 0;
+  if (bind(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa) == 0 &&
+      getsockname(fd, reinterpret_cast<sockaddr*>(&sa), &len) == 0)
+    port = ntohs(sa.sin_port);
+  close(fd);
+  return port;
+}
+
+// The RTSP path (rtsp.sh's): the drive served live by gst-rtsp-server on
+// 127.0.0.1, recorded, then SIGINT: exit 0, the drive with an rtsp:// URI.
+TEST_F(PpdRecord, AnRtspStreamIsRecordedUntilSigint) {
+  const char* python = "/usr/bin/python3";
+  if (system("/usr/bin/python3 -c \"import gi; gi.require_version('GstRtspServer', '1.0')\" 2>/dev/null") != 0)
+    GTEST_SKIP() << "no gst-rtsp-server for Python (Debian: gir1.2-gst-rtsp-server-1.0)";
+  const fs::path out = dir_ / "rtsp";
+  fs::create_directories(out);
+  const int port = freePort();
+  ASSERT_GT(port, 0);
+
+  // The server needs none of our plugins: keep it off the test's registry
+  // and plugin path, so that it never loads the instrumented plugin.
+  std::vector<std::string> sargv_s = {python, ppd::test::sourceRoot() + "/tests/tools/rtsp_server.py",
+                                      std::to_string(port), video_.string()};
+  std::vector<char*> sargv;
+  for (auto& a : sargv_s) sargv.push_back(a.data());
+  sargv.push_back(nullptr);
+  gchar** senv = g_get_environ();
+  senv = g_environ_unsetenv(senv, "GST_PLUGIN_PATH");
+  senv = g_environ_setenv(senv, "GST_REGISTRY", (out / "server-registry.bin").c_str(), TRUE);
+  senv = g_environ_unsetenv(senv, "LD_PRELOAD");
+  const fs::path slog = out / "server.log";
+  const int sfd = open(slog.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  Child server;
+  server.log = slog;
+  server.pid = fork();
+  if (server.pid == 0) {
+    dup2(sfd, STDOUT_FILENO);
+    dup2(sfd, STDERR_FILENO);
+    execve(sargv[0], sargv.data(), senv);
+    _exit(127);
+  }
+  close(sfd);
+  g_strfreev(senv);
+  ASSERT_GT(server.pid, 0);
+  struct Stop {
+    Child& c;
+    ~Stop() {
+      if (c.pid > 0) {
+        kill(c.pid, SIGTERM);
+        waitChild(c, 10);
+      }
+    }
+  } stop_server{server};
+  int code = 0;
+  const gint64 ready_by = g_get_monotonic_time() + 60 * G_USEC_PER_SEC;
+  while (readFile(slog).find("ready") == std::string::npos && g_get_monotonic_time() < ready_by) {
+    ASSERT_FALSE(exited(server, &code)) << "the RTSP server ended:\n" << readFile(slog);
+    g_usleep(100000);
+  }
+  ASSERT_NE(readFile(slog).find("ready"), std::string::npos) << readFile(slog);
+
+  const std::string url = "rtsp://127.0.0.1:" + std::to_string(port) + "/drive";
+  const fs::path db = out / "diary.db";
+  Child c = startRecord({"--diary", db.string(), "--fx", "554.256", "--fy", "554.256", "--detector", "hog", url},
+                        out / "record.log");
+  ASSERT_GT(c.pid, 0);
+  bool ready = false;
+  const gint64 deadline = g_get_monotonic_time() + kStartTimeoutS * G_USEC_PER_SEC;
+  while (!ready && g_get_monotonic_time() < deadline) {
+    ASSERT_FALSE(exited(c, &code)) << "ppd-record ended (status " << code << "):\n" << readFile(c.log);
+    g_usleep(200000);
+    try {
+      diary::Diary reader(db.string(), diary::Diary::Mode::ReadOnly);
+      for (const diary::Drive& dr : reader.drives()) ready = reader.trajectory(dr.id).size() >= 4;
+    } catch (const diary::DiaryError&) {
+    }
+  }
+  ASSERT_TRUE(ready) << readFile(c.log);
+  kill(c.pid, SIGINT);
+  code = waitChild(c, kStopTimeoutS);
+  const std::string log = readFile(c.log);
+  ASSERT_EQ(code, 0) << log;
+  // Live: the progress line carries drops and latency.
+  EXPECT_NE(log.find("latency "), std::string::npos) << log;
+  diary::Diary d(db.string(), diary::Diary::Mode::ReadOnly);
+  EXPECT_EQ(d.check(), "ok");
+  ASSERT_EQ(d.drives().size(), 1u);
+  EXPECT_EQ(d.drives()[0].info.source_uri, url);
+  EXPECT_FALSE(d.trajectory(d.drives()[0].id).empty());
 }
 
 TEST_F(PpdRecord, AMissingSourceExitsOneAndSaysSo) {
