@@ -99,14 +99,12 @@ Child startRecord(const std::vector<std::string>& args, const fs::path& log) {
   for (auto& a : argv_s) argv.push_back(a.data());
   argv.push_back(nullptr);
 
-  // Under the sanitizers the child gets their runtimes first, like the
-  // uninstrumented gst-launch-1.0 of test_diarysink; GStreamer's own
-  // leaks at exit are not what this test is about.
+  // Under the sanitizers the child gets their runtimes first, as the
+  // gst-launch-1.0 of test_diarysink does (ppd-record is instrumented
+  // itself, but what it starts need not be). The suite's ASAN_OPTIONS and
+  // LSan suppressions stay: a leak in ppd-record fails its exit status.
   gchar** env = g_get_environ();
-  if (const char* preload = g_getenv("PPD_SANITIZER_PRELOAD")) {
-    env = g_environ_setenv(env, "LD_PRELOAD", preload, TRUE);
-    env = g_environ_setenv(env, "ASAN_OPTIONS", "detect_leaks=0:abort_on_error=1", TRUE);
-  }
+  if (const char* preload = g_getenv("PPD_SANITIZER_PRELOAD")) env = g_environ_setenv(env, "LD_PRELOAD", preload, TRUE);
   Child c;
   c.log = log;
   const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
