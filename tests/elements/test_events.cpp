@@ -268,9 +268,13 @@ TEST(PpdEvents, BundledModelIsWhatTheLibraryTrainingWrites) {
   const char* train = std::getenv("PPD_TRAIN");
   ASSERT_NE(train, nullptr) << "PPD_TRAIN (the ppd-train tool) is not set";
   const std::string out = tempPath("library.json");
+  // scripts/train-events-model.sh: the library, then the chain recordings.
   const std::string cmd = std::string(train) + " --library " + sourceRoot() + "/scenarios --seed 1 --output " + out +
                           " >/dev/null";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const std::string chain = std::string(train) + " --model " + out + " --output " + out + " " + sourceRoot() +
+                            "/models/chain/labels.json >/dev/null";
+  ASSERT_EQ(std::system(chain.c_str()), 0) << chain;
   EXPECT_EQ(ev::Model::load(out).toJson(), ev::Model::load(sourceRoot() + "/models/events-default.json").toJson())
       << "models/events-default.json is stale: run scripts/train-events-model.sh";
 }
