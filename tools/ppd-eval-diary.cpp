@@ -10,6 +10,8 @@
 // the diary's last one unless --drive says which. Exit status 0 when every
 // check holds, 1 when one fails, 2 on bad usage or unreadable input.
 #include "ppd/diary/diary.hpp"
+#include "ppd/events/interval.hpp"
+#include "ppd/events/trajectories.hpp"
 #include "ppd/json.hpp"
 
 #include <gst/gst.h>
@@ -39,15 +41,10 @@ void usage() {
 
 constexpr double kStoppedSpeed = 0.5;  // m/s, docs/diary.md
 
-struct TruthEvent {
-  std::string type;
-  double start = 0, end = 0;  // stream time, s
-};
-
 struct Truth {
   double duration = 0, distance = 0, stopped = 0;
   double fps = 30;
-  std::vector<TruthEvent> events;
+  std::vector<ev::LabelledInterval> events;  // stream time, s
 };
 
 double number(const Json& j, const char* key) {
@@ -84,17 +81,8 @@ Truth readTruth(const std::string& path) {
     last_t = ft;
     last_speed = speed;
   }
-  if (const Json* events = j.find("events"); events && events->isArray())
-    for (const Json& e : events->asArray())
-      if (const Json* type = e.find("type"); type && type->isString())
-        t.events.push_back({type->asString(), number(e, "start"), number(e, "end")});
+  t.events = ev::readGroundTruthEvents(path);
   return t;
-}
-
-double iou(double a0, double a1, double b0, double b1) {
-  const double inter = std::min(a1, b1) - std::max(a0, b0);
-  const double uni = std::max(a1, b1) - std::min(a0, b0);
-  return inter > 0 && uni > 0 ? inter / uni : 0.0;
 }
 
 struct Decoded {
@@ -225,28 +213,28 @@ int main(int argc, char** argv) {
   std::map<std::string, int> truth_found;
   std::printf("events (ground truth -> diary, IoU >= 0.5; clips decoded, %.0f s pre-roll, %.0f s post-roll):\n", pre,
               post);
-  for (const TruthEvent& g : truth.events) {
+  for (const ev::LabelledInterval& g : truth.events) {
     int best = -1;
     double best_iou = 0.5;
     for (std::size_t k = 0; k < events.size(); k++) {
       const diary::Event& e = events[k];
-      if (used[k] || e.type != g.type) continue;
-      const double v = iou(g.start, g.end, e.start_stream_ns / 1e9, e.end_stream_ns / 1e9);
+      if (used[k] || e.type != g.event) continue;
+      const double v = ev::iou({g.start, g.end}, {e.start_stream_ns / 1e9, e.end_stream_ns / 1e9});
       if (v >= best_iou) {
         best_iou = v;
         best = int(k);
       }
     }
     if (best < 0) {
-      std::printf("  %-24s %7.2f-%7.2f s  not recognised\n", g.type.c_str(), g.start, g.end);
+      std::printf("  %-24s %7.2f-%7.2f s  not recognised\n", g.event.c_str(), g.start, g.end);
       continue;
     }
     used[std::size_t(best)] = true;
     found++;
-    truth_found[g.type]++;
+    truth_found[g.event]++;
     const diary::Event& e = events[std::size_t(best)];
     const double es = e.start_stream_ns / 1e9, ee = e.end_stream_ns / 1e9;
-    std::printf("  %-24s %7.2f-%7.2f s  event %ju %7.2f-%7.2f s (IoU %.2f)", g.type.c_str(), g.start, g.end,
+    std::printf("  %-24s %7.2f-%7.2f s  event %ju %7.2f-%7.2f s (IoU %.2f)", g.event.c_str(), g.start, g.end,
                 std::uintmax_t(e.event_id), es, ee, best_iou);
     if (e.clips.empty()) {
       std::printf("  no clip  FAIL\n");
