@@ -53,8 +53,9 @@ void usage() {
                "       [--fps HZ] [--seed N] [--subevent-clips N] [--no-noise] [--noise-scale K] [--incremental]\n"
                "       [--csv FILE] [--plot FILE.png] [--events a,b,...] [--explain EVENT]\n"
                "   or: ppd-eval-events --model FILE --drive SECONDS [--drive-seed N] [--fps HZ]\n"
-               "   or: ppd-eval-events --score [--replay [--subevents]] [--model FILE] [--events a,b,...] DRIVE.json METAS.jsonl ...\n"
-               "       (--subevents: also list the sub-event intervals the replay detected, to see why an event was missed)\n");
+               "   or: ppd-eval-events --score [--replay [--subevents]] [--list] [--model FILE] [--events a,b,...] DRIVE.json METAS.jsonl ...\n"
+               "       (--subevents: also list the sub-event intervals the replay detected, to see why an event was missed;\n"
+               "        --list: every label and detection of each drive with its best IoU)\n");
 }
 
 // Per-event and total precision, recall and F1 at IoU 0.5, one line each.
@@ -112,8 +113,35 @@ void printSubEvents(const Model& model, const std::vector<FrameObs>& frames, con
                 i.confidence);
 }
 
+// --list: one drive's labels and detections in order of start, each with the
+// best IoU it has with the other side of the same event (0 if none).
+void printList(const std::string& name, const std::vector<LabelledInterval>& labels,
+               const std::vector<Detection>& found) {
+  struct Row { double start, end, best; std::string what; };
+  std::vector<Row> rows;
+  for (const LabelledInterval& l : labels) {
+    double best = 0;
+    for (const Detection& d : found)
+      if (d.event == l.event) best = std::max(best, iou({l.start, l.end}, {d.start, d.end}));
+    rows.push_back({l.start, l.end, best, "label     " + l.event});
+  }
+  for (const Detection& d : found) {
+    double best = 0;
+    for (const LabelledInterval& l : labels)
+      if (d.event == l.event) best = std::max(best, iou({l.start, l.end}, {d.start, d.end}));
+    std::string actors;
+    for (uint64_t a : d.actors) actors += (actors.empty() ? " track " : ",") + std::to_string(a);
+    char conf[32];
+    std::snprintf(conf, sizeof conf, " P %.2f", d.confidence);
+    rows.push_back({d.start, d.end, best, "found #" + std::to_string(d.id) + " " + d.event + actors + conf});
+  }
+  std::stable_sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) { return a.start < b.start; });
+  std::printf("events of %s:\n", name.c_str());
+  for (const Row& r : rows) std::printf("  %8.2f %8.2f  IoU %.2f  %s\n", r.start, r.end, r.best, r.what.c_str());
+}
+
 int scoreRecorded(const std::vector<std::string>& files, const std::vector<std::string>& events, bool replay,
-                  const std::string& model_path, bool subevents) {
+                  const std::string& model_path, bool subevents, bool list) {
   if (files.empty() || files.size() % 2) {
     usage();
     return 2;
@@ -131,6 +159,7 @@ int scoreRecorded(const std::vector<std::string>& files, const std::vector<std::
         d = recogniseAll(*model, frames);
         if (subevents) printSubEvents(*model, frames, files[i + 1]);
       } else d = readRecordedEvents(files[i + 1]);
+      if (list) printList(files[i + 1], l, d);
       // Drives follow one another on one time line, 1e6 s apart.
       const double offset = 1e6 * double(i / 2);
       for (LabelledInterval& x : l) {
@@ -203,7 +232,7 @@ int main(int argc, char** argv) {
   int occurrences = 10, train = 5, rounds = 50, sub_clips = 10;
   double fps = 10;
   uint64_t seed = 1;
-  bool incremental = false, score = false, replay = false, subevents = false;
+  bool incremental = false, score = false, replay = false, subevents = false, list = false;
   std::vector<std::string> score_files;
   NoiseModel noise;
   std::vector<std::string> events = kPaperEvents;
@@ -244,6 +273,7 @@ int main(int argc, char** argv) {
     else if (a == "--score") score = true;
     else if (a == "--replay") replay = true;
     else if (a == "--subevents") subevents = true;
+    else if (a == "--list") list = true;
     else if (a == "--events") {
       events.clear();
       std::string s = value();
@@ -261,7 +291,7 @@ int main(int argc, char** argv) {
   }
   if (score) {
     if (model_path.empty()) model_path = std::string(PPD_MODEL_SOURCE_DIR) + "/events-default.json";
-    return scoreRecorded(score_files, events, replay, model_path, subevents);
+    return scoreRecorded(score_files, events, replay, model_path, subevents, list);
   }
   if (occurrences < 2 || train < 1 || train >= occurrences || rounds < 1 || !(fps > 0)) {
     usage();

@@ -29,7 +29,12 @@ class ModelError : public std::runtime_error {
 };
 
 struct ContextSettings {
-  double before = 10.0;   // s of sub-events before the anchor that examples hold
+  // s of sub-events before the anchor that examples hold. Long enough for a
+  // cause (a lead car, a pedestrian) to be seen before the stop it causes,
+  // short enough that the previous manoeuvre (the pull-away after an earlier
+  // stop) is not evidence: 10 s taught trees such relations from drives of one
+  // chapter order (docs/events.md).
+  double before = 8.0;
   double after = 0.5;     // s after the anchor's end before deciding
   double lookback = 60.0; // s: nothing older than this is kept
   // s: a detection of an event starting this soon after the end of one
