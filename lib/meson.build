@@ -40,6 +40,8 @@ libppd_sources = files(
   'track/ground_ekf.cpp',
   'track/visual_trackers.cpp',
   'track/road_user_tracker.cpp',
+  'overlay/scene.cpp',
+  'overlay/raster.cpp',
 )
 
 libppd_deps = [opencv_dep, eigen_dep]
