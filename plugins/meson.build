@@ -10,6 +10,8 @@ gstppd_sources = files(
   'gstppddiarysink.cpp',
   'gstppdeventclips.cpp',
   'ppdcliprecorder.cpp',
+  'gstppdoverlay.cpp',
+  'gstppdbin.cpp',
 )
 
 gstppd = library('gstppd', gstppd_sources,

@@ -14,6 +14,8 @@
 #include "gstppdtrack.h"
 #include "gstppddiarysink.h"
 #include "gstppdeventclips.h"
+#include "gstppdoverlay.h"
+#include "gstppdbin.h"
 
 static gboolean
 plugin_init (GstPlugin * plugin)
@@ -28,6 +30,8 @@ plugin_init (GstPlugin * plugin)
   ok |= GST_ELEMENT_REGISTER (ppdtrack, plugin);
   ok |= GST_ELEMENT_REGISTER (ppddiarysink, plugin);
   ok |= GST_ELEMENT_REGISTER (ppdeventclips, plugin);
+  ok |= GST_ELEMENT_REGISTER (ppdoverlay, plugin);
+  ok |= GST_ELEMENT_REGISTER (ppdbin, plugin);
   return ok;
 }
 

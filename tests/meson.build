@@ -42,6 +42,7 @@ unit_tests = {
   'lib-inpainting' : [files('lib/test_inpainting.cpp'), [libppd_dep, gtest_dep]],
   'lib-events' : [files('lib/test_events.cpp'), [libppd_dep, gtest_dep]],
   'lib-diary' : [files('lib/test_diary.cpp'), [libppd_diary_dep, gtest_dep]],
+  'lib-overlay' : [files('lib/test_overlay.cpp'), [libppd_dep, gtest_dep]],
 }
 gst_tests = {
   'meta-json' : files('metadata/test_meta_json.cpp'),
@@ -54,6 +55,8 @@ gst_tests = {
   'element-track' : files('elements/test_track.cpp'),
   'element-diarysink' : files('elements/test_diarysink.cpp'),
   'element-event-clips' : files('elements/test_event_clips.cpp'),
+  'element-overlay' : files('elements/test_overlay.cpp'),
+  'element-bin' : files('elements/test_bin.cpp'),
 }
 
 foreach name, t : unit_tests
