@@ -15,7 +15,7 @@ constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
 
 int roundi(double v) { return int(std::lround(v)); }
 
-const Rgba kPanel{0, 0, 0, 150};
+const Rgba kPanel{0, 0, 0, 175};
 const Rgba kText{255, 255, 255, 255};
 const Rgba kDarkText{16, 16, 16, 255};
 const Rgba kBanner{196, 28, 28, 220};
@@ -164,24 +164,43 @@ void Composer::updateHistory(const FrameInput& in) {
   for (const Shown& s : shown_events_) shown_.push_back(s.event);
 }
 
-void Composer::addLabel(const std::string& text, int height, int stroke, int anchor_x, int anchor_y, bool above,
-                        const Rgba& fg, const Rgba& bg) {
+void Composer::addLabel(const std::string& text, int height, int stroke, const Box& box, const Rgba& fg,
+                        const Rgba& bg) {
   std::string t = text;
   int h = height;
   fitText(t, h, stroke, scene_.width - 2 * m_.pad, std::min(h, 8));
   const TextTile tile = textTile(t, h, stroke);
   const int w = tile.width + 2 * m_.pad, lh = tile.height + m_.pad;
-  int x = anchor_x, y = above ? anchor_y - lh : anchor_y;
-  if (y < 0) y = above ? anchor_y : 0;  // no room above: inside the box, under its top edge
-  x = std::clamp(x, 0, std::max(0, scene_.width - w));
-  y = std::clamp(y, 0, std::max(0, scene_.height - lh));
+  // Above the box; where that covers a label already placed (boxes close
+  // together far ahead), below it, then stacked further up or down; with
+  // no free place, the one least covered. Inside the frame in any case.
+  const int candidates[][2] = {{box.x, box.y - lh},          {box.x, box.y + box.h},
+                               {box.x, box.y - 2 * lh},      {box.x, box.y + box.h + lh},
+                               {box.x, box.y - 3 * lh},      {box.x, box.y}};
+  Rect best;
+  long best_cover = -1;
+  for (const auto& c : candidates) {
+    Rect r{std::clamp(c[0], 0, std::max(0, scene_.width - w)), std::clamp(c[1], 0, std::max(0, scene_.height - lh)),
+           w, lh};
+    long cover = 0;
+    for (const Rect& o : labels_) {
+      const Rect i = intersect(r, o);
+      cover += long(i.w) * i.h;
+    }
+    if (best_cover < 0 || cover < best_cover) {
+      best = r;
+      best_cover = cover;
+    }
+    if (cover == 0) break;
+  }
+  labels_.push_back(best);
   Primitive p;
   p.type = Primitive::Type::Fill;
-  p.rect = {x, y, w, lh};
+  p.rect = best;
   p.colour = bg;
   scene_.prims.push_back(p);
   p.type = Primitive::Type::Text;
-  p.rect = {x + m_.pad, y + m_.pad / 2, tile.width, tile.height};
+  p.rect = {best.x + m_.pad, best.y + m_.pad / 2, tile.width, tile.height};
   p.colour = fg;
   p.text = std::move(t);
   p.text_height = h;
@@ -190,25 +209,34 @@ void Composer::addLabel(const std::string& text, int height, int stroke, int anc
 }
 
 void Composer::drawBoxes(const FrameInput& in) {
-  char label[96];
-  for (const Box& b : in.boxes) {
+  // The outlines first, then the labels over them, the nearest (tallest)
+  // box's first: they get the best places.
+  order_.clear();
+  for (std::size_t i = 0; i < in.boxes.size(); i++) {
+    const Box& b = in.boxes[i];
     const bool tentative = b.tracked && b.state == TrackState::Tentative;
-    const Rgba c = classColour(b.cls, b.state);
     Primitive p;
     p.type = Primitive::Type::Outline;
     p.rect = {b.x, b.y, b.w, b.h};
     p.thickness = tentative || b.state == TrackState::Lost || !b.tracked ? std::max(1, m_.line / 2) : m_.line;
-    p.colour = c;
+    p.colour = classColour(b.cls, b.state);
     scene_.prims.push_back(p);
-    if (tentative) continue;
+    if (!tentative) order_.push_back(i);
+  }
+  std::stable_sort(order_.begin(), order_.end(),
+                   [&](std::size_t a, std::size_t b) { return in.boxes[a].h > in.boxes[b].h; });
+  labels_.clear();
+  char label[96];
+  for (std::size_t i : order_) {
+    const Box& b = in.boxes[i];
     if (b.tracked)
       std::snprintf(label, sizeof label, "%s %llu%s", className(b.cls, b.vehicle), (unsigned long long)b.id,
                     b.state == TrackState::Lost ? " lost" : "");
     else
       std::snprintf(label, sizeof label, "%s %.2f", className(b.cls, b.vehicle), double(b.score));
-    Rgba bg = c;
+    Rgba bg = classColour(b.cls, b.state);
     bg.a = 210;
-    addLabel(label, m_.label_h, m_.label_stroke, b.x, b.y, true, kDarkText, bg);
+    addLabel(label, m_.label_h, m_.label_stroke, b, kDarkText, bg);
   }
 }
 
@@ -237,7 +265,9 @@ void Composer::drawHud(const FrameInput& in) {
   if (!in.ego.present) return;
   char big[48], small[64];
   std::snprintf(big, sizeof big, "%.0f km/h", std::isfinite(in.ego.speed) ? std::max(0.0, in.ego.speed * 3.6) : 0.0);
-  std::snprintf(small, sizeof small, "%+.1f m/s^2%s", std::isfinite(in.ego.accel) ? in.ego.accel : 0.0,
+  // Rounded first: no "-0.0" while cruising.
+  const double accel = std::isfinite(in.ego.accel) ? std::round(in.ego.accel * 10) / 10 : 0.0;
+  std::snprintf(small, sizeof small, "%+.1f m/s^2%s", accel == 0 ? 0.0 : accel,
                 in.ego.valid ? "" : "  (predicted)");
   // The panel's width from the widest values, so that it does not jump
   // as the numbers change.
@@ -246,7 +276,7 @@ void Composer::drawHud(const FrameInput& in) {
   const TextTile small_tile = textTile(small, m_.label_h, m_.label_stroke);
   const int bar_h = std::max(3, roundi(6 * m_.s));
   const int inner = std::max({wide.width, big_tile.width, small_tile.width});
-  Rect panel{m_.margin, m_.margin, inner + 2 * m_.pad, big_tile.height + small_tile.height + bar_h + 4 * m_.pad};
+  Rect panel{m_.margin, m_.margin, inner + 2 * m_.pad, big_tile.height + small_tile.height + bar_h + 5 * m_.pad};
   panel.w = std::min(panel.w, scene_.width - 2 * m_.margin);
   Primitive p;
   p.type = Primitive::Type::Fill;
@@ -270,7 +300,7 @@ void Composer::drawHud(const FrameInput& in) {
 
   // Acceleration bar: from the centre, right (green) speeding up, left (red)
   // braking, full at 0.6 g.
-  const int bar_y = p.rect.y + small_tile.height + m_.pad;
+  const int bar_y = p.rect.y + small_tile.height + m_.pad * 3 / 2;
   const int bar_w = panel.w - 2 * m_.pad, centre = panel.x + m_.pad + bar_w / 2;
   p = Primitive();
   p.clip = panel;

@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 using namespace ppd::overlay;
 
@@ -341,4 +342,21 @@ TEST(OverlayRaster, ComposedSceneOnAFrameLeavesFarPixelsAlone) {
   EXPECT_GT(cv::countNonZero(changed(cv::Rect(500, 400, 120, 90))), 0);
   EXPECT_EQ(cv::countNonZero(changed(cv::Rect(400, 200, 400, 150))), 0);
   EXPECT_EQ(cv::countNonZero(changed(cv::Rect(700, 500, 300, 200))), 0);
+}
+
+// Far boxes side by side: their labels do not cover each other.
+TEST(OverlayScene, LabelsOfBoxesCloseTogetherDoNotOverlap) {
+  Composer c;
+  FrameInput in = frame(1280, 720);
+  for (int k = 0; k < 4; k++) in.boxes.push_back(track(10 + k, 500 + 40 * k, 380, 30, 24));
+  in.boxes.push_back(track(2, 100, 400, 200, 150));
+  const Scene& s = c.compose(in);
+  std::vector<Rect> labels;
+  for (const Primitive& p : s.prims)
+    if (p.type == Primitive::Type::Text && p.text.rfind("car ", 0) == 0) labels.push_back(p.rect);
+  ASSERT_EQ(labels.size(), 5u);
+  for (std::size_t i = 0; i < labels.size(); i++)
+    for (std::size_t j = i + 1; j < labels.size(); j++)
+      EXPECT_TRUE(intersect(labels[i], labels[j]).empty()) << i << " and " << j;
+  expectInsideFrame(s);
 }

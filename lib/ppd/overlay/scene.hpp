@@ -150,8 +150,7 @@ class Composer {
   };
 
   void updateHistory(const FrameInput& in);
-  void addLabel(const std::string& text, int height, int stroke, int anchor_x, int anchor_y, bool above,
-                const Rgba& fg, const Rgba& bg);
+  void addLabel(const std::string& text, int height, int stroke, const Box& box, const Rgba& fg, const Rgba& bg);
   void drawBoxes(const FrameInput& in);
   void drawTrails(const FrameInput& in);
   void drawHud(const FrameInput& in);
@@ -166,6 +165,8 @@ class Composer {
   std::deque<WorldPoint> path_;
   std::vector<Shown> shown_events_;
   std::vector<Event> shown_;
+  std::vector<std::size_t> order_;  // boxes by height, reused
+  std::vector<Rect> labels_;        // labels placed on this frame
 };
 
 // Colours and names the overlay uses for a class.
