@@ -19,7 +19,8 @@
  * `camera-height`, `camera-pitch`, `ground-calibration` of ppdodometry), the
  * detector (`detector`, `detector-model`, `detector-config`,
  * `vehicle-model`, `detect-interval`: ppddetect's `detector`, `model`,
- * `config`, `vehicle-model`, `interval`), the events model (`events-model`,
+ * `config`, `vehicle-model`, `interval`), ppdtrack's `birth-score` as
+ * `track-birth-score` (0.3 suits YOLOX), the events model (`events-model`,
  * `events-threshold`: ppdevents' `model`, `threshold`) and `overlay`. Each
  * has its child's range and default; the children are reachable by name
  * (`odometry`, `detect`, `track`, `events`, `overlay`) for the rest.
@@ -83,6 +84,7 @@ static const Proxy proxies[] = {
   {"detector-config", CHILD_DETECT, "config"},
   {"vehicle-model", CHILD_DETECT, "vehicle-model"},
   {"detect-interval", CHILD_DETECT, "interval"},
+  {"track-birth-score", CHILD_TRACK, "birth-score"},
   {"events-model", CHILD_EVENTS, "model"},
   {"events-threshold", CHILD_EVENTS, "threshold"},
 };

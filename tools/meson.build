@@ -90,3 +90,7 @@ executable('ppd-soak-clips', 'ppd-soak-clips.cpp',
 ppd_record_exe = executable('ppd-record', 'ppd-record.cpp',
   dependencies : [gst_dep],
   install : true)
+# ppdoverlay's cost per frame and format, CPU time of one thread (docs/overlay.md).
+executable('ppd-bench-overlay', 'ppd-bench-overlay.cpp',
+  cpp_args : ['-DPPD_PLUGIN_BUILD_DIR="' + plugins_build_dir + '"'],
+  dependencies : [gst_dep, gstvideo_dep, gstcheck_dep, ppdmeta_dep])

@@ -19,6 +19,14 @@ inline uint8_t clampByte(double v) { return uint8_t(std::clamp(std::lround(v), 0
 
 Rect frameRect(const Canvas& c) { return {0, 0, c.width, c.height}; }
 
+// The component samples a full-size rectangle covers.
+struct Span {
+  int x0, x1, y0, y1;  // inclusive
+};
+Span span(const Component& c, const Rect& r) {
+  return {r.x >> c.x_shift, (r.x + r.w - 1) >> c.x_shift, r.y >> c.y_shift, (r.y + r.h - 1) >> c.y_shift};
+}
+
 // Cuts the segment to the rectangle [x_lo, x_hi] x [y_lo, y_hi]
 // (Liang-Barsky); false when none of it is inside.
 bool clipSegment(int& x0, int& y0, int& x1, int& y1, double x_lo, double y_lo, double x_hi, double y_hi) {
@@ -72,8 +80,7 @@ void Rasteriser::fill(const Canvas& cv, Rect r, const Value& v) const {
   if (r.empty() || v.alpha == 0) return;
   for (int i = 0; i < cv.n; i++) {
     const Component& c = cv.comp[i];
-    const int x0 = r.x >> c.x_shift, x1 = (r.x + r.w - 1) >> c.x_shift;
-    const int y0 = r.y >> c.y_shift, y1 = (r.y + r.h - 1) >> c.y_shift;
+    const auto [x0, x1, y0, y1] = span(c, r);
     const uint8_t val = v.v[i];
     for (int y = y0; y <= y1; y++) {
       uint8_t* p = c.data + std::ptrdiff_t(y) * c.stride + std::ptrdiff_t(x0) * c.pixel_stride;
@@ -120,8 +127,7 @@ void Rasteriser::blendMask(const Canvas& cv, const cv::Mat& mask, int x, int y, 
   if (r.empty()) return;
   for (int i = 0; i < cv.n; i++) {
     const Component& c = cv.comp[i];
-    const int x0 = r.x >> c.x_shift, x1 = (r.x + r.w - 1) >> c.x_shift;
-    const int y0 = r.y >> c.y_shift, y1 = (r.y + r.h - 1) >> c.y_shift;
+    const auto [x0, x1, y0, y1] = span(c, r);
     const uint8_t val = v.v[i];
     for (int yy = y0; yy <= y1; yy++) {
       // The mask row and column each component sample takes its cover

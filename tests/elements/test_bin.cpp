@@ -87,7 +87,7 @@ TEST(PpdBin, ProxiedPropertiesAreTheChildrensUnderTheirNames) {
       {"ground-calibration", "odometry", "ground-calibration"}, {"detector", "detect", "detector"},
       {"detector-model", "detect", "model"}, {"detector-config", "detect", "config"},
       {"vehicle-model", "detect", "vehicle-model"}, {"detect-interval", "detect", "interval"},
-      {"events-model", "events", "model"}, {"events-threshold", "events", "threshold"},
+      {"track-birth-score", "track", "birth-score"}, {"events-model", "events", "model"}, {"events-threshold", "events", "threshold"},
   };
   for (const auto& p : proxies) {
     GstElement* child = gst_bin_get_by_name(GST_BIN(bin), p.child);

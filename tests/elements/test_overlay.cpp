@@ -112,6 +112,16 @@ void overlay(const std::string& format, const std::string& launch, Overlaid& r) 
   ASSERT_NE(r.out, nullptr);
 }
 
+// A harness of `launch` taking `format` frames of w x h; their layout in `info`.
+GstHarness* harness(const char* launch, GstVideoFormat format, int w, int h, GstVideoInfo& info) {
+  GstHarness* hr = gst_harness_new_parse(launch);
+  gst_video_info_set_format(&info, format, guint(w), guint(h));
+  GST_VIDEO_INFO_FPS_N(&info) = 30;
+  GstCaps* caps = gst_video_info_to_caps(&info);
+  gst_harness_set_src_caps(hr, caps);
+  return hr;
+}
+
 class PpdOverlayFormats : public ::testing::TestWithParam<const char*> {};
 
 }  // namespace
@@ -166,10 +176,8 @@ TEST(PpdOverlay, SwitchedOffPartsAreNotDrawn) {
 }
 
 TEST(PpdOverlay, BuffersWithoutMetasPassUnchanged) {
-  GstHarness* h = gst_harness_new("ppdoverlay");
-  gst_harness_set_src_caps_str(h, "video/x-raw,format=NV12,width=64,height=48,framerate=30/1");
   GstVideoInfo info;
-  gst_video_info_set_format(&info, GST_VIDEO_FORMAT_NV12, 64, 48);
+  GstHarness* h = harness("ppdoverlay", GST_VIDEO_FORMAT_NV12, 64, 48, info);
   GstBuffer* in = greyBuffer(info);
   GstBuffer* out = gst_harness_push_and_pull(h, gst_buffer_ref(in));
   ASSERT_NE(out, nullptr);
@@ -185,10 +193,8 @@ TEST(PpdOverlay, BuffersWithoutMetasPassUnchanged) {
 }
 
 TEST(PpdOverlay, BoxesOutsideTheFrameAreCutNotACrash) {
-  GstHarness* h = gst_harness_new("ppdoverlay");
-  gst_harness_set_src_caps_str(h, "video/x-raw,format=I420,width=64,height=48,framerate=30/1");
   GstVideoInfo info;
-  gst_video_info_set_format(&info, GST_VIDEO_FORMAT_I420, 64, 48);
+  GstHarness* h = harness("ppdoverlay", GST_VIDEO_FORMAT_I420, 64, 48, info);
   GstBuffer* b = greyBuffer(info);
   PpdTracksMeta* tm = ppd_buffer_add_tracks_meta(b);
   const int boxes[][4] = {{-1000, -1000, 5000, 5000}, {60, 40, 100, 100}, {-50, 20, 10, 10}, {10, 10, -5, -5},
@@ -218,10 +224,9 @@ TEST(PpdOverlay, BoxesOutsideTheFrameAreCutNotACrash) {
 
 // Trails appear once a track has been seen on two frames.
 TEST(PpdOverlay, TrailsFollowATrackOverFrames) {
-  GstHarness* h = gst_harness_new_parse("ppdoverlay draw-boxes=false draw-hud=false draw-map=false");
-  gst_harness_set_src_caps_str(h, "video/x-raw,format=BGRx,width=320,height=240,framerate=30/1");
   GstVideoInfo info;
-  gst_video_info_set_format(&info, GST_VIDEO_FORMAT_BGRx, 320, 240);
+  GstHarness* h = harness("ppdoverlay draw-boxes=false draw-hud=false draw-map=false", GST_VIDEO_FORMAT_BGRx, 320,
+                          240, info);
   GstBuffer* last = nullptr;
   for (int f = 0; f < 10; f++) {
     GstBuffer* b = greyBuffer(info);
