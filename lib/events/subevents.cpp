@@ -246,10 +246,13 @@ SubEventDetector::SubEventDetector(const SubEventModel* model, Observer observer
   for (std::size_t i = 0; i < v.size(); i++) (v[i].per_track ? track_types_ : ego_types_).push_back(int(i));
 }
 
-void SubEventDetector::step(int type, uint64_t actor, ObjectClass cls, Run& run, double p) {
+void SubEventDetector::step(int type, uint64_t actor, ObjectClass cls, Run& run, double p, double missing) {
+  // Only time the object was seen counts towards the gap: a track missed for
+  // a moment (a car growing out of the detector's reach as it is passed) is
+  // no evidence that what it was doing ended.
+  const bool ended = run.open && now_ - run.last_above - run.unseen - missing > model_->settings.gap;
   if (p > model_->settings.threshold) {
-    // A track missed for longer than the gap: what comes back is a new interval.
-    if (run.open && now_ - run.last_above > model_->settings.gap) close(type, actor, cls, run);
+    if (ended) close(type, actor, cls, run);
     if (!run.open) {
       run.open = true;
       run.start = now_;
@@ -257,9 +260,10 @@ void SubEventDetector::step(int type, uint64_t actor, ObjectClass cls, Run& run,
       run.n = 0;
     }
     run.last_above = now_;
+    run.unseen = 0;
     run.sum += p;
     run.n++;
-  } else if (run.open && now_ - run.last_above > model_->settings.gap) {
+  } else if (ended) {
     close(type, actor, cls, run);
   }
 }
@@ -307,6 +311,11 @@ void SubEventDetector::push(const FrameObs& f) {
     TrackState& s = tracks_[t.id];
     if (s.runs.empty()) s.runs.resize(voc.size());
     s.cls = t.cls;
+    // Frames it was missing from: not seen, so not evidence of anything ending.
+    const double missed = last_frame_t_ - s.last_seen;
+    if (missed > 0)
+      for (Run& r : s.runs)
+        if (r.open) r.unseen += missed;
     s.window.push_back({f.t, t.x, t.z, t.vx, t.vz});
     s.sx += t.x;
     s.sz += t.z;
@@ -340,10 +349,11 @@ void SubEventDetector::push(const FrameObs& f) {
       if (std::find(cl.begin(), cl.end(), s.cls) == cl.end()) continue;
       if (observer_) observer_(k, it->first, centre.index, features_);
       else step(k, it->first, s.cls, s.runs[std::size_t(k)],
-                       model_->classifiers[std::size_t(k)].posterior(features_));
+                       model_->classifiers[std::size_t(k)].posterior(features_), f.t - s.last_seen);
     }
     ++it;
   }
+  last_frame_t_ = f.t;
 }
 
 void SubEventDetector::finish() {

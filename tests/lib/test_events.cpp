@@ -243,6 +243,55 @@ TEST(SubEvents, DetectorTurnsPosteriorsIntoIntervals) {
   EXPECT_GT(got[0].confidence, 0.9);
 }
 
+TEST(SubEvents, ATrackMissedForAMomentKeepsItsInterval) {
+  // A car side by side (3.5 m left, level) from 2 s to 8 s. From 4.3 s the
+  // tracker puts it 40 m ahead in the ego's lane (a bad association), and
+  // then either loses it from 4.6 to 5.3 s or goes on seeing it there. Only
+  // the 0.3 s it was seen elsewhere count against the gap (0.5 s) when it is
+  // lost, so the interval goes on; seen elsewhere for 1 s, it is two.
+  SubEventModel m;
+  const int side = subEventIndex("side-by-side");
+  std::vector<double> feat;
+  sim::Random rng(5);
+  for (int i = 0; i < 4000; i++) {  // half beside, half anywhere else
+    const bool beside = i % 2 == 0;
+    const TrackWindow w{ObjectClass::Vehicle, beside ? rng.uniform(-4.5, -2.5) : rng.uniform(-1, 1),
+                        beside ? rng.uniform(-4, 4) : rng.uniform(10, 60), 0, rng.uniform(-3, 3)};
+    windowFeatures(EgoWindow{10, 0, 0}, &w, feat);
+    m.classifiers[std::size_t(side)].add(feat, beside);
+  }
+  auto run = [&](bool lost) {
+    std::vector<FrameObs> frames;
+    for (int i = 0; i < 300; i++) {
+      FrameObs f;
+      f.index = i;
+      f.t = i / 30.0;
+      f.speed = 10;
+      const bool elsewhere = f.t > 4.3 && f.t < 5.3;
+      if (f.t > 2 && f.t < 8 && !(lost && f.t > 4.6 && f.t < 5.3)) {
+        TrackObs t;
+        t.id = 7;
+        t.cls = ObjectClass::Vehicle;
+        t.x = elsewhere ? 0.0 : -3.5;
+        t.z = elsewhere ? 40.0 : 0.0;
+        f.tracks.push_back(t);
+      }
+      frames.push_back(f);
+    }
+    std::vector<SubEventInterval> got;
+    for (const SubEventInterval& s : detectSubEvents(m, frames))
+      if (s.type == side) got.push_back(s);
+    return got;
+  };
+  const std::vector<SubEventInterval> lost = run(true), elsewhere = run(false);
+  ASSERT_EQ(lost.size(), 1u);
+  EXPECT_NEAR(lost[0].start, 2.0, 0.4);
+  EXPECT_NEAR(lost[0].end, 8.0, 0.4);
+  ASSERT_EQ(elsewhere.size(), 2u);
+  EXPECT_NEAR(elsewhere[0].end, 4.3, 0.4);
+  EXPECT_NEAR(elsewhere[1].start, 5.3, 0.4);
+}
+
 TEST(Model, ContextIsCutAtTheDecisionTime) {
   ContextSettings c;
   c.before = 5;

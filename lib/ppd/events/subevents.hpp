@@ -133,6 +133,7 @@ class SubEventDetector {
   struct Run {  // hysteresis state of one (type, actor)
     bool open = false;
     double start = 0, last_above = 0, sum = 0;
+    double unseen = 0;  // s since last_above the track was not observed at all
     int n = 0;
   };
   struct TrackState {
@@ -142,7 +143,8 @@ class SubEventDetector {
     double last_seen = 0;
     std::vector<Run> runs;
   };
-  void step(int type, uint64_t actor, ObjectClass cls, Run& run, double p);
+  // `missing`: s since the run's track was last observed (0 for the ego car).
+  void step(int type, uint64_t actor, ObjectClass cls, Run& run, double p, double missing = 0);
   void close(int type, uint64_t actor, ObjectClass cls, Run& run);
 
   const SubEventModel* model_;
@@ -150,6 +152,7 @@ class SubEventDetector {
   std::deque<Sample> ego_;
   double s_speed_ = 0, s_accel_ = 0, s_yaw_ = 0;
   double now_ = 0;
+  double last_frame_t_ = 0;
   std::vector<Run> ego_runs_;
   std::map<uint64_t, TrackState> tracks_;  // ordered: output independent of hashing
   std::vector<SubEventInterval> closed_;
