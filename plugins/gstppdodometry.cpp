@@ -9,6 +9,10 @@
  * accelerations and yaw rate, and the image-to-road homography. Reads the
  * luma plane of GRAY8 and YUV video directly, without a colour conversion.
  * Rates come from buffer timestamps, so dropped frames keep speeds right.
+ * Frames more than `max-gap` seconds apart, or a `ppd-gap` event (ppdsrc
+ * sends one after a reconnection), are a gap in the video: the motion is
+ * measured again from the frame after it, from the pose before it, rather
+ * than over the gap.
  *
  * `calibration` takes a KITTI calib.txt or the YAML file OpenCV's camera
  * calibration writes (`camera_matrix`, `image_width`, `image_height`; scaled
@@ -31,6 +35,7 @@
  * ]| runs the odometry over a KITTI sequence.
  */
 #include "gstppdodometry.h"
+#include "ppdgap.h"
 
 #include "ppd/camera.hpp"
 #include "ppd/odometry/ego_motion.hpp"
@@ -55,6 +60,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_ppd_odometry_debug);
 #define DEFAULT_FAST_THRESHOLD 15
 #define DEFAULT_RELATIVE_POSE PPD_ODOMETRY_RELATIVE_POSE_5POINT
 #define DEFAULT_REJECTION PPD_ODOMETRY_REJECTION_PLANAR_3POINT
+#define DEFAULT_MAX_GAP 2.0
 
 /* How the relative pose is taken from the inliers (lib's OdometryParams::Refine). */
 typedef enum {
@@ -118,6 +124,7 @@ enum {
   PROP_FAST_THRESHOLD,
   PROP_RELATIVE_POSE,
   PROP_REJECTION,
+  PROP_MAX_GAP,
 };
 
 /* What the element keeps between frames. */
@@ -131,6 +138,7 @@ struct OdometryState {
   GstClockTime last_pts = GST_CLOCK_TIME_NONE;
   guint64 frames = 0;
   guint64 bad_frames = 0;
+  guint64 gaps = 0;
 };
 
 struct _GstPpdOdometry {
@@ -143,7 +151,10 @@ struct _GstPpdOdometry {
   gint fast_threshold;
   PpdOdometryRelativePose relative_pose;
   PpdOdometryRejection rejection;
+  gdouble max_gap;
 
+  /* streaming thread: a ppd-gap event came before the next frame */
+  gboolean gap_pending;
   OdometryState *state;
 };
 
@@ -192,6 +203,7 @@ gst_ppd_odometry_set_property (GObject * object, guint prop_id,
     case PROP_REJECTION:
       self->rejection = (PpdOdometryRejection) g_value_get_enum (value);
       break;
+    case PROP_MAX_GAP: self->max_gap = g_value_get_double (value); break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -220,6 +232,7 @@ gst_ppd_odometry_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_FAST_THRESHOLD: g_value_set_int (value, self->fast_threshold); break;
     case PROP_RELATIVE_POSE: g_value_set_enum (value, self->relative_pose); break;
     case PROP_REJECTION: g_value_set_enum (value, self->rejection); break;
+    case PROP_MAX_GAP: g_value_set_double (value, self->max_gap); break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -354,6 +367,18 @@ gst_ppd_odometry_transform_frame_ip (GstVideoFilter * filter,
     dt = 1.0 / 30;
   if (GST_CLOCK_TIME_IS_VALID (pts) && GST_CLOCK_TIME_IS_VALID (st->last_pts) && pts < st->last_pts)
     GST_WARNING_OBJECT (self, "timestamps went backwards; using the frame rate");
+  GST_OBJECT_LOCK (self);
+  const double max_gap = self->max_gap;
+  GST_OBJECT_UNLOCK (self);
+  /* A gap: measure again after it instead of across it. */
+  const bool gap = st->frames > 0 && (self->gap_pending || dt > max_gap);
+  self->gap_pending = FALSE;
+  if (gap) {
+    st->gaps++;
+    GST_INFO_OBJECT (self, "gap of %.3f s before %" GST_TIME_FORMAT ": motion measured "
+        "again from here", dt, GST_TIME_ARGS (pts));
+    st->ego->gap ();
+  }
   if (GST_CLOCK_TIME_IS_VALID (pts))
     st->last_pts = pts;
 
@@ -368,7 +393,7 @@ gst_ppd_odometry_transform_frame_ip (GstVideoFilter * filter,
   const ppd::odo::OdometryStep & step = e.step;
 
   /* The first frame has nothing to measure against: not a fault. */
-  if (!step.valid && !step.stationary && st->frames > 0) {
+  if (!step.valid && !step.stationary && st->frames > 0 && !gap) {
     st->bad_frames++;
     if (st->bad_frames == 1 || st->bad_frames % 300 == 0)
       GST_ELEMENT_WARNING (self, STREAM, DECODE,
@@ -401,6 +426,15 @@ gst_ppd_odometry_transform_frame_ip (GstVideoFilter * filter,
   ppd_ego_motion_meta_set_homography (m, h, GST_VIDEO_FRAME_WIDTH (frame),
       GST_VIDEO_FRAME_HEIGHT (frame));
   return GST_FLOW_OK;
+}
+
+static gboolean
+gst_ppd_odometry_sink_event (GstBaseTransform * trans, GstEvent * event)
+{
+  GstPpdOdometry *self = GST_PPD_ODOMETRY (trans);
+  if (ppd_gap_event_parse (event, NULL, NULL))
+    self->gap_pending = TRUE;
+  return GST_BASE_TRANSFORM_CLASS (gst_ppd_odometry_parent_class)->sink_event (trans, event);
 }
 
 static gboolean
@@ -484,6 +518,12 @@ gst_ppd_odometry_class_init (GstPpdOdometryClass * klass)
       g_param_spec_enum ("outlier-rejection", "Outlier rejection",
           "How matches that do not fit the car's motion are rejected",
           ppd_odometry_rejection_get_type (), DEFAULT_REJECTION, rw));
+  g_object_class_install_property (gobject_class, PROP_MAX_GAP,
+      g_param_spec_double ("max-gap", "Maximum gap",
+          "Seconds between two frames above which they are not compared (a gap "
+          "in the video): the motion is measured again from the next frame on",
+          0.01, 3600, DEFAULT_MAX_GAP, (GParamFlags) (G_PARAM_READWRITE |
+              G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING)));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -493,6 +533,7 @@ gst_ppd_odometry_class_init (GstPpdOdometryClass * klass)
       "ppd developers");
 
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_odometry_stop);
+  trans_class->sink_event = GST_DEBUG_FUNCPTR (gst_ppd_odometry_sink_event);
   filter_class->set_info = GST_DEBUG_FUNCPTR (gst_ppd_odometry_set_info);
   filter_class->transform_frame_ip =
       GST_DEBUG_FUNCPTR (gst_ppd_odometry_transform_frame_ip);
@@ -514,4 +555,5 @@ gst_ppd_odometry_init (GstPpdOdometry * self)
   self->fast_threshold = DEFAULT_FAST_THRESHOLD;
   self->relative_pose = DEFAULT_RELATIVE_POSE;
   self->rejection = DEFAULT_REJECTION;
+  self->max_gap = DEFAULT_MAX_GAP;
 }

@@ -31,6 +31,11 @@ void EgoMotionEstimator::reset() {
   t_ = 0;
 }
 
+void EgoMotionEstimator::gap() {
+  vo_.breakChain();
+  filter_ = MotionFilter(filter_params_);
+}
+
 EgoMotion EgoMotionEstimator::process(const cv::Mat& gray, double dt) {
   EgoMotion m;
   m.step = vo_.process(gray, dt);

@@ -4,6 +4,7 @@
 
 #include "ppd/camera.hpp"
 #include "ppd/odometry/kitti.hpp"
+#include "ppd/odometry/trajectory_metrics.hpp"
 
 #include <ppd/ppdmeta.h>
 
@@ -11,6 +12,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <functional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -32,7 +35,129 @@ GstPadProbeReturn collect(GstPad*, GstPadProbeInfo* info, gpointer data) {
   return GST_PAD_PROBE_OK;
 }
 
+// Frames of a rendered drive that reach ppdodometry, by frame number.
+using Keep = std::function<bool(long frame)>;
+
+struct Measured {
+  long frame;
+  double speed;
+  bool valid;
+};
+
+GstPadProbeReturn dropFrames(GstPad*, GstPadProbeInfo* info, gpointer data) {
+  const Keep& keep = *static_cast<Keep*>(data);
+  const GstClockTime pts = GST_BUFFER_PTS(GST_PAD_PROBE_INFO_BUFFER(info));
+  return keep(long(std::llround(double(pts) * 30 / GST_SECOND))) ? GST_PAD_PROBE_OK : GST_PAD_PROBE_DROP;
+}
+
+GstPadProbeReturn collectTimed(GstPad*, GstPadProbeInfo* info, gpointer data) {
+  auto* out = static_cast<std::vector<Measured>*>(data);
+  GstBuffer* buf = GST_PAD_PROBE_INFO_BUFFER(info);
+  PpdEgoMotionMeta* m = ppd_buffer_get_ego_motion_meta(buf);
+  out->push_back({long(std::llround(double(GST_BUFFER_PTS(buf)) * 30 / GST_SECOND)), m ? m->speed : -1,
+                  m && m->valid});
+  return GST_PAD_PROBE_OK;
+}
+
+// The sudden-acceleration drive (standing, then 0 to 13-16 m/s at about
+// 4 m/s², 14 s at 30 fps, 640x360) through ppdodometry with only the frames
+// `keep` lets through: what it measured, and the truth of every frame.
+std::vector<Measured> measureDrive(Keep keep, std::vector<ppd::odo::EgoSample>& truth) {
+  const std::string gt = tempPath("drive.json");
+  GstElement* p = parseLaunch("ppdsimsrc scenario=sudden-acceleration seed=1 ground-truth=" + gt +
+                              " ! video/x-raw,format=I420,width=640,height=360,framerate=30/1 "
+                              "! ppdodometry name=odo fx=554.256 fy=554.256 camera-height=1.4 ! fakesink name=sink");
+  std::vector<Measured> seen;
+  if (!p) return seen;
+  GstElement* odo = gst_bin_get_by_name(GST_BIN(p), "odo");
+  GstPad* pad = gst_element_get_static_pad(odo, "sink");
+  gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_BUFFER, dropFrames, &keep, nullptr);
+  gst_object_unref(pad);
+  gst_object_unref(odo);
+  GstElement* sink = gst_bin_get_by_name(GST_BIN(p), "sink");
+  pad = gst_element_get_static_pad(sink, "sink");
+  gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_BUFFER, collectTimed, &seen, nullptr);
+  gst_object_unref(pad);
+  gst_object_unref(sink);
+  PipelineResult r = runToEos(p, 240);
+  gst_object_unref(p);
+  EXPECT_TRUE(r.eos) << r.error;
+  truth = ppd::odo::readSimulatorTruth(gt);
+  return seen;
+}
+
+// Relative speed error over the frames measured while the truth moves
+// faster than 2 m/s, from the second measured frame after `from` on (the
+// filter's start): RMS, and the largest.
+struct SpeedError {
+  int frames = 0;
+  double rms = 0, max = 0;
+};
+
+SpeedError speedError(const std::vector<Measured>& seen, const std::vector<ppd::odo::EgoSample>& truth,
+                      long from = 0) {
+  SpeedError e;
+  int after = 0;
+  for (const Measured& m : seen) {
+    if (m.frame < from || m.frame >= long(truth.size())) continue;
+    if (++after <= 2) continue;
+    const double v = truth[std::size_t(m.frame)].speed;
+    if (v < 2.0) continue;
+    const double rel = (m.speed - v) / v;
+    e.frames++;
+    e.rms += rel * rel;
+    e.max = std::max(e.max, std::abs(rel));
+  }
+  if (e.frames) e.rms = std::sqrt(e.rms / e.frames);
+  return e;
+}
+
 }  // namespace
+
+TEST(PpdOdometry, SpeedsStayRightWhenFramesAreDropped) {
+  // The element divides each step by the time between the frames it was
+  // given (their timestamps), not by the frame rate: with half, a third or a
+  // random 60 % of the frames the speeds stay within 5 % of the truth.
+  std::mt19937 random(7);
+  std::vector<bool> random_keep(600);
+  for (std::size_t i = 0; i < random_keep.size(); i++) random_keep[i] = random() % 10 < 6 || i == 0;
+  const std::vector<std::pair<const char*, Keep>> cases = {
+      {"every frame", [](long) { return true; }},
+      {"every 2nd", [](long f) { return f % 2 == 0; }},
+      {"every 3rd", [](long f) { return f % 3 == 0; }},
+      {"random 60 %", [&](long f) { return f < 0 || f >= long(random_keep.size()) || random_keep[std::size_t(f)]; }},
+  };
+  for (const auto& [name, keep] : cases) {
+    std::vector<ppd::odo::EgoSample> truth;
+    const std::vector<Measured> seen = measureDrive(keep, truth);
+    ASSERT_GT(truth.size(), 400u) << name;
+    const SpeedError e = speedError(seen, truth);
+    std::printf("%-12s %4zu of %zu frames, moving %d: speed error RMS %.2f %%, max %.2f %%\n", name, seen.size(),
+                truth.size(), e.frames, 100 * e.rms, 100 * e.max);
+    EXPECT_GT(e.frames, int(seen.size()) / 3) << name;
+    EXPECT_LT(e.rms, 0.05) << name;
+  }
+}
+
+TEST(PpdOdometry, AGapInTheVideoIsNotMeasuredAcross) {
+  // Five seconds missing mid-acceleration (frames 180 to 329): beyond
+  // max-gap, the step over the gap is not taken for motion; speeds after it
+  // are measured afresh, within 5 % once the filter has two frames.
+  std::vector<ppd::odo::EgoSample> truth;
+  const std::vector<Measured> seen = measureDrive([](long f) { return f < 180 || f >= 330; }, truth);
+  ASSERT_GT(truth.size(), 400u);
+  std::size_t first_after = 0;
+  while (first_after < seen.size() && seen[first_after].frame < 330) first_after++;
+  ASSERT_LT(first_after + 10, seen.size());
+  // The first frame after the gap has nothing to compare with: no speed of
+  // 150 frames' motion over one frame's time, nor over the gap's 5 s.
+  EXPECT_FALSE(seen[first_after].valid);
+  for (std::size_t i = first_after; i < seen.size(); i++)
+    EXPECT_LT(seen[i].speed, 1.3 * truth[std::size_t(seen[i].frame)].speed + 0.5) << "frame " << seen[i].frame;
+  const SpeedError e = speedError(seen, truth, 330);
+  std::printf("after the gap: %d frames, speed error RMS %.2f %%, max %.2f %%\n", e.frames, 100 * e.rms, 100 * e.max);
+  EXPECT_LT(e.rms, 0.05);
+}
 
 TEST(PpdOdometry, EveryBufferOfARenderedDriveGetsAValidMeta) {
   // The cruise scenario at 12.5 m/s or less, 640x360 (fx from the 60 degree camera).

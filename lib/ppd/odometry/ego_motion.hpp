@@ -33,6 +33,11 @@ class EgoMotionEstimator {
   // The next frame (8-bit grey, the calibrated size), `dt` seconds after the last.
   EgoMotion process(const cv::Mat& gray, double dt);
   void reset();
+  // A gap in the video: the next frame starts a new chain of measurements
+  // from the current pose, and the speed filter starts again (the speed
+  // after the gap is measured, not predicted across it). The next process()
+  // still takes the whole time since the last frame as `dt`.
+  void gap();
   const VisualOdometry& odometry() const { return vo_; }
 
  private:

@@ -65,6 +65,10 @@ class VisualOdometry {
   // mount's until the car has moved.
   double roadPitch() const { return road_pitch_; }
   void reset();
+  // A gap in the video (a lost connection, a long drop): the next frame is
+  // not compared with the last one; the trajectory goes on from the current
+  // pose, and the learnt road pitch and last speed are kept.
+  void breakChain() { have_prev_ = false; }
 
  private:
   bool estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv::Vec3d& t);
