@@ -26,6 +26,11 @@
  * warning says so once. The video passes through unchanged; only the
  * regions the visual trackers search are converted to colour.
  *
+ * Predictions take the running time between frames, so dropped frames are
+ * predicted over the real interval. Across a gap in the video — a `ppd-gap`
+ * event (ppdsrc after a reconnection), or frames more than `max-gap` seconds
+ * apart — nothing is predicted: the tracks start again with new ids.
+ *
  * ## Example launch line
  * |[
  * gst-launch-1.0 filesrc location=drive.mp4 ! decodebin ! videoconvert ! video/x-raw,format=I420 !
@@ -34,6 +39,7 @@
  * ]|
  */
 #include "gstppdtrack.h"
+#include "ppdgap.h"
 
 #include "ppd/track/road_user_tracker.hpp"
 
@@ -62,6 +68,7 @@ typedef enum {
 #define DEFAULT_VISUAL_TRACKING TRUE
 #define DEFAULT_BIRTH_SCORE 0.5
 #define DEFAULT_OUT_OF_VIEW_COAST 2.5
+#define DEFAULT_MAX_GAP 2.0
 
 enum {
   PROP_0,
@@ -71,6 +78,7 @@ enum {
   PROP_VISUAL_TRACKING,
   PROP_BIRTH_SCORE,
   PROP_OUT_OF_VIEW_COAST,
+  PROP_MAX_GAP,
 };
 
 static GType
@@ -111,7 +119,10 @@ struct _GstPpdTrack {
   gboolean visual_tracking;
   gdouble birth_score;
   gdouble out_of_view_coast;
+  gdouble max_gap;
 
+  /* streaming thread: a ppd-gap event came before the next frame */
+  gboolean gap_pending;
   TrackState *state;
 };
 
@@ -143,6 +154,7 @@ gst_ppd_track_set_property (GObject * object, guint prop_id,
     case PROP_VISUAL_TRACKING: self->visual_tracking = g_value_get_boolean (value); break;
     case PROP_BIRTH_SCORE: self->birth_score = g_value_get_double (value); break;
     case PROP_OUT_OF_VIEW_COAST: self->out_of_view_coast = g_value_get_double (value); break;
+    case PROP_MAX_GAP: self->max_gap = g_value_get_double (value); break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -164,6 +176,7 @@ gst_ppd_track_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_VISUAL_TRACKING: g_value_set_boolean (value, self->visual_tracking); break;
     case PROP_BIRTH_SCORE: g_value_set_double (value, self->birth_score); break;
     case PROP_OUT_OF_VIEW_COAST: g_value_set_double (value, self->out_of_view_coast); break;
+    case PROP_MAX_GAP: g_value_set_double (value, self->max_gap); break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -241,6 +254,8 @@ gst_ppd_track_sink_event (GstBaseTransform * trans, GstEvent * event)
     GST_DEBUG_OBJECT (self, "flushed: tracks start again");
     restart (self, self->state);
   }
+  if (ppd_gap_event_parse (event, NULL, NULL))
+    self->gap_pending = TRUE;
   return GST_BASE_TRANSFORM_CLASS (gst_ppd_track_parent_class)->sink_event (trans, event);
 }
 
@@ -416,6 +431,14 @@ gst_ppd_track_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * frame
     }
     restart (self, st);
   }
+  GST_OBJECT_LOCK (self);
+  const double max_gap = self->max_gap;
+  GST_OBJECT_UNLOCK (self);
+  if (st->have_time && (self->gap_pending || t - st->last_time > max_gap)) {
+    GST_INFO_OBJECT (self, "gap of %.3f s: tracks start again with new ids", t - st->last_time);
+    restart (self, st);
+  }
+  self->gap_pending = FALSE;
   st->have_time = true;
   st->last_time = t;
   st->frames++;
@@ -515,6 +538,12 @@ gst_ppd_track_class_init (GstPpdTrackClass * klass)
           "Seconds a track that left the picture (a car passed beside and "
           "behind) is still reported from its road filter, with an empty box; "
           "0: not at all", 0, 10, DEFAULT_OUT_OF_VIEW_COAST, rw));
+  g_object_class_install_property (gobject_class, PROP_MAX_GAP,
+      g_param_spec_double ("max-gap", "Maximum gap",
+          "Seconds between two frames above which the tracks are not predicted "
+          "across (a gap in the video) but start again with new ids",
+          0.01, 3600, DEFAULT_MAX_GAP, (GParamFlags) (G_PARAM_READWRITE |
+              G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING)));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -543,4 +572,5 @@ gst_ppd_track_init (GstPpdTrack * self)
   self->visual_tracking = DEFAULT_VISUAL_TRACKING;
   self->birth_score = DEFAULT_BIRTH_SCORE;
   self->out_of_view_coast = DEFAULT_OUT_OF_VIEW_COAST;
+  self->max_gap = DEFAULT_MAX_GAP;
 }
