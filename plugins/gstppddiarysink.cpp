@@ -19,6 +19,10 @@
  *   sends before EOS), inserted or updated by its id, one transaction each;
  * - the tracks of #PpdTracksMeta that an event names as actors, with their
  *   path over the last minute.
+ * - the gaps in the video that `ppd-gap` custom events announce (ppdsrc
+ *   sends one when it has rebuilt a lost source): from the last frame before
+ *   to the first after, in their own transaction; their time is neither
+ *   driving nor standing.
  *
  * The database is in WAL mode with synchronous=FULL; the trajectory is
  * committed with every event and every #GstPpdDiarySink:commit-interval
@@ -51,6 +55,7 @@
 #include "gstppddiarysink.h"
 
 #include "ppdcliprecorder.h"
+#include "ppdgap.h"
 
 #include "ppd/diary/diary.hpp"
 
@@ -853,6 +858,37 @@ store_event (GstPpdDiarySink * self, diary::Event & e)
   }
 }
 
+/* A `ppd-gap` (ppdsrc rebuilt its source): stored, and the time without
+ * video is not counted as driving or standing. */
+static void
+store_gap (GstPpdDiarySink * self, const GstStructure * s)
+{
+  DiarySinkState *st = self->state;
+  st->have_pose = false;
+  if (!st->diary || !st->drive_started || st->drive_id == 0)
+    return;
+  diary::Gap g;
+  g.drive_id = st->drive_id;
+  guint64 lost = GST_CLOCK_TIME_NONE, resumed = GST_CLOCK_TIME_NONE;
+  gst_structure_get_uint64 (s, "lost", &lost);
+  gst_structure_get_uint64 (s, "resumed", &resumed);
+  if (!GST_CLOCK_TIME_IS_VALID (lost) || !GST_CLOCK_TIME_IS_VALID (resumed) || resumed < lost) {
+    GST_WARNING_OBJECT (self, "a ppd-gap without its times: not stored");
+    return;
+  }
+  g.start_running_ns = (gint64) lost;
+  g.end_running_ns = (gint64) resumed;
+  if (const gchar * reason = gst_structure_get_string (s, "reason"))
+    g.reason = reason;
+  try {
+    st->diary->addGap (g);
+    storage_ok (st);
+    GST_INFO_OBJECT (self, "gap of %.1f s stored", g.seconds ());
+  } catch (const diary::DiaryError & e) {
+    storage_failed (self, e, "a gap");
+  }
+}
+
 static void
 update_totals (GstPpdDiarySink * self, const PpdEgoMotionMeta * ego, double t)
 {
@@ -1099,6 +1135,8 @@ gst_ppd_diary_sink_event (GstBaseSink * sink, GstEvent * event)
       gst_structure_get_uint64 (s, "stream-start", &start);
       gst_structure_get_uint64 (s, "stream-end", &end);
       add_clip_locked (self, id, gst_structure_get_string (s, "location"), start, end);
+    } else if (ppd_gap_event_parse (event, NULL, NULL)) {
+      store_gap (self, s);
     } else if (GST_EVENT_TYPE (event) == GST_EVENT_TAG && st->tag_uri.empty ()) {
       GstTagList *tags = NULL;
       gchar *loc = NULL;

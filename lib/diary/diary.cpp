@@ -98,6 +98,20 @@ CREATE TABLE clips (
 );
 )sql";
 
+// Version 2: stretches of a drive without video (docs/diary.md).
+const char* const kGapsSchema = R"sql(
+CREATE TABLE gaps (
+  id INTEGER PRIMARY KEY,
+  drive_id INTEGER NOT NULL REFERENCES drives (id) ON DELETE CASCADE,
+  start_running_ns INTEGER NOT NULL,  -- the last frame before the gap
+  end_running_ns INTEGER NOT NULL,    -- the first frame after it
+  start_wall_ns INTEGER,
+  end_wall_ns INTEGER,
+  reason TEXT NOT NULL DEFAULT ''
+);
+CREATE INDEX gaps_by_drive ON gaps (drive_id, start_running_ns);
+)sql";
+
 DiaryError::Kind kindOf(int code) {
   switch (code & 0xff) {
     case SQLITE_READONLY:
@@ -207,7 +221,8 @@ Diary::Diary(const std::string& path, Mode mode, int64_t max_bytes) : path_(path
     }
   } catch (...) {
     for (sqlite3_stmt* s : {insert_drive_, insert_sample_, update_totals_, upsert_event_, event_pk_, drive_wall_,
-                            delete_actors_, insert_actor_, upsert_track_, insert_track_sample_, insert_clip_})
+                            delete_actors_, insert_actor_, upsert_track_, insert_track_sample_, insert_clip_,
+                            insert_gap_})
       sqlite3_finalize(s);
     sqlite3_close(db_);
     db_ = nullptr;
@@ -225,7 +240,8 @@ Diary::~Diary() {
     }
   }
   for (sqlite3_stmt* s : {insert_drive_, insert_sample_, update_totals_, upsert_event_, event_pk_, drive_wall_,
-                          delete_actors_, insert_actor_, upsert_track_, insert_track_sample_, insert_clip_})
+                          delete_actors_, insert_actor_, upsert_track_, insert_track_sample_, insert_clip_,
+                          insert_gap_})
     sqlite3_finalize(s);
   sqlite3_close(db_);
 }
@@ -267,14 +283,18 @@ void Diary::createSchema() {
                                                         " is newer than this program writes (" +
                                                         std::to_string(kSchemaVersion) + ")");
   if (v == kSchemaVersion) return;
-  // Version 0: a new file, or a database that is not ours.
-  sqlite3_stmt* s = prepare("SELECT count(*) FROM sqlite_schema");
-  int tables = 0;
-  if (sqlite3_step(s) == SQLITE_ROW) tables = sqlite3_column_int(s, 0);
-  sqlite3_finalize(s);
-  if (tables > 0) throw DiaryError(DiaryError::Kind::Corrupt, path_ + " is an SQLite database but not a ppd diary");
-  exec(kSchema);
-  exec(("PRAGMA application_id = " + std::to_string(kApplicationId)).c_str());
+  if (v == 0) {
+    // A new file, or a database that is not ours.
+    sqlite3_stmt* s = prepare("SELECT count(*) FROM sqlite_schema");
+    int tables = 0;
+    if (sqlite3_step(s) == SQLITE_ROW) tables = sqlite3_column_int(s, 0);
+    sqlite3_finalize(s);
+    if (tables > 0) throw DiaryError(DiaryError::Kind::Corrupt, path_ + " is an SQLite database but not a ppd diary");
+    exec(kSchema);
+    exec(("PRAGMA application_id = " + std::to_string(kApplicationId)).c_str());
+  }
+  // Migrations, each from the version before; in the caller's transaction.
+  if (v < 2) exec(kGapsSchema);
   exec(("PRAGMA user_version = " + std::to_string(kSchemaVersion)).c_str());
 }
 
@@ -313,6 +333,9 @@ void Diary::prepareWriters() {
       "INSERT INTO clips (event_pk, path, start_stream_ns, end_stream_ns) VALUES (?, ?, ?, ?) "
       "ON CONFLICT (event_pk, path) DO UPDATE SET start_stream_ns = excluded.start_stream_ns, "
       "end_stream_ns = excluded.end_stream_ns");
+  insert_gap_ = prepare(
+      "INSERT INTO gaps (drive_id, start_running_ns, end_running_ns, start_wall_ns, end_wall_ns, reason) "
+      "VALUES (?1, ?2, ?3, ?4 + ?2, ?4 + ?3, ?5)");
 }
 
 namespace {
@@ -505,6 +528,35 @@ void Diary::addClip(int64_t drive_id, uint64_t event_id, const Clip& clip) {
   tx.commit(run);
 }
 
+void Diary::addGap(const Gap& g) {
+  if (mode_ != Mode::ReadWrite) throw DiaryError(DiaryError::Kind::ReadOnly, path_ + " is open read-only");
+  auto run = [this](const char* sql) { exec(sql); };
+  Transaction tx(db_, run);
+  writePending();
+  int64_t start_wall = kNoTime;
+  {
+    Reset r{drive_wall_};
+    sqlite3_bind_int64(drive_wall_, 1, g.drive_id);
+    const int rc = sqlite3_step(drive_wall_);
+    if (rc == SQLITE_ROW)
+      start_wall = columnTime(drive_wall_, 0);
+    else if (rc != SQLITE_DONE)
+      fail("reading the drive's start");
+  }
+  {
+    Reset r{insert_gap_};
+    sqlite3_bind_int64(insert_gap_, 1, g.drive_id);
+    sqlite3_bind_int64(insert_gap_, 2, std::max<int64_t>(0, g.start_running_ns));
+    sqlite3_bind_int64(insert_gap_, 3, std::max<int64_t>(0, g.end_running_ns));
+    bindTime(insert_gap_, 4, start_wall);  // NULL wall times when the start is unknown
+    bindText(insert_gap_, 5, g.reason);
+    if (sqlite3_step(insert_gap_) != SQLITE_DONE) fail("writing a gap");
+  }
+  tx.commit(run);
+  pending_.clear();
+  pending_totals_.clear();
+}
+
 // --- reading ---------------------------------------------------------------
 
 namespace {
@@ -681,6 +733,28 @@ std::vector<Track> Diary::tracks(int64_t drive_id) const {
   return out;
 }
 
+std::vector<Gap> Diary::gaps(std::optional<int64_t> drive_id) const {
+  std::vector<Gap> out;
+  if (schemaVersion() < 2) return out;  // a version-1 diary opened read-only
+  Query q{prepare(std::string("SELECT drive_id, start_running_ns, end_running_ns, start_wall_ns, end_wall_ns, reason "
+                              "FROM gaps") +
+                  (drive_id ? " WHERE drive_id = ?" : "") + " ORDER BY drive_id, start_running_ns")};
+  if (drive_id) sqlite3_bind_int64(q.s, 1, *drive_id);
+  int rc;
+  while ((rc = sqlite3_step(q.s)) == SQLITE_ROW) {
+    Gap g;
+    g.drive_id = sqlite3_column_int64(q.s, 0);
+    g.start_running_ns = columnTime(q.s, 1);
+    g.end_running_ns = columnTime(q.s, 2);
+    g.start_wall_ns = columnTime(q.s, 3);
+    g.end_wall_ns = columnTime(q.s, 4);
+    g.reason = columnText(q.s, 5);
+    out.push_back(g);
+  }
+  if (rc != SQLITE_DONE) fail("reading the gaps");
+  return out;
+}
+
 Summary Diary::summary(std::optional<int64_t> drive_id) const {
   Summary s;
   {
@@ -703,6 +777,10 @@ Summary Diary::summary(std::optional<int64_t> drive_id) const {
     s.events += n;
   }
   if (rc != SQLITE_DONE) fail("counting the events");
+  for (const Gap& g : gaps(drive_id)) {
+    s.gaps++;
+    s.gap_time += g.seconds();
+  }
   return s;
 }
 

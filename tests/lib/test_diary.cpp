@@ -132,9 +132,10 @@ TEST(Diary, NewFileHasTheSchemaVersionWalAndForeignKeys) {
     EXPECT_EQ(d.check(), "ok");
   }
   EXPECT_EQ(rawQuery(path, "PRAGMA journal_mode"), "wal");
-  EXPECT_EQ(rawQuery(path, "PRAGMA user_version"), "1");
+  EXPECT_EQ(rawQuery(path, "PRAGMA user_version"), "2");
   EXPECT_EQ(rawQuery(path, "PRAGMA application_id"), std::to_string(0x50504444));
-  for (const char* table : {"drives", "trajectory", "tracks", "track_samples", "events", "event_actors", "clips"})
+  for (const char* table :
+       {"drives", "trajectory", "tracks", "track_samples", "events", "event_actors", "clips", "gaps"})
     EXPECT_EQ(rawQuery(path, std::string("SELECT count(*) FROM sqlite_schema WHERE name = '") + table + "'"), "1")
         << table;
   // Reopening keeps what is there and does not recreate anything.
@@ -149,6 +150,65 @@ TEST(Diary, NewFileHasTheSchemaVersionWalAndForeignKeys) {
   EXPECT_EQ(again.drives()[0].info.camera_json, "{\"width\":1280,\"height\":720}");
   // Foreign keys are enforced: an event of a drive that does not exist is refused.
   EXPECT_THROW(again.putEvent(makeEvent(drive + 10, 1, "overtake", 1, 2, 10, 0, 0)), DiaryError);
+}
+
+TEST(Diary, GapsAreStoredWithWallTimesAndSummed) {
+  const std::string path = freshPath("gaps.db");
+  Diary d(path);
+  const int64_t drive = newDrive(d);
+  d.addSample(drive, {1.0, 0, 10, 0, 10, 10, 0});
+  Gap g;
+  g.drive_id = drive;
+  g.start_running_ns = 20'000'000'000;
+  g.end_running_ns = 32'500'000'000;
+  g.reason = "no data for 5 s";
+  d.addGap(g);
+  g.start_running_ns = 50'000'000'000;
+  g.end_running_ns = 61'000'000'000;
+  d.addGap(g);
+  EXPECT_EQ(d.pendingSamples(), 0u);  // the gap's transaction committed the samples
+  const std::vector<Gap> gaps = d.gaps(drive);
+  ASSERT_EQ(gaps.size(), 2u);
+  EXPECT_EQ(gaps[0].start_running_ns, 20'000'000'000);
+  EXPECT_EQ(gaps[0].reason, "no data for 5 s");
+  EXPECT_DOUBLE_EQ(gaps[0].seconds(), 12.5);
+  EXPECT_EQ(gaps[1].start_wall_ns, kStart + 50'000'000'000);
+  EXPECT_EQ(gaps[1].end_wall_ns, kStart + 61'000'000'000);
+  EXPECT_TRUE(d.gaps(drive + 1).empty());
+  const Summary s = d.summary(drive);
+  EXPECT_EQ(s.gaps, 2);
+  EXPECT_DOUBLE_EQ(s.gap_time, 23.5);
+  EXPECT_EQ(d.trajectory(drive).size(), 1u);
+}
+
+TEST(Diary, AVersionOneDiaryIsReadWithoutGapsAndMigratedForWriting) {
+  const std::string path = freshPath("v1.db");
+  int64_t drive;
+  {
+    Diary d(path);
+    drive = newDrive(d);
+    d.putEvent(makeEvent(drive, 1, "overtake", 1, 2, 10, 0, 0));
+  }
+  // What a version-1 writer left: no gaps table.
+  rawExec(path, "DROP TABLE gaps");
+  rawExec(path, "PRAGMA user_version = 1");
+  {
+    Diary reader(path, Diary::Mode::ReadOnly);
+    EXPECT_EQ(reader.schemaVersion(), 1);
+    EXPECT_TRUE(reader.gaps().empty());
+    EXPECT_EQ(reader.summary().gaps, 0);
+    EXPECT_EQ(reader.events().size(), 1u);
+  }
+  Diary writer(path);
+  EXPECT_EQ(writer.schemaVersion(), Diary::kSchemaVersion);
+  EXPECT_EQ(writer.events().size(), 1u);  // kept
+  Gap g;
+  g.drive_id = drive;
+  g.start_running_ns = 1'000'000'000;
+  g.end_running_ns = 2'000'000'000;
+  writer.addGap(g);
+  EXPECT_EQ(writer.gaps().size(), 1u);
+  EXPECT_EQ(writer.check(), "ok");
 }
 
 TEST(Diary, RefusesNewerSchemasForeignDatabasesAndGarbage) {

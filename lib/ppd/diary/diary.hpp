@@ -108,6 +108,19 @@ struct Event {
   std::vector<Clip> clips;
 };
 
+// A stretch of the drive without video: the camera stopped sending (a lost
+// connection) and the source was rebuilt. Running times of the last frame
+// before and the first after; wall times from the drive's start.
+struct Gap {
+  int64_t drive_id = 0;
+  int64_t start_running_ns = kNoTime, end_running_ns = kNoTime;
+  int64_t start_wall_ns = kNoTime, end_wall_ns = kNoTime;  // filled in when stored
+  std::string reason;
+  double seconds() const {
+    return start_running_ns == kNoTime || end_running_ns == kNoTime ? 0 : (end_running_ns - start_running_ns) / 1e9;
+  }
+};
+
 struct Place {
   double x = 0, z = 0, radius = 0;  // drive frame, m
 };
@@ -127,6 +140,8 @@ struct Summary {
   double driving() const { return duration - stopped; }
   int events = 0;
   std::map<std::string, int> by_type;
+  int gaps = 0;         // stretches without video (a lost camera)
+  double gap_time = 0;  // s of them; not in `duration`
   // Events per hour of video and per 100 km; 0 when there is no time or distance.
   double perHour() const { return duration > 0 ? events / (duration / 3600.0) : 0; }
   double per100km() const { return distance > 0 ? events / (distance / 100000.0) : 0; }
@@ -134,7 +149,9 @@ struct Summary {
 
 class Diary {
  public:
-  static constexpr int kSchemaVersion = 1;
+  // 1: drives, trajectory, events, tracks, clips; 2: gaps (a version-1 diary
+  // is migrated when opened for writing, and read as having no gaps).
+  static constexpr int kSchemaVersion = 2;
   // Samples held in memory while commits fail; beyond, the oldest are dropped.
   static constexpr std::size_t kMaxPendingSamples = 20000;
 
@@ -161,6 +178,8 @@ class Diary {
   void putEvent(const Event& e, const std::vector<Track>& actor_tracks = {});
   // Records a clip of an event (the event must be stored). Its own transaction.
   void addClip(int64_t drive_id, uint64_t event_id, const Clip& clip);
+  // Records a gap in a drive's video, committing the buffered samples too.
+  void addGap(const Gap& gap);
   std::size_t pendingSamples() const { return pending_.size(); }
   std::size_t droppedSamples() const { return dropped_; }
 
@@ -170,6 +189,8 @@ class Diary {
   std::vector<Event> events(const EventFilter& f = {}) const;
   std::vector<TrajectorySample> trajectory(int64_t drive_id) const;
   std::vector<Track> tracks(int64_t drive_id) const;
+  // In time order; every drive's when `drive_id` is not given.
+  std::vector<Gap> gaps(std::optional<int64_t> drive_id = std::nullopt) const;
   Summary summary(std::optional<int64_t> drive_id = std::nullopt) const;
   // `PRAGMA integrity_check` and the foreign keys: "ok" or what is wrong.
   std::string check() const;
@@ -198,6 +219,7 @@ class Diary {
   sqlite3_stmt* upsert_track_ = nullptr;
   sqlite3_stmt* insert_track_sample_ = nullptr;
   sqlite3_stmt* insert_clip_ = nullptr;
+  sqlite3_stmt* insert_gap_ = nullptr;
 
   std::vector<std::pair<int64_t, TrajectorySample>> pending_;
   std::map<int64_t, DriveTotals> pending_totals_;
