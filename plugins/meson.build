@@ -10,6 +10,7 @@ gstppd_sources = files(
   'gstppddiarysink.cpp',
   'gstppdeventclips.cpp',
   'ppdcliprecorder.cpp',
+  'gstppdsrc.cpp',
 )
 
 gstppd = library('gstppd', gstppd_sources,

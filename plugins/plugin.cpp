@@ -14,6 +14,7 @@
 #include "gstppdtrack.h"
 #include "gstppddiarysink.h"
 #include "gstppdeventclips.h"
+#include "gstppdsrc.h"
 
 static gboolean
 plugin_init (GstPlugin * plugin)
@@ -28,6 +29,7 @@ plugin_init (GstPlugin * plugin)
   ok |= GST_ELEMENT_REGISTER (ppdtrack, plugin);
   ok |= GST_ELEMENT_REGISTER (ppddiarysink, plugin);
   ok |= GST_ELEMENT_REGISTER (ppdeventclips, plugin);
+  ok |= GST_ELEMENT_REGISTER (ppdsrc, plugin);
   return ok;
 }
 

@@ -34,6 +34,9 @@
 //   --queue-frames N      frames a live source may queue before the chain
 //                         drops the oldest (default 2: bounds the latency)
 //   --latency MS          RTSP jitter buffer (default 200)
+//   --reconnect-timeout S an RTSP camera that sends nothing for S seconds
+//                         (or fails, or ends) is reconnected (default 3)
+//   --no-reconnect        an RTSP camera that goes away ends the recording
 //   --eos-timeout S       after Ctrl-C, how long to wait for the diary and
 //                         the last clip to be finished (default 30)
 //   --quiet               print errors only
@@ -42,6 +45,14 @@
 // before the heavy elements, so that when the chain cannot keep up the
 // oldest frames are dropped and the latency stays bounded; a file without
 // --realtime is read as fast as the chain goes and never drops a frame.
+//
+// An RTSP camera is read through ppdsrc: when it stops sending it is
+// reconnected, with back-off, and the drive goes on in the same diary with
+// the gap recorded (the terminal says so when it happens).
+//
+// For tests without a camera: PPD_RECORD_V4L2_SOURCE, a gst-launch
+// description, stands in for v4l2src on a /dev/ SOURCE (which then need not
+// exist), e.g. "videotestsrc is-live=true ! video/x-raw,format=YUY2".
 //
 // Ctrl-C (SIGINT) or SIGTERM sends EOS through the pipeline: ppdevents
 // reports the events still going on, the diary sink commits them and
@@ -101,6 +112,8 @@ struct Options {
   bool realtime = false;
   int queue_frames = 2;
   int latency_ms = 200;
+  double reconnect_timeout_s = 3;
+  bool reconnect = true;
   int eos_timeout_s = 30;
   bool quiet = false;
 };
@@ -109,6 +122,7 @@ struct Source {
   SourceKind kind = SourceKind::Uri;
   std::string uri;                      // Uri
   std::string device;                   // V4l2
+  std::string v4l2_stand_in;            // V4l2: a description replacing v4l2src (tests)
   std::string kitti_images, kitti_calib;  // Kitti
   int kitti_first = 0, kitti_last = 0;
   bool live = false;
@@ -134,6 +148,7 @@ struct Recorder {
   std::atomic<guint64> frames{0};       // into the diary sink
   std::atomic<gint64> stream_time{-1};  // of the last frame at the sink, ns
   std::atomic<gint64> lag{-1};          // live: capture to the sink, ns
+  int gaps = 0;                         // reconnections of the source
   GstSegment sink_segment;              // the sink pad's streaming thread only
 
   gint64 start_us = 0, tick_us = 0;
@@ -151,7 +166,8 @@ void usage(FILE *out) {
       "  --fx PX --fy PX --cx PX --cy PX  --camera-height M  --camera-pitch DEG\n"
       "  --calibration FILE  --ground-calibration FILE\n"
       "  --detector dnn|hog|hog-daimler  --model FILE  --detect-interval N  --events-model FILE\n"
-      "  --realtime  --queue-frames N (2)  --latency MS (200)  --eos-timeout S (30)  --quiet\n",
+      "  --realtime  --queue-frames N (2)  --latency MS (200)  --eos-timeout S (30)  --quiet\n"
+      "  --reconnect-timeout S (3)  --no-reconnect\n",
       out);
 }
 
@@ -229,6 +245,8 @@ bool parseArgs(int argc, char **argv, Options &o) {
     else if (a == "--realtime") o.realtime = true;
     else if (a == "--queue-frames") ok = integer(o.queue_frames, 1, 1000);
     else if (a == "--latency") ok = integer(o.latency_ms, 0, 60000);
+    else if (a == "--reconnect-timeout") ok = number(o.reconnect_timeout_s, 0.1);
+    else if (a == "--no-reconnect") o.reconnect = false;
     else if (a == "--eos-timeout") ok = integer(o.eos_timeout_s, 1, 3600);
     else if (a == "--quiet" || a == "-q") o.quiet = true;
     else if (a.size() > 1 && a[0] == '-') {
@@ -293,6 +311,14 @@ bool classifySource(const Options &o, Source &s) {
       g_free(path);
       if (!exists) return false;
     }
+    return true;
+  }
+  const char *stand_in = g_getenv("PPD_RECORD_V4L2_SOURCE");
+  if (g_str_has_prefix(in.c_str(), "/dev/") && stand_in && *stand_in) {
+    s.kind = SourceKind::V4l2;
+    s.device = in;
+    s.v4l2_stand_in = stand_in;
+    s.live = true;
     return true;
   }
   if (!g_file_test(in.c_str(), G_FILE_TEST_EXISTS)) {
@@ -465,6 +491,29 @@ gboolean onBus(GstBus *, GstMessage *msg, gpointer data) {
       break;
     case GST_MESSAGE_ELEMENT: {
       const GstStructure *s = gst_message_get_structure(msg);
+      if (s && gst_structure_has_name(s, "ppd-gap")) {
+        guint64 lost = 0, resumed = 0;
+        gst_structure_get_uint64(s, "lost", &lost);
+        gst_structure_get_uint64(s, "resumed", &resumed);
+        r.gaps++;
+        char line[160];
+        std::snprintf(line, sizeof line, "gap %d: no video from %s for %.1f s; recording again", r.gaps,
+                      clockString(gint64(lost)).c_str(), double(resumed - lost) / GST_SECOND);
+        if (!r.opt.quiet) printLine(r, line);
+        break;
+      }
+      if (s && gst_structure_has_name(s, "ppd-source-lost")) {
+        int attempts = 0;
+        double retry = 0;
+        gst_structure_get_int(s, "attempts", &attempts);
+        gst_structure_get_double(s, "retry-in", &retry);
+        const char *reason = gst_structure_get_string(s, "reason");
+        char line[256];
+        std::snprintf(line, sizeof line, "source lost (%s)%s; reconnecting in %.1f s", reason ? reason : "?",
+                      attempts > 0 ? (", attempt " + std::to_string(attempts) + " failed").c_str() : "", retry);
+        if (!r.opt.quiet) printLine(r, line);
+        break;
+      }
       if (!s || !gst_structure_has_name(s, "ppd-event")) break;
       guint64 id = 0;
       gst_structure_get_uint64(s, "id", &id);
@@ -585,7 +634,15 @@ bool build(Recorder &r) {
   // The source and its decoder, ending at `decoded` (static) or at pads
   // linked when they appear (uridecodebin, decodebin).
   GstElement *decoded = nullptr, *dynamic = nullptr;
-  if (r.src.kind == SourceKind::Uri) {
+  if (r.src.kind == SourceKind::Uri && r.src.live && o.reconnect) {
+    // A network camera: rebuilt when it goes away (docs/pipelines.md).
+    decoded = make("ppdsrc", "source");
+    if (!decoded) return false;
+    g_object_set(decoded, "uri", r.src.uri.c_str(), "latency", guint(o.latency_ms), "timeout",
+                 o.reconnect_timeout_s, nullptr);
+    gst_bin_add(bin, decoded);
+    r.video_linked = true;
+  } else if (r.src.kind == SourceKind::Uri) {
     dynamic = make("uridecodebin", "source");
     if (!dynamic) return false;
     GstCaps *caps = gst_caps_from_string("video/x-raw(ANY)");
@@ -595,10 +652,23 @@ bool build(Recorder &r) {
     g_signal_connect(dynamic, "source-setup", G_CALLBACK(onSourceSetup), &r);
     gst_bin_add(bin, dynamic);
   } else if (r.src.kind == SourceKind::V4l2) {
-    GstElement *v4l2 = make("v4l2src", "source");
+    GstElement *v4l2 = nullptr;
+    if (!r.src.v4l2_stand_in.empty()) {
+      // A test's stand-in camera: the rest of the V4L2 path is the same.
+      GError *err = nullptr;
+      v4l2 = gst_parse_bin_from_description(r.src.v4l2_stand_in.c_str(), TRUE, &err);
+      if (!v4l2) {
+        std::fprintf(stderr, "ppd-record: PPD_RECORD_V4L2_SOURCE: %s\n", err ? err->message : "unusable");
+        g_clear_error(&err);
+        return false;
+      }
+      gst_object_set_name(GST_OBJECT(v4l2), "source");
+    } else {
+      v4l2 = make("v4l2src", "source");
+      if (v4l2) g_object_set(v4l2, "device", r.src.device.c_str(), nullptr);
+    }
     dynamic = make("decodebin", "decode");
     if (!v4l2 || !dynamic) return false;
-    g_object_set(v4l2, "device", r.src.device.c_str(), nullptr);
     gst_bin_add_many(bin, v4l2, dynamic, nullptr);
     if (!gst_element_link(v4l2, dynamic)) return false;
   } else {
@@ -728,9 +798,10 @@ void printSummary(Recorder &r, gint64 drive_id) {
   for (const auto &[type, n] : r.per_type) types += (types.empty() ? " (" : ", ") + std::to_string(n) + " " + type;
   if (!types.empty()) types += ")";
   std::fprintf(stderr,
-               "%srecorded %" G_GUINT64_FORMAT " frames, stream %s, in %.1f s (%.1f fps); %zu events%s\n",
+               "%srecorded %" G_GUINT64_FORMAT " frames, stream %s, in %.1f s (%.1f fps); %zu events%s%s\n",
                r.tty ? "\r\033[K" : "", frames, clockString(r.stream_time).c_str(), wall,
-               wall > 0 ? double(frames) / wall : 0.0, r.events.size(), types.c_str());
+               wall > 0 ? double(frames) / wall : 0.0, r.events.size(), types.c_str(),
+               r.gaps ? ("; " + std::to_string(r.gaps) + (r.gaps == 1 ? " gap" : " gaps")).c_str() : "");
   gchar *clips = nullptr;
   g_object_get(r.sink, "clip-folder", &clips, nullptr);
   if (drive_id > 0)

@@ -1,0 +1,772 @@
+/* SPDX-License-Identifier: LGPL-2.1-or-later */
+/**
+ * SECTION:element-ppdsrc
+ * @title: ppdsrc
+ *
+ * A video source that survives its camera going away: decodes the video of
+ * `uri` (uridecodebin inside: RTSP, HTTP, files) and, when a live source
+ * stops — an error (the server went away, the connection was refused), the
+ * end of the stream, or no video for `timeout` seconds (a network cut) — tears
+ * the source down and builds it again after `retry-delay` seconds, doubling
+ * the wait after each failed attempt up to `max-retry-delay`, until video
+ * flows again (or `max-retries` attempts failed: then an error).
+ *
+ * Downstream sees one stream: the same pad, one stream-start, running time
+ * that only goes forward (a rebuilt source's segment is shifted when its
+ * running time would go back). Before the first buffer after the gap the
+ * element sends a `ppd-gap` custom downstream event, and posts an element
+ * message of the same name, with `lost` (running time of the last buffer
+ * before), `resumed` (of the first after) and `reason`; that buffer is
+ * marked DISCONT. ppdodometry, ppdtrack and ppdevents start their
+ * measurements again at a gap, and ppddiarysink records it. When the source
+ * is lost the element posts a warning and a `ppd-source-lost` element
+ * message (`reason`, `retry-in` seconds).
+ *
+ * Before the first frame, and for sources that are not live (a file), errors
+ * and the end of the stream pass unchanged: a wrong address fails at once.
+ * EOS sent to the element (gst-launch-1.0 -e, Ctrl-C in ppd-record) ends the
+ * stream also during a gap.
+ *
+ * ## Example launch line
+ * |[
+ * gst-launch-1.0 -e ppdsrc uri=rtsp://192.168.1.20:8554/cam timeout=3 ! queue leaky=downstream
+ *     max-size-buffers=2 ! videoconvert ! ppdodometry ! ppddetect ! ppdtrack ! ppdevents !
+ *     ppddiarysink location=diary.db
+ * ]| records a network camera into the diary, reconnecting when it goes away.
+ */
+#include "gstppdsrc.h"
+#include "ppdgap.h"
+
+GST_DEBUG_CATEGORY_STATIC (gst_ppd_src_debug);
+#define GST_CAT_DEFAULT gst_ppd_src_debug
+
+#define DEFAULT_TIMEOUT 3.0
+#define DEFAULT_RETRY_DELAY 0.5
+#define DEFAULT_MAX_RETRY_DELAY 3.0
+#define DEFAULT_MAX_RETRIES -1
+#define DEFAULT_LATENCY 200
+#define WATCH_PERIOD_US (100 * G_TIME_SPAN_MILLISECOND)
+
+enum {
+  PROP_0,
+  PROP_URI,
+  PROP_TIMEOUT,
+  PROP_RETRY_DELAY,
+  PROP_MAX_RETRY_DELAY,
+  PROP_MAX_RETRIES,
+  PROP_LATENCY,
+  PROP_RECONNECTIONS,
+};
+
+typedef enum {
+  SOURCE_IDLE,                  /* not started */
+  SOURCE_RUNNING,               /* a source is in the bin */
+  SOURCE_WAITING,               /* lost; the next attempt at retry_at_us */
+  SOURCE_STOPPING,              /* the watchdog is to end */
+} SourceState;
+
+struct _GstPpdSrc {
+  GstBin parent;
+
+  GstPad *srcpad;
+  /* Our sink pad for the current source's video; not on the element, so
+   * that sources come and go behind the one src pad. */
+  GstPad *inner;
+
+  /* properties, under the object lock */
+  gchar *uri;
+  gdouble timeout, retry_delay, max_retry_delay;
+  gint max_retries;
+  guint latency;
+
+  /* `lock` (and `cond`, for the watchdog) guard these */
+  GMutex lock;
+  GCond cond;
+  GThread *watchdog;
+  SourceState state;
+  GstElement *child;            /* the current uridecodebin, owned by the bin */
+  gboolean linked;              /* its video pad is linked to `inner` */
+  gboolean live;
+  gboolean flowing;             /* video came since the start: reconnection armed */
+  gboolean eos_requested;
+  gboolean lost;                /* the child failed or ended */
+  gchar *lost_reason;
+  gint64 last_data_us;          /* monotonic time of the last buffer */
+  gint64 retry_at_us;
+  gdouble delay;                /* the current back-off, s */
+  gint attempts;                /* rebuilds since video last flowed */
+  guint reconnections;
+  gboolean rebuilt;             /* the next segment and buffer come after a gap */
+
+  /* streaming thread */
+  gboolean have_stream_start;
+  GstSegment segment;           /* the current source's */
+  gboolean segment_pending;     /* a rebuilt source's, held until its first buffer */
+  GstClockTime last_rt;         /* running time of the last buffer out */
+  GstClockTime last_st;         /* and its stream time */
+};
+
+G_DEFINE_TYPE (GstPpdSrc, gst_ppd_src, GST_TYPE_BIN);
+GST_ELEMENT_REGISTER_DEFINE (ppdsrc, "ppdsrc", GST_RANK_NONE, GST_TYPE_PPD_SRC);
+
+static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
+    GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS ("video/x-raw(ANY)"));
+/* The inner pad's: whatever the decoder gives. */
+static GstStaticPadTemplate inner_template = GST_STATIC_PAD_TEMPLATE ("inner",
+    GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS ("video/x-raw(ANY)"));
+
+static void
+gst_ppd_src_set_property (GObject * object, guint prop_id, const GValue * value,
+    GParamSpec * pspec)
+{
+  GstPpdSrc *self = GST_PPD_SRC (object);
+
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_URI:
+      g_free (self->uri);
+      self->uri = g_value_dup_string (value);
+      break;
+    case PROP_TIMEOUT: self->timeout = g_value_get_double (value); break;
+    case PROP_RETRY_DELAY: self->retry_delay = g_value_get_double (value); break;
+    case PROP_MAX_RETRY_DELAY: self->max_retry_delay = g_value_get_double (value); break;
+    case PROP_MAX_RETRIES: self->max_retries = g_value_get_int (value); break;
+    case PROP_LATENCY: self->latency = g_value_get_uint (value); break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
+
+static void
+gst_ppd_src_get_property (GObject * object, guint prop_id, GValue * value,
+    GParamSpec * pspec)
+{
+  GstPpdSrc *self = GST_PPD_SRC (object);
+
+  if (prop_id == PROP_RECONNECTIONS) {
+    g_mutex_lock (&self->lock);
+    g_value_set_uint (value, self->reconnections);
+    g_mutex_unlock (&self->lock);
+    return;
+  }
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_URI: g_value_set_string (value, self->uri); break;
+    case PROP_TIMEOUT: g_value_set_double (value, self->timeout); break;
+    case PROP_RETRY_DELAY: g_value_set_double (value, self->retry_delay); break;
+    case PROP_MAX_RETRY_DELAY: g_value_set_double (value, self->max_retry_delay); break;
+    case PROP_MAX_RETRIES: g_value_set_int (value, self->max_retries); break;
+    case PROP_LATENCY: g_value_set_uint (value, self->latency); break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
+
+/* --- the inner source ---------------------------------------------------- */
+
+static void
+on_source_setup (GstElement *, GstElement * source, gpointer data)
+{
+  GstPpdSrc *self = GST_PPD_SRC (data);
+  GST_OBJECT_LOCK (self);
+  const guint latency = self->latency;
+  const gdouble timeout = self->timeout;
+  GST_OBJECT_UNLOCK (self);
+  GObjectClass *k = G_OBJECT_GET_CLASS (source);
+  /* rtspsrc: a short jitter buffer, and a dead server must not hold the
+   * teardown for its default 20 s. */
+  if (g_object_class_find_property (k, "latency"))
+    g_object_set (source, "latency", latency, NULL);
+  if (g_object_class_find_property (k, "tcp-timeout"))
+    g_object_set (source, "tcp-timeout", (guint64) (timeout * G_USEC_PER_SEC), NULL);
+}
+
+static void
+on_pad_added (GstElement * decoder, GstPad * pad, gpointer data)
+{
+  GstPpdSrc *self = GST_PPD_SRC (data);
+  GstCaps *caps = gst_pad_get_current_caps (pad);
+  if (!caps)
+    caps = gst_pad_query_caps (pad, NULL);
+  const GstStructure *s = caps && !gst_caps_is_empty (caps) ? gst_caps_get_structure (caps, 0) : NULL;
+  const bool video = s && g_str_has_prefix (gst_structure_get_name (s), "video/");
+  if (caps)
+    gst_caps_unref (caps);
+
+  g_mutex_lock (&self->lock);
+  const bool current = decoder == self->child && !self->linked;
+  if (current && video) {
+    /* The inner pad belongs to no element: no hierarchy to check. */
+    const GstPadLinkReturn ret = gst_pad_link_full (pad, self->inner, GST_PAD_LINK_CHECK_NOTHING);
+    self->linked = ret == GST_PAD_LINK_OK;
+    if (!self->linked)
+      GST_WARNING_OBJECT (self, "cannot link %s:%s: %s", GST_DEBUG_PAD_NAME (pad),
+          gst_pad_link_get_name (ret));
+  } else {
+    GST_INFO_OBJECT (self, "not linking %s:%s", GST_DEBUG_PAD_NAME (pad));
+  }
+  g_mutex_unlock (&self->lock);
+}
+
+/* A new uridecodebin for the URI, in the bin; started by the caller. */
+static GstElement *
+add_source (GstPpdSrc * self)
+{
+  GST_OBJECT_LOCK (self);
+  gchar *uri = g_strdup (self->uri);
+  GST_OBJECT_UNLOCK (self);
+  GstElement *dec = gst_element_factory_make ("uridecodebin", NULL);
+  if (!dec) {
+    g_free (uri);
+    return NULL;
+  }
+  GstCaps *caps = gst_caps_from_string ("video/x-raw(ANY)");
+  g_object_set (dec, "uri", uri, "caps", caps, "expose-all-streams", FALSE, NULL);
+  gst_caps_unref (caps);
+  g_free (uri);
+  g_signal_connect (dec, "source-setup", G_CALLBACK (on_source_setup), self);
+  g_signal_connect (dec, "pad-added", G_CALLBACK (on_pad_added), self);
+  g_mutex_lock (&self->lock);
+  self->child = dec;
+  self->linked = FALSE;
+  g_mutex_unlock (&self->lock);
+  gst_bin_add (GST_BIN (self), dec);
+  /* The bin is a source while a source is in it; the pipeline sends EOS
+   * only to sources, also during a gap. */
+  GST_OBJECT_FLAG_SET (self, GST_ELEMENT_FLAG_SOURCE);
+  return dec;
+}
+
+static void
+remove_source (GstPpdSrc * self, GstElement * dec)
+{
+  gst_element_set_state (dec, GST_STATE_NULL);
+  GstPad *peer = gst_pad_get_peer (self->inner);
+  if (peer) {
+    gst_pad_unlink (peer, self->inner);
+    gst_object_unref (peer);
+  }
+  gst_bin_remove (GST_BIN (self), dec);
+  GST_OBJECT_FLAG_SET (self, GST_ELEMENT_FLAG_SOURCE);
+}
+
+/* Tears down lost sources and builds new ones, off the streaming threads. */
+static gpointer
+watchdog_loop (gpointer data)
+{
+  GstPpdSrc *self = GST_PPD_SRC (data);
+
+  g_mutex_lock (&self->lock);
+  while (self->state != SOURCE_STOPPING) {
+    const gint64 now = g_get_monotonic_time ();
+    GST_OBJECT_LOCK (self);
+    const gdouble timeout = self->timeout, max_delay = self->max_retry_delay;
+    const gint max_retries = self->max_retries;
+    GST_OBJECT_UNLOCK (self);
+    const bool armed = self->live && self->flowing && !self->eos_requested;
+
+    if (self->state == SOURCE_RUNNING && armed) {
+      const bool stalled = now - self->last_data_us > (gint64) (timeout * G_USEC_PER_SEC);
+      if (self->lost || stalled) {
+        gchar *reason = self->lost && self->lost_reason ? g_strdup (self->lost_reason) :
+            g_strdup_printf ("no video for %.1f s", timeout);
+        g_clear_pointer (&self->lost_reason, g_free);
+        self->lost = FALSE;
+        self->state = SOURCE_WAITING;
+        const gdouble delay = self->delay;
+        self->retry_at_us = now + (gint64) (delay * G_USEC_PER_SEC);
+        GstElement *old = self->child;
+        self->child = NULL;
+        self->linked = FALSE;
+        const gint attempt = self->attempts;
+        g_mutex_unlock (&self->lock);
+
+        /* One warning an outage; each failed attempt is a message. */
+        if (attempt == 0)
+          GST_ELEMENT_WARNING (self, RESOURCE, READ,
+              ("The video source stopped (%s): reconnecting.", reason), (NULL));
+        GST_INFO_OBJECT (self, "source lost (%s) after attempt %d: next in %.1f s", reason,
+            attempt, delay);
+        gst_element_post_message (GST_ELEMENT (self),
+            gst_message_new_element (GST_OBJECT (self), gst_structure_new ("ppd-source-lost",
+                    "reason", G_TYPE_STRING, reason, "attempts", G_TYPE_INT, attempt,
+                    "retry-in", G_TYPE_DOUBLE, delay, NULL)));
+        g_free (reason);
+        if (old)
+          remove_source (self, old);
+        g_mutex_lock (&self->lock);
+        continue;
+      }
+    } else if (self->state == SOURCE_WAITING && !self->eos_requested && now >= self->retry_at_us) {
+      if (max_retries >= 0 && self->attempts >= max_retries) {
+        self->state = SOURCE_IDLE;
+        const gint attempts = self->attempts;
+        g_mutex_unlock (&self->lock);
+        GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ,
+            ("The video source did not come back after %d attempts.", attempts), (NULL));
+        g_mutex_lock (&self->lock);
+        continue;
+      }
+      self->attempts++;
+      self->delay = MIN (self->delay * 2, max_delay);
+      self->state = SOURCE_RUNNING;
+      self->last_data_us = now;  /* the new source has `timeout` to deliver */
+      self->rebuilt = TRUE;
+      GST_INFO_OBJECT (self, "attempt %d to rebuild the source", self->attempts);
+      g_mutex_unlock (&self->lock);
+      GstElement *dec = add_source (self);
+      const gboolean started = dec && gst_element_sync_state_with_parent (dec);
+      g_mutex_lock (&self->lock);
+      if (!started && self->state == SOURCE_RUNNING) {
+        self->lost = TRUE;
+        g_free (self->lost_reason);
+        self->lost_reason = g_strdup ("the source could not be started");
+      }
+      continue;
+    }
+    g_cond_wait_until (&self->cond, &self->lock, now + WATCH_PERIOD_US);
+  }
+  g_mutex_unlock (&self->lock);
+  return NULL;
+}
+
+/* --- data from the inner source ------------------------------------------ */
+
+static GstFlowReturn
+gst_ppd_src_inner_chain (GstPad * pad, GstObject *, GstBuffer * buf)
+{
+  GstPpdSrc *self = GST_PPD_SRC (gst_pad_get_element_private (pad));
+
+  g_mutex_lock (&self->lock);
+  self->last_data_us = g_get_monotonic_time ();
+  const gboolean after_gap = self->rebuilt;
+  self->rebuilt = FALSE;
+  if (!self->flowing || after_gap) {
+    GST_OBJECT_LOCK (self);
+    self->delay = self->retry_delay;
+    GST_OBJECT_UNLOCK (self);
+  }
+  self->flowing = TRUE;
+  self->attempts = 0;
+  if (after_gap)
+    self->reconnections++;
+  g_mutex_unlock (&self->lock);
+
+  const GstClockTime pts = GST_BUFFER_PTS_IS_VALID (buf) ? GST_BUFFER_PTS (buf) : GST_BUFFER_DTS (buf);
+  GstClockTime rt = self->segment.format == GST_FORMAT_TIME && GST_CLOCK_TIME_IS_VALID (pts) ?
+      gst_segment_to_running_time (&self->segment, GST_FORMAT_TIME, pts) : GST_CLOCK_TIME_NONE;
+
+  if (after_gap && GST_CLOCK_TIME_IS_VALID (self->last_rt)) {
+    /* The new source's running time must go on from the old one's. */
+    if (GST_CLOCK_TIME_IS_VALID (rt) && rt <= self->last_rt) {
+      const GstClockTime shift = self->last_rt - rt + GST_MSECOND;
+      GST_INFO_OBJECT (self, "shifting the new source's running time by %" GST_TIME_FORMAT,
+          GST_TIME_ARGS (shift));
+      self->segment.base += shift;
+      rt += shift;
+    }
+    const GstClockTime resumed = GST_CLOCK_TIME_IS_VALID (rt) ? rt : self->last_rt;
+    /* And its stream time, which a new session starts again, too: the
+     * drive's stream time goes on by the time without video. */
+    const GstClockTime st = GST_CLOCK_TIME_IS_VALID (pts) ?
+        gst_segment_to_stream_time (&self->segment, GST_FORMAT_TIME, pts) : GST_CLOCK_TIME_NONE;
+    if (GST_CLOCK_TIME_IS_VALID (st) && GST_CLOCK_TIME_IS_VALID (self->last_st)) {
+      const gint64 want = (gint64) self->last_st + (gint64) (resumed - self->last_rt);
+      const gint64 time = (gint64) self->segment.time + want - (gint64) st;
+      if (time >= 0)
+        self->segment.time = (guint64) time;
+    }
+    g_mutex_lock (&self->lock);
+    gchar *reason = g_strdup_printf ("the source was rebuilt (reconnection %u)", self->reconnections);
+    g_mutex_unlock (&self->lock);
+    GST_INFO_OBJECT (self, "video again after a gap of %" GST_TIME_FORMAT,
+        GST_TIME_ARGS (resumed - self->last_rt));
+    /* The gap first, in the old segment: what ends at it keeps its times. */
+    gst_pad_push_event (self->srcpad, gst_event_new_custom (GST_EVENT_CUSTOM_DOWNSTREAM,
+            ppd_gap_structure_new (self->last_rt, resumed, reason)));
+    gst_element_post_message (GST_ELEMENT (self), gst_message_new_element (GST_OBJECT (self),
+            ppd_gap_structure_new (self->last_rt, resumed, reason)));
+    g_free (reason);
+    gst_pad_push_event (self->srcpad, gst_event_new_segment (&self->segment));
+    self->segment_pending = FALSE;
+    buf = gst_buffer_make_writable (buf);
+    GST_BUFFER_FLAG_SET (buf, GST_BUFFER_FLAG_DISCONT);
+  } else if (self->segment_pending) {
+    gst_pad_push_event (self->srcpad, gst_event_new_segment (&self->segment));
+    self->segment_pending = FALSE;
+  }
+  if (GST_CLOCK_TIME_IS_VALID (rt) && (!GST_CLOCK_TIME_IS_VALID (self->last_rt) || rt > self->last_rt)) {
+    self->last_rt = rt;
+    self->last_st = GST_CLOCK_TIME_IS_VALID (pts) ?
+        gst_segment_to_stream_time (&self->segment, GST_FORMAT_TIME, pts) : GST_CLOCK_TIME_NONE;
+  }
+  return gst_pad_push (self->srcpad, buf);
+}
+
+static gboolean
+gst_ppd_src_inner_event (GstPad * pad, GstObject *, GstEvent * event)
+{
+  GstPpdSrc *self = GST_PPD_SRC (gst_pad_get_element_private (pad));
+
+  switch (GST_EVENT_TYPE (event)) {
+    case GST_EVENT_STREAM_START:
+      /* One stream downstream, however many sources. */
+      if (self->have_stream_start) {
+        gst_event_unref (event);
+        return TRUE;
+      }
+      self->have_stream_start = TRUE;
+      break;
+    case GST_EVENT_SEGMENT:{
+      gst_event_copy_segment (event, &self->segment);
+      g_mutex_lock (&self->lock);
+      const gboolean rebuilt = self->rebuilt;
+      g_mutex_unlock (&self->lock);
+      if (rebuilt) {
+        /* Sent with the first buffer, once it is known whether the running
+         * time needs shifting. */
+        self->segment_pending = TRUE;
+        gst_event_unref (event);
+        return TRUE;
+      }
+      break;
+    }
+    case GST_EVENT_EOS:{
+      g_mutex_lock (&self->lock);
+      const gboolean pass = self->eos_requested || !self->live || !self->flowing;
+      if (!pass && self->state == SOURCE_RUNNING && !self->lost) {
+        self->lost = TRUE;
+        g_free (self->lost_reason);
+        self->lost_reason = g_strdup ("the stream ended");
+        g_cond_signal (&self->cond);
+      }
+      g_mutex_unlock (&self->lock);
+      if (!pass) {
+        GST_INFO_OBJECT (self, "end of a live stream: reconnecting");
+        gst_event_unref (event);
+        return TRUE;
+      }
+      break;
+    }
+    case GST_EVENT_FLUSH_STOP:
+      self->last_rt = self->last_st = GST_CLOCK_TIME_NONE;
+      break;
+    default:
+      break;
+  }
+  return gst_pad_push_event (self->srcpad, event);
+}
+
+static gboolean
+gst_ppd_src_inner_query (GstPad * pad, GstObject *, GstQuery * query)
+{
+  GstPpdSrc *self = GST_PPD_SRC (gst_pad_get_element_private (pad));
+  if (gst_pad_peer_query (self->srcpad, query))
+    return TRUE;
+  if (GST_QUERY_TYPE (query) == GST_QUERY_CAPS) {
+    /* Nothing downstream yet: our template. */
+    GstCaps *filter = NULL, *caps = gst_pad_get_pad_template_caps (pad);
+    gst_query_parse_caps (query, &filter);
+    if (filter) {
+      GstCaps *both = gst_caps_intersect_full (filter, caps, GST_CAPS_INTERSECT_FIRST);
+      gst_caps_unref (caps);
+      caps = both;
+    }
+    gst_query_set_caps_result (query, caps);
+    gst_caps_unref (caps);
+    return TRUE;
+  }
+  return FALSE;
+}
+
+/* --- the outer pad ---------------------------------------------------- */
+
+static gboolean
+gst_ppd_src_src_query (GstPad * pad, GstObject * parent, GstQuery * query)
+{
+  GstPpdSrc *self = GST_PPD_SRC (parent);
+
+  if (GST_QUERY_TYPE (query) == GST_QUERY_URI) {
+    GST_OBJECT_LOCK (self);
+    gst_query_set_uri (query, self->uri);
+    GST_OBJECT_UNLOCK (self);
+    return TRUE;
+  }
+  g_mutex_lock (&self->lock);
+  const gboolean linked = self->linked, live = self->live;
+  g_mutex_unlock (&self->lock);
+  if (linked && gst_pad_peer_query (self->inner, query))
+    return TRUE;
+  switch (GST_QUERY_TYPE (query)) {
+    case GST_QUERY_LATENCY:
+      /* In a gap: still the live source it was. */
+      GST_OBJECT_LOCK (self);
+      gst_query_set_latency (query, live, (GstClockTime) self->latency * GST_MSECOND,
+          GST_CLOCK_TIME_NONE);
+      GST_OBJECT_UNLOCK (self);
+      return TRUE;
+    case GST_QUERY_CAPS:
+      return gst_pad_query_default (pad, parent, query);
+    default:
+      return FALSE;
+  }
+}
+
+static gboolean
+gst_ppd_src_src_event (GstPad *, GstObject * parent, GstEvent * event)
+{
+  GstPpdSrc *self = GST_PPD_SRC (parent);
+  g_mutex_lock (&self->lock);
+  const gboolean linked = self->linked;
+  g_mutex_unlock (&self->lock);
+  if (linked)
+    return gst_pad_push_event (self->inner, event);
+  /* In a gap nothing upstream hears it. */
+  const gboolean harmless = GST_EVENT_TYPE (event) == GST_EVENT_QOS
+      || GST_EVENT_TYPE (event) == GST_EVENT_RECONFIGURE || GST_EVENT_TYPE (event) == GST_EVENT_LATENCY;
+  gst_event_unref (event);
+  return harmless;
+}
+
+/* EOS from the application: through the source when there is one, else
+ * straight out (in a gap). */
+static gboolean
+gst_ppd_src_send_event (GstElement * element, GstEvent * event)
+{
+  GstPpdSrc *self = GST_PPD_SRC (element);
+  if (GST_EVENT_TYPE (event) != GST_EVENT_EOS)
+    return GST_ELEMENT_CLASS (gst_ppd_src_parent_class)->send_event (element, event);
+  g_mutex_lock (&self->lock);
+  self->eos_requested = TRUE;
+  const gboolean through = self->linked && self->state == SOURCE_RUNNING;
+  g_cond_signal (&self->cond);
+  g_mutex_unlock (&self->lock);
+  GST_INFO_OBJECT (self, "EOS requested (%s)", through ? "through the source" : "in a gap");
+  if (through)
+    return GST_ELEMENT_CLASS (gst_ppd_src_parent_class)->send_event (element, event);
+  return gst_pad_push_event (self->srcpad, event);
+}
+
+/* Errors of a live source that has delivered are a lost camera, not the
+ * end: the watchdog rebuilds it. */
+static void
+gst_ppd_src_handle_message (GstBin * bin, GstMessage * msg)
+{
+  GstPpdSrc *self = GST_PPD_SRC (bin);
+  if (GST_MESSAGE_TYPE (msg) == GST_MESSAGE_ERROR) {
+    g_mutex_lock (&self->lock);
+    const gboolean from_source = self->child
+        && gst_object_has_as_ancestor (GST_MESSAGE_SRC (msg), GST_OBJECT (self->child));
+    const gboolean from_us = GST_MESSAGE_SRC (msg) == GST_OBJECT (self);
+    const gboolean armed = self->live && self->flowing && !self->eos_requested;
+    gboolean swallow = FALSE;
+    if (!from_us && armed) {
+      /* An old source's last words, or the current one failing. */
+      swallow = TRUE;
+      if (from_source && self->state == SOURCE_RUNNING && !self->lost) {
+        GError *err = NULL;
+        gst_message_parse_error (msg, &err, NULL);
+        self->lost = TRUE;
+        g_free (self->lost_reason);
+        self->lost_reason = g_strdup (err ? err->message : "an error");
+        g_clear_error (&err);
+        g_cond_signal (&self->cond);
+      }
+    }
+    g_mutex_unlock (&self->lock);
+    if (swallow) {
+      GST_INFO_OBJECT (self, "error from %s: the source will be rebuilt",
+          GST_MESSAGE_SRC_NAME (msg));
+      gst_message_unref (msg);
+      return;
+    }
+  }
+  GST_BIN_CLASS (gst_ppd_src_parent_class)->handle_message (bin, msg);
+}
+
+static GstStateChangeReturn
+gst_ppd_src_change_state (GstElement * element, GstStateChange transition)
+{
+  GstPpdSrc *self = GST_PPD_SRC (element);
+
+  switch (transition) {
+    case GST_STATE_CHANGE_NULL_TO_READY:{
+      GST_OBJECT_LOCK (self);
+      const gboolean have_uri = self->uri && gst_uri_is_valid (self->uri);
+      GST_OBJECT_UNLOCK (self);
+      if (!have_uri) {
+        GST_ELEMENT_ERROR (self, RESOURCE, NOT_FOUND, ("No valid URI set."),
+            ("the uri property must be a URI (file:///..., rtsp://...)"));
+        return GST_STATE_CHANGE_FAILURE;
+      }
+      break;
+    }
+    case GST_STATE_CHANGE_READY_TO_PAUSED:{
+      GST_OBJECT_LOCK (self);
+      const gboolean rtsp = g_str_has_prefix (self->uri, "rtsp");
+      const gdouble delay = self->retry_delay;
+      GST_OBJECT_UNLOCK (self);
+      g_mutex_lock (&self->lock);
+      self->state = SOURCE_RUNNING;
+      self->live = rtsp;
+      self->flowing = self->eos_requested = self->lost = self->rebuilt = FALSE;
+      self->delay = delay;
+      self->attempts = 0;
+      self->reconnections = 0;
+      self->last_data_us = g_get_monotonic_time ();
+      g_mutex_unlock (&self->lock);
+      self->have_stream_start = self->segment_pending = FALSE;
+      gst_segment_init (&self->segment, GST_FORMAT_UNDEFINED);
+      self->last_rt = self->last_st = GST_CLOCK_TIME_NONE;
+      gst_pad_set_active (self->inner, TRUE);
+      if (!add_source (self)) {
+        GST_ELEMENT_ERROR (self, CORE, MISSING_PLUGIN, ("uridecodebin is missing."), (NULL));
+        return GST_STATE_CHANGE_FAILURE;
+      }
+      self->watchdog = g_thread_new ("ppdsrc-watchdog", watchdog_loop, self);
+      break;
+    }
+    case GST_STATE_CHANGE_PAUSED_TO_READY:
+      g_mutex_lock (&self->lock);
+      self->state = SOURCE_STOPPING;
+      g_cond_signal (&self->cond);
+      g_mutex_unlock (&self->lock);
+      if (self->watchdog)
+        g_thread_join (self->watchdog);
+      self->watchdog = NULL;
+      break;
+    default:
+      break;
+  }
+
+  GstStateChangeReturn ret =
+      GST_ELEMENT_CLASS (gst_ppd_src_parent_class)->change_state (element, transition);
+
+  switch (transition) {
+    case GST_STATE_CHANGE_READY_TO_PAUSED:
+      if (ret == GST_STATE_CHANGE_NO_PREROLL) {
+        g_mutex_lock (&self->lock);
+        self->live = TRUE;
+        g_mutex_unlock (&self->lock);
+      }
+      break;
+    case GST_STATE_CHANGE_PAUSED_TO_READY:{
+      g_mutex_lock (&self->lock);
+      GstElement *old = self->child;
+      self->child = NULL;
+      self->linked = FALSE;
+      self->state = SOURCE_IDLE;
+      g_mutex_unlock (&self->lock);
+      if (old)
+        remove_source (self, old);
+      gst_pad_set_active (self->inner, FALSE);
+      break;
+    }
+    default:
+      break;
+  }
+  return ret;
+}
+
+static void
+gst_ppd_src_finalize (GObject * object)
+{
+  GstPpdSrc *self = GST_PPD_SRC (object);
+  g_free (self->uri);
+  g_free (self->lost_reason);
+  gst_object_unref (self->inner);
+  g_mutex_clear (&self->lock);
+  g_cond_clear (&self->cond);
+  G_OBJECT_CLASS (gst_ppd_src_parent_class)->finalize (object);
+}
+
+static void
+gst_ppd_src_class_init (GstPpdSrcClass * klass)
+{
+  GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
+  GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
+  GstBinClass *bin_class = GST_BIN_CLASS (klass);
+  const GParamFlags rw = (GParamFlags) (G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS);
+
+  gobject_class->set_property = gst_ppd_src_set_property;
+  gobject_class->get_property = gst_ppd_src_get_property;
+  gobject_class->finalize = gst_ppd_src_finalize;
+
+  g_object_class_install_property (gobject_class, PROP_URI,
+      g_param_spec_string ("uri", "URI", "The video to read: rtsp://, http(s)://, file://",
+          NULL, (GParamFlags) (rw | GST_PARAM_MUTABLE_READY)));
+  g_object_class_install_property (gobject_class, PROP_TIMEOUT,
+      g_param_spec_double ("timeout", "Timeout",
+          "Seconds without video after which a live source that has delivered is "
+          "taken as lost and rebuilt", 0.1, 3600, DEFAULT_TIMEOUT,
+          (GParamFlags) (rw | GST_PARAM_MUTABLE_PLAYING)));
+  g_object_class_install_property (gobject_class, PROP_RETRY_DELAY,
+      g_param_spec_double ("retry-delay", "Retry delay",
+          "Seconds between losing the source and the first attempt to rebuild it; "
+          "doubled after each failed attempt", 0.0, 600, DEFAULT_RETRY_DELAY,
+          (GParamFlags) (rw | GST_PARAM_MUTABLE_PLAYING)));
+  g_object_class_install_property (gobject_class, PROP_MAX_RETRY_DELAY,
+      g_param_spec_double ("max-retry-delay", "Maximum retry delay",
+          "The longest wait between two attempts, seconds", 0.0, 3600,
+          DEFAULT_MAX_RETRY_DELAY, (GParamFlags) (rw | GST_PARAM_MUTABLE_PLAYING)));
+  g_object_class_install_property (gobject_class, PROP_MAX_RETRIES,
+      g_param_spec_int ("max-retries", "Maximum retries",
+          "Failed attempts in a row after which the element gives up with an "
+          "error (-1: never)", -1, G_MAXINT, DEFAULT_MAX_RETRIES,
+          (GParamFlags) (rw | GST_PARAM_MUTABLE_PLAYING)));
+  g_object_class_install_property (gobject_class, PROP_LATENCY,
+      g_param_spec_uint ("latency", "Latency",
+          "Jitter buffer of network sources (rtspsrc), milliseconds", 0, 60000,
+          DEFAULT_LATENCY, (GParamFlags) (rw | GST_PARAM_MUTABLE_READY)));
+  g_object_class_install_property (gobject_class, PROP_RECONNECTIONS,
+      g_param_spec_uint ("reconnections", "Reconnections",
+          "How many times the source came back after a gap", 0, G_MAXUINT, 0,
+          (GParamFlags) (G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
+
+  gst_element_class_add_static_pad_template (element_class, &src_template);
+  gst_element_class_set_static_metadata (element_class, "ppd reconnecting source",
+      "Source/Video/Network",
+      "Decodes the video of a URI and rebuilds the source when a live camera "
+      "goes away, marking the gap with a ppd-gap event",
+      "ppd developers");
+
+  element_class->change_state = GST_DEBUG_FUNCPTR (gst_ppd_src_change_state);
+  element_class->send_event = GST_DEBUG_FUNCPTR (gst_ppd_src_send_event);
+  bin_class->handle_message = GST_DEBUG_FUNCPTR (gst_ppd_src_handle_message);
+
+  GST_DEBUG_CATEGORY_INIT (gst_ppd_src_debug, "ppdsrc", 0, "ppd reconnecting source");
+}
+
+static void
+gst_ppd_src_init (GstPpdSrc * self)
+{
+  self->timeout = DEFAULT_TIMEOUT;
+  self->retry_delay = DEFAULT_RETRY_DELAY;
+  self->max_retry_delay = DEFAULT_MAX_RETRY_DELAY;
+  self->max_retries = DEFAULT_MAX_RETRIES;
+  self->latency = DEFAULT_LATENCY;
+  g_mutex_init (&self->lock);
+  g_cond_init (&self->cond);
+  self->state = SOURCE_IDLE;
+  self->last_rt = self->last_st = GST_CLOCK_TIME_NONE;
+  gst_segment_init (&self->segment, GST_FORMAT_UNDEFINED);
+
+  self->srcpad = gst_pad_new_from_static_template (&src_template, "src");
+  gst_pad_set_query_function (self->srcpad, GST_DEBUG_FUNCPTR (gst_ppd_src_src_query));
+  gst_pad_set_event_function (self->srcpad, GST_DEBUG_FUNCPTR (gst_ppd_src_src_event));
+  gst_pad_use_fixed_caps (self->srcpad);
+  gst_element_add_pad (GST_ELEMENT (self), self->srcpad);
+
+  self->inner = gst_pad_new_from_static_template (&inner_template, "inner");
+  gst_object_ref_sink (self->inner);
+  gst_pad_set_element_private (self->inner, self);
+  gst_pad_set_chain_function (self->inner, GST_DEBUG_FUNCPTR (gst_ppd_src_inner_chain));
+  gst_pad_set_event_function (self->inner, GST_DEBUG_FUNCPTR (gst_ppd_src_inner_event));
+  gst_pad_set_query_function (self->inner, GST_DEBUG_FUNCPTR (gst_ppd_src_inner_query));
+
+  GST_OBJECT_FLAG_SET (self, GST_ELEMENT_FLAG_SOURCE);
+}
