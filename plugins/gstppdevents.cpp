@@ -37,11 +37,13 @@
  * library that comes with ppd. A buffer without ego motion is passed on and
  * ignored (one warning).
  *
- * Intervals and rates come from the buffers' running time, so dropped frames
- * change nothing but the sampling. A gap in the video — a `ppd-gap` event
- * (ppdsrc sends one after a reconnection) or buffers more than `max-gap`
- * seconds apart — ends the events going on (posted as at EOS) and the
- * recognition starts again after it; ids go on increasing.
+ * Intervals come from the buffers' running time, so dropped frames change
+ * nothing but the sampling. A gap in the video (ppdsrc's `ppd-gap`) needs
+ * nothing here: the speeds come from ppdodometry, which measures them
+ * afresh after it, and the recogniser's windows are in time, so the frames
+ * before and after the gap keep their own times (starting the recogniser
+ * again instead was measured to lose a long stop recorded whole 6 s after a
+ * gap).
  *
  * ## Example launch line
  * |[
@@ -50,13 +52,11 @@
  * ]| writes the recognised events of a drive with the other metas.
  */
 #include "gstppdevents.h"
-#include "ppdgap.h"
 
 #include "ppd/events/recogniser.hpp"
 
 #include <ppd/ppdmeta.h>
 
-#include <algorithm>
 #include <memory>
 #include <string>
 
@@ -66,7 +66,6 @@ GST_DEBUG_CATEGORY_STATIC (gst_ppd_events_debug);
 #define DEFAULT_THRESHOLD -1.0
 #define DEFAULT_LOOKBACK 60.0
 #define DEFAULT_PROBABILISTIC TRUE
-#define DEFAULT_MAX_GAP 2.0
 #define DEFAULT_MODEL_NAME "events-default.json"
 
 enum {
@@ -75,17 +74,11 @@ enum {
   PROP_THRESHOLD,
   PROP_LOOKBACK,
   PROP_PROBABILISTIC,
-  PROP_MAX_GAP,
 };
 
 /* What the element keeps while running. */
 struct EventsState {
   std::unique_ptr<ppd::ev::Recogniser> recogniser;
-  std::unique_ptr<ppd::ev::Model> model;       /* to start again after a gap */
-  ppd::ev::RecogniserOptions options;
-  guint64 id_base = 0;      /* ids of the recognisers before the last gap come below */
-  guint64 max_id = 0;
-  double last_t = -1;       /* s, running time of the last frame */
   guint64 frames = 0;
   bool warned_no_ego = false;
 };
@@ -98,7 +91,6 @@ struct _GstPpdEvents {
   gdouble threshold;
   gdouble lookback;
   gboolean probabilistic;
-  gdouble max_gap;
 
   EventsState *state;
 };
@@ -132,9 +124,6 @@ gst_ppd_events_set_property (GObject * object, guint prop_id,
     case PROP_PROBABILISTIC:
       self->probabilistic = g_value_get_boolean (value);
       break;
-    case PROP_MAX_GAP:
-      self->max_gap = g_value_get_double (value);
-      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -161,9 +150,6 @@ gst_ppd_events_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_PROBABILISTIC:
       g_value_set_boolean (value, self->probabilistic);
-      break;
-    case PROP_MAX_GAP:
-      g_value_set_double (value, self->max_gap);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -204,9 +190,8 @@ gst_ppd_events_start (GstBaseTransform * trans)
   }
   auto *st = new EventsState ();
   try {
-    st->model = std::make_unique<ppd::ev::Model> (ppd::ev::Model::load (path));
-    st->options = opt;
-    st->recogniser = std::make_unique<ppd::ev::Recogniser> (*st->model, opt);
+    const ppd::ev::Model model = ppd::ev::Model::load (path);
+    st->recogniser = std::make_unique<ppd::ev::Recogniser> (model, opt);
   } catch (const std::exception & e) {
     delete st;
     GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ,
@@ -276,8 +261,7 @@ report (GstPpdEvents * self, GstBuffer * buffer, const std::vector<ppd::ev::Dete
   for (const ppd::ev::Detection & d : found) {
     PpdEvent e;
     ppd_event_init (&e);
-    e.id = self->state->id_base + d.id;
-    self->state->max_id = std::max (self->state->max_id, e.id);
+    e.id = d.id;
     ppd_event_set_event_type_name (&e, d.event.c_str ());
     e.complete = TRUE;
     e.start_running_time = to_clock (d.start);
@@ -338,18 +322,6 @@ report (GstPpdEvents * self, GstBuffer * buffer, const std::vector<ppd::ev::Dete
   }
 }
 
-/* A gap in the video: the events going on end at its start, and the
- * recognition starts again after it. */
-static void
-restart_after_gap (GstPpdEvents * self)
-{
-  EventsState *st = self->state;
-  report (self, NULL, st->recogniser->finish ());
-  st->recogniser = std::make_unique<ppd::ev::Recogniser> (*st->model, st->options);
-  st->id_base = st->max_id;
-  st->last_t = -1;
-}
-
 static GstFlowReturn
 gst_ppd_events_transform_ip (GstBaseTransform * trans, GstBuffer * buffer)
 {
@@ -374,15 +346,6 @@ gst_ppd_events_transform_ip (GstBaseTransform * trans, GstBuffer * buffer)
       gst_segment_to_running_time (&trans->segment, GST_FORMAT_TIME, pts) : GST_CLOCK_TIME_NONE;
   /* Without timestamps, frames are taken as 30 per second. */
   f.t = GST_CLOCK_TIME_IS_VALID (rt) ? (double) rt / GST_SECOND : n / 30.0;
-  GST_OBJECT_LOCK (self);
-  const double max_gap = self->max_gap;
-  GST_OBJECT_UNLOCK (self);
-  if (st->last_t >= 0 && f.t - st->last_t > max_gap) {
-    GST_INFO_OBJECT (self, "%.3f s since the last frame: recognition starts again",
-        f.t - st->last_t);
-    restart_after_gap (self);
-  }
-  st->last_t = f.t;
   f.ego_valid = ego->valid;
   f.x = ego->x;
   f.z = ego->z;
@@ -416,10 +379,6 @@ gst_ppd_events_sink_event (GstBaseTransform * trans, GstEvent * event)
   GstPpdEvents *self = GST_PPD_EVENTS (trans);
   if (GST_EVENT_TYPE (event) == GST_EVENT_EOS && self->state)
     report (self, NULL, self->state->recogniser->finish ());
-  else if (self->state && self->state->last_t >= 0 && ppd_gap_event_parse (event, NULL, NULL)) {
-    GST_INFO_OBJECT (self, "gap in the video: recognition starts again");
-    restart_after_gap (self);
-  }
   return GST_BASE_TRANSFORM_CLASS (gst_ppd_events_parent_class)->sink_event (trans, event);
 }
 
@@ -461,12 +420,6 @@ gst_ppd_events_class_init (GstPpdEventsClass * klass)
       g_param_spec_boolean ("probabilistic", "Probabilistic",
           "Probabilistic trees (paper 7.3) with the threshold; FALSE: the "
           "deterministic trees (7.2)", DEFAULT_PROBABILISTIC, rw));
-  g_object_class_install_property (gobject_class, PROP_MAX_GAP,
-      g_param_spec_double ("max-gap", "Maximum gap",
-          "Seconds between two frames above which the events going on end and "
-          "the recognition starts again (a gap in the video)",
-          0.01, 3600, DEFAULT_MAX_GAP, (GParamFlags) (G_PARAM_READWRITE |
-              G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING)));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -489,6 +442,5 @@ gst_ppd_events_init (GstPpdEvents * self)
   self->threshold = DEFAULT_THRESHOLD;
   self->lookback = DEFAULT_LOOKBACK;
   self->probabilistic = DEFAULT_PROBABILISTIC;
-  self->max_gap = DEFAULT_MAX_GAP;
   gst_base_transform_set_in_place (GST_BASE_TRANSFORM (self), TRUE);
 }

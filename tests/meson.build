@@ -105,7 +105,7 @@ test('tool-record',
   executable('test-tool-record', 'tools/test_record.cpp',
     include_directories : include_directories('support'),
     link_with : gst_test_main,
-    dependencies : [gtest_nomain, gst_dep, libppd_diary_dep]),
+    dependencies : [gtest_nomain, gst_dep, libppd_dep, libppd_diary_dep]),
   env : record_env, protocol : 'gtest', timeout : 600, depends : [gstppd, ppd_record_exe])
 
 # The viewer in headless Chromium, driven by playwright-core from npm

@@ -3,7 +3,8 @@
 
     rtsp_server.py PORT VIDEO.webm      -> rtsp://127.0.0.1:PORT/drive
 
-VP8 in WebM, repacketised without decoding. Prints "ready" once listening.
+VP8 in WebM, repacketised without decoding. Prints "ready" once listening,
+and "playing" when the first client's stream is ready to start.
 """
 import sys
 
@@ -23,6 +24,13 @@ factory = GstRtspServer.RTSPMediaFactory.new()
 quoted = '"%s"' % video.replace("\\", "\\\\").replace('"', '\\"')
 factory.set_launch("( filesrc location=%s ! matroskademux ! rtpvp8pay name=pay0 pt=96 )" % quoted)
 factory.set_shared(True)
+
+
+def on_prepared(media):
+    print("playing", flush=True)
+
+
+factory.connect("media-configure", lambda f, media: media.connect("prepared", on_prepared))
 server.get_mount_points().add_factory("/drive", factory)
 if server.attach(None) == 0:
     sys.exit("cannot listen on 127.0.0.1:%s" % port)

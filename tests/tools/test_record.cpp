@@ -4,6 +4,7 @@
 // playable clips, and exit 0; a missing source and one that is not video
 // must exit 1 with a message that says so.
 #include "ppd/diary/diary.hpp"
+#include "ppd/json.hpp"
 #include "test_paths.hpp"
 
 #include <gst/gst.h>
@@ -314,32 +315,26 @@ int freePort() {
   return port;
 }
 
-// The RTSP path (rtsp.sh's): the drive served live by gst-rtsp-server on
-// 127.0.0.1, recorded, then SIGINT: exit 0, the drive with an rtsp:// URI.
-TEST_F(PpdRecord, AnRtspStreamIsRecordedUntilSigint) {
-  const char* python = "/usr/bin/python3";
-  if (system("/usr/bin/python3 -c \"import gi; gi.require_version('GstRtspServer', '1.0')\" 2>/dev/null") != 0)
-    GTEST_SKIP() << "no gst-rtsp-server for Python (Debian: gir1.2-gst-rtsp-server-1.0)";
-  const fs::path out = dir_ / "rtsp";
-  fs::create_directories(out);
-  const int port = freePort();
-  ASSERT_GT(port, 0);
+bool haveRtspServer() {
+  return system("/usr/bin/python3 -c \"import gi; gi.require_version('GstRtspServer', '1.0')\" 2>/dev/null") == 0;
+}
 
-  // The server needs none of our plugins: keep it off the test's registry
-  // and plugin path, so that it never loads the instrumented plugin.
-  std::vector<std::string> sargv_s = {python, ppd::test::sourceRoot() + "/tests/tools/rtsp_server.py",
-                                      std::to_string(port), video_.string()};
+// tests/tools/rtsp_server.py serving `video` on 127.0.0.1:`port`. It needs
+// none of our plugins: kept off the test's registry and plugin path, so
+// that it never loads the instrumented plugin.
+Child startServer(int port, const fs::path& video, const fs::path& log) {
+  std::vector<std::string> sargv_s = {"/usr/bin/python3", ppd::test::sourceRoot() + "/tests/tools/rtsp_server.py",
+                                      std::to_string(port), video.string()};
   std::vector<char*> sargv;
   for (auto& a : sargv_s) sargv.push_back(a.data());
   sargv.push_back(nullptr);
   gchar** senv = g_get_environ();
   senv = g_environ_unsetenv(senv, "GST_PLUGIN_PATH");
-  senv = g_environ_setenv(senv, "GST_REGISTRY", (out / "server-registry.bin").c_str(), TRUE);
+  senv = g_environ_setenv(senv, "GST_REGISTRY", (log.parent_path() / "server-registry.bin").c_str(), TRUE);
   senv = g_environ_unsetenv(senv, "LD_PRELOAD");
-  const fs::path slog = out / "server.log";
-  const int sfd = open(slog.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  const int sfd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   Child server;
-  server.log = slog;
+  server.log = log;
   server.pid = fork();
   if (server.pid == 0) {
     dup2(sfd, STDOUT_FILENO);
@@ -349,23 +344,44 @@ TEST_F(PpdRecord, AnRtspStreamIsRecordedUntilSigint) {
   }
   close(sfd);
   g_strfreev(senv);
-  ASSERT_GT(server.pid, 0);
-  struct Stop {
-    Child& c;
-    ~Stop() {
-      if (c.pid > 0) {
-        kill(c.pid, SIGTERM);
-        waitChild(c, 10);
-      }
-    }
-  } stop_server{server};
+  return server;
+}
+
+// Until `c`'s output has `text`; false if it ended or the time ran out.
+bool waitForLine(Child& c, const std::string& text, double timeout_s) {
+  const gint64 deadline = g_get_monotonic_time() + gint64(timeout_s * G_USEC_PER_SEC);
   int code = 0;
-  const gint64 ready_by = g_get_monotonic_time() + 60 * G_USEC_PER_SEC;
-  while (readFile(slog).find("ready") == std::string::npos && g_get_monotonic_time() < ready_by) {
-    ASSERT_FALSE(exited(server, &code)) << "the RTSP server ended:\n" << readFile(slog);
-    g_usleep(100000);
+  while (readFile(c.log).find(text) == std::string::npos) {
+    if (g_get_monotonic_time() >= deadline || exited(c, &code)) return false;
+    g_usleep(50000);
   }
-  ASSERT_NE(readFile(slog).find("ready"), std::string::npos) << readFile(slog);
+  return true;
+}
+
+struct StopOnExit {
+  Child& c;
+  ~StopOnExit() {
+    if (c.pid > 0) {
+      kill(c.pid, SIGTERM);
+      waitChild(c, 10);
+    }
+  }
+};
+
+// The RTSP path (rtsp.sh's): the drive served live by gst-rtsp-server on
+// 127.0.0.1, recorded, then SIGINT: exit 0, the drive with an rtsp:// URI.
+TEST_F(PpdRecord, AnRtspStreamIsRecordedUntilSigint) {
+  if (!haveRtspServer()) GTEST_SKIP() << "no gst-rtsp-server for Python (Debian: gir1.2-gst-rtsp-server-1.0)";
+  const fs::path out = dir_ / "rtsp";
+  fs::create_directories(out);
+  const int port = freePort();
+  ASSERT_GT(port, 0);
+
+  Child server = startServer(port, video_, out / "server.log");
+  ASSERT_GT(server.pid, 0);
+  StopOnExit stop_server{server};
+  int code = 0;
+  ASSERT_TRUE(waitForLine(server, "ready", 60)) << readFile(server.log);
 
   const std::string url = "rtsp://127.0.0.1:" + std::to_string(port) + "/drive";
   const fs::path db = out / "diary.db";
@@ -395,6 +411,187 @@ TEST_F(PpdRecord, AnRtspStreamIsRecordedUntilSigint) {
   ASSERT_EQ(d.drives().size(), 1u);
   EXPECT_EQ(d.drives()[0].info.source_uri, url);
   EXPECT_FALSE(d.trajectory(d.drives()[0].id).empty());
+}
+
+// `in` (VP8 in WebM) from its first keyframe at or after `from_s` on, with
+// timestamps from 0: what a camera that comes back at that point of the
+// drive sends. The first kept frame's time in `in` into `*start_s`.
+std::string trimVideo(const fs::path& in, const fs::path& out, double from_s, double* start_s) {
+  struct Cut {
+    GstClockTime from, start = GST_CLOCK_TIME_NONE;
+  } cut{GstClockTime(from_s * GST_SECOND)};
+  GError* err = nullptr;
+  GstElement* p = gst_parse_launch(("filesrc location=" + in.string() + " ! matroskademux ! identity name=cut "
+                                    "! webmmux ! filesink location=" + out.string()).c_str(),
+                                   &err);
+  if (!p) {
+    std::string m = err ? err->message : "parse failed";
+    g_clear_error(&err);
+    return m;
+  }
+  GstElement* id = gst_bin_get_by_name(GST_BIN(p), "cut");
+  GstPad* pad = gst_element_get_static_pad(id, "sink");
+  gst_pad_add_probe(
+      pad, GST_PAD_PROBE_TYPE_BUFFER,
+      [](GstPad*, GstPadProbeInfo* info, gpointer data) {
+        Cut& c = *static_cast<Cut*>(data);
+        GstBuffer* b = GST_PAD_PROBE_INFO_BUFFER(info);
+        if (!GST_CLOCK_TIME_IS_VALID(c.start)) {
+          if (GST_BUFFER_PTS(b) < c.from || GST_BUFFER_FLAG_IS_SET(b, GST_BUFFER_FLAG_DELTA_UNIT))
+            return GST_PAD_PROBE_DROP;
+          c.start = GST_BUFFER_PTS(b);
+        }
+        b = gst_buffer_make_writable(b);
+        GST_BUFFER_PTS(b) -= c.start;
+        if (GST_BUFFER_DTS_IS_VALID(b)) GST_BUFFER_DTS(b) = GST_BUFFER_DTS(b) >= c.start ? GST_BUFFER_DTS(b) - c.start : 0;
+        GST_PAD_PROBE_INFO_DATA(info) = b;
+        return GST_PAD_PROBE_OK;
+      },
+      &cut, nullptr);
+  gst_object_unref(pad);
+  gst_object_unref(id);
+  gst_element_set_state(p, GST_STATE_PLAYING);
+  GstBus* bus = gst_element_get_bus(p);
+  GstMessage* msg =
+      gst_bus_timed_pop_filtered(bus, 60 * GST_SECOND, GstMessageType(GST_MESSAGE_EOS | GST_MESSAGE_ERROR));
+  std::string result = !msg ? "no EOS" : GST_MESSAGE_TYPE(msg) == GST_MESSAGE_ERROR ? "error" : "";
+  if (msg) gst_message_unref(msg);
+  gst_object_unref(bus);
+  gst_element_set_state(p, GST_STATE_NULL);
+  gst_object_unref(p);
+  if (result.empty() && !GST_CLOCK_TIME_IS_VALID(cut.start)) result = "no keyframe after " + std::to_string(from_s);
+  if (start_s) *start_s = double(cut.start) / GST_SECOND;
+  return result;
+}
+
+// Issue 9's acceptance: the RTSP server goes away for 10 s twice mid-drive
+// and comes back where the drive is by then. ppd-record (through ppdsrc)
+// reconnects within 5 s of each return, the diary has both gaps and every
+// event of the served drive outside them, in one drive.
+TEST_F(PpdRecord, AnRtspCameraThatGoesAwayTwiceIsReconnected) {
+  if (!haveRtspServer()) GTEST_SKIP() << "no gst-rtsp-server for Python (Debian: gir1.2-gst-rtsp-server-1.0)";
+  const fs::path out = dir_ / "reconnect";
+  fs::create_directories(out);
+  // 73 s with events only of the ego's own motion, which HOG-only chains
+  // recognise reliably: sudden-acceleration 3.6-7.1 s, long-stopping
+  // 24.9-44.4 s, sudden-acceleration 68.4-72.7 s. 15 fps, a keyframe a
+  // second (a camera that comes back starts with one).
+  const fs::path video = out / "drive.webm", gt = out / "drive.json";
+  ASSERT_EQ(runToEos("ppdsimsrc scenario=sudden-acceleration,long-stopping,sudden-acceleration seed=2 "
+                     "ground-truth=" + gt.string() + " ! video/x-raw,width=640,height=360,framerate=15/1 "
+                     "! videoconvert ! vp8enc deadline=1 cpu-used=8 keyframe-max-dist=15 ! webmmux "
+                     "! filesink location=" + video.string()),
+            "");
+  const ppd::Json truth = ppd::Json::parse(readFile(gt));
+  const double duration = double(truth.find("frames")->asArray().size()) / 15.0;
+  struct TruthEvent {
+    std::string type;
+    double start, end;
+  };
+  std::vector<TruthEvent> truth_events;
+  for (const ppd::Json& e : truth.find("events")->asArray())
+    truth_events.push_back({e.find("type")->asString(), e.find("start")->asNumber(), e.find("end")->asNumber()});
+  ASSERT_FALSE(truth_events.empty());
+
+  // The drive positions where the camera goes away, and 10 s later where it
+  // comes back (between the events).
+  const double lost_at[2] = {8.5, 49.0};
+  const int port = freePort();
+  ASSERT_GT(port, 0);
+  Child server = startServer(port, video, out / "server-0.log");
+  StopOnExit stop_server{server};
+  ASSERT_TRUE(waitForLine(server, "ready", 60)) << readFile(server.log);
+  const std::string url = "rtsp://127.0.0.1:" + std::to_string(port) + "/drive";
+  const fs::path db = out / "diary.db";
+  Child rec = startRecord({"--diary", db.string(), "--fx", "554.256", "--fy", "554.256", "--camera-height", "1.4",
+                           "--detector", "hog", "--no-clips", url},
+                          out / "record.log");
+  ASSERT_GT(rec.pid, 0);
+  StopOnExit stop_rec{rec};
+  // The served stream starts when the recorder's session does.
+  ASSERT_TRUE(waitForLine(server, "playing", kStartTimeoutS)) << readFile(rec.log);
+  gint64 segment_start_us = g_get_monotonic_time();  // wall time of drive position `segment_from`
+  double segment_from = 0;
+  double resumed_at[2] = {0, 0};  // drive positions served after each gap
+  double reconnect_s[2] = {0, 0};
+  for (int k = 0; k < 2; k++) {
+    const gint64 lose_us = segment_start_us + gint64((lost_at[k] - segment_from) * G_USEC_PER_SEC);
+    while (g_get_monotonic_time() < lose_us) {
+      int code = 0;
+      ASSERT_FALSE(exited(rec, &code)) << "ppd-record ended (" << code << "):\n" << readFile(rec.log);
+      g_usleep(50000);
+    }
+    kill(server.pid, SIGKILL);  // gone, without a goodbye
+    waitChild(server, 10);
+    const gint64 back_us = g_get_monotonic_time() + 10 * G_USEC_PER_SEC;
+    const fs::path rest = out / ("drive-from-" + std::to_string(k + 1) + ".webm");
+    ASSERT_EQ(trimVideo(video, rest, lost_at[k] + 10.0, &resumed_at[k]), "");
+    while (g_get_monotonic_time() < back_us) g_usleep(20000);
+    server = startServer(port, rest, out / ("server-" + std::to_string(k + 1) + ".log"));
+    const std::string gap_line = "gap " + std::to_string(k + 1) + ":";
+    const bool back = waitForLine(rec, gap_line, 30);
+    reconnect_s[k] = double(g_get_monotonic_time() - back_us) / G_USEC_PER_SEC;
+    ASSERT_TRUE(back) << "no reconnection within 30 s of the server's return:\n" << readFile(rec.log);
+    std::printf("[ gap %d   ] server gone at %.1f s of the drive, back 10 s later at %.1f s; recording again "
+                "%.2f s after its return\n",
+                k + 1, lost_at[k], resumed_at[k], reconnect_s[k]);
+    EXPECT_LT(reconnect_s[k], 5.0) << readFile(rec.log);
+    // The new stream started with the recorder's new session.
+    ASSERT_TRUE(waitForLine(server, "playing", 5)) << readFile(server.log);
+    segment_start_us = back_us + gint64(reconnect_s[k] * G_USEC_PER_SEC);  // its first frame, about
+    segment_from = resumed_at[k];
+  }
+  // Stop just before the served drive ends (its end would be one more
+  // loss): the last event ends with the stream, reported at EOS.
+  const gint64 end_us = segment_start_us + gint64((duration - segment_from - 0.4) * G_USEC_PER_SEC);
+  while (g_get_monotonic_time() < end_us) g_usleep(50000);
+  kill(rec.pid, SIGINT);
+  const int code = waitChild(rec, kStopTimeoutS);
+  const std::string log = readFile(rec.log);
+  ASSERT_EQ(code, 0) << log;
+  EXPECT_NE(log.find("2 gaps"), std::string::npos) << log;
+
+  diary::Diary d(db.string(), diary::Diary::Mode::ReadOnly);
+  EXPECT_EQ(d.check(), "ok");
+  const auto drives = d.drives();
+  ASSERT_EQ(drives.size(), 1u) << "the drive must go on in the same diary drive";
+  const auto gaps = d.gaps(drives[0].id);
+  ASSERT_EQ(gaps.size(), 2u) << log;
+  const auto traj = d.trajectory(drives[0].id);
+  ASSERT_FALSE(traj.empty());
+  // Running time to drive position: from the first frame until the first
+  // gap; after gap k, from its end (the first frame of the new stream, at
+  // drive position resumed_at[k]).
+  const double rt0 = traj.front().t;
+  auto drivePosition = [&](double rt) {
+    for (int k = 1; k >= 0; k--)
+      if (rt >= gaps[std::size_t(k)].end_running_ns / 1e9) return resumed_at[k] + rt - gaps[std::size_t(k)].end_running_ns / 1e9;
+    return rt - rt0;
+  };
+  for (int k = 0; k < 2; k++) {
+    const diary::Gap& g = gaps[std::size_t(k)];
+    std::printf("[ gap %d   ] in the diary: %.1f s at running time %.1f s (%s)\n", k + 1, g.seconds(),
+                g.start_running_ns / 1e9, g.reason.c_str());
+    EXPECT_GE(g.seconds(), 9.5);
+    EXPECT_LE(g.seconds(), 10.0 + 3.0 /* timeout */ + 5.0 + 1.0);
+    EXPECT_NEAR(drivePosition(g.start_running_ns / 1e9 - 0.01), lost_at[k], 1.5) << "gap " << k + 1;
+  }
+  // Every event of the drive outside the gaps is in the diary: the same
+  // type, overlapping (within 2 s) where the drive had it.
+  const std::vector<diary::Event> events = d.events();
+  for (const diary::Event& e : events)
+    std::printf("[ diary   ] %s %.1f - %.1f s of the drive\n", e.type.c_str(),
+                drivePosition(e.start_running_ns / 1e9), drivePosition(e.end_running_ns / 1e9));
+  for (const TruthEvent& t : truth_events) {
+    bool in_gap = false;
+    for (int k = 0; k < 2; k++) in_gap |= t.end > lost_at[k] && t.start < resumed_at[k];
+    if (in_gap) continue;
+    bool found = false;
+    for (const diary::Event& e : events)
+      found |= e.type == t.type && drivePosition(e.start_running_ns / 1e9) < t.end + 2.0 &&
+               drivePosition(e.end_running_ns / 1e9) > t.start - 2.0;
+    EXPECT_TRUE(found) << t.type << " " << t.start << " - " << t.end << " s is not in the diary\n" << log;
+  }
 }
 
 TEST_F(PpdRecord, AMissingSourceExitsOneAndSaysSo) {
