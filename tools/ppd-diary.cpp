@@ -181,6 +181,9 @@ void printEvents(const Diary& d, const std::vector<Event>& events) {
       const std::optional<Drive> dr = d.drive(drive);
       std::printf("drive %lld  %s  %s\n", (long long)drive, dr ? localTime(dr->info.start_wall_ns).c_str() : "",
                   dr && !dr->info.source_uri.empty() ? dr->info.source_uri.c_str() : "(unknown source)");
+      for (const Gap& g : d.gaps(drive))
+        std::printf("  gap   %s  %7.1f-%7.1f s  no video for %.1f s  %s\n", localTime(g.start_wall_ns).c_str(),
+                    seconds(g.start_running_ns), seconds(g.end_running_ns), g.seconds(), g.reason.c_str());
     }
     std::printf("  #%-4llu %s  %-24s %7.1f-%7.1f s  %5.1f km/h  %6.1f m  at (%.1f, %.1f)",
                 (unsigned long long)e.event_id, localTime(e.start_wall_ns).c_str(), e.type.c_str(),
@@ -201,6 +204,7 @@ void printSummary(const char* title, const Summary& s) {
               duration(s.stopped).c_str());
   std::printf("  events %d: %.1f per hour, %.1f per 100 km\n", s.events, s.perHour(), s.per100km());
   for (const auto& [type, n] : s.by_type) std::printf("    %-24s %d\n", type.c_str(), n);
+  if (s.gaps > 0) std::printf("  gaps %d: %s without video (not counted above)\n", s.gaps, duration(s.gap_time).c_str());
 }
 
 void writeOut(const Options& o, const std::string& text) {

@@ -52,7 +52,7 @@
 //
 // For tests without a camera: PPD_RECORD_V4L2_SOURCE, a gst-launch
 // description, stands in for v4l2src on a /dev/ SOURCE (which then need not
-// exist), e.g. "videotestsrc is-live=true ! video/x-raw,format=YUY2".
+// exist), e.g. "videotestsrc is-live=true ! capsfilter caps=video/x-raw,format=YUY2".
 //
 // Ctrl-C (SIGINT) or SIGTERM sends EOS through the pipeline: ppdevents
 // reports the events still going on, the diary sink commits them and
@@ -134,6 +134,7 @@ struct Recorder {
   GstElement *pipeline = nullptr;
   GstElement *head = nullptr;        // where the decoded video enters the chain
   GstElement *entry_queue = nullptr;
+  GstElement *mid_queue = nullptr;
   GstElement *sink = nullptr;
   GMainLoop *loop = nullptr;
   std::atomic<bool> video_linked{false};  // set by a streaming thread
@@ -143,8 +144,12 @@ struct Recorder {
   guint progress_id = 0;
 
   // Written by the streaming threads, read by the main loop.
-  std::atomic<guint64> frames_in{0};    // into the entry queue
-  std::atomic<guint64> queue_out{0};    // out of the entry queue
+  // Into and out of the entry queue and the one after the odometry (both
+  // leaky on live sources): what went in and neither came out nor waits
+  // was dropped.
+  struct QueueCount {
+    std::atomic<guint64> in{0}, out{0};
+  } entry_count, mid_count;
   std::atomic<guint64> frames{0};       // into the diary sink
   std::atomic<gint64> stream_time{-1};  // of the last frame at the sink, ns
   std::atomic<gint64> lag{-1};          // live: capture to the sink, ns
@@ -395,14 +400,24 @@ void printLine(Recorder &r, const std::string &line) {
   std::fprintf(stderr, "%s%s\n", r.tty ? "\r\033[K" : "", line.c_str());
 }
 
-GstPadProbeReturn countIn(GstPad *, GstPadProbeInfo *, gpointer data) {
-  static_cast<Recorder *>(data)->frames_in++;
+GstPadProbeReturn countBuffer(GstPad *, GstPadProbeInfo *, gpointer data) {
+  (*static_cast<std::atomic<guint64> *>(data))++;
   return GST_PAD_PROBE_OK;
 }
 
-GstPadProbeReturn countQueueOut(GstPad *, GstPadProbeInfo *, gpointer data) {
-  static_cast<Recorder *>(data)->queue_out++;
-  return GST_PAD_PROBE_OK;
+// Counts the buffers into and out of `queue`.
+void countQueue(GstElement *queue, Recorder::QueueCount &count) {
+  for (const char *name : {"sink", "src"}) {
+    GstPad *pad = gst_element_get_static_pad(queue, name);
+    gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_BUFFER, countBuffer, name[1] == 'i' ? &count.in : &count.out, nullptr);
+    gst_object_unref(pad);
+  }
+}
+
+gint64 droppedIn(GstElement *queue, const Recorder::QueueCount &count) {
+  guint level = 0;
+  g_object_get(queue, "current-level-buffers", &level, nullptr);
+  return std::max<gint64>(0, gint64(count.in) - gint64(count.out) - gint64(level));
 }
 
 // Frames, stream time and (live) lag at the diary sink.
@@ -550,11 +565,8 @@ gboolean onProgress(gpointer data) {
   int n = std::snprintf(buf, sizeof buf, "frames %" G_GUINT64_FORMAT "  %.1f fps  stream %s  events %zu", frames,
                         fps, clockString(r.stream_time).c_str(), r.events.size());
   if (r.src.live && r.entry_queue) {
-    guint level = 0;
-    g_object_get(r.entry_queue, "current-level-buffers", &level, nullptr);
-    const guint64 in = r.frames_in, out = r.queue_out;
-    const gint64 dropped = gint64(in) - gint64(out) - gint64(level);
-    n += std::snprintf(buf + n, sizeof buf - n, "  dropped %" G_GINT64_FORMAT, std::max<gint64>(0, dropped));
+    const gint64 dropped = droppedIn(r.entry_queue, r.entry_count) + droppedIn(r.mid_queue, r.mid_count);
+    n += std::snprintf(buf + n, sizeof buf - n, "  dropped %" G_GINT64_FORMAT, dropped);
     if (r.lag >= 0) std::snprintf(buf + n, sizeof buf - n, "  latency %.2f s", double(r.lag) / GST_SECOND);
   }
   if (r.tty) std::fprintf(stderr, "\r\033[K%s", buf);
@@ -701,7 +713,7 @@ bool build(Recorder &r) {
   GstElement *convert = make("videoconvert", "convert");
   GstElement *format = make("capsfilter", "format");
   GstElement *odometry = make("ppdodometry", "odometry");
-  GstElement *mid_queue = make("queue", "analysis");
+  GstElement *mid_queue = r.mid_queue = make("queue", "analysis");
   GstElement *detect = make("ppddetect", "detect");
   GstElement *track = make("ppdtrack", "track");
   GstElement *events = make("ppdevents", "events");
@@ -717,9 +729,12 @@ bool build(Recorder &r) {
   }
   // A thread of its own for odometry and one for the rest, one frame apart
   // (every frame more here is a frame more of latency when the detector is
-  // the slow one); blocking, so that a frame is dropped before odometry or
-  // not at all.
+  // the slow one). Live, it is leaky too: the odometry measures every frame
+  // it can (at a few frames a second the steps are too long to match, and
+  // speeds fall apart), and only the detector's side drops to its own pace;
+  // the frames that go on carry the ego motion measured at the full rate.
   g_object_set(mid_queue, "max-size-buffers", 1u, "max-size-bytes", 0u, "max-size-time", guint64(0), nullptr);
+  if (r.src.live || o.realtime) gst_util_set_object_arg(G_OBJECT(mid_queue), "leaky", "downstream");
 
   GstCaps *i420 = gst_caps_from_string("video/x-raw,format=I420");
   g_object_set(format, "caps", i420, nullptr);
@@ -777,14 +792,10 @@ bool build(Recorder &r) {
     return false;
   }
 
-  GstPad *pad = gst_element_get_static_pad(r.entry_queue, "sink");
-  gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_BUFFER, countIn, &r, nullptr);
-  gst_object_unref(pad);
-  pad = gst_element_get_static_pad(r.entry_queue, "src");
-  gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_BUFFER, countQueueOut, &r, nullptr);
-  gst_object_unref(pad);
+  countQueue(r.entry_queue, r.entry_count);
+  countQueue(mid_queue, r.mid_count);
   gst_segment_init(&r.sink_segment, GST_FORMAT_UNDEFINED);
-  pad = gst_element_get_static_pad(r.sink, "sink");
+  GstPad *pad = gst_element_get_static_pad(r.sink, "sink");
   gst_pad_add_probe(pad, GstPadProbeType(GST_PAD_PROBE_TYPE_BUFFER | GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM), atSink, &r,
                     nullptr);
   gst_object_unref(pad);

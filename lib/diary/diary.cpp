@@ -415,24 +415,22 @@ void Diary::commit() {
   pending_totals_.clear();
 }
 
+int64_t Diary::driveStartWall(int64_t drive_id) {
+  Reset r{drive_wall_};
+  sqlite3_bind_int64(drive_wall_, 1, drive_id);
+  const int rc = sqlite3_step(drive_wall_);
+  if (rc == SQLITE_DONE) throw DiaryError(DiaryError::Kind::Other, path_ + ": no drive " + std::to_string(drive_id));
+  if (rc != SQLITE_ROW) fail("reading the drive");
+  return columnTime(drive_wall_, 0);
+}
+
 void Diary::putEvent(const Event& e, const std::vector<Track>& actor_tracks) {
   if (mode_ != Mode::ReadWrite) throw DiaryError(DiaryError::Kind::ReadOnly, path_ + " is open read-only");
   auto run = [this](const char* sql) { exec(sql); };
   Transaction tx(db_, run);
   writePending();
 
-  int64_t start_wall = kNoTime;
-  {
-    Reset r{drive_wall_};
-    sqlite3_bind_int64(drive_wall_, 1, e.drive_id);
-    const int rc = sqlite3_step(drive_wall_);
-    if (rc == SQLITE_ROW)
-      start_wall = columnTime(drive_wall_, 0);
-    else if (rc == SQLITE_DONE)
-      throw DiaryError(DiaryError::Kind::Other, path_ + ": no drive " + std::to_string(e.drive_id));
-    else
-      fail("reading the drive");
-  }
+  const int64_t start_wall = driveStartWall(e.drive_id);
   auto wall = [&](int64_t running) { return start_wall == kNoTime || running == kNoTime ? kNoTime : start_wall + running; };
 
   int64_t pk = 0;
@@ -533,16 +531,7 @@ void Diary::addGap(const Gap& g) {
   auto run = [this](const char* sql) { exec(sql); };
   Transaction tx(db_, run);
   writePending();
-  int64_t start_wall = kNoTime;
-  {
-    Reset r{drive_wall_};
-    sqlite3_bind_int64(drive_wall_, 1, g.drive_id);
-    const int rc = sqlite3_step(drive_wall_);
-    if (rc == SQLITE_ROW)
-      start_wall = columnTime(drive_wall_, 0);
-    else if (rc != SQLITE_DONE)
-      fail("reading the drive's start");
-  }
+  const int64_t start_wall = driveStartWall(g.drive_id);
   {
     Reset r{insert_gap_};
     sqlite3_bind_int64(insert_gap_, 1, g.drive_id);

@@ -358,6 +358,25 @@ bool waitForLine(Child& c, const std::string& text, double timeout_s) {
   return true;
 }
 
+// Until the diary `db` that `c` records holds `samples` trajectory samples
+// (read as a viewer would): "", or why not.
+std::string waitForTrajectory(Child& c, const fs::path& db, std::size_t samples) {
+  const gint64 deadline = g_get_monotonic_time() + kStartTimeoutS * G_USEC_PER_SEC;
+  int code = 0;
+  while (g_get_monotonic_time() < deadline) {
+    if (exited(c, &code)) return "ppd-record ended (status " + std::to_string(code) + "):\n" + readFile(c.log);
+    g_usleep(200000);
+    try {
+      diary::Diary reader(db.string(), diary::Diary::Mode::ReadOnly);
+      for (const diary::Drive& dr : reader.drives())
+        if (reader.trajectory(dr.id).size() >= samples) return "";
+    } catch (const diary::DiaryError&) {
+      // Not created yet, or the schema is being written.
+    }
+  }
+  return "no trajectory within " + std::to_string(kStartTimeoutS) + " s:\n" + readFile(c.log);
+}
+
 struct StopOnExit {
   Child& c;
   ~StopOnExit() {
@@ -388,18 +407,7 @@ TEST_F(PpdRecord, AnRtspStreamIsRecordedUntilSigint) {
   Child c = startRecord({"--diary", db.string(), "--fx", "554.256", "--fy", "554.256", "--detector", "hog", url},
                         out / "record.log");
   ASSERT_GT(c.pid, 0);
-  bool ready = false;
-  const gint64 deadline = g_get_monotonic_time() + kStartTimeoutS * G_USEC_PER_SEC;
-  while (!ready && g_get_monotonic_time() < deadline) {
-    ASSERT_FALSE(exited(c, &code)) << "ppd-record ended (status " << code << "):\n" << readFile(c.log);
-    g_usleep(200000);
-    try {
-      diary::Diary reader(db.string(), diary::Diary::Mode::ReadOnly);
-      for (const diary::Drive& dr : reader.drives()) ready = reader.trajectory(dr.id).size() >= 4;
-    } catch (const diary::DiaryError&) {
-    }
-  }
-  ASSERT_TRUE(ready) << readFile(c.log);
+  ASSERT_EQ(waitForTrajectory(c, db, 4), "");
   kill(c.pid, SIGINT);
   code = waitChild(c, kStopTimeoutS);
   const std::string log = readFile(c.log);
@@ -592,6 +600,38 @@ TEST_F(PpdRecord, AnRtspCameraThatGoesAwayTwiceIsReconnected) {
                drivePosition(e.end_running_ns / 1e9) > t.start - 2.0;
     EXPECT_TRUE(found) << t.type << " " << t.start << " - " << t.end << " s is not in the diary\n" << log;
   }
+}
+
+// The V4L2 path (v4l2.sh's) without a device: PPD_RECORD_V4L2_SOURCE puts a
+// live camera look-alike where v4l2src goes — MJPEG at 30 fps, as most
+// webcams send — and the rest is ppd-record's own: decodebin, the leaky
+// queue, the chain, the diary. Not tested: v4l2src itself, a real device's
+// format negotiation and its clock.
+TEST_F(PpdRecord, AV4l2CameraLookAlikeIsRecordedLiveUntilSigint) {
+  const fs::path out = dir_ / "v4l2";
+  fs::create_directories(out);
+  const fs::path db = out / "diary.db";
+  g_setenv("PPD_RECORD_V4L2_SOURCE",
+           "ppdsimsrc scenario=sudden-acceleration seed=2 is-live=true ! capsfilter "
+           "caps=video/x-raw,width=640,height=360,framerate=30/1 ! videoconvert ! jpegenc quality=80",
+           TRUE);
+  Child c = startRecord({"--diary", db.string(), "--fx", "554.256", "--fy", "554.256", "--detector", "hog",
+                         "/dev/video-ppd-test"},
+                        out / "record.log");
+  g_unsetenv("PPD_RECORD_V4L2_SOURCE");
+  ASSERT_GT(c.pid, 0);
+  StopOnExit stop{c};
+  ASSERT_EQ(waitForTrajectory(c, db, 4), "");
+  kill(c.pid, SIGINT);
+  const int code = waitChild(c, kStopTimeoutS);
+  const std::string log = readFile(c.log);
+  ASSERT_EQ(code, 0) << log;
+  EXPECT_NE(log.find("latency "), std::string::npos) << "not handled as live:\n" << log;
+  diary::Diary d(db.string(), diary::Diary::Mode::ReadOnly);
+  EXPECT_EQ(d.check(), "ok");
+  ASSERT_EQ(d.drives().size(), 1u);
+  EXPECT_GT(d.drives()[0].totals.duration, 1.0);
+  EXPECT_NE(d.drives()[0].info.camera_json.find("\"width\":640"), std::string::npos) << d.drives()[0].info.camera_json;
 }
 
 TEST_F(PpdRecord, AMissingSourceExitsOneAndSaysSo) {

@@ -201,6 +201,9 @@ class Diary {
   void createSchema();
   void prepareWriters();
   void writePending();
+  // The drive's Unix time at running time 0 (kNoTime if unknown); throws
+  // DiaryError (Other) when there is no such drive.
+  int64_t driveStartWall(int64_t drive_id);
   [[noreturn]] void fail(const std::string& doing) const;
   sqlite3_stmt* prepare(const std::string& sql) const;
 
