@@ -588,6 +588,34 @@ gst_ppd_src_handle_message (GstBin * bin, GstMessage * msg)
   GST_BIN_CLASS (gst_ppd_src_parent_class)->handle_message (bin, msg);
 }
 
+static void
+stop_watchdog (GstPpdSrc * self)
+{
+  g_mutex_lock (&self->lock);
+  self->state = SOURCE_STOPPING;
+  g_cond_signal (&self->cond);
+  g_mutex_unlock (&self->lock);
+  if (self->watchdog)
+    g_thread_join (self->watchdog);
+  self->watchdog = NULL;
+}
+
+/* The watchdog stopped, the source out of the bin. */
+static void
+stop_source (GstPpdSrc * self)
+{
+  stop_watchdog (self);
+  g_mutex_lock (&self->lock);
+  GstElement *old = self->child;
+  self->child = NULL;
+  self->linked = FALSE;
+  self->state = SOURCE_IDLE;
+  g_mutex_unlock (&self->lock);
+  if (old)
+    remove_source (self, old);
+  gst_pad_set_active (self->inner, FALSE);
+}
+
 static GstStateChangeReturn
 gst_ppd_src_change_state (GstElement * element, GstStateChange transition)
 {
@@ -631,13 +659,7 @@ gst_ppd_src_change_state (GstElement * element, GstStateChange transition)
       break;
     }
     case GST_STATE_CHANGE_PAUSED_TO_READY:
-      g_mutex_lock (&self->lock);
-      self->state = SOURCE_STOPPING;
-      g_cond_signal (&self->cond);
-      g_mutex_unlock (&self->lock);
-      if (self->watchdog)
-        g_thread_join (self->watchdog);
-      self->watchdog = NULL;
+      stop_watchdog (self);
       break;
     default:
       break;
@@ -645,6 +667,10 @@ gst_ppd_src_change_state (GstElement * element, GstStateChange transition)
 
   GstStateChangeReturn ret =
       GST_ELEMENT_CLASS (gst_ppd_src_parent_class)->change_state (element, transition);
+
+  /* A start that failed is undone here: no PAUSED_TO_READY will come. */
+  if (transition == GST_STATE_CHANGE_READY_TO_PAUSED && ret == GST_STATE_CHANGE_FAILURE)
+    stop_source (self);
 
   switch (transition) {
     case GST_STATE_CHANGE_READY_TO_PAUSED:
@@ -654,18 +680,9 @@ gst_ppd_src_change_state (GstElement * element, GstStateChange transition)
         g_mutex_unlock (&self->lock);
       }
       break;
-    case GST_STATE_CHANGE_PAUSED_TO_READY:{
-      g_mutex_lock (&self->lock);
-      GstElement *old = self->child;
-      self->child = NULL;
-      self->linked = FALSE;
-      self->state = SOURCE_IDLE;
-      g_mutex_unlock (&self->lock);
-      if (old)
-        remove_source (self, old);
-      gst_pad_set_active (self->inner, FALSE);
+    case GST_STATE_CHANGE_PAUSED_TO_READY:
+      stop_source (self);
       break;
-    }
     default:
       break;
   }
