@@ -27,6 +27,15 @@ struct Ego {
   bool homography;
 };
 
+// A buffer probe on the sink pad of the element named `name` in `p`.
+void probeSinkOf(GstElement* p, const char* name, GstPadProbeCallback callback, gpointer data) {
+  GstElement* e = gst_bin_get_by_name(GST_BIN(p), name);
+  GstPad* pad = gst_element_get_static_pad(e, "sink");
+  gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_BUFFER, callback, data, nullptr);
+  gst_object_unref(pad);
+  gst_object_unref(e);
+}
+
 GstPadProbeReturn collect(GstPad*, GstPadProbeInfo* info, gpointer data) {
   auto* out = static_cast<std::vector<Ego>*>(data);
   PpdEgoMotionMeta* m = ppd_buffer_get_ego_motion_meta(GST_PAD_PROBE_INFO_BUFFER(info));
@@ -69,16 +78,8 @@ std::vector<Measured> measureDrive(Keep keep, std::vector<ppd::odo::EgoSample>& 
                               "! ppdodometry name=odo fx=554.256 fy=554.256 camera-height=1.4 ! fakesink name=sink");
   std::vector<Measured> seen;
   if (!p) return seen;
-  GstElement* odo = gst_bin_get_by_name(GST_BIN(p), "odo");
-  GstPad* pad = gst_element_get_static_pad(odo, "sink");
-  gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_BUFFER, dropFrames, &keep, nullptr);
-  gst_object_unref(pad);
-  gst_object_unref(odo);
-  GstElement* sink = gst_bin_get_by_name(GST_BIN(p), "sink");
-  pad = gst_element_get_static_pad(sink, "sink");
-  gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_BUFFER, collectTimed, &seen, nullptr);
-  gst_object_unref(pad);
-  gst_object_unref(sink);
+  probeSinkOf(p, "odo", dropFrames, &keep);
+  probeSinkOf(p, "sink", collectTimed, &seen);
   PipelineResult r = runToEos(p, 240);
   gst_object_unref(p);
   EXPECT_TRUE(r.eos) << r.error;
@@ -166,11 +167,7 @@ TEST(PpdOdometry, EveryBufferOfARenderedDriveGetsAValidMeta) {
       "! ppdodometry name=odo fx=554.256 fy=554.256 camera-height=1.4 ! fakesink name=sink");
   ASSERT_NE(p, nullptr);
   std::vector<Ego> seen;
-  GstElement* sink = gst_bin_get_by_name(GST_BIN(p), "sink");
-  GstPad* pad = gst_element_get_static_pad(sink, "sink");
-  gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_BUFFER, collect, &seen, nullptr);
-  gst_object_unref(pad);
-  gst_object_unref(sink);
+  probeSinkOf(p, "sink", collect, &seen);
   PipelineResult r = runToEos(p, 120);
   gst_object_unref(p);
   ASSERT_TRUE(r.eos) << r.error;

@@ -41,8 +41,15 @@ std::string readFile(const fs::path& p) {
   return ss.str();
 }
 
-// Runs a launch line to EOS in this process; "" or the error.
-std::string runToEos(const std::string& line, guint64* frames = nullptr, const char* count_at = nullptr) {
+// A buffer probe on the sink pad of the element named `at`.
+struct Probe {
+  const char* at = nullptr;
+  GstPadProbeCallback callback = nullptr;
+  gpointer data = nullptr;
+};
+
+// Runs a launch line to EOS in this process, with `probe` on; "" or the error.
+std::string runWithProbe(const std::string& line, const Probe& probe) {
   GError* err = nullptr;
   GstElement* pipeline = gst_parse_launch(line.c_str(), &err);
   if (!pipeline) {
@@ -51,17 +58,10 @@ std::string runToEos(const std::string& line, guint64* frames = nullptr, const c
     return m;
   }
   g_clear_error(&err);  // a warning-level error (missing property) still gives a pipeline
-  guint64 count = 0;
-  if (count_at) {
-    GstElement* e = gst_bin_get_by_name(GST_BIN(pipeline), count_at);
+  if (probe.at) {
+    GstElement* e = gst_bin_get_by_name(GST_BIN(pipeline), probe.at);
     GstPad* pad = gst_element_get_static_pad(e, "sink");
-    gst_pad_add_probe(
-        pad, GST_PAD_PROBE_TYPE_BUFFER,
-        [](GstPad*, GstPadProbeInfo*, gpointer data) {
-          (*static_cast<guint64*>(data))++;
-          return GST_PAD_PROBE_OK;
-        },
-        &count, nullptr);
+    gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_BUFFER, probe.callback, probe.data, nullptr);
     gst_object_unref(pad);
     gst_object_unref(e);
   }
@@ -82,6 +82,21 @@ std::string runToEos(const std::string& line, guint64* frames = nullptr, const c
   gst_object_unref(bus);
   gst_element_set_state(pipeline, GST_STATE_NULL);
   gst_object_unref(pipeline);
+  return result;
+}
+
+// Runs a launch line to EOS; the buffers into `count_at` into `*frames`.
+std::string runToEos(const std::string& line, guint64* frames = nullptr, const char* count_at = nullptr) {
+  guint64 count = 0;
+  Probe probe;
+  if (count_at)
+    probe = {count_at,
+             [](GstPad*, GstPadProbeInfo*, gpointer data) {
+               (*static_cast<guint64*>(data))++;
+               return GST_PAD_PROBE_OK;
+             },
+             &count};
+  const std::string result = runWithProbe(line, probe);
   if (frames) *frames = count;
   return result;
 }
@@ -428,45 +443,26 @@ std::string trimVideo(const fs::path& in, const fs::path& out, double from_s, do
   struct Cut {
     GstClockTime from, start = GST_CLOCK_TIME_NONE;
   } cut{GstClockTime(from_s * GST_SECOND)};
-  GError* err = nullptr;
-  GstElement* p = gst_parse_launch(("filesrc location=" + in.string() + " ! matroskademux ! identity name=cut "
-                                    "! webmmux ! filesink location=" + out.string()).c_str(),
-                                   &err);
-  if (!p) {
-    std::string m = err ? err->message : "parse failed";
-    g_clear_error(&err);
-    return m;
-  }
-  GstElement* id = gst_bin_get_by_name(GST_BIN(p), "cut");
-  GstPad* pad = gst_element_get_static_pad(id, "sink");
-  gst_pad_add_probe(
-      pad, GST_PAD_PROBE_TYPE_BUFFER,
-      [](GstPad*, GstPadProbeInfo* info, gpointer data) {
-        Cut& c = *static_cast<Cut*>(data);
-        GstBuffer* b = GST_PAD_PROBE_INFO_BUFFER(info);
-        if (!GST_CLOCK_TIME_IS_VALID(c.start)) {
-          if (GST_BUFFER_PTS(b) < c.from || GST_BUFFER_FLAG_IS_SET(b, GST_BUFFER_FLAG_DELTA_UNIT))
-            return GST_PAD_PROBE_DROP;
-          c.start = GST_BUFFER_PTS(b);
-        }
-        b = gst_buffer_make_writable(b);
-        GST_BUFFER_PTS(b) -= c.start;
-        if (GST_BUFFER_DTS_IS_VALID(b)) GST_BUFFER_DTS(b) = GST_BUFFER_DTS(b) >= c.start ? GST_BUFFER_DTS(b) - c.start : 0;
-        GST_PAD_PROBE_INFO_DATA(info) = b;
-        return GST_PAD_PROBE_OK;
-      },
-      &cut, nullptr);
-  gst_object_unref(pad);
-  gst_object_unref(id);
-  gst_element_set_state(p, GST_STATE_PLAYING);
-  GstBus* bus = gst_element_get_bus(p);
-  GstMessage* msg =
-      gst_bus_timed_pop_filtered(bus, 60 * GST_SECOND, GstMessageType(GST_MESSAGE_EOS | GST_MESSAGE_ERROR));
-  std::string result = !msg ? "no EOS" : GST_MESSAGE_TYPE(msg) == GST_MESSAGE_ERROR ? "error" : "";
-  if (msg) gst_message_unref(msg);
-  gst_object_unref(bus);
-  gst_element_set_state(p, GST_STATE_NULL);
-  gst_object_unref(p);
+  std::string result = runWithProbe(
+      "filesrc location=" + in.string() + " ! matroskademux ! identity name=cut ! webmmux ! filesink location=" +
+          out.string(),
+      {"cut",
+       [](GstPad*, GstPadProbeInfo* info, gpointer data) {
+         Cut& c = *static_cast<Cut*>(data);
+         GstBuffer* b = GST_PAD_PROBE_INFO_BUFFER(info);
+         if (!GST_CLOCK_TIME_IS_VALID(c.start)) {
+           if (GST_BUFFER_PTS(b) < c.from || GST_BUFFER_FLAG_IS_SET(b, GST_BUFFER_FLAG_DELTA_UNIT))
+             return GST_PAD_PROBE_DROP;
+           c.start = GST_BUFFER_PTS(b);
+         }
+         b = gst_buffer_make_writable(b);
+         GST_BUFFER_PTS(b) -= c.start;
+         if (GST_BUFFER_DTS_IS_VALID(b))
+           GST_BUFFER_DTS(b) = GST_BUFFER_DTS(b) >= c.start ? GST_BUFFER_DTS(b) - c.start : 0;
+         GST_PAD_PROBE_INFO_DATA(info) = b;
+         return GST_PAD_PROBE_OK;
+       },
+       &cut});
   if (result.empty() && !GST_CLOCK_TIME_IS_VALID(cut.start)) result = "no keyframe after " + std::to_string(from_s);
   if (start_s) *start_s = double(cut.start) / GST_SECOND;
   return result;
