@@ -37,6 +37,14 @@
  * library that comes with ppd. A buffer without ego motion is passed on and
  * ignored (one warning).
  *
+ * Intervals come from the buffers' running time, so dropped frames change
+ * nothing but the sampling. A gap in the video (ppdsrc's `ppd-gap`) needs
+ * nothing here: the speeds come from ppdodometry, which measures them
+ * afresh after it, and the recogniser's windows are in time, so the frames
+ * before and after the gap keep their own times (starting the recogniser
+ * again instead was measured to lose a long stop recorded whole 6 s after a
+ * gap).
+ *
  * ## Example launch line
  * |[
  * gst-launch-1.0 filesrc location=drive.mp4 ! decodebin ! videoconvert ! ppdodometry !

@@ -12,6 +12,7 @@ gstppd_sources = files(
   'ppdcliprecorder.cpp',
   'gstppdoverlay.cpp',
   'gstppdbin.cpp',
+  'gstppdsrc.cpp',
 )
 
 gstppd = library('gstppd', gstppd_sources,

@@ -16,6 +16,7 @@
 #include "gstppdeventclips.h"
 #include "gstppdoverlay.h"
 #include "gstppdbin.h"
+#include "gstppdsrc.h"
 
 static gboolean
 plugin_init (GstPlugin * plugin)
@@ -32,6 +33,7 @@ plugin_init (GstPlugin * plugin)
   ok |= GST_ELEMENT_REGISTER (ppdeventclips, plugin);
   ok |= GST_ELEMENT_REGISTER (ppdoverlay, plugin);
   ok |= GST_ELEMENT_REGISTER (ppdbin, plugin);
+  ok |= GST_ELEMENT_REGISTER (ppdsrc, plugin);
   return ok;
 }
 
