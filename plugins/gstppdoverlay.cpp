@@ -35,6 +35,7 @@
 #include <gst/video/video.h>
 
 #include <cmath>
+#include <cstring>
 
 GST_DEBUG_CATEGORY_STATIC (gst_ppd_overlay_debug);
 #define GST_CAT_DEFAULT gst_ppd_overlay_debug
@@ -173,6 +174,18 @@ set_box (ppd::overlay::Box & b, gint x, gint y, gint w, gint h)
   b.h = CLAMP (h, 0, 2 * lim);
 }
 
+/* A C enum field as the integer its producer wrote. Metas may come from any
+ * C application, and loading a value outside the enum's range as the enum
+ * is undefined behaviour in C++. */
+template < typename E > static int
+enum_int (const E & e)
+{
+  static_assert (sizeof (E) == sizeof (int), "a C enum is an int here");
+  int v;
+  std::memcpy (&v, &e, sizeof v);
+  return v;
+}
+
 /* The metas of the buffer as the drawing model's input. */
 static void
 read_metas (GstPpdOverlay * self, GstBuffer * buffer, ppd::overlay::FrameInput & in)
@@ -199,11 +212,11 @@ read_metas (GstPpdOverlay * self, GstBuffer * buffer, ppd::overlay::FrameInput &
       ov::Box b;
       b.id = t.id;
       b.tracked = true;
-      b.cls = (ov::ObjectClass) CLAMP ((int) t.object_class, 0, 3);
-      b.vehicle = (ov::VehicleType) CLAMP ((int) t.vehicle_type, 0, 3);
+      b.cls = (ov::ObjectClass) CLAMP (enum_int (t.object_class), 0, 3);
+      b.vehicle = (ov::VehicleType) CLAMP (enum_int (t.vehicle_type), 0, 3);
       set_box (b, t.x, t.y, t.w, t.h);
       b.score = t.score;
-      b.state = (ov::TrackState) CLAMP ((int) t.state, 0, 2);
+      b.state = (ov::TrackState) CLAMP (enum_int (t.state), 0, 2);
       b.ego_x = t.ego_x;
       b.ego_z = t.ego_z;
       b.has_ground = std::isfinite (t.ego_x) && std::isfinite (t.ego_z);
@@ -214,8 +227,8 @@ read_metas (GstPpdOverlay * self, GstBuffer * buffer, ppd::overlay::FrameInput &
       const PpdObject & o = objects->objects[i];
       ov::Box b;
       b.id = o.id;
-      b.cls = (ov::ObjectClass) CLAMP ((int) o.object_class, 0, 3);
-      b.vehicle = (ov::VehicleType) CLAMP ((int) o.vehicle_type, 0, 3);
+      b.cls = (ov::ObjectClass) CLAMP (enum_int (o.object_class), 0, 3);
+      b.vehicle = (ov::VehicleType) CLAMP (enum_int (o.vehicle_type), 0, 3);
       set_box (b, o.x, o.y, o.w, o.h);
       b.score = o.score;
       b.has_ground = o.has_ground;
