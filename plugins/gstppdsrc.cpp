@@ -9,7 +9,10 @@
  * end of the stream, or no video for `timeout` seconds (a network cut) — tears
  * the source down and builds it again after `retry-delay` seconds, doubling
  * the wait after each failed attempt up to `max-retry-delay`, until video
- * flows again (or `max-retries` attempts failed: then an error).
+ * flows again (or `max-retries` attempts failed: then an error). A rebuilt
+ * source has `connect-timeout` seconds for its first frame: an RTSP session's
+ * handshake, the wait for a keyframe and the decoder's start take longer than
+ * the pause between two frames of a running stream.
  *
  * Downstream sees one stream: the same pad, one stream-start, running time
  * that only goes forward (a rebuilt source's segment is shifted when its
@@ -41,6 +44,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_ppd_src_debug);
 #define GST_CAT_DEFAULT gst_ppd_src_debug
 
 #define DEFAULT_TIMEOUT 3.0
+#define DEFAULT_CONNECT_TIMEOUT 10.0
 #define DEFAULT_RETRY_DELAY 0.5
 #define DEFAULT_MAX_RETRY_DELAY 3.0
 #define DEFAULT_MAX_RETRIES -1
@@ -51,6 +55,7 @@ enum {
   PROP_0,
   PROP_URI,
   PROP_TIMEOUT,
+  PROP_CONNECT_TIMEOUT,
   PROP_RETRY_DELAY,
   PROP_MAX_RETRY_DELAY,
   PROP_MAX_RETRIES,
@@ -75,9 +80,13 @@ struct _GstPpdSrc {
 
   /* properties, under the object lock */
   gchar *uri;
-  gdouble timeout, retry_delay, max_retry_delay;
+  gdouble timeout, connect_timeout, retry_delay, max_retry_delay;
   gint max_retries;
   guint latency;
+
+  /* Held while the inner source is built, removed, or has its state set:
+   * the watchdog's rebuilds and the element's own state changes take turns. */
+  GMutex source_lock;
 
   /* `lock` (and `cond`, for the watchdog) guard these */
   GMutex lock;
@@ -97,6 +106,7 @@ struct _GstPpdSrc {
   gint attempts;                /* rebuilds since video last flowed */
   guint reconnections;
   gboolean rebuilt;             /* the next segment and buffer come after a gap */
+  gboolean source_committed;    /* a managed source finished an ASYNC state change */
 
   /* streaming thread */
   gboolean have_stream_start;
@@ -128,6 +138,7 @@ gst_ppd_src_set_property (GObject * object, guint prop_id, const GValue * value,
       self->uri = g_value_dup_string (value);
       break;
     case PROP_TIMEOUT: self->timeout = g_value_get_double (value); break;
+    case PROP_CONNECT_TIMEOUT: self->connect_timeout = g_value_get_double (value); break;
     case PROP_RETRY_DELAY: self->retry_delay = g_value_get_double (value); break;
     case PROP_MAX_RETRY_DELAY: self->max_retry_delay = g_value_get_double (value); break;
     case PROP_MAX_RETRIES: self->max_retries = g_value_get_int (value); break;
@@ -155,6 +166,7 @@ gst_ppd_src_get_property (GObject * object, guint prop_id, GValue * value,
   switch (prop_id) {
     case PROP_URI: g_value_set_string (value, self->uri); break;
     case PROP_TIMEOUT: g_value_set_double (value, self->timeout); break;
+    case PROP_CONNECT_TIMEOUT: g_value_set_double (value, self->connect_timeout); break;
     case PROP_RETRY_DELAY: g_value_set_double (value, self->retry_delay); break;
     case PROP_MAX_RETRY_DELAY: g_value_set_double (value, self->max_retry_delay); break;
     case PROP_MAX_RETRIES: g_value_set_int (value, self->max_retries); break;
@@ -212,9 +224,14 @@ on_pad_added (GstElement * decoder, GstPad * pad, gpointer data)
   g_mutex_unlock (&self->lock);
 }
 
-/* A new uridecodebin for the URI, in the bin; started by the caller. */
+/* A new uridecodebin for the URI, in the bin; started by the caller. A
+ * rebuilt source is `managed`: out of the bin's state changes, its state set
+ * by the element itself (see manage_source_state), its ASYNC messages kept
+ * in. A live bin that lost its state to a failing source's ASYNC_START would
+ * start the next source only in PAUSED, and a pipeline going back to
+ * PLAYING behind the watchdog's back would restart a source being removed. */
 static GstElement *
-add_source (GstPpdSrc * self)
+add_source (GstPpdSrc * self, gboolean managed)
 {
   GST_OBJECT_LOCK (self);
   gchar *uri = g_strdup (self->uri);
@@ -230,6 +247,8 @@ add_source (GstPpdSrc * self)
   g_free (uri);
   g_signal_connect (dec, "source-setup", G_CALLBACK (on_source_setup), self);
   g_signal_connect (dec, "pad-added", G_CALLBACK (on_pad_added), self);
+  if (managed)
+    gst_element_set_locked_state (dec, TRUE);
   g_mutex_lock (&self->lock);
   self->child = dec;
   self->linked = FALSE;
@@ -241,10 +260,51 @@ add_source (GstPpdSrc * self)
   return dec;
 }
 
+/* A managed source to `state`, on the element's clock times, as the bin
+ * would do for a child it manages. Called with source_lock. */
+static GstStateChangeReturn
+set_managed_state (GstPpdSrc * self, GstElement * dec, GstState state)
+{
+  gst_element_set_base_time (dec, gst_element_get_base_time (GST_ELEMENT (self)));
+  gst_element_set_start_time (dec, gst_element_get_start_time (GST_ELEMENT (self)));
+  const GstStateChangeReturn ret = gst_element_set_state (dec, state);
+  if (ret == GST_STATE_CHANGE_FAILURE)
+    GST_WARNING_OBJECT (self, "could not set %s to %s", GST_ELEMENT_NAME (dec),
+        gst_element_state_get_name (state));
+  return ret;
+}
+
+/* The element's PLAYING and PAUSED to a managed source, which the bin's
+ * state change skipped; GST_STATE_VOID_PENDING: the element's target. */
+static void
+manage_source_state (GstPpdSrc * self, GstState state)
+{
+  g_mutex_lock (&self->source_lock);
+  if (state == GST_STATE_VOID_PENDING) {
+    GST_OBJECT_LOCK (self);
+    state = GST_STATE_TARGET (self);
+    GST_OBJECT_UNLOCK (self);
+  }
+  g_mutex_lock (&self->lock);
+  GstElement *dec = self->child ? (GstElement *) gst_object_ref (self->child) : NULL;
+  g_mutex_unlock (&self->lock);
+  if (dec && gst_element_is_locked_state (dec) && state >= GST_STATE_PAUSED)
+    set_managed_state (self, dec, state);
+  if (dec)
+    gst_object_unref (dec);
+  g_mutex_unlock (&self->source_lock);
+}
+
+/* Called with source_lock. */
 static void
 remove_source (GstPpdSrc * self, GstElement * dec)
 {
-  gst_element_set_state (dec, GST_STATE_NULL);
+  /* Out of the bin's state changes first (the first source is not managed):
+   * a pipeline going back to PLAYING in another thread would start it again
+   * between its NULL and its removal. */
+  gst_element_set_locked_state (dec, TRUE);
+  if (gst_element_set_state (dec, GST_STATE_NULL) == GST_STATE_CHANGE_FAILURE)
+    GST_WARNING_OBJECT (self, "%s did not stop", GST_ELEMENT_NAME (dec));
   GstPad *peer = gst_pad_get_peer (self->inner);
   if (peer) {
     gst_pad_unlink (peer, self->inner);
@@ -263,8 +323,20 @@ watchdog_loop (gpointer data)
   g_mutex_lock (&self->lock);
   while (self->state != SOURCE_STOPPING) {
     const gint64 now = g_get_monotonic_time ();
+    if (self->source_committed) {
+      /* A managed source that went to PAUSED asynchronously waits there for
+       * the toplevel bin to take it on to PLAYING, which it does not do for a
+       * child out of its state changes: the element does. */
+      self->source_committed = FALSE;
+      g_mutex_unlock (&self->lock);
+      manage_source_state (self, GST_STATE_VOID_PENDING);
+      g_mutex_lock (&self->lock);
+      continue;
+    }
     GST_OBJECT_LOCK (self);
-    const gdouble timeout = self->timeout, max_delay = self->max_retry_delay;
+    /* A rebuilt source that has not delivered yet is still connecting. */
+    const gdouble timeout = self->rebuilt ? MAX (self->timeout, self->connect_timeout) : self->timeout;
+    const gdouble max_delay = self->max_retry_delay;
     const gint max_retries = self->max_retries;
     GST_OBJECT_UNLOCK (self);
     const bool armed = self->live && self->flowing && !self->eos_requested;
@@ -296,8 +368,11 @@ watchdog_loop (gpointer data)
                     "reason", G_TYPE_STRING, reason, "attempts", G_TYPE_INT, attempt,
                     "retry-in", G_TYPE_DOUBLE, delay, NULL)));
         g_free (reason);
-        if (old)
+        if (old) {
+          g_mutex_lock (&self->source_lock);
           remove_source (self, old);
+          g_mutex_unlock (&self->source_lock);
+        }
         g_mutex_lock (&self->lock);
         continue;
       }
@@ -314,14 +389,20 @@ watchdog_loop (gpointer data)
       self->attempts++;
       self->delay = MIN (self->delay * 2, max_delay);
       self->state = SOURCE_RUNNING;
-      self->last_data_us = now;  /* the new source has `timeout` to deliver */
+      self->last_data_us = now;  /* the new source has `connect-timeout` to deliver */
       self->rebuilt = TRUE;
       GST_INFO_OBJECT (self, "attempt %d to rebuild the source", self->attempts);
       g_mutex_unlock (&self->lock);
-      GstElement *dec = add_source (self);
-      const gboolean started = dec && gst_element_sync_state_with_parent (dec);
+      g_mutex_lock (&self->source_lock);
+      /* The state the element is going to, also while it lost its state. */
+      GST_OBJECT_LOCK (self);
+      const GstState target = GST_STATE_TARGET (self);
+      GST_OBJECT_UNLOCK (self);
+      GstElement *dec = target >= GST_STATE_PAUSED ? add_source (self, TRUE) : NULL;
+      const gboolean started = dec && set_managed_state (self, dec, target) != GST_STATE_CHANGE_FAILURE;
+      g_mutex_unlock (&self->source_lock);
       g_mutex_lock (&self->lock);
-      if (!started && self->state == SOURCE_RUNNING) {
+      if (dec && !started && self->state == SOURCE_RUNNING) {
         self->lost = TRUE;
         g_free (self->lost_reason);
         self->lost_reason = g_strdup ("the source could not be started");
@@ -551,12 +632,48 @@ gst_ppd_src_send_event (GstElement * element, GstEvent * event)
   return gst_pad_push_event (self->srcpad, event);
 }
 
+/* TRUE when `msg` comes from (inside) a child whose state the element
+ * sets itself. */
+static gboolean
+from_managed_source (GstPpdSrc * self, GstMessage * msg)
+{
+  GstObject *o = GST_MESSAGE_SRC (msg) ? (GstObject *) gst_object_ref (GST_MESSAGE_SRC (msg)) : NULL;
+  while (o) {
+    GstObject *parent = gst_object_get_parent (o);
+    if (parent == GST_OBJECT (self)) {
+      gst_object_unref (parent);
+      const gboolean managed = GST_IS_ELEMENT (o) && gst_element_is_locked_state (GST_ELEMENT (o));
+      gst_object_unref (o);
+      return managed;
+    }
+    gst_object_unref (o);
+    o = parent;
+  }
+  return FALSE;
+}
+
 /* Errors of a live source that has delivered are a lost camera, not the
  * end: the watchdog rebuilds it. */
 static void
 gst_ppd_src_handle_message (GstBin * bin, GstMessage * msg)
 {
   GstPpdSrc *self = GST_PPD_SRC (bin);
+  if (GST_MESSAGE_TYPE (msg) == GST_MESSAGE_ASYNC_START
+      || GST_MESSAGE_TYPE (msg) == GST_MESSAGE_ASYNC_DONE) {
+    /* A managed source's: the bin never waits for it. */
+    if (from_managed_source (self, msg)) {
+      if (GST_MESSAGE_TYPE (msg) == GST_MESSAGE_ASYNC_DONE) {
+        g_mutex_lock (&self->lock);
+        self->source_committed = TRUE;
+        g_cond_signal (&self->cond);
+        g_mutex_unlock (&self->lock);
+      }
+      GST_DEBUG_OBJECT (self, "dropping %s from %s", GST_MESSAGE_TYPE_NAME (msg),
+          GST_MESSAGE_SRC_NAME (msg));
+      gst_message_unref (msg);
+      return;
+    }
+  }
   if (GST_MESSAGE_TYPE (msg) == GST_MESSAGE_ERROR) {
     g_mutex_lock (&self->lock);
     const gboolean from_source = self->child
@@ -611,8 +728,11 @@ stop_source (GstPpdSrc * self)
   self->linked = FALSE;
   self->state = SOURCE_IDLE;
   g_mutex_unlock (&self->lock);
-  if (old)
+  if (old) {
+    g_mutex_lock (&self->source_lock);
     remove_source (self, old);
+    g_mutex_unlock (&self->source_lock);
+  }
   gst_pad_set_active (self->inner, FALSE);
 }
 
@@ -651,13 +771,16 @@ gst_ppd_src_change_state (GstElement * element, GstStateChange transition)
       gst_segment_init (&self->segment, GST_FORMAT_UNDEFINED);
       self->last_rt = self->last_st = GST_CLOCK_TIME_NONE;
       gst_pad_set_active (self->inner, TRUE);
-      if (!add_source (self)) {
+      if (!add_source (self, FALSE)) {
         GST_ELEMENT_ERROR (self, CORE, MISSING_PLUGIN, ("uridecodebin is missing."), (NULL));
         return GST_STATE_CHANGE_FAILURE;
       }
       self->watchdog = g_thread_new ("ppdsrc-watchdog", watchdog_loop, self);
       break;
     }
+    case GST_STATE_CHANGE_PLAYING_TO_PAUSED:
+      manage_source_state (self, GST_STATE_PAUSED);
+      break;
     case GST_STATE_CHANGE_PAUSED_TO_READY:
       stop_watchdog (self);
       break;
@@ -680,6 +803,21 @@ gst_ppd_src_change_state (GstElement * element, GstStateChange transition)
         g_mutex_unlock (&self->lock);
       }
       break;
+    case GST_STATE_CHANGE_PLAYING_TO_PAUSED:{
+      /* Live also without a source (in an outage, or with a managed one the
+       * bin did not ask): else the sinks would wait in PAUSED for a frame
+       * that only comes in PLAYING. */
+      g_mutex_lock (&self->lock);
+      const gboolean live = self->live;
+      g_mutex_unlock (&self->lock);
+      if (live && ret != GST_STATE_CHANGE_FAILURE)
+        ret = GST_STATE_CHANGE_NO_PREROLL;
+      break;
+    }
+    case GST_STATE_CHANGE_PAUSED_TO_PLAYING:
+      if (ret != GST_STATE_CHANGE_FAILURE)
+        manage_source_state (self, GST_STATE_PLAYING);
+      break;
     case GST_STATE_CHANGE_PAUSED_TO_READY:
       stop_source (self);
       break;
@@ -697,6 +835,7 @@ gst_ppd_src_finalize (GObject * object)
   g_free (self->lost_reason);
   gst_object_unref (self->inner);
   g_mutex_clear (&self->lock);
+  g_mutex_clear (&self->source_lock);
   g_cond_clear (&self->cond);
   G_OBJECT_CLASS (gst_ppd_src_parent_class)->finalize (object);
 }
@@ -720,6 +859,11 @@ gst_ppd_src_class_init (GstPpdSrcClass * klass)
       g_param_spec_double ("timeout", "Timeout",
           "Seconds without video after which a live source that has delivered is "
           "taken as lost and rebuilt", 0.1, 3600, DEFAULT_TIMEOUT,
+          (GParamFlags) (rw | GST_PARAM_MUTABLE_PLAYING)));
+  g_object_class_install_property (gobject_class, PROP_CONNECT_TIMEOUT,
+      g_param_spec_double ("connect-timeout", "Connect timeout",
+          "Seconds a rebuilt source has to deliver its first frame before it is "
+          "taken as failed (at least `timeout`)", 0.1, 3600, DEFAULT_CONNECT_TIMEOUT,
           (GParamFlags) (rw | GST_PARAM_MUTABLE_PLAYING)));
   g_object_class_install_property (gobject_class, PROP_RETRY_DELAY,
       g_param_spec_double ("retry-delay", "Retry delay",
@@ -762,11 +906,13 @@ static void
 gst_ppd_src_init (GstPpdSrc * self)
 {
   self->timeout = DEFAULT_TIMEOUT;
+  self->connect_timeout = DEFAULT_CONNECT_TIMEOUT;
   self->retry_delay = DEFAULT_RETRY_DELAY;
   self->max_retry_delay = DEFAULT_MAX_RETRY_DELAY;
   self->max_retries = DEFAULT_MAX_RETRIES;
   self->latency = DEFAULT_LATENCY;
   g_mutex_init (&self->lock);
+  g_mutex_init (&self->source_lock);
   g_cond_init (&self->cond);
   self->state = SOURCE_IDLE;
   self->last_rt = self->last_st = GST_CLOCK_TIME_NONE;

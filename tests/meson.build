@@ -57,6 +57,7 @@ gst_tests = {
   'element-event-clips' : files('elements/test_event_clips.cpp'),
   'element-overlay' : files('elements/test_overlay.cpp'),
   'element-bin' : files('elements/test_bin.cpp'),
+  'element-src' : files('elements/test_src.cpp'),
 }
 
 foreach name, t : unit_tests

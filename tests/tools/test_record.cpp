@@ -3,6 +3,7 @@
 // mid-drive, must leave a valid diary with the drive and its trajectory and
 // playable clips, and exit 0; a missing source and one that is not video
 // must exit 1 with a message that says so.
+#include "child_process.hpp"
 #include "ppd/diary/diary.hpp"
 #include "ppd/json.hpp"
 #include "test_paths.hpp"
@@ -10,37 +11,23 @@
 #include <gst/gst.h>
 #include <gtest/gtest.h>
 
-#include <arpa/inet.h>
-#include <fcntl.h>
-#include <netinet/in.h>
 #include <signal.h>
-#include <sys/socket.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
 namespace fs = std::filesystem;
 namespace diary = ppd::diary;
+using namespace ppd::test;
 
 namespace {
 
 // Generous: the machine may be a loaded 2-core one, the build instrumented.
 constexpr int kStartTimeoutS = 240;
 constexpr int kStopTimeoutS = 120;
-
-std::string readFile(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 // A buffer probe on the sink pad of the element named `at`.
 struct Probe {
@@ -102,67 +89,20 @@ std::string runToEos(const std::string& line, guint64* frames = nullptr, const c
   return result;
 }
 
-struct Child {
-  pid_t pid = -1;
-  fs::path log;  // its stdout and stderr
-};
-
 // Starts ppd-record with `args`, output to `log`.
 Child startRecord(const std::vector<std::string>& args, const fs::path& log) {
   const char* exe = std::getenv("PPD_RECORD");
-  std::vector<std::string> argv_s = {exe ? exe : "ppd-record"};
-  argv_s.insert(argv_s.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_s) argv.push_back(a.data());
-  argv.push_back(nullptr);
-
+  std::vector<std::string> argv = {exe ? exe : "ppd-record"};
+  argv.insert(argv.end(), args.begin(), args.end());
   // Under the sanitizers the child gets their runtimes first, as the
   // gst-launch-1.0 of test_diarysink does (ppd-record is instrumented
   // itself, but what it starts need not be). The suite's ASAN_OPTIONS and
   // LSan suppressions stay: a leak in ppd-record fails its exit status.
   gchar** env = g_get_environ();
   if (const char* preload = g_getenv("PPD_SANITIZER_PRELOAD")) env = g_environ_setenv(env, "LD_PRELOAD", preload, TRUE);
-  Child c;
-  c.log = log;
-  const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  c.pid = fork();
-  if (c.pid == 0) {
-    // Only async-signal-safe calls between fork and exec.
-    dup2(fd, STDOUT_FILENO);
-    dup2(fd, STDERR_FILENO);
-    execve(argv[0], argv.data(), env);
-    _exit(127);
-  }
-  close(fd);
+  Child c = spawn(argv, env, log);
   g_strfreev(env);
   return c;
-}
-
-// Waits for the child's end; its exit status, or -1 (killed) after the
-// timeout, or 128 + signal.
-int waitChild(Child& c, int timeout_s) {
-  const gint64 deadline = g_get_monotonic_time() + gint64(timeout_s) * G_USEC_PER_SEC;
-  int status = 0;
-  while (g_get_monotonic_time() < deadline) {
-    const pid_t r = waitpid(c.pid, &status, WNOHANG);
-    if (r == c.pid) {
-      c.pid = -1;
-      return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    }
-    g_usleep(50000);
-  }
-  kill(c.pid, SIGKILL);
-  waitpid(c.pid, &status, 0);
-  c.pid = -1;
-  return -1;
-}
-
-bool exited(Child& c, int* code) {
-  int status = 0;
-  if (waitpid(c.pid, &status, WNOHANG) != c.pid) return false;
-  c.pid = -1;
-  *code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return true;
 }
 
 class PpdRecord : public ::testing::Test {
@@ -316,64 +256,6 @@ TEST_F(PpdRecord, ASecondSigintAbortsAtOnce) {
   }
 }
 
-// A free TCP port on 127.0.0.1 (the kernel's pick; released for the server).
-int freePort() {
-  const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  sockaddr_in sa{};
-  sa.sin_family = AF_INET;
-  sa.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof sa;
-  int port = 0;
-  if (bind(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa) == 0 &&
-      getsockname(fd, reinterpret_cast<sockaddr*>(&sa), &len) == 0)
-    port = ntohs(sa.sin_port);
-  close(fd);
-  return port;
-}
-
-bool haveRtspServer() {
-  return system("/usr/bin/python3 -c \"import gi; gi.require_version('GstRtspServer', '1.0')\" 2>/dev/null") == 0;
-}
-
-// tests/tools/rtsp_server.py serving `video` on 127.0.0.1:`port`. It needs
-// none of our plugins: kept off the test's registry and plugin path, so
-// that it never loads the instrumented plugin.
-Child startServer(int port, const fs::path& video, const fs::path& log) {
-  std::vector<std::string> sargv_s = {"/usr/bin/python3", ppd::test::sourceRoot() + "/tests/tools/rtsp_server.py",
-                                      std::to_string(port), video.string()};
-  std::vector<char*> sargv;
-  for (auto& a : sargv_s) sargv.push_back(a.data());
-  sargv.push_back(nullptr);
-  gchar** senv = g_get_environ();
-  senv = g_environ_unsetenv(senv, "GST_PLUGIN_PATH");
-  senv = g_environ_setenv(senv, "GST_REGISTRY", (log.parent_path() / "server-registry.bin").c_str(), TRUE);
-  senv = g_environ_unsetenv(senv, "LD_PRELOAD");
-  const int sfd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  Child server;
-  server.log = log;
-  server.pid = fork();
-  if (server.pid == 0) {
-    dup2(sfd, STDOUT_FILENO);
-    dup2(sfd, STDERR_FILENO);
-    execve(sargv[0], sargv.data(), senv);
-    _exit(127);
-  }
-  close(sfd);
-  g_strfreev(senv);
-  return server;
-}
-
-// Until `c`'s output has `text`; false if it ended or the time ran out.
-bool waitForLine(Child& c, const std::string& text, double timeout_s) {
-  const gint64 deadline = g_get_monotonic_time() + gint64(timeout_s * G_USEC_PER_SEC);
-  int code = 0;
-  while (readFile(c.log).find(text) == std::string::npos) {
-    if (g_get_monotonic_time() >= deadline || exited(c, &code)) return false;
-    g_usleep(50000);
-  }
-  return true;
-}
-
 // Until the diary `db` that `c` records holds `samples` trajectory samples
 // (read as a viewer would): "", or why not.
 std::string waitForTrajectory(Child& c, const fs::path& db, std::size_t samples) {
@@ -393,16 +275,6 @@ std::string waitForTrajectory(Child& c, const fs::path& db, std::size_t samples)
   return "no trajectory within " + std::to_string(kStartTimeoutS) + " s:\n" + readFile(c.log);
 }
 
-struct StopOnExit {
-  Child& c;
-  ~StopOnExit() {
-    if (c.pid > 0) {
-      kill(c.pid, SIGTERM);
-      waitChild(c, 10);
-    }
-  }
-};
-
 // The RTSP path (rtsp.sh's): the drive served live by gst-rtsp-server on
 // 127.0.0.1, recorded, then SIGINT: exit 0, the drive with an rtsp:// URI.
 TEST_F(PpdRecord, AnRtspStreamIsRecordedUntilSigint) {
@@ -412,7 +284,7 @@ TEST_F(PpdRecord, AnRtspStreamIsRecordedUntilSigint) {
   const int port = freePort();
   ASSERT_GT(port, 0);
 
-  Child server = startServer(port, video_, out / "server.log");
+  Child server = startRtspServer(port, video_, out / "server.log");
   ASSERT_GT(server.pid, 0);
   StopOnExit stop_server{server};
   int code = 0;
@@ -506,7 +378,7 @@ TEST_F(PpdRecord, AnRtspCameraThatGoesAwayTwiceIsReconnected) {
   const double lost_at[2] = {28.0, 49.0};
   const int port = freePort();
   ASSERT_GT(port, 0);
-  Child server = startServer(port, video, out / "server-0.log");
+  Child server = startRtspServer(port, video, out / "server-0.log");
   StopOnExit stop_server{server};
   ASSERT_TRUE(waitForLine(server, "ready", 60)) << readFile(server.log);
   const std::string url = "rtsp://127.0.0.1:" + std::to_string(port) + "/drive";
@@ -535,7 +407,7 @@ TEST_F(PpdRecord, AnRtspCameraThatGoesAwayTwiceIsReconnected) {
     const fs::path rest = out / ("drive-from-" + std::to_string(k + 1) + ".webm");
     ASSERT_EQ(trimVideo(video, rest, lost_at[k] + 10.0, &resumed_at[k]), "");
     while (g_get_monotonic_time() < back_us) g_usleep(20000);
-    server = startServer(port, rest, out / ("server-" + std::to_string(k + 1) + ".log"));
+    server = startRtspServer(port, rest, out / ("server-" + std::to_string(k + 1) + ".log"));
     const std::string gap_line = "gap " + std::to_string(k + 1) + ":";
     const bool back = waitForLine(rec, gap_line, 30);
     reconnect_s[k] = double(g_get_monotonic_time() - back_us) / G_USEC_PER_SEC;
