@@ -22,6 +22,12 @@
  * |[
  * gst-launch-1.0 ppdsimsrc scenario=drive drive-duration=600 seed=7 ! video/x-raw,width=1242,height=375,framerate=10/1 ! fakesink
  * ]| a 10-minute random drive at KITTI's size and rate.
+ *
+ * With `is-live`, frames come at their time on the clock, as from a camera;
+ * and, as a camera does, when the renderer falls behind (a loaded machine,
+ * a large frame) the frames whose time has passed are skipped rather than
+ * delivered late (`drop-late`), so that the simulator's own lag never
+ * counts as the pipeline's latency.
  */
 #include "gstppdsimsrc.h"
 
@@ -44,6 +50,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_ppd_sim_src_debug);
 #define DEFAULT_SEED 1
 #define DEFAULT_DRIVE_DURATION 120.0
 #define DEFAULT_NOISE 1.0
+#define DEFAULT_DROP_LATE TRUE
 
 enum {
   PROP_0,
@@ -52,6 +59,7 @@ enum {
   PROP_DRIVE_DURATION,
   PROP_GROUND_TRUTH,
   PROP_IS_LIVE,
+  PROP_DROP_LATE,
   PROP_TEXTURE_FOLDER,
   PROP_NOISE,
   PROP_EXPOSURE_WOBBLE,
@@ -75,6 +83,7 @@ struct _GstPpdSimSrc {
   gdouble drive_duration;
   gchar *ground_truth;
   gboolean is_live;
+  gboolean drop_late;
   gchar *texture_folder;
   gdouble noise;
   gdouble exposure_wobble;
@@ -84,6 +93,7 @@ struct _GstPpdSimSrc {
   SimState *state;
   GstVideoInfo info;
   long long frame;
+  guint64 skipped;               /* frames a live camera did not capture */
 };
 
 G_DEFINE_TYPE (GstPpdSimSrc, gst_ppd_sim_src, GST_TYPE_PUSH_SRC);
@@ -145,6 +155,9 @@ gst_ppd_sim_src_set_property (GObject * object, guint prop_id,
       GST_OBJECT_UNLOCK (self);
       gst_base_src_set_live (GST_BASE_SRC (self), g_value_get_boolean (value));
       return;
+    case PROP_DROP_LATE:
+      self->drop_late = g_value_get_boolean (value);
+      break;
     case PROP_TEXTURE_FOLDER:
       g_free (self->texture_folder);
       self->texture_folder = g_value_dup_string (value);
@@ -187,6 +200,9 @@ gst_ppd_sim_src_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_IS_LIVE:
       g_value_set_boolean (value, self->is_live);
+      break;
+    case PROP_DROP_LATE:
+      g_value_set_boolean (value, self->drop_late);
       break;
     case PROP_TEXTURE_FOLDER:
       g_value_set_string (value, self->texture_folder);
@@ -274,6 +290,7 @@ gst_ppd_sim_src_start (GstBaseSrc * src)
   self->state = new SimState ();
   self->state->drive = std::move (drive);
   self->frame = 0;
+  self->skipped = 0;
   GST_INFO_OBJECT (self, "drive of %zu chapters, %.1f s",
       self->state->drive->chapters ().size (), self->state->drive->duration ());
   return TRUE;
@@ -297,6 +314,9 @@ gst_ppd_sim_src_stop (GstBaseSrc * src)
 {
   GstPpdSimSrc *self = GST_PPD_SIM_SRC (src);
 
+  if (self->skipped)
+    GST_INFO_OBJECT (self, "%" G_GUINT64_FORMAT " of %lld frames skipped: the renderer was "
+        "behind the clock", self->skipped, self->frame);
   finish_truth (self);
   delete self->state;
   self->state = NULL;
@@ -472,6 +492,39 @@ convert_frame (const cv::Mat & bgr, GstVideoFrame * frame)
   }
 }
 
+/* Live, behind the clock: on to the frame being captured now. The frames
+ * in between are not rendered; their ground truth has the ego only. */
+static void
+skip_late_frames (GstPpdSimSrc * self)
+{
+  SimState *st = self->state;
+  GST_OBJECT_LOCK (self);
+  const gboolean drop = self->drop_late;
+  GST_OBJECT_UNLOCK (self);
+  if (!drop || !gst_base_src_is_live (GST_BASE_SRC (self)))
+    return;
+  GstClock *clock = gst_element_get_clock (GST_ELEMENT (self));
+  if (!clock)
+    return;
+  const GstClockTime now = gst_clock_get_time (clock);
+  gst_object_unref (clock);
+  const GstClockTime base = gst_element_get_base_time (GST_ELEMENT (self));
+  if (now <= base)
+    return;
+  const gint fn = GST_VIDEO_INFO_FPS_N (&self->info), fd = GST_VIDEO_INFO_FPS_D (&self->info);
+  /* The newest frame whose capture time has come. */
+  const long long due = MIN ((long long) gst_util_uint64_scale (now - base, fn, fd * GST_SECOND),
+      st->drive->frameCount ());
+  if (due <= self->frame)
+    return;
+  GST_LOG_OBJECT (self, "%lld frames late: skipping them", due - self->frame);
+  for (; self->frame < due; self->frame++) {
+    if (st->truth)
+      st->truth->addUncapturedFrame (st->drive->frame (self->frame));
+    self->skipped++;
+  }
+}
+
 static GstFlowReturn
 gst_ppd_sim_src_fill (GstPushSrc * psrc, GstBuffer * buffer)
 {
@@ -482,6 +535,7 @@ gst_ppd_sim_src_fill (GstPushSrc * psrc, GstBuffer * buffer)
     GST_ELEMENT_ERROR (self, CORE, NEGOTIATION, ("Not negotiated."), (NULL));
     return GST_FLOW_NOT_NEGOTIATED;
   }
+  skip_late_frames (self);
   if (self->frame >= st->drive->frameCount ()) {
     GST_DEBUG_OBJECT (self, "end of the drive");
     finish_truth (self);
@@ -574,6 +628,12 @@ gst_ppd_sim_src_class_init (GstPpdSimSrcClass * klass)
       g_param_spec_boolean ("is-live", "Is live",
           "Act as a live camera: frames come at their time on the clock",
           FALSE, rw));
+  g_object_class_install_property (gobject_class, PROP_DROP_LATE,
+      g_param_spec_boolean ("drop-late", "Drop late",
+          "Live: skip the frames whose capture time passed while the last one "
+          "was rendered, as a camera does (their ground truth says "
+          "captured: false); FALSE renders every frame, late",
+          DEFAULT_DROP_LATE, rw));
   g_object_class_install_property (gobject_class, PROP_TEXTURE_FOLDER,
       g_param_spec_string ("texture-folder", "Texture folder",
           "Folder of images (PNG, JPEG, searched recursively), or a text file "
@@ -617,6 +677,7 @@ gst_ppd_sim_src_init (GstPpdSimSrc * self)
   self->seed = DEFAULT_SEED;
   self->drive_duration = DEFAULT_DRIVE_DURATION;
   self->noise = DEFAULT_NOISE;
+  self->drop_late = DEFAULT_DROP_LATE;
   gst_video_info_init (&self->info);
   gst_base_src_set_format (GST_BASE_SRC (self), GST_FORMAT_TIME);
   gst_base_src_set_live (GST_BASE_SRC (self), FALSE);

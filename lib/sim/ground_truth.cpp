@@ -106,8 +106,14 @@ void GroundTruthWriter::write(const std::string& s) {
   if (json_ && std::fwrite(s.data(), 1, s.size(), json_) != s.size()) ok_ = false;
 }
 
-void GroundTruthWriter::addFrame(const FrameState& f, const std::vector<ObjectView>& views) {
+void GroundTruthWriter::addUncapturedFrame(const FrameState& f) { writeFrame(f, nullptr); }
+
+void GroundTruthWriter::addFrame(const FrameState& f, const std::vector<ObjectView>& views) { writeFrame(f, &views); }
+
+void GroundTruthWriter::writeFrame(const FrameState& f, const std::vector<ObjectView>* captured) {
   if (!json_) return;
+  static const std::vector<ObjectView> kNone;
+  const std::vector<ObjectView>& views = captured ? *captured : kNone;
   Json fr = Json::object();
   fr["frame"] = double(f.index);
   fr["t"] = f.t;
@@ -148,6 +154,7 @@ void GroundTruthWriter::addFrame(const FrameState& f, const std::vector<ObjectVi
     objs.push(std::move(j));
   }
   fr["objects"] = std::move(objs);
+  if (!captured) fr["captured"] = false;
   write((first_frame_ ? "" : ",\n") + fr.dump());
   first_frame_ = false;
 

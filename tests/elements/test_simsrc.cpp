@@ -1,5 +1,6 @@
 // ppdsimsrc: negotiates the formats it lists, stamps frames by their time,
 // is deterministic, writes valid ground truth, and fails clearly on bad input.
+#include "child_process.hpp"
 #include "pipeline.hpp"
 
 #include "ppd/json.hpp"
@@ -162,6 +163,47 @@ TEST(PpdSimSrc, LiveSourceDeliversFramesAtTheirTime) {
   const double secs = double(g_get_monotonic_time() - start) / 1e6;
   ASSERT_EQ(p.pts.size(), 6u) << p.error;
   EXPECT_GE(secs, 0.45);  // frame 5 is due 0.5 s after frame 0
+}
+
+// A consumer that takes 100 ms a frame behind a 30 fps live camera: the
+// camera skips the frames whose time passed (each delivered one is the
+// frame of its moment), unless drop-late is off; the ground truth still has
+// every frame, the skipped ones marked.
+TEST(PpdSimSrc, ALiveCameraBehindTheClockSkipsFramesInsteadOfLagging) {
+  const std::string caps = "video/x-raw,width=160,height=90,framerate=30/1 ! identity sleep-time=100000";
+  const std::string path = tempPath("gt-live.json");
+  Pulled dropping = pull("ppdsimsrc scenario=cruise is-live=true ground-truth=" + path, caps, 20);
+  Pulled lagging = pull("ppdsimsrc scenario=cruise is-live=true drop-late=false", caps, 20);
+  ASSERT_EQ(dropping.pts.size(), 20u) << dropping.error;
+  ASSERT_EQ(lagging.pts.size(), 20u) << lagging.error;
+  // Late: every frame, 1/30 s apart, however long they took to come.
+  EXPECT_EQ(lagging.pts.back() - lagging.pts.front(), gst_util_uint64_scale(19, GST_SECOND, 30));
+  // Dropping: about a frame a 100 ms (at least 3 frames apart on average).
+  const double span = double(dropping.pts.back() - dropping.pts.front()) / GST_SECOND;
+  EXPECT_GE(span, 19 * 0.1 * 0.9) << "the camera did not keep up with the clock";
+  for (std::size_t i = 1; i < dropping.pts.size(); i++) EXPECT_GT(dropping.pts[i], dropping.pts[i - 1]);
+
+  const ppd::Json gt = ppd::Json::parse(readFile(path));
+  const auto& frames = gt.find("frames")->asArray();
+  int uncaptured = 0;
+  long long first = -1;  // the first frame captured (0 unless the start was late)
+  for (std::size_t i = 0; i < frames.size(); i++) {
+    EXPECT_EQ(frames[i].find("frame")->asNumber(), double(i));
+    const ppd::Json* captured = frames[i].find("captured");
+    if (captured && !captured->asBool()) {
+      uncaptured++;
+      EXPECT_TRUE(frames[i].find("objects")->asArray().empty());
+    } else if (first < 0) {
+      first = (long long)i;
+    }
+  }
+  // The base class shifts a live source's times by its startup latency (how
+  // late the first frame was): count frames from the first one's time.
+  const long long last =
+      first + (long long)(gst_util_uint64_scale_round(dropping.pts.back() - dropping.pts.front(), 30, GST_SECOND));
+  EXPECT_EQ((long long)frames.size(), last + 1) << "every frame up to the last, at its index";
+  EXPECT_EQ(uncaptured, int(frames.size()) - 20);
+  g_unlink(path.c_str());
 }
 
 TEST(PpdSimSrc, TextureFolderDressesVehicles) {

@@ -24,6 +24,10 @@ class GroundTruthWriter {
 
   // Frames in order, each once.
   void addFrame(const FrameState& frame, const std::vector<ObjectView>& views);
+  // A frame a live camera did not capture (it fell behind the clock): the
+  // ego's state, "captured": false and no objects, so that the file still
+  // has every frame of the drive at its index.
+  void addUncapturedFrame(const FrameState& frame);
   // Writes the events and closes both files. Called by the destructor if not before.
   void finish(const std::vector<LabelledEvent>& events);
   bool ok() const { return ok_; }
@@ -33,6 +37,7 @@ class GroundTruthWriter {
 
  private:
   void write(const std::string& s);
+  void writeFrame(const FrameState& frame, const std::vector<ObjectView>* views);  // null: not captured
   std::FILE* json_ = nullptr;
   std::FILE* poses_ = nullptr;
   CameraMount mount_;
