@@ -763,8 +763,12 @@ ppd_clip_recorder_new (const PpdClipRecorderSettings * s, PpdClipDoneFunc done,
   gst_pad_add_probe (scale_sink, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, choose_size, rec, NULL);
   gst_object_unref (scale_sink);
   /* Realtime, fastest settings: the recorder runs beside the analysis on
-   * every frame of the drive. Keyframes come from force_keyframes(). */
-  g_object_set (rec->encoder, "deadline", (gint64) 1, "cpu-used", 8, "threads", 1,
+   * every frame of the drive. cpu-used 16, VP8's fastest: with 8 the ring
+   * cost the whole 1280x720 pipeline 25.9 -> 30.6 fps (one pair of runs,
+   * CPU 60 -> 49 ms a frame; tools/ppd-bench-pipeline), and 640-wide clips
+   * look the same at the same bitrate. Keyframes come from
+   * force_keyframes(). */
+  g_object_set (rec->encoder, "deadline", (gint64) 1, "cpu-used", 16, "threads", 1,
       "lag-in-frames", 0, "target-bitrate", (gint) MIN (s->bitrate, (guint) G_MAXINT),
       "end-usage", 1 /* cbr */, "keyframe-max-dist", 1 << 20, NULL);
   g_object_set (rec->appsink, "sync", FALSE, "enable-last-sample", FALSE,

@@ -9,6 +9,10 @@
 #
 #   tools/bench-live.sh [DURATION_S (300)] [WIDTHxHEIGHT (640x360)] [DETECTOR (dnn)] [OUTDIR]
 #
+# PPD_SIM_PROPS adds properties to the camera (drop-late=false: a camera that
+# delivers every frame late when the machine is busy, as the simulator did
+# before it dropped frames as cameras do).
+#
 # DETECTOR dnn takes YOLOX-nano (PPD_MODEL, default
 # ../shared/data/models/yolox-nano/yolox_nano.onnx): at 640x360 the chain
 # then manages a few frames a second on a 2-core machine while the camera
@@ -34,7 +38,7 @@ export GST_PLUGIN_PATH=$BUILD/plugins${GST_PLUGIN_PATH:+:$GST_PLUGIN_PATH}
 # The simulator's camera: 60 degrees, 1.4 m.
 FX=$(awk -v w="$W" 'BEGIN { printf "%.4f", (w / 2) / (sin(3.14159265358979 / 6) / cos(3.14159265358979 / 6)) }')
 
-export PPD_RECORD_V4L2_SOURCE="ppdsimsrc scenario=drive drive-duration=$((DURATION + 30)) seed=11 is-live=true \
+export PPD_RECORD_V4L2_SOURCE="ppdsimsrc scenario=drive drive-duration=$((DURATION + 30)) seed=11 is-live=true ${PPD_SIM_PROPS:-} \
 ground-truth=$OUT/drive.json ! capsfilter caps=video/x-raw,width=$W,height=$H,framerate=30/1"
 "$BUILD/tools/ppd-record" --diary "$OUT/diary.db" --no-clips --fx "$FX" --fy "$FX" --camera-height 1.4 \
   --detector "$DETECTOR" "${model_args[@]}" /dev/ppd-bench-camera > "$OUT/record.log" 2>&1 &

@@ -94,3 +94,8 @@ ppd_record_exe = executable('ppd-record', 'ppd-record.cpp',
 executable('ppd-bench-overlay', 'ppd-bench-overlay.cpp',
   cpp_args : ['-DPPD_PLUGIN_BUILD_DIR="' + plugins_build_dir + '"'],
   dependencies : [gst_dep, gstvideo_dep, gstcheck_dep, ppdmeta_dep])
+# The end-to-end benchmark (issue 10): fps of decoding alone and of each
+# element added in turn, CPU per element, peak memory (bench/pipeline.sh).
+executable('ppd-bench-pipeline', 'ppd-bench-pipeline.cpp',
+  cpp_args : ['-DPPD_PLUGIN_BUILD_DIR="' + plugins_build_dir + '"'],
+  dependencies : [gst_dep])

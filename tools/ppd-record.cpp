@@ -3,7 +3,7 @@
 // the whole ppd chain (docs/pipelines.md):
 //
 //   SOURCE ! decode ! [clocksync] ! queue ! videoconvert ! ppdodometry ! queue
-//     ! ppddetect ! ppdtrack ! ppdevents ! ppddiarysink location=DIARY clip-folder=CLIPS
+//     ! ppddetect ! queue ! ppdtrack ! ppdevents ! ppddiarysink location=DIARY clip-folder=CLIPS
 //
 //   ppd-record [options] SOURCE
 //
@@ -715,10 +715,11 @@ bool build(Recorder &r) {
   GstElement *odometry = make("ppdodometry", "odometry");
   GstElement *mid_queue = r.mid_queue = make("queue", "analysis");
   GstElement *detect = make("ppddetect", "detect");
+  GstElement *tail_queue = make("queue", "tracking");
   GstElement *track = make("ppdtrack", "track");
   GstElement *events = make("ppdevents", "events");
   r.sink = make("ppddiarysink", "diary");
-  for (GstElement *e : {r.entry_queue, convert, format, odometry, mid_queue, detect, track, events, r.sink})
+  for (GstElement *e : {r.entry_queue, convert, format, odometry, mid_queue, detect, tail_queue, track, events, r.sink})
     if (!e) return false;
 
   if (r.src.live || o.realtime) {
@@ -735,6 +736,12 @@ bool build(Recorder &r) {
   // the frames that go on carry the ego motion measured at the full rate.
   g_object_set(mid_queue, "max-size-buffers", 1u, "max-size-bytes", 0u, "max-size-time", guint64(0), nullptr);
   if (r.src.live || o.realtime) gst_util_set_object_arg(G_OBJECT(mid_queue), "leaky", "downstream");
+  // And one for tracking, events and the diary, off the detector's thread:
+  // on two cores the tail runs while the detector works on the next frame
+  // (1280x720 with HOG: 28.5 -> 29.6 fps, the mean of five interleaved
+  // pairs of runs, 4 of 5 faster; docs/pipelines.md). Never leaky: a
+  // frame dropped here would have cost its detection for nothing.
+  g_object_set(tail_queue, "max-size-buffers", 1u, "max-size-bytes", 0u, "max-size-time", guint64(0), nullptr);
 
   GstCaps *i420 = gst_caps_from_string("video/x-raw,format=I420");
   g_object_set(format, "caps", i420, nullptr);
@@ -777,7 +784,7 @@ bool build(Recorder &r) {
     g_object_set(r.sink, "clip-folder", clips.c_str(), nullptr);
   }
 
-  for (GstElement *e : {r.entry_queue, convert, format, odometry, mid_queue, detect, track, events, r.sink})
+  for (GstElement *e : {r.entry_queue, convert, format, odometry, mid_queue, detect, tail_queue, track, events, r.sink})
     chain.push_back(e);
   for (GstElement *e : chain) gst_bin_add(bin, e);
   for (std::size_t i = 0; i + 1 < chain.size(); i++)

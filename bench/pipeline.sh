@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# The end-to-end benchmark (issue 10): on a 1280x720 30 fps simulated drive
+# (H.264 in MP4, as dashcams write) and on the real clips in
+# ../shared/data/dashcam, frames per second of decoding alone, of each
+# element added in turn and of the whole default pipeline, all in one run;
+# CPU time per element; peak memory of each stage (tools/ppd-bench-pipeline).
+#
+#   bench/pipeline.sh [DETECTOR (hog)] [SECONDS (30)] [OUTDIR]
+#
+# DETECTOR hog is ppd-record's default; dnn takes YOLOX-nano (PPD_MODEL,
+# default ../shared/data/models/yolox-nano/yolox_nano.onnx). Extra options
+# for the tool in PPD_BENCH_ARGS (for example "--interval 3").
+set -euo pipefail
+
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+BUILD=${PPD_BUILD_DIR:-$ROOT/build}
+DETECTOR=${1:-hog}
+SECONDS_=${2:-30}
+OUT=${3:-$(mktemp -d)}
+DATA=${PPD_SHARED_DATA:-$ROOT/../shared/data}
+MODEL=${PPD_MODEL:-$DATA/models/yolox-nano/yolox_nano.onnx}
+mkdir -p "$OUT"
+export GST_PLUGIN_PATH=$BUILD/plugins${GST_PLUGIN_PATH:+:$GST_PLUGIN_PATH}
+
+args=(--detector "$DETECTOR")
+[ "$DETECTOR" = dnn ] && args+=(--model "$MODEL")
+# shellcheck disable=SC2206
+args+=(${PPD_BENCH_ARGS:-})
+
+# The simulator's camera: 60 degrees, 1.4 m; at 1280 px wide fx = 1108.5.
+drive=$OUT/drive-1280x720-30fps.mp4
+if [ ! -s "$drive" ]; then
+  echo "rendering ${SECONDS_} s of a 1280x720 30 fps drive into $drive"
+  gst-launch-1.0 -q ppdsimsrc scenario=drive drive-duration="$SECONDS_" seed=5 \
+    ! video/x-raw,width=1280,height=720,framerate=30/1 ! videoconvert \
+    ! openh264enc bitrate=8000000 gop-size=30 ! h264parse ! mp4mux ! filesink location="$drive"
+fi
+nproc_=$(nproc)
+echo "machine: $nproc_ cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')"
+"$BUILD/tools/ppd-bench-pipeline" "${args[@]}" --fx 1108.5 --camera-height 1.4 "$drive"
+for clip in "$DATA"/dashcam/*.mp4; do
+  [ -e "$clip" ] || continue
+  "$BUILD/tools/ppd-bench-pipeline" "${args[@]}" "$clip"
+done
