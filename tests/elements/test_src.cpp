@@ -198,16 +198,6 @@ class PpdSrc : public ::testing::Test {
     if (video_.empty() || !fs::exists(video_)) GTEST_FAIL() << "no camera video";
   }
 
-  // The server on a fresh port, listening; its URL into `url`.
-  ::testing::AssertionResult startCamera(Child* server, int* port, std::string* url, const char* log_name) {
-    if (*port <= 0) *port = freePort();
-    if (*port <= 0) return ::testing::AssertionFailure() << "no free port";
-    *server = startRtspServer(*port, video_, dir_ / log_name);
-    if (!waitForLine(*server, "ready", 60))
-      return ::testing::AssertionFailure() << "the RTSP server did not start:\n" << readFile(server->log);
-    *url = "rtsp://127.0.0.1:" + std::to_string(*port) + "/drive";
-    return ::testing::AssertionSuccess();
-  }
 };
 
 fs::path PpdSrc::dir_;
@@ -216,23 +206,59 @@ fs::path PpdSrc::video_;
 // Generous: the build may be instrumented, the machine a loaded 2-core one.
 constexpr double kFirstVideoS = 60;
 
-TEST_F(PpdSrc, ACameraThatGoesAwayIsRebuiltUntilItIsBackAndTheStreamGoesOn) {
-  if (!haveRtspServer()) GTEST_SKIP() << "no gst-rtsp-server for Python (Debian: gir1.2-gst-rtsp-server-1.0)";
-  int port = 0;
-  std::string url;
-  Child server;
-  ASSERT_TRUE(startCamera(&server, &port, &url, "server-a0.log"));
-  StopOnExit stop_server{server};
-  // Attempts every 10-20 ms: hundreds of rebuilds while the camera is away.
-  Recording rec("uri=" + url + " timeout=1 retry-delay=0.01 max-retry-delay=0.02");
-  ASSERT_TRUE(rec.ok()) << rec.parseError();
-  ASSERT_NE(gst_element_set_state(rec.pipeline(), GST_STATE_PLAYING), GST_STATE_CHANGE_FAILURE);
-  ASSERT_TRUE(rec.pumpUntil(kFirstVideoS, [&] { return rec.buffers() >= 15 || !rec.error.empty(); }))
-      << "no video from the camera";
-  ASSERT_EQ(rec.error, "");
+// The tests with a camera: the RTSP server serving the video, stopped at the
+// end; `url_` is where.
+class PpdSrcCamera : public PpdSrc {
+ protected:
+  void SetUp() override {
+    PpdSrc::SetUp();
+    if (HasFatalFailure()) return;
+    if (!haveRtspServer()) GTEST_SKIP() << "no gst-rtsp-server for Python (Debian: gir1.2-gst-rtsp-server-1.0)";
+    port_ = freePort();
+    ASSERT_GT(port_, 0) << "no free port";
+    ASSERT_TRUE(startCamera());
+    url_ = "rtsp://127.0.0.1:" + std::to_string(port_) + "/drive";
+  }
+  void TearDown() override {
+    if (server_.pid > 0) {
+      kill(server_.pid, SIGTERM);
+      waitChild(server_, 10);
+    }
+  }
 
-  kill(server.pid, SIGKILL);
-  waitChild(server, 10);
+  // The server (again, on the same port), listening.
+  ::testing::AssertionResult startCamera() {
+    server_ = startRtspServer(port_, video_, dir_ / ("server-" + std::to_string(starts_++) + ".log"));
+    if (!waitForLine(server_, "ready", 60))
+      return ::testing::AssertionFailure() << "the RTSP server did not start:\n" << readFile(server_.log);
+    return ::testing::AssertionSuccess();
+  }
+  void killCamera() {
+    kill(server_.pid, SIGKILL);  // gone, without a goodbye
+    waitChild(server_, 10);
+  }
+  // `rec` playing, with `frames` frames from the camera through.
+  ::testing::AssertionResult playFirstFrames(Recording& rec, int frames) {
+    if (!rec.ok()) return ::testing::AssertionFailure() << rec.parseError();
+    if (gst_element_set_state(rec.pipeline(), GST_STATE_PLAYING) == GST_STATE_CHANGE_FAILURE)
+      return ::testing::AssertionFailure() << "cannot start: " << rec.error;
+    if (!rec.pumpUntil(kFirstVideoS, [&] { return rec.buffers() >= frames || !rec.error.empty(); }))
+      return ::testing::AssertionFailure() << "no video from the camera";
+    if (!rec.error.empty()) return ::testing::AssertionFailure() << rec.error;
+    return ::testing::AssertionSuccess();
+  }
+
+  int port_ = 0, starts_ = 0;
+  std::string url_;
+  Child server_;
+};
+
+TEST_F(PpdSrcCamera, ACameraThatGoesAwayIsRebuiltUntilItIsBackAndTheStreamGoesOn) {
+  // Attempts every 10-20 ms: hundreds of rebuilds while the camera is away.
+  Recording rec("uri=" + url_ + " timeout=1 retry-delay=0.01 max-retry-delay=0.02");
+  ASSERT_TRUE(playFirstFrames(rec, 15));
+
+  killCamera();
   // Away for a while, with an application pausing and resuming the pipeline
   // in the middle of it (as one does on CLOCK_LOST).
   rec.pumpFor(4);
@@ -246,7 +272,7 @@ TEST_F(PpdSrc, ACameraThatGoesAwayIsRebuiltUntilItIsBackAndTheStreamGoesOn) {
   EXPECT_EQ(reconnections, 0u);
   const int before = rec.buffers();
 
-  ASSERT_TRUE(startCamera(&server, &port, &url, "server-a1.log"));
+  ASSERT_TRUE(startCamera());
   ASSERT_TRUE(rec.pumpUntil(kFirstVideoS, [&] {
     std::lock_guard<std::mutex> lock(rec.sink().m);
     return rec.sink().buffers_after_gap >= 15 || !rec.error.empty();
@@ -264,38 +290,19 @@ TEST_F(PpdSrc, ACameraThatGoesAwayIsRebuiltUntilItIsBackAndTheStreamGoesOn) {
   EXPECT_GT(rec.sink().last_rt, rec.sink().rt_before_gap + 8 * GST_SECOND);
 }
 
-TEST_F(PpdSrc, GivesUpWithAnErrorAfterMaxRetries) {
-  if (!haveRtspServer()) GTEST_SKIP() << "no gst-rtsp-server for Python (Debian: gir1.2-gst-rtsp-server-1.0)";
-  int port = 0;
-  std::string url;
-  Child server;
-  ASSERT_TRUE(startCamera(&server, &port, &url, "server-b.log"));
-  StopOnExit stop_server{server};
-  Recording rec("uri=" + url + " timeout=1 retry-delay=0.05 max-retries=3");
-  ASSERT_TRUE(rec.ok()) << rec.parseError();
-  ASSERT_NE(gst_element_set_state(rec.pipeline(), GST_STATE_PLAYING), GST_STATE_CHANGE_FAILURE);
-  ASSERT_TRUE(rec.pumpUntil(kFirstVideoS, [&] { return rec.buffers() >= 5 || !rec.error.empty(); }));
-  ASSERT_EQ(rec.error, "");
-  kill(server.pid, SIGKILL);
-  waitChild(server, 10);
+TEST_F(PpdSrcCamera, GivesUpWithAnErrorAfterMaxRetries) {
+  Recording rec("uri=" + url_ + " timeout=1 retry-delay=0.05 max-retries=3");
+  ASSERT_TRUE(playFirstFrames(rec, 5));
+  killCamera();
   ASSERT_TRUE(rec.pumpUntil(30, [&] { return !rec.error.empty(); })) << "no error after 3 failed attempts";
   EXPECT_NE(rec.error.find("after 3 attempts"), std::string::npos) << rec.error;
   EXPECT_EQ(rec.sources_lost, 4) << "the loss and three failed attempts";
 }
 
-TEST_F(PpdSrc, EosDuringAnOutageEndsTheStream) {
-  if (!haveRtspServer()) GTEST_SKIP() << "no gst-rtsp-server for Python (Debian: gir1.2-gst-rtsp-server-1.0)";
-  int port = 0;
-  std::string url;
-  Child server;
-  ASSERT_TRUE(startCamera(&server, &port, &url, "server-c.log"));
-  StopOnExit stop_server{server};
-  Recording rec("uri=" + url + " timeout=1 retry-delay=0.2");
-  ASSERT_TRUE(rec.ok()) << rec.parseError();
-  ASSERT_NE(gst_element_set_state(rec.pipeline(), GST_STATE_PLAYING), GST_STATE_CHANGE_FAILURE);
-  ASSERT_TRUE(rec.pumpUntil(kFirstVideoS, [&] { return rec.buffers() >= 5 || !rec.error.empty(); }));
-  kill(server.pid, SIGKILL);
-  waitChild(server, 10);
+TEST_F(PpdSrcCamera, EosDuringAnOutageEndsTheStream) {
+  Recording rec("uri=" + url_ + " timeout=1 retry-delay=0.2");
+  ASSERT_TRUE(playFirstFrames(rec, 5));
+  killCamera();
   ASSERT_TRUE(rec.pumpUntil(30, [&] { return rec.sources_lost >= 2; }));
   // The user stops the recording while the camera is away: the stream ends
   // (a sink finishes its file) instead of waiting for a camera.
