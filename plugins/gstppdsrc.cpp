@@ -295,10 +295,11 @@ manage_source_state (GstPpdSrc * self, GstState state)
   g_mutex_unlock (&self->source_lock);
 }
 
-/* Called with source_lock. */
+/* Takes source_lock. */
 static void
 remove_source (GstPpdSrc * self, GstElement * dec)
 {
+  g_mutex_lock (&self->source_lock);
   /* Out of the bin's state changes first (the first source is not managed):
    * a pipeline going back to PLAYING in another thread would start it again
    * between its NULL and its removal. */
@@ -312,6 +313,7 @@ remove_source (GstPpdSrc * self, GstElement * dec)
   }
   gst_bin_remove (GST_BIN (self), dec);
   GST_OBJECT_FLAG_SET (self, GST_ELEMENT_FLAG_SOURCE);
+  g_mutex_unlock (&self->source_lock);
 }
 
 /* Tears down lost sources and builds new ones, off the streaming threads. */
@@ -368,11 +370,8 @@ watchdog_loop (gpointer data)
                     "reason", G_TYPE_STRING, reason, "attempts", G_TYPE_INT, attempt,
                     "retry-in", G_TYPE_DOUBLE, delay, NULL)));
         g_free (reason);
-        if (old) {
-          g_mutex_lock (&self->source_lock);
+        if (old)
           remove_source (self, old);
-          g_mutex_unlock (&self->source_lock);
-        }
         g_mutex_lock (&self->lock);
         continue;
       }
@@ -728,11 +727,8 @@ stop_source (GstPpdSrc * self)
   self->linked = FALSE;
   self->state = SOURCE_IDLE;
   g_mutex_unlock (&self->lock);
-  if (old) {
-    g_mutex_lock (&self->source_lock);
+  if (old)
     remove_source (self, old);
-    g_mutex_unlock (&self->source_lock);
-  }
   gst_pad_set_active (self->inner, FALSE);
 }
 
