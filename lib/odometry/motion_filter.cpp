@@ -8,47 +8,41 @@ void MotionFilter::push(double t, double dt, double distance, double yaw, bool s
   yaw_total_ += yaw;
   if (stationary) {
     // Standing still is measured exactly (no flow): certain zero.
-    speed_ = accel_ = yaw_rate_ = 0;
-    P_[0][0] = P_[0][1] = P_[1][0] = 0;
-    P_[1][1] = 1.0;  // acceleration on moving off is unknown
+    state_ = State();
+    state_.P[1][1] = 1.0;  // acceleration on moving off is unknown
     initialised_ = true;
+    holding_ = false;
   } else if (dt > 0) {
-    if (initialised_) {
-      // Predict with constant acceleration; white jerk as process noise.
-      speed_ += accel_ * dt;
-      const double q = p_.jerk * p_.jerk, dt2 = dt * dt;
-      const double p00 = P_[0][0] + dt * (P_[1][0] + P_[0][1]) + dt2 * P_[1][1] + q * dt2 * dt / 3;
-      const double p01 = P_[0][1] + dt * P_[1][1] + q * dt2 / 2;
-      const double p11 = P_[1][1] + q * dt;
-      P_[0][0] = p00;
-      P_[0][1] = P_[1][0] = p01;
-      P_[1][1] = p11;
-    }
+    if (initialised_) predict(state_, dt);
     if (measured) {
       const double z = distance / dt;
       if (!initialised_) {
-        speed_ = z;
-        accel_ = 0;
-        const double r = std::max(p_.min_speed_noise, p_.step_noise * z);
-        P_[0][0] = r * r;
-        P_[0][1] = P_[1][0] = 0;
-        P_[1][1] = 4.0;  // (2 m/s²)²
-        initialised_ = true;
+        start(z);
+      } else if (holding_) {
+        // The held step was real if this one follows from it.
+        State with_held = before_held_;
+        update(with_held, held_speed_);
+        predict(with_held, dt);
+        holding_ = false;
+        if (withinGate(with_held, z)) {
+          state_ = with_held;
+          update(state_, z);
+        } else if (withinGate(state_, z)) {
+          update(state_, z);
+        } else {
+          start(z);
+        }
+      } else if (withinGate(state_, z)) {
+        update(state_, z);
       } else {
-        const double r = std::max(p_.min_speed_noise, p_.step_noise * std::max(z, speed_));
-        const double s = P_[0][0] + r * r;
-        const double k0 = P_[0][0] / s, k1 = P_[1][0] / s;
-        const double innovation = z - speed_;
-        speed_ += k0 * innovation;
-        accel_ += k1 * innovation;
-        const double p00 = (1 - k0) * P_[0][0], p01 = (1 - k0) * P_[0][1];
-        const double p11 = P_[1][1] - k1 * P_[0][1];
-        P_[0][0] = p00;
-        P_[0][1] = P_[1][0] = p01;
-        P_[1][1] = p11;
+        holding_ = true;
+        before_held_ = state_;
+        held_speed_ = z;
       }
       // A car does not reverse in this model: braking ends at zero.
-      if (speed_ < 0) speed_ = 0;
+      if (state_.speed < 0) state_.speed = 0;
+    } else {
+      holding_ = false;  // a step without a scale between: the held one stays unused
     }
   }
   // Yaw rate: least-squares slope of the accumulated yaw over the window.
@@ -73,6 +67,51 @@ void MotionFilter::push(double t, double dt, double distance, double yaw, bool s
     yaw_rate_ = (n * sty - st * sy) / den;
   else
     yaw_rate_ = dt > 0 ? yaw / dt : 0;
+}
+
+void MotionFilter::predict(State& x, double dt) const {
+  // Constant acceleration; white jerk as process noise.
+  x.speed += x.accel * dt;
+  const double q = p_.jerk * p_.jerk, dt2 = dt * dt;
+  const double p00 = x.P[0][0] + dt * (x.P[1][0] + x.P[0][1]) + dt2 * x.P[1][1] + q * dt2 * dt / 3;
+  const double p01 = x.P[0][1] + dt * x.P[1][1] + q * dt2 / 2;
+  const double p11 = x.P[1][1] + q * dt;
+  x.P[0][0] = p00;
+  x.P[0][1] = x.P[1][0] = p01;
+  x.P[1][1] = p11;
+}
+
+double MotionFilter::noise(const State& x, double z) const {
+  return std::max(p_.min_speed_noise, p_.step_noise * std::max(z, x.speed));
+}
+
+bool MotionFilter::withinGate(const State& x, double z) const {
+  const double r = noise(x, z), innovation = z - x.speed;
+  return innovation * innovation <= p_.gate_sigma * p_.gate_sigma * (x.P[0][0] + r * r);
+}
+
+void MotionFilter::update(State& x, double z) const {
+  const double r = noise(x, z);
+  const double s = x.P[0][0] + r * r;
+  const double k0 = x.P[0][0] / s, k1 = x.P[1][0] / s;
+  const double innovation = z - x.speed;
+  x.speed += k0 * innovation;
+  x.accel += k1 * innovation;
+  const double p00 = (1 - k0) * x.P[0][0], p01 = (1 - k0) * x.P[0][1];
+  const double p11 = x.P[1][1] - k1 * x.P[0][1];
+  x.P[0][0] = p00;
+  x.P[0][1] = x.P[1][0] = p01;
+  x.P[1][1] = p11;
+}
+
+void MotionFilter::start(double z) {
+  state_ = State();
+  state_.speed = z;
+  const double r = noise(state_, z);
+  state_.P[0][0] = r * r;
+  state_.P[1][1] = 4.0;  // (2 m/s²)²
+  initialised_ = true;
+  holding_ = false;
 }
 
 }  // namespace ppd::odo

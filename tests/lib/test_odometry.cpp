@@ -219,6 +219,53 @@ TEST(MotionFilter, SmoothsNoisyStepsAndFollowsBrakingWithoutLag) {
   EXPECT_LT(worst_speed, 1.0);
 }
 
+TEST(MotionFilter, AKeyframeJumpAtAStandstillIsNotAStart) {
+  // Measured on a VP8 drive at 15 fps: standing still, a keyframe made one
+  // step of 7 cm between two stationary frames; the filter read 0.32 m/s and
+  // 5 m/s², which broke a 19 s long stop into two short ones.
+  ppd::odo::MotionFilter f;
+  const double dt = 1.0 / 15;
+  double t = 0;
+  for (int i = 0; i < 30; i++) f.push(t += dt, dt, 0, 0, true, false);
+  f.push(t += dt, dt, 0.07, 0, false, true);
+  EXPECT_LT(f.speed(), 0.05);
+  EXPECT_LT(std::abs(f.accel()), 0.5);
+  f.push(t += dt, dt, 0, 0, true, false);
+  EXPECT_EQ(f.speed(), 0.0);
+
+  // A real start from there, at 3 m/s², is followed (its first step held
+  // one frame, then applied).
+  double v = 0, worst = 0;
+  for (int i = 0; i < 45; i++) {
+    v += 3.0 * dt;
+    f.push(t += dt, dt, (v - 1.5 * dt) * dt, 0, false, true);
+    worst = std::max(worst, std::abs(f.speed() - v));
+  }
+  EXPECT_LT(worst, 0.5);
+  EXPECT_NEAR(f.accel(), 3.0, 1.0);
+}
+
+TEST(MotionFilter, ASpeedItDisbelievedIsTakenWhenTheStepsAgreeOnIt) {
+  // A stationary frame wrongly flagged at 10 m/s (the filter reads zero):
+  // the next steps, all about 10 m/s, bring it back within two frames.
+  ppd::odo::MotionFilter f;
+  const double dt = 1.0 / 30;
+  double t = 0;
+  for (int i = 0; i < 30; i++) f.push(t += dt, dt, 10 * dt, 0, false, true);
+  EXPECT_NEAR(f.speed(), 10.0, 0.3);
+  f.push(t += dt, dt, 0, 0, true, false);
+  EXPECT_EQ(f.speed(), 0.0);
+  f.push(t += dt, dt, 10 * dt, 0, false, true);
+  f.push(t += dt, dt, 10.2 * dt, 0, false, true);
+  EXPECT_NEAR(f.speed(), 10.2, 0.3);
+  // And three steps that disagree are taken too: the filter never locks.
+  for (int i = 0; i < 30; i++) f.push(t += dt, dt, 0.0, 0, true, false);
+  f.push(t += dt, dt, 6 * dt, 0, false, true);
+  f.push(t += dt, dt, 9 * dt, 0, false, true);
+  f.push(t += dt, dt, 12 * dt, 0, false, true);
+  EXPECT_GT(f.speed(), 8.0);
+}
+
 TEST(TrajectoryMetrics, ScaledEstimateGivesItsScaleAsSpeedBiasAndEndPointError) {
   const auto truth = ppd::odo::egoSamplesFromPoses(synthetic(1.0), 0.1);
   const auto est = ppd::odo::egoSamplesFromPoses(synthetic(1.03), 0.1);

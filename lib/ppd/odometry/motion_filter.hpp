@@ -5,6 +5,14 @@
 // short), a car's speed is not, and braking must show without lag. Yaw rate
 // is a least-squares slope over a short window. A stationary car reads
 // exactly zero. Timestamps, not frame counts.
+//
+// A step beyond `gate_sigma` of the prediction is held, not believed at
+// once: a coded video's keyframe shifts every feature of a still scene a
+// little, and one such step (7 cm in 1/15 s from a standstill: 3 g) broke a
+// long stop in two. The next step decides: if it agrees with the held one,
+// both are applied in order, as if never held (a car moving off, seen one
+// frame late); if it agrees with the prediction without the held one, that
+// one is dropped; if neither, the filter restarts from the steps.
 #pragma once
 
 #include <array>
@@ -17,6 +25,7 @@ struct MotionFilterParams {
   double jerk = 2.0;            // m/s³: how fast acceleration may change (white-jerk spectral density)
   double step_noise = 0.1;      // relative noise of one step's speed (measured 3-10 % at 30 fps)
   double min_speed_noise = 0.1; // m/s: floor of that noise at low speed
+  double gate_sigma = 4.0;      // innovation, in standard deviations, beyond which a step is held
 };
 
 class MotionFilter {
@@ -26,8 +35,8 @@ class MotionFilter {
   // A step of `distance` metres and `yaw` radians over the `dt` seconds ending at `t`.
   void push(double t, double dt, double distance, double yaw, bool stationary, bool measured);
 
-  double speed() const { return speed_; }        // m/s
-  double accel() const { return accel_; }        // m/s²
+  double speed() const { return state_.speed; }  // m/s
+  double accel() const { return state_.accel; }  // m/s²
   double yawRate() const { return yaw_rate_; }   // rad/s, positive right
 
  private:
@@ -38,9 +47,22 @@ class MotionFilter {
   MotionFilterParams p_;
   std::array<Sample, kCap> ring_{};
   std::size_t head_ = 0, size_ = 0;
+  struct State {
+    double speed = 0, accel = 0;
+    double P[2][2] = {{0, 0}, {0, 0}};  // covariance of (speed, accel)
+  };
+  void predict(State& x, double dt) const;
+  double noise(const State& x, double z) const;  // of a step's speed z
+  bool withinGate(const State& x, double z) const;
+  void update(State& x, double z) const;
+  void start(double z);
+
+  State state_;
   bool initialised_ = false;
-  double speed_ = 0, accel_ = 0, yaw_rate_ = 0, yaw_total_ = 0;
-  double P_[2][2] = {{0, 0}, {0, 0}};  // covariance of (speed, accel)
+  bool holding_ = false;  // a step beyond the gate waits for the next one
+  State before_held_;     // the prediction the held step was tested against
+  double held_speed_ = 0;
+  double yaw_rate_ = 0, yaw_total_ = 0;
 };
 
 }  // namespace ppd::odo
