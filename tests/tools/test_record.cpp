@@ -371,11 +371,12 @@ TEST_F(PpdRecord, AnRtspCameraThatGoesAwayTwiceIsReconnected) {
   ASSERT_FALSE(truth_events.empty());
 
   // The drive positions where the camera goes away, and 10 s later where it
-  // comes back: in the middle of the long stop (which is then not asked
-  // for), and between it and the last event (recognised 9 s after the
-  // return). With the first gap at 8.5-19 s, 6 s before the long stop, the
-  // chain missed the long stop in 2 of 3 runs (docs/pipelines.md).
-  const double lost_at[2] = {28.0, 49.0};
+  // comes back: ending 6 s before the long stop, and between it and the
+  // last event (recognised 9 s after the return). The first used to be in
+  // the long stop: the chain missed it in 2 of 3 runs when the gap ended
+  // before it, until one keyframe's step at a standstill stopped breaking
+  // the stop in two (MotionFilter, docs/pipelines.md).
+  const double lost_at[2] = {8.5, 49.0};
   const int port = freePort();
   ASSERT_GT(port, 0);
   Child server = startRtspServer(port, video, out / "server-0.log");
