@@ -44,6 +44,7 @@
  * ]|
  */
 #include "gstppddetect.h"
+#include "ppdcaps.h"
 
 #include "ppd/detect/road_user_detector.hpp"
 
@@ -144,8 +145,10 @@ struct _GstPpdDetect {
 G_DEFINE_TYPE (GstPpdDetect, gst_ppd_detect, GST_TYPE_VIDEO_FILTER);
 GST_ELEMENT_REGISTER_DEFINE (ppddetect, "ppddetect", GST_RANK_NONE, GST_TYPE_PPD_DETECT);
 
+/* At most 4096x4096, as ppdodometry: the HOG scan of a larger frame takes
+ * seconds (an 8000x8000 one minutes). */
 #define DETECT_CAPS "video/x-raw, format = (string) { I420, NV12, GRAY8, BGR, RGB, " \
-    "BGRx, BGRA, RGBx, RGBA }, width = (int) [ 64, 8192 ], height = (int) [ 48, 8192 ], " \
+    "BGRx, BGRA, RGBx, RGBA }, width = (int) [ 64, 4096 ], height = (int) [ 48, 4096 ], " \
     "framerate = (fraction) [ 0/1, MAX ]"
 
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
@@ -452,6 +455,19 @@ gst_ppd_detect_finalize (GObject * object)
   G_OBJECT_CLASS (gst_ppd_detect_parent_class)->finalize (object);
 }
 
+/* A refused format or size: say which and why before the upstream element
+ * reports the failed negotiation. */
+static gboolean
+gst_ppd_detect_query (GstBaseTransform * trans, GstPadDirection direction,
+    GstQuery * query)
+{
+  const gboolean ret = GST_BASE_TRANSFORM_CLASS (gst_ppd_detect_parent_class)->query (trans,
+      direction, query);
+  if (direction == GST_PAD_SINK && GST_QUERY_TYPE (query) == GST_QUERY_ACCEPT_CAPS)
+    ppd_caps_explain_refusal (GST_ELEMENT (trans), GST_BASE_TRANSFORM_SINK_PAD (trans), query);
+  return ret;
+}
+
 static void
 gst_ppd_detect_class_init (GstPpdDetectClass * klass)
 {
@@ -538,6 +554,7 @@ gst_ppd_detect_class_init (GstPpdDetectClass * klass)
 
   trans_class->start = GST_DEBUG_FUNCPTR (gst_ppd_detect_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_detect_stop);
+  trans_class->query = GST_DEBUG_FUNCPTR (gst_ppd_detect_query);
   filter_class->transform_frame_ip = GST_DEBUG_FUNCPTR (gst_ppd_detect_transform_frame_ip);
 
   gst_type_mark_as_plugin_api (ppd_detect_backend_get_type (), (GstPluginAPIFlags) 0);

@@ -1,0 +1,60 @@
+/* SPDX-License-Identifier: LGPL-2.1-or-later */
+/* Saying why a sink pad refused caps. A refused caps event only gives the
+ * upstream element's "Internal data stream error" (reason not-negotiated);
+ * the element that refused posts a warning first naming what it cannot take
+ * and what it takes instead (once per caps). */
+#pragma once
+
+#include <gst/gst.h>
+
+#include <string>
+
+/* Call after the parent class answered an ACCEPT_CAPS query on the sink pad. */
+static inline void
+ppd_caps_explain_refusal (GstElement * element, GstPad * pad, GstQuery * query)
+{
+  GstCaps *caps = NULL;
+  gboolean accepted = TRUE;
+  gst_query_parse_accept_caps (query, &caps);
+  gst_query_parse_accept_caps_result (query, &accepted);
+  if (accepted || !caps || !gst_caps_is_fixed (caps))
+    return;
+
+  gchar *what = gst_caps_to_string (caps);
+  const gchar *last = (const gchar *) g_object_get_data (G_OBJECT (element), "ppd-refused-caps");
+  if (last && g_str_equal (last, what)) {
+    g_free (what);
+    return;
+  }
+
+  /* What of the caps falls outside the pad's template, field by field. */
+  GstCaps *templ = gst_pad_get_pad_template_caps (pad);
+  const GstStructure *got = gst_caps_get_structure (caps, 0);
+  std::string why;
+  for (guint i = 0; i < gst_caps_get_size (templ) && why.empty (); i++) {
+    const GstStructure *t = gst_caps_get_structure (templ, i);
+    if (!gst_structure_has_name (t, gst_structure_get_name (got)))
+      continue;
+    for (gint f = 0; f < gst_structure_n_fields (t); f++) {
+      const gchar *field = gst_structure_nth_field_name (t, f);
+      const GValue *want = gst_structure_get_value (t, field);
+      const GValue *have = gst_structure_get_value (got, field);
+      if (!have || gst_value_intersect (NULL, have, want))
+        continue;
+      gchar *h = gst_value_serialize (have), *w = gst_value_serialize (want);
+      if (!why.empty ())
+        why += "; ";
+      why += std::string (field) + " " + (h ? h : "?") + " is not in " + (w ? w : "?");
+      g_free (h);
+      g_free (w);
+    }
+  }
+  if (why.empty ())
+    why = std::string ("not ") + gst_structure_get_name (gst_caps_get_structure (templ, 0));
+  gst_caps_unref (templ);
+
+  GST_ELEMENT_WARNING (element, CORE, NEGOTIATION,
+      ("%s cannot take this video: %s.", GST_ELEMENT_NAME (element), why.c_str ()),
+      ("refused %s", what));
+  g_object_set_data_full (G_OBJECT (element), "ppd-refused-caps", what, g_free);
+}
