@@ -35,6 +35,7 @@
  * ]| runs the odometry over a KITTI sequence.
  */
 #include "gstppdodometry.h"
+#include "ppdcaps.h"
 #include "ppdgap.h"
 
 #include "ppd/camera.hpp"
@@ -48,6 +49,7 @@
 
 #include <cmath>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 GST_DEBUG_CATEGORY_STATIC (gst_ppd_odometry_debug);
@@ -139,6 +141,8 @@ struct OdometryState {
   guint64 frames = 0;
   guint64 bad_frames = 0;
   guint64 gaps = 0;
+  bool warned_backwards = false;
+  bool warned_untimed = false;
 };
 
 struct _GstPpdOdometry {
@@ -274,9 +278,23 @@ gst_ppd_odometry_set_info (GstVideoFilter * filter, GstCaps * incaps,
   try {
     if (!calib.empty ()) {
       k = ppd::odo::readCalibration (calib);
-      /* A calibration made at another size applies scaled. */
-      if (k.width > 0 && k.height > 0 && (k.width != w || k.height != h))
+      if (!std::isfinite (k.fx) || !std::isfinite (k.fy) || !std::isfinite (k.cx) ||
+          !std::isfinite (k.cy) || k.cx < 0 || k.cy < 0)
+        throw std::runtime_error (calib + ": focal length or principal point is "
+            "not a finite positive number");
+      /* A calibration made at another size applies scaled, if the frames
+       * have its shape: another aspect ratio is another camera or a crop. */
+      if (k.width > 0 && k.height > 0 && (k.width != w || k.height != h)) {
+        const double aspect = double (k.width) / k.height, frames = double (w) / h;
+        if (std::abs (aspect / frames - 1) > 0.01) {
+          GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS,
+              ("The calibration is for %dx%d images, the video is %dx%d: another "
+                  "aspect ratio (another camera, or cropped video).", k.width, k.height, w, h),
+              ("%s", calib.c_str ()));
+          return FALSE;
+        }
         k = k.scaledTo (w, h);
+      }
     } else if (!(k.fx > 0 && k.fy > 0)) {
       k = ppd::Intrinsics::fromHorizontalFov (w, h, hfov);
       assumed = true;
@@ -359,14 +377,30 @@ gst_ppd_odometry_transform_frame_ip (GstVideoFilter * filter,
   /* Time since the last frame from the timestamps; the frame rate otherwise. */
   double dt = 0;
   const GstClockTime pts = GST_BUFFER_PTS (buf);
+  const double frame_dt = GST_VIDEO_INFO_FPS_N (&filter->in_info) > 0 ?
+      double (GST_VIDEO_INFO_FPS_D (&filter->in_info)) / GST_VIDEO_INFO_FPS_N (&filter->in_info) :
+      1.0 / 30;
   if (GST_CLOCK_TIME_IS_VALID (pts) && GST_CLOCK_TIME_IS_VALID (st->last_pts) && pts > st->last_pts)
     dt = double (pts - st->last_pts) / GST_SECOND;
-  else if (GST_VIDEO_INFO_FPS_N (&filter->in_info) > 0)
-    dt = double (GST_VIDEO_INFO_FPS_D (&filter->in_info)) / GST_VIDEO_INFO_FPS_N (&filter->in_info);
   else
-    dt = 1.0 / 30;
-  if (GST_CLOCK_TIME_IS_VALID (pts) && GST_CLOCK_TIME_IS_VALID (st->last_pts) && pts < st->last_pts)
-    GST_WARNING_OBJECT (self, "timestamps went backwards; using the frame rate");
+    dt = frame_dt;
+  if (GST_CLOCK_TIME_IS_VALID (pts) && GST_CLOCK_TIME_IS_VALID (st->last_pts) && pts <= st->last_pts) {
+    GST_DEBUG_OBJECT (self, "timestamp %" GST_TIME_FORMAT " not after %" GST_TIME_FORMAT
+        ": one frame's time", GST_TIME_ARGS (pts), GST_TIME_ARGS (st->last_pts));
+    if (!st->warned_backwards) {
+      st->warned_backwards = true;
+      GST_ELEMENT_WARNING (self, STREAM, FORMAT,
+          ("Timestamps went backwards (from %.3f s to %.3f s): that step is "
+              "taken as one frame's time.", double (st->last_pts) / GST_SECOND,
+              double (pts) / GST_SECOND), (NULL));
+    }
+  }
+  if (!GST_CLOCK_TIME_IS_VALID (pts) && !st->warned_untimed) {
+    st->warned_untimed = true;
+    GST_ELEMENT_WARNING (self, STREAM, FORMAT,
+        ("Frames without timestamps: taken as %.1f frames per second.", 1.0 / frame_dt),
+        ("first on frame %" G_GUINT64_FORMAT, st->frames));
+  }
   GST_OBJECT_LOCK (self);
   const double max_gap = self->max_gap;
   GST_OBJECT_UNLOCK (self);
@@ -379,8 +413,13 @@ gst_ppd_odometry_transform_frame_ip (GstVideoFilter * filter,
         "again from here", dt, GST_TIME_ARGS (pts));
     st->ego->gap ();
   }
+  /* Timestamps that went back restart the count from there (a camera that
+   * restarted); an untimed frame stands one frame after the last, so that
+   * the next timed frame's step is measured from it, not from before it. */
   if (GST_CLOCK_TIME_IS_VALID (pts))
     st->last_pts = pts;
+  else if (GST_CLOCK_TIME_IS_VALID (st->last_pts))
+    st->last_pts += GstClockTime (std::llround (dt * GST_SECOND));
 
   const cv::Mat gray = luma_of (frame, st->luma);
   ppd::odo::EgoMotion e;
@@ -454,6 +493,19 @@ gst_ppd_odometry_finalize (GObject * object)
   g_free (self->ground_calibration);
   delete self->state;
   G_OBJECT_CLASS (gst_ppd_odometry_parent_class)->finalize (object);
+}
+
+/* A refused format or size: say which and why before the upstream element
+ * reports the failed negotiation. */
+static gboolean
+gst_ppd_odometry_query (GstBaseTransform * trans, GstPadDirection direction,
+    GstQuery * query)
+{
+  const gboolean ret = GST_BASE_TRANSFORM_CLASS (gst_ppd_odometry_parent_class)->query (trans,
+      direction, query);
+  if (direction == GST_PAD_SINK && GST_QUERY_TYPE (query) == GST_QUERY_ACCEPT_CAPS)
+    ppd_caps_explain_refusal (GST_ELEMENT (trans), GST_BASE_TRANSFORM_SINK_PAD (trans), query);
+  return ret;
 }
 
 static void
@@ -533,6 +585,7 @@ gst_ppd_odometry_class_init (GstPpdOdometryClass * klass)
       "ppd developers");
 
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_odometry_stop);
+  trans_class->query = GST_DEBUG_FUNCPTR (gst_ppd_odometry_query);
   trans_class->sink_event = GST_DEBUG_FUNCPTR (gst_ppd_odometry_sink_event);
   filter_class->set_info = GST_DEBUG_FUNCPTR (gst_ppd_odometry_set_info);
   filter_class->transform_frame_ip =
