@@ -39,6 +39,7 @@
  * ]|
  */
 #include "gstppdtrack.h"
+#include "ppdcaps.h"
 #include "ppdgap.h"
 
 #include "ppd/track/road_user_tracker.hpp"
@@ -106,7 +107,8 @@ struct TrackState {
   bool have_time = false;
   double last_time = 0;     /* s, running time of the last frame */
   guint64 frames = 0;
-  bool warned_no_ego = false, warned_empty_box = false, warned_time = false;
+  bool warned_no_ego = false, warned_empty_box = false, warned_time = false,
+      warned_untimed = false;
   cv::Mat yuv, bgr, out;    /* conversions of regions, reused */
 };
 
@@ -343,8 +345,9 @@ VideoFrameRegions::bgr (const cv::Rect & r)
   return st_->out;
 }
 
-/* The frame's time on the running clock, seconds; frame count over the
- * frame rate when the buffer has no timestamp. */
+/* The frame's time on the running clock, seconds; when the buffer has no
+ * timestamp, one frame after the last (the first: frame count over the
+ * frame rate). */
 static double
 frame_time (GstPpdTrack * self, TrackState * st, GstBuffer * buf)
 {
@@ -356,7 +359,13 @@ frame_time (GstPpdTrack * self, TrackState * st, GstBuffer * buf)
   if (GST_CLOCK_TIME_IS_VALID (rt))
     return double (rt) / GST_SECOND;
   const double fps = info->fps_n > 0 && info->fps_d > 0 ? double (info->fps_n) / info->fps_d : 25.0;
-  return double (st->frames) / fps;
+  if (!st->warned_untimed) {
+    st->warned_untimed = true;
+    GST_ELEMENT_WARNING (self, STREAM, FORMAT,
+        ("Frames without timestamps: taken as %.1f frames per second.", fps),
+        ("first on frame %" G_GUINT64_FORMAT, st->frames));
+  }
+  return st->have_time ? st->last_time + 1.0 / fps : double (st->frames) / fps;
 }
 
 static GstClockTime
@@ -498,6 +507,19 @@ gst_ppd_track_finalize (GObject * object)
   G_OBJECT_CLASS (gst_ppd_track_parent_class)->finalize (object);
 }
 
+/* A refused format or size: say which and why before the upstream element
+ * reports the failed negotiation. */
+static gboolean
+gst_ppd_track_query (GstBaseTransform * trans, GstPadDirection direction,
+    GstQuery * query)
+{
+  const gboolean ret = GST_BASE_TRANSFORM_CLASS (gst_ppd_track_parent_class)->query (trans,
+      direction, query);
+  if (direction == GST_PAD_SINK && GST_QUERY_TYPE (query) == GST_QUERY_ACCEPT_CAPS)
+    ppd_caps_explain_refusal (GST_ELEMENT (trans), GST_BASE_TRANSFORM_SINK_PAD (trans), query);
+  return ret;
+}
+
 static void
 gst_ppd_track_class_init (GstPpdTrackClass * klass)
 {
@@ -555,6 +577,7 @@ gst_ppd_track_class_init (GstPpdTrackClass * klass)
 
   trans_class->start = GST_DEBUG_FUNCPTR (gst_ppd_track_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_track_stop);
+  trans_class->query = GST_DEBUG_FUNCPTR (gst_ppd_track_query);
   trans_class->sink_event = GST_DEBUG_FUNCPTR (gst_ppd_track_sink_event);
   filter_class->set_info = GST_DEBUG_FUNCPTR (gst_ppd_track_set_info);
   filter_class->transform_frame_ip = GST_DEBUG_FUNCPTR (gst_ppd_track_transform_frame_ip);
