@@ -79,8 +79,14 @@ enum {
 /* What the element keeps while running. */
 struct EventsState {
   std::unique_ptr<ppd::ev::Recogniser> recogniser;
+  ppd::ev::RecogniserOptions options;
   guint64 frames = 0;
   bool warned_no_ego = false;
+  /* The recogniser's clock only goes forward: the last frame's time, s. */
+  bool have_time = false;
+  double last_time = 0, last_step = 1.0 / 30;
+  guint64 backwards = 0;
+  bool warned_untimed = false;
 };
 
 struct _GstPpdEvents {
@@ -192,6 +198,7 @@ gst_ppd_events_start (GstBaseTransform * trans)
   try {
     const ppd::ev::Model model = ppd::ev::Model::load (path);
     st->recogniser = std::make_unique<ppd::ev::Recogniser> (model, opt);
+    st->options = opt;
   } catch (const std::exception & e) {
     delete st;
     GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ,
@@ -344,8 +351,34 @@ gst_ppd_events_transform_ip (GstBaseTransform * trans, GstBuffer * buffer)
   GstClockTime pts = GST_BUFFER_PTS (buffer);
   GstClockTime rt = GST_CLOCK_TIME_IS_VALID (pts) && trans->segment.format == GST_FORMAT_TIME ?
       gst_segment_to_running_time (&trans->segment, GST_FORMAT_TIME, pts) : GST_CLOCK_TIME_NONE;
-  /* Without timestamps, frames are taken as 30 per second. */
-  f.t = GST_CLOCK_TIME_IS_VALID (rt) ? (double) rt / GST_SECOND : n / 30.0;
+  /* A frame without a timestamp comes one frame step after the last (the
+   * first ones: 30 per second). */
+  if (GST_CLOCK_TIME_IS_VALID (rt)) {
+    f.t = (double) rt / GST_SECOND;
+  } else {
+    f.t = st->have_time ? st->last_time + st->last_step : n / 30.0;
+    if (!st->warned_untimed) {
+      st->warned_untimed = true;
+      GST_ELEMENT_WARNING (self, STREAM, FORMAT,
+          ("Frames without timestamps: each taken as %.3f s after the one before.",
+              st->last_step), ("first on frame %" G_GUINT64_FORMAT, n));
+    }
+  }
+  /* Time that went back (or stood still) would give intervals that end
+   * before they start: such frames are not used until time passes the
+   * last one again. */
+  if (st->have_time && f.t <= st->last_time) {
+    if (f.t < st->last_time && st->backwards++ == 0)
+      GST_ELEMENT_WARNING (self, STREAM, FORMAT,
+          ("Timestamps went backwards (from %.3f s to %.3f s): frames before the "
+              "latest time are not used for events.", st->last_time, f.t),
+          ("frame %" G_GUINT64_FORMAT, n));
+    return GST_FLOW_OK;
+  }
+  if (st->have_time && f.t - st->last_time < 1.0)
+    st->last_step = f.t - st->last_time;
+  st->have_time = true;
+  st->last_time = f.t;
   f.ego_valid = ego->valid;
   f.x = ego->x;
   f.z = ego->z;
@@ -377,8 +410,15 @@ static gboolean
 gst_ppd_events_sink_event (GstBaseTransform * trans, GstEvent * event)
 {
   GstPpdEvents *self = GST_PPD_EVENTS (trans);
-  if (GST_EVENT_TYPE (event) == GST_EVENT_EOS && self->state)
-    report (self, NULL, self->state->recogniser->finish ());
+  EventsState *st = self->state;
+  if (GST_EVENT_TYPE (event) == GST_EVENT_EOS && st)
+    report (self, NULL, st->recogniser->finish ());
+  /* After a flush (a seek) running time starts again: so does recognition. */
+  if (GST_EVENT_TYPE (event) == GST_EVENT_FLUSH_STOP && st) {
+    const ppd::ev::Model model = st->recogniser->model ();
+    st->recogniser = std::make_unique<ppd::ev::Recogniser> (model, st->options);
+    st->have_time = false;
+  }
   return GST_BASE_TRANSFORM_CLASS (gst_ppd_events_parent_class)->sink_event (trans, event);
 }
 
