@@ -58,6 +58,7 @@ gst_tests = {
   'element-overlay' : files('elements/test_overlay.cpp'),
   'element-bin' : files('elements/test_bin.cpp'),
   'element-src' : files('elements/test_src.cpp'),
+  'element-bad-input' : files('elements/test_bad_input.cpp'),
 }
 
 foreach name, t : unit_tests
