@@ -8,6 +8,7 @@
 #include "video_buffers.hpp"
 
 #include "ppd/diary/diary.hpp"
+#include "ppd/odometry/trajectory_metrics.hpp"
 
 #include <ppd/ppdmeta.h>
 #include <ppd/ppdmeta.hpp>
@@ -457,6 +458,32 @@ std::string writeText(const char* name, const std::string& text) {
   return p;
 }
 
+// Plays `desc` until its first error or EOS (at most 30 s); the error's
+// message and debug text, "" at EOS. The pipeline is always stopped.
+std::string firstError(const std::string& desc, bool* eos = nullptr) {
+  GstElement* p = parseLaunch(desc);
+  if (!p) return "could not parse";
+  GstBus* bus = gst_element_get_bus(p);
+  gst_element_set_state(p, GST_STATE_PLAYING);
+  GstMessage* m =
+      gst_bus_timed_pop_filtered(bus, 30 * GST_SECOND, GstMessageType(GST_MESSAGE_ERROR | GST_MESSAGE_EOS));
+  std::string all = m ? "" : "timed out";
+  if (eos) *eos = m && GST_MESSAGE_TYPE(m) == GST_MESSAGE_EOS;
+  if (m && GST_MESSAGE_TYPE(m) == GST_MESSAGE_ERROR) {
+    GError* err = nullptr;
+    gchar* dbg = nullptr;
+    gst_message_parse_error(m, &err, &dbg);
+    all = std::string(err->message) + " " + (dbg ? dbg : "");
+    g_clear_error(&err);
+    g_free(dbg);
+  }
+  if (m) gst_message_unref(m);
+  gst_object_unref(bus);
+  gst_element_set_state(p, GST_STATE_NULL);
+  gst_object_unref(p);
+  return all;
+}
+
 std::string opencvCalibration(const char* name, const std::string& matrix, int w, int h) {
   return writeText(name, "%YAML:1.0\n---\nimage_width: " + std::to_string(w) + "\nimage_height: " +
                              std::to_string(h) +
@@ -504,24 +531,10 @@ TEST(BadCalibration, EachUnusableCalibrationIsAnErrorThatSaysWhy) {
     EXPECT_NE(r.error, "timed out") << c.file;
     // The message says the calibration is the trouble; the details say why.
     EXPECT_NE(r.error.find("alibration"), std::string::npos) << c.file << ": " << r.error;
-    GstElement* p = parseLaunch("videotestsrc num-buffers=1 ! video/x-raw,format=GRAY8,width=640,height=360 "
-                                "! ppdodometry calibration=" +
-                                c.file + " ! fakesink");
-    GstBus* bus = gst_element_get_bus(p);
-    gst_element_set_state(p, GST_STATE_PLAYING);
-    GstMessage* m = gst_bus_timed_pop_filtered(bus, 30 * GST_SECOND, GST_MESSAGE_ERROR);
-    ASSERT_NE(m, nullptr) << c.file;
-    GError* err = nullptr;
-    gchar* dbg = nullptr;
-    gst_message_parse_error(m, &err, &dbg);
-    const std::string all = std::string(err->message) + " " + (dbg ? dbg : "");
+    const std::string all = firstError("videotestsrc num-buffers=1 ! video/x-raw,format=GRAY8,width=640,height=360 "
+                                       "! ppdodometry calibration=" +
+                                       c.file + " ! fakesink");
     EXPECT_NE(all.find(c.says), std::string::npos) << c.file << ": " << all;
-    g_clear_error(&err);
-    g_free(dbg);
-    gst_message_unref(m);
-    gst_object_unref(bus);
-    gst_element_set_state(p, GST_STATE_NULL);
-    gst_object_unref(p);
   }
 }
 
@@ -634,8 +647,9 @@ TEST(BadTimestamps, UntimedFramesInARenderedDriveKeepSpeedsRight) {
   // Every 4th frame of the sudden acceleration loses its timestamp: the
   // untimed frame is one frame after the one before, so the frame after it is
   // measured over one frame's time, not two.
+  const std::string gt = tempPath("truth.json");
   GstElement* p = parseLaunch(
-      "ppdsimsrc scenario=sudden-acceleration seed=1 num-buffers=300 "
+      "ppdsimsrc scenario=sudden-acceleration seed=1 num-buffers=300 ground-truth=" + gt + " "
       "! video/x-raw,format=I420,width=640,height=360,framerate=30/1 "
       "! identity name=strip ! ppdodometry fx=554.256 fy=554.256 camera-height=1.4 ! fakesink name=sink");
   ASSERT_NE(p, nullptr);
@@ -676,18 +690,25 @@ TEST(BadTimestamps, UntimedFramesInARenderedDriveKeepSpeedsRight) {
   ASSERT_TRUE(r.eos) << r.error;
   EXPECT_NE(r.warning.find("without timestamps"), std::string::npos) << r.warning;
   ASSERT_EQ(speeds.v.size(), 300u);
-  // The speed rises smoothly: no frame reads below 80 % of the mean of its
-  // neighbours once the car moves (the frame after an untimed one read half).
-  int dips = 0, moving = 0;
-  for (std::size_t i = 2; i + 2 < speeds.v.size(); i++) {
-    const double around = (speeds.v[i - 2] + speeds.v[i + 2]) / 2;
-    if (around < 3.0) continue;
+  // Speeds within 5 % of the truth (RMS) once the car moves faster than
+  // 2 m/s, as with every frame timed (test_odometry): the frame after an
+  // untimed one is not divided by two frames' time.
+  const std::vector<ppd::odo::EgoSample> truth = ppd::odo::readSimulatorTruth(gt);
+  ASSERT_GE(truth.size(), 300u);
+  int moving = 0;
+  double sq = 0, worst = 0;
+  for (std::size_t i = 2; i < speeds.v.size(); i++) {
+    if (truth[i].speed < 2.0) continue;
+    const double rel = (speeds.v[i] - truth[i].speed) / truth[i].speed;
     moving++;
-    dips += speeds.v[i] < 0.8 * around;
+    sq += rel * rel;
+    worst = std::max(worst, std::abs(rel));
   }
-  std::printf("moving frames %d, dips below 80 %% of their neighbours %d\n", moving, dips);
+  const double rms = moving ? std::sqrt(sq / moving) : 1;
+  std::printf("moving frames %d: speed error RMS %.2f %%, max %.2f %%\n", moving, 100 * rms, 100 * worst);
   EXPECT_GT(moving, 50);
-  EXPECT_LE(dips, moving / 50);
+  EXPECT_LT(rms, 0.05);
+  std::remove(gt.c_str());
 }
 
 TEST(BadTimestamps, TrackKeepsItsTracksThroughUntimedFramesAndWarnsOnce) {
@@ -735,11 +756,12 @@ TEST(BadTimestamps, EventsIntervalsNeverRunBackwards) {
   gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=16,height=16,framerate=10/1");
   std::vector<GstClockTime> times;
   for (int i = 0; i < 300; i++) times.push_back(i * GST_SECOND / 10);
-  times[100] = times[60];  // back 4 s
-  times[101] = times[20];  // and further
+  times[80] = times[40];  // back 4 s, mid-brake
+  times[81] = times[10];  // and further, before the drive-off
   times[150] = times[151] = times[152] = kNone;
   for (int i = 200; i < 300; i++) times[std::size_t(i)] += 3600 * GST_SECOND;  // an hour later
   struct Interval {
+    std::string type;
     double start, end;
   };
   std::vector<Interval> seen;
@@ -760,7 +782,7 @@ TEST(BadTimestamps, EventsIntervalsNeverRunBackwards) {
     GstBuffer* out = gst_harness_push_and_pull(h, b);
     ASSERT_NE(out, nullptr);
     for (const PpdEvent& ev : ppd::meta::events(ppd::meta::get<PpdEventMeta>(out)))
-      seen.push_back({ev.start_running_time / 1e9, ev.end_running_time / 1e9});
+      seen.push_back({ppd_event_get_event_type_name(&ev), ev.start_running_time / 1e9, ev.end_running_time / 1e9});
     gst_buffer_unref(out);
   }
   gst_harness_push_event(h, gst_event_new_eos());
@@ -771,6 +793,7 @@ TEST(BadTimestamps, EventsIntervalsNeverRunBackwards) {
   std::printf("%zu event(s) on buffers\n", seen.size());
   EXPECT_FALSE(seen.empty()) << "the drive-off or the stop should be found despite the bad times";
   for (const Interval& i : seen) {
+    std::printf("  %s %.2f to %.2f s\n", i.type.c_str(), i.start, i.end);
     EXPECT_GE(i.start, 0.0);
     EXPECT_GE(i.end, i.start);
   }
@@ -827,26 +850,11 @@ TEST(BadScenarios, WrongTypesAndOutOfRangeValuesAreElementErrorsThatNameTheField
   };
   for (const Case& c : cases) {
     const std::string file = writeText("bad-scenario.json", c.json);
-    GstElement* p = parseLaunch("ppdsimsrc scenario=" + file + " num-buffers=2 ! video/x-raw,width=64,height=36 ! fakesink");
-    ASSERT_NE(p, nullptr);
-    GstBus* bus = gst_element_get_bus(p);
-    gst_element_set_state(p, GST_STATE_PLAYING);
-    GstMessage* m = gst_bus_timed_pop_filtered(bus, 30 * GST_SECOND, GstMessageType(GST_MESSAGE_ERROR | GST_MESSAGE_EOS));
-    ASSERT_NE(m, nullptr) << c.json << ": neither an error nor EOS in 30 s";
-    EXPECT_EQ(GST_MESSAGE_TYPE(m), GST_MESSAGE_ERROR) << c.json << " was accepted";
-    if (GST_MESSAGE_TYPE(m) == GST_MESSAGE_ERROR) {
-      GError* err = nullptr;
-      gchar* dbg = nullptr;
-      gst_message_parse_error(m, &err, &dbg);
-      const std::string all = std::string(err->message) + " " + (dbg ? dbg : "");
-      EXPECT_NE(all.find("Cannot use scenario"), std::string::npos) << c.json << ": " << all;
-      EXPECT_NE(all.find(c.says), std::string::npos) << c.json << ": " << all;
-      g_clear_error(&err);
-      g_free(dbg);
-    }
-    gst_message_unref(m);
-    gst_object_unref(bus);
-    gst_element_set_state(p, GST_STATE_NULL);
-    gst_object_unref(p);
+    bool eos = false;
+    const std::string all =
+        firstError("ppdsimsrc scenario=" + file + " num-buffers=2 ! video/x-raw,width=64,height=36 ! fakesink", &eos);
+    EXPECT_FALSE(eos) << c.json << " was accepted";
+    EXPECT_NE(all.find("Cannot use scenario"), std::string::npos) << c.json << ": " << all;
+    EXPECT_NE(all.find(c.says), std::string::npos) << c.json << ": " << all;
   }
 }
