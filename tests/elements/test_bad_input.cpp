@@ -36,11 +36,13 @@ namespace {
 // ---------------------------------------------------------------------------
 // Damaged video files through the whole chain into a diary.
 
-// The analysis chain as ppd-record builds it, from a file into `db`.
+// The analysis chain as ppd-record builds it, from a file into `db`. No
+// commit of the trajectory until the sink stops: what a damaged file leaves
+// in the diary is what stopping (at EOS or on an error) stores.
 std::string chainFrom(const std::string& file, const std::string& db) {
   return "filesrc location=" + file +
          " ! decodebin ! videoconvert ! ppdodometry fx=554.256 fy=554.256 camera-height=1.4 "
-         "! ppddetect ! ppdtrack ! ppdevents ! ppddiarysink name=diary location=" +
+         "! ppddetect ! ppdtrack ! ppdevents ! ppddiarysink name=diary commit-interval=600 location=" +
          db;
 }
 
