@@ -335,6 +335,7 @@ TEST(BadCaps, SizesAndFormatsTheVideoElementsCannotTakeAreRefusedSayingWhy) {
     // At run time: the element says what it refused and why, then the
     // source's not-negotiated error ends the stream.
     const PipelineResult r = negotiateAtRunTime(c.element, c.caps);
+    std::printf("%s: warning \"%s\", error \"%s\"\n", c.caps, r.warning.c_str(), r.error.c_str());
     EXPECT_FALSE(r.eos) << c.element << " " << c.caps;
     EXPECT_NE(r.error, "timed out") << c.element << " " << c.caps;
     EXPECT_FALSE(r.error.empty()) << c.element << " " << c.caps;

@@ -170,7 +170,7 @@ TEST(PpdTrack, NoDetectionsEverEmptyBoxesAndANewFrameSize) {
     }
     int warnings, errors;
     countMessages(t.bus, warnings, errors);
-    EXPECT_EQ(warnings, 1);
+    EXPECT_EQ(warnings, 2);  // no ego motion; no timestamps (once each)
     EXPECT_EQ(errors, 0);
   }
   // Zero-size boxes: ignored, said once.
