@@ -42,9 +42,13 @@ ppd_caps_explain_refusal (GstElement * element, GstPad * pad, GstQuery * query)
       if (!have || gst_value_intersect (NULL, have, want))
         continue;
       gchar *h = gst_value_serialize (have), *w = gst_value_serialize (want);
+      std::string allowed = w ? w : "?";
+      /* { (string)GRAY8, (string)I420 } reads better as { GRAY8, I420 } */
+      for (std::size_t at; (at = allowed.find ("(string)")) != std::string::npos;)
+        allowed.erase (at, 8);
       if (!why.empty ())
         why += "; ";
-      why += std::string (field) + " " + (h ? h : "?") + " is not in " + (w ? w : "?");
+      why += std::string (field) + " " + (h ? h : "?") + " is not in " + allowed;
       g_free (h);
       g_free (w);
     }
