@@ -12,7 +12,10 @@
 #      the frames; SEED (301: a seed no model was taught on) of the chapter
 #      order and of every chapter; OUT (a temporary folder); SAMPLE_S (10);
 #      STAGES ("render soak valgrind"); VALGRIND_MINUTES (1) (or VALGRIND_FRAMES) and
-#      VALGRIND_SIZE (320x180) of the valgrind drive; SEGMENT_MINUTES (20).
+#      VALGRIND_SIZE (320x180) and VALGRIND_FPS (10) of the valgrind drive
+#      (memcheck runs the chain some 50x slower: 1 min at 320x180 and 10 fps
+#      is 600 frames, about half an hour on a loaded 2-core machine);
+#      SEGMENT_MINUTES (20).
 #
 # The drive: rounds of the library's event scenarios (those ppd-eval-events
 # scores) in an order shuffled per round by SEED, each followed by one of
@@ -52,6 +55,7 @@ SAMPLE_S=${SAMPLE_S:-10}
 STAGES=${STAGES:-render soak valgrind}
 VG_MINUTES=${VALGRIND_MINUTES:-1}
 VG_SIZE=${VALGRIND_SIZE:-320x180}
+VG_FPS=${VALGRIND_FPS:-10}
 SEGMENT_MINUTES=${SEGMENT_MINUTES:-20}
 DATA=${PPD_SHARED_DATA:-$ROOT/../shared/data}
 export GST_PLUGIN_PATH=$BUILD/plugins
@@ -189,11 +193,11 @@ stage_valgrind() {
   local prefix=$OUT/valgrind rc=0 supp=()
   [ -f /usr/share/glib-2.0/valgrind/glib.supp ] && supp+=(--suppressions=/usr/share/glib-2.0/valgrind/glib.supp)
   supp+=(--suppressions="$ROOT/bench/soak.supp")
-  echo "valgrind: $VG_MINUTES min of $VG_SIZE at $FPS fps (log $prefix.memcheck.txt)" >&2
+  echo "valgrind: $VG_MINUTES min of $VG_SIZE at $VG_FPS fps (log $prefix.memcheck.txt)" >&2
   local t0
   t0=$(date +%s)
   # Exactly VG_MINUTES of frames (the chapters fill a little more).
-  NUM_BUFFERS=${VALGRIND_FRAMES:-$((VG_MINUTES * 60 * FPS))} G_SLICE=always-malloc G_DEBUG=gc-friendly launch "$VG_MINUTES" "$VG_SIZE" "$prefix" \
+  FPS=$VG_FPS NUM_BUFFERS=${VALGRIND_FRAMES:-$((VG_MINUTES * 60 * VG_FPS))} G_SLICE=always-malloc G_DEBUG=gc-friendly launch "$VG_MINUTES" "$VG_SIZE" "$prefix" \
     valgrind --tool=memcheck --leak-check=full --errors-for-leak-kinds=definite \
       --show-leak-kinds=definite,indirect --num-callers=40 --error-exitcode=99 \
       --fullpath-after="$ROOT/" \
@@ -208,7 +212,12 @@ if [ "$report_only" = 0 ]; then
 fi
 
 # ---- the figures ----
-export OUT SEGMENT_MINUTES
+if [ -f "$OUT/soak.env" ]; then
+  MINUTES=$(sed -n 's/^minutes=//p' "$OUT/soak.env")
+  SEED=$(sed -n 's/^seed=//p' "$OUT/soak.env")
+  CHAPTERS=$(chapters "$MINUTES")
+fi
+export OUT SEGMENT_MINUTES CHAPTERS
 python3 - "$BUILD/tools/ppd-eval-events" <<'EOF'
 import json, os, re, subprocess, sys
 scorer = sys.argv[1]
@@ -244,7 +253,7 @@ if s:
     done = "end_s" in s
     if done:
         print(f"  load at end:   {s['uptime_end'].split('load average:')[-1].strip()}  (exit status {s['rc']})")
-    frames = sum(1 for _ in open(p + ".metas.jsonl")) if os.path.exists(p + ".metas.jsonl") else 0
+    frames = sum(1 for l in open(p + ".metas.jsonl") if l.endswith("\n")) if os.path.exists(p + ".metas.jsonl") else 0
     wall = float(s["end_s"]) - float(s["start_s"]) if done else (rows[-1][0] if rows else 0)
     media = frames / fps
     state = "" if done else " (STILL RUNNING: figures so far)"
@@ -272,7 +281,9 @@ if s:
         at5 = next((x for x in rows if x[1] >= 300), None)
         last = rows[-1]
         mx = max(rows, key=lambda x: x[2])
-        print(f"  RSS: first sample {rows[0][2] / 1024:.1f} MB; max {mx[2] / 1024:.1f} MB (at drive {mx[1] / 60:.1f} min)")
+        first = next((x for x in rows if x[1] > 0), rows[0])  # the earliest ones may predate the exec
+        print(f"  RSS: at the first frame sampled (drive {first[1]:.0f} s) {first[2] / 1024:.1f} MB; "
+              f"max {mx[2] / 1024:.1f} MB (at drive {mx[1] / 60:.1f} min)")
         if at5:
             print(f"  RSS at drive minute 5 ({at5[1] / 60:.2f}): {at5[2] / 1024:.1f} MB; at the last sample "
                   f"(drive {last[1] / 60:.2f} min): {last[2] / 1024:.1f} MB; growth {(last[2] - at5[2]) / 1024:+.1f} MB "
@@ -290,19 +301,36 @@ if s:
             print(f"  {last[1] / 60:8.1f} {last[0]:8.0f} {last[2] / 1024:9.1f}   {last[4]}  (last sample)")
 
     truth = p + ".truth.json"
-    if done and os.path.exists(truth) and os.path.exists(p + ".metas.jsonl"):
-        gt = json.load(open(truth))
-        labels = gt.get("events", [])
+    sd = os.path.join(out, "score")
+    os.makedirs(sd, exist_ok=True)
+    labels, drive_s = None, frames / fps
+    if done and os.path.exists(truth):
+        labels = json.load(open(truth)).get("events", [])
+    elif frames > 0:
+        # Still running: the ground truth is written at the end. The labels
+        # come from the simulation alone (not from the pictures), so a
+        # 16x16 render of the frames processed so far gives the same ones;
+        # scored up to the last chapter boundary 5 s before the last frame
+        # processed (no label spans a boundary; events are reported within
+        # about 2 s of their end).
+        lt = os.path.join(sd, "partial.truth.json")
+        subprocess.run(["gst-launch-1.0", "-q", "ppdsimsrc", "scenario=" + os.environ["CHAPTERS"], "seed=" + s["seed"],
+                        f"num-buffers={frames}", "ground-truth=" + lt, "!",
+                        f"video/x-raw,width=16,height=16,framerate={s['fps']}/1", "!", "fakesink"], check=True)
+        g = json.load(open(lt))
+        bounds = [f["t"] for a, f in zip(g["frames"], g["frames"][1:]) if f["chapter"] != a["chapter"]]
+        drive_s = max([0.0] + [b for b in bounds if b <= frames / fps - 5])
+        labels = [l for l in g["events"] if l["start"] < drive_s]
+        print(f"  (still running: events scored up to drive minute {drive_s / 60:.1f}, labels from a 16x16 render)")
+    if labels is not None and os.path.exists(p + ".metas.jsonl"):
         found = {}
         for line in open(p + ".metas.jsonl"):
-            if '"events":[{' not in line:
+            if '"events":[{' not in line or not line.endswith("\n"):
                 continue
             for e in json.loads(line).get("events", []):
-                found[e["id"]] = e  # the last report of each event, as the scorer takes it
-        drive_s = frames / fps
+                if e["start_stream_time"] * 1e-9 < drive_s:
+                    found[e["id"]] = e  # the last report of each event, as the scorer takes it
         nseg = max(1, int(-(-drive_s // (seg_min * 60))))
-        sd = os.path.join(out, "score")
-        os.makedirs(sd, exist_ok=True)
         def score(name, lo, hi):
             g = os.path.join(sd, name + ".truth.json")
             m = os.path.join(sd, name + ".metas.jsonl")
