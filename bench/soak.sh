@@ -131,19 +131,22 @@ threads() {
 }
 
 # Samples process $1 every SAMPLE_S s until it ends: wall s, media s (the
-# last record's pts), VmRSS kB, CPU ticks, load average (1 min).
+# last record's pts), VmRSS kB, CPU ticks, load average (1 min), and the
+# resident memory's anonymous and file-backed parts (RssAnon, RssFile kB).
 sample() {
-  local pid=$1 prefix=$2 t0 now pts rss cpu
+  local pid=$1 prefix=$2 t0 now pts rss cpu anon file
   t0=$(date +%s.%N)
-  printf 'wall_s\tmedia_s\trss_kb\tcpu_ticks\tload1\n' >"$prefix.samples.tsv"
+  printf 'wall_s\tmedia_s\trss_kb\tcpu_ticks\tload1\trss_anon_kb\trss_file_kb\n' >"$prefix.samples.tsv"
   while kill -0 "$pid" 2>/dev/null; do
     rss=$(awk '/^VmRSS/{print $2}' "/proc/$pid/status" 2>/dev/null || true)
+    anon=$(awk '/^RssAnon/{print $2}' "/proc/$pid/status" 2>/dev/null || true)
+    file=$(awk '/^RssFile/{print $2}' "/proc/$pid/status" 2>/dev/null || true)
     cpu=$(sed 's/^.*) //' "/proc/$pid/stat" 2>/dev/null | awk '{print $12 + $13}' || true)
     pts=$(tail -c 65536 "$prefix.metas.jsonl" 2>/dev/null | grep -o '"pts":[0-9]*' | tail -n 1 | cut -d: -f2 || true)
     now=$(date +%s.%N)
     if [ -n "$rss" ]; then
-      printf '%.1f\t%.2f\t%s\t%s\t%s\n' "$(echo "$now - $t0" | bc)" "$(echo "${pts:-0} / 1000000000" | bc -l)" \
-        "$rss" "$cpu" "$(cut -d' ' -f1 /proc/loadavg)" >>"$prefix.samples.tsv"
+      printf '%.1f\t%.2f\t%s\t%s\t%s\t%s\t%s\n' "$(echo "$now - $t0" | bc)" "$(echo "${pts:-0} / 1000000000" | bc -l)" \
+        "$rss" "$cpu" "$(cut -d' ' -f1 /proc/loadavg)" "${anon:-0}" "${file:-0}" >>"$prefix.samples.tsv"
       threads "$pid" >"$prefix.threads.tmp" && [ -s "$prefix.threads.tmp" ] && mv "$prefix.threads.tmp" "$prefix.threads.tsv"
     fi
     sleep "$SAMPLE_S" &
@@ -244,8 +247,9 @@ rows = []
 if os.path.exists(p + ".samples.tsv"):
     for line in list(open(p + ".samples.tsv"))[1:]:
         a = line.split()
-        if len(a) == 5:
-            rows.append((float(a[0]), float(a[1]), int(a[2]), int(a[3]), a[4]))
+        if len(a) >= 5:
+            anon = int(a[5]) if len(a) >= 7 else None
+            rows.append((float(a[0]), float(a[1]), int(a[2]), int(a[3]), a[4], anon))
 if s:
     fps = float(s["fps"])
     print(f"soak: {s['minutes']} min drive, {s['size']} at {s['fps']} fps, seed {s['seed']}, started {s['start_utc']}")
@@ -291,10 +295,13 @@ if s:
             after = [x for x in rows if x[1] >= 300]
             print(f"  RSS from minute 5 on: min {min(x[2] for x in after) / 1024:.1f} MB, "
                   f"max {max(x[2] for x in after) / 1024:.1f} MB")
+            if at5[5] is not None and last[5] is not None:
+                print(f"  of which anonymous (heap, not the libraries' pages): {at5[5] / 1024:.1f} -> "
+                      f"{last[5] / 1024:.1f} MB ({(last[5] - at5[5]) / 1024:+.1f} MB)")
         print("  drive min   wall s    RSS MB   load")
         nxt = 0.0
         for x in rows:
-            if x[1] >= nxt * 60:
+            if x[1] > 0 and x[1] >= nxt * 60:
                 print(f"  {x[1] / 60:8.1f} {x[0]:8.0f} {x[2] / 1024:9.1f}   {x[4]}")
                 nxt = (int(x[1] / 600) + 1) * 10
         if last[1] < nxt * 60 and last is not rows[0]:
