@@ -206,7 +206,8 @@ stage_valgrind() {
       --fullpath-after="$ROOT/" \
       --log-file="$prefix.memcheck.txt" "${supp[@]}"
   wait "$(cat "$prefix.pid")" || rc=$?
-  printf 'rc=%s\nwall_s=%s\n' "$rc" "$(( $(date +%s) - t0 ))" >"$prefix.env"
+  printf 'rc=%s\nwall_s=%s\nframes=%s\nsize=%s\nfps=%s\n' "$rc" "$(( $(date +%s) - t0 ))" \
+    "$(grep -c '' "$prefix.metas.jsonl" 2>/dev/null || echo 0)" "$VG_SIZE" "$VG_FPS" >"$prefix.env"
 }
 
 if [ "$report_only" = 0 ]; then
@@ -361,7 +362,8 @@ v = env(os.path.join(out, "valgrind.env"))
 mc = os.path.join(out, "valgrind.memcheck.txt")
 if v and os.path.exists(mc):
     text = open(mc).read()
-    print(f"valgrind (memcheck, 1-minute drive; exit status {v['rc']}, {v['wall_s']} s):")
+    what = f"{v['frames']} frames of {v['size']} at {v['fps']} fps" if "frames" in v else "the valgrind drive"
+    print(f"valgrind (memcheck, {what}; exit status {v['rc']}, {v['wall_s']} s):")
     for key in ("definitely lost", "indirectly lost", "possibly lost", "still reachable", "suppressed"):
         m = re.findall(r"==\d+==\s+" + key + r": ([\d,]+) bytes in ([\d,]+) blocks", text)
         if m:
@@ -372,8 +374,9 @@ if v and os.path.exists(mc):
     ours = 0
     for block in re.split(r"\n==\d+== \n", text):
         # With --fullpath-after the project's sources are named from the
-        # repository's root (lib/..., plugins/..., metadata/..., tools/...).
-        if re.search(r"libgstppd|\((lib|plugins|metadata|tools)/[^)]*:\d+\)", block) and \
+        # repository's root (lib/..., plugins/..., or build/../plugins/...
+        # as the build compiles them from the build folder).
+        if re.search(r"libgstppd|\((build[^/]*/\.\./)?(lib|plugins|metadata|tools)/[^)]*:\d+\)", block) and \
            re.search(r"Invalid|uninitialised|definitely lost|indirectly lost|Mismatched|overlap", block):
             ours += 1
     print(f"  reports with a frame in our code (libppd, libgstppd, libgstppdmeta): {ours}")
