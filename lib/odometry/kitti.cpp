@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -52,6 +53,31 @@ Intrinsics readKittiCalibration(const std::string& path) {
   throw std::runtime_error(path + ": no P0 line");
 }
 
+namespace {
+
+// A 3x3 matrix from an OpenCV FileStorage node written as cv::Mat
+// (!!opencv-matrix: rows, cols, dt, data), or nothing when `node` is none.
+// Read element by element after checking the shape: cv::read(FileNode, Mat)
+// allocates rows x cols as the file declares them before it looks at the
+// data, so a file saying "cols: 1e9" would take gigabytes.
+std::optional<cv::Matx33d> readMatrix3x3(const cv::FileNode& node, const std::string& what) {
+  if (node.empty() || node.isNone()) return std::nullopt;
+  if (!node.isMap()) throw std::runtime_error(what + " must be a 3x3 matrix");
+  const cv::FileNode rows = node["rows"], cols = node["cols"], data = node["data"];
+  if (!rows.isInt() || !cols.isInt() || int(rows) != 3 || int(cols) != 3)
+    throw std::runtime_error(what + " must be a 3x3 matrix");
+  if (!data.isSeq() || data.size() != 9) throw std::runtime_error(what + " must hold 9 numbers");
+  cv::Matx33d m;
+  for (int i = 0; i < 9; i++) {
+    const cv::FileNode v = data[i];
+    if (!v.isReal() && !v.isInt()) throw std::runtime_error(what + " must hold 9 numbers");
+    m.val[i] = v.isInt() ? double(int(v)) : double(v);
+  }
+  return m;
+}
+
+}  // namespace
+
 Intrinsics readCalibration(const std::string& path) {
   {
     std::ifstream in(path);
@@ -64,15 +90,11 @@ Intrinsics readCalibration(const std::string& path) {
   try {
     cv::FileStorage fs(path, cv::FileStorage::READ);
     if (!fs.isOpened()) throw std::runtime_error(path + ": neither a KITTI calib.txt nor an OpenCV YAML/XML/JSON file");
-    cv::Mat m;
-    fs["camera_matrix"] >> m;
-    if (!m.empty()) {
-      if (m.rows != 3 || m.cols != 3) throw std::runtime_error(path + ": camera_matrix must be 3x3");
-      m.convertTo(m, CV_64F);
-      k.fx = m.at<double>(0, 0);
-      k.fy = m.at<double>(1, 1);
-      k.cx = m.at<double>(0, 2);
-      k.cy = m.at<double>(1, 2);
+    if (const auto m = readMatrix3x3(fs["camera_matrix"], path + ": camera_matrix")) {
+      k.fx = (*m)(0, 0);
+      k.fy = (*m)(1, 1);
+      k.cx = (*m)(0, 2);
+      k.cy = (*m)(1, 2);
     } else {
       fs["fx"] >> k.fx;
       fs["fy"] >> k.fy;
@@ -93,11 +115,9 @@ GroundCalibration readGroundCalibration(const std::string& path) {
   try {
     cv::FileStorage fs(path, cv::FileStorage::READ);
     if (!fs.isOpened()) throw std::runtime_error("cannot read ground calibration \"" + path + "\"");
-    cv::Mat m;
-    fs["image_to_ground"] >> m;
-    if (m.rows != 3 || m.cols != 3) throw std::runtime_error(path + ": image_to_ground must be a 3x3 matrix");
-    m.convertTo(m, CV_64F);
-    c.image_to_ground = cv::Matx33d(m);
+    const auto m = readMatrix3x3(fs["image_to_ground"], path + ": image_to_ground");
+    if (!m) throw std::runtime_error(path + ": image_to_ground must be a 3x3 matrix");
+    c.image_to_ground = *m;
     fs["image_width"] >> c.size.width;
     fs["image_height"] >> c.size.height;
   } catch (const cv::Exception& e) {
