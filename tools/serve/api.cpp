@@ -30,6 +30,24 @@ std::optional<double> optionalNumber(const QueryParams& q, const std::string& na
   return number(q, name);
 }
 
+// A drive id: a whole number an int64_t holds (converting a double outside
+// that range is undefined behaviour, not just a wrong id).
+std::optional<int64_t> optionalDriveId(const QueryParams& q) {
+  const std::optional<double> v = optionalNumber(q, "drive");
+  if (!v) return std::nullopt;
+  if (!(*v >= -9.2e18 && *v <= 9.2e18) || std::trunc(*v) != *v)
+    throw ApiError(400, "drive takes a drive id, not \"" + q.at("drive") + "\"");
+  return int64_t(*v);
+}
+
+// Unix seconds as nanoseconds: what an int64_t holds (years 1678 to 2262).
+std::optional<int64_t> optionalWallNs(const QueryParams& q, const std::string& name) {
+  const std::optional<double> v = optionalNumber(q, name);
+  if (!v) return std::nullopt;
+  if (!(std::abs(*v) <= 9.2e9)) throw ApiError(400, name + " is not a date a diary can hold: \"" + q.at(name) + "\"");
+  return int64_t(std::llround(*v * 1e9));
+}
+
 int64_t wholeNumber(const std::string& text, const std::string& what) {
   char* end = nullptr;
   const long long v = std::strtoll(text.c_str(), &end, 10);
@@ -89,10 +107,10 @@ EventFilter filterFrom(const QueryParams& q) {
   EventFilter f;
   if (auto it = q.find("type"); it != q.end() && !it->second.empty()) f.type = it->second;
   // Unix seconds; the page converts its local-time fields.
-  if (auto v = optionalNumber(q, "from")) f.from_wall_ns = int64_t(std::llround(*v * 1e9));
-  if (auto v = optionalNumber(q, "to")) f.to_wall_ns = int64_t(std::llround(*v * 1e9));
+  f.from_wall_ns = optionalWallNs(q, "from");
+  f.to_wall_ns = optionalWallNs(q, "to");
   if (auto v = optionalNumber(q, "min_speed")) f.min_speed = *v / 3.6;
-  if (auto v = optionalNumber(q, "drive")) f.drive_id = int64_t(*v);
+  f.drive_id = optionalDriveId(q);
   const auto near = q.find("near");
   const std::optional<double> radius = optionalNumber(q, "radius");
   if (near != q.end() && !near->second.empty()) {
@@ -140,9 +158,7 @@ std::string DiaryApi::get(const std::string& path, const QueryParams& query) con
     return out.dump();
   }
   if (parts.size() == 1 && parts[0] == "summary") {
-    std::optional<int64_t> drive;
-    if (auto v = optionalNumber(query, "drive")) drive = int64_t(*v);
-    return summaryJson(diary_.summary(drive)).dump();
+    return summaryJson(diary_.summary(optionalDriveId(query))).dump();
   }
   if (parts.size() == 1 && parts[0] == "drives") {
     Json out = Json::array();
