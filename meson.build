@@ -46,6 +46,7 @@ subdir('metadata')
 subdir('plugins')
 subdir('tools')
 subdir('tests')
+subdir('fuzz')
 
 install_subdir('scenarios', install_dir : get_option('datadir') / 'ppd')
 install_data('models/vehicle-hog-svm.yaml', 'models/events-default.json',

@@ -1,0 +1,1 @@
+camera_matrix: [1, 2, 3]
