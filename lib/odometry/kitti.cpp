@@ -105,6 +105,12 @@ Intrinsics readCalibration(const std::string& path) {
     fs["image_height"] >> k.height;
   } catch (const cv::Exception& e) {
     throw std::runtime_error(path + ": not a readable calibration file (" + e.msg + ")");
+  } catch (const std::runtime_error&) {
+    throw;
+  } catch (const std::exception& e) {
+    // OpenCV's parsers let some standard exceptions out on broken text
+    // (std::length_error from a YAML file): still a bad file, not a crash.
+    throw std::runtime_error(path + ": not a readable calibration file (" + e.what() + ")");
   }
   if (!(k.fx > 0 && k.fy > 0)) throw std::runtime_error(path + ": no focal length (camera_matrix or fx, fy)");
   return k;
@@ -122,6 +128,10 @@ GroundCalibration readGroundCalibration(const std::string& path) {
     fs["image_height"] >> c.size.height;
   } catch (const cv::Exception& e) {
     throw std::runtime_error(path + ": not a readable ground calibration (" + e.msg + ")");
+  } catch (const std::runtime_error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path + ": not a readable ground calibration (" + e.what() + ")");
   }
   if (c.size.width <= 0 || c.size.height <= 0) throw std::runtime_error(path + ": no image_width and image_height");
   if (!(std::abs(cv::determinant(c.image_to_ground)) > 0)) throw std::runtime_error(path + ": singular homography");
