@@ -182,7 +182,11 @@ Diary::Diary(const std::string& path, Mode mode, int64_t max_bytes) : path_(path
   try {
     // A reader (ppd-diary, the viewer) and the sink may meet: wait for each
     // other's short transactions rather than fail.
-    sqlite3_busy_timeout(db_, 5000);
+    sqlite3_busy_timeout(db_, kBusyTimeoutMs);
+    // What the file is, read before anything is written to it: a file that
+    // is not a diary, or one of a newer schema, is refused as it was found
+    // (setting WAL mode alone would rewrite its header).
+    const int found = verifyFile();
     if (mode == Mode::ReadWrite) {
       sqlite3_stmt* wal = prepare("PRAGMA journal_mode = WAL");
       {
@@ -202,22 +206,21 @@ Diary::Diary(const std::string& path, Mode mode, int64_t max_bytes) : path_(path
         const int64_t pages = std::max<int64_t>(1, max_bytes / 4096);
         exec(("PRAGMA max_page_count = " + std::to_string(pages)).c_str());
       }
-      exec("BEGIN IMMEDIATE");
-      try {
-        createSchema();
-        exec("COMMIT");
-      } catch (...) {
-        sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
-        throw;
+      // A diary of this version needs no write to open: a second writer
+      // (another camera's pipeline) does not queue behind the first here.
+      if (found != kSchemaVersion) {
+        exec("BEGIN IMMEDIATE");
+        try {
+          createSchema();
+          exec("COMMIT");
+        } catch (...) {
+          sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+          throw;
+        }
       }
       prepareWriters();
-    } else {
-      const int v = schemaVersion();
-      if (v == 0) throw DiaryError(DiaryError::Kind::Corrupt, path + " is not a ppd diary");
-      if (v > kSchemaVersion)
-        throw DiaryError(DiaryError::Kind::NewerSchema, path + ": diary schema " + std::to_string(v) +
-                                                            " is newer than this program reads (" +
-                                                            std::to_string(kSchemaVersion) + ")");
+    } else if (found == 0) {
+      throw DiaryError(DiaryError::Kind::Corrupt, path + " is not a ppd diary (an empty database)");
     }
   } catch (...) {
     for (sqlite3_stmt* s : {insert_drive_, insert_sample_, update_totals_, upsert_event_, event_pk_, drive_wall_,
@@ -265,6 +268,44 @@ sqlite3_stmt* Diary::prepare(const std::string& sql) const {
   sqlite3_stmt* s = nullptr;
   if (sqlite3_prepare_v2(db_, sql.c_str(), int(sql.size()), &s, nullptr) != SQLITE_OK) fail("preparing a statement");
   return s;
+}
+
+int Diary::verifyFile() const {
+  // The first read of the file: garbage fails here (SQLITE_NOTADB), and so
+  // does a truncated diary (its header counts more pages than the file has).
+  int tables = 0;
+  {
+    sqlite3_stmt* s = prepare("SELECT count(*) FROM sqlite_schema");
+    const int rc = sqlite3_step(s);
+    if (rc == SQLITE_ROW) tables = sqlite3_column_int(s, 0);
+    sqlite3_finalize(s);
+    if (rc != SQLITE_ROW) fail("reading the file");
+  }
+  const int v = schemaVersion();
+  int app = 0;
+  {
+    sqlite3_stmt* s = prepare("PRAGMA application_id");
+    if (sqlite3_step(s) == SQLITE_ROW) app = sqlite3_column_int(s, 0);
+    sqlite3_finalize(s);
+  }
+  if ((v == 0 && tables > 0) || (v > 0 && app != kApplicationId))
+    throw DiaryError(DiaryError::Kind::Corrupt, path_ + " is an SQLite database but not a ppd diary");
+  if (v > kSchemaVersion)
+    throw DiaryError(DiaryError::Kind::NewerSchema,
+                     path_ + ": diary schema " + std::to_string(v) + " is newer than this program knows (" +
+                         std::to_string(kSchemaVersion) + "); the file is left as it is");
+  if (v > 0) {
+    // Every table this version has: a diary whose schema was damaged fails
+    // here, not on the first event.
+    sqlite3_stmt* s = prepare(
+        "SELECT count(*) FROM sqlite_schema WHERE type = 'table' AND name IN ('drives', 'trajectory', 'tracks', "
+        "'track_samples', 'events', 'event_actors', 'clips')");
+    int ours = 0;
+    if (sqlite3_step(s) == SQLITE_ROW) ours = sqlite3_column_int(s, 0);
+    sqlite3_finalize(s);
+    if (ours != 7) throw DiaryError(DiaryError::Kind::Corrupt, path_ + ": the diary's tables are damaged or missing");
+  }
+  return v;
 }
 
 int Diary::schemaVersion() const {

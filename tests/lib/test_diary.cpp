@@ -252,6 +252,79 @@ TEST(Diary, RefusesNewerSchemasForeignDatabasesAndGarbage) {
   }
 }
 
+namespace {
+
+std::string fileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// Opening `path` either way fails with `kind`, a message naming the file,
+// and the file as it was, byte for byte.
+void expectRefusedUntouched(const std::string& path, DiaryError::Kind kind, const std::string& what) {
+  const std::string before = fileBytes(path);
+  ASSERT_FALSE(before.empty()) << what;
+  for (Diary::Mode mode : {Diary::Mode::ReadWrite, Diary::Mode::ReadOnly}) {
+    try {
+      Diary d(path, mode);
+      ADD_FAILURE() << what << " was opened";
+    } catch (const DiaryError& e) {
+      EXPECT_EQ(int(e.kind()), int(kind)) << what << ": " << e.what();
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << what << ": " << e.what();
+    }
+    EXPECT_TRUE(fileBytes(path) == before) << what << " was changed by opening it "
+                                           << (mode == Diary::Mode::ReadWrite ? "for writing" : "read-only");
+  }
+}
+
+// A diary with a drive and `events` events, closed (its WAL folded in).
+std::string diaryWithEvents(const std::string& name, int events) {
+  const std::string path = freshPath(name);
+  Diary d(path);
+  const int64_t drive = newDrive(d);
+  for (int i = 0; i < events; i++) d.putEvent(makeEvent(drive, uint64_t(i + 1), "long-stopping", i, i + 0.5, 3, i, 0));
+  return path;
+}
+
+}  // namespace
+
+// Files a diary must not touch: refused with a reason, left exactly as they were.
+TEST(Diary, ABadFileIsRefusedAndLeftByteForByte) {
+  // A diary of a newer version, in rollback-journal mode (WAL mode would be
+  // a header change).
+  const std::string newer = diaryWithEvents("newer.db", 3);
+  rawExec(newer, "PRAGMA journal_mode = DELETE; PRAGMA user_version = 3");
+  expectRefusedUntouched(newer, DiaryError::Kind::NewerSchema, "a newer diary");
+  // Someone else's database, and one that even has a schema version.
+  const std::string foreign = freshPath("songs.db");
+  rawExec(foreign, "CREATE TABLE songs (title TEXT); INSERT INTO songs VALUES ('a')");
+  expectRefusedUntouched(foreign, DiaryError::Kind::Corrupt, "someone else's database");
+  const std::string versioned = freshPath("versioned.db");
+  rawExec(versioned, "CREATE TABLE songs (title TEXT); PRAGMA user_version = 2");
+  expectRefusedUntouched(versioned, DiaryError::Kind::Corrupt, "someone else's database with user_version 2");
+  // Random bytes.
+  const std::string random = freshPath("random.db");
+  {
+    std::ofstream out(random, std::ios::binary);
+    uint32_t x = 12345;
+    for (int i = 0; i < 20000; i++) {
+      x = x * 1664525u + 1013904223u;
+      out.put(char(x >> 24));
+    }
+  }
+  expectRefusedUntouched(random, DiaryError::Kind::Corrupt, "random bytes");
+  // A diary cut short (a copy that did not finish).
+  const std::string cut = diaryWithEvents("cut.db", 300);
+  const auto size = fs::file_size(cut);
+  ASSERT_GT(size, 3 * 4096u);
+  fs::resize_file(cut, size / 2);
+  expectRefusedUntouched(cut, DiaryError::Kind::Corrupt, "a truncated diary");
+  // A diary whose tables were dropped.
+  const std::string damaged = diaryWithEvents("damaged.db", 1);
+  rawExec(damaged, "PRAGMA journal_mode = DELETE; DROP TABLE clips");
+  expectRefusedUntouched(damaged, DiaryError::Kind::Corrupt, "a diary without its clips table");
+}
+
 TEST(Diary, AnEventIsInsertedThenUpdatedByItsId) {
   Diary d(freshPath("diary.db"));
   const int64_t drive = newDrive(d);

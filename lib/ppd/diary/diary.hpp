@@ -154,6 +154,10 @@ class Diary {
   static constexpr int kSchemaVersion = 2;
   // Samples held in memory while commits fail; beyond, the oldest are dropped.
   static constexpr std::size_t kMaxPendingSamples = 20000;
+  // How long a write waits for another connection's write transaction (a
+  // second pipeline, a reader holding BEGIN IMMEDIATE) before it fails with
+  // Kind::Busy; WAL readers never block it.
+  static constexpr int kBusyTimeoutMs = 5000;
 
   enum class Mode { ReadWrite, ReadOnly };
   // Opens (and in ReadWrite mode creates) the diary at `path`. `max_bytes` > 0
@@ -198,6 +202,10 @@ class Diary {
 
  private:
   void exec(const char* sql) const;
+  // Reads the file without writing to it: its schema version (0: an empty
+  // database); throws Corrupt or NewerSchema for a file this program must not
+  // touch.
+  int verifyFile() const;
   void createSchema();
   void prepareWriters();
   void writePending();
