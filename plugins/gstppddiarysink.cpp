@@ -97,6 +97,8 @@ GST_DEBUG_CATEGORY_STATIC (gst_ppd_diary_sink_debug);
 #define TRACK_SAMPLE_S 0.5
 /* Clips announced before their event is stored wait, up to this many. */
 #define MAX_PENDING_CLIPS 256
+/* Events kept in memory while the diary cannot be written. */
+#define MAX_UNSAVED_EVENTS 1000
 
 enum {
   PROP_0,
@@ -129,6 +131,11 @@ struct PendingClip {
   diary::Clip clip;
 };
 
+struct UnsavedEvent {
+  diary::Event event;
+  std::vector<diary::Track> actors;
+};
+
 /* What the element keeps while running; `lock` guards it, since add-clip may
  * be emitted from any thread. */
 struct DiarySinkState {
@@ -150,6 +157,15 @@ struct DiarySinkState {
   std::map<guint64, TrackHistory> tracks;
   double tracks_pruned_t = 0;
   std::deque<PendingClip> clips;
+
+  std::string location;
+  /* The drive as first seen, for a beginDrive() that failed and is retried. */
+  diary::DriveInfo drive_info;
+  /* Events whose write failed (a full disk, a lock held too long), the
+   * latest version of each, retried at every commit until stored. */
+  std::map<guint64, UnsavedEvent> unsaved;
+  guint64 events_late = 0;      /* stored by a retry */
+  guint64 events_dropped = 0;   /* never stored (MAX_UNSAVED_EVENTS) */
 };
 
 /* The clip recorder behind the sink while clip-folder is set. A GstBaseSink
@@ -298,24 +314,37 @@ storage_failed (GstPpdDiarySink * self, const diary::DiaryError & e, const char 
     return;
   }
   st->failing = true;
+  const char *file = st->location.c_str ();
+  /* What is not written now is kept in memory and retried at each commit
+   * (bounded: MAX_UNSAVED_EVENTS events, Diary::kMaxPendingSamples samples). */
   switch (e.kind ()) {
     case diary::DiaryError::Kind::Full:
       GST_ELEMENT_WARNING (self, RESOURCE, NO_SPACE_LEFT,
-          ("The diary's disk is full: %s is not being saved.", doing), ("%s", e.what ()));
+          ("No space left on device for the diary \"%s\": %s is not saved yet "
+              "(kept and retried while the drive goes on).", file, doing), ("%s", e.what ()));
+      break;
+    case diary::DiaryError::Kind::Busy:
+      GST_ELEMENT_WARNING (self, RESOURCE, BUSY,
+          ("The diary \"%s\" has been locked by another program for more than %d s: "
+              "%s is not saved yet (kept and retried).", file,
+              diary::Diary::kBusyTimeoutMs / 1000, doing), ("%s", e.what ()));
       break;
     case diary::DiaryError::Kind::ReadOnly:
     case diary::DiaryError::Kind::CannotOpen:
       GST_ELEMENT_WARNING (self, RESOURCE, OPEN_WRITE,
-          ("Cannot write the diary: %s is not being saved.", doing), ("%s", e.what ()));
+          ("Cannot write the diary \"%s\": %s is not being saved.", file, doing),
+          ("%s", e.what ()));
       break;
     case diary::DiaryError::Kind::Corrupt:
     case diary::DiaryError::Kind::NewerSchema:
       GST_ELEMENT_WARNING (self, RESOURCE, OPEN_READ_WRITE,
-          ("The diary file is not usable: %s is not being saved.", doing), ("%s", e.what ()));
+          ("The diary file \"%s\" is not usable: %s is not being saved.", file, doing),
+          ("%s", e.what ()));
       break;
     default:
       GST_ELEMENT_WARNING (self, RESOURCE, WRITE,
-          ("Writing the diary failed: %s is not being saved.", doing), ("%s", e.what ()));
+          ("Writing the diary \"%s\" failed: %s is not saved yet (kept and retried).", file,
+              doing), ("%s", e.what ()));
       break;
   }
 }
@@ -328,6 +357,7 @@ storage_ok (DiarySinkState * st)
 
 /* ---- event clips: a PpdClipRecorder fed with the frames the sink gets ---- */
 
+static bool retry_unsaved (GstPpdDiarySink * self);
 static gboolean add_clip_locked (GstPpdDiarySink * self, guint64 event_id,
     const gchar * location, guint64 stream_start, guint64 stream_end);
 
@@ -360,9 +390,10 @@ clip_done (const PpdClipInfo * clip, gpointer user_data)
   for (guint i = 0; i < clip->n_events; i++)
     g_string_append_printf (ids, "%s%" G_GUINT64_FORMAT, i ? ", " : "", clip->event_ids[i]);
   if (clip->error) {
+    /* The partial file is gone: a full disk keeps its space for the diary. */
     GST_ELEMENT_WARNING (self, RESOURCE, WRITE,
-        ("Could not write the clip of events %s.", ids->str),
-        ("%s: %s", clip->path ? clip->path : "(no file)", clip->error->message));
+        ("Could not write the clip \"%s\" of events %s: %s.", clip->path ? clip->path : "(no file)",
+            ids->str, clip->error->message), (NULL));
     g_string_free (ids, TRUE);
     return;
   }
@@ -619,11 +650,12 @@ gst_ppd_diary_sink_start (GstBaseSink * sink)
   auto *st = new DiarySinkState ();
   delete self->state;
   self->state = st;
-  clips_start (self, location);
+  st->location = location;
   if (location.empty ()) {
     GST_ELEMENT_WARNING (self, RESOURCE, NOT_FOUND,
         ("No diary location set: the drive is not being saved."), (NULL));
     st->failing = true;
+    clips_start (self, location);
     return TRUE;
   }
   try {
@@ -632,9 +664,23 @@ gst_ppd_diary_sink_start (GstBaseSink * sink)
     GST_INFO_OBJECT (self, "diary %s, schema %d", location.c_str (),
         diary::Diary::kSchemaVersion);
   } catch (const diary::DiaryError & e) {
-    /* The video goes on; the diary is lost for this run, and said so. */
+    if (e.kind () == diary::DiaryError::Kind::Corrupt
+        || e.kind () == diary::DiaryError::Kind::NewerSchema) {
+      /* The file is someone else's, damaged or newer: nothing of this drive
+       * could ever go into it, and it was left as it was. An error now,
+       * while the user can still point at the right file. */
+      GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ_WRITE,
+          ("Cannot record into the diary \"%s\": %s.", location.c_str (), e.what ()),
+          ("the file was not changed"));
+      delete st;
+      self->state = NULL;
+      return FALSE;
+    }
+    /* A location that cannot be written (yet): the video goes on and the
+     * clips are still recorded; the diary is lost for this run, and said so. */
     storage_failed (self, e, "the drive");
   }
+  clips_start (self, location);
   return TRUE;
 }
 
@@ -651,11 +697,20 @@ gst_ppd_diary_sink_stop (GstBaseSink * sink)
   {
     std::lock_guard < std::mutex > g (st->lock);
     if (st->diary) {
+      if (st->drive_id == 0 || !st->unsaved.empty ())
+        retry_unsaved (self);
       try {
         st->diary->commit ();
       } catch (const diary::DiaryError & e) {
         storage_failed (self, e, "the end of the drive");
       }
+      if (!st->unsaved.empty ())
+        GST_ELEMENT_WARNING (self, RESOURCE, WRITE,
+            ("%zu events of the drive could not be saved in the diary \"%s\".",
+                st->unsaved.size (), st->location.c_str ()), (NULL));
+      if (st->events_late > 0)
+        GST_INFO_OBJECT (self, "%" G_GUINT64_FORMAT " events were stored by a retry",
+            st->events_late);
       if (!st->clips.empty ())
         GST_WARNING_OBJECT (self, "%zu clips of events never stored were dropped",
             st->clips.size ());
@@ -766,6 +821,7 @@ start_drive (GstPpdDiarySink * self, GstBuffer * buf, GstClockTime rt)
   }
   info.source_uri = source_uri (self);
   info.camera_json = camera_json (self);
+  st->drive_info = info;
   if (!st->diary)
     return;
   try {
@@ -833,29 +889,98 @@ flush_clips (GstPpdDiarySink * self)
   }
 }
 
+/* Keeps an event that could not be written for the next retry. */
+static void
+keep_unsaved (GstPpdDiarySink * self, const diary::Event & e,
+    std::vector < diary::Track > actors)
+{
+  DiarySinkState *st = self->state;
+  if (!st->unsaved.count (e.event_id) && st->unsaved.size () >= MAX_UNSAVED_EVENTS) {
+    GST_WARNING_OBJECT (self, "more than %d events unsaved: event %" G_GUINT64_FORMAT
+        " dropped", MAX_UNSAVED_EVENTS, (guint64) st->unsaved.begin ()->first);
+    st->unsaved.erase (st->unsaved.begin ());
+    st->events_dropped++;
+  }
+  st->unsaved[e.event_id] = UnsavedEvent { e, std::move (actors) };
+}
+
 static void
 store_event (GstPpdDiarySink * self, diary::Event & e)
 {
   DiarySinkState *st = self->state;
-  if (!st->diary || !st->drive_started || st->drive_id == 0)
+  if (!st->diary || !st->drive_started)
     return;
-  e.drive_id = st->drive_id;
   std::vector < diary::Track > actors;
   for (uint64_t a:e.actors) {
     auto it = st->tracks.find (a);
     if (it != st->tracks.end ())
       actors.push_back (it->second.track);
   }
+  if (st->drive_id == 0) {
+    /* The drive itself is not in the diary yet (retried at each commit). */
+    keep_unsaved (self, e, std::move (actors));
+    return;
+  }
+  e.drive_id = st->drive_id;
   try {
     st->diary->putEvent (e, actors);
     storage_ok (st);
+    st->unsaved.erase (e.event_id);
     GST_INFO_OBJECT (self, "event %" G_GUINT64_FORMAT " %s stored", (guint64) e.event_id,
         e.type.c_str ());
     if (!st->clips.empty ())
       flush_clips (self);
   } catch (const diary::DiaryError & e2) {
+    if (e2.kind () != diary::DiaryError::Kind::Other)
+      keep_unsaved (self, e, std::move (actors));
     storage_failed (self, e2, "an event");
   }
+}
+
+/* Retries what failed to be written: the drive, then its events in id
+ * order; stops at the first failure (the next commit tries again). */
+static bool
+retry_unsaved (GstPpdDiarySink * self)
+{
+  DiarySinkState *st = self->state;
+  if (!st->diary || !st->drive_started)
+    return false;
+  if (st->drive_id == 0) {
+    try {
+      st->drive_id = st->diary->beginDrive (st->drive_info);
+      storage_ok (st);
+      GST_INFO_OBJECT (self, "drive %" G_GINT64_FORMAT " stored late", st->drive_id);
+    } catch (const diary::DiaryError & e) {
+      storage_failed (self, e, "the drive");
+      return false;
+    }
+  }
+  bool stored = false;
+  while (!st->unsaved.empty ()) {
+    auto it = st->unsaved.begin ();
+    it->second.event.drive_id = st->drive_id;
+    try {
+      st->diary->putEvent (it->second.event, it->second.actors);
+      storage_ok (st);
+      st->events_late++;
+      stored = true;
+      GST_INFO_OBJECT (self, "event %" G_GUINT64_FORMAT " stored late", (guint64) it->first);
+      st->unsaved.erase (it);
+    } catch (const diary::DiaryError & e) {
+      if (e.kind () == diary::DiaryError::Kind::Other) {
+        GST_WARNING_OBJECT (self, "event %" G_GUINT64_FORMAT " dropped: %s",
+            (guint64) it->first, e.what ());
+        st->unsaved.erase (it);
+        st->events_dropped++;
+        continue;
+      }
+      storage_failed (self, e, "an event");
+      return false;
+    }
+  }
+  if (stored && !st->clips.empty ())
+    flush_clips (self);
+  return true;
 }
 
 /* A `ppd-gap` (ppdsrc rebuilt its source): stored, and the time without
@@ -1013,16 +1138,21 @@ gst_ppd_diary_sink_render (GstBaseSink * sink, GstBuffer * buf)
     }
   }
 
-  if (st->diary && st->drive_id && t - st->commit_t >= commit_interval) {
+  if (st->diary && st->drive_started && t - st->commit_t >= commit_interval) {
     st->commit_t = t;
-    try {
-      if (st->diary->droppedSamples () > 0)
-        GST_DEBUG_OBJECT (self, "%zu trajectory samples dropped while failing",
-            st->diary->droppedSamples ());
-      st->diary->commit ();
-      storage_ok (st);
-    } catch (const diary::DiaryError & e) {
-      storage_failed (self, e, "the trajectory");
+    bool retried = true;
+    if (st->drive_id == 0 || !st->unsaved.empty ())
+      retried = retry_unsaved (self);
+    if (retried) {
+      try {
+        if (st->diary->droppedSamples () > 0)
+          GST_DEBUG_OBJECT (self, "%zu trajectory samples dropped while failing",
+              st->diary->droppedSamples ());
+        st->diary->commit ();
+        storage_ok (st);
+      } catch (const diary::DiaryError & e) {
+        storage_failed (self, e, "the trajectory");
+      }
     }
   }
   g.unlock ();
@@ -1145,6 +1275,8 @@ gst_ppd_diary_sink_event (GstBaseSink * sink, GstEvent * event)
         st->tag_uri = loc;
       g_free (loc);
     } else if (GST_EVENT_TYPE (event) == GST_EVENT_EOS && st->diary) {
+      if (st->drive_id == 0 || !st->unsaved.empty ())
+        retry_unsaved (self);
       try {
         st->diary->commit ();
         storage_ok (st);

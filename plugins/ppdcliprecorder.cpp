@@ -323,20 +323,35 @@ clip_file_name (PpdClipRecorder * rec, const Clip & c)
   return path;
 }
 
+/* An error message of a clip's writer as the user should read it: a full
+ * disk said in those words (filesink's own text is "No space left on the
+ * resource."), anything else with its details. */
 static std::string
-first_bus_error (GstElement * pipeline)
+error_text (GstMessage * m)
 {
-  std::string text = "unknown error";
-  GstBus *bus = gst_element_get_bus (pipeline);
-  if (GstMessage * m = gst_bus_pop_filtered (bus, GST_MESSAGE_ERROR)) {
-    GError *err = NULL;
-    gchar *dbg = NULL;
-    gst_message_parse_error (m, &err, &dbg);
+  GError *err = NULL;
+  gchar *dbg = NULL;
+  gst_message_parse_error (m, &err, &dbg);
+  std::string text;
+  if (g_error_matches (err, GST_RESOURCE_ERROR, GST_RESOURCE_ERROR_NO_SPACE_LEFT))
+    text = "no space left on device";
+  else {
     text = err->message;
     if (dbg)
       text += std::string (" (") + dbg + ")";
-    g_clear_error (&err);
-    g_free (dbg);
+  }
+  g_clear_error (&err);
+  g_free (dbg);
+  return text;
+}
+
+static std::string
+first_bus_error (GstElement * pipeline, const char *otherwise = "unknown error")
+{
+  std::string text = otherwise;
+  GstBus *bus = gst_element_get_bus (pipeline);
+  if (GstMessage * m = gst_bus_pop_filtered (bus, GST_MESSAGE_ERROR)) {
+    text = error_text (m);
     gst_message_unref (m);
   }
   gst_object_unref (bus);
@@ -407,7 +422,8 @@ clip_push (Clip & c, const EncodedFrame & f)
   GST_BUFFER_DTS (b) = GST_BUFFER_PTS (b);
   const GstFlowReturn ret = gst_app_src_push_buffer (GST_APP_SRC (c.src), b);
   if (ret != GST_FLOW_OK && c.error.empty ())
-    c.error = std::string ("writing the clip stopped: ") + gst_flow_get_name (ret);
+    c.error = first_bus_error (c.pipeline,
+        (std::string ("writing the clip stopped: ") + gst_flow_get_name (ret)).c_str ());
 }
 
 /* Opens clip `c` now that the ring reaches its start: writes the ring from
@@ -440,12 +456,8 @@ clip_close (PpdClipRecorder * rec, Clip & c, bool cut_short)
         (GstMessageType) (GST_MESSAGE_EOS | GST_MESSAGE_ERROR));
     if (!m && c.error.empty ())
       c.error = "the clip file was not finished in time";
-    if (m && GST_MESSAGE_TYPE (m) == GST_MESSAGE_ERROR && c.error.empty ()) {
-      GError *err = NULL;
-      gst_message_parse_error (m, &err, NULL);
-      c.error = err->message;
-      g_clear_error (&err);
-    }
+    if (m && GST_MESSAGE_TYPE (m) == GST_MESSAGE_ERROR && c.error.empty ())
+      c.error = error_text (m);
     if (m)
       gst_message_unref (m);
     gst_object_unref (bus);
