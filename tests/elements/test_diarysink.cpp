@@ -15,6 +15,7 @@
 #include <ppd/ppdmeta.h>
 
 #include <gst/check/gstharness.h>
+#include <sqlite3.h>
 
 #include <algorithm>
 #include <csignal>
@@ -259,13 +260,10 @@ TEST(PpdDiarySink, TheSourceUriComesFromUpstream) {
 }
 
 TEST(PpdDiarySink, StorageFailuresAreWarningsAndThePipelinePlaysToEos) {
-  // A location nobody may create (root included), a corrupt file, a full diary.
-  const std::string garbage = tempPath("garbage.db");
-  std::ofstream(garbage) << std::string(8192, 'x');
+  // A location nobody may create (root included), a full diary.
   const std::string full = tempPath("full.db");
   const std::string src = "videotestsrc num-buffers=3000 ! video/x-raw,width=32,height=24,framerate=30/1 ! ";
   for (const std::string& sink : {std::string("ppddiarysink location=/proc/ppd-diary/diary.db"),
-                                  "ppddiarysink location=" + garbage,
                                   "ppddiarysink sample-interval=0.01 commit-interval=0.1 max-size=100000 location=" +
                                       full}) {
     // Ego motion on every buffer, so that the trajectory has to grow.
@@ -297,6 +295,45 @@ TEST(PpdDiarySink, StorageFailuresAreWarningsAndThePipelinePlaysToEos) {
   EXPECT_EQ(d.check(), "ok");
   EXPECT_EQ(d.drives().size(), 1u);
   EXPECT_LE(fs::file_size(full), 100000u);
+}
+
+// A file that is not a diary this program may write (random bytes, someone
+// else's SQLite database, a newer diary) is an error at start naming the
+// file and why, and the file is left byte for byte as it was.
+TEST(PpdDiarySink, ABadDiaryFileIsAnErrorAtStartAndIsLeftAsItWas) {
+  const std::string garbage = tempPath("garbage.db");
+  std::ofstream(garbage) << std::string(8192, 'x');
+  const std::string foreign = tempPath("foreign.db");
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(foreign.c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db, "CREATE TABLE songs (title TEXT)", nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(db);
+  }
+  const std::string newer = tempPath("newer.db");
+  { diary::Diary d(newer); }
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(newer.c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db, "PRAGMA journal_mode = DELETE; PRAGMA user_version = 3", nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(db);
+  }
+  for (const auto& [file, reason] : std::vector<std::pair<std::string, std::string>>{
+           {garbage, "not a database"}, {foreign, "not a ppd diary"}, {newer, "newer"}}) {
+    std::ifstream in(file, std::ios::binary);
+    const std::string before((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    GstElement* p = parseLaunch("videotestsrc num-buffers=30 ! ppddiarysink location=" + file);
+    ASSERT_NE(p, nullptr);
+    const PipelineResult r = runToEos(p, 20);
+    gst_object_unref(p);
+    EXPECT_FALSE(r.eos) << file;
+    EXPECT_NE(r.error.find("\"" + file + "\""), std::string::npos) << r.error;
+    EXPECT_NE(r.error.find(reason), std::string::npos) << r.error;
+    std::ifstream again(file, std::ios::binary);
+    const std::string after((std::istreambuf_iterator<char>(again)), std::istreambuf_iterator<char>());
+    EXPECT_TRUE(after == before) << file << " was changed";
+  }
 }
 
 namespace {
