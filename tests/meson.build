@@ -111,6 +111,10 @@ test('tool-record',
     link_with : gst_test_main,
     dependencies : [gtest_nomain, gst_dep, libppd_dep, libppd_diary_dep]),
   env : record_env, protocol : 'gtest', timeout : 600, depends : [gstppd, ppd_record_exe])
+test('tool-faults',
+  executable('test-tool-faults', 'tools/test_faults.cpp', include_directories : include_directories('support'),
+    link_with : gst_test_main, dependencies : [gtest_nomain, gst_dep, ppdmeta_dep, libppd_dep, libppd_diary_dep]),
+  env : record_env, protocol : 'gtest', timeout : 900, depends : [gstppd, ppd_record_exe])
 
 # The viewer in headless Chromium, driven by playwright-core from npm
 # (tests/browser/package-lock.json), installed into the build folder.
