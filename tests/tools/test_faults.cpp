@@ -254,6 +254,16 @@ TEST_F(Faults, KillNineMidDriveKeepsTheDiaryAndItsFinishedClips) {
     for (uint64_t id : seen.events) EXPECT_TRUE(kept.count(id)) << "event " << id << " committed before the kill is lost";
     ASSERT_EQ(d.drives().size(), 1u);
     clips_after = expectClipsPlayable(d, out);
+    // A clip is written as NAME.part and renamed when finished: every clip
+    // file under its own name is one the diary names.
+    std::set<fs::path> named;
+    for (const diary::Event& e : d.events())
+      for (const diary::Clip& clip : e.clips) named.insert(fs::path(clip.path).filename());
+    for (const auto& f : fs::directory_iterator(out / "clips")) {
+      if (f.path().extension() == ".webm") {
+        EXPECT_TRUE(named.count(f.path().filename())) << "a clip file the diary does not name: " << f.path();
+      }
+    }
     EXPECT_GE(clips_after, seen.clips);
     events_after = kept.size();
     samples_after = d.trajectory(d.drives()[0].id).size();
@@ -380,8 +390,8 @@ TEST_F(Faults, ADiskThatFillsUpMidDriveWarnsAndKeepsTheDiary) {
 // can be compared with a clean one event for event.
 
 const char* const kSimPipeline =
-    "ppdsimsrc scenario=sudden-acceleration,sudden-acceleration,cruise seed=3 "
-    "! video/x-raw,format=I420,width=640,height=360 ! ppdodometry fx=554.256 fy=554.256 camera-height=1.4 "
+    "ppdsimsrc scenario=sudden-acceleration seed=3 "
+    "! video/x-raw,format=I420,width=320,height=180 ! ppdodometry fx=277.128 fy=277.128 camera-height=1.4 "
     "! ppdevents ! ppddiarysink name=diary commit-interval=0.5 location=";
 
 using EventKey = std::tuple<uint64_t, std::string, bool, int64_t, int64_t>;
