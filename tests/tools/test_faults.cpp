@@ -418,9 +418,9 @@ struct SinkRun {
 // Runs the simulated drive into `db`; `at_pts(pts)` is called in the
 // streaming thread before each buffer reaches the sink.
 template <typename F>
-SinkRun runSim(const std::string& db, F at_pts) {
+SinkRun runSim(const std::string& db, F at_pts, const std::string& line = kSimPipeline) {
   SinkRun r;
-  GstElement* p = parseLaunch(kSimPipeline + db);
+  GstElement* p = parseLaunch(line + db);
   if (!p) return r;
   struct Ctx {
     SinkRun* r;
@@ -610,8 +610,12 @@ TEST(FaultsInProcess, ALockedDiaryMakesTheWriterWaitOrRetryAndLosesNothing) {
 // Two pipelines (two cameras) writing one new diary at the same time: both
 // drives in, distinct ids, every event of each, no corruption.
 TEST(FaultsInProcess, TwoPipelinesWritingOneDiaryBothGetTheirDrive) {
+  // A commit and a trajectory sample at every frame: the two writers meet
+  // all the time.
+  std::string line = kSimPipeline;
+  line.replace(line.find("commit-interval=0.5"), 19, "commit-interval=0 sample-interval=0.01");
   const std::string ref_db = tempPath("reference.db");
-  const SinkRun ref = runSim(ref_db, [](GstClockTime) {});
+  const SinkRun ref = runSim(ref_db, [](GstClockTime) {}, line);
   ASSERT_TRUE(ref.eos) << ref.error;
   std::vector<EventKey> want;
   std::size_t want_samples = 0;
@@ -622,15 +626,14 @@ TEST(FaultsInProcess, TwoPipelinesWritingOneDiaryBothGetTheirDrive) {
   }
   // Separate processes, as two recorders would be: gst-launch-1.0 each.
   const std::string db = tempPath("shared.db");
-  std::string line = std::string(kSimPipeline) + db;
-  line.replace(line.find("commit-interval=0.5"), 19, "commit-interval=0.1 sample-interval=0.05");
+  line += db;
   gchar** env = childEnv();
   const fs::path logs = fs::path(db).parent_path();
   std::vector<Child> children;
   const gint64 t0 = g_get_monotonic_time();
   for (int i = 0; i < 2; i++) {
     gchar** argv = nullptr;
-    ASSERT_TRUE(g_shell_parse_argv(("gst-launch-1.0 -q " + line).c_str(), nullptr, &argv, nullptr));
+    ASSERT_TRUE(g_shell_parse_argv(("gst-launch-1.0 " + line).c_str(), nullptr, &argv, nullptr));
     std::vector<std::string> args;
     gchar* exe = g_find_program_in_path("gst-launch-1.0");
     ASSERT_NE(exe, nullptr);
@@ -655,7 +658,7 @@ TEST(FaultsInProcess, TwoPipelinesWritingOneDiaryBothGetTheirDrive) {
   EXPECT_NE(drives[0].id, drives[1].id);
   for (const diary::Drive& dr : drives) {
     EXPECT_EQ(eventKeys(d, dr.id), want) << "drive " << dr.id;
-    EXPECT_GE(d.trajectory(dr.id).size(), want_samples) << "drive " << dr.id;
+    EXPECT_EQ(d.trajectory(dr.id).size(), want_samples) << "drive " << dr.id;
   }
   std::printf("[ figure ] two writers at once: drives %" G_GINT64_FORMAT " and %" G_GINT64_FORMAT
               ", %zu and %zu events (reference %zu), %zu and %zu samples, %.1f s for both (one alone %.1f s)\n",
