@@ -275,7 +275,9 @@ int Diary::verifyFile() const {
   // does a truncated diary (its header counts more pages than the file has).
   int tables = 0;
   {
-    sqlite3_stmt* s = prepare("SELECT count(*) FROM sqlite_schema");
+    sqlite3_stmt* s = nullptr;
+    if (sqlite3_prepare_v2(db_, "SELECT count(*) FROM sqlite_schema", -1, &s, nullptr) != SQLITE_OK)
+      fail("reading the file");
     const int rc = sqlite3_step(s);
     if (rc == SQLITE_ROW) tables = sqlite3_column_int(s, 0);
     sqlite3_finalize(s);
