@@ -175,8 +175,9 @@ class Faults : public ::testing::Test {
   static fs::path dir_;
   static fs::path video_;
 
-  // 28 s of simulated driving with two sudden accelerations, 640x360 VP8 in
-  // WebM, as a dashcam file would be.
+  // 42 s of simulated driving with three sudden accelerations, 640x360 VP8
+  // in WebM, as a dashcam file would be: long enough for a clip to be
+  // finished before the end under the sanitizers too.
   static void SetUpTestSuite() {
     gchar* d = g_dir_make_tmp("ppd-test-faults-XXXXXX", nullptr);
     ASSERT_NE(d, nullptr);
@@ -184,7 +185,7 @@ class Faults : public ::testing::Test {
     g_free(d);
     video_ = dir_ / "drive.webm";
     GstElement* p = parseLaunch(
-        "ppdsimsrc scenario=sudden-acceleration,sudden-acceleration seed=2 "
+        "ppdsimsrc scenario=sudden-acceleration,sudden-acceleration,sudden-acceleration seed=2 "
         "! video/x-raw,width=640,height=360,framerate=30/1 ! videoconvert ! vp8enc deadline=1 cpu-used=8 "
         "! webmmux ! filesink location=" +
         video_.string());
