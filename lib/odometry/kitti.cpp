@@ -6,6 +6,8 @@
 #include <optional>
 #include <sstream>
 #include <stdexcept>
+#include <string>
+#include <string_view>
 
 namespace ppd::odo {
 
@@ -55,6 +57,46 @@ Intrinsics readKittiCalibration(const std::string& path) {
 
 namespace {
 
+// The text of an OpenCV YAML/XML/JSON file, checked before cv::FileStorage
+// parses it: OpenCV 4.6's YAML parser loops for ever on some broken
+// indentation (a first key indented, a later line less so: found by
+// fuzz-calibration, fuzz/corpus/calibration/hang-yaml-dedent-below-root.yaml),
+// and calibration files are small.
+std::string readCalibrationText(const std::string& path, const char* what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + std::string(what) + " \"" + path + "\"");
+  constexpr std::size_t kMaxBytes = 1 << 20;
+  std::string text(kMaxBytes + 1, '\0');
+  in.read(text.data(), std::streamsize(text.size()));
+  text.resize(std::size_t(in.gcount()));
+  if (text.size() > kMaxBytes) throw std::runtime_error(path + ": larger than 1 MB, not a " + what);
+  if (text.rfind("%YAML", 0) == 0) {
+    // Every line's content must be indented at least as deep as the first's.
+    std::size_t first_indent = std::string::npos, pos = 0;
+    bool in_document = false;
+    int line_no = 0;
+    while (pos < text.size()) {
+      std::size_t end = text.find('\n', pos);
+      if (end == std::string::npos) end = text.size();
+      const std::string_view line(text.data() + pos, end - pos);
+      pos = end + 1;
+      line_no++;
+      if (line_no == 1) continue;  // the %YAML directive
+      const std::size_t indent = line.find_first_not_of(" \t\r");
+      if (indent == std::string_view::npos || line[indent] == '#') continue;
+      if (!in_document && line.substr(indent, 3) == "---") {
+        in_document = true;
+        continue;
+      }
+      if (first_indent == std::string::npos)
+        first_indent = indent;
+      else if (indent < first_indent)
+        throw std::runtime_error(path + ": line " + std::to_string(line_no) + " is indented less than the first key");
+    }
+  }
+  return text;
+}
+
 // A 3x3 matrix from an OpenCV FileStorage node written as cv::Mat
 // (!!opencv-matrix: rows, cols, dt, data), or nothing when `node` is none.
 // Read element by element after checking the shape: cv::read(FileNode, Mat)
@@ -88,7 +130,7 @@ Intrinsics readCalibration(const std::string& path) {
   }
   Intrinsics k;
   try {
-    cv::FileStorage fs(path, cv::FileStorage::READ);
+    cv::FileStorage fs(readCalibrationText(path, "calibration"), cv::FileStorage::READ | cv::FileStorage::MEMORY);
     if (!fs.isOpened()) throw std::runtime_error(path + ": neither a KITTI calib.txt nor an OpenCV YAML/XML/JSON file");
     if (const auto m = readMatrix3x3(fs["camera_matrix"], path + ": camera_matrix")) {
       k.fx = (*m)(0, 0);
@@ -119,8 +161,8 @@ Intrinsics readCalibration(const std::string& path) {
 GroundCalibration readGroundCalibration(const std::string& path) {
   GroundCalibration c;
   try {
-    cv::FileStorage fs(path, cv::FileStorage::READ);
-    if (!fs.isOpened()) throw std::runtime_error("cannot read ground calibration \"" + path + "\"");
+    cv::FileStorage fs(readCalibrationText(path, "ground calibration"), cv::FileStorage::READ | cv::FileStorage::MEMORY);
+    if (!fs.isOpened()) throw std::runtime_error(path + ": not an OpenCV YAML/XML/JSON ground calibration");
     const auto m = readMatrix3x3(fs["image_to_ground"], path + ": image_to_ground");
     if (!m) throw std::runtime_error(path + ": image_to_ground must be a 3x3 matrix");
     c.image_to_ground = *m;
