@@ -438,6 +438,9 @@ recorder_bus_message (GstBus * bus, GstMessage * m, gpointer user_data)
   } else if (GST_MESSAGE_TYPE (m) == GST_MESSAGE_EOS && feed) {
     clips_end_wait (feed);
   }
+  /* A sync handler that drops a message owns it (and the message holds the
+   * recorder's elements: without this the whole recorder bin leaked). */
+  gst_message_unref (m);
   return GST_BUS_DROP;
 }
 
