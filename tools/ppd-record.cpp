@@ -641,6 +641,9 @@ void setDouble(GstElement *e, const char *prop, double v) {
 bool build(Recorder &r) {
   const Options &o = r.opt;
   r.pipeline = gst_pipeline_new("ppd-record");
+  // What the elements say while stopping (events the diary could not save
+  // on a full disk) must reach the terminal, not be flushed with the bus.
+  gst_pipeline_set_auto_flush_bus(GST_PIPELINE(r.pipeline), FALSE);
   GstBin *bin = GST_BIN(r.pipeline);
 
   // The source and its decoder, ending at `decoded` (static) or at pads
@@ -880,6 +883,10 @@ int main(int argc, char **argv) {
   gint64 drive_id = 0;
   g_object_get(r.sink, "drive-id", &drive_id, nullptr);
   gst_element_set_state(r.pipeline, GST_STATE_NULL);
+  while (GstMessage *msg = gst_bus_pop_filtered(bus, GST_MESSAGE_WARNING)) {
+    onBus(bus, msg, &r);
+    gst_message_unref(msg);
+  }
   if (!r.opt.quiet) printSummary(r, drive_id);
   gst_bus_remove_watch(bus);
   gst_object_unref(bus);
