@@ -336,44 +336,6 @@ TEST(PpdDiarySink, ABadDiaryFileIsAnErrorAtStartAndIsLeftAsItWas) {
   }
 }
 
-namespace {
-
-struct Decoded {
-  bool eos = false;
-  std::string error;
-  guint64 frames = 0;
-  GstClockTime first = GST_CLOCK_TIME_NONE, end = 0;  // first frame's PTS, last frame's end
-};
-
-// Plays a WebM clip through the VP8 decoder: what a player would show.
-Decoded decodeClip(const std::string& file) {
-  Decoded d;
-  GstElement* p = parseLaunch("filesrc location=\"" + file + "\" ! matroskademux ! vp8dec ! fakesink name=out");
-  if (!p) return d;
-  GstElement* out = gst_bin_get_by_name(GST_BIN(p), "out");
-  GstPad* pad = gst_element_get_static_pad(out, "sink");
-  gst_pad_add_probe(
-      pad, GST_PAD_PROBE_TYPE_BUFFER,
-      [](GstPad*, GstPadProbeInfo* info, gpointer data) -> GstPadProbeReturn {
-        Decoded* dec = static_cast<Decoded*>(data);
-        GstBuffer* b = GST_PAD_PROBE_INFO_BUFFER(info);
-        dec->frames++;
-        if (!GST_CLOCK_TIME_IS_VALID(dec->first)) dec->first = GST_BUFFER_PTS(b);
-        const GstClockTime dur = GST_BUFFER_DURATION_IS_VALID(b) ? GST_BUFFER_DURATION(b) : 0;
-        dec->end = std::max(dec->end, GST_BUFFER_PTS(b) + dur);
-        return GST_PAD_PROBE_OK;
-      },
-      &d, nullptr);
-  gst_object_unref(pad);
-  gst_object_unref(out);
-  const PipelineResult r = runToEos(p, 60);
-  gst_object_unref(p);
-  d.eos = r.eos;
-  d.error = r.error;
-  return d;
-}
-
-}  // namespace
 
 namespace {
 
@@ -429,7 +391,7 @@ TEST(PpdDiarySink, ARenderedDrivesEventsAndTheirClipsEndUpInTheDiary) {
     const double clip_start = c.start_stream_ns / 1e9, clip_end = c.end_stream_ns / 1e9;
     EXPECT_LE(clip_start, want_start + 1e-3) << c.path;
     EXPECT_GE(clip_end, want_end) << c.path;
-    const Decoded dec = decodeClip(file);
+    const DecodedClip dec = decodeClip(file);
     ASSERT_TRUE(dec.eos) << file << ": " << dec.error;
     const double decoded = (dec.end - dec.first) / 1e9;
     std::printf("event %ju %s %.2f-%.2f s: clip %s %.2f-%.2f s, decoded %ju frames, %.2f s\n",

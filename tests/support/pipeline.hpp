@@ -4,6 +4,7 @@
 #include <gst/gst.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
 
 namespace ppd::test {
@@ -83,6 +84,46 @@ inline void expectPipelineError(const std::string& desc, const std::string& ment
   gst_object_unref(p);
   EXPECT_FALSE(r.eos) << desc;
   EXPECT_NE(r.error.find(mention), std::string::npos) << r.error;
+}
+
+// What a player shows of a WebM clip (an event clip): decoded through the
+// VP8 decoder to its end, its frames, the first one's PTS and the end of
+// the last one. `eos` false with `error` empty: the decoder did not finish.
+struct DecodedClip {
+  bool eos = false;
+  std::string error;
+  guint64 frames = 0;
+  GstClockTime first = GST_CLOCK_TIME_NONE, end = 0;
+};
+
+inline DecodedClip decodeClip(const std::string& file, double timeout_s = 60) {
+  DecodedClip d;
+  GstElement* p = parseLaunch("filesrc location=\"" + file + "\" ! matroskademux ! vp8dec ! fakesink name=out");
+  if (!p) {
+    d.error = "cannot build the decoder";
+    return d;
+  }
+  GstElement* out = gst_bin_get_by_name(GST_BIN(p), "out");
+  GstPad* pad = gst_element_get_static_pad(out, "sink");
+  gst_pad_add_probe(
+      pad, GST_PAD_PROBE_TYPE_BUFFER,
+      [](GstPad*, GstPadProbeInfo* info, gpointer data) -> GstPadProbeReturn {
+        DecodedClip* dec = static_cast<DecodedClip*>(data);
+        GstBuffer* b = GST_PAD_PROBE_INFO_BUFFER(info);
+        dec->frames++;
+        if (!GST_CLOCK_TIME_IS_VALID(dec->first)) dec->first = GST_BUFFER_PTS(b);
+        const GstClockTime dur = GST_BUFFER_DURATION_IS_VALID(b) ? GST_BUFFER_DURATION(b) : 0;
+        dec->end = std::max(dec->end, GST_BUFFER_PTS(b) + dur);
+        return GST_PAD_PROBE_OK;
+      },
+      &d, nullptr);
+  gst_object_unref(pad);
+  gst_object_unref(out);
+  const PipelineResult r = runToEos(p, timeout_s);
+  gst_object_unref(p);
+  d.eos = r.eos;
+  d.error = r.error;
+  return d;
 }
 
 }  // namespace ppd::test

@@ -78,40 +78,6 @@ std::vector<std::string> recordArgs(const fs::path& db, const fs::path& video, b
   return a;
 }
 
-// What a player shows of a clip: decoded to EOS, frames and the end of the last one.
-struct Decoded {
-  std::string error;  // "" when it played to EOS
-  guint64 frames = 0;
-  GstClockTime end = 0;
-};
-
-Decoded decodeClip(const fs::path& file) {
-  Decoded d;
-  GstElement* p = parseLaunch("filesrc location=\"" + file.string() + "\" ! matroskademux ! vp8dec ! fakesink name=out");
-  if (!p) {
-    d.error = "cannot build the decoder";
-    return d;
-  }
-  GstElement* out = gst_bin_get_by_name(GST_BIN(p), "out");
-  GstPad* pad = gst_element_get_static_pad(out, "sink");
-  gst_pad_add_probe(
-      pad, GST_PAD_PROBE_TYPE_BUFFER,
-      [](GstPad*, GstPadProbeInfo* info, gpointer data) -> GstPadProbeReturn {
-        Decoded* dec = static_cast<Decoded*>(data);
-        GstBuffer* b = GST_PAD_PROBE_INFO_BUFFER(info);
-        dec->frames++;
-        const GstClockTime dur = GST_BUFFER_DURATION_IS_VALID(b) ? GST_BUFFER_DURATION(b) : 0;
-        dec->end = std::max(dec->end, GST_BUFFER_PTS(b) + dur);
-        return GST_PAD_PROBE_OK;
-      },
-      &d, nullptr);
-  gst_object_unref(pad);
-  gst_object_unref(out);
-  const PipelineResult r = runToEos(p, 60);
-  gst_object_unref(p);
-  d.error = r.eos ? r.error : (r.error.empty() ? "no EOS" : r.error);
-  return d;
-}
 
 // Every clip the diary names is a whole file that plays to its end, as long
 // as the diary says; the number of clips.
@@ -125,8 +91,8 @@ int expectClipsPlayable(const diary::Diary& d, const fs::path& folder) {
         ADD_FAILURE() << "the diary names a clip that is not there: " << p;
         continue;
       }
-      const Decoded dec = decodeClip(p);
-      EXPECT_EQ(dec.error, "") << p;
+      const DecodedClip dec = decodeClip(p.string());
+      EXPECT_TRUE(dec.eos) << p << ": " << dec.error;
       EXPECT_GT(dec.frames, 0u) << p;
       if (clip.start_stream_ns != diary::kNoTime && clip.end_stream_ns != diary::kNoTime) {
         const double want = (clip.end_stream_ns - clip.start_stream_ns) / 1e9;
