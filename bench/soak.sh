@@ -11,10 +11,14 @@
 # env: SOAK_MINUTES (120) length of the drive; SIZE (640x360) and FPS (30) of
 #      the frames; SEED (301: a seed no model was taught on) of the chapter
 #      order and of every chapter; OUT (a temporary folder); SAMPLE_S (10);
-#      STAGES ("render soak valgrind"); VALGRIND_MINUTES (1) (or VALGRIND_FRAMES) and
-#      VALGRIND_SIZE (320x180) and VALGRIND_FPS (10) of the valgrind drive
-#      (memcheck runs the chain some 50x slower: 1 min at 320x180 and 10 fps
-#      is 600 frames, about half an hour on a loaded 2-core machine);
+#      STAGES ("render soak valgrind"); VALGRIND_MINUTES (1) of chapters and
+#      VALGRIND_FRAMES (720) of them run, VALGRIND_SIZE (320x180) and
+#      VALGRIND_FPS (10) of the valgrind drive (memcheck runs the chain some
+#      50x slower: 720 frames are 8.5 min on a quiet 2-core machine, about
+#      half an hour on a loaded one). 720 frames, not a minute's 600: the
+#      drive's first event, a sudden acceleration at 60.7-65.0 s, is then
+#      recognised and its clip written, so the event and clip paths run
+#      under memcheck too;
 #      SEGMENT_MINUTES (20).
 #
 # The drive: rounds of the library's event scenarios (those ppd-eval-events
@@ -196,11 +200,11 @@ stage_valgrind() {
   local prefix=$OUT/valgrind rc=0 supp=()
   [ -f /usr/share/glib-2.0/valgrind/glib.supp ] && supp+=(--suppressions=/usr/share/glib-2.0/valgrind/glib.supp)
   supp+=(--suppressions="$ROOT/bench/soak.supp")
-  echo "valgrind: $VG_MINUTES min of $VG_SIZE at $VG_FPS fps (log $prefix.memcheck.txt)" >&2
+  echo "valgrind: ${VALGRIND_FRAMES:-720} frames of $VG_SIZE at $VG_FPS fps (log $prefix.memcheck.txt)" >&2
   local t0
   t0=$(date +%s)
-  # Exactly VG_MINUTES of frames (the chapters fill a little more).
-  FPS=$VG_FPS NUM_BUFFERS=${VALGRIND_FRAMES:-$((VG_MINUTES * 60 * VG_FPS))} G_SLICE=always-malloc G_DEBUG=gc-friendly launch "$VG_MINUTES" "$VG_SIZE" "$prefix" \
+  # VALGRIND_FRAMES of the chapters of VG_MINUTES (they fill a little more).
+  FPS=$VG_FPS NUM_BUFFERS=${VALGRIND_FRAMES:-720} G_SLICE=always-malloc G_DEBUG=gc-friendly launch "$VG_MINUTES" "$VG_SIZE" "$prefix" \
     valgrind --tool=memcheck --leak-check=full --errors-for-leak-kinds=definite \
       --show-leak-kinds=definite,indirect --num-callers=40 --error-exitcode=99 \
       --fullpath-after="$ROOT/" \
