@@ -58,6 +58,7 @@ SEED=${SEED:-301}
 SAMPLE_S=${SAMPLE_S:-10}
 STAGES=${STAGES:-render soak valgrind}
 VG_MINUTES=${VALGRIND_MINUTES:-1}
+VG_FRAMES=${VALGRIND_FRAMES:-720}
 VG_SIZE=${VALGRIND_SIZE:-320x180}
 VG_FPS=${VALGRIND_FPS:-10}
 SEGMENT_MINUTES=${SEGMENT_MINUTES:-20}
@@ -200,11 +201,11 @@ stage_valgrind() {
   local prefix=$OUT/valgrind rc=0 supp=()
   [ -f /usr/share/glib-2.0/valgrind/glib.supp ] && supp+=(--suppressions=/usr/share/glib-2.0/valgrind/glib.supp)
   supp+=(--suppressions="$ROOT/bench/soak.supp")
-  echo "valgrind: ${VALGRIND_FRAMES:-720} frames of $VG_SIZE at $VG_FPS fps (log $prefix.memcheck.txt)" >&2
+  echo "valgrind: $VG_FRAMES frames of $VG_SIZE at $VG_FPS fps (log $prefix.memcheck.txt)" >&2
   local t0
   t0=$(date +%s)
   # VALGRIND_FRAMES of the chapters of VG_MINUTES (they fill a little more).
-  FPS=$VG_FPS NUM_BUFFERS=${VALGRIND_FRAMES:-720} G_SLICE=always-malloc G_DEBUG=gc-friendly launch "$VG_MINUTES" "$VG_SIZE" "$prefix" \
+  FPS=$VG_FPS NUM_BUFFERS=$VG_FRAMES G_SLICE=always-malloc G_DEBUG=gc-friendly launch "$VG_MINUTES" "$VG_SIZE" "$prefix" \
     valgrind --tool=memcheck --leak-check=full --errors-for-leak-kinds=definite \
       --show-leak-kinds=definite,indirect --num-callers=40 --error-exitcode=99 \
       --fullpath-after="$ROOT/" \
