@@ -21,6 +21,12 @@
  * listed for `out-of-view-coast` seconds, state lost, with an empty box and
  * its predicted road position, which is what the events need.
  *
+ * A confirmed track whose predicted box no detection overlaps enough is
+ * matched again on the road alone (`reacquire-sigmas`): a car passing close
+ * by shrinks and slides across the picture faster than its box prediction
+ * follows, and without this it would come back under a new id — a second
+ * car for the events.
+ *
  * Without a #PpdEgoMotionMeta (no ppdodometry upstream) the ego frame is
  * taken for the drive frame, visual finds give no road positions, and a
  * warning says so once. The video passes through unchanged; only the
@@ -70,6 +76,7 @@ typedef enum {
 #define DEFAULT_BIRTH_SCORE 0.5
 #define DEFAULT_OUT_OF_VIEW_COAST 2.5
 #define DEFAULT_MAX_GAP 2.0
+#define DEFAULT_REACQUIRE_SIGMAS 3.0
 
 enum {
   PROP_0,
@@ -80,6 +87,7 @@ enum {
   PROP_BIRTH_SCORE,
   PROP_OUT_OF_VIEW_COAST,
   PROP_MAX_GAP,
+  PROP_REACQUIRE_SIGMAS,
 };
 
 static GType
@@ -122,6 +130,7 @@ struct _GstPpdTrack {
   gdouble birth_score;
   gdouble out_of_view_coast;
   gdouble max_gap;
+  gdouble reacquire_sigmas;
 
   /* streaming thread: a ppd-gap event came before the next frame */
   gboolean gap_pending;
@@ -157,6 +166,7 @@ gst_ppd_track_set_property (GObject * object, guint prop_id,
     case PROP_BIRTH_SCORE: self->birth_score = g_value_get_double (value); break;
     case PROP_OUT_OF_VIEW_COAST: self->out_of_view_coast = g_value_get_double (value); break;
     case PROP_MAX_GAP: self->max_gap = g_value_get_double (value); break;
+    case PROP_REACQUIRE_SIGMAS: self->reacquire_sigmas = g_value_get_double (value); break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -179,6 +189,7 @@ gst_ppd_track_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_BIRTH_SCORE: g_value_set_double (value, self->birth_score); break;
     case PROP_OUT_OF_VIEW_COAST: g_value_set_double (value, self->out_of_view_coast); break;
     case PROP_MAX_GAP: g_value_set_double (value, self->max_gap); break;
+    case PROP_REACQUIRE_SIGMAS: g_value_set_double (value, self->reacquire_sigmas); break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -199,6 +210,7 @@ restart (GstPpdTrack * self, TrackState * st)
       ppd::track::AssignmentMethod::Hungarian : ppd::track::AssignmentMethod::Greedy;
   p.tracker.birth_score = float (self->birth_score);
   p.tracker.coast_out_of_view = self->out_of_view_coast;
+  p.tracker.reacquire_sigmas = self->reacquire_sigmas;
   p.visual = self->visual_tracking;
   GST_OBJECT_UNLOCK (self);
   st->tracker = std::make_unique<ppd::track::RoadUserTracker>(p);
@@ -567,6 +579,14 @@ gst_ppd_track_class_init (GstPpdTrackClass * klass)
           0.01, 3600, DEFAULT_MAX_GAP, (GParamFlags) (G_PARAM_READWRITE |
               G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING)));
 
+  g_object_class_install_property (gobject_class, PROP_REACQUIRE_SIGMAS,
+      g_param_spec_double ("reacquire-sigmas", "Re-acquisition gate",
+          "A confirmed track no detection overlaps enough takes an unmatched "
+          "detection of its class this many standard deviations or fewer from "
+          "its road filter's prediction (a car passing close by outruns its box "
+          "prediction), instead of the detection starting a new track; 0: off",
+          0, 100, DEFAULT_REACQUIRE_SIGMAS, rw));
+
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
   gst_element_class_set_static_metadata (element_class, "ppd road-user tracker",
@@ -596,4 +616,5 @@ gst_ppd_track_init (GstPpdTrack * self)
   self->birth_score = DEFAULT_BIRTH_SCORE;
   self->out_of_view_coast = DEFAULT_OUT_OF_VIEW_COAST;
   self->max_gap = DEFAULT_MAX_GAP;
+  self->reacquire_sigmas = DEFAULT_REACQUIRE_SIGMAS;
 }

@@ -116,23 +116,30 @@ bool MultiObjectTracker::leftPicture(const Track& t) const {
   return ego_.toEgo(t.motion.position())[1] < p_.min_forward;
 }
 
+double MultiObjectTracker::roadSigmas(const Track& t, const det::Detection& d) const {
+  if (!d.has_ground || !t.motion.initialised()) return std::numeric_limits<double>::infinity();
+  // In standard deviations of the filter's prediction and the detection's
+  // road point (the filter holds footprint centres: compare like with
+  // like), so that metres at 80 m, where a pixel is metres, count as
+  // little as centimetres near by.
+  const cv::Vec2d g(d.ground.x, d.ground.y);
+  const double sigma = p_.ground.pixel_noise + p_.ground.pixel_noise_height * d.box.height;
+  const cv::Point2d bottom(d.box.x + d.box.width / 2.0, double(d.box.y) + d.box.height);
+  const cv::Matx22d cov = has_road_ ? GroundKalmanFilter::measurementCovariance(road_, bottom, sigma)
+                                    : GroundKalmanFilter::nominalCovariance(g, sigma);
+  const double m2 = t.motion.mahalanobis2(centreBehind(t, g), cov, ego_);
+  return std::isfinite(m2) ? std::sqrt(m2) : std::numeric_limits<double>::infinity();
+}
+
 double MultiObjectTracker::cost(const Track& t, const det::Detection& d) const {
   if (t.out_of_view || t.object_class != d.object_class) return std::numeric_limits<double>::infinity();
   double c = 1.0 - det::intersectionOverUnion(t.box, d.box);
   if (!d.has_ground) return c;
   if (t.motion.initialised()) {
-    // In standard deviations of the filter's prediction and the detection's
-    // road point (the filter holds footprint centres: compare like with
-    // like), so that metres at 80 m, where a pixel is metres, count as
-    // little as centimetres near by; `ground_scale` of them cost
-    // `ground_weight`, and no more than that however far apart.
-    const cv::Vec2d g(d.ground.x, d.ground.y);
-    const double sigma = p_.ground.pixel_noise + p_.ground.pixel_noise_height * d.box.height;
-    const cv::Point2d bottom(d.box.x + d.box.width / 2.0, double(d.box.y) + d.box.height);
-    const cv::Matx22d cov = has_road_ ? GroundKalmanFilter::measurementCovariance(road_, bottom, sigma)
-                                      : GroundKalmanFilter::nominalCovariance(g, sigma);
-    const double m2 = t.motion.mahalanobis2(centreBehind(t, g), cov, ego_);
-    if (std::isfinite(m2)) c += p_.ground_weight * std::min(1.0, std::sqrt(m2) / p_.ground_sigmas);
+    // `ground_sigmas` standard deviations cost `ground_weight`, and no more
+    // than that however far apart.
+    const double m = roadSigmas(t, d);
+    if (std::isfinite(m)) c += p_.ground_weight * std::min(1.0, m / p_.ground_sigmas);
     return c;
   }
   cv::Point2d g;
@@ -212,6 +219,34 @@ void MultiObjectTracker::associate(const std::vector<det::Detection>& detections
     count(tracks_[i], detections[usable_[j]], usable_[j]);
     detection_used_[usable_[j]] = 1;
   }
+  if (p_.reacquire_sigmas > 0) reacquire(detections);
+}
+
+void MultiObjectTracker::reacquire(const std::vector<det::Detection>& detections) {
+  road_pairs_.clear();
+  for (int i : unmatched_tracks_) {
+    const Track& t = tracks_[i];
+    if (t.state == TrackState::Tentative || t.out_of_view) continue;
+    for (int j : usable_) {
+      if (detection_used_[j] || detections[j].object_class != t.object_class) continue;
+      const double m = roadSigmas(t, detections[j]);
+      if (m <= p_.reacquire_sigmas) road_pairs_.push_back({m, i, j});
+    }
+  }
+  if (road_pairs_.empty()) return;
+  std::sort(road_pairs_.begin(), road_pairs_.end(),
+            [](const RoadPair& a, const RoadPair& b) { return a.sigmas < b.sigmas; });
+  for (const RoadPair& rp : road_pairs_) {
+    Track& t = tracks_[rp.track];
+    if (t.updated || detection_used_[rp.detection]) continue;
+    const det::Detection& d = detections[rp.detection];
+    t.filter = BoxFilter(d.box, p_.filter);  // its prediction had drifted off
+    count(t, d, rp.detection);
+    detection_used_[rp.detection] = 1;
+  }
+  unmatched_tracks_.erase(std::remove_if(unmatched_tracks_.begin(), unmatched_tracks_.end(),
+                                         [this](int i) { return tracks_[i].updated; }),
+                          unmatched_tracks_.end());
 }
 
 void MultiObjectTracker::correct(int index, const cv::Rect2f& box) {

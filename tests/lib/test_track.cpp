@@ -862,3 +862,59 @@ TEST(Tracker, TheGroundFilterTakesTheTrackersParameters) {
   d.ground = {0, 4};
   EXPECT_TRUE(tracker.update(0.04, {d})[0].has_motion);
 }
+
+TEST(RoadUserTracker, ACarOvertakingUsMissedForHalfASecondKeepsItsId) {
+  // The ego car at 10 m/s; a car in the left lane at 18 m/s, its rear face
+  // 4 m ahead at t = 0, pulling away. Close by, its box shrinks and slides
+  // towards the middle of the picture so fast that the box filter's linear
+  // prediction has drifted off it after 12 missed frames; its road filter
+  // has not. The same car comes back under its own id; with
+  // re-acquisition off it would be a new track. A car seen 4 m further
+  // across than that, in no lane the track could have reached, is another.
+  const ppd::GroundPlane road = testRoad();
+  const auto box_of = [&](double t, const EgoPose& ego, double lateral, Detection& d) {
+    const cv::Vec2d rear = ego.toEgo({lateral, 4.0 + 18.0 * t});
+    const auto bottom = road.groundToImage({rear[0], rear[1]});
+    if (!bottom) return false;
+    const double h = 1.5 * 1000 / rear[1], w = 1.8 * 1000 / rear[1];
+    d.object_class = ObjectClass::Vehicle;
+    d.vehicle_type = ppd::det::VehicleType::Car;
+    d.score = 0.9f;
+    d.box = cv::Rect2f(float(bottom->x - w / 2), float(bottom->y - h), float(w), float(h)) & cv::Rect2f(0, 0, 1280, 720);
+    d.has_ground = true;
+    d.ground = {rear[0], rear[1]};
+    return true;
+  };
+  for (const double reacquire : {3.0, 0.0}) {
+    for (const double lateral_after : {-3.5, 0.5}) {
+      TrackerParams p;
+      p.reacquire_sigmas = reacquire;
+      RoadUserTrackerParams rp;
+      rp.tracker = p;
+      RoadUserTracker tracker(rp);
+      tracker.setFrameSize({1280, 720});
+      int first_id = 0, later_id = 0;
+      for (int k = 0; k < 45; k++) {
+        const double t = k / 30.0;
+        EgoPose ego;
+        ego.z = 10.0 * t;
+        ego.speed = 10;
+        std::vector<Detection> dets;
+        Detection d;
+        const bool missed = k >= 15 && k < 27;
+        if (!missed && box_of(t, ego, k < 15 ? -3.5 : lateral_after, d)) dets.push_back(d);
+        const auto& report = tracker.update(t, &dets, nullptr, &ego, &road);
+        const int id = idOn(report, 0);
+        if (k == 14) first_id = id;
+        if (k >= 30 && id) later_id = id;
+      }
+      ASSERT_NE(first_id, 0);
+      ASSERT_NE(later_id, 0) << "re-acquire " << reacquire;
+      if (reacquire > 0 && lateral_after == -3.5) {
+        EXPECT_EQ(later_id, first_id);
+      } else {
+        EXPECT_NE(later_id, first_id) << "re-acquire " << reacquire << ", lateral " << lateral_after;
+      }
+    }
+  }
+}

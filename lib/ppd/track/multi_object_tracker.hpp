@@ -18,6 +18,15 @@
 // needs. Classes never mix. The optimal (Hungarian) matching maximises the
 // sum of (1 - min_iou - cost) over its pairs.
 //
+// Re-acquisition: a confirmed track the overlap gate left without a
+// detection gets a second chance on the road alone. Its box prediction
+// drifts within a few frames when its object moves fast in the picture (a
+// car passing close by shrinks and slides across it), but its road filter,
+// in metres, still predicts well; an unmatched detection of its class
+// within `reacquire_sigmas` standard deviations of that prediction
+// continues the track, nearest pair first, with the box filter started
+// again from the detection, instead of starting a new track under a new id.
+//
 // Road positions: with setGeometry() (the frame's ego pose and ground
 // homography) every track has a GroundKalmanFilter in the drive frame, fed
 // with its detections' road points and its visual measurements' box
@@ -59,6 +68,10 @@ struct TrackerParams {
   double ground_weight = 0.2;
   double ground_sigmas = 10.0;
   double ground_scale = 2.0;   // m
+  // The re-acquisition gate (see above), in standard deviations of the
+  // filter's prediction and the detection's road point; 0: off. 3.0 keeps
+  // 99 % of true pairs (two degrees of freedom).
+  double reacquire_sigmas = 3.0;
   int report_lost = 2;         // frames a Lost track is still reported, at its predicted box
   // Seconds a confirmed track that has left the picture (its predicted box
   // mostly outside the frame, or its road position beside or behind the
@@ -181,6 +194,11 @@ class MultiObjectTracker {
   // The footprint centre behind the face seen at `g` (ego frame).
   cv::Vec2d centreBehind(const Track& t, const cv::Vec2d& g) const;
   double cost(const Track& t, const det::Detection& d) const;
+  // Standard deviations between `t`'s road filter and `d`'s road point
+  // (infinite without both).
+  double roadSigmas(const Track& t, const det::Detection& d) const;
+  // The second, road-only chance of the unmatched confirmed tracks.
+  void reacquire(const std::vector<det::Detection>& detections);
   // `t` (not measured this frame) has left the picture.
   bool leftPicture(const Track& t) const;
   // The detection's vehicle type, corrected by its height on the road.
@@ -204,6 +222,11 @@ class MultiObjectTracker {
   std::vector<char> detection_used_;
   std::vector<int> unmatched_tracks_, removed_ids_;
   std::vector<TrackedObject> report_;
+  struct RoadPair {
+    double sigmas;
+    int track, detection;
+  };
+  std::vector<RoadPair> road_pairs_;
   CostMatrix cost_;
   Assignment assignment_;
   Assigner assigner_;
