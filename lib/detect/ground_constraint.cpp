@@ -15,6 +15,11 @@ HeightRange typicalHeight(ObjectClass c) {
   return {0.0, 1e9};
 }
 
+double nominalWidth(ObjectClass c, VehicleType type) {
+  if (c != ObjectClass::Vehicle) return 0;
+  return type == VehicleType::Bus ? 2.5 : 1.8;
+}
+
 GroundConstraint::GroundConstraint(const GroundPlane& ground, cv::Size frame) : ground_(ground), frame_(frame) {
   const double u = 0.5 * frame.width;
   horizon_ = std::clamp(ground.horizonRow(u), 0.0, double(frame.height));
@@ -60,9 +65,24 @@ std::optional<std::pair<int, int>> GroundConstraint::bottomRows(double pixels, c
   return std::make_pair(first, last);
 }
 
-std::optional<cv::Point2d> GroundConstraint::groundPoint(const cv::Rect2f& box) const {
+std::optional<cv::Point2d> GroundConstraint::groundPoint(const cv::Rect2f& box, ObjectClass c,
+                                                        VehicleType type) const {
   if (!valid()) return std::nullopt;
-  return ground_.imageToGround({box.x + 0.5 * box.width, box.y + box.height});
+  const double u = box.x + 0.5 * box.width, bottom = box.y + box.height;
+  const double margin = std::max(2.0, 0.012 * frame_.height);
+  const double width_m = nominalWidth(c, type);
+  const bool cut_below = bottom >= frame_.height - margin;
+  const bool whole_across = box.x >= margin && box.x + box.width <= frame_.width - margin;
+  if (cut_below && whole_across && width_m > 0) {
+    // Pixels per metre grow linearly with the rows below the horizon on a
+    // flat road: the last row's rate, carried on below the frame.
+    const double last = frame_.height - 0.5, ppm_last = pixels_per_metre_.back();
+    if (ppm_last > 0 && last > horizon_) {
+      const double row = horizon_ + (box.width / width_m) * (last - horizon_) / ppm_last;
+      if (row > bottom) return ground_.imageToGround({u, row});
+    }
+  }
+  return ground_.imageToGround({u, bottom});
 }
 
 }  // namespace ppd::det

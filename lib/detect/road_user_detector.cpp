@@ -83,7 +83,7 @@ void RoadUserDetector::detect(const cv::Mat& bgr, const cv::Mat& gray, const Gro
   }
   if (road)
     for (Detection& d : out) {
-      const auto g = constraint_.groundPoint(d.box);
+      const auto g = constraint_.groundPoint(d.box, d.object_class, d.vehicle_type);
       d.has_ground = bool(g);
       if (g) d.ground = *g;
     }

@@ -259,7 +259,11 @@ void MultiObjectTracker::correct(int index, const cv::Rect2f& box) {
   t.updated = true;
   t.misses = 0;
   if (t.state == TrackState::Lost) t.state = TrackState::Confirmed;
-  if (has_road_) {
+  // A box cut by the frame's bottom has no road point (its bottom row is
+  // farther than the object: det::GroundConstraint::groundPoint).
+  const bool cut_below = !frame_size_.empty() &&
+                         box.y + box.height >= frame_size_.height - std::max(2.0, 0.012 * frame_size_.height);
+  if (has_road_ && !cut_below) {
     const cv::Point2d bottom(box.x + box.width / 2.0, double(box.y) + box.height);
     if (const auto g = road_.imageToGround(bottom))
       t.motion.correct(centreBehind(t, {g->x, g->y}), bottom, box.height, road_, ego_);

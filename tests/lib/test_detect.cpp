@@ -162,6 +162,41 @@ TEST(Detection, OverlapsSuppressedWithinAClassOnly) {
   EXPECT_EQ(d[1].object_class, ObjectClass::Pedestrian);
 }
 
+TEST(GroundConstraint, ACarTooCloseToShowItsWheelsIsPlacedByItsWidth) {
+  // Rear faces 1.8 m wide and 1.5 m tall, 0.2 m to the right, at 2-12 m
+  // from a camera 1.4 m up. Closer than about 4.3 m the box is cut by the
+  // frame's bottom; its bottom row alone would say 4.3 m however close.
+  const ppd::Intrinsics k = ppd::Intrinsics::fromHorizontalFov(1280, 720, 60.0);
+  const ppd::GroundPlane road(k, {1.4, 0.0});
+  const GroundConstraint c(road, {1280, 720});
+  const cv::Rect2f frame(0, 0, 1280, 720);
+  int cut = 0;
+  for (const double z : {2.0, 2.5, 3.0, 3.5, 4.0, 6.0, 12.0}) {
+    const cv::Point2d wheels = *road.groundToImage({0.2, z});
+    const double w = k.fx * 1.8 / z, h = k.fy * 1.5 / z;
+    const cv::Rect2f whole(float(wheels.x - w / 2), float(wheels.y - h), float(w), float(h));
+    const cv::Rect2f seen = whole & frame;
+    if (seen.height < whole.height) cut++;
+    for (const auto type : {VehicleType::Car, VehicleType::Truck}) {
+      const auto g = c.groundPoint(seen, ObjectClass::Vehicle, type);
+      ASSERT_TRUE(g.has_value());
+      EXPECT_NEAR(g->y, z, 0.03 * z) << "at " << z << " m";
+      EXPECT_NEAR(g->x, 0.2, 0.05) << "at " << z << " m";
+    }
+    // Not a vehicle: the bottom row it has, as before.
+    if (seen.height < whole.height) {
+      EXPECT_GT(c.groundPoint(seen, ObjectClass::Pedestrian)->y, 4.0);
+    }
+  }
+  EXPECT_EQ(cut, 5);  // 2-4 m: the case this is for
+  // Cut at a side as well, its width says nothing: the bottom row, never nearer.
+  const cv::Point2d wheels = *road.groundToImage({-1.5, 2.5});
+  const double w = k.fx * 1.8 / 2.5, h = k.fy * 1.5 / 2.5;
+  const cv::Rect2f side = cv::Rect2f(float(wheels.x - w / 2), float(wheels.y - h), float(w), float(h)) & frame;
+  ASSERT_LT(side.x, 1.0f);
+  EXPECT_GT(c.groundPoint(side, ObjectClass::Vehicle, VehicleType::Car)->y, 4.0);
+}
+
 TEST(GroundConstraint, KnownBoxesMapToTheirRoadPositionsAndImpossibleOnesAreRejected) {
   const ppd::Intrinsics k = ppd::Intrinsics::fromHorizontalFov(1280, 720, 60.0);
   const ppd::GroundPlane road(k, {1.4, 0.0});

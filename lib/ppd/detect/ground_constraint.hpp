@@ -17,6 +17,11 @@ struct HeightRange {
   double min_m = 0, max_m = 0;
 };
 
+// Width of a road user's face seen from behind, m: 1.8 for a car (also one
+// called a truck: COCO detectors call near cars trucks), 2.5 for a bus; 0
+// for anything else (not placed by its width).
+double nominalWidth(ObjectClass c, VehicleType type);
+
 // Real heights of road users: pedestrians 1.0-2.1 m, cyclists 1.0-2.3 m,
 // vehicles 1.0-4.2 m (a sports car to a lorry).
 HeightRange typicalHeight(ObjectClass c);
@@ -40,7 +45,15 @@ class GroundConstraint {
   // when it is `range` metres tall; empty when nowhere.
   std::optional<std::pair<int, int>> bottomRows(double pixels, const HeightRange& range) const;
   // The bottom centre of `box` on the road (X lateral, Z forward, metres).
-  std::optional<cv::Point2d> groundPoint(const cv::Rect2f& box) const;
+  // A vehicle closer than the frame's bottom row shows no wheels: its
+  // box ends at the frame's edge, which stands for a place farther than it
+  // is (4.3 m ahead of a camera 1.4 m up with a 60° field, however close
+  // the car comes). Such a box, whole across, is placed by its width
+  // instead: `nominalWidth` metres across (1.8 m for a car) spans its
+  // width in pixels at one row of the road, below the frame; never farther
+  // than the frame's bottom row.
+  std::optional<cv::Point2d> groundPoint(const cv::Rect2f& box, ObjectClass c = ObjectClass::None,
+                                         VehicleType type = VehicleType::None) const;
 
  private:
   GroundPlane ground_;
