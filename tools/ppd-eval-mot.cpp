@@ -22,8 +22,8 @@
 //       tracker without pixels (no visual tracking), with --birth-score S,
 //       --min-hits N, --accel-noise A, --measurement-noise M (box filter) and
 //       --ground-accel-noise G, --ground-pixel-noise P, --ground-pixel-noise-height K,
-//       --ground-initial-speed S (ground filter), --ground-sigmas K (association)
-//       if given: for trying tracker
+//       --ground-initial-speed S (ground filter), --ground-sigmas K (association),
+//       --reacquire-sigmas K (re-acquisition on the road; 0: off) if given: for trying tracker
 //       settings without rendering and detecting again.
 //   ppd-eval-mot --single GT.csv RESULT.csv [--gt-id N] [--result-id N]
 //       the paper's single-object measures (mean VOC overlap, success rate
@@ -63,7 +63,7 @@ int usage() {
                "       ppd-eval-mot --sim DRIVE.json TRACKS.jsonl [--min-height 25] [--max-occlusion 0.5] [--max-range 40]\n"
                "                    [--replay [--birth-score S] [--min-hits N] [--accel-noise A] [--measurement-noise M]\n"
                "                     [--ground-accel-noise G] [--ground-pixel-noise P] [--ground-pixel-noise-height K]\n"
-               "                     [--ground-initial-speed S] [--ground-sigmas K]]\n"
+               "                     [--ground-initial-speed S] [--ground-sigmas K] [--reacquire-sigmas K]]\n"
                "       ppd-eval-mot --single GT.csv RESULT.csv [--gt-id N] [--result-id N]\n");
   return 2;
 }
@@ -366,6 +366,7 @@ int main(int argc, char** argv) {
         else if (a == "--ground-pixel-noise-height") rp.tracker.ground.pixel_noise_height = v;
         else if (a == "--ground-initial-speed") rp.tracker.ground.initial_speed = v;
         else if (a == "--ground-sigmas") rp.tracker.ground_sigmas = v;
+        else if (a == "--reacquire-sigmas") rp.tracker.reacquire_sigmas = v;
         else return usage();
       }
       ppd::track::RoadUserTracker tracker(rp);
