@@ -22,6 +22,7 @@
 #include <limits>
 #include <map>
 #include <new>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -446,6 +447,23 @@ ppd::GroundPlane testRoad() {
   return ppd::GroundPlane(k, {1.4, 0.0});
 }
 
+// A car's detection (1.8 x 1.5 m rear face, score 0.9) with its rear face
+// at `rear` (ego frame) on `road` seen by a 1000 px camera; nothing behind
+// the camera.
+std::optional<Detection> carSeenAt(const ppd::GroundPlane& road, const cv::Vec2d& rear) {
+  const auto bottom = road.groundToImage({rear[0], rear[1]});
+  if (!bottom || !(rear[1] > 0)) return std::nullopt;
+  const double h = 1.5 * 1000 / rear[1];
+  Detection d;
+  d.object_class = ObjectClass::Vehicle;
+  d.vehicle_type = ppd::det::VehicleType::Car;
+  d.score = 0.9f;
+  d.box = cv::Rect2f(float(bottom->x - 0.6 * h), float(bottom->y - h), float(1.2 * h), float(h));
+  d.has_ground = true;
+  d.ground = {rear[0], rear[1]};
+  return d;
+}
+
 // Blocks of random colour, the same every call, and on it `boxes`, each an
 // upper and a lower half of two colours with a little pattern.
 cv::Mat scene(const std::vector<cv::Rect>& boxes, cv::Size size = {640, 360}) {
@@ -676,18 +694,10 @@ TEST(RoadUserTracker, RoadPositionsFollowTheEgoMotion) {
     EgoPose ego;
     ego.z = 10.0 * k / 25.0;
     ego.speed = 10;
-    const cv::Vec2d rear = ego.toEgo({1.0, 20.0 - 2.25});  // the face seen: 2.25 m before the centre
-    const auto bottom = road.groundToImage({rear[0], rear[1]});
-    ASSERT_TRUE(bottom.has_value());
-    const double h = 1.5 * 1000 / rear[1];
-    Detection d;
-    d.object_class = ObjectClass::Vehicle;
-    d.vehicle_type = ppd::det::VehicleType::Car;
-    d.score = 0.9f;
-    d.box = cv::Rect2f(float(bottom->x - 0.6 * h), float(bottom->y - h), float(1.2 * h), float(h));
-    d.has_ground = true;
-    d.ground = {rear[0], rear[1]};
-    const std::vector<Detection> dets = {d};
+    // The face seen: 2.25 m before the centre.
+    const auto d = carSeenAt(road, ego.toEgo({1.0, 20.0 - 2.25}));
+    ASSERT_TRUE(d.has_value());
+    const std::vector<Detection> dets = {*d};
     const auto& report = tracker.update(k / 25.0, &dets, nullptr, &ego, &road);
     if (!report.empty()) last = report[0];
   }
@@ -757,20 +767,11 @@ TEST(RoadUserTracker, ACarOvertakenGoesOnOutOfThePictureThenEnds) {
     ego.speed = 15;
     const cv::Vec2d rear = ego.toEgo({3.5, 30.0 - 2.25});
     std::vector<Detection> dets;
-    if (const auto bottom = road.groundToImage({rear[0], rear[1]}); bottom && rear[1] > 1.5) {
-      const double h = 1.5 * 1000 / rear[1];
-      Detection d;
-      d.object_class = ObjectClass::Vehicle;
-      d.vehicle_type = ppd::det::VehicleType::Car;
-      d.score = 0.9f;
-      d.box = cv::Rect2f(float(bottom->x - 0.6 * h), float(bottom->y - h), float(1.2 * h), float(h));
-      // The detector finds it while most of it is in the picture.
-      if ((d.box & picture).area() > 0.7f * d.box.area()) {
-        d.has_ground = true;
-        d.ground = {rear[0], rear[1]};
-        dets.push_back(d);
-        last_detected = t;
-      }
+    const auto d = carSeenAt(road, rear);
+    // The detector finds it while most of it is in the picture.
+    if (d && rear[1] > 1.5 && (d->box & picture).area() > 0.7f * d->box.area()) {
+      dets.push_back(*d);
+      last_detected = t;
     }
     const auto& report = tracker.update(t, &dets, nullptr, &ego, &road);
     for (const TrackedObject& o : report) {
@@ -872,19 +873,7 @@ TEST(RoadUserTracker, ACarOvertakingUsMissedForHalfASecondKeepsItsId) {
   // re-acquisition off it would be a new track. A car seen 4 m further
   // across than that, in no lane the track could have reached, is another.
   const ppd::GroundPlane road = testRoad();
-  const auto box_of = [&](double t, const EgoPose& ego, double lateral, Detection& d) {
-    const cv::Vec2d rear = ego.toEgo({lateral, 4.0 + 18.0 * t});
-    const auto bottom = road.groundToImage({rear[0], rear[1]});
-    if (!bottom) return false;
-    const double h = 1.5 * 1000 / rear[1], w = 1.8 * 1000 / rear[1];
-    d.object_class = ObjectClass::Vehicle;
-    d.vehicle_type = ppd::det::VehicleType::Car;
-    d.score = 0.9f;
-    d.box = cv::Rect2f(float(bottom->x - w / 2), float(bottom->y - h), float(w), float(h)) & cv::Rect2f(0, 0, 1280, 720);
-    d.has_ground = true;
-    d.ground = {rear[0], rear[1]};
-    return true;
-  };
+
   for (const double reacquire : {3.0, 0.0}) {
     for (const double lateral_after : {-3.5, 0.5}) {
       TrackerParams p;
@@ -900,9 +889,11 @@ TEST(RoadUserTracker, ACarOvertakingUsMissedForHalfASecondKeepsItsId) {
         ego.z = 10.0 * t;
         ego.speed = 10;
         std::vector<Detection> dets;
-        Detection d;
         const bool missed = k >= 15 && k < 27;
-        if (!missed && box_of(t, ego, k < 15 ? -3.5 : lateral_after, d)) dets.push_back(d);
+        if (auto d = carSeenAt(road, ego.toEgo({k < 15 ? -3.5 : lateral_after, 4.0 + 18.0 * t})); d && !missed) {
+          d->box &= cv::Rect2f(0, 0, 1280, 720);
+          dets.push_back(*d);
+        }
         const auto& report = tracker.update(t, &dets, nullptr, &ego, &road);
         const int id = idOn(report, 0);
         if (k == 14) first_id = id;
