@@ -447,6 +447,14 @@ ppd::GroundPlane testRoad() {
   return ppd::GroundPlane(k, {1.4, 0.0});
 }
 
+// The ego car driving straight ahead at `speed` (m/s), at time `t` (s).
+EgoPose driving(double speed, double t) {
+  EgoPose ego;
+  ego.z = speed * t;
+  ego.speed = speed;
+  return ego;
+}
+
 // A car's detection (1.8 x 1.5 m rear face, score 0.9) with its rear face
 // at `rear` (ego frame) on `road` seen by a 1000 px camera; nothing behind
 // the camera.
@@ -691,9 +699,7 @@ TEST(RoadUserTracker, RoadPositionsFollowTheEgoMotion) {
   RoadUserTracker tracker(p);
   TrackedObject last;
   for (int k = 0; k < 30; k++) {
-    EgoPose ego;
-    ego.z = 10.0 * k / 25.0;
-    ego.speed = 10;
+    const EgoPose ego = driving(10.0, k / 25.0);
     // The face seen: 2.25 m before the centre.
     const auto d = carSeenAt(road, ego.toEgo({1.0, 20.0 - 2.25}));
     ASSERT_TRUE(d.has_value());
@@ -762,9 +768,7 @@ TEST(RoadUserTracker, ACarOvertakenGoesOnOutOfThePictureThenEnds) {
   int id = 0, boxes_after = 0;
   for (int k = 0; k < 150; k++) {
     const double t = k / 30.0;
-    EgoPose ego;
-    ego.z = 15.0 * t;
-    ego.speed = 15;
+    const EgoPose ego = driving(15.0, t);
     const cv::Vec2d rear = ego.toEgo({3.5, 30.0 - 2.25});
     std::vector<Detection> dets;
     const auto d = carSeenAt(road, rear);
@@ -885,9 +889,7 @@ TEST(RoadUserTracker, ACarOvertakingUsMissedForHalfASecondKeepsItsId) {
       int first_id = 0, later_id = 0;
       for (int k = 0; k < 45; k++) {
         const double t = k / 30.0;
-        EgoPose ego;
-        ego.z = 10.0 * t;
-        ego.speed = 10;
+        const EgoPose ego = driving(10.0, t);
         std::vector<Detection> dets;
         const bool missed = k >= 15 && k < 27;
         if (auto d = carSeenAt(road, ego.toEgo({k < 15 ? -3.5 : lateral_after, 4.0 + 18.0 * t})); d && !missed) {
