@@ -73,7 +73,12 @@ std::optional<cv::Point2d> GroundConstraint::groundPoint(const cv::Rect2f& box, 
   const double width_m = nominalWidth(c, type);
   const bool cut_below = bottom >= frame_.height - margin;
   const bool whole_across = box.x >= margin && box.x + box.width <= frame_.width - margin;
-  if (cut_below && whole_across && width_m > 0) {
+  if (cut_below && width_m > 0) {
+    // Cut at a side as well, nothing says how near it is: no place rather
+    // than the bottom row's, which is farther by an unknown amount (a car
+    // moving off from 2 m ahead seemed to come at us as the first boxes
+    // placed by its width followed those of its bottom row).
+    if (!whole_across) return std::nullopt;
     // Pixels per metre grow linearly with the rows below the horizon on a
     // flat road: the last row's rate, carried on below the frame.
     const double last = frame_.height - 0.5, ppm_last = pixels_per_metre_.back();

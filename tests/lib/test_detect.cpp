@@ -189,12 +189,12 @@ TEST(GroundConstraint, ACarTooCloseToShowItsWheelsIsPlacedByItsWidth) {
     }
   }
   EXPECT_EQ(cut, 5);  // 2-4 m: the case this is for
-  // Cut at a side as well, its width says nothing: the bottom row, never nearer.
+  // Cut at a side as well, nothing says how near it is: no road point.
   const cv::Point2d wheels = *road.groundToImage({-1.5, 2.5});
   const double w = k.fx * 1.8 / 2.5, h = k.fy * 1.5 / 2.5;
   const cv::Rect2f side = cv::Rect2f(float(wheels.x - w / 2), float(wheels.y - h), float(w), float(h)) & frame;
   ASSERT_LT(side.x, 1.0f);
-  EXPECT_GT(c.groundPoint(side, ObjectClass::Vehicle, VehicleType::Car)->y, 4.0);
+  EXPECT_FALSE(c.groundPoint(side, ObjectClass::Vehicle, VehicleType::Car).has_value());
 }
 
 TEST(GroundConstraint, KnownBoxesMapToTheirRoadPositionsAndImpossibleOnesAreRejected) {

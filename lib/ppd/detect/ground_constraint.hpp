@@ -51,7 +51,8 @@ class GroundConstraint {
   // the car comes). Such a box, whole across, is placed by its width
   // instead: `nominalWidth` metres across (1.8 m for a car) spans its
   // width in pixels at one row of the road, below the frame; never farther
-  // than the frame's bottom row.
+  // than the frame's bottom row. A vehicle box cut below and at a side has
+  // no road point.
   std::optional<cv::Point2d> groundPoint(const cv::Rect2f& box, ObjectClass c = ObjectClass::None,
                                          VehicleType type = VehicleType::None) const;
 
