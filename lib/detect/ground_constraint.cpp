@@ -20,6 +20,10 @@ double nominalWidth(ObjectClass c, VehicleType type) {
   return type == VehicleType::Bus ? 2.5 : 1.8;
 }
 
+bool cutByFrameBottom(const cv::Rect2f& box, cv::Size frame) {
+  return box.y + box.height >= frame.height - std::max(2.0, 0.025 * frame.height);
+}
+
 GroundConstraint::GroundConstraint(const GroundPlane& ground, cv::Size frame) : ground_(ground), frame_(frame) {
   const double u = 0.5 * frame.width;
   horizon_ = std::clamp(ground.horizonRow(u), 0.0, double(frame.height));
@@ -69,9 +73,9 @@ std::optional<cv::Point2d> GroundConstraint::groundPoint(const cv::Rect2f& box, 
                                                         VehicleType type) const {
   if (!valid()) return std::nullopt;
   const double u = box.x + 0.5 * box.width, bottom = box.y + box.height;
-  const double margin = std::max(2.0, 0.012 * frame_.height);
+  const double margin = std::max(2.0, 0.012 * frame_.width);
   const double width_m = nominalWidth(c, type);
-  const bool cut_below = bottom >= frame_.height - margin;
+  const bool cut_below = cutByFrameBottom(box, frame_);
   const bool whole_across = box.x >= margin && box.x + box.width <= frame_.width - margin;
   if (cut_below && width_m > 0) {
     // Cut at a side as well, nothing says how near it is: no place rather

@@ -1,5 +1,7 @@
 #include "ppd/track/multi_object_tracker.hpp"
 
+#include "ppd/detect/ground_constraint.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -261,8 +263,7 @@ void MultiObjectTracker::correct(int index, const cv::Rect2f& box) {
   if (t.state == TrackState::Lost) t.state = TrackState::Confirmed;
   // A box cut by the frame's bottom has no road point (its bottom row is
   // farther than the object: det::GroundConstraint::groundPoint).
-  const bool cut_below = !frame_size_.empty() &&
-                         box.y + box.height >= frame_size_.height - std::max(2.0, 0.012 * frame_size_.height);
+  const bool cut_below = !frame_size_.empty() && det::cutByFrameBottom(box, frame_size_);
   if (has_road_ && !cut_below) {
     const cv::Point2d bottom(box.x + box.width / 2.0, double(box.y) + box.height);
     if (const auto g = road_.imageToGround(bottom))

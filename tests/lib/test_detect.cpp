@@ -183,6 +183,12 @@ TEST(GroundConstraint, ACarTooCloseToShowItsWheelsIsPlacedByItsWidth) {
       EXPECT_NEAR(g->y, z, 0.03 * z) << "at " << z << " m";
       EXPECT_NEAR(g->x, 0.2, 0.05) << "at " << z << " m";
     }
+    // Detectors end such boxes a little short of the last row.
+    if (seen.height < whole.height) {
+      cv::Rect2f short_of_edge = seen;
+      short_of_edge.height -= 12;
+      EXPECT_NEAR(c.groundPoint(short_of_edge, ObjectClass::Vehicle, VehicleType::Car)->y, z, 0.03 * z) << z;
+    }
     // Not a vehicle: the bottom row it has, as before.
     if (seen.height < whole.height) {
       EXPECT_GT(c.groundPoint(seen, ObjectClass::Pedestrian)->y, 4.0);

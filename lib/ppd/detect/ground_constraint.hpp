@@ -22,6 +22,11 @@ struct HeightRange {
 // for anything else (not placed by its width).
 double nominalWidth(ObjectClass c, VehicleType type);
 
+// Whether `box` reaches the bottom of a `frame`-sized picture, the object
+// going on below it: detectors end such boxes up to 2 % of the height
+// short of the last row (YOLOX: 706-717 of 720).
+bool cutByFrameBottom(const cv::Rect2f& box, cv::Size frame);
+
 // Real heights of road users: pedestrians 1.0-2.1 m, cyclists 1.0-2.3 m,
 // vehicles 1.0-4.2 m (a sports car to a lorry).
 HeightRange typicalHeight(ObjectClass c);
