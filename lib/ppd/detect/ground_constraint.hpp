@@ -23,8 +23,8 @@ struct HeightRange {
 double nominalWidth(ObjectClass c, VehicleType type);
 
 // Whether `box` reaches the bottom of a `frame`-sized picture, the object
-// going on below it: detectors end such boxes up to 2 % of the height
-// short of the last row (YOLOX: 706-717 of 720).
+// going on below it: within 2.5 % of the height, as detectors end such
+// boxes a little short of the last row (YOLOX: rows 706-717 of 720).
 bool cutByFrameBottom(const cv::Rect2f& box, cv::Size frame);
 
 // Real heights of road users: pedestrians 1.0-2.1 m, cyclists 1.0-2.3 m,
