@@ -4,7 +4,7 @@
 #
 #   pipelines/main-job.sh [OUTDIR]      (default: out/main-job)
 #
-# A simulated 149 s drive through the paper's six events (ppdsimsrc: long
+# A simulated 167 s drive through the paper's six events (ppdsimsrc: long
 # stopping, overtake, overtaken, sudden acceleration, sudden stops for a
 # pedestrian and for a car; seed 201, which the bundled event model never
 # saw) at 1280x720, through the whole chain: visual odometry (ppdodometry),

@@ -45,13 +45,22 @@ void Drive::setFps(double fps) {
   fps_ = fps;
   chapter_first_.clear();
   frame_count_ = 0;
-  for (const Scenario& s : chapters_) {
-    chapter_first_.push_back(frame_count_);
-    frame_count_ += std::max<long long>(1, std::llround(s.duration * fps_));
-  }
   started_ = false;
   events_.clear();
   events_chapters_ = 0;
+  // A chapter's length depends on the speed the one before leaves the ego at
+  // (its lead-in, see simulateChapter), so the drive is laid out by simulating
+  // it once; that also labels every chapter's events.
+  for (std::size_t c = 0; c < chapters_.size(); c++) {
+    chapter_first_.push_back(frame_count_);
+    startChapter(c);
+    frame_count_ += (long long)current_.frames.size();
+  }
+}
+
+double Drive::chapterDuration(std::size_t c) const {
+  const long long end = c + 1 < chapter_first_.size() ? chapter_first_[c + 1] : frame_count_;
+  return double(end - chapter_first_.at(c)) / fps_;
 }
 
 void Drive::startChapter(std::size_t c) {
@@ -77,7 +86,10 @@ void Drive::startChapter(std::size_t c) {
     for (const FrameState& f : current_.frames)
       for (const ObjectState& o : f.objects) objects = std::max(objects, o.index + 1);
     start.first_object = objects;
-    road = current_.road.continuedWith(next.s, s.road);
+    RoadSpec spec = s.road;
+    const LeadIn lead_in = leadIn(s, next.speed, fps_);
+    if (lead_in.frames > 0) spec.segments.insert(spec.segments.begin(), RoadSegment{lead_in.distance, 0.0});
+    road = current_.road.continuedWith(next.s, spec);
   }
   current_ = simulateChapter(chapters_[c], road, fps_, start);
   for (FrameState& f : current_.frames) f.chapter = int(c);

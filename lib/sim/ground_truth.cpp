@@ -74,11 +74,12 @@ GroundTruthWriter::GroundTruthWriter(const std::string& path, const Drive& drive
   head["version"] = 1;
   head["generator"] = "ppd-sim";
   Json chapters = Json::array();
-  for (const Scenario& s : drive.chapters()) {
+  for (std::size_t i = 0; i < drive.chapters().size(); i++) {
+    const Scenario& s = drive.chapters()[i];
     Json c = Json::object();
     c["name"] = s.name;
     c["seed"] = double(s.seed);
-    c["duration"] = s.duration;
+    c["duration"] = drive.chapterDuration(i);
     chapters.push(std::move(c));
   }
   head["chapters"] = std::move(chapters);

@@ -154,7 +154,6 @@ struct Agent {
   bool is_ego = false;
   const ActorSpec* spec = nullptr;  // null for the ego
   const std::vector<Action>* plan = nullptr;
-  std::vector<Action> own_plan;  // the ego's, with an easing action in front
   int index = 0;
   bool spawned = false;
   double spawn_time = 0;
@@ -171,25 +170,24 @@ struct Agent {
   double distance = 0;
 };
 
+// A chapter entered at a speed other than its scenario's opens with a lead-in
+// (see LeadIn): the ego eases to that speed at this rate.
+constexpr double kEaseRate = 1.5;  // m/s²
+
+// One simulation step of the lead-in's ease: the acceleration for it.
+double easeAcceleration(double v, double target, double dt) {
+  return std::clamp((target - v) / dt, -kEaseRate, kEaseRate);
+}
+
 class World {
  public:
-  World(const Scenario& sc, const Road& road, double ego_s, double ego_speed)
-      : sc_(sc), road_(road) {
+  World(const Scenario& sc, const Road& road, double ego_s, double ego_speed, double lead_in)
+      : sc_(sc), road_(road), lead_in_(lead_in) {
     ego_.is_ego = true;
     ego_.s = ego_s;
     ego_.d = road.laneOffset(sc.ego.lane);
-    ego_.own_plan = sc.ego.plan;
-    if (ego_speed >= 0 && std::abs(ego_speed - sc.ego.speed) > 0.05) {
-      Action ease;
-      ease.kind = ego_speed < sc.ego.speed ? Action::Kind::Accelerate : Action::Kind::Brake;
-      ease.speed = sc.ego.speed;
-      ease.rate = 1.5;
-      ego_.own_plan.insert(ego_.own_plan.begin(), ease);
-      ego_.v = ego_speed;
-    } else {
-      ego_.v = sc.ego.speed;
-    }
-    ego_.plan = &ego_.own_plan;
+    ego_.plan = &sc.ego.plan;
+    ego_.v = lead_in > 0 ? ego_speed : sc.ego.speed;
     for (const ActorSpec& a : sc.actors) {
       Agent ag;
       ag.spec = &a;
@@ -313,6 +311,11 @@ class World {
     if (ag.spec && ag.spec->kind == ActorKind::Pedestrian) ag.v = s_dot_extra;
   }
 
+  void ease(double dt) {
+    ego_.a = easeAcceleration(ego_.v, sc_.ego.speed, dt);
+    ego_.d_dot = 0;
+  }
+
   void integrate(Agent& ag, double dt) {
     const bool ped = ag.spec && ag.spec->kind == ActorKind::Pedestrian;
     double v0 = ag.v, v1 = ag.v;
@@ -344,12 +347,18 @@ class World {
     else if (ag.dir < 0) p.heading = h + M_PI;
   }
 
+  // One step at chapter time t; the scenario's own clock starts after the lead-in.
   void step(double t, double dt) {
-    for (Agent& a : actors_)
-      if (!a.spawned && t >= a.spawn_time - 1e-9) spawn(a);
-    control(ego_, t, dt);
-    for (Agent& a : actors_)
-      if (a.spawned) control(a, t, dt);
+    const double ts = t - lead_in_;
+    if (ts < -1e-9) {
+      ease(dt);
+    } else {
+      for (Agent& a : actors_)
+        if (!a.spawned && ts >= a.spawn_time - 1e-9) spawn(a);
+      control(ego_, ts, dt);
+      for (Agent& a : actors_)
+        if (a.spawned) control(a, ts, dt);
+    }
     integrate(ego_, dt);
     for (Agent& a : actors_)
       if (a.spawned) integrate(a, dt);
@@ -410,28 +419,46 @@ class World {
  private:
   const Scenario& sc_;
   const Road& road_;
+  double lead_in_;  // s
   Agent ego_;
   std::vector<Agent> actors_;
 };
 
 }  // namespace
 
+LeadIn leadIn(const Scenario& sc, double entry_speed, double fps) {
+  LeadIn li;
+  if (entry_speed < 0 || std::abs(entry_speed - sc.ego.speed) <= 0.05) return li;
+  li.frames = (long long)std::ceil(std::abs(entry_speed - sc.ego.speed) / kEaseRate * fps - 1e-9);
+  // The ego's motion over it, integrated as World does on a straight.
+  const double dt = 1.0 / (fps * kSubsteps);
+  double v = entry_speed;
+  for (long long i = 0; i < li.frames * kSubsteps; i++) {
+    const double v1 = std::max(0.0, v + easeAcceleration(v, sc.ego.speed, dt) * dt);
+    li.distance += 0.5 * (v + v1) * dt;
+    v = v1;
+  }
+  return li;
+}
+
 ChapterTrajectory simulateChapter(const Scenario& sc, const Road& road, double fps,
                                   const ChapterStart& start) {
   ChapterTrajectory out;
   out.road = road;
   out.t0 = start.t0;
-  World world(sc, out.road, start.ego_s, start.ego_speed);
+  const long long lead_in = leadIn(sc, start.ego_speed, fps).frames;
+  World world(sc, out.road, start.ego_s, start.ego_speed, double(lead_in) / fps);
   int k = start.first_object;
   for (Agent& a : world.actors()) a.index = k++;
-  const long long n = std::max<long long>(1, std::llround(sc.duration * fps));
+  const long long n = lead_in + std::max<long long>(1, std::llround(sc.duration * fps));
   const double dt = 1.0 / (fps * kSubsteps);
   out.frames.reserve(std::size_t(n));
   double t = 0;
-  // Agents spawning at t = 0 exist in the first frame.
-  for (Agent& a : world.actors())
-    if (a.spawn_time <= 0) world.spawn(a);
   for (long long i = 0; i < n; i++) {
+    // Agents spawning at the scenario's start exist in its first frame.
+    if (i == lead_in)
+      for (Agent& a : world.actors())
+        if (a.spawn_time <= 0) world.spawn(a);
     FrameState f = world.snapshot(t);
     f.index = start.first_frame + i;
     f.t = start.t0 + double(i) / fps;

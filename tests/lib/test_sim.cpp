@@ -328,6 +328,45 @@ TEST_P(LibraryScenario, LabelsExactlyItsIntendedEvents) {
   }
 }
 
+// A chapter entered at another speed plays as its scenario does alone, after
+// a lead-in that eases the ego to the scenario's speed: the same motion of
+// every actor relative to the ego, the same events. (Starting the actors'
+// clocks before the ego's had it drive through a stopped car.)
+TEST_P(LibraryScenario, PlaysTheSameAfterAChapterAtAnotherSpeed) {
+  Scenario prelude;  // 3 s at a walking pace on an empty road
+  prelude.duration = 3;
+  prelude.road.segments = {{300, 0}};
+  prelude.ego.speed = 2;
+  for (uint64_t seed = 1; seed <= 3; seed++) {
+    const Scenario s = Scenario::load(GetParam(), seed);
+    Drive alone({s});
+    Drive chained({prelude, s});
+    const long long lead_in = std::llround(std::abs(s.ego.speed - prelude.ego.speed) / 1.5 * 30 + 0.5);
+    const long long first = std::llround(prelude.duration * 30);
+    ASSERT_NEAR(double(chained.frameCount() - first - alone.frameCount()), double(lead_in), 1.0) << s.name;
+    const long long skip = chained.frameCount() - alone.frameCount();
+    EXPECT_NEAR(chained.chapterDuration(1), s.duration + double(skip - first) / 30, 1e-9);
+    // A distance trigger may fire one simulation step (1/300 s) apart: the
+    // positions along the road differ in their rounding.
+    const double dv = 0.02, ds = 0.05;
+    for (long long n = 0; n < alone.frameCount(); n += 7) {
+      const FrameState a = alone.frame(n);
+      const FrameState& c = chained.frame(skip + n);
+      ASSERT_NEAR(c.ego.speed, a.ego.speed, dv) << s.name << " seed " << seed << " frame " << n;
+      ASSERT_EQ(c.objects.size(), a.objects.size()) << s.name << " frame " << n;
+      for (std::size_t k = 0; k < a.objects.size(); k++) {
+        ASSERT_NEAR(c.objects[k].s - c.ego.s, a.objects[k].s - a.ego.s, ds) << s.name << " frame " << n;
+        ASSERT_NEAR(c.objects[k].d - c.ego.d, a.objects[k].d - a.ego.d, ds) << s.name << " frame " << n;
+      }
+    }
+    std::vector<std::string> got, want = s.intended_events;
+    for (const LabelledEvent& e : chained.events()) got.push_back(e.type);
+    std::sort(got.begin(), got.end());
+    std::sort(want.begin(), want.end());
+    EXPECT_EQ(got, want) << s.name << " seed " << seed;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Library, LibraryScenario,
                          testing::ValuesIn(libraryScenarios({scenarioDir()})),
                          [](const testing::TestParamInfo<std::string>& info) {

@@ -1,6 +1,7 @@
-// A drive: one scenario, or several strung together as chapters, simulated
-// chapter by chapter as frames are asked for (memory stays bounded however
-// long the drive), with its ground-truth events.
+// A drive: one scenario, or several strung together as chapters, with its
+// ground-truth events. Laid out by simulating it once, then simulated chapter
+// by chapter as frames are asked for (memory stays bounded however long the
+// drive).
 #pragma once
 
 #include "ppd/sim/labels.hpp"
@@ -33,9 +34,12 @@ class Drive {
   const FrameState& frame(long long n);
   // The road of the chapter of the frame last returned.
   const Road& road() const { return current_.road; }
-  // Events of the chapters simulated so far, in drive time.
+  // The drive's events, in drive time.
   const std::vector<LabelledEvent>& events() const { return events_; }
   const std::vector<Scenario>& chapters() const { return chapters_; }
+  // Chapter c's length: its scenario's duration, plus its lead-in when the
+  // chapter before left the ego at another speed.
+  double chapterDuration(std::size_t c) const;
 
  private:
   void startChapter(std::size_t c);

@@ -107,8 +107,20 @@ struct ChapterStart {
   double ego_distance = 0;     // travelled before the chapter
 };
 
-// Simulates `scenario` on `road` for its duration at `fps`. A chapter starting
-// at a speed other than the scenario's first eases to it at 1.5 m/s².
+// A chapter entered at a speed other than its scenario's opens with a lead-in:
+// the ego eases to that speed at 1.5 m/s² on a straight, and the scenario (its
+// road, its actors and their timed triggers, the ego's plan) starts after it,
+// as it would on its own. Starting the actors' clocks with the chapter instead
+// mistimed every interaction: on a drive the ego could reach a stopped car
+// before its own plan said to brake, and drive through it.
+struct LeadIn {
+  long long frames = 0;  // whole frames, so that the scenario starts on one
+  double distance = 0;   // m the ego covers in them: the straight before the scenario's road
+};
+LeadIn leadIn(const Scenario& scenario, double entry_speed, double fps);
+
+// Simulates `scenario` on `road` for its duration at `fps`, after its lead-in
+// when `start` has an ego speed (`road` must then begin with that straight).
 ChapterTrajectory simulateChapter(const Scenario& scenario, const Road& road, double fps,
                                   const ChapterStart& start);
 
