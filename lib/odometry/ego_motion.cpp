@@ -41,7 +41,7 @@ EgoMotion EgoMotionEstimator::process(const cv::Mat& gray, double dt) {
   m.step = vo_.process(gray, dt);
   t_ += dt;
   const OdometryStep& s = m.step;
-  filter_.push(t_, dt, s.distance, s.yaw, s.stationary, s.valid && s.scale_measured);
+  filter_.push(t_, dt, s.advance, s.yaw, s.stationary, s.valid && s.scale_measured);
   const cv::Matx34d& P = vo_.pose();
   m.x = P(0, 3);
   m.y = P(1, 3);

@@ -4,7 +4,7 @@
 
 namespace ppd::odo {
 
-void MotionFilter::push(double t, double dt, double distance, double yaw, bool stationary, bool measured) {
+void MotionFilter::push(double t, double dt, double advance, double yaw, bool stationary, bool measured) {
   yaw_total_ += yaw;
   if (stationary) {
     // Standing still is measured exactly (no flow): certain zero.
@@ -15,7 +15,7 @@ void MotionFilter::push(double t, double dt, double distance, double yaw, bool s
   } else if (dt > 0) {
     if (initialised_) predict(state_, dt);
     if (measured) {
-      const double z = distance / dt;
+      const double z = advance / dt;
       if (!initialised_) {
         start(z);
       } else if (holding_) {

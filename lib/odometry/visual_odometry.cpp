@@ -347,6 +347,7 @@ OdometryStep VisualOdometry::process(const cv::Mat& gray, double dt) {
   // [R^T | -R^T t]; chain it onto the trajectory.
   const cv::Matx33d Rt = R.t();
   const cv::Vec3d c = -(Rt * t);
+  if (step.valid) step.advance = c[2];
   const cv::Matx33d R0(pose_(0, 0), pose_(0, 1), pose_(0, 2), pose_(1, 0), pose_(1, 1), pose_(1, 2), pose_(2, 0),
                        pose_(2, 1), pose_(2, 2));
   const cv::Vec3d t0(pose_(0, 3), pose_(1, 3), pose_(2, 3));

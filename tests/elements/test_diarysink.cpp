@@ -529,10 +529,11 @@ TEST(PpdDiarySink, SummaryMatchesTheSimulatorsGroundTruth) {
   const std::vector<std::string> chapters = {scenario("sudden-stop-vehicle"), scenario("overtake"),
                                              scenario("long-stopping"), scenario("sudden-acceleration"),
                                              scenario("overtaken"), scenario("cruise")};
-  // Seed 3: ppdevents finds each ground-truth event once. (With seeds 1, 2,
-  // 4 and 7 it reports the overtaken chapter twice: a recogniser matter, and
-  // the diary then holds both, as the posted-events check below demands.)
-  const uint64_t seed = 3;
+  // Seed 1: ppdevents finds each ground-truth event once, as with seeds 2
+  // and 4-8. (With seed 3 it reports the overtaken chapter twice: a
+  // recogniser matter, and the diary then holds both, as the posted-events
+  // check below demands.)
+  const uint64_t seed = 1;
   sim::Drive observed = sim::Drive::sequence(chapters, seed);
   observed.setFps(10);
   ev::NoiseModel exact;

@@ -245,6 +245,29 @@ TEST(MotionFilter, AKeyframeJumpAtAStandstillIsNotAStart) {
   EXPECT_NEAR(f.accel(), 3.0, 1.0);
 }
 
+TEST(MotionFilter, AKeyframesBackAndForthAtAStandstillIsNoStart) {
+  // Measured on a 640x360 VP8 drive at 15 fps (256 kbit/s), standing still:
+  // the last frame before a keyframe and the keyframe moved the camera 1.9 cm
+  // back and 0.7 cm forward, 3 cm sideways between them. Their lengths, 2.0
+  // and 3.2 cm, read 0.36 m/s and broke a long stop; the car's advance along
+  // its axis (what ppdodometry gives the filter) does not.
+  const double dt = 1.0 / 15;
+  auto peak = [&](double first, double second) {
+    ppd::odo::MotionFilter f;
+    double t = 0, worst = 0;
+    for (int i = 0; i < 30; i++) f.push(t += dt, dt, 0, 0, true, false);
+    f.push(t += dt, dt, first, 0, false, true);
+    worst = std::max(worst, f.speed());
+    f.push(t += dt, dt, second, 0, false, true);
+    worst = std::max(worst, f.speed());
+    f.push(t += dt, dt, 0, 0, true, false);
+    EXPECT_EQ(f.speed(), 0.0);
+    return worst;
+  };
+  EXPECT_LT(peak(-0.019, 0.0074), 0.1);
+  EXPECT_GT(peak(0.020, 0.032), 0.3);  // the lengths: what a long stop could not survive
+}
+
 TEST(MotionFilter, ASpeedItDisbelievedIsTakenWhenTheStepsAgreeOnIt) {
   // A stationary frame wrongly flagged at 10 m/s (the filter reads zero):
   // the next steps, all about 10 m/s, bring it back within two frames.

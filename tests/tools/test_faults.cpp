@@ -141,7 +141,7 @@ class Faults : public ::testing::Test {
   static fs::path dir_;
   static fs::path video_;
 
-  // 42 s of simulated driving with three sudden accelerations, 640x360 VP8
+  // 61 s of simulated driving with three sudden accelerations, 640x360 VP8
   // in WebM, as a dashcam file would be: long enough for a clip to be
   // finished before the end under the sanitizers too.
   static void SetUpTestSuite() {

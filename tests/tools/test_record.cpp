@@ -349,9 +349,9 @@ TEST_F(PpdRecord, AnRtspCameraThatGoesAwayTwiceIsReconnected) {
   if (!haveRtspServer()) GTEST_SKIP() << "no gst-rtsp-server for Python (Debian: gir1.2-gst-rtsp-server-1.0)";
   const fs::path out = dir_ / "reconnect";
   fs::create_directories(out);
-  // 73 s with events only of the ego's own motion, which HOG-only chains
+  // 83 s with events only of the ego's own motion, which HOG-only chains
   // recognise reliably: sudden-acceleration 3.6-7.1 s, long-stopping
-  // 24.9-44.4 s, sudden-acceleration 68.4-72.7 s. 15 fps, a keyframe a
+  // 25.0-44.4 s, sudden-acceleration 70.9-75.1 s. 15 fps, a keyframe a
   // second (a camera that comes back starts with one).
   const fs::path video = out / "drive.webm", gt = out / "drive.json";
   ASSERT_EQ(runToEos("ppdsimsrc scenario=sudden-acceleration,long-stopping,sudden-acceleration seed=2 "
@@ -372,7 +372,7 @@ TEST_F(PpdRecord, AnRtspCameraThatGoesAwayTwiceIsReconnected) {
 
   // The drive positions where the camera goes away, and 10 s later where it
   // comes back: ending 6 s before the long stop, and between it and the
-  // last event (recognised 9 s after the return). The first used to be in
+  // last event (recognised 12 s after the return). The first used to be in
   // the long stop: the chain missed it in 2 of 3 runs when the gap ended
   // before it, until one keyframe's step at a standstill stopped breaking
   // the stop in two (MotionFilter, docs/pipelines.md).

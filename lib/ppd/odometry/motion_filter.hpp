@@ -32,8 +32,10 @@ class MotionFilter {
  public:
   explicit MotionFilter(const MotionFilterParams& p = MotionFilterParams()) : p_(p) {}
 
-  // A step of `distance` metres and `yaw` radians over the `dt` seconds ending at `t`.
-  void push(double t, double dt, double distance, double yaw, bool stationary, bool measured);
+  // A step that advanced the car `advance` metres (negative: backwards, which
+  // reads as slowing down: the car does not reverse in this model) and turned
+  // it `yaw` radians, over the `dt` seconds ending at `t`.
+  void push(double t, double dt, double advance, double yaw, bool stationary, bool measured);
 
   double speed() const { return state_.speed; }  // m/s
   double accel() const { return state_.accel; }  // m/s²

@@ -46,6 +46,10 @@ struct OdometryStep {
   bool scale_measured = false;
   int matches = 0, inliers = 0, ground_points = 0;
   double distance = 0;  // metres moved in this step
+  // Of that, metres along the camera's forward axis (negative: backwards). A
+  // car moves along its heading, so this is its advance; a coded video's
+  // jitter at a standstill goes every way, and mostly cancels here.
+  double advance = 0;
   double yaw = 0;       // rad turned in this step, positive right
   double pitch = 0;     // rad of pitch change between the frames
 };
