@@ -3,9 +3,11 @@
 #include <sqlite3.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <string>
+#include <thread>
 
 namespace ppd::diary {
 
@@ -191,7 +193,18 @@ Diary::Diary(const std::string& path, Mode mode, int64_t max_bytes) : path_(path
       sqlite3_stmt* wal = prepare("PRAGMA journal_mode = WAL");
       {
         Reset r{wal};
-        if (sqlite3_step(wal) != SQLITE_ROW) fail("setting WAL mode");
+        // Two writers opening a new file at once both read it, then both
+        // want it alone to switch it to WAL: SQLite answers one of them BUSY
+        // at once (its busy handler would wait forever), so that one waits
+        // here for the other's switch, up to the usual busy timeout.
+        const auto give_up = std::chrono::steady_clock::now() + std::chrono::milliseconds(kBusyTimeoutMs);
+        int rc;
+        while ((rc = sqlite3_step(wal)) != SQLITE_ROW && (rc & 0xff) == SQLITE_BUSY &&
+               std::chrono::steady_clock::now() < give_up) {
+          sqlite3_reset(wal);
+          std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        }
+        if (rc != SQLITE_ROW) fail("setting WAL mode");
         if (columnText(wal, 0) != "wal")
           throw DiaryError(DiaryError::Kind::Io, path + ": the file system does not allow WAL mode (journal " +
                                                       columnText(wal, 0) + ")");

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -15,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 using namespace ppd;
@@ -150,6 +152,36 @@ TEST(Diary, NewFileHasTheSchemaVersionWalAndForeignKeys) {
   EXPECT_EQ(again.drives()[0].info.camera_json, "{\"width\":1280,\"height\":720}");
   // Foreign keys are enforced: an event of a drive that does not exist is refused.
   EXPECT_THROW(again.putEvent(makeEvent(drive + 10, 1, "overtake", 1, 2, 10, 0, 0)), DiaryError);
+}
+
+// Two cameras' pipelines started together on a diary that does not exist
+// yet: both open it (one creates it, and one of the two switches it to WAL
+// while the other waits) and both drives are there.
+TEST(Diary, WritersOpeningANewFileAtOnceAllGetTheirDrive) {
+  constexpr int kRounds = 40, kWriters = 3;
+  for (int round = 0; round < kRounds; round++) {
+    const std::string path = freshPath("diary.db");
+    std::atomic<int> ready{0};
+    std::vector<std::string> failures(kWriters);
+    std::vector<std::thread> writers;
+    for (int w = 0; w < kWriters; w++)
+      writers.emplace_back([&, w] {
+        ready++;
+        while (ready < kWriters) std::this_thread::yield();  // start as one
+        try {
+          Diary d(path);
+          newDrive(d, "file:///camera" + std::to_string(w) + ".mp4");
+        } catch (const DiaryError& e) {
+          failures[w] = e.what();
+        }
+      });
+    for (std::thread& t : writers) t.join();
+    for (int w = 0; w < kWriters; w++) ASSERT_EQ(failures[w], "") << "round " << round << ", writer " << w;
+    Diary d(path, Diary::Mode::ReadOnly);
+    ASSERT_EQ(d.drives().size(), std::size_t(kWriters)) << "round " << round;
+    EXPECT_EQ(d.check(), "ok");
+    fs::remove_all(fs::path(path).parent_path());
+  }
 }
 
 TEST(Diary, GapsAreStoredWithWallTimesAndSummed) {
