@@ -159,6 +159,11 @@ struct DiarySinkState {
   std::deque<PendingClip> clips;
 
   std::string location;
+  gint64 max_size = 0;
+  /* The diary could not be opened for a reason that may pass (a lock held
+   * too long, a full disk, an I/O error): opened again at each commit, and
+   * what came meanwhile is kept as for a failed write. */
+  bool reopen = false;
   /* The drive as first seen, for a beginDrive() that failed and is retried. */
   diary::DriveInfo drive_info;
   /* Events whose write failed (a full disk, a lock held too long), the
@@ -640,6 +645,59 @@ gst_ppd_diary_sink_get_caps (GstBaseSink * sink, GstCaps * filter)
   return caps;
 }
 
+/* Opens the diary at st->location. FALSE only for a file that is not a
+ * usable diary (an error is posted); any other failure is a warning, and
+ * st->reopen says whether it is tried again. */
+static gboolean
+open_diary (GstPpdDiarySink * self)
+{
+  DiarySinkState *st = self->state;
+  const char *location = st->location.c_str ();
+  try {
+    st->diary = std::make_unique < diary::Diary > (st->location,
+        diary::Diary::Mode::ReadWrite, st->max_size);
+    GST_INFO_OBJECT (self, "diary %s, schema %d%s", location, diary::Diary::kSchemaVersion,
+        st->reopen ? ", opened late" : "");
+    st->reopen = false;
+    storage_ok (st);
+  } catch (const diary::DiaryError & e) {
+    switch (e.kind ()) {
+      case diary::DiaryError::Kind::Corrupt:
+      case diary::DiaryError::Kind::NewerSchema:
+        /* The file is someone else's, damaged or newer: nothing of this
+         * drive could ever go into it, and it was left as it was. An error
+         * now, while the user can still point at the right file. */
+        GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ_WRITE,
+            ("Cannot record into the diary \"%s\": %s.", location, e.what ()),
+            ("the file was not changed"));
+        st->reopen = false;
+        return FALSE;
+      case diary::DiaryError::Kind::ReadOnly:
+      case diary::DiaryError::Kind::CannotOpen:
+        /* A location that cannot be written: the video goes on and the
+         * clips are still recorded; the diary is lost for this run, and
+         * said so. */
+        st->reopen = false;
+        break;
+      default:
+        st->reopen = true;
+        break;
+    }
+    storage_failed (self, e, "the drive");
+  }
+  return TRUE;
+}
+
+/* The diary, opened now if an earlier try may yet succeed. */
+static bool
+ensure_diary (GstPpdDiarySink * self)
+{
+  DiarySinkState *st = self->state;
+  if (!st->diary && st->reopen && !open_diary (self))
+    st->reopen = false;         /* not a diary after all: stop trying */
+  return st->diary != nullptr;
+}
+
 static gboolean
 gst_ppd_diary_sink_start (GstBaseSink * sink)
 {
@@ -661,27 +719,11 @@ gst_ppd_diary_sink_start (GstBaseSink * sink)
     clips_start (self, location);
     return TRUE;
   }
-  try {
-    st->diary = std::make_unique < diary::Diary > (location,
-        diary::Diary::Mode::ReadWrite, max_size);
-    GST_INFO_OBJECT (self, "diary %s, schema %d", location.c_str (),
-        diary::Diary::kSchemaVersion);
-  } catch (const diary::DiaryError & e) {
-    if (e.kind () == diary::DiaryError::Kind::Corrupt
-        || e.kind () == diary::DiaryError::Kind::NewerSchema) {
-      /* The file is someone else's, damaged or newer: nothing of this drive
-       * could ever go into it, and it was left as it was. An error now,
-       * while the user can still point at the right file. */
-      GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ_WRITE,
-          ("Cannot record into the diary \"%s\": %s.", location.c_str (), e.what ()),
-          ("the file was not changed"));
-      delete st;
-      self->state = NULL;
-      return FALSE;
-    }
-    /* A location that cannot be written (yet): the video goes on and the
-     * clips are still recorded; the diary is lost for this run, and said so. */
-    storage_failed (self, e, "the drive");
+  st->max_size = max_size;
+  if (!open_diary (self)) {
+    delete st;
+    self->state = NULL;
+    return FALSE;
   }
   clips_start (self, location);
   return TRUE;
@@ -699,7 +741,7 @@ gst_ppd_diary_sink_stop (GstBaseSink * sink)
   clips_stop (self);
   {
     std::lock_guard < std::mutex > g (st->lock);
-    if (st->diary) {
+    if (st->drive_started ? ensure_diary (self) : st->diary != nullptr) {
       if (st->drive_id == 0 || !st->unsaved.empty ())
         retry_unsaved (self);
       try {
@@ -911,7 +953,7 @@ static void
 store_event (GstPpdDiarySink * self, diary::Event & e)
 {
   DiarySinkState *st = self->state;
-  if (!st->diary || !st->drive_started)
+  if (!(st->diary || st->reopen) || !st->drive_started)
     return;
   std::vector < diary::Track > actors;
   for (uint64_t a:e.actors) {
@@ -1141,7 +1183,7 @@ gst_ppd_diary_sink_render (GstBaseSink * sink, GstBuffer * buf)
     }
   }
 
-  if (st->diary && st->drive_started && t - st->commit_t >= commit_interval) {
+  if (st->drive_started && t - st->commit_t >= commit_interval && ensure_diary (self)) {
     st->commit_t = t;
     bool retried = true;
     if (st->drive_id == 0 || !st->unsaved.empty ())
@@ -1277,7 +1319,7 @@ gst_ppd_diary_sink_event (GstBaseSink * sink, GstEvent * event)
       if (tags && gst_tag_list_get_string (tags, GST_TAG_LOCATION, &loc) && loc)
         st->tag_uri = loc;
       g_free (loc);
-    } else if (GST_EVENT_TYPE (event) == GST_EVENT_EOS && st->diary) {
+    } else if (GST_EVENT_TYPE (event) == GST_EVENT_EOS && ensure_diary (self)) {
       if (st->drive_id == 0 || !st->unsaved.empty ())
         retry_unsaved (self);
       try {

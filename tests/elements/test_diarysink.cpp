@@ -297,6 +297,61 @@ TEST(PpdDiarySink, StorageFailuresAreWarningsAndThePipelinePlaysToEos) {
   EXPECT_LE(fs::file_size(full), 100000u);
 }
 
+// Another program holds a new diary file locked past the busy timeout as the
+// drive starts (say, ppd-diary creating it): a warning, the drive goes on,
+// and the diary is opened at a later commit with the drive and the event that
+// came meanwhile. Only the trajectory before that commit is missing.
+TEST(PpdDiarySink, ADiaryLockedAtStartIsOpenedLaterWithTheDriveAndItsEvents) {
+  const std::string path = tempPath("diary.db");
+  sqlite3* locker = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &locker), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(locker, "BEGIN EXCLUSIVE", nullptr, nullptr, nullptr), SQLITE_OK);
+
+  GstElement* sink = gst_element_factory_make("ppddiarysink", nullptr);
+  ASSERT_NE(sink, nullptr);
+  g_object_set(sink, "commit-interval", 0.5, "location", path.c_str(), nullptr);
+  GstBus* bus = gst_bus_new();
+  gst_element_set_bus(sink, bus);
+  GstHarness* h = gst_harness_new_with_element(sink, "sink", nullptr);
+  gst_object_unref(sink);
+  // start() waited out the busy timeout under the lock: now it goes.
+  gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=16,height=16,framerate=10/1");
+  ASSERT_EQ(sqlite3_exec(locker, "ROLLBACK", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(locker);
+  for (int i = 0; i <= 100; i++) {  // 10 s at 10 m/s
+    GstBuffer* b = egoBuffer(i / 10.0, 0, i, 10);
+    if (i == 3) {  // before the first commit
+      PpdEvent e = makeEvent(1, "sudden-acceleration", 0.1, 0.3, TRUE);
+      ppd_event_meta_add_event(ppd_buffer_add_event_meta(b), &e);
+    }
+    ASSERT_EQ(gst_harness_push(h, b), GST_FLOW_OK);
+  }
+  gst_harness_push_event(h, gst_event_new_eos());
+  gst_harness_teardown(h);
+  std::string warning;
+  while (GstMessage* m = gst_bus_pop_filtered(bus, GST_MESSAGE_WARNING)) {
+    GError* err = nullptr;
+    gst_message_parse_warning(m, &err, nullptr);
+    if (warning.empty()) warning = err->message;
+    g_error_free(err);
+    gst_message_unref(m);
+  }
+  gst_object_unref(bus);
+  EXPECT_NE(warning.find("locked by another program"), std::string::npos) << warning;
+
+  diary::Diary d(path, diary::Diary::Mode::ReadOnly);
+  EXPECT_EQ(d.check(), "ok");
+  ASSERT_EQ(d.drives().size(), 1u);
+  const std::vector<diary::Event> events = d.events();
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].type, "sudden-acceleration");
+  EXPECT_EQ(events[0].end_running_ns, int64_t(GST_SECOND * 3 / 10));
+  const std::vector<diary::TrajectorySample> traj = d.trajectory(d.drives()[0].id);
+  ASSERT_FALSE(traj.empty());
+  EXPECT_LE(traj.front().t, 1.0);
+  EXPECT_NEAR(traj.back().t, 10.0, 1e-6);
+}
+
 // A file that is not a diary this program may write (random bytes, someone
 // else's SQLite database, a newer diary) is an error at start naming the
 // file and why, and the file is left byte for byte as it was.
