@@ -70,8 +70,9 @@ build() {
 
 run_tests() {
   local dir=$1
+  shift
   log "running the test suite in $dir"
-  meson test -C "$dir" --print-errorlogs --num-processes "$(nproc)"
+  meson test -C "$dir" --print-errorlogs --num-processes "$(nproc)" "$@"
 }
 
 case "${1:-}" in
@@ -92,7 +93,9 @@ case "${1:-}" in
     build build -Dwerror=true
     run_tests build
     build build-asan -Dwerror=true -Db_sanitize=address,undefined -Db_lundef=false
-    run_tests build-asan
+    # Instrumented code runs several times slower: the tests' time limits
+    # guard against hangs, so they stretch with it.
+    run_tests build-asan --timeout-multiplier 3
     log "all tests passed in both builds"
     ;;
   *)

@@ -15,7 +15,11 @@ struct PipelineResult {
   std::string warning;
 };
 
-// Plays `pipeline` until EOS, an error or `timeout_s`; the pipeline is left in NULL.
+// Plays `pipeline` until EOS, an error or `timeout_s` without progress; the
+// pipeline is left in NULL. The deadline is a hang detector, not a speed
+// limit: while the sinks' position keeps advancing (a sanitizer build on a
+// loaded machine runs many times slower) it moves on; meson's own test timeout
+// bounds the whole.
 inline PipelineResult runToEos(GstElement* pipeline, double timeout_s = 60) {
   PipelineResult r;
   GstBus* bus = gst_element_get_bus(pipeline);
@@ -23,15 +27,22 @@ inline PipelineResult runToEos(GstElement* pipeline, double timeout_s = 60) {
   const bool failed =
       gst_element_set_state(pipeline, GST_STATE_PLAYING) == GST_STATE_CHANGE_FAILURE;
   if (failed) timeout_s = 2;
-  const GstClockTime deadline = gst_util_get_timestamp() + GstClockTime(timeout_s * GST_SECOND);
+  const GstClockTime budget = GstClockTime(timeout_s * GST_SECOND);
+  GstClockTime deadline = gst_util_get_timestamp() + budget;
+  gint64 position = -1;
   while (!r.eos) {
     const GstClockTime now = gst_util_get_timestamp();
+    gint64 p = -1;
+    if (!failed && gst_element_query_position(pipeline, GST_FORMAT_TIME, &p) && p > position) {
+      position = p;
+      deadline = std::max(deadline, now + budget);
+    }
     if (now >= deadline) {
       if (r.error.empty()) r.error = failed ? "state change to PLAYING failed" : "timed out";
       break;
     }
     GstMessage* msg = gst_bus_timed_pop_filtered(
-        bus, deadline - now,
+        bus, std::min<GstClockTime>(deadline - now, GST_SECOND),
         GstMessageType(GST_MESSAGE_EOS | GST_MESSAGE_ERROR | GST_MESSAGE_WARNING));
     if (!msg) continue;
     if (GST_MESSAGE_TYPE(msg) == GST_MESSAGE_EOS) {
