@@ -308,6 +308,9 @@ void SubEventDetector::push(const FrameObs& f) {
   }
 
   for (const TrackObs& t : f.tracks) {
+    // No road position yet (ppdtrack's NaN): nothing seen of it this frame.
+    // A NaN in the window's sums would stay there for the track's life.
+    if (!std::isfinite(t.x) || !std::isfinite(t.z) || !std::isfinite(t.vx) || !std::isfinite(t.vz)) continue;
     TrackState& s = tracks_[t.id];
     if (s.runs.empty()) s.runs.resize(voc.size());
     s.cls = t.cls;

@@ -4,6 +4,7 @@
 
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <map>
 
 namespace ppd::ev {
@@ -69,12 +70,15 @@ std::vector<FrameObs> readTrajectories(const std::string& path) {
         TrackObs o;
         o.id = uint64_t(num(t, "id"));
         o.cls = classOf(t);
-        o.x = num(t, "ego_x");
-        o.z = num(t, "ego_z");
-        o.vx = num(t, "ego_vx");
-        o.vz = num(t, "ego_vz");
-        o.world_x = num(t, "world_x");
-        o.world_z = num(t, "world_z");
+        // null: no road position (NaN in the meta, docs/metadata.md), as
+        // ppdevents sees it.
+        const double unknown = std::numeric_limits<double>::quiet_NaN();
+        o.x = num(t, "ego_x", unknown);
+        o.z = num(t, "ego_z", unknown);
+        o.vx = num(t, "ego_vx", unknown);
+        o.vz = num(t, "ego_vz", unknown);
+        o.world_x = num(t, "world_x", unknown);
+        o.world_z = num(t, "world_z", unknown);
         f.tracks.push_back(o);
       }
     out.push_back(std::move(f));

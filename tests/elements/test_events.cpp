@@ -19,6 +19,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -153,6 +154,42 @@ TEST(PpdEvents, RecognisesASuddenStopWithMetaAndMessage) {
   const GValue* actors = gst_structure_get_value(m, "actors");
   ASSERT_NE(actors, nullptr);
   EXPECT_GE(gst_value_array_get_size(actors), 1u);
+}
+
+// ppdtrack reports a young track, or one whose boxes the frame cuts, with
+// NaN positions (no road position yet). Those frames must not spoil the
+// track's later ones: the car that overtakes us is found as when the
+// tracker had left those frames out (held-out drive 102 lost its overtaken).
+TEST(PpdEvents, ATracksFramesWithoutARoadPositionSpoilNothing) {
+  const ev::ObservedClip clip = ev::observeScenario(scenario("overtaken"), 31, ev::NoiseModel(), 10);
+  ASSERT_EQ(clip.labels.size(), 1u);
+  std::vector<ev::FrameObs> with_nan = clip.frames, without = clip.frames;
+  int unplaced = 0;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (std::size_t i = 0; i < clip.frames.size(); i++)
+    for (std::size_t k = clip.frames[i].tracks.size(); k-- > 0;) {
+      const auto& ids = clip.frames[i].tracks;
+      // The first three frames of every track.
+      int seen_before = 0;
+      for (std::size_t j = 0; j < i; j++)
+        for (const ev::TrackObs& o : clip.frames[j].tracks) seen_before += o.id == ids[k].id;
+      if (seen_before >= 3) continue;
+      ev::TrackObs& o = with_nan[i].tracks[k];
+      o.x = o.z = o.vx = o.vz = o.world_x = o.world_z = nan;
+      without[i].tracks.erase(without[i].tracks.begin() + std::ptrdiff_t(k));
+      unplaced++;
+    }
+  ASSERT_GT(unplaced, 0);
+  Output a, b;
+  feed("ppdevents", with_nan, a);
+  feed("ppdevents", without, b);
+  ASSERT_EQ(b.metas.size(), 1u);
+  EXPECT_EQ(b.metas[0].type, "overtaken");
+  ASSERT_EQ(a.metas.size(), b.metas.size());
+  EXPECT_EQ(a.metas[0].type, b.metas[0].type);
+  EXPECT_DOUBLE_EQ(a.metas[0].start, b.metas[0].start);
+  EXPECT_DOUBLE_EQ(a.metas[0].end, b.metas[0].end);
+  EXPECT_DOUBLE_EQ(a.metas[0].confidence, b.metas[0].confidence);
 }
 
 // An event still going on at EOS has no buffer left to carry it: it goes

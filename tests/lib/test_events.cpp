@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 using namespace ppd;
 using namespace ppd::ev;
@@ -290,6 +291,56 @@ TEST(SubEvents, ATrackMissedForAMomentKeepsItsInterval) {
   ASSERT_EQ(elsewhere.size(), 2u);
   EXPECT_NEAR(elsewhere[0].end, 4.3, 0.4);
   EXPECT_NEAR(elsewhere[1].start, 5.3, 0.4);
+}
+
+// ppdtrack gives a track NaN positions while it has no road position (a box
+// cut by the frame, a filter not started): those frames are frames it was
+// not seen, exactly. A NaN in the sliding window's sums stayed there, and
+// the car was never passed by us again (held-out drive 102's overtaken).
+TEST(SubEvents, FramesWithoutARoadPositionAreFramesNotSeen) {
+  SubEventModel m;
+  const int side = subEventIndex("side-by-side");
+  std::vector<double> feat;
+  sim::Random rng(5);
+  for (int i = 0; i < 4000; i++) {
+    const bool beside = i % 2 == 0;
+    const TrackWindow w{ObjectClass::Vehicle, beside ? rng.uniform(-4.5, -2.5) : rng.uniform(-1, 1),
+                        beside ? rng.uniform(-4, 4) : rng.uniform(10, 60), 0, rng.uniform(-3, 3)};
+    windowFeatures(EgoWindow{10, 0, 0}, &w, feat);
+    m.classifiers[std::size_t(side)].add(feat, beside);
+  }
+  auto run = [&](bool with_nan) {
+    std::vector<FrameObs> frames;
+    for (int i = 0; i < 300; i++) {
+      FrameObs f;
+      f.index = i;
+      f.t = i / 30.0;
+      f.speed = 10;
+      const bool unplaced = i >= 90 && i < 93;  // 3.0-3.1 s
+      if (f.t > 2 && f.t < 8 && (with_nan || !unplaced)) {
+        TrackObs t;
+        t.id = 7;
+        t.cls = ObjectClass::Vehicle;
+        const double nan = std::numeric_limits<double>::quiet_NaN();
+        t.x = unplaced ? nan : -3.5;
+        t.z = unplaced ? nan : 0.0;
+        t.vx = t.vz = unplaced ? nan : 0.0;
+        f.tracks.push_back(t);
+      }
+      frames.push_back(f);
+    }
+    std::vector<SubEventInterval> got;
+    for (const SubEventInterval& s : detectSubEvents(m, frames))
+      if (s.type == side) got.push_back(s);
+    return got;
+  };
+  const std::vector<SubEventInterval> with_nan = run(true), without = run(false);
+  ASSERT_EQ(without.size(), 1u);
+  EXPECT_NEAR(without[0].end, 8.0, 0.4);
+  ASSERT_EQ(with_nan.size(), without.size());
+  EXPECT_DOUBLE_EQ(with_nan[0].start, without[0].start);
+  EXPECT_DOUBLE_EQ(with_nan[0].end, without[0].end);
+  EXPECT_DOUBLE_EQ(with_nan[0].confidence, without[0].confidence);
 }
 
 TEST(Model, ContextIsCutAtTheDecisionTime) {
