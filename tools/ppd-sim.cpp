@@ -64,7 +64,9 @@ int main(int argc, char** argv) {
   if (endsWith(out, ".mp4")) {
     encode = "openh264enc complexity=low ! h264parse ! mp4mux";
   } else if (endsWith(out, ".webm")) {
-    encode = "vp8enc deadline=1 cpu-used=8 threads=2 target-bitrate=4000000 keyframe-max-dist=30 ! webmmux";
+    // libvpx's good-quality mode: the same drive gives the same file on any
+    // machine (realtime mode adapts to the CPU left), and as fast here.
+    encode = "vp8enc cpu-used=8 threads=2 target-bitrate=4000000 keyframe-max-dist=30 ! webmmux";
   } else {
     std::fprintf(stderr, "ppd-sim: the output must end in .webm or .mp4\n");
     return 2;

@@ -4,6 +4,7 @@
 // Every case must end in a clear error or warning within a bounded time,
 // never a crash or a hang, and leave what the diary already held intact.
 #include "pipeline.hpp"
+#include "test_encoding.hpp"
 #include "test_paths.hpp"
 #include "video_buffers.hpp"
 
@@ -107,7 +108,7 @@ class DamagedVideo : public ::testing::Test {
     GstElement* enc = parseLaunch(
         "ppdsimsrc scenario=sudden-stop seed=3 num-buffers=180 ! "
         "video/x-raw,width=640,height=360,framerate=30/1 ! videoconvert "
-        "! vp8enc deadline=1 cpu-used=8 keyframe-max-dist=30 ! webmmux ! filesink location=" +
+        "! " + std::string(kVp8Encoder) + " keyframe-max-dist=30 ! webmmux ! filesink location=" +
         good_);
     ASSERT_NE(enc, nullptr);
     const PipelineResult made = runToEos(enc, 180);

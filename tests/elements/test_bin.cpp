@@ -4,6 +4,7 @@
 // video filter on a rendered drive it runs to EOS with event metas on the
 // buffers the sink gets.
 #include "pipeline.hpp"
+#include "test_encoding.hpp"
 
 #include <ppd/ppdmeta.h>
 
@@ -173,7 +174,7 @@ TEST(PpdBin, AsPlaybinsVideoFilterEventsReachTheSink) {
   const std::string video = tempPath("drive.webm");
   GstElement* enc = parseLaunch(
       "ppdsimsrc scenario=sudden-acceleration seed=2 ! video/x-raw,width=640,height=360,framerate=30/1 "
-      "! videoconvert ! vp8enc deadline=1 cpu-used=8 ! webmmux ! filesink location=" +
+      "! videoconvert ! " + std::string(kVp8Encoder) + " ! webmmux ! filesink location=" +
       video);
   ASSERT_NE(enc, nullptr);
   const PipelineResult made = runToEos(enc, 120);
@@ -201,5 +202,7 @@ TEST(PpdBin, AsPlaybinsVideoFilterEventsReachTheSink) {
   EXPECT_GE(seen.buffers, 400);  // 14 s at 30 fps
   EXPECT_EQ(seen.with_ego, seen.buffers);
   EXPECT_EQ(seen.with_tracks, seen.buffers);
-  EXPECT_EQ(seen.events.count("sudden-acceleration"), 1u) << "events seen: " << seen.events.size();
+  std::string types;
+  for (const std::string& t : seen.events) types += " " + t;
+  EXPECT_EQ(seen.events.count("sudden-acceleration"), 1u) << "events seen:" << types << "; buffers " << seen.buffers;
 }

@@ -7,6 +7,7 @@
 // (it did: a source started again between its NULL and its removal, a
 // GStreamer-CRITICAL, fatal under the suite's G_DEBUG).
 #include "child_process.hpp"
+#include "test_encoding.hpp"
 #include "../../plugins/ppdgap.h"
 
 #include <gst/gst.h>
@@ -171,7 +172,7 @@ class PpdSrc : public ::testing::Test {
     video_ = dir_ / "camera.webm";
     GError* err = nullptr;
     GstElement* p = gst_parse_launch(("videotestsrc num-buffers=450 ! video/x-raw,width=160,height=120,framerate=15/1 "
-                                      "! vp8enc deadline=1 cpu-used=8 keyframe-max-dist=15 ! webmmux "
+                                      "! " + std::string(kVp8Encoder) + " keyframe-max-dist=15 ! webmmux "
                                       "! filesink location=" + video_.string())
                                          .c_str(),
                                      &err);

@@ -5,6 +5,7 @@
 // every case: a clear error or warning, no crash, no hang, and what the
 // diary held is still there. Each test prints its figures ("[ figure ]").
 #include "child_process.hpp"
+#include "test_encoding.hpp"
 #include "pipeline.hpp"
 #include "ppd/diary/diary.hpp"
 #include "test_paths.hpp"
@@ -152,7 +153,7 @@ class Faults : public ::testing::Test {
     video_ = dir_ / "drive.webm";
     GstElement* p = parseLaunch(
         "ppdsimsrc scenario=sudden-acceleration,sudden-acceleration,sudden-acceleration seed=2 "
-        "! video/x-raw,width=640,height=360,framerate=30/1 ! videoconvert ! vp8enc deadline=1 cpu-used=8 "
+        "! video/x-raw,width=640,height=360,framerate=30/1 ! videoconvert ! " + std::string(kVp8Encoder) + " "
         "! webmmux ! filesink location=" +
         video_.string());
     ASSERT_NE(p, nullptr);

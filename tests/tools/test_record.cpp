@@ -4,6 +4,7 @@
 // playable clips, and exit 0; a missing source and one that is not video
 // must exit 1 with a message that says so.
 #include "child_process.hpp"
+#include "test_encoding.hpp"
 #include "ppd/diary/diary.hpp"
 #include "ppd/json.hpp"
 #include "test_paths.hpp"
@@ -120,7 +121,7 @@ class PpdRecord : public ::testing::Test {
     video_ = dir_ / "drive.webm";
     const std::string err = runToEos(
         "ppdsimsrc scenario=sudden-acceleration seed=2 ! video/x-raw,width=640,height=360,framerate=30/1 "
-        "! videoconvert ! vp8enc deadline=1 cpu-used=8 ! webmmux ! filesink location=" +
+        "! videoconvert ! " + std::string(kVp8Encoder) + " ! webmmux ! filesink location=" +
         video_.string());
     ASSERT_EQ(err, "") << "could not make the drive video";
   }
@@ -356,7 +357,7 @@ TEST_F(PpdRecord, AnRtspCameraThatGoesAwayTwiceIsReconnected) {
   const fs::path video = out / "drive.webm", gt = out / "drive.json";
   ASSERT_EQ(runToEos("ppdsimsrc scenario=sudden-acceleration,long-stopping,sudden-acceleration seed=2 "
                      "ground-truth=" + gt.string() + " ! video/x-raw,width=640,height=360,framerate=15/1 "
-                     "! videoconvert ! vp8enc deadline=1 cpu-used=8 keyframe-max-dist=15 ! webmmux "
+                     "! videoconvert ! " + std::string(kVp8Encoder) + " keyframe-max-dist=15 ! webmmux "
                      "! filesink location=" + video.string()),
             "");
   const ppd::Json truth = ppd::Json::parse(readFile(gt));
