@@ -8,6 +8,9 @@
 #
 #   OUT=DIR tools/eval-events-heldout.sh [BUILD_DIR]
 #   env: SEEDS (a subset, in the order to record them; default all nine)
+#        REPLAY=1: score the events this build's recogniser finds again in the
+#        recorded metas (ppd-eval-events --replay), for drives recorded before
+#        a change to the events code alone; the element gives the same on them
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 BUILD=${1:-$ROOT/build}
@@ -28,4 +31,6 @@ for seed in ${SEEDS:-102 103 104 105 106 107 108 109 201}; do
   echo "seed $seed: $(grep -E '^total' "$OUT/r$seed.log")"
   PAIRS+=("$OUT/r$seed/drive-$seed.json" "$OUT/r$seed/metas-$seed.jsonl")
 done
-"$BUILD/tools/ppd-eval-events" --score "${PAIRS[@]}"
+REPLAY_ARGS=()
+[ "${REPLAY:-0}" = 1 ] && REPLAY_ARGS=(--replay)
+"$BUILD/tools/ppd-eval-events" --score "${REPLAY_ARGS[@]}" "${PAIRS[@]}"
