@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 
 using namespace ppd;
@@ -32,6 +33,45 @@ SubEventInterval iv(const char* type, double s, double e, uint64_t actor = 0) {
   x.end = e;
   x.confidence = 0.9;
   return x;
+}
+
+// A side-by-side classifier taught cars 2.5-4.5 m to the left, level, as
+// positives, and cars 10-60 m ahead in our lane as negatives.
+SubEventModel sideBySideModel() {
+  SubEventModel m;
+  const int side = subEventIndex("side-by-side");
+  std::vector<double> feat;
+  sim::Random rng(5);
+  for (int i = 0; i < 4000; i++) {  // half beside, half anywhere else
+    const bool beside = i % 2 == 0;
+    const TrackWindow w{ObjectClass::Vehicle, beside ? rng.uniform(-4.5, -2.5) : rng.uniform(-1, 1),
+                        beside ? rng.uniform(-4, 4) : rng.uniform(10, 60), 0, rng.uniform(-3, 3)};
+    windowFeatures(EgoWindow{10, 0, 0}, &w, feat);
+    m.classifiers[std::size_t(side)].add(feat, beside);
+  }
+  return m;
+}
+
+// The side-by-side intervals `m` finds in 10 s at 30 fps and 10 m/s, with
+// car 7 placed in frame i at time t by `place` (false: not in that frame).
+std::vector<SubEventInterval> sideBySideIntervals(const SubEventModel& m,
+                                                  const std::function<bool(int i, double t, TrackObs&)>& place) {
+  std::vector<FrameObs> frames;
+  for (int i = 0; i < 300; i++) {
+    FrameObs f;
+    f.index = i;
+    f.t = i / 30.0;
+    f.speed = 10;
+    TrackObs t;
+    t.id = 7;
+    t.cls = ObjectClass::Vehicle;
+    if (place(i, f.t, t)) f.tracks.push_back(t);
+    frames.push_back(f);
+  }
+  std::vector<SubEventInterval> got;
+  for (const SubEventInterval& s : detectSubEvents(m, frames))
+    if (s.type == subEventIndex("side-by-side")) got.push_back(s);
+  return got;
 }
 
 }  // namespace
@@ -250,39 +290,15 @@ TEST(SubEvents, ATrackMissedForAMomentKeepsItsInterval) {
   // then either loses it from 4.6 to 5.3 s or goes on seeing it there. Only
   // the 0.3 s it was seen elsewhere count against the gap (0.5 s) when it is
   // lost, so the interval goes on; seen elsewhere for 1 s, it is two.
-  SubEventModel m;
-  const int side = subEventIndex("side-by-side");
-  std::vector<double> feat;
-  sim::Random rng(5);
-  for (int i = 0; i < 4000; i++) {  // half beside, half anywhere else
-    const bool beside = i % 2 == 0;
-    const TrackWindow w{ObjectClass::Vehicle, beside ? rng.uniform(-4.5, -2.5) : rng.uniform(-1, 1),
-                        beside ? rng.uniform(-4, 4) : rng.uniform(10, 60), 0, rng.uniform(-3, 3)};
-    windowFeatures(EgoWindow{10, 0, 0}, &w, feat);
-    m.classifiers[std::size_t(side)].add(feat, beside);
-  }
+  const SubEventModel m = sideBySideModel();
   auto run = [&](bool lost) {
-    std::vector<FrameObs> frames;
-    for (int i = 0; i < 300; i++) {
-      FrameObs f;
-      f.index = i;
-      f.t = i / 30.0;
-      f.speed = 10;
-      const bool elsewhere = f.t > 4.3 && f.t < 5.3;
-      if (f.t > 2 && f.t < 8 && !(lost && f.t > 4.6 && f.t < 5.3)) {
-        TrackObs t;
-        t.id = 7;
-        t.cls = ObjectClass::Vehicle;
-        t.x = elsewhere ? 0.0 : -3.5;
-        t.z = elsewhere ? 40.0 : 0.0;
-        f.tracks.push_back(t);
-      }
-      frames.push_back(f);
-    }
-    std::vector<SubEventInterval> got;
-    for (const SubEventInterval& s : detectSubEvents(m, frames))
-      if (s.type == side) got.push_back(s);
-    return got;
+    return sideBySideIntervals(m, [&](int, double t, TrackObs& o) {
+      if (!(t > 2 && t < 8) || (lost && t > 4.6 && t < 5.3)) return false;
+      const bool elsewhere = t > 4.3 && t < 5.3;
+      o.x = elsewhere ? 0.0 : -3.5;
+      o.z = elsewhere ? 40.0 : 0.0;
+      return true;
+    });
   };
   const std::vector<SubEventInterval> lost = run(true), elsewhere = run(false);
   ASSERT_EQ(lost.size(), 1u);
@@ -298,41 +314,17 @@ TEST(SubEvents, ATrackMissedForAMomentKeepsItsInterval) {
 // not seen, exactly. A NaN in the sliding window's sums stayed there, and
 // the car was never passed by us again (held-out drive 102's overtaken).
 TEST(SubEvents, FramesWithoutARoadPositionAreFramesNotSeen) {
-  SubEventModel m;
-  const int side = subEventIndex("side-by-side");
-  std::vector<double> feat;
-  sim::Random rng(5);
-  for (int i = 0; i < 4000; i++) {
-    const bool beside = i % 2 == 0;
-    const TrackWindow w{ObjectClass::Vehicle, beside ? rng.uniform(-4.5, -2.5) : rng.uniform(-1, 1),
-                        beside ? rng.uniform(-4, 4) : rng.uniform(10, 60), 0, rng.uniform(-3, 3)};
-    windowFeatures(EgoWindow{10, 0, 0}, &w, feat);
-    m.classifiers[std::size_t(side)].add(feat, beside);
-  }
+  const SubEventModel m = sideBySideModel();
   auto run = [&](bool with_nan) {
-    std::vector<FrameObs> frames;
-    for (int i = 0; i < 300; i++) {
-      FrameObs f;
-      f.index = i;
-      f.t = i / 30.0;
-      f.speed = 10;
+    return sideBySideIntervals(m, [&](int i, double t, TrackObs& o) {
       const bool unplaced = i >= 90 && i < 93;  // 3.0-3.1 s
-      if (f.t > 2 && f.t < 8 && (with_nan || !unplaced)) {
-        TrackObs t;
-        t.id = 7;
-        t.cls = ObjectClass::Vehicle;
-        const double nan = std::numeric_limits<double>::quiet_NaN();
-        t.x = unplaced ? nan : -3.5;
-        t.z = unplaced ? nan : 0.0;
-        t.vx = t.vz = unplaced ? nan : 0.0;
-        f.tracks.push_back(t);
-      }
-      frames.push_back(f);
-    }
-    std::vector<SubEventInterval> got;
-    for (const SubEventInterval& s : detectSubEvents(m, frames))
-      if (s.type == side) got.push_back(s);
-    return got;
+      if (!(t > 2 && t < 8) || (unplaced && !with_nan)) return false;
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      o.x = unplaced ? nan : -3.5;
+      o.z = unplaced ? nan : 0.0;
+      o.vx = o.vz = unplaced ? nan : 0.0;
+      return true;
+    });
   };
   const std::vector<SubEventInterval> with_nan = run(true), without = run(false);
   ASSERT_EQ(without.size(), 1u);
