@@ -342,6 +342,23 @@ TEST(PpdEvents, RecordedDriveScoresAgainstItsGroundTruth) {
   const ev::Counts c = ev::match(same, labels, ev::Overlap::IoU);
   EXPECT_EQ(c.tp, 1) << found.size() << " events recorded";
   EXPECT_EQ(c.fp, 0);
+  // What ppd-eval-events --replay recognises again in the recorded metas is
+  // what the element reported (REPLAY=1 tools/eval-events-heldout.sh rests
+  // on it); times within a frame (the replay multiplies nanoseconds by 1e-9,
+  // the element divides, and a window's edge can move by one frame).
+  ev::Recogniser replay(ev::Model::load(sourceRoot() + "/models/events-default.json"));
+  std::vector<ev::Detection> again;
+  for (const ev::FrameObs& f : ev::readTrajectories(records))
+    for (ev::Detection& d : replay.push(f)) again.push_back(std::move(d));
+  for (ev::Detection& d : replay.finish()) again.push_back(std::move(d));
+  again = ev::latestReports(std::move(again));
+  ASSERT_EQ(again.size(), found.size());
+  for (std::size_t i = 0; i < found.size(); i++) {
+    EXPECT_EQ(again[i].event, found[i].event) << i;
+    EXPECT_NEAR(again[i].start, found[i].start, 0.034) << i;
+    EXPECT_NEAR(again[i].end, found[i].end, 0.034) << i;
+    EXPECT_NEAR(again[i].confidence, found[i].confidence, 1e-6) << i;
+  }
   EXPECT_THROW(ev::readRecordedEvents(truth + ".absent"), std::runtime_error);
 
   // The recording and its ground truth teach the model: every labelled event
