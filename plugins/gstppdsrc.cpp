@@ -12,7 +12,9 @@
  * flows again (or `max-retries` attempts failed: then an error). A rebuilt
  * source has `connect-timeout` seconds for its first frame: an RTSP session's
  * handshake, the wait for a keyframe and the decoder's start take longer than
- * the pause between two frames of a running stream.
+ * the pause between two frames of a running stream. Time in PAUSED, and time
+ * a buffer spends held downstream (a sink prerolling, a full queue), is not
+ * time without video.
  *
  * Downstream sees one stream: the same pad, one stream-start, running time
  * that only goes forward (a rebuilt source's segment is shifted when its
@@ -100,7 +102,8 @@ struct _GstPpdSrc {
   gboolean eos_requested;
   gboolean lost;                /* the child failed or ended */
   gchar *lost_reason;
-  gint64 last_data_us;          /* monotonic time of the last buffer */
+  gint64 last_data_us;          /* monotonic time of the last buffer in or out */
+  gboolean pushing;             /* a buffer is downstream: held there, not lost */
   gint64 retry_at_us;
   gdouble delay;                /* the current back-off, s */
   gint attempts;                /* rebuilds since video last flowed */
@@ -343,6 +346,16 @@ watchdog_loop (gpointer data)
     GST_OBJECT_UNLOCK (self);
     const bool armed = self->live && self->flowing && !self->eos_requested;
 
+    /* Only a playing source is expected to deliver, and only when downstream
+     * has taken its last buffer: a sink prerolling in a paused pipeline
+     * holds the streaming thread, and a source torn down under it would
+     * wait for that thread for ever. */
+    GST_OBJECT_LOCK (self);
+    const gboolean playing = GST_STATE (self) == GST_STATE_PLAYING;
+    GST_OBJECT_UNLOCK (self);
+    if (!playing || self->pushing)
+      self->last_data_us = now;
+
     if (self->state == SOURCE_RUNNING && armed) {
       const bool stalled = now - self->last_data_us > (gint64) (timeout * G_USEC_PER_SEC);
       if (self->lost || stalled) {
@@ -484,7 +497,15 @@ gst_ppd_src_inner_chain (GstPad * pad, GstObject *, GstBuffer * buf)
     self->last_st = GST_CLOCK_TIME_IS_VALID (pts) ?
         gst_segment_to_stream_time (&self->segment, GST_FORMAT_TIME, pts) : GST_CLOCK_TIME_NONE;
   }
-  return gst_pad_push (self->srcpad, buf);
+  g_mutex_lock (&self->lock);
+  self->pushing = TRUE;
+  g_mutex_unlock (&self->lock);
+  const GstFlowReturn ret = gst_pad_push (self->srcpad, buf);
+  g_mutex_lock (&self->lock);
+  self->pushing = FALSE;
+  self->last_data_us = g_get_monotonic_time ();
+  g_mutex_unlock (&self->lock);
+  return ret;
 }
 
 static gboolean
@@ -757,7 +778,7 @@ gst_ppd_src_change_state (GstElement * element, GstStateChange transition)
       g_mutex_lock (&self->lock);
       self->state = SOURCE_RUNNING;
       self->live = rtsp;
-      self->flowing = self->eos_requested = self->lost = self->rebuilt = FALSE;
+      self->flowing = self->eos_requested = self->lost = self->rebuilt = self->pushing = FALSE;
       self->delay = delay;
       self->attempts = 0;
       self->reconnections = 0;
@@ -811,6 +832,12 @@ gst_ppd_src_change_state (GstElement * element, GstStateChange transition)
       break;
     }
     case GST_STATE_CHANGE_PAUSED_TO_PLAYING:
+      /* GstBin answers for a managed source with its last return, NO_PREROLL
+       * when it went to PAUSED; given back here, it would make the pipeline
+       * stop waiting for the sinks that a pause sent to preroll, and they
+       * would wait in PAUSED for ever. A live source plays without ado. */
+      if (ret == GST_STATE_CHANGE_NO_PREROLL)
+        ret = GST_STATE_CHANGE_SUCCESS;
       if (ret != GST_STATE_CHANGE_FAILURE)
         manage_source_state (self, GST_STATE_PLAYING);
       break;

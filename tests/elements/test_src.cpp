@@ -291,6 +291,39 @@ TEST_F(PpdSrcCamera, ACameraThatGoesAwayIsRebuiltUntilItIsBackAndTheStreamGoesOn
   EXPECT_GT(rec.sink().last_rt, rec.sink().rt_before_gap + 8 * GST_SECOND);
 }
 
+// A rebuilt source is out of the bin's state changes, and GstBin answers for
+// it with its last return: NO_PREROLL, a live source's going to PAUSED. Given
+// back for PAUSED to PLAYING it made the pipeline stop waiting for its sink,
+// which a pause had sent to preroll: the sink took one frame and held it for
+// ever (CI, under load, when a pause found a rebuilt source). A pause longer
+// than `timeout` is no lost camera either.
+TEST_F(PpdSrcCamera, APausedPipelineGoesOnAfterAReconnection) {
+  Recording rec("uri=" + url_ + " timeout=1 retry-delay=0.05");
+  ASSERT_TRUE(playFirstFrames(rec, 15));
+  killCamera();
+  ASSERT_TRUE(rec.pumpUntil(30, [&] { return rec.sources_lost >= 1; }));
+  ASSERT_TRUE(startCamera());
+  ASSERT_TRUE(rec.pumpUntil(kFirstVideoS, [&] {
+    std::lock_guard<std::mutex> lock(rec.sink().m);
+    return rec.sink().buffers_after_gap >= 15 || !rec.error.empty();
+  })) << "no video after the camera came back";
+  const int lost = rec.sources_lost;
+
+  for (int pause = 0; pause < 2; ++pause) {
+    ASSERT_NE(gst_element_set_state(rec.pipeline(), GST_STATE_PAUSED), GST_STATE_CHANGE_FAILURE);
+    rec.pumpFor(2);  // twice `timeout`
+    ASSERT_NE(gst_element_set_state(rec.pipeline(), GST_STATE_PLAYING), GST_STATE_CHANGE_FAILURE);
+    const int before = rec.buffers();
+    EXPECT_TRUE(rec.pumpUntil(kFirstVideoS, [&] { return rec.buffers() >= before + 30 || !rec.error.empty(); }))
+        << "pause " << pause + 1 << ": " << rec.buffers() - before << " buffers after it";
+    EXPECT_EQ(rec.error, "");
+  }
+  EXPECT_EQ(rec.sources_lost, lost) << "a pause was taken for a lost camera";
+  guint reconnections = 0;
+  g_object_get(rec.src(), "reconnections", &reconnections, nullptr);
+  EXPECT_EQ(reconnections, 1u);
+}
+
 TEST_F(PpdSrcCamera, GivesUpWithAnErrorAfterMaxRetries) {
   Recording rec("uri=" + url_ + " timeout=1 retry-delay=0.05 max-retries=3");
   ASSERT_TRUE(playFirstFrames(rec, 5));
