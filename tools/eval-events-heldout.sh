@@ -28,8 +28,12 @@ PAIRS=()
 for seed in ${SEEDS:-102 103 104 105 106 107 108 109 201}; do
   REUSE=1 OUT="$OUT/r$seed" SCENARIOS=$(order "$seed") SEEDS=$seed "$ROOT/tools/eval-events-sim.sh" "$BUILD" \
     >"$OUT/r$seed.log" 2>&1 || { cat "$OUT/r$seed.log" >&2; exit 1; }
-  echo "seed $seed: $(grep -E '^total' "$OUT/r$seed.log")"
-  PAIRS+=("$OUT/r$seed/drive-$seed.json" "$OUT/r$seed/metas-$seed.jsonl")
+  echo "seed $seed, as recorded: $(grep -E '^total' "$OUT/r$seed.log")"
+  PAIR=("$OUT/r$seed/drive-$seed.json" "$OUT/r$seed/metas-$seed.jsonl")
+  if [ "${REPLAY:-0}" = 1 ]; then
+    echo "seed $seed, replayed:    $("$BUILD/tools/ppd-eval-events" --score --replay "${PAIR[@]}" | grep -E '^total')"
+  fi
+  PAIRS+=("${PAIR[@]}")
 done
 REPLAY_ARGS=()
 [ "${REPLAY:-0}" = 1 ] && REPLAY_ARGS=(--replay)
