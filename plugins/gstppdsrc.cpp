@@ -298,7 +298,8 @@ manage_source_state (GstPpdSrc * self, GstState state)
   g_mutex_unlock (&self->source_lock);
 }
 
-/* Takes source_lock. */
+/* Takes source_lock. `dec` is no longer `child`: what it still sends is
+ * dropped (inner_chain, inner_event, handle_message). */
 static void
 remove_source (GstPpdSrc * self, GstElement * dec)
 {
@@ -307,16 +308,23 @@ remove_source (GstPpdSrc * self, GstElement * dec)
    * a pipeline going back to PLAYING in another thread would start it again
    * between its NULL and its removal. */
   gst_element_set_locked_state (dec, TRUE);
-  if (gst_element_set_state (dec, GST_STATE_NULL) == GST_STATE_CHANGE_FAILURE)
-    GST_WARNING_OBJECT (self, "%s did not stop", GST_ELEMENT_NAME (dec));
+  gst_object_ref (dec);
+  gst_bin_remove (GST_BIN (self), dec);  /* unlinks its pads */
   GstPad *peer = gst_pad_get_peer (self->inner);
   if (peer) {
     gst_pad_unlink (peer, self->inner);
     gst_object_unref (peer);
   }
-  gst_bin_remove (GST_BIN (self), dec);
   GST_OBJECT_FLAG_SET (self, GST_ELEMENT_FLAG_SOURCE);
   g_mutex_unlock (&self->source_lock);
+  /* Stopped out of the bin and without the lock: its NULL waits for its
+   * streaming threads, which a sink downstream may hold (prerolling in a
+   * paused pipeline, waiting on the clock), and the bin's state changes,
+   * which take each child's state lock, would wait with it; the sink's
+   * own state change is what frees them. */
+  if (gst_element_set_state (dec, GST_STATE_NULL) == GST_STATE_CHANGE_FAILURE)
+    GST_WARNING_OBJECT (self, "%s did not stop", GST_ELEMENT_NAME (dec));
+  gst_object_unref (dec);
 }
 
 /* Tears down lost sources and builds new ones, off the streaming threads. */
@@ -356,7 +364,7 @@ watchdog_loop (gpointer data)
     if (!playing || self->pushing)
       self->last_data_us = now;
 
-    if (self->state == SOURCE_RUNNING && armed) {
+    if (self->state == SOURCE_RUNNING && armed && !self->pushing) {
       const bool stalled = now - self->last_data_us > (gint64) (timeout * G_USEC_PER_SEC);
       if (self->lost || stalled) {
         gchar *reason = self->lost && self->lost_reason ? g_strdup (self->lost_reason) :
@@ -435,6 +443,12 @@ gst_ppd_src_inner_chain (GstPad * pad, GstObject *, GstBuffer * buf)
   GstPpdSrc *self = GST_PPD_SRC (gst_pad_get_element_private (pad));
 
   g_mutex_lock (&self->lock);
+  if (!self->child || self->state != SOURCE_RUNNING) {
+    /* A source being torn down: its last frames are no reconnection. */
+    g_mutex_unlock (&self->lock);
+    gst_buffer_unref (buf);
+    return GST_FLOW_FLUSHING;
+  }
   self->last_data_us = g_get_monotonic_time ();
   const gboolean after_gap = self->rebuilt;
   self->rebuilt = FALSE;
@@ -512,6 +526,15 @@ static gboolean
 gst_ppd_src_inner_event (GstPad * pad, GstObject *, GstEvent * event)
 {
   GstPpdSrc *self = GST_PPD_SRC (gst_pad_get_element_private (pad));
+
+  g_mutex_lock (&self->lock);
+  const gboolean stale = !self->child || self->state != SOURCE_RUNNING;
+  g_mutex_unlock (&self->lock);
+  if (stale && GST_EVENT_IS_SERIALIZED (event)) {
+    GST_DEBUG_OBJECT (self, "dropping %s from a source being removed", GST_EVENT_TYPE_NAME (event));
+    gst_event_unref (event);
+    return FALSE;
+  }
 
   switch (GST_EVENT_TYPE (event)) {
     case GST_EVENT_STREAM_START:
@@ -701,7 +724,9 @@ gst_ppd_src_handle_message (GstBin * bin, GstMessage * msg)
     const gboolean from_us = GST_MESSAGE_SRC (msg) == GST_OBJECT (self);
     const gboolean armed = self->live && self->flowing && !self->eos_requested;
     gboolean swallow = FALSE;
-    if (!from_us && armed) {
+    /* The bin holds no other child: an error from neither is a removed
+     * source's, in its teardown. */
+    if (!from_us && (armed || !from_source)) {
       /* An old source's last words, or the current one failing. */
       swallow = TRUE;
       if (from_source && self->state == SOURCE_RUNNING && !self->lost) {
