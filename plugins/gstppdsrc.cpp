@@ -308,6 +308,13 @@ remove_source (GstPpdSrc * self, GstElement * dec)
    * a pipeline going back to PLAYING in another thread would start it again
    * between its NULL and its removal. */
   gst_element_set_locked_state (dec, TRUE);
+  /* Not a source as it leaves: GstBin would take the element's own SOURCE
+   * flag with the last source child, and an EOS the pipeline sends in
+   * that moment would find no source to go to (1 in 10 loaded ASan runs
+   * of EosDuringAnOutageEndsTheStream). */
+  GST_OBJECT_LOCK (dec);
+  GST_OBJECT_FLAG_UNSET (dec, GST_ELEMENT_FLAG_SOURCE);
+  GST_OBJECT_UNLOCK (dec);
   gst_object_ref (dec);
   gst_bin_remove (GST_BIN (self), dec);  /* unlinks its pads */
   GstPad *peer = gst_pad_get_peer (self->inner);
