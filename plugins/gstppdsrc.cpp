@@ -537,7 +537,9 @@ gst_ppd_src_inner_event (GstPad * pad, GstObject *, GstEvent * event)
   g_mutex_lock (&self->lock);
   const gboolean stale = !self->child || self->state != SOURCE_RUNNING;
   g_mutex_unlock (&self->lock);
-  if (stale && GST_EVENT_IS_SERIALIZED (event)) {
+  /* A flush's stop goes where its start went, or downstream would flush
+   * every later source's data. */
+  if (stale && GST_EVENT_IS_SERIALIZED (event) && GST_EVENT_TYPE (event) != GST_EVENT_FLUSH_STOP) {
     GST_DEBUG_OBJECT (self, "dropping %s from a source being removed", GST_EVENT_TYPE_NAME (event));
     gst_event_unref (event);
     return FALSE;
