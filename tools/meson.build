@@ -99,3 +99,6 @@ executable('ppd-bench-overlay', 'ppd-bench-overlay.cpp',
 executable('ppd-bench-pipeline', 'ppd-bench-pipeline.cpp',
   cpp_args : ['-DPPD_PLUGIN_BUILD_DIR="' + plugins_build_dir + '"'],
   dependencies : [gst_dep])
+
+executable('ppd-vo-trace', 'ppd-vo-trace.cpp',
+  dependencies : [libppd_dep, opencv_dep])
