@@ -10,6 +10,8 @@ libppd_sources = files(
   'sim/ground_truth.cpp',
   'odometry/planar.cpp',
   'odometry/features.cpp',
+  'odometry/static_mask.cpp',
+  'odometry/road_shift.cpp',
   'odometry/visual_odometry.cpp',
   'odometry/kitti.cpp',
   'odometry/motion_filter.cpp',

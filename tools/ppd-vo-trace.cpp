@@ -4,10 +4,14 @@
 // scale decisions, the raw step and the filtered speed).
 //
 //   ppd-vo-trace VIDEO [--fx PX] [--hfov DEG] [--height M] [--pitch DEG] [--fps N]
+//                [--draw FRAME --out PNG]
 //
+// --draw writes frame FRAME with its inlier flow (green), the points taken as
+// road (red) and the static mask (blue) to PNG.
 // Without --fx the camera is the element's default (60 degree field of view).
 #include "ppd/odometry/ego_motion.hpp"
 
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -22,6 +26,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   double fx = 0, hfov = 60, height = 1.4, pitch_deg = 0, fps = 0;
+  int draw = -1, fast = 15;
+  double bottom = 0, road_view = 1;
+  std::string out = "trace.png";
   for (int i = 2; i + 1 < argc; i += 2) {
     const double v = std::atof(argv[i + 1]);
     if (!std::strcmp(argv[i], "--fx")) fx = v;
@@ -29,6 +36,11 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--height")) height = v;
     else if (!std::strcmp(argv[i], "--pitch")) pitch_deg = v;
     else if (!std::strcmp(argv[i], "--fps")) fps = v;
+    else if (!std::strcmp(argv[i], "--draw")) draw = int(v);
+    else if (!std::strcmp(argv[i], "--fast")) fast = int(v);
+    else if (!std::strcmp(argv[i], "--bottom")) bottom = v;
+    else if (!std::strcmp(argv[i], "--road-view")) road_view = v;
+    else if (!std::strcmp(argv[i], "--out")) out = argv[i + 1];
     else {
       std::fprintf(stderr, "ppd-vo-trace: unknown option %s\n", argv[i]);
       return 2;
@@ -43,7 +55,7 @@ int main(int argc, char** argv) {
   if (!(fps > 0)) fps = 30;
   cv::Mat frame, gray;
   std::unique_ptr<ppd::odo::EgoMotionEstimator> ego;
-  std::printf("frame,t,valid,stationary,scale,matches,inliers,ground,step_kmh,advance_kmh,speed_kmh,road_pitch_deg\n");
+  std::printf("frame,t,valid,stationary,scale,matches,inliers,ground,road,response,step_kmh,advance_kmh,speed_kmh,road_pitch_deg,lowest_row\n");
   for (int n = 0; cap.read(frame); n++) {
     cv::cvtColor(frame, gray, cv::COLOR_BGR2GRAY);
     if (!ego) {
@@ -52,13 +64,28 @@ int main(int argc, char** argv) {
                             : ppd::Intrinsics::fromHorizontalFov(gray.cols, gray.rows, hfov);
       p.mount.height = height;
       p.mount.pitch = pitch_deg * CV_PI / 180;
+      p.features.fast_threshold = fast;
+      p.lowest_road_row = bottom;
+      p.scale_from_road_view = road_view != 0;
       ego = std::make_unique<ppd::odo::EgoMotionEstimator>(p);
     }
     const ppd::odo::EgoMotion e = ego->process(gray, 1.0 / fps);
     const ppd::odo::OdometryStep& s = e.step;
-    std::printf("%d,%.3f,%d,%d,%d,%d,%d,%d,%.1f,%.1f,%.1f,%.2f\n", n, n / fps, s.valid, s.stationary,
-                s.scale_measured, s.matches, s.inliers, s.ground_points, s.distance * fps * 3.6,
-                s.advance * fps * 3.6, e.speed * 3.6, e.road_pitch * 180 / CV_PI);
+    std::printf("%d,%.3f,%d,%d,%d,%d,%d,%d,%d,%.3f,%.1f,%.1f,%.1f,%.2f,%.0f\n", n, n / fps, s.valid, s.stationary,
+                s.scale_measured, s.matches, s.inliers, s.ground_points, s.scale_from_road_view, s.road_response, s.distance * fps * 3.6,
+                s.advance * fps * 3.6, e.speed * 3.6, e.road_pitch * 180 / CV_PI,
+                ego->odometry().lowestRoadRow());
+    if (n == draw) {
+      const ppd::odo::VisualOdometry& vo = ego->odometry();
+      const cv::Mat mask = vo.staticMask().cells();
+      cv::Mat big;
+      cv::resize(mask, big, frame.size(), 0, 0, cv::INTER_NEAREST);
+      frame.setTo(cv::Scalar(255, 0, 0), big);
+      const auto &a = vo.inliersPrevious(), &b = vo.inliersCurrent();
+      for (std::size_t i = 0; i < a.size(); i++) cv::line(frame, a[i], b[i], cv::Scalar(0, 255, 0), 1);
+      for (int i : vo.roadInliers()) cv::circle(frame, b[std::size_t(i)], 4, cv::Scalar(0, 0, 255), 2);
+      cv::imwrite(out, frame);
+    }
   }
   return 0;
 }

@@ -13,10 +13,12 @@ VisualOdometry::VisualOdometry(const OdometryParams& params) : p_(params), extra
 void VisualOdometry::reset() {
   pose_ = cv::Matx34d(1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0);
   have_prev_ = false;
+  static_mask_.reset();
+  bottom_edge_.reset();
   last_speed_ = 0;
   frames_ = 0;
   road_pitch_ = p_.mount.pitch;
-  road_pitch_weight_ = 1;  // the mount's pitch counts as one measured step
+  road_pitch_weight_ = p_.mount_pitch_weight;
 }
 
 double VisualOdometry::groundHeight(const cv::Matx33d& R, const cv::Vec3d& t, int& count, double half_width) {
@@ -29,12 +31,13 @@ double VisualOdometry::groundHeight(const cv::Matx33d& R, const cv::Vec3d& t, in
                        R(2, 2), t[2]);
   const double sp = std::sin(road_pitch_), cp = std::cos(road_pitch_);
   const double horizon = k.cy - k.fy * std::tan(road_pitch_);
+  const double lowest_row = lowestRoadRow();
   std::vector<double> heights;
   std::vector<cv::Vec3d> points;
   road_.clear();
   for (std::size_t i = 0; i < p1_.size(); i++) {
     const cv::Point2f& a = p1_[i];
-    if (a.y < horizon + 0.15 * k.height) continue;
+    if (a.y < horizon + 0.15 * k.height || a.y > lowest_row) continue;
     // The ego's lane only: were the point on the road, it would be this far
     // to the side (from the row and the known height). Sidewalks and verges
     // beside the road often stand a kerb higher or lower.
@@ -157,16 +160,43 @@ bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv:
   }
   p1_.resize(kept);
   p2_.resize(kept);
+  // What does not move with the scene (a bonnet, borders, burned-in text) is
+  // learnt from these matches and left out of everything below.
+  static_mask_.update(cur_gray_.size(), p1_, p2_);
+  kept = 0;
+  for (std::size_t i = 0; i < p1_.size(); i++) {
+    if (static_mask_.isStatic(p1_[i]) || static_mask_.isStatic(p2_[i])) continue;
+    p1_[kept] = p1_[i];
+    p2_[kept] = p2_[i];
+    kept++;
+  }
+  p1_.resize(kept);
+  p2_.resize(kept);
   step.matches = int(kept);
   if (step.matches < p_.min_matches) return false;
+  // Standing still is for the near road to say: at speed, the far scene
+  // around the focus of expansion hardly moves, and it can be most of the
+  // features. Without enough road points, the faster quarter decides.
+  const double near_row = k.cy - k.fy * std::tan(road_pitch_) + 0.1 * k.height;
+  std::vector<double> near_flow;
   for (std::size_t i = 0; i < kept; i++) {
     const cv::Point2f a = p1_[i], b = p2_[i];
     n1_.emplace_back((a.x - k.cx) / k.fx, (a.y - k.cy) / k.fy);
     n2_.emplace_back((b.x - k.cx) / k.fx, (b.y - k.cy) / k.fy);
-    flow.push_back(std::hypot(double(b.x - a.x), double(b.y - a.y)));
+    const double f = std::hypot(double(b.x - a.x), double(b.y - a.y));
+    flow.push_back(f);
+    if (b.y > near_row) near_flow.push_back(f);
   }
-  std::nth_element(flow.begin(), flow.begin() + long(flow.size() / 2), flow.end());
-  if (flow[flow.size() / 2] < p_.stationary_flow_px) {
+  double still_flow;
+  if (near_flow.size() >= 10) {
+    std::nth_element(near_flow.begin(), near_flow.begin() + long(near_flow.size() / 2), near_flow.end());
+    still_flow = near_flow[near_flow.size() / 2];
+  } else {
+    const std::size_t q = flow.size() * 3 / 4;
+    std::nth_element(flow.begin(), flow.begin() + long(q), flow.end());
+    still_flow = flow[q];
+  }
+  if (still_flow < p_.stationary_flow_px) {
     step.stationary = true;
     step.inliers = step.matches;
     R = cv::Matx33d::eye();
@@ -307,6 +337,18 @@ void VisualOdometry::updateRoadPitch(const cv::Vec3d& t_unit, double dt) {
   road_pitch_ += (measured - road_pitch_) / road_pitch_weight_;
 }
 
+namespace {
+constexpr double kShortStep = 0.5;  // m
+}  // namespace
+
+double VisualOdometry::lowestRoadRow() const {
+  if (p_.lowest_road_row > 0) return p_.lowest_road_row;
+  if (bottom_edge_.known()) return bottom_edge_.lowestRoadRow();
+  // Until it is known, the bottom tenth may be a bonnet (Udacity's camera:
+  // from row 656 of 720).
+  return 0.9 * (p_.intrinsics.height - 1);
+}
+
 bool VisualOdometry::applyScale(double dt, OdometryStep& step, const cv::Matx33d& R, cv::Vec3d& t) {
   // Scale from the camera height: triangulated road points' height, then
   // the plane fit on the same points.
@@ -315,7 +357,27 @@ bool VisualOdometry::applyScale(double dt, OdometryStep& step, const cv::Matx33d
   const double h_unit = groundHeight(R, t, ground, p_.ground_half_width);
   step.ground_points = ground;
   double metres;
-  if (h_unit > 0) {
+  // The road's dense shift first: it needs no corner on the road.
+  const double forward = -t[2] / std::max(1e-9, cv::norm(t));  // of the unit step, along the camera axis
+  RoadShift road;
+  if (p_.scale_from_road_view && forward > 0.5)
+    road = road_shift_.measure(prev_gray_, cur_gray_, p_.intrinsics, p_.mount.height, road_pitch_, R,
+                               lowestRoadRow(), p_.max_speed * dt);
+  step.road_response = road.response;
+  // Many triangulated road points (a textured road) measure the step best
+  // (KITTI 00 @50 m: 1.39 % against 2.85 % from the view alone); few are as
+  // likely a bonnet's or a kerb's as the road's, and the view decides; so it
+  // does until the bonnet's edge is known.
+  // A step under half a metre (15 m/s at 30 fps, 5 m/s at 10) is where the
+  // view measured worse than the points on rendered drives moving off; the
+  // points decide it when there are any. Freeway steps are longer.
+  const bool short_step = road.valid && road.forward < kShortStep;
+  const bool trusted = h_unit > 0 && (short_step || (bottom_edge_.known() && ground >= p_.trusted_ground_points));
+  if (road.valid && road.forward > 0 && !trusted) {
+    metres = road.forward / forward;
+    step.scale_measured = true;
+    step.scale_from_road_view = true;
+  } else if (h_unit > 0) {
     metres = p_.mount.height / h_unit;
     metres = fitGroundScale(R, t, metres);
     step.scale_measured = true;
@@ -357,6 +419,8 @@ OdometryStep VisualOdometry::process(const cv::Mat& gray, double dt) {
     for (int j = 0; j < 3; j++) pose_(i, j) = R1(i, j);
     pose_(i, 3) = t1[i];
   }
+  // The fixed foreground is learnt from frames of a moving scene only.
+  if (step.valid && !step.stationary) bottom_edge_.update(gray);
   step.yaw = -std::atan2(R(0, 2), R(2, 2));
   step.pitch = std::atan2(-R(1, 2), R(2, 2));
   std::swap(prev_, cur_);

@@ -8,6 +8,8 @@
 #include "ppd/camera.hpp"
 #include "ppd/odometry/features.hpp"
 #include "ppd/odometry/planar.hpp"
+#include "ppd/odometry/road_shift.hpp"
+#include "ppd/odometry/static_mask.hpp"
 
 #include <opencv2/core.hpp>
 
@@ -38,6 +40,15 @@ struct OdometryParams {
   // 5-point (findEssentialMat + recoverPose), kept as the measured baseline.
   enum class Rejection { Planar3Point, FivePoint };
   Rejection rejection = Rejection::Planar3Point;
+  // The step's length from the road's dense shift in a bird's-eye view
+  // (road_shift.hpp), the triangulated road points when that fails.
+  bool scale_from_road_view = true;
+  double lowest_road_row = 0;  // px: the lowest image row showing road (0: found from the video)
+  int trusted_ground_points = 12;  // triangulated road points that outvote the view
+  // How many measured steps the mount's pitch is worth against the pitch
+  // learnt from the direction of travel: a dashcam's is rarely known, and a
+  // confident wrong prior read the first second of a drive 20 % slow.
+  double mount_pitch_weight = 0.1;
 };
 
 struct OdometryStep {
@@ -52,6 +63,8 @@ struct OdometryStep {
   double advance = 0;
   double yaw = 0;       // rad turned in this step, positive right
   double pitch = 0;     // rad of pitch change between the frames
+  bool scale_from_road_view = true;  // the length came from the road's dense shift
+  double road_response = 0;           // its phase correlation peak
 };
 
 class VisualOdometry {
@@ -65,6 +78,15 @@ class VisualOdometry {
   // x right, y down, z forward), 3x4 [R|t].
   const cv::Matx34d& pose() const { return pose_; }
   const OdometryParams& params() const { return p_; }
+  // The image regions that do not move with the scene, learnt so far.
+  const StaticRegionMask& staticMask() const { return static_mask_; }
+  // The last step's inlier correspondences (previous and current pixels) and
+  // which of them were taken as road, for tools that show what was measured.
+  const std::vector<cv::Point2f>& inliersPrevious() const { return p1_; }
+  const std::vector<cv::Point2f>& inliersCurrent() const { return p2_; }
+  const std::vector<int>& roadInliers() const { return road_; }
+  // The lowest image row that shows the road (above a bonnet).
+  double lowestRoadRow() const;
   // The camera's pitch to the road learnt so far (rad, positive down); the
   // mount's until the car has moved.
   double roadPitch() const { return road_pitch_; }
@@ -91,6 +113,9 @@ class VisualOdometry {
   std::vector<cv::Point2d> n1_, n2_;
   std::vector<cv::Point2f> p1_, p2_;
   cv::Mat prev_gray_, cur_gray_;
+  StaticRegionMask static_mask_;
+  RoadShiftEstimator road_shift_;
+  FixedBottomEdge bottom_edge_;
   std::vector<int> road_;  // indices of the correspondences taken as road
   std::vector<uint8_t> lk_status_;
   std::vector<float> lk_error_;
