@@ -13,6 +13,7 @@ libppd_sources = files(
   'odometry/visual_odometry.cpp',
   'odometry/kitti.cpp',
   'odometry/motion_filter.cpp',
+  'odometry/scene_cut.cpp',
   'odometry/ego_motion.cpp',
   'odometry/trajectory_metrics.cpp',
   'detect/detection.cpp',

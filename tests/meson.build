@@ -37,6 +37,7 @@ unit_tests = {
   'lib-sim' : [files('lib/test_sim.cpp'), [libppd_dep, gtest_dep]],
   'lib-planar' : [files('lib/test_planar.cpp'), [libppd_dep, gtest_dep]],
   'lib-odometry' : [files('lib/test_odometry.cpp'), [libppd_dep, gtest_dep]],
+  'lib-scene-cut' : [files('lib/test_scene_cut.cpp'), [libppd_dep, gtest_dep]],
   'lib-detect' : [files('lib/test_detect.cpp'), [libppd_dep, gtest_dep]],
   'lib-track' : [files('lib/test_track.cpp'), [libppd_dep, gtest_dep]],
   'lib-inpainting' : [files('lib/test_inpainting.cpp'), [libppd_dep, gtest_dep]],
