@@ -464,6 +464,9 @@ Recogniser::Recogniser(const Model& model, RecogniserOptions options)
 }
 
 std::vector<Detection> Recogniser::push(const FrameObs& f) {
+  if (new_shot_) shot_start_ = f.t;  // the first frame after a cut
+  new_shot_ = false;
+  last_t_ = f.t;
   ego_.push(f);
   detector_.push(f);
   now_ = detector_.now();
@@ -491,6 +494,21 @@ std::vector<Detection> Recogniser::finish() {
   return decide(true);
 }
 
+std::vector<Detection> Recogniser::cut() {
+  shot_end_ = last_t_;
+  std::vector<Detection> out = finish();
+  shot_end_ = std::numeric_limits<double>::infinity();
+  // The next shot starts with the next frame, with nothing of this one.
+  shot_start_ = std::numeric_limits<double>::infinity();
+  new_shot_ = true;
+  detector_ = SubEventDetector(&model_.subevents);
+  ego_ = EgoHistory();
+  closed_.clear();
+  pending_.clear();
+  reported_.clear();
+  return out;
+}
+
 std::vector<Detection> Recogniser::decide(bool all) {
   std::vector<Detection> out;
   if (pending_.empty()) return out;
@@ -514,6 +532,10 @@ std::vector<Detection> Recogniser::decide(bool all) {
     for (const EventModel& ev : model_.events) {
       if (ev.anchor != a.type) continue;
       Detection d = score(ev, ex);
+      // Nothing spans a cut (cut()): the interval stays within its shot.
+      d.start = std::max(d.start, shot_start_);
+      d.end = std::min(d.end, shot_end_);
+      if (!(d.end > d.start)) continue;
       const double thr = opt_.threshold >= 0 ? opt_.threshold : ev.threshold;
       if (!(opt_.probabilistic ? d.confidence >= thr : d.deterministic)) continue;
       d.decided_at = a.end + ctx_.after;

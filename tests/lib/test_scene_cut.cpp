@@ -1,6 +1,9 @@
 // The scene-cut detector: no cut in real driving (the five dashcam clips and
 // KITTI 00, also with a sudden exposure change), exactly one at the join of
-// two real clips spliced together or of a cut to a zoomed replay.
+// two real clips spliced together or of a cut to a zoomed replay; and what
+// the events recogniser does at a cut.
+#include "ppd/events/recogniser.hpp"
+#include "ppd/events/sim_input.hpp"
 #include "ppd/odometry/scene_cut.hpp"
 
 #include "test_paths.hpp"
@@ -12,6 +15,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
@@ -308,3 +312,61 @@ TEST(SceneCut, RejectsOtherImages) {
   EXPECT_THROW(d.push(cv::Mat(100, 100, CV_32FC1)), std::invalid_argument);
 }
 
+// What a cut means to the events recogniser (ppdevents calls cut() at a
+// ppd-gap whose reason is a scene cut): an event going on ends at the last
+// frame before it, nothing after it continues or overlaps one before, and
+// ids go on.
+TEST(SceneCut, RecogniserEndsWhatIsGoingOnAtACut) {
+  namespace ev = ppd::ev;
+  const ev::Model model = ev::Model::load(ppd::test::sourceRoot() + "/models/events-default.json");
+  int checked = 0;
+  for (const char* s : {"sudden-stop-vehicle", "long-stopping", "overtaken", "sudden-acceleration"}) {
+    const ev::ObservedClip c =
+        ev::observeScenario(ppd::test::sourceRoot() + "/scenarios/" + s + ".json", 1, ev::NoiseModel(), 10);
+    // Without a cut: the events of the drive.
+    ev::Recogniser whole(model);
+    std::vector<ev::Detection> all;
+    for (const ev::FrameObs& f : c.frames)
+      for (ev::Detection& d : whole.push(f)) all.push_back(d);
+    for (ev::Detection& d : whole.finish()) all.push_back(d);
+    all = ev::latestReports(all);
+    // A cut in the middle of the longest one.
+    const ev::Detection* longest = nullptr;
+    for (const ev::Detection& d : all)
+      if (!longest || d.end - d.start > longest->end - longest->start) longest = &d;
+    if (!longest || longest->end - longest->start < 0.5) continue;
+    const double at = 0.5 * (longest->start + longest->end);
+
+    ev::Recogniser r(model);
+    std::vector<ev::Detection> got;
+    double last_before = 0, first_after = 0;
+    bool cut = false;
+    for (const ev::FrameObs& f : c.frames) {
+      if (!cut && f.t > at) {
+        for (ev::Detection& d : r.cut()) got.push_back(d);
+        cut = true;
+        first_after = f.t;
+      }
+      if (!cut) last_before = f.t;
+      for (ev::Detection& d : r.push(f)) got.push_back(d);
+    }
+    for (ev::Detection& d : r.finish()) got.push_back(d);
+    got = ev::latestReports(got);
+    ASSERT_TRUE(cut) << s;
+    uint64_t max_before = 0, min_after = UINT64_MAX;
+    for (const ev::Detection& d : got) {
+      EXPECT_TRUE(d.end <= last_before || d.start >= first_after)
+          << s << ": " << d.event << " " << d.id << " from " << d.start << " s to " << d.end
+          << " s spans the cut between " << last_before << " s and " << first_after << " s";
+      EXPECT_LT(d.start, d.end) << s << ": " << d.event;
+      if (d.end <= last_before) max_before = std::max(max_before, d.id);
+      else min_after = std::min(min_after, d.id);
+    }
+    if (min_after != UINT64_MAX) {
+      EXPECT_GT(min_after, max_before) << s << ": ids start again after the cut";
+    }
+    checked++;
+  }
+  // At least one of the drives has an event long enough to cut in two.
+  EXPECT_GT(checked, 0);
+}

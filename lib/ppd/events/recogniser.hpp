@@ -15,6 +15,7 @@
 #include "ppd/json.hpp"
 
 #include <deque>
+#include <limits>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -169,6 +170,11 @@ class Recogniser {
   explicit Recogniser(const Model& model, RecogniserOptions options = {});
   std::vector<Detection> push(const FrameObs& f);
   std::vector<Detection> finish();
+  // A scene cut after the last frame pushed (the picture jumped to another
+  // shot): what is going on ends with that frame and is decided now; the
+  // frames after it start afresh, and no later detection continues or
+  // overlaps one before. Ids go on from where they were.
+  std::vector<Detection> cut();
   const Model& model() const { return model_; }
 
  private:
@@ -184,6 +190,11 @@ class Recogniser {
   std::vector<uint8_t> is_anchor_;
   double now_ = 0;
   uint64_t next_id_ = 1;
+  double last_t_ = 0;  // the latest frame's time
+  // The shot detections are kept within (cut()): s.
+  double shot_start_ = -std::numeric_limits<double>::infinity();
+  double shot_end_ = std::numeric_limits<double>::infinity();
+  bool new_shot_ = false;  // cut() came: the next frame starts the shot
 };
 
 // Offline, over a whole clip: what Recogniser reports (without suppression
