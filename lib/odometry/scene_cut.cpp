@@ -83,6 +83,7 @@ SceneCutDetector::SceneCutDetector(const SceneCutParams& p) : p_(p) {
   p_.min_history = std::clamp(p_.min_history, 1, p_.history);
   hist_i_.assign(std::size_t(p_.history), 0.0);
   hist_g_.assign(std::size_t(p_.history), 0.0);
+  hist_dt_.assign(std::size_t(p_.history), 0.0);
   scratch_.reserve(std::size_t(p_.history));
 }
 
@@ -140,14 +141,15 @@ double SceneCutDetector::reference(const std::vector<double>& ring, double floor
   return std::max({floor, median(ring, hist_n_), recent > 0 ? median(ring, recent) : 0.0});
 }
 
-void SceneCutDetector::remember(double intensity, double gradient) {
+void SceneCutDetector::remember(double intensity, double gradient, double dt) {
   hist_i_[std::size_t(hist_head_)] = intensity;
   hist_g_[std::size_t(hist_head_)] = gradient;
+  hist_dt_[std::size_t(hist_head_)] = dt;
   hist_head_ = (hist_head_ + 1) % p_.history;
   hist_n_ = std::min(hist_n_ + 1, p_.history);
 }
 
-SceneCut SceneCutDetector::push(const cv::Mat& gray) {
+SceneCut SceneCutDetector::push(const cv::Mat& gray, double dt) {
   if (gray.empty() || gray.type() != CV_8UC1)
     throw std::invalid_argument("SceneCutDetector: an 8-bit single-channel image is needed");
   SceneCut r;
@@ -180,20 +182,27 @@ SceneCut SceneCutDetector::push(const cv::Mat& gray) {
     r.gradient = distance(prev_.gradient, cur_.gradient);
   }
 
+  // How many usual steps this one is (at least one): the median of the
+  // known step times is the usual one.
+  double steps = 1;
+  if (dt > 0 && hist_n_ > 0) {
+    const double usual = median(hist_dt_, hist_n_);
+    if (usual > 0) steps = std::sqrt(std::max(1.0, dt / usual));
+  }
+  const double per_i = r.intensity / steps, per_g = r.gradient / steps;
   if (hist_n_ >= p_.min_history) {
     const double ref_i = reference(hist_i_, p_.floor_intensity);
     const double ref_g = reference(hist_g_, p_.floor_gradient);
     r.decided = true;
     // Both distances against their references, and the intensity distance
     // against min_distance on the same scale: a cut when all exceed `ratio`.
-    r.score = std::min({r.intensity / ref_i, r.gradient / ref_g,
-                        p_.ratio * r.intensity / p_.min_distance});
+    r.score = std::min({per_i / ref_i, per_g / ref_g, p_.ratio * per_i / p_.min_distance});
     r.cut = r.score > p_.ratio;
   }
   if (r.cut)
     hist_n_ = hist_head_ = 0;  // a new shot: its own motion from here
   else
-    remember(r.intensity, r.gradient);
+    remember(per_i, per_g, dt > 0 ? dt : 0);
   std::swap(prev_, cur_);
   return r;
 }

@@ -169,6 +169,34 @@ TEST(SceneCut, ExposureStepIsNoCut) {
   }
 }
 
+TEST(SceneCut, DroppedFramesAreNoCutAndACutAcrossThemIsOne) {
+  REQUIRE_REAL_DATA();
+  // 60 % of the frames kept at random, each given its time since the last
+  // one kept: the picture moves further over a longer step.
+  cv::RNG rng(11);
+  for (const Clip& c : realClips()) {
+    std::vector<int> kept;
+    for (int i = 0; i < int(c.frames.size()); i++)
+      if (i == 0 || rng.uniform(0, 10) < 6) kept.push_back(i);
+    for (bool with_zoom : {false, true}) {
+      const int join = int(kept.size()) / 2;
+      SceneCutDetector d;
+      std::vector<int> cuts;
+      for (int k = 0; k < int(kept.size()); k++) {
+        const cv::Mat& f = c.frames[std::size_t(kept[std::size_t(k)])];
+        const double dt = k == 0 ? 0 : (kept[std::size_t(k)] - kept[std::size_t(k) - 1]) / 25.0;
+        const SceneCut r = d.push(with_zoom && k >= join ? zoomed(f) : f, dt);
+        if (r.cut) cuts.push_back(k);
+        const std::string what = c.name + (with_zoom ? " cut to its zoom" : "") + ", 60 % of the frames";
+        margin.add(with_zoom && k == join, r.score, with_zoom && k == join ? what : what + " frame " + std::to_string(k));
+      }
+      EXPECT_EQ(cuts, with_zoom ? std::vector<int>{join} : std::vector<int>{})
+          << c.name << (with_zoom ? " zoomed from kept frame " + std::to_string(join) : "")
+          << ", 60 % of its frames: cuts at " << list(cuts);
+    }
+  }
+}
+
 TEST(SceneCut, SplicedClipsCutOnceAtTheJoin) {
   REQUIRE_REAL_DATA();
   const auto& clips = realClips();

@@ -55,9 +55,14 @@ class SceneCutDetector {
   explicit SceneCutDetector(const SceneCutParams& p = SceneCutParams());
 
   // The next frame, 8-bit single channel, any size (a ROI or a strided plane
-  // is fine). The first frame, and a frame of another size, start again and
-  // are no cut. Throws std::invalid_argument for another type or an empty image.
-  SceneCut push(const cv::Mat& gray);
+  // is fine), `dt` seconds after the one before (0: unknown, one step). The
+  // first frame, and a frame of another size, start again and are no cut.
+  // Throws std::invalid_argument for another type or an empty image.
+  //
+  // A step longer than the usual one (frames dropped) moves the picture
+  // further: its distances are divided by how many usual steps it is before
+  // they are judged and remembered.
+  SceneCut push(const cv::Mat& gray, double dt = 0);
 
   // Forgets the previous frame and the history (a seek, a new stream).
   void reset();
@@ -85,7 +90,7 @@ class SceneCutDetector {
   // What a distance is measured against: the larger of the medians of the
   // whole history and of its recent part, and the floor.
   double reference(const std::vector<double>& ring, double floor);
-  void remember(double intensity, double gradient);
+  void remember(double intensity, double gradient, double dt);
 
   SceneCutParams p_;
   cv::Size input_{0, 0};
@@ -93,7 +98,8 @@ class SceneCutDetector {
   int row_step_ = 1;       // rows of the frame read: every row_step_-th
   Prepared prev_, cur_;
   bool have_prev_ = false;
-  std::vector<double> hist_i_, hist_g_;  // rings of `history`
+  std::vector<double> hist_i_, hist_g_;  // rings of `history`, per usual step
+  std::vector<double> hist_dt_;          // the steps' times (0: unknown)
   int hist_n_ = 0, hist_head_ = 0;
   std::vector<double> scratch_;
   long frames_ = 0;
