@@ -43,7 +43,10 @@
  * afresh after it, and the recogniser's windows are in time, so the frames
  * before and after the gap keep their own times (starting the recogniser
  * again instead was measured to lose a long stop recorded whole 6 s after a
- * gap).
+ * gap). A scene cut is another matter (ppdodometry's `ppd-gap` with the
+ * reason "scene cut": the picture jumped to another shot): every event
+ * going on ends with the last frame before it, and none after it continues
+ * or overlaps one before.
  *
  * ## Example launch line
  * |[
@@ -52,6 +55,7 @@
  * ]| writes the recognised events of a drive with the other metas.
  */
 #include "gstppdevents.h"
+#include "ppdgap.h"
 
 #include "ppd/events/recogniser.hpp"
 
@@ -413,6 +417,14 @@ gst_ppd_events_sink_event (GstBaseTransform * trans, GstEvent * event)
   EventsState *st = self->state;
   if (GST_EVENT_TYPE (event) == GST_EVENT_EOS && st)
     report (self, NULL, st->recogniser->finish ());
+  /* A scene cut: what is going on ends before it, ahead of the gap event. */
+  if (st && ppd_gap_event_parse (event, NULL, NULL)) {
+    const gchar *reason = gst_structure_get_string (gst_event_get_structure (event), "reason");
+    if (g_strcmp0 (reason, PPD_GAP_REASON_SCENE_CUT) == 0) {
+      GST_INFO_OBJECT (self, "scene cut: the events going on end here");
+      report (self, NULL, st->recogniser->cut ());
+    }
+  }
   /* After a flush (a seek) running time starts again: so does recognition. */
   if (GST_EVENT_TYPE (event) == GST_EVENT_FLUSH_STOP && st) {
     const ppd::ev::Model model = st->recogniser->model ();

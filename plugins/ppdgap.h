@@ -5,14 +5,17 @@
  * the same structure as an element message. Fields:
  *   lost     (guint64) running time of the last buffer before the gap
  *   resumed  (guint64) running time of the first buffer after it
- *   reason   (string)  why the source was rebuilt
+ *   reason   (string)  why the source was rebuilt, or PPD_GAP_REASON_SCENE_CUT
  * ppdodometry, ppdtrack and ppdevents start their measurements again
- * instead of spanning the gap; ppddiarysink records it. */
+ * instead of spanning the gap; ppddiarysink records it. ppdodometry sends
+ * one at a scene cut (the picture jumped to another shot), where ppdevents
+ * also ends every event: the drive does not go on across a cut. */
 #pragma once
 
 #include <gst/gst.h>
 
 #define PPD_GAP_EVENT_NAME "ppd-gap"
+#define PPD_GAP_REASON_SCENE_CUT "scene cut"
 
 static inline GstStructure *
 ppd_gap_structure_new (GstClockTime lost, GstClockTime resumed, const gchar * reason)
