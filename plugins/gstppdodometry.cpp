@@ -14,6 +14,15 @@
  * measured again from the frame after it, from the pose before it, rather
  * than over the gap.
  *
+ * A scene cut (an edited video whose picture jumps to another shot: a cut
+ * to a zoomed replay, two clips spliced together) is such a gap too, when
+ * `detect-cuts` is on: the element compares each frame's luma with the one
+ * before (ppd::odo::SceneCutDetector, blind to exposure changes) and, at a
+ * cut, measures again from the frame after it, sends a `ppd-gap` event with
+ * the reason "scene cut" downstream before that frame (so that ppdtrack
+ * ends its tracks, ppdevents its events and ppddiarysink records the gap)
+ * and posts the same structure as an element message.
+ *
  * `calibration` takes a KITTI calib.txt or the YAML file OpenCV's camera
  * calibration writes (`camera_matrix`, `image_width`, `image_height`; scaled
  * when the video has another size).
@@ -41,6 +50,7 @@
 #include "ppd/camera.hpp"
 #include "ppd/odometry/ego_motion.hpp"
 #include "ppd/odometry/kitti.hpp"
+#include "ppd/odometry/scene_cut.hpp"
 
 #include <ppd/ppdmeta.h>
 
@@ -63,6 +73,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_ppd_odometry_debug);
 #define DEFAULT_RELATIVE_POSE PPD_ODOMETRY_RELATIVE_POSE_5POINT
 #define DEFAULT_REJECTION PPD_ODOMETRY_REJECTION_PLANAR_3POINT
 #define DEFAULT_MAX_GAP 2.0
+#define DEFAULT_DETECT_CUTS TRUE
 
 /* How the relative pose is taken from the inliers (lib's OdometryParams::Refine). */
 typedef enum {
@@ -127,6 +138,7 @@ enum {
   PROP_RELATIVE_POSE,
   PROP_REJECTION,
   PROP_MAX_GAP,
+  PROP_DETECT_CUTS,
 };
 
 /* What the element keeps between frames. */
@@ -143,6 +155,8 @@ struct OdometryState {
   guint64 gaps = 0;
   bool warned_backwards = false;
   bool warned_untimed = false;
+  ppd::odo::SceneCutDetector cuts;
+  GstClockTime cut_last_rt = GST_CLOCK_TIME_NONE;  /* the frame before, running time */
 };
 
 struct _GstPpdOdometry {
@@ -156,6 +170,7 @@ struct _GstPpdOdometry {
   PpdOdometryRelativePose relative_pose;
   PpdOdometryRejection rejection;
   gdouble max_gap;
+  gboolean detect_cuts;
 
   /* streaming thread: a ppd-gap event came before the next frame */
   gboolean gap_pending;
@@ -208,6 +223,7 @@ gst_ppd_odometry_set_property (GObject * object, guint prop_id,
       self->rejection = (PpdOdometryRejection) g_value_get_enum (value);
       break;
     case PROP_MAX_GAP: self->max_gap = g_value_get_double (value); break;
+    case PROP_DETECT_CUTS: self->detect_cuts = g_value_get_boolean (value); break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -237,6 +253,7 @@ gst_ppd_odometry_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_RELATIVE_POSE: g_value_set_enum (value, self->relative_pose); break;
     case PROP_REJECTION: g_value_set_enum (value, self->rejection); break;
     case PROP_MAX_GAP: g_value_set_double (value, self->max_gap); break;
+    case PROP_DETECT_CUTS: g_value_set_boolean (value, self->detect_cuts); break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -363,6 +380,57 @@ luma_of (GstVideoFrame * frame, cv::Mat & scratch)
       GST_VIDEO_FRAME_PLANE_STRIDE (frame, 0));
 }
 
+/* Whether the picture jumped (a scene cut) since the frame before, `dt`
+ * seconds ago: if so the ppd-gap goes downstream now, before this frame, and
+ * as a message. A gap found otherwise (`other_gap`) starts the comparison
+ * again instead. TRUE for either: the motion is measured again from here. */
+static gboolean
+gst_ppd_odometry_scene_cut (GstPpdOdometry * self, GstVideoFrame * frame, double dt,
+    gboolean other_gap)
+{
+  GstBaseTransform *trans = GST_BASE_TRANSFORM (self);
+  OdometryState *st = self->state;
+  GST_OBJECT_LOCK (self);
+  const gboolean enabled = self->detect_cuts;
+  GST_OBJECT_UNLOCK (self);
+  const GstClockTime pts = GST_BUFFER_PTS (frame->buffer);
+  const GstClockTime rt = GST_CLOCK_TIME_IS_VALID (pts) && trans->segment.format == GST_FORMAT_TIME ?
+      gst_segment_to_running_time (&trans->segment, GST_FORMAT_TIME, pts) : GST_CLOCK_TIME_NONE;
+  const GstClockTime last_rt = st->cut_last_rt;
+  st->cut_last_rt = rt;
+  if (!enabled || other_gap)
+    st->cuts.reset ();  /* when on again, or after the gap: nothing to compare with */
+  if (!enabled)
+    return other_gap;
+
+  ppd::odo::SceneCut c;
+  try {
+    c = st->cuts.push (luma_of (frame, st->luma), dt);
+  } catch (const std::exception & e) {
+    GST_WARNING_OBJECT (self, "scene cut detection: %s", e.what ());
+    return other_gap;
+  }
+  GST_LOG_OBJECT (self, "scene change %.3f (intensity %.3f, gradient %.3f, %.3f s)", c.score,
+      c.intensity, c.gradient, dt);
+  if (!c.cut || other_gap)
+    return other_gap;
+
+  GST_INFO_OBJECT (self, "scene cut before %" GST_TIME_FORMAT ", %.3f s after the frame "
+      "before (score %.1f, intensity distance %.3f, gradient %.3f)", GST_TIME_ARGS (pts), dt,
+      c.score, c.intensity, c.gradient);
+  /* Untimed frames: the cut is at this frame, with no time between. */
+  const GstClockTime lost = GST_CLOCK_TIME_IS_VALID (last_rt) ? last_rt : rt;
+  const GstClockTime resumed = GST_CLOCK_TIME_IS_VALID (rt) ? rt : lost;
+  if (GST_CLOCK_TIME_IS_VALID (lost) && GST_CLOCK_TIME_IS_VALID (resumed)) {
+    gst_pad_push_event (GST_BASE_TRANSFORM_SRC_PAD (trans),
+        gst_event_new_custom (GST_EVENT_CUSTOM_DOWNSTREAM,
+            ppd_gap_structure_new (lost, resumed, PPD_GAP_REASON_SCENE_CUT)));
+    gst_element_post_message (GST_ELEMENT (self), gst_message_new_element (GST_OBJECT (self),
+            ppd_gap_structure_new (lost, resumed, PPD_GAP_REASON_SCENE_CUT)));
+  }
+  return TRUE;
+}
+
 static GstFlowReturn
 gst_ppd_odometry_transform_frame_ip (GstVideoFilter * filter,
     GstVideoFrame * frame)
@@ -405,7 +473,8 @@ gst_ppd_odometry_transform_frame_ip (GstVideoFilter * filter,
   const double max_gap = self->max_gap;
   GST_OBJECT_UNLOCK (self);
   /* A gap: measure again after it instead of across it. */
-  const bool gap = st->frames > 0 && (self->gap_pending || dt > max_gap);
+  const bool gap = gst_ppd_odometry_scene_cut (self, frame, dt,
+      st->frames > 0 && (self->gap_pending || dt > max_gap));
   self->gap_pending = FALSE;
   if (gap) {
     st->gaps++;
@@ -576,6 +645,13 @@ gst_ppd_odometry_class_init (GstPpdOdometryClass * klass)
           "in the video): the motion is measured again from the next frame on",
           0.01, 3600, DEFAULT_MAX_GAP, (GParamFlags) (G_PARAM_READWRITE |
               G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING)));
+  g_object_class_install_property (gobject_class, PROP_DETECT_CUTS,
+      g_param_spec_boolean ("detect-cuts", "Detect scene cuts",
+          "Find the cuts of an edited video (the picture jumps to another shot) "
+          "and treat each as a gap: measure again after it and send a ppd-gap "
+          "(reason \"scene cut\") downstream", DEFAULT_DETECT_CUTS,
+          (GParamFlags) (G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+              GST_PARAM_MUTABLE_PLAYING)));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -609,4 +685,5 @@ gst_ppd_odometry_init (GstPpdOdometry * self)
   self->relative_pose = DEFAULT_RELATIVE_POSE;
   self->rejection = DEFAULT_REJECTION;
   self->max_gap = DEFAULT_MAX_GAP;
+  self->detect_cuts = DEFAULT_DETECT_CUTS;
 }

@@ -51,6 +51,7 @@ gst_tests = {
   'element-metadump' : files('elements/test_metadump.cpp'),
   'element-simsrc' : files('elements/test_simsrc.cpp'),
   'element-odometry' : files('elements/test_odometry.cpp'),
+  'element-scene-cut' : files('elements/test_scene_cut.cpp'),
   'element-detect' : files('elements/test_detect.cpp'),
   'element-events' : files('elements/test_events.cpp'),
   'element-track' : files('elements/test_track.cpp'),
