@@ -25,6 +25,9 @@
 //   --calibration FILE    KITTI calib.txt or OpenCV YAML camera matrix
 //                         (ppdodometry calibration=; overrides --fx ...)
 //   --ground-calibration FILE   the road homography of ppd-calibrate-ground
+//   --no-calibration      a KITTI sequence without its calib.txt and 1.65 m
+//                         camera height: measured as from any camera
+//   --metas FILE          every frame's metas as JSON lines (ppdmetadump)
 //   --detector dnn|hog|hog-daimler   (default hog)
 //   --model FILE          the DNN model (needed with --detector dnn)
 //   --detect-interval N   run the detector every N frames (ppdtrack fills in)
@@ -105,6 +108,8 @@ struct Options {
   double fx = 0, fy = 0, cx = 0, cy = 0;
   double camera_height = 0, camera_pitch = NAN;
   std::string calibration, ground_calibration;
+  bool no_calibration = false;
+  std::string metas;
   std::string detector = "hog";
   std::string model;
   int detect_interval = 0;
@@ -169,7 +174,7 @@ void usage(FILE *out) {
       "          or a KITTI sequence folder (calib.txt, image_2/ or image_0/)\n"
       "  --diary FILE (diary.db)  --clips DIR (clips/ beside the diary)  --no-clips\n"
       "  --fx PX --fy PX --cx PX --cy PX  --camera-height M  --camera-pitch DEG\n"
-      "  --calibration FILE  --ground-calibration FILE\n"
+      "  --calibration FILE  --ground-calibration FILE  --no-calibration  --metas FILE\n"
       "  --detector dnn|hog|hog-daimler  --model FILE  --detect-interval N  --events-model FILE\n"
       "  --realtime  --queue-frames N (2)  --latency MS (200)  --eos-timeout S (30)  --quiet\n"
       "  --reconnect-timeout S (3)  --no-reconnect\n",
@@ -243,6 +248,8 @@ bool parseArgs(int argc, char **argv, Options &o) {
     else if (a == "--camera-pitch") ok = number(o.camera_pitch, -30);
     else if (a == "--calibration") ok = text(o.calibration);
     else if (a == "--ground-calibration") ok = text(o.ground_calibration);
+    else if (a == "--no-calibration") o.no_calibration = true;
+    else if (a == "--metas") ok = text(o.metas);
     else if (a == "--detector") ok = text(o.detector);
     else if (a == "--model") ok = text(o.model);
     else if (a == "--detect-interval") ok = integer(o.detect_interval, 1, 1000);
@@ -752,7 +759,7 @@ bool build(Recorder &r) {
 
   std::string calibration = o.calibration;
   double height = o.camera_height;
-  if (r.src.kind == SourceKind::Kitti) {
+  if (r.src.kind == SourceKind::Kitti && !o.no_calibration) {
     if (calibration.empty() && o.fx <= 0) calibration = r.src.kitti_calib;
     if (height <= 0) height = 1.65;  // KITTI's camera
   }
@@ -787,8 +794,15 @@ bool build(Recorder &r) {
     g_object_set(r.sink, "clip-folder", clips.c_str(), nullptr);
   }
 
-  for (GstElement *e : {r.entry_queue, convert, format, odometry, mid_queue, detect, tail_queue, track, events, r.sink})
+  for (GstElement *e : {r.entry_queue, convert, format, odometry, mid_queue, detect, tail_queue, track, events})
     chain.push_back(e);
+  if (!o.metas.empty()) {
+    GstElement *dump = make("ppdmetadump", "metas");
+    if (!dump) return false;
+    g_object_set(dump, "location", o.metas.c_str(), nullptr);
+    chain.push_back(dump);
+  }
+  chain.push_back(r.sink);
   for (GstElement *e : chain) gst_bin_add(bin, e);
   for (std::size_t i = 0; i + 1 < chain.size(); i++)
     if (!gst_element_link(chain[i], chain[i + 1])) {
