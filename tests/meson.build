@@ -43,6 +43,7 @@ unit_tests = {
   'lib-events' : [files('lib/test_events.cpp'), [libppd_dep, gtest_dep]],
   'lib-diary' : [files('lib/test_diary.cpp'), [libppd_diary_dep, gtest_dep]],
   'lib-overlay' : [files('lib/test_overlay.cpp'), [libppd_dep, gtest_dep]],
+  'tool-eval-real' : [files('tools/test_eval_real.cpp'), [libppd_dep, gtest_dep]],
 }
 gst_tests = {
   'meta-json' : files('metadata/test_meta_json.cpp'),

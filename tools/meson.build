@@ -102,3 +102,8 @@ executable('ppd-bench-pipeline', 'ppd-bench-pipeline.cpp',
 
 executable('ppd-vo-trace', 'ppd-vo-trace.cpp',
   dependencies : [libppd_dep, opencv_dep])
+
+# tools/eval-real.sh's scorer: ppd-record runs on the real clips against
+# their hand labels (tests/data/real-footage.json, docs/real-footage.md).
+ppd_eval_real_exe = executable('ppd-eval-real', 'ppd-eval-real.cpp',
+  dependencies : [libppd_dep, libppd_diary_dep])
