@@ -1,0 +1,85 @@
+#!/usr/bin/env bash
+# The real-footage benchmark (issue 24, docs/real-footage.md): every real
+# clip in ../shared/data through ppd-record as a user would run it, with no
+# calibration given, then again with the calibration where one exists (KITTI:
+# its calib.txt and the 1.65 m camera height), scored against the hand labels
+# of tests/data/real-footage.json by ppd-eval-real.
+#
+#   tools/eval-real.sh [BUILD_DIR]        (default: build)
+#
+#   env: DETECTOR (hog | dnn; default hog; dnn is YOLOX-nano from
+#        ../shared/data/models/yolox-nano), PPD_SHARED_DATA (../shared/data),
+#        OUT (where the runs go; default out/eval-real)
+#
+# BUILD_DIR gives the plugins (the elements being judged) and ppd-record; a
+# build whose ppd-record has no --metas / --no-calibration (before this
+# benchmark) is driven by this checkout's build/tools/ppd-record instead,
+# which only builds the same pipeline. The scorer is always this checkout's.
+set -euo pipefail
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+BUILD=$(cd "${1:-$ROOT/build}" && pwd)
+DATA=${PPD_SHARED_DATA:-$ROOT/../shared/data}
+OUT=${OUT:-$ROOT/out/eval-real}
+DETECTOR=${DETECTOR:-hog}
+LABELS=$ROOT/tests/data/real-footage.json
+SCORER=$ROOT/build/tools/ppd-eval-real
+
+if [ ! -d "$DATA/dashcam" ] || [ ! -d "$DATA/kitti-odometry" ]; then
+  echo "eval-real: skipped: no real clips in $DATA (dashcam/, kitti-odometry/); set PPD_SHARED_DATA" >&2
+  exit 77
+fi
+[ -x "$SCORER" ] || { echo "eval-real: no $SCORER: build this checkout first (meson compile -C build)" >&2; exit 1; }
+[ -d "$BUILD/plugins" ] || { echo "eval-real: no $BUILD/plugins" >&2; exit 1; }
+RECORD=$BUILD/tools/ppd-record
+if ! "$RECORD" --help 2>/dev/null | grep -q -- '--metas'; then
+  echo "eval-real: $RECORD has no --metas: recording with $ROOT/build/tools/ppd-record and the plugins of $BUILD"
+  RECORD=$ROOT/build/tools/ppd-record
+fi
+export GST_PLUGIN_PATH="$BUILD/plugins"
+case $DETECTOR in
+  hog) DETECT=(--detector hog) ;;
+  dnn) DETECT=(--detector dnn --model "$DATA/models/yolox-nano/yolox_nano.onnx") ;;
+  *) echo "eval-real: DETECTOR is hog or dnn" >&2; exit 2 ;;
+esac
+
+rm -rf "$OUT"
+mkdir -p "$OUT"
+RUNS=()
+# run CLIP MODE SOURCE [PPD-RECORD OPTIONS...]
+run() {
+  local clip=$1 mode=$2 source=$3
+  shift 3
+  local dir=$OUT/$mode/$clip
+  mkdir -p "$dir"
+  local t0=$SECONDS
+  if ! "$RECORD" --quiet --no-clips --diary "$dir/diary.db" --metas "$dir/metas.jsonl" "${DETECT[@]}" "$@" \
+      "$source" 2>"$dir/record.log"; then
+    echo "eval-real: ppd-record failed on $clip ($mode); see $dir/record.log" >&2
+    tail -5 "$dir/record.log" >&2
+    exit 1
+  fi
+  echo "  $mode $clip: $(wc -l <"$dir/metas.jsonl") frames in $((SECONDS - t0)) s"
+  RUNS+=(--run "$clip" "$mode" "$dir/metas.jsonl" "$dir/diary.db")
+}
+
+echo "eval-real: plugins $BUILD/plugins, detector $DETECTOR, runs in $OUT"
+start=$SECONDS
+for clip in solidWhiteRight udacity-project-small1 udacity-project-small2 udacity-project-cut test_video; do
+  run "$clip" uncal "$DATA/dashcam/$clip.mp4"
+done
+run kitti-00 uncal "$DATA/kitti-odometry/00" --no-calibration
+run kitti-06 uncal "$DATA/kitti-odometry/06" --no-calibration
+# With the calibration: KITTI's calib.txt and 1.65 m (ppd-record's default for
+# a KITTI folder, as pipelines/kitti.sh runs it). The dashcam clips have none.
+run kitti-00 calib "$DATA/kitti-odometry/00"
+run kitti-06 calib "$DATA/kitti-odometry/06"
+echo "recorded in $((SECONDS - start)) s"
+
+echo
+echo "uncal: no calibration given; calib: with the calibration. set D development (tuned on), U untouched."
+echo "speed%: mean relative error of the per-frame speed vs the label, rms%: its RMS; 80-125: seconds whose"
+echo "mean speed is in 80-125 km/h (freeway clips); dist%: the diary's distance vs the label; stopped: the"
+echo "diary's time stopped; found/miss/F: events found / missed / false (same type, intervals overlap, one"
+echo "to one); F/min: false events per minute; ids/car: confirmed track ids (median box >= the labels' size)"
+echo "per labelled car; dup: longest run of frames two confirmed tracks overlap (IoU > 0.5)."
+"$SCORER" --labels "$LABELS" --data "$DATA" "${RUNS[@]}"
