@@ -24,6 +24,11 @@ struct LabelEvent {
   std::string type;
   double start = 0, end = 0;  // s, stream time
   bool required = true;       // false: "don't care" (neither missed nor false)
+  // The widest interval the event can span given the labels' uncertainty
+  // (monocular ranges): overlap is judged on it, IoU on start-end. NaN: start, end.
+  double match_start = NAN, match_end = NAN;
+  double lo() const { return std::isfinite(match_start) ? std::min(match_start, start) : start; }
+  double hi() const { return std::isfinite(match_end) ? std::max(match_end, end) : end; }
 };
 
 struct ClipLabel {
@@ -101,7 +106,8 @@ struct EventMatch {
 };
 
 // A detected event matches a label of the same type whose interval it
-// overlaps (any positive overlap); one to one, the pairs of largest IoU first.
+// overlaps (any positive overlap with the label's widest interval, lo()-hi());
+// one to one, the pairs of largest IoU (with start-end) first.
 // A match with a required label is found (found_iou03 too when the IoU is
 // >= 0.3), with an optional one neither found nor false; an unmatched
 // detection is false; an unmatched required label is missed.
@@ -114,7 +120,7 @@ inline EventMatch matchEvents(const std::vector<LabelEvent>& labels, const std::
   for (std::size_t l = 0; l < labels.size(); l++)
     for (std::size_t d = 0; d < det.size(); d++)
       if (labels[l].type == det[d].type &&
-          intervalOverlap(labels[l].start, labels[l].end, det[d].start, det[d].end) > 0)
+          intervalOverlap(labels[l].lo(), labels[l].hi(), det[d].start, det[d].end) > 0)
         pairs.push_back({intervalIoU(labels[l].start, labels[l].end, det[d].start, det[d].end), l, d});
   std::stable_sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.iou > b.iou; });
   std::vector<int> label_of(det.size(), -1), det_of(labels.size(), -1);
@@ -284,6 +290,8 @@ inline std::vector<ClipLabel> parseLabels(const Json& root) {
         le.type = str(e, "type");
         le.start = num(e, "start");
         le.end = num(e, "end");
+        le.match_start = num(e, "match_start");
+        le.match_end = num(e, "match_end");
         const Json* req = e.find("required");
         le.required = !(req && req->isBool() && !req->asBool());
         if (le.type.empty() || !(le.end > le.start)) throw std::runtime_error("labels: a bad event in " + L.name);

@@ -54,6 +54,18 @@ TEST(EvalReal, EventsMatchByTypeAndOverlapOneToOne) {
   EXPECT_EQ(m.missed, 1);  // the cut-in
 }
 
+TEST(EvalReal, TheWidestIntervalDecidesOverlapTheNominalOneIoU) {
+  LabelEvent l{"overtaken", 3.0, 5.0, true};
+  l.match_end = 6.8;
+  EventMatch m = matchEvents({l}, {{"overtaken", 5.2, 8.0}});
+  EXPECT_EQ(m.found, 1);
+  EXPECT_EQ(m.found_iou03, 0);  // no overlap with 3.0-5.0
+  m = matchEvents({l}, {{"overtaken", 6.9, 8.0}});
+  EXPECT_EQ(m.found, 0);
+  EXPECT_EQ(m.missed, 1);
+  EXPECT_EQ(m.false_events, 1);
+}
+
 TEST(EvalReal, OptionalLabelsAreNeitherMissedNorFalse) {
   const std::vector<LabelEvent> labels = {{"overtaken", 0.0, 1.8, false}};
   EventMatch m = matchEvents(labels, {});
