@@ -34,6 +34,7 @@ libppd_sources = files(
   'events/subevents.cpp',
   'events/str_tree.cpp',
   'events/recogniser.cpp',
+  'events/definitions.cpp',
   'events/sim_input.cpp',
   'events/evaluation.cpp',
   'events/trajectories.cpp',

@@ -27,29 +27,51 @@ bool shareAnActor(const Detection& a, const Detection& b) {
   return false;
 }
 
-enum class Placement { New, Dropped, Continued };
+enum class Placement { New, Dropped, Continued, Rejected };
+
+// The checks at report time, when the frames are known.
+struct ReportCheck {
+  const WorldHistory* world = nullptr;
+  const DefinitionSettings* definitions = nullptr;
+  DefinitionFailure why = DefinitionFailure::Holds;  // of the last Rejected
+};
 
 // Where a newly decided detection goes among the reported ones: merged into
 // the one of its event it continues (`*which` set), dropped when it overlaps
-// one without continuing it, or new. The one place both the online
-// recogniser and the offline `suppress` decide this.
-Placement place(std::vector<Detection>& reported, const Detection& d, double join, std::size_t* which) {
+// one without continuing it, or new. With a check, what would be reported
+// (the new detection, or the event it lengthens) must satisfy its definition,
+// clamped to the frames seen, else it is Rejected and nothing changes. The
+// one place both the online recogniser and the offline `suppress` decide this.
+Placement place(std::vector<Detection>& reported, Detection& d, double join, std::size_t* which,
+                ReportCheck* check) {
   for (std::size_t i = 0; i < reported.size(); i++) {
     Detection& r = reported[i];
     if (r.event != d.event || d.start < r.start || d.start > r.end + join || !shareAnActor(r, d)) continue;
     if (d.end <= r.end) return Placement::Dropped;  // nothing new
-    r.end = d.end;
-    r.confidence = std::max(r.confidence, d.confidence);
-    r.deterministic = r.deterministic || d.deterministic;
+    Detection merged = r;
+    merged.end = d.end;
+    merged.confidence = std::max(r.confidence, d.confidence);
+    merged.deterministic = r.deterministic || d.deterministic;
     for (uint64_t a : d.actors)
-      if (r.actors.size() < 4 && std::find(r.actors.begin(), r.actors.end(), a) == r.actors.end()) r.actors.push_back(a);
-    if (r.cause == ObjectClass::None) r.cause = d.cause;
-    r.decided_at = d.decided_at;
+      if (merged.actors.size() < 4 && std::find(merged.actors.begin(), merged.actors.end(), a) == merged.actors.end())
+        merged.actors.push_back(a);
+    if (merged.cause == ObjectClass::None) merged.cause = d.cause;
+    merged.decided_at = d.decided_at;
+    if (check && check->world) {
+      check->why = checkDefinition(merged, *check->world, *check->definitions);
+      if (check->why != DefinitionFailure::Holds) return Placement::Rejected;
+      if (merged.end <= r.end) return Placement::Dropped;  // clamped: nothing new
+    }
+    r = std::move(merged);
     *which = i;
     return Placement::Continued;
   }
   for (const Detection& r : reported)
     if (r.event == d.event && overlap(r, d)) return Placement::Dropped;
+  if (check && check->world) {
+    check->why = checkDefinition(d, *check->world, *check->definitions);
+    if (check->why != DefinitionFailure::Holds) return Placement::Rejected;
+  }
   return Placement::New;
 }
 
@@ -415,12 +437,14 @@ Detection score(const EventModel& ev, const Example& ex) {
   return d;
 }
 
-std::vector<Detection> suppress(std::vector<Detection> d, double join) {
+std::vector<Detection> suppress(std::vector<Detection> d, double join, const WorldHistory* world,
+                                const DefinitionSettings& definitions) {
   std::stable_sort(d.begin(), d.end(), [](const Detection& a, const Detection& b) { return a.decided_at < b.decided_at; });
   std::vector<Detection> kept;
+  ReportCheck check{world, &definitions};
   for (Detection& x : d) {
     std::size_t which = 0;
-    if (place(kept, x, join, &which) != Placement::New) continue;
+    if (place(kept, x, join, &which, &check) != Placement::New) continue;
     x.id = kept.size() + 1;
     kept.push_back(std::move(x));
   }
@@ -465,6 +489,7 @@ Recogniser::Recogniser(const Model& model, RecogniserOptions options)
 
 std::vector<Detection> Recogniser::push(const FrameObs& f) {
   ego_.push(f);
+  world_.push(f);
   detector_.push(f);
   now_ = detector_.now();
   for (SubEventInterval& s : detector_.takeClosed()) {
@@ -477,6 +502,7 @@ std::vector<Detection> Recogniser::push(const FrameObs& f) {
   closed_.erase(std::remove_if(closed_.begin(), closed_.end(), [&](const SubEventInterval& s) { return s.end < horizon; }),
                 closed_.end());
   ego_.forget(horizon - 1.0);
+  world_.forget(horizon - 1.0);
   reported_.erase(std::remove_if(reported_.begin(), reported_.end(), [&](const Detection& d) { return d.end < horizon; }),
                   reported_.end());
   return decide(false);
@@ -489,6 +515,12 @@ std::vector<Detection> Recogniser::finish() {
     closed_.push_back(s);
   }
   return decide(true);
+}
+
+std::vector<Rejection> Recogniser::takeRejections() {
+  std::vector<Rejection> out;
+  out.swap(rejections_);
+  return out;
 }
 
 std::vector<Detection> Recogniser::decide(bool all) {
@@ -518,8 +550,12 @@ std::vector<Detection> Recogniser::decide(bool all) {
       if (!(opt_.probabilistic ? d.confidence >= thr : d.deterministic)) continue;
       d.decided_at = a.end + ctx_.after;
       std::size_t which = 0;
-      switch (place(reported_, d, ctx_.join, &which)) {
+      ReportCheck check{opt_.check_definitions ? &world_ : nullptr, &opt_.definitions};
+      switch (place(reported_, d, ctx_.join, &which, &check)) {
         case Placement::Dropped:
+          break;
+        case Placement::Rejected:
+          rejections_.push_back({d.event, d.start, d.end, d.confidence, check.why});
           break;
         case Placement::Continued:
           ego_.fill(reported_[which]);

@@ -275,6 +275,7 @@ Clip toClip(const SubEventModel& model, const ObservedClip& clip) {
   c.id = clip.id;
   c.intervals = detectSubEvents(model, clip.frames);
   c.labels = clip.labels;
+  for (const FrameObs& f : clip.frames) c.world.push(f);
   return c;
 }
 

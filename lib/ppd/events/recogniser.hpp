@@ -10,6 +10,7 @@
 // learned from the labels.
 #pragma once
 
+#include "ppd/events/definitions.hpp"
 #include "ppd/events/str_tree.hpp"
 #include "ppd/events/subevents.hpp"
 #include "ppd/json.hpp"
@@ -56,6 +57,8 @@ struct Clip {
   std::string id;
   std::vector<SubEventInterval> intervals;
   std::vector<LabelledInterval> labels;
+  // Its frames, for the checks at report time (empty when not known).
+  WorldHistory world;
 };
 
 struct EventModel {
@@ -146,8 +149,12 @@ Detection score(const EventModel& ev, const Example& ex);
 // What the online recogniser reports, offline: in the order they are decided,
 // a detection continuing an earlier one of its event (ContextSettings::join)
 // is merged into it, one overlapping an earlier one is dropped. Ids are given
-// from 1 in that order.
-std::vector<Detection> suppress(std::vector<Detection> d, double join = ContextSettings().join);
+// from 1 in that order. With `world` (the clip's frames), what would be
+// reported — a new event, or an event lengthened — must pass
+// checkDefinition() as online, else it is not.
+std::vector<Detection> suppress(std::vector<Detection> d, double join = ContextSettings().join,
+                                const WorldHistory* world = nullptr,
+                                const DefinitionSettings& definitions = DefinitionSettings());
 
 // The events of a stream of reports: the last report of each id, in the order
 // the ids first appeared.
@@ -157,6 +164,19 @@ struct RecogniserOptions {
   bool probabilistic = true;
   double threshold = -1;     // < 0: each event's own
   double lookback = -1;      // < 0: the model's
+  // Report only what satisfies its definition (definitions.hpp); false
+  // reports what the trees say, as before the checks existed.
+  bool check_definitions = true;
+  DefinitionSettings definitions;
+};
+
+// A detection the checks kept from being reported (or from updating its
+// event), and why.
+struct Rejection {
+  std::string event;
+  double start = 0, end = 0;
+  double confidence = 0;
+  DefinitionFailure why = DefinitionFailure::Holds;
 };
 
 // Online: frames in order; returns the events recognised at each frame. An
@@ -170,6 +190,8 @@ class Recogniser {
   std::vector<Detection> push(const FrameObs& f);
   std::vector<Detection> finish();
   const Model& model() const { return model_; }
+  // Detections the definitions turned down since the last call.
+  std::vector<Rejection> takeRejections();
 
  private:
   std::vector<Detection> decide(bool all);
@@ -178,6 +200,8 @@ class Recogniser {
   ContextSettings ctx_;
   SubEventDetector detector_;
   EgoHistory ego_;
+  WorldHistory world_;
+  std::vector<Rejection> rejections_;
   std::vector<SubEventInterval> closed_;   // within the look-back
   std::vector<SubEventInterval> pending_;  // anchors awaiting their decision
   std::vector<Detection> reported_;        // for suppression, within the look-back

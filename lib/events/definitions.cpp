@@ -1,0 +1,218 @@
+#include "ppd/events/definitions.hpp"
+
+#include "ppd/events/recogniser.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+namespace ppd::ev {
+
+void WorldHistory::push(const FrameObs& f) {
+  if (!seen_) first_t_ = f.t;
+  seen_ = true;
+  last_t_ = f.t;
+  ego_.push_back({f.t, f.speed, f.accel});
+  for (const TrackObs& o : f.tracks) {
+    // A track without a road position yet is not seen in this frame.
+    if (!std::isfinite(o.x) || !std::isfinite(o.z) || !std::isfinite(o.vx) || !std::isfinite(o.vz)) continue;
+    actors_[o.id].push_back({f.t, o.x, o.z, o.vx, o.vz, f.speed});
+  }
+}
+
+void WorldHistory::forget(double before) {
+  while (ego_.size() > 1 && ego_.front().t < before) ego_.pop_front();
+  for (auto it = actors_.begin(); it != actors_.end();) {
+    std::deque<ActorSample>& a = it->second;
+    while (!a.empty() && a.front().t < before) a.pop_front();
+    it = a.empty() ? actors_.erase(it) : std::next(it);
+  }
+}
+
+const std::deque<WorldHistory::ActorSample>* WorldHistory::actor(uint64_t id) const {
+  const auto it = actors_.find(id);
+  return it == actors_.end() ? nullptr : &it->second;
+}
+
+const char* definitionFailureName(DefinitionFailure f) {
+  switch (f) {
+    case DefinitionFailure::Holds: return "holds";
+    case DefinitionFailure::OutsideTheStream: return "outside the stream";
+    case DefinitionFailure::ZeroLength: return "zero length";
+    case DefinitionFailure::NoEgoMotion: return "no ego motion";
+    case DefinitionFailure::BrakingTooSoft: return "peak deceleration below 0.4 g";
+    case DefinitionFailure::NoStandstill: return "not below the stop speed within 3 s of the peak";
+    case DefinitionFailure::NotStoppedLongEnough: return "not stopped for 15 s";
+    case DefinitionFailure::AccelerationTooShort: return "not at 0.3 g for 1 s";
+    case DefinitionFailure::NoActor: return "no actor track";
+    case DefinitionFailure::NotSameDirection: return "actor not moving in the ego's direction";
+    case DefinitionFailure::NotPassing: return "no pass: relative motion the wrong way";
+    case DefinitionFailure::NoSidewaysMotion: return "actor not moving sideways into the lane";
+    case DefinitionFailure::NotEndingInLane: return "actor not in the ego's lane 0-30 m ahead at the end";
+    case DefinitionFailure::NotStartingOutside: return "actor never outside the ego's lane";
+    case DefinitionFailure::TimeToCollisionTooLong: return "time to collision not below 2 s for 0.2 s";
+    case DefinitionFailure::HeadwayTooLong: return "headway not below 1 s for 3 s";
+  }
+  return "?";
+}
+
+namespace {
+
+// The samples of `all` with time in [lo, hi], by index range.
+template <class Sample>
+std::pair<std::size_t, std::size_t> within(const std::deque<Sample>& all, double lo, double hi) {
+  auto a = std::lower_bound(all.begin(), all.end(), lo, [](const Sample& s, double t) { return s.t < t; });
+  auto b = std::upper_bound(a, all.end(), hi, [](double t, const Sample& s) { return t < s.t; });
+  return {std::size_t(a - all.begin()), std::size_t(b - all.begin())};
+}
+
+// Mean of `value` over the samples within half of `window` of sample i, all
+// of `all` (not only the interval's) taking part.
+template <class Sample, class Value>
+double smoothedAt(const std::deque<Sample>& all, std::size_t i, double window, Value value) {
+  const double t = all[i].t;
+  double sum = 0;
+  int n = 0;
+  for (std::size_t k = i; k < all.size() && all[k].t <= t + 0.5 * window; k++, n++) sum += value(all[k]);
+  for (std::size_t k = i; k-- > 0 && all[k].t >= t - 0.5 * window; n++) sum += value(all[k]);
+  return sum / n;
+}
+
+// The longest run of consecutive samples in [a, b) for which `ok(i)` holds,
+// in seconds of whole frames: each sample stands for the step to the next
+// one. A step longer than `max_step` (time the actor went unseen) breaks the
+// run, and counts as `max_step` at most.
+template <class Sample, class Ok>
+double longestRun(const std::deque<Sample>& all, std::size_t a, std::size_t b, double max_step, Ok ok) {
+  auto frame = [&](std::size_t i) {
+    const double step = i + 1 < all.size() ? all[i + 1].t - all[i].t : i > 0 ? all[i].t - all[i - 1].t : 0.0;
+    return std::min(step, max_step);
+  };
+  double best = 0, run = 0;
+  for (std::size_t i = a; i < b; i++) {
+    if (!ok(i)) {
+      run = 0;
+      continue;
+    }
+    const bool continues = run > 0 && all[i].t - all[i - 1].t <= max_step;
+    run = (continues ? run : 0.0) + frame(i);
+    best = std::max(best, run);
+  }
+  return best;
+}
+
+template <class Sample, class Value>
+double medianOf(const std::deque<Sample>& all, std::size_t a, std::size_t b, Value value) {
+  std::vector<double> v;
+  for (std::size_t i = a; i < b; i++) v.push_back(value(all[i]));
+  std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+bool isSuddenStop(const std::string& e) {
+  return e == "sudden-stop" || e == "sudden-stop-pedestrian" || e == "sudden-stop-vehicle";
+}
+
+DefinitionFailure checkEgo(const Detection& d, const WorldHistory& w, const DefinitionSettings& s) {
+  const sim::EventRules& r = s.rules;
+  const auto& ego = w.ego();
+  const auto [a, b] = within(ego, d.start - s.margin, d.end + s.margin);
+  if (a >= b) return DefinitionFailure::NoEgoMotion;
+  auto accel = [&](std::size_t i) {
+    return smoothedAt(ego, i, s.smoothing, [](const WorldHistory::EgoSample& x) { return x.accel; });
+  };
+  if (isSuddenStop(d.event)) {
+    std::size_t peak = a;
+    double lowest = std::numeric_limits<double>::infinity();
+    for (std::size_t i = a; i < b; i++)
+      if (const double v = accel(i); v < lowest) {
+        lowest = v;
+        peak = i;
+      }
+    if (-lowest < r.sudden_stop_peak) return DefinitionFailure::BrakingTooSoft;
+    for (std::size_t i = peak; i < ego.size() && ego[i].t <= ego[peak].t + r.sudden_stop_window; i++)
+      if (ego[i].speed < r.stop_speed) return DefinitionFailure::Holds;
+    return DefinitionFailure::NoStandstill;
+  }
+  if (d.event == "long-stopping") {
+    const double run = longestRun(ego, a, b, s.max_unseen, [&](std::size_t i) { return ego[i].speed < r.long_stop_speed; });
+    return run >= r.long_stop_duration ? DefinitionFailure::Holds : DefinitionFailure::NotStoppedLongEnough;
+  }
+  // sudden-acceleration
+  const double run = longestRun(ego, a, b, s.max_unseen, [&](std::size_t i) { return accel(i) >= r.sudden_accel_peak; });
+  return run >= r.sudden_accel_hold ? DefinitionFailure::Holds : DefinitionFailure::AccelerationTooShort;
+}
+
+DefinitionFailure checkActor(const Detection& d, const WorldHistory& w, const DefinitionSettings& s) {
+  const sim::EventRules& r = s.rules;
+  const std::deque<WorldHistory::ActorSample>* track = d.actors.empty() ? nullptr : w.actor(d.actors.front());
+  if (!track) return DefinitionFailure::NoActor;
+  const auto& t = *track;
+  const auto [a, b] = within(t, d.start - s.margin, d.end + s.margin);
+  if (a >= b) return DefinitionFailure::NoActor;
+  const double half_lane = 0.5 * s.lane_width;
+  using A = WorldHistory::ActorSample;
+
+  if (d.event == "overtake" || d.event == "overtaken" || d.event == "cut-in") {
+    // Over the ground, in the ego's axes: relative plus the ego's own velocity.
+    const double forward = medianOf(t, a, b, [](const A& x) { return x.vz + x.ego_speed; });
+    const double sideways = medianOf(t, a, b, [](const A& x) { return x.vx; });
+    const double ego_speed = medianOf(t, a, b, [](const A& x) { return x.ego_speed; });
+    const double floor = std::max(s.same_direction_speed, s.same_direction_fraction * ego_speed);
+    if (!(forward > floor && forward > std::abs(sideways))) return DefinitionFailure::NotSameDirection;
+  }
+  if (d.event == "overtake" || d.event == "overtaken") {
+    const double closing = medianOf(t, a, b, [](const A& x) { return x.vz; });
+    const bool passing = d.event == "overtake" ? closing < 0 : closing > 0;
+    return passing ? DefinitionFailure::Holds : DefinitionFailure::NotPassing;
+  }
+  if (d.event == "cut-in") {
+    const A& last = t[b - 1];
+    if (!(std::abs(last.x) < half_lane && last.z >= 0 && last.z <= r.cut_in_range))
+      return DefinitionFailure::NotEndingInLane;
+    std::size_t outside = b;
+    for (std::size_t i = a; i < b && outside == b; i++)
+      if (std::abs(t[i].x) >= half_lane) outside = i;
+    if (outside == b) return DefinitionFailure::NotStartingOutside;
+    // From the first moment outside to the end: sideways into the lane.
+    const double dt = last.t - t[outside].t;
+    const double inwards = dt > 0 ? (std::abs(t[outside].x) - std::abs(last.x)) / dt : 0.0;
+    return inwards > r.lateral_motion ? DefinitionFailure::Holds : DefinitionFailure::NoSidewaysMotion;
+  }
+  // Near collision and tailgating: the bumper gap from the metric range.
+  auto mean = [&](std::size_t i, auto value) { return smoothedAt(t, i, s.smoothing, value); };
+  auto gap = [&](std::size_t i) { return mean(i, [](const A& x) { return x.z; }) - r.ego_front; };
+  auto inLane = [&](std::size_t i) { return std::abs(mean(i, [](const A& x) { return x.x; })) < half_lane; };
+  if (d.event == "near-collision") {
+    const double run = longestRun(t, a, b, s.max_unseen, [&](std::size_t i) {
+      const double closing = -mean(i, [](const A& x) { return x.vz; });
+      return inLane(i) && closing > 0 && gap(i) < r.near_collision_ttc * closing;
+    });
+    return run >= r.near_collision_duration ? DefinitionFailure::Holds : DefinitionFailure::TimeToCollisionTooLong;
+  }
+  // tailgating
+  const double run = longestRun(t, a, b, s.max_unseen, [&](std::size_t i) {
+    const double v = t[i].ego_speed;
+    return inLane(i) && v > r.tailgate_min_speed && gap(i) < r.tailgate_headway * v;
+  });
+  return run >= r.tailgate_duration ? DefinitionFailure::Holds : DefinitionFailure::HeadwayTooLong;
+}
+
+}  // namespace
+
+DefinitionFailure checkDefinition(Detection& d, const WorldHistory& world, const DefinitionSettings& s) {
+  if (world.empty() || d.end < world.firstTime() || d.start > world.lastTime())
+    return DefinitionFailure::OutsideTheStream;
+  d.start = std::max(d.start, world.firstTime());
+  d.end = std::min(d.end, world.lastTime());
+  if (!(d.end > d.start)) return DefinitionFailure::ZeroLength;
+  if (isSuddenStop(d.event) || d.event == "long-stopping" || d.event == "sudden-acceleration")
+    return checkEgo(d, world, s);
+  if (d.event == "overtake" || d.event == "overtaken" || d.event == "cut-in" || d.event == "near-collision" ||
+      d.event == "tailgating")
+    return checkActor(d, world, s);
+  return DefinitionFailure::Holds;
+}
+
+}  // namespace ppd::ev

@@ -1,0 +1,106 @@
+// Checks at report time: a recognised event is reported only when the ego
+// motion and its actor's track satisfy the event's written definition
+// (docs/events.md, the thresholds of sim::EventRules). The trees learn events
+// from sub-events and can be fooled by what no training drive showed (a
+// parked car passed on a real street, steady freeway driving with a noisy
+// acceleration); the definition is the last word on what an event is.
+#pragma once
+
+#include "ppd/events/observation.hpp"
+#include "ppd/sim/labels.hpp"
+
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <string>
+
+namespace ppd::ev {
+
+struct Detection;  // recogniser.hpp, which includes this
+
+// What the checks need of the frames seen: the ego's speed and acceleration,
+// and every track's ego-relative position and velocity, over the look-back.
+class WorldHistory {
+ public:
+  struct EgoSample {
+    double t, speed, accel;
+  };
+  struct ActorSample {
+    double t, x, z, vx, vz;  // TrackObs's
+    double ego_speed;        // the ego's at that frame: world = relative + ego
+  };
+
+  void push(const FrameObs& f);
+  // Drops samples older than `before` (the stream's first time is kept).
+  void forget(double before);
+  bool empty() const { return !seen_; }
+  double firstTime() const { return first_t_; }  // the stream's first frame
+  double lastTime() const { return last_t_; }    // the latest frame
+  const std::deque<EgoSample>& ego() const { return ego_; }
+  // The samples of track `id` (frames it had a road position), or nullptr.
+  const std::deque<ActorSample>* actor(uint64_t id) const;
+
+ private:
+  bool seen_ = false;
+  double first_t_ = 0, last_t_ = 0;
+  std::deque<EgoSample> ego_;
+  std::map<uint64_t, std::deque<ActorSample>> actors_;
+};
+
+struct DefinitionSettings {
+  sim::EventRules rules;  // the thresholds of docs/events.md
+  // m: "same lane" is |Δd| < half of it. The simulator's lanes are 3.3–3.6 m,
+  // highway lanes 3.5–3.75 m; the ego-relative X of a track is all we have.
+  double lane_width = 3.5;
+  // s either side of the reported interval where the ego and the actor are
+  // looked at: the interval's ends are the anchor's shifted by learned mean
+  // offsets, so they miss the true ones by a fraction of a second.
+  double margin = 0.5;
+  // s: accelerations, gaps and closing speeds are means over this window
+  // before a threshold is applied. One frame's odometry or tracker noise
+  // (σ 0.3 m/s² in the noise model, more on real video) must not make or
+  // break a 0.2 s run or a peak.
+  double smoothing = 0.3;
+  // s an actor may go unobserved inside a run (the detector misses a car
+  // for a frame or two); as long as the sub-event detector's gap.
+  double max_unseen = 0.5;
+  // Same direction as the ego: the actor's forward speed over the ground
+  // (median over the interval) above both of these. A parked car reads the
+  // relative velocity's scale error times the ego speed; monocular ranging
+  // is off by 3 % (noise model) to 10–20 % (real video), so a quarter of the
+  // ego speed is clear of it, and 3 m/s of the velocity noise (σ 0.3 m/s +
+  // 0.02 m/s per m) when the ego is slow. The slowest car the library
+  // overtakes goes at 41 % of the ego's speed (7 against 17 m/s).
+  double same_direction_speed = 3.0;        // m/s
+  double same_direction_fraction = 0.25;    // of the ego's median speed
+};
+
+// Why an event was not reported, or Holds.
+enum class DefinitionFailure {
+  Holds,
+  OutsideTheStream,     // nothing of it lies between the first and the last frame
+  ZeroLength,           // empty once clamped to the frames seen
+  NoEgoMotion,          // no ego samples in its interval
+  BrakingTooSoft,       // sudden stop: peak deceleration below 0.4 g
+  NoStandstill,         // sudden stop: not below 0.5 m/s within 3 s of the peak
+  NotStoppedLongEnough, // long stopping: not below 0.3 m/s for 15 s
+  AccelerationTooShort, // sudden acceleration: not ≥ 0.3 g for 1 s
+  NoActor,              // an event about a track without one (or never seen)
+  NotSameDirection,     // overtake, overtaken, cut-in: a parked or oncoming car
+  NotPassing,           // overtake: the ego does not gain on it; overtaken: it does not gain on the ego
+  NoSidewaysMotion,     // cut-in: not moving into the lane at > 0.2 m/s
+  NotEndingInLane,      // cut-in: not in the ego's lane 0–30 m ahead at its end
+  NotStartingOutside,   // cut-in: never outside the ego's lane
+  TimeToCollisionTooLong,  // near collision: not below 2.0 s for 0.2 s
+  HeadwayTooLong,       // tailgating: not below 1.0 s for 3 s above 5 m/s
+};
+const char* definitionFailureName(DefinitionFailure f);
+
+// Clamps `d`'s interval to the frames `world` has seen (an event neither
+// starts before the stream's first frame nor ends after its latest), then
+// checks it against its event's definition. Events this does not know (taught
+// by a user) get the interval checks only.
+DefinitionFailure checkDefinition(Detection& d, const WorldHistory& world,
+                                  const DefinitionSettings& s = DefinitionSettings());
+
+}  // namespace ppd::ev
