@@ -2,6 +2,7 @@
 // gain, ITI against batch induction, a sub-event classifier on a toy case, the
 // probabilistic recursion on a hand-built tree, the model file, and the online
 // recogniser against the offline one.
+#include "ppd/events/definitions.hpp"
 #include "ppd/events/evaluation.hpp"
 #include "ppd/events/recogniser.hpp"
 #include "ppd/events/sim_input.hpp"
@@ -16,6 +17,7 @@
 #include <fstream>
 #include <functional>
 #include <limits>
+#include <random>
 
 using namespace ppd;
 using namespace ppd::ev;
@@ -387,7 +389,8 @@ TEST(Model, LearnsSuddenStopsAndTheOnlineRecogniserAgrees) {
     std::vector<Detection> offline;
     for (const Detection& d : candidates(m, f.clips[i].intervals, &ego))
       if (d.confidence >= m.find(d.event)->threshold) offline.push_back(d);
-    offline = suppress(offline, m.context.join);
+    // Both check the events against their definitions at report time.
+    offline = suppress(offline, m.context.join, &f.clips[i].world);
     Recogniser r(m);
     std::vector<Detection> online;
     for (const FrameObs& o : c.frames)
@@ -471,4 +474,358 @@ TEST(Evaluation, MatchingIsOneToOne) {
   EXPECT_EQ(c.tp, 0);
   c = match({det(9, 15, 0.9)}, labels, Overlap::Coverage);
   EXPECT_EQ(c.tp, 1);
+}
+
+// ---------------------------------------------------------------------------
+// Checks at report time (definitions.hpp): for each rule, a trajectory where
+// the event holds, and a near miss that breaks only that rule.
+
+namespace {
+
+// A car of a synthetic drive: constant world speed along the road, its
+// lateral offset ramping from `x0` to `x1` over [change_at, change_at + change_for].
+struct SynthCar {
+  uint64_t id = 1;
+  ObjectClass cls = ObjectClass::Vehicle;
+  double ahead = 20;  // m, its near face ahead of the camera at t = 0
+  double speed = 0;   // m/s over the ground, along the ego's heading
+  double x0 = 0, x1 = 0, change_at = 1e9, change_for = 1;
+};
+
+// Frames at `fps` for `seconds`: the ego from `v0` with acceleration
+// `accel(t)` (never below standstill), the cars as the tracker would give
+// them (relative position and velocity) while they are from 10 m behind to
+// 80 m ahead.
+std::vector<FrameObs> synthDrive(double seconds, double fps, double v0, const std::function<double(double)>& accel,
+                                 const std::vector<SynthCar>& cars = {}, double t0 = 0) {
+  std::vector<FrameObs> out;
+  double v = v0, s = 0;
+  const double dt = 1.0 / fps;
+  for (int i = 0; i * dt <= seconds + 1e-9; i++) {
+    const double t = i * dt;
+    FrameObs f;
+    f.index = i;
+    f.t = t0 + t;
+    f.speed = v;
+    f.accel = v > 0 || accel(t) > 0 ? accel(t) : 0.0;
+    f.z = s;
+    for (const SynthCar& c : cars) {
+      const double u = std::clamp((t - c.change_at) / c.change_for, 0.0, 1.0);
+      TrackObs o;
+      o.id = c.id;
+      o.cls = c.cls;
+      o.x = c.x0 + (c.x1 - c.x0) * u;
+      o.vx = u > 0 && u < 1 ? (c.x1 - c.x0) / c.change_for : 0.0;
+      o.z = c.ahead + c.speed * t - s;
+      o.vz = c.speed - v;
+      if (o.z > -10 && o.z < 80) f.tracks.push_back(o);
+    }
+    out.push_back(f);
+    s += v * dt;
+    v = std::max(0.0, v + accel(t) * dt);
+  }
+  return out;
+}
+
+WorldHistory historyOf(const std::vector<FrameObs>& frames) {
+  WorldHistory w;
+  for (const FrameObs& f : frames) w.push(f);
+  return w;
+}
+
+DefinitionFailure check(const std::string& event, double start, double end, const std::vector<FrameObs>& frames,
+                        uint64_t actor = 0) {
+  Detection d;
+  d.event = event;
+  d.start = start;
+  d.end = end;
+  if (actor) d.actors = {actor};
+  return checkDefinition(d, historyOf(frames), DefinitionSettings());
+}
+
+// Braking at `rate` from `from` s on (to a standstill: the ego never reverses).
+std::function<double(double)> braking(double from, double rate) {
+  return [=](double t) { return t >= from ? -rate : 0.0; };
+}
+
+}  // namespace
+
+TEST(Definitions, SuddenStopNeedsAHardPeakAndAStandstillWithin3s) {
+  // 12 m/s braking at 6 m/s² from t = 2: stopped at t = 4.
+  const auto stop = synthDrive(8, 10, 12, braking(2, 6));
+  EXPECT_EQ(check("sudden-stop-vehicle", 2, 4, stop), DefinitionFailure::Holds);
+  EXPECT_EQ(check("sudden-stop-pedestrian", 2, 4, stop), DefinitionFailure::Holds);
+  // solidWhiteRight's: steady freeway speed, a 2.85 m/s² dip.
+  const auto dip = synthDrive(8, 30, 22, [](double t) { return t > 3 && t < 4 ? -2.85 : 0.0; });
+  EXPECT_EQ(check("sudden-stop-vehicle", 3, 4, dip), DefinitionFailure::BrakingTooSoft);
+  // Hard, but only from 20 to 8 m/s: no standstill.
+  const auto slowdown = synthDrive(8, 10, 20, [](double t) { return t > 2 && t < 4 ? -6.0 : 0.0; });
+  EXPECT_EQ(check("sudden-stop", 2, 4, slowdown), DefinitionFailure::NoStandstill);
+  // Hard at first, then a slow roll to a stop 6 s after the peak.
+  const auto late = synthDrive(12, 10, 14, [](double t) { return t < 2 ? 0.0 : t < 2.5 ? -5.0 : -1.6; });
+  EXPECT_EQ(check("sudden-stop", 2, 9.5, late), DefinitionFailure::NoStandstill);
+  // One frame's odometry spike at cruising speed is no peak.
+  const auto spike = synthDrive(6, 30, 0.4, [](double t) { return std::abs(t - 3) < 0.02 ? -6.0 : 0.0; });
+  EXPECT_EQ(check("sudden-stop", 2.9, 3.1, spike), DefinitionFailure::BrakingTooSoft);
+}
+
+TEST(Definitions, SuddenStopPeakIsRobustToAccelerationNoise) {
+  // The noise model's σ = 0.3 m/s² on a true 5.5 m/s² stop: still a peak.
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  auto frames = synthDrive(8, 10, 12, braking(2, 5.5));
+  for (FrameObs& f : frames) f.accel += noise(rng);
+  EXPECT_EQ(check("sudden-stop-vehicle", 2, 4.2, frames), DefinitionFailure::Holds);
+  // And a 3.0 m/s² stop with the same noise is still not one.
+  auto soft = synthDrive(8, 10, 8, braking(2, 3.0));
+  for (FrameObs& f : soft) f.accel += noise(rng);
+  EXPECT_EQ(check("sudden-stop-vehicle", 2, 4.7, soft), DefinitionFailure::BrakingTooSoft);
+}
+
+TEST(Definitions, LongStoppingNeeds15sBelow03mps) {
+  const auto sixteen = synthDrive(20, 10, 0, [](double) { return 0.0; });
+  EXPECT_EQ(check("long-stopping", 2, 18, sixteen), DefinitionFailure::Holds);
+  auto fourteen = sixteen;
+  for (FrameObs& f : fourteen)
+    if (f.t > 16) f.speed = 2.0;  // moving off 14 s after the start of the interval
+  EXPECT_EQ(check("long-stopping", 2, 18, fourteen), DefinitionFailure::NotStoppedLongEnough);
+}
+
+TEST(Definitions, SuddenAccelerationNeeds03gFor1s) {
+  const auto hard = synthDrive(8, 10, 0, [](double t) { return t > 2 && t < 4 ? 3.5 : 0.0; });
+  EXPECT_EQ(check("sudden-acceleration", 2, 4, hard), DefinitionFailure::Holds);
+  const auto brief = synthDrive(8, 10, 0, [](double t) { return t > 2 && t < 2.6 ? 3.5 : 0.0; });
+  EXPECT_EQ(check("sudden-acceleration", 2, 2.6, brief), DefinitionFailure::AccelerationTooShort);
+  const auto firm = synthDrive(8, 10, 0, [](double t) { return t > 2 && t < 5 ? 2.5 : 0.0; });
+  EXPECT_EQ(check("sudden-acceleration", 2, 5, firm), DefinitionFailure::AccelerationTooShort);
+}
+
+TEST(Definitions, PassingAParkedCarIsNoOvertake) {
+  SynthCar slow;
+  slow.ahead = 30;
+  slow.speed = 8;
+  slow.x0 = slow.x1 = 3.4;  // the next lane
+  const auto pass = synthDrive(8, 10, 16, [](double) { return 0.0; }, {slow});
+  EXPECT_EQ(check("overtake", 0.5, 6, pass, 1), DefinitionFailure::Holds);
+  SynthCar parked = slow;
+  parked.speed = 0;
+  parked.ahead = 60;
+  const auto street = synthDrive(8, 10, 16, [](double) { return 0.0; }, {parked});
+  EXPECT_EQ(check("overtake", 2.5, 5, street, 1), DefinitionFailure::NotSameDirection);
+  SynthCar oncoming = parked;
+  oncoming.speed = -12;
+  oncoming.ahead = 75;
+  const auto road = synthDrive(4, 10, 16, [](double) { return 0.0; }, {oncoming});
+  EXPECT_EQ(check("overtake", 1.5, 3, road, 1), DefinitionFailure::NotSameDirection);
+  // A car we fall behind is not one we overtake.
+  SynthCar fast = slow;
+  fast.speed = 20;
+  fast.ahead = 6;
+  const auto behind = synthDrive(4, 10, 16, [](double) { return 0.0; }, {fast});
+  EXPECT_EQ(check("overtake", 0.5, 3, behind, 1), DefinitionFailure::NotPassing);
+  EXPECT_EQ(check("overtake", 0.5, 3, pass), DefinitionFailure::NoActor);
+}
+
+TEST(Definitions, OvertakenNeedsACarFasterThanTheEgoInItsDirection) {
+  SynthCar fast;
+  fast.ahead = -8;
+  fast.speed = 18;
+  fast.x0 = fast.x1 = -3.4;
+  const auto passed = synthDrive(6, 10, 11, [](double) { return 0.0; }, {fast});
+  EXPECT_EQ(check("overtaken", 0.5, 4, passed, 1), DefinitionFailure::Holds);
+  // Parked cars that a tracker's id switch placed behind, then ahead: world speed 0.
+  SynthCar parked = fast;
+  parked.speed = 0;
+  parked.ahead = 40;
+  const auto street = synthDrive(3, 10, 11, [](double) { return 0.0; }, {parked});
+  EXPECT_EQ(check("overtaken", 0.5, 2.5, street, 1), DefinitionFailure::NotSameDirection);
+}
+
+TEST(Definitions, CutInEndsInTheLaneAheadMovingSideways) {
+  SynthCar cutter;
+  cutter.ahead = 14;
+  cutter.speed = 14;
+  cutter.x0 = -3.4;
+  cutter.x1 = 0;
+  cutter.change_at = 2;
+  cutter.change_for = 2.4;
+  const auto cut = synthDrive(8, 10, 12, [](double) { return 0.0; }, {cutter});
+  EXPECT_EQ(check("cut-in", 1.8, 4.6, cut, 1), DefinitionFailure::Holds);
+  SynthCar parked = cutter;  // a parked car "cutting in" as the road bends
+  parked.speed = 0;
+  parked.ahead = 50;
+  const auto street = synthDrive(8, 10, 12, [](double) { return 0.0; }, {parked});
+  EXPECT_EQ(check("cut-in", 1.8, 3.5, street, 1), DefinitionFailure::NotSameDirection);
+  SynthCar far = cutter;  // into our lane, but 45 m ahead
+  far.ahead = 45;
+  const auto distant = synthDrive(8, 10, 12, [](double) { return 0.0; }, {far});
+  EXPECT_EQ(check("cut-in", 1.8, 4.6, distant, 1), DefinitionFailure::NotEndingInLane);
+  SynthCar drifting = cutter;  // wanders within the next lane
+  drifting.x1 = -2.6;
+  const auto wander = synthDrive(8, 10, 12, [](double) { return 0.0; }, {drifting});
+  EXPECT_EQ(check("cut-in", 1.8, 4.6, wander, 1), DefinitionFailure::NotEndingInLane);
+  SynthCar lead = cutter;  // in our lane all along: the real clips' whole-clip cut-in
+  lead.x0 = 0.3;
+  lead.x1 = 0;
+  lead.speed = 12;
+  const auto follow = synthDrive(12, 10, 12, [](double) { return 0.0; }, {lead});
+  EXPECT_EQ(check("cut-in", 0.5, 11, follow, 1), DefinitionFailure::NotStartingOutside);
+  SynthCar creep = cutter;  // from just outside, at 0.1 m/s
+  creep.x0 = -1.9;
+  creep.x1 = -1.5;
+  creep.change_for = 4;
+  const auto slowly = synthDrive(8, 10, 12, [](double) { return 0.0; }, {creep});
+  EXPECT_EQ(check("cut-in", 1.8, 6.2, slowly, 1), DefinitionFailure::NoSidewaysMotion);
+}
+
+TEST(Definitions, NearCollisionNeedsTimeToCollisionBelow2sFor02s) {
+  // 13 m/s braking at 3 m/s² from t = 1 behind a car at 4 m/s: ttc below 2 s
+  // from about 1.9 s to 2.5 s.
+  auto brakeTo4 = [](double t) { return t >= 1 && t < 4 ? -3.0 : 0.0; };
+  SynthCar slow;
+  slow.ahead = 30;
+  slow.speed = 4;
+  const auto close = synthDrive(6, 10, 13, brakeTo4, {slow});
+  EXPECT_EQ(check("near-collision", 1.5, 3, close, 1), DefinitionFailure::Holds);
+  SynthCar further = slow;  // 10 m more room: never below 2 s
+  further.ahead = 40;
+  const auto room = synthDrive(6, 10, 13, brakeTo4, {further});
+  EXPECT_EQ(check("near-collision", 1.5, 3, room, 1), DefinitionFailure::TimeToCollisionTooLong);
+  SynthCar beside = slow;  // as close, in the next lane
+  beside.x0 = beside.x1 = 3.4;
+  const auto next = synthDrive(6, 10, 13, brakeTo4, {beside});
+  EXPECT_EQ(check("near-collision", 1.5, 3, next, 1), DefinitionFailure::TimeToCollisionTooLong);
+}
+
+TEST(Definitions, TailgatingNeedsHeadwayBelow1sFor3sAbove5mps) {
+  SynthCar lead;
+  lead.ahead = 10;  // bumper gap 8 m at 13 m/s: 0.6 s
+  lead.speed = 13;
+  const auto close = synthDrive(8, 10, 13, [](double) { return 0.0; }, {lead});
+  EXPECT_EQ(check("tailgating", 1, 6, close, 1), DefinitionFailure::Holds);
+  // 1.4 s, 2.4 s with the margins: too short.
+  EXPECT_EQ(check("tailgating", 1, 2.4, close, 1), DefinitionFailure::HeadwayTooLong);
+  SynthCar further = lead;  // bumper gap 14 m: 1.08 s
+  further.ahead = 16;
+  const auto room = synthDrive(8, 10, 13, [](double) { return 0.0; }, {further});
+  EXPECT_EQ(check("tailgating", 1, 6, room, 1), DefinitionFailure::HeadwayTooLong);
+  SynthCar slowLead = lead;  // as close in time, at 4 m/s
+  slowLead.ahead = 4.4;
+  slowLead.speed = 4;
+  const auto crawl = synthDrive(8, 10, 4, [](double) { return 0.0; }, {slowLead});
+  EXPECT_EQ(check("tailgating", 1, 6, crawl, 1), DefinitionFailure::HeadwayTooLong);
+}
+
+TEST(Definitions, IntervalsAreClampedToTheFramesSeenAndNeverEmpty) {
+  const auto frames = synthDrive(10, 10, 0, [](double) { return 0.0; }, {}, 5.0);  // frames 5 s to 15 s
+  const WorldHistory w = historyOf(frames);
+  Detection d;
+  d.event = "some-taught-event";
+  d.start = 3;
+  d.end = 17;
+  EXPECT_EQ(checkDefinition(d, w), DefinitionFailure::Holds);
+  EXPECT_DOUBLE_EQ(d.start, 5.0);
+  EXPECT_DOUBLE_EQ(d.end, 15.0);
+  d.start = d.end = 8;
+  EXPECT_EQ(checkDefinition(d, w), DefinitionFailure::ZeroLength);
+  d.start = 15;
+  d.end = 16;  // starts at the last frame: nothing left once clamped
+  EXPECT_EQ(checkDefinition(d, w), DefinitionFailure::ZeroLength);
+  d.start = 16;
+  d.end = 18;
+  EXPECT_EQ(checkDefinition(d, w), DefinitionFailure::OutsideTheStream);
+  EXPECT_EQ(checkDefinition(d, WorldHistory()), DefinitionFailure::OutsideTheStream);
+}
+
+// The online recogniser applies the checks: the bundled sub-event
+// classifiers, and trees that say yes to every candidate, so that only the
+// checks decide.
+namespace {
+
+Model alwaysYes(const std::vector<std::pair<std::string, std::string>>& event_anchor, double end_offset = 0) {
+  Model m = Model::load(test::sourceRoot() + "/models/events-default.json");
+  m.events.clear();
+  for (const auto& [event, anchor] : event_anchor) {
+    EventModel e;
+    e.name = event;
+    e.anchor = subEventIndex(anchor);
+    e.end_offset = end_offset;
+    Example yes;
+    yes.anchor.type = e.anchor;
+    yes.positive = true;
+    e.tree = StrTree::batch({yes}, m.tree);
+    m.events.push_back(std::move(e));
+  }
+  return m;
+}
+
+std::vector<Detection> recognise(const Model& m, const std::vector<FrameObs>& frames, bool checks,
+                                 std::vector<Rejection>* rejected = nullptr) {
+  RecogniserOptions opt;
+  opt.check_definitions = checks;
+  Recogniser r(m, opt);
+  std::vector<Detection> out;
+  for (const FrameObs& f : frames)
+    for (Detection& d : r.push(f)) out.push_back(d);
+  for (Detection& d : r.finish()) out.push_back(d);
+  if (rejected) *rejected = r.takeRejections();
+  return latestReports(out);
+}
+
+}  // namespace
+
+TEST(Definitions, TheRecogniserReportsOnlyStopsThatAreStops) {
+  const Model m = alwaysYes({{"sudden-stop-vehicle", "decelerating"}});
+  const auto stop = synthDrive(10, 10, 12, braking(3, 6));
+  const auto found = recognise(m, stop, true);
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_EQ(found[0].event, "sudden-stop-vehicle");
+  // The freeway dip: the trees (here: anything) say yes, the definition no.
+  const auto dip = synthDrive(10, 10, 22, [](double t) { return t > 3 && t < 5 ? -2.85 : 0.0; });
+  EXPECT_FALSE(recognise(m, dip, false).empty());
+  std::vector<Rejection> why;
+  EXPECT_TRUE(recognise(m, dip, true, &why).empty());
+  ASSERT_FALSE(why.empty());
+  EXPECT_EQ(why[0].why, DefinitionFailure::BrakingTooSoft);
+}
+
+TEST(Definitions, TheRecogniserDropsTheOvertakeOfAParkedCar) {
+  const Model m = alwaysYes({{"overtake", "passing-car"}});
+  SynthCar slow;
+  slow.ahead = 30;
+  slow.speed = 8;
+  slow.x0 = slow.x1 = 3.4;
+  const auto pass = synthDrive(10, 10, 16, [](double) { return 0.0; }, {slow});
+  const auto found = recognise(m, pass, true);
+  ASSERT_FALSE(found.empty());
+  EXPECT_EQ(found[0].actors.front(), 1u);
+  SynthCar parked = slow;
+  parked.speed = 0;
+  parked.ahead = 70;
+  const auto street = synthDrive(10, 10, 16, [](double) { return 0.0; }, {parked});
+  EXPECT_FALSE(recognise(m, street, false).empty());
+  std::vector<Rejection> why;
+  EXPECT_TRUE(recognise(m, street, true, &why).empty());
+  ASSERT_FALSE(why.empty());
+  EXPECT_EQ(why[0].why, DefinitionFailure::NotSameDirection);
+}
+
+TEST(Definitions, TheRecogniserEndsNoEventAfterTheLastFrameAndNoneIsEmpty) {
+  // Learned offsets that push the end 3 s past the anchor: at the end of the
+  // stream that is past the last frame.
+  const auto stop = synthDrive(5, 10, 12, braking(3, 6));
+  const auto found = recognise(alwaysYes({{"sudden-stop-vehicle", "decelerating"}}, 3.0), stop, true);
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_LE(found[0].end, stop.back().t);
+  EXPECT_GT(found[0].end, found[0].start);
+  EXPECT_GT(recognise(alwaysYes({{"sudden-stop-vehicle", "decelerating"}}, 3.0), stop, false)[0].end, stop.back().t);
+  // Offsets that collapse the interval to a point (as the real clips' 0 s overtakes).
+  const Model point = alwaysYes({{"sudden-stop-vehicle", "decelerating"}}, -30.0);
+  const auto collapsed = recognise(point, stop, false);
+  ASSERT_FALSE(collapsed.empty());
+  EXPECT_DOUBLE_EQ(collapsed[0].start, collapsed[0].end);
+  std::vector<Rejection> why;
+  EXPECT_TRUE(recognise(point, stop, true, &why).empty());
+  ASSERT_FALSE(why.empty());
+  EXPECT_TRUE(why[0].why == DefinitionFailure::ZeroLength || why[0].why == DefinitionFailure::OutsideTheStream);
 }
