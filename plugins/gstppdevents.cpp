@@ -87,6 +87,8 @@ struct EventsState {
   double last_time = 0, last_step = 1.0 / 30;
   guint64 backwards = 0;
   bool warned_untimed = false;
+  /* Detections that failed their event's definition. */
+  guint64 rejected = 0;
 };
 
 struct _GstPpdEvents {
@@ -216,6 +218,9 @@ static gboolean
 gst_ppd_events_stop (GstBaseTransform * trans)
 {
   GstPpdEvents *self = GST_PPD_EVENTS (trans);
+  if (self->state && self->state->rejected)
+    GST_INFO_OBJECT (self, "%" G_GUINT64_FORMAT " detections failed their "
+        "event's definition and were not reported", self->state->rejected);
   delete self->state;
   self->state = NULL;
   return TRUE;
@@ -260,9 +265,24 @@ to_stream_time (GstBaseTransform * trans, GstClockTime running)
       gst_segment_to_stream_time (seg, GST_FORMAT_TIME, pos) : GST_CLOCK_TIME_NONE;
 }
 
+/* What the definitions turned down (docs/events.md, "Checks at report
+ * time"): counted, and said why at debug level. */
+static void
+log_rejections (GstPpdEvents * self)
+{
+  EventsState *st = self->state;
+  for (const ppd::ev::Rejection & r : st->recogniser->takeRejections ()) {
+    st->rejected++;
+    GST_DEBUG_OBJECT (self, "not reported (%" G_GUINT64_FORMAT " so far): %s "
+        "from %.2f s to %.2f s, P = %.3f: %s", st->rejected, r.event.c_str (),
+        r.start, r.end, r.confidence, ppd::ev::definitionFailureName (r.why));
+  }
+}
+
 static void
 report (GstPpdEvents * self, GstBuffer * buffer, const std::vector<ppd::ev::Detection> &found)
 {
+  log_rejections (self);
   GstBaseTransform *trans = GST_BASE_TRANSFORM (self);
   PpdEventMeta *meta = buffer && !found.empty () ? ppd_buffer_add_event_meta (buffer) : NULL;
   for (const ppd::ev::Detection & d : found) {
