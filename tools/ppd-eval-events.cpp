@@ -51,7 +51,7 @@ void usage() {
   std::fprintf(stderr,
                "usage: ppd-eval-events [--scenarios DIR] [--occurrences N] [--train N] [--rounds N]\n"
                "       [--fps HZ] [--seed N] [--subevent-clips N] [--no-noise] [--noise-scale K] [--incremental]\n"
-               "       [--csv FILE] [--plot FILE.png] [--events a,b,...] [--explain EVENT]\n"
+               "       [--csv FILE] [--plot FILE.png] [--events a,b,...] [--explain EVENT] [--no-checks]\n"
                "   or: ppd-eval-events --model FILE --drive SECONDS [--drive-seed N] [--fps HZ]\n"
                "   or: ppd-eval-events --score [--replay [--subevents]] [--list] [--model FILE] [--events a,b,...] DRIVE.json METAS.jsonl ...\n"
                "       (--subevents: also list the sub-event intervals the replay detected, to see why an event was missed;\n"
@@ -81,8 +81,14 @@ Counts printScores(const std::vector<std::string>& events, const std::vector<Det
   return all;
 }
 
+// --no-checks: report what the trees say, without the definitions' checks at
+// report time (docs/events.md), for measuring what the checks do.
+bool g_checks = true;
+
 std::vector<Detection> recogniseAll(const Model& model, const std::vector<FrameObs>& frames, double* late = nullptr) {
-  Recogniser rec(model);
+  RecogniserOptions opt;
+  opt.check_definitions = g_checks;
+  Recogniser rec(model, opt);
   std::vector<Detection> found;
   for (const FrameObs& f : frames)
     for (Detection& d : rec.push(f)) {
@@ -274,6 +280,7 @@ int main(int argc, char** argv) {
     else if (a == "--replay") replay = true;
     else if (a == "--subevents") subevents = true;
     else if (a == "--list") list = true;
+    else if (a == "--no-checks") g_checks = false;
     else if (a == "--events") {
       events.clear();
       std::string s = value();
@@ -377,6 +384,7 @@ int main(int argc, char** argv) {
     for (const std::string& e : events) thr_counts[e].assign(n_thr, Counts());
     for (const Clip* c : testing) {
       const std::vector<Detection> cand = candidates(model, c->intervals, nullptr);
+      const WorldHistory* world = g_checks ? &c->world : nullptr;
       for (const std::string& e : events) {
         const EventModel* em = model.find(e);
         std::vector<LabelledInterval> labels;
@@ -388,8 +396,8 @@ int main(int argc, char** argv) {
           if (d.confidence >= (em ? em->threshold : 0.5)) prob.push_back(d);
           if (d.deterministic) det.push_back(d);
         }
-        prob = suppress(prob, model.context.join);
-        det = suppress(det, model.context.join);
+        prob = suppress(prob, model.context.join, world);
+        det = suppress(det, model.context.join, world);
         Result& x = res[e];
         for (int o = 0; o < 2; o++) {
           const Overlap ov = o ? Overlap::Coverage : Overlap::IoU;
@@ -400,7 +408,7 @@ int main(int argc, char** argv) {
           std::vector<Detection> at;
           for (const Detection& d : cand)
             if (d.event == e && d.confidence >= double(k) / (n_thr - 1)) at.push_back(d);
-          thr_counts[e][std::size_t(k)] += match(suppress(at, model.context.join), labels, Overlap::IoU);
+          thr_counts[e][std::size_t(k)] += match(suppress(at, model.context.join, world), labels, Overlap::IoU);
         }
       }
     }
