@@ -420,6 +420,7 @@ gst_ppd_events_transform_ip (GstBaseTransform * trans, GstBuffer * buffer)
     o.vz = t.ego_vz;
     o.world_x = t.world_x;
     o.world_z = t.world_z;
+    o.predicted = t.state == PPD_TRACK_STATE_LOST;
     f.tracks.push_back (o);
   }
   report (self, buffer, st->recogniser->push (f));

@@ -104,6 +104,7 @@ class Truth {
 struct TrackSim {
   int seen = 0;             // consecutive visible frames
   bool alive = false;
+  bool coasting = false;    // out of view, predicted
   double last_visible = -1e9;
   double x = 0, z = 0, vx = 0, vz = 0;  // what was last reported
   double bias = 0;
@@ -208,6 +209,7 @@ ObservedClip observe(sim::Drive& drive, const NoiseModel& nm, uint64_t seed, con
           ts.bias = nm.enabled ? nm.range_bias * g() : 0.0;
         }
         if (ts.alive) {
+          ts.coasting = false;
           ts.last_visible = f.t;
           const double r = std::hypot(X, Z);
           const double s = nm.enabled ? 1.0 : 0.0;
@@ -223,6 +225,7 @@ ObservedClip observe(sim::Drive& drive, const NoiseModel& nm, uint64_t seed, con
         if (ts.alive && f.t - ts.last_visible <= nm.coast) {
           ts.x += ts.vx * dt;  // lost: the tracker predicts at constant relative velocity
           ts.z += ts.vz * dt;
+          ts.coasting = true;
           report = true;
         } else {
           ts.alive = false;
@@ -236,6 +239,7 @@ ObservedClip observe(sim::Drive& drive, const NoiseModel& nm, uint64_t seed, con
       t.z = ts.z;
       t.vx = ts.vx;
       t.vz = ts.vz;
+      t.predicted = ts.coasting;
       t.world_x = o.x + ts.z * std::sin(o.yaw) + ts.x * std::cos(o.yaw);
       t.world_z = o.z + ts.z * std::cos(o.yaw) - ts.x * std::sin(o.yaw);
       o.tracks.push_back(t);

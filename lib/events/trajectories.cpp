@@ -79,6 +79,7 @@ std::vector<FrameObs> readTrajectories(const std::string& path) {
         o.vz = num(t, "ego_vz", unknown);
         o.world_x = num(t, "world_x", unknown);
         o.world_z = num(t, "world_z", unknown);
+        o.predicted = state && state->isString() && state->asString() == "lost";
         f.tracks.push_back(o);
       }
     out.push_back(std::move(f));

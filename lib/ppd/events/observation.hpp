@@ -21,6 +21,9 @@ struct TrackObs {
   double x = 0, z = 0;
   double vx = 0, vz = 0;  // velocity relative to the ego car, m/s
   double world_x = 0, world_z = 0;  // drive frame, m
+  // The tracker's prediction, not a measurement: the track is lost for the
+  // moment (ppdtrack's LOST state, a passing car coasting out of view).
+  bool predicted = false;
 };
 
 struct FrameObs {
