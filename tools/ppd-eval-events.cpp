@@ -18,6 +18,7 @@
 //   ppd-eval-events --rounds 50 --csv pr.csv --plot pr.png
 //   ppd-eval-events --drive 3600 --drive-seed 1000
 //   ppd-eval-events --score drive1.json metas1.jsonl [drive2.json metas2.jsonl ...]
+#include "ppd/events/definitions.hpp"
 #include "ppd/events/evaluation.hpp"
 #include "ppd/events/sim_input.hpp"
 #include "ppd/events/trajectories.hpp"
@@ -85,17 +86,46 @@ Counts printScores(const std::vector<std::string>& events, const std::vector<Det
 // report time (docs/events.md), for measuring what the checks do.
 bool g_checks = true;
 
-std::vector<Detection> recogniseAll(const Model& model, const std::vector<FrameObs>& frames, double* late = nullptr) {
+// What the checks turned down, by event and reason: how many, and how many
+// of those lay on a label of their event (IoU >= 0.5: true events lost).
+struct RejectionTally {
+  std::map<std::pair<std::string, std::string>, std::pair<int, int>> counts;
+  void add(const std::vector<Rejection>& rejected, const std::vector<LabelledInterval>& labels) {
+    for (const Rejection& r : rejected) {
+      bool on_label = false;
+      for (const LabelledInterval& l : labels)
+        on_label = on_label || (l.event == r.event && iou({r.start, r.end}, {l.start, l.end}) >= 0.5);
+      auto& c = counts[{r.event, definitionFailureName(r.why)}];
+      c.first++;
+      c.second += on_label;
+    }
+  }
+  void print(const char* title) const {
+    std::printf("\n%s\n%-24s %-52s %8s %8s\n", title, "event", "failed check", "rejected", "on label");
+    if (counts.empty()) std::printf("  (none)\n");
+    for (const auto& [k, c] : counts)
+      std::printf("%-24s %-52s %8d %8d\n", k.first.c_str(), k.second.c_str(), c.first, c.second);
+  }
+};
+
+std::vector<Detection> recogniseAll(const Model& model, const std::vector<FrameObs>& frames, double* late = nullptr,
+                                    std::vector<Rejection>* rejected = nullptr) {
   RecogniserOptions opt;
   opt.check_definitions = g_checks;
   Recogniser rec(model, opt);
   std::vector<Detection> found;
-  for (const FrameObs& f : frames)
+  auto keep = [&](std::vector<Rejection> r) {
+    if (rejected) rejected->insert(rejected->end(), r.begin(), r.end());
+  };
+  for (const FrameObs& f : frames) {
     for (Detection& d : rec.push(f)) {
       if (late) *late = std::max(*late, f.t - d.end);
       found.push_back(std::move(d));
     }
+    keep(rec.takeRejections());
+  }
   for (Detection& d : rec.finish()) found.push_back(std::move(d));
+  keep(rec.takeRejections());
   return latestReports(std::move(found));
 }
 
@@ -156,13 +186,20 @@ int scoreRecorded(const std::vector<std::string>& files, const std::vector<std::
   if (replay) model = std::make_unique<Model>(Model::load(model_path));
   std::vector<Detection> found;
   std::vector<LabelledInterval> labels;
+  RejectionTally tally;
   try {
     for (std::size_t i = 0; i < files.size(); i += 2) {
       std::vector<LabelledInterval> l = readGroundTruthEvents(files[i]);
       std::vector<Detection> d;
       if (replay) {
         const std::vector<FrameObs> frames = readTrajectories(files[i + 1]);
-        d = recogniseAll(*model, frames);
+        std::vector<Rejection> rejected;
+        d = recogniseAll(*model, frames, nullptr, &rejected);
+        tally.add(rejected, l);
+        if (list)
+          for (const Rejection& r : rejected)
+            std::printf("  %8.2f %8.2f  not reported: %s P %.2f (%s)\n", r.start, r.end, r.event.c_str(), r.confidence,
+                        definitionFailureName(r.why));
         if (subevents) printSubEvents(*model, frames, files[i + 1]);
       } else d = readRecordedEvents(files[i + 1]);
       if (list) printList(files[i + 1], l, d);
@@ -186,6 +223,7 @@ int scoreRecorded(const std::vector<std::string>& files, const std::vector<std::
   std::printf("ppd-eval-events: %zu drives, events %s\n", files.size() / 2,
               replay ? ("recognised again with " + model_path).c_str() : "as recorded");
   printScores(events, found, labels);
+  if (replay && g_checks) tally.print("Checks at report time:");
   return 0;
 }
 
@@ -319,12 +357,18 @@ int main(int argc, char** argv) {
     drive.setFps(fps);
     const ObservedClip clip = observe(drive, noise, drive_seed, "drive");
     double late = 0;
-    const std::vector<Detection> found = recogniseAll(model, clip.frames, &late);
+    std::vector<Rejection> rejected;
+    const std::vector<Detection> found = recogniseAll(model, clip.frames, &late, &rejected);
     std::printf("ppd-eval-events: %s online over a %.0f s drive (seed %llu, %zu chapters, %.0f fps, noise %s); "
                 "latest report %.2f s after an event's end\n",
                 model_path.c_str(), drive.duration(), (unsigned long long)drive_seed, drive.chapters().size(), fps,
                 noise.enabled ? "on" : "off", late);
     printScores(events, found, clip.labels);
+    if (g_checks) {
+      RejectionTally tally;
+      tally.add(rejected, clip.labels);
+      tally.print("Checks at report time:");
+    }
     return 0;
   }
 
@@ -344,6 +388,7 @@ int main(int argc, char** argv) {
   std::map<std::string, std::vector<Result>> per_round;  // event -> one per round
   std::map<std::string, std::vector<Counts>> pr;         // event -> counts per threshold (IoU)
   sim::Random rng(seed);
+  RejectionTally tally;  // of the probabilistic detections, over all rounds
   for (int r = 0; r < rounds; r++) {
     std::vector<Clip> training;
     std::vector<const Clip*> testing;
@@ -396,7 +441,9 @@ int main(int argc, char** argv) {
           if (d.confidence >= (em ? em->threshold : 0.5)) prob.push_back(d);
           if (d.deterministic) det.push_back(d);
         }
-        prob = suppress(prob, model.context.join, world);
+        std::vector<Rejection> rejected;
+        prob = suppress(prob, model.context.join, world, DefinitionSettings(), &rejected);
+        tally.add(rejected, labels);
         det = suppress(det, model.context.join, world);
         Result& x = res[e];
         for (int o = 0; o < 2; o++) {
@@ -468,6 +515,7 @@ int main(int argc, char** argv) {
     (std::find(kPaperEvents.begin(), kPaperEvents.end(), e) != kPaperEvents.end() ? paper : extra).push_back(e);
   if (!paper.empty()) report(paper, "The paper's six events (IoU >= 0.5 | coverage > 0.5)");
   if (!extra.empty()) report(events, "All events (IoU >= 0.5 | coverage > 0.5)");
+  if (g_checks) tally.print("Checks at report time (probabilistic detections, all rounds):");
 
   std::map<std::string, std::vector<std::pair<double, double>>> curves;
   std::vector<Counts> total(n_thr);

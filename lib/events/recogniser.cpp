@@ -438,13 +438,15 @@ Detection score(const EventModel& ev, const Example& ex) {
 }
 
 std::vector<Detection> suppress(std::vector<Detection> d, double join, const WorldHistory* world,
-                                const DefinitionSettings& definitions) {
+                                const DefinitionSettings& definitions, std::vector<Rejection>* rejected) {
   std::stable_sort(d.begin(), d.end(), [](const Detection& a, const Detection& b) { return a.decided_at < b.decided_at; });
   std::vector<Detection> kept;
   ReportCheck check{world, &definitions};
   for (Detection& x : d) {
     std::size_t which = 0;
-    if (place(kept, x, join, &which, &check) != Placement::New) continue;
+    const Placement p = place(kept, x, join, &which, &check);
+    if (p == Placement::Rejected && rejected) rejected->push_back({x.event, x.start, x.end, x.confidence, check.why});
+    if (p != Placement::New) continue;
     x.id = kept.size() + 1;
     kept.push_back(std::move(x));
   }

@@ -146,15 +146,25 @@ class EgoHistory {
 // answers, interval and actors (context is filled by EgoHistory).
 Detection score(const EventModel& ev, const Example& ex);
 
+// A detection the checks kept from being reported (or from updating its
+// event), and why.
+struct Rejection {
+  std::string event;
+  double start = 0, end = 0;
+  double confidence = 0;
+  DefinitionFailure why = DefinitionFailure::Holds;
+};
+
 // What the online recogniser reports, offline: in the order they are decided,
 // a detection continuing an earlier one of its event (ContextSettings::join)
 // is merged into it, one overlapping an earlier one is dropped. Ids are given
 // from 1 in that order. With `world` (the clip's frames), what would be
 // reported — a new event, or an event lengthened — must pass
-// checkDefinition() as online, else it is not.
+// checkDefinition() as online, else it is not (and goes to `rejected`).
 std::vector<Detection> suppress(std::vector<Detection> d, double join = ContextSettings().join,
                                 const WorldHistory* world = nullptr,
-                                const DefinitionSettings& definitions = DefinitionSettings());
+                                const DefinitionSettings& definitions = DefinitionSettings(),
+                                std::vector<Rejection>* rejected = nullptr);
 
 // The events of a stream of reports: the last report of each id, in the order
 // the ids first appeared.
@@ -168,15 +178,6 @@ struct RecogniserOptions {
   // reports what the trees say, as before the checks existed.
   bool check_definitions = true;
   DefinitionSettings definitions;
-};
-
-// A detection the checks kept from being reported (or from updating its
-// event), and why.
-struct Rejection {
-  std::string event;
-  double start = 0, end = 0;
-  double confidence = 0;
-  DefinitionFailure why = DefinitionFailure::Holds;
 };
 
 // Online: frames in order; returns the events recognised at each frame. An
