@@ -17,7 +17,7 @@ void WorldHistory::push(const FrameObs& f) {
   for (const TrackObs& o : f.tracks) {
     // A track without a road position yet is not seen in this frame.
     if (!std::isfinite(o.x) || !std::isfinite(o.z) || !std::isfinite(o.vx) || !std::isfinite(o.vz)) continue;
-    actors_[o.id].push_back({f.t, o.x, o.z, o.vx, o.vz, f.speed});
+    actors_[o.id].push_back({f.t, o.x, o.z, o.vx, o.vz, f.speed, f.yaw_rate, o.predicted});
   }
 }
 
@@ -48,10 +48,11 @@ const char* definitionFailureName(DefinitionFailure f) {
     case DefinitionFailure::NoActor: return "no actor track";
     case DefinitionFailure::NotSameDirection: return "actor not moving in the ego's direction";
     case DefinitionFailure::NotPassing: return "no pass: relative motion the wrong way";
+    case DefinitionFailure::NeverNear: return "no pass: actor never near enough";
     case DefinitionFailure::NoSidewaysMotion: return "actor not moving sideways into the lane";
     case DefinitionFailure::NotEndingInLane: return "actor not in the ego's lane 0-30 m ahead at the end";
     case DefinitionFailure::NotStartingOutside: return "actor never outside the ego's lane";
-    case DefinitionFailure::TimeToCollisionTooLong: return "time to collision not below 2 s for 0.2 s";
+    case DefinitionFailure::TimeToCollisionTooLong: return "measured time to collision not below 2 s for 0.2 s";
     case DefinitionFailure::HeadwayTooLong: return "headway not below 1 s for 3 s";
   }
   return "?";
@@ -110,6 +111,28 @@ double medianOf(const std::deque<Sample>& all, std::size_t a, std::size_t b, Val
   return v[v.size() / 2];
 }
 
+// The actor's velocity over the ground, in the ego's axes: the relative one
+// plus what the ego's own motion makes a standing point appear to do, which
+// is (-ω z, -v + ω x) for yaw rate ω (positive right) and speed v.
+double worldForward(const WorldHistory::ActorSample& a) { return a.vz + a.ego_speed - a.ego_yaw_rate * a.x; }
+double worldSideways(const WorldHistory::ActorSample& a) { return a.vx + a.ego_yaw_rate * a.z; }
+
+// How far the actor is from the ego's path, m. On a turn the path lies
+// between the straight line ahead (the turn ends now) and the arc of the
+// current curvature (it goes on): the larger of the two offsets, so that
+// only what is in the path either way counts as in the ego's lane (KITTI 00's
+// right turn sweeps parked cars across the straight-ahead corridor, and the
+// arc of a turn that is ending runs into parked cars of the new street).
+// Infinite beyond a quarter turn of the arc.
+double offsetFromPath(const WorldHistory::ActorSample& a, const DefinitionSettings& s) {
+  const double k = std::clamp(a.ego_yaw_rate / std::max(a.ego_speed, 1.0), -s.max_path_curvature, s.max_path_curvature);
+  if (std::abs(k) < 1e-6) return std::abs(a.x);
+  const double radius = 1.0 / std::abs(k);
+  if (std::abs(a.z) >= radius) return std::numeric_limits<double>::infinity();
+  const double bend = radius - std::sqrt(radius * radius - a.z * a.z);  // the arc's X at the actor's Z
+  return std::max(std::abs(a.x), std::abs(a.x - (k > 0 ? bend : -bend)));
+}
+
 bool isSuddenStop(const std::string& e) {
   return e == "sudden-stop" || e == "sudden-stop-pedestrian" || e == "sudden-stop-vehicle";
 }
@@ -156,8 +179,8 @@ DefinitionFailure checkActor(const Detection& d, const WorldHistory& w, const De
 
   if (d.event == "overtake" || d.event == "overtaken" || d.event == "cut-in") {
     // Over the ground, in the ego's axes: relative plus the ego's own velocity.
-    const double forward = medianOf(t, a, b, [](const A& x) { return x.vz + x.ego_speed; });
-    const double sideways = medianOf(t, a, b, [](const A& x) { return x.vx; });
+    const double forward = medianOf(t, a, b, worldForward);
+    const double sideways = medianOf(t, a, b, worldSideways);
     const double ego_speed = medianOf(t, a, b, [](const A& x) { return x.ego_speed; });
     const double floor = std::max(s.same_direction_speed, s.same_direction_fraction * ego_speed);
     if (!(forward > floor && forward > std::abs(sideways))) return DefinitionFailure::NotSameDirection;
@@ -165,36 +188,51 @@ DefinitionFailure checkActor(const Detection& d, const WorldHistory& w, const De
   if (d.event == "overtake" || d.event == "overtaken") {
     const double closing = medianOf(t, a, b, [](const A& x) { return x.vz; });
     const bool passing = d.event == "overtake" ? closing < 0 : closing > 0;
-    return passing ? DefinitionFailure::Holds : DefinitionFailure::NotPassing;
+    if (!passing) return DefinitionFailure::NotPassing;
+    // An overtake's car gets from 15 m ahead to 5 m behind, measured or as
+    // the tracker coasts it out of view; an overtaken car from behind to 15 m
+    // ahead, seen from when it enters the view beside us. Either comes
+    // nearer than that (its near face: a car length of slack).
+    double nearest = std::numeric_limits<double>::infinity();
+    for (std::size_t i = a; i < b; i++) nearest = std::min(nearest, t[i].z);
+    const double near = d.event == "overtake" ? r.pass_near : r.pass_far;
+    return nearest < near ? DefinitionFailure::Holds : DefinitionFailure::NeverNear;
   }
   if (d.event == "cut-in") {
     const A& last = t[b - 1];
-    if (!(std::abs(last.x) < half_lane && last.z >= 0 && last.z <= r.cut_in_range))
+    const double last_offset = offsetFromPath(last, s);
+    if (!(last_offset < half_lane && last.z >= 0 && last.z <= r.cut_in_range))
       return DefinitionFailure::NotEndingInLane;
     std::size_t outside = b;
     for (std::size_t i = a; i < b && outside == b; i++)
-      if (std::abs(t[i].x) >= half_lane) outside = i;
+      if (offsetFromPath(t[i], s) >= half_lane) outside = i;
     if (outside == b) return DefinitionFailure::NotStartingOutside;
     // From the first moment outside to the end: sideways into the lane.
     const double dt = last.t - t[outside].t;
-    const double inwards = dt > 0 ? (std::abs(t[outside].x) - std::abs(last.x)) / dt : 0.0;
+    const double inwards = dt > 0 ? (offsetFromPath(t[outside], s) - last_offset) / dt : 0.0;
     return inwards > r.lateral_motion ? DefinitionFailure::Holds : DefinitionFailure::NoSidewaysMotion;
   }
-  // Near collision and tailgating: the bumper gap from the metric range.
+  // Near collision and tailgating: the bumper gap from the metric range of
+  // the lead vehicle (or a pedestrian) in the ego's lane, as measured (not
+  // the tracker's prediction) and not coming at us over the ground.
   auto mean = [&](std::size_t i, auto value) { return smoothedAt(t, i, s.smoothing, value); };
   auto gap = [&](std::size_t i) { return mean(i, [](const A& x) { return x.z; }) - r.ego_front; };
-  auto inLane = [&](std::size_t i) { return std::abs(mean(i, [](const A& x) { return x.x; })) < half_lane; };
+  auto closing = [&](std::size_t i) { return -mean(i, [](const A& x) { return x.vz; }); };
+  auto leadInLane = [&](std::size_t i) {
+    return !t[i].predicted && mean(i, [&](const A& x) { return offsetFromPath(x, s); }) < half_lane &&
+           closing(i) <= t[i].ego_speed + s.max_oncoming_speed;
+  };
   if (d.event == "near-collision") {
     const double run = longestRun(t, a, b, s.max_unseen, [&](std::size_t i) {
-      const double closing = -mean(i, [](const A& x) { return x.vz; });
-      return inLane(i) && closing > 0 && gap(i) < r.near_collision_ttc * closing;
+      const double c = closing(i);
+      return leadInLane(i) && c > 0 && gap(i) < r.near_collision_ttc * c;
     });
     return run >= r.near_collision_duration ? DefinitionFailure::Holds : DefinitionFailure::TimeToCollisionTooLong;
   }
   // tailgating
   const double run = longestRun(t, a, b, s.max_unseen, [&](std::size_t i) {
     const double v = t[i].ego_speed;
-    return inLane(i) && v > r.tailgate_min_speed && gap(i) < r.tailgate_headway * v;
+    return leadInLane(i) && v > r.tailgate_min_speed && gap(i) < r.tailgate_headway * v;
   });
   return run >= r.tailgate_duration ? DefinitionFailure::Holds : DefinitionFailure::HeadwayTooLong;
 }

@@ -612,6 +612,14 @@ TEST(Definitions, PassingAParkedCarIsNoOvertake) {
   parked.ahead = 60;
   const auto street = synthDrive(8, 10, 16, [](double) { return 0.0; }, {parked});
   EXPECT_EQ(check("overtake", 2.5, 5, street, 1), DefinitionFailure::NotSameDirection);
+  // KITTI 00's parked cars as ppdtrack measures them: the relative speed
+  // 35 % short, so they seem to roll at 3.3 m/s beside an ego at 9.2 m/s.
+  SynthCar misread = parked;
+  misread.speed = 3.3;
+  misread.ahead = 15;
+  misread.x0 = misread.x1 = -5.5;
+  const auto kitti = synthDrive(5, 10, 9.2, [](double) { return 0.0; }, {misread});
+  EXPECT_EQ(check("overtake", 0.5, 4, kitti, 1), DefinitionFailure::NotSameDirection);
   SynthCar oncoming = parked;
   oncoming.speed = -12;
   oncoming.ahead = 75;
@@ -639,6 +647,13 @@ TEST(Definitions, OvertakenNeedsACarFasterThanTheEgoInItsDirection) {
   parked.ahead = 40;
   const auto street = synthDrive(3, 10, 11, [](double) { return 0.0; }, {parked});
   EXPECT_EQ(check("overtaken", 0.5, 2.5, street, 1), DefinitionFailure::NotSameDirection);
+  // A car 40 m ahead pulling away in the next lane (the protocol's cruise on
+  // a bend): never beside us, no pass.
+  SynthCar away = fast;
+  away.ahead = 40;
+  away.speed = 14;
+  const auto ahead = synthDrive(6, 10, 11, [](double) { return 0.0; }, {away});
+  EXPECT_EQ(check("overtaken", 0.5, 4, ahead, 1), DefinitionFailure::NeverNear);
 }
 
 TEST(Definitions, CutInEndsInTheLaneAheadMovingSideways) {
@@ -695,6 +710,56 @@ TEST(Definitions, NearCollisionNeedsTimeToCollisionBelow2sFor02s) {
   beside.x0 = beside.x1 = 3.4;
   const auto next = synthDrive(6, 10, 13, brakeTo4, {beside});
   EXPECT_EQ(check("near-collision", 1.5, 3, next, 1), DefinitionFailure::TimeToCollisionTooLong);
+  // Only the tracker's prediction comes that close: not measured.
+  auto coasted = close;
+  for (FrameObs& f : coasted)
+    for (TrackObs& o : f.tracks) o.predicted = f.t > 1.5;
+  EXPECT_EQ(check("near-collision", 1.5, 3, coasted, 1), DefinitionFailure::TimeToCollisionTooLong);
+  // A far box whose range jumps: 60 m ahead "closing" at 50 m/s, the ego at
+  // 6 m/s (KITTI 00).
+  SynthCar jumping;
+  jumping.ahead = 80;
+  jumping.speed = -44;
+  const auto jump = synthDrive(1, 10, 6, [](double) { return 0.0; }, {jumping});
+  EXPECT_EQ(check("near-collision", 0.3, 0.8, jump, 1), DefinitionFailure::TimeToCollisionTooLong);
+  // The same closing speed within the ego's own (a standing car) is one.
+  SynthCar standing = jumping;
+  standing.ahead = 25;
+  standing.speed = 0;
+  const auto fast = synthDrive(1, 10, 20, [](double) { return 0.0; }, {standing});
+  EXPECT_EQ(check("near-collision", 0.3, 0.8, fast, 1), DefinitionFailure::Holds);
+}
+
+TEST(Definitions, OnATurnOnlyWhatIsInThePathEitherWayIsInTheLane) {
+  auto none = [](double) { return 0.0; };
+  auto turning = [](std::vector<FrameObs> frames, double yaw_rate) {
+    for (FrameObs& f : frames) f.yaw_rate = yaw_rate;
+    return frames;
+  };
+  // KITTI 00's right turn at 4 m/s, 0.45 rad/s (a 9 m radius): a parked car
+  // 3.8 m right, 8.5 m ahead, closing at 2.8 m/s, lies on the arc but not
+  // straight ahead; one 1.3 m left lies straight ahead but 4 m off the arc.
+  SynthCar onArc;
+  onArc.ahead = 8.5;
+  onArc.speed = 4 - 2.8;
+  onArc.x0 = onArc.x1 = 3.8;
+  EXPECT_EQ(check("near-collision", 0.2, 1.5, turning(synthDrive(2, 10, 4, none, {onArc}), 0.45), 1),
+            DefinitionFailure::TimeToCollisionTooLong);
+  SynthCar offArc = onArc;
+  offArc.x0 = offArc.x1 = -1.3;
+  EXPECT_EQ(check("near-collision", 0.2, 1.5, turning(synthDrive(2, 10, 4, none, {offArc}), 0.45), 1),
+            DefinitionFailure::TimeToCollisionTooLong);
+  // On a straight road the car straight ahead is a near collision...
+  SynthCar ahead = onArc;
+  ahead.x0 = ahead.x1 = 0.2;
+  EXPECT_EQ(check("near-collision", 0.2, 1.5, synthDrive(2, 10, 4, none, {ahead}), 1), DefinitionFailure::Holds);
+  // ...and on a freeway bend (25 m/s, 0.02 rad/s) so is a slow car 30 m ahead in our lane.
+  SynthCar slow;
+  slow.ahead = 30;
+  slow.speed = 5;
+  slow.x0 = slow.x1 = 0.3;
+  EXPECT_EQ(check("near-collision", 0.2, 0.8, turning(synthDrive(1.2, 10, 25, none, {slow}), 0.02), 1),
+            DefinitionFailure::Holds);
 }
 
 TEST(Definitions, TailgatingNeedsHeadwayBelow1sFor3sAbove5mps) {

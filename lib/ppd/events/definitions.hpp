@@ -28,6 +28,8 @@ class WorldHistory {
   struct ActorSample {
     double t, x, z, vx, vz;  // TrackObs's
     double ego_speed;        // the ego's at that frame: world = relative + ego
+    double ego_yaw_rate;     // rad/s, positive turning right
+    bool predicted;          // TrackObs's: the tracker's guess, not a measurement
   };
 
   void push(const FrameObs& f);
@@ -61,18 +63,31 @@ struct DefinitionSettings {
   // (σ 0.3 m/s² in the noise model, more on real video) must not make or
   // break a 0.2 s run or a peak.
   double smoothing = 0.3;
+  // 1/m: on a turn "in the ego's lane" is within half a lane of both the
+  // straight line ahead and the arc of the ego's yaw rate over its speed
+  // (the path lies between them). A tighter arc than this (a radius below
+  // 5 m) is odometry noise at a standstill.
+  double max_path_curvature = 0.2;
   // s an actor may go unobserved inside a run (the detector misses a car
   // for a frame or two); as long as the sub-event detector's gap.
   double max_unseen = 0.5;
   // Same direction as the ego: the actor's forward speed over the ground
   // (median over the interval) above both of these. A parked car reads the
-  // relative velocity's scale error times the ego speed; monocular ranging
-  // is off by 3 % (noise model) to 10–20 % (real video), so a quarter of the
-  // ego speed is clear of it, and 3 m/s of the velocity noise (σ 0.3 m/s +
-  // 0.02 m/s per m) when the ego is slow. The slowest car the library
-  // overtakes goes at 41 % of the ego's speed (7 against 17 m/s).
-  double same_direction_speed = 3.0;        // m/s
-  double same_direction_fraction = 0.25;    // of the ego's median speed
+  // relative speed's error times the ego speed: 3 % range scale in the
+  // noise model, but on KITTI 00 (ppdtrack of 2026-12) parked cars beside
+  // the road read 2.9–3.6 m/s with the ego at 8–10 m/s, 30–40 % short (the
+  // box's bottom point slides along the car's side as the ego nears it).
+  // 5 m/s (18 km/h) is clear of that in town; 30 % of the ego's speed stays
+  // below the slowest car the library overtakes (41 %: 7 against 17 m/s).
+  // At freeway speed a parked car with that error would still pass: the
+  // tracker's footprint has to be right for that.
+  double same_direction_speed = 5.0;        // m/s
+  double same_direction_fraction = 0.3;     // of the ego's median speed
+  // m/s: a time to collision or a headway is measured on the lead vehicle
+  // or a pedestrian, which do not come at us faster than this over the
+  // ground; a bigger closing speed is a range that jumped (KITTI 00: a
+  // 20-pixel car 50-70 m ahead "closing" at 50 m/s, the ego doing 6 m/s).
+  double max_oncoming_speed = 3.0;
 };
 
 // Why an event was not reported, or Holds.
@@ -88,6 +103,7 @@ enum class DefinitionFailure {
   NoActor,              // an event about a track without one (or never seen)
   NotSameDirection,     // overtake, overtaken, cut-in: a parked or oncoming car
   NotPassing,           // overtake: the ego does not gain on it; overtaken: it does not gain on the ego
+  NeverNear,            // overtake: never within 5 m ahead; overtaken: never within 15 m (a car far ahead pulling away)
   NoSidewaysMotion,     // cut-in: not moving into the lane at > 0.2 m/s
   NotEndingInLane,      // cut-in: not in the ego's lane 0–30 m ahead at its end
   NotStartingOutside,   // cut-in: never outside the ego's lane
