@@ -16,7 +16,9 @@
 
 #include <gst/check/gstharness.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <limits>
@@ -215,6 +217,61 @@ TEST(PpdEvents, NothingInACruise) {
   feed("ppdevents", clip.frames, run);
   EXPECT_TRUE(run.metas.empty());
   EXPECT_TRUE(run.messages.empty());
+}
+
+// The element reports only what satisfies its definition (docs/events.md,
+// "Checks at report time"): with a tree that says yes to every braking, a
+// stop is reported, clamped to the last frame although the model's offset
+// puts its end 3 s later, and steady freeway driving with a 2.85 m/s² dip
+// (solidWhiteRight's "sudden stop") is not.
+TEST(PpdEvents, ReportsOnlyWhatMeetsItsDefinition) {
+  ev::Model m = ev::Model::load(sourceRoot() + "/models/events-default.json");
+  m.events.clear();
+  ev::EventModel e;
+  e.name = "sudden-stop-vehicle";
+  e.anchor = ev::subEventIndex("decelerating");
+  e.end_offset = 3.0;
+  ev::Example yes;
+  yes.anchor.type = e.anchor;
+  yes.positive = true;
+  e.tree = ev::StrTree::batch({yes}, m.tree);
+  m.events.push_back(std::move(e));
+  const std::string path = tempPath("always-yes.json");
+  m.save(path);
+  // From `v0` m/s, `accel(t)` m/s², 10 fps, never below standstill.
+  auto drive = [](double seconds, double v0, double (*accel)(double)) {
+    std::vector<ev::FrameObs> frames;
+    double v = v0, z = 0;
+    for (int i = 0; i <= int(seconds * 10); i++) {
+      ev::FrameObs f;
+      f.index = i;
+      f.t = i / 10.0;
+      f.speed = v;
+      f.accel = v > 0 ? accel(f.t) : 0.0;
+      f.z = z;
+      frames.push_back(f);
+      z += v * 0.1;
+      v = std::max(0.0, v + accel(f.t) * 0.1);
+    }
+    return frames;
+  };
+  const auto stop = drive(5.5, 12, [](double t) { return t >= 3 ? -6.0 : 0.0; });
+  Output stopped;
+  feed("ppdevents model=" + path, stop, stopped);
+  ASSERT_FALSE(stopped.messages.empty());  // at EOS: messages, no buffer metas
+  for (const GstStructure* s : stopped.messages) {
+    EXPECT_STREQ(gst_structure_get_string(s, "type"), "sudden-stop-vehicle");
+    guint64 start = 0, end = 0;
+    ASSERT_TRUE(gst_structure_get_uint64(s, "start", &start) && gst_structure_get_uint64(s, "end", &end));
+    EXPECT_GT(end, start);
+    EXPECT_LE(end, GstClockTime(stop.back().t * GST_SECOND + 0.5));
+  }
+  const auto dip = drive(10, 22, [](double t) { return t > 3 && t < 5 ? -2.85 : 0.0; });
+  Output cruising;
+  feed("ppdevents model=" + path, dip, cruising);
+  EXPECT_TRUE(cruising.metas.empty());
+  EXPECT_TRUE(cruising.messages.empty());
+  std::remove(path.c_str());
 }
 
 TEST(PpdEvents, WithoutEgoMotionWarnsOnceAndPassesBuffers) {
