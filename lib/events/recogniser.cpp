@@ -567,10 +567,13 @@ std::vector<Detection> Recogniser::decide(bool all) {
     for (const EventModel& ev : model_.events) {
       if (ev.anchor != a.type) continue;
       Detection d = score(ev, ex);
-      // Nothing spans a cut (cut()): the interval stays within its shot.
+      // Nothing spans a cut (cut()): the interval stays within its shot,
+      // and one wholly in the other shot is not this shot's. (Any other
+      // empty interval is the definition checks' to refuse.)
+      const bool clipped = d.start < shot_start_ || d.end > shot_end_;
       d.start = std::max(d.start, shot_start_);
       d.end = std::min(d.end, shot_end_);
-      if (!(d.end > d.start)) continue;
+      if (clipped && !(d.end > d.start)) continue;
       const double thr = opt_.threshold >= 0 ? opt_.threshold : ev.threshold;
       if (!(opt_.probabilistic ? d.confidence >= thr : d.deterministic)) continue;
       d.decided_at = a.end + ctx_.after;
