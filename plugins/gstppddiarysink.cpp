@@ -149,6 +149,7 @@ struct DiarySinkState {
 
   bool have_pose = false;
   double last_t = 0, last_x = 0, last_z = 0, last_speed = 0;
+  bool last_valid = false;
   diary::DriveTotals totals;
   bool have_sample = false;
   double sample_t = 0, sample_odometer = 0;
@@ -1067,7 +1068,8 @@ update_totals (GstPpdDiarySink * self, const PpdEgoMotionMeta * ego, double t)
     /* The interval since the last frame is the last frame's: driving or stopped. */
     const double dt = t - st->last_t;
     st->totals.duration += dt;
-    if (std::fabs (st->last_speed) < DEFAULT_STOPPED_SPEED)
+    /* A frame with no measurement (the stream's first) is not a stop. */
+    if (st->last_valid && std::fabs (st->last_speed) < DEFAULT_STOPPED_SPEED)
       st->totals.stopped += dt;
     st->totals.distance += std::hypot (ego->x - st->last_x, ego->z - st->last_z);
   }
@@ -1076,6 +1078,7 @@ update_totals (GstPpdDiarySink * self, const PpdEgoMotionMeta * ego, double t)
   st->last_x = ego->x;
   st->last_z = ego->z;
   st->last_speed = ego->speed;
+  st->last_valid = ego->valid;
 }
 
 static void

@@ -85,6 +85,7 @@ int main(int argc, char** argv) {
       for (std::size_t i = 0; i < a.size(); i++) cv::line(frame, a[i], b[i], cv::Scalar(0, 255, 0), 1);
       for (int i : vo.roadInliers()) cv::circle(frame, b[std::size_t(i)], 4, cv::Scalar(0, 0, 255), 2);
       cv::imwrite(out, frame);
+      if (!vo.roadView().currentView().empty()) cv::imwrite(out + ".view.png", vo.roadView().currentView());
     }
   }
   return 0;

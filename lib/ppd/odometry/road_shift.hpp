@@ -41,6 +41,9 @@ class RoadShiftEstimator {
  public:
   explicit RoadShiftEstimator(const RoadShiftParams& p = RoadShiftParams());
   const RoadShiftParams& params() const { return p_; }
+  // The current frame's view from the last measure(): row 0 farthest, the
+  // camera's column in the middle.
+  const cv::Mat& currentView() const { return cur_view_; }
 
   // The road's shift from `prev` to `cur` (8-bit grey, the intrinsics' size).
   // `R` is the camera's rotation between them (X_cur = R X_prev + t);

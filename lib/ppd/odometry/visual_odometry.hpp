@@ -85,6 +85,7 @@ class VisualOdometry {
   const std::vector<cv::Point2f>& inliersPrevious() const { return p1_; }
   const std::vector<cv::Point2f>& inliersCurrent() const { return p2_; }
   const std::vector<int>& roadInliers() const { return road_; }
+  const RoadShiftEstimator& roadView() const { return road_shift_; }
   // The lowest image row that shows the road (above a bonnet).
   double lowestRoadRow() const;
   // The camera's pitch to the road learnt so far (rad, positive down); the
