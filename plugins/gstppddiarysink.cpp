@@ -730,6 +730,8 @@ gst_ppd_diary_sink_start (GstBaseSink * sink)
   return TRUE;
 }
 
+static void store_final_totals (DiarySinkState * st);
+
 static gboolean
 gst_ppd_diary_sink_stop (GstBaseSink * sink)
 {
@@ -746,6 +748,7 @@ gst_ppd_diary_sink_stop (GstBaseSink * sink)
       if (st->drive_id == 0 || !st->unsaved.empty ())
         retry_unsaved (self);
       try {
+        store_final_totals (st);
         st->diary->commit ();
       } catch (const diary::DiaryError & e) {
         storage_failed (self, e, "the end of the drive");
@@ -1060,6 +1063,16 @@ store_gap (GstPpdDiarySink * self, const GstStructure * s)
   }
 }
 
+/* The totals as of the last frame: samples store them only every
+ * sample-interval, and a drive's last half second was missing from its
+ * distance (KITTI 00: 3 % short). Throws diary::DiaryError. */
+static void
+store_final_totals (DiarySinkState * st)
+{
+  if (st->diary && st->drive_id && st->have_pose)
+    st->diary->setTotals (st->drive_id, st->totals);
+}
+
 static void
 update_totals (GstPpdDiarySink * self, const PpdEgoMotionMeta * ego, double t)
 {
@@ -1326,6 +1339,7 @@ gst_ppd_diary_sink_event (GstBaseSink * sink, GstEvent * event)
       if (st->drive_id == 0 || !st->unsaved.empty ())
         retry_unsaved (self);
       try {
+        store_final_totals (st);
         st->diary->commit ();
         storage_ok (st);
       } catch (const diary::DiaryError & e) {

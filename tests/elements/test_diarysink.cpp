@@ -231,6 +231,28 @@ TEST(PpdDiarySink, StoresTheDriveTrajectoryEventsActorsAndClips) {
   EXPECT_EQ(d.check(), "ok");
 }
 
+TEST(PpdDiarySink, TheTotalsCountEveryFrameToTheLastAndTheFirstIsNoStop) {
+  // 2.2 s at 10 m/s, 10 frames a second: the last trajectory sample is at
+  // 2.0 s, the drive ends 2 m later; the first frame has no measurement yet
+  // (speed 0, not valid), as ppdodometry's first frame: no time stopped.
+  const std::string path = tempPath("totals.db");
+  GstHarness* h = gst_harness_new_parse(("ppddiarysink location=" + path).c_str());
+  gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=16,height=16,framerate=10/1");
+  for (int i = 0; i <= 22; i++) {
+    GstBuffer* b = egoBuffer(i / 10.0, 0, i, i == 0 ? 0 : 10);
+    if (i == 0) ppd_buffer_get_ego_motion_meta(b)->valid = FALSE;
+    ASSERT_EQ(gst_harness_push(h, b), GST_FLOW_OK);
+  }
+  gst_harness_push_event(h, gst_event_new_eos());
+  gst_harness_teardown(h);
+  diary::Diary d(path, diary::Diary::Mode::ReadOnly);
+  ASSERT_EQ(d.drives().size(), 1u);
+  const diary::Drive drive = d.drives()[0];
+  EXPECT_NEAR(drive.totals.distance, 22.0, 1e-6);
+  EXPECT_NEAR(drive.totals.duration, 2.2, 1e-6);
+  EXPECT_NEAR(drive.totals.stopped, 0.0, 1e-9);
+}
+
 TEST(PpdDiarySink, EachRunIsANewDriveAndTheSystemClockStandsInForAReference) {
   const std::string path = tempPath("diary.db");
   const gint64 before = g_get_real_time() * 1000;
