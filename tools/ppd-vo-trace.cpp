@@ -4,7 +4,10 @@
 // scale decisions, the raw step and the filtered speed).
 //
 //   ppd-vo-trace VIDEO [--fx PX] [--hfov DEG] [--height M] [--pitch DEG] [--fps N]
-//                [--draw FRAME --out PNG]
+//                [--draw FRAME --out PNG] [--video-range 1]
+//
+// --video-range 1 squeezes the luma into 16-235, as a decoder's I420 gives it
+// to ppdodometry (OpenCV's grey is full range).
 //
 // --draw writes frame FRAME with its inlier flow (green), the points taken as
 // road (red) and the static mask (blue) to PNG.
@@ -28,6 +31,7 @@ int main(int argc, char** argv) {
   double fx = 0, hfov = 60, height = 1.4, pitch_deg = 0, fps = 0;
   int draw = -1, fast = 15;
   double bottom = 0, road_view = 1;
+  bool video_range = false;
   std::string out = "trace.png";
   for (int i = 2; i + 1 < argc; i += 2) {
     const double v = std::atof(argv[i + 1]);
@@ -40,6 +44,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--fast")) fast = int(v);
     else if (!std::strcmp(argv[i], "--bottom")) bottom = v;
     else if (!std::strcmp(argv[i], "--road-view")) road_view = v;
+    else if (!std::strcmp(argv[i], "--video-range")) video_range = v != 0;
     else if (!std::strcmp(argv[i], "--out")) out = argv[i + 1];
     else {
       std::fprintf(stderr, "ppd-vo-trace: unknown option %s\n", argv[i]);
@@ -58,6 +63,8 @@ int main(int argc, char** argv) {
   std::printf("frame,t,valid,stationary,scale,matches,inliers,ground,road,response,step_kmh,advance_kmh,speed_kmh,road_pitch_deg,lowest_row\n");
   for (int n = 0; cap.read(frame); n++) {
     cv::cvtColor(frame, gray, cv::COLOR_BGR2GRAY);
+    // As the element sees a decoder's I420: luma in 16-235.
+    if (video_range) gray.convertTo(gray, CV_8U, 219.0 / 255, 16);
     if (!ego) {
       ppd::odo::OdometryParams p;
       p.intrinsics = fx > 0 ? ppd::Intrinsics{fx, fx, 0.5 * gray.cols, 0.5 * gray.rows, gray.cols, gray.rows}

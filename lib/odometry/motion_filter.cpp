@@ -12,12 +12,22 @@ void MotionFilter::push(double t, double dt, double advance, double yaw, bool st
     state_.P[1][1] = 1.0;  // acceleration on moving off is unknown
     initialised_ = true;
     holding_ = false;
+    implausible_ = 0;
   } else if (dt > 0) {
     if (initialised_) predict(state_, dt);
+    const double z = measured ? advance / dt : 0;
+    if (measured && initialised_ && !plausible(state_, z, dt)) {
+      // Not the car's: predicted on, unless the steps insist.
+      if (++implausible_ < p_.implausible_frames) measured = false;
+    } else {
+      implausible_ = 0;
+    }
     if (measured) {
-      const double z = advance / dt;
       if (!initialised_) {
         start(z);
+      } else if (implausible_ >= p_.implausible_frames) {
+        start(z);
+        implausible_ = 0;
       } else if (holding_) {
         // The held step was real if this one follows from it.
         State with_held = before_held_;
@@ -81,6 +91,14 @@ void MotionFilter::predict(State& x, double dt) const {
   x.P[1][1] = p11;
 }
 
+bool MotionFilter::plausible(const State& predicted, double z, double dt) const {
+  // From a standstill anything goes: the car moving off, seen a frame late,
+  // or a still frame the flow took for one.
+  if (predicted.speed < p_.moving_speed) return true;
+  // One step's own noise on top of what the car could have done.
+  return std::abs(z - predicted.speed) <= p_.max_accel * dt + p_.gate_sigma * noise(predicted, z);
+}
+
 double MotionFilter::noise(const State& x, double z) const {
   return std::max(p_.min_speed_noise, p_.step_noise * std::max(z, x.speed));
 }
@@ -107,7 +125,10 @@ void MotionFilter::update(State& x, double z) const {
 void MotionFilter::start(double z) {
   state_ = State();
   state_.speed = z;
-  const double r = noise(state_, z);
+  // A drive's first steps are its least sure (the road's pitch is still
+  // being learnt: a dashcam clip's first step read 70 km/h at 105): three
+  // steps' noise, so that the next steps can pull it.
+  const double r = 3 * noise(state_, z);
   state_.P[0][0] = r * r;
   state_.P[1][1] = 4.0;  // (2 m/s²)²
   initialised_ = true;

@@ -372,7 +372,8 @@ bool VisualOdometry::applyScale(double dt, OdometryStep& step, const cv::Matx33d
   // view measured worse than the points on rendered drives moving off; the
   // points decide it when there are any. Freeway steps are longer.
   const bool short_step = road.valid && road.forward < kShortStep;
-  const bool trusted = h_unit > 0 && (short_step || (bottom_edge_.known() && ground >= p_.trusted_ground_points));
+  const bool trusted = h_unit > 0 && ((short_step && ground >= p_.min_ground_points) ||
+                                      (bottom_edge_.known() && ground >= p_.trusted_ground_points));
   if (road.valid && road.forward > 0 && !trusted) {
     metres = road.forward / forward;
     step.scale_measured = true;

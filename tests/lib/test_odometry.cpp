@@ -289,6 +289,34 @@ TEST(MotionFilter, ASpeedItDisbelievedIsTakenWhenTheStepsAgreeOnIt) {
   EXPECT_GT(f.speed(), 8.0);
 }
 
+TEST(MotionFilter, StepsNoMovingCarCouldMakeAreNotTakenUnlessTheyPersist) {
+  // At 27 m/s (a freeway), three steps of 1.4 m/s (the road view matching a
+  // lane line's ridge) would need 600 m/s²: the speed stays. A filter that
+  // was wrong is not locked either: steps that keep saying 15 m/s are taken
+  // after a few frames.
+  ppd::odo::MotionFilter f;
+  const double dt = 1.0 / 25;
+  double t = 0;
+  for (int i = 0; i < 50; i++) f.push(t += dt, dt, 27 * dt, 0, false, true);
+  for (int i = 0; i < 3; i++) {
+    f.push(t += dt, dt, 1.4 * dt, 0, false, true);
+    EXPECT_NEAR(f.speed(), 27.0, 0.5) << i;
+  }
+  for (int i = 0; i < 5; i++) f.push(t += dt, dt, 27 * dt, 0, false, true);
+  EXPECT_NEAR(f.speed(), 27.0, 0.5);
+  for (int i = 0; i < 15; i++) f.push(t += dt, dt, 15 * dt, 0, false, true);
+  EXPECT_NEAR(f.speed(), 15.0, 1.0);
+  // Hard braking (8 m/s²) is followed all the way.
+  ppd::odo::MotionFilter b;
+  double v = 27;
+  for (int i = 0; i < 25; i++) b.push(t += dt, dt, 27 * dt, 0, false, true);
+  for (int i = 0; i < 75 && v > 3; i++) {
+    v -= 8 * dt;
+    b.push(t += dt, dt, v * dt, 0, false, true);
+  }
+  EXPECT_NEAR(b.speed(), v, 1.0);
+}
+
 TEST(TrajectoryMetrics, ScaledEstimateGivesItsScaleAsSpeedBiasAndEndPointError) {
   const auto truth = ppd::odo::egoSamplesFromPoses(synthetic(1.0), 0.1);
   const auto est = ppd::odo::egoSamplesFromPoses(synthetic(1.03), 0.1);

@@ -26,6 +26,14 @@ struct MotionFilterParams {
   double step_noise = 0.1;      // relative noise of one step's speed (measured 3-10 % at 30 fps)
   double min_speed_noise = 0.1; // m/s: floor of that noise at low speed
   double gate_sigma = 4.0;      // innovation, in standard deviations, beyond which a step is held
+  // A moving car's speed cannot change faster than this (hard braking is
+  // 8-10 m/s²): steps that would need more are not the car's, unless they
+  // keep saying so for `implausible_frames` (the filter was wrong, it starts
+  // again from them). On a freeway clip a view of the road matching a lane
+  // line's ridge read 1.4 m/s at 27 m/s for three frames.
+  double max_accel = 15.0;      // m/s²
+  double moving_speed = 3.0;    // m/s: from below it (moving off) a step is not judged so
+  int implausible_frames = 8;
 };
 
 class MotionFilter {
@@ -56,6 +64,7 @@ class MotionFilter {
   void predict(State& x, double dt) const;
   double noise(const State& x, double z) const;  // of a step's speed z
   bool withinGate(const State& x, double z) const;
+  bool plausible(const State& predicted, double z, double dt) const;
   void update(State& x, double z) const;
   void start(double z);
 
@@ -64,6 +73,7 @@ class MotionFilter {
   bool holding_ = false;  // a step beyond the gate waits for the next one
   State before_held_;     // the prediction the held step was tested against
   double held_speed_ = 0;
+  int implausible_ = 0;   // implausible steps in a row
   double yaw_rate_ = 0, yaw_total_ = 0;
 };
 
