@@ -2,6 +2,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 namespace ppd::odo {
@@ -45,7 +46,11 @@ RoadShift RoadShiftEstimator::measure(const cv::Mat& prev, const cv::Mat& cur, c
   const double horizon = k.cy - k.fy * std::tan(road_pitch);
   const double below = std::min(lowest_row, double(k.height - 1)) - horizon;
   if (below <= p_.min_rows_below_horizon) return out;
-  const double nearest = std::max(p_.nearest, k.fy * height / below);
+  // Nowhere outside the picture: its black would be an edge that does not
+  // move, a peak at no shift (the first steps of a clip read 40 % slow).
+  const double half_width = 0.5 * p_.cols * p_.lateral_step;
+  const double inside = k.fx * half_width / std::max(1.0, std::min(k.cx, k.width - k.cx) - 2);
+  const double nearest = std::max({p_.nearest, k.fy * height / below, inside});
   const double farthest_allowed = k.fy * height / p_.min_rows_below_horizon;
   const double length = p_.rows * p_.forward_step;
   if (nearest + 0.5 * length > farthest_allowed) return out;
