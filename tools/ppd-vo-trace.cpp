@@ -12,12 +12,16 @@
 // --draw writes frame FRAME with its inlier flow (green), the points taken as
 // road (red) and the static mask (blue) to PNG.
 // Without --fx the camera is the element's default (60 degree field of view).
+// VIDEO may be a gst-launch description ending in appsink, to see frames as
+// the element gets them, e.g.
+//   "filesrc location=clip.mp4 ! decodebin ! videoconvert ! video/x-raw,format=GRAY8 ! appsink"
 #include "ppd/odometry/ego_motion.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -51,7 +55,10 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  cv::VideoCapture cap(argv[1]);
+  // A gst-launch description ending in appsink (with "!") goes through
+  // GStreamer, as the element's input does; anything else through FFmpeg.
+  const std::string source = argv[1];
+  cv::VideoCapture cap(source, source.find('!') != std::string::npos ? cv::CAP_GSTREAMER : cv::CAP_ANY);
   if (!cap.isOpened()) {
     std::fprintf(stderr, "ppd-vo-trace: cannot open %s\n", argv[1]);
     return 1;
@@ -62,7 +69,8 @@ int main(int argc, char** argv) {
   std::unique_ptr<ppd::odo::EgoMotionEstimator> ego;
   std::printf("frame,t,valid,stationary,scale,matches,inliers,ground,road,response,step_kmh,advance_kmh,speed_kmh,road_pitch_deg,lowest_row\n");
   for (int n = 0; cap.read(frame); n++) {
-    cv::cvtColor(frame, gray, cv::COLOR_BGR2GRAY);
+    if (frame.channels() == 1) frame.copyTo(gray);
+    else cv::cvtColor(frame, gray, cv::COLOR_BGR2GRAY);
     // As the element sees a decoder's I420: luma in 16-235.
     if (video_range) gray.convertTo(gray, CV_8U, 219.0 / 255, 16);
     if (!ego) {
