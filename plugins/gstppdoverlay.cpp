@@ -10,7 +10,9 @@
  * (#PpdEgoMotionMeta), a small top-down map of the ego trajectory with the
  * tracked objects around it, and a banner for each event (#PpdEventMeta:
  * type, cause, confidence) for `event-hold` seconds after it was
- * recognised or last updated. Sizes follow the frame height (`scale` 1 is
+ * recognised or last updated, at most `max-banners` of them stacked (the
+ * latest). A trail breaks where its track's box jumps by more than its own
+ * size, and a track out of the picture (empty box) is not drawn. Sizes follow the frame height (`scale` 1 is
  * the default look at any size).
  *
  * Works on 8-bit raw video in the formats of its caps (planar, semi-planar
@@ -45,6 +47,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_ppd_overlay_debug);
 #define DEFAULT_TRAIL_LENGTH 30
 #define MAX_TRAIL_LENGTH 300
 #define DEFAULT_EVENT_HOLD 5.0
+#define DEFAULT_MAX_BANNERS 2
 #define DEFAULT_MAP_RANGE 50.0
 #define DEFAULT_SCALE 1.0
 
@@ -57,6 +60,7 @@ enum {
   PROP_DRAW_EVENTS,
   PROP_TRAIL_LENGTH,
   PROP_EVENT_HOLD,
+  PROP_MAX_BANNERS,
   PROP_MAP_RANGE,
   PROP_SCALE,
 };
@@ -107,6 +111,7 @@ gst_ppd_overlay_set_property (GObject * object, guint prop_id,
     case PROP_DRAW_EVENTS: o.events = g_value_get_boolean (value); break;
     case PROP_TRAIL_LENGTH: o.trail_length = g_value_get_uint (value); break;
     case PROP_EVENT_HOLD: o.event_hold = g_value_get_double (value); break;
+    case PROP_MAX_BANNERS: o.max_banners = g_value_get_uint (value); break;
     case PROP_MAP_RANGE: o.map_range = g_value_get_double (value); break;
     case PROP_SCALE: o.scale = g_value_get_double (value); break;
     default:
@@ -132,6 +137,7 @@ gst_ppd_overlay_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_DRAW_EVENTS: g_value_set_boolean (value, o.events); break;
     case PROP_TRAIL_LENGTH: g_value_set_uint (value, o.trail_length); break;
     case PROP_EVENT_HOLD: g_value_set_double (value, o.event_hold); break;
+    case PROP_MAX_BANNERS: g_value_set_uint (value, o.max_banners); break;
     case PROP_MAP_RANGE: g_value_set_double (value, o.map_range); break;
     case PROP_SCALE: g_value_set_double (value, o.scale); break;
     default:
@@ -368,6 +374,10 @@ gst_ppd_overlay_class_init (GstPpdOverlayClass * klass)
       g_param_spec_double ("event-hold", "Event hold",
           "Seconds an event's banner stays after the event was recognised or updated",
           0.1, 600, DEFAULT_EVENT_HOLD, rw));
+  g_object_class_install_property (gobject_class, PROP_MAX_BANNERS,
+      g_param_spec_uint ("max-banners", "Maximum banners",
+          "Event banners stacked at once, the latest first (the others wait their turn)",
+          0, 6, DEFAULT_MAX_BANNERS, rw));
   g_object_class_install_property (gobject_class, PROP_MAP_RANGE,
       g_param_spec_double ("map-range", "Map range",
           "Metres ahead of the ego car the map shows", 5, 2000, DEFAULT_MAP_RANGE, rw));
@@ -398,6 +408,7 @@ gst_ppd_overlay_init (GstPpdOverlay * self)
   self->options.map = self->options.events = DEFAULT_DRAW;
   self->options.trail_length = DEFAULT_TRAIL_LENGTH;
   self->options.event_hold = DEFAULT_EVENT_HOLD;
+  self->options.max_banners = DEFAULT_MAX_BANNERS;
   self->options.map_range = DEFAULT_MAP_RANGE;
   self->options.scale = DEFAULT_SCALE;
   self->state = new OverlayState ();

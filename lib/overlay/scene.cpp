@@ -121,9 +121,19 @@ void Composer::updateHistory(const FrameInput& in) {
   frame_++;
   const std::size_t keep = std::max(1u, opt_.trail_length);
   for (const Box& b : in.boxes) {
-    if (!b.tracked) continue;
+    // A track out of the picture (empty box: coasting on the road alone)
+    // has no place in it: its trail stops.
+    if (!b.tracked || b.w <= 0 || b.h <= 0) continue;
     Trail& t = trails_[b.id];
-    t.points.push_back({b.x + b.w / 2, b.y + b.h});
+    const Point p{b.x + b.w / 2, b.y + b.h, std::max(b.w, b.h)};
+    // A trail joins only places the object can have moved between: a step
+    // longer than the box itself (the track taken up again elsewhere, a
+    // box that jumped to another object) starts the trail again.
+    if (!t.points.empty()) {
+      const Point& q = t.points.back();
+      if (std::hypot(double(p.x - q.x), double(p.y - q.y)) > std::max(p.size, q.size)) t.points.clear();
+    }
+    t.points.push_back(p);
     while (t.points.size() > keep) t.points.pop_front();
     t.last_frame = frame_;
   }
@@ -214,6 +224,7 @@ void Composer::drawBoxes(const FrameInput& in) {
   order_.clear();
   for (std::size_t i = 0; i < in.boxes.size(); i++) {
     const Box& b = in.boxes[i];
+    if (b.w <= 0 || b.h <= 0) continue;  // out of the picture
     const bool tentative = b.tracked && b.state == TrackState::Tentative;
     Primitive p;
     p.type = Primitive::Type::Outline;
@@ -243,7 +254,7 @@ void Composer::drawBoxes(const FrameInput& in) {
 void Composer::drawTrails(const FrameInput& in) {
   const int thickness = std::max(1, m_.line);
   for (const Box& b : in.boxes) {
-    if (!b.tracked || b.state == TrackState::Tentative) continue;
+    if (!b.tracked || b.state == TrackState::Tentative || b.w <= 0 || b.h <= 0) continue;
     auto it = trails_.find(b.id);
     if (it == trails_.end() || it->second.points.size() < 2) continue;
     const auto& pts = it->second.points;
@@ -414,7 +425,8 @@ void Composer::drawMap(const FrameInput& in) {
 void Composer::drawEvents(const FrameInput& in) {
   int bottom = scene_.height - m_.margin;
   char conf[32];
-  for (auto it = shown_.rbegin(); it != shown_.rend(); ++it) {
+  unsigned drawn = 0;
+  for (auto it = shown_.rbegin(); it != shown_.rend() && drawn < opt_.max_banners; ++it, ++drawn) {
     std::string text = it->type;
     for (char& ch : text) ch = ch == '-' || ch == '_' ? ' ' : char(std::toupper((unsigned char)ch));
     std::snprintf(conf, sizeof conf, "  %.0f%%", std::clamp(it->confidence, 0.0, 1.0) * 100);

@@ -165,6 +165,91 @@ TEST(OverlayScene, TrailsAreBoundedAndForgotten) {
   EXPECT_LE(many.pathLength(), kMaxPath);
 }
 
+// A trail follows its track only through places the object can have
+// moved between (issue 24: trails jumped across the whole picture).
+TEST(OverlayScene, ATrailBreaksWhereItsTrackJumps) {
+  Options o;
+  o.map = o.hud = o.events = false;
+  Composer c(o);
+  for (int f = 0; f < 6; f++) {
+    FrameInput in = frame(640, 360, f / 30.0);
+    in.boxes.push_back(track(4, 100 + 4 * f, 150, 40, 30));  // 4 px a frame: one trail
+    c.compose(in);
+  }
+  ASSERT_EQ(c.trailLength(4), 6u);
+  // The same id a frame later 400 px away: the old trail is not joined to it.
+  FrameInput in = frame(640, 360, 6 / 30.0);
+  in.boxes.push_back(track(4, 520, 150, 40, 30));
+  const Scene& s = c.compose(in);
+  EXPECT_EQ(c.trailLength(4), 1u);
+  for (const Primitive& p : s.prims) {
+    if (p.type != Primitive::Type::Line) continue;
+    EXPECT_LE(std::hypot(double(p.x1 - p.rect.x), double(p.y1 - p.rect.y)), 40.0) << "a line across the jump";
+  }
+  // A step of under a box size joins on.
+  in = frame(640, 360, 7 / 30.0);
+  in.boxes.push_back(track(4, 545, 150, 40, 30));
+  c.compose(in);
+  EXPECT_EQ(c.trailLength(4), 2u);
+  // A big box may move further in a frame than a small one.
+  in = frame(640, 360, 8 / 30.0);
+  in.boxes.push_back(track(4, 480, 120, 200, 150));
+  c.compose(in);
+  EXPECT_EQ(c.trailLength(4), 3u);
+}
+
+// A track that has left the picture has an empty box (ppdtrack coasts it on
+// the road): no point of its trail at the frame's corner, no box, no label.
+TEST(OverlayScene, ATrackOutOfThePictureAddsNoTrailPointAndNoBox) {
+  Options o;
+  o.map = o.hud = o.events = false;
+  Composer c(o);
+  for (int f = 0; f < 4; f++) {
+    FrameInput in = frame(640, 360, f / 30.0);
+    in.boxes.push_back(track(9, 560 + 10 * f, 200, 60, 50));
+    c.compose(in);
+  }
+  ASSERT_EQ(c.trailLength(9), 4u);
+  FrameInput in = frame(640, 360, 4 / 30.0);
+  Box gone = track(9, 0, 0, 0, 0);
+  gone.state = TrackState::Lost;
+  in.boxes.push_back(gone);
+  const Scene& s = c.compose(in);
+  EXPECT_EQ(c.trailLength(9), 4u);
+  EXPECT_EQ(count(s, Primitive::Type::Line), 0u);
+  EXPECT_EQ(count(s, Primitive::Type::Outline), 0u);
+  EXPECT_EQ(count(s, Primitive::Type::Text), 0u);
+}
+
+// However many events are on show, at most two banners are stacked (five
+// covered a third of a 360-row picture); the latest are the ones drawn.
+TEST(OverlayScene, AtMostTwoBannersTheLatest) {
+  Options o;
+  o.boxes = o.trails = o.hud = o.map = false;
+  Composer c(o);
+  const char* types[] = {"overtake", "cut-in", "overtaken", "near-collision", "tailgating"};
+  FrameInput in = frame(640, 360, 3.0);
+  for (uint64_t k = 0; k < 5; k++) {
+    Event e;
+    e.id = k + 1;
+    e.type = types[k];
+    e.cause = ObjectClass::Vehicle;
+    e.confidence = 0.8;
+    in.events.push_back(e);
+  }
+  const Scene& s = c.compose(in);
+  EXPECT_EQ(c.shownEvents().size(), 5u);
+  EXPECT_EQ(count(s, Primitive::Type::Fill), 2u);
+  EXPECT_EQ(count(s, Primitive::Type::Text), 2u);
+  EXPECT_NE(findText(s, "TAILGATING"), nullptr);
+  EXPECT_NE(findText(s, "NEAR COLLISION"), nullptr);
+  EXPECT_EQ(findText(s, "OVERTAKE "), nullptr);
+  o.max_banners = 4;
+  c.setOptions(o);
+  in.events.clear();
+  EXPECT_EQ(count(c.compose(in), Primitive::Type::Fill), 4u);
+}
+
 TEST(OverlayScene, EventsStayForTheHoldAndUpdatesReplaceThem) {
   Options o;
   o.event_hold = 2.0;

@@ -102,6 +102,10 @@ struct Options {
   double event_hold = 5.0;     // s an event's banner stays after its last update
   double map_range = 50.0;     // m ahead of the ego shown on the map
   double scale = 1.0;          // sizes relative to the frame height's default
+  // Event banners stacked at once, the latest first; more would cover the
+  // road (five covered a third of a 360-row picture). The others stay in
+  // shownEvents() and come back as these go.
+  unsigned max_banners = 2;
 };
 
 // Limits of the history, whatever the stream holds.
@@ -136,6 +140,7 @@ class Composer {
  private:
   struct Point {
     int x, y;
+    int size;  // the larger side of the box it came from
   };
   struct Trail {
     std::deque<Point> points;
