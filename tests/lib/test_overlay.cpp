@@ -145,9 +145,9 @@ TEST(OverlayScene, TrailsAreBoundedAndForgotten) {
   EXPECT_EQ(c.trailLength(8), 0u) << "unseen for longer than a trail";
   EXPECT_EQ(c.trailCount(), 1u);
 
-  // Lines for the 4 segments of the trail.
+  // Lines for the 4 segments of the trail (a step of 13 px: no break).
   FrameInput in = frame(640, 360, 1.0);
-  in.boxes.push_back(track(7, 200, 100, 40, 30));
+  in.boxes.push_back(track(7, 170, 100, 40, 30));
   Options no_map = o;
   no_map.map = false;
   c.setOptions(no_map);
