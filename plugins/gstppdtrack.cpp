@@ -69,7 +69,14 @@ typedef enum {
   PPD_TRACK_ASSOCIATION_HUNGARIAN,
 } PpdTrackAssociation;
 
-#define DEFAULT_MIN_HITS 3
+#define DEFAULT_MIN_HITS 0
+/* min-hits=0 (auto): HOG's false alarms come back frame after frame on
+ * scenery (barriers, trees, facades) and three in a row confirmed them; five
+ * cut the confirmed ids on the real clips from 75 to 23 (9 real cars) and
+ * KITTI 00's from 192 to 91 (docs/tracking.md). YOLOX's rarely repeat, and
+ * two frames more cost a rendered drive's car two boxes. */
+#define AUTO_MIN_HITS 3
+#define AUTO_MIN_HITS_HOG 5
 #define DEFAULT_MAX_AGE 30
 #define DEFAULT_ASSOCIATION PPD_TRACK_ASSOCIATION_GREEDY
 #define DEFAULT_VISUAL_TRACKING TRUE
@@ -118,6 +125,7 @@ struct TrackState {
   bool warned_no_ego = false, warned_empty_box = false, warned_time = false,
       warned_untimed = false;
   cv::Mat yuv, bgr, out;    /* conversions of regions, reused */
+  int auto_min_hits = 0;    /* min-hits=0: chosen by the detector once seen (0: not yet) */
 };
 
 struct _GstPpdTrack {
@@ -204,7 +212,8 @@ restart (GstPpdTrack * self, TrackState * st)
 {
   ppd::track::RoadUserTrackerParams p;
   GST_OBJECT_LOCK (self);
-  p.tracker.min_hits = int (self->min_hits);
+  p.tracker.min_hits = self->min_hits ? int (self->min_hits) :
+      st->auto_min_hits ? st->auto_min_hits : AUTO_MIN_HITS;
   p.tracker.max_age = int (self->max_age);
   p.tracker.method = self->association == PPD_TRACK_ASSOCIATION_HUNGARIAN ?
       ppd::track::AssignmentMethod::Hungarian : ppd::track::AssignmentMethod::Greedy;
@@ -434,6 +443,17 @@ gst_ppd_track_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * frame
     d.ground = cv::Point2d (o.ground_x, o.ground_z);
     empty += o.w <= 0 || o.h <= 0;
     st->detections.push_back (d);
+    if (!st->auto_min_hits) {
+      GST_OBJECT_LOCK (self);
+      const bool automatic = self->min_hits == 0;
+      GST_OBJECT_UNLOCK (self);
+      const gchar *name = ppd_object_get_detector_name (&o);
+      if (automatic && name) {
+        st->auto_min_hits = g_str_has_prefix (name, "hog") ? AUTO_MIN_HITS_HOG : AUTO_MIN_HITS;
+        st->tracker->setMinHits (st->auto_min_hits);
+        GST_INFO_OBJECT (self, "detector %s: min-hits %d", name, st->auto_min_hits);
+      }
+    }
   }
   if (empty && !st->warned_empty_box) {
     st->warned_empty_box = true;
@@ -548,8 +568,9 @@ gst_ppd_track_class_init (GstPpdTrackClass * klass)
 
   g_object_class_install_property (gobject_class, PROP_MIN_HITS,
       g_param_spec_uint ("min-hits", "Min hits",
-          "Detections in a row (on frames the detector ran on) that confirm a track",
-          1, 100, DEFAULT_MIN_HITS, rw));
+          "Detections in a row (on frames the detector ran on) that confirm a track; "
+          "0: by the detector (5 for HOG, whose false alarms repeat, else 3)",
+          0, 100, DEFAULT_MIN_HITS, rw));
   g_object_class_install_property (gobject_class, PROP_MAX_AGE,
       g_param_spec_uint ("max-age", "Max age",
           "Searched frames in a row a confirmed track may be missed by the detector "

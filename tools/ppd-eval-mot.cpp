@@ -60,6 +60,7 @@ int usage() {
                "       ppd-eval-mot --track DET.csv GT.csv [--hungarian] [--min-score S] [--birth-score S]\n"
                "                    [--min-hits N] [--max-age N] [--min-iou X] [--report-lost N] [--fps F]\n"
                "                    [--accel-noise A] [--measurement-noise M] [--initial-rate R] [--out RESULT.csv]\n"
+               "                    [--birth-overlap X] [--duplicate-overlap X] [--min-hit-ratio X] (0: off)\n"
                "       ppd-eval-mot --sim DRIVE.json TRACKS.jsonl [--min-height 25] [--max-occlusion 0.5] [--max-range 40]\n"
                "                    [--replay [--birth-score S] [--min-hits N] [--accel-noise A] [--measurement-noise M]\n"
                "                     [--ground-accel-noise G] [--ground-pixel-noise P] [--ground-pixel-noise-height K]\n"
@@ -367,6 +368,9 @@ int main(int argc, char** argv) {
         else if (a == "--ground-initial-speed") rp.tracker.ground.initial_speed = v;
         else if (a == "--ground-sigmas") rp.tracker.ground_sigmas = v;
         else if (a == "--reacquire-sigmas") rp.tracker.reacquire_sigmas = v;
+        else if (a == "--birth-overlap") rp.tracker.birth_overlap = float(v);
+        else if (a == "--duplicate-overlap") rp.tracker.duplicate_overlap = float(v);
+        else if (a == "--min-hit-ratio") rp.tracker.min_hit_ratio = float(v);
         else return usage();
       }
       ppd::track::RoadUserTracker tracker(rp);
@@ -396,6 +400,9 @@ int main(int argc, char** argv) {
       else if (a == "--accel-noise" && track) p.filter.accel_noise = num();
       else if (a == "--measurement-noise" && track) p.filter.measurement_noise = num();
       else if (a == "--initial-rate" && track) p.filter.initial_rate = num();
+      else if (a == "--birth-overlap" && track) p.birth_overlap = float(num());
+      else if (a == "--duplicate-overlap" && track) p.duplicate_overlap = float(num());
+      else if (a == "--min-hit-ratio" && track) p.min_hit_ratio = float(num());
       else if (a == "--fps" && track) fps = num();
       else if (a == "--out" && track) out = v;
       else if (a == "--iou" && !one) iou = num();

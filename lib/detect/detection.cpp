@@ -35,4 +35,29 @@ void suppressOverlaps(std::vector<Detection>& d, float iou) {
   d.resize(kept);
 }
 
+void suppressNested(std::vector<Detection>& d, ObjectClass object_class, float share) {
+  // The class's boxes, best first; the others keep their places.
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < d.size(); i++)
+    if (d[i].object_class == object_class) order.push_back(i);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return d[a].score > d[b].score; });
+  std::vector<char> drop(d.size(), 0);
+  std::vector<std::size_t> kept;
+  for (std::size_t i : order) {
+    const cv::Rect2f& b = d[i].box;
+    for (std::size_t k : kept) {
+      const float smaller = std::min(b.area(), d[k].box.area());
+      if (smaller > 0 && (b & d[k].box).area() >= share * smaller) {
+        drop[i] = 1;
+        break;
+      }
+    }
+    if (!drop[i]) kept.push_back(i);
+  }
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < d.size(); i++)
+    if (!drop[i]) d[n++] = d[i];
+  d.resize(n);
+}
+
 }  // namespace ppd::det

@@ -67,7 +67,10 @@ void RoadUserDetector::detect(const cv::Mat& bgr, const cv::Mat& gray, const Gro
     // only the verifier sees colour. Measured on the rendered drives: vehicle
     // AP 0.286 on colour gradients, 0.306 on grey ones in its own strips,
     // 0.288 on the people's grids (docs/detection.md), at 9 ms less a frame.
-    if (vehicles_) vehicles_->detect(gray, constraint, out, bgr);
+    if (vehicles_) {
+      vehicles_->detect(gray, constraint, out, bgr);
+      if (params_.vehicle_nested > 0) suppressNested(out, ObjectClass::Vehicle, params_.vehicle_nested);
+    }
   }
   if (constraint)
     rejected_ = dropIf(out, [&](const Detection& d) { return !constraint->plausible(d.box, d.object_class); });

@@ -17,6 +17,28 @@ bool usable(const det::Detection& d, float min_score) {
          std::isfinite(b.height) && b.width > 0 && b.height > 0;
 }
 
+// The share of the smaller box's area the two boxes have in common: 1 for a
+// box inside the other, however different their sizes.
+float overlapOfSmaller(const cv::Rect2f& a, const cv::Rect2f& b) {
+  const float smaller = std::min(a.area(), b.area());
+  if (!(smaller > 0)) return 0;
+  return (a & b).area() / smaller;
+}
+
+// Two vehicle boxes side by side that together make one car's box: the
+// same height and bottom row, touching or overlapping across (HOG's window
+// is about square, a car seen from behind and aside up to twice as wide;
+// two cars in neighbouring lanes at one range are about a car's width
+// apart).
+bool sideBySide(const cv::Rect2f& a, const cv::Rect2f& b, float max_gap) {
+  const float hi = std::max(a.height, b.height), lo = std::min(a.height, b.height);
+  if (!(lo > 0) || lo < 0.5f * hi) return false;
+  if (std::abs((a.y + a.height) - (b.y + b.height)) > 0.35f * hi) return false;
+  const float gap = std::max(a.x, b.x) - std::min(a.x + a.width, b.x + b.width);
+  if (gap > max_gap * std::min(a.width, b.width)) return false;
+  return std::max(a.x + a.width, b.x + b.width) - std::min(a.x, b.x) <= 2.5f * hi;
+}
+
 }  // namespace
 
 MultiObjectTracker::MultiObjectTracker(const TrackerParams& p) : p_(p) {}
@@ -184,7 +206,8 @@ void MultiObjectTracker::count(Track& t, const det::Detection& d, int index) {
     t.vehicle_type = det::VehicleType(best);
   }
   measureGround(t, d);
-  if (t.state == TrackState::Lost || (t.state == TrackState::Tentative && t.hit_streak >= p_.min_hits))
+  // A tentative track on an object another track has is not confirmed.
+  if (t.state == TrackState::Lost || (t.state == TrackState::Tentative && t.hit_streak >= p_.min_hits && t.shared == 0))
     t.state = TrackState::Confirmed;
 }
 
@@ -271,9 +294,70 @@ void MultiObjectTracker::correct(int index, const cv::Rect2f& box) {
   }
 }
 
+bool MultiObjectTracker::inPicture(const Track& t) const {
+  if (t.out_of_view || t.state == TrackState::Removed || !(t.box.area() > 0)) return false;
+  if (frame_size_.empty()) return true;
+  const cv::Rect2f whole(0, 0, float(frame_size_.width), float(frame_size_.height));
+  return (t.box & whole).area() >= 0.5f * t.box.area();
+}
+
+void MultiObjectTracker::markDuplicates() {
+  const int n = static_cast<int>(tracks_.size());
+  for (int i = 0; i < n; i++) {
+    Track& a = tracks_[i];
+    bool shared = false;
+    if (p_.duplicate_overlap > 0 && a.object_class == det::ObjectClass::Vehicle && inPicture(a)) {
+      for (int j = 0; j < n && !shared; j++) {
+        const Track& b = tracks_[j];
+        if (j == i || b.object_class != a.object_class || !inPicture(b)) continue;
+        // The one detected more often keeps the object (the older on a tie).
+        if (b.hits < a.hits || (b.hits == a.hits && b.id > a.id)) continue;
+        const float small = std::min(a.box.area(), b.box.area()), large = std::max(a.box.area(), b.box.area());
+        if (small < p_.duplicate_area_ratio * large) continue;
+        shared = overlapOfSmaller(a.box, b.box) >= p_.duplicate_overlap || sideBySide(a.box, b.box, p_.part_gap);
+      }
+    }
+    a.shared = shared ? a.shared + 1 : 0;
+    if (a.shared > p_.duplicate_frames) a.state = TrackState::Removed;
+  }
+}
+
+void MultiObjectTracker::startTracks() {
+  births_.clear();
+  for (int i : usable_)
+    if (!detection_used_[i] && (*frame_)[i].score >= p_.birth_score) births_.push_back(i);
+  std::stable_sort(births_.begin(), births_.end(),
+                   [this](int a, int b) { return (*frame_)[a].score > (*frame_)[b].score; });
+  const std::size_t before = tracks_.size();
+  for (int i : births_) {
+    const det::Detection& d = (*frame_)[i];
+    // On an object a track has this frame (detected or found), or one a
+    // better detection has just started: a part of it, or a box around it.
+    bool taken = false;
+    if (p_.birth_overlap > 0 && d.object_class == det::ObjectClass::Vehicle)
+      for (std::size_t k = 0; k < tracks_.size() && !taken; k++) {
+        const Track& t = tracks_[k];
+        if (t.object_class != d.object_class || t.state == TrackState::Removed || t.out_of_view) continue;
+        if (k < before && !t.updated) continue;  // a prediction alone holds no object
+        taken = overlapOfSmaller(t.box, d.box) >= p_.birth_overlap || sideBySide(t.box, d.box, p_.part_gap);
+      }
+    if (taken) continue;
+    Track t;
+    t.id = next_id_++;
+    t.object_class = d.object_class;
+    t.filter = BoxFilter(d.box, p_.filter);
+    t.motion = GroundKalmanFilter(p_.ground);
+    t.age = 1;
+    t.searched = 1;
+    count(t, d, i);
+    tracks_.push_back(t);
+  }
+}
+
 const std::vector<TrackedObject>& MultiObjectTracker::finish() {
   for (Track& t : tracks_) {
     t.age++;
+    if (searched_) t.searched++;
     if (t.detection < 0) t.undetected++;
     if (!t.updated && leftPicture(t)) {
       // Out of sight, not lost: its road filter goes on alone for a while.
@@ -287,6 +371,16 @@ const std::vector<TrackedObject>& MultiObjectTracker::finish() {
       t.state = TrackState::Removed;
       continue;
     }
+    // Undetected again on a searched frame, with too little evidence of an
+    // object behind it: detected on too few of the frames searched.
+    // Vehicles only: pedestrians walk in groups and hide one another for up
+    // to a second (TUD-Campus: 65.5 % MOTA without the rule, 63.5 % with it).
+    if (searched_ && t.detection < 0 && p_.min_hit_ratio > 0 && t.object_class == det::ObjectClass::Vehicle &&
+        t.searched >= 2 * p_.min_hits &&
+        float(t.hits) < p_.min_hit_ratio * float(t.searched)) {
+      t.state = TrackState::Removed;
+      continue;
+    }
     if (t.updated) continue;
     // A frame nobody searched is no evidence against a track that was not lost.
     if (!searched_ && t.state != TrackState::Lost) continue;
@@ -297,20 +391,8 @@ const std::vector<TrackedObject>& MultiObjectTracker::finish() {
     else t.state = TrackState::Lost;
   }
 
-  if (frame_) {
-    for (int i : usable_) {
-      const det::Detection& d = (*frame_)[i];
-      if (detection_used_[i] || d.score < p_.birth_score) continue;
-      Track t;
-      t.id = next_id_++;
-      t.object_class = d.object_class;
-      t.filter = BoxFilter(d.box, p_.filter);
-      t.motion = GroundKalmanFilter(p_.ground);
-      t.age = 1;
-      count(t, d, i);
-      tracks_.push_back(t);
-    }
-  }
+  markDuplicates();
+  if (frame_) startTracks();
   frame_ = nullptr;
   searched_ = true;
 

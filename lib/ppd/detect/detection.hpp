@@ -31,4 +31,11 @@ void suppressOverlaps(std::vector<Detection>& detections, float iou);
 
 float intersectionOverUnion(const cv::Rect2f& a, const cv::Rect2f& b);
 
+// Non-maximum suppression of nested boxes of one class: a box that has at
+// least `share` of its own area (or of the other's, whichever is smaller)
+// inside a better box of `object_class` goes. IoU misses them: a window
+// twice as large around a car overlaps it by IoU 0.25. Other classes and
+// the order of what stays are untouched.
+void suppressNested(std::vector<Detection>& detections, ObjectClass object_class, float share);
+
 }  // namespace ppd::det

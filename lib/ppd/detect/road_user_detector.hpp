@@ -26,6 +26,12 @@ struct RoadUserParams {
   double people_threshold = std::numeric_limits<double>::quiet_NaN();
   // For the HOG backends: a vehicle model (ppd-train-detector); empty: pedestrians only.
   std::string vehicle_model;
+  // For the HOG vehicle model: a vehicle box with at least this share of
+  // the smaller box inside a better vehicle box goes (suppressNested). Its
+  // window's scale ladder puts boxes 60 to 120 px wide on one car, nested,
+  // and the tracker took the car's box from a different one each frame
+  // (issue 24: real dashcam clips). 0: off.
+  float vehicle_nested = 0.7f;
   bool geometry = true;  // search and keep only what can stand on the road
   // The paper's inpainting verification of every pedestrian candidate that
   // the road allows (any backend); `inpainting.threshold` decides.

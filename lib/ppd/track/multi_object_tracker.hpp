@@ -93,6 +93,38 @@ struct TrackerParams {
   // counts as a car whatever the detector called it: COCO detectors call a
   // near car a truck, and a truck's footprint puts its centre 2 m too far.
   double max_car_height = 2.4;
+  // One track per object (issue 24: real footage). HOG's window has a fixed
+  // shape, so a car wider than it draws several partial boxes side by side,
+  // and a window a scale up holds the whole car and some road: each of them
+  // started a track of its own on the same car. An unmatched detection that
+  // has at least `birth_overlap` of the smaller box's area in common with a
+  // track in the picture (or with a detection that started a track this
+  // frame, best scores first) starts none. Vehicles only: pedestrians walk
+  // in groups, one half behind another (TUD-Campus). 0: off.
+  float birth_overlap = 0.6f;
+  // The same for a vehicle box beside a vehicle track's, of its height and
+  // on its bottom row, less than `part_gap` of the narrower box's width
+  // apart across (negative: overlapping), the two together no wider than
+  // 2.5 heights: the other half of the car. It also counts as a duplicate
+  // (below). Only with birth_overlap > 0 (births) or duplicate_overlap > 0.
+  float part_gap = 0.15f;
+  // Two tracks on one object (vehicles): a track whose box shares at least
+  // `duplicate_overlap` of the smaller box's area with a track detected more
+  // often, boxes of comparable size (the smaller at least
+  // `duplicate_area_ratio` of the larger: a far car seen past a near one is
+  // another object), for more than `duplicate_frames` frames in a row is
+  // removed, and a tentative one is not confirmed while it does. 0: off.
+  float duplicate_overlap = 0.7f;
+  float duplicate_area_ratio = 0.25f;
+  int duplicate_frames = 3;
+  // Evidence: a track detected on less than `min_hit_ratio` of the frames
+  // the detector searched since it started (counted once it is
+  // 2 x min_hits such frames old) is removed when it goes undetected again.
+  // Real cars are detected on most frames; a false alarm of a detector's
+  // is confirmed by a lucky run of hits, then lived on for a second on
+  // sporadic hits and visual finds (HOG on trees and barriers). Vehicles
+  // only (pedestrians in a group hide one another for long). 0: off.
+  float min_hit_ratio = 0.5f;
   BoxFilterParams filter;
   GroundFilterParams ground;
 };
@@ -113,6 +145,8 @@ struct Track {
   float score = 0;     // of the last detection
   double first_seen = 0, last_seen = 0;  // s: times of the first and the latest detection
   int undetected = 0;  // frames in a row without a detection (visual measurements do not count)
+  int searched = 0;    // frames the detector searched since the track started (the first included)
+  int shared = 0;      // frames in a row its box has been on a track detected more often (a duplicate)
   bool has_ground = false;
   cv::Point2d ground;  // last measured road position (ego frame of that frame, metres)
   BoxFilter filter;
@@ -184,6 +218,9 @@ class MultiObjectTracker {
   // Ids of the tracks removed by the last finish().
   const std::vector<int>& removedIds() const { return removed_ids_; }
   const TrackerParams& params() const { return p_; }
+  // Detections in a row that confirm a track from now on (at least 1);
+  // tracks already confirmed stay so.
+  void setMinHits(int n) { p_.min_hits = n < 1 ? 1 : n; }
   void reset();
 
  private:
@@ -205,6 +242,14 @@ class MultiObjectTracker {
   det::VehicleType measuredVehicleType(const det::Detection& d) const;
   // The bookkeeping of a detection given to `t` (its filter already has it).
   void count(Track& t, const det::Detection& d, int index);
+  // `t` is in the picture and its box can be compared with others.
+  bool inPicture(const Track& t) const;
+  // Counts, for every track, the frames it has shared its object with a
+  // track detected more often (Track::shared).
+  void markDuplicates();
+  // Starts tracks from the unmatched detections, best first, but none on
+  // an object a track (or an earlier birth) already has.
+  void startTracks();
 
   TrackerParams p_;
   std::vector<Track> tracks_;
@@ -227,6 +272,7 @@ class MultiObjectTracker {
     int track, detection;
   };
   std::vector<RoadPair> road_pairs_;
+  std::vector<int> births_;  // detections in the order they may start tracks
   CostMatrix cost_;
   Assignment assignment_;
   Assigner assigner_;

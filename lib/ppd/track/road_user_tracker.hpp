@@ -84,6 +84,11 @@ class RoadUserTracker {
   const MultiObjectTracker& tracker() const { return tracker_; }
   const VisualStats& visualStats() const { return stats_; }
   const RoadUserTrackerParams& params() const { return p_; }
+  // See MultiObjectTracker::setMinHits.
+  void setMinHits(int n) {
+    tracker_.setMinHits(n);
+    p_.tracker.min_hits = tracker_.params().min_hits;
+  }
   void reset();
 
  private:
