@@ -162,6 +162,32 @@ TEST(Detection, OverlapsSuppressedWithinAClassOnly) {
   EXPECT_EQ(d[1].object_class, ObjectClass::Pedestrian);
 }
 
+// HOG's vehicle scale ladder puts nested boxes on one car (60 to 120 px
+// wide): IoU-NMS keeps a box twice as large around another (IoU 0.25), the
+// nested suppression does not; boxes side by side and other classes stay.
+TEST(Detection, NestedVehicleBoxesSuppressedBesideOnesKept) {
+  auto box = [](float x, float y, float w, float h, float score, ObjectClass c = ObjectClass::Vehicle) {
+    Detection d;
+    d.box = {x, y, w, h};
+    d.score = score;
+    d.object_class = c;
+    return d;
+  };
+  std::vector<Detection> d = {box(100, 100, 60, 56, 0.8f),     // inside the best one
+                              box(80, 80, 121, 113, 0.99f),    // the best
+                              box(300, 100, 60, 56, 0.7f),     // beside, apart: another car
+                              box(105, 105, 40, 90, 0.9f, ObjectClass::Pedestrian),
+                              box(60, 60, 160, 150, 0.6f)};    // around the best: goes too
+  std::vector<Detection> iou = d;
+  suppressOverlaps(iou, 0.3f);
+  EXPECT_EQ(iou.size(), 5u) << "IoU alone keeps the nested boxes";
+  suppressNested(d, ObjectClass::Vehicle, 0.7f);
+  ASSERT_EQ(d.size(), 3u);
+  EXPECT_FLOAT_EQ(d[0].score, 0.99f);
+  EXPECT_FLOAT_EQ(d[1].score, 0.7f);
+  EXPECT_EQ(d[2].object_class, ObjectClass::Pedestrian);
+}
+
 TEST(GroundConstraint, ACarTooCloseToShowItsWheelsIsPlacedByItsWidth) {
   // Rear faces 1.8 m wide and 1.5 m tall, 0.2 m to the right, at 2-12 m
   // from a camera 1.4 m up. Closer than about 4.3 m the box is cut by the

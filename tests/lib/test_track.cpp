@@ -84,6 +84,13 @@ Detection pedestrian(float x, float y, float w = 40, float h = 100, float score 
   return d;
 }
 
+Detection vehicle(float x, float y, float w = 120, float h = 70, float score = 0.95f) {
+  Detection d = pedestrian(x, y, w, h, score);
+  d.object_class = ObjectClass::Vehicle;
+  d.vehicle_type = ppd::det::VehicleType::Car;
+  return d;
+}
+
 // The id reported on detection `index` of the last frame, or 0.
 int idOn(const std::vector<TrackedObject>& report, int index) {
   for (const TrackedObject& o : report)
@@ -909,5 +916,113 @@ TEST(RoadUserTracker, ACarOvertakingUsMissedForHalfASecondKeepsItsId) {
         EXPECT_NE(later_id, first_id) << "re-acquire " << reacquire << ", lateral " << lateral_after;
       }
     }
+  }
+}
+
+// Issue 24 (real footage): HOG's square window sees a wide car as two halves
+// and a window a scale up around it; each started a track of its own.
+TEST(Tracker, APartOfATrackedCarOrABoxAroundItStartsNoTrack) {
+  for (const bool rule : {true, false}) {
+    TrackerParams p;
+    if (!rule) p.birth_overlap = p.duplicate_overlap = 0;
+    MultiObjectTracker tracker(p);
+    for (int k = 0; k < 3; k++) tracker.update(k / 25.0, {vehicle(200 + k, 300)});
+    ASSERT_EQ(tracker.tracks().size(), 1u);
+    const int id = tracker.tracks()[0].id;
+    for (int k = 3; k < 20; k++) {
+      const float x = 200.0f + k;
+      std::vector<Detection> d = {vehicle(x, 300), vehicle(x + 2, 304, 62, 60, 0.9f),  // its left part
+                                  vehicle(x - 20, 270, 160, 140, 0.7f)};              // a window around it
+      if (k % 2) d.push_back(vehicle(x + 60, 302, 60, 56, 0.8f));  // its right half, beside the left part
+      tracker.update(k / 25.0, d);
+    }
+    if (rule) {
+      ASSERT_EQ(tracker.tracks().size(), 1u);
+      EXPECT_EQ(tracker.tracks()[0].id, id);
+      EXPECT_EQ(tracker.tracks()[0].state, TrackState::Confirmed);
+    } else {
+      EXPECT_GT(tracker.tracks().size(), 1u) << "without the rule the parts start tracks";
+    }
+  }
+}
+
+// Another car beside the tracked one, a lane over (a car's width apart), or
+// a far car seen past a near one: other objects, their own tracks.
+TEST(Tracker, ACarInTheNextLaneOrFarBehindStartsItsOwnTrack) {
+  TrackerParams p;
+  MultiObjectTracker tracker(p);
+  for (int k = 0; k < 3; k++) tracker.update(k / 25.0, {vehicle(200, 300)});
+  for (int k = 3; k < 8; k++)
+    tracker.update(k / 25.0, {vehicle(200, 300), vehicle(440, 300), vehicle(230, 290, 30, 18, 0.9f)});
+  EXPECT_EQ(tracker.tracks().size(), 3u);
+  for (const Track& t : tracker.tracks()) EXPECT_EQ(t.state, TrackState::Confirmed) << t.id;
+}
+
+// Two tracks that come onto one car (a second track started where the
+// first had a gap, then both fed by the car's boxes): the one detected less
+// is never confirmed, or removed after duplicate_frames.
+TEST(Tracker, ASecondTrackOnOneCarDoesNotLast) {
+  TrackerParams p;
+  p.min_hits = 1;
+  MultiObjectTracker tracker(p);
+  for (int k = 0; k < 10; k++) tracker.update(k / 25.0, {vehicle(200, 300)});
+  const int id = tracker.tracks()[0].id;
+  // A second car 200 px right, then its boxes slide onto the first car.
+  for (int k = 10; k < 14; k++) tracker.update(k / 25.0, {vehicle(200, 300), vehicle(400, 300)});
+  ASSERT_EQ(tracker.tracks().size(), 2u);
+  int frames_both = 0;
+  for (int k = 14; k < 40; k++) {
+    const float x = std::max(205.0f, 400.0f - 40.0f * (k - 13));
+    tracker.update(k / 25.0, {vehicle(200, 300), vehicle(x, 302)});
+    if (tracker.tracks().size() == 2 && x < 240) frames_both++;
+  }
+  ASSERT_EQ(tracker.tracks().size(), 1u);
+  EXPECT_EQ(tracker.tracks()[0].id, id);
+  EXPECT_LE(frames_both, p.duplicate_frames + 1);
+}
+
+// A false alarm that repeats for a few frames (HOG on a barrier) is
+// confirmed, then hit now and then; it goes once detected on under half of
+// the frames. A car detected throughout and then hidden for half a second
+// keeps its id.
+TEST(Tracker, ASporadicFalseAlarmGoesAnOccludedCarStays) {
+  for (const float ratio : {0.5f, 0.0f}) {
+    TrackerParams p;
+    p.min_hit_ratio = ratio;
+    MultiObjectTracker tracker(p);
+    int alarm = 0, car = 0;
+    bool alarm_alive_late = false;
+    for (int k = 0; k < 60; k++) {
+      std::vector<Detection> d;
+      if (k < 3 || k % 4 == 0) d.push_back(vehicle(600, 300, 80, 75, 0.9f));  // the false alarm
+      if (k < 30 || k >= 42) d.push_back(vehicle(100 + k, 320));              // the car, hidden 12 frames
+      const auto& report = tracker.update(k / 25.0, d);
+      for (const TrackedObject& o : report) {
+        if (o.box.x > 400 && !alarm) alarm = o.id;
+        if (o.box.x < 400 && !car) car = o.id;
+        if (k >= 44 && o.box.x < 400 && !o.predicted) {
+          EXPECT_EQ(o.id, car) << "frame " << k;
+        }
+      }
+      if (k >= 30)
+        for (const Track& t : tracker.tracks()) alarm_alive_late = alarm_alive_late || t.id == alarm;
+    }
+    EXPECT_NE(alarm, 0) << "three in a row confirm it";
+    EXPECT_NE(car, 0);
+    if (ratio > 0) {
+      EXPECT_FALSE(alarm_alive_late) << "detected on a quarter of the frames, it is gone";
+    } else {
+      EXPECT_TRUE(alarm_alive_late) << "without the rule it lives on its sporadic hits";
+    }
+  }
+}
+
+// A detection in a single frame never becomes a reported track.
+TEST(Tracker, ASingleFrameFalseAlarmIsNeverConfirmed) {
+  MultiObjectTracker tracker{TrackerParams()};
+  for (int k = 0; k < 20; k++) {
+    std::vector<Detection> d;
+    if (k == 5) d.push_back(vehicle(300, 300, 80, 75, 0.99f));
+    EXPECT_TRUE(tracker.update(k / 25.0, d).empty()) << "frame " << k;
   }
 }
