@@ -42,10 +42,12 @@ GstBuffer* bgrBuffer(const cv::Mat& bgr, int frame) {
   return b;
 }
 
-void addDetection(GstBuffer* b, const cv::Rect& box, PpdObjectClass cls = PPD_OBJECT_CLASS_PEDESTRIAN) {
+void addDetection(GstBuffer* b, const cv::Rect& box, PpdObjectClass cls = PPD_OBJECT_CLASS_PEDESTRIAN,
+                  const char* detector = nullptr) {
   PpdObjectsMeta* m = ppd_buffer_get_objects_meta(b);
   if (!m) m = ppd_buffer_add_objects_meta(b);
   PpdObject o = {};
+  if (detector) ppd_object_set_detector_name(&o, detector);
   o.id = m->n_objects;
   o.object_class = cls;
   o.x = box.x;
@@ -115,6 +117,37 @@ TEST(PpdTrack, TracksOnEveryFrameAndKeepTheirIdThroughTheDetectorsInterval) {
   EXPECT_EQ(warnings, 1);  // no ego motion: said once
   EXPECT_NE(warning.find("No ego motion"), std::string::npos) << warning;
   EXPECT_EQ(errors, 0);
+}
+
+// min-hits=0 (the default): five detections in a row confirm a track when
+// HOG made them (its false alarms repeat on scenery), three otherwise; a
+// number given is used whatever the detector.
+TEST(PpdTrack, MinHitsFollowTheDetectorUnlessGiven) {
+  struct Case {
+    const char* desc;
+    const char* detector;
+    int first_confirmed;  // frame index
+  };
+  for (const Case& c : {Case{"ppdtrack", "hog-dalal-triggs+hog-svm-vehicle", 4}, Case{"ppdtrack", "yolox-nano", 2},
+                        Case{"ppdtrack", nullptr, 2}, Case{"ppdtrack min-hits=2", "hog-dalal-triggs", 1}}) {
+    Harness t(c.desc);
+    guint min_hits = 99;
+    g_object_get(gst_harness_find_element(t.h, "ppdtrack"), "min-hits", &min_hits, nullptr);
+    int first = -1;
+    for (int k = 0; k < 8; k++) {
+      const cv::Rect box(60 + 2 * k, 60, 60, 56);
+      GstBuffer* in = bgrBuffer(frameWith(box), k);
+      addDetection(in, box, PPD_OBJECT_CLASS_VEHICLE, c.detector);
+      GstBuffer* out = gst_harness_push_and_pull(t.h, in);
+      ASSERT_NE(out, nullptr);
+      PpdTracksMeta* m = ppd_buffer_get_tracks_meta(out);
+      ASSERT_NE(m, nullptr);
+      if (first < 0 && m->n_tracks == 1 && m->tracks[0].state == PPD_TRACK_STATE_CONFIRMED) first = k;
+      gst_buffer_unref(out);
+    }
+    EXPECT_EQ(first, c.first_confirmed) << c.desc << " " << (c.detector ? c.detector : "(no name)");
+    EXPECT_EQ(min_hits, std::string(c.desc).find("min-hits") == std::string::npos ? 0u : 2u);
+  }
 }
 
 TEST(PpdTrack, RoadPositionsFromTheEgoMotionMeta) {
