@@ -177,7 +177,7 @@ TEST(Detection, NestedVehicleBoxesSuppressedBesideOnesKept) {
                               box(80, 80, 121, 113, 0.99f),    // the best
                               box(300, 100, 60, 56, 0.7f),     // beside, apart: another car
                               box(105, 105, 40, 90, 0.9f, ObjectClass::Pedestrian),
-                              box(60, 60, 160, 150, 0.6f)};    // around the best: goes too
+                              box(20, 30, 250, 200, 0.6f)};    // around the best (IoU 0.27): goes too
   std::vector<Detection> iou = d;
   suppressOverlaps(iou, 0.3f);
   EXPECT_EQ(iou.size(), 5u) << "IoU alone keeps the nested boxes";
