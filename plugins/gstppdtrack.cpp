@@ -71,12 +71,13 @@ typedef enum {
 
 #define DEFAULT_MIN_HITS 0
 /* min-hits=0 (auto): HOG's false alarms come back frame after frame on
- * scenery (barriers, trees, facades) and three in a row confirmed them; five
- * cut the confirmed ids on the real clips from 75 to 23 (9 real cars) and
- * KITTI 00's from 192 to 91 (docs/tracking.md). YOLOX's rarely repeat, and
- * two frames more cost a rendered drive's car two boxes. */
+ * scenery (barriers, trees, facades) and three in a row confirmed them; four
+ * cut the confirmed ids on the real clips from 42 to 32 (9 real cars) and
+ * KITTI 00's from 192 to 131 (docs/tracking.md). Five did more (23, 91) but
+ * left a 640x360 clip's car untracked (element-scene-cut). YOLOX's false
+ * alarms rarely repeat, and more frames cost a rendered drive's car boxes. */
 #define AUTO_MIN_HITS 3
-#define AUTO_MIN_HITS_HOG 5
+#define AUTO_MIN_HITS_HOG 4
 #define DEFAULT_MAX_AGE 30
 #define DEFAULT_ASSOCIATION PPD_TRACK_ASSOCIATION_GREEDY
 #define DEFAULT_VISUAL_TRACKING TRUE
@@ -569,7 +570,7 @@ gst_ppd_track_class_init (GstPpdTrackClass * klass)
   g_object_class_install_property (gobject_class, PROP_MIN_HITS,
       g_param_spec_uint ("min-hits", "Min hits",
           "Detections in a row (on frames the detector ran on) that confirm a track; "
-          "0: by the detector (5 for HOG, whose false alarms repeat, else 3)",
+          "0: by the detector (4 for HOG, whose false alarms repeat, else 3)",
           0, 100, DEFAULT_MIN_HITS, rw));
   g_object_class_install_property (gobject_class, PROP_MAX_AGE,
       g_param_spec_uint ("max-age", "Max age",

@@ -119,7 +119,7 @@ TEST(PpdTrack, TracksOnEveryFrameAndKeepTheirIdThroughTheDetectorsInterval) {
   EXPECT_EQ(errors, 0);
 }
 
-// min-hits=0 (the default): five detections in a row confirm a track when
+// min-hits=0 (the default): four detections in a row confirm a track when
 // HOG made them (its false alarms repeat on scenery), three otherwise; a
 // number given is used whatever the detector.
 TEST(PpdTrack, MinHitsFollowTheDetectorUnlessGiven) {
@@ -128,7 +128,7 @@ TEST(PpdTrack, MinHitsFollowTheDetectorUnlessGiven) {
     const char* detector;
     int first_confirmed;  // frame index
   };
-  for (const Case& c : {Case{"ppdtrack", "hog-dalal-triggs+hog-svm-vehicle", 4}, Case{"ppdtrack", "yolox-nano", 2},
+  for (const Case& c : {Case{"ppdtrack", "hog-dalal-triggs+hog-svm-vehicle", 3}, Case{"ppdtrack", "yolox-nano", 2},
                         Case{"ppdtrack", nullptr, 2}, Case{"ppdtrack min-hits=2", "hog-dalal-triggs", 1}}) {
     Harness t(c.desc);
     guint min_hits = 99;
