@@ -326,8 +326,13 @@ void MultiObjectTracker::startTracks() {
   births_.clear();
   for (int i : usable_)
     if (!detection_used_[i] && (*frame_)[i].score >= p_.birth_score) births_.push_back(i);
-  std::stable_sort(births_.begin(), births_.end(),
-                   [this](int a, int b) { return (*frame_)[a].score > (*frame_)[b].score; });
+  // Best first, ties in detection order (births_ is ascending): the order a
+  // stable sort gives, without its temporary buffer, which GCC 12's
+  // libstdc++ frees in a way AddressSanitizer reports as a mismatch.
+  std::sort(births_.begin(), births_.end(), [this](int a, int b) {
+    const double sa = (*frame_)[a].score, sb = (*frame_)[b].score;
+    return sa > sb || (sa == sb && a < b);
+  });
   const std::size_t before = tracks_.size();
   for (int i : births_) {
     const det::Detection& d = (*frame_)[i];
