@@ -178,7 +178,8 @@ bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv:
   // around the focus of expansion hardly moves, and it can be most of the
   // features. Without enough road points, the faster quarter decides.
   const double near_row = k.cy - k.fy * std::tan(road_pitch_) + 0.1 * k.height;
-  std::vector<double> near_flow;
+  std::vector<double>& near_flow = near_flow_;
+  near_flow.clear();
   for (std::size_t i = 0; i < kept; i++) {
     const cv::Point2f a = p1_[i], b = p2_[i];
     n1_.emplace_back((a.x - k.cx) / k.fx, (a.y - k.cy) / k.fy);

@@ -118,6 +118,7 @@ class VisualOdometry {
   RoadShiftEstimator road_shift_;
   FixedBottomEdge bottom_edge_;
   std::vector<int> road_;  // indices of the correspondences taken as road
+  std::vector<double> near_flow_;  // scratch: the flow of the matches on the near road
   std::vector<uint8_t> lk_status_;
   std::vector<float> lk_error_;
   cv::Matx34d pose_;
