@@ -376,21 +376,11 @@ TEST(BadCaps, OddSizesAreTakenAndEveryFrameGetsItsMeta) {
   struct Seen {
     int buffers = 0, with_ego = 0, with_tracks = 0;
   } seen;
-  GstElement* sink = gst_bin_get_by_name(GST_BIN(p), "sink");
-  GstPad* pad = gst_element_get_static_pad(sink, "sink");
-  gst_pad_add_probe(
-      pad, GST_PAD_PROBE_TYPE_BUFFER,
-      [](GstPad*, GstPadProbeInfo* info, gpointer data) {
-        auto* s = static_cast<Seen*>(data);
-        GstBuffer* b = GST_PAD_PROBE_INFO_BUFFER(info);
-        s->buffers++;
-        s->with_ego += ppd_buffer_get_ego_motion_meta(b) != nullptr;
-        s->with_tracks += ppd_buffer_get_tracks_meta(b) != nullptr;
-        return GST_PAD_PROBE_OK;
-      },
-      &seen, nullptr);
-  gst_object_unref(pad);
-  gst_object_unref(sink);
+  forEachBufferInto(p, "sink", [&seen](GstBuffer* b) {
+    seen.buffers++;
+    seen.with_ego += ppd_buffer_get_ego_motion_meta(b) != nullptr;
+    seen.with_tracks += ppd_buffer_get_tracks_meta(b) != nullptr;
+  });
   const PipelineResult r = runToEos(p, 120);
   gst_object_unref(p);
   EXPECT_TRUE(r.eos) << r.error;

@@ -64,21 +64,11 @@ void play(const std::vector<cv::Mat>& frames, const std::string& db, bool detect
       " ! ppddetect ! ppdtrack ! ppdevents ! ppddiarysink name=diary location=" + db);
   ASSERT_NE(p, nullptr);
   // What ppdodometry measured, at the diary's door.
-  GstElement* sink = gst_bin_get_by_name(GST_BIN(p), "diary");
-  GstPad* pad = gst_element_get_static_pad(sink, "sink");
-  gst_pad_add_probe(
-      pad, GST_PAD_PROBE_TYPE_BUFFER,
-      [](GstPad*, GstPadProbeInfo* info, gpointer data) {
-        auto* s = static_cast<Seen*>(data);
-        GstBuffer* b = GST_PAD_PROBE_INFO_BUFFER(info);
-        const PpdEgoMotionMeta* m = ppd_buffer_get_ego_motion_meta(b);
-        s->pts.push_back(GST_BUFFER_PTS(b));
-        s->valid.push_back(m && m->valid);
-        return GST_PAD_PROBE_OK;
-      },
-      &run.seen, nullptr);
-  gst_object_unref(pad);
-  gst_object_unref(sink);
+  forEachBufferInto(p, "diary", [&seen = run.seen](GstBuffer* b) {
+    const PpdEgoMotionMeta* m = ppd_buffer_get_ego_motion_meta(b);
+    seen.pts.push_back(GST_BUFFER_PTS(b));
+    seen.valid.push_back(m && m->valid);
+  });
   // ppdodometry's element messages, synchronously (runToEos pops only errors,
   // warnings and EOS).
   GstBus* bus = gst_element_get_bus(p);

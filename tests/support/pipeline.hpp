@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <string>
+#include <utility>
 
 namespace ppd::test {
 
@@ -85,6 +86,27 @@ inline GstElement* parseLaunch(const std::string& desc) {
   EXPECT_EQ(err, nullptr) << desc << ": " << (err ? err->message : "");
   g_clear_error(&err);
   return p;
+}
+
+// Calls `on_buffer(GstBuffer*)` with each buffer that reaches the sink pad
+// of the element named `name` in `pipeline`: what a test counts or collects
+// of what flowed there. It runs on the streaming thread; the pipeline holds
+// a copy of `on_buffer` until it is freed, so what it refers to must outlive
+// the run.
+template <typename OnBuffer>
+inline void forEachBufferInto(GstElement* pipeline, const char* name, OnBuffer on_buffer) {
+  GstElement* element = gst_bin_get_by_name(GST_BIN(pipeline), name);
+  ASSERT_NE(element, nullptr) << "no element named " << name;
+  GstPad* pad = gst_element_get_static_pad(element, "sink");
+  gst_pad_add_probe(
+      pad, GST_PAD_PROBE_TYPE_BUFFER,
+      [](GstPad*, GstPadProbeInfo* info, gpointer data) -> GstPadProbeReturn {
+        (*static_cast<OnBuffer*>(data))(GST_PAD_PROBE_INFO_BUFFER(info));
+        return GST_PAD_PROBE_OK;
+      },
+      new OnBuffer(std::move(on_buffer)), [](gpointer data) { delete static_cast<OnBuffer*>(data); });
+  gst_object_unref(pad);
+  gst_object_unref(element);
 }
 
 // `desc` must fail with an error mentioning `mention`, not reach EOS.
