@@ -12,6 +12,7 @@ libppd_sources = files(
   'odometry/features.cpp',
   'odometry/static_mask.cpp',
   'odometry/road_shift.cpp',
+  'odometry/self_calibration.cpp',
   'odometry/visual_odometry.cpp',
   'odometry/kitti.cpp',
   'odometry/motion_filter.cpp',

@@ -38,6 +38,7 @@ unit_tests = {
   'lib-planar' : [files('lib/test_planar.cpp'), [libppd_dep, gtest_dep]],
   'lib-odometry' : [files('lib/test_odometry.cpp'), [libppd_dep, gtest_dep]],
   'lib-road-view' : [files('lib/test_road_view.cpp'), [libppd_dep, gtest_dep]],
+  'lib-self-calibration' : [files('lib/test_self_calibration.cpp'), [libppd_dep, gtest_dep]],
   'lib-scene-cut' : [files('lib/test_scene_cut.cpp'), [libppd_dep, gtest_dep]],
   'lib-detect' : [files('lib/test_detect.cpp'), [libppd_dep, gtest_dep]],
   'lib-track' : [files('lib/test_track.cpp'), [libppd_dep, gtest_dep]],

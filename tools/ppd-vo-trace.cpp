@@ -4,10 +4,14 @@
 // scale decisions, the raw step and the filtered speed).
 //
 //   ppd-vo-trace VIDEO [--fx PX] [--hfov DEG] [--height M] [--pitch DEG] [--fps N]
-//                [--draw FRAME --out PNG] [--video-range 1]
+//                [--draw FRAME --out PNG] [--video-range 1] [--self-calibrate 1]
 //
 // --video-range 1 squeezes the luma into 16-235, as a decoder's I420 gives it
 // to ppdodometry (OpenCV's grey is full range).
+//
+// --self-calibrate 1 learns the focal length and the height from the video
+// (what ppdodometry does without a calibration) and prints the estimate at
+// the end, on standard error.
 //
 // --draw writes frame FRAME with its inlier flow (green), the points taken as
 // road (red) and the static mask (blue) to PNG.
@@ -35,7 +39,7 @@ int main(int argc, char** argv) {
   double fx = 0, hfov = 60, height = 1.4, pitch_deg = 0, fps = 0;
   int draw = -1, fast = 15;
   double bottom = 0, road_view = 1;
-  bool video_range = false;
+  bool video_range = false, self_calibrate = false;
   std::string out = "trace.png";
   for (int i = 2; i + 1 < argc; i += 2) {
     const double v = std::atof(argv[i + 1]);
@@ -49,6 +53,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--bottom")) bottom = v;
     else if (!std::strcmp(argv[i], "--road-view")) road_view = v;
     else if (!std::strcmp(argv[i], "--video-range")) video_range = v != 0;
+    else if (!std::strcmp(argv[i], "--self-calibrate")) self_calibrate = v != 0;
     else if (!std::strcmp(argv[i], "--out")) out = argv[i + 1];
     else {
       std::fprintf(stderr, "ppd-vo-trace: unknown option %s\n", argv[i]);
@@ -82,6 +87,8 @@ int main(int argc, char** argv) {
       p.features.fast_threshold = fast;
       p.lowest_road_row = bottom;
       p.scale_from_road_view = road_view != 0;
+      p.self_calibrate_focal = self_calibrate && !(fx > 0);
+      p.self_calibrate_height = self_calibrate;
       ego = std::make_unique<ppd::odo::EgoMotionEstimator>(p);
     }
     const ppd::odo::EgoMotion e = ego->process(gray, 1.0 / fps);
@@ -102,6 +109,16 @@ int main(int argc, char** argv) {
       cv::imwrite(out, frame);
       if (!vo.roadView().currentView().empty()) cv::imwrite(out + ".view.png", vo.roadView().currentView());
     }
+  }
+  if (ego && self_calibrate) {
+    const ppd::odo::CameraEstimate c = ego->odometry().cameraEstimate();
+    std::fprintf(stderr,
+                 "camera: fx %.1f px (+-%.1f %%, %s, %.1f deg turned over %d views), height %.3f m (+-%.3f, %s, %d lane "
+                 "views), pitch %.2f deg (+-%.2f, horizon row %.1f, %s)\n",
+                 c.intrinsics.fx, 100 * c.focal_sigma, c.focal_measured ? "measured" : "prior",
+                 c.turned * 180 / CV_PI, c.turning_views, c.mount.height, c.height_sigma,
+                 c.height_measured ? "measured" : "prior", c.lane_views, c.mount.pitch * 180 / CV_PI,
+                 c.pitch_sigma * 180 / CV_PI, c.horizon_row, c.horizon_from_lanes ? "lane lines" : "travel");
   }
   return 0;
 }

@@ -72,41 +72,43 @@ bool solvePlanarThreePoint(const cv::Point2d x1[3], const cv::Point2d x2[3], Pla
   return true;
 }
 
-double sampsonDistanceSquared(const cv::Matx33d& E, const cv::Point2d& p1, const cv::Point2d& p2) {
-  const cv::Vec3d a(p1.x, p1.y, 1.0), b(p2.x, p2.y, 1.0);
+double signedSampsonDistance(const cv::Matx33d& E, const cv::Point2d& x1, const cv::Point2d& x2) {
+  const cv::Vec3d a(x1.x, x1.y, 1.0), b(x2.x, x2.y, 1.0);
   const cv::Vec3d Ea = E * a, Etb = E.t() * b;
-  const double num = b.dot(Ea);
   const double den = Ea[0] * Ea[0] + Ea[1] * Ea[1] + Etb[0] * Etb[0] + Etb[1] * Etb[1];
-  return den > 0 ? num * num / den : 0.0;
+  return den > 0 ? b.dot(Ea) / std::sqrt(den) : 0.0;
+}
+
+double sampsonDistanceSquared(const cv::Matx33d& E, const cv::Point2d& p1, const cv::Point2d& p2) {
+  const double d = signedSampsonDistance(E, p1, p2);
+  return d * d;
 }
 
 PlanarMotion refinePlanar(const std::vector<cv::Point2d>& x1, const std::vector<cv::Point2d>& x2,
                           const std::vector<uint8_t>& use, const PlanarMotion& start, int iterations) {
   PlanarMotion m = start;
-  auto residual = [&](const PlanarMotion& q, std::size_t i) {
-    const cv::Matx33d E = q.essential();
-    const cv::Vec3d a(x1[i].x, x1[i].y, 1.0), b(x2[i].x, x2[i].y, 1.0);
-    const cv::Vec3d Ea = E * a, Etb = E.t() * b;
-    const double den = Ea[0] * Ea[0] + Ea[1] * Ea[1] + Etb[0] * Etb[0] + Etb[1] * Etb[1];
-    return den > 0 ? b.dot(Ea) / std::sqrt(den) : 0.0;  // signed Sampson distance
-  };
   constexpr double kStep = 1e-7;
   for (int it = 0; it < iterations; it++) {
     cv::Matx33d JtJ = cv::Matx33d::zeros();
     cv::Vec3d Jtr(0, 0, 0);
-    PlanarMotion d[3][2];
-    for (int k = 0; k < 3; k++) {
-      d[k][0] = d[k][1] = m;
-      double* p0 = k == 0 ? &d[k][0].yaw : k == 1 ? &d[k][0].pitch : &d[k][0].heading;
-      double* p1 = k == 0 ? &d[k][1].yaw : k == 1 ? &d[k][1].pitch : &d[k][1].heading;
-      *p0 += kStep;
-      *p1 -= kStep;
-    }
+    // The essential matrices of the motion and of its central differences,
+    // once an iteration rather than once a point.
+    cv::Matx33d E[3][2];
+    for (int k = 0; k < 3; k++)
+      for (int side = 0; side < 2; side++) {
+        PlanarMotion q = m;
+        double* p = k == 0 ? &q.yaw : k == 1 ? &q.pitch : &q.heading;
+        *p += side == 0 ? kStep : -kStep;
+        E[k][side] = q.essential();
+      }
+    const cv::Matx33d E0 = m.essential();
     for (std::size_t i = 0; i < x1.size(); i++) {
       if (!use[i]) continue;
-      const double r = residual(m, i);
+      const double r = signedSampsonDistance(E0, x1[i], x2[i]);
       cv::Vec3d J;
-      for (int k = 0; k < 3; k++) J[k] = (residual(d[k][0], i) - residual(d[k][1], i)) * (0.5 / kStep);
+      for (int k = 0; k < 3; k++)
+        J[k] = (signedSampsonDistance(E[k][0], x1[i], x2[i]) - signedSampsonDistance(E[k][1], x1[i], x2[i])) *
+               (0.5 / kStep);
       JtJ += J * J.t();
       Jtr += J * r;
     }

@@ -8,9 +8,18 @@
 
 namespace ppd::odo {
 
-VisualOdometry::VisualOdometry(const OdometryParams& params) : p_(params), extractor_(params.features) { reset(); }
+VisualOdometry::VisualOdometry(const OdometryParams& params)
+    : p_(params),
+      extractor_(params.features),
+      self_calibration_(cv::Size(params.intrinsics.width, params.intrinsics.height), params.self_calibration),
+      initial_(params) {
+  reset();
+}
 
 void VisualOdometry::reset() {
+  p_.intrinsics = initial_.intrinsics;
+  p_.mount = initial_.mount;
+  self_calibration_.reset();
   pose_ = cv::Matx34d(1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0);
   have_prev_ = false;
   static_mask_.reset();
@@ -19,6 +28,7 @@ void VisualOdometry::reset() {
   frames_ = 0;
   road_pitch_ = p_.mount.pitch;
   road_pitch_weight_ = p_.mount_pitch_weight;
+  pitch_from_lanes_ = false;
 }
 
 double VisualOdometry::groundHeight(const cv::Matx33d& R, const cv::Vec3d& t, int& count, double half_width) {
@@ -333,9 +343,42 @@ void VisualOdometry::updateRoadPitch(const cv::Vec3d& t_unit, double dt) {
   // ~6 degrees off the mount) are not counted.
   const double measured = std::atan2(t_unit[1], -t_unit[2]);
   if (!(std::abs(measured - p_.mount.pitch) < 0.1)) return;
+  // Its vanishing point is the horizon's row, whatever the focal length.
+  if (p_.self_calibrate_focal || p_.self_calibrate_height)
+    self_calibration_.addHorizon(p_.intrinsics.cy - p_.intrinsics.fy * std::tan(measured));
+  if (pitch_from_lanes_) return;
   const double forget = std::exp(-std::max(dt, 0.0) / kRoadPitchTimeConstant);
   road_pitch_weight_ = road_pitch_weight_ * forget + 1;
   road_pitch_ += (measured - road_pitch_) / road_pitch_weight_;
+}
+
+void VisualOdometry::followCameraEstimate(double dt) {
+  if (!(p_.self_calibrate_focal || p_.self_calibrate_height) || !(dt > 0)) return;
+  const CameraEstimate e = self_calibration_.estimate();
+  // A relative change of r a second changes the speed by r * speed: at
+  // most camera_change_accel.
+  const double rate =
+      dt * std::min(p_.camera_change_rate, p_.camera_change_accel / std::max(1.0, last_speed_));
+  const auto towards = [rate](double now, double target) {
+    return now * std::exp(std::clamp(std::log(target / now), -rate, rate));
+  };
+  if (p_.self_calibrate_focal && e.focal_measured) {
+    const double f = towards(p_.intrinsics.fx, e.intrinsics.fx);
+    // The horizon stays where it was seen: the pitches are re-expressed.
+    const double ratio = p_.intrinsics.fx / f;
+    road_pitch_ = std::atan(std::tan(road_pitch_) * ratio);
+    p_.mount.pitch = std::atan(std::tan(p_.mount.pitch) * ratio);
+    p_.intrinsics.fx = f;
+    p_.intrinsics.fy = f * initial_.intrinsics.fy / initial_.intrinsics.fx;
+  }
+  if (p_.self_calibrate_height && e.height_measured) p_.mount.height = towards(p_.mount.height, e.mount.height);
+  // The lane lines' horizon, once seen, outvotes the direction of travel.
+  pitch_from_lanes_ = p_.self_calibrate_focal && e.horizon_from_lanes;
+  if (pitch_from_lanes_) {
+    const double target = std::atan2(p_.intrinsics.cy - e.horizon_row, p_.intrinsics.fy);
+    const double most = kLanePitchRate * dt;
+    road_pitch_ += std::clamp(target - road_pitch_, -most, most);
+  }
 }
 
 namespace {
@@ -365,6 +408,16 @@ bool VisualOdometry::applyScale(double dt, OdometryStep& step, const cv::Matx33d
     road = road_shift_.measure(prev_gray_, cur_gray_, p_.intrinsics, p_.mount.height, road_pitch_, R,
                                lowestRoadRow(), p_.max_speed * dt);
   step.road_response = road.response;
+  if ((p_.self_calibrate_focal || p_.self_calibrate_height) && road.attempted) {
+    RoadViewGeometry g;
+    g.lateral_step = road_shift_.params().lateral_step;
+    g.forward_step = road_shift_.params().forward_step;
+    g.nearest = road.nearest;
+    g.height = p_.mount.height;
+    g.focal = p_.intrinsics.fy;
+    g.horizon = p_.intrinsics.cy - p_.intrinsics.fy * std::tan(road_pitch_);
+    self_calibration_.addRoadView(road_shift_.currentView(), g, -std::atan2(R(0, 2), R(2, 2)));
+  }
   // Many triangulated road points (a textured road) measure the step best
   // (KITTI 00 @50 m: 1.39 % against 2.85 % from the view alone); few are as
   // likely a bonnet's or a kerb's as the road's, and the view decides; so it
@@ -421,6 +474,7 @@ OdometryStep VisualOdometry::process(const cv::Mat& gray, double dt) {
     for (int j = 0; j < 3; j++) pose_(i, j) = R1(i, j);
     pose_(i, 3) = t1[i];
   }
+  if (step.valid && !step.stationary) followCameraEstimate(dt);
   // The fixed foreground is learnt from frames of a moving scene only.
   if (step.valid && !step.stationary) bottom_edge_.update(gray);
   step.yaw = -std::atan2(R(0, 2), R(2, 2));

@@ -35,6 +35,8 @@ bool solvePlanarThreePoint(const cv::Point2d x1[3], const cv::Point2d x2[3], Pla
 // First-order geometric distance of a correspondence to the epipolar
 // geometry of E, in normalised units (squared).
 double sampsonDistanceSquared(const cv::Matx33d& E, const cv::Point2d& x1, const cv::Point2d& x2);
+// The same distance with the sign of x2' E x1 (for least squares).
+double signedSampsonDistance(const cv::Matx33d& E, const cv::Point2d& x1, const cv::Point2d& x2);
 
 struct RansacParams {
   double threshold = 1.5 / 700.0;  // Sampson distance for an inlier, normalised units

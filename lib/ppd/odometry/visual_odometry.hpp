@@ -9,6 +9,7 @@
 #include "ppd/odometry/features.hpp"
 #include "ppd/odometry/planar.hpp"
 #include "ppd/odometry/road_shift.hpp"
+#include "ppd/odometry/self_calibration.hpp"
 #include "ppd/odometry/static_mask.hpp"
 
 #include <opencv2/core.hpp>
@@ -49,6 +50,18 @@ struct OdometryParams {
   // learnt from the direction of travel: a dashcam's is rarely known, and a
   // confident wrong prior read the first second of a drive 20 % slow.
   double mount_pitch_weight = 0.1;
+  // The camera learnt from the video (self_calibration.hpp), for a camera
+  // nobody calibrated: `intrinsics` and `mount` are then the starting
+  // point, and the odometry moves to what the video says as it learns it.
+  // Which of the focal length and the height: a given one stays as given.
+  bool self_calibrate_focal = false;
+  bool self_calibrate_height = false;
+  SelfCalibrationParams self_calibration;
+  // How fast the camera may move towards the estimate: the change it makes
+  // to the speed, m/s², and at most this fraction a second. A jump would be
+  // a sudden acceleration that never happened.
+  double camera_change_accel = 0.4;
+  double camera_change_rate = 0.1;
 };
 
 struct OdometryStep {
@@ -91,6 +104,12 @@ class VisualOdometry {
   // The camera's pitch to the road learnt so far (rad, positive down); the
   // mount's until the car has moved.
   double roadPitch() const { return road_pitch_; }
+  // What the video says of the camera so far (whether or not it is followed).
+  CameraEstimate cameraEstimate() const { return self_calibration_.estimate(); }
+  // The camera the odometry works with now: the given one, or the one it
+  // is moving to from the estimate. params() holds the same.
+  const Intrinsics& intrinsics() const { return p_.intrinsics; }
+  const CameraMount& mount() const { return p_.mount; }
   void reset();
   // A gap in the video (a lost connection, a long drop): the next frame is
   // not compared with the last one; the trajectory goes on from the current
@@ -104,6 +123,8 @@ class VisualOdometry {
   void keepInliers(const uint8_t* inlier);
   double fitGroundScale(const cv::Matx33d& R, const cv::Vec3d& t_unit, double metres) const;
   void updateRoadPitch(const cv::Vec3d& t_unit, double dt);
+  // Moves the working camera towards the self-calibration's estimate.
+  void followCameraEstimate(double dt);
   double groundHeight(const cv::Matx33d& R, const cv::Vec3d& t_unit, int& count, double half_width);
 
   OdometryParams p_;
@@ -116,6 +137,8 @@ class VisualOdometry {
   cv::Mat prev_gray_, cur_gray_;
   StaticRegionMask static_mask_;
   RoadShiftEstimator road_shift_;
+  SelfCalibration self_calibration_;
+  OdometryParams initial_;  // the camera as given, for reset()
   FixedBottomEdge bottom_edge_;
   std::vector<int> road_;  // indices of the correspondences taken as road
   std::vector<double> near_flow_;  // scratch: the flow of the matches on the near road
@@ -128,6 +151,9 @@ class VisualOdometry {
   // (the mount's value is a prior: dashcams are rarely mounted level).
   static constexpr double kRoadPitchTimeConstant = 5.0;  // s
   double road_pitch_ = 0, road_pitch_weight_ = 0;
+  // Self-calibrating: the lane lines' horizon sets the pitch, not the travel.
+  bool pitch_from_lanes_ = false;
+  static constexpr double kLanePitchRate = 0.01;  // rad/s the pitch may move towards it
 };
 
 }  // namespace ppd::odo

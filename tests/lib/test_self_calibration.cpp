@@ -1,0 +1,122 @@
+// The camera learnt from the video alone, on rendered drives with a known camera.
+#include "ppd/odometry/ego_motion.hpp"
+#include "ppd/odometry/self_calibration.hpp"
+#include "ppd/odometry/trajectory_metrics.hpp"
+#include "ppd/sim/drive.hpp"
+#include "ppd/sim/renderer.hpp"
+
+#include "test_paths.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <cstdio>
+
+using ppd::test::sourceRoot;
+
+namespace {
+
+constexpr double kDeg = CV_PI / 180;
+
+struct CalibrationRun {
+  ppd::odo::CameraEstimate estimate;
+  ppd::odo::TrajectoryComparison trajectory;
+  ppd::Intrinsics truth_k;
+  ppd::CameraMount truth_mount;
+  ppd::Intrinsics working_k;
+  ppd::CameraMount working_mount;
+};
+
+// Renders `scenario` filmed by `camera` and runs the odometry over it with
+// no calibration: the default 60 degree, 1.4 m, level camera to start from.
+CalibrationRun selfCalibrate(const std::string& scenario, const ppd::sim::CameraSpec& camera, uint64_t seed) {
+  using namespace ppd::sim;
+  Scenario s = Scenario::load(scenario, seed);
+  s.camera = camera;
+  Drive drive({s});
+  drive.setFps(15);
+  RenderOptions ro;
+  ro.noise_sigma = 2.0;
+  ro.exposure_wobble = 0.03;
+  Renderer renderer(drive.camera(), 960, 540, 4, ro);
+  ppd::odo::OdometryParams p;
+  p.intrinsics = ppd::Intrinsics::fromHorizontalFov(960, 540, 60.0);
+  p.mount = ppd::CameraMount{1.4, 0.0};
+  p.self_calibrate_focal = p.self_calibrate_height = true;
+  ppd::odo::EgoMotionEstimator ego(p);
+  std::vector<ppd::odo::EgoSample> truth, est;
+  cv::Mat bgr, gray;
+  const Pose2 start = drive.frame(0).ego.pose;
+  for (long long n = 0; n < drive.frameCount(); n++) {
+    const FrameState& f = drive.frame(n);
+    renderer.render(f, drive.road(), bgr);
+    cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
+    const ppd::odo::EgoMotion m = ego.process(gray, 1.0 / drive.fps());
+    truth.push_back({f.ego.pose.x - start.x, f.ego.pose.z - start.z, f.ego.speed, true});
+    est.push_back({m.x, m.z, m.speed, m.step.valid});
+  }
+  CalibrationRun r;
+  std::printf("lane width %.2f m: ", drive.road().spec().lane_width);
+  r.estimate = ego.odometry().cameraEstimate();
+  r.trajectory = ppd::odo::compareTrajectories(truth, est);
+  r.truth_k = renderer.intrinsics();
+  r.truth_mount = renderer.mount();
+  r.working_k = ego.odometry().intrinsics();
+  r.working_mount = ego.odometry().mount();
+  const auto& e = r.estimate;
+  std::printf("focal %.1f px (true %.1f, %+.1f %%, sigma %.1f %%, %s, %.0f deg turned), height %.3f m (true %.3f, "
+              "%+.1f %%, sigma %.3f, %s, %d lane views), pitch %.2f deg (true %.2f, sigma %.2f); working focal %.1f "
+              "height %.3f; speed %.2f %% RMS (learning included)\n",
+              e.intrinsics.fx, r.truth_k.fx, 100 * (e.intrinsics.fx / r.truth_k.fx - 1), 100 * e.focal_sigma,
+              e.focal_measured ? "measured" : "prior", e.turned / kDeg, e.mount.height, r.truth_mount.height,
+              100 * (e.mount.height / r.truth_mount.height - 1), e.height_sigma,
+              e.height_measured ? "measured" : "prior", e.lane_views, e.mount.pitch / kDeg,
+              r.truth_mount.pitch / kDeg, e.pitch_sigma / kDeg, r.working_k.fx, r.working_mount.height,
+              100 * r.trajectory.speed_rms);
+  return r;
+}
+
+std::string testScenario(const char* name) { return sourceRoot() + "/tests/data/" + name + ".json"; }
+
+}  // namespace
+
+TEST(SelfCalibration, ARenderedDriveWithBendsGivesTheCamera) {
+  // Issue 24's targets: focal length within 5 %, height within 5 %, pitch
+  // within 0.5 degrees, from a camera unlike the default in all three.
+  ppd::sim::CameraSpec camera;
+  camera.hfov_deg = 72;
+  camera.mount_height = 1.25;
+  camera.pitch_deg = 3.0;
+  const CalibrationRun r = selfCalibrate(testScenario("self-calibration-drive"), camera, 11);
+  const auto& e = r.estimate;
+  EXPECT_TRUE(e.focal_measured);
+  EXPECT_NEAR(e.intrinsics.fx / r.truth_k.fx, 1.0, 0.05);
+  EXPECT_TRUE(e.height_measured);
+  EXPECT_NEAR(e.mount.height / r.truth_mount.height, 1.0, 0.05);
+  EXPECT_TRUE(e.pitch_measured);
+  EXPECT_NEAR(e.mount.pitch / kDeg, r.truth_mount.pitch / kDeg, 0.5);
+  // The uncertainties it gives cover its errors.
+  EXPECT_LT(std::abs(std::log(e.intrinsics.fx / r.truth_k.fx)), 2.5 * e.focal_sigma);
+  EXPECT_LT(std::abs(e.mount.height - r.truth_mount.height), 2.5 * e.height_sigma);
+}
+
+TEST(SelfCalibration, AStraightRoadLeavesTheFocalLengthToItsPrior) {
+  // Driving straight, every focal length explains the road's motion alike:
+  // the estimate must say so (the prior, with the prior's uncertainty) and
+  // the odometry keep its focal length, while the lane lines still give the
+  // height and the horizon.
+  ppd::sim::CameraSpec camera;
+  camera.hfov_deg = 72;
+  camera.mount_height = 1.25;
+  camera.pitch_deg = 3.0;
+  const CalibrationRun r = selfCalibrate(testScenario("self-calibration-straight"), camera, 5);
+  const auto& e = r.estimate;
+  EXPECT_FALSE(e.focal_measured);
+  EXPECT_GT(e.focal_sigma, 0.2);
+  EXPECT_NEAR(r.working_k.fx, ppd::Intrinsics::fromHorizontalFov(960, 540, 60.0).fx, 1e-6);
+  EXPECT_TRUE(e.height_measured);
+  EXPECT_NEAR(e.mount.height / r.truth_mount.height, 1.0, 0.05);
+  EXPECT_TRUE(e.horizon_from_lanes);
+  EXPECT_NEAR(e.horizon_row, r.truth_k.cy - r.truth_k.fy * std::tan(r.truth_mount.pitch), 3.0);
+}
