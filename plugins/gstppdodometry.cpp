@@ -33,9 +33,25 @@
  * `camera-pitch`); `ground-calibration` instead takes the file
  * ppd-calibrate-ground writes from points measured on the road.
  *
- * Without a calibration (`calibration`, or `fx` and `fy`) the camera is taken
+ * Without a calibration (`calibration`, or `fx` and `fy`) the camera starts
  * as a 60 degree horizontal field of view, 1.4 m above the road, and a warning
- * says so.
+ * says so. With `self-calibrate` (the default) the element then learns from
+ * the video what was not given (ppd::odo::SelfCalibration): the focal length
+ * while the car turns, the height from the lane width (3.6 m), the pitch
+ * from the lane lines' vanishing point or the direction of travel; and moves
+ * the odometry to it no faster than a 0.4 m/s² change of speed would show.
+ * It posts what it knows as an element message `ppd-camera`, every 2 s of
+ * video while the estimate moves and once more at EOS (`final` TRUE):
+ * `width`, `height`, `fx`, `fy`, `cx`, `cy` (px), `focal-sigma` (relative,
+ * one sigma), `focal-from` ("given", "turns" or "prior"), `camera-height`
+ * (m), `camera-height-sigma`, `camera-height-from` ("given", "lane-width",
+ * "prior"), `camera-pitch` (degrees, positive down), `camera-pitch-sigma`,
+ * `camera-pitch-from` ("lane-lines", "travel", "prior"), `horizon-row` (px),
+ * `turned` (degrees of turning measured), `lane-views`, `working-fx` and
+ * `working-camera-height` (what the odometry uses now) and `video-time` (s).
+ * `ppd-record --save-calibration FILE` writes the last one as a calibration
+ * file that `calibration` reads back (with `camera_height` and
+ * `camera_pitch_deg`, used unless `camera-height` or `camera-pitch` is set).
  *
  * ## Example launch line
  * |[
@@ -74,6 +90,9 @@ GST_DEBUG_CATEGORY_STATIC (gst_ppd_odometry_debug);
 #define DEFAULT_REJECTION PPD_ODOMETRY_REJECTION_PLANAR_3POINT
 #define DEFAULT_MAX_GAP 2.0
 #define DEFAULT_DETECT_CUTS TRUE
+#define DEFAULT_SELF_CALIBRATE TRUE
+/* Seconds of video between two ppd-camera messages, at most one each. */
+#define CAMERA_MESSAGE_INTERVAL 2.0
 
 /* How the relative pose is taken from the inliers (lib's OdometryParams::Refine). */
 typedef enum {
@@ -139,13 +158,12 @@ enum {
   PROP_REJECTION,
   PROP_MAX_GAP,
   PROP_DETECT_CUTS,
+  PROP_SELF_CALIBRATE,
 };
 
 /* What the element keeps between frames. */
 struct OdometryState {
   std::unique_ptr<ppd::odo::EgoMotionEstimator> ego;
-  ppd::Intrinsics intrinsics;
-  double camera_height = 0;
   bool measured_ground = false;  /* from ground-calibration: fixed */
   ppd::GroundPlane ground;
   cv::Mat luma;             /* for packed formats */
@@ -157,6 +175,12 @@ struct OdometryState {
   bool warned_untimed = false;
   ppd::odo::SceneCutDetector cuts;
   GstClockTime cut_last_rt = GST_CLOCK_TIME_NONE;  /* the frame before, running time */
+  /* Self-calibration: what was not given, and the last estimate posted. */
+  bool focal_given = true, height_given = true;
+  bool self_calibrating = false;
+  double video_time = 0, camera_posted_at = -INFINITY;
+  ppd::odo::CameraEstimate camera_posted;
+  bool camera_posted_once = false;
 };
 
 struct _GstPpdOdometry {
@@ -171,6 +195,9 @@ struct _GstPpdOdometry {
   PpdOdometryRejection rejection;
   gdouble max_gap;
   gboolean detect_cuts;
+  gboolean self_calibrate;
+  gboolean height_set;  /* camera-height was set, not left at its default */
+  gboolean pitch_set;   /* camera-pitch too */
 
   /* streaming thread: a ppd-gap event came before the next frame */
   gboolean gap_pending;
@@ -212,8 +239,14 @@ gst_ppd_odometry_set_property (GObject * object, guint prop_id,
     case PROP_CX: self->cx = g_value_get_double (value); break;
     case PROP_CY: self->cy = g_value_get_double (value); break;
     case PROP_HFOV: self->hfov = g_value_get_double (value); break;
-    case PROP_CAMERA_HEIGHT: self->height = g_value_get_double (value); break;
-    case PROP_CAMERA_PITCH: self->pitch_deg = g_value_get_double (value); break;
+    case PROP_CAMERA_HEIGHT:
+      self->height = g_value_get_double (value);
+      self->height_set = TRUE;
+      break;
+    case PROP_CAMERA_PITCH:
+      self->pitch_deg = g_value_get_double (value);
+      self->pitch_set = TRUE;
+      break;
     case PROP_RANSAC_THRESHOLD: self->ransac_threshold = g_value_get_double (value); break;
     case PROP_FAST_THRESHOLD: self->fast_threshold = g_value_get_int (value); break;
     case PROP_RELATIVE_POSE:
@@ -224,6 +257,7 @@ gst_ppd_odometry_set_property (GObject * object, guint prop_id,
       break;
     case PROP_MAX_GAP: self->max_gap = g_value_get_double (value); break;
     case PROP_DETECT_CUTS: self->detect_cuts = g_value_get_boolean (value); break;
+    case PROP_SELF_CALIBRATE: self->self_calibrate = g_value_get_boolean (value); break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -254,6 +288,7 @@ gst_ppd_odometry_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_REJECTION: g_value_set_enum (value, self->rejection); break;
     case PROP_MAX_GAP: g_value_set_double (value, self->max_gap); break;
     case PROP_DETECT_CUTS: g_value_set_boolean (value, self->detect_cuts); break;
+    case PROP_SELF_CALIBRATE: g_value_set_boolean (value, self->self_calibrate); break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -277,6 +312,9 @@ gst_ppd_odometry_set_info (GstVideoFilter * filter, GstCaps * incaps,
   k.cx = self->cx;
   k.cy = self->cy;
   const double hfov = self->hfov;
+  const bool self_calibrate = self->self_calibrate;
+  bool height_given = self->height_set;
+  const bool pitch_given = self->pitch_set;
   ppd::odo::OdometryParams p;
   p.mount.height = self->height;
   p.mount.pitch = self->pitch_deg * M_PI / 180.0;
@@ -294,7 +332,16 @@ gst_ppd_odometry_set_info (GstVideoFilter * filter, GstCaps * incaps,
   bool assumed = false;
   try {
     if (!calib.empty ()) {
-      k = ppd::odo::readCalibration (calib);
+      const ppd::odo::CameraCalibration c = ppd::odo::readCameraCalibration (calib);
+      k = c.intrinsics;
+      /* A file that has the mount (ppd-record --save-calibration writes it)
+       * gives it, unless the properties say otherwise. */
+      if (c.camera_height > 0 && !height_given) {
+        p.mount.height = c.camera_height;
+        height_given = true;
+      }
+      if (std::isfinite (c.camera_pitch) && !pitch_given)
+        p.mount.pitch = c.camera_pitch;
       if (!std::isfinite (k.fx) || !std::isfinite (k.fy) || !std::isfinite (k.cx) ||
           !std::isfinite (k.cy) || k.cx < 0 || k.cy < 0)
         throw std::runtime_error (calib + ": focal length or principal point is "
@@ -333,12 +380,23 @@ gst_ppd_odometry_set_info (GstVideoFilter * filter, GstCaps * incaps,
         ("principal point (%.1f, %.1f)", k.cx, k.cy));
     return FALSE;
   }
-  if (assumed)
+  if (assumed && self_calibrate)
+    GST_ELEMENT_WARNING (self, RESOURCE, SETTINGS,
+        ("No camera calibration: starting from a %.0f degree field of view and "
+            "%.2f m camera height, and learning the camera from the video "
+            "(ppd-camera messages); speeds and distances are approximate until "
+            "it has.", hfov, p.mount.height), (NULL));
+  else if (assumed)
     GST_ELEMENT_WARNING (self, RESOURCE, SETTINGS,
         ("No camera calibration: assuming a %.0f degree field of view and "
             "%.2f m camera height; speeds and distances are approximate.", hfov,
             p.mount.height), (NULL));
   p.intrinsics = k;
+  /* What was not given is learnt; a measured road keeps its height. */
+  p.self_calibrate_focal = self_calibrate && assumed;
+  p.self_calibrate_height = self_calibrate && !height_given && ground_calib.empty ();
+  p.self_calibration.prior_hfov_deg = 2 * std::atan (0.5 * w / k.fx) * 180 / M_PI;
+  p.self_calibration.prior_height = p.mount.height;
 
   ppd::GroundPlane measured;
   if (!ground_calib.empty ()) {
@@ -355,9 +413,10 @@ gst_ppd_odometry_set_info (GstVideoFilter * filter, GstCaps * incaps,
   delete self->state;
   self->state = new OdometryState ();
   self->state->ego = std::make_unique<ppd::odo::EgoMotionEstimator>(p);
-  self->state->intrinsics = k;
-  self->state->camera_height = p.mount.height;
   self->state->measured_ground = !ground_calib.empty ();
+  self->state->focal_given = !p.self_calibrate_focal;
+  self->state->height_given = !p.self_calibrate_height;
+  self->state->self_calibrating = p.self_calibrate_focal || p.self_calibrate_height;
   self->state->ground = self->state->measured_ground ? measured : ppd::GroundPlane (k, p.mount);
   GST_INFO_OBJECT (self, "fx %.1f fy %.1f cx %.1f cy %.1f, camera %.2f m, pitch %.2f deg",
       k.fx, k.fy, k.cx, k.cy, p.mount.height, p.mount.pitch * 180 / M_PI);
@@ -429,6 +488,73 @@ gst_ppd_odometry_scene_cut (GstPpdOdometry * self, GstVideoFrame * frame, double
             ppd_gap_structure_new (lost, resumed, PPD_GAP_REASON_SCENE_CUT)));
   }
   return TRUE;
+}
+
+/* What the element knows of the camera, as the ppd-camera message's structure. */
+static GstStructure *
+camera_structure_new (const OdometryState * st, gboolean final)
+{
+  const ppd::odo::VisualOdometry & vo = st->ego->odometry ();
+  const ppd::odo::CameraEstimate e = vo.cameraEstimate ();
+  const ppd::Intrinsics & k = vo.intrinsics ();
+  const ppd::CameraMount & m = vo.mount ();
+  /* Given figures are reported as given, with no uncertainty. */
+  const double fx = st->focal_given ? k.fx : e.intrinsics.fx;
+  const double height = st->height_given ? m.height : e.mount.height;
+  const char *focal_from = st->focal_given ? "given" : e.focal_measured ? "turns" : "prior";
+  const char *height_from = st->height_given ? "given" : e.height_measured ? "lane-width" : "prior";
+  const char *pitch_from = e.horizon_from_lanes ? "lane-lines" : e.pitch_measured ? "travel" : "prior";
+  const double pitch = std::atan2 (k.cy - e.horizon_row, fx);
+  return gst_structure_new ("ppd-camera",
+      "final", G_TYPE_BOOLEAN, final,
+      "width", G_TYPE_INT, k.width, "height", G_TYPE_INT, k.height,
+      "fx", G_TYPE_DOUBLE, fx, "fy", G_TYPE_DOUBLE, fx * k.fy / k.fx,
+      "cx", G_TYPE_DOUBLE, k.cx, "cy", G_TYPE_DOUBLE, k.cy,
+      "focal-sigma", G_TYPE_DOUBLE, st->focal_given ? 0.0 : e.focal_sigma,
+      "focal-from", G_TYPE_STRING, focal_from,
+      "camera-height", G_TYPE_DOUBLE, height,
+      "camera-height-sigma", G_TYPE_DOUBLE, st->height_given ? 0.0 : e.height_sigma,
+      "camera-height-from", G_TYPE_STRING, height_from,
+      "camera-pitch", G_TYPE_DOUBLE, pitch * 180 / M_PI,
+      "camera-pitch-sigma", G_TYPE_DOUBLE, e.pitch_sigma * 180 / M_PI,
+      "camera-pitch-from", G_TYPE_STRING, pitch_from,
+      "horizon-row", G_TYPE_DOUBLE, e.horizon_row,
+      "turned", G_TYPE_DOUBLE, e.turned * 180 / M_PI,
+      "lane-views", G_TYPE_INT, e.lane_views,
+      "working-fx", G_TYPE_DOUBLE, k.fx,
+      "working-camera-height", G_TYPE_DOUBLE, m.height,
+      "video-time", G_TYPE_DOUBLE, st->video_time, NULL);
+}
+
+/* Posts the camera estimate: at most every CAMERA_MESSAGE_INTERVAL seconds
+ * of video when it moved (1 % in focal length or height, 0.1 degree in
+ * pitch, or a figure now measured), and always when `final`. */
+static void
+gst_ppd_odometry_post_camera (GstPpdOdometry * self, gboolean final)
+{
+  OdometryState *st = self->state;
+  if (!st || !st->ego)
+    return;
+  const ppd::odo::CameraEstimate e = st->ego->odometry ().cameraEstimate ();
+  const ppd::odo::CameraEstimate & last = st->camera_posted;
+  if (!final) {
+    if (st->video_time - st->camera_posted_at < CAMERA_MESSAGE_INTERVAL)
+      return;
+    const bool moved = !st->camera_posted_once ||
+        std::abs (e.intrinsics.fx / last.intrinsics.fx - 1) > 0.01 ||
+        std::abs (e.mount.height / last.mount.height - 1) > 0.01 ||
+        std::abs (e.mount.pitch - last.mount.pitch) > 0.1 * M_PI / 180 ||
+        e.focal_measured != last.focal_measured || e.height_measured != last.height_measured ||
+        e.horizon_from_lanes != last.horizon_from_lanes;
+    if (!moved)
+      return;
+  }
+  st->camera_posted = e;
+  st->camera_posted_once = true;
+  st->camera_posted_at = st->video_time;
+  GstStructure *s = camera_structure_new (st, final);
+  GST_INFO_OBJECT (self, "camera: %" GST_PTR_FORMAT, s);
+  gst_element_post_message (GST_ELEMENT (self), gst_message_new_element (GST_OBJECT (self), s));
 }
 
 static GstFlowReturn
@@ -525,9 +651,14 @@ gst_ppd_odometry_transform_frame_ip (GstVideoFilter * filter,
   m->yaw_rate = e.yaw_rate;
   m->inliers = guint (std::max (0, step.inliers));
   m->quality = e.quality;
-  /* The road as the camera sees it now: its learnt pitch, unless measured. */
+  /* The road as the camera sees it now: its learnt pitch (and, learning the
+   * camera, its focal length and height), unless measured. */
+  const ppd::odo::VisualOdometry & vo = st->ego->odometry ();
   if (!st->measured_ground)
-    st->ground = ppd::GroundPlane (st->intrinsics, { st->camera_height, e.road_pitch });
+    st->ground = ppd::GroundPlane (vo.intrinsics (), { vo.mount ().height, e.road_pitch });
+  st->video_time += dt;
+  if (st->self_calibrating)
+    gst_ppd_odometry_post_camera (self, FALSE);
   const cv::Matx33d & H = st->ground.imageToGroundMatrix ();
   const gdouble h[9] = { H (0, 0), H (0, 1), H (0, 2), H (1, 0), H (1, 1), H (1, 2),
     H (2, 0), H (2, 1), H (2, 2) };
@@ -542,6 +673,10 @@ gst_ppd_odometry_sink_event (GstBaseTransform * trans, GstEvent * event)
   GstPpdOdometry *self = GST_PPD_ODOMETRY (trans);
   if (ppd_gap_event_parse (event, NULL, NULL))
     self->gap_pending = TRUE;
+  /* The stream's last word on the camera, before the application sees EOS. */
+  if (GST_EVENT_TYPE (event) == GST_EVENT_EOS && self->state && self->state->self_calibrating &&
+      self->state->frames > 0)
+    gst_ppd_odometry_post_camera (self, TRUE);
   return GST_BASE_TRANSFORM_CLASS (gst_ppd_odometry_parent_class)->sink_event (trans, event);
 }
 
@@ -619,7 +754,8 @@ gst_ppd_odometry_class_init (GstPpdOdometryClass * klass)
           "Degrees, used when no focal length is given", 10, 170, DEFAULT_HFOV, rw));
   g_object_class_install_property (gobject_class, PROP_CAMERA_HEIGHT,
       g_param_spec_double ("camera-height", "Camera height",
-          "Metres above the road; sets the scale of every distance", 0.2, 10,
+          "Metres above the road; sets the scale of every distance (not set: "
+          "learnt from the lane width when self-calibrate is on)", 0.2, 10,
           DEFAULT_HEIGHT, rw));
   g_object_class_install_property (gobject_class, PROP_CAMERA_PITCH,
       g_param_spec_double ("camera-pitch", "Camera pitch",
@@ -652,6 +788,13 @@ gst_ppd_odometry_class_init (GstPpdOdometryClass * klass)
           "(reason \"scene cut\") downstream", DEFAULT_DETECT_CUTS,
           (GParamFlags) (G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
               GST_PARAM_MUTABLE_PLAYING)));
+  g_object_class_install_property (gobject_class, PROP_SELF_CALIBRATE,
+      g_param_spec_boolean ("self-calibrate", "Self-calibrate",
+          "Learn from the video what is not given of the camera: the focal "
+          "length when there is no calibration (from turns), the height when "
+          "camera-height is not set (from the lane width), the pitch (from the "
+          "lane lines); posts ppd-camera messages", DEFAULT_SELF_CALIBRATE,
+          (GParamFlags) (G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS)));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -686,4 +829,7 @@ gst_ppd_odometry_init (GstPpdOdometry * self)
   self->rejection = DEFAULT_REJECTION;
   self->max_gap = DEFAULT_MAX_GAP;
   self->detect_cuts = DEFAULT_DETECT_CUTS;
+  self->self_calibrate = DEFAULT_SELF_CALIBRATE;
+  self->height_set = FALSE;
+  self->pitch_set = FALSE;
 }

@@ -28,6 +28,9 @@
 //   --no-calibration      a KITTI sequence without its calib.txt and 1.65 m
 //                         camera height: measured as from any camera
 //   --metas FILE          every frame's metas as JSON lines (ppdmetadump)
+//   --save-calibration FILE   the camera as ppdodometry learnt it from the
+//                         video (its last ppd-camera message), as a
+//                         calibration file --calibration reads back
 //   --detector dnn|hog|hog-daimler   (default hog)
 //   --model FILE          the DNN model (needed with --detector dnn)
 //   --detect-interval N   run the detector every N frames (ppdtrack fills in)
@@ -74,6 +77,8 @@
 //   ppd-record --detector dnn --model yolox_nano.onnx rtsp://192.168.1.20:8554/cam
 //   ppd-record ../shared/data/kitti-odometry/00
 //   ppd-diary list out/diary.db
+#include "ppd/odometry/kitti.hpp"
+
 #include <gst/gst.h>
 
 #include <glib-unix.h>
@@ -110,6 +115,7 @@ struct Options {
   std::string calibration, ground_calibration;
   bool no_calibration = false;
   std::string metas;
+  std::string save_calibration;
   std::string detector = "hog";
   std::string model;
   int detect_interval = 0;
@@ -164,6 +170,7 @@ struct Recorder {
   gint64 start_us = 0, tick_us = 0;
   guint64 tick_frames = 0;
   std::map<guint64, std::string> events;  // id -> type
+  GstStructure *camera = nullptr;          // ppdodometry's last ppd-camera
   std::map<std::string, int> per_type;
 };
 
@@ -175,6 +182,7 @@ void usage(FILE *out) {
       "  --diary FILE (diary.db)  --clips DIR (clips/ beside the diary)  --no-clips\n"
       "  --fx PX --fy PX --cx PX --cy PX  --camera-height M  --camera-pitch DEG\n"
       "  --calibration FILE  --ground-calibration FILE  --no-calibration  --metas FILE\n"
+      "  --save-calibration FILE\n"
       "  --detector dnn|hog|hog-daimler  --model FILE  --detect-interval N  --events-model FILE\n"
       "  --realtime  --queue-frames N (2)  --latency MS (200)  --eos-timeout S (30)  --quiet\n"
       "  --reconnect-timeout S (3)  --no-reconnect\n",
@@ -250,6 +258,7 @@ bool parseArgs(int argc, char **argv, Options &o) {
     else if (a == "--ground-calibration") ok = text(o.ground_calibration);
     else if (a == "--no-calibration") o.no_calibration = true;
     else if (a == "--metas") ok = text(o.metas);
+    else if (a == "--save-calibration") ok = text(o.save_calibration);
     else if (a == "--detector") ok = text(o.detector);
     else if (a == "--model") ok = text(o.model);
     else if (a == "--detect-interval") ok = integer(o.detect_interval, 1, 1000);
@@ -474,6 +483,75 @@ std::string eventLine(const GstStructure *s, bool update) {
   return buf;
 }
 
+// What ppdodometry learnt of the camera, for a person.
+std::string cameraLine(const GstStructure *s) {
+  double fx = 0, focal_sigma = 0, height = 0, height_sigma = 0, pitch = 0, pitch_sigma = 0;
+  gst_structure_get_double(s, "fx", &fx);
+  gst_structure_get_double(s, "focal-sigma", &focal_sigma);
+  gst_structure_get_double(s, "camera-height", &height);
+  gst_structure_get_double(s, "camera-height-sigma", &height_sigma);
+  gst_structure_get_double(s, "camera-pitch", &pitch);
+  gst_structure_get_double(s, "camera-pitch-sigma", &pitch_sigma);
+  const char *focal_from = gst_structure_get_string(s, "focal-from");
+  const char *height_from = gst_structure_get_string(s, "camera-height-from");
+  const char *pitch_from = gst_structure_get_string(s, "camera-pitch-from");
+  int width = 0;
+  gst_structure_get_int(s, "width", &width);
+  const double hfov = width > 0 && fx > 0 ? 2 * std::atan(0.5 * width / fx) * 180 / G_PI : 0;
+  char buf[320];
+  std::snprintf(buf, sizeof buf,
+                "camera: focal length %.0f px (%.0f deg wide; +-%.0f %%, %s), height %.2f m (+-%.2f, %s), "
+                "pitch %.1f deg (+-%.1f, %s)",
+                fx, hfov, 100 * focal_sigma, focal_from ? focal_from : "?", height, height_sigma,
+                height_from ? height_from : "?", pitch, pitch_sigma, pitch_from ? pitch_from : "?");
+  return buf;
+}
+
+// Writes the last ppd-camera as a calibration file; false after a message.
+bool saveCalibration(const Recorder &r) {
+  if (!r.camera) {
+    std::fprintf(stderr, "ppd-record: no camera estimate to save (the odometry learnt nothing: a calibration "
+                         "given, or no frame)\n");
+    return false;
+  }
+  ppd::odo::CameraEstimate e;
+  const GstStructure *s = r.camera;
+  double fx = 0, fy = 0, cx = 0, cy = 0, pitch = 0, pitch_sigma = 0;
+  gst_structure_get_int(s, "width", &e.intrinsics.width);
+  gst_structure_get_int(s, "height", &e.intrinsics.height);
+  gst_structure_get_double(s, "fx", &fx);
+  gst_structure_get_double(s, "fy", &fy);
+  gst_structure_get_double(s, "cx", &cx);
+  gst_structure_get_double(s, "cy", &cy);
+  e.intrinsics.fx = fx;
+  e.intrinsics.fy = fy;
+  e.intrinsics.cx = cx;
+  e.intrinsics.cy = cy;
+  gst_structure_get_double(s, "focal-sigma", &e.focal_sigma);
+  gst_structure_get_double(s, "camera-height", &e.mount.height);
+  gst_structure_get_double(s, "camera-height-sigma", &e.height_sigma);
+  gst_structure_get_double(s, "camera-pitch", &pitch);
+  gst_structure_get_double(s, "camera-pitch-sigma", &pitch_sigma);
+  e.mount.pitch = pitch * G_PI / 180;
+  e.pitch_sigma = pitch_sigma * G_PI / 180;
+  const auto from = [s](const char *field, const char *value) {
+    const char *v = gst_structure_get_string(s, field);
+    return v && !std::strcmp(v, value);
+  };
+  e.focal_measured = from("focal-from", "turns");
+  e.height_measured = from("camera-height-from", "lane-width");
+  e.horizon_from_lanes = from("camera-pitch-from", "lane-lines");
+  e.pitch_measured = e.horizon_from_lanes || from("camera-pitch-from", "travel");
+  try {
+    ppd::odo::writeCameraCalibration(r.opt.save_calibration, e);
+  } catch (const std::exception &ex) {
+    std::fprintf(stderr, "ppd-record: %s\n", ex.what());
+    return false;
+  }
+  if (!r.opt.quiet) std::fprintf(stderr, "calibration: %s\n", r.opt.save_calibration.c_str());
+  return true;
+}
+
 gboolean onBus(GstBus *, GstMessage *msg, gpointer data) {
   Recorder &r = *static_cast<Recorder *>(data);
   switch (GST_MESSAGE_TYPE(msg)) {
@@ -534,6 +612,14 @@ gboolean onBus(GstBus *, GstMessage *msg, gpointer data) {
         std::snprintf(line, sizeof line, "source lost (%s)%s; reconnecting in %.1f s", reason ? reason : "?",
                       attempts > 0 ? (", attempt " + std::to_string(attempts) + " failed").c_str() : "", retry);
         if (!r.opt.quiet) printLine(r, line);
+        break;
+      }
+      if (s && gst_structure_has_name(s, "ppd-camera")) {
+        if (r.camera) gst_structure_free(r.camera);
+        r.camera = gst_structure_copy(s);
+        gboolean final = FALSE;
+        gst_structure_get_boolean(s, "final", &final);
+        if (final && !r.opt.quiet) printLine(r, cameraLine(s));
         break;
       }
       if (!s || !gst_structure_has_name(s, "ppd-event")) break;
@@ -902,6 +988,8 @@ int main(int argc, char **argv) {
     gst_message_unref(msg);
   }
   if (!r.opt.quiet) printSummary(r, drive_id);
+  if (!r.opt.save_calibration.empty() && !saveCalibration(r) && r.exit_status == 0) r.exit_status = 1;
+  if (r.camera) gst_structure_free(r.camera);
   gst_bus_remove_watch(bus);
   gst_object_unref(bus);
   gst_object_unref(r.pipeline);

@@ -120,15 +120,21 @@ std::optional<cv::Matx33d> readMatrix3x3(const cv::FileNode& node, const std::st
 
 }  // namespace
 
-Intrinsics readCalibration(const std::string& path) {
+Intrinsics readCalibration(const std::string& path) { return readCameraCalibration(path).intrinsics; }
+
+CameraCalibration readCameraCalibration(const std::string& path) {
+  CameraCalibration out;
   {
     std::ifstream in(path);
     if (!in) throw std::runtime_error("cannot read calibration \"" + path + "\"");
     std::string line;
     while (std::getline(in, line))
-      if (line.rfind("P0:", 0) == 0) return readKittiCalibration(path);
+      if (line.rfind("P0:", 0) == 0) {
+        out.intrinsics = readKittiCalibration(path);
+        return out;
+      }
   }
-  Intrinsics k;
+  Intrinsics& k = out.intrinsics;
   try {
     cv::FileStorage fs(readCalibrationText(path, "calibration"), cv::FileStorage::READ | cv::FileStorage::MEMORY);
     if (!fs.isOpened()) throw std::runtime_error(path + ": neither a KITTI calib.txt nor an OpenCV YAML/XML/JSON file");
@@ -145,6 +151,18 @@ Intrinsics readCalibration(const std::string& path) {
     }
     fs["image_width"] >> k.width;
     fs["image_height"] >> k.height;
+    const cv::FileNode height = fs["camera_height"], pitch = fs["camera_pitch_deg"];
+    if (!height.empty()) {
+      height >> out.camera_height;
+      if (!(out.camera_height > 0 && out.camera_height < 100))
+        throw std::runtime_error(path + ": camera_height is not a height in metres");
+    }
+    if (!pitch.empty()) {
+      double deg = NAN;
+      pitch >> deg;
+      if (!(std::abs(deg) < 45)) throw std::runtime_error(path + ": camera_pitch_deg is not a pitch in degrees");
+      out.camera_pitch = deg * CV_PI / 180;
+    }
   } catch (const cv::Exception& e) {
     throw std::runtime_error(path + ": not a readable calibration file (" + e.msg + ")");
   } catch (const std::runtime_error&) {
@@ -155,7 +173,24 @@ Intrinsics readCalibration(const std::string& path) {
     throw std::runtime_error(path + ": not a readable calibration file (" + e.what() + ")");
   }
   if (!(k.fx > 0 && k.fy > 0)) throw std::runtime_error(path + ": no focal length (camera_matrix or fx, fy)");
-  return k;
+  return out;
+}
+
+void writeCameraCalibration(const std::string& path, const CameraEstimate& c) {
+  cv::FileStorage fs(path, cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
+  if (!fs.isOpened()) throw std::runtime_error("cannot write " + path);
+  fs.writeComment("The camera as ppd learnt it from the video (ppdodometry's self-calibration);");
+  fs.writeComment("give it back with ppdodometry calibration=FILE or ppd-record --calibration FILE.");
+  fs << "camera_matrix" << cv::Mat(c.intrinsics.matrix());
+  fs << "image_width" << c.intrinsics.width << "image_height" << c.intrinsics.height;
+  fs << "camera_height" << c.mount.height << "camera_pitch_deg" << c.mount.pitch * 180 / CV_PI;
+  fs.writeComment("1-sigma uncertainties, and what each figure came from");
+  fs << "focal_sigma_percent" << 100 * c.focal_sigma;
+  fs << "focal_from" << (c.focal_measured ? "turns" : "prior");
+  fs << "camera_height_sigma_m" << c.height_sigma;
+  fs << "camera_height_from" << (c.height_measured ? "lane width" : "prior");
+  fs << "camera_pitch_sigma_deg" << c.pitch_sigma * 180 / CV_PI;
+  fs << "camera_pitch_from" << (c.horizon_from_lanes ? "lane lines" : c.pitch_measured ? "travel" : "prior");
 }
 
 GroundCalibration readGroundCalibration(const std::string& path) {

@@ -1,6 +1,7 @@
 // ppdodometry: a valid ego-motion meta on every buffer of a drive, right
 // speeds on a rendered drive, and blank or frozen video handled calmly.
 #include "pipeline.hpp"
+#include "test_paths.hpp"
 
 #include "ppd/camera.hpp"
 #include "ppd/odometry/kitti.hpp"
@@ -266,4 +267,111 @@ TEST(PpdOdometry, UnreadableGroundCalibrationIsAnElementError) {
   expectPipelineError("videotestsrc num-buffers=3 ! video/x-raw,format=GRAY8,width=320,height=240 "
                       "! ppdodometry ground-calibration=/no/such/ground.yaml ! fakesink",
                       "ground calibration");
+}
+
+namespace {
+
+// The ppd-camera messages among a run's element messages, parsed.
+std::vector<GstStructure*> cameraMessages(const PipelineResult& r) {
+  std::vector<GstStructure*> out;
+  for (const std::string& text : r.element_messages)
+    if (GstStructure* s = gst_structure_from_string(text.c_str(), nullptr)) {
+      if (gst_structure_has_name(s, "ppd-camera"))
+        out.push_back(s);
+      else
+        gst_structure_free(s);
+    }
+  return out;
+}
+
+double field(const GstStructure* s, const char* name) {
+  double v = NAN;
+  gst_structure_get_double(s, name, &v);
+  return v;
+}
+
+}  // namespace
+
+TEST(PpdOdometry, WithoutACalibrationItLearnsTheCameraAndSaysSo) {
+  // The rendered drive's camera: 72 degrees, 1.25 m, 3 degrees down, at
+  // 640x360 (fx 443.2); the element starts from 60 degrees and 1.4 m.
+  const std::string scenario = sourceRoot() + "/tests/data/self-calibration-drive.json";
+  GstElement* p = parseLaunch("ppdsimsrc scenario=" + scenario +
+                              " seed=11 ! video/x-raw,format=I420,width=640,height=360,framerate=15/1 "
+                              "! ppdodometry name=odo ! fakesink");
+  ASSERT_NE(p, nullptr);
+  const PipelineResult r = runToEos(p, 120);
+  gst_object_unref(p);
+  ASSERT_TRUE(r.eos) << r.error;
+  EXPECT_NE(r.warning.find("learning the camera"), std::string::npos) << r.warning;
+  const std::vector<GstStructure*> cams = cameraMessages(r);
+  ASSERT_GE(cams.size(), 2u);
+  const GstStructure* last = cams.back();
+  gboolean final = FALSE;
+  EXPECT_TRUE(gst_structure_get_boolean(last, "final", &final) && final);
+  const double fx_true = 320 / std::tan(36 * M_PI / 180);
+  std::printf("final camera: %s\n", r.element_messages.back().c_str());
+  EXPECT_STREQ(gst_structure_get_string(last, "focal-from"), "turns");
+  EXPECT_NEAR(field(last, "fx") / fx_true, 1.0, 0.08);
+  EXPECT_STREQ(gst_structure_get_string(last, "camera-height-from"), "lane-width");
+  EXPECT_NEAR(field(last, "camera-height"), 1.25, 0.08);
+  EXPECT_NEAR(field(last, "camera-pitch"), 3.0, 0.5);
+  // The odometry works with what it learnt, moving towards it.
+  EXPECT_LT(std::abs(field(last, "working-fx") / field(last, "fx") - 1),
+            std::abs(field(cams.front(), "working-fx") / field(last, "fx") - 1));
+  for (GstStructure* s : cams) gst_structure_free(s);
+}
+
+TEST(PpdOdometry, AGivenFocalLengthAndHeightAreKeptAndReportedAsGiven) {
+  const std::string scenario = sourceRoot() + "/tests/data/self-calibration-straight.json";
+  GstElement* p = parseLaunch("ppdsimsrc scenario=" + scenario +
+                              " seed=5 num-buffers=60 ! video/x-raw,format=I420,width=640,height=360 "
+                              "! ppdodometry fx=443.2 fy=443.2 ! fakesink");
+  ASSERT_NE(p, nullptr);
+  const PipelineResult r = runToEos(p, 120);
+  gst_object_unref(p);
+  ASSERT_TRUE(r.eos) << r.error;
+  const std::vector<GstStructure*> cams = cameraMessages(r);
+  ASSERT_FALSE(cams.empty()) << "the height is still learnt, and said";
+  const GstStructure* last = cams.back();
+  EXPECT_STREQ(gst_structure_get_string(last, "focal-from"), "given");
+  EXPECT_DOUBLE_EQ(field(last, "fx"), 443.2);
+  EXPECT_DOUBLE_EQ(field(last, "working-fx"), 443.2);
+  EXPECT_DOUBLE_EQ(field(last, "focal-sigma"), 0.0);
+  for (GstStructure* s : cams) gst_structure_free(s);
+
+  // Both given: nothing to learn, nothing posted.
+  p = parseLaunch("ppdsimsrc scenario=" + scenario +
+                  " seed=5 num-buffers=30 ! video/x-raw,format=I420,width=640,height=360 "
+                  "! ppdodometry fx=443.2 fy=443.2 camera-height=1.25 ! fakesink");
+  const PipelineResult given = runToEos(p, 60);
+  gst_object_unref(p);
+  ASSERT_TRUE(given.eos) << given.error;
+  EXPECT_TRUE(cameraMessages(given).empty());
+}
+
+TEST(PpdOdometry, ASavedCameraIsReadBackWithItsHeight) {
+  // A calibration file with the mount (as ppd-record --save-calibration
+  // writes it) sets the road's homography: a point 15 m ahead on a 1.2 m
+  // high camera's road maps back to 15 m.
+  ppd::odo::CameraEstimate e;
+  e.intrinsics = ppd::Intrinsics::fromHorizontalFov(640, 360, 70.0);
+  e.mount = ppd::CameraMount{1.2, 0.0};
+  const std::string file = tempPath("camera.yaml");
+  ppd::odo::writeCameraCalibration(file, e);
+  GstHarness* h = gst_harness_new_parse(("ppdodometry calibration=" + file).c_str());
+  gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=640,height=360,framerate=30/1");
+  GstBuffer* out = gst_harness_push_and_pull(h, gst_buffer_new_wrapped(g_new0(guint8, 640 * 360), 640 * 360));
+  ASSERT_NE(out, nullptr);
+  PpdEgoMotionMeta* m = ppd_buffer_get_ego_motion_meta(out);
+  ASSERT_NE(m, nullptr);
+  const ppd::GroundPlane road(e.intrinsics, e.mount);
+  const cv::Point2d px = *road.groundToImage({0.5, 15.0});
+  double gx = 0, gz = 0;
+  ASSERT_TRUE(ppd_ego_motion_meta_image_to_ground(m, px.x, px.y, 640, 360, &gx, &gz));
+  EXPECT_NEAR(gz, 15.0, 1e-6);
+  EXPECT_NEAR(gx, 0.5, 1e-6);
+  gst_buffer_unref(out);
+  gst_harness_teardown(h);
+  std::remove(file.c_str());
 }

@@ -1,5 +1,6 @@
 // The camera learnt from the video alone, on rendered drives with a known camera.
 #include "ppd/odometry/ego_motion.hpp"
+#include "ppd/odometry/kitti.hpp"
 #include "ppd/odometry/self_calibration.hpp"
 #include "ppd/odometry/trajectory_metrics.hpp"
 #include "ppd/sim/drive.hpp"
@@ -28,13 +29,11 @@ struct CalibrationRun {
   ppd::CameraMount working_mount;
 };
 
-// Renders `scenario` filmed by `camera` and runs the odometry over it with
+// Renders `scenario` (its camera: 72 degrees, 1.25 m, 3 degrees down) and runs the odometry over it with
 // no calibration: the default 60 degree, 1.4 m, level camera to start from.
-CalibrationRun selfCalibrate(const std::string& scenario, const ppd::sim::CameraSpec& camera, uint64_t seed) {
+CalibrationRun selfCalibrate(const std::string& scenario, uint64_t seed) {
   using namespace ppd::sim;
-  Scenario s = Scenario::load(scenario, seed);
-  s.camera = camera;
-  Drive drive({s});
+  Drive drive({Scenario::load(scenario, seed)});
   drive.setFps(15);
   RenderOptions ro;
   ro.noise_sigma = 2.0;
@@ -84,11 +83,7 @@ std::string testScenario(const char* name) { return sourceRoot() + "/tests/data/
 TEST(SelfCalibration, ARenderedDriveWithBendsGivesTheCamera) {
   // Issue 24's targets: focal length within 5 %, height within 5 %, pitch
   // within 0.5 degrees, from a camera unlike the default in all three.
-  ppd::sim::CameraSpec camera;
-  camera.hfov_deg = 72;
-  camera.mount_height = 1.25;
-  camera.pitch_deg = 3.0;
-  const CalibrationRun r = selfCalibrate(testScenario("self-calibration-drive"), camera, 11);
+  const CalibrationRun r = selfCalibrate(testScenario("self-calibration-drive"), 11);
   const auto& e = r.estimate;
   EXPECT_TRUE(e.focal_measured);
   EXPECT_NEAR(e.intrinsics.fx / r.truth_k.fx, 1.0, 0.05);
@@ -106,11 +101,7 @@ TEST(SelfCalibration, AStraightRoadLeavesTheFocalLengthToItsPrior) {
   // the estimate must say so (the prior, with the prior's uncertainty) and
   // the odometry keep its focal length, while the lane lines still give the
   // height and the horizon.
-  ppd::sim::CameraSpec camera;
-  camera.hfov_deg = 72;
-  camera.mount_height = 1.25;
-  camera.pitch_deg = 3.0;
-  const CalibrationRun r = selfCalibrate(testScenario("self-calibration-straight"), camera, 5);
+  const CalibrationRun r = selfCalibrate(testScenario("self-calibration-straight"), 5);
   const auto& e = r.estimate;
   EXPECT_FALSE(e.focal_measured);
   EXPECT_GT(e.focal_sigma, 0.2);
@@ -119,4 +110,32 @@ TEST(SelfCalibration, AStraightRoadLeavesTheFocalLengthToItsPrior) {
   EXPECT_NEAR(e.mount.height / r.truth_mount.height, 1.0, 0.05);
   EXPECT_TRUE(e.horizon_from_lanes);
   EXPECT_NEAR(e.horizon_row, r.truth_k.cy - r.truth_k.fy * std::tan(r.truth_mount.pitch), 3.0);
+}
+
+TEST(SelfCalibration, TheEstimateWrittenIsTheCalibrationReadBack) {
+  ppd::odo::CameraEstimate e;
+  e.intrinsics = ppd::Intrinsics::fromHorizontalFov(1280, 720, 58.0);
+  e.mount = ppd::CameraMount{1.17, -3.0 * kDeg};
+  e.focal_sigma = 0.35;
+  e.height_sigma = 0.04;
+  e.height_measured = true;
+  e.pitch_sigma = 0.1 * kDeg;
+  const std::string path = testing::TempDir() + "/self-calibration.yaml";
+  ppd::odo::writeCameraCalibration(path, e);
+  const ppd::odo::CameraCalibration c = ppd::odo::readCameraCalibration(path);
+  EXPECT_NEAR(c.intrinsics.fx, e.intrinsics.fx, 1e-9);
+  EXPECT_NEAR(c.intrinsics.cy, 360.0, 1e-9);
+  EXPECT_EQ(c.intrinsics.width, 1280);
+  EXPECT_EQ(c.intrinsics.height, 720);
+  EXPECT_NEAR(c.camera_height, 1.17, 1e-9);
+  EXPECT_NEAR(c.camera_pitch, -3.0 * kDeg, 1e-9);
+  // A file without the mount leaves it to the element's properties.
+  const std::string kitti_path = testing::TempDir() + "/calib.txt";
+  std::FILE* f = std::fopen(kitti_path.c_str(), "w");
+  ASSERT_NE(f, nullptr);
+  std::fputs("P0: 718.856 0 607.1928 0 0 718.856 185.2157 0 0 0 1 0\n", f);
+  std::fclose(f);
+  const ppd::odo::CameraCalibration kitti = ppd::odo::readCameraCalibration(kitti_path);
+  EXPECT_EQ(kitti.camera_height, 0.0);
+  EXPECT_TRUE(std::isnan(kitti.camera_pitch));
 }

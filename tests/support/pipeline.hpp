@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <vector>
 #include <string>
 #include <utility>
 
@@ -14,6 +15,7 @@ struct PipelineResult {
   bool eos = false;
   std::string error;  // the first error message, if any
   std::string warning;
+  std::vector<std::string> element_messages;  // their structures, serialised, in order
 };
 
 // Plays `pipeline` until EOS, an error or `timeout_s` without progress; the
@@ -44,9 +46,15 @@ inline PipelineResult runToEos(GstElement* pipeline, double timeout_s = 60) {
     }
     GstMessage* msg = gst_bus_timed_pop_filtered(
         bus, std::min<GstClockTime>(deadline - now, GST_SECOND),
-        GstMessageType(GST_MESSAGE_EOS | GST_MESSAGE_ERROR | GST_MESSAGE_WARNING));
+        GstMessageType(GST_MESSAGE_EOS | GST_MESSAGE_ERROR | GST_MESSAGE_WARNING | GST_MESSAGE_ELEMENT));
     if (!msg) continue;
-    if (GST_MESSAGE_TYPE(msg) == GST_MESSAGE_EOS) {
+    if (GST_MESSAGE_TYPE(msg) == GST_MESSAGE_ELEMENT) {
+      if (const GstStructure* s = gst_message_get_structure(msg)) {
+        gchar* text = gst_structure_to_string(s);
+        r.element_messages.push_back(text);
+        g_free(text);
+      }
+    } else if (GST_MESSAGE_TYPE(msg) == GST_MESSAGE_EOS) {
       r.eos = true;
     } else {
       GError* err = nullptr;

@@ -5,6 +5,7 @@
 #pragma once
 
 #include "ppd/camera.hpp"
+#include "ppd/odometry/self_calibration.hpp"
 
 #include <opencv2/core.hpp>
 
@@ -25,6 +26,20 @@ Intrinsics readKittiCalibration(const std::string& path);
 // `cy`, and optionally `image_width`, `image_height` (0 when absent). Throws
 // std::runtime_error with the reason.
 Intrinsics readCalibration(const std::string& path);
+
+// The same, with the camera's mount where the file has it: `camera_height`
+// (m) and `camera_pitch_deg` (positive down), as writeCameraCalibration
+// writes them. Absent: height 0, pitch NaN.
+struct CameraCalibration {
+  Intrinsics intrinsics;
+  double camera_height = 0;
+  double camera_pitch = NAN;  // rad
+};
+CameraCalibration readCameraCalibration(const std::string& path);
+// A self-calibrated camera as an OpenCV YAML calibration that
+// readCameraCalibration (ppdodometry's `calibration`) reads back, with each
+// figure's uncertainty and source beside it. Throws std::runtime_error.
+void writeCameraCalibration(const std::string& path, const CameraEstimate& camera);
 
 // A measured road: the image->ground homography ppd-calibrate-ground
 // estimates, for frames of `size`. OpenCV YAML/XML/JSON with
