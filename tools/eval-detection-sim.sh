@@ -19,8 +19,10 @@ mkdir -p "$OUT"
 W=${SIZE:-1280x720}; W=${W%x*}; H=${SIZE:-1280x720}; H=${H#*x}
 "$BUILD/tools/ppd-train-detector" "$DATA/crops" --write-split "$OUT/split" >/dev/null
 export GST_PLUGIN_PATH=$BUILD/plugins
+# The simulator films with the element's default camera (60 degrees, 1.4 m): nothing to learn.
+ODOMETRY=$(gst-inspect-1.0 ppdodometry 2>/dev/null | grep -q '"self-calibrate"\|self-calibrate  ' && echo self-calibrate=false || true)
 gst-launch-1.0 -q ppdsimsrc scenario="${SCENARIOS:-overtake,pedestrian-crossing}" seed="${SEED:-2}" \
     ground-truth="$OUT/drive.json" texture-folder="$OUT/split/vehicles-held-out.txt" \
-  ! "video/x-raw,width=$W,height=$H" ! videoconvert ! ppdodometry \
+  ! "video/x-raw,width=$W,height=$H" ! videoconvert ! ppdodometry $ODOMETRY \
   ! ppddetect interval="${INTERVAL:-5}" "$@" ! ppdmetadump location="$OUT/objects.jsonl" ! fakesink
 "$BUILD/tools/ppd-eval-detection" --sim "$OUT/drive.json" "$OUT/objects.jsonl" --min-height "${MIN_HEIGHT:-25}"

@@ -34,12 +34,14 @@ case ${DETECTOR:-dnn} in
 esac
 export GST_PLUGIN_PATH=$BUILD/plugins
 PAIRS=()
+# The simulator films with the element's default camera (60 degrees, 1.4 m): nothing to learn.
+ODOMETRY=$(gst-inspect-1.0 ppdodometry 2>/dev/null | grep -q '"self-calibrate"\|self-calibrate  ' && echo self-calibrate=false || true)
 for seed in ${SEEDS:-101 102}; do
   [ -s "$OUT/metas-$seed.jsonl" ] && [ "${REUSE:-0}" = 1 ] || {
     start=$(date +%s)
     gst-launch-1.0 -q ppdsimsrc scenario="${SCENARIOS:-$ALL}" seed="$seed" \
         ground-truth="$OUT/drive-$seed.json" texture-folder="$OUT/split/vehicles-held-out.txt" \
-      ! "video/x-raw,width=$W,height=$H" ! videoconvert ! ppdodometry \
+      ! "video/x-raw,width=$W,height=$H" ! videoconvert ! ppdodometry $ODOMETRY \
       ! ppddetect interval="${INTERVAL:-1}" "${DETECT[@]}" ! ppdtrack ${TRACK-$TRACK_DEFAULT} ! ppdevents "$@" \
       ! ppdmetadump location="$OUT/metas-$seed.jsonl" ! fakesink
     echo "seed $seed: $(wc -l <"$OUT/metas-$seed.jsonl") frames in $(( $(date +%s) - start )) s" >&2

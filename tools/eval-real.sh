@@ -2,8 +2,10 @@
 # The real-footage benchmark (issue 24, docs/real-footage.md): every real
 # clip in ../shared/data through ppd-record as a user would run it, with no
 # calibration given, then again with the calibration where one exists (KITTI:
-# its calib.txt and the 1.65 m camera height), scored against the hand labels
-# of tests/data/real-footage.json by ppd-eval-real.
+# its calib.txt and the 1.65 m camera height), and once more with the camera
+# the first run learnt (ppd-record --save-calibration, then --calibration:
+# the two passes a user makes to calibrate from the video), scored against
+# the hand labels of tests/data/real-footage.json by ppd-eval-real.
 #
 #   tools/eval-real.sh [BUILD_DIR]        (default: build)
 #
@@ -64,19 +66,42 @@ run() {
 
 echo "eval-real: plugins $BUILD/plugins, detector $DETECTOR, runs in $OUT"
 start=$SECONDS
+# A build that cannot save what it learnt has no self-calibrated runs.
+SAVE=()
+if "$RECORD" --help 2>/dev/null | grep -q -- '--save-calibration'; then SAVE=(--save-calibration); fi
+# uncal CLIP SOURCE [OPTIONS...]: no calibration, saving the camera learnt
+uncal() {
+  local clip=$1 source=$2
+  shift 2
+  if [ ${#SAVE[@]} -gt 0 ]; then
+    run "$clip" uncal "$source" "$@" "${SAVE[@]}" "$OUT/uncal/$clip.camera.yaml"
+  else
+    run "$clip" uncal "$source" "$@"
+  fi
+}
 for clip in solidWhiteRight udacity-project-small1 udacity-project-small2 udacity-project-cut test_video; do
-  run "$clip" uncal "$DATA/dashcam/$clip.mp4"
+  uncal "$clip" "$DATA/dashcam/$clip.mp4"
 done
-run kitti-00 uncal "$DATA/kitti-odometry/00" --no-calibration
-run kitti-06 uncal "$DATA/kitti-odometry/06" --no-calibration
+uncal kitti-00 "$DATA/kitti-odometry/00" --no-calibration
+uncal kitti-06 "$DATA/kitti-odometry/06" --no-calibration
 # With the calibration: KITTI's calib.txt and 1.65 m (ppd-record's default for
 # a KITTI folder, as pipelines/kitti.sh runs it). The dashcam clips have none.
 run kitti-00 calib "$DATA/kitti-odometry/00"
 run kitti-06 calib "$DATA/kitti-odometry/06"
+# Self-calibrated: every clip again with the camera its first run learnt.
+if [ ${#SAVE[@]} -gt 0 ]; then
+  for clip in solidWhiteRight udacity-project-small1 udacity-project-small2 udacity-project-cut test_video; do
+    run "$clip" selfcal "$DATA/dashcam/$clip.mp4" --calibration "$OUT/uncal/$clip.camera.yaml"
+  done
+  for seq in 00 06; do
+    run kitti-$seq selfcal "$DATA/kitti-odometry/$seq" --no-calibration --calibration "$OUT/uncal/kitti-$seq.camera.yaml"
+  done
+fi
 echo "recorded in $((SECONDS - start)) s"
 
 echo
-echo "uncal: no calibration given; calib: with the calibration. set D development (tuned on), U untouched."
+echo "uncal: no calibration given; calib: with the calibration; selfcal: with the camera the uncal run learnt"
+echo "(its ppd-camera, saved and given back). set D development (tuned on), U untouched."
 echo "speed%: mean relative error of the per-frame speed vs the label, rms%: its RMS; 80-125: seconds whose"
 echo "mean speed is in 80-125 km/h (freeway clips); dist%: the diary's distance vs the label; stopped: the"
 echo "diary's time stopped; found/miss/F: events found / missed / false (same type, intervals overlap, one"
