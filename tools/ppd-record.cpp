@@ -615,11 +615,22 @@ gboolean onBus(GstBus *, GstMessage *msg, gpointer data) {
         break;
       }
       if (s && gst_structure_has_name(s, "ppd-camera")) {
-        if (r.camera) gst_structure_free(r.camera);
-        r.camera = gst_structure_copy(s);
+        // Said when a figure is first measured rather than assumed, and at the end.
+        const auto sources = [](const GstStructure *c) {
+          std::string out;
+          for (const char *f : {"focal-from", "camera-height-from", "camera-pitch-from"}) {
+            const char *v = c ? gst_structure_get_string(c, f) : nullptr;
+            out += v ? v : "-";
+            out += ' ';
+          }
+          return out;
+        };
         gboolean final = FALSE;
         gst_structure_get_boolean(s, "final", &final);
-        if (final && !r.opt.quiet) printLine(r, cameraLine(s));
+        const bool news = sources(s) != sources(r.camera);
+        if (r.camera) gst_structure_free(r.camera);
+        r.camera = gst_structure_copy(s);
+        if ((final || news) && !r.opt.quiet) printLine(r, cameraLine(s));
         break;
       }
       if (!s || !gst_structure_has_name(s, "ppd-event")) break;
