@@ -72,7 +72,7 @@ int main(int argc, char** argv) {
   if (!(fps > 0)) fps = 30;
   cv::Mat frame, gray;
   std::unique_ptr<ppd::odo::EgoMotionEstimator> ego;
-  std::printf("frame,t,valid,stationary,scale,matches,inliers,ground,road,response,step_kmh,advance_kmh,speed_kmh,road_pitch_deg,lowest_row\n");
+  std::printf("frame,t,valid,stationary,scale,matches,inliers,ground,road,response,step_kmh,advance_kmh,speed_kmh,road_pitch_deg,lowest_row,camera_fx,camera_fx_sigma,camera_height\n");
   for (int n = 0; cap.read(frame); n++) {
     if (frame.channels() == 1) frame.copyTo(gray);
     else cv::cvtColor(frame, gray, cv::COLOR_BGR2GRAY);
@@ -93,10 +93,12 @@ int main(int argc, char** argv) {
     }
     const ppd::odo::EgoMotion e = ego->process(gray, 1.0 / fps);
     const ppd::odo::OdometryStep& s = e.step;
-    std::printf("%d,%.3f,%d,%d,%d,%d,%d,%d,%d,%.3f,%.1f,%.1f,%.1f,%.2f,%.0f\n", n, n / fps, s.valid, s.stationary,
-                s.scale_measured, s.matches, s.inliers, s.ground_points, s.scale_from_road_view, s.road_response, s.distance * fps * 3.6,
-                s.advance * fps * 3.6, e.speed * 3.6, e.road_pitch * 180 / CV_PI,
-                ego->odometry().lowestRoadRow());
+    const ppd::odo::CameraEstimate c = ego->odometry().cameraEstimate();
+    std::printf("%d,%.3f,%d,%d,%d,%d,%d,%d,%d,%.3f,%.1f,%.1f,%.1f,%.2f,%.0f,%.1f,%.3f,%.3f\n", n, n / fps, s.valid,
+                s.stationary, s.scale_measured, s.matches, s.inliers, s.ground_points, s.scale_from_road_view,
+                s.road_response, s.distance * fps * 3.6, s.advance * fps * 3.6, e.speed * 3.6,
+                e.road_pitch * 180 / CV_PI, ego->odometry().lowestRoadRow(), c.intrinsics.fx, c.focal_sigma,
+                c.mount.height);
     if (n == draw) {
       const ppd::odo::VisualOdometry& vo = ego->odometry();
       const cv::Mat mask = vo.staticMask().cells();
