@@ -483,27 +483,54 @@ std::string eventLine(const GstStructure *s, bool update) {
   return buf;
 }
 
-// What ppdodometry learnt of the camera, for a person.
-std::string cameraLine(const GstStructure *s) {
-  double fx = 0, focal_sigma = 0, height = 0, height_sigma = 0, pitch = 0, pitch_sigma = 0;
-  gst_structure_get_double(s, "fx", &fx);
-  gst_structure_get_double(s, "focal-sigma", &focal_sigma);
-  gst_structure_get_double(s, "camera-height", &height);
-  gst_structure_get_double(s, "camera-height-sigma", &height_sigma);
+// A ppd-camera message's figures, and where each came from.
+struct CameraMessage {
+  ppd::odo::CameraEstimate camera;
+  std::string focal_from, height_from, pitch_from;
+};
+
+CameraMessage parseCamera(const GstStructure *s) {
+  CameraMessage c;
+  ppd::odo::CameraEstimate &e = c.camera;
+  double pitch = 0, pitch_sigma = 0;
+  gst_structure_get_int(s, "width", &e.intrinsics.width);
+  gst_structure_get_int(s, "height", &e.intrinsics.height);
+  gst_structure_get_double(s, "fx", &e.intrinsics.fx);
+  gst_structure_get_double(s, "fy", &e.intrinsics.fy);
+  gst_structure_get_double(s, "cx", &e.intrinsics.cx);
+  gst_structure_get_double(s, "cy", &e.intrinsics.cy);
+  gst_structure_get_double(s, "focal-sigma", &e.focal_sigma);
+  gst_structure_get_double(s, "camera-height", &e.mount.height);
+  gst_structure_get_double(s, "camera-height-sigma", &e.height_sigma);
   gst_structure_get_double(s, "camera-pitch", &pitch);
   gst_structure_get_double(s, "camera-pitch-sigma", &pitch_sigma);
-  const char *focal_from = gst_structure_get_string(s, "focal-from");
-  const char *height_from = gst_structure_get_string(s, "camera-height-from");
-  const char *pitch_from = gst_structure_get_string(s, "camera-pitch-from");
-  int width = 0;
-  gst_structure_get_int(s, "width", &width);
-  const double hfov = width > 0 && fx > 0 ? 2 * std::atan(0.5 * width / fx) * 180 / G_PI : 0;
+  e.mount.pitch = pitch * G_PI / 180;
+  e.pitch_sigma = pitch_sigma * G_PI / 180;
+  const auto text = [s](const char *field) {
+    const char *v = gst_structure_get_string(s, field);
+    return std::string(v ? v : "?");
+  };
+  c.focal_from = text("focal-from");
+  c.height_from = text("camera-height-from");
+  c.pitch_from = text("camera-pitch-from");
+  e.focal_measured = c.focal_from == "turns";
+  e.height_measured = c.height_from == "lane-width";
+  e.horizon_from_lanes = c.pitch_from == "lane-lines";
+  e.pitch_measured = e.horizon_from_lanes || c.pitch_from == "travel";
+  return c;
+}
+
+// What ppdodometry learnt of the camera, for a person.
+std::string cameraLine(const CameraMessage &c) {
+  const ppd::odo::CameraEstimate &e = c.camera;
+  const double fx = e.intrinsics.fx;
+  const double hfov = e.intrinsics.width > 0 && fx > 0 ? 2 * std::atan(0.5 * e.intrinsics.width / fx) * 180 / G_PI : 0;
   char buf[320];
   std::snprintf(buf, sizeof buf,
                 "camera: focal length %.0f px (%.0f deg wide; +-%.0f %%, %s), height %.2f m (+-%.2f, %s), "
                 "pitch %.1f deg (+-%.1f, %s)",
-                fx, hfov, 100 * focal_sigma, focal_from ? focal_from : "?", height, height_sigma,
-                height_from ? height_from : "?", pitch, pitch_sigma, pitch_from ? pitch_from : "?");
+                fx, hfov, 100 * e.focal_sigma, c.focal_from.c_str(), e.mount.height, e.height_sigma,
+                c.height_from.c_str(), e.mount.pitch * 180 / G_PI, e.pitch_sigma * 180 / G_PI, c.pitch_from.c_str());
   return buf;
 }
 
@@ -514,36 +541,8 @@ bool saveCalibration(const Recorder &r) {
                          "given, or no frame)\n");
     return false;
   }
-  ppd::odo::CameraEstimate e;
-  const GstStructure *s = r.camera;
-  double fx = 0, fy = 0, cx = 0, cy = 0, pitch = 0, pitch_sigma = 0;
-  gst_structure_get_int(s, "width", &e.intrinsics.width);
-  gst_structure_get_int(s, "height", &e.intrinsics.height);
-  gst_structure_get_double(s, "fx", &fx);
-  gst_structure_get_double(s, "fy", &fy);
-  gst_structure_get_double(s, "cx", &cx);
-  gst_structure_get_double(s, "cy", &cy);
-  e.intrinsics.fx = fx;
-  e.intrinsics.fy = fy;
-  e.intrinsics.cx = cx;
-  e.intrinsics.cy = cy;
-  gst_structure_get_double(s, "focal-sigma", &e.focal_sigma);
-  gst_structure_get_double(s, "camera-height", &e.mount.height);
-  gst_structure_get_double(s, "camera-height-sigma", &e.height_sigma);
-  gst_structure_get_double(s, "camera-pitch", &pitch);
-  gst_structure_get_double(s, "camera-pitch-sigma", &pitch_sigma);
-  e.mount.pitch = pitch * G_PI / 180;
-  e.pitch_sigma = pitch_sigma * G_PI / 180;
-  const auto from = [s](const char *field, const char *value) {
-    const char *v = gst_structure_get_string(s, field);
-    return v && !std::strcmp(v, value);
-  };
-  e.focal_measured = from("focal-from", "turns");
-  e.height_measured = from("camera-height-from", "lane-width");
-  e.horizon_from_lanes = from("camera-pitch-from", "lane-lines");
-  e.pitch_measured = e.horizon_from_lanes || from("camera-pitch-from", "travel");
   try {
-    ppd::odo::writeCameraCalibration(r.opt.save_calibration, e);
+    ppd::odo::writeCameraCalibration(r.opt.save_calibration, parseCamera(r.camera).camera);
   } catch (const std::exception &ex) {
     std::fprintf(stderr, "ppd-record: %s\n", ex.what());
     return false;
@@ -616,21 +615,18 @@ gboolean onBus(GstBus *, GstMessage *msg, gpointer data) {
       }
       if (s && gst_structure_has_name(s, "ppd-camera")) {
         // Said when a figure is first measured rather than assumed, and at the end.
-        const auto sources = [](const GstStructure *c) {
-          std::string out;
-          for (const char *f : {"focal-from", "camera-height-from", "camera-pitch-from"}) {
-            const char *v = c ? gst_structure_get_string(c, f) : nullptr;
-            out += v ? v : "-";
-            out += ' ';
-          }
-          return out;
-        };
+        const CameraMessage now = parseCamera(s);
+        bool news = !r.camera;
+        if (r.camera) {
+          const CameraMessage before = parseCamera(r.camera);
+          news = now.focal_from != before.focal_from || now.height_from != before.height_from ||
+                 now.pitch_from != before.pitch_from;
+          gst_structure_free(r.camera);
+        }
+        r.camera = gst_structure_copy(s);
         gboolean final = FALSE;
         gst_structure_get_boolean(s, "final", &final);
-        const bool news = sources(s) != sources(r.camera);
-        if (r.camera) gst_structure_free(r.camera);
-        r.camera = gst_structure_copy(s);
-        if ((final || news) && !r.opt.quiet) printLine(r, cameraLine(s));
+        if ((final || news) && !r.opt.quiet) printLine(r, cameraLine(now));
         break;
       }
       if (!s || !gst_structure_has_name(s, "ppd-event")) break;

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -21,6 +22,12 @@
 using namespace ppd::test;
 
 namespace {
+
+// One black 640x360 GRAY8 frame through the harness's element, and what came out.
+GstBuffer* pushBlackFrame(GstHarness* h) {
+  gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=640,height=360,framerate=30/1");
+  return gst_harness_push_and_pull(h, gst_buffer_new_wrapped(g_new0(guint8, 640 * 360), 640 * 360));
+}
 
 struct Ego {
   bool valid;
@@ -248,8 +255,7 @@ TEST(PpdOdometry, MeasuredGroundCalibrationReplacesTheModelHomography) {
   const std::string file = tempPath("ground.yaml");
   ppd::odo::writeGroundCalibration(file, {road.imageToGroundMatrix(), {1280, 720}}, 0.0, 8);
   GstHarness* h = gst_harness_new_parse(("ppdodometry ground-calibration=" + file).c_str());
-  gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=640,height=360,framerate=30/1");
-  GstBuffer* out = gst_harness_push_and_pull(h, gst_buffer_new_wrapped(g_new0(guint8, 640 * 360), 640 * 360));
+  GstBuffer* out = pushBlackFrame(h);
   ASSERT_NE(out, nullptr);
   PpdEgoMotionMeta* m = ppd_buffer_get_ego_motion_meta(out);
   ASSERT_NE(m, nullptr);
@@ -271,17 +277,29 @@ TEST(PpdOdometry, UnreadableGroundCalibrationIsAnElementError) {
 
 namespace {
 
-// The ppd-camera messages among a run's element messages, parsed.
-std::vector<GstStructure*> cameraMessages(const PipelineResult& r) {
-  std::vector<GstStructure*> out;
-  for (const std::string& text : r.element_messages)
-    if (GstStructure* s = gst_structure_from_string(text.c_str(), nullptr)) {
-      if (gst_structure_has_name(s, "ppd-camera"))
-        out.push_back(s);
-      else
-        gst_structure_free(s);
-    }
-  return out;
+struct StructureFree {
+  void operator()(GstStructure* s) const { gst_structure_free(s); }
+};
+using Structure = std::unique_ptr<GstStructure, StructureFree>;
+
+// A rendered drive of tests/data (`scenario`, a file name there) through
+// `chain`, and the ppd-camera messages it posted, parsed, in order.
+struct CameraRun {
+  PipelineResult result;
+  std::vector<Structure> cameras;
+};
+CameraRun playDrive(const char* scenario, const std::string& chain) {
+  CameraRun run;
+  GstElement* p =
+      parseLaunch("ppdsimsrc scenario=" + sourceRoot() + "/tests/data/" + scenario + ".json " + chain);
+  if (!p) return run;
+  run.result = runToEos(p, 120);
+  gst_object_unref(p);
+  for (const std::string& text : run.result.element_messages) {
+    Structure s(gst_structure_from_string(text.c_str(), nullptr));
+    if (s && gst_structure_has_name(s.get(), "ppd-camera")) run.cameras.push_back(std::move(s));
+  }
+  return run;
 }
 
 double field(const GstStructure* s, const char* name) {
@@ -294,23 +312,17 @@ double field(const GstStructure* s, const char* name) {
 
 TEST(PpdOdometry, WithoutACalibrationItLearnsTheCameraAndSaysSo) {
   // The rendered drive's camera: 72 degrees, 1.25 m, 3 degrees down, at
-  // 640x360 (fx 443.2); the element starts from 60 degrees and 1.4 m.
-  const std::string scenario = sourceRoot() + "/tests/data/self-calibration-drive.json";
-  GstElement* p = parseLaunch("ppdsimsrc scenario=" + scenario +
-                              " seed=11 ! video/x-raw,format=I420,width=640,height=360,framerate=15/1 "
-                              "! ppdodometry name=odo ! fakesink");
-  ASSERT_NE(p, nullptr);
-  const PipelineResult r = runToEos(p, 120);
-  gst_object_unref(p);
-  ASSERT_TRUE(r.eos) << r.error;
-  EXPECT_NE(r.warning.find("learning the camera"), std::string::npos) << r.warning;
-  const std::vector<GstStructure*> cams = cameraMessages(r);
-  ASSERT_GE(cams.size(), 2u);
-  const GstStructure* last = cams.back();
+  // 640x360 (fx 440.4); the element starts from 60 degrees and 1.4 m.
+  const CameraRun run = playDrive("self-calibration-drive", "seed=11 ! video/x-raw,format=I420,width=640,height=360,"
+                                                              "framerate=15/1 ! ppdodometry ! fakesink");
+  ASSERT_TRUE(run.result.eos) << run.result.error;
+  EXPECT_NE(run.result.warning.find("learning the camera"), std::string::npos) << run.result.warning;
+  ASSERT_GE(run.cameras.size(), 2u);
+  const GstStructure* last = run.cameras.back().get();
   gboolean final = FALSE;
   EXPECT_TRUE(gst_structure_get_boolean(last, "final", &final) && final);
   const double fx_true = 320 / std::tan(36 * M_PI / 180);
-  std::printf("final camera: %s\n", r.element_messages.back().c_str());
+  std::printf("final camera: %s\n", run.result.element_messages.back().c_str());
   EXPECT_STREQ(gst_structure_get_string(last, "focal-from"), "turns");
   EXPECT_NEAR(field(last, "fx") / fx_true, 1.0, 0.08);
   EXPECT_STREQ(gst_structure_get_string(last, "camera-height-from"), "lane-width");
@@ -318,36 +330,27 @@ TEST(PpdOdometry, WithoutACalibrationItLearnsTheCameraAndSaysSo) {
   EXPECT_NEAR(field(last, "camera-pitch"), 3.0, 0.5);
   // The odometry works with what it learnt, moving towards it.
   EXPECT_LT(std::abs(field(last, "working-fx") / field(last, "fx") - 1),
-            std::abs(field(cams.front(), "working-fx") / field(last, "fx") - 1));
-  for (GstStructure* s : cams) gst_structure_free(s);
+            std::abs(field(run.cameras.front().get(), "working-fx") / field(last, "fx") - 1));
 }
 
 TEST(PpdOdometry, AGivenFocalLengthAndHeightAreKeptAndReportedAsGiven) {
-  const std::string scenario = sourceRoot() + "/tests/data/self-calibration-straight.json";
-  GstElement* p = parseLaunch("ppdsimsrc scenario=" + scenario +
-                              " seed=5 num-buffers=60 ! video/x-raw,format=I420,width=640,height=360 "
-                              "! ppdodometry fx=443.2 fy=443.2 ! fakesink");
-  ASSERT_NE(p, nullptr);
-  const PipelineResult r = runToEos(p, 120);
-  gst_object_unref(p);
-  ASSERT_TRUE(r.eos) << r.error;
-  const std::vector<GstStructure*> cams = cameraMessages(r);
-  ASSERT_FALSE(cams.empty()) << "the height is still learnt, and said";
-  const GstStructure* last = cams.back();
+  const CameraRun run = playDrive("self-calibration-straight", "seed=5 num-buffers=60 ! video/x-raw,format=I420,"
+                                                                 "width=640,height=360 ! ppdodometry fx=443.2 "
+                                                                 "fy=443.2 ! fakesink");
+  ASSERT_TRUE(run.result.eos) << run.result.error;
+  ASSERT_FALSE(run.cameras.empty()) << "the height is still learnt, and said";
+  const GstStructure* last = run.cameras.back().get();
   EXPECT_STREQ(gst_structure_get_string(last, "focal-from"), "given");
   EXPECT_DOUBLE_EQ(field(last, "fx"), 443.2);
   EXPECT_DOUBLE_EQ(field(last, "working-fx"), 443.2);
   EXPECT_DOUBLE_EQ(field(last, "focal-sigma"), 0.0);
-  for (GstStructure* s : cams) gst_structure_free(s);
 
   // Both given: nothing to learn, nothing posted.
-  p = parseLaunch("ppdsimsrc scenario=" + scenario +
-                  " seed=5 num-buffers=30 ! video/x-raw,format=I420,width=640,height=360 "
-                  "! ppdodometry fx=443.2 fy=443.2 camera-height=1.25 ! fakesink");
-  const PipelineResult given = runToEos(p, 60);
-  gst_object_unref(p);
-  ASSERT_TRUE(given.eos) << given.error;
-  EXPECT_TRUE(cameraMessages(given).empty());
+  const CameraRun given = playDrive("self-calibration-straight", "seed=5 num-buffers=30 ! video/x-raw,format=I420,"
+                                                                   "width=640,height=360 ! ppdodometry fx=443.2 "
+                                                                   "fy=443.2 camera-height=1.25 ! fakesink");
+  ASSERT_TRUE(given.result.eos) << given.result.error;
+  EXPECT_TRUE(given.cameras.empty());
 }
 
 TEST(PpdOdometry, ASavedCameraIsReadBackWithItsHeight) {
@@ -360,8 +363,7 @@ TEST(PpdOdometry, ASavedCameraIsReadBackWithItsHeight) {
   const std::string file = tempPath("camera.yaml");
   ppd::odo::writeCameraCalibration(file, e);
   GstHarness* h = gst_harness_new_parse(("ppdodometry calibration=" + file).c_str());
-  gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=640,height=360,framerate=30/1");
-  GstBuffer* out = gst_harness_push_and_pull(h, gst_buffer_new_wrapped(g_new0(guint8, 640 * 360), 640 * 360));
+  GstBuffer* out = pushBlackFrame(h);
   ASSERT_NE(out, nullptr);
   PpdEgoMotionMeta* m = ppd_buffer_get_ego_motion_meta(out);
   ASSERT_NE(m, nullptr);

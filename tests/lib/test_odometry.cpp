@@ -6,6 +6,7 @@
 #include "ppd/sim/drive.hpp"
 #include "ppd/sim/renderer.hpp"
 
+#include "rendered_odometry.hpp"
 #include "test_paths.hpp"
 
 #include <gtest/gtest.h>
@@ -155,29 +156,13 @@ TEST(EgoMotion, RenderedDriveWithATurnAndAStop) {
   // stopped frames below 0.1 m/s, end point within 2 % of the distance driven.
   using namespace ppd::sim;
   Drive drive({Scenario::load(scenarioFile("turn-left"), 4), Scenario::load(scenarioFile("normal-stop"), 4)});
-  // 960x540 at 15 fps: a quarter of the cost of the simulator's default
-  // 1280x720 at 30 fps, and as accurate (1.1 % / 0.13 % measured there).
-  drive.setFps(15);
-  RenderOptions ro;
-  ro.noise_sigma = 2.0;
-  ro.exposure_wobble = 0.03;
-  Renderer renderer(drive.camera(), 960, 540, 4, ro);
+  Renderer renderer = ppd::test::testRenderer(drive);
   ppd::odo::OdometryParams p;
   p.intrinsics = renderer.intrinsics();
   p.mount = renderer.mount();
   ppd::odo::EgoMotionEstimator ego(p);
-  std::vector<ppd::odo::EgoSample> truth, est;
-  cv::Mat bgr, gray;
-  const Pose2 start = drive.frame(0).ego.pose;
-  for (long long n = 0; n < drive.frameCount(); n++) {
-    const FrameState& f = drive.frame(n);
-    renderer.render(f, drive.road(), bgr);
-    cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
-    const ppd::odo::EgoMotion m = ego.process(gray, 1.0 / drive.fps());
-    truth.push_back({f.ego.pose.x - start.x, f.ego.pose.z - start.z, f.ego.speed, true});
-    est.push_back({m.x, m.z, m.speed, m.step.valid});
-  }
-  const auto c = ppd::odo::compareTrajectories(truth, est);
+  const ppd::test::RenderedRun run = ppd::test::runOnRenderedDrive(drive, renderer, ego);
+  const auto c = ppd::odo::compareTrajectories(run.truth, run.estimate);
   EXPECT_GT(c.moving, drive.frameCount() / 2);
   EXPECT_GT(c.stopped, 40);
   EXPECT_LT(c.speed_rms, 0.03);

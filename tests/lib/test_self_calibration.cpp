@@ -6,6 +6,7 @@
 #include "ppd/sim/drive.hpp"
 #include "ppd/sim/renderer.hpp"
 
+#include "rendered_odometry.hpp"
 #include "test_paths.hpp"
 
 #include <gtest/gtest.h>
@@ -34,31 +35,17 @@ struct CalibrationRun {
 CalibrationRun selfCalibrate(const std::string& scenario, uint64_t seed) {
   using namespace ppd::sim;
   Drive drive({Scenario::load(scenario, seed)});
-  drive.setFps(15);
-  RenderOptions ro;
-  ro.noise_sigma = 2.0;
-  ro.exposure_wobble = 0.03;
-  Renderer renderer(drive.camera(), 960, 540, 4, ro);
+  Renderer renderer = ppd::test::testRenderer(drive);
   ppd::odo::OdometryParams p;
   p.intrinsics = ppd::Intrinsics::fromHorizontalFov(960, 540, 60.0);
   p.mount = ppd::CameraMount{1.4, 0.0};
   p.self_calibrate_focal = p.self_calibrate_height = true;
   ppd::odo::EgoMotionEstimator ego(p);
-  std::vector<ppd::odo::EgoSample> truth, est;
-  cv::Mat bgr, gray;
-  const Pose2 start = drive.frame(0).ego.pose;
-  for (long long n = 0; n < drive.frameCount(); n++) {
-    const FrameState& f = drive.frame(n);
-    renderer.render(f, drive.road(), bgr);
-    cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
-    const ppd::odo::EgoMotion m = ego.process(gray, 1.0 / drive.fps());
-    truth.push_back({f.ego.pose.x - start.x, f.ego.pose.z - start.z, f.ego.speed, true});
-    est.push_back({m.x, m.z, m.speed, m.step.valid});
-  }
+  const ppd::test::RenderedRun run = ppd::test::runOnRenderedDrive(drive, renderer, ego);
   CalibrationRun r;
   std::printf("lane width %.2f m: ", drive.road().spec().lane_width);
   r.estimate = ego.odometry().cameraEstimate();
-  r.trajectory = ppd::odo::compareTrajectories(truth, est);
+  r.trajectory = ppd::odo::compareTrajectories(run.truth, run.estimate);
   r.truth_k = renderer.intrinsics();
   r.truth_mount = renderer.mount();
   r.working_k = ego.odometry().intrinsics();
