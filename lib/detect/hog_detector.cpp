@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <stdexcept>
 
 namespace ppd::det {
@@ -55,6 +56,7 @@ HogWindowModel HogWindowModel::load(const std::string& path) {
     fs["threshold"] >> m.threshold;
     fs["weights"] >> m.weights;
     fs["verifier"] >> m.verifier;
+    fs["verifier_grey"] >> m.verifier_grey;
   } catch (const cv::Exception& e) {
     throw std::runtime_error(path + ": not a readable HOG model (" + e.msg + ")");
   }
@@ -69,6 +71,14 @@ HogWindowModel HogWindowModel::load(const std::string& path) {
     if (m.verifier.size() != f.size() + 1)
       throw std::runtime_error(path + ": the verifier has " + std::to_string(m.verifier.size()) + " weights, not " +
                                std::to_string(f.size() + 1));
+  }
+  if (!m.verifier_grey.empty()) {
+    std::vector<float> f;
+    VerifierScratch scratch;
+    greyVerifierFeatures(cv::Mat(64, 64, CV_8UC1, cv::Scalar::all(0)), f, scratch);
+    if (m.verifier_grey.size() != f.size() + 1)
+      throw std::runtime_error(path + ": the grey verifier has " + std::to_string(m.verifier_grey.size()) +
+                               " weights, not " + std::to_string(f.size() + 1));
   }
   return m;
 }
@@ -85,6 +95,7 @@ void HogWindowModel::save(const std::string& path, const std::string& comment) c
   fs << "bins" << bins << "object" << object << "threshold" << threshold;
   fs << "weights" << weights;
   if (!verifier.empty()) fs << "verifier" << verifier;
+  if (!verifier_grey.empty()) fs << "verifier_grey" << verifier_grey;
 }
 
 HogDetector::HogDetector(const HogWindowModel& model, const HogSearch& search)
@@ -205,14 +216,26 @@ void HogDetector::detect(const cv::Mat& image, const GroundConstraint* road, std
       windows_of_found_.emplace_back(float(hits_[i].x * s), float(top + hits_[i].y * s), float(win_w), float(win_h));
     }
   }
-  if (!model_.verifier.empty()) verify(verifier_image.empty() ? image : verifier_image);
+  if (!model_.verifier.empty()) {
+    const cv::Mat& colour = verifier_image.empty() ? image : verifier_image;
+    const bool grey = !model_.verifier_grey.empty() && !hasColour(colour);
+    // A grey frame is verified on the grey image the first stage searched.
+    verify(grey ? image : colour, grey);
+  }
   // SVM margin above the threshold to 0..1: 0.5 at the threshold.
   for (Detection& d : found_) d.score = float(1.0 / (1.0 + std::exp(-2.0 * d.score)));
   suppressOverlaps(found_, s_.nms);
   out.insert(out.end(), found_.begin(), found_.end());
 }
 
-void HogDetector::verify(const cv::Mat& image) {
+void HogDetector::verify(const cv::Mat& image, bool grey) {
+  const std::vector<float>& verifier = grey ? model_.verifier_grey : model_.verifier;
+  auto features = [&](const cv::Mat& crop) {
+    if (grey)
+      greyVerifierFeatures(crop, features_, verifier_scratch_);
+    else
+      verifierFeatures(crop, features_, verifier_scratch_);
+  };
   // Best first-stage candidates first. A candidate that overlaps an accepted
   // box would lose to it in non-maximum suppression anyway, and one nearly
   // the same as a rejected window would be rejected too: neither is
@@ -238,7 +261,7 @@ void HogDetector::verify(const cv::Mat& image) {
     int level = 0;
     while (std::min(window.width, window.height) >> (level + 1) >= kVerifierSide) level++;
     if (level == 0) {
-      verifierFeatures(image(window), features_, verifier_scratch_);
+      features(image(window));
     } else {
       const cv::Mat& small = half(image, level);
       const double f = 1.0 / double(1 << level);
@@ -246,10 +269,10 @@ void HogDetector::verify(const cv::Mat& image) {
       const int x1 = int(std::lround(window.br().x * f)), y1 = int(std::lround(window.br().y * f));
       const cv::Rect cut = cv::Rect(x0, y0, x1 - x0, y1 - y0) & cv::Rect(0, 0, small.cols, small.rows);
       if (cut.area() == 0) continue;
-      verifierFeatures(small(cut), features_, verifier_scratch_);
+      features(small(cut));
     }
     verified_++;
-    const double margin = linearMargin(model_.verifier, features_);
+    const double margin = linearMargin(verifier, features_);
     if (margin > 0) {
       d.score = float(margin);
       accepted_.push_back(i);
@@ -307,6 +330,43 @@ void verifierFeatures(const cv::Mat& bgr, std::vector<float>& out, VerifierScrat
     for (const uint8_t *p = s.thumbnail.ptr(y), *e = p + 48; p < e; p++) out.push_back(*p / 255.0f);
 }
 
+void greyVerifierFeatures(const cv::Mat& crop, std::vector<float>& out, VerifierScratch& s) {
+  out.clear();
+  const cv::Mat* grey = &crop;
+  if (crop.channels() != 1) {
+    cv::cvtColor(crop, s.ycrcb, cv::COLOR_BGR2GRAY);
+    grey = &s.ycrcb;
+  }
+  if (grey->size() != cv::Size(64, 64))
+    cv::resize(*grey, s.channel, cv::Size(64, 64), 0, 0, cv::INTER_AREA);
+  else
+    grey->copyTo(s.channel);
+  s.grid.compute(s.channel);
+  s.grid.appendWindow(0, 0, cv::Size(64, 64), out);
+  float hist[32] = {};
+  for (int y = 0; y < 64; y++)
+    for (const uint8_t *p = s.channel.ptr(y), *e = p + 64; p < e; p++) hist[*p >> 3] += 1.0f / 4096;
+  out.insert(out.end(), hist, hist + 32);
+  cv::resize(s.channel, s.thumbnail, cv::Size(16, 16), 0, 0, cv::INTER_AREA);
+  for (int y = 0; y < 16; y++)
+    for (const uint8_t *p = s.thumbnail.ptr(y), *e = p + 16; p < e; p++) out.push_back(*p / 255.0f);
+}
+
+bool hasColour(const cv::Mat& image) {
+  if (image.channels() == 1) return false;
+  CV_Assert(image.type() == CV_8UC3);
+  constexpr int kStep = 8, kTolerance = 4;
+  long long samples = 0, coloured = 0;
+  for (int y = kStep / 2; y < image.rows; y += kStep) {
+    const uint8_t* row = image.ptr(y);
+    for (int x = kStep / 2; x < image.cols; x += kStep, samples++) {
+      const uint8_t* p = row + 3 * x;
+      coloured += std::abs(p[0] - p[1]) > kTolerance || std::abs(p[1] - p[2]) > kTolerance;
+    }
+  }
+  return coloured * 100 > samples;
+}
+
 double windowMargin(const HogWindowModel& m, const cv::HOGDescriptor& hog, const cv::Mat& crop,
                     std::vector<float>& f) {
   hog.compute(crop, f);
@@ -314,8 +374,12 @@ double windowMargin(const HogWindowModel& m, const cv::HOGDescriptor& hog, const
 }
 
 bool classifyCrop(const HogWindowModel& m, const cv::HOGDescriptor& hog, const cv::Mat& crop, std::vector<float>& f,
-                  VerifierScratch& scratch) {
+                  VerifierScratch& scratch, bool grey) {
   if (windowMargin(m, hog, crop, f) <= m.threshold) return false;
+  if (grey && !m.verifier_grey.empty()) {
+    greyVerifierFeatures(crop, f, scratch);
+    return linearMargin(m.verifier_grey, f) > 0;
+  }
   if (m.verifier.empty()) return true;
   verifierFeatures(crop, f, scratch);
   return linearMargin(m.verifier, f) > 0;

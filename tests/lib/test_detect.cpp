@@ -388,6 +388,87 @@ TEST(VehicleModel, TheBundledModelClassifiesTheHeldOutCropsAtLeast97PercentRight
   EXPECT_GE(double(right) / total, 0.97) << right << " of " << total;
 }
 
+TEST(VehicleModel, OnGreyCropsTheGreyVerifierDecides) {
+  // A grey camera (KITTI's image_0): the colour verifier sees flat chroma no
+  // training crop had and passes what the first stage passes; the grey
+  // verifier, trained on the crops made grey, keeps the non-vehicles out.
+  const std::string crops = sharedData() + "/crops";
+  if (!std::filesystem::exists(crops + "/vehicles")) GTEST_SKIP() << "no crops under " << sharedData();
+  const HogWindowModel m = HogWindowModel::load(bundledVehicleModel());
+  ASSERT_FALSE(m.verifier_grey.empty());
+  HogWindowModel colour_only = m;
+  colour_only.verifier_grey.clear();
+  const cv::HOGDescriptor hog = m.descriptor();
+  std::vector<float> f;
+  VerifierScratch scratch;
+  int right = 0, total = 0, non_vehicles = 0, passed = 0, passed_colour = 0;
+  for (const char* kind : {"vehicles", "non-vehicles"})
+    for (const std::string& folder : cropFolders(crops + "/" + kind))
+      for (const std::string& p : splitCropFolder(folder).test) {
+        const bool vehicle = std::string(kind) == "vehicles";
+        cv::Mat grey = cv::imread(p, cv::IMREAD_GRAYSCALE);
+        cv::resize(grey, grey, m.window, 0, 0, cv::INTER_AREA);
+        const bool yes = classifyCrop(m, hog, grey, f, scratch, true);
+        right += yes == vehicle;
+        total++;
+        if (vehicle) continue;
+        non_vehicles++;
+        passed += yes;
+        passed_colour += classifyCrop(colour_only, hog, grey, f, scratch, true);
+      }
+  // Measured: 95.46 % right; non-vehicles through 1.8 % against 14.4 %.
+  EXPECT_GE(double(right) / total, 0.95) << right << " of " << total;
+  EXPECT_LT(passed * 100, non_vehicles * 3) << passed << " of " << non_vehicles;
+  EXPECT_GT(passed_colour, 4 * passed) << passed_colour << " with the colour verifier";
+}
+
+TEST(VehicleModel, AGreyFrameGoesToTheGreyVerifier) {
+  const std::string clip = sharedData() + "/dashcam/test_video.mp4";
+  if (!std::filesystem::exists(clip)) GTEST_SKIP() << "no dashcam clips under " << sharedData();
+  cv::VideoCapture cap(clip);
+  cv::Mat bgr, gray, grey_bgr;
+  ASSERT_TRUE(cap.read(bgr));
+  cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(gray, grey_bgr, cv::COLOR_GRAY2BGR);
+  EXPECT_TRUE(hasColour(bgr));
+  EXPECT_FALSE(hasColour(grey_bgr));
+  EXPECT_FALSE(hasColour(gray));
+  const ppd::Intrinsics k = ppd::Intrinsics::fromHorizontalFov(bgr.cols, bgr.rows, 70.0);
+  const GroundConstraint road(ppd::GroundPlane(k, {1.3, 0.0}), bgr.size());
+  // A grey verifier that turns everything down: a grey frame (one channel,
+  // or three that agree) finds nothing, the colour frame is not affected.
+  HogWindowModel none = HogWindowModel::load(bundledVehicleModel());
+  none.verifier_grey.back() = -1e6f;
+  HogDetector det(none);
+  std::vector<Detection> out;
+  det.detect(gray, &road, out, bgr);
+  EXPECT_TRUE(found(out, cv::Rect2f(813, 406, 131, 89), 0.5f));
+  out.clear();
+  det.detect(gray, &road, out, grey_bgr);
+  EXPECT_TRUE(out.empty());
+  det.detect(gray, &road, out);
+  EXPECT_TRUE(out.empty());
+  // Without a grey verifier grey frames go to the colour one, as before.
+  none.verifier_grey.clear();
+  HogDetector old(none);
+  old.detect(gray, &road, out, grey_bgr);
+  EXPECT_FALSE(out.empty());
+}
+
+TEST(VehicleModel, AFrameHasColourUnlessItsChannelsAgree) {
+  cv::Mat frame(360, 640, CV_8UC3, cv::Scalar(90, 90, 90));
+  EXPECT_FALSE(hasColour(frame));
+  // Within 4 levels is grey (rounding in a decoder); a coloured patch over
+  // 1 % of the picture is colour.
+  frame.setTo(cv::Scalar(92, 90, 88));
+  EXPECT_FALSE(hasColour(frame));
+  frame(cv::Rect(0, 0, 64, 64)).setTo(cv::Scalar(40, 60, 200));
+  EXPECT_TRUE(hasColour(frame));
+  frame.setTo(cv::Scalar(90, 90, 90));
+  frame(cv::Rect(0, 0, 16, 16)).setTo(cv::Scalar(40, 60, 200));
+  EXPECT_FALSE(hasColour(frame));
+}
+
 TEST(VehicleModel, HogBackendFindsTheDashcamCarsOnTheRoad) {
   const std::string clip = sharedData() + "/dashcam/test_video.mp4";
   if (!std::filesystem::exists(clip)) GTEST_SKIP() << "no dashcam clips under " << sharedData();

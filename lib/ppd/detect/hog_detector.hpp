@@ -33,6 +33,14 @@ struct HogWindowModel {
   // pass too (colour models: HOG of each YCrCb channel, colour histograms and
   // a 16x16 thumbnail of the window resized to 64x64); empty: none.
   std::vector<float> verifier;
+  // The verifier for frames without colour (a grey camera: KITTI's image_0):
+  // HOG of the grey window, its 32-bin histogram and a 16x16 thumbnail
+  // (greyVerifierFeatures). Trained on the same crops made grey. The colour
+  // verifier fed a grey frame sees flat chroma, which no training crop had,
+  // and passes whatever the first stage passes (held-out non-vehicles: 30 %
+  // and 9 % made grey against 0 % and 0.5 % in colour). Empty: grey frames
+  // go to the colour verifier.
+  std::vector<float> verifier_grey;
 
   static HogWindowModel dalalTriggs();
   static HogWindowModel daimler();
@@ -120,7 +128,9 @@ class HogDetector {
   std::vector<cv::Point> hits_;
   std::vector<double> weights_;
   std::vector<Detection> found_;
-  void verify(const cv::Mat& image);
+  // `grey`: the frame has no colour, the grey verifier decides (when the
+  // model has one).
+  void verify(const cv::Mat& image, bool grey);
   void searchScaled();  // windows of scaled_ into hits_ and weights_ (OpenCV's HOG)
   // Windows of `grid` whose top block row is in [first_row, end_row) into hits_ and weights_.
   void searchGrid(const HogBlockGrid& grid, int first_row, int end_row);
@@ -157,13 +167,24 @@ double linearMargin(const std::vector<float>& weights, const std::vector<float>&
 // HOG of the 64x64 window (cv::HOGDescriptor's layout of verifierDescriptor())
 // and a 32-bin histogram of each YCrCb channel, then a 16x16 thumbnail.
 void verifierFeatures(const cv::Mat& bgr, std::vector<float>& out, VerifierScratch& scratch);
+// The grey verifier's features of a crop (grey or BGR, made grey; any size,
+// resized to 64x64): the same HOG, 32-bin histogram and 16x16 thumbnail of
+// the one channel.
+void greyVerifierFeatures(const cv::Mat& crop, std::vector<float>& out, VerifierScratch& scratch);
 cv::HOGDescriptor verifierDescriptor();
+// Whether an 8-bit frame holds colour: a one-channel image does not, nor a
+// BGR one whose channels agree (within 4 levels) on all but 1 % of a grid
+// of samples every 8 pixels; a grey camera's frames through I420 are
+// exactly equal, a colour camera's differ on most of the picture.
+bool hasColour(const cv::Mat& image);
 
 // The first-stage margin of a crop of the model's window size (positive: object).
 double windowMargin(const HogWindowModel& m, const cv::HOGDescriptor& hog, const cv::Mat& crop,
                     std::vector<float>& scratch);
-// Whether a crop of the window size is an object: both stages.
+// Whether a crop of the window size is an object: both stages. `grey`: the
+// crop is from a frame without colour (the grey verifier, if the model has
+// one, decides).
 bool classifyCrop(const HogWindowModel& m, const cv::HOGDescriptor& hog, const cv::Mat& crop,
-                  std::vector<float>& scratch, VerifierScratch& verifier_scratch);
+                  std::vector<float>& scratch, VerifierScratch& verifier_scratch, bool grey = false);
 
 }  // namespace ppd::det
