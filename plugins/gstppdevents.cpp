@@ -277,9 +277,13 @@ log_rejections (GstPpdEvents * self)
   EventsState *st = self->state;
   for (const ppd::ev::Rejection & r : st->recogniser->takeRejections ()) {
     st->rejected++;
+    std::string actors;
+    for (uint64_t a : r.actors)
+      actors += (actors.empty () ? ", track " : ",") + std::to_string (a);
     GST_DEBUG_OBJECT (self, "not reported (%" G_GUINT64_FORMAT " so far): %s "
-        "from %.2f s to %.2f s, P = %.3f: %s", st->rejected, r.event.c_str (),
-        r.start, r.end, r.confidence, ppd::ev::definitionFailureName (r.why));
+        "from %.2f s to %.2f s, P = %.3f%s: %s", st->rejected, r.event.c_str (),
+        r.start, r.end, r.confidence, actors.c_str (),
+        ppd::ev::definitionFailureName (r.why));
   }
 }
 

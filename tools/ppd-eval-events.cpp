@@ -197,9 +197,12 @@ int scoreRecorded(const std::vector<std::string>& files, const std::vector<std::
         d = recogniseAll(*model, frames, nullptr, &rejected);
         tally.add(rejected, l);
         if (list)
-          for (const Rejection& r : rejected)
-            std::printf("  %8.2f %8.2f  not reported: %s P %.2f (%s)\n", r.start, r.end, r.event.c_str(), r.confidence,
-                        definitionFailureName(r.why));
+          for (const Rejection& r : rejected) {
+            std::string actors;
+            for (uint64_t a : r.actors) actors += (actors.empty() ? " track " : ",") + std::to_string(a);
+            std::printf("  %8.2f %8.2f  not reported: %s%s P %.2f (%s)\n", r.start, r.end, r.event.c_str(),
+                        actors.c_str(), r.confidence, definitionFailureName(r.why));
+          }
         if (subevents) printSubEvents(*model, frames, files[i + 1]);
       } else d = readRecordedEvents(files[i + 1]);
       if (list) printList(files[i + 1], l, d);

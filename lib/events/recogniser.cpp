@@ -445,7 +445,7 @@ std::vector<Detection> suppress(std::vector<Detection> d, double join, const Wor
   for (Detection& x : d) {
     std::size_t which = 0;
     const Placement p = place(kept, x, join, &which, &check);
-    if (p == Placement::Rejected && rejected) rejected->push_back({x.event, x.start, x.end, x.confidence, check.why});
+    if (p == Placement::Rejected && rejected) rejected->push_back({x.event, x.start, x.end, x.confidence, check.why, x.actors});
     if (p != Placement::New) continue;
     x.id = kept.size() + 1;
     kept.push_back(std::move(x));
@@ -583,7 +583,7 @@ std::vector<Detection> Recogniser::decide(bool all) {
         case Placement::Dropped:
           break;
         case Placement::Rejected:
-          rejections_.push_back({d.event, d.start, d.end, d.confidence, check.why});
+          rejections_.push_back({d.event, d.start, d.end, d.confidence, check.why, d.actors});
           break;
         case Placement::Continued:
           ego_.fill(reported_[which]);

@@ -154,6 +154,7 @@ struct Rejection {
   double start = 0, end = 0;
   double confidence = 0;
   DefinitionFailure why = DefinitionFailure::Holds;
+  std::vector<uint64_t> actors;  // the detection's tracks (the first is the one checked)
 };
 
 // What the online recogniser reports, offline: in the order they are decided,
