@@ -47,6 +47,7 @@ const char* definitionFailureName(DefinitionFailure f) {
     case DefinitionFailure::AccelerationTooShort: return "not at 0.3 g for 1 s";
     case DefinitionFailure::NoActor: return "no actor track";
     case DefinitionFailure::NotSameDirection: return "actor not moving in the ego's direction";
+    case DefinitionFailure::NotBeside: return "actor not in a lane beside the ego's";
     case DefinitionFailure::NotPassing: return "no pass: relative motion the wrong way";
     case DefinitionFailure::NeverNear: return "no pass: actor never near enough";
     case DefinitionFailure::NoSidewaysMotion: return "actor not moving sideways into the lane";
@@ -186,6 +187,8 @@ DefinitionFailure checkActor(const Detection& d, const WorldHistory& w, const De
     if (!(forward > floor && forward > std::abs(sideways))) return DefinitionFailure::NotSameDirection;
   }
   if (d.event == "overtake" || d.event == "overtaken") {
+    const double offset = medianOf(t, a, b, [](const A& x) { return std::abs(x.x); });
+    if (!(offset <= s.max_pass_lanes * s.lane_width)) return DefinitionFailure::NotBeside;
     const double closing = medianOf(t, a, b, [](const A& x) { return x.vz; });
     const bool passing = d.event == "overtake" ? closing < 0 : closing > 0;
     if (!passing) return DefinitionFailure::NotPassing;

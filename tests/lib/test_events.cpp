@@ -656,6 +656,30 @@ TEST(Definitions, OvertakenNeedsACarFasterThanTheEgoInItsDirection) {
   EXPECT_EQ(check("overtaken", 0.5, 4, ahead, 1), DefinitionFailure::NeverNear);
 }
 
+TEST(Definitions, APassIsByACarInALaneBesideOurs) {
+  // Overtaken by a car two lanes to the left (a freeway's second lane over):
+  // a pass. The same motion 20 m to the side (KITTI 00: a track coasting
+  // out of view on the far side of a junction) is in no lane beside ours.
+  SynthCar fast;
+  fast.ahead = -8;
+  fast.speed = 18;
+  fast.x0 = fast.x1 = -7.0;
+  EXPECT_EQ(check("overtaken", 0.5, 4, synthDrive(6, 10, 11, [](double) { return 0.0; }, {fast}), 1),
+            DefinitionFailure::Holds);
+  fast.x0 = fast.x1 = -20.0;
+  EXPECT_EQ(check("overtaken", 0.5, 4, synthDrive(6, 10, 11, [](double) { return 0.0; }, {fast}), 1),
+            DefinitionFailure::NotBeside);
+  SynthCar slow;
+  slow.ahead = 30;
+  slow.speed = 8;
+  slow.x0 = slow.x1 = 7.0;
+  EXPECT_EQ(check("overtake", 0.5, 6, synthDrive(8, 10, 16, [](double) { return 0.0; }, {slow}), 1),
+            DefinitionFailure::Holds);
+  slow.x0 = slow.x1 = -21.0;
+  EXPECT_EQ(check("overtake", 0.5, 6, synthDrive(8, 10, 16, [](double) { return 0.0; }, {slow}), 1),
+            DefinitionFailure::NotBeside);
+}
+
 TEST(Definitions, CutInEndsInTheLaneAheadMovingSideways) {
   SynthCar cutter;
   cutter.ahead = 14;

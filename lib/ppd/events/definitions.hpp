@@ -88,6 +88,12 @@ struct DefinitionSettings {
   // ground; a bigger closing speed is a range that jumped (KITTI 00: a
   // 20-pixel car 50-70 m ahead "closing" at 50 m/s, the ego doing 6 m/s).
   double max_oncoming_speed = 3.0;
+  // Lane widths: an overtake's or an overtaken car passes in a lane beside
+  // the ego's, the next one or the one beyond it (a freeway's second lane
+  // over: solidWhiteRight's grey sedan, 6.7 m to the left), so its median
+  // lateral offset over the interval is at most this. KITTI 00 reported an
+  // overtake of a track coasting 18-25 m to the left (no lane at all).
+  double max_pass_lanes = 2.5;
 };
 
 // Why an event was not reported, or Holds.
@@ -102,6 +108,7 @@ enum class DefinitionFailure {
   AccelerationTooShort, // sudden acceleration: not ≥ 0.3 g for 1 s
   NoActor,              // an event about a track without one (or never seen)
   NotSameDirection,     // overtake, overtaken, cut-in: a parked or oncoming car
+  NotBeside,            // overtake, overtaken: the actor is not in a lane beside the ego's
   NotPassing,           // overtake: the ego does not gain on it; overtaken: it does not gain on the ego
   NeverNear,            // overtake: never within 5 m ahead; overtaken: never within 15 m (a car far ahead pulling away)
   NoSidewaysMotion,     // cut-in: not moving into the lane at > 0.2 m/s
