@@ -306,6 +306,29 @@ cv::HOGDescriptor verifierDescriptor() {
   return cv::HOGDescriptor(cv::Size(64, 64), cv::Size(16, 16), cv::Size(8, 8), cv::Size(8, 8), 9);
 }
 
+namespace {
+
+// One 64x64 channel's part of the verifier's features: its HOG window, then
+// a 32-bin histogram as fractions.
+void appendChannel(const cv::Mat& channel, std::vector<float>& out, VerifierScratch& s) {
+  s.grid.compute(channel);
+  s.grid.appendWindow(0, 0, cv::Size(64, 64), out);
+  float hist[32] = {};
+  for (int y = 0; y < 64; y++)
+    for (const uint8_t *p = channel.ptr(y), *e = p + 64; p < e; p++) hist[*p >> 3] += 1.0f / 4096;
+  out.insert(out.end(), hist, hist + 32);
+}
+
+// A 16x16 thumbnail of `image` (every channel): the rough layout.
+void appendThumbnail(const cv::Mat& image, std::vector<float>& out, VerifierScratch& s) {
+  cv::resize(image, s.thumbnail, cv::Size(16, 16), 0, 0, cv::INTER_AREA);
+  const int row = 16 * s.thumbnail.channels();
+  for (int y = 0; y < 16; y++)
+    for (const uint8_t *p = s.thumbnail.ptr(y), *e = p + row; p < e; p++) out.push_back(*p / 255.0f);
+}
+
+}  // namespace
+
 void verifierFeatures(const cv::Mat& bgr, std::vector<float>& out, VerifierScratch& s) {
   out.clear();
   if (bgr.size() != cv::Size(64, 64))
@@ -316,18 +339,9 @@ void verifierFeatures(const cv::Mat& bgr, std::vector<float>& out, VerifierScrat
   cv::cvtColor(s.resized, s.ycrcb, cv::COLOR_BGR2YCrCb);
   for (int c = 0; c < 3; c++) {
     cv::extractChannel(s.ycrcb, s.channel, c);
-    s.grid.compute(s.channel);
-    s.grid.appendWindow(0, 0, cv::Size(64, 64), out);
-    // 32-bin histogram of the channel, as fractions.
-    float hist[32] = {};
-    for (int y = 0; y < 64; y++)
-      for (const uint8_t *p = s.channel.ptr(y), *e = p + 64; p < e; p++) hist[*p >> 3] += 1.0f / 4096;
-    out.insert(out.end(), hist, hist + 32);
+    appendChannel(s.channel, out, s);
   }
-  // A 16x16 thumbnail: the rough colour layout.
-  cv::resize(s.ycrcb, s.thumbnail, cv::Size(16, 16), 0, 0, cv::INTER_AREA);
-  for (int y = 0; y < 16; y++)
-    for (const uint8_t *p = s.thumbnail.ptr(y), *e = p + 48; p < e; p++) out.push_back(*p / 255.0f);
+  appendThumbnail(s.ycrcb, out, s);
 }
 
 void greyVerifierFeatures(const cv::Mat& crop, std::vector<float>& out, VerifierScratch& s) {
@@ -341,15 +355,8 @@ void greyVerifierFeatures(const cv::Mat& crop, std::vector<float>& out, Verifier
     cv::resize(*grey, s.channel, cv::Size(64, 64), 0, 0, cv::INTER_AREA);
   else
     grey->copyTo(s.channel);
-  s.grid.compute(s.channel);
-  s.grid.appendWindow(0, 0, cv::Size(64, 64), out);
-  float hist[32] = {};
-  for (int y = 0; y < 64; y++)
-    for (const uint8_t *p = s.channel.ptr(y), *e = p + 64; p < e; p++) hist[*p >> 3] += 1.0f / 4096;
-  out.insert(out.end(), hist, hist + 32);
-  cv::resize(s.channel, s.thumbnail, cv::Size(16, 16), 0, 0, cv::INTER_AREA);
-  for (int y = 0; y < 16; y++)
-    for (const uint8_t *p = s.thumbnail.ptr(y), *e = p + 16; p < e; p++) out.push_back(*p / 255.0f);
+  appendChannel(s.channel, out, s);
+  appendThumbnail(s.channel, out, s);
 }
 
 bool hasColour(const cv::Mat& image) {
