@@ -9,12 +9,14 @@
 #include "ppd/diary/diary.hpp"
 
 #include <ppd/ppdmeta.h>
+#include <ppd/ppdmeta.hpp>
 
 #include <gst/app/gstappsrc.h>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
 #include <filesystem>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -44,6 +46,7 @@ std::vector<cv::Mat> decode(const std::string& path) {
 struct Seen {
   std::vector<GstClockTime> pts;
   std::vector<bool> valid;  // ego motion measured
+  std::vector<std::vector<guint64>> tracks;  // ppdtrack's track ids on each frame
   std::vector<GstStructure*> gaps;  // ppd-gap messages from ppdodometry
   ~Seen() {
     for (GstStructure* s : gaps) gst_structure_free(s);
@@ -68,6 +71,8 @@ void play(const std::vector<cv::Mat>& frames, const std::string& db, bool detect
     const PpdEgoMotionMeta* m = ppd_buffer_get_ego_motion_meta(b);
     seen.pts.push_back(GST_BUFFER_PTS(b));
     seen.valid.push_back(m && m->valid);
+    seen.tracks.emplace_back();
+    for (const PpdTrack& t : ppd::meta::tracks(ppd_buffer_get_tracks_meta(b))) seen.tracks.back().push_back(t.id);
   });
   // ppdodometry's element messages, synchronously (runToEos pops only errors,
   // warnings and EOS).
@@ -159,21 +164,25 @@ TEST(PpdOdometrySceneCut, SplicedClipsGiveOneGapAtTheJoinAndNothingAcrossIt) {
     EXPECT_FALSE(e.start_running_ns < gint64(resumed) && e.end_running_ns > gint64(lost))
         << e.type << " " << e.event_id << " from " << e.start_running_ns / 1e9 << " s to "
         << e.end_running_ns / 1e9 << " s spans the cut at " << resumed / 1e9 << " s";
-  int before = 0, after = 0;
+  // The diary keeps only the tracks events name: none may go on across
+  // the cut.
   ASSERT_EQ(d.drives().size(), 1u);
-  for (const diary::Track& t : d.tracks(d.drives()[0].id)) {
+  for (const diary::Track& t : d.tracks(d.drives()[0].id))
     EXPECT_FALSE(t.first_seen_ns <= gint64(lost) && t.last_seen_ns >= gint64(resumed))
         << "track " << t.track_id << " from " << t.first_seen_ns / 1e9 << " s to " << t.last_seen_ns / 1e9
         << " s goes on across the cut";
-    before += t.last_seen_ns <= gint64(lost);
-    after += t.first_seen_ns >= gint64(resumed);
-  }
-  // Both clips have cars in view: tracks on each side, so the check above
-  // has something to check.
-  EXPECT_GT(before, 0);
-  EXPECT_GT(after, 0);
-  std::printf("spliced clip: %zu frames, cut after frame %zu; %zu events, tracks %d before and %d after\n",
-              frames.size(), join - 1, d.events().size(), before, after);
+  // ppdtrack's own tracks, frame by frame: both clips have cars in view, so
+  // there are tracks on each side (the check has something to check), and
+  // no id is on both. (Counting the diary's tracks needed an event on each
+  // side, and test_video's two cars ahead make none.)
+  std::set<guint64> before, after;
+  for (std::size_t i = 0; i < run.seen.tracks.size(); i++)
+    for (guint64 id : run.seen.tracks[i]) (i < join ? before : after).insert(id);
+  EXPECT_FALSE(before.empty());
+  EXPECT_FALSE(after.empty());
+  for (guint64 id : before) EXPECT_EQ(after.count(id), 0u) << "track " << id << " is on both sides of the cut";
+  std::printf("spliced clip: %zu frames, cut after frame %zu; %zu events, track ids %zu before and %zu after\n",
+              frames.size(), join - 1, d.events().size(), before.size(), after.size());
 }
 
 TEST(PpdOdometrySceneCut, OffMeansNoGap) {
