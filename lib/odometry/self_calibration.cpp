@@ -194,9 +194,8 @@ void SelfCalibration::measureShear(const cv::Mat& prev, const cv::Mat& cur, cons
 
 void SelfCalibration::measureLaneWidth(const cv::Mat& view, const RoadViewGeometry& g) {
   const double lateral_step = g.lateral_step, height = g.height;
-  // Lane lines are bright ridges a few columns wide along the view. The near
-  // and the far half must find them in the same columns: lines that bend or
-  // converge are a curve, a lane change or a wrong horizon.
+  // Lane lines are bright ridges a few columns wide along the view, found in
+  // its far and its near half apart.
   const int cols = view.cols, half = view.rows / 2, centre = cols / 2, off = std::max(2, int(0.2 / lateral_step));
   double left[2], right[2];
   for (int part = 0; part < 2; part++) {
