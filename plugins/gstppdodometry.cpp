@@ -535,11 +535,12 @@ gst_ppd_odometry_post_camera (GstPpdOdometry * self, gboolean final)
   OdometryState *st = self->state;
   if (!st || !st->ego)
     return;
+  /* The interval first: the estimate is not asked for on every frame. */
+  if (!final && st->video_time - st->camera_posted_at < CAMERA_MESSAGE_INTERVAL)
+    return;
   const ppd::odo::CameraEstimate e = st->ego->odometry ().cameraEstimate ();
   const ppd::odo::CameraEstimate & last = st->camera_posted;
   if (!final) {
-    if (st->video_time - st->camera_posted_at < CAMERA_MESSAGE_INTERVAL)
-      return;
     const bool moved = !st->camera_posted_once ||
         std::abs (e.intrinsics.fx / last.intrinsics.fx - 1) > 0.01 ||
         std::abs (e.mount.height / last.mount.height - 1) > 0.01 ||
