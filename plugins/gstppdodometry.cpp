@@ -626,6 +626,10 @@ gst_ppd_odometry_transform_frame_ip (GstVideoFilter * filter,
     return GST_FLOW_ERROR;
   }
   const ppd::odo::OdometryStep & step = e.step;
+  GST_LOG_OBJECT (self, "frame %" G_GUINT64_FORMAT ": step %.3f m%s, %d/%d inliers, road pitch "
+      "%.2f deg, speed %.1f km/h, accel %.2f m/s2", st->frames, step.distance,
+      step.stationary ? " (still)" : step.valid ? "" : " (not measured)", step.inliers,
+      step.matches, e.road_pitch * 180 / M_PI, e.speed * 3.6, e.accel_long);
 
   /* The first frame has nothing to measure against: not a fault. */
   if (!step.valid && !step.stationary && st->frames > 0 && !gap) {

@@ -29,6 +29,7 @@ void EgoMotionEstimator::reset() {
   vo_.reset();
   filter_ = MotionFilter(filter_params_);
   t_ = 0;
+  warming_up_ = true;
 }
 
 void EgoMotionEstimator::gap() {
@@ -41,6 +42,14 @@ EgoMotion EgoMotionEstimator::process(const cv::Mat& gray, double dt) {
   m.step = vo_.process(gray, dt);
   t_ += dt;
   const OdometryStep& s = m.step;
+  if (warming_up_ && s.valid) {
+    if (s.stationary) {
+      warming_up_ = false;
+    } else if (vo_.roadPitchSettled() || t_ > kMaxWarmUp) {
+      warming_up_ = false;
+      filter_ = MotionFilter(filter_params_);
+    }
+  }
   filter_.push(t_, dt, s.advance, s.yaw, s.stationary, s.valid && s.scale_measured);
   const cv::Matx34d& P = vo_.pose();
   m.x = P(0, 3);
@@ -49,7 +58,7 @@ EgoMotion EgoMotionEstimator::process(const cv::Mat& gray, double dt) {
   attitudeAngles(P.get_minor<3, 3>(0, 0), m.yaw, m.pitch, m.roll);
   m.road_pitch = vo_.roadPitch();
   m.speed = filter_.speed();
-  m.accel_long = filter_.accel();
+  m.accel_long = warming_up_ ? 0.0 : filter_.accel();
   m.yaw_rate = filter_.yawRate();
   m.accel_lat = m.speed * m.yaw_rate;
   // Half trust when the scale was held from earlier frames; full trust needs

@@ -29,6 +29,9 @@ void VisualOdometry::reset() {
   road_pitch_ = p_.mount.pitch;
   road_pitch_weight_ = p_.mount_pitch_weight;
   pitch_from_lanes_ = false;
+  settle_steps_ = 0;
+  settle_ref_pitch_ = road_pitch_;
+  road_pitch_settled_ = false;
 }
 
 double VisualOdometry::groundHeight(const cv::Matx33d& R, const cv::Vec3d& t, int& count, double half_width) {
@@ -474,7 +477,13 @@ OdometryStep VisualOdometry::process(const cv::Mat& gray, double dt) {
     for (int j = 0; j < 3; j++) pose_(i, j) = R1(i, j);
     pose_(i, 3) = t1[i];
   }
-  if (step.valid && !step.stationary) followCameraEstimate(dt);
+  if (step.valid && !step.stationary) {
+    followCameraEstimate(dt);
+    if (!road_pitch_settled_ && ++settle_steps_ % kSettleSteps == 0) {
+      road_pitch_settled_ = std::abs(road_pitch_ - settle_ref_pitch_) < kSettledPitchChange;
+      settle_ref_pitch_ = road_pitch_;
+    }
+  }
   // The fixed foreground is learnt from frames of a moving scene only.
   if (step.valid && !step.stationary) bottom_edge_.update(gray);
   step.yaw = -std::atan2(R(0, 2), R(2, 2));

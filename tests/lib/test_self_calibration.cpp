@@ -99,6 +99,43 @@ TEST(SelfCalibration, AStraightRoadLeavesTheFocalLengthToItsPrior) {
   EXPECT_NEAR(e.horizon_row, r.truth_k.cy - r.truth_k.fy * std::tan(r.truth_mount.pitch), 3.0);
 }
 
+TEST(SelfCalibration, LearningThePitchWhileDrivingIsNoAcceleration) {
+  // A clip that starts at speed with the camera 3 degrees down and a level
+  // prior: the first steps are scaled with a pitch still on its way, and
+  // their lengths drift with it. That drift is no acceleration of the car
+  // (on a freeway clip it was a 5 m/s^2 "sudden acceleration" in the first
+  // two seconds); the speed must still be the car's once it has settled.
+  using namespace ppd::sim;
+  Drive drive({Scenario::load(testScenario("self-calibration-straight"), 5)});
+  Renderer renderer = ppd::test::testRenderer(drive);
+  ppd::odo::OdometryParams p;
+  p.intrinsics = ppd::Intrinsics::fromHorizontalFov(960, 540, 72.0);
+  p.mount = ppd::CameraMount{1.25, 0.0};
+  // A prior worth ten steps: the pitch takes seconds to settle, as the
+  // first directions of travel of a real clip made it (they are unbiased here).
+  p.mount_pitch_weight = 10;
+  ppd::odo::EgoMotionEstimator ego(p);
+  cv::Mat bgr, gray;
+  double worst_accel = 0, worst_true_accel = 0, speed_error = 0;
+  const long long frames = std::llround(6 * drive.fps());
+  for (long long n = 0; n < frames; n++) {
+    const FrameState& f = drive.frame(n);
+    renderer.render(f, drive.road(), bgr);
+    cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
+    const ppd::odo::EgoMotion m = ego.process(gray, 1.0 / drive.fps());
+    worst_accel = std::max(worst_accel, std::abs(m.accel_long));
+    if (n > 0) worst_true_accel = std::max(worst_true_accel, std::abs(f.ego.speed - drive.frame(n - 1).ego.speed) * drive.fps());
+    if (n == frames - 1) speed_error = m.speed / f.ego.speed - 1;
+  }
+  std::printf("pitch learnt %.2f deg (true 3.00); |accel| at most %.2f m/s^2 (true %.2f); speed %+.1f %% at 6 s\n",
+              ego.odometry().roadPitch() / kDeg, worst_accel, worst_true_accel, 100 * speed_error);
+  EXPECT_NEAR(ego.odometry().roadPitch() / kDeg, 3.0, 0.5);
+  // The filter's own noise at 15 fps is about 1.5 m/s^2; followed from the
+  // first step, the settling pitch reads 2.4.
+  EXPECT_LT(worst_accel, worst_true_accel + 2.0);
+  EXPECT_LT(std::abs(speed_error), 0.05);
+}
+
 TEST(SelfCalibration, TheEstimateWrittenIsTheCalibrationReadBack) {
   ppd::odo::CameraEstimate e;
   e.intrinsics = ppd::Intrinsics::fromHorizontalFov(1280, 720, 58.0);

@@ -45,6 +45,14 @@ class EgoMotionEstimator {
   MotionFilter filter_;
   MotionFilterParams filter_params_;
   double t_ = 0;  // seconds since the first frame
+  // A stream that starts while driving: until the road pitch has settled,
+  // the steps' lengths drift with it (a freeway clip read 64 km/h rising to
+  // 100 over 1 s), which the filter would take for an acceleration. Its
+  // acceleration reads zero until then (at most kMaxWarmUp), and it starts
+  // again from the settled steps. A standstill ends this at once: it
+  // anchors the speed.
+  static constexpr double kMaxWarmUp = 3.0;  // s
+  bool warming_up_ = true;
 };
 
 }  // namespace ppd::odo

@@ -104,6 +104,12 @@ class VisualOdometry {
   // The camera's pitch to the road learnt so far (rad, positive down); the
   // mount's until the car has moved.
   double roadPitch() const { return road_pitch_; }
+  // Whether that pitch has stopped moving: it moved less than
+  // kSettledPitchChange over the last kSettleSteps moving steps. Until then
+  // the steps' lengths drift with it (at the far road a degree is 10-30 %
+  // of a step's length): on a freeway clip the first dozen directions of
+  // travel read 1.4 degrees, the next ones 2.7.
+  bool roadPitchSettled() const { return road_pitch_settled_; }
   // What the video says of the camera so far (whether or not it is followed).
   CameraEstimate cameraEstimate() const { return self_calibration_.estimate(); }
   // The camera the odometry works with now: the given one, or the one it
@@ -151,6 +157,11 @@ class VisualOdometry {
   // (the mount's value is a prior: dashcams are rarely mounted level).
   static constexpr double kRoadPitchTimeConstant = 5.0;  // s
   double road_pitch_ = 0, road_pitch_weight_ = 0;
+  static constexpr int kSettleSteps = 8;
+  static constexpr double kSettledPitchChange = 0.1 * 3.14159265358979 / 180;  // rad
+  int settle_steps_ = 0;
+  double settle_ref_pitch_ = 0;
+  bool road_pitch_settled_ = false;
   // Self-calibrating: the lane lines' horizon sets the pitch, not the travel.
   bool pitch_from_lanes_ = false;
   static constexpr double kLanePitchRate = 0.01;  // rad/s the pitch may move towards it
