@@ -11,7 +11,9 @@
 #
 #   env: DETECTOR (hog | dnn; default hog; dnn is YOLOX-nano from
 #        ../shared/data/models/yolox-nano), PPD_SHARED_DATA (../shared/data),
-#        OUT (where the runs go; default out/eval-real)
+#        OUT (where the runs go; default out/eval-real), CLIPS (a space
+#        separated subset, e.g. "kitti-00 kitti-06"; the totals are then the
+#        subset's: for looking into a clip, never for a figure to report)
 #
 # BUILD_DIR gives the plugins (the elements being judged) and ppd-record; a
 # build whose ppd-record has no --metas / --no-calibration (before this
@@ -51,6 +53,7 @@ RUNS=()
 run() {
   local clip=$1 mode=$2 source=$3
   shift 3
+  if [ -n "${CLIPS:-}" ] && [[ " $CLIPS " != *" $clip "* ]]; then return; fi
   local dir=$OUT/$mode/$clip
   mkdir -p "$dir"
   local t0=$SECONDS
