@@ -429,6 +429,9 @@ gst_ppd_events_transform_ip (GstBaseTransform * trans, GstBuffer * buffer)
     o.world_x = t.world_x;
     o.world_z = t.world_z;
     o.predicted = t.state == PPD_TRACK_STATE_LOST;
+    o.matched = t.missed == 0;
+    o.box_w = t.w;
+    o.box_h = t.h;
     f.tracks.push_back (o);
   }
   report (self, buffer, st->recogniser->push (f));

@@ -80,6 +80,11 @@ std::vector<FrameObs> readTrajectories(const std::string& path) {
         o.world_x = num(t, "world_x", unknown);
         o.world_z = num(t, "world_z", unknown);
         o.predicted = state && state->isString() && state->asString() == "lost";
+        // Recordings stripped to what the recogniser read before (models/chain)
+        // have neither: every frame matched, no box.
+        o.matched = num(t, "missed", 0) == 0;
+        o.box_w = num(t, "w", 0);
+        o.box_h = num(t, "h", 0);
         f.tracks.push_back(o);
       }
     out.push_back(std::move(f));

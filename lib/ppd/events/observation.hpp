@@ -24,6 +24,14 @@ struct TrackObs {
   // The tracker's prediction, not a measurement: the track is lost for the
   // moment (ppdtrack's LOST state, a passing car coasting out of view).
   bool predicted = false;
+  // A detection was matched to the track in this frame (ppdtrack's missed ==
+  // 0). A confirmed track missed for a few frames keeps its box and range
+  // from the tracker's motion model: a prediction as well, though not LOST.
+  bool matched = true;
+  // The track's box in the picture, pixels; 0 when not known (the noise
+  // model's tracks, recordings stripped of boxes). How the box scales with
+  // the range tells an upright object from a flat one (definitions.hpp).
+  double box_w = 0, box_h = 0;
 };
 
 struct FrameObs {
