@@ -17,7 +17,8 @@ void WorldHistory::push(const FrameObs& f) {
   for (const TrackObs& o : f.tracks) {
     // A track without a road position yet is not seen in this frame.
     if (!std::isfinite(o.x) || !std::isfinite(o.z) || !std::isfinite(o.vx) || !std::isfinite(o.vz)) continue;
-    actors_[o.id].push_back({f.t, o.x, o.z, o.vx, o.vz, f.speed, f.yaw_rate, o.predicted});
+    const ActorSample a{f.t, o.x, o.z, o.vx, o.vz, f.speed, f.yaw_rate, o.predicted, o.matched, o.box_w, o.box_h};
+    actors_[o.id].push_back(a);
   }
 }
 
@@ -54,6 +55,7 @@ const char* definitionFailureName(DefinitionFailure f) {
     case DefinitionFailure::NotEndingInLane: return "actor not in the ego's lane 0-30 m ahead at the end";
     case DefinitionFailure::NotStartingOutside: return "actor never outside the ego's lane";
     case DefinitionFailure::TimeToCollisionTooLong: return "measured time to collision not below 2 s for 0.2 s";
+    case DefinitionFailure::NotUpright: return "actor's box not growing as an upright object's";
     case DefinitionFailure::HeadwayTooLong: return "headway not below 1 s for 3 s";
   }
   return "?";
@@ -82,15 +84,10 @@ double smoothedAt(const std::deque<Sample>& all, std::size_t i, double window, V
 }
 
 // The longest run of consecutive samples in [a, b) for which `ok(i)` holds,
-// in seconds of whole frames: each sample stands for the step to the next
-// one. A step longer than `max_step` (time the actor went unseen) breaks the
-// run, and counts as `max_step` at most.
-template <class Sample, class Ok>
-double longestRun(const std::deque<Sample>& all, std::size_t a, std::size_t b, double max_step, Ok ok) {
-  auto frame = [&](std::size_t i) {
-    const double step = i + 1 < all.size() ? all[i + 1].t - all[i].t : i > 0 ? all[i].t - all[i - 1].t : 0.0;
-    return std::min(step, max_step);
-  };
+// in seconds of whole frames: sample i stands for `frame(i)` seconds. A step
+// longer than `max_step` (time the actor went unseen) breaks the run.
+template <class Sample, class Ok, class Frame>
+double longestRun(const std::deque<Sample>& all, std::size_t a, std::size_t b, double max_step, Ok ok, Frame frame) {
   double best = 0, run = 0;
   for (std::size_t i = a; i < b; i++) {
     if (!ok(i)) {
@@ -102,6 +99,16 @@ double longestRun(const std::deque<Sample>& all, std::size_t a, std::size_t b, d
     best = std::max(best, run);
   }
   return best;
+}
+
+// The same where each sample stands for the step to the next one, at most
+// `max_step`.
+template <class Sample, class Ok>
+double longestRun(const std::deque<Sample>& all, std::size_t a, std::size_t b, double max_step, Ok ok) {
+  return longestRun(all, a, b, max_step, ok, [&](std::size_t i) {
+    const double step = i + 1 < all.size() ? all[i + 1].t - all[i].t : i > 0 ? all[i].t - all[i - 1].t : 0.0;
+    return std::min(step, max_step);
+  });
 }
 
 template <class Sample, class Value>
@@ -168,6 +175,41 @@ DefinitionFailure checkEgo(const Detection& d, const WorldHistory& w, const Defi
   return run >= r.sudden_accel_hold ? DefinitionFailure::Holds : DefinitionFailure::AccelerationTooShort;
 }
 
+// What the box of measured sample `i` of `m` (all measured) says of the
+// actor: whether it has grown over the look-back as an upright object's does
+// for the change of its range (DefinitionSettings::upright_*). Each end is
+// the mean of the logs over the smoothing window, which spreads a detector's
+// scale steps. Unknown without a box or when the range changed too little.
+enum class Shape { Unknown, Upright, NotUpright };
+Shape boxShape(const std::deque<WorldHistory::ActorSample>& m, std::size_t i, const DefinitionSettings& s) {
+  using A = WorldHistory::ActorSample;
+  auto boxed = [](const A& x) { return x.w > 0 && x.h > 0 && x.z > 0; };
+  if (!boxed(m[i])) return Shape::Unknown;
+  std::size_t j = i;
+  while (j > 0 && m[j - 1].t >= m[i].t - s.upright_lookback && boxed(m[j - 1])) j--;
+  // Mean of f over the samples of [j, i] within half the window of sample c.
+  auto endMean = [&](std::size_t c, auto f) {
+    double sum = 0;
+    int n = 0;
+    for (std::size_t k = j; k <= i; k++)
+      if (std::abs(m[k].t - m[c].t) <= 0.5 * s.smoothing) {
+        sum += f(m[k]);
+        n++;
+      }
+    return sum / n;
+  };
+  auto lnZ = [](const A& x) { return std::log(x.z); };
+  auto lnW = [](const A& x) { return std::log(x.w); };
+  auto lnH = [](const A& x) { return std::log(x.h); };
+  const double nearer = endMean(j, lnZ) - endMean(i, lnZ);
+  if (nearer < s.upright_min_range) return Shape::Unknown;
+  const double grow_w = endMean(i, lnW) - endMean(j, lnW);
+  const double grow_h = endMean(i, lnH) - endMean(j, lnH);
+  const bool upright = grow_w >= s.upright_growth_min * nearer && grow_w <= s.upright_growth_max * nearer &&
+                       grow_h - grow_w <= (s.upright_growth_max - 1.0) * nearer;
+  return upright ? Shape::Upright : Shape::NotUpright;
+}
+
 DefinitionFailure checkActor(const Detection& d, const WorldHistory& w, const DefinitionSettings& s) {
   const sim::EventRules& r = s.rules;
   const std::deque<WorldHistory::ActorSample>* track = d.actors.empty() ? nullptr : w.actor(d.actors.front());
@@ -217,26 +259,63 @@ DefinitionFailure checkActor(const Detection& d, const WorldHistory& w, const De
   }
   // Near collision and tailgating: the bumper gap from the metric range of
   // the lead vehicle (or a pedestrian) in the ego's lane, as measured (not
-  // the tracker's prediction) and not coming at us over the ground.
-  auto mean = [&](std::size_t i, auto value) { return smoothedAt(t, i, s.smoothing, value); };
+  // the tracker's prediction: neither LOST nor a confirmed track's frames
+  // without a detection) and not coming at us over the ground: the measured
+  // frames alone, from the upright check's look-back on, the predicted ones
+  // between them counting as unseen. Each measured frame stands for its own
+  // frame's time (the step to the track's next sample).
+  std::deque<A> m;
+  std::vector<double> own;
+  {
+    const auto [ma, mb] = within(t, d.start - s.margin - s.upright_lookback, d.end + s.margin);
+    for (std::size_t i = ma; i < mb; i++)
+      if (!t[i].predicted && t[i].matched) {
+        m.push_back(t[i]);
+        const double step = i + 1 < t.size() ? t[i + 1].t - t[i].t : i > 0 ? t[i].t - t[i - 1].t : 0.0;
+        own.push_back(std::min(step, s.max_unseen));
+      }
+  }
+  auto frame = [&](std::size_t i) { return own[i]; };
+  const auto [ia, ib] = within(m, d.start - s.margin, d.end + s.margin);
+  auto mean = [&](std::size_t i, auto value) { return smoothedAt(m, i, s.smoothing, value); };
   auto gap = [&](std::size_t i) { return mean(i, [](const A& x) { return x.z; }) - r.ego_front; };
   auto closing = [&](std::size_t i) { return -mean(i, [](const A& x) { return x.vz; }); };
   auto leadInLane = [&](std::size_t i) {
-    return !t[i].predicted && mean(i, [&](const A& x) { return offsetFromPath(x, s); }) < half_lane &&
-           closing(i) <= t[i].ego_speed + s.max_oncoming_speed;
+    return mean(i, [&](const A& x) { return offsetFromPath(x, s); }) < half_lane &&
+           closing(i) <= m[i].ego_speed + s.max_oncoming_speed;
   };
   if (d.event == "near-collision") {
-    const double run = longestRun(t, a, b, s.max_unseen, [&](std::size_t i) {
+    auto ttcBelow = [&](std::size_t i) {
       const double c = closing(i);
       return leadInLane(i) && c > 0 && gap(i) < r.near_collision_ttc * c;
-    });
-    return run >= r.near_collision_duration ? DefinitionFailure::Holds : DefinitionFailure::TimeToCollisionTooLong;
+    };
+    const double run = longestRun(m, ia, ib, s.max_unseen, ttcBelow, frame);
+    if (run < r.near_collision_duration) return DefinitionFailure::TimeToCollisionTooLong;
+    // The same run where no frame's box contradicts an upright object and
+    // one confirms it (the first frames of a track cannot tell: its range
+    // has not changed enough yet); a track without boxes is not judged.
+    double best = 0, length = 0;
+    bool upright = false, boxed = false;
+    for (std::size_t i = ia; i < ib; i++) {
+      const Shape shape = ttcBelow(i) ? boxShape(m, i, s) : Shape::NotUpright;
+      const bool continues = length > 0 && m[i].t - m[i - 1].t <= s.max_unseen;
+      if (shape == Shape::NotUpright || !continues) {
+        length = 0;
+        upright = boxed = false;
+      }
+      if (shape == Shape::NotUpright) continue;
+      length += own[i];
+      upright = upright || shape == Shape::Upright;
+      boxed = boxed || m[i].w > 0;
+      if (upright || !boxed) best = std::max(best, length);
+    }
+    return best >= r.near_collision_duration ? DefinitionFailure::Holds : DefinitionFailure::NotUpright;
   }
   // tailgating
-  const double run = longestRun(t, a, b, s.max_unseen, [&](std::size_t i) {
-    const double v = t[i].ego_speed;
+  const double run = longestRun(m, ia, ib, s.max_unseen, [&](std::size_t i) {
+    const double v = m[i].ego_speed;
     return leadInLane(i) && v > r.tailgate_min_speed && gap(i) < r.tailgate_headway * v;
-  });
+  }, frame);
   return run >= r.tailgate_duration ? DefinitionFailure::Holds : DefinitionFailure::HeadwayTooLong;
 }
 

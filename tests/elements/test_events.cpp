@@ -83,6 +83,9 @@ void feed(const std::string& launch, const std::vector<ev::FrameObs>& frames, Ou
         t.ego_vz = o.vz;
         t.world_x = o.world_x;
         t.world_z = o.world_z;
+        t.w = gint(std::lround(o.box_w));
+        t.h = gint(std::lround(o.box_h));
+        t.missed = o.matched ? 0 : 1;
         ppd_tracks_meta_add_track(tm, &t);
       }
     }
@@ -271,6 +274,57 @@ TEST(PpdEvents, ReportsOnlyWhatMeetsItsDefinition) {
   feed("ppdevents model=" + path, dip, cruising);
   EXPECT_TRUE(cruising.metas.empty());
   EXPECT_TRUE(cruising.messages.empty());
+  std::remove(path.c_str());
+}
+
+// The element hands ppdtrack's boxes and missed frames to the near-collision
+// check (lib/events/definitions.cpp): a stopped car approached at 8 m/s is
+// one; a flat marking on the road at the same ranges, its box foreshortened,
+// is not, and neither is the car while the tracker only predicts it.
+TEST(PpdEvents, ANearCollisionIsWithAnUprightObjectTheTrackerSees) {
+  ev::Model m = ev::Model::load(sourceRoot() + "/models/events-default.json");
+  m.events.clear();
+  ev::EventModel e;
+  e.name = "near-collision";
+  e.anchor = ev::subEventIndex("closing-fast");
+  ev::Example yes;
+  yes.anchor.type = e.anchor;
+  yes.positive = true;
+  e.tree = ev::StrTree::batch({yes}, m.tree);
+  m.events.push_back(std::move(e));
+  const std::string path = tempPath("near-collision-yes.json");
+  m.save(path);
+  // 8 m/s towards a car standing 25 m ahead, 2.8 s at 10 fps, its box from
+  // a 1000 px focal length: `h_of(z)` pixels tall, 1.8 m across.
+  auto approach = [](double (*h_of)(double), bool matched_near) {
+    std::vector<ev::FrameObs> frames;
+    for (int i = 0; i <= 28; i++) {
+      ev::FrameObs f;
+      f.index = i;
+      f.t = i / 10.0;
+      f.speed = 8;
+      f.z = 8 * f.t;
+      ev::TrackObs o;
+      o.id = 1;
+      o.z = 25 - f.z;
+      o.vz = -8;
+      o.world_z = 25;
+      o.box_w = 1800 / o.z;
+      o.box_h = h_of(o.z);
+      o.matched = matched_near || o.z > 19;  // a time to collision above 2.1 s
+      f.tracks.push_back(o);
+      frames.push_back(f);
+    }
+    return frames;
+  };
+  auto count = [&](const std::vector<ev::FrameObs>& frames) {
+    Output out;
+    feed("ppdevents model=" + path, frames, out);
+    return out.messages.size();
+  };
+  EXPECT_GE(count(approach([](double z) { return 1500 / z; }, true)), 1u);
+  EXPECT_EQ(count(approach([](double z) { return 1000 * 1.5 * 2.0 / (z * (z + 2)); }, true)), 0u);
+  EXPECT_EQ(count(approach([](double z) { return 1500 / z; }, false)), 0u);
   std::remove(path.c_str());
 }
 

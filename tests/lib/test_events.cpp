@@ -786,6 +786,82 @@ TEST(Definitions, OnATurnOnlyWhatIsInThePathEitherWayIsInTheLane) {
             DefinitionFailure::Holds);
 }
 
+namespace {
+
+// Gives every track of `frames` the box a camera of focal length 1000 px,
+// 1.5 m up, sees: `w_of(z)` and `h_of(z)` pixels at range z.
+std::vector<FrameObs> withBoxes(std::vector<FrameObs> frames, const std::function<double(double)>& w_of,
+                                const std::function<double(double)>& h_of) {
+  for (FrameObs& f : frames)
+    for (TrackObs& o : f.tracks) {
+      o.box_w = w_of(o.z);
+      o.box_h = h_of(o.z);
+    }
+  return frames;
+}
+
+constexpr double kFocal = 1000, kCameraHeight = 1.5;
+
+}  // namespace
+
+TEST(Definitions, NearCollisionCountsOnlyFramesADetectionWasMatchedIn) {
+  // The ttc below 2 s of NearCollisionNeedsTimeToCollisionBelow2sFor02s's
+  // first case (1.9-2.5 s), but from 1.5 s on the tracker found no box for
+  // the car and went on with its motion model (confirmed, missed > 0; KITTI
+  // 00 with its calibration: a HOG box on a painted "30" coasted into 2 s).
+  auto brakeTo4 = [](double t) { return t >= 1 && t < 4 ? -3.0 : 0.0; };
+  SynthCar slow;
+  slow.ahead = 30;
+  slow.speed = 4;
+  auto close = synthDrive(6, 10, 13, brakeTo4, {slow});
+  EXPECT_EQ(check("near-collision", 1.5, 3, close, 1), DefinitionFailure::Holds);
+  for (FrameObs& f : close)
+    for (TrackObs& o : f.tracks) o.matched = f.t <= 1.5;
+  EXPECT_EQ(check("near-collision", 1.5, 3, close, 1), DefinitionFailure::TimeToCollisionTooLong);
+  // Missed in one frame of three: the other two still make the run.
+  for (FrameObs& f : close)
+    for (TrackObs& o : f.tracks) o.matched = f.index % 3 != 0;
+  EXPECT_EQ(check("near-collision", 1.5, 3, close, 1), DefinitionFailure::Holds);
+}
+
+TEST(Definitions, ANearCollisionsActorIsUprightNotFlatOnTheRoad) {
+  auto none = [](double) { return 0.0; };
+  // A stopped car 30 m ahead, approached at 15 m/s: 1.8 m wide, 1.5 m tall,
+  // its box growing with 1/range. A near collision.
+  SynthCar stopped;
+  stopped.ahead = 30;
+  const auto drive = synthDrive(1.8, 10, 15, none, {stopped});
+  const auto car = withBoxes(
+      drive, [](double z) { return kFocal * 1.8 / z; }, [](double z) { return kFocal * 1.5 / z; });
+  EXPECT_EQ(check("near-collision", 0.8, 1.6, car, 1), DefinitionFailure::Holds);
+  // The same range and closing speed, a painted marking 1.8 m across and
+  // 2 m along the road: its image height is foreshortened, f h L / z², and
+  // grows twice as fast as its width.
+  const auto marking = withBoxes(
+      drive, [](double z) { return kFocal * 1.8 / z; },
+      [](double z) { return kFocal * kCameraHeight * 2.0 / (z * (z + 2.0)); });
+  EXPECT_EQ(check("near-collision", 0.8, 1.6, marking, 1), DefinitionFailure::NotUpright);
+  // A fixed-aspect window (HOG) fitted to the marking's height: its width
+  // outgrows 1/range as well.
+  const auto window = withBoxes(
+      drive, [](double z) { return kFocal * kCameraHeight * 2.0 / (z * (z + 2.0)) / 0.936; },
+      [](double z) { return kFocal * kCameraHeight * 2.0 / (z * (z + 2.0)); });
+  EXPECT_EQ(check("near-collision", 0.8, 1.6, window, 1), DefinitionFailure::NotUpright);
+  // A box that keeps its size while its range halves (KITTI 00 without a
+  // calibration: a HOG window on a shadow edge, 139 px for 0.3 s as its
+  // track "closed" at 5.5 m/s).
+  const auto patch = withBoxes(drive, [](double) { return 139.0; }, [](double) { return 130.0; });
+  EXPECT_EQ(check("near-collision", 0.8, 1.6, patch, 1), DefinitionFailure::NotUpright);
+  // The car near enough for the frame's bottom to cut its box (a 720-row
+  // frame whose horizon is row 360): the height stops growing. Still upright.
+  const auto cut = withBoxes(
+      drive, [](double z) { return kFocal * 1.8 / z; },
+      [](double z) { return std::min(kFocal * 1.5 / z, 360.0 + kFocal * (1.5 - kCameraHeight) / z); });
+  EXPECT_EQ(check("near-collision", 0.8, 1.6, cut, 1), DefinitionFailure::Holds);
+  // Without boxes (the noise model's tracks) there is nothing to judge.
+  EXPECT_EQ(check("near-collision", 0.8, 1.6, drive, 1), DefinitionFailure::Holds);
+}
+
 TEST(Definitions, TailgatingNeedsHeadwayBelow1sFor3sAbove5mps) {
   SynthCar lead;
   lead.ahead = 10;  // bumper gap 8 m at 13 m/s: 0.6 s

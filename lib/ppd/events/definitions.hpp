@@ -30,6 +30,8 @@ class WorldHistory {
     double ego_speed;        // the ego's at that frame: world = relative + ego
     double ego_yaw_rate;     // rad/s, positive turning right
     bool predicted;          // TrackObs's: the tracker's guess, not a measurement
+    bool matched;            // TrackObs's: a detection was matched in this frame
+    double w, h;             // TrackObs's box, pixels (0: not known)
   };
 
   void push(const FrameObs& f);
@@ -94,6 +96,26 @@ struct DefinitionSettings {
   // lateral offset over the interval is at most this. KITTI 00 reported an
   // overtake of a track coasting 18-25 m to the left (no lane at all).
   double max_pass_lanes = 2.5;
+  // An actor of a near collision is an upright object: its box, in the
+  // frames a detection was matched to it, grows with 1/range as it nears, in
+  // width and in height. A painted marking or a shadow lies flat on the road:
+  // its image height grows with 1/range² (foreshortening), and a fixed-aspect
+  // detector window (HOG) on it grows with whichever side it fits; a track
+  // hopping between road patches (KITTI 00's shadow edges) does not grow at
+  // all. Over up to `upright_lookback` s before a frame, once the range has
+  // shrunk by at least `upright_min_range` (ln: 26 %; below that, HOG's
+  // 15 % scale steps hide the difference), the growth of ln(width) over that
+  // of ln(1/range) must lie within [min, max]: halfway from an upright
+  // object's 1 to a box that does not grow (0) and to a flat one's 2; the
+  // height may outgrow the width by at most half the range's change (flat:
+  // by all of it). A box the frame's bottom cuts grows less in height, which
+  // passes. The 0.2 s run needs no frame that contradicts this and one that
+  // confirms it (a track's first frames cannot tell); tracks without boxes
+  // are not judged.
+  double upright_lookback = 1.5;      // s
+  double upright_min_range = 0.3;     // ln(range before / range now)
+  double upright_growth_min = 0.5;
+  double upright_growth_max = 1.5;
 };
 
 // Why an event was not reported, or Holds.
@@ -115,6 +137,7 @@ enum class DefinitionFailure {
   NotEndingInLane,      // cut-in: not in the ego's lane 0–30 m ahead at its end
   NotStartingOutside,   // cut-in: never outside the ego's lane
   TimeToCollisionTooLong,  // near collision: not below 2.0 s for 0.2 s
+  NotUpright,           // near collision: below 2.0 s only while the actor's box did not grow as an upright object's
   HeadwayTooLong,       // tailgating: not below 1.0 s for 3 s above 5 m/s
 };
 const char* definitionFailureName(DefinitionFailure f);
