@@ -19,6 +19,7 @@ void WorldHistory::push(const FrameObs& f) {
     if (!std::isfinite(o.x) || !std::isfinite(o.z) || !std::isfinite(o.vx) || !std::isfinite(o.vz)) continue;
     const ActorSample a{f.t, o.x, o.z, o.vx, o.vz, f.speed, f.yaw_rate, o.predicted, o.matched, o.box_w, o.box_h};
     actors_[o.id].push_back(a);
+    first_.try_emplace(o.id, a);
   }
 }
 
@@ -27,13 +28,23 @@ void WorldHistory::forget(double before) {
   for (auto it = actors_.begin(); it != actors_.end();) {
     std::deque<ActorSample>& a = it->second;
     while (!a.empty() && a.front().t < before) a.pop_front();
-    it = a.empty() ? actors_.erase(it) : std::next(it);
+    if (a.empty()) {
+      first_.erase(it->first);
+      it = actors_.erase(it);
+    } else {
+      ++it;
+    }
   }
 }
 
 const std::deque<WorldHistory::ActorSample>* WorldHistory::actor(uint64_t id) const {
   const auto it = actors_.find(id);
   return it == actors_.end() ? nullptr : &it->second;
+}
+
+const WorldHistory::ActorSample* WorldHistory::firstSeen(uint64_t id) const {
+  const auto it = first_.find(id);
+  return it == first_.end() ? nullptr : &it->second;
 }
 
 const char* definitionFailureName(DefinitionFailure f) {
@@ -241,7 +252,14 @@ DefinitionFailure checkActor(const Detection& d, const WorldHistory& w, const De
     double nearest = std::numeric_limits<double>::infinity();
     for (std::size_t i = a; i < b; i++) nearest = std::min(nearest, t[i].z);
     const double near = d.event == "overtake" ? r.pass_near : r.pass_far;
-    return nearest < near ? DefinitionFailure::Holds : DefinitionFailure::NeverNear;
+    if (nearest < near) return DefinitionFailure::Holds;
+    // Or an overtaken car comes into view beside us during the pass, nearer
+    // than the camera can see a car in its lane plus the range's error.
+    if (d.event == "overtaken")
+      if (const A* born = w.firstSeen(d.actors.front());
+          born && born->t >= d.start - s.margin && born->t <= d.end + s.margin && born->z < s.pass_far_entering)
+        return DefinitionFailure::Holds;
+    return DefinitionFailure::NeverNear;
   }
   if (d.event == "cut-in") {
     const A& last = t[b - 1];

@@ -862,6 +862,40 @@ TEST(Definitions, ANearCollisionsActorIsUprightNotFlatOnTheRoad) {
   EXPECT_EQ(check("near-collision", 0.8, 1.6, drive, 1), DefinitionFailure::Holds);
 }
 
+TEST(Definitions, AnOvertakenCarMayComeIntoViewBeyond15m) {
+  auto none = [](double) { return 0.0; };
+  // A car two lanes over (7 m left) overtaking at 27 m/s against our 24:
+  // the camera's view reaches its lane only `from` metres ahead, so the
+  // tracker first has it there and follows it on to 30 m.
+  auto passing = [&](double from) {
+    SynthCar fast;
+    fast.ahead = 5;
+    fast.speed = 27;
+    fast.x0 = fast.x1 = -7.0;
+    auto frames = synthDrive(8, 10, 24, none, {fast});
+    for (FrameObs& f : frames)
+      f.tracks.erase(std::remove_if(f.tracks.begin(), f.tracks.end(),
+                                    [&](const TrackObs& o) { return o.z < from || o.z > 30; }),
+                     f.tracks.end());
+    return frames;
+  };
+  // Seen from 12 m: within 15 m, as before.
+  EXPECT_EQ(check("overtaken", 1, 4, passing(12), 1), DefinitionFailure::Holds);
+  // First boxed at 16-20 m (solidWhiteRight's grey sedan: 15.5 m by the
+  // track where the labels put it near 10 m): it comes into view during the
+  // pass, a pass.
+  for (double from : {16.0, 18.0, 19.5}) {
+    SCOPED_TRACE(from);
+    const double t_in = (from - 5) / 3.0;  // when it reaches `from`
+    EXPECT_EQ(check("overtaken", t_in - 0.3, t_in + 2, passing(from), 1), DefinitionFailure::Holds);
+  }
+  // First seen at 22 m: beyond what a lane beside ours explains.
+  EXPECT_EQ(check("overtaken", 5.5, 7.5, passing(22), 1), DefinitionFailure::NeverNear);
+  // Seen at 17 m, but long before the detected interval: a car ahead pulling
+  // away (the chain drives' false overtakens), not one entering the view.
+  EXPECT_EQ(check("overtaken", 5.5, 7.5, passing(17), 1), DefinitionFailure::NeverNear);
+}
+
 TEST(Definitions, TailgatingNeedsHeadwayBelow1sFor3sAbove5mps) {
   SynthCar lead;
   lead.ahead = 10;  // bumper gap 8 m at 13 m/s: 0.6 s

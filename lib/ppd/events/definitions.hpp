@@ -43,12 +43,16 @@ class WorldHistory {
   const std::deque<EgoSample>& ego() const { return ego_; }
   // The samples of track `id` (frames it had a road position), or nullptr.
   const std::deque<ActorSample>* actor(uint64_t id) const;
+  // The first frame track `id` had a road position in (kept while any of its
+  // samples are), or nullptr.
+  const ActorSample* firstSeen(uint64_t id) const;
 
  private:
   bool seen_ = false;
   double first_t_ = 0, last_t_ = 0;
   std::deque<EgoSample> ego_;
   std::map<uint64_t, std::deque<ActorSample>> actors_;
+  std::map<uint64_t, ActorSample> first_;
 };
 
 struct DefinitionSettings {
@@ -96,6 +100,18 @@ struct DefinitionSettings {
   // lateral offset over the interval is at most this. KITTI 00 reported an
   // overtake of a track coasting 18-25 m to the left (no lane at all).
   double max_pass_lanes = 2.5;
+  // m: an overtaken car is seen within 15 m ahead (the table's end of the
+  // pass), or it comes into view during the pass no farther than this. A car
+  // in a lane beside ours enters a dashcam's view only where the view's edge
+  // reaches its lane: a 58-65° wide view (solidWhiteRight's f ≈ 870 px on
+  // 960: 58°) meets a car up to max_pass_lanes over (8.75 m) 14-16 m ahead,
+  // and the tracker reports it 3 frames later; monocular range on a box the
+  // frame's side cuts errs by a quarter (real-footage.json's labels: ±30 %;
+  // solidWhiteRight's grey sedan is first placed 15.5 m ahead where the
+  // labels put it near 10 m). 16 m × 1.25 = 20 m. A car far ahead pulling
+  // away under a new track id (the false overtakens of the chain drives,
+  // 35-93 m) was in view long before; it is not entering.
+  double pass_far_entering = 20.0;
   // An actor of a near collision is an upright object: its box, in the
   // frames a detection was matched to it, grows with 1/range as it nears, in
   // width and in height. A painted marking or a shadow lies flat on the road:
