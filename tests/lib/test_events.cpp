@@ -786,6 +786,116 @@ TEST(Definitions, OnATurnOnlyWhatIsInThePathEitherWayIsInTheLane) {
             DefinitionFailure::Holds);
 }
 
+namespace {
+
+// Gives every track of `frames` the box a camera of focal length 1000 px,
+// 1.5 m up, sees: `w_of(z)` and `h_of(z)` pixels at range z.
+std::vector<FrameObs> withBoxes(std::vector<FrameObs> frames, const std::function<double(double)>& w_of,
+                                const std::function<double(double)>& h_of) {
+  for (FrameObs& f : frames)
+    for (TrackObs& o : f.tracks) {
+      o.box_w = w_of(o.z);
+      o.box_h = h_of(o.z);
+    }
+  return frames;
+}
+
+constexpr double kFocal = 1000, kCameraHeight = 1.5;
+
+}  // namespace
+
+TEST(Definitions, NearCollisionCountsOnlyFramesADetectionWasMatchedIn) {
+  // The ttc below 2 s of NearCollisionNeedsTimeToCollisionBelow2sFor02s's
+  // first case (1.9-2.5 s), but from 1.5 s on the tracker found no box for
+  // the car and went on with its motion model (confirmed, missed > 0; KITTI
+  // 00 with its calibration: a HOG box on a painted "30" coasted into 2 s).
+  auto brakeTo4 = [](double t) { return t >= 1 && t < 4 ? -3.0 : 0.0; };
+  SynthCar slow;
+  slow.ahead = 30;
+  slow.speed = 4;
+  auto close = synthDrive(6, 10, 13, brakeTo4, {slow});
+  EXPECT_EQ(check("near-collision", 1.5, 3, close, 1), DefinitionFailure::Holds);
+  for (FrameObs& f : close)
+    for (TrackObs& o : f.tracks) o.matched = f.t <= 1.5;
+  EXPECT_EQ(check("near-collision", 1.5, 3, close, 1), DefinitionFailure::TimeToCollisionTooLong);
+  // Missed in one frame of three: the other two still make the run.
+  for (FrameObs& f : close)
+    for (TrackObs& o : f.tracks) o.matched = f.index % 3 != 0;
+  EXPECT_EQ(check("near-collision", 1.5, 3, close, 1), DefinitionFailure::Holds);
+}
+
+TEST(Definitions, ANearCollisionsActorIsUprightNotFlatOnTheRoad) {
+  auto none = [](double) { return 0.0; };
+  // A stopped car 30 m ahead, approached at 15 m/s: 1.8 m wide, 1.5 m tall,
+  // its box growing with 1/range. A near collision.
+  SynthCar stopped;
+  stopped.ahead = 30;
+  const auto drive = synthDrive(1.8, 10, 15, none, {stopped});
+  const auto car = withBoxes(
+      drive, [](double z) { return kFocal * 1.8 / z; }, [](double z) { return kFocal * 1.5 / z; });
+  EXPECT_EQ(check("near-collision", 0.8, 1.6, car, 1), DefinitionFailure::Holds);
+  // The same range and closing speed, a painted marking 1.8 m across and
+  // 2 m along the road: its image height is foreshortened, f h L / z², and
+  // grows twice as fast as its width.
+  const auto marking = withBoxes(
+      drive, [](double z) { return kFocal * 1.8 / z; },
+      [](double z) { return kFocal * kCameraHeight * 2.0 / (z * (z + 2.0)); });
+  EXPECT_EQ(check("near-collision", 0.8, 1.6, marking, 1), DefinitionFailure::NotUpright);
+  // A fixed-aspect window (HOG) fitted to the marking's height: its width
+  // outgrows 1/range as well.
+  const auto window = withBoxes(
+      drive, [](double z) { return kFocal * kCameraHeight * 2.0 / (z * (z + 2.0)) / 0.936; },
+      [](double z) { return kFocal * kCameraHeight * 2.0 / (z * (z + 2.0)); });
+  EXPECT_EQ(check("near-collision", 0.8, 1.6, window, 1), DefinitionFailure::NotUpright);
+  // A box that keeps its size while its range halves (KITTI 00 without a
+  // calibration: a HOG window on a shadow edge, 139 px for 0.3 s as its
+  // track "closed" at 5.5 m/s).
+  const auto patch = withBoxes(drive, [](double) { return 139.0; }, [](double) { return 130.0; });
+  EXPECT_EQ(check("near-collision", 0.8, 1.6, patch, 1), DefinitionFailure::NotUpright);
+  // The car near enough for the frame's bottom to cut its box (a 720-row
+  // frame whose horizon is row 360): the height stops growing. Still upright.
+  const auto cut = withBoxes(
+      drive, [](double z) { return kFocal * 1.8 / z; },
+      [](double z) { return std::min(kFocal * 1.5 / z, 360.0 + kFocal * (1.5 - kCameraHeight) / z); });
+  EXPECT_EQ(check("near-collision", 0.8, 1.6, cut, 1), DefinitionFailure::Holds);
+  // Without boxes (the noise model's tracks) there is nothing to judge.
+  EXPECT_EQ(check("near-collision", 0.8, 1.6, drive, 1), DefinitionFailure::Holds);
+}
+
+TEST(Definitions, AnOvertakenCarMayComeIntoViewBeyond15m) {
+  auto none = [](double) { return 0.0; };
+  // A car two lanes over (7 m left) overtaking at 27 m/s against our 24:
+  // the camera's view reaches its lane only `from` metres ahead, so the
+  // tracker first has it there and follows it on to 30 m.
+  auto passing = [&](double from) {
+    SynthCar fast;
+    fast.ahead = 5;
+    fast.speed = 27;
+    fast.x0 = fast.x1 = -7.0;
+    auto frames = synthDrive(8, 10, 24, none, {fast});
+    for (FrameObs& f : frames)
+      f.tracks.erase(std::remove_if(f.tracks.begin(), f.tracks.end(),
+                                    [&](const TrackObs& o) { return o.z < from || o.z > 30; }),
+                     f.tracks.end());
+    return frames;
+  };
+  // Seen from 12 m: within 15 m, as before.
+  EXPECT_EQ(check("overtaken", 1, 4, passing(12), 1), DefinitionFailure::Holds);
+  // First boxed at 16-20 m (solidWhiteRight's grey sedan: 15.5 m by the
+  // track where the labels put it near 10 m): it comes into view during the
+  // pass, a pass.
+  for (double from : {16.0, 18.0, 19.5}) {
+    SCOPED_TRACE(from);
+    const double t_in = (from - 5) / 3.0;  // when it reaches `from`
+    EXPECT_EQ(check("overtaken", t_in - 0.3, t_in + 2, passing(from), 1), DefinitionFailure::Holds);
+  }
+  // First seen at 22 m: beyond what a lane beside ours explains.
+  EXPECT_EQ(check("overtaken", 5.5, 7.5, passing(22), 1), DefinitionFailure::NeverNear);
+  // Seen at 17 m, but long before the detected interval: a car ahead pulling
+  // away (the chain drives' false overtakens), not one entering the view.
+  EXPECT_EQ(check("overtaken", 5.5, 7.5, passing(17), 1), DefinitionFailure::NeverNear);
+}
+
 TEST(Definitions, TailgatingNeedsHeadwayBelow1sFor3sAbove5mps) {
   SynthCar lead;
   lead.ahead = 10;  // bumper gap 8 m at 13 m/s: 0.6 s
