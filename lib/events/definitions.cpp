@@ -130,6 +130,20 @@ double medianOf(const std::deque<Sample>& all, std::size_t a, std::size_t b, Val
   return v[v.size() / 2];
 }
 
+// The actor's median distance to the side over the samples [a, b) a
+// detection was matched in; with none there, that of the last one before.
+// All of them if it never had one (a track without boxes).
+double measuredOffset(const std::deque<WorldHistory::ActorSample>& t, std::size_t a, std::size_t b) {
+  std::vector<double> v;
+  for (std::size_t i = a; i < b; i++)
+    if (t[i].matched && !t[i].predicted) v.push_back(std::abs(t[i].x));
+  for (std::size_t i = a; v.empty() && i-- > 0;)
+    if (t[i].matched && !t[i].predicted) v.push_back(std::abs(t[i].x));
+  if (v.empty()) return medianOf(t, a, b, [](const WorldHistory::ActorSample& x) { return std::abs(x.x); });
+  std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
 // The actor's velocity over the ground, in the ego's axes: the relative one
 // plus what the ego's own motion makes a standing point appear to do, which
 // is (-ω z, -v + ω x) for yaw rate ω (positive right) and speed v.
@@ -240,7 +254,11 @@ DefinitionFailure checkActor(const Detection& d, const WorldHistory& w, const De
     if (!(forward > floor && forward > std::abs(sideways))) return DefinitionFailure::NotSameDirection;
   }
   if (d.event == "overtake" || d.event == "overtaken") {
-    const double offset = medianOf(t, a, b, [](const A& x) { return std::abs(x.x); });
+    // Which lane it is in is for its measured frames to say: a track coasted
+    // by the tracker drifts with its last sideways velocity (KITTI 06: a car
+    // 9-10 m to the left, lost at the frame's side 18 m ahead, coasted 5 m
+    // towards our lane over 2.5 s, and "overtaken" by nobody).
+    const double offset = measuredOffset(t, a, b);
     if (!(offset <= s.max_pass_lanes * s.lane_width)) return DefinitionFailure::NotBeside;
     const double closing = medianOf(t, a, b, [](const A& x) { return x.vz; });
     const bool passing = d.event == "overtake" ? closing < 0 : closing > 0;

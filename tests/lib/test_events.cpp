@@ -680,6 +680,30 @@ TEST(Definitions, APassIsByACarInALaneBesideOurs) {
             DefinitionFailure::NotBeside);
 }
 
+TEST(Definitions, ThePassLaneIsWhereTheCarWasMeasuredNotWhereItWasCoasted) {
+  // KITTI 06 through YOLOX, uncalibrated: a car 9.5 m to the left, lost at
+  // the frame's side 18 m ahead and coasted for 2.5 s with its last sideways
+  // velocity, 2 m/s towards us, "passed" in our neighbour's lane.
+  SynthCar far;
+  far.ahead = 30;
+  far.speed = 7;
+  far.x0 = far.x1 = -9.5;
+  auto frames = synthDrive(6, 10, 12, [](double) { return 0.0; }, {far});
+  for (FrameObs& f : frames)
+    for (TrackObs& o : f.tracks)
+      if (f.t > 2.0) {
+        o.predicted = true;
+        o.matched = false;
+        o.x = far.x0 + 2.0 * (f.t - 2.0);
+        o.vx = 2.0;
+      }
+  EXPECT_EQ(check("overtake", 3.0, 5.5, frames, 1), DefinitionFailure::NotBeside);
+  // The same car measured in the next lane but one, then coasted out of view: a pass.
+  for (FrameObs& f : frames)
+    for (TrackObs& o : f.tracks) o.x = -6.5;
+  EXPECT_EQ(check("overtake", 3.0, 5.5, frames, 1), DefinitionFailure::Holds);
+}
+
 TEST(Definitions, CutInEndsInTheLaneAheadMovingSideways) {
   SynthCar cutter;
   cutter.ahead = 14;
