@@ -140,7 +140,7 @@ bool MultiObjectTracker::leftPicture(const Track& t) const {
   return ego_.toEgo(t.motion.position())[1] < p_.min_forward;
 }
 
-double MultiObjectTracker::roadSigmas(const Track& t, const det::Detection& d) const {
+double MultiObjectTracker::roadSigmas(const Track& t, const det::Detection& d, double extent) const {
   if (!d.has_ground || !t.motion.initialised()) return std::numeric_limits<double>::infinity();
   // In standard deviations of the filter's prediction and the detection's
   // road point (the filter holds footprint centres: compare like with
@@ -149,8 +149,10 @@ double MultiObjectTracker::roadSigmas(const Track& t, const det::Detection& d) c
   const cv::Vec2d g(d.ground.x, d.ground.y);
   const double sigma = p_.ground.pixel_noise + p_.ground.pixel_noise_height * d.box.height;
   const cv::Point2d bottom(d.box.x + d.box.width / 2.0, double(d.box.y) + d.box.height);
-  const cv::Matx22d cov = has_road_ ? GroundKalmanFilter::measurementCovariance(road_, bottom, sigma)
-                                    : GroundKalmanFilter::nominalCovariance(g, sigma);
+  cv::Matx22d cov = has_road_ ? GroundKalmanFilter::measurementCovariance(road_, bottom, sigma)
+                              : GroundKalmanFilter::nominalCovariance(g, sigma);
+  cov(0, 0) += extent * extent;
+  cov(1, 1) += extent * extent;
   const double m2 = t.motion.mahalanobis2(centreBehind(t, g), cov, ego_);
   return std::isfinite(m2) ? std::sqrt(m2) : std::numeric_limits<double>::infinity();
 }
@@ -283,7 +285,9 @@ void MultiObjectTracker::correct(int index, const cv::Rect2f& box) {
   t.box = t.filter.box();
   t.updated = true;
   t.misses = 0;
-  if (t.state == TrackState::Lost) t.state = TrackState::Confirmed;
+  // A tentative track on an object another track has is not confirmed.
+  if (t.state == TrackState::Lost || (t.state == TrackState::Tentative && t.hit_streak >= p_.min_hits && t.shared == 0))
+    t.state = TrackState::Confirmed;
   // A box cut by the frame's bottom has no road point (its bottom row is
   // farther than the object: det::GroundConstraint::groundPoint).
   const bool cut_below = !frame_size_.empty() && det::cutByFrameBottom(box, frame_size_);
@@ -292,6 +296,24 @@ void MultiObjectTracker::correct(int index, const cv::Rect2f& box) {
     if (const auto g = road_.imageToGround(bottom))
       t.motion.correct(centreBehind(t, {g->x, g->y}), bottom, box.height, road_, ego_);
   }
+}
+
+bool MultiObjectTracker::apartOnRoad(const Track& a, const Track& b) const {
+  if (!(p_.part_road_sigmas > 0) || overlapOfSmaller(a.box, b.box) >= p_.part_min_overlap ||
+      !a.motion.initialised() || !b.motion.initialised())
+    return false;
+  // Both filters' uncertainty, and the spread of one car's parts.
+  const cv::Vec2d d = a.motion.position() - b.motion.position();
+  const cv::Matx44d &pa = a.motion.covariance(), &pb = b.motion.covariance();
+  const double e2 = p_.part_road_extent * p_.part_road_extent;
+  const cv::Matx22d S(pa(0, 0) + pb(0, 0) + e2, pa(0, 1) + pb(0, 1), pa(1, 0) + pb(1, 0), pa(1, 1) + pb(1, 1) + e2);
+  const double m2 = (d.t() * S.inv() * d)(0);
+  return std::isfinite(m2) && m2 > p_.part_road_sigmas * p_.part_road_sigmas;
+}
+
+bool MultiObjectTracker::apartOnRoad(const Track& t, const det::Detection& d) const {
+  if (!(p_.part_road_sigmas > 0) || overlapOfSmaller(t.box, d.box) >= p_.part_min_overlap) return false;
+  return roadSigmas(t, d, p_.part_road_extent) > p_.part_road_sigmas;
 }
 
 bool MultiObjectTracker::inPicture(const Track& t) const {
@@ -314,7 +336,8 @@ void MultiObjectTracker::markDuplicates() {
         if (b.hits < a.hits || (b.hits == a.hits && b.id > a.id)) continue;
         const float small = std::min(a.box.area(), b.box.area()), large = std::max(a.box.area(), b.box.area());
         if (small < p_.duplicate_area_ratio * large) continue;
-        shared = overlapOfSmaller(a.box, b.box) >= p_.duplicate_overlap || sideBySide(a.box, b.box, p_.part_gap);
+        shared = overlapOfSmaller(a.box, b.box) >= p_.duplicate_overlap ||
+                 (sideBySide(a.box, b.box, p_.part_gap) && !apartOnRoad(a, b));
       }
     }
     a.shared = shared ? a.shared + 1 : 0;
@@ -344,7 +367,8 @@ void MultiObjectTracker::startTracks() {
         const Track& t = tracks_[k];
         if (t.object_class != d.object_class || t.state == TrackState::Removed || t.out_of_view) continue;
         if (k < before && !t.updated) continue;  // a prediction alone holds no object
-        taken = overlapOfSmaller(t.box, d.box) >= p_.birth_overlap || sideBySide(t.box, d.box, p_.part_gap);
+        taken = overlapOfSmaller(t.box, d.box) >= p_.birth_overlap ||
+                (sideBySide(t.box, d.box, p_.part_gap) && !apartOnRoad(t, d));
       }
     if (taken) continue;
     Track t;

@@ -25,6 +25,7 @@
 #include <optional>
 #include <random>
 #include <sstream>
+#include <set>
 #include <stdexcept>
 
 using namespace ppd::track;
@@ -1024,5 +1025,37 @@ TEST(Tracker, ASingleFrameFalseAlarmIsNeverConfirmed) {
     std::vector<Detection> d;
     if (k == 5) d.push_back(vehicle(300, 300, 80, 75, 0.99f));
     EXPECT_TRUE(tracker.update(k / 25.0, d).empty()) << "frame " << k;
+  }
+}
+
+// Issue 24, solidWhiteRight: a grey sedan in the next lane beside a red SUV
+// 6 m farther on; their HOG boxes have about one height and touch on about
+// one row, as a car's two halves would. The road says two cars: both keep
+// their tracks. Without the road test the nearer one goes as the other's
+// half.
+TEST(Tracker, TwoCarsSideBySideAtDifferentRangesKeepTheirTracks) {
+  for (const double sigmas : {3.5, 0.0}) {
+    TrackerParams p;
+    p.part_road_sigmas = sigmas;
+    MultiObjectTracker tracker(p);
+    auto car = [](float x, float y, float w, float h, double gx, double gz) {
+      Detection d = vehicle(x, y, w, h, 0.9f);
+      d.has_ground = true;
+      d.ground = {gx, gz};
+      return d;
+    };
+    std::set<int> ids;
+    for (int k = 0; k < 40; k++) {
+      // The sedan detected from the start, the SUV from frame 10 on.
+      std::vector<Detection> d = {car(200, 300, 60, 56, -5.4, 18.0)};
+      if (k >= 10) d.push_back(car(262, 290, 58, 55, -5.7, 24.5));
+      for (const TrackedObject& o : tracker.update(k / 25.0, d))
+        if (k == 39) ids.insert(o.id);
+    }
+    if (sigmas > 0) {
+      EXPECT_EQ(ids.size(), 2u) << "both cars tracked at the end";
+    } else {
+      EXPECT_EQ(ids.size(), 1u) << "without the road test one is taken for the other's half";
+    }
   }
 }

@@ -108,6 +108,18 @@ struct TrackerParams {
   // 2.5 heights: the other half of the car. It also counts as a duplicate
   // (below). Only with birth_overlap > 0 (births) or duplicate_overlap > 0.
   float part_gap = 0.15f;
+  // ... unless the road says two cars: a car in the next lane a few metres
+  // farther on draws a box of about the same height on about the same row,
+  // touching a track's (solidWhiteRight: the grey sedan beside the red SUV
+  // 6 m farther on was removed as the SUV's other half three times). Two
+  // boxes sharing less than `part_min_overlap` of the smaller whose road
+  // filters (or a filter and a detection's road point) are more than
+  // `part_road_sigmas` standard deviations apart, `part_road_extent` metres
+  // allowed besides for the spread of one car's parts, are two objects.
+  // 0: off.
+  double part_road_sigmas = 3.5;
+  double part_road_extent = 1.0;  // m
+  float part_min_overlap = 0.3f;
   // Two tracks on one object (vehicles): a track whose box shares at least
   // `duplicate_overlap` of the smaller box's area with a track detected more
   // often, boxes of comparable size (the smaller at least
@@ -232,8 +244,12 @@ class MultiObjectTracker {
   cv::Vec2d centreBehind(const Track& t, const cv::Vec2d& g) const;
   double cost(const Track& t, const det::Detection& d) const;
   // Standard deviations between `t`'s road filter and `d`'s road point
-  // (infinite without both).
-  double roadSigmas(const Track& t, const det::Detection& d) const;
+  // (infinite without both); `extent`: metres of spread allowed besides.
+  double roadSigmas(const Track& t, const det::Detection& d, double extent = 0) const;
+  // The two boxes side by side are two objects on the road
+  // (TrackerParams::part_road_sigmas).
+  bool apartOnRoad(const Track& a, const Track& b) const;
+  bool apartOnRoad(const Track& t, const det::Detection& d) const;
   // The second, road-only chance of the unmatched confirmed tracks.
   void reacquire(const std::vector<det::Detection>& detections);
   // `t` (not measured this frame) has left the picture.
