@@ -208,9 +208,7 @@ void MultiObjectTracker::count(Track& t, const det::Detection& d, int index) {
     t.vehicle_type = det::VehicleType(best);
   }
   measureGround(t, d);
-  // A tentative track on an object another track has is not confirmed.
-  if (t.state == TrackState::Lost || (t.state == TrackState::Tentative && t.hit_streak >= p_.min_hits && t.shared == 0))
-    t.state = TrackState::Confirmed;
+  if (t.state == TrackState::Lost) t.state = TrackState::Confirmed;
 }
 
 void MultiObjectTracker::skipDetection() {
@@ -285,9 +283,7 @@ void MultiObjectTracker::correct(int index, const cv::Rect2f& box) {
   t.box = t.filter.box();
   t.updated = true;
   t.misses = 0;
-  // A tentative track on an object another track has is not confirmed.
-  if (t.state == TrackState::Lost || (t.state == TrackState::Tentative && t.hit_streak >= p_.min_hits && t.shared == 0))
-    t.state = TrackState::Confirmed;
+  if (t.state == TrackState::Lost) t.state = TrackState::Confirmed;
   // A box cut by the frame's bottom has no road point (its bottom row is
   // farther than the object: det::GroundConstraint::groundPoint).
   const bool cut_below = !frame_size_.empty() && det::cutByFrameBottom(box, frame_size_);
@@ -379,6 +375,7 @@ void MultiObjectTracker::startTracks() {
     t.age = 1;
     t.searched = 1;
     count(t, d, i);
+    if (t.hit_streak >= p_.min_hits) t.state = TrackState::Confirmed;  // min_hits 1: at once
     tracks_.push_back(t);
   }
 }
@@ -421,6 +418,14 @@ const std::vector<TrackedObject>& MultiObjectTracker::finish() {
   }
 
   markDuplicates();
+  // Confirmed by `min_hits` detections in a row, unless on an object another
+  // track has: judged on this frame's boxes, so that a track does not get
+  // confirmed (and its id counted) on the very frame its box grows onto a
+  // car another track has (solidWhiteRight: a whole-car window beside the
+  // track on the grey sedan's half, confirmed, then removed 3 frames on).
+  for (Track& t : tracks_)
+    if (t.state == TrackState::Tentative && t.detection >= 0 && t.hit_streak >= p_.min_hits && t.shared == 0)
+      t.state = TrackState::Confirmed;
   if (frame_) startTracks();
   frame_ = nullptr;
   searched_ = true;

@@ -1059,3 +1059,22 @@ TEST(Tracker, TwoCarsSideBySideAtDifferentRangesKeepTheirTracks) {
     }
   }
 }
+
+// A tentative track whose box grows onto a car another track has, on the
+// very frame it has its min_hits detections (a HOG window a scale up beside
+// the track on a car's half): never confirmed, so its id is never reported,
+// and removed after duplicate_frames.
+TEST(Tracker, ATrackComingOntoAnothersCarIsNotConfirmedThatFrame) {
+  TrackerParams p;
+  p.min_hits = 4;
+  MultiObjectTracker tracker(p);
+  std::set<int> reported;
+  for (int k = 0; k < 30; k++) {
+    std::vector<Detection> d = {vehicle(200, 300, 60, 56)};
+    if (k >= 10 && k < 13) d.push_back(vehicle(272, 300, 60, 56, 0.9f));  // a gap apart
+    if (k >= 13) d.push_back(vehicle(240, 262, 100, 94, 0.9f));           // grown, onto the car's box
+    for (const TrackedObject& o : tracker.update(k / 25.0, d)) reported.insert(o.id);
+  }
+  EXPECT_EQ(reported.size(), 1u);
+  EXPECT_EQ(tracker.tracks().size(), 1u);
+}
