@@ -252,9 +252,20 @@ void MultiObjectTracker::reacquire(const std::vector<det::Detection>& detections
   for (int i : unmatched_tracks_) {
     const Track& t = tracks_[i];
     if (t.state == TrackState::Tentative || t.out_of_view) continue;
+    // A track detected on most frames since it started is a car: its road
+    // filter is trusted to find it again by whatever part of it HOG boxes,
+    // whose road point can be a car's width off the filter's
+    // (udacity-project-small2: the white sedan in the next lane, unboxed
+    // for 0.4 s while the visual tracker slid its box off towards the
+    // frame's edge, was boxed again by its left part about a metre from the
+    // filter's position, 7-9 standard deviations 16 m ahead, and came back
+    // under a new id twice).
+    const bool established = t.searched >= 2 * p_.min_hits && p_.reacquire_established_ratio > 0 &&
+                             float(t.hits) >= p_.reacquire_established_ratio * float(t.searched);
+    const double extent = established ? p_.part_road_extent : 0;
     for (int j : usable_) {
       if (detection_used_[j] || detections[j].object_class != t.object_class) continue;
-      const double m = roadSigmas(t, detections[j]);
+      const double m = roadSigmas(t, detections[j], extent);
       if (m <= p_.reacquire_sigmas) road_pairs_.push_back({m, i, j});
     }
   }

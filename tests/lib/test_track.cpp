@@ -1078,3 +1078,42 @@ TEST(Tracker, ATrackComingOntoAnothersCarIsNotConfirmedThatFrame) {
   EXPECT_EQ(reported.size(), 1u);
   EXPECT_EQ(tracker.tracks().size(), 1u);
 }
+
+// Issue 24, udacity-project-small2: a car tracked on every frame, then
+// boxed by its left half only (HOG's square window on a car seen aside),
+// whose box overlaps the predicted one too little and whose road point is
+// 0.75 m across from the filter's: many standard deviations of a road
+// point 15 m ahead, within a car's width. The established track takes it
+// at once and keeps its id on every frame; with the widening off the car
+// goes unreported (a new track on it is a duplicate of the lost one) until
+// the lost track's road gate has grown enough.
+TEST(Tracker, AnEstablishedCarFoundAgainByItsHalfKeepsItsId) {
+  for (const float ratio : {0.7f, 0.0f}) {
+    TrackerParams p;
+    p.min_hits = 4;
+    p.reacquire_established_ratio = ratio;
+    MultiObjectTracker tracker(p);
+    auto box = [](float x, float w, float h, double gx) {
+      Detection d = vehicle(x, 400 - h, w, h, 0.9f);
+      d.has_ground = true;
+      d.ground = {gx, 15.0};
+      return d;
+    };
+    int first = 0, frames_kept = 0;
+    for (int k = 0; k < 30; k++) {
+      std::vector<Detection> d;
+      if (k < 20) d.push_back(box(600, 160, 80, 0.0));  // the whole car
+      else d.push_back(box(600, 60, 56, -0.75));  // its left half
+      for (const TrackedObject& o : tracker.update(k / 25.0, d)) {
+        if (k == 19) first = o.id;
+        if (k >= 20 && !o.predicted && o.id == first) frames_kept++;
+      }
+    }
+    ASSERT_NE(first, 0);
+    if (ratio > 0) {
+      EXPECT_EQ(frames_kept, 10);
+    } else {
+      EXPECT_LT(frames_kept, 10);
+    }
+  }
+}

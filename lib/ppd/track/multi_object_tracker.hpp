@@ -72,6 +72,11 @@ struct TrackerParams {
   // filter's prediction and the detection's road point; 0: off. 3.0 keeps
   // 99 % of true pairs (two degrees of freedom).
   double reacquire_sigmas = 3.0;
+  // A track detected on at least this share of the frames searched since it
+  // started (and 2 x min_hits of them) is re-acquired with the road gate
+  // widened by `part_road_extent` (a part of the car boxed instead of the
+  // whole); 0: never.
+  float reacquire_established_ratio = 0.7f;
   int report_lost = 2;         // frames a Lost track is still reported, at its predicted box
   // Seconds a confirmed track that has left the picture (its predicted box
   // mostly outside the frame, or its road position beside or behind the
