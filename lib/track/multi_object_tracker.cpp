@@ -262,10 +262,16 @@ void MultiObjectTracker::reacquire(const std::vector<det::Detection>& detections
     // under a new id twice).
     const bool established = t.searched >= 2 * p_.min_hits && p_.reacquire_established_ratio > 0 &&
                              float(t.hits) >= p_.reacquire_established_ratio * float(t.searched);
-    const double extent = established ? p_.part_road_extent : 0;
     for (int j : usable_) {
       if (detection_used_[j] || detections[j].object_class != t.object_class) continue;
-      const double m = roadSigmas(t, detections[j], extent);
+      // A part of the car at its range has about the track's box height
+      // (HOG's window is about square: halves and whole car alike); a
+      // box of another size there is something else (on the rendered
+      // drive, HOG's false tracks on the scenery took 8 more boxes
+      // without this).
+      const float height_ratio = detections[j].box.height / std::max(1.0f, t.box.height);
+      const bool wide = established && height_ratio >= 0.6f && height_ratio <= 1.6f;
+      const double m = roadSigmas(t, detections[j], wide ? p_.part_road_extent : 0);
       if (m <= p_.reacquire_sigmas) road_pairs_.push_back({m, i, j});
     }
   }
