@@ -140,7 +140,7 @@ bool MultiObjectTracker::leftPicture(const Track& t) const {
   return ego_.toEgo(t.motion.position())[1] < p_.min_forward;
 }
 
-double MultiObjectTracker::roadSigmas(const Track& t, const det::Detection& d) const {
+double MultiObjectTracker::roadSigmas(const Track& t, const det::Detection& d, double extent) const {
   if (!d.has_ground || !t.motion.initialised()) return std::numeric_limits<double>::infinity();
   // In standard deviations of the filter's prediction and the detection's
   // road point (the filter holds footprint centres: compare like with
@@ -149,8 +149,10 @@ double MultiObjectTracker::roadSigmas(const Track& t, const det::Detection& d) c
   const cv::Vec2d g(d.ground.x, d.ground.y);
   const double sigma = p_.ground.pixel_noise + p_.ground.pixel_noise_height * d.box.height;
   const cv::Point2d bottom(d.box.x + d.box.width / 2.0, double(d.box.y) + d.box.height);
-  const cv::Matx22d cov = has_road_ ? GroundKalmanFilter::measurementCovariance(road_, bottom, sigma)
-                                    : GroundKalmanFilter::nominalCovariance(g, sigma);
+  cv::Matx22d cov = has_road_ ? GroundKalmanFilter::measurementCovariance(road_, bottom, sigma)
+                              : GroundKalmanFilter::nominalCovariance(g, sigma);
+  cov(0, 0) += extent * extent;
+  cov(1, 1) += extent * extent;
   const double m2 = t.motion.mahalanobis2(centreBehind(t, g), cov, ego_);
   return std::isfinite(m2) ? std::sqrt(m2) : std::numeric_limits<double>::infinity();
 }
@@ -206,9 +208,7 @@ void MultiObjectTracker::count(Track& t, const det::Detection& d, int index) {
     t.vehicle_type = det::VehicleType(best);
   }
   measureGround(t, d);
-  // A tentative track on an object another track has is not confirmed.
-  if (t.state == TrackState::Lost || (t.state == TrackState::Tentative && t.hit_streak >= p_.min_hits && t.shared == 0))
-    t.state = TrackState::Confirmed;
+  if (t.state == TrackState::Lost) t.state = TrackState::Confirmed;
 }
 
 void MultiObjectTracker::skipDetection() {
@@ -252,9 +252,26 @@ void MultiObjectTracker::reacquire(const std::vector<det::Detection>& detections
   for (int i : unmatched_tracks_) {
     const Track& t = tracks_[i];
     if (t.state == TrackState::Tentative || t.out_of_view) continue;
+    // A track detected on most frames since it started is a car: its road
+    // filter is trusted to find it again by whatever part of it HOG boxes,
+    // whose road point can be a car's width off the filter's
+    // (udacity-project-small2: the white sedan in the next lane, unboxed
+    // for 0.4 s while the visual tracker slid its box off towards the
+    // frame's edge, was boxed again by its left part about a metre from the
+    // filter's position, 7-9 standard deviations 16 m ahead, and came back
+    // under a new id twice).
+    const bool established = t.searched >= 2 * p_.min_hits && p_.reacquire_established_ratio > 0 &&
+                             float(t.hits) >= p_.reacquire_established_ratio * float(t.searched);
     for (int j : usable_) {
       if (detection_used_[j] || detections[j].object_class != t.object_class) continue;
-      const double m = roadSigmas(t, detections[j]);
+      // A part of the car at its range has about the track's box height
+      // (HOG's window is about square: halves and whole car alike); a
+      // box of another size there is something else (on the rendered
+      // drive, HOG's false tracks on the scenery took 8 more boxes
+      // without this).
+      const float height_ratio = detections[j].box.height / std::max(1.0f, t.box.height);
+      const bool wide = established && height_ratio >= 0.6f && height_ratio <= 1.6f;
+      const double m = roadSigmas(t, detections[j], wide ? p_.part_road_extent : 0);
       if (m <= p_.reacquire_sigmas) road_pairs_.push_back({m, i, j});
     }
   }
@@ -294,6 +311,24 @@ void MultiObjectTracker::correct(int index, const cv::Rect2f& box) {
   }
 }
 
+bool MultiObjectTracker::apartOnRoad(const Track& a, const Track& b) const {
+  if (!(p_.part_road_sigmas > 0) || overlapOfSmaller(a.box, b.box) >= p_.part_min_overlap ||
+      !a.motion.initialised() || !b.motion.initialised())
+    return false;
+  // Both filters' uncertainty, and the spread of one car's parts.
+  const cv::Vec2d d = a.motion.position() - b.motion.position();
+  const cv::Matx44d &pa = a.motion.covariance(), &pb = b.motion.covariance();
+  const double e2 = p_.part_road_extent * p_.part_road_extent;
+  const cv::Matx22d S(pa(0, 0) + pb(0, 0) + e2, pa(0, 1) + pb(0, 1), pa(1, 0) + pb(1, 0), pa(1, 1) + pb(1, 1) + e2);
+  const double m2 = (d.t() * S.inv() * d)(0);
+  return std::isfinite(m2) && m2 > p_.part_road_sigmas * p_.part_road_sigmas;
+}
+
+bool MultiObjectTracker::apartOnRoad(const Track& t, const det::Detection& d) const {
+  if (!(p_.part_road_sigmas > 0) || overlapOfSmaller(t.box, d.box) >= p_.part_min_overlap) return false;
+  return roadSigmas(t, d, p_.part_road_extent) > p_.part_road_sigmas;
+}
+
 bool MultiObjectTracker::inPicture(const Track& t) const {
   if (t.out_of_view || t.state == TrackState::Removed || !(t.box.area() > 0)) return false;
   if (frame_size_.empty()) return true;
@@ -314,7 +349,8 @@ void MultiObjectTracker::markDuplicates() {
         if (b.hits < a.hits || (b.hits == a.hits && b.id > a.id)) continue;
         const float small = std::min(a.box.area(), b.box.area()), large = std::max(a.box.area(), b.box.area());
         if (small < p_.duplicate_area_ratio * large) continue;
-        shared = overlapOfSmaller(a.box, b.box) >= p_.duplicate_overlap || sideBySide(a.box, b.box, p_.part_gap);
+        shared = overlapOfSmaller(a.box, b.box) >= p_.duplicate_overlap ||
+                 (sideBySide(a.box, b.box, p_.part_gap) && !apartOnRoad(a, b));
       }
     }
     a.shared = shared ? a.shared + 1 : 0;
@@ -344,7 +380,8 @@ void MultiObjectTracker::startTracks() {
         const Track& t = tracks_[k];
         if (t.object_class != d.object_class || t.state == TrackState::Removed || t.out_of_view) continue;
         if (k < before && !t.updated) continue;  // a prediction alone holds no object
-        taken = overlapOfSmaller(t.box, d.box) >= p_.birth_overlap || sideBySide(t.box, d.box, p_.part_gap);
+        taken = overlapOfSmaller(t.box, d.box) >= p_.birth_overlap ||
+                (sideBySide(t.box, d.box, p_.part_gap) && !apartOnRoad(t, d));
       }
     if (taken) continue;
     Track t;
@@ -355,6 +392,7 @@ void MultiObjectTracker::startTracks() {
     t.age = 1;
     t.searched = 1;
     count(t, d, i);
+    if (t.hit_streak >= p_.min_hits) t.state = TrackState::Confirmed;  // min_hits 1: at once
     tracks_.push_back(t);
   }
 }
@@ -397,6 +435,14 @@ const std::vector<TrackedObject>& MultiObjectTracker::finish() {
   }
 
   markDuplicates();
+  // Confirmed by `min_hits` detections in a row, unless on an object another
+  // track has: judged on this frame's boxes, so that a track does not get
+  // confirmed (and its id counted) on the very frame its box grows onto a
+  // car another track has (solidWhiteRight: a whole-car window beside the
+  // track on the grey sedan's half, confirmed, then removed 3 frames on).
+  for (Track& t : tracks_)
+    if (t.state == TrackState::Tentative && t.detection >= 0 && t.hit_streak >= p_.min_hits && t.shared == 0)
+      t.state = TrackState::Confirmed;
   if (frame_) startTracks();
   frame_ = nullptr;
   searched_ = true;

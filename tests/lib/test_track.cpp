@@ -25,6 +25,7 @@
 #include <optional>
 #include <random>
 #include <sstream>
+#include <set>
 #include <stdexcept>
 
 using namespace ppd::track;
@@ -1024,5 +1025,95 @@ TEST(Tracker, ASingleFrameFalseAlarmIsNeverConfirmed) {
     std::vector<Detection> d;
     if (k == 5) d.push_back(vehicle(300, 300, 80, 75, 0.99f));
     EXPECT_TRUE(tracker.update(k / 25.0, d).empty()) << "frame " << k;
+  }
+}
+
+// Issue 24, solidWhiteRight: a grey sedan in the next lane beside a red SUV
+// 6 m farther on; their HOG boxes have about one height and touch on about
+// one row, as a car's two halves would. The road says two cars: both keep
+// their tracks. Without the road test the nearer one goes as the other's
+// half.
+TEST(Tracker, TwoCarsSideBySideAtDifferentRangesKeepTheirTracks) {
+  for (const double sigmas : {3.5, 0.0}) {
+    TrackerParams p;
+    p.part_road_sigmas = sigmas;
+    MultiObjectTracker tracker(p);
+    auto car = [](float x, float y, float w, float h, double gx, double gz) {
+      Detection d = vehicle(x, y, w, h, 0.9f);
+      d.has_ground = true;
+      d.ground = {gx, gz};
+      return d;
+    };
+    std::set<int> ids;
+    for (int k = 0; k < 40; k++) {
+      // The sedan detected from the start, the SUV from frame 10 on.
+      std::vector<Detection> d = {car(200, 300, 60, 56, -5.4, 18.0)};
+      if (k >= 10) d.push_back(car(262, 290, 58, 55, -5.7, 24.5));
+      for (const TrackedObject& o : tracker.update(k / 25.0, d))
+        if (k == 39) ids.insert(o.id);
+    }
+    if (sigmas > 0) {
+      EXPECT_EQ(ids.size(), 2u) << "both cars tracked at the end";
+    } else {
+      EXPECT_EQ(ids.size(), 1u) << "without the road test one is taken for the other's half";
+    }
+  }
+}
+
+// A tentative track whose box grows onto a car another track has, on the
+// very frame it has its min_hits detections (a HOG window a scale up beside
+// the track on a car's half): never confirmed, so its id is never reported,
+// and removed after duplicate_frames.
+TEST(Tracker, ATrackComingOntoAnothersCarIsNotConfirmedThatFrame) {
+  TrackerParams p;
+  p.min_hits = 4;
+  MultiObjectTracker tracker(p);
+  std::set<int> reported;
+  for (int k = 0; k < 30; k++) {
+    std::vector<Detection> d = {vehicle(200, 300, 60, 56)};
+    if (k >= 10 && k < 13) d.push_back(vehicle(272, 300, 60, 56, 0.9f));  // a gap apart
+    if (k >= 13) d.push_back(vehicle(240, 262, 100, 94, 0.9f));           // grown, onto the car's box
+    for (const TrackedObject& o : tracker.update(k / 25.0, d)) reported.insert(o.id);
+  }
+  EXPECT_EQ(reported.size(), 1u);
+  EXPECT_EQ(tracker.tracks().size(), 1u);
+}
+
+// Issue 24, udacity-project-small2: a car tracked on every frame, then
+// boxed by its left half only (HOG's square window on a car seen aside),
+// whose box overlaps the predicted one too little and whose road point is
+// 0.75 m across from the filter's: many standard deviations of a road
+// point 15 m ahead, within a car's width. The established track takes it
+// at once and keeps its id on every frame; with the widening off the car
+// goes unreported (a new track on it is a duplicate of the lost one) until
+// the lost track's road gate has grown enough.
+TEST(Tracker, AnEstablishedCarFoundAgainByItsHalfKeepsItsId) {
+  for (const float ratio : {0.7f, 0.0f}) {
+    TrackerParams p;
+    p.min_hits = 4;
+    p.reacquire_established_ratio = ratio;
+    MultiObjectTracker tracker(p);
+    auto box = [](float x, float w, float h, double gx) {
+      Detection d = vehicle(x, 400 - h, w, h, 0.9f);
+      d.has_ground = true;
+      d.ground = {gx, 15.0};
+      return d;
+    };
+    int first = 0, frames_kept = 0;
+    for (int k = 0; k < 30; k++) {
+      std::vector<Detection> d;
+      if (k < 20) d.push_back(box(600, 160, 80, 0.0));  // the whole car
+      else d.push_back(box(600, 60, 56, -0.75));  // its left half
+      for (const TrackedObject& o : tracker.update(k / 25.0, d)) {
+        if (k == 19) first = o.id;
+        if (k >= 20 && !o.predicted && o.id == first) frames_kept++;
+      }
+    }
+    ASSERT_NE(first, 0);
+    if (ratio > 0) {
+      EXPECT_EQ(frames_kept, 10);
+    } else {
+      EXPECT_LT(frames_kept, 10);
+    }
   }
 }
