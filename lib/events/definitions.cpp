@@ -130,16 +130,29 @@ double medianOf(const std::deque<Sample>& all, std::size_t a, std::size_t b, Val
   return v[v.size() / 2];
 }
 
-// The actor's median distance to the side over the samples [a, b) a
-// detection was matched in; with none there, that of the last one before.
-// All of them if it never had one (a track without boxes).
-double measuredOffset(const std::deque<WorldHistory::ActorSample>& t, std::size_t a, std::size_t b) {
-  std::vector<double> v;
+// The samples of [a, b) a detection was matched in and, while they are
+// fewer than five, the last ones before it; all of [a, b) if there are none
+// (a track without boxes). What the tracker coasts is its last estimate
+// carried on, not a measurement: after a few missed frames it can be anything.
+std::vector<const WorldHistory::ActorSample*> measuredSamples(const std::deque<WorldHistory::ActorSample>& t,
+                                                             std::size_t a, std::size_t b) {
+  constexpr std::size_t kBefore = 5;
+  std::vector<const WorldHistory::ActorSample*> v;
+  const auto measured = [](const WorldHistory::ActorSample& x) { return x.matched && !x.predicted; };
   for (std::size_t i = a; i < b; i++)
-    if (t[i].matched && !t[i].predicted) v.push_back(std::abs(t[i].x));
-  for (std::size_t i = a; v.empty() && i-- > 0;)
-    if (t[i].matched && !t[i].predicted) v.push_back(std::abs(t[i].x));
-  if (v.empty()) return medianOf(t, a, b, [](const WorldHistory::ActorSample& x) { return std::abs(x.x); });
+    if (measured(t[i])) v.push_back(&t[i]);
+  for (std::size_t i = a; v.size() < kBefore && i-- > 0;)
+    if (measured(t[i])) v.push_back(&t[i]);
+  if (v.empty())
+    for (std::size_t i = a; i < b; i++) v.push_back(&t[i]);
+  return v;
+}
+
+template <class Value>
+double medianOf(const std::vector<const WorldHistory::ActorSample*>& samples, Value value) {
+  std::vector<double> v;
+  v.reserve(samples.size());
+  for (const WorldHistory::ActorSample* x : samples) v.push_back(value(*x));
   std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
   return v[v.size() / 2];
 }
@@ -246,10 +259,14 @@ DefinitionFailure checkActor(const Detection& d, const WorldHistory& w, const De
   using A = WorldHistory::ActorSample;
 
   if (d.event == "overtake" || d.event == "overtaken" || d.event == "cut-in") {
-    // Over the ground, in the ego's axes: relative plus the ego's own velocity.
-    const double forward = medianOf(t, a, b, worldForward);
-    const double sideways = medianOf(t, a, b, worldSideways);
-    const double ego_speed = medianOf(t, a, b, [](const A& x) { return x.ego_speed; });
+    // Over the ground, in the ego's axes: relative plus the ego's own
+    // velocity, as measured (KITTI 00 with HOG: a box on a parked car, its
+    // velocity spoilt over seven missed frames to 5.1 m/s our way and
+    // coasted at that through the whole "overtake").
+    const auto measured = measuredSamples(t, a, b);
+    const double forward = medianOf(measured, worldForward);
+    const double sideways = medianOf(measured, worldSideways);
+    const double ego_speed = medianOf(measured, [](const A& x) { return x.ego_speed; });
     const double floor = std::max(s.same_direction_speed, s.same_direction_fraction * ego_speed);
     if (!(forward > floor && forward > std::abs(sideways))) return DefinitionFailure::NotSameDirection;
   }
@@ -258,9 +275,10 @@ DefinitionFailure checkActor(const Detection& d, const WorldHistory& w, const De
     // by the tracker drifts with its last sideways velocity (KITTI 06: a car
     // 9-10 m to the left, lost at the frame's side 18 m ahead, coasted 5 m
     // towards our lane over 2.5 s, and "overtaken" by nobody).
-    const double offset = measuredOffset(t, a, b);
+    const auto measured = measuredSamples(t, a, b);
+    const double offset = medianOf(measured, [](const A& x) { return std::abs(x.x); });
     if (!(offset <= s.max_pass_lanes * s.lane_width)) return DefinitionFailure::NotBeside;
-    const double closing = medianOf(t, a, b, [](const A& x) { return x.vz; });
+    const double closing = medianOf(measured, [](const A& x) { return x.vz; });
     const bool passing = d.event == "overtake" ? closing < 0 : closing > 0;
     if (!passing) return DefinitionFailure::NotPassing;
     // An overtake's car gets from 15 m ahead to 5 m behind, measured or as

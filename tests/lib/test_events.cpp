@@ -680,7 +680,7 @@ TEST(Definitions, APassIsByACarInALaneBesideOurs) {
             DefinitionFailure::NotBeside);
 }
 
-TEST(Definitions, ThePassLaneIsWhereTheCarWasMeasuredNotWhereItWasCoasted) {
+TEST(Definitions, APassIsJudgedOnTheFramesTheCarWasMeasuredIn) {
   // KITTI 06 through YOLOX, uncalibrated: a car 9.5 m to the left, lost at
   // the frame's side 18 m ahead and coasted for 2.5 s with its last sideways
   // velocity, 2 m/s towards us, "passed" in our neighbour's lane.
@@ -702,6 +702,22 @@ TEST(Definitions, ThePassLaneIsWhereTheCarWasMeasuredNotWhereItWasCoasted) {
   for (FrameObs& f : frames)
     for (TrackObs& o : f.tracks) o.x = -6.5;
   EXPECT_EQ(check("overtake", 3.0, 5.5, frames, 1), DefinitionFailure::Holds);
+  // KITTI 00 with HOG: a parked car, measured standing, its velocity spoilt
+  // to 5.1 m/s our way over its missed frames and coasted at that through
+  // the whole interval: no car moving our way.
+  SynthCar parked;
+  parked.ahead = 25;
+  parked.speed = 0;
+  parked.x0 = parked.x1 = 3.5;
+  auto street = synthDrive(8, 10, 8, [](double) { return 0.0; }, {parked});
+  for (FrameObs& f : street)
+    for (TrackObs& o : f.tracks)
+      if (f.t > 2.0) {
+        o.predicted = f.t > 2.6;
+        o.matched = false;
+        o.vz = 5.1 - f.speed;
+      }
+  EXPECT_EQ(check("overtake", 3.0, 6.0, street, 1), DefinitionFailure::NotSameDirection);
 }
 
 TEST(Definitions, CutInEndsInTheLaneAheadMovingSideways) {
