@@ -222,25 +222,33 @@ TEST(PpdEvents, NothingInACruise) {
   EXPECT_TRUE(run.messages.empty());
 }
 
+// The bundled model with one event only, `event`, whose tree says yes to
+// every `anchor` sub-event (its end `end_offset` s after it), saved under
+// `file` in the temporary folder; returns its path.
+static std::string saveAlwaysYesModel(const char* event, const char* anchor, double end_offset, const char* file) {
+  ev::Model m = ev::Model::load(sourceRoot() + "/models/events-default.json");
+  m.events.clear();
+  ev::EventModel e;
+  e.name = event;
+  e.anchor = ev::subEventIndex(anchor);
+  e.end_offset = end_offset;
+  ev::Example yes;
+  yes.anchor.type = e.anchor;
+  yes.positive = true;
+  e.tree = ev::StrTree::batch({yes}, m.tree);
+  m.events.push_back(std::move(e));
+  const std::string path = tempPath(file);
+  m.save(path);
+  return path;
+}
+
 // The element reports only what satisfies its definition (docs/events.md,
 // "Checks at report time"): with a tree that says yes to every braking, a
 // stop is reported, clamped to the last frame although the model's offset
 // puts its end 3 s later, and steady freeway driving with a 2.85 m/s² dip
 // (solidWhiteRight's "sudden stop") is not.
 TEST(PpdEvents, ReportsOnlyWhatMeetsItsDefinition) {
-  ev::Model m = ev::Model::load(sourceRoot() + "/models/events-default.json");
-  m.events.clear();
-  ev::EventModel e;
-  e.name = "sudden-stop-vehicle";
-  e.anchor = ev::subEventIndex("decelerating");
-  e.end_offset = 3.0;
-  ev::Example yes;
-  yes.anchor.type = e.anchor;
-  yes.positive = true;
-  e.tree = ev::StrTree::batch({yes}, m.tree);
-  m.events.push_back(std::move(e));
-  const std::string path = tempPath("always-yes.json");
-  m.save(path);
+  const std::string path = saveAlwaysYesModel("sudden-stop-vehicle", "decelerating", 3.0, "always-yes.json");
   // From `v0` m/s, `accel(t)` m/s², 10 fps, never below standstill.
   auto drive = [](double seconds, double v0, double (*accel)(double)) {
     std::vector<ev::FrameObs> frames;
@@ -282,18 +290,7 @@ TEST(PpdEvents, ReportsOnlyWhatMeetsItsDefinition) {
 // one; a flat marking on the road at the same ranges, its box foreshortened,
 // is not, and neither is the car while the tracker only predicts it.
 TEST(PpdEvents, ANearCollisionIsWithAnUprightObjectTheTrackerSees) {
-  ev::Model m = ev::Model::load(sourceRoot() + "/models/events-default.json");
-  m.events.clear();
-  ev::EventModel e;
-  e.name = "near-collision";
-  e.anchor = ev::subEventIndex("closing-fast");
-  ev::Example yes;
-  yes.anchor.type = e.anchor;
-  yes.positive = true;
-  e.tree = ev::StrTree::batch({yes}, m.tree);
-  m.events.push_back(std::move(e));
-  const std::string path = tempPath("near-collision-yes.json");
-  m.save(path);
+  const std::string path = saveAlwaysYesModel("near-collision", "closing-fast", 0.0, "near-collision-yes.json");
   // 8 m/s towards a car standing 25 m ahead, 2.8 s at 10 fps, its box from
   // a 1000 px focal length: `h_of(z)` pixels tall, 1.8 m across.
   auto approach = [](double (*h_of)(double), bool matched_near) {
