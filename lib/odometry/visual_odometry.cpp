@@ -483,9 +483,9 @@ OdometryStep VisualOdometry::process(const cv::Mat& gray, double dt) {
       road_pitch_settled_ = std::abs(road_pitch_ - settle_ref_pitch_) < kSettledPitchChange;
       settle_ref_pitch_ = road_pitch_;
     }
+    // The fixed foreground is learnt from frames of a moving scene only.
+    bottom_edge_.update(gray);
   }
-  // The fixed foreground is learnt from frames of a moving scene only.
-  if (step.valid && !step.stationary) bottom_edge_.update(gray);
   step.yaw = -std::atan2(R(0, 2), R(2, 2));
   step.pitch = std::atan2(-R(1, 2), R(2, 2));
   std::swap(prev_, cur_);
