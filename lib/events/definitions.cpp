@@ -122,14 +122,6 @@ double longestRun(const std::deque<Sample>& all, std::size_t a, std::size_t b, d
   });
 }
 
-template <class Sample, class Value>
-double medianOf(const std::deque<Sample>& all, std::size_t a, std::size_t b, Value value) {
-  std::vector<double> v;
-  for (std::size_t i = a; i < b; i++) v.push_back(value(all[i]));
-  std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
-  return v[v.size() / 2];
-}
-
 // The samples of [a, b) a detection was matched in and, while they are
 // fewer than five, the last ones before it; all of [a, b) if there are none
 // (a track without boxes). What the tracker coasts is its last estimate
