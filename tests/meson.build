@@ -104,6 +104,7 @@ endif
 # clips with Range, and every way out of the clip folder.
 test('tool-diary-serve',
   executable('test-tool-diary-serve', 'tools/test_diary_serve.cpp', '../tools/serve/clip_files.cpp',
+    '../tools/serve/access.cpp', '../tools/serve/http_range.cpp',
     include_directories : include_directories('../tools'), dependencies : [libppd_diary_dep, gtest_dep]),
   env : test_env, protocol : 'gtest', timeout : 120, depends : [ppd_diary_exe])
 

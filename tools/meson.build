@@ -73,7 +73,8 @@ gio_dep = dependency('gio-2.0')
 gnome = import('gnome')
 viewer_resources = gnome.compile_resources('viewer-resources', 'viewer/viewer.gresource.xml',
   source_dir : 'viewer', c_name : 'ppd_viewer')
-ppd_serve_sources = files('serve/server.cpp', 'serve/api.cpp', 'serve/clip_files.cpp')
+ppd_serve_sources = files('serve/server.cpp', 'serve/api.cpp', 'serve/clip_files.cpp', 'serve/access.cpp',
+  'serve/http_range.cpp')
 
 ppd_diary_exe = executable('ppd-diary', 'ppd-diary.cpp', ppd_serve_sources, viewer_resources,
   dependencies : [libppd_diary_dep, soup_dep, gio_dep],

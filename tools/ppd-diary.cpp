@@ -8,6 +8,7 @@
 //   ppd-diary teach   [DIARY] --drive N --from S --to S --event NAME --output LABELS.json
 //                             [--trajectories METAS.jsonl] [--margin S] [--fps HZ]
 //   ppd-diary serve   [DIARY] [--port N] [--address IP] [--clips DIR]
+//                             [--allow-host NAME]... [--token-file FILE]
 //
 // DIARY defaults to diary.db. TIME is "YYYY-MM-DD[THH:MM[:SS]]" in local
 // time, with a trailing Z for UTC, or "@" and Unix seconds. The diary is
@@ -44,6 +45,8 @@ namespace {
                "       ppd-diary teach   [DIARY] --drive N --from S --to S --event NAME --output LABELS.json\n"
                "                                 [--trajectories METAS.jsonl] [--margin S] [--fps HZ]\n"
                "       ppd-diary serve   [DIARY] [--port N (8470)] [--address IP (127.0.0.1)] [--clips DIR]\n"
+               "                                 [--allow-host NAME]... [--token-file FILE]\n"
+               "                         (off loopback every request needs the token it prints)\n"
                "TIME: YYYY-MM-DD[THH:MM[:SS]] local time (Z: UTC) or @UNIX-SECONDS; DIARY: diary.db by default\n");
   std::exit(2);
 }
@@ -151,6 +154,8 @@ Options parse(int argc, char** argv) {
       o.serve.port = int(port);
     } else if (a == "--address") o.serve.address = value();
     else if (a == "--clips") o.serve.clips = value();
+    else if (a == "--allow-host") o.serve.allow_hosts.push_back(value());
+    else if (a == "--token-file") o.serve.token_file = value();
     else if (a == "--help" || a == "-h") usage();
     else if (!a.empty() && a[0] == '-') fail("unknown option " + a);
     else if (!have_diary) {

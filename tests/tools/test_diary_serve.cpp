@@ -4,8 +4,13 @@
 // before the server sees it. What is checked: loopback binding, the page
 // from the binary, the API against lib/diary's own queries, hostile names
 // returned verbatim and inert SQL, clips with Range and their types, and
-// every way out of the clip folder refused.
+// every way out of the clip folder refused; and what an attacker or a busy
+// page throws at it: thousands of ranges, numbers past 2^64, connections
+// opened and dropped by the thousand, a foreign Host, no access token. The
+// server runs with G_DEBUG=fatal-criticals, so a GLib critical is a crash.
+#include "serve/access.hpp"
 #include "serve/clip_files.hpp"
+#include "serve/http_range.hpp"
 
 #include "ppd/diary/diary.hpp"
 #include "ppd/json.hpp"
@@ -17,7 +22,9 @@
 #include <netinet/in.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -196,6 +203,8 @@ class ServeTest : public ::testing::Test {
     fs::create_symlink(d / "secret.webm", d / "clips" / "escape.webm");
     fs::create_symlink(d, d / "clips" / "escape-dir");
     fs::create_symlink("event-1.webm", d / "clips" / "alias.webm");  // inside: fine
+    // A GLib critical (libsoup's, on a range it cannot represent) aborts.
+    setenv("G_DEBUG", "fatal-criticals", 1);
     server_ = new Server(start({"--clips", (d / "clips").string()}));
   }
 
@@ -212,11 +221,13 @@ class ServeTest : public ::testing::Test {
     pid_t pid = -1;
     int port = 0;
     std::string url;
+    std::string token;  // from "open http://...?token=T", when it asks for one
     int exit_status = -1;
   };
 
-  // Starts `ppd-diary serve DIARY --port 0 ARGS...` and reads where it listens.
-  static Server start(const std::vector<std::string>& args) {
+  // Starts `ppd-diary serve DIARY --port 0 ARGS...` and reads where it
+  // listens (and, with `wants_token`, the token it prints).
+  static Server start(const std::vector<std::string>& args, bool wants_token = false) {
     Server s;
     const char* tool = std::getenv("PPD_DIARY");
     EXPECT_NE(tool, nullptr) << "PPD_DIARY (the ppd-diary tool) is not set";
@@ -237,7 +248,13 @@ class ServeTest : public ::testing::Test {
     close(out[1]);
     std::string text;
     // "... at http://ADDRESS:PORT/" once it listens.
-    auto parsed = [&text, &s]() {
+    auto parsed = [&text, &s, wants_token]() {
+      if (wants_token) {
+        const std::size_t t = text.find("?token=");
+        const std::size_t end = t == std::string::npos ? t : text.find('\n', t);
+        if (end == std::string::npos) return false;
+        s.token = text.substr(t + 7, end - t - 7);
+      }
       const std::size_t at = text.find("at http://");
       if (at == std::string::npos) return false;
       const std::size_t colon = text.find(':', at + 10), slash = text.find('/', at + 10);
@@ -258,6 +275,21 @@ class ServeTest : public ::testing::Test {
     close(out[0]);
     EXPECT_GT(s.port, 0) << "ppd-diary serve printed: " << text;
     return s;
+  }
+
+  static bool running(const Server& s) { return s.pid > 0 && waitpid(s.pid, nullptr, WNOHANG) == 0; }
+
+  // The server process's descriptors and its peak resident memory.
+  static int descriptors(const Server& s) {
+    const fs::directory_iterator fds("/proc/" + std::to_string(s.pid) + "/fd");
+    return int(std::distance(fs::begin(fds), fs::end(fds)));
+  }
+  static long peakKiB(const Server& s) {
+    std::ifstream status("/proc/" + std::to_string(s.pid) + "/status");
+    std::string line;
+    while (std::getline(status, line))
+      if (line.rfind("VmHWM:", 0) == 0) return std::atol(line.c_str() + 6);
+    return -1;
   }
 
   static void stop(Server& s) {
@@ -558,4 +590,202 @@ TEST_F(ServeTest, ReadOnlyMethodsAndLoopbackHostNamesOnly) {
                                     "GET /api/drives HTTP/1.1\r\nHost: localhost:" + std::to_string(port()) +
                                         "\r\nConnection: close\r\n\r\n");
   EXPECT_EQ(local.status, 200);
+  // Host names are case-insensitive.
+  EXPECT_EQ(rawRequest("127.0.0.1", port(),
+                       "GET /api/drives HTTP/1.1\r\nHost: LOCALHOST:" + std::to_string(port()) + "\r\n\r\n")
+                .status,
+            200);
+}
+
+TEST(ServeRange, OneByteRangeIsAnsweredAndEverythingElseRefusedOrIgnored) {
+  using Kind = serve::RangeAnswer::Kind;
+  auto kind = [](const char* h, std::uint64_t size) { return serve::answerRange(h, size).kind; };
+  serve::RangeAnswer a = serve::answerRange("bytes=100-1099", 10000);
+  EXPECT_EQ(a.kind, Kind::Partial);
+  EXPECT_EQ(a.first, 100u);
+  EXPECT_EQ(a.last, 1099u);
+  a = serve::answerRange("bytes=9000-99999", 10000);  // a last byte past the end means the end
+  EXPECT_EQ(a.last, 9999u);
+  a = serve::answerRange("bytes=-16", 10000);
+  EXPECT_EQ(a.first, 9984u);
+  a = serve::answerRange("bytes=-20000", 10000);  // more than there is: all of it
+  EXPECT_EQ(a.first, 0u);
+  EXPECT_EQ(a.last, 9999u);
+  a = serve::answerRange("BYTES = 5-", 10000);
+  EXPECT_EQ(a.kind, Kind::Whole) << "the unit is \"bytes=\" without spaces";
+  a = serve::answerRange("Bytes=5-", 10000);
+  EXPECT_EQ(a.kind, Kind::Partial);
+  // Past 2^64 saturates: a first byte that far is past the end, a last one is the end.
+  EXPECT_EQ(kind("bytes=99999999999999999999-", 10000), Kind::Unsatisfiable);
+  a = serve::answerRange("bytes=0-99999999999999999999", 10000);
+  EXPECT_EQ(a.kind, Kind::Partial);
+  EXPECT_EQ(a.last, 9999u);
+  EXPECT_EQ(kind("bytes=-99999999999999999999", 10000), Kind::Partial);
+  EXPECT_EQ(kind("bytes=10000-", 10000), Kind::Unsatisfiable);
+  EXPECT_EQ(kind("bytes=0-", 0), Kind::Unsatisfiable);
+  EXPECT_EQ(kind("bytes=-0", 10000), Kind::Unsatisfiable);
+  EXPECT_EQ(kind("bytes=0-1,5-6", 10000), Kind::Unsatisfiable) << "one range only";
+  EXPECT_EQ(kind("bytes=0-,", 10000), Kind::Unsatisfiable);
+  // Not a byte range: ignored, the whole file (RFC 9110 14.2).
+  EXPECT_EQ(kind(nullptr, 10000), Kind::Whole);
+  EXPECT_EQ(kind("items=0-5", 10000), Kind::Whole);
+  EXPECT_EQ(kind("bytes=5-2", 10000), Kind::Whole);
+  EXPECT_EQ(kind("bytes=a-5", 10000), Kind::Whole);
+  EXPECT_EQ(kind("bytes=5-x", 10000), Kind::Whole);
+  EXPECT_EQ(kind("bytes=-", 10000), Kind::Whole);
+  EXPECT_EQ(kind("bytes=+5-9", 10000), Kind::Whole);
+}
+
+TEST_F(ServeTest, ThousandsOfRangesOrHugeOnesAreOneSmallRefusal) {
+  const std::string size = std::to_string(webm_->size());
+  std::string many = "bytes=0-";
+  for (int i = 1; i < 5000; i++) many += ",0-";
+  ASSERT_GT(many.size(), 15000u);
+  Response r = get(port(), "/clips/event-1.webm", "Range: " + many + "\r\n");
+  EXPECT_EQ(r.status, 416);
+  EXPECT_EQ(r.headers["content-range"], "bytes */" + size);
+  EXPECT_LT(r.body.size(), 1000u) << "a multipart answer of every range";
+  Response huge = get(port(), "/clips/event-1.webm", "Range: bytes=99999999999999999999-\r\n");
+  EXPECT_EQ(huge.status, 416);
+  EXPECT_EQ(huge.headers["content-range"], "bytes */" + size);
+  Response to_end = get(port(), "/clips/event-1.webm", "Range: bytes=9990-99999999999999999999\r\n");
+  EXPECT_EQ(to_end.status, 206);
+  EXPECT_EQ(to_end.headers["content-range"], "bytes 9990-9999/" + size);
+  EXPECT_TRUE(to_end.body == webm_->substr(9990));
+  EXPECT_TRUE(get(port(), "/clips/event-1.webm", "Range: bytes=9-3\r\n").body == *webm_)
+      << "an invalid range is ignored: the whole clip";
+  EXPECT_TRUE(running(*server_)) << "the server died (a GLib critical is fatal here)";
+  // What libsoup used to build for those 5000 ranges was 3.7 GB.
+  EXPECT_LT(peakKiB(*server_), 200 * 1024) << "the server's peak resident memory";
+}
+
+TEST_F(ServeTest, ConnectionsTheClientDropsGiveTheirDescriptorsBack) {
+  const int before = descriptors(*server_);
+  for (int i = 0; i < 2000; i++) {
+    // Keep-alive, as a browser asks; the client reads the answer and hangs up.
+    const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_in sa{};
+    sa.sin_family = AF_INET;
+    sa.sin_port = htons(uint16_t(port()));
+    inet_pton(AF_INET, "127.0.0.1", &sa.sin_addr);
+    ASSERT_EQ(connect(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa), 0);
+    const std::string req = "GET /api/drives HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
+    ASSERT_EQ(send(fd, req.data(), req.size(), MSG_NOSIGNAL), ssize_t(req.size()));
+    std::string head;
+    char buf[4096];
+    while (head.find("\r\n\r\n") == std::string::npos) {
+      pollfd p{fd, POLLIN, 0};
+      ASSERT_GT(poll(&p, 1, 10000), 0) << "no answer to request " << i;
+      const ssize_t n = recv(fd, buf, sizeof buf, 0);
+      if (n <= 0) break;
+      head.append(buf, std::size_t(n));
+    }
+    ASSERT_EQ(head.rfind("HTTP/1.1 200", 0), 0u) << head;
+    close(fd);
+  }
+  // The server closes its side once it has answered; give it a moment to see the last ones.
+  int after = descriptors(*server_);
+  for (int i = 0; i < 50 && after > before + 5; i++) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    after = descriptors(*server_);
+  }
+  EXPECT_LE(after, before + 5) << "descriptors " << before << " before 2000 connections, " << after << " after";
+}
+
+TEST_F(ServeTest, ABurstOfAThousandConnectionsIsAllAnswered) {
+  constexpr int kConnections = 1000;
+  rlimit limit{};
+  getrlimit(RLIMIT_NOFILE, &limit);
+  if (limit.rlim_cur < kConnections + 100) {
+    limit.rlim_cur = std::min<rlim_t>(limit.rlim_max, kConnections + 100);
+    setrlimit(RLIMIT_NOFILE, &limit);
+  }
+  if (limit.rlim_cur < kConnections + 100) GTEST_SKIP() << "this process may open only " << limit.rlim_cur << " files";
+  sockaddr_in sa{};
+  sa.sin_family = AF_INET;
+  sa.sin_port = htons(uint16_t(port()));
+  inet_pton(AF_INET, "127.0.0.1", &sa.sin_addr);
+  std::vector<pollfd> fds;
+  std::vector<std::string> answers(kConnections);
+  std::vector<bool> sent(kConnections, false);
+  // All connecting at once, as many tabs or a page with many clips would.
+  for (int i = 0; i < kConnections; i++) {
+    const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+    ASSERT_GE(fd, 0);
+    connect(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa);
+    fds.push_back({fd, POLLOUT, 0});
+  }
+  const std::string req = "GET /api/drives HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
+  int open = kConnections;
+  // A hang guard, not a timing: the old server's backlog of 10 lost 292 of them.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (open > 0 && std::chrono::steady_clock::now() < deadline) {
+    if (poll(fds.data(), fds.size(), 500) <= 0) continue;
+    for (int i = 0; i < kConnections; i++) {
+      pollfd& p = fds[std::size_t(i)];
+      if (p.fd < 0 || !p.revents) continue;
+      if (!sent[std::size_t(i)] && (p.revents & POLLOUT)) {
+        sent[std::size_t(i)] = send(p.fd, req.data(), req.size(), MSG_NOSIGNAL) == ssize_t(req.size());
+        p.events = POLLIN;
+        continue;
+      }
+      char buf[4096];
+      const ssize_t n = recv(p.fd, buf, sizeof buf, 0);
+      if (n > 0) {
+        answers[std::size_t(i)].append(buf, std::size_t(n));
+        continue;
+      }
+      close(p.fd);
+      p.fd = -1;
+      open--;
+    }
+  }
+  int answered = 0;
+  for (pollfd& p : fds)
+    if (p.fd >= 0) close(p.fd);
+  for (const std::string& a : answers) answered += a.rfind("HTTP/1.1 200", 0) == 0;
+  EXPECT_EQ(answered, kConnections);
+}
+
+TEST_F(ServeTest, OffLoopbackTheHostCheckStaysAndEveryRequestNeedsTheToken) {
+  const fs::path token_file = *dir_ / "serve.token";
+  Server open = start({"--address", "0.0.0.0", "--clips", (*dir_ / "clips").string(), "--token-file",
+                       token_file.string(), "--allow-host", "diary.example"},
+                      true);
+  ASSERT_GT(open.port, 0);
+  ASSERT_GE(open.token.size(), 16u);
+  const std::string p = std::to_string(open.port);
+  auto request = [&](const std::string& target, const std::string& host, const std::string& extra = "") {
+    return rawRequest("127.0.0.1", open.port,
+                      "GET " + target + " HTTP/1.1\r\nHost: " + host + ":" + p + "\r\nConnection: close\r\n" +
+                          extra + "\r\n");
+  };
+  // Another site's name rebound to this machine is refused, token or not.
+  EXPECT_EQ(request("/api/drives", "evil.com").status, 403);
+  EXPECT_EQ(request("/api/drives?token=" + open.token, "evil.com").status, 403);
+  // This machine's names, without the token: 401; with it: the diary.
+  EXPECT_EQ(request("/api/drives", "LOCALHOST").status, 401);
+  EXPECT_EQ(request("/api/drives", "diary.example").status, 401);
+  EXPECT_EQ(request("/clips/event-1.webm", "127.0.0.1").status, 401);
+  EXPECT_EQ(request("/api/drives", "diary.example", "Cookie: ppd_token=" + open.token + "x\r\n").status, 401);
+  EXPECT_EQ(request("/api/drives", "diary.example", "Authorization: Bearer " + open.token + "\r\n").status, 200);
+  EXPECT_TRUE(request("/clips/event-1.webm", "127.0.0.1", "Cookie: a=1; ppd_token=" + open.token + "\r\n").body ==
+              *webm_);
+  // The printed address: the cookie is set and the page shown without the token in its URL.
+  Response first = request("/?token=" + open.token, "diary.example");
+  EXPECT_EQ(first.status, 303);
+  EXPECT_EQ(first.headers["location"], "/");
+  EXPECT_EQ(first.headers["set-cookie"], "ppd_token=" + open.token + "; Path=/; HttpOnly; SameSite=Strict");
+  Response api = request("/api/drives?token=" + open.token, "localhost");
+  EXPECT_EQ(api.status, 200) << "the token is no API parameter";
+  stop(open);
+  EXPECT_EQ(open.exit_status, 0);
+
+  // The token file is the owner's alone, and the next run keeps its token.
+  struct stat st {};
+  ASSERT_EQ(stat(token_file.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0600u);
+  Server again = start({"--address", "0.0.0.0", "--token-file", token_file.string()}, true);
+  EXPECT_EQ(again.token, open.token);
+  stop(again);
 }

@@ -1,7 +1,9 @@
 #include "server.hpp"
 
+#include "access.hpp"
 #include "api.hpp"
 #include "clip_files.hpp"
+#include "http_range.hpp"
 
 #include "ppd/diary/diary.hpp"
 #include "ppd/json.hpp"
@@ -10,11 +12,15 @@
 #include <libsoup/soup.h>
 
 #include <fcntl.h>
+#include <ifaddrs.h>
+#include <netinet/in.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <string>
 
@@ -36,8 +42,7 @@ struct Context {
   const diary::Diary* diary = nullptr;
   const ClipFolder* clips = nullptr;
   const DiaryApi* api = nullptr;
-  bool loopback_only = false;  // bound to a loopback address: Host must say so too
-  std::string bound_host;      // as a Host header spells it ("127.0.0.1", "[::1]")
+  AccessPolicy access;
 };
 
 void setText(SoupServerMessage* msg, guint status, const char* type, const std::string& body) {
@@ -59,22 +64,6 @@ std::string contentTypeOfResource(const std::string& name) {
   if (ext == ".svg") return "image/svg+xml";
   if (ext == ".png") return "image/png";
   return "application/octet-stream";
-}
-
-// A DNS-rebinding page reaches a loopback server under its own host name;
-// a server bound to loopback answers only requests addressed to loopback.
-bool hostAllowed(const Context& ctx, SoupServerMessage* msg) {
-  if (!ctx.loopback_only) return true;
-  const char* host = soup_message_headers_get_one(soup_server_message_get_request_headers(msg), "Host");
-  if (!host) return true;  // HTTP/1.0 without Host: not a browser's request
-  std::string name = host;
-  if (!name.empty() && name[0] == '[') {
-    const std::size_t close = name.find(']');
-    name = close == std::string::npos ? name : name.substr(0, close + 1);
-  } else if (const std::size_t colon = name.rfind(':'); colon != std::string::npos) {
-    name = name.substr(0, colon);
-  }
-  return name == "localhost" || name == ctx.bound_host || name == "127.0.0.1" || name == "[::1]";
 }
 
 void serveResource(SoupServerMessage* msg, const std::string& name) {
@@ -143,13 +132,37 @@ void serveClip(const Context& ctx, SoupServerMessage* msg, const std::string& en
   soup_message_headers_replace(headers, "Accept-Ranges", "bytes");
   // The clip recorder may rewrite a clip when a late event overlaps it.
   soup_message_headers_replace(headers, "Cache-Control", "no-cache");
-  soup_message_body_append_bytes(soup_server_message_get_response_body(msg), body);
+  // The range is answered here, and the header taken away so that libsoup
+  // does not answer it again from the whole body.
+  SoupMessageHeaders* request = soup_server_message_get_request_headers(msg);
+  const std::string range_header = soup_message_headers_get_one(request, "Range")
+                                       ? soup_message_headers_get_one(request, "Range") : "";
+  soup_message_headers_remove(request, "Range");
+  const std::uint64_t size = g_bytes_get_size(body);
+  const RangeAnswer range = answerRange(range_header.empty() ? nullptr : range_header.c_str(), size);
+  switch (range.kind) {
+    case RangeAnswer::Kind::Whole:
+      soup_message_body_append_bytes(soup_server_message_get_response_body(msg), body);
+      soup_server_message_set_status(msg, SOUP_STATUS_OK, nullptr);
+      break;
+    case RangeAnswer::Kind::Partial: {
+      GBytes* part = g_bytes_new_from_bytes(body, gsize(range.first), gsize(range.last - range.first + 1));
+      soup_message_body_append_bytes(soup_server_message_get_response_body(msg), part);
+      g_bytes_unref(part);
+      soup_message_headers_set_content_range(headers, goffset(range.first), goffset(range.last), goffset(size));
+      soup_server_message_set_status(msg, SOUP_STATUS_PARTIAL_CONTENT, nullptr);
+      break;
+    }
+    case RangeAnswer::Kind::Unsatisfiable:
+      soup_message_headers_replace(headers, "Content-Range", ("bytes */" + std::to_string(size)).c_str());
+      setError(msg, SOUP_STATUS_REQUESTED_RANGE_NOT_SATISFIABLE,
+               "one byte range within the clip's " + std::to_string(size) + " bytes");
+      break;
+  }
   g_bytes_unref(body);
-  // A whole body with 200: libsoup answers a Range request from it with 206
-  // (one range or multipart/byteranges) or 416, as browsers need to seek.
-  soup_server_message_set_status(msg, SOUP_STATUS_OK, nullptr);
 }
 
+// The API's parameters: everything but the access token.
 QueryParams queryParams(GHashTable* query) {
   QueryParams out;
   if (!query) return out;
@@ -157,8 +170,42 @@ QueryParams queryParams(GHashTable* query) {
   gpointer key, value;
   g_hash_table_iter_init(&it, query);
   while (g_hash_table_iter_next(&it, &key, &value))
-    out[static_cast<const char*>(key)] = value ? static_cast<const char*>(value) : "";
+    if (std::string(static_cast<const char*>(key)) != "token")
+      out[static_cast<const char*>(key)] = value ? static_cast<const char*>(value) : "";
   return out;
+}
+
+// Host and token, as access.hpp says. False when the request was answered
+// (refused, or sent on to the same page without the token in its URL).
+bool admitted(const Context& ctx, SoupServerMessage* msg, GHashTable* query, const std::string& path) {
+  SoupMessageHeaders* request = soup_server_message_get_request_headers(msg);
+  if (!ctx.access.hostAllowed(soup_message_headers_get_one(request, "Host"))) {
+    setError(msg, SOUP_STATUS_FORBIDDEN, "this server answers requests addressed to its own names only");
+    return false;
+  }
+  if (!ctx.access.needsToken()) return true;
+  const char* query_token = query ? static_cast<const char*>(g_hash_table_lookup(query, "token")) : nullptr;
+  if (!ctx.access.tokenAccepted(query_token, soup_message_headers_get_one(request, "Authorization"),
+                                soup_message_headers_get_one(request, "Cookie"))) {
+    soup_message_headers_replace(soup_server_message_get_response_headers(msg), "WWW-Authenticate", "Bearer");
+    setError(msg, SOUP_STATUS_UNAUTHORIZED,
+             "this diary needs its access token: open the address ppd-diary serve printed (…/?token=…)");
+    return false;
+  }
+  if (!query_token) return true;
+  // The token came in the URL: from now on the cookie carries it, and the
+  // page is shown at its address without it (out of the history and of
+  // anything shared from the address bar).
+  SoupMessageHeaders* headers = soup_server_message_get_response_headers(msg);
+  soup_message_headers_append(headers, "Set-Cookie",
+                              (std::string(AccessPolicy::kCookie) + "=" + ctx.access.token() +
+                               "; Path=/; HttpOnly; SameSite=Strict").c_str());
+  if (path == "/" || path == "/index.html") {
+    soup_message_headers_replace(headers, "Location", "/");
+    setText(msg, SOUP_STATUS_SEE_OTHER, "text/plain; charset=utf-8", "see /\n");
+    return false;
+  }
+  return true;
 }
 
 void handle(SoupServer*, SoupServerMessage* msg, const char*, GHashTable* query, gpointer data) {
@@ -167,6 +214,11 @@ void handle(SoupServer*, SoupServerMessage* msg, const char*, GHashTable* query,
   soup_message_headers_replace(headers, "X-Content-Type-Options", "nosniff");
   soup_message_headers_replace(headers, "Referrer-Policy", "no-referrer");
   soup_message_headers_replace(headers, "Cross-Origin-Resource-Policy", "same-origin");
+  // One request a connection. libsoup 3.2 never notices a keep-alive
+  // connection that the client closed (it stays in CLOSE-WAIT, a descriptor
+  // lost each time, fixed in 3.3); closing after every answer costs a local
+  // viewer one handshake a request and can never run out of descriptors.
+  soup_message_headers_replace(headers, "Connection", "close");
 
   const std::string method = soup_server_message_get_method(msg);
   if (method != "GET" && method != "HEAD") {
@@ -174,12 +226,9 @@ void handle(SoupServer*, SoupServerMessage* msg, const char*, GHashTable* query,
     setError(msg, SOUP_STATUS_METHOD_NOT_ALLOWED, "the diary is read-only: GET and HEAD only");
     return;
   }
-  if (!hostAllowed(ctx, msg)) {
-    setError(msg, SOUP_STATUS_FORBIDDEN, "this server answers requests to a loopback address only");
-    return;
-  }
   // As it came, percent-encoded: decoding is the clip lookup's, per segment.
   const std::string path = g_uri_get_path(soup_server_message_get_uri(msg));
+  if (!admitted(ctx, msg, query, path)) return;
   try {
     if (path == "/" || path == "/index.html") {
       serveResource(msg, "index.html");
@@ -210,6 +259,94 @@ gboolean quit(gpointer loop) {
   return G_SOURCE_CONTINUE;
 }
 
+// As a Host header spells an address: IPv6 in brackets.
+std::string hostSpelling(GInetAddress* address) {
+  gchar* text = g_inet_address_to_string(address);
+  std::string out = text;
+  g_free(text);
+  return g_inet_address_get_family(address) == G_SOCKET_FAMILY_IPV6 ? "[" + out + "]" : out;
+}
+
+// The names a request to this server may carry in Host: loopback's, the
+// address it listens on (every interface's when it listens on all), this
+// machine's name, and what the user added.
+void allowOwnNames(AccessPolicy& access, GInetAddress* bound, const std::vector<std::string>& extra) {
+  for (const char* name : {"localhost", "127.0.0.1", "[::1]"}) access.allowHost(name);
+  access.allowHost(hostSpelling(bound));
+  for (const std::string& name : extra) access.allowHost(name);
+  if (g_inet_address_get_is_loopback(bound)) return;
+  const std::string host = g_get_host_name();
+  access.allowHost(host);
+  access.allowHost(host + ".local");
+  if (!g_inet_address_get_is_any(bound)) return;
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) != 0) return;
+  for (const ifaddrs* a = list; a; a = a->ifa_next) {
+    if (!a->ifa_addr || (a->ifa_addr->sa_family != AF_INET && a->ifa_addr->sa_family != AF_INET6)) continue;
+    GSocketAddress* sa = g_socket_address_new_from_native(a->ifa_addr,
+        a->ifa_addr->sa_family == AF_INET ? sizeof(sockaddr_in) : sizeof(sockaddr_in6));
+    if (!sa) continue;
+    access.allowHost(hostSpelling(g_inet_socket_address_get_address(G_INET_SOCKET_ADDRESS(sa))));
+    g_object_unref(sa);
+  }
+  freeifaddrs(list);
+}
+
+// The token a server off loopback asks for: the one kept in `file` (made
+// there, readable by its owner only, when it does not exist yet), or a new
+// one for this run. "" and an error message when the file cannot serve.
+std::string accessToken(const std::string& file, std::string* error) {
+  if (file.empty()) return newToken();
+  if (fs::exists(file)) {
+    std::ifstream in(file);
+    std::string token;
+    std::getline(in, token);
+    while (!token.empty() && (token.back() == '\r' || token.back() == ' ')) token.pop_back();
+    if (token.size() < 16 || token.find_first_of(" ;,\t") != std::string::npos) {
+      *error = "the token in " + file + " is shorter than 16 characters or has spaces, ';' or ','";
+      return "";
+    }
+    return token;
+  }
+  const std::string token = newToken();
+  const int fd = open(file.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+  const std::string line = token + "\n";
+  if (fd < 0 || write(fd, line.data(), line.size()) != ssize_t(line.size())) {
+    if (fd >= 0) close(fd);
+    *error = "cannot write the token to " + file;
+    return "";
+  }
+  close(fd);
+  return token;
+}
+
+// A listening socket with room for a burst of connections: GSocket's own
+// backlog is 10, and a page that opens many at once (or many pages) then
+// sees connections time out.
+GSocket* listeningSocket(GInetAddress* address, int port, GError** error) {
+  GSocket* socket = g_socket_new(g_inet_address_get_family(address), G_SOCKET_TYPE_STREAM,
+                                 G_SOCKET_PROTOCOL_TCP, error);
+  if (!socket) return nullptr;
+  g_socket_set_listen_backlog(socket, 4096);  // the kernel caps it at net.core.somaxconn
+  GSocketAddress* socket_address = g_inet_socket_address_new(address, guint16(port));
+  const gboolean ok = g_socket_bind(socket, socket_address, TRUE, error) && g_socket_listen(socket, error);
+  g_object_unref(socket_address);
+  if (!ok) {
+    g_object_unref(socket);
+    return nullptr;
+  }
+  return socket;
+}
+
+// Every open connection is a descriptor: take all the system allows.
+void raiseDescriptorLimit() {
+  rlimit limit{};
+  if (getrlimit(RLIMIT_NOFILE, &limit) == 0 && limit.rlim_cur < limit.rlim_max) {
+    limit.rlim_cur = limit.rlim_max;
+    setrlimit(RLIMIT_NOFILE, &limit);
+  }
+}
+
 }  // namespace
 
 int serveDiary(const ServeOptions& o) {
@@ -224,7 +361,7 @@ int serveDiary(const ServeOptions& o) {
     return 2;
   }
   const bool loopback = g_inet_address_get_is_loopback(address);
-  const bool ipv6 = g_inet_address_get_family(address) == G_SOCKET_FAMILY_IPV6;
+  const bool every_interface = g_inet_address_get_is_any(address);
 
   const diary::Diary diary(o.diary, diary::Diary::Mode::ReadOnly);
   const fs::path diary_dir = fs::absolute(o.diary).parent_path();
@@ -236,19 +373,31 @@ int serveDiary(const ServeOptions& o) {
   ctx.diary = &diary;
   ctx.clips = &clips;
   ctx.api = &api;
-  ctx.loopback_only = loopback;
-  ctx.bound_host = ipv6 ? "[" + o.address + "]" : o.address;
+  allowOwnNames(ctx.access, address, o.allow_hosts);
+  if (!loopback || !o.token_file.empty()) {
+    std::string error;
+    const std::string token = accessToken(o.token_file, &error);
+    if (token.empty()) {
+      std::fprintf(stderr, "ppd-diary: %s\n", error.c_str());
+      g_object_unref(address);
+      return 1;
+    }
+    ctx.access.requireToken(token);
+  }
+  raiseDescriptorLimit();
 
   SoupServer* server = soup_server_new("server-header", "ppd-diary", nullptr);
   soup_server_add_handler(server, nullptr, handle, &ctx, nullptr);
-  GSocketAddress* socket_address = g_inet_socket_address_new(address, guint16(o.port));
-  g_object_unref(address);
   GError* error = nullptr;
-  const gboolean listening = soup_server_listen(server, socket_address, SoupServerListenOptions(0), &error);
-  g_object_unref(socket_address);
+  GSocket* socket = listeningSocket(address, o.port, &error);
+  const std::string bound_host = hostSpelling(address);
+  g_object_unref(address);
+  const gboolean listening = socket && soup_server_listen_socket(server, socket, SoupServerListenOptions(0), &error);
+  if (socket) g_object_unref(socket);
   if (!listening) {
-    std::fprintf(stderr, "ppd-diary: cannot listen on %s port %d: %s\n", o.address.c_str(), o.port, error->message);
-    g_error_free(error);
+    std::fprintf(stderr, "ppd-diary: cannot listen on %s port %d: %s\n", o.address.c_str(), o.port,
+                 error ? error->message : "unknown error");
+    if (error) g_error_free(error);
     g_object_unref(server);
     return 1;
   }
@@ -258,13 +407,19 @@ int serveDiary(const ServeOptions& o) {
   if (uris) port = guint(g_uri_get_port(static_cast<GUri*>(uris->data)));
   g_slist_free_full(uris, reinterpret_cast<GDestroyNotify>(g_uri_unref));
 
-  std::printf("serving %s at http://%s:%u/\n", o.diary.c_str(), ctx.bound_host.c_str(), port);
+  std::printf("serving %s at http://%s:%u/\n", o.diary.c_str(), bound_host.c_str(), port);
   if (clips.exists())
     std::printf("clips from %s\n", clips.root().c_str());
   else
     std::printf("no clip folder at %s: events play no video (--clips DIR)\n", clips_dir.c_str());
-  if (!loopback) std::printf("warning: listening on %s, not loopback: anyone who reaches it reads the diary\n",
-                             o.address.c_str());
+  if (ctx.access.needsToken()) {
+    const std::string host = every_interface ? g_get_host_name() : bound_host;
+    std::printf("open http://%s:%u/?token=%s\n", host.c_str(), port, ctx.access.token().c_str());
+    if (o.token_file.empty())
+      std::printf("(every request needs that token; a new one each run, --token-file FILE keeps one)\n");
+    else
+      std::printf("(every request needs that token, kept in %s)\n", o.token_file.c_str());
+  }
   std::fflush(stdout);
 
   GMainLoop* loop = g_main_loop_new(nullptr, FALSE);

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace ppd::serve {
 
@@ -13,6 +14,12 @@ struct ServeOptions {
   std::string address = "127.0.0.1";
   int port = 8470;    // 0: any free port (printed)
   std::string clips;  // "" : the folder "clips" beside the diary
+  // Names besides this machine's own that a request's Host may carry (the
+  // name a router or DNS gives the machine), for a server off loopback.
+  std::vector<std::string> allow_hosts;
+  // Where the access token is kept ("" : a new one each run). Off loopback
+  // a token is always needed; with a file, on loopback too.
+  std::string token_file;
 };
 
 // Serves until SIGINT or SIGTERM; prints "serving DIARY at http://ADDRESS:PORT/"
