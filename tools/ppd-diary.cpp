@@ -18,6 +18,9 @@
 #include "serve/server.hpp"
 
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -28,6 +31,8 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 using namespace ppd;
 using namespace ppd::diary;
@@ -56,15 +61,35 @@ namespace {
   std::exit(1);
 }
 
-double number(const std::string& opt, const std::string& v) {
+// Every number on the command line is read whole and checked against what
+// it can mean; the error names the option.
+double number(const std::string& opt, const std::string& v, double min = -HUGE_VAL, double max = HUGE_VAL,
+              const char* what = "a number") {
   char* end = nullptr;
+  errno = 0;
   const double d = std::strtod(v.c_str(), &end);
-  if (v.empty() || *end || !std::isfinite(d)) fail(opt + " takes a number, not \"" + v + "\"");
+  if (v.empty() || *end || std::isspace(static_cast<unsigned char>(v[0])) || !std::isfinite(d) || errno == ERANGE)
+    fail(opt + " takes " + what + ", not \"" + v + "\"");
+  if (d < min || d > max) fail(opt + " takes " + what + ", not " + v);
   return d;
 }
 
+int64_t integer(const std::string& opt, const std::string& v, int64_t min, int64_t max, const char* what) {
+  char* end = nullptr;
+  errno = 0;
+  const long long n = std::strtoll(v.c_str(), &end, 10);
+  if (v.empty() || *end || !std::isdigit(static_cast<unsigned char>(v[0])) || errno == ERANGE || n < min || n > max)
+    fail(opt + " takes " + what + ", not \"" + v + "\"");
+  return n;
+}
+
+// Nanoseconds since 1970 in 64 bits reach the year 2262.
+constexpr double kMaxWallSeconds = 9.2e9;
+
 int64_t wallTime(const std::string& opt, const std::string& v) {
-  if (!v.empty() && v[0] == '@') return int64_t(std::llround(number(opt, v.substr(1)) * 1e9));
+  if (!v.empty() && v[0] == '@')
+    return int64_t(std::llround(number(opt, v.substr(1), -kMaxWallSeconds, kMaxWallSeconds,
+                                       "@ and Unix seconds within the years 1678-2262") * 1e9));
   std::tm tm{};
   tm.tm_isdst = -1;
   std::string text = v;
@@ -79,9 +104,13 @@ int64_t wallTime(const std::string& opt, const std::string& v) {
     rest = nullptr;
   }
   if (!rest) fail(opt + " takes YYYY-MM-DD[THH:MM[:SS]][Z] or @SECONDS, not \"" + v + "\"");
+  const std::tm asked = tm;
   const std::time_t t = utc ? timegm(&tm) : std::mktime(&tm);
-  // Nanoseconds in 64 bits reach the year 2262.
-  if (t < -9200000000LL || t > 9200000000LL) fail(opt + " is out of range: " + v);
+  // mktime carries 2026-02-30 into March: a day the calendar does not have
+  // comes back changed.
+  if (tm.tm_year != asked.tm_year || tm.tm_mon != asked.tm_mon || tm.tm_mday != asked.tm_mday || asked.tm_sec > 59)
+    fail(opt + ": there is no such date or time as " + v);
+  if (t < -kMaxWallSeconds || t > kMaxWallSeconds) fail(opt + " is out of range (years 1678-2262): " + v);
   return int64_t(t) * 1000000000;
 }
 
@@ -131,28 +160,26 @@ Options parse(int argc, char** argv) {
       if (i + 1 >= argc) fail(a + " needs a value");
       return argv[++i];
     };
-    if (a == "--drive") o.filter.drive_id = int64_t(number(a, value()));
+    if (a == "--drive") o.filter.drive_id = integer(a, value(), 1, INT64_MAX, "a drive's number (1, 2, ...)");
     else if (a == "--type") o.filter.type = value();
     else if (a == "--from") o.from_text = value();
     else if (a == "--to") o.to_text = value();
-    else if (a == "--min-speed") o.filter.min_speed = number(a, value()) / 3.6;
+    else if (a == "--min-speed") o.filter.min_speed = number(a, value(), 0, 1000, "a speed in km/h, 0 to 1000") / 3.6;
     else if (a == "--near") {
       const std::string v = value();
       const auto comma = v.find(',');
       if (comma == std::string::npos) fail("--near takes X,Z in metres");
-      near = std::make_pair(number(a, v.substr(0, comma)), number(a, v.substr(comma + 1)));
-    } else if (a == "--radius") o.radius = number(a, value());
+      near = std::make_pair(number(a, v.substr(0, comma), -1e8, 1e8, "X,Z in metres"),
+                            number(a, v.substr(comma + 1), -1e8, 1e8, "X,Z in metres"));
+    } else if (a == "--radius") o.radius = number(a, value(), 0, 1e8, "a distance in metres, 0 or more");
     else if (a == "--format") o.format = value();
     else if (a == "--output") o.output = value();
     else if (a == "--event") o.event = value();
     else if (a == "--trajectories") o.trajectories = value();
-    else if (a == "--margin") o.margin = number(a, value());
-    else if (a == "--fps") o.fps = number(a, value());
-    else if (a == "--port") {
-      const double port = number(a, value());
-      if (port < 0 || port > 65535 || port != std::floor(port)) fail("--port takes 0 to 65535");
-      o.serve.port = int(port);
-    } else if (a == "--address") o.serve.address = value();
+    else if (a == "--margin") o.margin = number(a, value(), 0, 3600, "seconds from 0 to 3600");
+    else if (a == "--fps") o.fps = number(a, value(), 0.1, 1000, "frames a second, 0.1 to 1000");
+    else if (a == "--port") o.serve.port = int(integer(a, value(), 0, 65535, "a port, 0 to 65535"));
+    else if (a == "--address") o.serve.address = value();
     else if (a == "--clips") o.serve.clips = value();
     else if (a == "--allow-host") o.serve.allow_hosts.push_back(value());
     else if (a == "--token-file") o.serve.token_file = value();
@@ -164,13 +191,13 @@ Options parse(int argc, char** argv) {
     } else usage();
   }
   if (near) {
-    if (!o.radius || *o.radius < 0) fail("--near needs --radius M");
+    if (!o.radius) fail("--near needs --radius M");
     o.filter.near = Place{near->first, near->second, *o.radius};
   } else if (o.radius) fail("--radius goes with --near X,Z");
   if (o.command == "teach") {
     // Drive seconds here: the interval to label, as ppd-train takes it.
-    if (!o.from_text.empty()) o.from_s = number("--from", o.from_text);
-    if (!o.to_text.empty()) o.to_s = number("--to", o.to_text);
+    if (!o.from_text.empty()) o.from_s = number("--from", o.from_text, 0, 1e7, "seconds into the drive");
+    if (!o.to_text.empty()) o.to_s = number("--to", o.to_text, 0, 1e7, "seconds into the drive");
   } else {
     if (!o.from_text.empty()) o.filter.from_wall_ns = wallTime("--from", o.from_text);
     if (!o.to_text.empty()) o.filter.to_wall_ns = wallTime("--to", o.to_text);
@@ -212,14 +239,53 @@ void printSummary(const char* title, const Summary& s) {
   if (s.gaps > 0) std::printf("  gaps %d: %s without video (not counted above)\n", s.gaps, duration(s.gap_time).c_str());
 }
 
+// An output file may not be the diary, its journal, or any SQLite
+// database: an export or a labels file written there would destroy it.
+void refuseToOverwriteADatabase(const std::string& output, const std::string& diary) {
+  std::error_code ec;
+  const fs::path out = fs::absolute(output, ec).lexically_normal();
+  const fs::path db = fs::absolute(diary, ec).lexically_normal();
+  for (const char* suffix : {"", "-wal", "-shm", "-journal"}) {
+    const fs::path part = db.string() + suffix;
+    if (out == part || (fs::exists(out, ec) && fs::exists(part, ec) && fs::equivalent(out, part, ec)))
+      fail("will not write over the diary" + std::string(*suffix ? "'s journal " : " ") + output +
+           ": give another --output");
+  }
+  if (fs::is_directory(out, ec)) fail(output + " is a folder: give a file name for --output");
+  std::ifstream in(out, std::ios::binary);
+  char magic[16] = {};
+  if (in && in.read(magic, sizeof magic) && std::string(magic, sizeof magic) == std::string("SQLite format 3\0", 16))
+    fail("will not write over " + output + ": it is an SQLite database");
+}
+
+// Written beside the target and renamed over it: a failure leaves the old
+// file (or none), never half of the new one.
+void writeFileAtomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".ppd-tmp-" + std::to_string(getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out << text;
+    if (!out.flush()) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      fail("cannot write " + path);
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    fail("cannot write " + path + ": " + ec.message());
+  }
+}
+
 void writeOut(const Options& o, const std::string& text) {
   if (o.output.empty()) {
     std::fwrite(text.data(), 1, text.size(), stdout);
     return;
   }
-  std::ofstream out(o.output, std::ios::binary);
-  out << text;
-  if (!out.flush()) fail("cannot write " + o.output);
+  refuseToOverwriteADatabase(o.output, o.diary);
+  writeFileAtomically(o.output, text);
 }
 
 // The stored trajectory around a marked interval, as ppdmetadump records at
@@ -290,12 +356,31 @@ void writeTrajectories(const std::string& path, const std::vector<TrajectorySamp
   if (!out.flush()) fail("cannot write " + path);
 }
 
+// The labels already in `path` (none when it does not exist yet).
+Json existingLabels(const std::string& path) {
+  Json all = Json::array();
+  std::ifstream in(path);
+  if (!in) return all;
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  try {
+    Json old = Json::parse(text);
+    if (!old.isArray()) fail(path + " exists and is not a JSON list of labels");
+    all = old;
+  } catch (const JsonError&) {
+    fail(path + " exists and is not a JSON list of labels");
+  }
+  return all;
+}
+
 int teach(const Diary& d, const Options& o) {
   if (!o.filter.drive_id || !o.from_s || !o.to_s || o.event.empty() || o.output.empty())
     fail("teach needs --drive N --from S --to S --event NAME --output LABELS.json");
   if (!(*o.to_s > *o.from_s)) fail("teach: --to must be after --from");
   const std::optional<Drive> drive = d.drive(*o.filter.drive_id);
   if (!drive) fail("no drive " + std::to_string(*o.filter.drive_id) + " in " + d.path());
+  // Everything that can refuse is checked before anything is written.
+  refuseToOverwriteADatabase(o.output, o.diary);
+  Json all = existingLabels(o.output);
   Json label = Json::object();
   std::string traj_path = o.trajectories;
   if (traj_path.empty()) {
@@ -307,8 +392,15 @@ int teach(const Diary& d, const Options& o) {
     if (*o.from_s < traj.front().t || *o.to_s > traj.back().t)
       fail("the interval is outside the drive's trajectory (" + std::to_string(traj.front().t) + " to " +
            std::to_string(traj.back().t) + " s)");
-    fs::path out = fs::path(o.output);
-    traj_path = (out.parent_path() / (out.stem().string() + ".trajectories.jsonl")).string();
+    // One trajectory file per label, named by its number, so that a second
+    // label in the same file never replaces what the first one points at.
+    const fs::path out = fs::path(o.output);
+    for (std::size_t n = all.size() + 1;; n++) {
+      traj_path = (out.parent_path() / (out.stem().string() + "." + std::to_string(n) + ".trajectories.jsonl"))
+                      .string();
+      if (!fs::exists(traj_path)) break;
+    }
+    refuseToOverwriteADatabase(traj_path, o.diary);
     writeTrajectories(traj_path, traj, d.tracks(drive->id), from, to, o.fps);
   }
   // ppd-train resolves a relative path from the labels file's folder.
@@ -321,22 +413,11 @@ int teach(const Diary& d, const Options& o) {
   label["start"] = *o.from_s;
   label["end"] = *o.to_s;
   // Appends to an existing labels file, so that several marks teach together.
-  Json all = Json::array();
-  if (std::ifstream in(o.output); in) {
-    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    try {
-      Json old = Json::parse(text);
-      if (old.isArray()) all = old;
-    } catch (const JsonError&) {
-      fail(o.output + " exists and is not a JSON list of labels");
-    }
-  }
   all.push(std::move(label));
-  std::ofstream out(o.output);
-  out << all.dump() << "\n";
-  if (!out.flush()) fail("cannot write " + o.output);
+  writeFileAtomically(o.output, all.dump() + "\n");
   std::printf("labelled %s from %.2f to %.2f s of drive %lld in %s (%zu labels); teach it with:\n"
-              "  ppd-train --model MODEL.json %s\n",
+              "  ppd-train --model my-events.json %s\n"
+              "(a new my-events.json starts from the bundled model), then run ppdevents model=my-events.json\n",
               o.event.c_str(), *o.from_s, *o.to_s, (long long)drive->id, o.output.c_str(), all.size(),
               o.output.c_str());
   return 0;

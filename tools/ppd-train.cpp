@@ -12,8 +12,9 @@
 // through the chain from that drive; times in seconds of the drive; relative
 // paths from the labels file). Intervals of one source are one clip;
 // everything in a clip that is not labelled is a negative.
-// The model is updated in place (or written to --output); without --model
-// the bundled default model is the start.
+// The model is updated in place (or written to --output); without --model,
+// or with a --model that does not exist yet, the bundled default model is
+// the start, and it is never written over unless --output names it.
 //
 // Build a model from the scenario library (how models/events-default.json is made):
 //   ppd-train --library scenarios --output models/events-default.json
@@ -59,7 +60,7 @@ std::string defaultModel() {
     const fs::path p = fs::path(dir) / "events-default.json";
     if (fs::exists(p)) return p.string();
   }
-  fail("no --model given and the bundled events model is missing");
+  fail("the bundled events model (events-default.json) is missing: give --model FILE");
 }
 
 int fromLibrary(const std::string& dir, const std::string& output, int occurrences, int sub_clips, uint64_t seed,
@@ -117,9 +118,19 @@ int main(int argc, char** argv) {
       return fromLibrary(library, output, occurrences, sub_clips, seed, fps, noise);
     }
     if (labels_path.empty()) usage();
-    if (model_path.empty()) model_path = defaultModel();
+    // The bundled model is a start, never written over unless asked by name
+    // (--output); a --model that does not exist yet is a new model that
+    // starts from it.
+    if (model_path.empty() && output.empty())
+      fail("say where the taught model goes: --output FILE, or --model FILE to update (or start) your own; "
+           "the bundled model is not written over");
+    std::string start_path = model_path;
+    if (model_path.empty() || !fs::exists(model_path)) {
+      start_path = defaultModel();
+      if (!model_path.empty()) std::printf("%s is new: starting it from the bundled model\n", model_path.c_str());
+    }
     if (output.empty()) output = model_path;
-    Model model = Model::load(model_path);
+    Model model = Model::load(start_path);
 
     std::ifstream in(labels_path);
     if (!in) fail("cannot read " + labels_path);

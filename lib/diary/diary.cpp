@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <cmath>
 #include <functional>
 #include <string>
@@ -172,6 +173,11 @@ int64_t scaled(double v, double per_unit) { return std::llround(v * per_unit); }
 }  // namespace
 
 Diary::Diary(const std::string& path, Mode mode, int64_t max_bytes) : path_(path), mode_(mode) {
+  // SQLite opens a folder and fails on the first read with "disk I/O error".
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw DiaryError(DiaryError::Kind::Io, path + " is a folder, not a diary file (for example " +
+                                               (std::filesystem::path(path) / "diary.db").string() + ")");
   const int flags = mode == Mode::ReadOnly ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
   const int rc = sqlite3_open_v2(path.c_str(), &db_, flags | SQLITE_OPEN_NOMUTEX, nullptr);
   if (rc != SQLITE_OK) {
@@ -305,6 +311,9 @@ int Diary::verifyFile() const {
   }
   if ((v == 0 && tables > 0) || (v > 0 && app != kApplicationId))
     throw DiaryError(DiaryError::Kind::Corrupt, path_ + " is an SQLite database but not a ppd diary");
+  if (v < 0)
+    throw DiaryError(DiaryError::Kind::Corrupt, path_ + ": diary schema " + std::to_string(v) +
+                                                    " is no version ppd ever wrote; the file is left as it is");
   if (v > kSchemaVersion)
     throw DiaryError(DiaryError::Kind::NewerSchema,
                      path_ + ": diary schema " + std::to_string(v) + " is newer than this program knows (" +

@@ -742,3 +742,119 @@ TEST(PpdDiaryCommand, ListsSearchesSummarisesExportsAndTeaches) {
   EXPECT_EQ(rc, 0) << out;
   EXPECT_NE(out.find("hard-braking"), std::string::npos) << out;
 }
+
+namespace {
+
+std::string bytesOf(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+std::vector<std::string> filesIn(const std::string& folder) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(folder)) out.push_back(e.path().filename().string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace
+
+// Issue 27's command-line faults: numbers and dates read strictly with an
+// error naming the option, no export or label written over a database, a
+// refused command leaving no file behind, and the trainer never writing
+// over the bundled model unasked. `timeout` turns the old spin of
+// `--fps -1` into a failure instead of a hang.
+TEST(PpdDiaryCommand, RefusesWhatItCannotMeanAndNeverWritesOverADiary) {
+  const char* tool = std::getenv("PPD_DIARY");
+  const char* train = std::getenv("PPD_TRAIN");
+  ASSERT_NE(tool, nullptr) << "PPD_DIARY (the ppd-diary tool) is not set";
+  ASSERT_NE(train, nullptr);
+  const ev::ObservedClip clip = ev::observeScenario(scenario("sudden-stop-vehicle"), 7, ev::NoiseModel(), 10);
+  const std::string path = tempPath("diary.db");
+  const std::string folder = fs::path(path).parent_path().string();
+  ASSERT_FALSE(feed("ppdevents ! ppddiarysink location=" + path, clip.frames).empty());
+  { diary::Diary fold(path); }  // the WAL folded in: the file alone is the diary
+  const std::string diary = "timeout 20 " + std::string(tool) + " ";
+  const std::string before = bytesOf(path);
+  int rc = -1;
+
+  // An export never replaces the diary, nor any other SQLite database.
+  std::string out = run(diary + "export " + path + " --format json --output " + path + " 2>&1", rc);
+  EXPECT_EQ(rc, 1) << out;
+  EXPECT_NE(out.find("will not write over the diary"), std::string::npos) << out;
+  const std::string other = folder + "/other.db";
+  { diary::Diary make(other); }
+  const std::string other_before = bytesOf(other);
+  out = run(diary + "export " + path + " --format csv --output " + other + " 2>&1", rc);
+  EXPECT_EQ(rc, 1) << out;
+  EXPECT_TRUE(bytesOf(other) == other_before);
+  out = run(diary + "export " + path + " --format json --output " + folder + "/events.json 2>&1", rc);
+  EXPECT_EQ(rc, 0) << out;
+  EXPECT_EQ(Json::parse(bytesOf(folder + "/events.json")).isArray(), true);
+
+  // Every number and date strictly, the option named.
+  struct Refusal {
+    std::string args, says;
+  };
+  const std::string teach = "teach " + path + " --event x --output " + folder + "/l.json --from 1 --to 2 ";
+  for (const Refusal& r : std::vector<Refusal>{
+           {teach + "--drive 1 --fps -1", "--fps"},
+           {teach + "--drive 1 --fps 0", "--fps"},
+           {teach + "--drive 1.7", "--drive"},
+           {teach + "--drive 1e30", "--drive"},
+           {teach + "--drive 1 --margin -3", "--margin"},
+           {"search " + path + " --from 2026-02-30", "no such date"},
+           {"search " + path + " --from 2026-04-31T10:00", "no such date"},
+           {"search " + path + " --from @1e300", "--from"},
+           {"search " + path + " --to @nan", "--to"},
+           {"search " + path + " --near 0,0 --radius -5", "--radius takes a distance"},
+           {"search " + path + " --min-speed -1", "--min-speed"},
+           {"serve " + path + " --port 80.5", "--port"},
+       }) {
+    out = run(diary + r.args + " 2>&1", rc);
+    EXPECT_EQ(rc, 1) << r.args << ": " << out;
+    EXPECT_NE(out.find(r.says), std::string::npos) << r.args << ": " << out;
+  }
+  EXPECT_FALSE(fs::exists(folder + "/l.json"));
+
+  // A folder for the diary says so.
+  out = run(diary + "list " + folder + " 2>&1", rc);
+  EXPECT_EQ(rc, 1);
+  EXPECT_NE(out.find("is a folder"), std::string::npos) << out;
+
+  // teach twice into one labels file: two trajectory files, the first one
+  // left as the first label wrote it; a refused teach leaves no file.
+  const std::string labels = folder + "/marks.json";
+  out = run(diary + "teach " + path + " --drive 1 --event a --from 1 --to 3 --output " + labels + " 2>&1", rc);
+  ASSERT_EQ(rc, 0) << out;
+  const Json first = Json::parse(bytesOf(labels));
+  const std::string first_traj = folder + "/" + first.asArray()[0].find("trajectories")->asString();
+  const std::string first_bytes = bytesOf(first_traj);
+  ASSERT_FALSE(first_bytes.empty());
+  out = run(diary + "teach " + path + " --drive 1 --event b --from 4 --to 6 --output " + labels + " 2>&1", rc);
+  ASSERT_EQ(rc, 0) << out;
+  const Json both = Json::parse(bytesOf(labels));
+  ASSERT_EQ(both.size(), 2u);
+  EXPECT_NE(both.asArray()[1].find("trajectories")->asString(), both.asArray()[0].find("trajectories")->asString());
+  EXPECT_TRUE(bytesOf(first_traj) == first_bytes) << "the first label's trajectory was rewritten";
+  const std::vector<std::string> files = filesIn(folder);
+  out = run(diary + "teach " + path + " --drive 1 --event c --from 1 --to 3 --output " + path + " 2>&1", rc);
+  EXPECT_EQ(rc, 1) << out;
+  EXPECT_EQ(filesIn(folder), files) << "a refused teach left a file";
+  EXPECT_TRUE(bytesOf(path) == before) << "the diary changed";
+
+  // The trainer: no model and no output is refused (it would have written
+  // over the bundled model); a --model that does not exist yet starts from
+  // the bundled one, as teach's hint says.
+  const std::string bundled = sourceRoot() + "/models/events-default.json";
+  const std::string bundled_before = bytesOf(bundled);
+  out = run(std::string(train) + " " + labels + " 2>&1", rc);
+  EXPECT_EQ(rc, 1) << out;
+  EXPECT_NE(out.find("--output"), std::string::npos) << out;
+  EXPECT_TRUE(bytesOf(bundled) == bundled_before) << "the bundled model was written over";
+  const std::string mine = folder + "/my-events.json";
+  out = run(std::string(train) + " --model " + mine + " " + labels + " 2>&1", rc);
+  EXPECT_EQ(rc, 0) << out;
+  EXPECT_TRUE(fs::exists(mine)) << out;
+  EXPECT_TRUE(bytesOf(bundled) == bundled_before);
+}

@@ -355,6 +355,25 @@ TEST(Diary, ABadFileIsRefusedAndLeftByteForByte) {
   const std::string damaged = diaryWithEvents("damaged.db", 1);
   rawExec(damaged, "PRAGMA journal_mode = DELETE; DROP TABLE clips");
   expectRefusedUntouched(damaged, DiaryError::Kind::Corrupt, "a diary without its clips table");
+  // A schema version no ppd wrote (user_version is a signed 32-bit field).
+  const std::string negative = diaryWithEvents("negative.db", 1);
+  rawExec(negative, "PRAGMA journal_mode = DELETE; PRAGMA user_version = -1");
+  expectRefusedUntouched(negative, DiaryError::Kind::Corrupt, "a diary with schema version -1");
+}
+
+// A folder given for the diary says so, instead of SQLite's "disk I/O error".
+TEST(Diary, AFolderIsNoDiaryAndSaysSo) {
+  const std::string folder = freshPath("a-folder");
+  fs::create_directories(folder);
+  for (Diary::Mode mode : {Diary::Mode::ReadWrite, Diary::Mode::ReadOnly}) {
+    try {
+      Diary d(folder, mode);
+      ADD_FAILURE() << "a folder was opened as a diary";
+    } catch (const DiaryError& e) {
+      EXPECT_NE(std::string(e.what()).find("is a folder"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_TRUE(fs::is_empty(folder));
 }
 
 TEST(Diary, AnEventIsInsertedThenUpdatedByItsId) {
