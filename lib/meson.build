@@ -72,3 +72,18 @@ libppd_diary = static_library('ppd-diary', files('diary/diary.cpp', 'diary/expor
 libppd_diary_dep = declare_dependency(link_with : libppd_diary,
   include_directories : include_directories('.'),
   dependencies : [sqlite_dep, libppd_dep])
+
+# libppd-fleet: a car's outbox and its MQTT publisher (docs/fleet.md), over
+# libmosquitto; apart so that only ppdmqtt and its tests link it.
+mosquitto_dep = dependency('libmosquitto', required : false)
+if mosquitto_dep.found()
+  libppd_fleet = static_library('ppd-fleet', files('fleet/outbox.cpp', 'fleet/mqtt_publisher.cpp'),
+    include_directories : include_directories('.'),
+    dependencies : [mosquitto_dep, libppd_dep],
+    pic : true)
+  libppd_fleet_dep = declare_dependency(link_with : libppd_fleet,
+    include_directories : include_directories('.'),
+    dependencies : [mosquitto_dep, libppd_dep])
+else
+  warning('libmosquitto not found (Debian: libmosquitto-dev): no ppdmqtt element')
+endif

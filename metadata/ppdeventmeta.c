@@ -5,6 +5,7 @@
  * @short_description: driving events recognised or updated at a frame
  */
 #include "ppd/ppdeventmeta.h"
+#include "ppd/ppdmeta-enumtypes.h"
 #include "ppdmetaprivate.h"
 
 #include <stddef.h>
@@ -198,5 +199,66 @@ ppd_event_add_actor (PpdEvent * event, guint64 track_id)
   if (event->n_actors >= PPD_EVENT_MAX_ACTORS)
     return FALSE;
   event->actors[event->n_actors++] = track_id;
+  return TRUE;
+}
+
+/**
+ * ppd_event_from_structure:
+ * @structure: a `ppd-event` structure: ppdevents' element message, or the
+ *   custom downstream event it sends at end of stream
+ * @event: (out caller-allocates): the event it describes
+ *
+ * Reads the fields ppdevents writes (`id`, `type`, `start`, `end`,
+ * `stream-start`, `stream-end`, `confidence`, `cause`, `mean-speed`,
+ * `distance`, `start-x`, `start-z`, `end-x`, `end-z`, `stop-distance`,
+ * `peak-deceleration`, `actors`, and `complete`, %TRUE when absent).
+ *
+ * Returns: %FALSE when @structure is no `ppd-event` or lacks its id or type
+ */
+gboolean
+ppd_event_from_structure (const GstStructure * structure, PpdEvent * event)
+{
+  const gchar *type, *cause;
+  const GValue *actors;
+  gboolean complete = TRUE;
+  guint i;
+
+  g_return_val_if_fail (structure != NULL && event != NULL, FALSE);
+  ppd_event_init (event);
+  type = gst_structure_get_string (structure, "type");
+  if (!gst_structure_has_name (structure, "ppd-event") || !type
+      || !gst_structure_get_uint64 (structure, "id", &event->id))
+    return FALSE;
+  ppd_event_set_event_type_name (event, type);
+  gst_structure_get_boolean (structure, "complete", &complete);
+  event->complete = complete;
+  gst_structure_get_uint64 (structure, "start", &event->start_running_time);
+  gst_structure_get_uint64 (structure, "end", &event->end_running_time);
+  gst_structure_get_uint64 (structure, "stream-start", &event->start_stream_time);
+  gst_structure_get_uint64 (structure, "stream-end", &event->end_stream_time);
+  gst_structure_get_double (structure, "confidence", &event->confidence);
+  gst_structure_get_double (structure, "mean-speed", &event->mean_speed);
+  gst_structure_get_double (structure, "distance", &event->distance);
+  gst_structure_get_double (structure, "start-x", &event->start_x);
+  gst_structure_get_double (structure, "start-z", &event->start_z);
+  gst_structure_get_double (structure, "end-x", &event->end_x);
+  gst_structure_get_double (structure, "end-z", &event->end_z);
+  gst_structure_get_double (structure, "stop-distance", &event->stop_distance);
+  gst_structure_get_double (structure, "peak-deceleration", &event->peak_deceleration);
+  cause = gst_structure_get_string (structure, "cause");
+  if (cause) {
+    GEnumClass *klass = g_type_class_ref (ppd_object_class_get_type ());
+    GEnumValue *v = g_enum_get_value_by_nick (klass, cause);
+    event->cause = v ? (PpdObjectClass) v->value : PPD_OBJECT_CLASS_NONE;
+    g_type_class_unref (klass);
+  }
+  actors = gst_structure_get_value (structure, "actors");
+  if (actors && GST_VALUE_HOLDS_ARRAY (actors)) {
+    for (i = 0; i < gst_value_array_get_size (actors); i++) {
+      const GValue *a = gst_value_array_get_value (actors, i);
+      if (G_VALUE_HOLDS_UINT64 (a))
+        ppd_event_add_actor (event, g_value_get_uint64 (a));
+    }
+  }
   return TRUE;
 }

@@ -467,6 +467,26 @@ ppd_event_meta_to_json (const PpdEventMeta * meta)
   return end_record (out);
 }
 
+/**
+ * ppd_event_to_json:
+ * @event: a #PpdEvent
+ *
+ * One event as an object of a record's "events" list (docs/metadata.md), for
+ * a consumer that sends events one by one (a message broker).
+ *
+ * Returns: (transfer full): the JSON object, on one line
+ */
+gchar *
+ppd_event_to_json (const PpdEvent * event)
+{
+  GString *out;
+
+  g_return_val_if_fail (event != NULL, NULL);
+  out = g_string_sized_new (384);
+  put_fields (out, event_fields, G_N_ELEMENTS (event_fields), event);
+  return g_string_free (out, FALSE);
+}
+
 /* ---- reading ---------------------------------------------------------- */
 
 static gboolean

@@ -15,6 +15,14 @@ gstppd_sources = files(
   'gstppdsrc.cpp',
 )
 
+gstppd_deps = [gst_dep, gstbase_dep, gstvideo_dep, gstapp_dep, ppdmeta_dep, libppd_dep, libppd_diary_dep]
+gstppd_args = []
+if mosquitto_dep.found()
+  gstppd_sources += files('gstppdmqtt.cpp')
+  gstppd_deps += libppd_fleet_dep
+  gstppd_args += '-DPPD_HAVE_MQTT'
+endif
+
 gstppd = library('gstppd', gstppd_sources,
   cpp_args : ['-DPPD_VERSION="' + meson.project_version() + '"',
               '-DPACKAGE="ppd"',
@@ -22,8 +30,8 @@ gstppd = library('gstppd', gstppd_sources,
               '-DPPD_SCENARIO_INSTALL_DIR="' + get_option('prefix') / get_option('datadir') / 'ppd' / 'scenarios' + '"',
               '-DPPD_MODEL_SOURCE_DIR="' + meson.project_source_root() / 'models' + '"',
               '-DPPD_MODEL_INSTALL_DIR="' + get_option('prefix') / get_option('datadir') / 'ppd' / 'models' + '"',
-              '-DGST_USE_UNSTABLE_API'],
-  dependencies : [gst_dep, gstbase_dep, gstvideo_dep, gstapp_dep, ppdmeta_dep, libppd_dep, libppd_diary_dep],
+              '-DGST_USE_UNSTABLE_API'] + gstppd_args,
+  dependencies : gstppd_deps,
   install : true,
   install_dir : plugins_install_dir)
 

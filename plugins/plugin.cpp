@@ -17,6 +17,9 @@
 #include "gstppdoverlay.h"
 #include "gstppdbin.h"
 #include "gstppdsrc.h"
+#ifdef PPD_HAVE_MQTT
+#include "gstppdmqtt.h"
+#endif
 
 static gboolean
 plugin_init (GstPlugin * plugin)
@@ -34,6 +37,9 @@ plugin_init (GstPlugin * plugin)
   ok |= GST_ELEMENT_REGISTER (ppdoverlay, plugin);
   ok |= GST_ELEMENT_REGISTER (ppdbin, plugin);
   ok |= GST_ELEMENT_REGISTER (ppdsrc, plugin);
+#ifdef PPD_HAVE_MQTT
+  ok |= GST_ELEMENT_REGISTER (ppdmqtt, plugin);
+#endif
   return ok;
 }
 

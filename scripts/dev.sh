@@ -20,12 +20,13 @@ PACKAGES=(
   meson ninja-build pkg-config g++ git
   libglib2.0-dev libjson-glib-dev libsqlite3-dev libsoup-3.0-dev
   libgstreamer1.0-dev libgstreamer-plugins-base1.0-dev libgstreamer-plugins-bad1.0-dev
-  libopencv-dev libopencv-contrib-dev libeigen3-dev
+  libopencv-dev libopencv-contrib-dev libeigen3-dev libmosquitto-dev
   libgtest-dev libgmock-dev
   gobject-introspection libgirepository1.0-dev gir1.2-gstreamer-1.0
   gir1.2-gst-plugins-base-1.0 gir1.2-json-1.0 python3-gi python3-gst-1.0
   gstreamer1.0-tools gstreamer1.0-plugins-base gstreamer1.0-plugins-good
   gstreamer1.0-plugins-bad gstreamer1.0-libav gir1.2-gst-rtsp-server-1.0
+  mosquitto mosquitto-clients
   chromium nodejs
 )
 # Wanted as commands, from Debian's package only when no other install has

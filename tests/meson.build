@@ -66,18 +66,29 @@ gst_tests = {
   'element-bad-input' : files('elements/test_bad_input.cpp'),
 }
 
+if mosquitto_dep.found()
+  unit_tests += {'lib-fleet' : [files('lib/test_fleet.cpp'), [libppd_fleet_dep, glib_dep, gtest_dep]]}
+endif
+
 foreach name, t : unit_tests
   exe = executable('test-' + name, t[0], dependencies : t[1],
     include_directories : include_directories('support'))
   test(name, exe, env : test_env, protocol : 'gtest', timeout : 300)
 endforeach
 
+gst_test_deps = [gtest_nomain, gst_dep, gstbase_dep, gstvideo_dep, gstapp_dep, gstcheck_dep, ppdmeta_dep, libppd_dep,
+                 libppd_diary_dep]
+if mosquitto_dep.found()
+  # ppdmqtt against a real broker (Debian's mosquitto, started by the test).
+  gst_tests += {'element-mqtt' : files('elements/test_mqtt.cpp')}
+  gst_test_deps += mosquitto_dep
+endif
+
 foreach name, src : gst_tests
   exe = executable('test-' + name, src,
     include_directories : include_directories('support'),
     link_with : gst_test_main,
-    dependencies : [gtest_nomain, gst_dep, gstbase_dep, gstvideo_dep, gstapp_dep,
-                    gstcheck_dep, ppdmeta_dep, libppd_dep, libppd_diary_dep])
+    dependencies : gst_test_deps)
   test(name, exe, env : test_env, protocol : 'gtest', timeout : 300,
     depends : [gstppd, ppd_train_exe, ppd_diary_exe, ppd_eval_diary_exe])
 endforeach

@@ -101,4 +101,6 @@ void ppd_event_set_event_type_name (PpdEvent *event, const gchar *name);
 guint64 ppd_event_get_actor (const PpdEvent *event, guint index);
 gboolean ppd_event_add_actor (PpdEvent *event, guint64 track_id);
 
+gboolean ppd_event_from_structure (const GstStructure *structure, PpdEvent *event);
+
 G_END_DECLS

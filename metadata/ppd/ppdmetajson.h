@@ -25,5 +25,6 @@ gchar *ppd_ego_motion_meta_to_json (const PpdEgoMotionMeta *meta);
 gchar *ppd_objects_meta_to_json (const PpdObjectsMeta *meta);
 gchar *ppd_tracks_meta_to_json (const PpdTracksMeta *meta);
 gchar *ppd_event_meta_to_json (const PpdEventMeta *meta);
+gchar *ppd_event_to_json (const PpdEvent *event);
 
 G_END_DECLS

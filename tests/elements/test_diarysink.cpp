@@ -3,6 +3,7 @@
 // sink records of them, end up in it (each clip decoded); a kill -9 mid-drive keeps every event committed before it; read-only,
 // corrupt and full locations are warnings and the pipeline reaches EOS; the
 // summary agrees with the simulator's ground truth; an hour's size.
+#include "observed_frames.hpp"
 #include "pipeline.hpp"
 #include "test_paths.hpp"
 
@@ -40,18 +41,6 @@ constexpr GstClockTime kWall = 1765000000ULL * GST_SECOND;  // reference clock a
 
 std::string scenario(const std::string& name) { return sourceRoot() + "/scenarios/" + name + ".json"; }
 
-// A frame with an ego pose, for the harness.
-GstBuffer* egoBuffer(double t, double x, double z, double speed) {
-  GstBuffer* b = gst_buffer_new_allocate(nullptr, 64, nullptr);
-  GST_BUFFER_PTS(b) = GstClockTime(std::llround(t * GST_SECOND));
-  GST_BUFFER_DURATION(b) = GST_SECOND / 10;
-  PpdEgoMotionMeta* e = ppd_buffer_add_ego_motion_meta(b);
-  e->valid = TRUE;
-  e->x = x;
-  e->z = z;
-  e->speed = speed;
-  return b;
-}
 
 PpdEvent makeEvent(guint64 id, const char* type, double start, double end, gboolean complete) {
   PpdEvent e;
@@ -87,26 +76,7 @@ std::map<guint64, std::string> feed(const std::string& launch, const std::vector
   gst_element_set_bus(h->element, bus);
   gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=16,height=16,framerate=10/1");
   for (const ev::FrameObs& f : frames) {
-    GstBuffer* b = egoBuffer(f.t, f.x, f.z, f.speed);
-    PpdEgoMotionMeta* e = ppd_buffer_get_ego_motion_meta(b);
-    e->yaw = f.yaw;
-    e->accel_long = f.accel;
-    e->yaw_rate = f.yaw_rate;
-    PpdTracksMeta* tm = ppd_buffer_add_tracks_meta(b);
-    for (const ev::TrackObs& o : f.tracks) {
-      PpdTrack t;
-      ppd_track_init(&t);
-      t.id = o.id;
-      t.object_class = o.cls == ev::ObjectClass::Pedestrian ? PPD_OBJECT_CLASS_PEDESTRIAN : PPD_OBJECT_CLASS_VEHICLE;
-      t.state = PPD_TRACK_STATE_CONFIRMED;
-      t.ego_x = o.x;
-      t.ego_z = o.z;
-      t.ego_vx = o.vx;
-      t.ego_vz = o.vz;
-      t.world_x = o.world_x;
-      t.world_z = o.world_z;
-      ppd_tracks_meta_add_track(tm, &t);
-    }
+    GstBuffer* b = test::observedBuffer(f);
     EXPECT_EQ(gst_harness_push(h, b), GST_FLOW_OK);
   }
   gst_harness_push_event(h, gst_event_new_eos());

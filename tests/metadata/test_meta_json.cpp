@@ -221,3 +221,37 @@ TEST(EgoMotionMeta, ImageToGroundFollowsFrameScaling) {
   // Above the horizon: nothing.
   EXPECT_FALSE(ppd_ego_motion_meta_image_to_ground(m, 320, 200, 640, 480, &x, &z));
 }
+
+// The ppd-event structure ppdevents posts, read back as a PpdEvent and
+// written as one event's JSON object: the fields a consumer of either sees.
+TEST(MetaJson, AnEventStructureIsReadAndOneEventWritten) {
+  GstStructure* s = gst_structure_new("ppd-event", "id", G_TYPE_UINT64, G_GUINT64_CONSTANT(7), "type", G_TYPE_STRING,
+                                      "sudden-stop-pedestrian", "start", G_TYPE_UINT64, 2 * GST_SECOND, "end",
+                                      G_TYPE_UINT64, 5 * GST_SECOND, "confidence", G_TYPE_DOUBLE, 0.75, "cause",
+                                      G_TYPE_STRING, "pedestrian", "stop-distance", G_TYPE_DOUBLE, 9.5, NULL);
+  GValue actors = G_VALUE_INIT;
+  gst_value_array_init(&actors, 1);
+  GValue a = G_VALUE_INIT;
+  g_value_init(&a, G_TYPE_UINT64);
+  g_value_set_uint64(&a, 42);
+  gst_value_array_append_and_take_value(&actors, &a);
+  gst_structure_take_value(s, "actors", &actors);
+  PpdEvent e;
+  ASSERT_TRUE(ppd_event_from_structure(s, &e));
+  EXPECT_EQ(e.id, 7u);
+  EXPECT_STREQ(ppd_event_get_event_type_name(&e), "sudden-stop-pedestrian");
+  EXPECT_TRUE(e.complete) << "ppdevents posts an event once, final";
+  EXPECT_EQ(e.start_running_time, 2 * GST_SECOND);
+  EXPECT_EQ(e.end_stream_time, GST_CLOCK_TIME_NONE) << "not in the structure: unknown";
+  EXPECT_EQ(e.cause, PPD_OBJECT_CLASS_PEDESTRIAN);
+  ASSERT_EQ(e.n_actors, 1u);
+  EXPECT_EQ(e.actors[0], 42u);
+  const std::string json = take(ppd_event_to_json(&e));
+  EXPECT_EQ(json.rfind("{\"id\":7,\"type\":\"sudden-stop-pedestrian\",\"complete\":true,", 0), 0u) << json;
+  EXPECT_NE(json.find("\"cause\":\"pedestrian\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"actors\":[42]"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"end_stream_time\":null"), std::string::npos) << json;
+  gst_structure_set_name(s, "ppd-gap");
+  EXPECT_FALSE(ppd_event_from_structure(s, &e)) << "another structure";
+  gst_structure_free(s);
+}
