@@ -108,3 +108,11 @@ executable('ppd-vo-trace', 'ppd-vo-trace.cpp',
 # their hand labels (tests/data/real-footage.json, docs/real-footage.md).
 ppd_eval_real_exe = executable('ppd-eval-real', 'ppd-eval-real.cpp',
   dependencies : [libppd_dep, libppd_diary_dep])
+
+# Cars publishing to one MQTT broker that goes away mid-drive (docs/fleet.md).
+if mosquitto_dep.found()
+  executable('ppd-bench-fleet', 'ppd-bench-fleet.cpp',
+    cpp_args : ['-DPPD_SCENARIO_SOURCE_DIR="' + meson.project_source_root() / 'scenarios' + '"'],
+    include_directories : include_directories('../tests/support'),
+    dependencies : [gst_dep, gstapp_dep, ppdmeta_dep, libppd_dep, mosquitto_dep, glib_dep])
+endif
