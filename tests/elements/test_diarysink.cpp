@@ -644,16 +644,42 @@ TEST(PpdDiarySink, AnHourOfSimulatedDrivingStaysUnderTwoMegabytes) {
 }
 
 
-TEST(PpdDiaryCommand, ListsSearchesSummarisesExportsAndTeaches) {
+namespace {
+
+// What the command tests start from: the two tools, and a diary of one
+// drive with a stop for a vehicle (the stop's clip, its events posted).
+struct CommandSetUp {
+  std::string tool, train, path;
+  ev::ObservedClip clip;
+  std::map<guint64, std::string> posted;
+};
+
+CommandSetUp commandSetUp() {
+  CommandSetUp c;
   const char* tool = std::getenv("PPD_DIARY");
   const char* train = std::getenv("PPD_TRAIN");
-  ASSERT_NE(tool, nullptr) << "PPD_DIARY (the ppd-diary tool) is not set";
-  ASSERT_NE(train, nullptr);
-  const ev::ObservedClip clip = ev::observeScenario(scenario("sudden-stop-vehicle"), 7, ev::NoiseModel(), 10);
-  const std::string path = tempPath("diary.db");
-  const std::map<guint64, std::string> posted = feed("ppdevents ! ppddiarysink location=" + path, clip.frames);
-  ASSERT_FALSE(posted.empty());
-  const std::string diary = std::string(tool) + " ";
+  if (!tool || !train) {
+    ADD_FAILURE() << "PPD_DIARY and PPD_TRAIN (the ppd-diary and ppd-train tools) are not set";
+    return c;
+  }
+  c.tool = tool;
+  c.train = train;
+  c.clip = ev::observeScenario(scenario("sudden-stop-vehicle"), 7, ev::NoiseModel(), 10);
+  c.path = tempPath("diary.db");
+  c.posted = feed("ppdevents ! ppddiarysink location=" + c.path, c.clip.frames);
+  return c;
+}
+
+}  // namespace
+
+TEST(PpdDiaryCommand, ListsSearchesSummarisesExportsAndTeaches) {
+  const CommandSetUp c = commandSetUp();
+  ASSERT_FALSE(c.posted.empty());
+  const std::string& path = c.path;
+  const std::map<guint64, std::string>& posted = c.posted;
+  const ev::ObservedClip& clip = c.clip;
+  const std::string diary = c.tool + " ";
+  const std::string train = c.train;
   int rc = -1;
 
   std::string out = run(diary + "list " + path, rc);
@@ -706,7 +732,7 @@ TEST(PpdDiaryCommand, ListsSearchesSummarisesExportsAndTeaches) {
   ASSERT_EQ(label.size(), 1u);
   EXPECT_EQ(label.asArray()[0].find("event")->asString(), "hard-braking");
   const std::string model = path.substr(0, path.rfind('/')) + "/taught.json";
-  out = run(std::string(train) + " --model " + sourceRoot() + "/models/events-default.json --output " + model + " " +
+  out = run(train + " --model " + sourceRoot() + "/models/events-default.json --output " + model + " " +
                 labels,
             rc);
   EXPECT_EQ(rc, 0) << out;
@@ -735,16 +761,13 @@ std::vector<std::string> filesIn(const std::string& folder) {
 // over the bundled model unasked. `timeout` turns the old spin of
 // `--fps -1` into a failure instead of a hang.
 TEST(PpdDiaryCommand, RefusesWhatItCannotMeanAndNeverWritesOverADiary) {
-  const char* tool = std::getenv("PPD_DIARY");
-  const char* train = std::getenv("PPD_TRAIN");
-  ASSERT_NE(tool, nullptr) << "PPD_DIARY (the ppd-diary tool) is not set";
-  ASSERT_NE(train, nullptr);
-  const ev::ObservedClip clip = ev::observeScenario(scenario("sudden-stop-vehicle"), 7, ev::NoiseModel(), 10);
-  const std::string path = tempPath("diary.db");
+  const CommandSetUp c = commandSetUp();
+  ASSERT_FALSE(c.posted.empty());
+  const std::string& path = c.path;
+  const std::string& train = c.train;
   const std::string folder = fs::path(path).parent_path().string();
-  ASSERT_FALSE(feed("ppdevents ! ppddiarysink location=" + path, clip.frames).empty());
   { diary::Diary fold(path); }  // the WAL folded in: the file alone is the diary
-  const std::string diary = "timeout 20 " + std::string(tool) + " ";
+  const std::string diary = "timeout 20 " + c.tool + " ";
   const std::string before = bytesOf(path);
   int rc = -1;
 
@@ -818,12 +841,12 @@ TEST(PpdDiaryCommand, RefusesWhatItCannotMeanAndNeverWritesOverADiary) {
   // the bundled one, as teach's hint says.
   const std::string bundled = sourceRoot() + "/models/events-default.json";
   const std::string bundled_before = bytesOf(bundled);
-  out = run(std::string(train) + " " + labels + " 2>&1", rc);
+  out = run(train + " " + labels + " 2>&1", rc);
   EXPECT_EQ(rc, 1) << out;
   EXPECT_NE(out.find("--output"), std::string::npos) << out;
   EXPECT_TRUE(bytesOf(bundled) == bundled_before) << "the bundled model was written over";
   const std::string mine = folder + "/my-events.json";
-  out = run(std::string(train) + " --model " + mine + " " + labels + " 2>&1", rc);
+  out = run(train + " --model " + mine + " " + labels + " 2>&1", rc);
   EXPECT_EQ(rc, 0) << out;
   EXPECT_TRUE(fs::exists(mine)) << out;
   EXPECT_TRUE(bytesOf(bundled) == bundled_before);

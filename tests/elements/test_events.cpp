@@ -2,6 +2,7 @@
 // PpdEventMeta and posted as ppd-event messages within 2 s of their end;
 // missing ego motion and a corrupt model handled; and a user-taught event
 // (ppd-train) found in unseen drives.
+#include "observed_frames.hpp"
 #include "pipeline.hpp"
 #include "test_paths.hpp"
 
@@ -58,36 +59,13 @@ void feed(const std::string& launch, const std::vector<ev::FrameObs>& frames, Ou
   gst_element_set_bus(h->element, bus);
   gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=16,height=16,framerate=10/1");
   for (const ev::FrameObs& f : frames) {
-    GstBuffer* b = gst_buffer_new_allocate(nullptr, 256, nullptr);
-    GST_BUFFER_PTS(b) = GstClockTime(f.t * GST_SECOND + 0.5);
-    GST_BUFFER_DURATION(b) = GST_SECOND / 10;
+    GstBuffer* b = nullptr;
     if (with_metas) {
-      PpdEgoMotionMeta* e = ppd_buffer_add_ego_motion_meta(b);
-      e->valid = TRUE;
-      e->x = f.x;
-      e->z = f.z;
-      e->yaw = f.yaw;
-      e->speed = f.speed;
-      e->accel_long = f.accel;
-      e->yaw_rate = f.yaw_rate;
-      PpdTracksMeta* tm = ppd_buffer_add_tracks_meta(b);
-      for (const ev::TrackObs& o : f.tracks) {
-        PpdTrack t;
-        ppd_track_init(&t);
-        t.id = o.id;
-        t.object_class = o.cls == ev::ObjectClass::Pedestrian ? PPD_OBJECT_CLASS_PEDESTRIAN : PPD_OBJECT_CLASS_VEHICLE;
-        t.state = PPD_TRACK_STATE_CONFIRMED;
-        t.ego_x = o.x;
-        t.ego_z = o.z;
-        t.ego_vx = o.vx;
-        t.ego_vz = o.vz;
-        t.world_x = o.world_x;
-        t.world_z = o.world_z;
-        t.w = gint(std::lround(o.box_w));
-        t.h = gint(std::lround(o.box_h));
-        t.missed = o.matched ? 0 : 1;
-        ppd_tracks_meta_add_track(tm, &t);
-      }
+      b = test::observedBuffer(f);
+    } else {
+      b = gst_buffer_new_allocate(nullptr, 64, nullptr);
+      GST_BUFFER_PTS(b) = GstClockTime(std::llround(f.t * GST_SECOND));
+      GST_BUFFER_DURATION(b) = GST_SECOND / 10;
     }
     GstBuffer* out = gst_harness_push_and_pull(h, b);
     EXPECT_NE(out, nullptr);

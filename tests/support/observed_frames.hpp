@@ -27,7 +27,9 @@ inline GstBuffer* egoBuffer(double t, double x, double z, double speed) {
   return b;
 }
 
-// One observed frame: its ego motion and its confirmed tracks.
+// One observed frame: its ego motion and its confirmed tracks (with their
+// boxes' size and whether a detection was matched, when the observation
+// has them).
 inline GstBuffer* observedBuffer(const ev::FrameObs& f) {
   GstBuffer* b = egoBuffer(f.t, f.x, f.z, f.speed);
   PpdEgoMotionMeta* e = ppd_buffer_get_ego_motion_meta(b);
@@ -47,6 +49,9 @@ inline GstBuffer* observedBuffer(const ev::FrameObs& f) {
     t.ego_vz = o.vz;
     t.world_x = o.world_x;
     t.world_z = o.world_z;
+    t.w = gint(std::lround(o.box_w));
+    t.h = gint(std::lround(o.box_h));
+    t.missed = o.matched ? 0 : 1;
     ppd_tracks_meta_add_track(tm, &t);
   }
   return b;
