@@ -63,11 +63,13 @@ class Truth {
     const bool same_dir = vehicle && !o.oncoming;
     const bool same_lane = same_dir && std::abs(dd) < 0.5 * w_;
     const bool adjacent = same_dir && std::abs(dd) >= 0.5 * w_ && std::abs(dd) <= 1.5 * w_;
+    // Passes count in the next lane or the one beyond, as the events do.
+    const bool beside = same_dir && std::abs(dd) >= 0.5 * w_ && std::abs(dd) <= r_.pass_lanes * w_;
     const double v_obj = o.vx * std::sin(e.pose.heading) + o.vz * std::cos(e.pose.heading);
     const double rel = v_obj - e.speed;
     const double gap = ahead - 0.5 * o.length - r_.ego_front;
-    set(t, "passing-car", adjacent && rel < -kRelative && ahead > -r_.pass_near && ahead < r_.pass_far);
-    set(t, "passed-by-car", adjacent && rel > kRelative && ahead > -r_.pass_near && ahead < r_.pass_far);
+    set(t, "passing-car", beside && rel < -kRelative && ahead > -r_.pass_near && ahead < r_.pass_far);
+    set(t, "passed-by-car", beside && rel > kRelative && ahead > -r_.pass_near && ahead < r_.pass_far);
     set(t, "in-front-of-car", same_dir && std::abs(dd) <= 1.5 * w_ && ahead < -2.0 && ahead > -20.0);
     set(t, "behind-car", same_lane && ahead > 0 && ahead < r_.cause_vehicle_range);
     set(t, "side-by-side", adjacent && std::abs(ahead) < r_.pass_near);

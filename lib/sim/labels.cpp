@@ -84,9 +84,11 @@ class Labeller {
   bool sameLane(const FrameState& f, const ObjectState& o) const {
     return std::abs(o.d - f.ego.d) < 0.5 * w_;
   }
-  bool adjacentLane(const FrameState& f, const ObjectState& o) const {
+  // A lane beside ours, the next or the one beyond: on a freeway a car
+  // passing two lanes over is a pass as a driver sees it.
+  bool besideLane(const FrameState& f, const ObjectState& o) const {
     const double dd = std::abs(o.d - f.ego.d);
-    return dd >= 0.5 * w_ && dd <= 1.5 * w_;
+    return dd >= 0.5 * w_ && dd <= r_.pass_lanes * w_;
   }
   // Gap from the ego's front bumper to the near end of `o`, along the road.
   double gap(const FrameState& f, const ObjectState& o) const {
@@ -168,7 +170,7 @@ class Labeller {
         const double prev = ahead(f_[tr[k - 1].first], *tr[k - 1].second);
         const double cur = ahead(f_[tr[k].first], *tr[k].second);
         const bool down = prev > 0 && cur <= 0, up = prev <= 0 && cur > 0;
-        if (!(down || up) || !adjacentLane(f_[tr[k].first], *tr[k].second)) continue;
+        if (!(down || up) || !besideLane(f_[tr[k].first], *tr[k].second)) continue;
         // Overtake: from pass_far ahead (or the first frame) to pass_near behind.
         // Overtaken: from pass_near behind to pass_far ahead.
         const double from = down ? r_.pass_far : -r_.pass_near;

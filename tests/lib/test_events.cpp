@@ -680,6 +680,39 @@ TEST(Definitions, APassIsByACarInALaneBesideOurs) {
             DefinitionFailure::NotBeside);
 }
 
+TEST(Definitions, TheSimulatorLabelsAPassTwoLanesOverAsTheChecksAcceptIt) {
+  // The ground truth and the sub-events' truth agree with the check above:
+  // on a freeway a car passing two lanes to the left is an overtaken (and a
+  // car it passes there a passed-by-car), three lanes over it is not.
+  auto freeway = [](int lanes, int lane) {
+    Json j = Json::parse(R"({"version": 1, "name": "far-pass", "duration": 14,
+      "road": {"lanes": 4, "oncoming_lanes": 0, "lane_width": 3.5, "segments": [{"straight": 900}]},
+      "ego": {"lane": 0, "speed": 26},
+      "actors": [{"id": "fast", "kind": "car", "lane": 2, "ahead": -12, "speed": 31}]})");
+    j["road"]["lanes"] = Json(double(lanes));
+    j["actors"].asArray()[0]["lane"] = Json(double(lane));
+    sim::Drive drive({sim::Scenario::fromJson(j, 1)});
+    drive.setFps(10);
+    NoiseModel quiet;
+    quiet.enabled = false;
+    return observe(drive, quiet, 1, "far-pass");
+  };
+  auto passedBy = [](const ObservedClip& c) {
+    int frames = 0;
+    for (const FrameTruth& t : c.truth)
+      for (const auto& [id, row] : t.tracks) frames += row[std::size_t(subEventIndex("passed-by-car"))];
+    return frames;
+  };
+  const ObservedClip two = freeway(3, 2);
+  ASSERT_EQ(two.events.size(), 1u);
+  EXPECT_EQ(two.events[0].type, "overtaken");
+  // From 5 m behind to 15 m ahead at 5 m/s: 4 s of frames.
+  EXPECT_NEAR(passedBy(two), 40, 2);
+  const ObservedClip three = freeway(4, 3);
+  EXPECT_TRUE(three.events.empty());
+  EXPECT_EQ(passedBy(three), 0);
+}
+
 TEST(Definitions, APassIsJudgedOnTheFramesTheCarWasMeasuredIn) {
   // KITTI 06 through YOLOX, uncalibrated: a car 9.5 m to the left, lost at
   // the frame's side 18 m ahead and coasted for 2.5 s with its last sideways

@@ -23,6 +23,7 @@ struct EventRules {
   double sudden_accel_hold = 1.0;      // s at or above the peak threshold
   double pass_near = 5.0;              // m ahead / behind that makes a pass
   double pass_far = 15.0;              // m ahead where a pass starts or ends
+  double pass_lanes = 2.5;             // lane widths to the side where a pass counts: the next lane or the one beyond
   double cause_pedestrian_range = 40;  // m ahead, pedestrian in the ego's path
   double cause_vehicle_range = 50;     // m ahead, vehicle in the ego's lane
   double path_half_width = 2.0;        // m: the ego's path, either side of its centre
