@@ -3,9 +3,11 @@
 // plain multi-scale HOG, HOG confined to the road, the default (people and
 // vehicles on the road), and each DNN family found under MODELS_DIR.
 //
-//   ppd-bench-detect CLIP.mp4 [MODELS_DIR] [--frames 30] [--hfov 70] [--height 1.3] [--only TEXT]
+//   ppd-bench-detect CLIP.mp4 [MODELS_DIR] [--frames 30] [--hfov 70] [--height 1.3] [--only TEXT] [--stages]
 //
-// --only runs just the configurations whose name contains TEXT (profiling).
+// --only runs just the configurations whose name contains TEXT (profiling);
+// --stages also prints where each configuration's time goes, stage by stage
+// (thread CPU ms a frame, and the process's, which counts OpenCV's workers).
 //
 // Each configuration's first frame is timed apart ("first ms") and left out
 // of the mean and max: it pays the one-time setup (buffers first touched,
@@ -31,7 +33,12 @@ int main(int argc, char** argv) {
   int max_frames = 30;
   double hfov = 70, height = 1.3;
   std::string only;
+  bool stages = false;
   for (int i = 2; i < argc; i++) {
+    if (!std::strcmp(argv[i], "--stages")) {
+      stages = true;
+      continue;
+    }
     if (i + 1 < argc && !std::strcmp(argv[i], "--frames")) max_frames = std::atoi(argv[++i]);
     else if (i + 1 < argc && !std::strcmp(argv[i], "--hfov")) hfov = std::atof(argv[++i]);
     else if (i + 1 < argc && !std::strcmp(argv[i], "--height")) height = std::atof(argv[++i]);
@@ -103,6 +110,7 @@ int main(int argc, char** argv) {
     for (const Config& c : configs) {
       if (!only.empty() && c.name.find(only) == std::string::npos) continue;
       RoadUserDetector det(c.params);
+      ppd::StageProfile profile;
       std::vector<Detection> out;
       double sum = 0, worst = 0, first = 0;
       std::size_t objects = 0;
@@ -114,6 +122,7 @@ int main(int argc, char** argv) {
         const double ms = ppd::bench::threadCpuMs() - t0;
         if (n == 0) {
           first = ms;
+          if (stages) det.setProfile(&profile);
           continue;
         }
         sum += ms;
@@ -124,6 +133,10 @@ int main(int argc, char** argv) {
       if (plain == 0) plain = mean;
       std::printf("%-42s %10.1f %10.1f %10.1f %12.1f   (%.1fx faster than plain HOG)\n", c.name.c_str(), mean, worst,
                   first, double(objects) / double(bgr.size()), plain / mean);
+      for (const ppd::StageProfile::Stage& st : profile.stages())
+        std::printf("    %-38s %10.2f ms a frame (process %.2f), %.1f calls a frame\n", st.name.c_str(),
+                    st.thread_ms / double(bgr.size()), st.process_ms / double(bgr.size()),
+                    double(st.calls) / double(bgr.size()));
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ppd-bench-detect: %s\n", e.what());

@@ -2,7 +2,9 @@
 // writes KITTI-format poses; prints the per-frame cost (one thread).
 //
 //   ppd-kitti-vo SEQ_DIR [--height 1.65] [--out poses.txt] [--refine 8point|5point|planar] [--rejection planar3|5point]
-// SEQ_DIR holds calib.txt and image_0/NNNNNN.png; frames are 10 Hz.
+//                [--stages 1]
+// SEQ_DIR holds calib.txt and image_0/NNNNNN.png; frames are 10 Hz. --stages 1
+// also prints the CPU time a frame of each odometry stage.
 #include "cpu_clock.hpp"
 #include "ppd/odometry/kitti.hpp"
 #include "ppd/odometry/visual_odometry.hpp"
@@ -26,12 +28,14 @@ int main(int argc, char** argv) {
   std::string out = "poses.txt";
   std::string refine = "5point";
   std::string rejection = "planar3";
+  bool stages = false;
   for (int i = 2; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--height")) height = std::atof(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--pitch")) pitch_deg = std::atof(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--out")) out = argv[i + 1];
     else if (!std::strcmp(argv[i], "--refine")) refine = argv[i + 1];
     else if (!std::strcmp(argv[i], "--rejection")) rejection = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--stages")) stages = std::atoi(argv[i + 1]) != 0;
   }
   cv::setNumThreads(1);
   try {
@@ -53,6 +57,8 @@ int main(int argc, char** argv) {
     p.rejection = rejection == "5point" ? ppd::odo::OdometryParams::Rejection::FivePoint
                                         : ppd::odo::OdometryParams::Rejection::Planar3Point;
     ppd::odo::VisualOdometry vo(p);
+    ppd::StageProfile profile;
+    if (stages) vo.setProfile(&profile);
     std::FILE* f = std::fopen(out.c_str(), "w");
     if (!f) throw std::runtime_error("cannot write " + out);
     std::vector<double> ms;
@@ -71,6 +77,8 @@ int main(int argc, char** argv) {
     std::printf("%zu frames: %d measured, %d with measured scale; per frame median %.1f ms, 90th %.1f ms\n",
                 images.size(), valid, scaled, ms[ms.size() / 2], ms[ms.size() * 9 / 10]);
     std::printf("poses: %s\n", out.c_str());
+    for (const ppd::StageProfile::Stage& st : profile.stages())
+      std::printf("  %-52s %7.2f ms a frame\n", st.name.c_str(), st.thread_ms / double(images.size()));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ppd-kitti-vo: %s\n", e.what());
     return 1;

@@ -4,7 +4,10 @@
 // scale decisions, the raw step and the filtered speed).
 //
 //   ppd-vo-trace VIDEO [--fx PX] [--hfov DEG] [--height M] [--pitch DEG] [--fps N]
-//                [--draw FRAME --out PNG] [--video-range 1] [--self-calibrate 1]
+//                [--draw FRAME --out PNG] [--video-range 1] [--self-calibrate 1] [--stages 1]
+//
+// --stages 1 prints at the end, on standard error, the CPU time a frame of
+// each odometry stage (features, matching, sub-pixel, RANSAC, scale).
 //
 // --video-range 1 squeezes the luma into 16-235, as a decoder's I420 gives it
 // to ppdodometry (OpenCV's grey is full range).
@@ -39,7 +42,9 @@ int main(int argc, char** argv) {
   double fx = 0, hfov = 60, height = 1.4, pitch_deg = 0, fps = 0;
   int draw = -1, fast = 15;
   double bottom = 0, road_view = 1;
-  bool video_range = false, self_calibrate = false;
+  bool video_range = false, self_calibrate = false, stages = false;
+  ppd::StageProfile profile;
+  int frames = 0;
   std::string out = "trace.png";
   for (int i = 2; i + 1 < argc; i += 2) {
     const double v = std::atof(argv[i + 1]);
@@ -54,6 +59,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--road-view")) road_view = v;
     else if (!std::strcmp(argv[i], "--video-range")) video_range = v != 0;
     else if (!std::strcmp(argv[i], "--self-calibrate")) self_calibrate = v != 0;
+    else if (!std::strcmp(argv[i], "--stages")) stages = v != 0;
     else if (!std::strcmp(argv[i], "--out")) out = argv[i + 1];
     else {
       std::fprintf(stderr, "ppd-vo-trace: unknown option %s\n", argv[i]);
@@ -90,8 +96,10 @@ int main(int argc, char** argv) {
       p.self_calibrate_focal = self_calibrate && !(fx > 0);
       p.self_calibrate_height = self_calibrate;
       ego = std::make_unique<ppd::odo::EgoMotionEstimator>(p);
+      if (stages) ego->setProfile(&profile);
     }
     const ppd::odo::EgoMotion e = ego->process(gray, 1.0 / fps);
+    frames++;
     const ppd::odo::OdometryStep& s = e.step;
     const ppd::odo::CameraEstimate c = ego->odometry().cameraEstimate();
     std::printf("%d,%.3f,%d,%d,%d,%d,%d,%d,%d,%.3f,%.1f,%.1f,%.1f,%.2f,%.0f,%.1f,%.3f,%.3f\n", n, n / fps, s.valid,
@@ -121,6 +129,17 @@ int main(int argc, char** argv) {
                  c.turned * 180 / CV_PI, c.turning_views, c.mount.height, c.height_sigma,
                  c.height_measured ? "measured" : "prior", c.lane_views, c.mount.pitch * 180 / CV_PI,
                  c.pitch_sigma * 180 / CV_PI, c.horizon_row, c.horizon_from_lanes ? "lane lines" : "travel");
+  }
+  if (stages && frames > 0) {
+    double sum = 0;
+    for (const ppd::StageProfile::Stage& st : profile.stages()) sum += st.thread_ms;
+    double process = 0;
+    for (const ppd::StageProfile::Stage& st : profile.stages()) process += st.process_ms;
+    std::fprintf(stderr, "odometry stages over %d frames, CPU ms a frame: this thread (share), the process (with OpenCV's workers)\n", frames);
+    for (const ppd::StageProfile::Stage& st : profile.stages())
+      std::fprintf(stderr, "  %-52s %7.2f (%4.1f %%) %7.2f\n", st.name.c_str(), st.thread_ms / frames,
+                   100 * st.thread_ms / sum, st.process_ms / frames);
+    std::fprintf(stderr, "  %-52s %7.2f          %7.2f\n", "all", sum / frames, process / frames);
   }
   return 0;
 }

@@ -1,5 +1,7 @@
 #include "ppd/detect/dnn_detector.hpp"
 
+#include "ppd/profile.hpp"
+
 #include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -107,6 +109,16 @@ DnnDetector::DnnDetector(const DnnParams& params) : p_(params), family_(params.f
 }
 
 void DnnDetector::forward(const cv::Mat& bgr) {
+  {
+    StageTimer t(profile_, "dnn resize + blob");
+    makeBlob(bgr);
+  }
+  StageTimer t(profile_, "dnn forward");
+  net_.setInput(blob_);
+  net_.forward(outs_, out_names_);
+}
+
+void DnnDetector::makeBlob(const cv::Mat& bgr) {
   switch (family_) {
     case DnnFamily::YoloDarknet:
       cv::dnn::blobFromImage(bgr, blob_, 1.0 / 255, input_, cv::Scalar(), true, false);
@@ -138,8 +150,6 @@ void DnnDetector::forward(const cv::Mat& bgr) {
     case DnnFamily::Auto:
       throw std::logic_error("no detector family");
   }
-  net_.setInput(blob_);
-  net_.forward(outs_, out_names_);
 }
 
 void DnnDetector::add(std::vector<Detection>& out, const float* scores, int classes, float objectness, float x0,
@@ -318,12 +328,14 @@ void DnnDetector::detect(const cv::Mat& bgr, std::vector<Detection>& out, cv::Po
       if (!part) out.push_back(d);
     }
   }
+  StageTimer t(profile_, "dnn nms");
   suppressOverlaps(out, p_.nms);
 }
 
 void DnnDetector::detectTile(const cv::Mat& bgr, std::vector<Detection>& out) {
   out.clear();
   forward(bgr);
+  StageTimer t(profile_, "dnn decode");
   switch (family_) {
     case DnnFamily::YoloDarknet: decodeDarknet(bgr.size(), out); break;
     case DnnFamily::YoloFastestV2: decodeFastestV2(bgr.size(), out); break;

@@ -1,5 +1,7 @@
 #include "ppd/detect/road_user_detector.hpp"
 
+#include "ppd/profile.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -40,6 +42,11 @@ RoadUserDetector::RoadUserDetector(const RoadUserParams& p) : params_(p) {
   if (p.verify_pedestrians) verifier_ = std::make_unique<InpaintingVerifier>(p.inpainting);
 }
 
+void RoadUserDetector::setProfile(StageProfile* profile) {
+  profile_ = profile;
+  if (dnn_) dnn_->setProfile(profile);
+}
+
 void RoadUserDetector::detect(const cv::Mat& bgr, const cv::Mat& gray, const GroundPlane* road,
                               std::vector<Detection>& out) {
   out.clear();
@@ -61,17 +68,22 @@ void RoadUserDetector::detect(const cv::Mat& bgr, const cv::Mat& gray, const Gro
     dnn_->detect(bgr, out, focus);
   } else {
     grids_.reset();
-    people_->detect(gray, constraint, out);
+    {
+      StageTimer t(profile_, "hog people");
+      people_->detect(gray, constraint, out);
+    }
     // The vehicles' first stage searches the grey frame on the people's
     // grids (same scales, same blocks; their rows hold the vehicles'), and
     // only the verifier sees colour. Measured on the rendered drives: vehicle
     // AP 0.286 on colour gradients, 0.306 on grey ones in its own strips,
     // 0.288 on the people's grids (docs/detection.md), at 9 ms less a frame.
     if (vehicles_) {
+      StageTimer t(profile_, "hog vehicles");
       vehicles_->detect(gray, constraint, out, bgr);
       if (params_.vehicle_nested > 0) suppressNested(out, ObjectClass::Vehicle, params_.vehicle_nested);
     }
   }
+  StageTimer check(profile_, "road check, inpainting, ground");
   if (constraint)
     rejected_ = dropIf(out, [&](const Detection& d) { return !constraint->plausible(d.box, d.object_class); });
   // After the road's cut: inpainting is the dearest step, so it sees only

@@ -1,5 +1,7 @@
 #include "ppd/odometry/visual_odometry.hpp"
 
+#include "ppd/profile.hpp"
+
 #include <opencv2/calib3d.hpp>
 #include <opencv2/video/tracking.hpp>
 
@@ -137,7 +139,10 @@ double VisualOdometry::groundHeight(const cv::Matx33d& R, const cv::Vec3d& t, in
 
 bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv::Vec3d& t) {
   const Intrinsics& k = p_.intrinsics;
-  matchFeatures(prev_, cur_, p_.features, matches_);
+  {
+    StageTimer timer(profile_, "vo matching");
+    matchFeatures(prev_, cur_, p_.features, matches_);
+  }
   step.matches = int(matches_.size());
   if (step.matches < p_.min_matches) return false;
   n1_.clear();
@@ -150,6 +155,7 @@ bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv:
     p1_.push_back(prev_.points[std::size_t(m.prev)]);
     p2_.push_back(cur_.points[std::size_t(m.cur)]);
   }
+  StageTimer lk_timer(profile_, "vo sub-pixel (LK forward-backward)");
   // Sub-pixel correspondences: the descriptor match seeds a one-level
   // Lucas-Kanade refinement; matches it cannot confirm are dropped.
   std::vector<cv::Point2f> refined = p2_;
@@ -185,6 +191,7 @@ bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv:
   }
   p1_.resize(kept);
   p2_.resize(kept);
+  lk_timer.stop();
   step.matches = int(kept);
   if (step.matches < p_.min_matches) return false;
   // Standing still is for the near road to say: at speed, the far scene
@@ -233,6 +240,7 @@ bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv:
   }
 
   // Outliers out with the planar model.
+  StageTimer pose_timer(profile_, "vo planar RANSAC + pose refinement");
   RansacParams rp;
   rp.threshold = p_.planar_threshold_px / k.fx;
   rp.seed = frames_ + 1;
@@ -273,6 +281,7 @@ bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv:
     // X2 = R X1 + t with the camera driving forwards: t points backwards.
     t = -planar_refined.direction();
   }
+  pose_timer.stop();
   return applyScale(dt, step, R, t);
 }
 
@@ -397,6 +406,7 @@ double VisualOdometry::lowestRoadRow() const {
 }
 
 bool VisualOdometry::applyScale(double dt, OdometryStep& step, const cv::Matx33d& R, cv::Vec3d& t) {
+  StageTimer timer(profile_, "vo scale (road points, road view, self-calibration)");
   // Scale from the camera height: triangulated road points' height, then
   // the plane fit on the same points.
   updateRoadPitch(t, dt);
@@ -451,8 +461,11 @@ bool VisualOdometry::applyScale(double dt, OdometryStep& step, const cv::Matx33d
 
 OdometryStep VisualOdometry::process(const cv::Mat& gray, double dt) {
   OdometryStep step;
-  extractor_.extract(gray, cur_);
-  gray.copyTo(cur_gray_);
+  {
+    StageTimer timer(profile_, "vo features");
+    extractor_.extract(gray, cur_);
+    gray.copyTo(cur_gray_);
+  }
   cv::Matx33d R = cv::Matx33d::eye();
   cv::Vec3d t(0, 0, 0);
   if (have_prev_) {

@@ -4,6 +4,8 @@
 // family is recognised from the file and the network's output shapes.
 #pragma once
 
+#include "ppd/profile.hpp"
+
 #include "ppd/detect/detection.hpp"
 
 #include <opencv2/dnn.hpp>
@@ -50,9 +52,12 @@ class DnnDetector {
   void detect(const cv::Mat& bgr, std::vector<Detection>& out, cv::Point2f focus_centre = {-1, -1});
   DnnFamily family() const { return family_; }
   cv::Size inputSize() const { return input_; }
+  // Each stage's CPU time goes to `profile` from now on (null: none).
+  void setProfile(StageProfile* profile) { profile_ = profile; }
 
  private:
   void forward(const cv::Mat& bgr);
+  void makeBlob(const cv::Mat& bgr);
   void detectTile(const cv::Mat& bgr, std::vector<Detection>& out);
   void decodeDarknet(cv::Size frame, std::vector<Detection>& out) const;
   void decodeFastestV2(cv::Size frame, std::vector<Detection>& out) const;
@@ -70,6 +75,7 @@ class DnnDetector {
   cv::Mat blob_, letterbox_;
   std::vector<Detection> tile_;
   float letterbox_scale_ = 1;  // YOLOX: input pixels per frame pixel
+  StageProfile* profile_ = nullptr;
 };
 
 }  // namespace ppd::det

@@ -61,6 +61,8 @@ class RoadUserDetector {
   // looked at, and dropped as background.
   int verified() const { return verified_; }
   int rejectedByInpainting() const { return rejected_inpainting_; }
+  // Each stage's CPU time goes to `profile` from now on (null: none).
+  void setProfile(StageProfile* profile);
 
  private:
   RoadUserParams params_;
@@ -74,6 +76,7 @@ class RoadUserDetector {
   int rejected_ = 0;
   std::unique_ptr<InpaintingVerifier> verifier_;
   int verified_ = 0, rejected_inpainting_ = 0;
+  StageProfile* profile_ = nullptr;
 };
 
 }  // namespace ppd::det

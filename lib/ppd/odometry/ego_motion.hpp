@@ -39,6 +39,8 @@ class EgoMotionEstimator {
   // still takes the whole time since the last frame as `dt`.
   void gap();
   const VisualOdometry& odometry() const { return vo_; }
+  // The odometry's stages' CPU time goes to `profile` (null: none).
+  void setProfile(StageProfile* profile) { vo_.setProfile(profile); }
 
  private:
   VisualOdometry vo_;

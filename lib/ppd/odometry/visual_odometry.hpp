@@ -5,6 +5,8 @@
 // and accumulation into the camera's trajectory.
 #pragma once
 
+#include "ppd/profile.hpp"
+
 #include "ppd/camera.hpp"
 #include "ppd/odometry/features.hpp"
 #include "ppd/odometry/planar.hpp"
@@ -83,6 +85,8 @@ struct OdometryStep {
 class VisualOdometry {
  public:
   explicit VisualOdometry(const OdometryParams& params);
+  // Each stage's CPU time goes to `profile` from now on (null: none).
+  void setProfile(StageProfile* profile) { profile_ = profile; }
 
   // The next frame (8-bit grey, the calibrated size); `dt` seconds since the last.
   OdometryStep process(const cv::Mat& gray, double dt);
@@ -153,6 +157,7 @@ class VisualOdometry {
   cv::Matx34d pose_;
   double last_speed_ = 0;  // m/s, for frames whose scale cannot be measured
   uint64_t frames_ = 0;
+  StageProfile* profile_ = nullptr;
   // The camera's pitch to the road, learnt from the direction of travel
   // (the mount's value is a prior: dashcams are rarely mounted level).
   static constexpr double kRoadPitchTimeConstant = 5.0;  // s
