@@ -131,11 +131,15 @@ void NaiveBayes::add(const std::vector<double>& all, bool positive) {
 
 double NaiveBayes::posterior(const std::vector<double>& all) const {
   // Log odds: prior and per-feature likelihood ratios, all Laplace-smoothed so
-  // that an empty bin is unlikely, not impossible.
+  // that an empty bin is unlikely, not impossible. A value no example of
+  // either class ever had says nothing: smoothed, it would count for the
+  // rarer class by the ratio of the two classes' sizes (a real car two lanes
+  // over, further than any simulated one, read as a pass).
   double lo = std::log((n_[1] + 1.0) / (n_[0] + 1.0));
   for (std::size_t k = 0; k < features_.size(); k++) {
     const FeatureSpec& s = featureSpecs()[std::size_t(features_[k])];
     const std::size_t b = std::size_t(binOf(s, all[std::size_t(features_[k])]));
+    if (counts_[0][k][b] == 0 && counts_[1][k][b] == 0) continue;
     const double p1 = (counts_[1][k][b] + 1.0) / (n_[1] + s.bins);
     const double p0 = (counts_[0][k][b] + 1.0) / (n_[0] + s.bins);
     lo += std::log(p1 / p0);

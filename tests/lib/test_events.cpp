@@ -261,6 +261,36 @@ TEST(SubEvents, ClassifierLearnsAToyCase) {
   EXPECT_GT(c.posterior(f), 0.9);
 }
 
+// A value outside everything the classifier was taught is no evidence
+// either way: the posterior is the one the other features give.
+TEST(SubEvents, AValueNoExampleHadIsNoEvidence) {
+  NaiveBayes c({featureIndex("speed"), featureIndex("accel")});
+  std::vector<double> f;
+  // Few positives (slow), many negatives (fast), all at gentle accelerations.
+  for (int i = 0; i < 50; i++) {
+    windowFeatures(EgoWindow{1.0 + 0.02 * i, 0.1, 0}, nullptr, f);
+    c.add(f, true);
+  }
+  for (int i = 0; i < 2000; i++) {
+    windowFeatures(EgoWindow{10.0 + 0.005 * i, -0.1 + 0.0001 * i, 0}, nullptr, f);
+    c.add(f, false);
+  }
+  NaiveBayes speed_only({featureIndex("speed")});
+  for (int i = 0; i < 50; i++) {
+    windowFeatures(EgoWindow{1.0 + 0.02 * i, 0.1, 0}, nullptr, f);
+    speed_only.add(f, true);
+  }
+  for (int i = 0; i < 2000; i++) {
+    windowFeatures(EgoWindow{10.0 + 0.005 * i, -0.1 + 0.0001 * i, 0}, nullptr, f);
+    speed_only.add(f, false);
+  }
+  // A hard braking no example had: the answer is the speed's alone. Smoothed
+  // as if seen, the empty bin counted 40 to 1 for the rare class.
+  windowFeatures(EgoWindow{12.0, -6.0, 0}, nullptr, f);
+  EXPECT_NEAR(c.posterior(f), speed_only.posterior(f), 1e-12);
+  EXPECT_LT(c.posterior(f), 0.01);
+}
+
 TEST(SubEvents, DetectorTurnsPosteriorsIntoIntervals) {
   // A car that stands still from 3 s to 8 s, at 30 fps.
   SubEventModel m;
