@@ -66,7 +66,9 @@ gst-launch-1.0 -q -e \
   t. ! queue ! ppddiarysink location="$OUT/diary.db" clip-folder="$OUT/clips"
 
 frames=$(wc -l <"$OUT/metas.jsonl")
-echo "$frames frames in $(( $(date +%s) - start )) s"
+seconds=$(( $(date +%s) - start ))
+# Rendering included: the simulator draws every frame in the same pipeline.
+echo "$frames frames in $seconds s ($(awk -v f="$frames" -v s="$seconds" 'BEGIN { printf "%.1f", s > 0 ? f / s : 0 }') frames a second, rendering included)"
 
 echo "the recognised events against the drive's ground truth (IoU >= 0.5, one to one):"
 "$BUILD/tools/ppd-eval-events" --score "$OUT/drive.json" "$OUT/metas.jsonl" | sed 's/^/  /'
