@@ -115,6 +115,23 @@ CREATE TABLE gaps (
 CREATE INDEX gaps_by_drive ON gaps (drive_id, start_running_ns);
 )sql";
 
+// Version 3: the driver's review, one mark an event at most, and stretches
+// the driver marked as events (no event_id; NULLs are distinct in UNIQUE).
+const char* const kMarksSchema = R"sql(
+CREATE TABLE marks (
+  id INTEGER PRIMARY KEY,
+  drive_id INTEGER NOT NULL REFERENCES drives (id) ON DELETE CASCADE,
+  event_id INTEGER,                   -- the stream's id of the marked event; NULL for a stretch
+  kind TEXT NOT NULL CHECK (kind IN ('reviewed', 'false-alarm', 'event')),
+  event TEXT NOT NULL DEFAULT '',     -- a stretch's name
+  start_running_ns INTEGER,           -- a stretch's interval
+  end_running_ns INTEGER,
+  marked_wall_ns INTEGER,
+  UNIQUE (drive_id, event_id),
+  CHECK ((event_id IS NULL) = (kind = 'event'))
+);
+)sql";
+
 DiaryError::Kind kindOf(int code) {
   switch (code & 0xff) {
     case SQLITE_READONLY:
@@ -360,6 +377,7 @@ void Diary::createSchema() {
   }
   // Migrations, each from the version before; in the caller's transaction.
   if (v < 2) exec(kGapsSchema);
+  if (v < 3) exec(kMarksSchema);
   exec(("PRAGMA user_version = " + std::to_string(kSchemaVersion)).c_str());
 }
 
@@ -639,6 +657,72 @@ const char* const kDriveColumns =
 
 }  // namespace
 
+int64_t Diary::putMark(const Mark& m) {
+  if (mode_ != Mode::ReadWrite) throw DiaryError(DiaryError::Kind::ReadOnly, path_ + " is open read-only");
+  const bool stretch = !m.event_id;
+  if (stretch ? m.kind != "event" : (m.kind != "reviewed" && m.kind != "false-alarm"))
+    throw DiaryError(DiaryError::Kind::Other,
+                     path_ + ": an event is marked \"reviewed\" or \"false-alarm\", a stretch \"event\"; not \"" +
+                         m.kind + "\"");
+  if (stretch && (m.event.empty() || m.start_running_ns == kNoTime || m.end_running_ns == kNoTime ||
+                  m.start_running_ns < 0 || m.end_running_ns <= m.start_running_ns))
+    throw DiaryError(DiaryError::Kind::Other, path_ + ": a marked stretch needs a name and an end after its start");
+  const int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                          std::chrono::system_clock::now().time_since_epoch()).count();
+  auto run = [this](const char* sql) { exec(sql); };
+  Transaction tx(db_, run);
+  if (stretch) {
+    driveStartWall(m.drive_id);  // throws for a drive the diary does not have
+  } else {
+    Reset r{event_pk_};
+    sqlite3_bind_int64(event_pk_, 1, m.drive_id);
+    sqlite3_bind_int64(event_pk_, 2, int64_t(*m.event_id));
+    const int rc = sqlite3_step(event_pk_);
+    if (rc == SQLITE_DONE)
+      throw DiaryError(DiaryError::Kind::Other, path_ + ": drive " + std::to_string(m.drive_id) + " has no event " +
+                                                    std::to_string(*m.event_id) + " to mark");
+    if (rc != SQLITE_ROW) fail("finding the marked event");
+  }
+  Query q{prepare(
+      "INSERT INTO marks (drive_id, event_id, kind, event, start_running_ns, end_running_ns, marked_wall_ns) "
+      "VALUES (?, ?, ?, ?, ?, ?, ?) ON CONFLICT (drive_id, event_id) DO UPDATE SET kind = excluded.kind, "
+      "marked_wall_ns = excluded.marked_wall_ns RETURNING id")};
+  sqlite3_bind_int64(q.s, 1, m.drive_id);
+  if (stretch)
+    sqlite3_bind_null(q.s, 2);
+  else
+    sqlite3_bind_int64(q.s, 2, int64_t(*m.event_id));
+  bindText(q.s, 3, m.kind);
+  bindText(q.s, 4, stretch ? m.event : std::string());
+  bindTime(q.s, 5, stretch ? m.start_running_ns : kNoTime);
+  bindTime(q.s, 6, stretch ? m.end_running_ns : kNoTime);
+  bindTime(q.s, 7, m.marked_wall_ns != kNoTime ? m.marked_wall_ns : now);
+  if (sqlite3_step(q.s) != SQLITE_ROW) fail("writing a mark");
+  const int64_t id = sqlite3_column_int64(q.s, 0);
+  if (sqlite3_step(q.s) != SQLITE_DONE) fail("writing a mark");
+  sqlite3_reset(q.s);
+  tx.commit(run);
+  return id;
+}
+
+bool Diary::removeMark(int64_t drive_id, uint64_t event_id) {
+  if (mode_ != Mode::ReadWrite) throw DiaryError(DiaryError::Kind::ReadOnly, path_ + " is open read-only");
+  Query q{prepare("DELETE FROM marks WHERE drive_id = ? AND event_id = ?")};
+  sqlite3_bind_int64(q.s, 1, drive_id);
+  sqlite3_bind_int64(q.s, 2, int64_t(event_id));
+  if (sqlite3_step(q.s) != SQLITE_DONE) fail("removing a mark");
+  return sqlite3_changes(db_) > 0;
+}
+
+bool Diary::removeMark(int64_t mark_id) {
+  if (mode_ != Mode::ReadWrite) throw DiaryError(DiaryError::Kind::ReadOnly, path_ + " is open read-only");
+  Query q{prepare("DELETE FROM marks WHERE id = ?")};
+  sqlite3_bind_int64(q.s, 1, mark_id);
+  if (sqlite3_step(q.s) != SQLITE_DONE) fail("removing a mark");
+  return sqlite3_changes(db_) > 0;
+}
+
+
 std::vector<Drive> Diary::drives() const {
   Query q{prepare(std::string(kDriveColumns) + " ORDER BY id")};
   std::vector<Drive> out;
@@ -784,6 +868,35 @@ std::vector<Track> Diary::tracks(int64_t drive_id) const {
     out.push_back(std::move(t));
   }
   if (rc != SQLITE_DONE) fail("reading the tracks");
+  return out;
+}
+
+std::vector<Mark> Diary::marks(std::optional<int64_t> drive_id) const {
+  std::vector<Mark> out;
+  if (schemaVersion() < 3) return out;  // an older diary opened read-only
+  // An event's mark reads back its type and interval.
+  Query q{prepare(std::string(
+                      "SELECT m.id, m.drive_id, m.event_id, m.kind, CASE WHEN m.event_id IS NULL THEN m.event ELSE "
+                      "e.type END, coalesce(m.start_running_ns, e.start_running_ns), "
+                      "coalesce(m.end_running_ns, e.end_running_ns), m.marked_wall_ns FROM marks AS m LEFT JOIN "
+                      "events AS e ON e.drive_id = m.drive_id AND e.event_id = m.event_id") +
+                  (drive_id ? " WHERE m.drive_id = ?" : "") +
+                  " ORDER BY m.drive_id, coalesce(m.start_running_ns, e.start_running_ns), m.id")};
+  if (drive_id) sqlite3_bind_int64(q.s, 1, *drive_id);
+  int rc;
+  while ((rc = sqlite3_step(q.s)) == SQLITE_ROW) {
+    Mark m;
+    m.id = sqlite3_column_int64(q.s, 0);
+    m.drive_id = sqlite3_column_int64(q.s, 1);
+    if (sqlite3_column_type(q.s, 2) != SQLITE_NULL) m.event_id = uint64_t(sqlite3_column_int64(q.s, 2));
+    m.kind = columnText(q.s, 3);
+    m.event = columnText(q.s, 4);
+    m.start_running_ns = columnTime(q.s, 5);
+    m.end_running_ns = columnTime(q.s, 6);
+    m.marked_wall_ns = columnTime(q.s, 7);
+    out.push_back(std::move(m));
+  }
+  if (rc != SQLITE_DONE) fail("reading the marks");
   return out;
 }
 

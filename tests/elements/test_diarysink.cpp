@@ -392,7 +392,7 @@ TEST(PpdDiarySink, ABadDiaryFileIsAnErrorAtStartAndIsLeftAsItWas) {
   {
     sqlite3* db = nullptr;
     ASSERT_EQ(sqlite3_open(newer.c_str(), &db), SQLITE_OK);
-    ASSERT_EQ(sqlite3_exec(db, "PRAGMA journal_mode = DELETE; PRAGMA user_version = 3", nullptr, nullptr, nullptr),
+    ASSERT_EQ(sqlite3_exec(db, "PRAGMA journal_mode = DELETE; PRAGMA user_version = 99", nullptr, nullptr, nullptr),
               SQLITE_OK);
     sqlite3_close(db);
   }

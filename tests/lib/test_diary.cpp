@@ -134,10 +134,10 @@ TEST(Diary, NewFileHasTheSchemaVersionWalAndForeignKeys) {
     EXPECT_EQ(d.check(), "ok");
   }
   EXPECT_EQ(rawQuery(path, "PRAGMA journal_mode"), "wal");
-  EXPECT_EQ(rawQuery(path, "PRAGMA user_version"), "2");
+  EXPECT_EQ(rawQuery(path, "PRAGMA user_version"), "3");
   EXPECT_EQ(rawQuery(path, "PRAGMA application_id"), std::to_string(0x50504444));
   for (const char* table :
-       {"drives", "trajectory", "tracks", "track_samples", "events", "event_actors", "clips", "gaps"})
+       {"drives", "trajectory", "tracks", "track_samples", "events", "event_actors", "clips", "gaps", "marks"})
     EXPECT_EQ(rawQuery(path, std::string("SELECT count(*) FROM sqlite_schema WHERE name = '") + table + "'"), "1")
         << table;
   // Reopening keeps what is there and does not recreate anything.
@@ -222,7 +222,7 @@ TEST(Diary, AVersionOneDiaryIsReadWithoutGapsAndMigratedForWriting) {
     d.putEvent(makeEvent(drive, 1, "overtake", 1, 2, 10, 0, 0));
   }
   // What a version-1 writer left: no gaps table.
-  rawExec(path, "DROP TABLE gaps");
+  rawExec(path, "DROP TABLE gaps; DROP TABLE marks");
   rawExec(path, "PRAGMA user_version = 1");
   {
     Diary reader(path, Diary::Mode::ReadOnly);
@@ -240,6 +240,98 @@ TEST(Diary, AVersionOneDiaryIsReadWithoutGapsAndMigratedForWriting) {
   g.end_running_ns = 2'000'000'000;
   writer.addGap(g);
   EXPECT_EQ(writer.gaps().size(), 1u);
+  EXPECT_EQ(writer.check(), "ok");
+}
+
+// The viewer's review: one mark an event (a new one replaces it), stretches
+// the driver marked as events, each read back with its type and interval;
+// what cannot be a mark is refused and leaves nothing.
+TEST(Diary, MarksAreOneAnEventAndStretchesAreNamed) {
+  const std::string path = freshPath("marks.db");
+  Diary d(path);
+  const int64_t drive = newDrive(d);
+  d.putEvent(makeEvent(drive, 1, "overtake", 10, 16, 15, 0, 100));
+  d.putEvent(makeEvent(drive, 2, "sudden-stop-pedestrian", 30, 33, 8, 0, 300));
+  Mark alarm;
+  alarm.drive_id = drive;
+  alarm.event_id = 2;
+  alarm.kind = "reviewed";
+  const int64_t first = d.putMark(alarm);
+  alarm.kind = "false-alarm";
+  EXPECT_EQ(d.putMark(alarm), first) << "a second mark of an event replaces the first";
+  Mark stretch;
+  stretch.drive_id = drive;
+  stretch.kind = "event";
+  stretch.event = "<b>pothole</b>";
+  stretch.start_running_ns = 40 * kSecond;
+  stretch.end_running_ns = 42 * kSecond;
+  const int64_t pothole = d.putMark(stretch);
+  std::vector<Mark> marks = d.marks();
+  ASSERT_EQ(marks.size(), 2u);
+  EXPECT_EQ(marks[0].kind, "false-alarm");
+  EXPECT_EQ(marks[0].event_id.value_or(0), 2u);
+  EXPECT_EQ(marks[0].event, "sudden-stop-pedestrian");
+  EXPECT_EQ(marks[0].start_running_ns, 30 * kSecond);
+  EXPECT_EQ(marks[0].end_running_ns, 33 * kSecond);
+  EXPECT_GT(marks[0].marked_wall_ns, kStart);
+  EXPECT_FALSE(marks[1].event_id);
+  EXPECT_EQ(marks[1].event, "<b>pothole</b>");
+  EXPECT_EQ(marks[1].id, pothole);
+
+  Mark bad = alarm;
+  bad.event_id = 99;
+  EXPECT_THROW(d.putMark(bad), DiaryError) << "no such event";
+  bad = alarm;
+  bad.kind = "maybe";
+  EXPECT_THROW(d.putMark(bad), DiaryError);
+  bad = alarm;
+  bad.kind = "event";
+  EXPECT_THROW(d.putMark(bad), DiaryError) << "an event is reviewed or a false alarm";
+  bad = stretch;
+  bad.end_running_ns = bad.start_running_ns;
+  EXPECT_THROW(d.putMark(bad), DiaryError);
+  bad = stretch;
+  bad.event = "";
+  EXPECT_THROW(d.putMark(bad), DiaryError);
+  bad = stretch;
+  bad.drive_id = 9;
+  EXPECT_THROW(d.putMark(bad), DiaryError);
+  EXPECT_EQ(d.marks().size(), 2u);
+
+  EXPECT_TRUE(d.removeMark(drive, 2));
+  EXPECT_FALSE(d.removeMark(drive, 2));
+  EXPECT_TRUE(d.removeMark(pothole));
+  EXPECT_TRUE(d.marks().empty());
+  EXPECT_EQ(d.check(), "ok");
+  const Diary reader(path, Diary::Mode::ReadOnly);
+  EXPECT_THROW(const_cast<Diary&>(reader).putMark(alarm), DiaryError);
+}
+
+TEST(Diary, AVersionTwoDiaryIsReadWithoutMarksAndMigratedForWriting) {
+  const std::string path = freshPath("v2.db");
+  int64_t drive;
+  {
+    Diary d(path);
+    drive = newDrive(d);
+    d.putEvent(makeEvent(drive, 1, "overtake", 1, 2, 10, 0, 0));
+  }
+  rawExec(path, "DROP TABLE marks");
+  rawExec(path, "PRAGMA user_version = 2");
+  {
+    Diary reader(path, Diary::Mode::ReadOnly);
+    EXPECT_EQ(reader.schemaVersion(), 2);
+    EXPECT_TRUE(reader.marks().empty());
+    EXPECT_EQ(reader.events().size(), 1u);
+  }
+  Diary writer(path);
+  EXPECT_EQ(writer.schemaVersion(), 3);
+  Mark m;
+  m.drive_id = drive;
+  m.event_id = 1;
+  m.kind = "false-alarm";
+  writer.putMark(m);
+  EXPECT_EQ(writer.marks().size(), 1u);
+  EXPECT_EQ(writer.events().size(), 1u);
   EXPECT_EQ(writer.check(), "ok");
 }
 
@@ -325,7 +417,7 @@ TEST(Diary, ABadFileIsRefusedAndLeftByteForByte) {
   // A diary of a newer version, in rollback-journal mode (WAL mode would be
   // a header change).
   const std::string newer = diaryWithEvents("newer.db", 3);
-  rawExec(newer, "PRAGMA journal_mode = DELETE; PRAGMA user_version = 3");
+  rawExec(newer, "PRAGMA journal_mode = DELETE; PRAGMA user_version = 4");
   expectRefusedUntouched(newer, DiaryError::Kind::NewerSchema, "a newer diary");
   // Someone else's database, and one that even has a schema version.
   const std::string foreign = freshPath("songs.db");
@@ -628,7 +720,9 @@ TEST(Diary, ExportsReadBack) {
 
 TEST(Diary, AFullDiaryFailsWithAValueAndStaysConsistent) {
   const std::string path = freshPath("diary.db");
-  Diary d(path, Diary::Mode::ReadWrite, 64 * 1024);
+  // The empty schema alone is 16 pages of 4 KB (version 3): room for a few
+  // commits beyond it.
+  Diary d(path, Diary::Mode::ReadWrite, 128 * 1024);
   const int64_t drive = newDrive(d);
   bool full = false;
   for (int n = 0; n < 200 && !full; n++) {
@@ -644,7 +738,7 @@ TEST(Diary, AFullDiaryFailsWithAValueAndStaysConsistent) {
   EXPECT_GT(d.pendingSamples(), 0u);  // kept for a later try
   EXPECT_LE(d.pendingSamples(), Diary::kMaxPendingSamples);
   EXPECT_EQ(d.check(), "ok");
-  EXPECT_LE(fs::file_size(path), 64u * 1024u);
+  EXPECT_LE(fs::file_size(path), 128u * 1024u);
 }
 
 TEST(Diary, AnHourAtMotorwaySpeedStaysUnderTwoMegabytes) {

@@ -658,7 +658,7 @@ TEST_F(Faults, ABadDiaryFileStopsPpdRecordAtStartAndIsLeftAsItWas) {
       diary::DriveInfo info;
       d.beginDrive(info);
     }
-    raw(p, "PRAGMA journal_mode = DELETE; PRAGMA user_version = 3");
+    raw(p, "PRAGMA journal_mode = DELETE; PRAGMA user_version = 99");
     bad.push_back({p, "newer than this program knows"});
   }
   {

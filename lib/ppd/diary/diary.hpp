@@ -121,6 +121,20 @@ struct Gap {
   }
 };
 
+// A driver's judgement of the diary (the viewer's review): an event seen
+// and right ("reviewed"), an event that did not happen ("false-alarm": a
+// negative example for ppd-train), or a stretch of a drive the recogniser
+// missed ("event", with the name the driver gives it: a positive example).
+struct Mark {
+  int64_t id = 0;        // the diary's; 0 before it is stored
+  int64_t drive_id = 0;
+  std::optional<uint64_t> event_id;  // the marked event; none for a stretch
+  std::string kind;                  // "reviewed", "false-alarm", "event"
+  std::string event;                 // "event": its name; else the marked event's type (read back)
+  int64_t start_running_ns = kNoTime, end_running_ns = kNoTime;  // "event": the stretch; else the event's
+  int64_t marked_wall_ns = kNoTime;  // when it was marked (Unix ns)
+};
+
 struct Place {
   double x = 0, z = 0, radius = 0;  // drive frame, m
 };
@@ -149,9 +163,10 @@ struct Summary {
 
 class Diary {
  public:
-  // 1: drives, trajectory, events, tracks, clips; 2: gaps (a version-1 diary
-  // is migrated when opened for writing, and read as having no gaps).
-  static constexpr int kSchemaVersion = 2;
+  // 1: drives, trajectory, events, tracks, clips; 2: gaps; 3: marks. An
+  // older diary is migrated when opened for writing, and read as having no
+  // gaps (version 1) or no marks (versions 1 and 2).
+  static constexpr int kSchemaVersion = 3;
   // Samples held in memory while commits fail; beyond, the oldest are dropped.
   static constexpr std::size_t kMaxPendingSamples = 20000;
   // How long a write waits for another connection's write transaction (a
@@ -184,6 +199,15 @@ class Diary {
   void addClip(int64_t drive_id, uint64_t event_id, const Clip& clip);
   // Records a gap in a drive's video, committing the buffered samples too.
   void addGap(const Gap& gap);
+  // Marks an event (replacing its earlier mark) or adds a marked stretch;
+  // returns the mark's id. Throws DiaryError (Other) for an event or drive
+  // the diary does not have, a kind it does not know, or a stretch without
+  // a name or with its end before its start.
+  int64_t putMark(const Mark& m);
+  // Takes an event's mark away; false when it had none.
+  bool removeMark(int64_t drive_id, uint64_t event_id);
+  // Takes a stretch's (or any) mark away by its id; false when there is none.
+  bool removeMark(int64_t mark_id);
   std::size_t pendingSamples() const { return pending_.size(); }
   std::size_t droppedSamples() const { return dropped_; }
 
@@ -193,6 +217,8 @@ class Diary {
   std::vector<Event> events(const EventFilter& f = {}) const;
   std::vector<TrajectorySample> trajectory(int64_t drive_id) const;
   std::vector<Track> tracks(int64_t drive_id) const;
+  // By drive, then time; every drive's when `drive_id` is not given.
+  std::vector<Mark> marks(std::optional<int64_t> drive_id = std::nullopt) const;
   // In time order; every drive's when `drive_id` is not given.
   std::vector<Gap> gaps(std::optional<int64_t> drive_id = std::nullopt) const;
   Summary summary(std::optional<int64_t> drive_id = std::nullopt) const;
