@@ -7,6 +7,7 @@
 //   ppd-diary export  [DIARY] --format json|csv|geojson [--output FILE] [search options]
 //   ppd-diary teach   [DIARY] --drive N --from S --to S --event NAME --output LABELS.json
 //                             [--trajectories METAS.jsonl] [--margin S] [--fps HZ]
+//   ppd-diary teach   [DIARY] --from-marks --output LABELS.json [--drive N] [--margin S] [--fps HZ]
 //   ppd-diary serve   [DIARY] [--port N] [--address IP] [--clips DIR]
 //                             [--allow-host NAME]... [--token-file FILE]
 //
@@ -49,6 +50,8 @@ namespace {
                "       ppd-diary export  [DIARY] --format json|csv|geojson [--output FILE] [search options]\n"
                "       ppd-diary teach   [DIARY] --drive N --from S --to S --event NAME --output LABELS.json\n"
                "                                 [--trajectories METAS.jsonl] [--margin S] [--fps HZ]\n"
+               "       ppd-diary teach   [DIARY] --from-marks --output LABELS.json [--drive N] [--margin S] [--fps HZ]\n"
+               "                         (the viewer's marks as labels: false alarms negative, stretches positive)\n"
                "       ppd-diary serve   [DIARY] [--port N (8470)] [--address IP (127.0.0.1)] [--clips DIR]\n"
                "                                 [--allow-host NAME]... [--token-file FILE]\n"
                "                         (off loopback every request needs the token it prints)\n"
@@ -143,6 +146,7 @@ struct Options {
   std::optional<double> from_s, to_s;  // teach: drive seconds
   std::string from_text, to_text;
   double margin = 30, fps = 10;
+  bool from_marks = false;
   std::optional<double> radius;
   serve::ServeOptions serve;
 };
@@ -176,6 +180,7 @@ Options parse(int argc, char** argv) {
     else if (a == "--output") o.output = value();
     else if (a == "--event") o.event = value();
     else if (a == "--trajectories") o.trajectories = value();
+    else if (a == "--from-marks") o.from_marks = true;
     else if (a == "--margin") o.margin = number(a, value(), 0, 3600, "seconds from 0 to 3600");
     else if (a == "--fps") o.fps = number(a, value(), 0.1, 1000, "frames a second, 0.1 to 1000");
     else if (a == "--port") o.serve.port = int(integer(a, value(), 0, 65535, "a port, 0 to 65535"));
@@ -423,6 +428,125 @@ int teach(const Diary& d, const Options& o) {
   return 0;
 }
 
+// The viewer's marks as ppd-train's labels. Each marked event or stretch,
+// with --margin around it, is a stretch of the diary's trajectory (windows
+// that overlap are joined), and ppd-train takes each such stretch as one
+// clip in which whatever is not labelled is a negative. So every event the
+// diary has there is labelled as the recogniser reported it, except the
+// false alarms, and every marked stretch is labelled with its name: a false
+// alarm teaches its type a negative, a stretch its name a positive, and a
+// reviewed event one more positive. A false alarm's entry names its type
+// ("not-event"), so that the type is taught from that clip even when the
+// clip holds no positive of it. The labels file is written anew from all
+// the marks each time (they are the record), the trajectories beside it.
+int teachFromMarks(const Diary& d, const Options& o) {
+  if (o.output.empty()) fail("teach --from-marks needs --output LABELS.json");
+  if (o.from_s || o.to_s || !o.event.empty() || !o.trajectories.empty())
+    fail("teach --from-marks takes its intervals and names from the diary's marks: no --from, --to, --event "
+         "or --trajectories");
+  refuseToOverwriteADatabase(o.output, o.diary);
+  const std::vector<Mark> marks = d.marks(o.filter.drive_id);
+  if (marks.empty())
+    fail("no marks in " + d.path() + (o.filter.drive_id ? " for drive " + std::to_string(*o.filter.drive_id) : "") +
+         ": mark events in the viewer (ppd-diary serve) first");
+  std::map<int64_t, std::vector<const Mark*>> by_drive;
+  for (const Mark& m : marks) by_drive[m.drive_id].push_back(&m);
+
+  struct Window {
+    double from, to;
+  };
+  Json labels = Json::array();
+  const fs::path out = fs::path(o.output);
+  const fs::path labels_dir = fs::absolute(out).parent_path();
+  std::vector<std::string> written;
+  int negatives = 0, positives = 0, reviewed = 0, skipped = 0;
+  for (const auto& [drive, list] : by_drive) {
+    const std::vector<TrajectorySample> traj = d.trajectory(drive);
+    if (traj.size() < 2) {
+      std::fprintf(stderr, "ppd-diary: drive %lld has no trajectory: its %zu mark(s) teach nothing\n",
+                   (long long)drive, list.size());
+      skipped += int(list.size());
+      continue;
+    }
+    std::vector<Window> windows;
+    for (const Mark* m : list) {
+      if (m->start_running_ns == kNoTime || m->end_running_ns == kNoTime) {
+        skipped++;
+        continue;
+      }
+      windows.push_back({std::max(traj.front().t, m->start_running_ns / 1e9 - o.margin),
+                         std::min(traj.back().t, m->end_running_ns / 1e9 + o.margin)});
+    }
+    std::sort(windows.begin(), windows.end(), [](const Window& a, const Window& b) { return a.from < b.from; });
+    std::vector<Window> joined;
+    for (const Window& w : windows) {
+      if (!(w.to > w.from)) continue;
+      if (!joined.empty() && w.from <= joined.back().to)
+        joined.back().to = std::max(joined.back().to, w.to);
+      else
+        joined.push_back(w);
+    }
+    std::map<uint64_t, std::string> kind_of;
+    for (const Mark* m : list)
+      if (m->event_id) kind_of[*m->event_id] = m->kind;
+    EventFilter f;
+    f.drive_id = drive;
+    const std::vector<Event> events = d.events(f);
+    const std::vector<Track> tracks = d.tracks(drive);
+    for (const Window& w : joined) {
+      std::string traj_path;
+      for (std::size_t n = 1;; n++) {
+        traj_path = (out.parent_path() / (out.stem().string() + ".marks-" + std::to_string(n) + ".trajectories.jsonl"))
+                        .string();
+        if (std::find(written.begin(), written.end(), traj_path) == written.end()) break;
+      }
+      refuseToOverwriteADatabase(traj_path, o.diary);
+      writeTrajectories(traj_path, traj, tracks, w.from, w.to, o.fps);
+      written.push_back(traj_path);
+      std::error_code ec;
+      const fs::path rel = fs::relative(fs::absolute(traj_path), labels_dir, ec);
+      const std::string where = ec || rel.empty() ? fs::absolute(traj_path).string() : rel.string();
+      auto entry = [&](const char* key, const std::string& name, double start, double end) {
+        Json l = Json::object();
+        l["trajectories"] = where;
+        l[key] = name;
+        l["start"] = start;
+        l["end"] = end;
+        labels.push(std::move(l));
+      };
+      for (const Event& e : events) {
+        if (e.start_running_ns == kNoTime || e.end_running_ns == kNoTime) continue;
+        const double s = e.start_running_ns / 1e9, t = e.end_running_ns / 1e9;
+        if (t < w.from || s > w.to || !(t > s)) continue;
+        const auto k = kind_of.find(e.event_id);
+        if (k != kind_of.end() && k->second == "false-alarm") {
+          entry("not-event", e.type, s, t);
+          negatives++;
+        } else {
+          entry("event", e.type, s, t);
+          if (k != kind_of.end()) reviewed++;
+        }
+      }
+      for (const Mark* m : list) {
+        if (m->event_id) continue;
+        const double s = m->start_running_ns / 1e9, t = m->end_running_ns / 1e9;
+        if (t < w.from || s > w.to) continue;
+        entry("event", m->event, s, t);
+        positives++;
+      }
+    }
+  }
+  if (labels.size() == 0) fail("the marks give no interval of a drive with a trajectory: nothing to teach");
+  writeFileAtomically(o.output, labels.dump() + "\n");
+  std::printf("%zu marks: %d false alarm%s (negatives), %d marked stretch%s (positives), %d reviewed event%s"
+              "%s; %zu labels in %s, %zu trajectory file%s; teach them with:\n"
+              "  ppd-train --model my-events.json %s\n",
+              marks.size(), negatives, negatives == 1 ? "" : "s", positives, positives == 1 ? "" : "es", reviewed,
+              reviewed == 1 ? "" : "s", skipped ? (", " + std::to_string(skipped) + " skipped").c_str() : "",
+              labels.size(), o.output.c_str(), written.size(), written.size() == 1 ? "" : "s", o.output.c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -465,7 +589,7 @@ int main(int argc, char** argv) {
         fail("export needs --format json, csv or geojson");
       }
     } else {
-      return teach(d, o);
+      return o.from_marks ? teachFromMarks(d, o) : teach(d, o);
     }
   } catch (const DiaryError& e) {
     fail(e.what());

@@ -6,6 +6,7 @@
 //   {"trajectories": "drive.jsonl", "event": "harsh-left-turn", "start": 12.3, "end": 15.0}
 //   {"scenario": "turn-left", "seed": 4, "event": "harsh-left-turn", "start": 5.1, "end": 8.0}
 //   {"trajectories": "metas.jsonl", "ground-truth": "drive.json"}
+//   {"trajectories": "drive.jsonl", "not-event": "overtake", "start": 40.0, "end": 46.0}
 // (trajectories: ppdmetadump records with ego motion and tracks; scenario: a
 // library name or file, simulated with the noise model; ground-truth: every
 // event of a simulated drive's ground truth, for trajectories recorded
@@ -151,6 +152,7 @@ int main(int argc, char** argv) {
     std::map<std::string, Clip> clips;
     std::map<std::string, std::vector<FrameObs>> frames;
     std::vector<std::string> events;
+    std::vector<std::string> not_events;  // this entry's
     for (std::size_t i = 0; i < labels.size(); i++) {
       const Json& l = labels.asArray()[i];
       const std::string where = labels_path + ": entry " + std::to_string(i) + ": ";
@@ -163,6 +165,16 @@ int main(int argc, char** argv) {
         if (!l.find("trajectories")) fail(where + "\"ground-truth\" needs \"trajectories\" recorded from that drive");
         given = readGroundTruthEvents(resolve(gt->asString()));
         if (given.empty()) fail(where + gt->asString() + " has no events");
+      } else if (const Json* no = l.find("not-event")) {
+        // Nothing to label: the clip is taught with the event, and the
+        // candidate there is one of its negatives.
+        const Json* s = l.find("start");
+        const Json* e = l.find("end");
+        if (!no->isString() || no->asString().empty()) fail(where + "\"not-event\" is an event's name");
+        if (l.find("event")) fail(where + "an entry is \"event\" or \"not-event\", not both");
+        if (!s || !s->isNumber() || !e || !e->isNumber() || !(e->asNumber() > s->asNumber()))
+          fail(where + "needs \"start\" and \"end\", seconds, start before end");
+        not_events.push_back(no->asString());
       } else {
         const Json* ev = l.find("event");
         const Json* s = l.find("start");
@@ -198,6 +210,9 @@ int main(int argc, char** argv) {
         clips[key].labels.push_back(g);
         if (std::find(events.begin(), events.end(), g.event) == events.end()) events.push_back(g.event);
       }
+      for (const std::string& n : not_events)
+        if (std::find(events.begin(), events.end(), n) == events.end()) events.push_back(n);
+      not_events.clear();
     }
     std::vector<Clip> list;
     for (const std::string& k : order) {
@@ -207,10 +222,29 @@ int main(int argc, char** argv) {
     }
     for (const std::string& e : events) {
       const bool known = model.find(e) != nullptr;
+      const bool positive = std::any_of(list.begin(), list.end(), [&](const Clip& c) {
+        return std::any_of(c.labels.begin(), c.labels.end(), [&](const LabelledInterval& l) { return l.event == e; });
+      });
+      if (!known && !positive) {
+        // Only negatives of an event the model does not have: nothing to grow a tree from.
+        std::printf("skip: %-24s only false alarms, and the model has no such event\n", e.c_str());
+        continue;
+      }
+      auto positives = [](const EventModel* m) {
+        std::size_t n = 0;
+        if (m)
+          for (const Example& x : m->tree.examples()) n += x.positive;
+        return n;
+      };
+      const std::size_t before = known ? model.find(e)->tree.examples().size() : 0;
+      const std::size_t positive_before = positives(model.find(e));
       teach(model, e, list);
       const EventModel* em = model.find(e);
-      std::printf("%s %-24s anchor %-20s %3zu examples, %2zu nodes\n", known ? "more:" : "new: ", e.c_str(),
-                  vocabulary()[std::size_t(em->anchor)].name.c_str(), em->tree.examples().size(), em->tree.nodes());
+      const std::size_t taught_positive = positives(em) - positive_before;
+      std::printf("%s %-24s anchor %-20s %3zu examples (+%zu: %zu positive, %zu negative), %2zu nodes\n",
+                  known ? "more:" : "new: ", e.c_str(), vocabulary()[std::size_t(em->anchor)].name.c_str(),
+                  em->tree.examples().size(), em->tree.examples().size() - before, taught_positive,
+                  em->tree.examples().size() - before - taught_positive, em->tree.nodes());
     }
     model.save(output);
     std::printf("wrote %s\n", output.c_str());
