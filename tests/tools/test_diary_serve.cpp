@@ -789,3 +789,208 @@ TEST_F(ServeTest, OffLoopbackTheHostCheckStaysAndEveryRequestNeedsTheToken) {
   EXPECT_EQ(again.token, open.token);
   stop(again);
 }
+
+namespace {
+
+// A POST of `body` to /api/marks with `extra` headers, as raw bytes.
+Response postMark(int port, const std::string& body, const std::string& extra,
+                  const std::string& type = "application/json", const std::string& target = "/api/marks",
+                  const std::string& method = "POST") {
+  const std::string host = "127.0.0.1:" + std::to_string(port);
+  return rawRequest("127.0.0.1", port,
+                    method + " " + target + " HTTP/1.1\r\nHost: " + host + "\r\nConnection: close\r\n" +
+                        (type.empty() ? "" : "Content-Type: " + type + "\r\n") +
+                        "Content-Length: " + std::to_string(body.size()) + "\r\n" + extra + "\r\n" + body);
+}
+
+// What the viewer's own fetch sends.
+std::string viewerHeaders(int port) {
+  return "Origin: http://127.0.0.1:" + std::to_string(port) +
+         "\r\nSec-Fetch-Site: same-origin\r\nX-PPD-Viewer: mark\r\n";
+}
+
+std::string readFile(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+}  // namespace
+
+// The one route that writes: the viewer's marks. Only a POST from the
+// viewer's own page (its header, its origin) is taken; another site's form
+// or script is refused whatever cookie the browser adds, a body that is no
+// mark is a 400 and leaves the diary as it was, and every other route still
+// answers a write with 405.
+TEST_F(ServeTest, MarksAreTheOneWriteAndOnlyFromTheViewersOwnPage) {
+  const int p = port();
+  const std::string alarm = R"({"drive": 2, "event": 1, "mark": "false-alarm"})";
+  auto marks = [] { return diary().marks(); };
+  ASSERT_TRUE(marks().empty());
+
+  // Another site's requests: a form post, a script without the header, an
+  // Origin or a Sec-Fetch-Site that is not this page's.
+  const std::vector<std::pair<std::string, std::string>> foreign = {
+      {"", "application/x-www-form-urlencoded"},
+      {"", "text/plain"},
+      {"Origin: http://127.0.0.1:" + std::to_string(p) + "\r\n", "application/json"},
+      {"Origin: http://evil.example\r\nX-PPD-Viewer: mark\r\n", "application/json"},
+      {"Origin: null\r\nX-PPD-Viewer: mark\r\n", "application/json"},
+      {"Origin: http://127.0.0.1:" + std::to_string(p + 1) + "\r\nX-PPD-Viewer: mark\r\n", "application/json"},
+      {"Sec-Fetch-Site: cross-site\r\nX-PPD-Viewer: mark\r\n", "application/json"},
+      {"Sec-Fetch-Site: same-site\r\nX-PPD-Viewer: mark\r\n", "application/json"},
+      {viewerHeaders(p), "text/plain"},
+  };
+  for (const auto& [headers, type] : foreign) {
+    Response r = postMark(p, alarm, headers, type);
+    EXPECT_EQ(r.status, 403) << headers << type << ": " << r.body;
+  }
+  EXPECT_TRUE(marks().empty()) << "a cross-site request wrote a mark";
+
+  // The viewer's own request.
+  Response ok = postMark(p, alarm, viewerHeaders(p));
+  ASSERT_EQ(ok.status, 200) << ok.body;
+  EXPECT_EQ(ok.headers["content-type"], "application/json; charset=utf-8");
+  const Json stored = Json::parse(ok.body);
+  EXPECT_EQ(stored.find("mark")->asString(), "false-alarm");
+  EXPECT_EQ(stored.find("name")->asString(), "overtake");
+  ASSERT_EQ(marks().size(), 1u);
+  EXPECT_EQ(marks()[0].kind, "false-alarm");
+  // The events say so, in the list and alone.
+  const Json drive_two = Json::parse(get(p, "/api/events?drive=2").body);
+  for (const Json& e : drive_two.asArray()) {
+    const Json* m = e.find("mark");
+    ASSERT_NE(m, nullptr);
+    if (e.find("id")->asNumber() == 1)
+      EXPECT_EQ(m->asString(), "false-alarm");
+    else
+      EXPECT_TRUE(m->isNull());
+  }
+  EXPECT_EQ(Json::parse(get(p, "/api/drives/2/events/1").body).find("mark")->asString(), "false-alarm");
+  // How far into the drive an event starts, from the trajectory: 10 m/s from 0 s.
+  EXPECT_NEAR(Json::parse(get(p, "/api/drives/1/events/1").body).find("into_drive")->asNumber(), 100, 1e-6);
+
+  // Bodies that are no mark: 400 (404 for what the diary does not have), nothing written.
+  const std::vector<std::pair<std::string, int>> bad = {
+      {"", 400},
+      {"not json", 400},
+      {"[]", 400},
+      {R"({"drive": 2, "event": 1})", 400},
+      {R"({"drive": 2, "event": 1, "mark": "maybe"})", 400},
+      {R"({"drive": 2, "event": 1, "mark": "event"})", 400},
+      {R"({"drive": "2", "event": 1, "mark": "reviewed"})", 400},
+      {R"({"drive": 2.5, "event": 1, "mark": "reviewed"})", 400},
+      {R"({"drive": -1, "event": 1, "mark": "reviewed"})", 400},
+      {R"({"drive": 2, "event": 1, "mark": "reviewed", "sql": "DROP TABLE marks"})", 400},
+      {R"({"drive": 2, "event": 1, "mark": "reviewed", "start": 3})", 400},
+      {R"({"drive": 2, "mark": "event", "name": "pothole", "start": 5, "end": 3})", 400},
+      {R"({"drive": 2, "mark": "event", "name": "", "start": 1, "end": 3})", 400},
+      {R"({"drive": 2, "mark": "event", "start": 1, "end": 3})", 400},
+      {R"({"drive": 2, "mark": "event", "name": "x", "start": -1, "end": 3})", 400},
+      {R"({"drive": 2, "mark": "event", "name": "x", "start": 1, "end": 1e300})", 400},
+      {R"({"id": 1, "mark": "reviewed"})", 400},
+      {R"({"drive": 9, "event": 1, "mark": "reviewed"})", 404},
+      {R"({"drive": 2, "event": 99, "mark": "reviewed"})", 404},
+      {R"({"id": 12345, "mark": null})", 404},
+      {std::string(5000, ' ') + alarm, 413},
+  };
+  for (const auto& [body, status] : bad) {
+    Response r = postMark(p, body, viewerHeaders(p));
+    EXPECT_EQ(r.status, status) << body.substr(0, 80) << ": " << r.body;
+    EXPECT_NE(r.body.find("\"error\""), std::string::npos) << body.substr(0, 80);
+  }
+  ASSERT_EQ(marks().size(), 1u);
+  EXPECT_EQ(marks()[0].kind, "false-alarm");
+
+  // Other methods on the marks, and writes anywhere else: 405 as before.
+  Response put = postMark(p, alarm, viewerHeaders(p), "application/json", "/api/marks", "PUT");
+  EXPECT_EQ(put.status, 405);
+  EXPECT_EQ(put.headers["allow"], "GET, HEAD, POST");
+  EXPECT_EQ(postMark(p, alarm, viewerHeaders(p), "application/json", "/api/marks", "DELETE").status, 405);
+  for (const char* target : {"/api/events", "/api/marks/1", "/api/drives/2/events/1", "/", "/clips/event-1.webm"}) {
+    Response r = postMark(p, alarm, viewerHeaders(p), "application/json", target);
+    EXPECT_EQ(r.status, 405) << target;
+    EXPECT_EQ(r.headers["allow"], "GET, HEAD") << target;
+  }
+
+  // A stretch the driver marks as an event, listed, and taken away by its id.
+  Response stretch =
+      postMark(p, R"({"drive": 1, "mark": "event", "name": "<b>pothole</b>", "start": 20.5, "end": 22})", viewerHeaders(p));
+  ASSERT_EQ(stretch.status, 200) << stretch.body;
+  const int64_t stretch_id = int64_t(Json::parse(stretch.body).find("id")->asNumber());
+  const Json listed = Json::parse(get(p, "/api/marks").body);
+  ASSERT_EQ(listed.asArray().size(), 2u);
+  bool seen = false;
+  for (const Json& m : listed.asArray())
+    if (m.find("event")->isNull()) {
+      seen = true;
+      EXPECT_EQ(m.find("name")->asString(), "<b>pothole</b>");
+      EXPECT_DOUBLE_EQ(m.find("start")->asNumber(), 20.5);
+    }
+  EXPECT_TRUE(seen);
+
+  // The marks become labels ppd-train takes: the false alarm a "not-event",
+  // the stretch and the drive's other events positives (drive 2 has one
+  // trajectory sample: its marks teach nothing and are counted as skipped).
+  Response review = postMark(p, R"({"drive": 1, "event": 2, "mark": "false-alarm"})", viewerHeaders(p));
+  ASSERT_EQ(review.status, 200) << review.body;
+  const fs::path labels = *dir_ / "marks" / "labels.json";
+  fs::create_directories(labels.parent_path());
+  const std::string teach = std::string(std::getenv("PPD_DIARY")) + " teach " + (*dir_ / "diary.db").string() +
+                            " --from-marks --margin 5 --output " + labels.string() + " 2>&1";
+  FILE* pipe = popen(teach.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string said;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, pipe)) said += buf;
+  ASSERT_EQ(pclose(pipe), 0) << said;
+  EXPECT_NE(said.find("1 false alarm"), std::string::npos) << said;
+  const Json taught = Json::parse(readFile(labels));
+  std::map<std::string, std::string> entries;  // "start" -> what it says
+  for (const Json& l : taught.asArray()) {
+    const Json* no = l.find("not-event");
+    const std::string what = no ? "not " + no->asString() : l.find("event")->asString();
+    char at[32];
+    std::snprintf(at, sizeof at, "%.1f", l.find("start")->asNumber());
+    entries[at] = what;
+    EXPECT_TRUE(fs::exists(labels.parent_path() / l.find("trajectories")->asString()));
+  }
+  // Windows of 5 s around 20.5-22 and 30-33 are joined: 15.5-38 s holds the
+  // overtake (10-16), the false alarm and the stretch, not the events at 40 s.
+  EXPECT_EQ(entries, (std::map<std::string, std::string>{
+                         {"10.0", "overtake"}, {"30.0", "not sudden-stop-pedestrian"}, {"20.5", "<b>pothole</b>"}}))
+      << readFile(labels);
+  EXPECT_EQ(std::distance(fs::directory_iterator(labels.parent_path()), fs::directory_iterator()), 2)
+      << "one trajectory file for the joined window";
+
+  // Taken away: the stretch by its id, the events' marks by a null mark.
+  EXPECT_EQ(postMark(p, "{\"id\": " + std::to_string(stretch_id) + ", \"mark\": null}", viewerHeaders(p)).status, 200);
+  EXPECT_EQ(postMark(p, R"({"drive": 2, "event": 1, "mark": null})", viewerHeaders(p)).status, 200);
+  EXPECT_EQ(postMark(p, R"({"drive": 1, "event": 2, "mark": null})", viewerHeaders(p)).status, 200);
+  EXPECT_TRUE(marks().empty());
+  EXPECT_EQ(diary().check(), "ok");
+  EXPECT_TRUE(running(*server_));
+}
+
+// Off loopback a mark needs the token like every other request, and the
+// same-origin checks hold on top of it.
+TEST_F(ServeTest, OffLoopbackAMarkNeedsTheToken) {
+  Server open = start({"--address", "0.0.0.0", "--clips", (*dir_ / "clips").string()}, true);
+  ASSERT_GT(open.port, 0);
+  const std::string body = R"({"drive": 1, "event": 1, "mark": "reviewed"})";
+  EXPECT_EQ(postMark(open.port, body, viewerHeaders(open.port)).status, 401);
+  EXPECT_EQ(postMark(open.port, body, viewerHeaders(open.port) + "Cookie: ppd_token=wrong\r\n").status, 401);
+  EXPECT_TRUE(diary().marks().empty());
+  EXPECT_EQ(postMark(open.port, body, "Cookie: ppd_token=" + open.token + "\r\nOrigin: http://evil.example\r\n" +
+                                          "X-PPD-Viewer: mark\r\n")
+                .status,
+            403);
+  Response ok = postMark(open.port, body, viewerHeaders(open.port) + "Cookie: ppd_token=" + open.token + "\r\n");
+  EXPECT_EQ(ok.status, 200) << ok.body;
+  ASSERT_EQ(diary().marks().size(), 1u);
+  EXPECT_EQ(postMark(open.port, R"({"drive": 1, "event": 1, "mark": null})",
+                     viewerHeaders(open.port) + "Authorization: Bearer " + open.token + "\r\n")
+                .status,
+            200);
+  EXPECT_TRUE(diary().marks().empty());
+  stop(open);
+}

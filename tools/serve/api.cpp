@@ -101,7 +101,48 @@ Json summaryJson(const Summary& s) {
   return j;
 }
 
+// A drive's odometer at running time `t` (s), between the samples around it.
+double odometerAt(const std::vector<TrajectorySample>& traj, double t) {
+  if (traj.empty()) return 0;
+  const auto after = std::lower_bound(traj.begin(), traj.end(), t,
+                                      [](const TrajectorySample& s, double v) { return s.t < v; });
+  if (after == traj.begin()) return after->odometer;
+  if (after == traj.end()) return traj.back().odometer;
+  const TrajectorySample& a = *(after - 1);
+  const double u = after->t > a.t ? (t - a.t) / (after->t - a.t) : 0;
+  return a.odometer + (after->odometer - a.odometer) * u;
+}
+
+// A member of the mark's body that must be a whole number.
+int64_t bodyInteger(const Json& body, const char* name) {
+  const Json* v = body.find(name);
+  if (!v || !v->isNumber() || std::trunc(v->asNumber()) != v->asNumber() || v->asNumber() < 0 ||
+      v->asNumber() > 9.0e15)
+    throw ApiError(400, std::string("the mark needs \"") + name + "\", a whole number");
+  return int64_t(v->asNumber());
+}
+
+double bodySeconds(const Json& body, const char* name) {
+  const Json* v = body.find(name);
+  if (!v || !v->isNumber() || !std::isfinite(v->asNumber()) || v->asNumber() < 0 || v->asNumber() > 1e7)
+    throw ApiError(400, std::string("a marked stretch needs \"") + name + "\", seconds into the drive");
+  return v->asNumber();
+}
+
 }  // namespace
+
+Json markJson(const Mark& m) {
+  Json j = Json::object();
+  j["id"] = m.id;
+  j["drive"] = m.drive_id;
+  j["event"] = m.event_id ? Json(*m.event_id) : Json();
+  j["mark"] = m.kind;
+  j["name"] = m.event;
+  j["start"] = m.start_running_ns == kNoTime ? Json() : Json(m.start_running_ns / 1e9);
+  j["end"] = m.end_running_ns == kNoTime ? Json() : Json(m.end_running_ns / 1e9);
+  j["marked_at"] = m.marked_wall_ns == kNoTime ? Json() : Json(isoUtc(m.marked_wall_ns));
+  return j;
+}
 
 EventFilter filterFrom(const QueryParams& q) {
   EventFilter f;
@@ -140,8 +181,19 @@ std::string DiaryApi::get(const std::string& path, const QueryParams& query) con
   const std::vector<std::string> parts = segments(path);
   // Each clip gets the URL the viewer plays it from, or null when the file
   // is outside the served folder.
-  auto eventWithUrls = [this](const Event& e) {
+  // The driver's marks, and how far into its drive each event starts
+  // (the trajectories read once a request).
+  std::map<std::pair<int64_t, uint64_t>, std::string> marks;
+  for (const Mark& m : diary_.marks())
+    if (m.event_id) marks[{m.drive_id, *m.event_id}] = m.kind;
+  std::map<int64_t, std::vector<TrajectorySample>> trajectories;
+  auto eventWithUrls = [&](const Event& e) {
     Json j = eventToJson(e);
+    const auto mark = marks.find({e.drive_id, e.event_id});
+    j["mark"] = mark == marks.end() ? Json() : Json(mark->second);
+    if (!trajectories.count(e.drive_id)) trajectories[e.drive_id] = diary_.trajectory(e.drive_id);
+    j["into_drive"] = e.start_running_ns == kNoTime ? Json()
+                                                    : Json(odometerAt(trajectories[e.drive_id], e.start_running_ns / 1e9));
     Json& clips = j["clips"];
     for (std::size_t i = 0; i < e.clips.size(); i++) {
       const std::optional<std::string> url = clips_.urlFor(e.clips[i].path, diary_dir_);
@@ -155,6 +207,11 @@ std::string DiaryApi::get(const std::string& path, const QueryParams& query) con
     Json out = Json::array();
     for (const Event& e : diary_.events(filterFrom(query)))
       if (text == query.end() || matchesText(e, text->second)) out.push(eventWithUrls(e));
+    return out.dump();
+  }
+  if (parts.size() == 1 && parts[0] == "marks") {
+    Json out = Json::array();
+    for (const Mark& m : diary_.marks(optionalDriveId(query))) out.push(markJson(m));
     return out.dump();
   }
   if (parts.size() == 1 && parts[0] == "summary") {
@@ -233,6 +290,77 @@ std::string DiaryApi::get(const std::string& path, const QueryParams& query) con
     }
   }
   throw ApiError(404, "no such API path: /api" + path);
+}
+
+std::string DiaryApi::postMark(const std::string& text) const {
+  Json body;
+  try {
+    body = Json::parse(text);
+  } catch (const JsonError& e) {
+    throw ApiError(400, std::string("the mark is not JSON: ") + e.what());
+  }
+  if (!body.isObject()) throw ApiError(400, "the mark is a JSON object");
+  for (const auto& [key, value] : body.asObject())
+    if (key != "drive" && key != "event" && key != "mark" && key != "id" && key != "name" && key != "start" &&
+        key != "end")
+      throw ApiError(400, "a mark has no \"" + key + "\"");
+  const Json* kind = body.find("mark");
+  if (!kind || !(kind->isNull() || kind->isString()))
+    throw ApiError(400, "the mark needs \"mark\": \"reviewed\", \"false-alarm\", \"event\" or null");
+
+  Mark m;
+  if (body.find("id")) {
+    // A stored mark taken away by its id (how a marked stretch goes).
+    if (!kind->isNull()) throw ApiError(400, "a mark given by \"id\" can only be taken away (\"mark\": null)");
+    const int64_t id = bodyInteger(body, "id");
+    Diary rw(diary_.path());
+    if (!rw.removeMark(id)) throw ApiError(404, "no mark " + std::to_string(id));
+    Json j = Json::object();
+    j["removed"] = id;
+    return j.dump();
+  }
+  m.drive_id = bodyInteger(body, "drive");
+  if (!diary_.drive(m.drive_id)) throw ApiError(404, "no drive " + std::to_string(m.drive_id));
+  if (body.find("event")) {
+    m.event_id = uint64_t(bodyInteger(body, "event"));
+    EventFilter f;
+    f.drive_id = m.drive_id;
+    const std::vector<Event> events = diary_.events(f);
+    if (std::none_of(events.begin(), events.end(), [&](const Event& e) { return e.event_id == *m.event_id; }))
+      throw ApiError(404, "drive " + std::to_string(m.drive_id) + " has no event " + std::to_string(*m.event_id));
+    if (body.find("name") || body.find("start") || body.find("end"))
+      throw ApiError(400, "an event's mark has no name or interval of its own");
+    if (kind->isNull()) {
+      Diary rw(diary_.path());
+      rw.removeMark(m.drive_id, *m.event_id);
+      Json j = Json::object();
+      j["drive"] = m.drive_id;
+      j["event"] = *m.event_id;
+      j["mark"] = Json();
+      return j.dump();
+    }
+    m.kind = kind->asString();
+    if (m.kind != "reviewed" && m.kind != "false-alarm")
+      throw ApiError(400, "an event is marked \"reviewed\" or \"false-alarm\", not \"" + m.kind + "\"");
+  } else {
+    // A stretch the driver says is an event the recogniser missed.
+    if (kind->isNull() || kind->asString() != "event")
+      throw ApiError(400, "a mark without \"event\" is a stretch: \"mark\": \"event\" with name, start, end");
+    const Json* name = body.find("name");
+    if (!name || !name->isString() || name->asString().empty() || name->asString().size() > 200)
+      throw ApiError(400, "a marked stretch needs \"name\", up to 200 characters");
+    const double start = bodySeconds(body, "start"), end = bodySeconds(body, "end");
+    if (!(end > start)) throw ApiError(400, "a marked stretch ends after it starts");
+    m.kind = "event";
+    m.event = name->asString();
+    m.start_running_ns = std::llround(start * 1e9);
+    m.end_running_ns = std::llround(end * 1e9);
+  }
+  Diary rw(diary_.path());
+  const int64_t id = rw.putMark(m);
+  for (const Mark& stored : rw.marks(m.drive_id))
+    if (stored.id == id) return markJson(stored).dump();
+  throw ApiError(500, "the mark was written but cannot be read back");
 }
 
 }  // namespace ppd::serve

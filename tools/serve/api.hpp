@@ -6,6 +6,7 @@
 #include "clip_files.hpp"
 
 #include "ppd/diary/diary.hpp"
+#include "ppd/json.hpp"
 
 #include <map>
 #include <stdexcept>
@@ -35,6 +36,13 @@ class DiaryApi {
   // parameter); DiaryError from the diary passes through.
   std::string get(const std::string& path, const QueryParams& query) const;
 
+  // The one write: "/marks" with a JSON body (docs/diary.md), answered with
+  // the mark as stored (or {"removed": ...}). Opens its own short read-write
+  // connection to the diary, so that the server's stays read-only. Throws
+  // ApiError 400 for a body it cannot take, 404 for an event or drive the
+  // diary does not have.
+  std::string postMark(const std::string& body) const;
+
  private:
   const diary::Diary& diary_;
   const ClipFolder& clips_;
@@ -44,6 +52,8 @@ class DiaryApi {
 // The filter of `ppd-diary search` from query parameters: type, from and to
 // (Unix seconds), min_speed (km/h), drive, near ("x,z") with radius (m).
 diary::EventFilter filterFrom(const QueryParams& query);
+// A mark as the API answers it.
+Json markJson(const diary::Mark& m);
 // Case-insensitive: does `text` occur in the event's type, cause, wall-clock
 // start (ISO 8601 UTC) or "#id"?
 bool matchesText(const diary::Event& e, const std::string& text);

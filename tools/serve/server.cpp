@@ -208,6 +208,35 @@ bool admitted(const Context& ctx, SoupServerMessage* msg, GHashTable* query, con
   return true;
 }
 
+constexpr const char* kMarksPath = "/api/marks";
+constexpr std::size_t kMaxMarkBytes = 4096;
+
+// Why a write must be refused as another site's, or "". A page elsewhere
+// can make the browser POST here (a form, or fetch in no-cors mode) with
+// the user's cookie, but it cannot add a header of its own without a CORS
+// preflight this server never answers, and the browser says where the
+// request comes from: the page's own header is required, and an Origin or
+// Sec-Fetch-Site that names another site refuses it.
+std::string crossSiteRefusal(const Context& ctx, SoupServerMessage* msg) {
+  SoupMessageHeaders* request = soup_server_message_get_request_headers(msg);
+  const char* fetch_site = soup_message_headers_get_one(request, "Sec-Fetch-Site");
+  if (fetch_site && std::string(fetch_site) != "same-origin")
+    return "a mark comes from the viewer's own page (Sec-Fetch-Site: " + std::string(fetch_site) + ")";
+  const char* origin = soup_message_headers_get_one(request, "Origin");
+  if (origin) {
+    // "http://HOST[:PORT]": the Host the request was sent to (already checked).
+    const char* host = soup_message_headers_get_one(request, "Host");
+    if (!host || g_ascii_strcasecmp(origin, ("http://" + std::string(host)).c_str()) != 0)
+      return "a mark comes from the viewer's own page, not from " + std::string(origin);
+  }
+  const char* mine = soup_message_headers_get_one(request, "X-PPD-Viewer");
+  if (!mine || std::string(mine) != "mark")
+    return "a mark needs the viewer's header (X-PPD-Viewer: mark)";
+  const char* type = soup_message_headers_get_one(request, "Content-Type");
+  if (!type || std::string(type).rfind("application/json", 0) != 0) return "a mark is sent as application/json";
+  return "";
+}
+
 void handle(SoupServer*, SoupServerMessage* msg, const char*, GHashTable* query, gpointer data) {
   const Context& ctx = *static_cast<const Context*>(data);
   SoupMessageHeaders* headers = soup_server_message_get_response_headers(msg);
@@ -221,16 +250,39 @@ void handle(SoupServer*, SoupServerMessage* msg, const char*, GHashTable* query,
   soup_message_headers_replace(headers, "Connection", "close");
 
   const std::string method = soup_server_message_get_method(msg);
-  if (method != "GET" && method != "HEAD") {
-    soup_message_headers_replace(headers, "Allow", "GET, HEAD");
-    setError(msg, SOUP_STATUS_METHOD_NOT_ALLOWED, "the diary is read-only: GET and HEAD only");
-    return;
-  }
   // As it came, percent-encoded: decoding is the clip lookup's, per segment.
   const std::string path = g_uri_get_path(soup_server_message_get_uri(msg));
+  // The driver's marks are the one thing the page writes, and only there.
+  const bool marks = path == kMarksPath;
+  if (method != "GET" && method != "HEAD" && !(marks && method == "POST")) {
+    soup_message_headers_replace(headers, "Allow", marks ? "GET, HEAD, POST" : "GET, HEAD");
+    setError(msg, SOUP_STATUS_METHOD_NOT_ALLOWED,
+             marks ? "marks are read with GET and written with POST"
+                   : "the diary is read-only here: GET and HEAD only (marks: POST /api/marks)");
+    return;
+  }
   if (!admitted(ctx, msg, query, path)) return;
   try {
-    if (path == "/" || path == "/index.html") {
+    if (method == "POST") {
+      const std::string why = crossSiteRefusal(ctx, msg);
+      if (!why.empty()) {
+        setError(msg, SOUP_STATUS_FORBIDDEN, why);
+        return;
+      }
+      SoupMessageBody* request_body = soup_server_message_get_request_body(msg);
+      if (request_body->length > gint64(kMaxMarkBytes)) {
+        setError(msg, SOUP_STATUS_REQUEST_ENTITY_TOO_LARGE, "a mark is a small JSON object");
+        return;
+      }
+      GBytes* bytes = soup_message_body_flatten(request_body);
+      gsize size = 0;
+      const char* data = static_cast<const char*>(g_bytes_get_data(bytes, &size));
+      const std::string text(data ? data : "", size);
+      g_bytes_unref(bytes);
+      const std::string answer = ctx.api->postMark(text);
+      soup_message_headers_replace(headers, "Cache-Control", "no-store");
+      setText(msg, SOUP_STATUS_OK, "application/json; charset=utf-8", answer);
+    } else if (path == "/" || path == "/index.html") {
       serveResource(msg, "index.html");
     } else if (path.rfind("/api/", 0) == 0) {
       const std::string body = ctx.api->get(path.substr(4), queryParams(query));
@@ -245,9 +297,14 @@ void handle(SoupServer*, SoupServerMessage* msg, const char*, GHashTable* query,
     setError(msg, e.status(), e.what());
   } catch (const diary::DiaryError& e) {
     std::fprintf(stderr, "ppd-diary serve: %s\n", e.what());
-    setError(msg, e.kind() == diary::DiaryError::Kind::Busy ? SOUP_STATUS_SERVICE_UNAVAILABLE
-                                                            : SOUP_STATUS_INTERNAL_SERVER_ERROR,
-             e.what());
+    const diary::DiaryError::Kind kind = e.kind();
+    setError(msg, kind == diary::DiaryError::Kind::Busy       ? SOUP_STATUS_SERVICE_UNAVAILABLE
+                  : kind == diary::DiaryError::Kind::ReadOnly ? SOUP_STATUS_FORBIDDEN
+                                                              : SOUP_STATUS_INTERNAL_SERVER_ERROR,
+             kind == diary::DiaryError::Kind::ReadOnly
+                 ? std::string("this server may not write the diary (a read-only file or folder), so marks "
+                               "cannot be kept: ") + e.what()
+                 : std::string(e.what()));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ppd-diary serve: %s\n", e.what());
     setError(msg, SOUP_STATUS_INTERNAL_SERVER_ERROR, e.what());
