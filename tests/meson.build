@@ -133,4 +133,4 @@ browser_env.set('PPD_BROWSER_DEPS', meson.current_build_dir() / 'browser-node')
 browser_env.set('PPD_TEST_LOG_DIR', meson.project_build_root() / 'meson-logs')
 test('browser-viewer', find_program('bash'),
   args : [files('browser/run-browser-test.sh')],
-  env : browser_env, timeout : 240, depends : [ppd_diary_exe, viewer_diary_exe])
+  env : browser_env, timeout : 300, depends : [ppd_diary_exe, ppd_train_exe, viewer_diary_exe])

@@ -1,9 +1,10 @@
-// The diary the browser test opens: two drives written with lib/diary (a
-// drive of two minutes that turns, stops for a pedestrian, waits and pulls
-// away; a short second one), every event type the viewer colours, names a
-// user taught that are markup, and real VP8/WebM clips made with GStreamer
-// for two events, registered with their stream times as the clip recorder
-// would. Prints the diary's path.
+// The diary the browser test opens: three drives on two days written with
+// lib/diary (a drive of two minutes that turns, stops hard for a
+// pedestrian, waits and pulls away; a short second one; the next day's, of
+// three minutes), the recogniser's event types, names a user taught that are
+// markup, and real VP8/WebM clips made with GStreamer for three events,
+// registered with their stream times as the clip recorder would, and one
+// registered clip whose file is missing. Prints the diary's path.
 //
 //   ppd-test-viewer-diary DIR     -> DIR/diary.db, DIR/clips/*.webm
 #include "ppd/diary/diary.hpp"
@@ -26,11 +27,14 @@ constexpr int64_t kSecond = 1000000000;
 constexpr int64_t kWallStart = 1765008800LL * kSecond;
 
 // Speed of drive 1 (m/s) at running time t: away, cruise, a hard stop for a
-// pedestrian at 47-52 s, standing until 70 s, a sharp pull-away, cruise.
+// pedestrian at 47-52 s (4.8 m/s² from 49 s: hard enough for the
+// recogniser's hard-braking, so that a false alarm there teaches it),
+// standing until 70 s, a sharp pull-away, cruise.
 double speedAt(double t) {
   if (t < 10) return 1.2 * t;
-  if (t < 47) return 12;
-  if (t < 52) return 12 * (52 - t) / 5;
+  if (t < 49) return 12;
+  if (t < 51.5) return 12 * (51.5 - t) / 2.5;
+  if (t < 52) return 0;
   if (t < 70) return 0;
   if (t < 76) return 14 * (t - 70) / 6;
   return 14;
@@ -108,10 +112,11 @@ int64_t writeDrive(Diary& d, int64_t wall_start, const std::vector<Pose>& poses,
   return id;
 }
 
-// `seconds` of test video with a moving pattern and a keyframe every second.
-bool makeClip(const fs::path& file, int seconds) {
+// `seconds` of test video with a moving pattern (videotestsrc properties) and a
+// keyframe every second.
+bool makeClip(const fs::path& file, int seconds, const char* pattern = "ball") {
   const int fps = 15;
-  const std::string launch = "videotestsrc pattern=ball num-buffers=" + std::to_string(seconds * fps) +
+  const std::string launch = "videotestsrc pattern=" + std::string(pattern) + " num-buffers=" + std::to_string(seconds * fps) +
                              " ! video/x-raw,width=320,height=180,framerate=" + std::to_string(fps) +
                              "/1 ! videoconvert ! vp8enc deadline=1 keyframe-max-dist=" + std::to_string(fps) +
                              " ! webmmux ! filesink location=\"" + file.string() + "\"";
@@ -172,7 +177,7 @@ int main(int argc, char** argv) {
   Event stop = event(first, 2, "sudden-stop-pedestrian", 47, 52, one);
   stop.cause = "pedestrian";
   stop.stop_distance = stop.distance;
-  stop.peak_deceleration = 2.4;
+  stop.peak_deceleration = 4.8;
   stop.actors = {8};
   Track walker;
   walker.track_id = 8;
@@ -197,11 +202,28 @@ int main(int argc, char** argv) {
   braking.cause = "vehicle";
   d.putEvent(braking);
 
+  // The next day's drive, the newest: a cut-in with a clip, and a hard stop
+  // whose clip was deleted (the viewer must say so).
+  const std::vector<Pose> three = integrate(
+      180, [](double t) { return t < 8 ? 2.0 * t : t < 90 ? 16.0 : t < 93 ? 16.0 - 5.0 * (t - 90) : 1.0; },
+      [](double t) { return t < 60 ? 0.0 : 0.2; });
+  const int64_t third = writeDrive(d, kWallStart + 25 * 3600 * kSecond, three, "rtsp://dashcam.local/stream");
+  Event cut = event(third, 1, "cut-in", 40, 44, three);
+  cut.cause = "vehicle";
+  d.putEvent(cut);
+  Event hard = event(third, 2, "sudden-stop-vehicle", 89, 93, three);
+  hard.cause = "vehicle";
+  hard.peak_deceleration = 5;
+  d.putEvent(hard);
+
   // Clips with 5 s of pre-roll: the event starts 5 s into each.
-  if (!makeClip(dir / "clips" / "drive1-event-1.webm", 16) || !makeClip(dir / "clips" / "drive1-event-2.webm", 15))
+  if (!makeClip(dir / "clips" / "drive1-event-1.webm", 16) || !makeClip(dir / "clips" / "drive1-event-2.webm", 15) ||
+      !makeClip(dir / "clips" / "drive3-event-1.webm", 14, "ball background-color=0xff2d5f8a"))
     return 1;
   d.addClip(first, 1, {"clips/drive1-event-1.webm", 15 * kSecond, 31 * kSecond});
   d.addClip(first, 2, {"clips/drive1-event-2.webm", 42 * kSecond, 57 * kSecond});
+  d.addClip(third, 1, {"clips/drive3-event-1.webm", 35 * kSecond, 49 * kSecond});
+  d.addClip(third, 2, {"clips/drive3-event-2.webm", 84 * kSecond, 98 * kSecond});  // never written: missing
   std::printf("%s\n", db.c_str());
   return 0;
 }
