@@ -841,6 +841,31 @@ std::vector<TrajectorySample> Diary::trajectory(int64_t drive_id) const {
   return out;
 }
 
+double Diary::odometerAt(int64_t drive_id, double t) const {
+  const int64_t ms = std::llround(t * 1000);
+  auto nearest = [&](const char* sql, int64_t* at, double* odometer) {
+    Query q{prepare(sql)};
+    sqlite3_bind_int64(q.s, 1, drive_id);
+    sqlite3_bind_int64(q.s, 2, ms);
+    const int rc = sqlite3_step(q.s);
+    if (rc == SQLITE_ROW) {
+      *at = sqlite3_column_int64(q.s, 0);
+      *odometer = sqlite3_column_int64(q.s, 1) / 100.0;
+      return true;
+    }
+    if (rc != SQLITE_DONE) fail("reading the trajectory");
+    return false;
+  };
+  int64_t t0 = 0, t1 = 0;
+  double d0 = 0, d1 = 0;
+  const bool before = nearest("SELECT t_ms, odometer_cm FROM trajectory WHERE drive_id = ? AND t_ms <= ? "
+                              "ORDER BY t_ms DESC LIMIT 1", &t0, &d0);
+  const bool after = nearest("SELECT t_ms, odometer_cm FROM trajectory WHERE drive_id = ? AND t_ms > ? "
+                             "ORDER BY t_ms LIMIT 1", &t1, &d1);
+  if (before && after) return t1 > t0 ? d0 + (d1 - d0) * double(ms - t0) / double(t1 - t0) : d0;
+  return before ? d0 : after ? d1 : 0;
+}
+
 std::vector<Track> Diary::tracks(int64_t drive_id) const {
   Query q{prepare(
       "SELECT track_id, object_class, vehicle_type, first_seen_ns, last_seen_ns FROM tracks WHERE drive_id = ? "

@@ -307,6 +307,22 @@ TEST(Diary, MarksAreOneAnEventAndStretchesAreNamed) {
   EXPECT_THROW(const_cast<Diary&>(reader).putMark(alarm), DiaryError);
 }
 
+// How far into its drive an event is, for the viewer's "1.1 km into the drive".
+TEST(Diary, OdometerAtARunningTimeIsBetweenTheSamplesAroundIt) {
+  const std::string path = freshPath("odometer.db");
+  Diary d(path);
+  const int64_t drive = newDrive(d);
+  EXPECT_DOUBLE_EQ(d.odometerAt(drive, 3), 0) << "no samples";
+  for (int i = 1; i <= 4; i++) d.addSample(drive, {i * 2.0, 0, 0, 0, 5, i * 10.0, 0});
+  d.commit();
+  EXPECT_DOUBLE_EQ(d.odometerAt(drive, 2), 10);
+  EXPECT_DOUBLE_EQ(d.odometerAt(drive, 3), 15);
+  EXPECT_DOUBLE_EQ(d.odometerAt(drive, 7.5), 37.5);
+  EXPECT_DOUBLE_EQ(d.odometerAt(drive, 0), 10) << "before the first sample";
+  EXPECT_DOUBLE_EQ(d.odometerAt(drive, 99), 40) << "after the last";
+  EXPECT_DOUBLE_EQ(d.odometerAt(drive + 1, 3), 0) << "another drive's";
+}
+
 TEST(Diary, AVersionTwoDiaryIsReadWithoutMarksAndMigratedForWriting) {
   const std::string path = freshPath("v2.db");
   int64_t drive;

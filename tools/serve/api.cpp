@@ -101,18 +101,6 @@ Json summaryJson(const Summary& s) {
   return j;
 }
 
-// A drive's odometer at running time `t` (s), between the samples around it.
-double odometerAt(const std::vector<TrajectorySample>& traj, double t) {
-  if (traj.empty()) return 0;
-  const auto after = std::lower_bound(traj.begin(), traj.end(), t,
-                                      [](const TrajectorySample& s, double v) { return s.t < v; });
-  if (after == traj.begin()) return after->odometer;
-  if (after == traj.end()) return traj.back().odometer;
-  const TrajectorySample& a = *(after - 1);
-  const double u = after->t > a.t ? (t - a.t) / (after->t - a.t) : 0;
-  return a.odometer + (after->odometer - a.odometer) * u;
-}
-
 // A member of the mark's body that must be a whole number.
 int64_t bodyInteger(const Json& body, const char* name) {
   const Json* v = body.find(name);
@@ -181,19 +169,16 @@ std::string DiaryApi::get(const std::string& path, const QueryParams& query) con
   const std::vector<std::string> parts = segments(path);
   // Each clip gets the URL the viewer plays it from, or null when the file
   // is outside the served folder.
-  // The driver's marks, and how far into its drive each event starts
-  // (the trajectories read once a request).
+  // The driver's marks, and how far into its drive each event starts.
   std::map<std::pair<int64_t, uint64_t>, std::string> marks;
   for (const Mark& m : diary_.marks())
     if (m.event_id) marks[{m.drive_id, *m.event_id}] = m.kind;
-  std::map<int64_t, std::vector<TrajectorySample>> trajectories;
   auto eventWithUrls = [&](const Event& e) {
     Json j = eventToJson(e);
     const auto mark = marks.find({e.drive_id, e.event_id});
     j["mark"] = mark == marks.end() ? Json() : Json(mark->second);
-    if (!trajectories.count(e.drive_id)) trajectories[e.drive_id] = diary_.trajectory(e.drive_id);
     j["into_drive"] = e.start_running_ns == kNoTime ? Json()
-                                                    : Json(odometerAt(trajectories[e.drive_id], e.start_running_ns / 1e9));
+                                                    : Json(diary_.odometerAt(e.drive_id, e.start_running_ns / 1e9));
     Json& clips = j["clips"];
     for (std::size_t i = 0; i < e.clips.size(); i++) {
       const std::optional<std::string> url = clips_.urlFor(e.clips[i].path, diary_dir_);

@@ -216,6 +216,10 @@ class Diary {
   std::optional<Drive> drive(int64_t id) const;
   std::vector<Event> events(const EventFilter& f = {}) const;
   std::vector<TrajectorySample> trajectory(int64_t drive_id) const;
+  // The odometer (m) at running time `t` (s), between the samples around
+  // it (the first or last sample's outside them; 0 without samples). Two
+  // lookups by the trajectory's key, not the drive's whole trajectory.
+  double odometerAt(int64_t drive_id, double t) const;
   std::vector<Track> tracks(int64_t drive_id) const;
   // By drive, then time; every drive's when `drive_id` is not given.
   std::vector<Mark> marks(std::optional<int64_t> drive_id = std::nullopt) const;
