@@ -70,6 +70,19 @@ async function open(page, url) {
   await page.waitForSelector("body[data-ready=true]", { timeout: 15000 });
 }
 
+// The video held at the event's start, so that a screenshot is the same
+// from one run to the next (docs/ then changes only when the page does).
+async function still(page) {
+  await page.evaluate(() => new Promise((resolve) => {
+    const v = document.getElementById("clip");
+    v.pause();
+    v.controls = false;  // the browser's own controls fade in and out
+    v.addEventListener("seeked", () => resolve(), { once: true });
+    v.currentTime = state.clip ? state.clip.offset : 0;
+  }));
+  await page.waitForTimeout(300);
+}
+
 const playing = () => { const v = document.getElementById("clip"); return !v.paused && v.played.length > 0 && v.currentTime > 0; };
 
 // Newest first, as the list must be: the API's events by wall clock.
@@ -236,8 +249,8 @@ async function desktop(browser, url, all, docs, logDir) {
   // The page before the reload is the desktop screenshot: a reviewed card,
   // a false alarm, the newest clip playing.
   await page.waitForFunction(playing, null, { timeout: 20000 });
-  await page.waitForTimeout(600);
   await page.evaluate(() => { document.getElementById("event-log").scrollTop = 0; window.scrollTo(0, 0); });
+  await still(page);
   const shot = path.join(logDir, "viewer-desktop.png");
   await page.screenshot({ path: shot });
   copyFileSync(shot, path.join(docs, "viewer-desktop.png"));
@@ -296,7 +309,7 @@ async function phone(browser, url, docs, logDir, key) {
     assert.ok(Math.abs(scale - 1) < 0.02, `the ${id} is drawn at the width it is shown (scale ${scale})`);
   }
   await page.evaluate(() => window.scrollTo(0, document.querySelector(".event-card.selected").getBoundingClientRect().top + window.scrollY - 420));
-  await page.waitForTimeout(300);
+  await still(page);
   const shot = path.join(logDir, "viewer-phone.png");
   await page.screenshot({ path: shot });
   copyFileSync(shot, path.join(docs, "viewer-phone.png"));
