@@ -793,7 +793,7 @@ function renderTimeline() {
   }
   const laneLabel = (y, text, full) => {
     const label = frame.narrow
-      ? svg("text", { x: left, y: y + 10, "font-size": 11 }, text.length > 44 ? `${text.slice(0, 43)}…` : text)
+      ? svg("text", { x: 4, y: y + 10, "font-size": 11 }, text.length > 48 ? `${text.slice(0, 47)}…` : text)
       : svg("text", { x: left - 8, y: y + lane / 2 + 4, "text-anchor": "end" }, text.length > 22 ? `${text.slice(0, 21)}…` : text);
     label.append(svg("title", {}, full));
     node.append(label);
@@ -832,7 +832,7 @@ function renderSpeed() {
   const frame = plotFrame(node);
   node._frame = frame;
   const t = state.trajectory;
-  const top = 8, height = frame.narrow ? 110 : 130;
+  const top = 18, height = frame.narrow ? 110 : 130;
   node.setAttribute("viewBox", `0 0 ${frame.width} ${top + height + 24}`);
   node.setAttribute("height", top + height + 24);
   const span = driveSpan();
@@ -854,7 +854,7 @@ function renderSpeed() {
     node.append(svg("line", { class: "axis", x1: left - 4, y1: yOf(v), x2: left, y2: yOf(v) }));
     node.append(svg("text", { x: left - 7, y: yOf(v) + 4, "text-anchor": "end" }, `${v}`));
   }
-  node.append(svg("text", { x: left + 6, y: top + 10 }, "km/h"));
+  node.append(svg("text", { x: left - 7, y: top - 8, "text-anchor": "end" }, "km/h"));
   node.append(svg("line", { class: "axis", x1: left, y1: top, x2: left, y2: top + height }));
   if (t && t.t.length > 1) node.append(svg("polyline", { class: "line", points: t.t.map((s, i) => `${xOf(s).toFixed(1)},${yOf(t.speed[i] * 3.6).toFixed(1)}`).join(" ") }));
   timeAxis(node, frame, top + height, span);
