@@ -583,6 +583,8 @@ async function setMark(kind) {
     text.replaceChildren(text.firstChild, ...cardLines(e));
   }
   renderTimeline();
+  markSelection();
+  updatePlayheads();
   renderHabits();
   updateCount();
   setStatus(next === "false-alarm" ? "Marked as a false alarm: ppd-diary teach --from-marks makes it a lesson for the recogniser." : "");
@@ -920,6 +922,8 @@ function renderStretches() {
       state.stretches = state.stretches.filter((x) => x.id !== s.id);
       renderStretches();
       renderTimeline();
+      markSelection();
+      updatePlayheads();
     });
     return el("li", {}, el("span", { text: `${s.name}, ${driveClock(s.start)}–${driveClock(s.end)} into the drive` }), remove);
   }));
@@ -939,6 +943,8 @@ async function markStretch(ev) {
   setStatus(`Marked ${body.name} at ${driveClock(body.start)}: ppd-diary teach --from-marks makes it a lesson for the recogniser.`);
   renderStretches();
   renderTimeline();
+  markSelection();
+  updatePlayheads();
 }
 
 function prefillStretch() {
