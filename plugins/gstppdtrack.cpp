@@ -27,6 +27,11 @@
  * follows, and without this it would come back under a new id — a second
  * car for the events.
  *
+ * A detection whose road point is more than `max-range-ratio` times farther
+ * or nearer than a track's predicted one never continues it, however well
+ * their boxes overlap: HOG windows at other scale steps, or the next parked
+ * car farther on, are other things.
+ *
  * Without a #PpdEgoMotionMeta (no ppdodometry upstream) the ego frame is
  * taken for the drive frame, visual finds give no road positions, and a
  * warning says so once. The video passes through unchanged; only the
@@ -85,6 +90,7 @@ typedef enum {
 #define DEFAULT_OUT_OF_VIEW_COAST 2.5
 #define DEFAULT_MAX_GAP 2.0
 #define DEFAULT_REACQUIRE_SIGMAS 3.0
+#define DEFAULT_MAX_RANGE_RATIO 1.5
 
 enum {
   PROP_0,
@@ -96,6 +102,7 @@ enum {
   PROP_OUT_OF_VIEW_COAST,
   PROP_MAX_GAP,
   PROP_REACQUIRE_SIGMAS,
+  PROP_MAX_RANGE_RATIO,
 };
 
 static GType
@@ -140,6 +147,7 @@ struct _GstPpdTrack {
   gdouble out_of_view_coast;
   gdouble max_gap;
   gdouble reacquire_sigmas;
+  gdouble max_range_ratio;
 
   /* streaming thread: a ppd-gap event came before the next frame */
   gboolean gap_pending;
@@ -176,6 +184,7 @@ gst_ppd_track_set_property (GObject * object, guint prop_id,
     case PROP_OUT_OF_VIEW_COAST: self->out_of_view_coast = g_value_get_double (value); break;
     case PROP_MAX_GAP: self->max_gap = g_value_get_double (value); break;
     case PROP_REACQUIRE_SIGMAS: self->reacquire_sigmas = g_value_get_double (value); break;
+    case PROP_MAX_RANGE_RATIO: self->max_range_ratio = g_value_get_double (value); break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -199,6 +208,7 @@ gst_ppd_track_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_OUT_OF_VIEW_COAST: g_value_set_double (value, self->out_of_view_coast); break;
     case PROP_MAX_GAP: g_value_set_double (value, self->max_gap); break;
     case PROP_REACQUIRE_SIGMAS: g_value_set_double (value, self->reacquire_sigmas); break;
+    case PROP_MAX_RANGE_RATIO: g_value_set_double (value, self->max_range_ratio); break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -221,6 +231,7 @@ restart (GstPpdTrack * self, TrackState * st)
   p.tracker.birth_score = float (self->birth_score);
   p.tracker.coast_out_of_view = self->out_of_view_coast;
   p.tracker.reacquire_sigmas = self->reacquire_sigmas;
+  p.tracker.max_range_ratio = self->max_range_ratio;
   p.visual = self->visual_tracking;
   GST_OBJECT_UNLOCK (self);
   st->tracker = std::make_unique<ppd::track::RoadUserTracker>(p);
@@ -609,6 +620,13 @@ gst_ppd_track_class_init (GstPpdTrackClass * klass)
           "prediction), instead of the detection starting a new track; 0: off",
           0, 100, DEFAULT_REACQUIRE_SIGMAS, rw));
 
+  g_object_class_install_property (gobject_class, PROP_MAX_RANGE_RATIO,
+      g_param_spec_double ("max-range-ratio", "Range gate",
+          "A detection whose road point is more than this many times farther "
+          "or nearer than a track's predicted one never continues the track "
+          "(another object its box overlaps); 0: off",
+          0, 100, DEFAULT_MAX_RANGE_RATIO, rw));
+
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
   gst_element_class_set_static_metadata (element_class, "ppd road-user tracker",
@@ -639,4 +657,5 @@ gst_ppd_track_init (GstPpdTrack * self)
   self->out_of_view_coast = DEFAULT_OUT_OF_VIEW_COAST;
   self->max_gap = DEFAULT_MAX_GAP;
   self->reacquire_sigmas = DEFAULT_REACQUIRE_SIGMAS;
+  self->max_range_ratio = DEFAULT_MAX_RANGE_RATIO;
 }

@@ -157,8 +157,21 @@ double MultiObjectTracker::roadSigmas(const Track& t, const det::Detection& d, d
   return std::isfinite(m2) ? std::sqrt(m2) : std::numeric_limits<double>::infinity();
 }
 
+double MultiObjectTracker::rangeRatio(const Track& t, const det::Detection& d) const {
+  cv::Point2d predicted;
+  if (!d.has_ground || !t.motion.initialised() || !trackGround(t, predicted)) return 1;
+  // Faces, not footprint centres, whose half length behind would shrink
+  // the ratio of near ranges: the face predicted lies as far in front of
+  // the predicted centre as the detection's lies in front of its own.
+  const cv::Vec2d face(d.ground.x, d.ground.y), offset = centreBehind(t, face) - face;
+  const double a = cv::norm(cv::Vec2d(predicted.x, predicted.y) - offset), b = cv::norm(face);
+  if (!(a > 0) || !(b > 0) || !std::isfinite(a) || !std::isfinite(b)) return 1;
+  return std::max(a / b, b / a);
+}
+
 double MultiObjectTracker::cost(const Track& t, const det::Detection& d) const {
   if (t.out_of_view || t.object_class != d.object_class) return std::numeric_limits<double>::infinity();
+  if (p_.max_range_ratio > 0 && rangeRatio(t, d) > p_.max_range_ratio) return std::numeric_limits<double>::infinity();
   double c = 1.0 - det::intersectionOverUnion(t.box, d.box);
   if (!d.has_ground) return c;
   if (t.motion.initialised()) {
@@ -271,6 +284,7 @@ void MultiObjectTracker::reacquire(const std::vector<det::Detection>& detections
       // without this).
       const float height_ratio = detections[j].box.height / std::max(1.0f, t.box.height);
       const bool wide = established && height_ratio >= 0.6f && height_ratio <= 1.6f;
+      if (p_.max_range_ratio > 0 && rangeRatio(t, detections[j]) > p_.max_range_ratio) continue;
       const double m = roadSigmas(t, detections[j], wide ? p_.part_road_extent : 0);
       if (m <= p_.reacquire_sigmas) road_pairs_.push_back({m, i, j});
     }

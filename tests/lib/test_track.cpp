@@ -1117,3 +1117,39 @@ TEST(Tracker, AnEstablishedCarFoundAgainByItsHalfKeepsItsId) {
     }
   }
 }
+
+// Issue 24, KITTI 00: HOG windows at other scale steps, or the next parked
+// car farther on, overlap a track's box enough to be matched while their
+// road points are far off the track's range (the road term in standard
+// deviations is weak 20 m ahead, where a bottom row's 4 % noise is metres):
+// the track read a car closing at 5 m/s, or a wall of road coming at us. A
+// car kept 14 m ahead for two seconds, then no longer detected, and a window
+// of about its box whose bottom row is on the road 21 m ahead: with the
+// range gate the track does not take it (a new track starts on it); with it
+// off the track jumps half again as far in one frame.
+TEST(Tracker, ATrackDoesNotJumpAlongTheLineOfSight) {
+  const ppd::GroundPlane road = testRoad();
+  for (const double gate : {1.5, 0.0}) {
+    TrackerParams p;
+    p.max_range_ratio = gate;
+    MultiObjectTracker tracker(p);
+    tracker.setFrameSize({1280, 720});
+    int first = 0, jumped = -1;
+    for (int k = 0; k < 24; k++) {
+      const double t = k / 10.0;
+      const EgoPose ego = driving(10.0, t);
+      tracker.setGeometry(&ego, &road);
+      const auto d = carSeenAt(road, {0.0, k < 20 ? 14.0 : 21.0});
+      ASSERT_TRUE(d);
+      const auto& report = tracker.update(t, {*d});
+      if (k == 19) first = idOn(report, 0);
+      if (k == 20) jumped = idOn(report, 0);
+    }
+    ASSERT_NE(first, 0);
+    if (gate > 0) {
+      EXPECT_NE(jumped, first) << "the window 21 m ahead is not the car 14 m ahead";
+    } else {
+      EXPECT_EQ(jumped, first) << "without the gate the overlap and the road term let it pass";
+    }
+  }
+}

@@ -18,6 +18,10 @@
 // needs. Classes never mix. The optimal (Hungarian) matching maximises the
 // sum of (1 - min_iou - cost) over its pairs.
 //
+// Range gate: a detection whose road point is much farther or nearer than
+// the track's prediction is another thing, however well the boxes overlap
+// (TrackerParams::max_range_ratio).
+//
 // Re-acquisition: a confirmed track the overlap gate left without a
 // detection gets a second chance on the road alone. Its box prediction
 // drifts within a few frames when its object moves fast in the picture (a
@@ -142,6 +146,17 @@ struct TrackerParams {
   // sporadic hits and visual finds (HOG on trees and barriers). Vehicles
   // only (pedestrians in a group hide one another for long). 0: off.
   float min_hit_ratio = 0.5f;
+  // One object does not jump along the line of sight (issue 24, KITTI 00).
+  // HOG windows at other scale steps frame the road from the vanishing
+  // point down, or the next parked car farther on, and overlap a track's
+  // box enough to match while their road points are 20-100 % farther or
+  // nearer than the track's in the next frame: the road term, in standard
+  // deviations, lets that pass 15-25 m ahead, where a bottom row's 4 %
+  // noise is metres (and it is capped in the cost). A detection whose face
+  // is more than `max_range_ratio` times farther or nearer than the face
+  // the track's road filter predicts neither continues nor re-acquires
+  // it. With road points only; 0: off.
+  double max_range_ratio = 1.5;
   BoxFilterParams filter;
   GroundFilterParams ground;
 };
@@ -251,6 +266,9 @@ class MultiObjectTracker {
   // Standard deviations between `t`'s road filter and `d`'s road point
   // (infinite without both); `extent`: metres of spread allowed besides.
   double roadSigmas(const Track& t, const det::Detection& d, double extent = 0) const;
+  // How many times farther or nearer `d`'s face is than the one `t`'s road
+  // filter predicts (>= 1; 1 without both).
+  double rangeRatio(const Track& t, const det::Detection& d) const;
   // The two boxes side by side are two objects on the road
   // (TrackerParams::part_road_sigmas).
   bool apartOnRoad(const Track& a, const Track& b) const;
