@@ -919,6 +919,34 @@ to_ns (GstClockTime t)
   return GST_CLOCK_TIME_IS_VALID (t) ? (gint64) t : diary::kNoTime;
 }
 
+/* An event of the metas, or of ppdevents' `ppd-event` structure as the
+ * metadata library reads it, as the diary stores it. */
+static diary::Event
+diary_event (const PpdEvent & p)
+{
+  diary::Event e;
+  e.event_id = p.id;
+  e.type = ppd_event_get_event_type_name (&p) ? ppd_event_get_event_type_name (&p) : "";
+  e.complete = p.complete;
+  e.start_running_ns = to_ns (p.start_running_time);
+  e.end_running_ns = to_ns (p.end_running_time);
+  e.start_stream_ns = to_ns (p.start_stream_time);
+  e.end_stream_ns = to_ns (p.end_stream_time);
+  e.confidence = p.confidence;
+  e.cause = class_name (p.cause);
+  e.mean_speed = p.mean_speed;
+  e.distance = p.distance;
+  e.start_x = p.start_x;
+  e.start_z = p.start_z;
+  e.end_x = p.end_x;
+  e.end_z = p.end_z;
+  e.stop_distance = p.stop_distance;
+  e.peak_deceleration = p.peak_deceleration;
+  for (guint a = 0; a < p.n_actors && a < PPD_EVENT_MAX_ACTORS; a++)
+    e.actors.push_back (p.actors[a]);
+  return e;
+}
+
 /* Clips whose event is now stored. */
 static void
 flush_clips (GstPpdDiarySink * self)
@@ -1172,26 +1200,7 @@ gst_ppd_diary_sink_render (GstBaseSink * sink, GstBuffer * buf)
   if (PpdEventMeta * em = ppd_buffer_get_event_meta (buf)) {
     for (guint i = 0; i < em->n_events; i++) {
       const PpdEvent & p = em->events[i];
-      diary::Event e;
-      e.event_id = p.id;
-      e.type = ppd_event_get_event_type_name (&p) ? ppd_event_get_event_type_name (&p) : "";
-      e.complete = p.complete;
-      e.start_running_ns = to_ns (p.start_running_time);
-      e.end_running_ns = to_ns (p.end_running_time);
-      e.start_stream_ns = to_ns (p.start_stream_time);
-      e.end_stream_ns = to_ns (p.end_stream_time);
-      e.confidence = p.confidence;
-      e.cause = class_name (p.cause);
-      e.mean_speed = p.mean_speed;
-      e.distance = p.distance;
-      e.start_x = p.start_x;
-      e.start_z = p.start_z;
-      e.end_x = p.end_x;
-      e.end_z = p.end_z;
-      e.stop_distance = p.stop_distance;
-      e.peak_deceleration = p.peak_deceleration;
-      for (guint a = 0; a < p.n_actors && a < PPD_EVENT_MAX_ACTORS; a++)
-        e.actors.push_back (p.actors[a]);
+      diary::Event e = diary_event (p);
       store_event (self, e);
       if (self->clips)
         ppd_clip_recorder_request (self->clips->recorder, p.id, p.start_running_time,
@@ -1219,50 +1228,6 @@ gst_ppd_diary_sink_render (GstBaseSink * sink, GstBuffer * buf)
   g.unlock ();
   clips_push (self, buf);
   return GST_FLOW_OK;
-}
-
-/* A `ppd-event` structure (ppdevents' message and its custom event at EOS). */
-static bool
-event_from_structure (const GstStructure * s, diary::Event & e)
-{
-  guint64 id = 0, start = GST_CLOCK_TIME_NONE, end = GST_CLOCK_TIME_NONE,
-      sstart = GST_CLOCK_TIME_NONE, send = GST_CLOCK_TIME_NONE;
-  const gchar *type = gst_structure_get_string (s, "type");
-  if (!gst_structure_get_uint64 (s, "id", &id) || !type)
-    return false;
-  gst_structure_get_uint64 (s, "start", &start);
-  gst_structure_get_uint64 (s, "end", &end);
-  gst_structure_get_uint64 (s, "stream-start", &sstart);
-  gst_structure_get_uint64 (s, "stream-end", &send);
-  e.event_id = id;
-  e.type = type;
-  gboolean complete = TRUE;
-  gst_structure_get_boolean (s, "complete", &complete);
-  e.complete = complete;
-  e.start_running_ns = to_ns (start);
-  e.end_running_ns = to_ns (end);
-  e.start_stream_ns = to_ns (sstart);
-  e.end_stream_ns = to_ns (send);
-  const gchar *cause = gst_structure_get_string (s, "cause");
-  e.cause = cause ? cause : "none";
-  gst_structure_get_double (s, "confidence", &e.confidence);
-  gst_structure_get_double (s, "mean-speed", &e.mean_speed);
-  gst_structure_get_double (s, "distance", &e.distance);
-  gst_structure_get_double (s, "start-x", &e.start_x);
-  gst_structure_get_double (s, "start-z", &e.start_z);
-  gst_structure_get_double (s, "end-x", &e.end_x);
-  gst_structure_get_double (s, "end-z", &e.end_z);
-  gst_structure_get_double (s, "stop-distance", &e.stop_distance);
-  gst_structure_get_double (s, "peak-deceleration", &e.peak_deceleration);
-  const GValue *actors = gst_structure_get_value (s, "actors");
-  if (actors && GST_VALUE_HOLDS_ARRAY (actors)) {
-    for (guint i = 0; i < gst_value_array_get_size (actors); i++) {
-      const GValue *v = gst_value_array_get_value (actors, i);
-      if (G_VALUE_HOLDS_UINT64 (v))
-        e.actors.push_back (g_value_get_uint64 (v));
-    }
-  }
-  return true;
 }
 
 static gboolean
@@ -1311,8 +1276,9 @@ gst_ppd_diary_sink_event (GstBaseSink * sink, GstEvent * event)
     std::lock_guard < std::mutex > g (st->lock);
     if (GST_EVENT_TYPE (event) == GST_EVENT_CUSTOM_DOWNSTREAM && s
         && gst_structure_has_name (s, "ppd-event")) {
-      diary::Event e;
-      if (event_from_structure (s, e)) {
+      PpdEvent p;
+      if (ppd_event_from_structure (s, &p)) {
+        diary::Event e = diary_event (p);
         store_event (self, e);
         /* Events still going on at EOS come this way, just before it. */
         if (self->clips)
