@@ -45,6 +45,7 @@ libppd_sources = files(
   'track/ground_ekf.cpp',
   'track/visual_trackers.cpp',
   'track/road_user_tracker.cpp',
+  'track/flatness.cpp',
   'overlay/scene.cpp',
   'overlay/raster.cpp',
 )

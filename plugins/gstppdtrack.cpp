@@ -83,7 +83,19 @@ typedef enum {
  * alarms rarely repeat, and more frames cost a rendered drive's car boxes. */
 #define AUTO_MIN_HITS 3
 #define AUTO_MIN_HITS_HOG 4
+/* confirm-score=-1 (auto): HOG's score is the logistic of its SVM margin.
+ * On the real clips its false alarms on scenery score a median 0.57-0.75
+ * over their tracks' lives, the real cars 0.96-0.997: 0.9 cut the confirmed
+ * ids per car there from 2.67 to 1.67, 0.8 to 2.22, 0.7 to 2.33. The
+ * renderer's cars score lower (seed 780's overtaken car: 0.64 0.93 0.58
+ * 0.68 in its first four frames), and 0.8 or 0.9 lost seed 780's overtaken
+ * event: 0.7 (docs/tracking.md, session 18). YOLOX's scores are class
+ * confidences of another scale (and its false alarms rarely repeat): off
+ * for it. */
+#define DEFAULT_CONFIRM_SCORE -1.0
+#define AUTO_CONFIRM_SCORE_HOG 0.7
 #define DEFAULT_MAX_AGE 30
+#define DEFAULT_FLAT_VOTES 3
 #define DEFAULT_ASSOCIATION PPD_TRACK_ASSOCIATION_GREEDY
 #define DEFAULT_VISUAL_TRACKING TRUE
 #define DEFAULT_BIRTH_SCORE 0.5
@@ -103,6 +115,8 @@ enum {
   PROP_MAX_GAP,
   PROP_REACQUIRE_SIGMAS,
   PROP_MAX_RANGE_RATIO,
+  PROP_CONFIRM_SCORE,
+  PROP_FLAT_VOTES,
 };
 
 static GType
@@ -133,7 +147,10 @@ struct TrackState {
   bool warned_no_ego = false, warned_empty_box = false, warned_time = false,
       warned_untimed = false;
   cv::Mat yuv, bgr, out;    /* conversions of regions, reused */
-  int auto_min_hits = 0;    /* min-hits=0: chosen by the detector once seen (0: not yet) */
+  /* What min-hits=0 and confirm-score=-1 choose, by the detector once its
+   * name is seen (until then 0 and -1). */
+  int auto_min_hits = 0;
+  float auto_confirm_score = -1;
 };
 
 struct _GstPpdTrack {
@@ -148,6 +165,8 @@ struct _GstPpdTrack {
   gdouble max_gap;
   gdouble reacquire_sigmas;
   gdouble max_range_ratio;
+  gdouble confirm_score;
+  guint flat_votes;
 
   /* streaming thread: a ppd-gap event came before the next frame */
   gboolean gap_pending;
@@ -185,6 +204,8 @@ gst_ppd_track_set_property (GObject * object, guint prop_id,
     case PROP_MAX_GAP: self->max_gap = g_value_get_double (value); break;
     case PROP_REACQUIRE_SIGMAS: self->reacquire_sigmas = g_value_get_double (value); break;
     case PROP_MAX_RANGE_RATIO: self->max_range_ratio = g_value_get_double (value); break;
+    case PROP_CONFIRM_SCORE: self->confirm_score = g_value_get_double (value); break;
+    case PROP_FLAT_VOTES: self->flat_votes = g_value_get_uint (value); break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -209,6 +230,8 @@ gst_ppd_track_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_MAX_GAP: g_value_set_double (value, self->max_gap); break;
     case PROP_REACQUIRE_SIGMAS: g_value_set_double (value, self->reacquire_sigmas); break;
     case PROP_MAX_RANGE_RATIO: g_value_set_double (value, self->max_range_ratio); break;
+    case PROP_CONFIRM_SCORE: g_value_set_double (value, self->confirm_score); break;
+    case PROP_FLAT_VOTES: g_value_set_uint (value, self->flat_votes); break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -232,7 +255,10 @@ restart (GstPpdTrack * self, TrackState * st)
   p.tracker.coast_out_of_view = self->out_of_view_coast;
   p.tracker.reacquire_sigmas = self->reacquire_sigmas;
   p.tracker.max_range_ratio = self->max_range_ratio;
+  p.tracker.confirm_score = self->confirm_score >= 0 ? float (self->confirm_score) :
+      std::max (st->auto_confirm_score, 0.0f);
   p.visual = self->visual_tracking;
+  p.flat_votes = int (self->flat_votes);
   GST_OBJECT_UNLOCK (self);
   st->tracker = std::make_unique<ppd::track::RoadUserTracker>(p);
   st->id_base = st->max_id;
@@ -257,6 +283,12 @@ static gboolean
 gst_ppd_track_stop (GstBaseTransform * trans)
 {
   GstPpdTrack *self = GST_PPD_TRACK (trans);
+  if (self->state && self->state->tracker) {
+    const ppd::track::VisualStats & v = self->state->tracker->visualStats ();
+    GST_INFO_OBJECT (self, "visual: %ld searches, %ld finds; flatness: %ld verdicts, "
+        "%ld flat, %ld upright, %ld tracks suppressed", v.searches, v.finds, v.flat_tests,
+        v.flat, v.upright, v.flat_suppressed);
+  }
   delete self->state;
   self->state = NULL;
   return TRUE;
@@ -309,6 +341,7 @@ class VideoFrameRegions : public ppd::track::FrameRegions {
       w_ (GST_VIDEO_FRAME_WIDTH (frame)), h_ (GST_VIDEO_FRAME_HEIGHT (frame)) {}
   cv::Size size () const override { return cv::Size (w_, h_); }
   cv::Mat bgr (const cv::Rect & r) override;
+  void grey (const cv::Rect & r, cv::Mat & out) override;
 
  private:
   cv::Mat yuvRegion (const cv::Rect & r);
@@ -350,6 +383,21 @@ VideoFrameRegions::yuvRegion (const cv::Rect & r)
   if (right || bottom)
     cv::copyMakeBorder (st_->bgr, st_->bgr, 0, bottom, 0, right, cv::BORDER_REPLICATE);
   return st_->bgr (cv::Rect (r.x - x0, r.y - y0, r.width, r.height));
+}
+
+void
+VideoFrameRegions::grey (const cv::Rect & r, cv::Mat & out)
+{
+  switch (GST_VIDEO_FRAME_FORMAT (frame_)) {
+    case GST_VIDEO_FORMAT_I420:
+    case GST_VIDEO_FORMAT_NV12:
+    case GST_VIDEO_FORMAT_GRAY8:
+      /* The luma plane as it is: no colour conversion. */
+      plane (frame_, 0, CV_8UC1, w_, h_) (r).copyTo (out);
+      break;
+    default:
+      ppd::track::FrameRegions::grey (r, out);
+  }
 }
 
 cv::Mat
@@ -455,16 +503,20 @@ gst_ppd_track_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * frame
     d.ground = cv::Point2d (o.ground_x, o.ground_z);
     empty += o.w <= 0 || o.h <= 0;
     st->detections.push_back (d);
-    if (!st->auto_min_hits) {
+    const gchar *name = st->auto_min_hits ? NULL : ppd_object_get_detector_name (&o);
+    if (name) {
+      const bool hog = g_str_has_prefix (name, "hog");
+      st->auto_min_hits = hog ? AUTO_MIN_HITS_HOG : AUTO_MIN_HITS;
+      st->auto_confirm_score = hog ? AUTO_CONFIRM_SCORE_HOG : 0;
       GST_OBJECT_LOCK (self);
-      const bool automatic = self->min_hits == 0;
+      const bool auto_hits = self->min_hits == 0, auto_score = self->confirm_score < 0;
       GST_OBJECT_UNLOCK (self);
-      const gchar *name = ppd_object_get_detector_name (&o);
-      if (automatic && name) {
-        st->auto_min_hits = g_str_has_prefix (name, "hog") ? AUTO_MIN_HITS_HOG : AUTO_MIN_HITS;
+      if (auto_hits)
         st->tracker->setMinHits (st->auto_min_hits);
-        GST_INFO_OBJECT (self, "detector %s: min-hits %d", name, st->auto_min_hits);
-      }
+      if (auto_score)
+        st->tracker->setConfirmScore (st->auto_confirm_score);
+      GST_INFO_OBJECT (self, "detector %s: min-hits %d, confirm-score %.2f", name,
+          st->tracker->params ().tracker.min_hits, st->tracker->params ().tracker.confirm_score);
     }
   }
   if (empty && !st->warned_empty_box) {
@@ -627,6 +679,21 @@ gst_ppd_track_class_init (GstPpdTrackClass * klass)
           "(another object its box overlaps); 0: off",
           0, 100, DEFAULT_MAX_RANGE_RATIO, rw));
 
+  g_object_class_install_property (gobject_class, PROP_CONFIRM_SCORE,
+      g_param_spec_double ("confirm-score", "Confirmation score",
+          "A run of min-hits detections confirms a vehicle track only if they score "
+          "this on average (their log-odds summed; weaker runs need more "
+          "detections in a row): a detector's false alarms come back but "
+          "weakly. For probability-like scores; 0: off; -1: by the detector "
+          "(0.7 for HOG, else off)", -1, 0.999, DEFAULT_CONFIRM_SCORE, rw));
+
+  g_object_class_install_property (gobject_class, PROP_FLAT_VOTES,
+      g_param_spec_uint ("flat-votes", "Flatness votes",
+          "A track whose pixels moved as the road's do (a detector's window on "
+          "the asphalt, not an object standing on it) this many times more "
+          "than as an upright object's is no longer reported; needs ego motion. "
+          "0: off", 0, 100, DEFAULT_FLAT_VOTES, rw));
+
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
   gst_element_class_set_static_metadata (element_class, "ppd road-user tracker",
@@ -658,4 +725,6 @@ gst_ppd_track_init (GstPpdTrack * self)
   self->max_gap = DEFAULT_MAX_GAP;
   self->reacquire_sigmas = DEFAULT_REACQUIRE_SIGMAS;
   self->max_range_ratio = DEFAULT_MAX_RANGE_RATIO;
+  self->confirm_score = DEFAULT_CONFIRM_SCORE;
+  self->flat_votes = DEFAULT_FLAT_VOTES;
 }

@@ -199,6 +199,13 @@ det::VehicleType MultiObjectTracker::measuredVehicleType(const det::Detection& d
   return d.box.height / per_metre < p_.max_car_height ? det::VehicleType::Car : d.vehicle_type;
 }
 
+bool MultiObjectTracker::confirmable(const Track& t) const {
+  if (t.hit_streak < p_.min_hits) return false;
+  if (!(p_.confirm_score > 0) || t.object_class != det::ObjectClass::Vehicle) return true;
+  const float s = std::clamp(p_.confirm_score, 1e-6f, 1 - 1e-6f);
+  return t.streak_evidence >= float(p_.min_hits) * std::log(s / (1 - s));
+}
+
 void MultiObjectTracker::count(Track& t, const det::Detection& d, int index) {
   t.box = t.filter.box();
   t.updated = true;
@@ -207,6 +214,8 @@ void MultiObjectTracker::count(Track& t, const det::Detection& d, int index) {
   if (t.hits++ == 0) t.first_seen = time_;
   t.last_seen = time_;
   t.hit_streak++;
+  const float score = std::clamp(d.score, 1e-6f, 1 - 1e-6f);
+  t.streak_evidence += std::min(std::log(score / (1 - score)), kMaxHitEvidence);
   t.misses = 0;
   t.undetected = 0;
   if (d.has_ground) {
@@ -305,6 +314,12 @@ void MultiObjectTracker::reacquire(const std::vector<det::Detection>& detections
                           unmatched_tracks_.end());
 }
 
+void MultiObjectTracker::suppress(int index, bool suppressed) {
+  if (index < 0 || index >= static_cast<int>(tracks_.size()))
+    throw std::out_of_range("MultiObjectTracker::suppress: no track " + std::to_string(index));
+  tracks_[index].suppressed = suppressed;
+}
+
 void MultiObjectTracker::correct(int index, const cv::Rect2f& box) {
   if (index < 0 || index >= static_cast<int>(tracks_.size()))
     throw std::out_of_range("MultiObjectTracker::correct: no track " + std::to_string(index));
@@ -358,7 +373,7 @@ void MultiObjectTracker::markDuplicates() {
     if (p_.duplicate_overlap > 0 && a.object_class == det::ObjectClass::Vehicle && inPicture(a)) {
       for (int j = 0; j < n && !shared; j++) {
         const Track& b = tracks_[j];
-        if (j == i || b.object_class != a.object_class || !inPicture(b)) continue;
+        if (j == i || b.object_class != a.object_class || !inPicture(b) || b.suppressed) continue;
         // The one detected more often keeps the object (the older on a tie).
         if (b.hits < a.hits || (b.hits == a.hits && b.id > a.id)) continue;
         const float small = std::min(a.box.area(), b.box.area()), large = std::max(a.box.area(), b.box.area());
@@ -406,7 +421,7 @@ void MultiObjectTracker::startTracks() {
     t.age = 1;
     t.searched = 1;
     count(t, d, i);
-    if (t.hit_streak >= p_.min_hits) t.state = TrackState::Confirmed;  // min_hits 1: at once
+    if (confirmable(t)) t.state = TrackState::Confirmed;  // min_hits 1: at once
     tracks_.push_back(t);
   }
 }
@@ -422,6 +437,7 @@ const std::vector<TrackedObject>& MultiObjectTracker::finish() {
       t.state = time_ - t.last_seen > p_.coast_out_of_view ? TrackState::Removed : TrackState::Lost;
       t.misses++;
       t.hit_streak = 0;
+      t.streak_evidence = 0;
       continue;
     }
     if (t.undetected > p_.max_undetected) {
@@ -443,6 +459,7 @@ const std::vector<TrackedObject>& MultiObjectTracker::finish() {
     if (!searched_ && t.state != TrackState::Lost) continue;
     t.misses++;
     t.hit_streak = 0;
+    t.streak_evidence = 0;
     if (t.state == TrackState::Tentative) t.state = TrackState::Removed;
     else if (t.misses > p_.max_age) t.state = TrackState::Removed;
     else t.state = TrackState::Lost;
@@ -455,7 +472,7 @@ const std::vector<TrackedObject>& MultiObjectTracker::finish() {
   // car another track has (solidWhiteRight: a whole-car window beside the
   // track on the grey sedan's half, confirmed, then removed 3 frames on).
   for (Track& t : tracks_)
-    if (t.state == TrackState::Tentative && t.detection >= 0 && t.hit_streak >= p_.min_hits && t.shared == 0)
+    if (t.state == TrackState::Tentative && t.detection >= 0 && confirmable(t) && t.shared == 0 && !t.suppressed)
       t.state = TrackState::Confirmed;
   if (frame_) startTracks();
   frame_ = nullptr;
@@ -475,8 +492,8 @@ const std::vector<TrackedObject>& MultiObjectTracker::finish() {
 
   report_.clear();
   for (const Track& t : tracks_) {
-    const bool shown = t.state == TrackState::Confirmed || t.out_of_view ||
-                       (t.state == TrackState::Lost && t.misses <= p_.report_lost);
+    const bool shown = !t.suppressed && (t.state == TrackState::Confirmed || t.out_of_view ||
+                                         (t.state == TrackState::Lost && t.misses <= p_.report_lost));
     if (!shown) continue;
     TrackedObject o;
     o.id = t.id;

@@ -4,6 +4,7 @@
 // detections, nothing from nothing, bad input refused or skipped, and a
 // steady state that allocates nothing.
 #include "ppd/track/assignment.hpp"
+#include "ppd/track/flatness.hpp"
 #include "ppd/track/mot_metrics.hpp"
 #include "ppd/track/mot_sequence.hpp"
 #include "ppd/track/multi_object_tracker.hpp"
@@ -1018,6 +1019,40 @@ TEST(Tracker, ASporadicFalseAlarmGoesAnOccludedCarStays) {
   }
 }
 
+// A false alarm that comes back for ten frames in a row with weak scores
+// (HOG on a barrier: 0.6-0.75) is never confirmed while confirm_score asks
+// for 0.9 on average; a car scoring 0.97 is confirmed after min_hits as
+// before, and one scoring 0.85 two frames later. Without the rule the alarm
+// is confirmed too.
+TEST(Tracker, AWeakRepeatedFalseAlarmIsNeverConfirmed) {
+  for (const float confirm : {0.9f, 0.0f}) {
+    TrackerParams p;
+    p.min_hits = 4;
+    p.birth_score = 0.5f;  // ppdtrack's, for HOG
+    p.confirm_score = confirm;
+    MultiObjectTracker tracker(p);
+    int first_alarm = -1, first_strong = -1, first_fair = -1;
+    for (int k = 0; k < 25; k++) {
+      std::vector<Detection> d = {vehicle(500, 300, 90, 84, 0.97f), vehicle(900, 300, 90, 84, 0.85f)};
+      if (k < 10) d.push_back(vehicle(100, 300, 90, 84, k % 2 ? 0.6f : 0.75f));
+      const auto& report = tracker.update(k / 25.0, d);
+      for (const TrackedObject& o : report) {
+        int& first = o.box.x < 300 ? first_alarm : o.box.x < 700 ? first_strong : first_fair;
+        if (first < 0) first = k;
+      }
+    }
+    EXPECT_EQ(first_strong, p.min_hits - 1) << "confirm_score " << confirm;
+    if (confirm > 0) {
+      EXPECT_EQ(first_alarm, -1) << "ten weak hits in a row (log-odds 7.5 of 8.8) are not a car";
+      // 4 x logit(0.9) = 8.79 needs 6 of logit(0.85) = 1.73.
+      EXPECT_EQ(first_fair, 5);
+    } else {
+      EXPECT_EQ(first_alarm, p.min_hits - 1);
+      EXPECT_EQ(first_fair, p.min_hits - 1);
+    }
+  }
+}
+
 // A detection in a single frame never becomes a reported track.
 TEST(Tracker, ASingleFrameFalseAlarmIsNeverConfirmed) {
   MultiObjectTracker tracker{TrackerParams()};
@@ -1150,6 +1185,156 @@ TEST(Tracker, ATrackDoesNotJumpAlongTheLineOfSight) {
       EXPECT_NE(jumped, first) << "the window 21 m ahead is not the car 14 m ahead";
     } else {
       EXPECT_EQ(jumped, first) << "without the gate the overlap and the road term let it pass";
+    }
+  }
+}
+
+// --- flat on the road or upright -------------------------------------------
+
+// A road with a random texture and, optionally, an upright textured board
+// (a car's back) `board_z` m ahead of the camera, 1.8 m wide and 1.3 m tall,
+// filmed by a 60° 640x360 camera 1.4 m up, level. Ray-cast per pixel.
+namespace {
+constexpr double kBoardHeight = 1.3;
+struct Scene {
+  ppd::Intrinsics k = ppd::Intrinsics::fromHorizontalFov(640, 360, 60);
+  ppd::CameraMount mount{1.4, 0.0};
+  cv::Mat road_texture, board_texture;
+  Scene() {
+    cv::RNG rng(7);
+    // 10 cm texels, blurred over about 30 cm: a pixel 12 m ahead spans 19
+    // cm of road in depth, and a finer texture aliases.
+    road_texture.create(400, 400, CV_8UC1);
+    rng.fill(road_texture, cv::RNG::UNIFORM, 0, 255);
+    cv::GaussianBlur(road_texture, road_texture, cv::Size(13, 13), 3.0);
+    cv::normalize(road_texture, road_texture, 30, 220, cv::NORM_MINMAX);
+    board_texture.create(150, 180, CV_8UC1);
+    rng.fill(board_texture, cv::RNG::UNIFORM, 20, 230);
+    cv::GaussianBlur(board_texture, board_texture, cv::Size(5, 5), 1.2);
+  }
+  ppd::GroundPlane road() const { return ppd::GroundPlane(k, mount); }
+  // The camera `travelled` m along the road; the board at `board_z` m
+  // ahead of the camera (0: none).
+  cv::Mat frame(double travelled, double board_z) const {
+    cv::Mat img(k.height, k.width, CV_8UC1, cv::Scalar(128));
+    for (int v = 0; v < k.height; v++)
+      for (int u = 0; u < k.width; u++) {
+        const double dx = (u + 0.5 - k.cx) / k.fx, dy = (v + 0.5 - k.cy) / k.fy;
+        if (board_z > 0) {
+          const double x = board_z * dx, y = board_z * dy;  // y down, the road at +1.4
+          if (std::abs(x) < 0.9 && y < mount.height && y > mount.height - kBoardHeight) {
+            img.at<uchar>(v, u) = board_texture.at<uchar>(int((mount.height - y) * 100), int((x + 0.9) * 100));
+            continue;
+          }
+        }
+        if (dy <= 0) continue;
+        const double t = mount.height / dy;  // range along the road
+        const double gx = t * dx, gz = t + travelled;
+        const int tx = int(std::floor(gx * 10 + 200)), tz = int(std::floor(gz * 10)) % 400;
+        if (tx < 0 || tx >= 400) continue;
+        img.at<uchar>(v, u) = road_texture.at<uchar>(tz, tx);
+      }
+    return img;
+  }
+  // A HOG window (0.936 as tall as wide) on the road, its bottom `z` m
+  // ahead, reaching 60 % of the way up to the horizon (KITTI 00's false
+  // near collision: rows 146 to 54 under the horizon).
+  cv::Rect2f roadWindow(double z, double x = 0) const {
+    const double bottom = k.fy * mount.height / z, h = 0.6 * bottom, w = h / 0.936;
+    const double u = k.cx + k.fx * x / z;
+    return cv::Rect2f(float(u - w / 2), float(k.cy + bottom - h), float(w), float(h));
+  }
+  cv::Rect2f boardBox(double z) const {
+    const double f = k.fx / z;
+    return cv::Rect2f(float(k.cx - 0.9 * f), float(k.cy + (mount.height - kBoardHeight) * f), float(1.8 * f),
+                      float(kBoardHeight * f));
+  }
+};
+
+GreyCrop whole(const cv::Mat& img) { return GreyCrop{img, cv::Point(0, 0)}; }
+
+Flatness judge(const Scene& s, const cv::Mat& a, const cv::Rect2f& box_a, double travelled_a, const cv::Mat& b,
+               const cv::Rect2f& box_b, double travelled_b) {
+  EgoPose pa, pb;
+  pa.z = travelled_a;
+  pb.z = travelled_b;
+  const auto motion = roadMotion(s.road(), pa, s.road(), pb);
+  EXPECT_TRUE(motion.has_value());
+  return judgeFlatness(whole(a), box_a, whole(b), box_b, *motion, s.road());
+}
+}  // namespace
+
+// A window on the road 12 m ahead, the ego 2 m on: its pixels move as
+// the road does. A board standing 12 m ahead (a parked car's back): they
+// scale about its foot. The same board driving with us: they stay with the
+// box. At a standstill nothing can be told.
+TEST(Flatness, TellsAPatchOfRoadFromAnUprightObject) {
+  const Scene s;
+  const cv::Mat road0 = s.frame(0, 0), road1 = s.frame(2.0, 0);
+  // The detector's window sits on the same patch of asphalt as the car nears it.
+  const cv::Rect2f patch0 = s.roadWindow(12.0), patch1 = s.roadWindow(10.0);
+  EXPECT_EQ(judge(s, road0, patch0, 0, road1, patch1, 2.0), Flatness::Flat);
+  // A window that hops to another patch of the same size is flat too.
+  EXPECT_EQ(judge(s, road0, patch0, 0, s.frame(3.0, 0), patch0, 3.0), Flatness::Flat);
+
+  const cv::Mat parked0 = s.frame(0, 12.0), parked1 = s.frame(2.0, 10.0);
+  EXPECT_EQ(judge(s, parked0, s.boardBox(12.0), 0, parked1, s.boardBox(10.0), 2.0), Flatness::Upright);
+
+  const cv::Mat with_us0 = s.frame(0, 12.0), with_us1 = s.frame(2.0, 12.0);
+  EXPECT_EQ(judge(s, with_us0, s.boardBox(12.0), 0, with_us1, s.boardBox(12.0), 2.0), Flatness::Upright);
+
+  EXPECT_EQ(judge(s, road0, patch0, 0, road0, patch0, 0), Flatness::Unknown) << "no parallax at a standstill";
+  const cv::Mat grey(360, 640, CV_8UC1, cv::Scalar(90));
+  EXPECT_EQ(judge(s, grey, patch0, 0, grey, patch1, 2.0), Flatness::Unknown) << "no texture";
+}
+
+// Through the tracker: detections on a patch of road frame after frame make
+// at most one track, no longer reported once the car has come 5 m nearer
+// (a small window far off takes that long to tell), and no new ones; a
+// parked car's make one track that stays.
+TEST(Flatness, ATrackOnThePavementIsSuppressedACarStays) {
+  const Scene s;
+  const ppd::GroundPlane road = s.road();
+  for (const bool board : {false, true}) {
+    RoadUserTrackerParams p;
+    p.tracker.birth_score = 0.5f;
+    RoadUserTracker tracker(p);
+    std::set<int> ids;
+    int reported = 0, reported_late = 0;
+    for (int k = 0; k < 20; k++) {
+      const double travelled = 0.4 * k, ahead = 16.0 - travelled;
+      cv::Mat grey = s.frame(travelled, board ? ahead : 0);
+      cv::Mat bgr;
+      cv::cvtColor(grey, bgr, cv::COLOR_GRAY2BGR);
+      MatRegions frame(bgr);
+      Detection d;
+      d.object_class = ObjectClass::Vehicle;
+      d.vehicle_type = ppd::det::VehicleType::Car;
+      d.score = 0.95f;
+      d.box = board ? s.boardBox(ahead) : s.roadWindow(ahead);
+      d.has_ground = true;
+      d.ground = cv::Point2d(0, ahead);
+      EgoPose ego;
+      ego.z = travelled;
+      ego.speed = 10;
+      const std::vector<Detection> detections{d};
+      for (const TrackedObject& o : tracker.update(k * 0.04, &detections, &frame, &ego, &road)) {
+        ids.insert(o.id);
+        reported++;
+        reported_late += k >= 15;
+      }
+    }
+    const VisualStats& v = tracker.visualStats();
+    if (board) {
+      EXPECT_EQ(ids.size(), 1u);
+      EXPECT_EQ(reported, 20 - p.tracker.min_hits + 1);
+      EXPECT_EQ(v.flat_suppressed, 0);
+      EXPECT_GT(v.upright, 5);
+    } else {
+      EXPECT_LE(ids.size(), 1u) << "the pavement's detections start no second track";
+      EXPECT_EQ(reported_late, 0);
+      EXPECT_EQ(v.flat_suppressed, 1);
+      EXPECT_EQ(v.upright, 0);
     }
   }
 }

@@ -58,6 +58,18 @@ enum class TrackState { Tentative = 0, Confirmed = 1, Lost = 2, Removed = 3 };
 struct TrackerParams {
   AssignmentMethod method = AssignmentMethod::Greedy;
   int min_hits = 3;            // detections in a row that confirm a track
+  // ... and scores strong enough (issue 24, real footage): the run of hits
+  // must also sum to min_hits times the log-odds of `confirm_score`, each
+  // detection's log-odds capped at kMaxHitEvidence. min_hits detections
+  // scoring confirm_score confirm, as do more of weaker ones. A detector's
+  // false alarms on scenery (HOG on barriers, trees, the road) come back
+  // frame after frame but with weak scores (solidWhiteRight and the udacity
+  // clips: a median 0.65-0.92 against 0.96-0.997 for the cars); counting
+  // hits alone confirmed them. For scores that are probabilities (HOG's
+  // logistic of its margin). Vehicles only: the people detector scores a
+  // walking pedestrian lower (a rendered drive's pedestrian MOTA fell from
+  // 0.18 to 0.01 with it). 0: off.
+  float confirm_score = 0;
   int max_age = 30;            // frames in a row a confirmed track may go undetected before removal
   float min_iou = 0.3f;        // association gate: the least overlap with the predicted box
   float min_score = 0;         // detections scoring less are ignored
@@ -172,6 +184,7 @@ struct Track {
   TrackState state = TrackState::Tentative;
   int hits = 0;        // frames with a detection
   int hit_streak = 0;  // of those, in a row up to now
+  float streak_evidence = 0;  // the log-odds of the scores of the hit streak, summed
   int age = 0;         // frames since the track started
   int misses = 0;      // frames in a row without a detection
   float score = 0;     // of the last detection
@@ -187,6 +200,7 @@ struct Track {
   bool updated = false;  // measured this frame
   int detection = -1;    // index (in the frame's input) of the detection it got, or -1
   bool out_of_view = false;  // has left the picture: coasting on its road filter
+  bool suppressed = false;   // no road user (see suppress())
 };
 
 // What the tracker reports for one track in one frame.
@@ -242,6 +256,11 @@ class MultiObjectTracker {
   // keeps the track alive like a detection but does not count towards
   // confirming it.
   void correct(int index, const cv::Rect2f& box);
+  // Track `index` is no road user (the caller looked at its pixels: a
+  // patch of road), or is one again: a suppressed track goes on taking the
+  // detections on its thing, so that they start no new track, but is
+  // neither confirmed nor reported, nor the one a duplicate gives way to.
+  void suppress(int index, bool suppressed);
   // Ages the unmatched tracks, starts tracks from unmatched detections,
   // drops the removed ones and returns the report of the frame.
   const std::vector<TrackedObject>& finish();
@@ -253,6 +272,11 @@ class MultiObjectTracker {
   // Detections in a row that confirm a track from now on (at least 1);
   // tracks already confirmed stay so.
   void setMinHits(int n) { p_.min_hits = n < 1 ? 1 : n; }
+  // TrackerParams::confirm_score from now on (0: off).
+  void setConfirmScore(float s) { p_.confirm_score = s; }
+  // The most log-odds one detection adds to TrackerParams::confirm_score's
+  // sum (a score of 0.99): one lucky window does not confirm a track alone.
+  static constexpr float kMaxHitEvidence = 4.6f;
   void reset();
 
  private:
@@ -260,6 +284,8 @@ class MultiObjectTracker {
   // filter's prediction, else its last measurement.
   bool trackGround(const Track& t, cv::Point2d& ground) const;
   void measureGround(Track& t, const det::Detection& d);
+  // Hit streak and its scores enough to confirm (min_hits, confirm_score).
+  bool confirmable(const Track& t) const;
   // The footprint centre behind the face seen at `g` (ego frame).
   cv::Vec2d centreBehind(const Track& t, const cv::Vec2d& g) const;
   double cost(const Track& t, const det::Detection& d) const;

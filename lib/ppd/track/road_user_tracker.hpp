@@ -16,6 +16,7 @@
 // there removes them), only on frames it did not search.
 #pragma once
 
+#include "ppd/track/flatness.hpp"
 #include "ppd/track/multi_object_tracker.hpp"
 #include "ppd/track/visual_trackers.hpp"
 
@@ -33,6 +34,9 @@ class FrameRegions {
   virtual cv::Size size() const = 0;
   // BGR 8-bit pixels of `r` (inside size()); valid until the next call.
   virtual cv::Mat bgr(const cv::Rect& r) = 0;
+  // A copy of the grey (luma) pixels of `r` (inside size()) in `out`; by
+  // default from bgr(). A caller with a luma plane copies it.
+  virtual void grey(const cv::Rect& r, cv::Mat& out);
 };
 
 // A BGR cv::Mat as FrameRegions.
@@ -61,10 +65,21 @@ struct RoadUserTrackerParams {
   // A track neither detected nor found for this many frames in a row is no
   // longer searched for (it coasts, and is matched again if detected).
   int search_misses = 5;
+  // The flatness test (flatness.hpp) of each detected track against its
+  // oldest detection of the last `flat_frames` frames, on frames with
+  // pixels, an ego pose and a road (none while the car has not moved enough
+  // since to tell: FlatnessParams::min_parallax). A track judged flat
+  // `flat_votes` times more than upright is a window on the asphalt, no
+  // road user: suppressed (MultiObjectTracker::suppress) until upright
+  // verdicts outweigh the flat ones again. 0: off.
+  int flat_votes = 3;
+  int flat_frames = 6;
+  FlatnessParams flatness;
 };
 
 struct VisualStats {
   long searches = 0, finds = 0, models = 0;
+  long flat_tests = 0, flat = 0, upright = 0, flat_suppressed = 0;  // the flatness test's verdicts
 };
 
 class RoadUserTracker {
@@ -89,6 +104,11 @@ class RoadUserTracker {
     tracker_.setMinHits(n);
     p_.tracker.min_hits = tracker_.params().min_hits;
   }
+  // See MultiObjectTracker::setConfirmScore.
+  void setConfirmScore(float s) {
+    tracker_.setConfirmScore(s);
+    p_.tracker.confirm_score = s;
+  }
   void reset();
 
  private:
@@ -98,10 +118,33 @@ class RoadUserTracker {
   };
   Model& model(const Track& t);
   void buildModel(const Track& t, const cv::Rect2f& box, FrameRegions& frame);
+  // The flatness test of this frame's detected tracks, and their crops
+  // kept for the next.
+  void testFlatness(const std::vector<det::Detection>& detections, FrameRegions& frame, const EgoPose& ego,
+                    const GroundPlane& road);
+
+  // A detected track's pixels around its detection, for the flatness test.
+  struct Sighting {
+    GreyCrop crop;
+    cv::Rect2f box;
+    EgoPose ego;
+    GroundPlane road;
+    long frame = -1;
+  };
+  // A track's last few sightings (a ring: their buffers are reused) and
+  // its flat verdicts less its upright ones, at least 0.
+  struct Sightings {
+    std::vector<Sighting> ring;
+    std::size_t next = 0;
+    int votes = 0;
+  };
 
   RoadUserTrackerParams p_;
   MultiObjectTracker tracker_;
   std::unordered_map<int, Model> models_;  // by track id
+  std::unordered_map<int, Sightings> sightings_;  // by track id
+  cv::Mat grey_;                           // reused
+  long frames_ = 0;
   std::vector<cv::Rect2f> taken_;          // reused
   VisualStats stats_;
 };
