@@ -27,7 +27,8 @@ fuzz_targets = {
     [opencv_dep, eigen_dep]],
   'meta-json' : ['fuzz_meta_json.cpp', fuzz_meta_sources, ppdmeta_deps],
   'serve-api' : ['fuzz_serve_api.cpp',
-    files('../lib/json.cpp', '../lib/diary/diary.cpp', '../lib/diary/export.cpp',
+    files('../lib/json.cpp', '../lib/diary/diary.cpp', '../lib/diary/sqlite_backend.cpp',
+      '../lib/diary/postgres_absent.cpp', '../lib/diary/export.cpp',
       '../tools/serve/api.cpp', '../tools/serve/clip_files.cpp'),
     [sqlite_dep, opencv_dep, eigen_dep, soup_dep, glib_dep]],
 }

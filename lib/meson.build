@@ -61,17 +61,20 @@ libppd_dep = declare_dependency(link_with : libppd,
   include_directories : include_directories('.'),
   dependencies : libppd_deps)
 
-# libppd-diary: the diary's SQLite storage, queries and exports (docs/diary.md).
+# libppd-diary: the diary's storage, queries and exports (docs/diary.md).
 # Apart from libppd so that only the diary's users link SQLite.
 sqlite_dep = dependency('sqlite3', version : '>= 3.35')  # RETURNING, sqlite_schema
-libppd_diary = static_library('ppd-diary', files('diary/diary.cpp', 'diary/export.cpp'),
+libppd_diary_sources = files('diary/diary.cpp', 'diary/sqlite_backend.cpp', 'diary/export.cpp',
+  'diary/postgres_absent.cpp')
+libppd_diary_deps = [sqlite_dep, libppd_dep]
+libppd_diary = static_library('ppd-diary', libppd_diary_sources,
   include_directories : include_directories('.'),
-  dependencies : [sqlite_dep, libppd_dep],
+  dependencies : libppd_diary_deps,
   pic : true)
 
 libppd_diary_dep = declare_dependency(link_with : libppd_diary,
   include_directories : include_directories('.'),
-  dependencies : [sqlite_dep, libppd_dep])
+  dependencies : libppd_diary_deps)
 
 # libppd-fleet: a car's outbox and its MQTT publisher (docs/fleet.md), over
 # libmosquitto; apart so that only ppdmqtt and its tests link it.

@@ -1,11 +1,13 @@
-// The personal driving diary on disk (paper Figures 1 and 18): drives, their
+// The personal driving diary (paper Figures 1 and 18): drives, their
 // subsampled ego trajectory, the events with their context, the tracks that
-// took part in them and the event clips, in one SQLite file that holds many
-// drives. Plain C++ over SQLite3; no GStreamer or GLib (docs/diary.md).
+// took part in them and the event clips. Stored in one SQLite file that holds
+// many drives (docs/diary.md), or in a PostgreSQL database that many
+// recorders write at once (docs/fleet.md): the location's form picks the
+// backend. Plain C++; no GStreamer or GLib.
 //
-// Durability: WAL journal, synchronous=FULL, one transaction per event (with
-// the trajectory samples buffered before it), so that a killed process or a
-// power cut keeps everything up to the last commit.
+// Durability: one transaction per event (with the trajectory samples
+// buffered before it), so that a killed process or a power cut keeps
+// everything up to the last commit (SQLite: WAL journal, synchronous=FULL).
 #pragma once
 
 #include <cstdint>
@@ -16,16 +18,15 @@
 #include <string>
 #include <vector>
 
-struct sqlite3;
-struct sqlite3_stmt;
-
 namespace ppd::diary {
 
 // Times are nanoseconds (as GStreamer's clock times); kNoTime when unknown.
 constexpr int64_t kNoTime = -1;
 
 // Why the diary could not be read or written. `kind` lets a caller word a
-// warning (a full disk is not a corrupt file).
+// warning (a full disk is not a corrupt file). A PostgreSQL server that
+// cannot be reached or went away is Io: the write is kept in memory and the
+// next one reconnects.
 class DiaryError : public std::runtime_error {
  public:
   enum class Kind { ReadOnly, Full, Corrupt, CannotOpen, NewerSchema, Busy, Io, Other };
@@ -161,6 +162,8 @@ struct Summary {
   double per100km() const { return distance > 0 ? events / (distance / 100000.0) : 0; }
 };
 
+class DiaryBackend;
+
 class Diary {
  public:
   // 1: drives, trajectory, events, tracks, clips; 2: gaps; 3: marks. An
@@ -175,14 +178,19 @@ class Diary {
   static constexpr int kBusyTimeoutMs = 5000;
 
   enum class Mode { ReadWrite, ReadOnly };
-  // Opens (and in ReadWrite mode creates) the diary at `path`. `max_bytes` > 0
-  // caps the file's size: writes beyond it fail as a full disk would.
-  explicit Diary(const std::string& path, Mode mode = Mode::ReadWrite, int64_t max_bytes = 0);
+  // Opens (and in ReadWrite mode creates) the diary at `location`: a file's
+  // path (or "file:PATH") for SQLite, a libpq URI ("postgresql://..." or
+  // "postgres://...") for PostgreSQL. `max_bytes` > 0 caps an SQLite file's
+  // size: writes beyond it fail as a full disk would (PostgreSQL: ignored).
+  explicit Diary(const std::string& location, Mode mode = Mode::ReadWrite, int64_t max_bytes = 0);
   ~Diary();
   Diary(const Diary&) = delete;
   Diary& operator=(const Diary&) = delete;
 
+  // The location as given (to open the same diary again).
   const std::string& path() const { return path_; }
+  // Whether `location` names a database server rather than a file.
+  static bool isServerLocation(const std::string& location);
 
   // --- writing -----------------------------------------------------------
   int64_t beginDrive(const DriveInfo& info);
@@ -226,42 +234,18 @@ class Diary {
   // In time order; every drive's when `drive_id` is not given.
   std::vector<Gap> gaps(std::optional<int64_t> drive_id = std::nullopt) const;
   Summary summary(std::optional<int64_t> drive_id = std::nullopt) const;
-  // `PRAGMA integrity_check` and the foreign keys: "ok" or what is wrong.
+  // "ok" or what is wrong: SQLite's `PRAGMA integrity_check` and the foreign
+  // keys; PostgreSQL enforces both itself, so there the server answering.
   std::string check() const;
   int schemaVersion() const;
 
  private:
-  void exec(const char* sql) const;
-  // Reads the file without writing to it: its schema version (0: an empty
-  // database); throws Corrupt or NewerSchema for a file this program must not
-  // touch.
-  int verifyFile() const;
-  void createSchema();
-  void prepareWriters();
-  void writePending();
-  // The drive's Unix time at running time 0 (kNoTime if unknown); throws
-  // DiaryError (Other) when there is no such drive.
-  int64_t driveStartWall(int64_t drive_id);
-  [[noreturn]] void fail(const std::string& doing) const;
-  sqlite3_stmt* prepare(const std::string& sql) const;
+  void requireWritable() const;
+  void clearPending();
 
   std::string path_;
   Mode mode_;
-  sqlite3* db_ = nullptr;
-  // The write path's statements, prepared once and reset after each use.
-  sqlite3_stmt* insert_drive_ = nullptr;
-  sqlite3_stmt* insert_sample_ = nullptr;
-  sqlite3_stmt* update_totals_ = nullptr;
-  sqlite3_stmt* upsert_event_ = nullptr;
-  sqlite3_stmt* event_pk_ = nullptr;
-  sqlite3_stmt* drive_wall_ = nullptr;
-  sqlite3_stmt* delete_actors_ = nullptr;
-  sqlite3_stmt* insert_actor_ = nullptr;
-  sqlite3_stmt* upsert_track_ = nullptr;
-  sqlite3_stmt* insert_track_sample_ = nullptr;
-  sqlite3_stmt* insert_clip_ = nullptr;
-  sqlite3_stmt* insert_gap_ = nullptr;
-
+  std::unique_ptr<DiaryBackend> backend_;
   std::vector<std::pair<int64_t, TrajectorySample>> pending_;
   std::map<int64_t, DriveTotals> pending_totals_;
   std::size_t dropped_ = 0;
