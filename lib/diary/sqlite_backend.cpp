@@ -134,6 +134,13 @@ CREATE TABLE marks (
 );
 )sql";
 
+// Version 4: which car and who drove, for a diary that joins a fleet's
+// (docs/fleet.md); NULL when the recorder was not told.
+const char* const kVehiclesSchema = R"sql(
+ALTER TABLE drives ADD COLUMN vehicle TEXT;
+ALTER TABLE drives ADD COLUMN driver TEXT;
+)sql";
+
 DiaryError::Kind kindOf(int code) {
   switch (code & 0xff) {
     case SQLITE_READONLY:
@@ -175,6 +182,12 @@ void bindTime(sqlite3_stmt* s, int i, int64_t ns) {
 }
 void bindText(sqlite3_stmt* s, int i, const std::string& v) {
   sqlite3_bind_text(s, i, v.data(), int(v.size()), SQLITE_TRANSIENT);
+}
+void bindOptionalText(sqlite3_stmt* s, int i, const std::optional<std::string>& v) {
+  if (v)
+    bindText(s, i, *v);
+  else
+    sqlite3_bind_null(s, i);
 }
 // Named parameter, for the queries whose filters come and go.
 int param(sqlite3_stmt* s, const char* name) { return sqlite3_bind_parameter_index(s, name); }
@@ -232,6 +245,8 @@ class SqliteBackend : public DiaryBackend {
   // The drive's Unix time at running time 0 (kNoTime if unknown); throws
   // DiaryError (Other) when there is no such drive.
   int64_t driveStartWall(int64_t drive_id);
+  // The drives' columns in readDrive's order (an older diary has no vehicles).
+  std::string driveColumns() const;
   [[noreturn]] void fail(const std::string& doing) const;
   sqlite3_stmt* prepare(const std::string& sql) const;
 
@@ -438,11 +453,13 @@ void SqliteBackend::createSchema() {
   // Migrations, each from the version before; in the caller's transaction.
   if (v < 2) exec(kGapsSchema);
   if (v < 3) exec(kMarksSchema);
+  if (v < 4) exec(kVehiclesSchema);
   exec(("PRAGMA user_version = " + std::to_string(kSchemaVersion)).c_str());
 }
 
 void SqliteBackend::prepareWriters() {
-  insert_drive_ = prepare("INSERT INTO drives (source_uri, start_wall_ns, wall_clock, camera) VALUES (?, ?, ?, ?)");
+  insert_drive_ = prepare(
+      "INSERT INTO drives (source_uri, start_wall_ns, wall_clock, camera, vehicle, driver) VALUES (?, ?, ?, ?, ?, ?)");
   insert_sample_ = prepare(
       "INSERT OR REPLACE INTO trajectory (drive_id, t_ms, x_cm, z_cm, yaw_mrad, speed_cms, odometer_cm, stopped_ms) "
       "VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
@@ -509,6 +526,8 @@ int64_t SqliteBackend::beginDrive(const DriveInfo& info) {
   bindTime(insert_drive_, 2, info.start_wall_ns);
   bindText(insert_drive_, 3, info.wall_clock);
   bindText(insert_drive_, 4, info.camera_json.empty() ? std::string("{}") : info.camera_json);
+  bindOptionalText(insert_drive_, 5, info.vehicle);
+  bindOptionalText(insert_drive_, 6, info.driver);
   if (sqlite3_step(insert_drive_) != SQLITE_DONE) fail("adding a drive");
   return sqlite3_last_insert_rowid(db_);
 }
@@ -687,13 +706,18 @@ Drive readDrive(sqlite3_stmt* s) {
   d.totals.duration = sqlite3_column_double(s, 5);
   d.totals.distance = sqlite3_column_double(s, 6);
   d.totals.stopped = sqlite3_column_double(s, 7);
+  if (sqlite3_column_type(s, 8) != SQLITE_NULL) d.info.vehicle = columnText(s, 8);
+  if (sqlite3_column_type(s, 9) != SQLITE_NULL) d.info.driver = columnText(s, 9);
   return d;
 }
 
-const char* const kDriveColumns =
-    "SELECT id, source_uri, start_wall_ns, wall_clock, camera, duration, distance, stopped FROM drives";
-
 }  // namespace
+
+std::string SqliteBackend::driveColumns() const {
+  // A diary before version 4 opened read-only: no car, no driver.
+  return std::string("SELECT id, source_uri, start_wall_ns, wall_clock, camera, duration, distance, stopped, ") +
+         (schemaVersion() < 4 ? "NULL, NULL" : "vehicle, driver") + " FROM drives";
+}
 
 int64_t SqliteBackend::putMark(const Mark& m) {
   const bool stretch = !m.event_id;
@@ -750,7 +774,7 @@ bool SqliteBackend::removeMark(int64_t mark_id) {
 
 
 std::vector<Drive> SqliteBackend::drives() const {
-  Query q{prepare(std::string(kDriveColumns) + " ORDER BY id")};
+  Query q{prepare(driveColumns() + " ORDER BY id")};
   std::vector<Drive> out;
   int rc;
   while ((rc = sqlite3_step(q.s)) == SQLITE_ROW) out.push_back(readDrive(q.s));
@@ -759,7 +783,7 @@ std::vector<Drive> SqliteBackend::drives() const {
 }
 
 std::optional<Drive> SqliteBackend::drive(int64_t id) const {
-  Query q{prepare(std::string(kDriveColumns) + " WHERE id = ?")};
+  Query q{prepare(driveColumns() + " WHERE id = ?")};
   sqlite3_bind_int64(q.s, 1, id);
   const int rc = sqlite3_step(q.s);
   if (rc == SQLITE_ROW) return readDrive(q.s);

@@ -54,6 +54,9 @@ void rawExec(const std::string& path, const std::string& sql) {
   sqlite3_close(db);
 }
 
+// What turns a diary back into one of before version 4.
+constexpr const char* kDropVehicles = "ALTER TABLE drives DROP COLUMN vehicle; ALTER TABLE drives DROP COLUMN driver";
+
 constexpr int64_t kSecond = 1000000000;
 constexpr int64_t kStart = 1765000000LL * kSecond;  // the drive's wall clock at running time 0
 
@@ -134,7 +137,7 @@ TEST(Diary, NewFileHasTheSchemaVersionWalAndForeignKeys) {
     EXPECT_EQ(d.check(), "ok");
   }
   EXPECT_EQ(rawQuery(path, "PRAGMA journal_mode"), "wal");
-  EXPECT_EQ(rawQuery(path, "PRAGMA user_version"), "3");
+  EXPECT_EQ(rawQuery(path, "PRAGMA user_version"), std::to_string(Diary::kSchemaVersion));
   EXPECT_EQ(rawQuery(path, "PRAGMA application_id"), std::to_string(0x50504444));
   for (const char* table :
        {"drives", "trajectory", "tracks", "track_samples", "events", "event_actors", "clips", "gaps", "marks"})
@@ -222,7 +225,7 @@ TEST(Diary, AVersionOneDiaryIsReadWithoutGapsAndMigratedForWriting) {
     d.putEvent(makeEvent(drive, 1, "overtake", 1, 2, 10, 0, 0));
   }
   // What a version-1 writer left: no gaps table.
-  rawExec(path, "DROP TABLE gaps; DROP TABLE marks");
+  rawExec(path, "DROP TABLE gaps; DROP TABLE marks; " + std::string(kDropVehicles));
   rawExec(path, "PRAGMA user_version = 1");
   {
     Diary reader(path, Diary::Mode::ReadOnly);
@@ -331,7 +334,7 @@ TEST(Diary, AVersionTwoDiaryIsReadWithoutMarksAndMigratedForWriting) {
     drive = newDrive(d);
     d.putEvent(makeEvent(drive, 1, "overtake", 1, 2, 10, 0, 0));
   }
-  rawExec(path, "DROP TABLE marks");
+  rawExec(path, "DROP TABLE marks; " + std::string(kDropVehicles));
   rawExec(path, "PRAGMA user_version = 2");
   {
     Diary reader(path, Diary::Mode::ReadOnly);
@@ -340,13 +343,59 @@ TEST(Diary, AVersionTwoDiaryIsReadWithoutMarksAndMigratedForWriting) {
     EXPECT_EQ(reader.events().size(), 1u);
   }
   Diary writer(path);
-  EXPECT_EQ(writer.schemaVersion(), 3);
+  EXPECT_EQ(writer.schemaVersion(), Diary::kSchemaVersion);
   Mark m;
   m.drive_id = drive;
   m.event_id = 1;
   m.kind = "false-alarm";
   writer.putMark(m);
   EXPECT_EQ(writer.marks().size(), 1u);
+  EXPECT_EQ(writer.events().size(), 1u);
+  EXPECT_EQ(writer.check(), "ok");
+}
+
+// A drive says which car and who drove when the recorder was told (a fleet's
+// diary, docs/fleet.md), and nothing when it was not.
+TEST(Diary, ADriveKeepsItsVehicleAndDriverWhenGiven) {
+  const std::string path = freshPath("vehicles.db");
+  Diary d(path);
+  DriveInfo info;
+  info.vehicle = "van-7";
+  info.driver = "Zoë O'Neill";
+  const int64_t told = d.beginDrive(info);
+  const int64_t untold = newDrive(d);
+  EXPECT_EQ(d.drive(told)->info.vehicle, std::optional<std::string>("van-7"));
+  EXPECT_EQ(d.drive(told)->info.driver, std::optional<std::string>("Zoë O'Neill"));
+  EXPECT_FALSE(d.drive(untold)->info.vehicle);
+  EXPECT_FALSE(d.drive(untold)->info.driver);
+}
+
+// Version 3 had no vehicle or driver columns: read as drives of no known
+// car, migrated (the columns added, the rows kept) when opened for writing.
+TEST(Diary, AVersionThreeDiaryIsReadWithoutVehiclesAndMigratedForWriting) {
+  const std::string path = freshPath("v3.db");
+  int64_t drive;
+  {
+    Diary d(path);
+    drive = newDrive(d);
+    d.putEvent(makeEvent(drive, 1, "overtake", 1, 2, 10, 0, 0));
+  }
+  rawExec(path, kDropVehicles);
+  rawExec(path, "PRAGMA user_version = 3");
+  {
+    Diary reader(path, Diary::Mode::ReadOnly);
+    EXPECT_EQ(reader.schemaVersion(), 3);
+    ASSERT_EQ(reader.drives().size(), 1u);
+    EXPECT_FALSE(reader.drives()[0].info.vehicle);
+    EXPECT_EQ(reader.drive(drive)->info.source_uri, "file:///drive.mp4");
+  }
+  Diary writer(path);
+  EXPECT_EQ(writer.schemaVersion(), Diary::kSchemaVersion);
+  DriveInfo info;
+  info.vehicle = "car-2";
+  const int64_t second = writer.beginDrive(info);
+  EXPECT_EQ(writer.drive(second)->info.vehicle, std::optional<std::string>("car-2"));
+  EXPECT_FALSE(writer.drive(drive)->info.vehicle);
   EXPECT_EQ(writer.events().size(), 1u);
   EXPECT_EQ(writer.check(), "ok");
 }
@@ -433,7 +482,7 @@ TEST(Diary, ABadFileIsRefusedAndLeftByteForByte) {
   // A diary of a newer version, in rollback-journal mode (WAL mode would be
   // a header change).
   const std::string newer = diaryWithEvents("newer.db", 3);
-  rawExec(newer, "PRAGMA journal_mode = DELETE; PRAGMA user_version = 4");
+  rawExec(newer, "PRAGMA journal_mode = DELETE; PRAGMA user_version = " + std::to_string(Diary::kSchemaVersion + 1));
   expectRefusedUntouched(newer, DiaryError::Kind::NewerSchema, "a newer diary");
   // Someone else's database, and one that even has a schema version.
   const std::string foreign = freshPath("songs.db");

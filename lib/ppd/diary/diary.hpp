@@ -42,6 +42,8 @@ struct DriveInfo {
   int64_t start_wall_ns = kNoTime;      // Unix time at running time 0
   std::string wall_clock = "system";    // "reference" (GstReferenceTimestampMeta) or "system"
   std::string camera_json = "{}";       // camera settings, a JSON object
+  // Which car and who drove (schema version 4); none when not given.
+  std::optional<std::string> vehicle, driver;
 };
 
 // Running totals of a drive, exact (summed frame by frame by the writer, not
@@ -166,10 +168,12 @@ class DiaryBackend;
 
 class Diary {
  public:
-  // 1: drives, trajectory, events, tracks, clips; 2: gaps; 3: marks. An
-  // older diary is migrated when opened for writing, and read as having no
-  // gaps (version 1) or no marks (versions 1 and 2).
-  static constexpr int kSchemaVersion = 3;
+  // 1: drives, trajectory, events, tracks, clips; 2: gaps; 3: marks; 4: the
+  // drives' vehicle and driver. An older SQLite diary is migrated when opened
+  // for writing, and read as having no gaps (version 1), no marks (versions 1
+  // and 2) or no vehicles (versions 1 to 3). A PostgreSQL diary is created
+  // at the current version, with the same tables.
+  static constexpr int kSchemaVersion = 4;
   // Samples held in memory while commits fail; beyond, the oldest are dropped.
   static constexpr std::size_t kMaxPendingSamples = 20000;
   // How long a write waits for another connection's write transaction (a
