@@ -61,12 +61,21 @@ libppd_dep = declare_dependency(link_with : libppd,
   include_directories : include_directories('.'),
   dependencies : libppd_deps)
 
-# libppd-diary: the diary's storage, queries and exports (docs/diary.md).
-# Apart from libppd so that only the diary's users link SQLite.
+# libppd-diary: the diary's storage (SQLite, and PostgreSQL over libpq when
+# it is there), queries and exports (docs/diary.md, docs/fleet.md). Apart
+# from libppd so that only the diary's users link SQLite and libpq.
 sqlite_dep = dependency('sqlite3', version : '>= 3.35')  # RETURNING, sqlite_schema
-libppd_diary_sources = files('diary/diary.cpp', 'diary/sqlite_backend.cpp', 'diary/export.cpp',
-  'diary/postgres_absent.cpp')
+libpq_dep = dependency('libpq', required : false)
+libppd_diary_sources = files('diary/diary.cpp', 'diary/sqlite_backend.cpp', 'diary/export.cpp')
 libppd_diary_deps = [sqlite_dep, libppd_dep]
+if libpq_dep.found()
+  libppd_diary_sources += files('diary/postgres_backend.cpp')
+  libppd_diary_deps += libpq_dep
+else
+  # A postgresql:// location is then a DiaryError that says so.
+  libppd_diary_sources += files('diary/postgres_absent.cpp')
+  warning('libpq not found (Debian: libpq-dev): no PostgreSQL diary')
+endif
 libppd_diary = static_library('ppd-diary', libppd_diary_sources,
   include_directories : include_directories('.'),
   dependencies : libppd_diary_deps,

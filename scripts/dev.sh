@@ -26,7 +26,7 @@ PACKAGES=(
   gir1.2-gst-plugins-base-1.0 gir1.2-json-1.0 python3-gi python3-gst-1.0
   gstreamer1.0-tools gstreamer1.0-plugins-base gstreamer1.0-plugins-good
   gstreamer1.0-plugins-bad gstreamer1.0-libav gir1.2-gst-rtsp-server-1.0
-  mosquitto mosquitto-clients
+  mosquitto mosquitto-clients postgresql libpq-dev
   chromium nodejs
 )
 # Wanted as commands, from Debian's package only when no other install has

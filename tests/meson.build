@@ -69,6 +69,10 @@ gst_tests = {
 if mosquitto_dep.found()
   unit_tests += {'lib-fleet' : [files('lib/test_fleet.cpp'), [libppd_fleet_dep, glib_dep, gtest_dep]]}
 endif
+if libpq_dep.found()
+  # The diary on a real PostgreSQL server (Debian's postgresql, started by the test).
+  unit_tests += {'lib-diary-postgres' : [files('lib/test_diary_postgres.cpp'), [libppd_diary_dep, glib_dep, gtest_dep]]}
+endif
 
 foreach name, t : unit_tests
   exe = executable('test-' + name, t[0], dependencies : t[1],

@@ -11,7 +11,8 @@
 //   ppd-diary serve   [DIARY] [--port N] [--address IP] [--clips DIR]
 //                             [--allow-host NAME]... [--token-file FILE]
 //
-// DIARY defaults to diary.db. TIME is "YYYY-MM-DD[THH:MM[:SS]]" in local
+// DIARY defaults to diary.db; a postgresql:// URI reads a fleet's shared
+// diary (docs/fleet.md). TIME is "YYYY-MM-DD[THH:MM[:SS]]" in local
 // time, with a trailing Z for UTC, or "@" and Unix seconds. The diary is
 // opened read-only, so these commands are safe while a pipeline writes it.
 #include "ppd/diary/diary.hpp"
@@ -55,7 +56,8 @@ namespace {
                "       ppd-diary serve   [DIARY] [--port N (8470)] [--address IP (127.0.0.1)] [--clips DIR]\n"
                "                                 [--allow-host NAME]... [--token-file FILE]\n"
                "                         (off loopback every request needs the token it prints)\n"
-               "TIME: YYYY-MM-DD[THH:MM[:SS]] local time (Z: UTC) or @UNIX-SECONDS; DIARY: diary.db by default\n");
+               "TIME: YYYY-MM-DD[THH:MM[:SS]] local time (Z: UTC) or @UNIX-SECONDS; DIARY: diary.db by default,\n"
+               "      or a shared diary's postgresql://USER@HOST/DATABASE\n");
   std::exit(2);
 }
 
@@ -559,7 +561,7 @@ int main(int argc, char** argv) {
     if (o.command != "list" && o.command != "search" && o.command != "summary" && o.command != "export" &&
         o.command != "teach")
       usage();
-    if (!fs::exists(o.diary)) fail("no diary at " + o.diary);
+    if (!Diary::isServerLocation(o.diary) && !fs::exists(o.diary)) fail("no diary at " + o.diary);
     const Diary d(o.diary, Diary::Mode::ReadOnly);
     if (o.command == "list" || o.command == "search") {
       printEvents(d, d.events(o.filter));

@@ -407,7 +407,7 @@ void raiseDescriptorLimit() {
 }  // namespace
 
 int serveDiary(const ServeOptions& o) {
-  if (!fs::exists(o.diary)) {
+  if (!diary::Diary::isServerLocation(o.diary) && !fs::exists(o.diary)) {
     std::fprintf(stderr, "ppd-diary: no diary at %s\n", o.diary.c_str());
     return 1;
   }
@@ -421,7 +421,9 @@ int serveDiary(const ServeOptions& o) {
   const bool every_interface = g_inet_address_get_is_any(address);
 
   const diary::Diary diary(o.diary, diary::Diary::Mode::ReadOnly);
-  const fs::path diary_dir = fs::absolute(o.diary).parent_path();
+  // A diary on a server has no folder: its clips are under the current one.
+  const fs::path diary_dir =
+      diary::Diary::isServerLocation(o.diary) ? fs::current_path() : fs::absolute(o.diary).parent_path();
   const std::string clips_dir = o.clips.empty() ? (diary_dir / "clips").string() : o.clips;
   const ClipFolder clips(clips_dir);
   const DiaryApi api(diary, clips, diary_dir.string());
