@@ -66,7 +66,8 @@ libppd_dep = declare_dependency(link_with : libppd,
 # from libppd so that only the diary's users link SQLite and libpq.
 sqlite_dep = dependency('sqlite3', version : '>= 3.35')  # RETURNING, sqlite_schema
 libpq_dep = dependency('libpq', required : false)
-libppd_diary_sources = files('diary/diary.cpp', 'diary/sqlite_backend.cpp', 'diary/export.cpp')
+libppd_diary_sources = files('diary/diary.cpp', 'diary/sqlite_backend.cpp', 'diary/export.cpp',
+  'diary/import.cpp')
 libppd_diary_deps = [sqlite_dep, libppd_dep]
 if libpq_dep.found()
   libppd_diary_sources += files('diary/postgres_backend.cpp')

@@ -10,6 +10,7 @@
 //   ppd-diary teach   [DIARY] --from-marks --output LABELS.json [--drive N] [--margin S] [--fps HZ]
 //   ppd-diary serve   [DIARY] [--port N] [--address IP] [--clips DIR]
 //                             [--allow-host NAME]... [--token-file FILE]
+//   ppd-diary import  SOURCE DESTINATION [--vehicle NAME] [--driver NAME]
 //
 // DIARY defaults to diary.db; a postgresql:// URI reads a fleet's shared
 // diary (docs/fleet.md). TIME is "YYYY-MM-DD[THH:MM[:SS]]" in local
@@ -56,6 +57,9 @@ namespace {
                "       ppd-diary serve   [DIARY] [--port N (8470)] [--address IP (127.0.0.1)] [--clips DIR]\n"
                "                                 [--allow-host NAME]... [--token-file FILE]\n"
                "                         (off loopback every request needs the token it prints)\n"
+               "       ppd-diary import  SOURCE DESTINATION [--vehicle NAME] [--driver NAME]\n"
+               "                         (SOURCE's drives into DESTINATION, a fleet's diary; again: no change;\n"
+               "                          --vehicle, --driver for drives that do not say)\n"
                "TIME: YYYY-MM-DD[THH:MM[:SS]] local time (Z: UTC) or @UNIX-SECONDS; DIARY: diary.db by default,\n"
                "      or a shared diary's postgresql://USER@HOST/DATABASE\n");
   std::exit(2);
@@ -151,6 +155,8 @@ struct Options {
   bool from_marks = false;
   std::optional<double> radius;
   serve::ServeOptions serve;
+  std::string destination;  // import
+  ImportOptions import;
 };
 
 Options parse(int argc, char** argv) {
@@ -190,13 +196,18 @@ Options parse(int argc, char** argv) {
     else if (a == "--clips") o.serve.clips = value();
     else if (a == "--allow-host") o.serve.allow_hosts.push_back(value());
     else if (a == "--token-file") o.serve.token_file = value();
+    else if (a == "--vehicle") o.import.vehicle = value();
+    else if (a == "--driver") o.import.driver = value();
     else if (a == "--help" || a == "-h") usage();
     else if (!a.empty() && a[0] == '-') fail("unknown option " + a);
     else if (!have_diary) {
       o.diary = a;
       have_diary = true;
+    } else if (o.command == "import" && o.destination.empty()) {
+      o.destination = a;
     } else usage();
   }
+  if (o.command == "import" && o.destination.empty()) fail("import needs a SOURCE and a DESTINATION diary");
   if (near) {
     if (!o.radius) fail("--near needs --radius M");
     o.filter.near = Place{near->first, near->second, *o.radius};
@@ -559,10 +570,17 @@ int main(int argc, char** argv) {
       return serve::serveDiary(o.serve);
     }
     if (o.command != "list" && o.command != "search" && o.command != "summary" && o.command != "export" &&
-        o.command != "teach")
+        o.command != "teach" && o.command != "import")
       usage();
     if (!Diary::isServerLocation(o.diary) && !fs::exists(o.diary)) fail("no diary at " + o.diary);
     const Diary d(o.diary, Diary::Mode::ReadOnly);
+    if (o.command == "import") {
+      Diary into(o.destination);
+      const ImportResult r = importDrives(d, into, o.import);
+      std::printf("%d drives added, %d already there; %d events added\n", r.drives_added, r.drives_found,
+                  r.events_added);
+      return 0;
+    }
     if (o.command == "list" || o.command == "search") {
       printEvents(d, d.events(o.filter));
     } else if (o.command == "summary") {

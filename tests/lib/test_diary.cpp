@@ -400,6 +400,69 @@ TEST(Diary, AVersionThreeDiaryIsReadWithoutVehiclesAndMigratedForWriting) {
   EXPECT_EQ(writer.check(), "ok");
 }
 
+// ppd-diary import between two files: a drive is matched by its car, start
+// and source, so a second import adds nothing and another car's drive of
+// the same time is not taken for it; drives that do not name their car get
+// the one given.
+TEST(Diary, ImportCopiesEachDriveOnceAndNamesItsCar) {
+  const std::string from_path = freshPath("car.db"), into_path = freshPath("fleet.db");
+  int64_t drive;
+  {
+    Diary car(from_path);
+    drive = newDrive(car);
+    for (int i = 0; i < 12000; i++) car.addSample(drive, {i * 0.5, 0.0, i * 2.0, 0.0, 4.0, i * 2.0, 0.0});
+    car.setTotals(drive, {6000.0, 24000.0, 0.0});
+    car.commit();
+    Event e = makeEvent(drive, 1, "overtake", 10, 12, 14, 0, 20);
+    e.actors = {5};
+    Track t;
+    t.track_id = 5;
+    t.object_class = "vehicle";
+    t.vehicle_type = "truck";
+    t.samples = {{9.5, 1.0, 30.0}, {10.0, 1.2, 32.0}};
+    car.putEvent(e, {t});
+    car.addClip(drive, 1, {"clips/1.webm", 8 * kSecond, 14 * kSecond});
+    Mark m;
+    m.drive_id = drive;
+    m.event_id = 1;
+    m.kind = "reviewed";
+    car.putMark(m);
+  }
+  {
+    Diary fleet(into_path);
+    DriveInfo other;  // another car's drive of the same moment and source
+    other.source_uri = "file:///drive.mp4";
+    other.start_wall_ns = kStart;
+    other.wall_clock = "reference";
+    other.vehicle = "van-1";
+    fleet.beginDrive(other);
+  }
+  const Diary car(from_path, Diary::Mode::ReadOnly);
+  for (int round = 0; round < 2; round++) {
+    Diary fleet(into_path);
+    const ImportResult r = importDrives(car, fleet, {std::string("van-2"), std::string("Ann")});
+    EXPECT_EQ(r.drives_added, round == 0 ? 1 : 0) << round;
+    EXPECT_EQ(r.events_added, round == 0 ? 1 : 0) << round;
+    ASSERT_EQ(fleet.drives().size(), 2u);
+    const Drive copied = fleet.drives()[1];
+    EXPECT_EQ(copied.info.vehicle, std::optional<std::string>("van-2"));
+    EXPECT_EQ(copied.info.driver, std::optional<std::string>("Ann"));
+    EXPECT_DOUBLE_EQ(copied.totals.distance, 24000.0);
+    EXPECT_EQ(fleet.trajectory(copied.id).size(), 12000u);  // more than the buffer holds between commits
+    const std::vector<Event> events = fleet.events();
+    ASSERT_EQ(events.size(), 1u);
+    EXPECT_EQ(events[0].drive_id, copied.id);
+    EXPECT_EQ(events[0].updates, 1);
+    EXPECT_EQ(events[0].start_wall_ns, kStart + 10 * kSecond);
+    ASSERT_EQ(events[0].clips.size(), 1u);
+    ASSERT_EQ(fleet.tracks(copied.id).size(), 1u);
+    EXPECT_EQ(fleet.tracks(copied.id)[0].samples.size(), 2u);
+    ASSERT_EQ(fleet.marks().size(), 1u);
+    EXPECT_EQ(fleet.marks()[0].kind, "reviewed");
+    EXPECT_EQ(fleet.check(), "ok");
+  }
+}
+
 TEST(Diary, RefusesNewerSchemasForeignDatabasesAndGarbage) {
   const std::string newer = freshPath("newer.db");
   { Diary d(newer); }

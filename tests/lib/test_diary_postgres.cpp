@@ -177,10 +177,12 @@ std::string dump(const std::vector<Drive>& drives) {
   return o.str();
 }
 
-std::string dump(const std::vector<Event>& events) {
+// `updates` counts an event's writes into that diary: an import writes once.
+std::string dump(const std::vector<Event>& events, bool with_updates = true) {
   std::ostringstream o;
   for (const Event& e : events) {
-    o << e.drive_id << "/" << e.event_id << " " << e.type << " " << e.complete << " " << e.updates << " "
+    o << e.drive_id << "/" << e.event_id << " " << e.type << " " << e.complete << " " << (with_updates ? e.updates : 0)
+      << " "
       << e.start_running_ns << " " << e.end_running_ns << " " << e.start_stream_ns << " " << e.end_stream_ns << " "
       << e.start_wall_ns << " " << e.end_wall_ns << " " << num(e.confidence) << " " << e.cause << " "
       << num(e.mean_speed) << " " << num(e.distance) << " " << num(e.start_x) << " " << num(e.start_z) << " "
@@ -239,7 +241,7 @@ std::string dump(const Summary& s) {
 }
 
 // Every answer a reader (ppd-diary, the viewer) gets, by name.
-std::map<std::string, std::string> answers(const Diary& d) {
+std::map<std::string, std::string> answers(const Diary& d, bool with_updates = true) {
   std::map<std::string, std::string> out;
   out["drives"] = dump(d.drives());
   out["schema"] = std::to_string(d.schemaVersion());
@@ -255,7 +257,7 @@ std::map<std::string, std::string> answers(const Diary& d) {
   filters["near-path"].near = Place{0.6, 102.0, 0.5};  // a trajectory sample during event 1, not its ends
   filters["nowhere"].near = Place{1000, 1000, 1};
   filters["everything"] = {std::string("overtake"), kStart, kStart + 7200 * kSecond, 10.0, Place{-2.5, 10, 5}, 3};
-  for (const auto& [name, f] : filters) out["events " + name] = dump(d.events(f));
+  for (const auto& [name, f] : filters) out["events " + name] = dump(d.events(f), with_updates);
   out["export json"] = eventsToJson(d.events());
   out["export csv"] = eventsToCsv(d.events());
   std::vector<DriveTrajectory> all;
@@ -454,4 +456,55 @@ TEST_F(PostgresDiary, RefusesWhatIsNotItsDiaryAndNamesNoPassword) {
   Diary with_password("postgresql://ppd:s3cret@127.0.0.1:" + std::to_string(server_->port()) + "/empty");
   EXPECT_EQ(with_password.path().find("s3cret") != std::string::npos, true);  // path() opens it again
   EXPECT_EQ(with_password.schemaVersion(), Diary::kSchemaVersion);
+}
+
+// A car back at the depot: its SQLite diary imported into the fleet's.
+// Everything a reader sees is the car's; a second import, and one that
+// completes an import cut short, change nothing.
+TEST_F(PostgresDiary, ImportingACarsDiaryTwiceGivesTheRowsOfOnce) {
+  const std::string path = freshSqlitePath();
+  {
+    Diary car(path);
+    writeDrives(car);
+  }
+  const Diary car(path, Diary::Mode::ReadOnly);
+  const std::string uri = server_->freshDatabase("imported");
+  ImportResult first;
+  {
+    Diary fleet(uri);
+    first = importDrives(car, fleet);
+  }
+  EXPECT_EQ(first.drives_added, 3);
+  EXPECT_EQ(first.events_added, 6);
+  const auto want = answers(car, false);
+  std::map<std::string, std::string> once;
+  {
+    const Diary fleet(uri, Diary::Mode::ReadOnly);
+    for (const auto& [name, text] : want) EXPECT_EQ(answers(fleet, false).at(name), text) << name;
+    once = answers(fleet, true);  // with the updates: written once each
+  }
+  {
+    Diary fleet(uri);
+    const ImportResult again = importDrives(car, fleet);
+    EXPECT_EQ(again.drives_added, 0);
+    EXPECT_EQ(again.drives_found, 3);
+    EXPECT_EQ(again.events_added, 0);
+  }
+  {
+    const Diary fleet(uri, Diary::Mode::ReadOnly);
+    EXPECT_EQ(answers(fleet, true), once);
+  }
+  // An import stopped half way (rows of the first drive and the second's gap missing).
+  ASSERT_EQ(server_->exec("imported", "DELETE FROM events WHERE drive_id = 1 AND event_id = 3; "
+                                      "DELETE FROM trajectory WHERE drive_id = 1 AND t_ms > 30000; "
+                                      "DELETE FROM gaps WHERE drive_id = 2"),
+            "");
+  {
+    Diary fleet(uri);
+    const ImportResult rest = importDrives(car, fleet);
+    EXPECT_EQ(rest.drives_added, 0);
+    EXPECT_EQ(rest.events_added, 1);
+  }
+  const Diary fleet(uri, Diary::Mode::ReadOnly);
+  EXPECT_EQ(answers(fleet, true), once);
 }

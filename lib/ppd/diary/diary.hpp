@@ -255,6 +255,21 @@ class Diary {
   std::size_t dropped_ = 0;
 };
 
+// Copies every drive of `from` into `into` (ppd-diary import: a car's diary
+// into its fleet's, docs/fleet.md) with its trajectory, totals, events,
+// tracks, clips, gaps and marks. A drive is the same drive when its vehicle,
+// start wall time and source are: one imported before (in part or whole)
+// is completed, not copied again, so importing twice leaves the rows of
+// once. Drives without a vehicle or driver get `options`'. An event's
+// `updates` counts its writes into `into`. Throws DiaryError.
+struct ImportOptions {
+  std::optional<std::string> vehicle, driver;
+};
+struct ImportResult {
+  int drives_added = 0, drives_found = 0, events_added = 0;
+};
+ImportResult importDrives(const Diary& from, Diary& into, const ImportOptions& options = {});
+
 // Exports (docs/diary.md). Times in seconds; wall-clock times as ISO 8601 UTC.
 std::string eventsToJson(const std::vector<Event>& events);
 std::string eventsToCsv(const std::vector<Event>& events);
