@@ -379,9 +379,10 @@ std::unique_ptr<DiaryBackend> openPostgres(const std::string& uri, Diary::Mode m
 }
 
 PostgresBackend::PostgresBackend(const std::string& uri, Diary::Mode mode) : name_(redacted(uri)), mode_(mode) {
-  // Defaults first: what the URI says overrides them.
-  const char* const keys[] = {"connect_timeout", "application_name", "dbname", nullptr};
-  const char* const values[] = {"10", "ppd", uri.c_str(), nullptr};
+  // Defaults first: what the URI says overrides them. A server that stops
+  // answering fails a write after 10 s rather than when TCP gives up.
+  const char* const keys[] = {"connect_timeout", "tcp_user_timeout", "application_name", "dbname", nullptr};
+  const char* const values[] = {"10", "10000", "ppd", uri.c_str(), nullptr};
   conn_ = PQconnectdbParams(keys, values, 1);
   if (!conn_) throw DiaryError(DiaryError::Kind::Io, name_ + ": out of memory for a connection");
   // Notices (a table already there, and the like) are not for the user's terminal.
