@@ -2,6 +2,7 @@
 // every search filter, summary figures of a drive computed by hand, the
 // exports read back, hostile strings stored verbatim, and storage failures
 // as DiaryError values.
+#include "diary_samples.hpp"
 #include "ppd/diary/diary.hpp"
 #include "ppd/json.hpp"
 
@@ -21,16 +22,14 @@
 
 using namespace ppd;
 using namespace ppd::diary;
+using ppd::test::kSecond;
+using ppd::test::kStart;
+using ppd::test::makeEvent;
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string freshPath(const std::string& name) {
-  char tmpl[] = "/tmp/ppd-diary-test-XXXXXX";
-  const char* dir = mkdtemp(tmpl);
-  EXPECT_NE(dir, nullptr);
-  return std::string(dir) + "/" + name;
-}
+std::string freshPath(const std::string& name) { return ppd::test::freshDiaryPath(name); }
 
 // One pragma or query's first column, through SQLite directly.
 std::string rawQuery(const std::string& path, const std::string& sql) {
@@ -54,34 +53,6 @@ void rawExec(const std::string& path, const std::string& sql) {
   sqlite3_close(db);
 }
 
-// What turns a diary back into one of before version 4.
-constexpr const char* kDropVehicles = "ALTER TABLE drives DROP COLUMN vehicle; ALTER TABLE drives DROP COLUMN driver";
-
-constexpr int64_t kSecond = 1000000000;
-constexpr int64_t kStart = 1765000000LL * kSecond;  // the drive's wall clock at running time 0
-
-Event makeEvent(int64_t drive, uint64_t id, const std::string& type, double start, double end, double speed,
-                double x, double z) {
-  Event e;
-  e.drive_id = drive;
-  e.event_id = id;
-  e.type = type;
-  e.complete = true;
-  e.start_running_ns = int64_t(start * kSecond);
-  e.end_running_ns = int64_t(end * kSecond);
-  e.start_stream_ns = e.start_running_ns;
-  e.end_stream_ns = e.end_running_ns;
-  e.confidence = 0.9;
-  e.cause = "none";
-  e.mean_speed = speed;
-  e.distance = speed * (end - start);
-  e.start_x = x;
-  e.start_z = z;
-  e.end_x = x;
-  e.end_z = z + e.distance;
-  return e;
-}
-
 int64_t newDrive(Diary& d, const std::string& uri = "file:///drive.mp4") {
   DriveInfo info;
   info.source_uri = uri;
@@ -89,6 +60,22 @@ int64_t newDrive(Diary& d, const std::string& uri = "file:///drive.mp4") {
   info.wall_clock = "reference";
   info.camera_json = "{\"width\":1280,\"height\":720}";
   return d.beginDrive(info);
+}
+
+// A diary of one drive with one event, made into what a writer of schema
+// `version` left by taking away what later versions added: `tables`, and
+// from version 4 on the drives' vehicle and driver.
+int64_t olderDiary(const std::string& path, int version, const std::string& tables = "") {
+  int64_t drive;
+  {
+    Diary d(path);
+    drive = newDrive(d);
+    d.putEvent(makeEvent(drive, 1, "overtake", 1, 2, 10, 0, 0));
+  }
+  rawExec(path, tables + (tables.empty() ? "" : "; ") +
+                    "ALTER TABLE drives DROP COLUMN vehicle; ALTER TABLE drives DROP COLUMN driver");
+  rawExec(path, "PRAGMA user_version = " + std::to_string(version));
+  return drive;
 }
 
 std::vector<uint64_t> ids(const std::vector<Event>& events) {
@@ -218,15 +205,7 @@ TEST(Diary, GapsAreStoredWithWallTimesAndSummed) {
 
 TEST(Diary, AVersionOneDiaryIsReadWithoutGapsAndMigratedForWriting) {
   const std::string path = freshPath("v1.db");
-  int64_t drive;
-  {
-    Diary d(path);
-    drive = newDrive(d);
-    d.putEvent(makeEvent(drive, 1, "overtake", 1, 2, 10, 0, 0));
-  }
-  // What a version-1 writer left: no gaps table.
-  rawExec(path, "DROP TABLE gaps; DROP TABLE marks; " + std::string(kDropVehicles));
-  rawExec(path, "PRAGMA user_version = 1");
+  const int64_t drive = olderDiary(path, 1, "DROP TABLE gaps; DROP TABLE marks");
   {
     Diary reader(path, Diary::Mode::ReadOnly);
     EXPECT_EQ(reader.schemaVersion(), 1);
@@ -328,14 +307,7 @@ TEST(Diary, OdometerAtARunningTimeIsBetweenTheSamplesAroundIt) {
 
 TEST(Diary, AVersionTwoDiaryIsReadWithoutMarksAndMigratedForWriting) {
   const std::string path = freshPath("v2.db");
-  int64_t drive;
-  {
-    Diary d(path);
-    drive = newDrive(d);
-    d.putEvent(makeEvent(drive, 1, "overtake", 1, 2, 10, 0, 0));
-  }
-  rawExec(path, "DROP TABLE marks; " + std::string(kDropVehicles));
-  rawExec(path, "PRAGMA user_version = 2");
+  const int64_t drive = olderDiary(path, 2, "DROP TABLE marks");
   {
     Diary reader(path, Diary::Mode::ReadOnly);
     EXPECT_EQ(reader.schemaVersion(), 2);
@@ -374,14 +346,7 @@ TEST(Diary, ADriveKeepsItsVehicleAndDriverWhenGiven) {
 // car, migrated (the columns added, the rows kept) when opened for writing.
 TEST(Diary, AVersionThreeDiaryIsReadWithoutVehiclesAndMigratedForWriting) {
   const std::string path = freshPath("v3.db");
-  int64_t drive;
-  {
-    Diary d(path);
-    drive = newDrive(d);
-    d.putEvent(makeEvent(drive, 1, "overtake", 1, 2, 10, 0, 0));
-  }
-  rawExec(path, kDropVehicles);
-  rawExec(path, "PRAGMA user_version = 3");
+  const int64_t drive = olderDiary(path, 3);
   {
     Diary reader(path, Diary::Mode::ReadOnly);
     EXPECT_EQ(reader.schemaVersion(), 3);

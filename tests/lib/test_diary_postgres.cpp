@@ -3,6 +3,7 @@
 // answers as the SQLite diary, recorders writing at once each get their own
 // drives and keep every row, a server stopped between commits loses
 // nothing, and databases that are not a diary of this version are refused.
+#include "diary_samples.hpp"
 #include "postgres_server.hpp"
 #include "ppd/diary/diary.hpp"
 
@@ -19,42 +20,24 @@
 #include <vector>
 
 using namespace ppd;
+using ppd::test::kSecond;
+using ppd::test::kStart;
 using namespace ppd::diary;
 namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int64_t kSecond = 1000000000;
-constexpr int64_t kStart = 1765000000LL * kSecond;
+std::string freshSqlitePath() { return test::freshDiaryPath("diary.db"); }
 
-std::string freshSqlitePath() {
-  char tmpl[] = "/tmp/ppd-diary-pg-test-XXXXXX";
-  const char* dir = mkdtemp(tmpl);
-  EXPECT_NE(dir, nullptr);
-  return std::string(dir) + "/diary.db";
-}
-
+// With every figure set, some without a short decimal: each double must
+// come back bit for bit.
 Event makeEvent(int64_t drive, uint64_t id, const std::string& type, double start, double end, double speed,
                 double x, double z) {
-  Event e;
-  e.drive_id = drive;
-  e.event_id = id;
-  e.type = type;
-  e.complete = true;
-  e.start_running_ns = int64_t(start * kSecond);
-  e.end_running_ns = int64_t(end * kSecond);
-  e.start_stream_ns = e.start_running_ns;
-  e.end_stream_ns = e.end_running_ns;
-  e.confidence = 0.9;
+  Event e = test::makeEvent(drive, id, type, start, end, speed, x, z);
   e.cause = "vehicle";
-  e.mean_speed = speed;
-  e.distance = speed * (end - start);
-  e.start_x = x;
-  e.start_z = z;
   e.end_x = x + 0.1;
-  e.end_z = z + e.distance;
   e.stop_distance = e.distance / 3;
-  e.peak_deceleration = 1.0 / 3;  // no short decimal: the double must come back bit for bit
+  e.peak_deceleration = 1.0 / 3;
   return e;
 }
 

@@ -12,6 +12,7 @@
 #include "serve/clip_files.hpp"
 #include "serve/http_range.hpp"
 
+#include "diary_samples.hpp"
 #include "ppd/diary/diary.hpp"
 #include "ppd/json.hpp"
 
@@ -46,8 +47,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int64_t kSecond = 1000000000;
-constexpr int64_t kStart = 1765000000LL * kSecond;
+using ppd::test::kSecond;
+using ppd::test::kStart;
 const char* const kScriptName = "<script>window.__ppdInjected=1</script>";
 const char* const kQuoteName = "x' OR '1'='1";
 const std::string kSecret = "SECRET-OUTSIDE-THE-CLIP-FOLDER";
@@ -135,21 +136,8 @@ std::string pattern(std::size_t n) {
 
 Event makeEvent(int64_t drive, uint64_t id, const std::string& type, double start, double end, double speed,
                 double x, double z) {
-  Event e;
-  e.drive_id = drive;
-  e.event_id = id;
-  e.type = type;
-  e.complete = true;
-  e.start_running_ns = e.start_stream_ns = int64_t(start * kSecond);
-  e.end_running_ns = e.end_stream_ns = int64_t(end * kSecond);
+  Event e = ppd::test::makeEvent(drive, id, type, start, end, speed, x, z);
   e.confidence = 0.8;
-  e.cause = "none";
-  e.mean_speed = speed;
-  e.distance = speed * (end - start);
-  e.start_x = x;
-  e.start_z = z;
-  e.end_x = x;
-  e.end_z = z + e.distance;
   return e;
 }
 
