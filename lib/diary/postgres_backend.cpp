@@ -750,6 +750,10 @@ std::vector<Event> PostgresBackend::events(const EventFilter& f) const {
     sql += " AND drive_id = " + p.next();
     p.integer(*f.drive_id);
   }
+  if (f.vehicle) {
+    sql += " AND drive_id IN (SELECT id FROM drives WHERE vehicle = " + p.next() + ")";
+    p.text(*f.vehicle);
+  }
   if (f.near) {
     // Near the start, the end, or any trajectory sample in between.
     const std::string nx = p.next() + "::float8";

@@ -801,6 +801,9 @@ std::vector<Event> SqliteBackend::events(const EventFilter& f) const {
   if (f.to_wall_ns) sql += " AND start_wall_ns <= :to";
   if (f.min_speed) sql += " AND mean_speed >= :min_speed";
   if (f.drive_id) sql += " AND drive_id = :drive";
+  // Before version 4 no drive has a car.
+  if (f.vehicle)
+    sql += schemaVersion() < 4 ? " AND 0" : " AND drive_id IN (SELECT id FROM drives WHERE vehicle = :vehicle)";
   if (f.near)
     // Near the start, the end, or any trajectory sample in between.
     sql +=
@@ -817,6 +820,7 @@ std::vector<Event> SqliteBackend::events(const EventFilter& f) const {
   if (f.to_wall_ns) sqlite3_bind_int64(q.s, param(q.s, ":to"), *f.to_wall_ns);
   if (f.min_speed) sqlite3_bind_double(q.s, param(q.s, ":min_speed"), *f.min_speed);
   if (f.drive_id) sqlite3_bind_int64(q.s, param(q.s, ":drive"), *f.drive_id);
+  if (f.vehicle && param(q.s, ":vehicle") > 0) bindText(q.s, param(q.s, ":vehicle"), *f.vehicle);
   if (f.near) {
     sqlite3_bind_double(q.s, param(q.s, ":nx"), f.near->x);
     sqlite3_bind_double(q.s, param(q.s, ":nz"), f.near->z);

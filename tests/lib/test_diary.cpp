@@ -340,6 +340,18 @@ TEST(Diary, ADriveKeepsItsVehicleAndDriverWhenGiven) {
   EXPECT_EQ(d.drive(told)->info.driver, std::optional<std::string>("Zoë O'Neill"));
   EXPECT_FALSE(d.drive(untold)->info.vehicle);
   EXPECT_FALSE(d.drive(untold)->info.driver);
+  // The events of one car's drives.
+  d.putEvent(makeEvent(told, 1, "overtake", 1, 2, 10, 0, 0));
+  d.putEvent(makeEvent(untold, 1, "overtake", 1, 2, 10, 0, 0));
+  d.putEvent(makeEvent(told, 2, "long-stopping", 5, 9, 0, 0, 20));
+  EventFilter van;
+  van.vehicle = "van-7";
+  const std::vector<Event> vans = d.events(van);
+  ASSERT_EQ(vans.size(), 2u);
+  EXPECT_EQ(vans[0].drive_id, told);
+  EXPECT_EQ(vans[1].drive_id, told);
+  van.vehicle = "van-8";
+  EXPECT_TRUE(d.events(van).empty());
 }
 
 // Version 3 had no vehicle or driver columns: read as drives of no known
@@ -353,6 +365,9 @@ TEST(Diary, AVersionThreeDiaryIsReadWithoutVehiclesAndMigratedForWriting) {
     ASSERT_EQ(reader.drives().size(), 1u);
     EXPECT_FALSE(reader.drives()[0].info.vehicle);
     EXPECT_EQ(reader.drive(drive)->info.source_uri, "file:///drive.mp4");
+    EventFilter car;
+    car.vehicle = "car-2";
+    EXPECT_TRUE(reader.events(car).empty());  // no drive of any car
   }
   Diary writer(path);
   EXPECT_EQ(writer.schemaVersion(), Diary::kSchemaVersion);

@@ -149,6 +149,7 @@ struct EventFilter {
   std::optional<double> min_speed;                  // mean speed, m/s
   std::optional<Place> near;                        // the event's path passes within radius
   std::optional<int64_t> drive_id;
+  std::optional<std::string> vehicle;               // drives of this car (DriveInfo::vehicle)
 };
 
 struct Summary {
