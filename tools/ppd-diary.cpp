@@ -2,7 +2,7 @@
 //
 //   ppd-diary list    [DIARY] [--drive N]
 //   ppd-diary search  [DIARY] [--type T] [--from TIME] [--to TIME] [--min-speed KMH]
-//                             [--near X,Z --radius M] [--drive N]
+//                             [--near X,Z --radius M] [--drive N] [--vehicle NAME]
 //   ppd-diary summary [DIARY] [--drive N]
 //   ppd-diary export  [DIARY] --format json|csv|geojson [--output FILE] [search options]
 //   ppd-diary teach   [DIARY] --drive N --from S --to S --event NAME --output LABELS.json
@@ -47,7 +47,7 @@ namespace {
   std::fprintf(stderr,
                "usage: ppd-diary list    [DIARY] [--drive N]\n"
                "       ppd-diary search  [DIARY] [--type T] [--from TIME] [--to TIME] [--min-speed KMH]\n"
-               "                                 [--near X,Z --radius M] [--drive N]\n"
+               "                                 [--near X,Z --radius M] [--drive N] [--vehicle NAME]\n"
                "       ppd-diary summary [DIARY] [--drive N]\n"
                "       ppd-diary export  [DIARY] --format json|csv|geojson [--output FILE] [search options]\n"
                "       ppd-diary teach   [DIARY] --drive N --from S --to S --event NAME --output LABELS.json\n"
@@ -196,7 +196,7 @@ Options parse(int argc, char** argv) {
     else if (a == "--clips") o.serve.clips = value();
     else if (a == "--allow-host") o.serve.allow_hosts.push_back(value());
     else if (a == "--token-file") o.serve.token_file = value();
-    else if (a == "--vehicle") o.import.vehicle = value();
+    else if (a == "--vehicle") o.filter.vehicle = o.import.vehicle = value();  // import: for drives without one
     else if (a == "--driver") o.import.driver = value();
     else if (a == "--help" || a == "-h") usage();
     else if (!a.empty() && a[0] == '-') fail("unknown option " + a);
@@ -229,8 +229,11 @@ void printEvents(const Diary& d, const std::vector<Event>& events) {
     if (e.drive_id != drive) {
       drive = e.drive_id;
       const std::optional<Drive> dr = d.drive(drive);
-      std::printf("drive %lld  %s  %s\n", (long long)drive, dr ? localTime(dr->info.start_wall_ns).c_str() : "",
+      std::printf("drive %lld  %s  %s", (long long)drive, dr ? localTime(dr->info.start_wall_ns).c_str() : "",
                   dr && !dr->info.source_uri.empty() ? dr->info.source_uri.c_str() : "(unknown source)");
+      if (dr && dr->info.vehicle) std::printf("  vehicle %s", dr->info.vehicle->c_str());
+      if (dr && dr->info.driver) std::printf("  driver %s", dr->info.driver->c_str());
+      std::printf("\n");
       for (const Gap& g : d.gaps(drive))
         std::printf("  gap   %s  %7.1f-%7.1f s  no video for %.1f s  %s\n", localTime(g.start_wall_ns).c_str(),
                     seconds(g.start_running_ns), seconds(g.end_running_ns), g.seconds(), g.reason.c_str());

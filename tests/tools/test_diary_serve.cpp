@@ -176,6 +176,7 @@ class ServeTest : public ::testing::Test {
       diary.addClip(one, 2, {(d / "clips" / "sub" / "event 2.mp4").string(), 25 * kSecond, 38 * kSecond});
       diary.addClip(one, 3, {"secret.webm", 35 * kSecond, 45 * kSecond});  // beside the folder: not served
       info.start_wall_ns = kStart + 3600 * kSecond;
+      info.vehicle = "van-7";  // a fleet's car; the first drive names none
       const int64_t two = diary.beginDrive(info);
       diary.addSample(two, {0, 0, 0, 0, 0, 0, 0});
       diary.setTotals(two, {30, 100, 10});
@@ -383,6 +384,11 @@ TEST_F(ServeTest, EventsApiAppliesTheSearchFiltersAsTheLibraryDoes) {
   EventFilter drive;
   drive.drive_id = 2;
   EXPECT_EQ(eventKeys(api("?drive=2")), eventKeys(d.events(drive)));
+  EventFilter vehicle;
+  vehicle.vehicle = "van-7";
+  EXPECT_EQ(eventKeys(api("?vehicle=van-7")), eventKeys(d.events(vehicle)));
+  EXPECT_EQ(eventKeys(api("?vehicle=van-7")).size(), 2u);
+  EXPECT_TRUE(eventKeys(api("?vehicle=van-8")).empty());
   EventFilter time;
   time.from_wall_ns = kStart + 3000 * kSecond;
   time.to_wall_ns = kStart + 3610 * kSecond;
@@ -394,7 +400,7 @@ TEST_F(ServeTest, EventsApiAppliesTheSearchFiltersAsTheLibraryDoes) {
   near.near = Place{0, 300, 5};
   EXPECT_EQ(eventKeys(api("?near=0,300&radius=5")), eventKeys(d.events(near)));
   // Empty form fields are no filter.
-  EXPECT_EQ(eventKeys(api("?type=&min_speed=&drive=&from=&to=&q=")), eventKeys(d.events()));
+  EXPECT_EQ(eventKeys(api("?type=&min_speed=&drive=&vehicle=&from=&to=&q=")), eventKeys(d.events()));
   // Text search: type, cause, id.
   EXPECT_EQ(eventKeys(api("?q=PEDESTRIAN")), (std::vector<std::pair<int64_t, uint64_t>>{{1, 2}}));
   EXPECT_EQ(eventKeys(api("?q=stop&drive=2")), (std::vector<std::pair<int64_t, uint64_t>>{{2, 2}}));
@@ -412,6 +418,9 @@ TEST_F(ServeTest, DrivesTrajectorySummaryAndOneEventsDetails) {
   ASSERT_EQ(drives.asArray().size(), 2u);
   EXPECT_EQ(drives.asArray()[0].find("events")->asNumber(), 4);
   EXPECT_EQ(drives.asArray()[0].find("wall_start")->asString(), isoUtc(kStart));
+  EXPECT_TRUE(drives.asArray()[0].find("vehicle")->isNull());
+  EXPECT_EQ(drives.asArray()[1].find("vehicle")->asString(), "van-7");
+  EXPECT_TRUE(drives.asArray()[1].find("driver")->isNull());
 
   const Json traj = Json::parse(get(port(), "/api/drives/1/trajectory").body);
   ASSERT_EQ(traj.find("t")->asArray().size(), 121u);

@@ -79,6 +79,9 @@ Json driveJson(const Drive& d) {
   j["source"] = d.info.source_uri;
   j["wall_start"] = d.info.start_wall_ns == kNoTime ? Json() : Json(isoUtc(d.info.start_wall_ns));
   j["wall_clock"] = d.info.wall_clock;
+  // A fleet's diary names the car and who drove (schema version 4).
+  j["vehicle"] = d.info.vehicle ? Json(*d.info.vehicle) : Json();
+  j["driver"] = d.info.driver ? Json(*d.info.driver) : Json();
   j["duration"] = d.totals.duration;
   j["distance"] = d.totals.distance;
   j["stopped"] = d.totals.stopped;
@@ -140,6 +143,7 @@ EventFilter filterFrom(const QueryParams& q) {
   f.to_wall_ns = optionalWallNs(q, "to");
   if (auto v = optionalNumber(q, "min_speed")) f.min_speed = *v / 3.6;
   f.drive_id = optionalDriveId(q);
+  if (auto it = q.find("vehicle"); it != q.end() && !it->second.empty()) f.vehicle = it->second;
   const auto near = q.find("near");
   const std::optional<double> radius = optionalNumber(q, "radius");
   if (near != q.end() && !near->second.empty()) {

@@ -152,7 +152,8 @@ const dayOf = (e) => (e.wall_start ? dayFormat.format(new Date(e.wall_start)) : 
 function driveLine(d) {
   if (!d) return "";
   const when = d.wall_start ? shortClock.format(new Date(d.wall_start)) : "time unknown";
-  return `Drive ${d.id} · ${when} · ${distance(d.distance)} · ${duration(d.duration)}`;
+  const who = [d.vehicle, d.driver].filter((v) => v).join(", ");
+  return `Drive ${d.id}${who ? ` (${who})` : ""} · ${when} · ${distance(d.distance)} · ${duration(d.duration)}`;
 }
 
 // What a card shows, for the search: the search matches the page.
@@ -167,6 +168,7 @@ function shownText(e) {
 function filterQuery() {
   const q = new URLSearchParams();
   if ($("f-type").value) q.set("type", $("f-type").value);
+  if ($("f-vehicle").value) q.set("vehicle", $("f-vehicle").value);
   if ($("f-drive").value) q.set("drive", $("f-drive").value);
   // datetime-local is local time; the API takes Unix seconds.
   for (const [field, name] of [["f-from", "from"], ["f-to", "to"]]) {
@@ -1096,8 +1098,12 @@ async function start() {
   }
   for (const d of [...drives].sort((a, b) => b.id - a.id)) {
     const when = d.wall_start ? dateFormat.format(new Date(d.wall_start)) : "time unknown";
-    $("f-drive").append(el("option", { value: String(d.id), text: `Drive ${d.id}: ${when}` }));
+    $("f-drive").append(el("option", { value: String(d.id), text: `Drive ${d.id}: ${when}${d.vehicle ? `, ${d.vehicle}` : ""}` }));
   }
+  // A fleet's diary: its cars to choose from (a car's own diary names none).
+  const vehicles = [...new Set(drives.map((d) => d.vehicle).filter((v) => v))].sort((a, b) => a.localeCompare(b));
+  for (const v of vehicles) $("f-vehicle").append(el("option", { value: v, text: v }));
+  $("f-vehicle-field").hidden = vehicles.length === 0;
   const form = $("filters");
   form.addEventListener("input", filtersChanged);
   form.addEventListener("change", filtersChanged);
