@@ -69,6 +69,10 @@ gst_tests = {
 if mosquitto_dep.found()
   unit_tests += {'lib-fleet' : [files('lib/test_fleet.cpp'), [libppd_fleet_dep, glib_dep, gtest_dep]]}
 endif
+if libpq_dep.found()
+  # The diary on a real PostgreSQL server (Debian's postgresql, started by the test).
+  unit_tests += {'lib-diary-postgres' : [files('lib/test_diary_postgres.cpp'), [libppd_diary_dep, glib_dep, gtest_dep]]}
+endif
 
 foreach name, t : unit_tests
   exe = executable('test-' + name, t[0], dependencies : t[1],
@@ -116,7 +120,7 @@ endif
 test('tool-diary-serve',
   executable('test-tool-diary-serve', 'tools/test_diary_serve.cpp', '../tools/serve/clip_files.cpp',
     '../tools/serve/access.cpp', '../tools/serve/http_range.cpp',
-    include_directories : include_directories('../tools'), dependencies : [libppd_diary_dep, gtest_dep]),
+    include_directories : include_directories('../tools', 'support'), dependencies : [libppd_diary_dep, gtest_dep]),
   env : test_env, protocol : 'gtest', timeout : 120, depends : [ppd_diary_exe])
 
 # ppd-record as a child process: SIGINT mid-drive into a valid diary with

@@ -2,7 +2,7 @@
 //
 //   ppd-diary list    [DIARY] [--drive N]
 //   ppd-diary search  [DIARY] [--type T] [--from TIME] [--to TIME] [--min-speed KMH]
-//                             [--near X,Z --radius M] [--drive N]
+//                             [--near X,Z --radius M] [--drive N] [--vehicle NAME]
 //   ppd-diary summary [DIARY] [--drive N]
 //   ppd-diary export  [DIARY] --format json|csv|geojson [--output FILE] [search options]
 //   ppd-diary teach   [DIARY] --drive N --from S --to S --event NAME --output LABELS.json
@@ -10,8 +10,10 @@
 //   ppd-diary teach   [DIARY] --from-marks --output LABELS.json [--drive N] [--margin S] [--fps HZ]
 //   ppd-diary serve   [DIARY] [--port N] [--address IP] [--clips DIR]
 //                             [--allow-host NAME]... [--token-file FILE]
+//   ppd-diary import  SOURCE DESTINATION [--vehicle NAME] [--driver NAME]
 //
-// DIARY defaults to diary.db. TIME is "YYYY-MM-DD[THH:MM[:SS]]" in local
+// DIARY defaults to diary.db; a postgresql:// URI reads a fleet's shared
+// diary (docs/fleet.md). TIME is "YYYY-MM-DD[THH:MM[:SS]]" in local
 // time, with a trailing Z for UTC, or "@" and Unix seconds. The diary is
 // opened read-only, so these commands are safe while a pipeline writes it.
 #include "ppd/diary/diary.hpp"
@@ -45,7 +47,7 @@ namespace {
   std::fprintf(stderr,
                "usage: ppd-diary list    [DIARY] [--drive N]\n"
                "       ppd-diary search  [DIARY] [--type T] [--from TIME] [--to TIME] [--min-speed KMH]\n"
-               "                                 [--near X,Z --radius M] [--drive N]\n"
+               "                                 [--near X,Z --radius M] [--drive N] [--vehicle NAME]\n"
                "       ppd-diary summary [DIARY] [--drive N]\n"
                "       ppd-diary export  [DIARY] --format json|csv|geojson [--output FILE] [search options]\n"
                "       ppd-diary teach   [DIARY] --drive N --from S --to S --event NAME --output LABELS.json\n"
@@ -55,7 +57,11 @@ namespace {
                "       ppd-diary serve   [DIARY] [--port N (8470)] [--address IP (127.0.0.1)] [--clips DIR]\n"
                "                                 [--allow-host NAME]... [--token-file FILE]\n"
                "                         (off loopback every request needs the token it prints)\n"
-               "TIME: YYYY-MM-DD[THH:MM[:SS]] local time (Z: UTC) or @UNIX-SECONDS; DIARY: diary.db by default\n");
+               "       ppd-diary import  SOURCE DESTINATION [--vehicle NAME] [--driver NAME]\n"
+               "                         (SOURCE's drives into DESTINATION, a fleet's diary; again: no change;\n"
+               "                          --vehicle, --driver for drives that do not say)\n"
+               "TIME: YYYY-MM-DD[THH:MM[:SS]] local time (Z: UTC) or @UNIX-SECONDS; DIARY: diary.db by default,\n"
+               "      or a shared diary's postgresql://USER@HOST/DATABASE\n");
   std::exit(2);
 }
 
@@ -149,6 +155,8 @@ struct Options {
   bool from_marks = false;
   std::optional<double> radius;
   serve::ServeOptions serve;
+  std::string destination;  // import
+  ImportOptions import;
 };
 
 Options parse(int argc, char** argv) {
@@ -188,13 +196,18 @@ Options parse(int argc, char** argv) {
     else if (a == "--clips") o.serve.clips = value();
     else if (a == "--allow-host") o.serve.allow_hosts.push_back(value());
     else if (a == "--token-file") o.serve.token_file = value();
+    else if (a == "--vehicle") o.filter.vehicle = o.import.vehicle = value();  // import: for drives without one
+    else if (a == "--driver") o.import.driver = value();
     else if (a == "--help" || a == "-h") usage();
     else if (!a.empty() && a[0] == '-') fail("unknown option " + a);
     else if (!have_diary) {
       o.diary = a;
       have_diary = true;
+    } else if (o.command == "import" && o.destination.empty()) {
+      o.destination = a;
     } else usage();
   }
+  if (o.command == "import" && o.destination.empty()) fail("import needs a SOURCE and a DESTINATION diary");
   if (near) {
     if (!o.radius) fail("--near needs --radius M");
     o.filter.near = Place{near->first, near->second, *o.radius};
@@ -216,8 +229,11 @@ void printEvents(const Diary& d, const std::vector<Event>& events) {
     if (e.drive_id != drive) {
       drive = e.drive_id;
       const std::optional<Drive> dr = d.drive(drive);
-      std::printf("drive %lld  %s  %s\n", (long long)drive, dr ? localTime(dr->info.start_wall_ns).c_str() : "",
+      std::printf("drive %lld  %s  %s", (long long)drive, dr ? localTime(dr->info.start_wall_ns).c_str() : "",
                   dr && !dr->info.source_uri.empty() ? dr->info.source_uri.c_str() : "(unknown source)");
+      if (dr && dr->info.vehicle) std::printf("  vehicle %s", dr->info.vehicle->c_str());
+      if (dr && dr->info.driver) std::printf("  driver %s", dr->info.driver->c_str());
+      std::printf("\n");
       for (const Gap& g : d.gaps(drive))
         std::printf("  gap   %s  %7.1f-%7.1f s  no video for %.1f s  %s\n", localTime(g.start_wall_ns).c_str(),
                     seconds(g.start_running_ns), seconds(g.end_running_ns), g.seconds(), g.reason.c_str());
@@ -557,10 +573,17 @@ int main(int argc, char** argv) {
       return serve::serveDiary(o.serve);
     }
     if (o.command != "list" && o.command != "search" && o.command != "summary" && o.command != "export" &&
-        o.command != "teach")
+        o.command != "teach" && o.command != "import")
       usage();
-    if (!fs::exists(o.diary)) fail("no diary at " + o.diary);
+    if (!Diary::isServerLocation(o.diary) && !fs::exists(o.diary)) fail("no diary at " + o.diary);
     const Diary d(o.diary, Diary::Mode::ReadOnly);
+    if (o.command == "import") {
+      Diary into(o.destination);
+      const ImportResult r = importDrives(d, into, o.import);
+      std::printf("%d drives added, %d already there; %d events added\n", r.drives_added, r.drives_found,
+                  r.events_added);
+      return 0;
+    }
     if (o.command == "list" || o.command == "search") {
       printEvents(d, d.events(o.filter));
     } else if (o.command == "summary") {

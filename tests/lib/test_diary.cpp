@@ -2,6 +2,7 @@
 // every search filter, summary figures of a drive computed by hand, the
 // exports read back, hostile strings stored verbatim, and storage failures
 // as DiaryError values.
+#include "diary_samples.hpp"
 #include "ppd/diary/diary.hpp"
 #include "ppd/json.hpp"
 
@@ -21,16 +22,14 @@
 
 using namespace ppd;
 using namespace ppd::diary;
+using ppd::test::kSecond;
+using ppd::test::kStart;
+using ppd::test::makeEvent;
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string freshPath(const std::string& name) {
-  char tmpl[] = "/tmp/ppd-diary-test-XXXXXX";
-  const char* dir = mkdtemp(tmpl);
-  EXPECT_NE(dir, nullptr);
-  return std::string(dir) + "/" + name;
-}
+std::string freshPath(const std::string& name) { return ppd::test::freshDiaryPath(name); }
 
 // One pragma or query's first column, through SQLite directly.
 std::string rawQuery(const std::string& path, const std::string& sql) {
@@ -54,31 +53,6 @@ void rawExec(const std::string& path, const std::string& sql) {
   sqlite3_close(db);
 }
 
-constexpr int64_t kSecond = 1000000000;
-constexpr int64_t kStart = 1765000000LL * kSecond;  // the drive's wall clock at running time 0
-
-Event makeEvent(int64_t drive, uint64_t id, const std::string& type, double start, double end, double speed,
-                double x, double z) {
-  Event e;
-  e.drive_id = drive;
-  e.event_id = id;
-  e.type = type;
-  e.complete = true;
-  e.start_running_ns = int64_t(start * kSecond);
-  e.end_running_ns = int64_t(end * kSecond);
-  e.start_stream_ns = e.start_running_ns;
-  e.end_stream_ns = e.end_running_ns;
-  e.confidence = 0.9;
-  e.cause = "none";
-  e.mean_speed = speed;
-  e.distance = speed * (end - start);
-  e.start_x = x;
-  e.start_z = z;
-  e.end_x = x;
-  e.end_z = z + e.distance;
-  return e;
-}
-
 int64_t newDrive(Diary& d, const std::string& uri = "file:///drive.mp4") {
   DriveInfo info;
   info.source_uri = uri;
@@ -86,6 +60,22 @@ int64_t newDrive(Diary& d, const std::string& uri = "file:///drive.mp4") {
   info.wall_clock = "reference";
   info.camera_json = "{\"width\":1280,\"height\":720}";
   return d.beginDrive(info);
+}
+
+// A diary of one drive with one event, made into what a writer of schema
+// `version` left by taking away what later versions added: `tables`, and
+// from version 4 on the drives' vehicle and driver.
+int64_t olderDiary(const std::string& path, int version, const std::string& tables = "") {
+  int64_t drive;
+  {
+    Diary d(path);
+    drive = newDrive(d);
+    d.putEvent(makeEvent(drive, 1, "overtake", 1, 2, 10, 0, 0));
+  }
+  rawExec(path, tables + (tables.empty() ? "" : "; ") +
+                    "ALTER TABLE drives DROP COLUMN vehicle; ALTER TABLE drives DROP COLUMN driver");
+  rawExec(path, "PRAGMA user_version = " + std::to_string(version));
+  return drive;
 }
 
 std::vector<uint64_t> ids(const std::vector<Event>& events) {
@@ -134,7 +124,7 @@ TEST(Diary, NewFileHasTheSchemaVersionWalAndForeignKeys) {
     EXPECT_EQ(d.check(), "ok");
   }
   EXPECT_EQ(rawQuery(path, "PRAGMA journal_mode"), "wal");
-  EXPECT_EQ(rawQuery(path, "PRAGMA user_version"), "3");
+  EXPECT_EQ(rawQuery(path, "PRAGMA user_version"), std::to_string(Diary::kSchemaVersion));
   EXPECT_EQ(rawQuery(path, "PRAGMA application_id"), std::to_string(0x50504444));
   for (const char* table :
        {"drives", "trajectory", "tracks", "track_samples", "events", "event_actors", "clips", "gaps", "marks"})
@@ -215,15 +205,7 @@ TEST(Diary, GapsAreStoredWithWallTimesAndSummed) {
 
 TEST(Diary, AVersionOneDiaryIsReadWithoutGapsAndMigratedForWriting) {
   const std::string path = freshPath("v1.db");
-  int64_t drive;
-  {
-    Diary d(path);
-    drive = newDrive(d);
-    d.putEvent(makeEvent(drive, 1, "overtake", 1, 2, 10, 0, 0));
-  }
-  // What a version-1 writer left: no gaps table.
-  rawExec(path, "DROP TABLE gaps; DROP TABLE marks");
-  rawExec(path, "PRAGMA user_version = 1");
+  const int64_t drive = olderDiary(path, 1, "DROP TABLE gaps; DROP TABLE marks");
   {
     Diary reader(path, Diary::Mode::ReadOnly);
     EXPECT_EQ(reader.schemaVersion(), 1);
@@ -325,14 +307,7 @@ TEST(Diary, OdometerAtARunningTimeIsBetweenTheSamplesAroundIt) {
 
 TEST(Diary, AVersionTwoDiaryIsReadWithoutMarksAndMigratedForWriting) {
   const std::string path = freshPath("v2.db");
-  int64_t drive;
-  {
-    Diary d(path);
-    drive = newDrive(d);
-    d.putEvent(makeEvent(drive, 1, "overtake", 1, 2, 10, 0, 0));
-  }
-  rawExec(path, "DROP TABLE marks");
-  rawExec(path, "PRAGMA user_version = 2");
+  const int64_t drive = olderDiary(path, 2, "DROP TABLE marks");
   {
     Diary reader(path, Diary::Mode::ReadOnly);
     EXPECT_EQ(reader.schemaVersion(), 2);
@@ -340,7 +315,7 @@ TEST(Diary, AVersionTwoDiaryIsReadWithoutMarksAndMigratedForWriting) {
     EXPECT_EQ(reader.events().size(), 1u);
   }
   Diary writer(path);
-  EXPECT_EQ(writer.schemaVersion(), 3);
+  EXPECT_EQ(writer.schemaVersion(), Diary::kSchemaVersion);
   Mark m;
   m.drive_id = drive;
   m.event_id = 1;
@@ -349,6 +324,123 @@ TEST(Diary, AVersionTwoDiaryIsReadWithoutMarksAndMigratedForWriting) {
   EXPECT_EQ(writer.marks().size(), 1u);
   EXPECT_EQ(writer.events().size(), 1u);
   EXPECT_EQ(writer.check(), "ok");
+}
+
+// A drive says which car and who drove when the recorder was told (a fleet's
+// diary, docs/fleet.md), and nothing when it was not.
+TEST(Diary, ADriveKeepsItsVehicleAndDriverWhenGiven) {
+  const std::string path = freshPath("vehicles.db");
+  Diary d(path);
+  DriveInfo info;
+  info.vehicle = "van-7";
+  info.driver = "Zoë O'Neill";
+  const int64_t told = d.beginDrive(info);
+  const int64_t untold = newDrive(d);
+  EXPECT_EQ(d.drive(told)->info.vehicle, std::optional<std::string>("van-7"));
+  EXPECT_EQ(d.drive(told)->info.driver, std::optional<std::string>("Zoë O'Neill"));
+  EXPECT_FALSE(d.drive(untold)->info.vehicle);
+  EXPECT_FALSE(d.drive(untold)->info.driver);
+  // The events of one car's drives.
+  d.putEvent(makeEvent(told, 1, "overtake", 1, 2, 10, 0, 0));
+  d.putEvent(makeEvent(untold, 1, "overtake", 1, 2, 10, 0, 0));
+  d.putEvent(makeEvent(told, 2, "long-stopping", 5, 9, 0, 0, 20));
+  EventFilter van;
+  van.vehicle = "van-7";
+  const std::vector<Event> vans = d.events(van);
+  ASSERT_EQ(vans.size(), 2u);
+  EXPECT_EQ(vans[0].drive_id, told);
+  EXPECT_EQ(vans[1].drive_id, told);
+  van.vehicle = "van-8";
+  EXPECT_TRUE(d.events(van).empty());
+}
+
+// Version 3 had no vehicle or driver columns: read as drives of no known
+// car, migrated (the columns added, the rows kept) when opened for writing.
+TEST(Diary, AVersionThreeDiaryIsReadWithoutVehiclesAndMigratedForWriting) {
+  const std::string path = freshPath("v3.db");
+  const int64_t drive = olderDiary(path, 3);
+  {
+    Diary reader(path, Diary::Mode::ReadOnly);
+    EXPECT_EQ(reader.schemaVersion(), 3);
+    ASSERT_EQ(reader.drives().size(), 1u);
+    EXPECT_FALSE(reader.drives()[0].info.vehicle);
+    EXPECT_EQ(reader.drive(drive)->info.source_uri, "file:///drive.mp4");
+    EventFilter car;
+    car.vehicle = "car-2";
+    EXPECT_TRUE(reader.events(car).empty());  // no drive of any car
+  }
+  Diary writer(path);
+  EXPECT_EQ(writer.schemaVersion(), Diary::kSchemaVersion);
+  DriveInfo info;
+  info.vehicle = "car-2";
+  const int64_t second = writer.beginDrive(info);
+  EXPECT_EQ(writer.drive(second)->info.vehicle, std::optional<std::string>("car-2"));
+  EXPECT_FALSE(writer.drive(drive)->info.vehicle);
+  EXPECT_EQ(writer.events().size(), 1u);
+  EXPECT_EQ(writer.check(), "ok");
+}
+
+// ppd-diary import between two files: a drive is matched by its car, start
+// and source, so a second import adds nothing and another car's drive of
+// the same time is not taken for it; drives that do not name their car get
+// the one given.
+TEST(Diary, ImportCopiesEachDriveOnceAndNamesItsCar) {
+  const std::string from_path = freshPath("car.db"), into_path = freshPath("fleet.db");
+  int64_t drive;
+  {
+    Diary car(from_path);
+    drive = newDrive(car);
+    for (int i = 0; i < 12000; i++) car.addSample(drive, {i * 0.5, 0.0, i * 2.0, 0.0, 4.0, i * 2.0, 0.0});
+    car.setTotals(drive, {6000.0, 24000.0, 0.0});
+    car.commit();
+    Event e = makeEvent(drive, 1, "overtake", 10, 12, 14, 0, 20);
+    e.actors = {5};
+    Track t;
+    t.track_id = 5;
+    t.object_class = "vehicle";
+    t.vehicle_type = "truck";
+    t.samples = {{9.5, 1.0, 30.0}, {10.0, 1.2, 32.0}};
+    car.putEvent(e, {t});
+    car.addClip(drive, 1, {"clips/1.webm", 8 * kSecond, 14 * kSecond});
+    Mark m;
+    m.drive_id = drive;
+    m.event_id = 1;
+    m.kind = "reviewed";
+    car.putMark(m);
+  }
+  {
+    Diary fleet(into_path);
+    DriveInfo other;  // another car's drive of the same moment and source
+    other.source_uri = "file:///drive.mp4";
+    other.start_wall_ns = kStart;
+    other.wall_clock = "reference";
+    other.vehicle = "van-1";
+    fleet.beginDrive(other);
+  }
+  const Diary car(from_path, Diary::Mode::ReadOnly);
+  for (int round = 0; round < 2; round++) {
+    Diary fleet(into_path);
+    const ImportResult r = importDrives(car, fleet, {std::string("van-2"), std::string("Ann")});
+    EXPECT_EQ(r.drives_added, round == 0 ? 1 : 0) << round;
+    EXPECT_EQ(r.events_added, round == 0 ? 1 : 0) << round;
+    ASSERT_EQ(fleet.drives().size(), 2u);
+    const Drive copied = fleet.drives()[1];
+    EXPECT_EQ(copied.info.vehicle, std::optional<std::string>("van-2"));
+    EXPECT_EQ(copied.info.driver, std::optional<std::string>("Ann"));
+    EXPECT_DOUBLE_EQ(copied.totals.distance, 24000.0);
+    EXPECT_EQ(fleet.trajectory(copied.id).size(), 12000u);  // more than the buffer holds between commits
+    const std::vector<Event> events = fleet.events();
+    ASSERT_EQ(events.size(), 1u);
+    EXPECT_EQ(events[0].drive_id, copied.id);
+    EXPECT_EQ(events[0].updates, 1);
+    EXPECT_EQ(events[0].start_wall_ns, kStart + 10 * kSecond);
+    ASSERT_EQ(events[0].clips.size(), 1u);
+    ASSERT_EQ(fleet.tracks(copied.id).size(), 1u);
+    EXPECT_EQ(fleet.tracks(copied.id)[0].samples.size(), 2u);
+    ASSERT_EQ(fleet.marks().size(), 1u);
+    EXPECT_EQ(fleet.marks()[0].kind, "reviewed");
+    EXPECT_EQ(fleet.check(), "ok");
+  }
 }
 
 TEST(Diary, RefusesNewerSchemasForeignDatabasesAndGarbage) {
@@ -433,7 +525,7 @@ TEST(Diary, ABadFileIsRefusedAndLeftByteForByte) {
   // A diary of a newer version, in rollback-journal mode (WAL mode would be
   // a header change).
   const std::string newer = diaryWithEvents("newer.db", 3);
-  rawExec(newer, "PRAGMA journal_mode = DELETE; PRAGMA user_version = 4");
+  rawExec(newer, "PRAGMA journal_mode = DELETE; PRAGMA user_version = " + std::to_string(Diary::kSchemaVersion + 1));
   expectRefusedUntouched(newer, DiaryError::Kind::NewerSchema, "a newer diary");
   // Someone else's database, and one that even has a schema version.
   const std::string foreign = freshPath("songs.db");

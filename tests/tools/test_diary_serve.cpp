@@ -12,6 +12,7 @@
 #include "serve/clip_files.hpp"
 #include "serve/http_range.hpp"
 
+#include "diary_samples.hpp"
 #include "ppd/diary/diary.hpp"
 #include "ppd/json.hpp"
 
@@ -46,8 +47,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int64_t kSecond = 1000000000;
-constexpr int64_t kStart = 1765000000LL * kSecond;
+using ppd::test::kSecond;
+using ppd::test::kStart;
 const char* const kScriptName = "<script>window.__ppdInjected=1</script>";
 const char* const kQuoteName = "x' OR '1'='1";
 const std::string kSecret = "SECRET-OUTSIDE-THE-CLIP-FOLDER";
@@ -135,21 +136,8 @@ std::string pattern(std::size_t n) {
 
 Event makeEvent(int64_t drive, uint64_t id, const std::string& type, double start, double end, double speed,
                 double x, double z) {
-  Event e;
-  e.drive_id = drive;
-  e.event_id = id;
-  e.type = type;
-  e.complete = true;
-  e.start_running_ns = e.start_stream_ns = int64_t(start * kSecond);
-  e.end_running_ns = e.end_stream_ns = int64_t(end * kSecond);
+  Event e = ppd::test::makeEvent(drive, id, type, start, end, speed, x, z);
   e.confidence = 0.8;
-  e.cause = "none";
-  e.mean_speed = speed;
-  e.distance = speed * (end - start);
-  e.start_x = x;
-  e.start_z = z;
-  e.end_x = x;
-  e.end_z = z + e.distance;
   return e;
 }
 
@@ -188,6 +176,7 @@ class ServeTest : public ::testing::Test {
       diary.addClip(one, 2, {(d / "clips" / "sub" / "event 2.mp4").string(), 25 * kSecond, 38 * kSecond});
       diary.addClip(one, 3, {"secret.webm", 35 * kSecond, 45 * kSecond});  // beside the folder: not served
       info.start_wall_ns = kStart + 3600 * kSecond;
+      info.vehicle = "van-7";  // a fleet's car; the first drive names none
       const int64_t two = diary.beginDrive(info);
       diary.addSample(two, {0, 0, 0, 0, 0, 0, 0});
       diary.setTotals(two, {30, 100, 10});
@@ -395,6 +384,11 @@ TEST_F(ServeTest, EventsApiAppliesTheSearchFiltersAsTheLibraryDoes) {
   EventFilter drive;
   drive.drive_id = 2;
   EXPECT_EQ(eventKeys(api("?drive=2")), eventKeys(d.events(drive)));
+  EventFilter vehicle;
+  vehicle.vehicle = "van-7";
+  EXPECT_EQ(eventKeys(api("?vehicle=van-7")), eventKeys(d.events(vehicle)));
+  EXPECT_EQ(eventKeys(api("?vehicle=van-7")).size(), 2u);
+  EXPECT_TRUE(eventKeys(api("?vehicle=van-8")).empty());
   EventFilter time;
   time.from_wall_ns = kStart + 3000 * kSecond;
   time.to_wall_ns = kStart + 3610 * kSecond;
@@ -406,7 +400,7 @@ TEST_F(ServeTest, EventsApiAppliesTheSearchFiltersAsTheLibraryDoes) {
   near.near = Place{0, 300, 5};
   EXPECT_EQ(eventKeys(api("?near=0,300&radius=5")), eventKeys(d.events(near)));
   // Empty form fields are no filter.
-  EXPECT_EQ(eventKeys(api("?type=&min_speed=&drive=&from=&to=&q=")), eventKeys(d.events()));
+  EXPECT_EQ(eventKeys(api("?type=&min_speed=&drive=&vehicle=&from=&to=&q=")), eventKeys(d.events()));
   // Text search: type, cause, id.
   EXPECT_EQ(eventKeys(api("?q=PEDESTRIAN")), (std::vector<std::pair<int64_t, uint64_t>>{{1, 2}}));
   EXPECT_EQ(eventKeys(api("?q=stop&drive=2")), (std::vector<std::pair<int64_t, uint64_t>>{{2, 2}}));
@@ -424,6 +418,9 @@ TEST_F(ServeTest, DrivesTrajectorySummaryAndOneEventsDetails) {
   ASSERT_EQ(drives.asArray().size(), 2u);
   EXPECT_EQ(drives.asArray()[0].find("events")->asNumber(), 4);
   EXPECT_EQ(drives.asArray()[0].find("wall_start")->asString(), isoUtc(kStart));
+  EXPECT_TRUE(drives.asArray()[0].find("vehicle")->isNull());
+  EXPECT_EQ(drives.asArray()[1].find("vehicle")->asString(), "van-7");
+  EXPECT_TRUE(drives.asArray()[1].find("driver")->isNull());
 
   const Json traj = Json::parse(get(port(), "/api/drives/1/trajectory").body);
   ASSERT_EQ(traj.find("t")->asArray().size(), 121u);
