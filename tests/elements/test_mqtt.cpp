@@ -168,12 +168,14 @@ TEST_F(PpdMqtt, ABrokerGoneMidDriveMissesNothingAndTheStreamNeverWaits) {
 
 TEST_F(PpdMqtt, WhatARunCouldNotSendTheNextOneSendsFirst) {
   const std::string spool = (dir_ / "van-7.outbox").string();
-  const int port = freePort();  // nothing listens there during the first run
+  HeldPort held;  // nothing listens there during the first run, nor takes it
+  const int port = held.port();
   const FedRun first = feed("host=127.0.0.1 port=" + std::to_string(port) + " vehicle=van-7 flush-timeout=0 spool-location=" +
                              spool,
                          ev::observeScenario(scenario("sudden-stop-vehicle"), 7, ev::NoiseModel(), 10).frames);
   ASSERT_FALSE(first.error);
   ASSERT_FALSE(first.events.empty());
+  held.release();
   Broker broker(dir_ / "broker", port);
   Subscriber fleet(broker.port(), "ppd/#", "fleet-server");
   const FedRun second = feed("host=127.0.0.1 port=" + std::to_string(port) + " vehicle=van-7 spool-location=" + spool,
