@@ -550,6 +550,7 @@ gst_ppd_track_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * frame
 
   VideoFrameRegions regions (frame, st);
   const std::vector<ppd::track::TrackedObject> *report;
+  const long suppressed = st->tracker->visualStats ().flat_suppressed;
   try {
     report = &st->tracker->update (t, objects ? &st->detections : nullptr, &regions,
         ego ? &pose : nullptr, have_road ? &road : nullptr);
@@ -557,6 +558,9 @@ gst_ppd_track_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * frame
     GST_ELEMENT_ERROR (self, STREAM, FAILED, ("Tracking failed."), ("%s", e.what ()));
     return GST_FLOW_ERROR;
   }
+  if (st->tracker->visualStats ().flat_suppressed > suppressed)
+    GST_DEBUG_OBJECT (self, "frame %" G_GUINT64_FORMAT ": %ld track(s) judged flat on the road, "
+        "no longer reported", st->frames, st->tracker->visualStats ().flat_suppressed - suppressed);
 
   PpdTracksMeta *meta = ppd_buffer_add_tracks_meta (buf);
   const double nan = std::numeric_limits<double>::quiet_NaN ();

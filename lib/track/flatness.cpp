@@ -79,6 +79,15 @@ Flatness judgeFlatness(const GreyCrop& previous, const cv::Rect2f& previous_box,
   // (Unknown rather than Upright: an uncalibrated horizon may be off.)
   const double horizon = std::max(road.horizonRow(box.x), road.horizonRow(box.x + box.width));
   if (!(box.y > horizon + 2)) return Flatness::Unknown;
+  // Standing on the road, a thing as tall as the camera is high reaches the
+  // horizon (its box's height over its foot's depth below the horizon is
+  // its height over the camera's). Only a box too short for a car is judged:
+  // near the horizon the road's own pixels barely move, and a car there that
+  // keeps its distance matches the road's prediction as well as any (seed
+  // 2's rendered car 25 m ahead, its box's top on the horizon, was judged
+  // flat). KITTI 00's window on the asphalt reads 0.63 camera heights.
+  const double below = box.y + box.height - horizon;
+  if (!(box.height < p.max_height * below)) return Flatness::Unknown;
 
   const int k = std::clamp(p.samples, 4, kMaxSamples);
   const int n = k * k;

@@ -1192,11 +1192,13 @@ TEST(Tracker, ATrackDoesNotJumpAlongTheLineOfSight) {
 // --- flat on the road or upright -------------------------------------------
 
 // A road with a random texture and, optionally, an upright textured board
-// (a car's back) `board_z` m ahead of the camera, 1.8 m wide and 1.3 m tall,
-// filmed by a 60° 640x360 camera 1.4 m up, level. Ray-cast per pixel.
+// `board_z` m ahead of the camera, 1.8 m wide and `board_height` tall (1.2
+// m: a low thing the flatness test judges; a car's 1.4 m reaches the
+// horizon, and is not judged), filmed by a 60° 640x360 camera 1.4 m up,
+// level. Ray-cast per pixel.
 namespace {
-constexpr double kBoardHeight = 1.3;
 struct Scene {
+  double board_height = 1.2;
   ppd::Intrinsics k = ppd::Intrinsics::fromHorizontalFov(640, 360, 60);
   ppd::CameraMount mount{1.4, 0.0};
   cv::Mat road_texture, board_texture;
@@ -1222,7 +1224,7 @@ struct Scene {
         const double dx = (u + 0.5 - k.cx) / k.fx, dy = (v + 0.5 - k.cy) / k.fy;
         if (board_z > 0) {
           const double x = board_z * dx, y = board_z * dy;  // y down, the road at +1.4
-          if (std::abs(x) < 0.9 && y < mount.height && y > mount.height - kBoardHeight) {
+          if (std::abs(x) < 0.9 && y < mount.height && y > mount.height - board_height) {
             img.at<uchar>(v, u) = board_texture.at<uchar>(int((mount.height - y) * 100), int((x + 0.9) * 100));
             continue;
           }
@@ -1246,8 +1248,8 @@ struct Scene {
   }
   cv::Rect2f boardBox(double z) const {
     const double f = k.fx / z;
-    return cv::Rect2f(float(k.cx - 0.9 * f), float(k.cy + (mount.height - kBoardHeight) * f), float(1.8 * f),
-                      float(kBoardHeight * f));
+    return cv::Rect2f(float(k.cx - 0.9 * f), float(k.cy + (mount.height - board_height) * f), float(1.8 * f),
+                      float(board_height * f));
   }
 };
 
@@ -1265,9 +1267,9 @@ Flatness judge(const Scene& s, const cv::Mat& a, const cv::Rect2f& box_a, double
 }  // namespace
 
 // A window on the road 12 m ahead, the ego 2 m on: its pixels move as
-// the road does. A board standing 12 m ahead (a parked car's back): they
-// scale about its foot. The same board driving with us: they stay with the
-// box. At a standstill nothing can be told.
+// the road does. A low board standing 12 m ahead: they scale about its
+// foot. The same board driving with us: they stay with the box. At a
+// standstill nothing can be told, nor about a box as tall as a car.
 TEST(Flatness, TellsAPatchOfRoadFromAnUprightObject) {
   const Scene s;
   const cv::Mat road0 = s.frame(0, 0), road1 = s.frame(2.0, 0);
@@ -1282,6 +1284,13 @@ TEST(Flatness, TellsAPatchOfRoadFromAnUprightObject) {
 
   const cv::Mat with_us0 = s.frame(0, 12.0), with_us1 = s.frame(2.0, 12.0);
   EXPECT_EQ(judge(s, with_us0, s.boardBox(12.0), 0, with_us1, s.boardBox(12.0), 2.0), Flatness::Upright);
+
+  // A car as tall as the camera is high: its box's top on the horizon, where
+  // the road barely moves either; not judged.
+  Scene tall;
+  tall.board_height = 1.35;
+  EXPECT_EQ(judge(tall, tall.frame(0, 12.0), tall.boardBox(12.0), 0, tall.frame(2.0, 12.0), tall.boardBox(12.0), 2.0),
+            Flatness::Unknown);
 
   EXPECT_EQ(judge(s, road0, patch0, 0, road0, patch0, 0), Flatness::Unknown) << "no parallax at a standstill";
   const cv::Mat grey(360, 640, CV_8UC1, cv::Scalar(90));

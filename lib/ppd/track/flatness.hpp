@@ -18,7 +18,7 @@
 // Flat when the road's prediction is good and beats both others; upright
 // when one of the others beats it. Nothing is said when the three barely
 // differ (the ego at a standstill, a far box), for a box without texture, or
-// for a box reaching above the horizon (no road there).
+// for a box as tall as a car would be there (FlatnessParams::max_height).
 #pragma once
 
 #include "ppd/camera.hpp"
@@ -46,6 +46,9 @@ struct FlatnessParams {
   double min_match = 0.6;      // NCC the winning prediction needs
   double margin = 0.1;         // NCC by which it must beat the others
   double min_valid = 0.7;      // share of the samples each prediction must find inside the previous crop
+  // Camera heights: a box whose thing, standing on the road, would be taller
+  // than this is not judged (a car reaches about the horizon).
+  double max_height = 0.9;
 };
 
 enum class Flatness { Unknown, Flat, Upright };
