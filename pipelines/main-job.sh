@@ -68,7 +68,7 @@ gst-launch-1.0 -q -e \
 frames=$(wc -l <"$OUT/metas.jsonl")
 seconds=$(( $(date +%s) - start ))
 # Rendering included: the simulator draws every frame in the same pipeline.
-echo "$frames frames in $seconds s ($(awk -v f="$frames" -v s="$seconds" 'BEGIN { printf "%.1f", s > 0 ? f / s : 0 }') frames a second, rendering included)"
+echo "$frames frames in $seconds s ($(awk -v f="$frames" -v s="$seconds" 'BEGIN { printf "%.1f", (s > 0 ? f / s : 0) }') frames a second, rendering included)"
 
 echo "the recognised events against the drive's ground truth (IoU >= 0.5, one to one):"
 "$BUILD/tools/ppd-eval-events" --score "$OUT/drive.json" "$OUT/metas.jsonl" | sed 's/^/  /'
