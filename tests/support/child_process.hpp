@@ -107,21 +107,6 @@ struct StopOnExit {
   }
 };
 
-// A free TCP port on 127.0.0.1 (the kernel's pick; released for the server).
-inline int freePort() {
-  const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  sockaddr_in sa{};
-  sa.sin_family = AF_INET;
-  sa.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof sa;
-  int port = 0;
-  if (bind(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa) == 0 &&
-      getsockname(fd, reinterpret_cast<sockaddr*>(&sa), &len) == 0)
-    port = ntohs(sa.sin_port);
-  close(fd);
-  return port;
-}
-
 // A TCP port on 127.0.0.1 kept bound (not listening: a client is refused)
 // until release(), so that no other test's freePort() gets it meanwhile
 // (tests run in parallel, and PostgreSQL's and mosquitto's helpers pick
@@ -151,6 +136,9 @@ class HeldPort {
   int fd_ = -1;
   int port_ = 0;
 };
+
+// A free TCP port on 127.0.0.1 (the kernel's pick; released for the server).
+inline int freePort() { return HeldPort().port(); }
 
 inline bool haveRtspServer() {
   return std::system("/usr/bin/python3 -c \"import gi; gi.require_version('GstRtspServer', '1.0')\" 2>/dev/null") == 0;
