@@ -58,6 +58,30 @@ cv::Matx22d GroundKalmanFilter::nominalCovariance(const cv::Vec2d& g, double sig
   return uu * (along * along) + (cv::Matx22d::eye() - uu) * (across * across);
 }
 
+namespace {
+// The velocity's component across unit-less `direction` (zero when it has no length).
+cv::Vec2d across(const cv::Vec2d& v, const cv::Vec2d& direction) {
+  const double n = cv::norm(direction);
+  if (!(n > 0)) return {0, 0};
+  const cv::Vec2d u = direction / n;
+  return v - v.dot(u) * u;
+}
+}  // namespace
+
+cv::Vec2d GroundKalmanFilter::positionAlong(const cv::Vec2d& direction, double since) const {
+  // A constant-velocity prediction: undo what the velocity across added.
+  return position() - across(velocity(), direction) * std::max(0.0, since);
+}
+
+void GroundKalmanFilter::keepAlong(const cv::Vec2d& direction, double since) {
+  if (!initialised_) return;
+  const cv::Vec2d p = positionAlong(direction, since), v = velocity() - across(velocity(), direction);
+  x_(0) = p[0];
+  x_(1) = p[1];
+  x_(2) = v[0];
+  x_(3) = v[1];
+}
+
 void GroundKalmanFilter::predict(double dt) {
   if (!initialised_ || !(dt > 0)) return;
   cv::Matx44d F = cv::Matx44d::eye();

@@ -130,6 +130,17 @@ void MultiObjectTracker::measureGround(Track& t, const det::Detection& d) {
                      ego_);
 }
 
+cv::Vec2d MultiObjectTracker::egoHeading() const { return ego_.toWorld({0, 1}) - ego_.toWorld({0, 0}); }
+
+cv::Vec2d MultiObjectTracker::predictedPosition(const Track& t) const {
+  // Undetected, a vehicle keeps to its lane: its velocity across the ego
+  // car's heading comes from its last boxes, cut by the picture's edge or
+  // grown past what the detector fits (the rendered overtakes: 3 m/s
+  // towards our lane, which carried a passed car across the ego's path).
+  if (t.object_class != det::ObjectClass::Vehicle) return t.motion.position();
+  return t.motion.positionAlong(egoHeading(), time_ - t.last_seen);
+}
+
 bool MultiObjectTracker::leftPicture(const Track& t) const {
   if (t.out_of_view) return true;  // it does not come back: a new track would
   if (!(p_.coast_out_of_view > 0) || frame_size_.empty() || t.state == TrackState::Tentative ||
@@ -137,7 +148,16 @@ bool MultiObjectTracker::leftPicture(const Track& t) const {
     return false;
   const cv::Rect2f whole(0, 0, float(frame_size_.width), float(frame_size_.height));
   if ((t.box & whole).area() < 0.5f * t.box.area()) return true;
-  return ego_.toEgo(t.motion.position())[1] < p_.min_forward;
+  const cv::Vec2d ego = ego_.toEgo(predictedPosition(t));
+  if (ego[1] < p_.min_forward) return true;
+  // Or its road filter has carried it out: a car we pass is lost by the
+  // detector once it fills much of the picture (the rendered overtakes:
+  // YOLOX at 7 m, HOG at 10-12 m), and it leaves the picture at the side
+  // sooner than its box's extrapolated motion says (perspective speeds it
+  // up). Its footprint centre outside the frame: mostly out of sight.
+  if (!has_road_) return false;
+  const auto seen = road_.groundToImage({ego[0], ego[1]});
+  return !seen || !whole.contains(cv::Point2f(float(seen->x), float(seen->y)));
 }
 
 double MultiObjectTracker::roadSigmas(const Track& t, const det::Detection& d, double extent) const {
@@ -432,7 +452,10 @@ const std::vector<TrackedObject>& MultiObjectTracker::finish() {
     if (searched_) t.searched++;
     if (t.detection < 0) t.undetected++;
     if (!t.updated && leftPicture(t)) {
-      // Out of sight, not lost: its road filter goes on alone for a while.
+      // Out of sight, not lost: its road filter goes on alone for a while,
+      // a vehicle in its lane (predictedPosition).
+      if (!t.out_of_view && t.object_class == det::ObjectClass::Vehicle)
+        t.motion.keepAlong(egoHeading(), time_ - t.last_seen);
       t.out_of_view = true;
       t.state = time_ - t.last_seen > p_.coast_out_of_view ? TrackState::Removed : TrackState::Lost;
       t.misses++;

@@ -810,6 +810,52 @@ TEST(RoadUserTracker, ACarOvertakenGoesOnOutOfThePictureThenEnds) {
   EXPECT_LT(min_ego_z, 0.0);
 }
 
+TEST(RoadUserTracker, ACarWePassThatTheDetectorLosesNearStillGoesOnOutOfThePicture) {
+  // The ego car at 15 m/s passes a car doing 8 m/s in the next lane, 3.5 m
+  // to the right, 30 m ahead. The detector loses it once its box is 150 px
+  // tall (10 m ahead, wholly in the picture), as HOG loses the rendered
+  // overtakes' cars. Its road filter carries it out of the picture at the
+  // side in about 20 frames, before a lost track is given up; from there it
+  // is reported out of view, beside and behind the ego car, where the
+  // overtake is seen to end. Its last boxes drift towards our lane (cut by
+  // the detector's window), but out of sight it keeps to its own.
+  const ppd::GroundPlane road = testRoad();
+  RoadUserTrackerParams p;
+  RoadUserTracker tracker(p);
+  tracker.setFrameSize({1280, 720});
+  const cv::Rect2f picture(0, 0, 1280, 720);
+  double last_detected = -1, min_ego_z = 1e9, lost_z = 0, nearest_across = 1e9;
+  int id = 0, out_of_view = 0;
+  for (int k = 0; k < 150; k++) {
+    const double t = k / 30.0;
+    const EgoPose ego = driving(15.0, t);
+    cv::Vec2d rear = ego.toEgo({3.5, 30.0 - 2.25 + 8.0 * t});
+    if (rear[1] < 11) rear[0] -= 0.2 * (11 - rear[1]);  // 1.4 m/s towards us
+    std::vector<Detection> dets;
+    const auto d = carSeenAt(road, rear);
+    if (d && d->box.height < 150 && (d->box & picture).area() == d->box.area()) {
+      dets.push_back(*d);
+      last_detected = t;
+      lost_z = rear[1];
+    }
+    const auto& report = tracker.update(t, &dets, nullptr, &ego, &road);
+    for (const TrackedObject& o : report) {
+      if (!id) id = o.id;
+      EXPECT_EQ(o.id, id);  // one car, one track
+      if (!o.out_of_view) continue;
+      out_of_view++;
+      ASSERT_TRUE(o.has_motion);
+      min_ego_z = std::min(min_ego_z, o.motion.ego[1]);
+      nearest_across = std::min(nearest_across, o.motion.ego[0]);
+    }
+  }
+  ASSERT_GT(last_detected, 0.5);
+  EXPECT_GT(lost_z, 9.0);  // lost in the picture, well ahead
+  EXPECT_GT(out_of_view, 30);
+  EXPECT_LT(min_ego_z, 0.0);  // carried beside and behind us
+  EXPECT_GT(nearest_across, 1.75);  // and never into our lane
+}
+
 TEST(RoadUserTracker, TwoFiguresCrossingKeepTheirIdentitiesWithTheVisualTrackers) {
   // A walks right, B left, 6 px a frame, crossing at frame 20; B is hidden
   // behind A (drawn last) and not detected for frames 17-23. The visual

@@ -83,6 +83,12 @@ class GroundKalmanFilter {
 
   // State relative to `ego` (the current frame's pose).
   GroundState state(const EgoPose& ego) const;
+  // What a car out of sight is assumed to have done: keep to its lane. The
+  // position had its velocity across `direction` (drive frame, any length)
+  // been zero for the last `since` seconds of prediction, and the same
+  // applied to the state (the covariance is left as it is).
+  cv::Vec2d positionAlong(const cv::Vec2d& direction, double since) const;
+  void keepAlong(const cv::Vec2d& direction, double since);
   cv::Vec2d position() const { return {x_(0), x_(1)}; }
   cv::Vec2d velocity() const { return {x_(2), x_(3)}; }
   const cv::Matx44d& covariance() const { return P_; }

@@ -303,6 +303,8 @@ class MultiObjectTracker {
   void reacquire(const std::vector<det::Detection>& detections);
   // `t` (not measured this frame) has left the picture.
   bool leftPicture(const Track& t) const;
+  cv::Vec2d egoHeading() const;  // drive frame, unit length
+  cv::Vec2d predictedPosition(const Track& t) const;  // its road filter's, drive frame
   // The detection's vehicle type, corrected by its height on the road.
   det::VehicleType measuredVehicleType(const det::Detection& d) const;
   // The bookkeeping of a detection given to `t` (its filter already has it).
