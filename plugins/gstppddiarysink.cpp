@@ -4,7 +4,8 @@
  * @title: ppddiarysink
  *
  * Writes the personal driving diary (paper Figures 1 and 18) of the drive it
- * sees into an SQLite database that holds many drives (docs/diary.md):
+ * sees into an SQLite database that holds many drives (docs/diary.md), or
+ * into a PostgreSQL database that a fleet's recorders share (docs/fleet.md):
  *
  * - the drive: source URI (the upstream URI query, else a `location` tag),
  *   its wall-clock start (from a #GstReferenceTimestampMeta with caps
@@ -56,6 +57,7 @@
 
 #include "ppdcliprecorder.h"
 #include "ppdgap.h"
+#include "ppdvehicle.h"
 
 #include "ppd/diary/diary.hpp"
 
@@ -111,6 +113,8 @@ enum {
   PROP_CLIP_FOLDER,
   PROP_PRE_ROLL,
   PROP_POST_ROLL,
+  PROP_VEHICLE,
+  PROP_DRIVER,
 };
 
 enum {
@@ -161,6 +165,8 @@ struct DiarySinkState {
 
   std::string location;
   gint64 max_size = 0;
+  /* The drive's car and driver, as the properties were at start. */
+  std::string vehicle, driver;
   /* The diary could not be opened for a reason that may pass (a lock held
    * too long, a full disk, an I/O error): opened again at each commit, and
    * what came meanwhile is kept as for a failed write. */
@@ -206,6 +212,8 @@ struct _GstPpdDiarySink {
   gchar *clip_folder;
   gdouble pre_roll;
   gdouble post_roll;
+  gchar *vehicle;
+  gchar *driver;
 
   DiarySinkState *state;
   /* Set and cleared under the object lock, so that a caps query from any
@@ -254,6 +262,14 @@ gst_ppd_diary_sink_set_property (GObject * object, guint prop_id,
     case PROP_POST_ROLL:
       self->post_roll = g_value_get_double (value);
       break;
+    case PROP_VEHICLE:
+      g_free (self->vehicle);
+      self->vehicle = g_value_dup_string (value);
+      break;
+    case PROP_DRIVER:
+      g_free (self->driver);
+      self->driver = g_value_dup_string (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -301,6 +317,12 @@ gst_ppd_diary_sink_get_property (GObject * object, guint prop_id,
       break;
     case PROP_POST_ROLL:
       g_value_set_double (value, self->post_roll);
+      break;
+    case PROP_VEHICLE:
+      g_value_set_string (value, self->vehicle);
+      break;
+    case PROP_DRIVER:
+      g_value_set_string (value, self->driver);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -707,12 +729,16 @@ gst_ppd_diary_sink_start (GstBaseSink * sink)
   GST_OBJECT_LOCK (self);
   std::string location = self->location ? self->location : "";
   const gint64 max_size = (gint64) MIN (self->max_size, (guint64) G_MAXINT64);
+  const std::string vehicle = ppd_vehicle_name (self->vehicle);
+  const std::string driver = self->driver ? self->driver : "";
   GST_OBJECT_UNLOCK (self);
 
   auto *st = new DiarySinkState ();
   delete self->state;
   self->state = st;
   st->location = location;
+  st->vehicle = vehicle;
+  st->driver = driver;
   if (location.empty ()) {
     GST_ELEMENT_WARNING (self, RESOURCE, NOT_FOUND,
         ("No diary location set: the drive is not being saved."), (NULL));
@@ -870,6 +896,9 @@ start_drive (GstPpdDiarySink * self, GstBuffer * buf, GstClockTime rt)
   }
   info.source_uri = source_uri (self);
   info.camera_json = camera_json (self);
+  info.vehicle = st->vehicle;
+  if (!st->driver.empty ())
+    info.driver = st->driver;
   st->drive_info = info;
   if (!st->diary)
     return;
@@ -1322,6 +1351,8 @@ gst_ppd_diary_sink_finalize (GObject * object)
   GstPpdDiarySink *self = GST_PPD_DIARY_SINK (object);
   g_free (self->location);
   g_free (self->clip_folder);
+  g_free (self->vehicle);
+  g_free (self->driver);
   delete self->state;
   G_OBJECT_CLASS (gst_ppd_diary_sink_parent_class)->finalize (object);
 }
@@ -1342,11 +1373,13 @@ gst_ppd_diary_sink_class_init (GstPpdDiarySinkClass * klass)
   /**
    * GstPpdDiarySink:location:
    *
-   * The diary database; created when missing. Each run adds a drive.
+   * The diary: an SQLite file (created when missing), or a libpq URI
+   * (`postgresql://...`) of a fleet's PostgreSQL database (docs/fleet.md).
+   * Each run adds a drive.
    */
   g_object_class_install_property (gobject_class, PROP_LOCATION,
       g_param_spec_string ("location", "Location",
-          "SQLite diary file to add the drive to (created when missing)",
+          "SQLite diary file (created when missing) or postgresql:// URI to add the drive to",
           DEFAULT_LOCATION, rw));
   /**
    * GstPpdDiarySink:sample-interval:
@@ -1425,6 +1458,27 @@ gst_ppd_diary_sink_class_init (GstPpdDiarySinkClass * klass)
   g_object_class_install_property (gobject_class, PROP_POST_ROLL,
       g_param_spec_double ("post-roll", "Post-roll",
           "Seconds of video after the event's end in its clip", 0, 60, DEFAULT_POST_ROLL, rw));
+
+  /**
+   * GstPpdDiarySink:vehicle:
+   *
+   * The car, stored on the drive (a fleet's diary filters by it: `ppd-diary
+   * search --vehicle`). Unset or empty: the host name, as #GstPpdMqtt:vehicle
+   * names the car on the broker, so that one recorder per car needs
+   * neither set.
+   */
+  g_object_class_install_property (gobject_class, PROP_VEHICLE,
+      g_param_spec_string ("vehicle", "Vehicle",
+          "The car, stored on the drive (default: the host name)", NULL, rw));
+  /**
+   * GstPpdDiarySink:driver:
+   *
+   * Who drives, stored on the drive; unset or empty: not known (NULL in the
+   * diary).
+   */
+  g_object_class_install_property (gobject_class, PROP_DRIVER,
+      g_param_spec_string ("driver", "Driver",
+          "Who drives, stored on the drive (default: not known)", NULL, rw));
 
   /**
    * GstPpdDiarySink::add-clip:

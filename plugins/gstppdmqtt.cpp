@@ -34,6 +34,7 @@
  * ]| records the diary and sends each event to broker.lan as `ppd/van-7/events`.
  */
 #include "gstppdmqtt.h"
+#include "ppdvehicle.h"
 
 #include "ppd/fleet/mqtt_publisher.hpp"
 #include "ppd/fleet/outbox.hpp"
@@ -207,7 +208,7 @@ gst_ppd_mqtt_start (GstBaseTransform * trans)
   settings.key_file = str (self->tls_key_file);
   settings.keepalive = int (self->keepalive);
   settings.qos = int (self->qos);
-  vehicle = self->vehicle && *self->vehicle ? self->vehicle : g_get_host_name ();
+  vehicle = ppd_vehicle_name (self->vehicle);
   prefix = str (self->topic_prefix);
   spool = str (self->spool_location);
   max_queue = self->max_queue;

@@ -26,6 +26,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <sys/wait.h>
@@ -238,6 +239,25 @@ TEST(PpdDiarySink, EachRunIsANewDriveAndTheSystemClockStandsInForAReference) {
   EXPECT_EQ(d.drives()[1].info.wall_clock, "system");
   EXPECT_GE(d.drives()[1].info.start_wall_ns, before);
   EXPECT_LE(d.drives()[1].info.start_wall_ns, g_get_real_time() * 1000);
+}
+
+TEST(PpdDiarySink, TheDriveCarriesItsVehicleAndDriverAndTheCarDefaultsToTheHostName) {
+  const std::string path = tempPath("fleet.db");
+  for (const std::string& props : {std::string(" vehicle=van-7 driver=Ann"), std::string()}) {
+    GstHarness* h = gst_harness_new_parse(("ppddiarysink location=" + path + props).c_str());
+    gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=16,height=16,framerate=10/1");
+    for (int i = 0; i < 10; i++) ASSERT_EQ(gst_harness_push(h, egoBuffer(i / 10.0, 0, i, 10)), GST_FLOW_OK);
+    gst_harness_push_event(h, gst_event_new_eos());
+    gst_harness_teardown(h);
+  }
+  diary::Diary d(path, diary::Diary::Mode::ReadOnly);
+  const std::vector<diary::Drive> drives = d.drives();
+  ASSERT_EQ(drives.size(), 2u);
+  EXPECT_EQ(drives[0].info.vehicle, std::optional<std::string>("van-7"));
+  EXPECT_EQ(drives[0].info.driver, std::optional<std::string>("Ann"));
+  // Neither set: the car is the host's, as ppdmqtt names it; no driver.
+  EXPECT_EQ(drives[1].info.vehicle, std::optional<std::string>(g_get_host_name()));
+  EXPECT_EQ(drives[1].info.driver, std::nullopt);
 }
 
 TEST(PpdDiarySink, TheSourceUriComesFromUpstream) {
