@@ -29,8 +29,17 @@
  * committed with every event and every #GstPpdDiarySink:commit-interval
  * seconds of running time, so a crash or power cut keeps everything up to
  * the last commit. A storage failure (read-only or full location, a corrupt
- * file) is posted as a warning, once per run of failures, and the element
- * goes on accepting buffers: the video pipeline never stops for the diary.
+ * file, a server gone) is posted as a warning, once per run of failures,
+ * and the element goes on accepting buffers: the video pipeline never
+ * stops for the diary.
+ *
+ * Nor does it wait for it: the writes are done by a thread of the sink's
+ * own (a ppd::diary::DiaryWriter), which the streaming thread only hands
+ * the drive, samples, events, clips and gaps to. A PostgreSQL server that
+ * stops answering, or an SQLite file another program holds locked, delays
+ * the diary, not the frames; what the writer could not write is kept and
+ * tried again every second. At EOS the sink waits up to
+ * #GstPpdDiarySink:drain-timeout for the diary to take the whole drive.
  *
  * With #GstPpdDiarySink:clip-folder set, the sink records a WebM clip of
  * every event itself: the frames it receives go on to a #PpdClipRecorder
@@ -60,6 +69,7 @@
 #include "ppdvehicle.h"
 
 #include "ppd/diary/diary.hpp"
+#include "ppd/diary/writer.hpp"
 
 #include <ppd/ppdmeta.h>
 
@@ -87,6 +97,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_ppd_diary_sink_debug);
 #define DEFAULT_STOPPED_SPEED 0.5
 #define DEFAULT_PRE_ROLL 5.0
 #define DEFAULT_POST_ROLL 5.0
+#define DEFAULT_DRAIN_TIMEOUT 30.0
 
 /* At EOS the sink waits for the recorder to finish its clips (the frames
  * still queued in it are encoded first): seconds, not minutes, on any
@@ -101,6 +112,8 @@ GST_DEBUG_CATEGORY_STATIC (gst_ppd_diary_sink_debug);
 #define MAX_PENDING_CLIPS 256
 /* Events kept in memory while the diary cannot be written. */
 #define MAX_UNSAVED_EVENTS 1000
+/* How often the writer tries again while the diary fails, ms. */
+#define RETRY_INTERVAL_MS 1000
 
 enum {
   PROP_0,
@@ -115,6 +128,7 @@ enum {
   PROP_POST_ROLL,
   PROP_VEHICLE,
   PROP_DRIVER,
+  PROP_DRAIN_TIMEOUT,
 };
 
 enum {
@@ -130,24 +144,15 @@ struct TrackHistory {
   double last_update = 0;  /* running time, s */
 };
 
-struct PendingClip {
-  guint64 event_id;
-  diary::Clip clip;
-};
-
-struct UnsavedEvent {
-  diary::Event event;
-  std::vector<diary::Track> actors;
-};
-
 /* What the element keeps while running; `lock` guards it, since add-clip may
- * be emitted from any thread. */
+ * be emitted from any thread. The diary is written by `writer`'s thread
+ * (lib/diary/writer.hpp): the streaming thread only hands it values, so a
+ * diary that does not answer never holds a frame up. */
 struct DiarySinkState {
   std::mutex lock;
-  std::unique_ptr<diary::Diary> diary;
-  bool failing = false;         /* the last write failed; warn again only after a success */
-  int64_t drive_id = 0;
+  std::unique_ptr<diary::DiaryWriter> writer;  /* none: the drive is not being saved */
   bool drive_started = false;
+  bool drained = false;         /* EOS waited for the writer (or gave up waiting) */
   std::string tag_uri;
   guint64 frames = 0;
 
@@ -161,23 +166,12 @@ struct DiarySinkState {
 
   std::map<guint64, TrackHistory> tracks;
   double tracks_pruned_t = 0;
-  std::deque<PendingClip> clips;
 
   std::string location;
   gint64 max_size = 0;
   /* The drive's car and driver, as the properties were at start. */
   std::string vehicle, driver;
-  /* The diary could not be opened for a reason that may pass (a lock held
-   * too long, a full disk, an I/O error): opened again at each commit, and
-   * what came meanwhile is kept as for a failed write. */
-  bool reopen = false;
-  /* The drive as first seen, for a beginDrive() that failed and is retried. */
-  diary::DriveInfo drive_info;
-  /* Events whose write failed (a full disk, a lock held too long), the
-   * latest version of each, retried at every commit until stored. */
-  std::map<guint64, UnsavedEvent> unsaved;
-  guint64 events_late = 0;      /* stored by a retry */
-  guint64 events_dropped = 0;   /* never stored (MAX_UNSAVED_EVENTS) */
+  double drain_timeout = DEFAULT_DRAIN_TIMEOUT;
 };
 
 /* The clip recorder behind the sink while clip-folder is set. A GstBaseSink
@@ -214,6 +208,7 @@ struct _GstPpdDiarySink {
   gdouble post_roll;
   gchar *vehicle;
   gchar *driver;
+  gdouble drain_timeout;
 
   DiarySinkState *state;
   /* Set and cleared under the object lock, so that a caps query from any
@@ -270,6 +265,9 @@ gst_ppd_diary_sink_set_property (GObject * object, guint prop_id,
       g_free (self->driver);
       self->driver = g_value_dup_string (value);
       break;
+    case PROP_DRAIN_TIMEOUT:
+      self->drain_timeout = g_value_get_double (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -287,7 +285,8 @@ gst_ppd_diary_sink_get_property (GObject * object, guint prop_id,
     gint64 id = 0;
     if (self->state) {
       std::lock_guard < std::mutex > g (self->state->lock);
-      id = self->state->drive_id;
+      if (self->state->writer)
+        id = self->state->writer->driveId ();
     }
     g_value_set_int64 (value, id);
     return;
@@ -324,6 +323,9 @@ gst_ppd_diary_sink_get_property (GObject * object, guint prop_id,
     case PROP_DRIVER:
       g_value_set_string (value, self->driver);
       break;
+    case PROP_DRAIN_TIMEOUT:
+      g_value_set_double (value, self->drain_timeout);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -331,61 +333,80 @@ gst_ppd_diary_sink_get_property (GObject * object, guint prop_id,
   GST_OBJECT_UNLOCK (self);
 }
 
-/* A storage failure: a warning on the bus, once per run of failures (a full
- * disk would otherwise post one per frame), never an error. */
+/* A storage failure: a warning on the bus. The writer tells one per run of
+ * failures (a full disk would otherwise post one per frame), never an
+ * error: what is not written now is kept in memory and retried (bounded:
+ * MAX_UNSAVED_EVENTS events, Diary::kMaxPendingSamples samples). */
 static void
-storage_failed (GstPpdDiarySink * self, const diary::DiaryError & e, const char *doing)
+storage_failed (GstPpdDiarySink * self, diary::DiaryError::Kind kind, const char *what,
+    const char *doing)
 {
-  DiarySinkState *st = self->state;
-  if (st->failing) {
-    GST_DEBUG_OBJECT (self, "still failing: %s", e.what ());
-    return;
-  }
-  st->failing = true;
-  const char *file = st->location.c_str ();
-  /* What is not written now is kept in memory and retried at each commit
-   * (bounded: MAX_UNSAVED_EVENTS events, Diary::kMaxPendingSamples samples). */
-  switch (e.kind ()) {
+  const char *file = self->state->location.c_str ();
+  switch (kind) {
     case diary::DiaryError::Kind::Full:
       GST_ELEMENT_WARNING (self, RESOURCE, NO_SPACE_LEFT,
           ("No space left on device for the diary \"%s\": %s is not saved yet "
-              "(kept and retried while the drive goes on).", file, doing), ("%s", e.what ()));
+              "(kept and retried while the drive goes on).", file, doing), ("%s", what));
       break;
     case diary::DiaryError::Kind::Busy:
       GST_ELEMENT_WARNING (self, RESOURCE, BUSY,
           ("The diary \"%s\" has been locked by another program for more than %d s: "
               "%s is not saved yet (kept and retried).", file,
-              diary::Diary::kBusyTimeoutMs / 1000, doing), ("%s", e.what ()));
+              diary::Diary::kBusyTimeoutMs / 1000, doing), ("%s", what));
       break;
     case diary::DiaryError::Kind::ReadOnly:
     case diary::DiaryError::Kind::CannotOpen:
       GST_ELEMENT_WARNING (self, RESOURCE, OPEN_WRITE,
           ("Cannot write the diary \"%s\": %s is not being saved.", file, doing),
-          ("%s", e.what ()));
+          ("%s", what));
       break;
     case diary::DiaryError::Kind::Corrupt:
     case diary::DiaryError::Kind::NewerSchema:
       GST_ELEMENT_WARNING (self, RESOURCE, OPEN_READ_WRITE,
           ("The diary file \"%s\" is not usable: %s is not being saved.", file, doing),
-          ("%s", e.what ()));
+          ("%s", what));
       break;
     default:
       GST_ELEMENT_WARNING (self, RESOURCE, WRITE,
           ("Writing the diary \"%s\" failed: %s is not saved yet (kept and retried).", file,
-              doing), ("%s", e.what ()));
+              doing), ("%s", what));
       break;
   }
 }
 
+/* From the writer's thread (or, for a bound hit, the streaming thread). */
 static void
-storage_ok (DiarySinkState * st)
+writer_notice (GstPpdDiarySink * self, const diary::WriterNotice & n)
 {
-  st->failing = false;
+  switch (n.what) {
+    case diary::WriterNotice::What::Failed:
+      if (n.fatal && (n.kind == diary::DiaryError::Kind::Corrupt
+              || n.kind == diary::DiaryError::Kind::NewerSchema)) {
+        /* Opened late, and not a diary after all: as at start. */
+        GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ_WRITE,
+            ("Cannot record into the diary \"%s\": %s.", self->state->location.c_str (),
+                n.message.c_str ()), ("the file was not changed"));
+        break;
+      }
+      storage_failed (self, n.kind, n.message.c_str (), n.doing.c_str ());
+      break;
+    case diary::WriterNotice::What::Recovered:
+      GST_INFO_OBJECT (self, "the diary takes writes again");
+      break;
+    case diary::WriterNotice::What::Dropped:
+      if (n.kind == diary::DiaryError::Kind::Other && !n.message.empty ())
+        GST_WARNING_OBJECT (self, "%s dropped: %s", n.doing.c_str (), n.message.c_str ());
+      else
+        GST_ELEMENT_WARNING (self, RESOURCE, WRITE,
+            ("The diary \"%s\" has not taken writes for too long: %zu of the oldest rows "
+                "waiting for it (%s) were dropped.", self->state->location.c_str (), n.count,
+                n.doing.c_str ()), (NULL));
+      break;
+  }
 }
 
 /* ---- event clips: a PpdClipRecorder fed with the frames the sink gets ---- */
 
-static bool retry_unsaved (GstPpdDiarySink * self);
 static gboolean add_clip_locked (GstPpdDiarySink * self, guint64 event_id,
     const gchar * location, guint64 stream_start, guint64 stream_end);
 
@@ -625,23 +646,29 @@ clips_forward_event (GstPpdDiarySink * self, GstEvent * event)
 static gboolean
 gst_ppd_diary_sink_unlock (GstBaseSink * sink)
 {
-  ClipFeed *feed = GST_PPD_DIARY_SINK (sink)->clips;
+  GstPpdDiarySink *self = GST_PPD_DIARY_SINK (sink);
+  ClipFeed *feed = self->clips;
   if (feed) {
     std::lock_guard < std::mutex > g (feed->lock);
     feed->unlocking = true;
     feed->cond.notify_all ();
   }
+  if (self->state && self->state->writer)
+    self->state->writer->interrupt ();
   return TRUE;
 }
 
 static gboolean
 gst_ppd_diary_sink_unlock_stop (GstBaseSink * sink)
 {
-  ClipFeed *feed = GST_PPD_DIARY_SINK (sink)->clips;
+  GstPpdDiarySink *self = GST_PPD_DIARY_SINK (sink);
+  ClipFeed *feed = self->clips;
   if (feed) {
     std::lock_guard < std::mutex > g (feed->lock);
     feed->unlocking = false;
   }
+  if (self->state && self->state->writer)
+    self->state->writer->resume ();
   return TRUE;
 }
 
@@ -668,21 +695,23 @@ gst_ppd_diary_sink_get_caps (GstBaseSink * sink, GstCaps * filter)
   return caps;
 }
 
-/* Opens the diary at st->location. FALSE only for a file that is not a
- * usable diary (an error is posted); any other failure is a warning, and
- * st->reopen says whether it is tried again. */
+/* Opens the diary at st->location and starts its writer. FALSE only for a
+ * file that is not a usable diary (an error is posted); any other failure
+ * is a warning, and the writer opens it later when it may yet succeed. */
 static gboolean
 open_diary (GstPpdDiarySink * self)
 {
   DiarySinkState *st = self->state;
   const char *location = st->location.c_str ();
+  std::unique_ptr < diary::Diary > opened;
+  diary::WriterOptions options;
+  options.max_events = MAX_UNSAVED_EVENTS;
+  options.max_clips = MAX_PENDING_CLIPS;
+  options.retry_interval = std::chrono::milliseconds (RETRY_INTERVAL_MS);
   try {
-    st->diary = std::make_unique < diary::Diary > (st->location,
+    opened = std::make_unique < diary::Diary > (st->location,
         diary::Diary::Mode::ReadWrite, st->max_size);
-    GST_INFO_OBJECT (self, "diary %s, schema %d%s", location, diary::Diary::kSchemaVersion,
-        st->reopen ? ", opened late" : "");
-    st->reopen = false;
-    storage_ok (st);
+    GST_INFO_OBJECT (self, "diary %s, schema %d", location, diary::Diary::kSchemaVersion);
   } catch (const diary::DiaryError & e) {
     switch (e.kind ()) {
       case diary::DiaryError::Kind::Corrupt:
@@ -693,32 +722,25 @@ open_diary (GstPpdDiarySink * self)
         GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ_WRITE,
             ("Cannot record into the diary \"%s\": %s.", location, e.what ()),
             ("the file was not changed"));
-        st->reopen = false;
         return FALSE;
       case diary::DiaryError::Kind::ReadOnly:
       case diary::DiaryError::Kind::CannotOpen:
         /* A location that cannot be written: the video goes on and the
          * clips are still recorded; the diary is lost for this run, and
          * said so. */
-        st->reopen = false;
-        break;
+        storage_failed (self, e.kind (), e.what (), "the drive");
+        return TRUE;
       default:
-        st->reopen = true;
+        /* A lock held too long, a full disk, a server down: the writer
+         * opens it again at each retry. */
+        storage_failed (self, e.kind (), e.what (), "the drive");
+        options.failing = true;
         break;
     }
-    storage_failed (self, e, "the drive");
   }
+  st->writer = std::make_unique < diary::DiaryWriter > (std::move (opened), st->location,
+      st->max_size,[self](const diary::WriterNotice & n) { writer_notice (self, n); }, options);
   return TRUE;
-}
-
-/* The diary, opened now if an earlier try may yet succeed. */
-static bool
-ensure_diary (GstPpdDiarySink * self)
-{
-  DiarySinkState *st = self->state;
-  if (!st->diary && st->reopen && !open_diary (self))
-    st->reopen = false;         /* not a diary after all: stop trying */
-  return st->diary != nullptr;
 }
 
 static gboolean
@@ -731,6 +753,7 @@ gst_ppd_diary_sink_start (GstBaseSink * sink)
   const gint64 max_size = (gint64) MIN (self->max_size, (guint64) G_MAXINT64);
   const std::string vehicle = ppd_vehicle_name (self->vehicle);
   const std::string driver = self->driver ? self->driver : "";
+  const double drain_timeout = self->drain_timeout;
   GST_OBJECT_UNLOCK (self);
 
   auto *st = new DiarySinkState ();
@@ -739,10 +762,10 @@ gst_ppd_diary_sink_start (GstBaseSink * sink)
   st->location = location;
   st->vehicle = vehicle;
   st->driver = driver;
+  st->drain_timeout = drain_timeout;
   if (location.empty ()) {
     GST_ELEMENT_WARNING (self, RESOURCE, NOT_FOUND,
         ("No diary location set: the drive is not being saved."), (NULL));
-    st->failing = true;
     clips_start (self, location);
     return TRUE;
   }
@@ -756,7 +779,23 @@ gst_ppd_diary_sink_start (GstBaseSink * sink)
   return TRUE;
 }
 
-static void store_final_totals (DiarySinkState * st);
+static std::chrono::milliseconds
+drain_ms (double seconds)
+{
+  return std::chrono::milliseconds ((gint64) (seconds * 1000));
+}
+
+/* The end of the drive into the writer's queue: the totals as of the last
+ * frame (samples store them only every sample-interval, and a drive's last
+ * half second was missing from its distance: KITTI 00, 3 % short) and a
+ * commit. Under st->lock. */
+static void
+queue_drive_end (DiarySinkState * st)
+{
+  if (st->have_pose)
+    st->writer->setTotals (st->totals);
+  st->writer->commit ();
+}
 
 static gboolean
 gst_ppd_diary_sink_stop (GstBaseSink * sink)
@@ -765,32 +804,33 @@ gst_ppd_diary_sink_stop (GstBaseSink * sink)
   DiarySinkState *st = self->state;
   if (!st)
     return TRUE;
-  /* First, while the diary is open: the recorder stores the clips that
+  /* First, while the writer runs: the recorder stores the clips that
    * stopping finishes. */
   clips_stop (self);
-  {
-    std::lock_guard < std::mutex > g (st->lock);
-    if (st->drive_started ? ensure_diary (self) : st->diary != nullptr) {
-      if (st->drive_id == 0 || !st->unsaved.empty ())
-        retry_unsaved (self);
-      try {
-        store_final_totals (st);
-        st->diary->commit ();
-      } catch (const diary::DiaryError & e) {
-        storage_failed (self, e, "the end of the drive");
-      }
-      if (!st->unsaved.empty ())
-        GST_ELEMENT_WARNING (self, RESOURCE, WRITE,
-            ("%zu events of the drive could not be saved in the diary \"%s\".",
-                st->unsaved.size (), st->location.c_str ()), (NULL));
-      if (st->events_late > 0)
-        GST_INFO_OBJECT (self, "%" G_GUINT64_FORMAT " events were stored by a retry",
-            st->events_late);
-      if (!st->clips.empty ())
-        GST_WARNING_OBJECT (self, "%zu clips of events never stored were dropped",
-            st->clips.size ());
+  diary::DiaryWriter *writer = st->writer.get ();
+  if (writer) {
+    {
+      std::lock_guard < std::mutex > g (st->lock);
+      if (st->drive_started)
+        queue_drive_end (st);
     }
-    st->diary.reset ();
+    /* Stopped without EOS (or EOS gave up waiting): one more wait, then
+     * what the diary has not taken is lost, and said so. */
+    writer->finish (drain_ms (st->drained ? 0 : st->drain_timeout));
+    const diary::WriterCounts c = writer->counts ();
+    if (c.events_waiting + c.events_dropped > 0)
+      GST_ELEMENT_WARNING (self, RESOURCE, WRITE,
+          ("%zu events of the drive could not be saved in the diary \"%s\".",
+              (size_t) (c.events_waiting + c.events_dropped), st->location.c_str ()), (NULL));
+    if (c.events_late > 0)
+      GST_INFO_OBJECT (self, "%" G_GUINT64_FORMAT " events were stored by a retry",
+          (guint64) c.events_late);
+    if (c.samples_waiting + c.samples_dropped > 0)
+      GST_WARNING_OBJECT (self, "%zu trajectory samples not stored",
+          (size_t) (c.samples_waiting + c.samples_dropped));
+    if (c.clips_waiting + c.clips_dropped > 0)
+      GST_WARNING_OBJECT (self, "%zu clips of events never stored were dropped",
+          (size_t) (c.clips_waiting + c.clips_dropped));
   }
   delete st;
   self->state = NULL;
@@ -899,17 +939,10 @@ start_drive (GstPpdDiarySink * self, GstBuffer * buf, GstClockTime rt)
   info.vehicle = st->vehicle;
   if (!st->driver.empty ())
     info.driver = st->driver;
-  st->drive_info = info;
-  if (!st->diary)
-    return;
-  try {
-    st->drive_id = st->diary->beginDrive (info);
-    storage_ok (st);
-    GST_INFO_OBJECT (self, "drive %" G_GINT64_FORMAT " from %s (%s clock)",
-        st->drive_id, info.source_uri.c_str (), info.wall_clock.c_str ());
-  } catch (const diary::DiaryError & e) {
-    storage_failed (self, e, "the drive");
-  }
+  GST_INFO_OBJECT (self, "drive of %s from %s (%s clock)", st->vehicle.c_str (),
+      info.source_uri.c_str (), info.wall_clock.c_str ());
+  if (st->writer)
+    st->writer->beginDrive (info);
 }
 
 static const char *
@@ -976,45 +1009,12 @@ diary_event (const PpdEvent & p)
   return e;
 }
 
-/* Clips whose event is now stored. */
+/* An event, inserted or updated by its id, with where its actors went. */
 static void
-flush_clips (GstPpdDiarySink * self)
+store_event (GstPpdDiarySink * self, const diary::Event & e)
 {
   DiarySinkState *st = self->state;
-  for (auto it = st->clips.begin (); it != st->clips.end ();) {
-    try {
-      st->diary->addClip (st->drive_id, it->event_id, it->clip);
-      it = st->clips.erase (it);
-    } catch (const diary::DiaryError & e) {
-      if (e.kind () != diary::DiaryError::Kind::Other) {
-        storage_failed (self, e, "a clip");
-        return;
-      }
-      ++it;                     /* its event has not come yet */
-    }
-  }
-}
-
-/* Keeps an event that could not be written for the next retry. */
-static void
-keep_unsaved (GstPpdDiarySink * self, const diary::Event & e,
-    std::vector < diary::Track > actors)
-{
-  DiarySinkState *st = self->state;
-  if (!st->unsaved.count (e.event_id) && st->unsaved.size () >= MAX_UNSAVED_EVENTS) {
-    GST_WARNING_OBJECT (self, "more than %d events unsaved: event %" G_GUINT64_FORMAT
-        " dropped", MAX_UNSAVED_EVENTS, (guint64) st->unsaved.begin ()->first);
-    st->unsaved.erase (st->unsaved.begin ());
-    st->events_dropped++;
-  }
-  st->unsaved[e.event_id] = UnsavedEvent { e, std::move (actors) };
-}
-
-static void
-store_event (GstPpdDiarySink * self, diary::Event & e)
-{
-  DiarySinkState *st = self->state;
-  if (!(st->diary || st->reopen) || !st->drive_started)
+  if (!st->writer || !st->drive_started)
     return;
   std::vector < diary::Track > actors;
   for (uint64_t a:e.actors) {
@@ -1022,71 +1022,9 @@ store_event (GstPpdDiarySink * self, diary::Event & e)
     if (it != st->tracks.end ())
       actors.push_back (it->second.track);
   }
-  if (st->drive_id == 0) {
-    /* The drive itself is not in the diary yet (retried at each commit). */
-    keep_unsaved (self, e, std::move (actors));
-    return;
-  }
-  e.drive_id = st->drive_id;
-  try {
-    st->diary->putEvent (e, actors);
-    storage_ok (st);
-    st->unsaved.erase (e.event_id);
-    GST_INFO_OBJECT (self, "event %" G_GUINT64_FORMAT " %s stored", (guint64) e.event_id,
-        e.type.c_str ());
-    if (!st->clips.empty ())
-      flush_clips (self);
-  } catch (const diary::DiaryError & e2) {
-    if (e2.kind () != diary::DiaryError::Kind::Other)
-      keep_unsaved (self, e, std::move (actors));
-    storage_failed (self, e2, "an event");
-  }
-}
-
-/* Retries what failed to be written: the drive, then its events in id
- * order; stops at the first failure (the next commit tries again). */
-static bool
-retry_unsaved (GstPpdDiarySink * self)
-{
-  DiarySinkState *st = self->state;
-  if (!st->diary || !st->drive_started)
-    return false;
-  if (st->drive_id == 0) {
-    try {
-      st->drive_id = st->diary->beginDrive (st->drive_info);
-      storage_ok (st);
-      GST_INFO_OBJECT (self, "drive %" G_GINT64_FORMAT " stored late", st->drive_id);
-    } catch (const diary::DiaryError & e) {
-      storage_failed (self, e, "the drive");
-      return false;
-    }
-  }
-  bool stored = false;
-  while (!st->unsaved.empty ()) {
-    auto it = st->unsaved.begin ();
-    it->second.event.drive_id = st->drive_id;
-    try {
-      st->diary->putEvent (it->second.event, it->second.actors);
-      storage_ok (st);
-      st->events_late++;
-      stored = true;
-      GST_INFO_OBJECT (self, "event %" G_GUINT64_FORMAT " stored late", (guint64) it->first);
-      st->unsaved.erase (it);
-    } catch (const diary::DiaryError & e) {
-      if (e.kind () == diary::DiaryError::Kind::Other) {
-        GST_WARNING_OBJECT (self, "event %" G_GUINT64_FORMAT " dropped: %s",
-            (guint64) it->first, e.what ());
-        st->unsaved.erase (it);
-        st->events_dropped++;
-        continue;
-      }
-      storage_failed (self, e, "an event");
-      return false;
-    }
-  }
-  if (stored && !st->clips.empty ())
-    flush_clips (self);
-  return true;
+  GST_DEBUG_OBJECT (self, "event %" G_GUINT64_FORMAT " %s to the diary", (guint64) e.event_id,
+      e.type.c_str ());
+  st->writer->putEvent (e, std::move (actors));
 }
 
 /* A `ppd-gap` (ppdsrc rebuilt its source): stored, and the time without
@@ -1096,10 +1034,9 @@ store_gap (GstPpdDiarySink * self, const GstStructure * s)
 {
   DiarySinkState *st = self->state;
   st->have_pose = false;
-  if (!st->diary || !st->drive_started || st->drive_id == 0)
+  if (!st->writer || !st->drive_started)
     return;
   diary::Gap g;
-  g.drive_id = st->drive_id;
   guint64 lost = GST_CLOCK_TIME_NONE, resumed = GST_CLOCK_TIME_NONE;
   gst_structure_get_uint64 (s, "lost", &lost);
   gst_structure_get_uint64 (s, "resumed", &resumed);
@@ -1111,23 +1048,8 @@ store_gap (GstPpdDiarySink * self, const GstStructure * s)
   g.end_running_ns = (gint64) resumed;
   if (const gchar * reason = gst_structure_get_string (s, "reason"))
     g.reason = reason;
-  try {
-    st->diary->addGap (g);
-    storage_ok (st);
-    GST_INFO_OBJECT (self, "gap of %.1f s stored", g.seconds ());
-  } catch (const diary::DiaryError & e) {
-    storage_failed (self, e, "a gap");
-  }
-}
-
-/* The totals as of the last frame: samples store them only every
- * sample-interval, and a drive's last half second was missing from its
- * distance (KITTI 00: 3 % short). Throws diary::DiaryError. */
-static void
-store_final_totals (DiarySinkState * st)
-{
-  if (st->diary && st->drive_id && st->have_pose)
-    st->diary->setTotals (st->drive_id, st->totals);
+  GST_INFO_OBJECT (self, "gap of %.1f s", g.seconds ());
+  st->writer->addGap (g);
 }
 
 static void
@@ -1218,9 +1140,9 @@ gst_ppd_diary_sink_render (GstBaseSink * sink, GstBuffer * buf)
       s.speed = ego->speed;
       s.odometer = st->totals.distance;
       s.stopped = st->totals.stopped;
-      if (st->diary && st->drive_id) {
-        st->diary->addSample (st->drive_id, s);
-        st->diary->setTotals (st->drive_id, st->totals);
+      if (st->writer) {
+        st->writer->addSample (s);
+        st->writer->setTotals (st->totals);
       }
     }
   }
@@ -1229,30 +1151,16 @@ gst_ppd_diary_sink_render (GstBaseSink * sink, GstBuffer * buf)
   if (PpdEventMeta * em = ppd_buffer_get_event_meta (buf)) {
     for (guint i = 0; i < em->n_events; i++) {
       const PpdEvent & p = em->events[i];
-      diary::Event e = diary_event (p);
-      store_event (self, e);
+      store_event (self, diary_event (p));
       if (self->clips)
         ppd_clip_recorder_request (self->clips->recorder, p.id, p.start_running_time,
             p.end_running_time, p.complete);
     }
   }
 
-  if (st->drive_started && t - st->commit_t >= commit_interval && ensure_diary (self)) {
+  if (st->drive_started && st->writer && t - st->commit_t >= commit_interval) {
     st->commit_t = t;
-    bool retried = true;
-    if (st->drive_id == 0 || !st->unsaved.empty ())
-      retried = retry_unsaved (self);
-    if (retried) {
-      try {
-        if (st->diary->droppedSamples () > 0)
-          GST_DEBUG_OBJECT (self, "%zu trajectory samples dropped while failing",
-              st->diary->droppedSamples ());
-        st->diary->commit ();
-        storage_ok (st);
-      } catch (const diary::DiaryError & e) {
-        storage_failed (self, e, "the trajectory");
-      }
-    }
+    st->writer->commit ();
   }
   g.unlock ();
   clips_push (self, buf);
@@ -1270,11 +1178,8 @@ add_clip_locked (GstPpdDiarySink * self, guint64 event_id, const gchar * locatio
   c.path = location;
   c.start_stream_ns = to_ns (stream_start);
   c.end_stream_ns = to_ns (stream_end);
-  if (st->clips.size () >= MAX_PENDING_CLIPS)
-    st->clips.pop_front ();
-  st->clips.push_back ({event_id, c});
-  if (st->diary && st->drive_id)
-    flush_clips (self);
+  if (st->writer)
+    st->writer->addClip (event_id, c);
   return TRUE;
 }
 
@@ -1301,13 +1206,14 @@ gst_ppd_diary_sink_event (GstBaseSink * sink, GstEvent * event)
   /* Outside the diary's lock: at EOS this waits for the recorder, whose
    * thread stores the clips it finishes. */
   clips_forward_event (self, event);
+  diary::DiaryWriter *eos_writer = NULL;
   if (st) {
     std::lock_guard < std::mutex > g (st->lock);
     if (GST_EVENT_TYPE (event) == GST_EVENT_CUSTOM_DOWNSTREAM && s
         && gst_structure_has_name (s, "ppd-event")) {
       PpdEvent p;
       if (ppd_event_from_structure (s, &p)) {
-        diary::Event e = diary_event (p);
+        const diary::Event e = diary_event (p);
         store_event (self, e);
         /* Events still going on at EOS come this way, just before it. */
         if (self->clips)
@@ -1330,17 +1236,27 @@ gst_ppd_diary_sink_event (GstBaseSink * sink, GstEvent * event)
       if (tags && gst_tag_list_get_string (tags, GST_TAG_LOCATION, &loc) && loc)
         st->tag_uri = loc;
       g_free (loc);
-    } else if (GST_EVENT_TYPE (event) == GST_EVENT_EOS && ensure_diary (self)) {
-      if (st->drive_id == 0 || !st->unsaved.empty ())
-        retry_unsaved (self);
-      try {
-        store_final_totals (st);
-        st->diary->commit ();
-        storage_ok (st);
-      } catch (const diary::DiaryError & e) {
-        storage_failed (self, e, "the end of the drive");
-      }
+    } else if (GST_EVENT_TYPE (event) == GST_EVENT_EOS && st->writer) {
+      queue_drive_end (st);
+      eos_writer = st->writer.get ();
     }
+  }
+  /* The application hears of the end once the drive is in the diary (or
+   * the diary has not answered for drain-timeout); outside the lock, so
+   * that the recorder's thread can still hand over clips. */
+  if (eos_writer) {
+    const gint64 waited = g_get_monotonic_time ();
+    const bool all = eos_writer->drain (drain_ms (st->drain_timeout));
+    st->drained = true;
+    if (!all) {
+      const diary::WriterCounts c = eos_writer->counts ();
+      GST_ELEMENT_WARNING (self, RESOURCE, WRITE,
+          ("The diary \"%s\" has not taken the end of the drive within %.0f s: %zu events and "
+              "%zu trajectory samples still wait (tried until the sink stops).",
+              st->location.c_str (), st->drain_timeout, c.events_waiting, c.samples_waiting), (NULL));
+    }
+    GST_DEBUG_OBJECT (self, "the diary took the drive's end in %.3f s",
+        (g_get_monotonic_time () - waited) / 1e6);
   }
   return GST_BASE_SINK_CLASS (gst_ppd_diary_sink_parent_class)->event (sink, event);
 }
@@ -1481,6 +1397,21 @@ gst_ppd_diary_sink_class_init (GstPpdDiarySinkClass * klass)
           "Who drives, stored on the drive (default: not known)", NULL, rw));
 
   /**
+   * GstPpdDiarySink:drain-timeout:
+   *
+   * The diary is written by a thread of the sink's own, so that a slow or
+   * silent server (or a locked file) never holds a frame up. At the end of
+   * the stream the sink waits this long for it to take what is still
+   * queued before EOS goes on; at stop, what it has not taken by then
+   * (after waiting this long again when no EOS came) is lost, with a
+   * warning.
+   */
+  g_object_class_install_property (gobject_class, PROP_DRAIN_TIMEOUT,
+      g_param_spec_double ("drain-timeout", "Drain timeout",
+          "Seconds to wait at the end of the stream for the diary to take what is queued",
+          0.0, 3600.0, DEFAULT_DRAIN_TIMEOUT, rw));
+
+  /**
    * GstPpdDiarySink::add-clip:
    * @sink: the element
    * @event_id: the stream's id of the event (#PpdEvent.id)
@@ -1526,6 +1457,7 @@ gst_ppd_diary_sink_init (GstPpdDiarySink * self)
   self->max_size = DEFAULT_MAX_SIZE;
   self->pre_roll = DEFAULT_PRE_ROLL;
   self->post_roll = DEFAULT_POST_ROLL;
+  self->drain_timeout = DEFAULT_DRAIN_TIMEOUT;
   /* A recorder, not a renderer: as fast as upstream goes (like filesink). */
   gst_base_sink_set_sync (GST_BASE_SINK (self), FALSE);
   /* Nothing reads our last frame; holding one would pin a video buffer. */

@@ -30,6 +30,9 @@ Diary::Diary(const std::string& location, Mode mode, int64_t max_bytes)
       backend_(isServerLocation(location) ? openPostgres(location, mode)
                                           : openSqlite(filePath(location), mode, max_bytes)) {}
 
+Diary::Diary(std::unique_ptr<DiaryBackend> backend, Mode mode)
+    : path_(backend->name()), mode_(mode), backend_(std::move(backend)) {}
+
 Diary::~Diary() {
   if (mode_ != Mode::ReadWrite) return;
   try {

@@ -154,11 +154,12 @@ TEST(PpdDiarySink, StoresTheDriveTrajectoryEventsActorsAndClips) {
                                       G_TYPE_UINT64, guint64(30 * GST_SECOND), "cause", G_TYPE_STRING, "none",
                                       "mean-speed", G_TYPE_DOUBLE, 0.0, "start-z", G_TYPE_DOUBLE, 200.0, NULL);
   gst_harness_push_event(h, gst_event_new_custom(GST_EVENT_CUSTOM_DOWNSTREAM, s));
+  // EOS returns once the diary has the drive: its id is known by then.
+  gst_harness_push_event(h, gst_event_new_eos());
   gint64 drive_id = 0;
   g_object_get(sink, "drive-id", &drive_id, NULL);
   gst_object_unref(sink);
   EXPECT_GT(drive_id, 0);
-  gst_harness_push_event(h, gst_event_new_eos());
   gst_harness_teardown(h);
 
   diary::Diary d(path, diary::Diary::Mode::ReadOnly);
@@ -182,7 +183,10 @@ TEST(PpdDiarySink, StoresTheDriveTrajectoryEventsActorsAndClips) {
   ASSERT_EQ(events.size(), 2u);
   EXPECT_EQ(events[0].type, "overtake");
   EXPECT_TRUE(events[0].complete);
-  EXPECT_EQ(events[0].updates, 2);
+  // Written growing, then complete; or once, complete, when the update
+  // came while the first version still waited for the diary's thread.
+  EXPECT_GE(events[0].updates, 1);
+  EXPECT_LE(events[0].updates, 2);
   EXPECT_EQ(events[0].end_running_ns, int64_t(10 * GST_SECOND));
   EXPECT_EQ(events[0].start_wall_ns, int64_t(kWall + 5 * GST_SECOND));
   EXPECT_EQ(events[0].actors, std::vector<uint64_t>{42});
