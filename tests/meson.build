@@ -87,6 +87,12 @@ if mosquitto_dep.found()
   # ppdmqtt against a real broker (Debian's mosquitto, started by the test).
   gst_tests += {'element-mqtt' : files('elements/test_mqtt.cpp')}
   gst_test_deps += mosquitto_dep
+  if libpq_dep.found()
+    # Issue 28's acceptance: four rendered drives into one PostgreSQL and one
+    # broker, each stopped for 20 s mid-drive.
+    gst_tests += {'element-fleet' : files('elements/test_fleet.cpp')}
+    gst_test_deps += libpq_dep
+  endif
 endif
 
 foreach name, src : gst_tests

@@ -43,18 +43,6 @@ constexpr GstClockTime kWall = 1765000000ULL * GST_SECOND;  // reference clock a
 std::string scenario(const std::string& name) { return sourceRoot() + "/scenarios/" + name + ".json"; }
 
 
-PpdEvent makeEvent(guint64 id, const char* type, double start, double end, gboolean complete) {
-  PpdEvent e;
-  ppd_event_init(&e);
-  e.id = id;
-  ppd_event_set_event_type_name(&e, type);
-  e.complete = complete;
-  e.start_running_time = e.start_stream_time = GstClockTime(start * GST_SECOND);
-  e.end_running_time = e.end_stream_time = GstClockTime(end * GST_SECOND);
-  e.confidence = 0.8;
-  e.mean_speed = 10;
-  return e;
-}
 
 // Collects the ppd-event messages a pipeline posts, from its streaming threads.
 GstBusSyncReply collectEvents(GstBus*, GstMessage* m, gpointer data) {
@@ -138,7 +126,7 @@ TEST(PpdDiarySink, StoresTheDriveTrajectoryEventsActorsAndClips) {
       ppd_tracks_meta_add_track(tm, &tr);
     }
     if (i == 80 || i == 120) {  // an overtake, growing, then complete
-      PpdEvent e = makeEvent(1, "overtake", 5, i == 80 ? 8 : 10, i == 120);
+      PpdEvent e = ppdEvent(1, "overtake", 5, i == 80 ? 8 : 10, i == 120);
       ppd_event_add_actor(&e, 42);
       ppd_event_meta_add_event(ppd_buffer_add_event_meta(b), &e);
     }
@@ -337,7 +325,7 @@ TEST(PpdDiarySink, ADiaryLockedAtStartIsOpenedLaterWithTheDriveAndItsEvents) {
   for (int i = 0; i <= 100; i++) {  // 10 s at 10 m/s
     GstBuffer* b = egoBuffer(i / 10.0, 0, i, 10);
     if (i == 3) {  // before the first commit
-      PpdEvent e = makeEvent(1, "sudden-acceleration", 0.1, 0.3, TRUE);
+      PpdEvent e = ppdEvent(1, "sudden-acceleration", 0.1, 0.3, TRUE);
       ppd_event_meta_add_event(ppd_buffer_add_event_meta(b), &e);
     }
     ASSERT_EQ(gst_harness_push(h, b), GST_FLOW_OK);

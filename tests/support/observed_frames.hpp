@@ -27,6 +27,20 @@ inline GstBuffer* egoBuffer(double t, double x, double z, double speed) {
   return b;
 }
 
+// An event as ppdevents puts it in a PpdEventMeta, from `start` to `end` s.
+inline PpdEvent ppdEvent(guint64 id, const char* type, double start, double end, gboolean complete) {
+  PpdEvent e;
+  ppd_event_init(&e);
+  e.id = id;
+  ppd_event_set_event_type_name(&e, type);
+  e.complete = complete;
+  e.start_running_time = e.start_stream_time = GstClockTime(start * GST_SECOND);
+  e.end_running_time = e.end_stream_time = GstClockTime(end * GST_SECOND);
+  e.confidence = 0.8;
+  e.mean_speed = 10;
+  return e;
+}
+
 // One observed frame: its ego motion and its confirmed tracks (with their
 // boxes' size and whether a detection was matched, when the observation
 // has them).

@@ -13,6 +13,7 @@
 #include <sys/stat.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <string>
 #include <thread>
@@ -104,6 +105,12 @@ class PostgresServer {
     }
     return true;
   }
+  // The server stops answering without closing anything (a machine that
+  // hangs, a network gone silent): the postmaster and every process of
+  // its (SIGSTOP); its kernel still accepts connections and data, so a
+  // client waits for answers that do not come. thaw() lets it go on.
+  void freeze() { signalAll(SIGSTOP); }
+  void thaw() { signalAll(SIGCONT); }
   // A fast shutdown: the clients' connections are cut, as when the
   // server's machine goes down cleanly.
   void stop() {
@@ -113,6 +120,27 @@ class PostgresServer {
   }
 
  private:
+  // The postmaster and its children (the backends, checkpointer, ...).
+  void signalAll(int sig) {
+    if (child_.pid <= 0) return;
+    kill(child_.pid, sig);
+    std::error_code ec;  // processes come and go while this reads /proc
+    for (auto it = std::filesystem::directory_iterator("/proc", ec); !ec && it != std::filesystem::directory_iterator();
+         it.increment(ec)) {
+      const std::filesystem::directory_entry& entry = *it;
+      const std::string name = entry.path().filename().string();
+      if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+      // /proc/PID/stat: "pid (comm) state ppid ..."; comm may hold spaces.
+      const std::string stat = readFile(entry.path() / "stat");
+      const std::size_t close = stat.rfind(')');
+      if (close == std::string::npos) continue;
+      int ppid = 0;
+      char state = 0;
+      if (std::sscanf(stat.c_str() + close + 1, " %c %d", &state, &ppid) == 2 && ppid == child_.pid)
+        kill(pid_t(std::stoi(name)), sig);
+    }
+  }
+
   static std::vector<std::string> asServerUser(std::vector<std::string> argv) {
     if (geteuid() != 0) return argv;
     std::vector<std::string> out = {"/usr/bin/setpriv", "--reuid=postgres", "--regid=postgres", "--clear-groups", "--"};
