@@ -8,12 +8,17 @@
 
 #include <libpq-fe.h>
 
+#include <poll.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
+#include <chrono>
 #include <cstring>
 #include <map>
 #include <string>
 #include <utility>
+#include <vector>
 
 namespace ppd::diary {
 
@@ -338,7 +343,7 @@ class PostgresBackend : public DiaryBackend {
     ~Transaction() {
       if (b_.in_transaction_) {
         b_.in_transaction_ = false;
-        if (PQstatus(b_.conn_) == CONNECTION_OK) PQclear(PQexec(b_.conn_, "ROLLBACK"));
+        if (b_.connected()) PQclear(PQexec(b_.conn_, "ROLLBACK"));
       }
     }
     void commit() {
@@ -352,6 +357,15 @@ class PostgresBackend : public DiaryBackend {
 
   // The session's settings, on each new connection.
   void setUpSession() const;
+  // Whether the connection may be used: libpq's status, and not given up
+  // on for an answer that did not come.
+  bool connected() const { return !lost_ && PQstatus(conn_) == CONNECTION_OK; }
+  // PQexecParams, but the answer is waited for kAnswerTimeoutMs at most: a
+  // server that stops answering while its machine still acknowledges TCP
+  // (a hung or frozen server) never trips tcp_user_timeout, and a blocking
+  // call would wait for it for ever. Past it the connection is given up
+  // (lost_) and null returned; the next statement reconnects.
+  PGresult* execWithin(const std::string& sql, const std::vector<const char*>& values, int n) const;
   // A new connection in place of a lost one; throws Io when the server is
   // still away.
   void reconnect(const std::string& doing) const;
@@ -372,7 +386,11 @@ class PostgresBackend : public DiaryBackend {
   Diary::Mode mode_;
   PGconn* conn_ = nullptr;
   mutable bool in_transaction_ = false;
+  mutable bool lost_ = false;
 };
+
+// As tcp_user_timeout's default below: a statement waits this long for its answer.
+constexpr int kAnswerTimeoutMs = 10000;
 
 std::unique_ptr<DiaryBackend> openPostgres(const std::string& uri, Diary::Mode mode) {
   return std::make_unique<PostgresBackend>(uri, mode);
@@ -431,6 +449,7 @@ void PostgresBackend::setUpSession() const {
 
 void PostgresBackend::reconnect(const std::string& doing) const {
   PQreset(conn_);
+  lost_ = false;
   if (PQstatus(conn_) != CONNECTION_OK)
     throw DiaryError(DiaryError::Kind::Io,
                      name_ + ": " + doing + ": the server cannot be reached: " + trimmed(PQerrorMessage(conn_)));
@@ -439,23 +458,62 @@ void PostgresBackend::reconnect(const std::string& doing) const {
 
 void PostgresBackend::fail(PGresult* r, const std::string& doing) const {
   const char* state = r ? PQresultErrorField(r, PG_DIAG_SQLSTATE) : nullptr;
-  const DiaryError::Kind kind = kindOf(state, PQstatus(conn_) != CONNECTION_OK);
-  const std::string msg = trimmed(r ? PQresultErrorMessage(r) : PQerrorMessage(conn_));
+  const DiaryError::Kind kind = kindOf(state, !connected());
+  const std::string msg = !r && lost_ ? "the server did not answer within " + std::to_string(kAnswerTimeoutMs / 1000) + " s"
+                                      : trimmed(r ? PQresultErrorMessage(r) : PQerrorMessage(conn_));
   PQclear(r);
   throw DiaryError(kind, name_ + ": " + doing + ": " + msg);
+}
+
+PGresult* PostgresBackend::execWithin(const std::string& sql, const std::vector<const char*>& values, int n) const {
+  if (!PQsendQueryParams(conn_, sql.c_str(), n, nullptr, values.data(), nullptr, nullptr, 0)) return nullptr;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(kAnswerTimeoutMs);
+  // Until the socket is ready for `events`; false once the deadline passed.
+  auto wait = [&](short events) {
+    for (;;) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) return false;
+      pollfd pfd{PQsocket(conn_), events, 0};
+      const int ready = poll(&pfd, 1, int(left.count()));
+      if (ready > 0) return true;
+      if (ready < 0 && errno != EINTR) return true;  // libpq's next call reports the socket's trouble
+    }
+  };
+  auto give_up = [&](PGresult* partial) -> PGresult* {
+    PQclear(partial);
+    lost_ = true;
+    return nullptr;
+  };
+  int flushed;
+  while ((flushed = PQflush(conn_)) == 1) {
+    if (!wait(POLLOUT | POLLIN)) return give_up(nullptr);
+    if (!PQconsumeInput(conn_)) break;
+  }
+  PGresult* last = nullptr;  // one statement: one result, then none
+  for (;;) {
+    while (PQisBusy(conn_)) {
+      if (!wait(POLLIN)) return give_up(last);
+      if (!PQconsumeInput(conn_)) break;  // the connection broke: PQgetResult says how
+    }
+    PGresult* r = PQgetResult(conn_);
+    if (!r) return last;
+    PQclear(last);
+    last = r;
+  }
 }
 
 Result PostgresBackend::run(const std::string& sql, const Params& params, const std::string& doing) const {
   const std::vector<const char*> values = params.pointers();
   for (int attempt = 0;; attempt++) {
-    if (PQstatus(conn_) != CONNECTION_OK) {
+    if (!connected()) {
       if (in_transaction_) fail(nullptr, doing);  // what the transaction did is gone with it
       reconnect(doing);
     }
-    PGresult* r = PQexecParams(conn_, sql.c_str(), params.size(), nullptr, values.data(), nullptr, nullptr, 0);
+    PGresult* r = execWithin(sql, values, int(params.size()));
+    if (!r && lost_) fail(nullptr, doing);  // no answer: not tried again now (it may yet be done)
     const ExecStatusType status = PQresultStatus(r);
     if (status == PGRES_COMMAND_OK || status == PGRES_TUPLES_OK) return Result(r);
-    if (attempt == 0 && !in_transaction_ && PQstatus(conn_) != CONNECTION_OK) {
+    if (attempt == 0 && !in_transaction_ && !connected()) {
       PQclear(r);
       continue;
     }

@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -404,6 +406,40 @@ TEST_F(PostgresDiary, AServerStoppedBetweenCommitsLosesNothing) {
   EXPECT_EQ(d.droppedSamples(), 0u);
   // A reader opened before the outage reads again after it.
   EXPECT_EQ(d.summary().events, 2);
+}
+
+// A server that stops answering without closing the connection (its
+// processes frozen, its kernel still acknowledging): a write fails as Io
+// once the answer is 10 s late instead of waiting for ever, and the first
+// write after the server answers again reconnects and goes in.
+TEST_F(PostgresDiary, AServerThatStopsAnsweringFailsAWriteIn10sAndLosesNothing) {
+  const std::string uri = server_->freshDatabase("frozen");
+  Diary d(uri);
+  DriveInfo info;
+  info.start_wall_ns = kStart;
+  const int64_t drive = d.beginDrive(info);
+  for (int i = 0; i < 10; i++) d.addSample(drive, {i * 0.5, 0, i * 5.0, 0, 10, i * 5.0, 0});
+  d.commit();
+  server_->freeze();
+  for (int i = 10; i < 20; i++) d.addSample(drive, {i * 0.5, 0, i * 5.0, 0, 10, i * 5.0, 0});
+  const auto before = std::chrono::steady_clock::now();
+  try {
+    d.commit();
+    ADD_FAILURE() << "a commit succeeded with the server frozen";
+  } catch (const DiaryError& e) {
+    EXPECT_EQ(e.kind(), DiaryError::Kind::Io) << e.what();
+    EXPECT_NE(std::string(e.what()).find("did not answer"), std::string::npos) << e.what();
+  }
+  const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - before).count();
+  server_->thaw();
+  std::printf("a commit to a frozen server failed after %.2f s\n", waited);
+  EXPECT_GE(waited, 9.5);
+  EXPECT_LT(waited, 15.0);
+  EXPECT_EQ(d.pendingSamples(), 10u);
+  d.commit();
+  d.putEvent(makeEvent(drive, 1, "overtake", 1, 3, 10, 0, 10));
+  ASSERT_EQ(d.trajectory(drive).size(), 20u);
+  EXPECT_EQ(d.events().size(), 1u);
 }
 
 // A database that is not a diary of this program's version is left alone;
