@@ -267,6 +267,21 @@ std::map<std::string, std::string> answers(const Diary& d, bool with_updates = t
   return out;
 }
 
+// Samples `from` to `to` (exclusive) of a drive at 10 m/s, one every 0.5 s, buffered.
+void addSamples(Diary& d, int64_t drive, int from, int to) {
+  for (int i = from; i < to; i++) d.addSample(drive, {i * 0.5, 0, i * 5.0, 0, 10, i * 5.0, 0});
+}
+
+// A new drive with its first 10 samples committed.
+int64_t committedDrive(Diary& d) {
+  DriveInfo info;
+  info.start_wall_ns = kStart;
+  const int64_t drive = d.beginDrive(info);
+  addSamples(d, drive, 0, 10);
+  d.commit();
+  return drive;
+}
+
 class PostgresDiary : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -366,15 +381,11 @@ TEST_F(PostgresDiary, WritersAtOnceGetDistinctDrivesAndKeepEveryRow) {
 TEST_F(PostgresDiary, AServerStoppedBetweenCommitsLosesNothing) {
   const std::string uri = server_->freshDatabase("outage");
   Diary d(uri);
-  DriveInfo info;
-  info.start_wall_ns = kStart;
-  const int64_t drive = d.beginDrive(info);
-  for (int i = 0; i < 10; i++) d.addSample(drive, {i * 0.5, 0, i * 5.0, 0, 10, i * 5.0, 0});
-  d.commit();
+  const int64_t drive = committedDrive(d);
   d.putEvent(makeEvent(drive, 1, "overtake", 1, 3, 10, 0, 10));
 
   server_->stop();
-  for (int i = 10; i < 20; i++) d.addSample(drive, {i * 0.5, 0, i * 5.0, 0, 10, i * 5.0, 0});
+  addSamples(d, drive, 10, 20);
   try {
     d.commit();
     ADD_FAILURE() << "a commit succeeded with the server down";
@@ -390,7 +401,7 @@ TEST_F(PostgresDiary, AServerStoppedBetweenCommitsLosesNothing) {
   } catch (const DiaryError& e) {
     EXPECT_EQ(e.kind(), DiaryError::Kind::Io) << e.what();  // not Other: the sink keeps it to retry
   }
-  for (int i = 20; i < 25; i++) d.addSample(drive, {i * 0.5, 0, i * 5.0, 0, 10, i * 5.0, 0});
+  addSamples(d, drive, 20, 25);
   EXPECT_THROW(d.commit(), DiaryError);
   EXPECT_EQ(d.pendingSamples(), 15u);
 
@@ -415,13 +426,9 @@ TEST_F(PostgresDiary, AServerStoppedBetweenCommitsLosesNothing) {
 TEST_F(PostgresDiary, AServerThatStopsAnsweringFailsAWriteIn10sAndLosesNothing) {
   const std::string uri = server_->freshDatabase("frozen");
   Diary d(uri);
-  DriveInfo info;
-  info.start_wall_ns = kStart;
-  const int64_t drive = d.beginDrive(info);
-  for (int i = 0; i < 10; i++) d.addSample(drive, {i * 0.5, 0, i * 5.0, 0, 10, i * 5.0, 0});
-  d.commit();
+  const int64_t drive = committedDrive(d);
   server_->freeze();
-  for (int i = 10; i < 20; i++) d.addSample(drive, {i * 0.5, 0, i * 5.0, 0, 10, i * 5.0, 0});
+  addSamples(d, drive, 10, 20);
   const auto before = std::chrono::steady_clock::now();
   try {
     d.commit();
