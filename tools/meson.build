@@ -114,5 +114,5 @@ if mosquitto_dep.found()
   executable('ppd-bench-fleet', 'ppd-bench-fleet.cpp',
     cpp_args : ['-DPPD_SCENARIO_SOURCE_DIR="' + meson.project_source_root() / 'scenarios' + '"'],
     include_directories : include_directories('../tests/support'),
-    dependencies : [gst_dep, gstapp_dep, ppdmeta_dep, libppd_dep, mosquitto_dep, glib_dep])
+    dependencies : [gst_dep, gstapp_dep, ppdmeta_dep, libppd_dep, libppd_diary_dep, mosquitto_dep, glib_dep])
 endif

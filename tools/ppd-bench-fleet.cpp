@@ -6,7 +6,11 @@
 // cars recognise real events without rendering video. A real mosquitto
 // (Debian's) on a free port; a fleet server's persistent subscriber.
 //
-//   ppd-bench-fleet [--cars 4] [--outage 20] [--outage-at 25]
+//   ppd-bench-fleet [--cars 4] [--outage 20] [--outage-at 25] [--diary LOCATION]
+//
+// With --diary (an SQLite file or a postgresql:// URI) each car ends in
+// `ppddiarysink vehicle=car-N` into that one diary instead of fakesink,
+// and the events each car's drive has there are counted too.
 //
 // Prints per car: events recognised, events received (once each by seq),
 // whether they came in order, repeats (QoS 1 after a reconnection), and the
@@ -15,6 +19,7 @@
 #include "mqtt_broker.hpp"
 #include "observed_frames.hpp"
 
+#include "ppd/diary/diary.hpp"
 #include "ppd/json.hpp"
 
 #include <gst/app/gstappsrc.h>
@@ -70,11 +75,13 @@ GstPadProbeReturn onFrame(GstPad*, GstPadProbeInfo*, gpointer data) {
 }
 
 // One car's drive, frames pushed at the times they were recorded.
-void drive(Car& car, int port) {
+void drive(Car& car, int port, const std::string& diary) {
+  const std::string last = diary.empty() ? "fakesink name=sink sync=false"
+                                         : "ppddiarysink name=sink vehicle=" + car.name + " location=" + diary;
   const std::string launch = "appsrc name=src is-live=true format=time "
                              "caps=video/x-raw,format=GRAY8,width=16,height=16,framerate=10/1 ! ppdevents ! "
                              "ppdmqtt host=127.0.0.1 port=" + std::to_string(port) + " vehicle=" + car.name +
-                             " flush-timeout=60000 ! fakesink name=sink sync=false";
+                             " flush-timeout=60000 ! " + last;
   GError* err = nullptr;
   GstElement* p = gst_parse_launch(launch.c_str(), &err);
   if (!p) {
@@ -126,12 +133,14 @@ std::vector<ev::FrameObs> driveOf(int car) {
 int main(int argc, char** argv) {
   int cars = 4;
   double outage = 20, outage_at = 25;
+  std::string diary;
   for (int i = 1; i < argc; i++) {
     if (i + 1 < argc && !std::strcmp(argv[i], "--cars")) cars = std::atoi(argv[++i]);
     else if (i + 1 < argc && !std::strcmp(argv[i], "--outage")) outage = std::atof(argv[++i]);
     else if (i + 1 < argc && !std::strcmp(argv[i], "--outage-at")) outage_at = std::atof(argv[++i]);
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--diary")) diary = argv[++i];
     else {
-      std::fprintf(stderr, "usage: ppd-bench-fleet [--cars 4] [--outage 20] [--outage-at 25]\n");
+      std::fprintf(stderr, "usage: ppd-bench-fleet [--cars 4] [--outage 20] [--outage-at 25] [--diary LOCATION]\n");
       return 2;
     }
   }
@@ -154,7 +163,7 @@ int main(int argc, char** argv) {
               fleet[0]->frames.back().t, outage_at, outage);
   std::fflush(stdout);
   std::vector<std::thread> threads;
-  for (auto& car : fleet) threads.emplace_back(drive, std::ref(*car), broker.port());
+  for (auto& car : fleet) threads.emplace_back(drive, std::ref(*car), broker.port(), diary);
   std::this_thread::sleep_for(std::chrono::milliseconds(std::llround(outage_at * 1000)));
   broker.stop();
   const Clock::time_point down = Clock::now();
@@ -174,9 +183,17 @@ int main(int argc, char** argv) {
     const std::size_t a = r.topic.find('/'), b = r.topic.rfind('/');
     if (r.topic.substr(b + 1) == "events") events[r.topic.substr(a + 1, b - a - 1)].push_back(Json::parse(r.payload));
   }
-  std::printf("%-8s %10s %13s %9s %8s %8s %12s\n", "car", "recognised", "in the outage", "received", "in order",
-              "repeats", "max gap s");
-  bool all = back;
+  std::unique_ptr<diary::Diary> written;
+  if (!diary.empty()) {
+    try {
+      written = std::make_unique<diary::Diary>(diary, diary::Diary::Mode::ReadOnly);
+    } catch (const diary::DiaryError& e) {
+      std::fprintf(stderr, "ppd-bench-fleet: %s\n", e.what());
+    }
+  }
+  std::printf("%-8s %10s %13s %9s %8s %8s %12s%s\n", "car", "recognised", "in the outage", "received", "in order",
+              "repeats", "max gap s", diary.empty() ? "" : "  in the diary");
+  bool all = back && (diary.empty() || written);
   for (auto& car : fleet) {
     std::set<double> seqs;
     bool ordered = true;
@@ -197,8 +214,18 @@ int main(int argc, char** argv) {
     all = all && complete && ordered && !car->error && car->max_gap_s <= 0.5;
     int in_outage = 0;
     for (const Clock::time_point& t : car->recognised_at) in_outage += t >= down && t <= up;
-    std::printf("%-8s %10zu %13d %9zu %8s %8d %12.3f%s\n", car->name.c_str(), car->recognised.size(), in_outage,
-                got.size(), ordered ? "yes" : "NO", repeats, car->max_gap_s, car->error ? "  (pipeline error)" : "");
+    std::string stored;
+    if (written) {
+      diary::EventFilter f;
+      f.vehicle = car->name;
+      std::set<guint64> ids;
+      for (const diary::Event& e : written->events(f)) ids.insert(e.event_id);
+      all = all && ids == car->recognised;
+      stored = "  " + std::to_string(ids.size()) + (ids == car->recognised ? "" : " (NOT the recognised)");
+    }
+    std::printf("%-8s %10zu %13d %9zu %8s %8d %12.3f%s%s\n", car->name.c_str(), car->recognised.size(), in_outage,
+                got.size(), ordered ? "yes" : "NO", repeats, car->max_gap_s, stored.c_str(),
+                car->error ? "  (pipeline error)" : "");
   }
   std::printf("%s\n", all ? "every event delivered, in order, no frame held back over 0.5 s"
                           : "NOT every event delivered in order without holding the stream");
