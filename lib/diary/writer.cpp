@@ -76,7 +76,7 @@ void DiaryWriter::addClip(uint64_t event_id, const Clip& clip) {
   if (given_up_) return;
   queue_.clips.push_back({event_id, clip});
   queued_++;
-  bound(queue_);  // counted; a clip's loss is told when the drive ends
+  bound(queue_);  // only clips can have grown: counted, told when the drive ends
   work_ = true;
   wake_.notify_one();
 }
