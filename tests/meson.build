@@ -45,6 +45,7 @@ unit_tests = {
   'lib-inpainting' : [files('lib/test_inpainting.cpp'), [libppd_dep, gtest_dep]],
   'lib-events' : [files('lib/test_events.cpp'), [libppd_dep, gtest_dep]],
   'lib-diary' : [files('lib/test_diary.cpp'), [libppd_diary_dep, gtest_dep]],
+  'lib-diary-writer' : [files('lib/test_diary_writer.cpp'), [libppd_diary_dep, gtest_dep]],
   'lib-overlay' : [files('lib/test_overlay.cpp'), [libppd_dep, gtest_dep]],
   'tool-eval-real' : [files('tools/test_eval_real.cpp'), [libppd_dep, gtest_dep]],
 }
@@ -86,6 +87,12 @@ if mosquitto_dep.found()
   # ppdmqtt against a real broker (Debian's mosquitto, started by the test).
   gst_tests += {'element-mqtt' : files('elements/test_mqtt.cpp')}
   gst_test_deps += mosquitto_dep
+  if libpq_dep.found()
+    # Issue 28's acceptance: four rendered drives into one PostgreSQL and one
+    # broker, each stopped for 20 s mid-drive.
+    gst_tests += {'element-fleet' : files('elements/test_fleet.cpp')}
+    gst_test_deps += libpq_dep
+  endif
 endif
 
 foreach name, src : gst_tests

@@ -26,6 +26,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <sys/wait.h>
@@ -42,18 +43,6 @@ constexpr GstClockTime kWall = 1765000000ULL * GST_SECOND;  // reference clock a
 std::string scenario(const std::string& name) { return sourceRoot() + "/scenarios/" + name + ".json"; }
 
 
-PpdEvent makeEvent(guint64 id, const char* type, double start, double end, gboolean complete) {
-  PpdEvent e;
-  ppd_event_init(&e);
-  e.id = id;
-  ppd_event_set_event_type_name(&e, type);
-  e.complete = complete;
-  e.start_running_time = e.start_stream_time = GstClockTime(start * GST_SECOND);
-  e.end_running_time = e.end_stream_time = GstClockTime(end * GST_SECOND);
-  e.confidence = 0.8;
-  e.mean_speed = 10;
-  return e;
-}
 
 // Collects the ppd-event messages a pipeline posts, from its streaming threads.
 GstBusSyncReply collectEvents(GstBus*, GstMessage* m, gpointer data) {
@@ -137,7 +126,7 @@ TEST(PpdDiarySink, StoresTheDriveTrajectoryEventsActorsAndClips) {
       ppd_tracks_meta_add_track(tm, &tr);
     }
     if (i == 80 || i == 120) {  // an overtake, growing, then complete
-      PpdEvent e = makeEvent(1, "overtake", 5, i == 80 ? 8 : 10, i == 120);
+      PpdEvent e = ppdEvent(1, "overtake", 5, i == 80 ? 8 : 10, i == 120);
       ppd_event_add_actor(&e, 42);
       ppd_event_meta_add_event(ppd_buffer_add_event_meta(b), &e);
     }
@@ -153,11 +142,12 @@ TEST(PpdDiarySink, StoresTheDriveTrajectoryEventsActorsAndClips) {
                                       G_TYPE_UINT64, guint64(30 * GST_SECOND), "cause", G_TYPE_STRING, "none",
                                       "mean-speed", G_TYPE_DOUBLE, 0.0, "start-z", G_TYPE_DOUBLE, 200.0, NULL);
   gst_harness_push_event(h, gst_event_new_custom(GST_EVENT_CUSTOM_DOWNSTREAM, s));
+  // EOS returns once the diary has the drive: its id is known by then.
+  gst_harness_push_event(h, gst_event_new_eos());
   gint64 drive_id = 0;
   g_object_get(sink, "drive-id", &drive_id, NULL);
   gst_object_unref(sink);
   EXPECT_GT(drive_id, 0);
-  gst_harness_push_event(h, gst_event_new_eos());
   gst_harness_teardown(h);
 
   diary::Diary d(path, diary::Diary::Mode::ReadOnly);
@@ -181,7 +171,10 @@ TEST(PpdDiarySink, StoresTheDriveTrajectoryEventsActorsAndClips) {
   ASSERT_EQ(events.size(), 2u);
   EXPECT_EQ(events[0].type, "overtake");
   EXPECT_TRUE(events[0].complete);
-  EXPECT_EQ(events[0].updates, 2);
+  // Written growing, then complete; or once, complete, when the update
+  // came while the first version still waited for the diary's thread.
+  EXPECT_GE(events[0].updates, 1);
+  EXPECT_LE(events[0].updates, 2);
   EXPECT_EQ(events[0].end_running_ns, int64_t(10 * GST_SECOND));
   EXPECT_EQ(events[0].start_wall_ns, int64_t(kWall + 5 * GST_SECOND));
   EXPECT_EQ(events[0].actors, std::vector<uint64_t>{42});
@@ -238,6 +231,25 @@ TEST(PpdDiarySink, EachRunIsANewDriveAndTheSystemClockStandsInForAReference) {
   EXPECT_EQ(d.drives()[1].info.wall_clock, "system");
   EXPECT_GE(d.drives()[1].info.start_wall_ns, before);
   EXPECT_LE(d.drives()[1].info.start_wall_ns, g_get_real_time() * 1000);
+}
+
+TEST(PpdDiarySink, TheDriveCarriesItsVehicleAndDriverAndTheCarDefaultsToTheHostName) {
+  const std::string path = tempPath("fleet.db");
+  for (const std::string& props : {std::string(" vehicle=van-7 driver=Ann"), std::string()}) {
+    GstHarness* h = gst_harness_new_parse(("ppddiarysink location=" + path + props).c_str());
+    gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=16,height=16,framerate=10/1");
+    for (int i = 0; i < 10; i++) ASSERT_EQ(gst_harness_push(h, egoBuffer(i / 10.0, 0, i, 10)), GST_FLOW_OK);
+    gst_harness_push_event(h, gst_event_new_eos());
+    gst_harness_teardown(h);
+  }
+  diary::Diary d(path, diary::Diary::Mode::ReadOnly);
+  const std::vector<diary::Drive> drives = d.drives();
+  ASSERT_EQ(drives.size(), 2u);
+  EXPECT_EQ(drives[0].info.vehicle, std::optional<std::string>("van-7"));
+  EXPECT_EQ(drives[0].info.driver, std::optional<std::string>("Ann"));
+  // Neither set: the car is the host's, as ppdmqtt names it; no driver.
+  EXPECT_EQ(drives[1].info.vehicle, std::optional<std::string>(g_get_host_name()));
+  EXPECT_EQ(drives[1].info.driver, std::nullopt);
 }
 
 TEST(PpdDiarySink, TheSourceUriComesFromUpstream) {
@@ -313,7 +325,7 @@ TEST(PpdDiarySink, ADiaryLockedAtStartIsOpenedLaterWithTheDriveAndItsEvents) {
   for (int i = 0; i <= 100; i++) {  // 10 s at 10 m/s
     GstBuffer* b = egoBuffer(i / 10.0, 0, i, 10);
     if (i == 3) {  // before the first commit
-      PpdEvent e = makeEvent(1, "sudden-acceleration", 0.1, 0.3, TRUE);
+      PpdEvent e = ppdEvent(1, "sudden-acceleration", 0.1, 0.3, TRUE);
       ppd_event_meta_add_event(ppd_buffer_add_event_meta(b), &e);
     }
     ASSERT_EQ(gst_harness_push(h, b), GST_FLOW_OK);
