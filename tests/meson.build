@@ -72,7 +72,13 @@ if mosquitto_dep.found()
 endif
 if libpq_dep.found()
   # The diary on a real PostgreSQL server (Debian's postgresql, started by the test).
-  unit_tests += {'lib-diary-postgres' : [files('lib/test_diary_postgres.cpp'), [libppd_diary_dep, glib_dep, gtest_dep]]}
+  # Also ppd-diary's commands and the viewer's API on both backends.
+  test('lib-diary-postgres',
+    executable('test-lib-diary-postgres', 'lib/test_diary_postgres.cpp', '../tools/serve/api.cpp',
+      '../tools/serve/clip_files.cpp', '../tools/serve/access.cpp', '../tools/serve/http_range.cpp',
+      include_directories : include_directories('../tools', 'support'),
+      dependencies : [libppd_diary_dep, glib_dep, gtest_dep]),
+    env : test_env, protocol : 'gtest', timeout : 300, depends : [ppd_diary_exe])
 endif
 
 foreach name, t : unit_tests

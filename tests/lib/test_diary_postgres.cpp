@@ -6,6 +6,8 @@
 #include "diary_samples.hpp"
 #include "postgres_server.hpp"
 #include "ppd/diary/diary.hpp"
+#include "serve/api.hpp"
+#include "serve/clip_files.hpp"
 
 #include <gtest/gtest.h>
 
@@ -15,6 +17,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <regex>
 #include <set>
 #include <sstream>
 #include <string>
@@ -489,6 +492,70 @@ TEST_F(PostgresDiary, RefusesWhatIsNotItsDiaryAndNamesNoPassword) {
 // A car back at the depot: its SQLite diary imported into the fleet's.
 // Everything a reader sees is the car's; a second import, and one that
 // completes an import cut short, change nothing.
+// What `ppd-diary` prints for `args` (the diary's location after the command's name).
+std::string ppdDiary(const std::string& tool, const std::vector<std::string>& args, const std::string& location) {
+  std::string cmd = "'" + tool + "' " + args[0] + " '" + location + "'";
+  for (std::size_t i = 1; i < args.size(); i++) cmd += " '" + args[i] + "'";
+  cmd += " 2>&1";
+  std::string out;
+  if (FILE* p = popen(cmd.c_str(), "r")) {
+    char buf[4096];
+    for (std::size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
+    out += "exit " + std::to_string(pclose(p));
+  }
+  return out;
+}
+
+// The readers themselves, not only the library under them: `ppd-diary
+// list/search/summary/export` and the viewer's API give the same text on a
+// PostgreSQL diary as on the SQLite diary of the same drives.
+TEST_F(PostgresDiary, PpdDiaryAndTheViewerAnswerAsOnSqlite) {
+  const char* tool = std::getenv("PPD_DIARY");
+  if (!tool || !fs::exists(tool)) GTEST_SKIP() << "PPD_DIARY names no ppd-diary to run (meson test sets it)";
+  const std::string uri = server_->freshDatabase("reader_answers");
+  const std::string path = freshSqlitePath();
+  {
+    Diary pg(uri);
+    Diary sqlite(path);
+    writeDrives(pg);
+    writeDrives(sqlite);
+  }
+  const std::vector<std::vector<std::string>> commands = {
+      {"list"}, {"list", "--drive", "2"}, {"search"}, {"search", "--type", "overtake"},
+      {"search", "--vehicle", "van-7"}, {"search", "--min-speed", "20"}, {"search", "--near", "3,17.5", "--radius", "1"},
+      {"summary"}, {"summary", "--drive", "1"}, {"export", "--format", "json"}, {"export", "--format", "csv"},
+      {"export", "--format", "geojson"}};
+  for (const auto& c : commands) {
+    std::string name;
+    for (const auto& a : c) name += a + " ";
+    const std::string want = ppdDiary(tool, c, path), got = ppdDiary(tool, c, uri);
+    EXPECT_EQ(got, want) << name;
+    EXPECT_NE(want.rfind("exit 0"), std::string::npos) << name << want;
+    EXPECT_GT(want.size(), 40u) << name << want;  // an answer, not an empty table
+  }
+  const Diary pg(uri, Diary::Mode::ReadOnly);
+  const Diary sqlite(path, Diary::Mode::ReadOnly);
+  const serve::ClipFolder clips("");
+  const serve::DiaryApi pg_api(pg, clips, "/nowhere"), sqlite_api(sqlite, clips, "/nowhere");
+  const std::vector<std::pair<std::string, serve::QueryParams>> requests = {
+      {"/drives", {}}, {"/events", {}}, {"/events", {{"type", "overtake"}}}, {"/events", {{"vehicle", "van-7"}}},
+      {"/events", {{"q", "over"}}}, {"/summary", {}}, {"/summary", {{"drive", "1"}}}, {"/marks", {}},
+      {"/drives/1", {}}, {"/drives/1/trajectory", {}}, {"/drives/2/trajectory", {}}, {"/drives/1/events/1", {}}};
+  // A mark's own id is its backend's: PostgreSQL's sequence never gives a
+  // removed or replaced mark's id again, SQLite does. The viewer only hands
+  // it back to remove the mark.
+  const std::regex mark_id("\\{\"id\":[0-9]+,");
+  for (const auto& [route, query] : requests) {
+    std::string want = sqlite_api.get(route, query), got = pg_api.get(route, query);
+    if (route == "/marks") {
+      want = std::regex_replace(want, mark_id, "{");
+      got = std::regex_replace(got, mark_id, "{");
+    }
+    EXPECT_EQ(got, want) << route;
+    EXPECT_GT(want.size(), 10u) << route << want;
+  }
+}
+
 TEST_F(PostgresDiary, ImportingACarsDiaryTwiceGivesTheRowsOfOnce) {
   const std::string path = freshSqlitePath();
   {
