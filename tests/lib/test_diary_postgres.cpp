@@ -17,7 +17,6 @@
 #include <filesystem>
 #include <map>
 #include <memory>
-#include <regex>
 #include <set>
 #include <sstream>
 #include <string>
@@ -544,12 +543,20 @@ TEST_F(PostgresDiary, PpdDiaryAndTheViewerAnswerAsOnSqlite) {
   // A mark's own id is its backend's: PostgreSQL's sequence never gives a
   // removed or replaced mark's id again, SQLite does. The viewer only hands
   // it back to remove the mark.
-  const std::regex mark_id("\\{\"id\":[0-9]+,");
+  const auto withoutMarkIds = [](std::string text) {
+    const std::string key = "{\"id\":";
+    for (std::size_t at = text.find(key); at != std::string::npos; at = text.find(key, at + 1)) {
+      const std::size_t comma = text.find(',', at);
+      if (comma == std::string::npos) break;
+      text.erase(at + 1, comma - at);
+    }
+    return text;
+  };
   for (const auto& [route, query] : requests) {
     std::string want = sqlite_api.get(route, query), got = pg_api.get(route, query);
     if (route == "/marks") {
-      want = std::regex_replace(want, mark_id, "{");
-      got = std::regex_replace(got, mark_id, "{");
+      want = withoutMarkIds(want);
+      got = withoutMarkIds(got);
     }
     EXPECT_EQ(got, want) << route;
     EXPECT_GT(want.size(), 10u) << route << want;
