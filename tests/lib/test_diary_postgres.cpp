@@ -296,6 +296,16 @@ class PostgresDiary : public ::testing::Test {
     if (!why.empty()) GTEST_SKIP() << "no PostgreSQL server to test against: " << why;
     ASSERT_TRUE(server_->started()) << server_->log();
   }
+  // The same drives written into a fresh PostgreSQL database and a fresh
+  // SQLite file: their locations.
+  static std::pair<std::string, std::string> sameDrivesInBoth(const std::string& database) {
+    const std::string uri = server_->freshDatabase(database), path = freshSqlitePath();
+    Diary pg(uri);
+    Diary sqlite(path);
+    writeDrives(pg);
+    writeDrives(sqlite);
+    return {uri, path};
+  }
   static std::unique_ptr<test::PostgresServer> server_;
 };
 std::unique_ptr<test::PostgresServer> PostgresDiary::server_;
@@ -303,14 +313,7 @@ std::unique_ptr<test::PostgresServer> PostgresDiary::server_;
 }  // namespace
 
 TEST_F(PostgresDiary, TheSameWritesGiveTheSameAnswersAsSqlite) {
-  const std::string uri = server_->freshDatabase("same_answers");
-  const std::string path = freshSqlitePath();
-  {
-    Diary pg(uri);
-    Diary sqlite(path);
-    writeDrives(pg);
-    writeDrives(sqlite);
-  }
+  const auto [uri, path] = sameDrivesInBoth("same_answers");
   const Diary pg(uri, Diary::Mode::ReadOnly);
   const Diary sqlite(path, Diary::Mode::ReadOnly);
   const auto want = answers(sqlite), got = answers(pg);
@@ -511,14 +514,7 @@ std::string ppdDiary(const std::string& tool, const std::vector<std::string>& ar
 TEST_F(PostgresDiary, PpdDiaryAndTheViewerAnswerAsOnSqlite) {
   const char* tool = std::getenv("PPD_DIARY");
   if (!tool || !fs::exists(tool)) GTEST_SKIP() << "PPD_DIARY names no ppd-diary to run (meson test sets it)";
-  const std::string uri = server_->freshDatabase("reader_answers");
-  const std::string path = freshSqlitePath();
-  {
-    Diary pg(uri);
-    Diary sqlite(path);
-    writeDrives(pg);
-    writeDrives(sqlite);
-  }
+  const auto [uri, path] = sameDrivesInBoth("reader_answers");
   const std::vector<std::vector<std::string>> commands = {
       {"list"}, {"list", "--drive", "2"}, {"search"}, {"search", "--type", "overtake"},
       {"search", "--vehicle", "van-7"}, {"search", "--min-speed", "20"}, {"search", "--near", "3,17.5", "--radius", "1"},
