@@ -103,6 +103,10 @@ int main(int argc, char** argv) {
         configs.push_back({name, d, true});
         d.dnn.zoom = 2.5;  // the default: a second look at the horizon
         configs.push_back({std::string(name) + ", zoom 2.5", d, true});
+        if (std::string(file).find("yolox") != std::string::npos) {
+          d.dnn.fit_input = false;  // as before issue 26: the 16:9 frame padded to the square
+          configs.push_back({std::string(name) + ", zoom 2.5, square input", d, true});
+        }
       }
     std::printf("%zu frames of %s at 1280x720, one thread, CPU time, after one warm-up frame\n", bgr.size(), argv[1]);
     std::printf("%-42s %10s %10s %10s %12s\n", "configuration", "mean ms", "max ms", "first ms", "objects/frame");

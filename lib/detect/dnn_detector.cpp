@@ -129,12 +129,21 @@ void DnnDetector::makeBlob(const cv::Mat& bgr) {
     case DnnFamily::Yolox: {
       // Letterbox: scaled to fit, top-left, the rest grey 114.
       letterbox_scale_ = std::min(float(input_.width) / bgr.cols, float(input_.height) / bgr.rows);
-      letterbox_.create(input_, CV_8UC3);
+      // The canvas cut to the frame's aspect (whole cells of the coarsest
+      // stride) rather than padded to the square: a 16:9 frame fills 416x256,
+      // not 416x416, and the grey rows cost as much as the picture.
+      canvas_ = input_;
+      if (p_.fit_input) {
+        const auto cells = [](float px) { return std::max(32, int(std::ceil(px / 32.0f)) * 32); };
+        canvas_.width = std::min(input_.width, cells(bgr.cols * letterbox_scale_));
+        canvas_.height = std::min(input_.height, cells(bgr.rows * letterbox_scale_));
+      }
+      letterbox_.create(canvas_, CV_8UC3);
       letterbox_.setTo(cv::Scalar::all(114));
       const cv::Size fit(std::max(1, int(std::lround(bgr.cols * letterbox_scale_))),
                          std::max(1, int(std::lround(bgr.rows * letterbox_scale_))));
       cv::resize(bgr, letterbox_(cv::Rect(cv::Point(), fit)), fit, 0, 0, cv::INTER_LINEAR);
-      cv::dnn::blobFromImage(letterbox_, blob_, 1.0, input_, cv::Scalar(), false, false);
+      cv::dnn::blobFromImage(letterbox_, blob_, 1.0, canvas_, cv::Scalar(), false, false);
       break;
     }
     case DnnFamily::NanoDet: {
@@ -216,12 +225,12 @@ void DnnDetector::decodeFastestV2(cv::Size f, std::vector<Detection>& out) const
 }
 
 void DnnDetector::decodeYolox(cv::Size f, std::vector<Detection>& out) const {
-  // 3549 rows over strides 8, 16, 32: offsets in cells, log sizes, then
+  // Rows over strides 8, 16, 32 (3549 for the 416x416 square): offsets in cells, log sizes, then
   // objectness and class scores (already through a sigmoid).
   const cv::Mat r = rows(outs_[0]);
   int row = 0;
   for (int stride : {8, 16, 32}) {
-    const int gw = input_.width / stride, gh = input_.height / stride;
+    const int gw = canvas_.width / stride, gh = canvas_.height / stride;
     for (int gy = 0; gy < gh; gy++)
       for (int gx = 0; gx < gw; gx++, row++) {
         if (row >= r.rows) return;

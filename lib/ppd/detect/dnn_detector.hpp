@@ -31,6 +31,10 @@ struct DnnParams {
   // Magnification of the second pass over the focus region (see detect());
   // 1 or less: no second pass.
   float zoom = 2.5f;
+  // YOLOX: feed the network a canvas of the image's aspect (rounded up to
+  // 32 px) instead of the square it was trained on, padded; the same
+  // scale, 38 % fewer pixels for a 16:9 frame. false: the square.
+  bool fit_input = true;
 };
 
 // The region of a `frame`-sized image that DnnDetector::detect() searches
@@ -75,6 +79,7 @@ class DnnDetector {
   cv::Mat blob_, letterbox_;
   std::vector<Detection> tile_;
   float letterbox_scale_ = 1;  // YOLOX: input pixels per frame pixel
+  cv::Size canvas_;             // YOLOX: the blob's size (fit_input)
   StageProfile* profile_ = nullptr;
 };
 
