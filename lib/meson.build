@@ -21,6 +21,7 @@ libppd_sources = files(
   'odometry/trajectory_metrics.cpp',
   'detect/detection.cpp',
   'detect/dnn_detector.cpp',
+  'detect/detection_worker.cpp',
   'detect/ground_constraint.cpp',
   'detect/hog_detector.cpp',
   'detect/hog_features.cpp',
@@ -50,7 +51,7 @@ libppd_sources = files(
   'overlay/raster.cpp',
 )
 
-libppd_deps = [opencv_dep, eigen_dep]
+libppd_deps = [opencv_dep, eigen_dep, dependency('threads')]
 
 libppd = static_library('ppd', libppd_sources,
   include_directories : include_directories('.'),

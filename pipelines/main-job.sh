@@ -20,7 +20,8 @@
 # scored by the paper's protocol, and the diary is listed and summarised.
 #
 #   env: PPD_SCENARIOS (comma list of library scenarios), PPD_SEED (201),
-#        PPD_DETECTOR (dnn | hog; default dnn when the model is there)
+#        PPD_DETECTOR (dnn | hog; default dnn when the model is there),
+#        PPD_DETECT_PROPS (more ppddetect properties, e.g. "interval=0")
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -56,7 +57,7 @@ gst-launch-1.0 -q -e \
   ppdsimsrc scenario="$SCENARIOS" seed="$SEED" ground-truth="$OUT/drive.json" \
   ! video/x-raw,format=I420,width=1280,height=720 \
   ! ppdodometry fx=1108.5125 fy=1108.5125 camera-height=1.4 \
-  ! ppddetect "${DETECT[@]}" \
+  ! ppddetect "${DETECT[@]}" ${PPD_DETECT_PROPS:-} \
   ! ppdtrack "${TRACK[@]}" \
   ! ppdevents \
   ! ppdmetadump location="$OUT/metas.jsonl" \

@@ -36,6 +36,15 @@
  * must be.
  *
  * `interval` runs the detector every N frames; ppdtrack fills the gaps.
+ * `interval=0` (auto) detects as often as the CPU allows, on a thread of
+ * its own: a frame that comes while the detector is idle is detected, the
+ * others pass without a #PpdObjectsMeta, and at least every `max-interval`
+ * frames one is detected (the stream waits for the detector if it must).
+ * Frames leave in order, each detected one with its own detections, so
+ * the element delays the stream by about one detection (reported in the
+ * latency query). Once a second of stream it posts a `ppd-detect-rate`
+ * element message: `frames`, `detections` (guint), `mean-interval` (frames
+ * per detection) and `detect-ms` (mean wall time of a detection, gdouble).
  *
  * ## Example launch line
  * |[
@@ -46,6 +55,7 @@
 #include "gstppddetect.h"
 #include "ppdcaps.h"
 
+#include "ppd/detect/detection_worker.hpp"
 #include "ppd/detect/road_user_detector.hpp"
 
 #include <ppd/ppdmeta.h>
@@ -53,6 +63,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <deque>
 #include <memory>
 #include <string>
 #include <vector>
@@ -70,6 +81,7 @@ typedef enum {
 #define DEFAULT_CONFIDENCE 0.3
 #define DEFAULT_NMS 0.45
 #define DEFAULT_INTERVAL 1
+#define DEFAULT_MAX_INTERVAL 3
 #define DEFAULT_GEOMETRY TRUE
 #define DEFAULT_ZOOM 2.5
 #define DEFAULT_MIN_HEIGHT 0
@@ -85,6 +97,7 @@ enum {
   PROP_CONFIDENCE,
   PROP_NMS,
   PROP_INTERVAL,
+  PROP_MAX_INTERVAL,
   PROP_GEOMETRY,
   PROP_VEHICLE_MODEL,
   PROP_ZOOM,
@@ -112,15 +125,38 @@ ppd_detect_backend_get_type (void)
   return type;
 }
 
+/* A frame waiting to leave (interval=0): its detection's ticket, if it is
+ * being detected. */
+struct HeldFrame {
+  GstBuffer *buffer;
+  std::shared_ptr<const ppd::det::DetectionWorker::Ticket> ticket;
+};
+
 /* What the element keeps while running. */
 struct DetectState {
   std::unique_ptr<ppd::det::RoadUserDetector> detector;
   GQuark detector_name = 0;
-  guint interval = 1;
+  guint interval = 1;  /* 0: auto, on the worker */
+  guint max_interval = DEFAULT_MAX_INTERVAL;
   guint64 frames = 0;
   bool warned_no_road = false;
-  cv::Mat bgr, gray, yuv;  /* conversions, reused */
+  cv::Mat bgr, gray, yuv;  /* conversions, reused (by the worker, if any) */
   std::vector<ppd::det::Detection> found;
+
+  /* interval=0 */
+  std::unique_ptr<ppd::det::DetectionWorker> worker;
+  std::deque<HeldFrame> held;  /* in arrival order */
+  guint since_detection = 0;   /* frames since the last one handed to the worker */
+  /* the rate report: since report_start (stream time of a frame) */
+  GstClockTime report_start = GST_CLOCK_TIME_NONE;
+  guint report_frames = 0, report_detections = 0;
+  double report_ms = 0;
+
+  ~DetectState () {
+    worker.reset ();  /* waits for the frame it may be reading */
+    for (HeldFrame & f : held)
+      gst_buffer_unref (f.buffer);
+  }
 };
 
 struct _GstPpdDetect {
@@ -132,7 +168,7 @@ struct _GstPpdDetect {
   gchar *config;
   gdouble confidence, nms, zoom, scale_step;
   guint min_height;
-  guint interval;
+  guint interval, max_interval;
   gboolean geometry;
   gchar *vehicle_model;
   gboolean inpainting_verification;
@@ -190,6 +226,7 @@ gst_ppd_detect_set_property (GObject * object, guint prop_id,
     case PROP_MIN_HEIGHT: self->min_height = g_value_get_uint (value); break;
     case PROP_SCALE_STEP: self->scale_step = g_value_get_double (value); break;
     case PROP_INTERVAL: self->interval = g_value_get_uint (value); break;
+    case PROP_MAX_INTERVAL: self->max_interval = g_value_get_uint (value); break;
     case PROP_GEOMETRY: self->geometry = g_value_get_boolean (value); break;
     case PROP_VEHICLE_MODEL:
       g_free (self->vehicle_model);
@@ -226,6 +263,7 @@ gst_ppd_detect_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_MIN_HEIGHT: g_value_set_uint (value, self->min_height); break;
     case PROP_SCALE_STEP: g_value_set_double (value, self->scale_step); break;
     case PROP_INTERVAL: g_value_set_uint (value, self->interval); break;
+    case PROP_MAX_INTERVAL: g_value_set_uint (value, self->max_interval); break;
     case PROP_GEOMETRY: g_value_set_boolean (value, self->geometry); break;
     case PROP_VEHICLE_MODEL: g_value_set_string (value, self->vehicle_model); break;
     case PROP_INPAINTING_VERIFICATION:
@@ -263,7 +301,7 @@ gst_ppd_detect_start (GstBaseTransform * trans)
   p.geometry = self->geometry;
   p.verify_pedestrians = inpainting_verification (self);
   p.inpainting.threshold = float (self->inpainting_threshold);
-  const guint interval = self->interval;
+  const guint interval = self->interval, max_interval = self->max_interval;
   const bool bundled = self->vehicle_model == NULL;
   p.vehicle_model = self->vehicle_model ? self->vehicle_model : "";
   GST_OBJECT_UNLOCK (self);
@@ -299,7 +337,15 @@ gst_ppd_detect_start (GstBaseTransform * trans)
   }
   st->detector_name = g_quark_from_string (st->detector->name ());
   st->interval = interval;
-  GST_INFO_OBJECT (self, "detector %s, every %u frame(s)", st->detector->name (), interval);
+  st->max_interval = max_interval;
+  st->since_detection = max_interval;  /* the first frame is detected */
+  if (interval == 0) {
+    st->worker = std::make_unique<ppd::det::DetectionWorker> ();
+    GST_INFO_OBJECT (self, "detector %s, as often as it can, at least every %u frame(s)",
+        st->detector->name (), max_interval);
+  } else {
+    GST_INFO_OBJECT (self, "detector %s, every %u frame(s)", st->detector->name (), interval);
+  }
   delete self->state;
   self->state = st;
   return TRUE;
@@ -380,47 +426,36 @@ frame_images (GstVideoFrame * frame, bool colour, DetectState * st, cv::Mat & bg
   gray = st->gray;
 }
 
-static GstFlowReturn
-gst_ppd_detect_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * frame)
+/* The road, as ppdodometry saw it, mapped to a w x h frame; false (and a
+ * warning, once) without one. */
+static bool
+frame_road (GstPpdDetect * self, DetectState * st, GstBuffer * buf, int w, int h,
+    ppd::GroundPlane & road)
 {
-  GstPpdDetect *self = GST_PPD_DETECT (filter);
-  DetectState *st = self->state;
-  GstBuffer *buf = frame->buffer;
-
-  if (!st)
-    return GST_FLOW_NOT_NEGOTIATED;
-  if (st->frames++ % st->interval != 0)
-    return GST_FLOW_OK;
-
-  const int w = GST_VIDEO_FRAME_WIDTH (frame), h = GST_VIDEO_FRAME_HEIGHT (frame);
-  /* The road, as ppdodometry saw it, mapped to this frame's size. */
-  ppd::GroundPlane road;
-  bool have_road = false;
   const PpdEgoMotionMeta *ego = ppd_buffer_get_ego_motion_meta (buf);
   const gdouble *hm = ego ? ppd_ego_motion_meta_get_homography (ego) : NULL;
   if (hm) {
     road = ppd::GroundPlane (cv::Matx33d (hm)).scaled (
         cv::Size (ego->homography_width, ego->homography_height), cv::Size (w, h));
-    have_road = true;
-  } else if (!st->warned_no_road) {
+    return true;
+  }
+  if (!st->warned_no_road) {
     st->warned_no_road = true;
     GST_ELEMENT_WARNING (self, STREAM, FORMAT,
         ("No ground homography on the video (put ppdodometry before ppddetect): "
             "detections get no road positions and the search is not constrained."), (NULL));
   }
+  return false;
+}
 
-  cv::Mat bgr, gray;
-  try {
-    frame_images (frame, st->detector->needsColour (), st, bgr, gray);
-    st->detector->detect (bgr, gray, have_road ? &road : nullptr, st->found);
-  } catch (const std::exception & e) {
-    GST_ELEMENT_ERROR (self, STREAM, FAILED, ("Detection failed."), ("%s", e.what ()));
-    return GST_FLOW_ERROR;
-  }
-
+/* The frame's detections as a PpdObjectsMeta and ROI metas on `buf` (writable). */
+static void
+attach_objects (GstPpdDetect * self, DetectState * st, GstBuffer * buf,
+    const std::vector<ppd::det::Detection> & found)
+{
   PpdObjectsMeta *meta = ppd_buffer_add_objects_meta (buf);
   guint id = 0;
-  for (const ppd::det::Detection & d : st->found) {
+  for (const ppd::det::Detection & d : found) {
     PpdObject o = { };
     o.id = id++;
     o.object_class = PpdObjectClass (d.object_class);
@@ -437,11 +472,216 @@ gst_ppd_detect_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * fram
     ppd_objects_meta_add_object (meta, &o);
   }
   ppd_buffer_add_objects_roi_metas (buf, meta);
+}
+
+/* Detects a mapped frame into st->found (on the worker, if there is one). */
+static void
+detect_frame (GstPpdDetect * self, DetectState * st, GstVideoFrame * frame,
+    const ppd::GroundPlane * road)
+{
+  cv::Mat bgr, gray;
+  frame_images (frame, st->detector->needsColour (), st, bgr, gray);
+  st->detector->detect (bgr, gray, road, st->found);
   GST_LOG_OBJECT (self, "%zu detection(s), %d impossible on the road, "
       "%d of %d pedestrian(s) background by inpainting", st->found.size (),
       st->detector->rejectedByGeometry (), st->detector->rejectedByInpainting (),
       st->detector->verified ());
+}
+
+static GstFlowReturn
+gst_ppd_detect_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * frame)
+{
+  GstPpdDetect *self = GST_PPD_DETECT (filter);
+  DetectState *st = self->state;
+  GstBuffer *buf = frame->buffer;
+
+  if (!st)
+    return GST_FLOW_NOT_NEGOTIATED;
+  if (st->frames++ % st->interval != 0)
+    return GST_FLOW_OK;
+
+  ppd::GroundPlane road;
+  const bool have_road = frame_road (self, st, buf, GST_VIDEO_FRAME_WIDTH (frame),
+      GST_VIDEO_FRAME_HEIGHT (frame), road);
+  try {
+    detect_frame (self, st, frame, have_road ? &road : nullptr);
+  } catch (const std::exception & e) {
+    GST_ELEMENT_ERROR (self, STREAM, FAILED, ("Detection failed."), ("%s", e.what ()));
+    return GST_FLOW_ERROR;
+  }
+  attach_objects (self, st, buf, st->found);
   return GST_FLOW_OK;
+}
+
+/* interval=0: the frame is held until it may leave (generate_output); it
+ * is handed to the worker when the worker is idle, or when max-interval
+ * frames have passed without a detection (waiting for the worker). */
+static GstFlowReturn
+gst_ppd_detect_submit_input_buffer (GstBaseTransform * trans, gboolean is_discont,
+    GstBuffer * input)
+{
+  GstPpdDetect *self = GST_PPD_DETECT (trans);
+  DetectState *st = self->state;
+  if (!st || st->interval != 0)
+    return GST_BASE_TRANSFORM_CLASS (gst_ppd_detect_parent_class)->submit_input_buffer (trans,
+        is_discont, input);
+
+  HeldFrame held = { input, nullptr };
+  st->frames++;
+  if (++st->since_detection >= st->max_interval || !st->worker->busy ()) {
+    const GstVideoInfo info = GST_VIDEO_FILTER (self)->in_info;
+    ppd::GroundPlane road;
+    const bool have_road = frame_road (self, st, input, GST_VIDEO_INFO_WIDTH (&info),
+        GST_VIDEO_INFO_HEIGHT (&info), road);
+    /* The held frame's reference keeps the buffer until its ticket is done;
+     * only the worker reads it meanwhile. */
+    held.ticket = st->worker->start ([self, st, input, info, road, have_road] (
+            std::vector<ppd::det::Detection> & found) {
+      GstVideoFrame frame;
+      if (!gst_video_frame_map (&frame, &info, input, GST_MAP_READ))
+        throw std::runtime_error ("cannot map the frame");
+      try {
+        detect_frame (self, st, &frame, have_road ? &road : nullptr);
+      } catch (...) {
+        gst_video_frame_unmap (&frame);
+        throw;
+      }
+      gst_video_frame_unmap (&frame);
+      found.swap (st->found);
+    });
+    st->since_detection = 0;
+  }
+  st->held.push_back (held);
+  return GST_FLOW_OK;
+}
+
+/* The rate the worker reached since the last report. */
+static void
+post_rate (GstPpdDetect * self, DetectState * st)
+{
+  if (st->report_frames == 0)
+    return;
+  const double mean_interval = st->report_detections ?
+      double (st->report_frames) / st->report_detections : 0;
+  const double detect_ms = st->report_detections ? st->report_ms / st->report_detections : 0;
+  GST_DEBUG_OBJECT (self, "%u frames, %u detected (every %.2f), %.1f ms a detection",
+      st->report_frames, st->report_detections, mean_interval, detect_ms);
+  gst_element_post_message (GST_ELEMENT (self),
+      gst_message_new_element (GST_OBJECT (self), gst_structure_new ("ppd-detect-rate",
+              "frames", G_TYPE_UINT, st->report_frames,
+              "detections", G_TYPE_UINT, st->report_detections,
+              "mean-interval", G_TYPE_DOUBLE, mean_interval,
+              "detect-ms", G_TYPE_DOUBLE, detect_ms, NULL)));
+  st->report_frames = st->report_detections = 0;
+  st->report_ms = 0;
+}
+
+/* Once a second of stream. */
+static void
+report_rate (GstPpdDetect * self, DetectState * st, GstBuffer * buf)
+{
+  const GstClockTime pts = GST_BUFFER_PTS (buf);
+  if (!GST_CLOCK_TIME_IS_VALID (pts))
+    return;
+  if (!GST_CLOCK_TIME_IS_VALID (st->report_start) || pts < st->report_start)
+    st->report_start = pts;
+  if (pts - st->report_start < GST_SECOND)
+    return;
+  post_rate (self, st);
+  st->report_start = pts;
+}
+
+/* The oldest held frame, out (its detections attached): it must be ready. */
+static GstFlowReturn
+release_front (GstPpdDetect * self, DetectState * st, GstBuffer ** outbuf)
+{
+  HeldFrame f = st->held.front ();
+  st->held.pop_front ();
+  GstBuffer *buf = f.buffer;
+  if (f.ticket) {
+    if (!f.ticket->error.empty ()) {
+      GST_ELEMENT_ERROR (self, STREAM, FAILED, ("Detection failed."), ("%s",
+              f.ticket->error.c_str ()));
+      gst_buffer_unref (buf);
+      return GST_FLOW_ERROR;
+    }
+    buf = gst_buffer_make_writable (buf);
+    attach_objects (self, st, buf, f.ticket->found);
+    st->report_detections++;
+    st->report_ms += f.ticket->wall_ms;
+  }
+  st->report_frames++;
+  report_rate (self, st, buf);
+  *outbuf = buf;
+  return GST_FLOW_OK;
+}
+
+/* interval=0: the held frames that may leave, in order, one a call. */
+static GstFlowReturn
+gst_ppd_detect_generate_output (GstBaseTransform * trans, GstBuffer ** outbuf)
+{
+  GstPpdDetect *self = GST_PPD_DETECT (trans);
+  DetectState *st = self->state;
+  if (!st || st->interval != 0)
+    return GST_BASE_TRANSFORM_CLASS (gst_ppd_detect_parent_class)->generate_output (trans,
+        outbuf);
+  *outbuf = NULL;
+  if (st->held.empty () || (st->held.front ().ticket
+          && !st->worker->ready (*st->held.front ().ticket)))
+    return GST_FLOW_OK;
+  return release_front (self, st, outbuf);
+}
+
+/* Every held frame out, once the worker is done (before a serialized event
+ * or query, so that they keep their order). */
+static GstFlowReturn
+drain (GstPpdDetect * self, DetectState * st)
+{
+  st->worker->waitIdle ();
+  GstFlowReturn ret = GST_FLOW_OK;
+  while (!st->held.empty ()) {
+    GstBuffer *buf = NULL;
+    if (ret == GST_FLOW_OK)
+      ret = release_front (self, st, &buf);
+    else {
+      buf = st->held.front ().buffer;
+      st->held.pop_front ();
+    }
+    if (ret == GST_FLOW_OK)
+      ret = gst_pad_push (GST_BASE_TRANSFORM_SRC_PAD (self), buf);
+    else if (buf)
+      gst_buffer_unref (buf);
+  }
+  return ret;
+}
+
+static void
+discard_held (DetectState * st)
+{
+  st->worker->waitIdle ();
+  for (HeldFrame & f : st->held)
+    gst_buffer_unref (f.buffer);
+  st->held.clear ();
+  st->since_detection = st->max_interval;
+  st->report_start = GST_CLOCK_TIME_NONE;
+  st->report_frames = st->report_detections = 0;
+  st->report_ms = 0;
+}
+
+static gboolean
+gst_ppd_detect_sink_event (GstBaseTransform * trans, GstEvent * event)
+{
+  GstPpdDetect *self = GST_PPD_DETECT (trans);
+  DetectState *st = self->state;
+  if (st && st->interval == 0) {
+    if (GST_EVENT_TYPE (event) == GST_EVENT_FLUSH_STOP)
+      discard_held (st);
+    else if (GST_EVENT_IS_SERIALIZED (event))
+      drain (self, st);
+    if (GST_EVENT_TYPE (event) == GST_EVENT_EOS)
+      post_rate (self, st);  /* the last part second */
+  }
+  return GST_BASE_TRANSFORM_CLASS (gst_ppd_detect_parent_class)->sink_event (trans, event);
 }
 
 static void
@@ -456,15 +696,38 @@ gst_ppd_detect_finalize (GObject * object)
 }
 
 /* A refused format or size: say which and why before the upstream element
- * reports the failed negotiation. */
+ * reports the failed negotiation. With interval=0: a drain query drains the
+ * held frames, and the latency query counts the frames held. */
 static gboolean
 gst_ppd_detect_query (GstBaseTransform * trans, GstPadDirection direction,
     GstQuery * query)
 {
+  GstPpdDetect *self = GST_PPD_DETECT (trans);
+  DetectState *st = self->state;
+  if (direction == GST_PAD_SINK && GST_QUERY_TYPE (query) == GST_QUERY_DRAIN && st
+      && st->interval == 0)
+    drain (self, st);
   const gboolean ret = GST_BASE_TRANSFORM_CLASS (gst_ppd_detect_parent_class)->query (trans,
       direction, query);
   if (direction == GST_PAD_SINK && GST_QUERY_TYPE (query) == GST_QUERY_ACCEPT_CAPS)
     ppd_caps_explain_refusal (GST_ELEMENT (trans), GST_BASE_TRANSFORM_SINK_PAD (trans), query);
+  if (ret && direction == GST_PAD_SRC && GST_QUERY_TYPE (query) == GST_QUERY_LATENCY) {
+    GST_OBJECT_LOCK (self);
+    const guint interval = self->interval, max_interval = self->max_interval;
+    GST_OBJECT_UNLOCK (self);
+    const GstVideoInfo *info = &GST_VIDEO_FILTER (self)->in_info;
+    if (interval == 0 && GST_VIDEO_INFO_FPS_N (info) > 0) {
+      /* A frame waits at most for the frames of one detection, which come
+       * at most max-interval apart. */
+      gboolean live;
+      GstClockTime min, max;
+      gst_query_parse_latency (query, &live, &min, &max);
+      const GstClockTime held = gst_util_uint64_scale_int (GST_SECOND * (max_interval + 1),
+          GST_VIDEO_INFO_FPS_D (info), GST_VIDEO_INFO_FPS_N (info));
+      gst_query_set_latency (query, live, min + held,
+          GST_CLOCK_TIME_IS_VALID (max) ? max + held : max);
+    }
+  }
   return ret;
 }
 
@@ -517,8 +780,13 @@ gst_ppd_detect_class_init (GstPpdDetectClass * klass)
           "(vehicles use at least 1.1)", 1.01, 2.0, DEFAULT_SCALE_STEP, rw));
   g_object_class_install_property (gobject_class, PROP_INTERVAL,
       g_param_spec_uint ("interval", "Interval",
-          "Run the detector on every N-th frame (the others get no PpdObjectsMeta)",
-          1, 1000, DEFAULT_INTERVAL, rw));
+          "Run the detector on every N-th frame (the others get no PpdObjectsMeta); "
+          "0: auto, on a thread of its own, as often as it keeps up (see max-interval)",
+          0, 1000, DEFAULT_INTERVAL, rw));
+  g_object_class_install_property (gobject_class, PROP_MAX_INTERVAL,
+      g_param_spec_uint ("max-interval", "Maximum interval",
+          "With interval=0: detect at least every N-th frame, waiting for the "
+          "detector when it is slower", 1, 1000, DEFAULT_MAX_INTERVAL, rw));
   g_object_class_install_property (gobject_class, PROP_GEOMETRY,
       g_param_spec_boolean ("geometry", "Geometry",
           "Search and keep only boxes that a road user standing on the road can "
@@ -555,6 +823,9 @@ gst_ppd_detect_class_init (GstPpdDetectClass * klass)
   trans_class->start = GST_DEBUG_FUNCPTR (gst_ppd_detect_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_detect_stop);
   trans_class->query = GST_DEBUG_FUNCPTR (gst_ppd_detect_query);
+  trans_class->sink_event = GST_DEBUG_FUNCPTR (gst_ppd_detect_sink_event);
+  trans_class->submit_input_buffer = GST_DEBUG_FUNCPTR (gst_ppd_detect_submit_input_buffer);
+  trans_class->generate_output = GST_DEBUG_FUNCPTR (gst_ppd_detect_generate_output);
   filter_class->transform_frame_ip = GST_DEBUG_FUNCPTR (gst_ppd_detect_transform_frame_ip);
 
   gst_type_mark_as_plugin_api (ppd_detect_backend_get_type (), (GstPluginAPIFlags) 0);
@@ -571,6 +842,7 @@ gst_ppd_detect_init (GstPpdDetect * self)
   self->min_height = DEFAULT_MIN_HEIGHT;
   self->scale_step = DEFAULT_SCALE_STEP;
   self->interval = DEFAULT_INTERVAL;
+  self->max_interval = DEFAULT_MAX_INTERVAL;
   self->geometry = DEFAULT_GEOMETRY;
   self->inpainting_verification = DEFAULT_INPAINTING_VERIFICATION;
   self->inpainting_threshold = DEFAULT_INPAINTING_THRESHOLD;

@@ -13,7 +13,8 @@
 #        ../shared/data/models/yolox-nano), PPD_SHARED_DATA (../shared/data),
 #        OUT (where the runs go; default out/eval-real), CLIPS (a space
 #        separated subset, e.g. "kitti-00 kitti-06"; the totals are then the
-#        subset's: for looking into a clip, never for a figure to report)
+#        subset's: for looking into a clip, never for a figure to report),
+#        RECORD_ARGS (more ppd-record options, e.g. "--detect-interval auto")
 #
 # BUILD_DIR gives the plugins (the elements being judged) and ppd-record; a
 # build whose ppd-record has no --metas / --no-calibration (before this
@@ -45,6 +46,8 @@ case $DETECTOR in
   dnn) DETECT=(--detector dnn --model "$DATA/models/yolox-nano/yolox_nano.onnx") ;;
   *) echo "eval-real: DETECTOR is hog or dnn" >&2; exit 2 ;;
 esac
+# shellcheck disable=SC2206
+DETECT+=(${RECORD_ARGS:-})
 
 rm -rf "$OUT"
 mkdir -p "$OUT"

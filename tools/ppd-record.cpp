@@ -33,7 +33,10 @@
 //                         calibration file --calibration reads back
 //   --detector dnn|hog|hog-daimler   (default hog)
 //   --model FILE          the DNN model (needed with --detector dnn)
-//   --detect-interval N   run the detector every N frames (ppdtrack fills in)
+//   --detect-interval N|auto   run the detector every N frames (ppdtrack
+//                         fills in); auto: on a thread of its own, as often
+//                         as it keeps up, at least every --detect-max-interval
+//                         frames (3); the status line says the rate reached
 //   --events-model FILE   events model written by ppd-train
 //   --realtime            play a file at its own speed, as a camera would,
 //                         dropping frames when the chain falls behind
@@ -118,7 +121,8 @@ struct Options {
   std::string save_calibration;
   std::string detector = "hog";
   std::string model;
-  int detect_interval = 0;
+  int detect_interval = -1;      // -1: the element's default; 0: auto
+  int detect_max_interval = 0;   // 0: the element's default
   std::string events_model;
   bool realtime = false;
   int queue_frames = 2;
@@ -171,6 +175,8 @@ struct Recorder {
   guint64 tick_frames = 0;
   std::map<guint64, std::string> events;  // id -> type
   GstStructure *camera = nullptr;          // ppdodometry's last ppd-camera
+  double detect_every = 0;                 // ppddetect's last ppd-detect-rate (interval=auto)
+  guint64 detect_frames = 0, detections = 0;
   std::map<std::string, int> per_type;
 };
 
@@ -183,7 +189,8 @@ void usage(FILE *out) {
       "  --fx PX --fy PX --cx PX --cy PX  --camera-height M  --camera-pitch DEG\n"
       "  --calibration FILE  --ground-calibration FILE  --no-calibration  --metas FILE\n"
       "  --save-calibration FILE\n"
-      "  --detector dnn|hog|hog-daimler  --model FILE  --detect-interval N  --events-model FILE\n"
+      "  --detector dnn|hog|hog-daimler  --model FILE  --detect-interval N|auto\n"
+      "  --detect-max-interval N  --events-model FILE\n"
       "  --realtime  --queue-frames N (2)  --latency MS (200)  --eos-timeout S (30)  --quiet\n"
       "  --reconnect-timeout S (3)  --no-reconnect\n",
       out);
@@ -261,7 +268,11 @@ bool parseArgs(int argc, char **argv, Options &o) {
     else if (a == "--save-calibration") ok = text(o.save_calibration);
     else if (a == "--detector") ok = text(o.detector);
     else if (a == "--model") ok = text(o.model);
-    else if (a == "--detect-interval") ok = integer(o.detect_interval, 1, 1000);
+    else if (a == "--detect-interval" && i + 1 < argc && !std::strcmp(argv[i + 1], "auto")) {
+      o.detect_interval = 0;
+      i++;
+    } else if (a == "--detect-interval") ok = integer(o.detect_interval, 1, 1000);
+    else if (a == "--detect-max-interval") ok = integer(o.detect_max_interval, 1, 1000);
     else if (a == "--events-model") ok = text(o.events_model);
     else if (a == "--realtime") o.realtime = true;
     else if (a == "--queue-frames") ok = integer(o.queue_frames, 1, 1000);
@@ -613,6 +624,15 @@ gboolean onBus(GstBus *, GstMessage *msg, gpointer data) {
         if (!r.opt.quiet) printLine(r, line);
         break;
       }
+      if (s && gst_structure_has_name(s, "ppd-detect-rate")) {
+        guint frames = 0, detections = 0;
+        gst_structure_get_uint(s, "frames", &frames);
+        gst_structure_get_uint(s, "detections", &detections);
+        gst_structure_get_double(s, "mean-interval", &r.detect_every);
+        r.detect_frames += frames;
+        r.detections += detections;
+        break;
+      }
       if (s && gst_structure_has_name(s, "ppd-camera")) {
         // Said when a figure is first measured rather than assumed, and at the end.
         const CameraMessage now = parseCamera(s);
@@ -664,6 +684,7 @@ gboolean onProgress(gpointer data) {
   char buf[256];
   int n = std::snprintf(buf, sizeof buf, "frames %" G_GUINT64_FORMAT "  %.1f fps  stream %s  events %zu", frames,
                         fps, clockString(r.stream_time).c_str(), r.events.size());
+  if (r.detect_every > 0) n += std::snprintf(buf + n, sizeof buf - n, "  detect 1/%.1f", r.detect_every);
   if (r.src.live && r.entry_queue) {
     const gint64 dropped = droppedIn(r.entry_queue, r.entry_count) + droppedIn(r.mid_queue, r.mid_count);
     n += std::snprintf(buf + n, sizeof buf - n, "  dropped %" G_GINT64_FORMAT, dropped);
@@ -868,7 +889,8 @@ bool build(Recorder &r) {
 
   gst_util_set_object_arg(G_OBJECT(detect), "detector", o.detector.c_str());
   if (!o.model.empty()) g_object_set(detect, "model", o.model.c_str(), nullptr);
-  if (o.detect_interval > 0) g_object_set(detect, "interval", guint(o.detect_interval), nullptr);
+  if (o.detect_interval >= 0) g_object_set(detect, "interval", guint(o.detect_interval), nullptr);
+  if (o.detect_max_interval > 0) g_object_set(detect, "max-interval", guint(o.detect_max_interval), nullptr);
   // The DNN scores road users lower than HOG does (docs/tracking.md): tracks
   // start from 0.3, as in the main job.
   if (o.detector == "dnn") g_object_set(track, "birth-score", 0.3, nullptr);
@@ -930,6 +952,9 @@ void printSummary(Recorder &r, gint64 drive_id) {
                r.tty ? "\r\033[K" : "", frames, clockString(r.stream_time).c_str(), wall,
                wall > 0 ? double(frames) / wall : 0.0, r.events.size(), types.c_str(),
                r.gaps ? ("; " + std::to_string(r.gaps) + (r.gaps == 1 ? " gap" : " gaps")).c_str() : "");
+  if (r.detections > 0)
+    std::fprintf(stderr, "detector: %" G_GUINT64_FORMAT " of %" G_GUINT64_FORMAT " frames (every %.2f)\n",
+                 r.detections, r.detect_frames, double(r.detect_frames) / double(r.detections));
   gchar *clips = nullptr;
   g_object_get(r.sink, "clip-folder", &clips, nullptr);
   if (drive_id > 0)

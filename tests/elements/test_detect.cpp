@@ -176,3 +176,133 @@ TEST(PpdDetect, InpaintingVerificationIsAPropertyAndDropsWhatItJudgesBackground)
   EXPECT_EQ(pedestrians(frames, "inpainting-threshold=0"), plain);
   EXPECT_EQ(pedestrians(frames, "inpainting-threshold=1"), 0);
 }
+
+namespace {
+
+// KITTI's labelled frame 000002 as BGR buffers 100 ms apart, with the road
+// of KITTI's colour camera 1.65 m up.
+GstBuffer* kittiFrame(const cv::Mat& bgr, int index) {
+  ppd::Intrinsics k;
+  k.fx = k.fy = 707.0493;
+  k.cx = 604.0814;
+  k.cy = 180.5066;
+  k.width = bgr.cols;
+  k.height = bgr.rows;
+  const cv::Matx33d H = ppd::GroundPlane(k, {1.65, 0.0}).imageToGroundMatrix();
+  GstBuffer* in = bgrBuffer(bgr);
+  GST_BUFFER_PTS(in) = GstClockTime(index) * 100 * GST_MSECOND;
+  GST_BUFFER_DURATION(in) = 100 * GST_MSECOND;
+  ppd_ego_motion_meta_set_homography(ppd_buffer_add_ego_motion_meta(in), H.val, guint(bgr.cols), guint(bgr.rows));
+  return in;
+}
+
+bool hasTheKittiCar(GstBuffer* out) {
+  const PpdObjectsMeta* m = ppd_buffer_get_objects_meta(out);
+  for (guint i = 0; m && i < m->n_objects; i++)
+    if (m->objects[i].object_class == PPD_OBJECT_CLASS_VEHICLE && std::abs(m->objects[i].x + m->objects[i].w / 2 - 678) < 15)
+      return true;
+  return false;
+}
+
+}  // namespace
+
+// interval=0: the detector on its own thread. Frames pushed faster than it
+// detects all come out, in order, each detected one with its own car, one
+// at least every max-interval frames; the others pass without objects.
+TEST(PpdDetect, AutoIntervalLetsFramesPassWhileItDetectsAndKeepsTheirOrder) {
+  const std::string model = sharedData() + "/models/yolox-nano/yolox_nano.onnx";
+  if (!std::filesystem::exists(model)) GTEST_SKIP() << "no models under PPD_SHARED_DATA=" << sharedData();
+  const cv::Mat bgr = cv::imread(sharedData() + "/detection/kitti-object/image_2/000002.png");
+  ASSERT_FALSE(bgr.empty());
+  GstHarness* h = gst_harness_new_parse(("ppddetect interval=0 max-interval=3 detector=dnn model=" + model).c_str());
+  GstBus* bus = gst_bus_new();
+  gst_element_set_bus(h->element, bus);
+  gst_harness_set_src_caps_str(h, ("video/x-raw,format=BGR,width=" + std::to_string(bgr.cols) +
+                                   ",height=" + std::to_string(bgr.rows) + ",framerate=10/1")
+                                      .c_str());
+  const int n = 12;
+  for (int i = 0; i < n; i++) ASSERT_EQ(gst_harness_push(h, kittiFrame(bgr, i)), GST_FLOW_OK);
+  // A serialized event lets every frame before it out first.
+  const guint before = gst_harness_buffers_received(h);
+  EXPECT_LT(before, guint(n));  // frames were waiting for a detection
+  ASSERT_TRUE(gst_harness_push_event(h, gst_event_new_eos()));
+  ASSERT_EQ(gst_harness_buffers_in_queue(h), guint(n));
+  int detected = 0, since = 0;
+  for (int i = 0; i < n; i++) {
+    GstBuffer* out = gst_harness_pull(h);
+    ASSERT_NE(out, nullptr);
+    EXPECT_EQ(GST_BUFFER_PTS(out), GstClockTime(i) * 100 * GST_MSECOND);
+    if (ppd_buffer_get_objects_meta(out)) {
+      EXPECT_TRUE(hasTheKittiCar(out)) << "frame " << i;
+      detected++;
+      since = 0;
+    } else {
+      EXPECT_GT(i, 0) << "the first frame is detected";
+      EXPECT_LT(++since, 3) << "frame " << i << ": max-interval 3 passed";
+    }
+    gst_buffer_unref(out);
+  }
+  // One detection takes far longer than pushing a frame: some frames passed
+  // undetected, and at least every third was detected.
+  EXPECT_LT(detected, n);
+  EXPECT_GE(detected, n / 3);
+  // The rate it reached, said at the end.
+  guint frames = 0, detections = 0;
+  while (GstMessage* msg = gst_bus_pop_filtered(bus, GST_MESSAGE_ELEMENT)) {
+    const GstStructure* s = gst_message_get_structure(msg);
+    if (gst_structure_has_name(s, "ppd-detect-rate")) {
+      guint f = 0, d = 0;
+      gst_structure_get_uint(s, "frames", &f);
+      gst_structure_get_uint(s, "detections", &d);
+      frames += f;
+      detections += d;
+    }
+    gst_message_unref(msg);
+  }
+  EXPECT_EQ(frames, guint(n));
+  EXPECT_EQ(detections, guint(detected));
+  gst_element_set_bus(h->element, nullptr);
+  gst_object_unref(bus);
+  gst_harness_teardown(h);
+}
+
+// A flush (a seek) drops the frames waiting for the detector, and the
+// stream goes on; stopping with frames held leaks nothing (ASan) and does
+// not hang.
+TEST(PpdDetect, AutoIntervalDropsHeldFramesOnAFlushAndStopsWithFramesHeld) {
+  const std::string model = sharedData() + "/models/yolox-nano/yolox_nano.onnx";
+  if (!std::filesystem::exists(model)) GTEST_SKIP() << "no models under PPD_SHARED_DATA=" << sharedData();
+  const cv::Mat bgr = cv::imread(sharedData() + "/detection/kitti-object/image_2/000002.png");
+  ASSERT_FALSE(bgr.empty());
+  GstHarness* h = gst_harness_new_parse(("ppddetect interval=0 detector=dnn model=" + model).c_str());
+  gst_harness_set_src_caps_str(h, ("video/x-raw,format=BGR,width=" + std::to_string(bgr.cols) +
+                                   ",height=" + std::to_string(bgr.rows) + ",framerate=10/1")
+                                      .c_str());
+  for (int i = 0; i < 4; i++) ASSERT_EQ(gst_harness_push(h, kittiFrame(bgr, i)), GST_FLOW_OK);
+  const guint out_before_flush = gst_harness_buffers_received(h);
+  ASSERT_TRUE(gst_harness_push_event(h, gst_event_new_flush_start()));
+  ASSERT_TRUE(gst_harness_push_event(h, gst_event_new_flush_stop(TRUE)));
+  EXPECT_EQ(gst_harness_buffers_received(h), out_before_flush);  // the held ones were dropped
+  GstSegment segment;
+  gst_segment_init(&segment, GST_FORMAT_TIME);
+  ASSERT_TRUE(gst_harness_push_event(h, gst_event_new_segment(&segment)));
+  for (int i = 0; i < 3; i++) ASSERT_EQ(gst_harness_push(h, kittiFrame(bgr, 10 + i)), GST_FLOW_OK);
+  ASSERT_TRUE(gst_harness_push_event(h, gst_event_new_eos()));
+  EXPECT_EQ(gst_harness_buffers_received(h), out_before_flush + 3);
+  // The first frame after the flush is detected again.
+  GstBuffer* out = nullptr;
+  for (guint i = 0; i <= out_before_flush; i++) {
+    if (out) gst_buffer_unref(out);
+    out = gst_harness_pull(h);
+  }
+  ASSERT_NE(out, nullptr);
+  EXPECT_EQ(GST_BUFFER_PTS(out), 1000 * GST_MSECOND);
+  EXPECT_TRUE(hasTheKittiCar(out));
+  gst_buffer_unref(out);
+  // Frames held at teardown (after a flush, which ends the EOS).
+  ASSERT_TRUE(gst_harness_push_event(h, gst_event_new_flush_start()));
+  ASSERT_TRUE(gst_harness_push_event(h, gst_event_new_flush_stop(TRUE)));
+  ASSERT_TRUE(gst_harness_push_event(h, gst_event_new_segment(&segment)));
+  for (int i = 0; i < 3; i++) ASSERT_EQ(gst_harness_push(h, kittiFrame(bgr, 20 + i)), GST_FLOW_OK);
+  gst_harness_teardown(h);
+}

@@ -2,6 +2,7 @@
 // of the KITTI object frames and the two cars of the dashcam clip; bad model
 // files are refused with a reason; a blank frame gives nothing.
 #include "ppd/detect/crop_dataset.hpp"
+#include "ppd/detect/detection_worker.hpp"
 #include "ppd/detect/dnn_detector.hpp"
 #include "ppd/detect/ground_constraint.hpp"
 #include "ppd/detect/hog_detector.hpp"
@@ -15,12 +16,16 @@
 #include <opencv2/videoio.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <sstream>
+#include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 using namespace ppd::det;
@@ -488,4 +493,67 @@ TEST(VehicleModel, HogBackendFindsTheDashcamCarsOnTheRoad) {
   EXPECT_TRUE(found(out, cv::Rect2f(813, 406, 131, 89), 0.5f));
   EXPECT_TRUE(found(out, cv::Rect2f(1010, 405, 187, 92), 0.5f));
   for (const Detection& d : out) EXPECT_TRUE(d.has_ground);
+}
+
+TEST(DnnDetector, YoloxOnACanvasOfTheFramesAspectFindsWhatTheSquareFinds) {
+  const std::string model = sharedData() + "/models/yolox-nano/yolox_nano.onnx";
+  if (!std::filesystem::exists(model)) GTEST_SKIP() << "no YOLOX under " << sharedData();
+  cv::VideoCapture clip(sharedData() + "/dashcam/test_video.mp4");
+  ASSERT_TRUE(clip.isOpened());
+  cv::Mat frame;
+  ASSERT_TRUE(clip.read(frame));
+  DnnParams p;
+  p.model = model;
+  p.fit_input = false;
+  DnnDetector square(p);
+  p.fit_input = true;
+  DnnDetector fitted(p);
+  std::vector<Detection> a, b;
+  const cv::Point2f focus(640, 360);
+  square.detect(frame, a, focus);
+  fitted.detect(frame, b, focus);
+  ASSERT_FALSE(a.empty());
+  // Every confident box of the square is found again on the 416x256 canvas
+  // (the grey padding it no longer has is all that differs).
+  for (const Detection& d : a)
+    if (d.score > 0.5f) {
+      EXPECT_TRUE(found(b, d.box, 0.8f)) << "box " << d.box << " score " << d.score;
+    }
+  EXPECT_NEAR(double(b.size()), double(a.size()), 2.0);
+}
+
+TEST(DetectionWorker, RunsTasksOneAtATimeAndSaysWhenEachIsReady) {
+  DetectionWorker worker;
+  EXPECT_FALSE(worker.busy());
+  std::mutex gate;
+  std::unique_lock<std::mutex> held(gate);  // the first task waits on it
+  auto first = worker.start([&](std::vector<Detection>& found) {
+    std::lock_guard<std::mutex> wait(gate);
+    found.resize(2);
+  });
+  EXPECT_TRUE(worker.busy());
+  EXPECT_FALSE(worker.ready(*first));
+  held.unlock();
+  // A second task waits for the first: the caller blocks in start().
+  auto second = worker.start([](std::vector<Detection>&) { throw std::runtime_error("no frame"); });
+  EXPECT_TRUE(worker.ready(*first));
+  EXPECT_EQ(first->found.size(), 2u);
+  EXPECT_TRUE(first->error.empty());
+  worker.waitIdle();
+  EXPECT_FALSE(worker.busy());
+  ASSERT_TRUE(worker.ready(*second));
+  EXPECT_EQ(second->error, "no frame");
+  EXPECT_TRUE(second->found.empty());
+}
+
+TEST(DetectionWorker, GoingAwayWaitsForTheRunningTask) {
+  bool finished = false;
+  {
+    DetectionWorker worker;
+    worker.start([&](std::vector<Detection>&) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      finished = true;
+    });
+  }
+  EXPECT_TRUE(finished);
 }
