@@ -1,5 +1,7 @@
 #include "ppd/odometry/planar.hpp"
 
+#include <opencv2/calib3d.hpp>
+
 #include <algorithm>
 #include <cmath>
 
@@ -120,6 +122,43 @@ PlanarMotion refinePlanar(const std::vector<cv::Point2d>& x1, const std::vector<
     if (cv::norm(delta) < 1e-10) break;
   }
   return m;
+}
+
+int poseFromEssential(const cv::Matx33d& E, const std::vector<cv::Point2d>& x1, const std::vector<cv::Point2d>& x2,
+                      double max_depth, cv::Matx33d& R, cv::Vec3d& t) {
+  cv::Mat R1m, R2m, tm;
+  cv::decomposeEssentialMat(cv::Mat(E), R1m, R2m, tm);
+  const cv::Matx33d Rs[2] = {cv::Matx33d(R1m), cv::Matx33d(R2m)};
+  const cv::Vec3d t0(tm);
+  const std::size_t n = std::min(x1.size(), x2.size());
+  // good[r][s]: rotation r with +t (s = 0) or -t (s = 1). Flipping t flips
+  // both depths of every point, so two passes count all four.
+  int good[2][2] = {{0, 0}, {0, 0}};
+  for (int r = 0; r < 2; r++) {
+    const cv::Matx33d& Rr = Rs[r];
+    for (std::size_t i = 0; i < n; i++) {
+      // z1 a + t = z2 b in the second camera, a = R x1, b = x2 (z = 1 rays):
+      // the depths (z1, z2) of the rays' closest approach.
+      const cv::Vec3d a = Rr * cv::Vec3d(x1[i].x, x1[i].y, 1.0), b(x2[i].x, x2[i].y, 1.0);
+      const double aa = a.dot(a), ab = a.dot(b), bb = b.dot(b), at = a.dot(t0), bt = b.dot(t0);
+      const double det = aa * bb - ab * ab;
+      if (!(det > 1e-15 * aa * bb)) continue;  // parallel rays: no depth
+      const double z1 = (ab * bt - bb * at) / det, z2 = (aa * bt - ab * at) / det;
+      if (z1 > 0 && z2 > 0 && z1 < max_depth && z2 < max_depth) good[r][0]++;
+      else if (z1 < 0 && z2 < 0 && -z1 < max_depth && -z2 < max_depth) good[r][1]++;
+    }
+  }
+  // recoverPose's order when counts tie: (R1, t), (R2, t), (R1, -t), (R2, -t).
+  int best_r = 0, best_s = 0;
+  for (int s = 0; s < 2; s++)
+    for (int r = 0; r < 2; r++)
+      if (good[r][s] > good[best_r][best_s]) {
+        best_r = r;
+        best_s = s;
+      }
+  R = Rs[best_r];
+  t = best_s == 0 ? t0 : -t0;
+  return good[best_r][best_s];
 }
 
 RansacResult ransacPlanar(const std::vector<cv::Point2d>& x1, const std::vector<cv::Point2d>& x2,

@@ -2,6 +2,7 @@
 #include "ppd/odometry/planar.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
 
 #include <cmath>
 #include <random>
@@ -133,4 +134,41 @@ TEST(PlanarRansac, RejectsHalfPlantedOutliers) {
   EXPECT_NEAR(r.motion.heading, truth.heading, 1.5 * kDeg);
   // Adaptive: far fewer draws than the cap at 50 % inliers (about 55 for 0.999).
   EXPECT_LT(r.iterations, 120);
+}
+
+TEST(PoseFromEssential, PicksRecoverPosesPoseAndTheTrueMotion) {
+  // Driving forwards (t points backwards in the second camera), turning a
+  // little, with pixel noise and scenery far beyond the baseline: the pose
+  // must be the one OpenCV's recoverPose picks from the same matrix, and the
+  // true one.
+  std::mt19937 rng(7);
+  const cv::Matx33d K(700, 0, 640, 0, 700, 360, 0, 0, 1);
+  for (const PlanarMotion truth : {PlanarMotion{1.0 * kDeg, 0.2 * kDeg, 1.0 * kDeg},
+                                   PlanarMotion{-3.0 * kDeg, -0.5 * kDeg, -2.0 * kDeg},
+                                   PlanarMotion{0.0, 0.0, 0.0}}) {
+    std::vector<cv::Point2d> a, b;
+    scene(truth, -0.5, 500, rng, a, b);
+    std::normal_distribution<double> n(0, 0.5 / 700);
+    for (auto& p : b) p += cv::Point2d(n(rng), n(rng));
+    std::vector<cv::Point2d> pa, pb;
+    for (std::size_t i = 0; i < a.size(); i++) {
+      pa.emplace_back(700 * a[i].x + 640, 700 * a[i].y + 360);
+      pb.emplace_back(700 * b[i].x + 640, 700 * b[i].y + 360);
+    }
+    const cv::Mat Em = cv::findEssentialMat(pa, pb, cv::Mat(K), cv::RANSAC, 0.9999, 1.0);
+    ASSERT_EQ(Em.rows, 3);
+    const cv::Matx33d E(Em(cv::Rect(0, 0, 3, 3)));
+    cv::Mat Rm, tm, mask, points;
+    const int cv_count = cv::recoverPose(cv::Mat(E), pa, pb, cv::Mat(K), Rm, tm, 1e6, mask, points);
+    cv::Matx33d R;
+    cv::Vec3d t;
+    const int count = ppd::odo::poseFromEssential(E, a, b, 1e6, R, t);
+    SCOPED_TRACE("yaw " + std::to_string(truth.yaw / kDeg));
+    EXPECT_LT(cv::norm(R - cv::Matx33d(Rm)), 1e-12);
+    EXPECT_LT(cv::norm(t - cv::Vec3d(tm)), 1e-12);
+    EXPECT_NEAR(count, cv_count, 0.02 * double(a.size()));
+    EXPECT_GT(count, 400);
+    EXPECT_LT(cv::norm(R - truth.rotation()), 0.2 * kDeg);
+    EXPECT_GT(t.dot(-truth.direction()), 0.99);
+  }
 }

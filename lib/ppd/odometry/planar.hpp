@@ -59,6 +59,15 @@ struct RansacResult {
 PlanarMotion refinePlanar(const std::vector<cv::Point2d>& x1, const std::vector<cv::Point2d>& x2,
                           const std::vector<uint8_t>& use, const PlanarMotion& start, int iterations = 8);
 
+// The one of an essential matrix's four poses (two rotations, t or -t) that
+// puts the most correspondences in front of both cameras, as OpenCV's
+// recoverPose picks it, for a fraction of its cost: each point's depths are
+// the two rays' closest approach (2x2 least squares) rather than a 4x4 SVD
+// per point and pose. A point counts when both depths are in (0, max_depth)
+// (units of the baseline). Returns that count; R, t: X2 = R X1 + t, |t| = 1.
+int poseFromEssential(const cv::Matx33d& E, const std::vector<cv::Point2d>& x1, const std::vector<cv::Point2d>& x2,
+                      double max_depth, cv::Matx33d& R, cv::Vec3d& t);
+
 // Robust planar motion from correspondences (x1[i] <-> x2[i]); needs >= 3.
 RansacResult ransacPlanar(const std::vector<cv::Point2d>& x1, const std::vector<cv::Point2d>& x2,
                           const RansacParams& params = RansacParams());
