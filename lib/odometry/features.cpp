@@ -1,5 +1,6 @@
 #include "ppd/odometry/features.hpp"
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -17,9 +18,26 @@ constexpr int kPattern[16][2] = {{-5, -5}, {0, -5}, {5, -5}, {-3, -2}, {3, -2}, 
 constexpr int kBorder = 6;
 
 inline int sad32(const uint8_t* a, const uint8_t* b) {
+#if CV_SIMD128
+  // Two 16-byte sums of absolute differences (psadbw on x86): the matcher
+  // compares each feature with a couple of hundred, 3.6 ms of a 720p frame
+  // byte by byte.
+  return int(cv::v_reduce_sad(cv::v_load(a), cv::v_load(b)) + cv::v_reduce_sad(cv::v_load(a + 16), cv::v_load(b + 16)));
+#else
   int s = 0;
   for (int i = 0; i < 32; i++) s += std::abs(int(a[i]) - int(b[i]));
   return s;
+#endif
+}
+
+// The 3x3 Sobel derivatives at one pixel, as cv::Sobel(CV_16S, ksize 3) gives
+// them: the descriptor needs them at 16 points a feature, not over the frame.
+inline void sobelAt(const cv::Mat& g, int x, int y, int& dx, int& dy) {
+  const uint8_t* a = g.ptr<uint8_t>(y - 1) + x;
+  const uint8_t* b = g.ptr<uint8_t>(y) + x;
+  const uint8_t* c = g.ptr<uint8_t>(y + 1) + x;
+  dx = (a[1] - a[-1]) + 2 * (b[1] - b[-1]) + (c[1] - c[-1]);
+  dy = (c[-1] + 2 * c[0] + c[1]) - (a[-1] + 2 * a[0] + a[1]);
 }
 
 }  // namespace
@@ -35,11 +53,8 @@ void FeatureExtractor::extract(const cv::Mat& gray, FeatureSet& out) {
   const int bcols = (gray.cols + bs - 1) / bs, brows = (gray.rows + bs - 1) / bs;
   std::sort(keypoints_.begin(), keypoints_.end(),
             [](const cv::KeyPoint& a, const cv::KeyPoint& b) { return a.response > b.response; });
-  std::vector<int> count(std::size_t(bcols * brows), 0);
-
-  // Gradients, stored as bytes centred on 128 (a quarter of the Sobel value).
-  cv::Sobel(gray, dx_, CV_16S, 1, 0, 3);
-  cv::Sobel(gray, dy_, CV_16S, 0, 1, 3);
+  std::vector<int>& count = bucket_count_;
+  count.assign(std::size_t(bcols * brows), 0);
 
   out.points.clear();
   out.descriptors.clear();
@@ -50,11 +65,13 @@ void FeatureExtractor::extract(const cv::Mat& gray, FeatureSet& out) {
     int& c = count[std::size_t((y / bs) * bcols + x / bs)];
     if (c >= p_.per_bucket) continue;
     c++;
+    // Gradients, stored as bytes centred on 128 (a quarter of the Sobel value).
     std::array<uint8_t, 32> d;
     for (int i = 0; i < 16; i++) {
-      const int px = x + kPattern[i][0], py = y + kPattern[i][1];
-      d[std::size_t(i)] = cv::saturate_cast<uint8_t>(dx_.at<int16_t>(py, px) / 4 + 128);
-      d[std::size_t(16 + i)] = cv::saturate_cast<uint8_t>(dy_.at<int16_t>(py, px) / 4 + 128);
+      int gx, gy;
+      sobelAt(gray, x + kPattern[i][0], y + kPattern[i][1], gx, gy);
+      d[std::size_t(i)] = cv::saturate_cast<uint8_t>(gx / 4 + 128);
+      d[std::size_t(16 + i)] = cv::saturate_cast<uint8_t>(gy / 4 + 128);
     }
     out.points.push_back(k.pt);
     out.descriptors.push_back(d);
@@ -66,16 +83,24 @@ void FeatureExtractor::extract(const cv::Mat& gray, FeatureSet& out) {
   out.rows = (gray.rows + out.cell - 1) / out.cell;
   const int cells = out.cols * out.rows;
   out.cell_start.assign(std::size_t(cells + 1), 0);
-  std::vector<int> cell_of(out.points.size());
-  for (std::size_t i = 0; i < out.points.size(); i++) {
+  const std::size_t n = out.points.size();
+  cell_of_.resize(n);
+  for (std::size_t i = 0; i < n; i++) {
     const int c = int(out.points[i].y) / out.cell * out.cols + int(out.points[i].x) / out.cell;
-    cell_of[i] = c;
+    cell_of_[i] = c;
     out.cell_start[std::size_t(c + 1)]++;
   }
   for (int c = 0; c < cells; c++) out.cell_start[std::size_t(c + 1)] += out.cell_start[std::size_t(c)];
-  out.order.assign(out.points.size(), 0);
-  std::vector<int> fill(out.cell_start.begin(), out.cell_start.end() - 1);
-  for (std::size_t i = 0; i < out.points.size(); i++) out.order[std::size_t(fill[std::size_t(cell_of[i])]++)] = int(i);
+  out.order.resize(n);
+  out.cell_points.resize(n);
+  out.cell_descriptors.resize(n);
+  fill_.assign(out.cell_start.begin(), out.cell_start.end() - 1);
+  for (std::size_t i = 0; i < n; i++) {
+    const std::size_t k = std::size_t(fill_[std::size_t(cell_of_[i])]++);
+    out.order[k] = int(i);
+    out.cell_points[k] = out.points[i];
+    out.cell_descriptors[k] = out.descriptors[i];
+  }
 }
 
 namespace {
@@ -93,15 +118,14 @@ void bestTwo(const FeatureSet& set, const cv::Point2f& pt, const uint8_t* d, int
     for (int c = c0; c <= c1; c++) {
       const int cell = r * set.cols + c;
       for (int k = set.cell_start[std::size_t(cell)]; k < set.cell_start[std::size_t(cell + 1)]; k++) {
-        const int j = set.order[std::size_t(k)];
-        const cv::Point2f q = set.points[std::size_t(j)];
+        const cv::Point2f q = set.cell_points[std::size_t(k)];
         const float dx = q.x - pt.x, dy = q.y - pt.y;
         if (dx * dx + dy * dy > r2) continue;
-        const int s = sad32(d, set.descriptors[std::size_t(j)].data());
+        const int s = sad32(d, set.cell_descriptors[std::size_t(k)].data());
         if (s < best_sad) {
           second_sad = best_sad;
           best_sad = s;
-          best = j;
+          best = set.order[std::size_t(k)];
         } else if (s < second_sad) {
           second_sad = s;
         }

@@ -27,9 +27,13 @@ struct FeatureSet {
   std::vector<std::array<uint8_t, 32>> descriptors;
   std::vector<float> responses;
   cv::Size image_size;
-  // Points by grid cell, for matching: cell_start[c] .. cell_start[c+1].
+  // Points by grid cell, for matching: cell_start[c] .. cell_start[c+1]
+  // index `order` (the feature's index) and copies of its point and
+  // descriptor in that order, so that a search reads memory in sequence.
   int cell = 32, cols = 0, rows = 0;
   std::vector<int> cell_start, order;
+  std::vector<cv::Point2f> cell_points;
+  std::vector<std::array<uint8_t, 32>> cell_descriptors;
 };
 
 class FeatureExtractor {
@@ -41,8 +45,8 @@ class FeatureExtractor {
 
  private:
   FeatureParams p_;
-  cv::Mat dx_, dy_;
   std::vector<cv::KeyPoint> keypoints_;
+  std::vector<int> cell_of_, fill_, bucket_count_;
 };
 
 struct Match {
