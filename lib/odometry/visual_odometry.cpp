@@ -158,14 +158,19 @@ bool VisualOdometry::estimate(double dt, OdometryStep& step, cv::Matx33d& R, cv:
   StageTimer lk_timer(profile_, "vo sub-pixel (LK forward-backward)");
   // Sub-pixel correspondences: the descriptor match seeds a one-level
   // Lucas-Kanade refinement; matches it cannot confirm are dropped.
+  // Each frame's derivatives once, not in each of the two calls of both frames.
+  const cv::Size window(9, 9);
+  if (!prev_pyr_built_) cv::buildOpticalFlowPyramid(prev_gray_, prev_pyr_, window, 0, true);
+  cv::buildOpticalFlowPyramid(cur_gray_, cur_pyr_, window, 0, true);
+  prev_pyr_built_ = cur_pyr_built_ = true;
   std::vector<cv::Point2f> refined = p2_;
-  cv::calcOpticalFlowPyrLK(prev_gray_, cur_gray_, p1_, refined, lk_status_, lk_error_, cv::Size(9, 9), 0,
+  cv::calcOpticalFlowPyrLK(prev_pyr_, cur_pyr_, p1_, refined, lk_status_, lk_error_, window, 0,
                            cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.01),
                            cv::OPTFLOW_USE_INITIAL_FLOW);
   // Forward-backward check: tracked back, a refined point must land where it started.
   std::vector<cv::Point2f> back = p1_;
   std::vector<uint8_t> back_status;
-  cv::calcOpticalFlowPyrLK(cur_gray_, prev_gray_, refined, back, back_status, lk_error_, cv::Size(9, 9), 0,
+  cv::calcOpticalFlowPyrLK(cur_pyr_, prev_pyr_, refined, back, back_status, lk_error_, window, 0,
                            cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.01),
                            cv::OPTFLOW_USE_INITIAL_FLOW);
   std::size_t kept = 0;
@@ -502,6 +507,9 @@ OdometryStep VisualOdometry::process(const cv::Mat& gray, double dt) {
   step.pitch = std::atan2(-R(1, 2), R(2, 2));
   std::swap(prev_, cur_);
   std::swap(prev_gray_, cur_gray_);
+  std::swap(prev_pyr_, cur_pyr_);
+  prev_pyr_built_ = cur_pyr_built_;
+  cur_pyr_built_ = false;  // built by the next step that needs it
   have_prev_ = true;
   frames_++;
   return step;

@@ -145,6 +145,12 @@ class VisualOdometry {
   std::vector<cv::Point2d> n1_, n2_;
   std::vector<cv::Point2f> p1_, p2_;
   cv::Mat prev_gray_, cur_gray_;
+  // Lucas-Kanade's one-level "pyramids" of the two frames (the image with a
+  // border and its Scharr derivatives): a frame's serves two steps, as the
+  // later frame and then as the earlier one. The buffers stay; the flags say
+  // whether they hold the frame's.
+  std::vector<cv::Mat> prev_pyr_, cur_pyr_;
+  bool prev_pyr_built_ = false, cur_pyr_built_ = false;
   StaticRegionMask static_mask_;
   RoadShiftEstimator road_shift_;
   SelfCalibration self_calibration_;
