@@ -22,6 +22,40 @@
 
 using namespace ppd::test;
 
+namespace {
+
+// KITTI's colour camera (P2) for a frame of its size.
+ppd::Intrinsics kittiColourCamera(const cv::Mat& bgr) {
+  ppd::Intrinsics k;
+  k.fx = k.fy = 707.0493;
+  k.cx = 604.0814;
+  k.cy = 180.5066;
+  k.width = bgr.cols;
+  k.height = bgr.rows;
+  return k;
+}
+
+// A KITTI frame as a BGR buffer (`index` times 100 ms), with the road as
+// ppdodometry would give it for that camera 1.65 m up.
+GstBuffer* kittiFrame(const cv::Mat& bgr, int index) {
+  const cv::Matx33d H = ppd::GroundPlane(kittiColourCamera(bgr), {1.65, 0.0}).imageToGroundMatrix();
+  GstBuffer* in = bgrBuffer(bgr);
+  GST_BUFFER_PTS(in) = GstClockTime(index) * 100 * GST_MSECOND;
+  GST_BUFFER_DURATION(in) = 100 * GST_MSECOND;
+  ppd_ego_motion_meta_set_homography(ppd_buffer_add_ego_motion_meta(in), H.val, guint(bgr.cols), guint(bgr.rows));
+  return in;
+}
+
+bool hasTheKittiCar(GstBuffer* out) {
+  const PpdObjectsMeta* m = ppd_buffer_get_objects_meta(out);
+  for (guint i = 0; m && i < m->n_objects; i++)
+    if (m->objects[i].object_class == PPD_OBJECT_CLASS_VEHICLE && std::abs(m->objects[i].x + m->objects[i].w / 2 - 678) < 15)
+      return true;
+  return false;
+}
+
+}  // namespace
+
 TEST(PpdDetect, FindsTheKittiCarAtItsPlaceOnTheRoad) {
   const std::string model = sharedData() + "/models/yolox-nano/yolox_nano.onnx";
   const std::string image = sharedData() + "/detection/kitti-object/image_2/000002.png";
@@ -32,18 +66,8 @@ TEST(PpdDetect, FindsTheKittiCarAtItsPlaceOnTheRoad) {
   gst_harness_set_src_caps_str(h, ("video/x-raw,format=BGR,width=" + std::to_string(bgr.cols) +
                                    ",height=" + std::to_string(bgr.rows) + ",framerate=10/1")
                                       .c_str());
-  // The road as ppdodometry would give it for KITTI's colour camera (P2), 1.65 m up.
-  ppd::Intrinsics k;
-  k.fx = k.fy = 707.0493;
-  k.cx = 604.0814;
-  k.cy = 180.5066;
-  k.width = bgr.cols;
-  k.height = bgr.rows;
-  const cv::Matx33d H = ppd::GroundPlane(k, {1.65, 0.0}).imageToGroundMatrix();
-  GstBuffer* in = bgrBuffer(bgr);
-  PpdEgoMotionMeta* ego = ppd_buffer_add_ego_motion_meta(in);
-  ppd_ego_motion_meta_set_homography(ego, H.val, guint(bgr.cols), guint(bgr.rows));
-  GstBuffer* out = gst_harness_push_and_pull(h, in);
+  const ppd::Intrinsics k = kittiColourCamera(bgr);
+  GstBuffer* out = gst_harness_push_and_pull(h, kittiFrame(bgr, 0));
   ASSERT_NE(out, nullptr);
   PpdObjectsMeta* m = ppd_buffer_get_objects_meta(out);
   ASSERT_NE(m, nullptr);
@@ -177,34 +201,6 @@ TEST(PpdDetect, InpaintingVerificationIsAPropertyAndDropsWhatItJudgesBackground)
   EXPECT_EQ(pedestrians(frames, "inpainting-threshold=1"), 0);
 }
 
-namespace {
-
-// KITTI's labelled frame 000002 as BGR buffers 100 ms apart, with the road
-// of KITTI's colour camera 1.65 m up.
-GstBuffer* kittiFrame(const cv::Mat& bgr, int index) {
-  ppd::Intrinsics k;
-  k.fx = k.fy = 707.0493;
-  k.cx = 604.0814;
-  k.cy = 180.5066;
-  k.width = bgr.cols;
-  k.height = bgr.rows;
-  const cv::Matx33d H = ppd::GroundPlane(k, {1.65, 0.0}).imageToGroundMatrix();
-  GstBuffer* in = bgrBuffer(bgr);
-  GST_BUFFER_PTS(in) = GstClockTime(index) * 100 * GST_MSECOND;
-  GST_BUFFER_DURATION(in) = 100 * GST_MSECOND;
-  ppd_ego_motion_meta_set_homography(ppd_buffer_add_ego_motion_meta(in), H.val, guint(bgr.cols), guint(bgr.rows));
-  return in;
-}
-
-bool hasTheKittiCar(GstBuffer* out) {
-  const PpdObjectsMeta* m = ppd_buffer_get_objects_meta(out);
-  for (guint i = 0; m && i < m->n_objects; i++)
-    if (m->objects[i].object_class == PPD_OBJECT_CLASS_VEHICLE && std::abs(m->objects[i].x + m->objects[i].w / 2 - 678) < 15)
-      return true;
-  return false;
-}
-
-}  // namespace
 
 // interval=0: the detector on its own thread. Frames pushed faster than it
 // detects all come out, in order, each detected one with its own car, one
