@@ -21,7 +21,8 @@
 #
 #   env: PPD_SCENARIOS (comma list of library scenarios), PPD_SEED (201),
 #        PPD_DETECTOR (dnn | hog; default dnn when the model is there),
-#        PPD_DETECT_PROPS (more ppddetect properties, e.g. "interval=0")
+#        PPD_DETECT_PROPS (more ppddetect properties; "interval=1": YOLOX on
+#        every frame, not on a thread of its own as often as it keeps up)
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -34,7 +35,8 @@ DETECTOR=${PPD_DETECTOR:-$([ -f "$YOLOX" ] && echo dnn || echo hog)}
 case $DETECTOR in
   # YOLOX scores the rendered cars 0.3-0.6: tracks start from 0.3 (ppdtrack's
   # default 0.5 suits the HOG detectors' scale).
-  dnn) DETECT=(detector=dnn model="$YOLOX"); TRACK=(birth-score=0.3) ;;
+  # On a thread of its own, as often as it keeps up (docs/pipelines.md).
+  dnn) DETECT=(detector=dnn model="$YOLOX" interval=0); TRACK=(birth-score=0.3) ;;
   hog) DETECT=(); TRACK=() ;;
   *) echo "PPD_DETECTOR is dnn or hog" >&2; exit 2 ;;
 esac

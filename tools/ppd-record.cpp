@@ -36,7 +36,9 @@
 //   --detect-interval N|auto   run the detector every N frames (ppdtrack
 //                         fills in); auto: on a thread of its own, as often
 //                         as it keeps up, at least every --detect-max-interval
-//                         frames (3); the status line says the rate reached
+//                         frames (3); the status line says the rate reached.
+//                         Default: auto with --detector dnn (a neural
+//                         detector every frame is not real time), else 1
 //   --events-model FILE   events model written by ppd-train
 //   --realtime            play a file at its own speed, as a camera would,
 //                         dropping frames when the chain falls behind
@@ -889,7 +891,9 @@ bool build(Recorder &r) {
 
   gst_util_set_object_arg(G_OBJECT(detect), "detector", o.detector.c_str());
   if (!o.model.empty()) g_object_set(detect, "model", o.model.c_str(), nullptr);
-  if (o.detect_interval >= 0) g_object_set(detect, "interval", guint(o.detect_interval), nullptr);
+  // A neural detector on every frame is not real time (docs/pipelines.md): auto unless told.
+  const int interval = o.detect_interval >= 0 ? o.detect_interval : o.detector == "dnn" ? 0 : -1;
+  if (interval >= 0) g_object_set(detect, "interval", guint(interval), nullptr);
   if (o.detect_max_interval > 0) g_object_set(detect, "max-interval", guint(o.detect_max_interval), nullptr);
   // The DNN scores road users lower than HOG does (docs/tracking.md): tracks
   // start from 0.3, as in the main job.
