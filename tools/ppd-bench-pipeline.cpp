@@ -308,7 +308,16 @@ int main(int argc, char** argv) {
         const auto it = r.thread_cpu_s.find(thread.substr(0, 15));  // thread names are cut at 15
         const double s = it == r.thread_cpu_s.end() ? 0 : it->second;
         named += s;
-        std::printf("    %-16s %8.2f\n", e.label, 1e3 * s / double(r.frames));
+        // ppddetect interval=0 detects on a thread of its own (DetectionWorker).
+        const auto worker = std::string(e.label) == "ppddetect" ? r.thread_cpu_s.find("ppd-detect")
+                                                                 : r.thread_cpu_s.end();
+        if (worker != r.thread_cpu_s.end()) {
+          named += worker->second;
+          std::printf("    %-16s %8.2f  (%.2f in its detection thread)\n", e.label,
+                      1e3 * (s + worker->second) / double(r.frames), 1e3 * worker->second / double(r.frames));
+        } else {
+          std::printf("    %-16s %8.2f\n", e.label, 1e3 * s / double(r.frames));
+        }
       }
       std::printf("    %-16s %8.2f  (decoder and its threads, OpenCV's worker threads, the rest)\n", "other",
                   1e3 * (total - named) / double(r.frames));

@@ -3,6 +3,10 @@
 #include <chrono>
 #include <exception>
 
+#ifdef __linux__
+#include <pthread.h>
+#endif
+
 namespace ppd::det {
 
 DetectionWorker::DetectionWorker() : thread_([this] { run(); }) {}
@@ -46,6 +50,10 @@ void DetectionWorker::waitIdle() {
 }
 
 void DetectionWorker::run() {
+#ifdef __linux__
+  // Named, so that top, perf and ppd-bench-pipeline can tell its CPU apart.
+  pthread_setname_np(pthread_self(), "ppd-detect");
+#endif
   std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
     wake_.wait(lock, [this] { return running_ || quit_; });
