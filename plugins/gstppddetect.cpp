@@ -527,7 +527,6 @@ gst_ppd_detect_submit_input_buffer (GstBaseTransform * trans, gboolean is_discon
         is_discont, input);
 
   HeldFrame held = { input, nullptr };
-  st->frames++;
   if (++st->since_detection >= st->max_interval || !st->worker->busy ()) {
     const GstVideoInfo info = GST_VIDEO_FILTER (self)->in_info;
     ppd::GroundPlane road;

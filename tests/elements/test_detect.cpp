@@ -24,6 +24,13 @@ using namespace ppd::test;
 
 namespace {
 
+// The harness's input: BGR frames of `bgr`'s size at 10 fps.
+void setBgrCaps(GstHarness* h, const cv::Mat& bgr) {
+  gst_harness_set_src_caps_str(
+      h, ("video/x-raw,format=BGR,width=" + std::to_string(bgr.cols) + ",height=" + std::to_string(bgr.rows) +
+          ",framerate=10/1").c_str());
+}
+
 // KITTI's colour camera (P2) for a frame of its size.
 ppd::Intrinsics kittiColourCamera(const cv::Mat& bgr) {
   ppd::Intrinsics k;
@@ -63,9 +70,7 @@ TEST(PpdDetect, FindsTheKittiCarAtItsPlaceOnTheRoad) {
   const cv::Mat bgr = cv::imread(image);
   ASSERT_FALSE(bgr.empty());
   GstHarness* h = gst_harness_new_parse(("ppddetect detector=dnn model=" + model).c_str());
-  gst_harness_set_src_caps_str(h, ("video/x-raw,format=BGR,width=" + std::to_string(bgr.cols) +
-                                   ",height=" + std::to_string(bgr.rows) + ",framerate=10/1")
-                                      .c_str());
+  setBgrCaps(h, bgr);
   const ppd::Intrinsics k = kittiColourCamera(bgr);
   GstBuffer* out = gst_harness_push_and_pull(h, kittiFrame(bgr, 0));
   ASSERT_NE(out, nullptr);
@@ -145,9 +150,7 @@ namespace {
 // Pedestrians ppddetect finds in `frames` (BGR, one size) with these extra properties.
 int pedestrians(const std::vector<cv::Mat>& frames, const std::string& properties) {
   GstHarness* h = gst_harness_new_parse(("ppddetect vehicle-model=\"\" " + properties).c_str());
-  gst_harness_set_src_caps_str(h, ("video/x-raw,format=BGR,width=" + std::to_string(frames[0].cols) +
-                                   ",height=" + std::to_string(frames[0].rows) + ",framerate=10/1")
-                                      .c_str());
+  setBgrCaps(h, frames[0]);
   int n = 0;
   for (const cv::Mat& bgr : frames) {
     GstBuffer* out = gst_harness_push_and_pull(h, bgrBuffer(bgr));
@@ -213,9 +216,7 @@ TEST(PpdDetect, AutoIntervalLetsFramesPassWhileItDetectsAndKeepsTheirOrder) {
   GstHarness* h = gst_harness_new_parse(("ppddetect interval=0 max-interval=3 detector=dnn model=" + model).c_str());
   GstBus* bus = gst_bus_new();
   gst_element_set_bus(h->element, bus);
-  gst_harness_set_src_caps_str(h, ("video/x-raw,format=BGR,width=" + std::to_string(bgr.cols) +
-                                   ",height=" + std::to_string(bgr.rows) + ",framerate=10/1")
-                                      .c_str());
+  setBgrCaps(h, bgr);
   const int n = 12;
   for (int i = 0; i < n; i++) ASSERT_EQ(gst_harness_push(h, kittiFrame(bgr, i)), GST_FLOW_OK);
   // A serialized event lets every frame before it out first.
@@ -271,9 +272,7 @@ TEST(PpdDetect, AutoIntervalDropsHeldFramesOnAFlushAndStopsWithFramesHeld) {
   const cv::Mat bgr = cv::imread(sharedData() + "/detection/kitti-object/image_2/000002.png");
   ASSERT_FALSE(bgr.empty());
   GstHarness* h = gst_harness_new_parse(("ppddetect interval=0 detector=dnn model=" + model).c_str());
-  gst_harness_set_src_caps_str(h, ("video/x-raw,format=BGR,width=" + std::to_string(bgr.cols) +
-                                   ",height=" + std::to_string(bgr.rows) + ",framerate=10/1")
-                                      .c_str());
+  setBgrCaps(h, bgr);
   for (int i = 0; i < 4; i++) ASSERT_EQ(gst_harness_push(h, kittiFrame(bgr, i)), GST_FLOW_OK);
   const guint out_before_flush = gst_harness_buffers_received(h);
   ASSERT_TRUE(gst_harness_push_event(h, gst_event_new_flush_start()));
