@@ -46,6 +46,11 @@
  * element message: `frames`, `detections` (guint), `mean-interval` (frames
  * per detection) and `detect-ms` (mean wall time of a detection, gdouble).
  *
+ * `threads` sets how many threads OpenCV's parallel loops use (one setting
+ * for the process): by default, with `interval=0`, one core fewer than the
+ * machine has, the last being the streaming thread's, which works beside
+ * the detector; detecting in the stream, OpenCV's own (every core).
+ *
  * ## Example launch line
  * |[
  * gst-launch-1.0 filesrc location=drive.mp4 ! decodebin ! videoconvert ! video/x-raw,format=I420 !
@@ -82,6 +87,7 @@ typedef enum {
 #define DEFAULT_NMS 0.45
 #define DEFAULT_INTERVAL 1
 #define DEFAULT_MAX_INTERVAL 3
+#define DEFAULT_THREADS 0
 #define DEFAULT_GEOMETRY TRUE
 #define DEFAULT_ZOOM 2.5
 #define DEFAULT_MIN_HEIGHT 0
@@ -98,6 +104,7 @@ enum {
   PROP_NMS,
   PROP_INTERVAL,
   PROP_MAX_INTERVAL,
+  PROP_THREADS,
   PROP_GEOMETRY,
   PROP_VEHICLE_MODEL,
   PROP_ZOOM,
@@ -169,6 +176,7 @@ struct _GstPpdDetect {
   gdouble confidence, nms, zoom, scale_step;
   guint min_height;
   guint interval, max_interval;
+  gint threads;
   gboolean geometry;
   gchar *vehicle_model;
   gboolean inpainting_verification;
@@ -227,6 +235,7 @@ gst_ppd_detect_set_property (GObject * object, guint prop_id,
     case PROP_SCALE_STEP: self->scale_step = g_value_get_double (value); break;
     case PROP_INTERVAL: self->interval = g_value_get_uint (value); break;
     case PROP_MAX_INTERVAL: self->max_interval = g_value_get_uint (value); break;
+    case PROP_THREADS: self->threads = g_value_get_int (value); break;
     case PROP_GEOMETRY: self->geometry = g_value_get_boolean (value); break;
     case PROP_VEHICLE_MODEL:
       g_free (self->vehicle_model);
@@ -264,6 +273,7 @@ gst_ppd_detect_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_SCALE_STEP: g_value_set_double (value, self->scale_step); break;
     case PROP_INTERVAL: g_value_set_uint (value, self->interval); break;
     case PROP_MAX_INTERVAL: g_value_set_uint (value, self->max_interval); break;
+    case PROP_THREADS: g_value_set_int (value, self->threads); break;
     case PROP_GEOMETRY: g_value_set_boolean (value, self->geometry); break;
     case PROP_VEHICLE_MODEL: g_value_set_string (value, self->vehicle_model); break;
     case PROP_INPAINTING_VERIFICATION:
@@ -302,6 +312,7 @@ gst_ppd_detect_start (GstBaseTransform * trans)
   p.verify_pedestrians = inpainting_verification (self);
   p.inpainting.threshold = float (self->inpainting_threshold);
   const guint interval = self->interval, max_interval = self->max_interval;
+  const gint threads = self->threads;
   const bool bundled = self->vehicle_model == NULL;
   p.vehicle_model = self->vehicle_model ? self->vehicle_model : "";
   GST_OBJECT_UNLOCK (self);
@@ -334,6 +345,14 @@ gst_ppd_detect_start (GstBaseTransform * trans)
     GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ, ("Cannot load the detector: %s", e.what ()),
         (NULL));
     return FALSE;
+  }
+  /* One setting for the whole process: OpenCV has no per-call count. */
+  if (threads >= 0) {
+    const int n = ppd::det::detectorThreads (threads, interval == 0, cv::getNumberOfCPUs ());
+    if (n > 0) {
+      cv::setNumThreads (n);
+      GST_INFO_OBJECT (self, "OpenCV threads: %d", n);
+    }
   }
   st->detector_name = g_quark_from_string (st->detector->name ());
   st->interval = interval;
@@ -786,6 +805,12 @@ gst_ppd_detect_class_init (GstPpdDetectClass * klass)
       g_param_spec_uint ("max-interval", "Maximum interval",
           "With interval=0: detect at least every N-th frame, waiting for the "
           "detector when it is slower", 1, 1000, DEFAULT_MAX_INTERVAL, rw));
+  g_object_class_install_property (gobject_class, PROP_THREADS,
+      g_param_spec_int ("threads", "Threads",
+          "Threads of OpenCV's parallel loops (the DNN's layers), set for the whole process "
+          "when the element starts: 0 chosen for the machine (with interval=0 one core fewer "
+          "than it has, else OpenCV's own setting), -1 OpenCV's own setting always",
+          -1, 256, DEFAULT_THREADS, rw));
   g_object_class_install_property (gobject_class, PROP_GEOMETRY,
       g_param_spec_boolean ("geometry", "Geometry",
           "Search and keep only boxes that a road user standing on the road can "
@@ -842,6 +867,7 @@ gst_ppd_detect_init (GstPpdDetect * self)
   self->scale_step = DEFAULT_SCALE_STEP;
   self->interval = DEFAULT_INTERVAL;
   self->max_interval = DEFAULT_MAX_INTERVAL;
+  self->threads = DEFAULT_THREADS;
   self->geometry = DEFAULT_GEOMETRY;
   self->inpainting_verification = DEFAULT_INPAINTING_VERIFICATION;
   self->inpainting_threshold = DEFAULT_INPAINTING_THRESHOLD;

@@ -1,5 +1,6 @@
 #include "ppd/detect/detection_worker.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <exception>
 
@@ -8,6 +9,11 @@
 #endif
 
 namespace ppd::det {
+
+int detectorThreads(int requested, bool own_thread, int cores) {
+  if (requested > 0) return requested;
+  return own_thread ? std::max(1, cores - 1) : 0;
+}
 
 DetectionWorker::DetectionWorker() : thread_([this] { run(); }) {}
 

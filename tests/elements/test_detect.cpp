@@ -301,3 +301,25 @@ TEST(PpdDetect, AutoIntervalDropsHeldFramesOnAFlushAndStopsWithFramesHeld) {
   for (int i = 0; i < 3; i++) ASSERT_EQ(gst_harness_push(h, kittiFrame(bgr, 20 + i)), GST_FLOW_OK);
   gst_harness_teardown(h);
 }
+
+// OpenCV's thread count is set when the element starts: a count given, or
+// with interval=0 one core fewer than the machine has; in the stream (and
+// with -1) the application's own setting stands.
+TEST(PpdDetect, ThreadsSetsOpenCvsThreadCountWhenTheElementStarts) {
+  const int cores = cv::getNumberOfCPUs();
+  if (cores < 2) GTEST_SKIP() << "one core: every setting is one thread";
+  const auto threadsAfterStart = [cores](const std::string& props) {
+    cv::setNumThreads(cores);  // the application's (no more than the machine has: TBB warns)
+    GstHarness* h = gst_harness_new_parse(("ppddetect vehicle-model=\"\" " + props).c_str());
+    gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=160,height=120,framerate=10/1");
+    gst_harness_play(h);
+    const int n = cv::getNumThreads();
+    gst_harness_teardown(h);
+    return n;
+  };
+  EXPECT_EQ(threadsAfterStart("threads=1"), 1);
+  EXPECT_EQ(threadsAfterStart("interval=0"), cores - 1);
+  EXPECT_EQ(threadsAfterStart("interval=1"), cores);
+  EXPECT_EQ(threadsAfterStart("interval=0 threads=-1"), cores);
+  cv::setNumThreads(-1);
+}

@@ -522,6 +522,17 @@ TEST(DnnDetector, YoloxOnACanvasOfTheFramesAspectFindsWhatTheSquareFinds) {
   EXPECT_NEAR(double(b.size()), double(a.size()), 2.0);
 }
 
+// The detector on its own thread leaves a core to the stream; in the
+// stream OpenCV's own choice (every core) stands; a count given is kept.
+TEST(DetectionWorker, LeavesTheStreamingThreadACoreWhenItHasAThreadOfItsOwn) {
+  EXPECT_EQ(detectorThreads(0, true, 2), 1);
+  EXPECT_EQ(detectorThreads(0, true, 8), 7);
+  EXPECT_EQ(detectorThreads(0, true, 1), 1);
+  EXPECT_EQ(detectorThreads(0, false, 2), 0);
+  EXPECT_EQ(detectorThreads(3, true, 2), 3);
+  EXPECT_EQ(detectorThreads(3, false, 2), 3);
+}
+
 TEST(DetectionWorker, RunsTasksOneAtATimeAndSaysWhenEachIsReady) {
   DetectionWorker worker;
   EXPECT_FALSE(worker.busy());

@@ -22,6 +22,15 @@
 
 namespace ppd::det {
 
+// How many threads OpenCV's parallel loops (the DNN's layers) should use
+// for a detector on a machine of `cores` (issue 26); 0: OpenCV's own
+// choice (every core) is right. `requested` > 0 is taken as given. With the
+// detector on a thread of its own (`own_thread`), one core fewer than the
+// machine has, at least one: the streaming thread works beside it
+// (odometry, tracking), and a forward pass split over every core makes the
+// two take turns while each split layer waits for its slowest part.
+int detectorThreads(int requested, bool own_thread, int cores);
+
 class DetectionWorker {
  public:
   using Task = std::function<void(std::vector<Detection>& found)>;
