@@ -24,7 +24,9 @@
  *
  * With the road known, the DNN backend looks twice: at the whole frame and,
  * magnified `zoom` times, at the region around the horizon, where far road
- * users are only a few pixels tall in the network's input. The HOG backends
+ * users are only a few pixels tall in the network's input. `model-input-size`
+ * runs the network at another square than its own (320 or 416, say: the cost
+ * against the accuracy is in docs/detection.md). The HOG backends
  * find objects down to their window's size (`min-height` upsamples for
  * smaller ones).
  *
@@ -84,6 +86,7 @@ typedef enum {
 #define DEFAULT_MAX_INTERVAL 3
 #define DEFAULT_GEOMETRY TRUE
 #define DEFAULT_ZOOM 2.5
+#define DEFAULT_MODEL_INPUT_SIZE 0
 #define DEFAULT_MIN_HEIGHT 0
 #define DEFAULT_SCALE_STEP 1.15
 #define DEFAULT_INPAINTING_VERIFICATION TRUE
@@ -101,6 +104,7 @@ enum {
   PROP_GEOMETRY,
   PROP_VEHICLE_MODEL,
   PROP_ZOOM,
+  PROP_MODEL_INPUT_SIZE,
   PROP_MIN_HEIGHT,
   PROP_SCALE_STEP,
   PROP_INPAINTING_VERIFICATION,
@@ -168,6 +172,7 @@ struct _GstPpdDetect {
   gchar *config;
   gdouble confidence, nms, zoom, scale_step;
   guint min_height;
+  guint model_input_size;
   guint interval, max_interval;
   gboolean geometry;
   gchar *vehicle_model;
@@ -223,6 +228,7 @@ gst_ppd_detect_set_property (GObject * object, guint prop_id,
     case PROP_CONFIDENCE: self->confidence = g_value_get_double (value); break;
     case PROP_NMS: self->nms = g_value_get_double (value); break;
     case PROP_ZOOM: self->zoom = g_value_get_double (value); break;
+    case PROP_MODEL_INPUT_SIZE: self->model_input_size = g_value_get_uint (value); break;
     case PROP_MIN_HEIGHT: self->min_height = g_value_get_uint (value); break;
     case PROP_SCALE_STEP: self->scale_step = g_value_get_double (value); break;
     case PROP_INTERVAL: self->interval = g_value_get_uint (value); break;
@@ -260,6 +266,7 @@ gst_ppd_detect_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_CONFIDENCE: g_value_set_double (value, self->confidence); break;
     case PROP_NMS: g_value_set_double (value, self->nms); break;
     case PROP_ZOOM: g_value_set_double (value, self->zoom); break;
+    case PROP_MODEL_INPUT_SIZE: g_value_set_uint (value, self->model_input_size); break;
     case PROP_MIN_HEIGHT: g_value_set_uint (value, self->min_height); break;
     case PROP_SCALE_STEP: g_value_set_double (value, self->scale_step); break;
     case PROP_INTERVAL: g_value_set_uint (value, self->interval); break;
@@ -296,6 +303,7 @@ gst_ppd_detect_start (GstBaseTransform * trans)
   p.dnn.confidence = float (self->confidence);
   p.dnn.nms = float (self->nms);
   p.dnn.zoom = float (self->zoom);
+  p.dnn.input_size = int (self->model_input_size);
   p.hog.min_object_height = self->min_height;
   p.hog.scale_step = self->scale_step;
   p.geometry = self->geometry;
@@ -767,6 +775,12 @@ gst_ppd_detect_class_init (GstPpdDetectClass * klass)
           "horizon a second time at this magnification (1/zoom of the frame), "
           "where far road users are too small for the network; 1: no second pass",
           1, 8, DEFAULT_ZOOM, rw));
+  g_object_class_install_property (gobject_class, PROP_MODEL_INPUT_SIZE,
+      g_param_spec_uint ("model-input-size", "Model input size",
+          "For detector=dnn: the side of the square the network runs at, a "
+          "multiple of 32 (another fails the start with the reason); smaller is "
+          "cheaper and misses more far objects; 0: the model's own",
+          0, 1280, DEFAULT_MODEL_INPUT_SIZE, rw));
   g_object_class_install_property (gobject_class, PROP_MIN_HEIGHT,
       g_param_spec_uint ("min-height", "Minimum height",
           "For the HOG detectors: the smallest object searched, in pixels; below "
@@ -838,6 +852,7 @@ gst_ppd_detect_init (GstPpdDetect * self)
   self->confidence = DEFAULT_CONFIDENCE;
   self->nms = DEFAULT_NMS;
   self->zoom = DEFAULT_ZOOM;
+  self->model_input_size = DEFAULT_MODEL_INPUT_SIZE;
   self->min_height = DEFAULT_MIN_HEIGHT;
   self->scale_step = DEFAULT_SCALE_STEP;
   self->interval = DEFAULT_INTERVAL;

@@ -15,8 +15,10 @@
 //       detector's CPU ms per frame. LIST: vehicle textures (a folder or the
 //       list ppd-train-detector --write-split writes).
 //   DETECTOR OPTIONS: [--detector hog|hog-daimler|dnn] [--model FILE]
-//       [--zoom 2.5] [--scale-step 1.05] [--min-object-height 0] [--no-geometry]
+//       [--zoom 2.5] [--input-size 0] [--scale-step 1.05] [--min-object-height 0] [--no-geometry]
 //       [--inpainting | --no-inpainting] [--inpainting-threshold T]
+//       --input-size: the DNN's square side (ppddetect's model-input-size;
+//       0: the model's own).
 //       --inpainting verifies pedestrian candidates by inpainting (paper
 //       equation 4; by default as ppddetect: with HOG, not with the DNN) and
 //       says how many it removed.
@@ -86,7 +88,7 @@ int usage() {
                "       ppd-eval-detection --kitti DIR [DETECTOR OPTIONS] [--min-height 25]\n"
                "       ppd-eval-detection --render SCENARIOS [--seed 2] [--textures LIST] [--every 5] [--size 1280x720]\n"
                "                          [DETECTOR OPTIONS] [--min-height 25] [--max-occlusion 0.5]\n"
-               "DETECTOR OPTIONS: [--detector hog|hog-daimler|dnn] [--model FILE] [--zoom 2.5]\n"
+               "DETECTOR OPTIONS: [--detector hog|hog-daimler|dnn] [--model FILE] [--zoom 2.5] [--input-size 0]\n"
                "                  [--scale-step 1.05] [--min-object-height 0] [--no-geometry]\n"
                "                  [--inpainting | --no-inpainting] [--inpainting-threshold T]\n");
   return 2;
@@ -113,6 +115,7 @@ int main(int argc, char** argv) {
     else if (i + 1 < argc && !std::strcmp(argv[i], "--detector")) detector = argv[++i];
     else if (i + 1 < argc && !std::strcmp(argv[i], "--model")) model = argv[++i];
     else if (i + 1 < argc && !std::strcmp(argv[i], "--zoom")) p.dnn.zoom = float(std::atof(argv[++i]));
+    else if (i + 1 < argc && !std::strcmp(argv[i], "--input-size")) p.dnn.input_size = std::atoi(argv[++i]);
     else if (i + 1 < argc && !std::strcmp(argv[i], "--scale-step")) p.hog.scale_step = std::atof(argv[++i]);
     else if (i + 1 < argc && !std::strcmp(argv[i], "--min-object-height")) p.hog.min_object_height = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--no-geometry")) p.geometry = false;

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <fstream>
 #include <stdexcept>
+#include <string>
 
 namespace ppd::det {
 
@@ -55,6 +56,9 @@ inline float sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
 
 DnnDetector::DnnDetector(const DnnParams& params) : p_(params), family_(params.family) {
   const std::string& m = p_.model;
+  if (p_.input_size < 0 || p_.input_size % 32 != 0)
+    throw std::runtime_error("input size " + std::to_string(p_.input_size) +
+                             " is not a multiple of 32, the coarsest stride of the networks");
   if (!std::ifstream(m).good()) throw std::runtime_error("cannot read model \"" + m + "\"");
   try {
     if (endsWith(m, ".weights") || family_ == DnnFamily::YoloDarknet) {
@@ -101,11 +105,48 @@ DnnDetector::DnnDetector(const DnnParams& params) : p_(params), family_(params.f
     if (!known) throw std::runtime_error("\"" + m + "\": outputs of no supported detector family (YOLOX, NanoDet, "
                                          "Yolo-FastestV2)");
   }
+  // The family is known from its own size; only now another one.
+  if (p_.input_size > 0) input_ = cv::Size(p_.input_size, p_.input_size);
+  const std::string at = std::to_string(input_.width) + "x" + std::to_string(input_.height);
+  // A graph with its own size in its reshapes (FastestV2, NanoDet) fails
+  // at another: the exception says so, OpenCV's log of shapes would only repeat it.
+  const auto level = cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   try {
     forward(cv::Mat(input_, CV_8UC3, cv::Scalar::all(0)));
   } catch (const cv::Exception& e) {
-    throw std::runtime_error("\"" + m + "\" fails on a test image: " + e.err);
+    cv::utils::logging::setLogLevel(level);
+    throw std::runtime_error("\"" + m + "\" fails on a test image at " + at + ": " + e.err);
   }
+  cv::utils::logging::setLogLevel(level);
+  // A graph whose reshapes hold its own grid can run at another size and
+  // still give the old grid's rows: decoded, they would be boxes in the
+  // wrong cells.
+  if (!gridMatchesInput())
+    throw std::runtime_error("\"" + m + "\" at " + at + " gives outputs of another grid than the input's");
+}
+
+bool DnnDetector::gridMatchesInput() const {
+  // After a forward pass on an input-sized image (the YOLOX canvas is the input then).
+  const auto cells = [this](int stride) { return (input_.width / stride) * (input_.height / stride); };
+  switch (family_) {
+    case DnnFamily::YoloFastestV2:
+      return outs_.size() == 1 && rows(outs_[0]).rows == cells(16) + cells(32);
+    case DnnFamily::Yolox:
+      return outs_.size() == 1 && rows(outs_[0]).rows == cells(8) + cells(16) + cells(32);
+    case DnnFamily::NanoDet:
+      for (int stride : {8, 16, 32}) {
+        int maps = 0;
+        for (const cv::Mat& o : outs_) {
+          const cv::Mat r = rows(o);
+          maps += r.rows == cells(stride) && (r.cols == 80 || r.cols == 32);
+        }
+        if (maps != 2) return false;
+      }
+      return true;
+    case DnnFamily::YoloDarknet:  // OpenCV's region layer takes its grid from its input
+    case DnnFamily::Auto: break;
+  }
+  return true;
 }
 
 void DnnDetector::forward(const cv::Mat& bgr) {
@@ -198,17 +239,18 @@ void DnnDetector::decodeDarknet(cv::Size f, std::vector<Detection>& out) const {
 }
 
 void DnnDetector::decodeFastestV2(cv::Size f, std::vector<Detection>& out) const {
-  // 22x22 cells (stride 16) then 11x11 (stride 32); per cell 3 anchors' boxes,
-  // 3 objectness values, 80 class scores, all after a sigmoid.
+  // Cells of stride 16 (22x22 at the model's own 352) then of stride 32; per
+  // cell 3 anchors' boxes, 3 objectness values, 80 class scores, all after a
+  // sigmoid.
   static const float anchors[2][6] = {{12.64f, 19.39f, 37.88f, 51.48f, 55.71f, 138.31f},
                                       {126.91f, 78.23f, 131.57f, 214.55f, 279.92f, 258.87f}};
   const cv::Mat r = rows(outs_[0]);
   const float sx = float(f.width) / input_.width, sy = float(f.height) / input_.height;
   int row = 0;
   for (int level = 0; level < 2; level++) {
-    const int stride = level == 0 ? 16 : 32, n = input_.width / stride;
-    for (int i = 0; i < n; i++)
-      for (int j = 0; j < n; j++, row++) {
+    const int stride = level == 0 ? 16 : 32, gw = input_.width / stride, gh = input_.height / stride;
+    for (int i = 0; i < gh; i++)
+      for (int j = 0; j < gw; j++, row++) {
         if (row >= r.rows) return;
         const float* p = r.ptr<float>(row);
         for (int a = 0; a < 3; a++) {

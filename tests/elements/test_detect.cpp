@@ -135,6 +135,10 @@ TEST(PpdDetect, MissingOrCorruptModelIsAnErrorAtStart) {
   expectPipelineError("videotestsrc num-buffers=3 ! ppddetect detector=dnn model=/no/such/model.onnx ! fakesink",
                       "cannot read model");
   expectPipelineError("videotestsrc num-buffers=3 ! ppddetect detector=dnn ! fakesink", "needs a model");
+  // The size is checked before the file: no network has cells of 100 px.
+  expectPipelineError("videotestsrc num-buffers=3 ! ppddetect detector=dnn model-input-size=100 "
+                      "model=/no/such/model.onnx ! fakesink",
+                      "not a multiple of 32");
   const std::string bad = tempPath("corrupt.onnx");
   FILE* f = std::fopen(bad.c_str(), "w");
   ASSERT_NE(f, nullptr);

@@ -522,6 +522,56 @@ TEST(DnnDetector, YoloxOnACanvasOfTheFramesAspectFindsWhatTheSquareFinds) {
   EXPECT_NEAR(double(b.size()), double(a.size()), 2.0);
 }
 
+TEST(DnnDetector, AtAnotherInputSizeFindsWhatItsOwnSizeFinds) {
+  // Yolo-Fastest's .cfg says 320 and YOLOX was trained at 416; each runs at
+  // the other. FastestV2 (352) and NanoDet (320) hold their own grid in
+  // their reshapes: refused, with the reason.
+  const std::string models = sharedData() + "/models/";
+  if (!std::filesystem::exists(models + "yolox-nano/yolox_nano.onnx")) GTEST_SKIP() << "no models under " << models;
+  cv::VideoCapture clip(sharedData() + "/dashcam/test_video.mp4");
+  ASSERT_TRUE(clip.isOpened());
+  cv::Mat frame;
+  ASSERT_TRUE(clip.read(frame));
+  const std::pair<const char*, int> resized[] = {{"yolo-fastest/yolo-fastest-1.1-xl.weights", 416},
+                                                 {"yolox-nano/yolox_nano.onnx", 320}};
+  for (const auto& [model, size] : resized) {
+    DnnParams p;
+    p.model = models + model;
+    DnnDetector own(p);
+    p.input_size = size;
+    DnnDetector other(p);
+    EXPECT_EQ(other.inputSize(), cv::Size(size, size)) << model;
+    EXPECT_NE(own.inputSize(), other.inputSize()) << model;
+    std::vector<Detection> a, b;
+    own.detect(frame, a);
+    other.detect(frame, b);
+    // The two cars ahead (see FindsTheLabelledKittiCarsAndTheDashcamCars) at both sizes.
+    for (const std::vector<Detection>* dets : {&a, &b}) {
+      EXPECT_TRUE(found(*dets, cv::Rect2f(813, 406, 131, 89), 0.6f)) << model;
+      EXPECT_TRUE(found(*dets, cv::Rect2f(1010, 405, 187, 92), 0.6f)) << model;
+    }
+    for (const Detection& d : a)
+      if (d.score > 0.5f && d.object_class == ObjectClass::Vehicle) {
+        EXPECT_TRUE(found(b, d.box, 0.7f)) << model << " box " << d.box << " score " << d.score;
+      }
+  }
+  for (const char* fixed : {"yolo-fastestv2/model.onnx", "nanodet/nanodet.onnx"}) {
+    DnnParams p;
+    p.model = models + fixed;
+    p.input_size = 416;
+    try {
+      DnnDetector d(p);
+      ADD_FAILURE() << fixed << " ran at 416x416";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("at 416x416"), std::string::npos) << e.what();
+    }
+  }
+  DnnParams odd;
+  odd.model = models + "yolox-nano/yolox_nano.onnx";
+  odd.input_size = 400;  // not whole cells of stride 32
+  EXPECT_THROW(DnnDetector{odd}, std::runtime_error);
+}
+
 TEST(DetectionWorker, RunsTasksOneAtATimeAndSaysWhenEachIsReady) {
   DetectionWorker worker;
   EXPECT_FALSE(worker.busy());

@@ -35,6 +35,12 @@ struct DnnParams {
   // 32 px) instead of the square it was trained on, padded; the same
   // scale, 38 % fewer pixels for a 16:9 frame. false: the square.
   bool fit_input = true;
+  // The side of the square the network runs at, a multiple of 32 (the
+  // coarsest stride); 0: the model's own (320 for Yolo-Fastest's .cfg and
+  // NanoDet, 352 for FastestV2, 416 for YOLOX). Smaller is cheaper and
+  // misses more of the small far objects. A model whose graph is fixed to
+  // its own size is refused with the reason.
+  int input_size = 0;
 };
 
 // The region of a `frame`-sized image that DnnDetector::detect() searches
@@ -61,6 +67,7 @@ class DnnDetector {
 
  private:
   void forward(const cv::Mat& bgr);
+  bool gridMatchesInput() const;
   void makeBlob(const cv::Mat& bgr);
   void detectTile(const cv::Mat& bgr, std::vector<Detection>& out);
   void decodeDarknet(cv::Size frame, std::vector<Detection>& out) const;
