@@ -8,8 +8,8 @@
 #   env: SCENARIOS (comma list, one drive per seed; default: every library
 #        scenario), SEEDS (space list, default "101 102": seeds the bundled
 #        event model was not trained on, which are 1-10 and 1001-1010),
-#        DETECTOR (dnn | hog), SIZE (1280x720), INTERVAL (1; 0 auto), MAX_INTERVAL (with
-#        INTERVAL=0; default the element's), OUT (a temporary folder),
+#        DETECTOR (dnn | hog), SIZE (1280x720), INTERVAL (1; 0 auto), DETECT_PROPS (more ppddetect
+#        properties: max-interval=2 model-input-size=320), OUT (a temporary folder),
 #        TRACK (ppdtrack properties; with dnn, default birth-score=0.3: YOLOX
 #        scores the rendered cars 0.3-0.6, below the default 0.5 made for HOG)
 #
@@ -43,7 +43,7 @@ for seed in ${SEEDS:-101 102}; do
     gst-launch-1.0 -q ppdsimsrc scenario="${SCENARIOS:-$ALL}" seed="$seed" \
         ground-truth="$OUT/drive-$seed.json" texture-folder="$OUT/split/vehicles-held-out.txt" \
       ! "video/x-raw,width=$W,height=$H" ! videoconvert ! ppdodometry $ODOMETRY \
-      ! ppddetect interval="${INTERVAL:-1}" ${MAX_INTERVAL:+max-interval="$MAX_INTERVAL"} "${DETECT[@]}" ! ppdtrack ${TRACK-$TRACK_DEFAULT} ! ppdevents "$@" \
+      ! ppddetect interval="${INTERVAL:-1}" "${DETECT[@]}" ${DETECT_PROPS:-} ! ppdtrack ${TRACK-$TRACK_DEFAULT} ! ppdevents "$@" \
       ! ppdmetadump location="$OUT/metas-$seed.jsonl" ! fakesink
     echo "seed $seed: $(wc -l <"$OUT/metas-$seed.jsonl") frames in $(( $(date +%s) - start )) s" >&2
   }

@@ -4,8 +4,8 @@
 #
 #   tools/eval-track-sim.sh [BUILD_DIR] [ppdtrack properties...]
 #   env: DETECTOR (dnn | hog), SCENARIOS (overtake,pedestrian-crossing), SEED (2),
-#        SIZE (1280x720), INTERVAL (1; 0 auto), MAX_INTERVAL (with INTERVAL=0;
-#        default the element's), OUT (a temporary folder)
+#        SIZE (1280x720), INTERVAL (1; 0 auto), DETECT_PROPS (more
+#        ppddetect properties: max-interval=2 model-input-size=320), OUT (a temporary folder)
 #
 # Renders the drive with ppdsimsrc, runs ppdodometry ! ppddetect ! ppdtrack
 # on it, and scores the tracks against the drive's ground truth with
@@ -33,6 +33,6 @@ ODOMETRY=$(gst-inspect-1.0 ppdodometry 2>/dev/null | grep -q '"self-calibrate"\|
 gst-launch-1.0 -q ppdsimsrc scenario="${SCENARIOS:-overtake,pedestrian-crossing}" seed="${SEED:-2}" \
     ground-truth="$OUT/drive.json" texture-folder="$OUT/split/vehicles-held-out.txt" \
   ! "video/x-raw,width=$W,height=$H" ! videoconvert ! ppdodometry $ODOMETRY \
-  ! ppddetect interval="${INTERVAL:-1}" ${MAX_INTERVAL:+max-interval="$MAX_INTERVAL"} "${DETECT[@]}" ! ppdtrack "$@" \
+  ! ppddetect interval="${INTERVAL:-1}" "${DETECT[@]}" ${DETECT_PROPS:-} ! ppdtrack "$@" \
   ! ppdmetadump location="$OUT/tracks.jsonl" ! fakesink
 "$BUILD/tools/ppd-eval-mot" --sim "$OUT/drive.json" "$OUT/tracks.jsonl"
