@@ -8,8 +8,9 @@
 #   bench/pipeline.sh [DETECTOR (hog)] [SECONDS (30)] [OUTDIR]
 #
 # DETECTOR hog is ppd-record's default; dnn takes YOLOX-nano (PPD_MODEL,
-# default ../shared/data/models/yolox-nano/yolox_nano.onnx). Extra options
-# for the tool in PPD_BENCH_ARGS (for example "--interval 3").
+# default ../shared/data/models/yolox-nano/yolox_nano.onnx) on a thread of
+# its own at 320x320, as ppd-record's pipelines run it. Extra options for the
+# tool in PPD_BENCH_ARGS, after those (for example "--interval 1": every frame).
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -23,7 +24,8 @@ mkdir -p "$OUT"
 export GST_PLUGIN_PATH=$BUILD/plugins${GST_PLUGIN_PATH:+:$GST_PLUGIN_PATH}
 
 args=(--detector "$DETECTOR")
-[ "$DETECTOR" = dnn ] && args+=(--model "$MODEL")
+# The neural detector as the pipelines run it: on a thread of its own, at 320x320.
+[ "$DETECTOR" = dnn ] && args+=(--model "$MODEL" --interval auto --threads 0 --detect-props model-input-size=320)
 # shellcheck disable=SC2206
 args+=(${PPD_BENCH_ARGS:-})
 

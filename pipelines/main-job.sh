@@ -22,7 +22,8 @@
 #   env: PPD_SCENARIOS (comma list of library scenarios), PPD_SEED (201),
 #        PPD_DETECTOR (dnn | hog; default dnn when the model is there),
 #        PPD_DETECT_PROPS (more ppddetect properties; "interval=1": YOLOX on
-#        every frame, not on a thread of its own as often as it keeps up)
+#        every frame, not on a thread of its own as often as it keeps up;
+#        "model-input-size=0": at its own 416, not 320)
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -35,8 +36,10 @@ DETECTOR=${PPD_DETECTOR:-$([ -f "$YOLOX" ] && echo dnn || echo hog)}
 case $DETECTOR in
   # YOLOX scores the rendered cars 0.3-0.6: tracks start from 0.3 (ppdtrack's
   # default 0.5 suits the HOG detectors' scale).
-  # On a thread of its own, as often as it keeps up (docs/pipelines.md).
-  dnn) DETECT=(detector=dnn model="$YOLOX" interval=0); TRACK=(birth-score=0.3) ;;
+  # On a thread of its own, as often as it keeps up (docs/pipelines.md), at
+  # 320x320: half the cost of its own 416 for the same pedestrians
+  # (docs/detection.md, "Choosing the network"), a core left to the stream.
+  dnn) DETECT=(detector=dnn model="$YOLOX" interval=0 model-input-size=320 threads=0); TRACK=(birth-score=0.3) ;;
   hog) DETECT=(); TRACK=() ;;
   *) echo "PPD_DETECTOR is dnn or hog" >&2; exit 2 ;;
 esac

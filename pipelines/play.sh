@@ -15,7 +15,7 @@
 #
 # The same by hand:
 #   gst-launch-1.0 playbin uri=file:///.../dashcam.mp4 \
-#     video-filter="ppdbin overlay=true detector=dnn detector-model=.../yolox_nano.onnx track-birth-score=0.3"
+#     video-filter="ppdbin overlay=true detector=dnn detector-model=.../yolox_nano.onnx detect-interval=0 detector-input-size=320 track-birth-score=0.3"
 set -euo pipefail
 VIDEO=${1:?usage: play.sh VIDEO [PPDBIN PROPERTIES...]}
 shift
@@ -29,7 +29,8 @@ YOLOX=${PPD_SHARED_DATA:-$ROOT/../shared/data}/models/yolox-nano/yolox_nano.onnx
 DETECTOR=${PPD_DETECTOR:-$([ -f "$YOLOX" ] && echo dnn || echo hog)}
 FILTER="ppdbin overlay=true detector=$DETECTOR"
 # YOLOX scores rendered and real cars lower than HOG: tracks start from 0.3.
-[ "$DETECTOR" = dnn ] && FILTER+=" detector-model=$YOLOX track-birth-score=0.3"
+# On a thread of its own at 320x320, as the recorder runs it (docs/pipelines.md).
+[ "$DETECTOR" = dnn ] && FILTER+=" detector-model=$YOLOX detect-interval=0 detector-input-size=320 detect::threads=0 track-birth-score=0.3"
 # The caller's properties come last: the last of a repeated one wins.
 [ $# -gt 0 ] && FILTER+=" $*"
 URI="file://$(cd "$(dirname "$VIDEO")" && pwd)/$(basename "$VIDEO")"

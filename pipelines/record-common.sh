@@ -20,7 +20,9 @@ record_into() {
   local yolox=${PPD_SHARED_DATA:-$ROOT/../shared/data}/models/yolox-nano/yolox_nano.onnx
   local detector=${PPD_DETECTOR:-$([ -f "$yolox" ] && echo dnn || echo hog)}
   local detect=(--detector "$detector")
-  [ "$detector" = dnn ] && detect+=(--model "$yolox")
+  # YOLOX at 320x320 (docs/detection.md, "Choosing the network"), a core
+  # left to the stream (docs/pipelines.md, "YOLOX at 320").
+  [ "$detector" = dnn ] && detect+=(--model "$yolox" --model-input-size 320 --detect-threads 0)
   mkdir -p "$out"
   # The caller's options come after these defaults: ppd-record takes the
   # last of a repeated option, so they win.

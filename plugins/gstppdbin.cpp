@@ -18,10 +18,12 @@
  * names: the calibration (`calibration`, `fx`, `fy`, `cx`, `cy`, `hfov`,
  * `camera-height`, `camera-pitch`, `ground-calibration` of ppdodometry), the
  * detector (`detector`, `detector-model`, `detector-config`,
- * `vehicle-model`, `detect-interval`, `detect-max-interval`: ppddetect's
- * `detector`, `model`, `config`, `vehicle-model`, `interval`,
- * `max-interval`; `detect-interval=0` detects on a thread of its own, as
- * often as it keeps up, which a player wants with YOLOX), ppdtrack's `birth-score` as
+ * `vehicle-model`, `detect-interval`, `detect-max-interval`,
+ * `detector-input-size`: ppddetect's `detector`, `model`, `config`,
+ * `vehicle-model`, `interval`, `max-interval`, `model-input-size`;
+ * `detect-interval=0` detects on a thread of its own, as often as it keeps
+ * up, which a player wants with YOLOX, best at `detector-input-size=320`,
+ * docs/detection.md), ppdtrack's `birth-score` as
  * `track-birth-score` (0.3 suits YOLOX), the events model (`events-model`,
  * `events-threshold`: ppdevents' `model`, `threshold`) and `overlay`. Each
  * has its child's range and default; the children are reachable by name
@@ -87,6 +89,7 @@ static const Proxy proxies[] = {
   {"vehicle-model", CHILD_DETECT, "vehicle-model"},
   {"detect-interval", CHILD_DETECT, "interval"},
   {"detect-max-interval", CHILD_DETECT, "max-interval"},
+  {"detector-input-size", CHILD_DETECT, "model-input-size"},
   {"track-birth-score", CHILD_TRACK, "birth-score"},
   {"events-model", CHILD_EVENTS, "model"},
   {"events-threshold", CHILD_EVENTS, "threshold"},

@@ -49,9 +49,11 @@
  * per detection) and `detect-ms` (mean wall time of a detection, gdouble).
  *
  * `threads` sets how many threads OpenCV's parallel loops use (one setting
- * for the process): by default, with `interval=0`, one core fewer than the
- * machine has, the last being the streaming thread's, which works beside
- * the detector; detecting in the stream, OpenCV's own (every core).
+ * for the process; by default OpenCV's own, every core). `threads=0` with
+ * `interval=0` leaves the streaming thread, which works beside the
+ * detector, a core of its own: faster for a detector that keeps up within
+ * `max-interval` on the others (YOLOX at 320x320 on two cores: 0.93 of the
+ * wall time), slower for one the stream must wait for (at 416: 1.15).
  *
  * ## Example launch line
  * |[
@@ -89,7 +91,7 @@ typedef enum {
 #define DEFAULT_NMS 0.45
 #define DEFAULT_INTERVAL 1
 #define DEFAULT_MAX_INTERVAL 3
-#define DEFAULT_THREADS 0
+#define DEFAULT_THREADS -1
 #define DEFAULT_GEOMETRY TRUE
 #define DEFAULT_ZOOM 2.5
 #define DEFAULT_MODEL_INPUT_SIZE 0
@@ -822,8 +824,9 @@ gst_ppd_detect_class_init (GstPpdDetectClass * klass)
   g_object_class_install_property (gobject_class, PROP_THREADS,
       g_param_spec_int ("threads", "Threads",
           "Threads of OpenCV's parallel loops (the DNN's layers), set for the whole process "
-          "when the element starts: 0 chosen for the machine (with interval=0 one core fewer "
-          "than it has, else OpenCV's own setting), -1 OpenCV's own setting always",
+          "when the element starts: -1 OpenCV's own setting left alone (every core); 0 one core "
+          "fewer than the machine has with interval=0, for a detector that keeps up within "
+          "max-interval on them (YOLOX at model-input-size=320), else OpenCV's own; N: N",
           -1, 256, DEFAULT_THREADS, rw));
   g_object_class_install_property (gobject_class, PROP_GEOMETRY,
       g_param_spec_boolean ("geometry", "Geometry",

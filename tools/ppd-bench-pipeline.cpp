@@ -7,7 +7,7 @@
 // each stage.
 //
 //   ppd-bench-pipeline [--detector hog|dnn] [--model PATH] [--fx PX] [--camera-height M]
-//                      [--interval N|auto] [--max-interval N] [--threads N] [--no-clips] VIDEO...
+//                      [--interval N|auto] [--max-interval N] [--threads N] [--detect-props "P=V ..."] [--no-clips] VIDEO...
 //
 // Each stage runs in a child process of its own (a fresh GStreamer, its own
 // peak RSS), one after the other, decoding as fast as it can (no clock).
@@ -40,6 +40,7 @@ struct Options {
   int interval = -1;     // -1: the element's default; 0: auto (ppddetect interval=0)
   int max_interval = 0;  // 0: the element's default
   int threads = -2;      // ppddetect threads=; -2: the element's default
+  std::string detect_props;  // more ppddetect properties, as gst-launch writes them
   bool clips = true;
   std::vector<std::string> videos;
 };
@@ -67,6 +68,7 @@ std::vector<Element> chain(const Options& o, const std::string& dir) {
   if (o.interval >= 0) detect += " interval=" + std::to_string(o.interval);
   if (o.max_interval > 0) detect += " max-interval=" + std::to_string(o.max_interval);
   if (o.threads >= -1) detect += " threads=" + std::to_string(o.threads);
+  if (!o.detect_props.empty()) detect += " " + o.detect_props;
   std::string track = "ppdtrack";
   if (o.detector == "dnn") track += " birth-score=0.3";  // as ppd-record
   std::string sink = "ppddiarysink location=\"" + dir + "/diary.db\"";
@@ -246,6 +248,7 @@ bool parse(int argc, char** argv, Options& o) {
     else if (a == "--interval" && (v = value())) o.interval = std::strcmp(v, "auto") ? std::atoi(v) : 0;
     else if (a == "--max-interval" && (v = value())) o.max_interval = std::atoi(v);
     else if (a == "--threads" && (v = value())) o.threads = std::atoi(v);
+    else if (a == "--detect-props" && (v = value())) o.detect_props = v;
     else if (a == "--no-clips") o.clips = false;
     else if (!a.empty() && a[0] != '-') o.videos.push_back(a);
     else return false;
@@ -260,7 +263,7 @@ int main(int argc, char** argv) {
   if (!parse(argc, argv, o)) {
     std::fprintf(stderr,
                  "usage: ppd-bench-pipeline [--detector hog|dnn] [--model PATH] [--fx PX] [--camera-height M]\n"
-                 "                          [--interval N|auto] [--max-interval N] [--threads N] [--no-clips] VIDEO...\n");
+                 "                          [--interval N|auto] [--max-interval N] [--threads N] [--detect-props 'P=V ...'] [--no-clips] VIDEO...\n");
     return 2;
   }
 #ifdef PPD_PLUGIN_BUILD_DIR
@@ -277,6 +280,7 @@ int main(int argc, char** argv) {
     if (o.interval == 0)
       every = ", interval auto" + (o.max_interval > 0 ? " (max " + std::to_string(o.max_interval) + ")" : "");
     if (o.threads >= -1) every += ", OpenCV threads " + std::to_string(o.threads);
+    if (!o.detect_props.empty()) every += ", " + o.detect_props;
     std::printf("%s  (detector %s%s)\n", video.c_str(), o.detector.c_str(), every.c_str());
     std::printf("  %-34s %8s %9s %14s %9s\n", "stage", "frames", "fps", "CPU ms/frame", "peak MB");
     double decode_fps = 0, whole_fps = 0;

@@ -41,6 +41,8 @@
 //                         detector every frame is not real time), else 1
 //   --model-input-size N  the DNN's input square (ppddetect
 //                         model-input-size; 0: the model's own)
+//   --detect-threads N    OpenCV's threads (ppddetect threads; 0: one core
+//                         fewer than the machine has with auto)
 //   --events-model FILE   events model written by ppd-train
 //   --realtime            play a file at its own speed, as a camera would,
 //                         dropping frames when the chain falls behind
@@ -128,6 +130,7 @@ struct Options {
   int detect_interval = -1;      // -1: the element's default; 0: auto
   int detect_max_interval = 0;   // 0: the element's default
   int model_input_size = -1;     // -1: the element's default
+  int detect_threads = -2;       // -2: the element's default
   std::string events_model;
   bool realtime = false;
   int queue_frames = 2;
@@ -195,7 +198,7 @@ void usage(FILE *out) {
       "  --calibration FILE  --ground-calibration FILE  --no-calibration  --metas FILE\n"
       "  --save-calibration FILE\n"
       "  --detector dnn|hog|hog-daimler  --model FILE  --detect-interval N|auto\n"
-      "  --detect-max-interval N  --model-input-size N  --events-model FILE\n"
+      "  --detect-max-interval N  --model-input-size N  --detect-threads N  --events-model FILE\n"
       "  --realtime  --queue-frames N (2)  --latency MS (200)  --eos-timeout S (30)  --quiet\n"
       "  --reconnect-timeout S (3)  --no-reconnect\n",
       out);
@@ -279,6 +282,7 @@ bool parseArgs(int argc, char **argv, Options &o) {
     } else if (a == "--detect-interval") ok = integer(o.detect_interval, 1, 1000);
     else if (a == "--detect-max-interval") ok = integer(o.detect_max_interval, 1, 1000);
     else if (a == "--model-input-size") ok = integer(o.model_input_size, 0, 1280);
+    else if (a == "--detect-threads") ok = integer(o.detect_threads, -1, 256);
     else if (a == "--events-model") ok = text(o.events_model);
     else if (a == "--realtime") o.realtime = true;
     else if (a == "--queue-frames") ok = integer(o.queue_frames, 1, 1000);
@@ -900,6 +904,7 @@ bool build(Recorder &r) {
   if (interval >= 0) g_object_set(detect, "interval", guint(interval), nullptr);
   if (o.detect_max_interval > 0) g_object_set(detect, "max-interval", guint(o.detect_max_interval), nullptr);
   if (o.model_input_size >= 0) g_object_set(detect, "model-input-size", guint(o.model_input_size), nullptr);
+  if (o.detect_threads >= -1) g_object_set(detect, "threads", o.detect_threads, nullptr);
   // The DNN scores road users lower than HOG does (docs/tracking.md): tracks
   // start from 0.3, as in the main job.
   if (o.detector == "dnn") g_object_set(track, "birth-score", 0.3, nullptr);

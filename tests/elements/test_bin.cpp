@@ -88,6 +88,7 @@ TEST(PpdBin, ProxiedPropertiesAreTheChildrensUnderTheirNames) {
       {"ground-calibration", "odometry", "ground-calibration"}, {"detector", "detect", "detector"},
       {"detector-model", "detect", "model"}, {"detector-config", "detect", "config"},
       {"vehicle-model", "detect", "vehicle-model"}, {"detect-interval", "detect", "interval"},
+      {"detect-max-interval", "detect", "max-interval"}, {"detector-input-size", "detect", "model-input-size"},
       {"track-birth-score", "track", "birth-score"}, {"events-model", "events", "model"}, {"events-threshold", "events", "threshold"},
   };
   for (const auto& p : proxies) {

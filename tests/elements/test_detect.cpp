@@ -307,8 +307,8 @@ TEST(PpdDetect, AutoIntervalDropsHeldFramesOnAFlushAndStopsWithFramesHeld) {
 }
 
 // OpenCV's thread count is set when the element starts: a count given, or
-// with interval=0 one core fewer than the machine has; in the stream (and
-// with -1) the application's own setting stands.
+// (threads=0) with interval=0 one core fewer than the machine has; in the
+// stream, and by default, the application's own setting stands.
 TEST(PpdDetect, ThreadsSetsOpenCvsThreadCountWhenTheElementStarts) {
   const int cores = cv::getNumberOfCPUs();
   if (cores < 2) GTEST_SKIP() << "one core: every setting is one thread";
@@ -322,8 +322,8 @@ TEST(PpdDetect, ThreadsSetsOpenCvsThreadCountWhenTheElementStarts) {
     return n;
   };
   EXPECT_EQ(threadsAfterStart("threads=1"), 1);
-  EXPECT_EQ(threadsAfterStart("interval=0"), cores - 1);
-  EXPECT_EQ(threadsAfterStart("interval=1"), cores);
-  EXPECT_EQ(threadsAfterStart("interval=0 threads=-1"), cores);
+  EXPECT_EQ(threadsAfterStart("interval=0 threads=0"), cores - 1);
+  EXPECT_EQ(threadsAfterStart("interval=1 threads=0"), cores);
+  EXPECT_EQ(threadsAfterStart("interval=0"), cores);
   cv::setNumThreads(-1);
 }
