@@ -14,10 +14,11 @@
 # before it dropped frames as cameras do).
 #
 # DETECTOR dnn takes YOLOX-nano (PPD_MODEL, default
-# ../shared/data/models/yolox-nano/yolox_nano.onnx): at 640x360 the chain
-# then manages a few frames a second on a 2-core machine while the camera
-# renders 30, so most frames are dropped, as on a real camera. (At 1280x720
-# the simulator itself cannot render 30 frames a second there: its own lag
+# ../shared/data/models/yolox-nano/yolox_nano.onnx) as the pipelines run it,
+# on a thread of its own at 320x320; on every frame (before issue 26) the
+# chain managed a few frames a second on a 2-core machine while the camera
+# rendered 30, and dropped most, as on a real camera. (At 1280x720 the
+# simulator itself cannot render 30 frames a second there: its own lag
 # would count as latency.)
 set -euo pipefail
 
@@ -28,7 +29,8 @@ SIZE=${2:-640x360}
 DETECTOR=${3:-dnn}
 MODEL=${PPD_MODEL:-$ROOT/../shared/data/models/yolox-nano/yolox_nano.onnx}
 model_args=()
-[ "$DETECTOR" = dnn ] && model_args=(--model "$MODEL")
+# As the pipelines run YOLOX: at 320x320, a core left to the stream (docs/pipelines.md).
+[ "$DETECTOR" = dnn ] && model_args=(--model "$MODEL" --model-input-size 320 --detect-threads 0)
 OUT=${4:-$(mktemp -d)}
 W=${SIZE%x*}
 H=${SIZE#*x}
