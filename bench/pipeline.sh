@@ -19,13 +19,15 @@ DETECTOR=${1:-hog}
 SECONDS_=${2:-30}
 OUT=${3:-$(mktemp -d)}
 DATA=${PPD_SHARED_DATA:-$ROOT/../shared/data}
-MODEL=${PPD_MODEL:-$DATA/models/yolox-nano/yolox_nano.onnx}
+# shellcheck source=pipelines/yolox.sh
+source "$ROOT/pipelines/yolox.sh"
 mkdir -p "$OUT"
 export GST_PLUGIN_PATH=$BUILD/plugins${GST_PLUGIN_PATH:+:$GST_PLUGIN_PATH}
 
 args=(--detector "$DETECTOR")
-# The neural detector as the pipelines run it: on a thread of its own, at 320x320.
-[ "$DETECTOR" = dnn ] && args+=(--model "$MODEL" --interval auto --threads 0 --detect-props model-input-size=320)
+# The neural detector as the pipelines run it (pipelines/yolox.sh).
+[ "$DETECTOR" = dnn ] && args+=(--model "$PPD_YOLOX_MODEL" --interval auto --threads "$PPD_YOLOX_THREADS"
+                                --detect-props "model-input-size=$PPD_YOLOX_INPUT_SIZE")
 # shellcheck disable=SC2206
 args+=(${PPD_BENCH_ARGS:-})
 

@@ -23,7 +23,7 @@
 #        PPD_DETECTOR (dnn | hog; default dnn when the model is there),
 #        PPD_DETECT_PROPS (more ppddetect properties; "interval=1": YOLOX on
 #        every frame, not on a thread of its own as often as it keeps up;
-#        "model-input-size=0": at its own 416, not 320)
+#        "model-input-size=0 threads=-1": at its own 416, not 320)
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -31,15 +31,17 @@ OUT=${1:-$ROOT/out/main-job}
 BUILD=${PPD_BUILD_DIR:-$ROOT/build}
 SCENARIOS=${PPD_SCENARIOS:-long-stopping,overtake,overtaken,sudden-acceleration,sudden-stop-pedestrian,sudden-stop-vehicle}
 SEED=${PPD_SEED:-201}
-YOLOX=${PPD_SHARED_DATA:-$ROOT/../shared/data}/models/yolox-nano/yolox_nano.onnx
+# shellcheck source=pipelines/yolox.sh
+source "$ROOT/pipelines/yolox.sh"
+YOLOX=$PPD_YOLOX_MODEL
 DETECTOR=${PPD_DETECTOR:-$([ -f "$YOLOX" ] && echo dnn || echo hog)}
 case $DETECTOR in
   # YOLOX scores the rendered cars 0.3-0.6: tracks start from 0.3 (ppdtrack's
   # default 0.5 suits the HOG detectors' scale).
-  # On a thread of its own, as often as it keeps up (docs/pipelines.md), at
-  # 320x320: half the cost of its own 416 for the same pedestrians
-  # (docs/detection.md, "Choosing the network"), a core left to the stream.
-  dnn) DETECT=(detector=dnn model="$YOLOX" interval=0 model-input-size=320 threads=0); TRACK=(birth-score=0.3) ;;
+  # On a thread of its own, as often as it keeps up, at 320x320, a core
+  # left to the stream (pipelines/yolox.sh).
+  dnn) DETECT=(detector=dnn model="$YOLOX" interval=0 model-input-size="$PPD_YOLOX_INPUT_SIZE"
+               threads="$PPD_YOLOX_THREADS"); TRACK=(birth-score="$PPD_YOLOX_BIRTH_SCORE") ;;
   hog) DETECT=(); TRACK=() ;;
   *) echo "PPD_DETECTOR is dnn or hog" >&2; exit 2 ;;
 esac

@@ -15,7 +15,7 @@
 #
 # The same by hand:
 #   gst-launch-1.0 playbin uri=file:///.../dashcam.mp4 \
-#     video-filter="ppdbin overlay=true detector=dnn detector-model=.../yolox_nano.onnx detect-interval=0 detector-input-size=320 track-birth-score=0.3"
+#     video-filter="ppdbin overlay=true detector=dnn detector-model=.../yolox_nano.onnx detect-interval=0 detector-input-size=320 detect-threads=0 track-birth-score=0.3"
 set -euo pipefail
 VIDEO=${1:?usage: play.sh VIDEO [PPDBIN PROPERTIES...]}
 shift
@@ -25,12 +25,14 @@ export GST_PLUGIN_PATH="$BUILD/plugins${GST_PLUGIN_PATH:+:$GST_PLUGIN_PATH}"
 gst-inspect-1.0 ppdbin >/dev/null 2>&1 || { echo "no ppdbin in $BUILD/plugins: build first, or set PPD_BUILD_DIR" >&2; exit 1; }
 [ -f "$VIDEO" ] || { echo "no such file: $VIDEO" >&2; exit 1; }
 
-YOLOX=${PPD_SHARED_DATA:-$ROOT/../shared/data}/models/yolox-nano/yolox_nano.onnx
+# shellcheck source=pipelines/yolox.sh
+source "$ROOT/pipelines/yolox.sh"
+YOLOX=$PPD_YOLOX_MODEL
 DETECTOR=${PPD_DETECTOR:-$([ -f "$YOLOX" ] && echo dnn || echo hog)}
 FILTER="ppdbin overlay=true detector=$DETECTOR"
 # YOLOX scores rendered and real cars lower than HOG: tracks start from 0.3.
-# On a thread of its own at 320x320, as the recorder runs it (docs/pipelines.md).
-[ "$DETECTOR" = dnn ] && FILTER+=" detector-model=$YOLOX detect-interval=0 detector-input-size=320 detect::threads=0 track-birth-score=0.3"
+# On a thread of its own at 320x320, as the recorder runs it (pipelines/yolox.sh).
+[ "$DETECTOR" = dnn ] && FILTER+=" detector-model=$YOLOX detect-interval=0 detector-input-size=$PPD_YOLOX_INPUT_SIZE detect-threads=$PPD_YOLOX_THREADS track-birth-score=$PPD_YOLOX_BIRTH_SCORE"
 # The caller's properties come last: the last of a repeated one wins.
 [ $# -gt 0 ] && FILTER+=" $*"
 URI="file://$(cd "$(dirname "$VIDEO")" && pwd)/$(basename "$VIDEO")"

@@ -17,12 +17,14 @@ record_into() {
     echo "no $BUILD/tools/ppd-record: build first (scripts/dev.sh setup), or set PPD_BUILD_DIR" >&2
     return 1
   fi
-  local yolox=${PPD_SHARED_DATA:-$ROOT/../shared/data}/models/yolox-nano/yolox_nano.onnx
+  # shellcheck source=pipelines/yolox.sh
+  source "$ROOT/pipelines/yolox.sh"
+  local yolox=$PPD_YOLOX_MODEL
   local detector=${PPD_DETECTOR:-$([ -f "$yolox" ] && echo dnn || echo hog)}
   local detect=(--detector "$detector")
-  # YOLOX at 320x320 (docs/detection.md, "Choosing the network"), a core
-  # left to the stream (docs/pipelines.md, "YOLOX at 320").
-  [ "$detector" = dnn ] && detect+=(--model "$yolox" --model-input-size 320 --detect-threads 0)
+  # ppd-record runs it on a thread of its own and starts tracks from 0.3.
+  [ "$detector" = dnn ] && detect+=(--model "$yolox" --model-input-size "$PPD_YOLOX_INPUT_SIZE"
+                                    --detect-threads "$PPD_YOLOX_THREADS")
   mkdir -p "$out"
   # The caller's options come after these defaults: ppd-record takes the
   # last of a repeated option, so they win.

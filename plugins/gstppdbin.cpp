@@ -19,8 +19,9 @@
  * `camera-height`, `camera-pitch`, `ground-calibration` of ppdodometry), the
  * detector (`detector`, `detector-model`, `detector-config`,
  * `vehicle-model`, `detect-interval`, `detect-max-interval`,
- * `detector-input-size`: ppddetect's `detector`, `model`, `config`,
- * `vehicle-model`, `interval`, `max-interval`, `model-input-size`;
+ * `detector-input-size`, `detect-threads`: ppddetect's `detector`, `model`,
+ * `config`, `vehicle-model`, `interval`, `max-interval`, `model-input-size`,
+ * `threads`;
  * `detect-interval=0` detects on a thread of its own, as often as it keeps
  * up, which a player wants with YOLOX, best at `detector-input-size=320`,
  * docs/detection.md), ppdtrack's `birth-score` as
@@ -90,6 +91,7 @@ static const Proxy proxies[] = {
   {"detect-interval", CHILD_DETECT, "interval"},
   {"detect-max-interval", CHILD_DETECT, "max-interval"},
   {"detector-input-size", CHILD_DETECT, "model-input-size"},
+  {"detect-threads", CHILD_DETECT, "threads"},
   {"track-birth-score", CHILD_TRACK, "birth-score"},
   {"events-model", CHILD_EVENTS, "model"},
   {"events-threshold", CHILD_EVENTS, "threshold"},

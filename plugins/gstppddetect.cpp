@@ -48,8 +48,9 @@
  * element message: `frames`, `detections` (guint), `mean-interval` (frames
  * per detection) and `detect-ms` (mean wall time of a detection, gdouble).
  *
- * `threads` sets how many threads OpenCV's parallel loops use (one setting
- * for the process; by default OpenCV's own, every core). `threads=0` with
+ * `threads` sets how many threads OpenCV's parallel loops use: one setting
+ * for the process (every OpenCV call in it, ppdodometry's too), restored
+ * when the element stops; by default OpenCV's own, every core. `threads=0` with
  * `interval=0` leaves the streaming thread, which works beside the
  * detector, a core of its own: faster for a detector that keeps up within
  * `max-interval` on the others (YOLOX at 320x320 on two cores: 0.93 of the
@@ -138,6 +139,9 @@ ppd_detect_backend_get_type (void)
   return type;
 }
 
+/* OpenCV's thread count is the process's: one element changes it at a time. */
+static GMutex opencv_threads_lock;
+
 /* A frame waiting to leave (interval=0): its detection's ticket, if it is
  * being detected. */
 struct HeldFrame {
@@ -153,6 +157,8 @@ struct DetectState {
   guint max_interval = DEFAULT_MAX_INTERVAL;
   guint64 frames = 0;
   bool warned_no_road = false;
+  /* OpenCV's thread count before `threads` changed it, and what it set (-1: unchanged) */
+  int opencv_threads_before = -1, opencv_threads_set = -1;
   cv::Mat bgr, gray, yuv;  /* conversions, reused (by the worker, if any) */
   std::vector<ppd::det::Detection> found;
 
@@ -356,13 +362,20 @@ gst_ppd_detect_start (GstBaseTransform * trans)
         (NULL));
     return FALSE;
   }
-  /* One setting for the whole process: OpenCV has no per-call count. */
+  /* One setting for the whole process: OpenCV has no per-call count. With
+   * TBB (Debian's OpenCV) a change rebuilds OpenCV's pool, so it is made
+   * only when the count differs, and undone at stop if nobody changed it since. */
   if (threads >= 0) {
     const int n = ppd::det::detectorThreads (threads, interval == 0, cv::getNumberOfCPUs ());
-    if (n > 0) {
+    g_mutex_lock (&opencv_threads_lock);
+    const int before = cv::getNumThreads ();
+    if (n > 0 && n != before) {
       cv::setNumThreads (n);
-      GST_INFO_OBJECT (self, "OpenCV threads: %d", n);
+      st->opencv_threads_before = before;
+      st->opencv_threads_set = n;
+      GST_INFO_OBJECT (self, "OpenCV threads: %d (were %d)", n, before);
     }
+    g_mutex_unlock (&opencv_threads_lock);
   }
   st->detector_name = g_quark_from_string (st->detector->name ());
   st->interval = interval;
@@ -384,8 +397,16 @@ static gboolean
 gst_ppd_detect_stop (GstBaseTransform * trans)
 {
   GstPpdDetect *self = GST_PPD_DETECT (trans);
-  delete self->state;
+  const int before = self->state ? self->state->opencv_threads_before : -1;
+  const int set = self->state ? self->state->opencv_threads_set : -1;
+  delete self->state;  /* the worker, and its forward pass, first */
   self->state = NULL;
+  if (set > 0) {
+    g_mutex_lock (&opencv_threads_lock);
+    if (cv::getNumThreads () == set)
+      cv::setNumThreads (before);
+    g_mutex_unlock (&opencv_threads_lock);
+  }
   return TRUE;
 }
 

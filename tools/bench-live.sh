@@ -27,10 +27,12 @@ BUILD=${PPD_BUILD_DIR:-$ROOT/build}
 DURATION=${1:-300}
 SIZE=${2:-640x360}
 DETECTOR=${3:-dnn}
-MODEL=${PPD_MODEL:-$ROOT/../shared/data/models/yolox-nano/yolox_nano.onnx}
+# shellcheck source=pipelines/yolox.sh
+source "$ROOT/pipelines/yolox.sh"
 model_args=()
-# As the pipelines run YOLOX: at 320x320, a core left to the stream (docs/pipelines.md).
-[ "$DETECTOR" = dnn ] && model_args=(--model "$MODEL" --model-input-size 320 --detect-threads 0)
+# As the pipelines run YOLOX (pipelines/yolox.sh).
+[ "$DETECTOR" = dnn ] && model_args=(--model "$PPD_YOLOX_MODEL" --model-input-size "$PPD_YOLOX_INPUT_SIZE"
+                                     --detect-threads "$PPD_YOLOX_THREADS")
 OUT=${4:-$(mktemp -d)}
 W=${SIZE%x*}
 H=${SIZE#*x}

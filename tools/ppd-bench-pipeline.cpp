@@ -247,8 +247,16 @@ bool parse(int argc, char** argv, Options& o) {
     else if (a == "--camera-height" && (v = value())) o.camera_height = std::atof(v);
     else if (a == "--interval" && (v = value())) o.interval = std::strcmp(v, "auto") ? std::atoi(v) : 0;
     else if (a == "--max-interval" && (v = value())) o.max_interval = std::atoi(v);
-    else if (a == "--threads" && (v = value())) o.threads = std::atoi(v);
-    else if (a == "--detect-props" && (v = value())) o.detect_props = v;
+    else if (a == "--threads" && (v = value())) {
+      char* end = nullptr;
+      const long n = std::strtol(v, &end, 10);
+      if (end == v || *end || n < -1 || n > 256) {
+        std::fprintf(stderr, "ppd-bench-pipeline: --threads wants -1..256, not \"%s\"\n", v);
+        return false;
+      }
+      o.threads = int(n);
+    } else if (a == "--detect-props" && (v = value()))  // repeated: all of them, in order
+      o.detect_props += (o.detect_props.empty() ? "" : " ") + std::string(v);
     else if (a == "--no-clips") o.clips = false;
     else if (!a.empty() && a[0] != '-') o.videos.push_back(a);
     else return false;

@@ -13,6 +13,21 @@
 
 namespace ppd::det {
 
+namespace {
+// OpenCV's log quiet for a scope (a probe whose shape errors would only
+// repeat the exception), restored however the scope ends.
+class QuietOpenCvLog {
+ public:
+  QuietOpenCvLog() : level_(cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT)) {}
+  ~QuietOpenCvLog() { cv::utils::logging::setLogLevel(level_); }
+  QuietOpenCvLog(const QuietOpenCvLog&) = delete;
+  QuietOpenCvLog& operator=(const QuietOpenCvLog&) = delete;
+
+ private:
+  cv::utils::logging::LogLevel level_;
+};
+}  // namespace
+
 const char* dnnFamilyName(DnnFamily f) {
   switch (f) {
     case DnnFamily::YoloDarknet: return "yolo-darknet";
@@ -84,24 +99,25 @@ DnnDetector::DnnDetector(const DnnParams& params) : p_(params), family_(params.f
     const cv::Size sizes[] = {{416, 416}, {320, 320}, {352, 352}};
     bool known = false;
     // A wrong input size makes OpenCV log shape errors before it throws: quiet while probing.
-    const auto level = cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
-    for (int i = 0; i < 3 && !known; i++) {
-      if (family_ != DnnFamily::Auto && family_ != candidates[i]) continue;
-      try {
-        input_ = sizes[i];
-        const DnnFamily wanted = family_;
-        family_ = candidates[i];
-        forward(cv::Mat(input_, CV_8UC3, cv::Scalar::all(114)));
-        const cv::Mat o = rows(outs_[0]);
-        if (family_ == DnnFamily::Yolox) known = outs_.size() == 1 && o.cols == 85 && o.rows == 3549;
-        if (family_ == DnnFamily::NanoDet) known = outs_.size() == 6;
-        if (family_ == DnnFamily::YoloFastestV2) known = outs_.size() == 1 && o.cols == 95 && o.rows == 605;
-        if (!known) family_ = wanted;
-      } catch (const cv::Exception&) {
-        family_ = params.family;  // this input size does not fit the network
+    {
+      const QuietOpenCvLog quiet;
+      for (int i = 0; i < 3 && !known; i++) {
+        if (family_ != DnnFamily::Auto && family_ != candidates[i]) continue;
+        try {
+          input_ = sizes[i];
+          const DnnFamily wanted = family_;
+          family_ = candidates[i];
+          forward(cv::Mat(input_, CV_8UC3, cv::Scalar::all(114)));
+          const cv::Mat o = rows(outs_[0]);
+          if (family_ == DnnFamily::Yolox) known = outs_.size() == 1 && o.cols == 85 && o.rows == 3549;
+          if (family_ == DnnFamily::NanoDet) known = outs_.size() == 6;
+          if (family_ == DnnFamily::YoloFastestV2) known = outs_.size() == 1 && o.cols == 95 && o.rows == 605;
+          if (!known) family_ = wanted;
+        } catch (const cv::Exception&) {
+          family_ = params.family;  // this input size does not fit the network
+        }
       }
     }
-    cv::utils::logging::setLogLevel(level);
     if (!known) throw std::runtime_error("\"" + m + "\": outputs of no supported detector family (YOLOX, NanoDet, "
                                          "Yolo-FastestV2)");
   }
@@ -110,14 +126,12 @@ DnnDetector::DnnDetector(const DnnParams& params) : p_(params), family_(params.f
   const std::string at = std::to_string(input_.width) + "x" + std::to_string(input_.height);
   // A graph with its own size in its reshapes (FastestV2, NanoDet) fails
   // at another: the exception says so, OpenCV's log of shapes would only repeat it.
-  const auto level = cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   try {
+    const QuietOpenCvLog quiet;
     forward(cv::Mat(input_, CV_8UC3, cv::Scalar::all(0)));
   } catch (const cv::Exception& e) {
-    cv::utils::logging::setLogLevel(level);
     throw std::runtime_error("\"" + m + "\" fails on a test image at " + at + ": " + e.err);
   }
-  cv::utils::logging::setLogLevel(level);
   // A graph whose reshapes hold its own grid can run at another size and
   // still give the old grid's rows: decoded, they would be boxes in the
   // wrong cells.

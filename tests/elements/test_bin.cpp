@@ -89,6 +89,7 @@ TEST(PpdBin, ProxiedPropertiesAreTheChildrensUnderTheirNames) {
       {"detector-model", "detect", "model"}, {"detector-config", "detect", "config"},
       {"vehicle-model", "detect", "vehicle-model"}, {"detect-interval", "detect", "interval"},
       {"detect-max-interval", "detect", "max-interval"}, {"detector-input-size", "detect", "model-input-size"},
+      {"detect-threads", "detect", "threads"},
       {"track-birth-score", "track", "birth-score"}, {"events-model", "events", "model"}, {"events-threshold", "events", "threshold"},
   };
   for (const auto& p : proxies) {

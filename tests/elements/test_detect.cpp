@@ -319,6 +319,7 @@ TEST(PpdDetect, ThreadsSetsOpenCvsThreadCountWhenTheElementStarts) {
     gst_harness_play(h);
     const int n = cv::getNumThreads();
     gst_harness_teardown(h);
+    EXPECT_EQ(cv::getNumThreads(), cores) << props << ": the application's again after the stop";
     return n;
   };
   EXPECT_EQ(threadsAfterStart("threads=1"), 1);

@@ -527,7 +527,9 @@ TEST(DnnDetector, AtAnotherInputSizeFindsWhatItsOwnSizeFinds) {
   // the other. FastestV2 (352) and NanoDet (320) hold their own grid in
   // their reshapes: refused, with the reason.
   const std::string models = sharedData() + "/models/";
-  if (!std::filesystem::exists(models + "yolox-nano/yolox_nano.onnx")) GTEST_SKIP() << "no models under " << models;
+  for (const char* needed : {"yolox-nano/yolox_nano.onnx", "yolo-fastest/yolo-fastest-1.1-xl.weights",
+                             "yolo-fastestv2/model.onnx", "nanodet/nanodet.onnx"})
+    if (!std::filesystem::exists(models + needed)) GTEST_SKIP() << "no " << needed << " under " << models;
   cv::VideoCapture clip(sharedData() + "/dashcam/test_video.mp4");
   ASSERT_TRUE(clip.isOpened());
   cv::Mat frame;

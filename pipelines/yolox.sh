@@ -1,0 +1,14 @@
+# shellcheck shell=bash
+# YOLOX-nano as ppd's scripts run it, in one place (sourced, with ROOT set
+# to the checkout): the model from the shared data, on a thread of its own
+# (interval=0), at 320x320, and with a core left to the streaming thread.
+# 320 and threads=0 are chosen in docs/detection.md ("Choosing the
+# network") and docs/pipelines.md ("YOLOX at 320"); threads=0 goes with a
+# detector that keeps up, so a caller asking for 416 should also ask for
+# threads=-1. PPD_MODEL overrides the model.
+PPD_YOLOX_MODEL=${PPD_MODEL:-${PPD_SHARED_DATA:-$ROOT/../shared/data}/models/yolox-nano/yolox_nano.onnx}
+PPD_YOLOX_INPUT_SIZE=320
+PPD_YOLOX_THREADS=0
+# ppdtrack's births: YOLOX scores rendered and real cars 0.3-0.6, below the
+# 0.5 made for HOG's scale (docs/tracking.md).
+PPD_YOLOX_BIRTH_SCORE=0.3
