@@ -236,6 +236,18 @@ StageResult runInChild(const std::string& line) {
   return r;
 }
 
+// A whole number in [lo, hi], or a message and false.
+bool integerArg(const char* name, const char* v, int lo, int hi, int& out) {
+  char* end = nullptr;
+  const long n = std::strtol(v, &end, 10);
+  if (end == v || *end || n < lo || n > hi) {
+    std::fprintf(stderr, "ppd-bench-pipeline: %s wants %d..%d, not \"%s\"\n", name, lo, hi, v);
+    return false;
+  }
+  out = int(n);
+  return true;
+}
+
 bool parse(int argc, char** argv, Options& o) {
   for (int i = 1; i < argc; i++) {
     const std::string a = argv[i];
@@ -245,16 +257,13 @@ bool parse(int argc, char** argv, Options& o) {
     else if (a == "--model" && (v = value())) o.model = v;
     else if (a == "--fx" && (v = value())) o.fx = std::atof(v);
     else if (a == "--camera-height" && (v = value())) o.camera_height = std::atof(v);
-    else if (a == "--interval" && (v = value())) o.interval = std::strcmp(v, "auto") ? std::atoi(v) : 0;
-    else if (a == "--max-interval" && (v = value())) o.max_interval = std::atoi(v);
-    else if (a == "--threads" && (v = value())) {
-      char* end = nullptr;
-      const long n = std::strtol(v, &end, 10);
-      if (end == v || *end || n < -1 || n > 256) {
-        std::fprintf(stderr, "ppd-bench-pipeline: --threads wants -1..256, not \"%s\"\n", v);
-        return false;
-      }
-      o.threads = int(n);
+    else if (a == "--interval" && (v = value())) {
+      if (!std::strcmp(v, "auto")) o.interval = 0;
+      else if (!integerArg("--interval", v, 1, 1000, o.interval)) return false;
+    } else if (a == "--max-interval" && (v = value())) {
+      if (!integerArg("--max-interval", v, 1, 1000, o.max_interval)) return false;
+    } else if (a == "--threads" && (v = value())) {
+      if (!integerArg("--threads", v, -1, 256, o.threads)) return false;
     } else if (a == "--detect-props" && (v = value()))  // repeated: all of them, in order
       o.detect_props += (o.detect_props.empty() ? "" : " ") + std::string(v);
     else if (a == "--no-clips") o.clips = false;

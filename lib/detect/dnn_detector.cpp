@@ -93,11 +93,11 @@ DnnDetector::DnnDetector(const DnnParams& params) : p_(params), family_(params.f
   net_.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
   out_names_ = net_.getUnconnectedOutLayersNames();
 
+  bool known = false;  // an ONNX family recognised by a pass at input_
   if (family_ != DnnFamily::YoloDarknet) {
     // Recognise the ONNX family by its outputs on a probe at each family's input size.
     const DnnFamily candidates[] = {DnnFamily::Yolox, DnnFamily::NanoDet, DnnFamily::YoloFastestV2};
     const cv::Size sizes[] = {{416, 416}, {320, 320}, {352, 352}};
-    bool known = false;
     // A wrong input size makes OpenCV log shape errors before it throws: quiet while probing.
     {
       const QuietOpenCvLog quiet;
@@ -122,16 +122,20 @@ DnnDetector::DnnDetector(const DnnParams& params) : p_(params), family_(params.f
                                          "Yolo-FastestV2)");
   }
   // The family is known from its own size; only now another one.
-  if (p_.input_size > 0) input_ = cv::Size(p_.input_size, p_.input_size);
+  if (p_.input_size > 0 && cv::Size(p_.input_size, p_.input_size) != input_) {
+    input_ = cv::Size(p_.input_size, p_.input_size);
+    known = false;  // the probe's pass was at the other size
+  }
   const std::string at = std::to_string(input_.width) + "x" + std::to_string(input_.height);
   // A graph with its own size in its reshapes (FastestV2, NanoDet) fails
   // at another: the exception says so, OpenCV's log of shapes would only repeat it.
-  try {
-    const QuietOpenCvLog quiet;
-    forward(cv::Mat(input_, CV_8UC3, cv::Scalar::all(0)));
-  } catch (const cv::Exception& e) {
-    throw std::runtime_error("\"" + m + "\" fails on a test image at " + at + ": " + e.err);
-  }
+  // (An ONNX model recognised at this size has run on it already.)
+  if (!known) try {
+      const QuietOpenCvLog quiet;
+      forward(cv::Mat(input_, CV_8UC3, cv::Scalar::all(0)));
+    } catch (const cv::Exception& e) {
+      throw std::runtime_error("\"" + m + "\" fails on a test image at " + at + ": " + e.err);
+    }
   // A graph whose reshapes hold its own grid can run at another size and
   // still give the old grid's rows: decoded, they would be boxes in the
   // wrong cells.
