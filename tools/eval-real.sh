@@ -112,5 +112,6 @@ echo "speed%: mean relative error of the per-frame speed vs the label, rms%: its
 echo "mean speed is in 80-125 km/h (freeway clips); dist%: the diary's distance vs the label; stopped: the"
 echo "diary's time stopped; found/miss/F: events found / missed / false (same type, intervals overlap, one"
 echo "to one); F/min: false events per minute; ids/car: confirmed track ids (median box >= the labels' size)"
-echo "per labelled car; dup: longest run of frames two confirmed tracks overlap (IoU > 0.5)."
+echo "per labelled car; dup: longest run of frames two confirmed tracks overlap (IoU > 0.5); jumps: times a"
+echo "confirmed track's box moved more than its width from one frame to the next (handed to another object)."
 "$SCORER" --labels "$LABELS" --data "$DATA" "${RUNS[@]}"

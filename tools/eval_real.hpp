@@ -79,6 +79,7 @@ struct ClipScore {
   int found = 0, missed = 0, false_events = 0, optional_matched = 0, found_iou03 = 0;
   int vehicles = -1, track_ids = 0, track_ids_sized = 0;
   int duplicate_frames = 0;         // longest run of frames two confirmed tracks overlap (IoU > 0.5)
+  int jumps = 0;                    // a confirmed track's box moved more than its width in a frame
   std::vector<std::string> notes;   // what was found, missed, false
 };
 
@@ -188,6 +189,29 @@ inline int longestDuplicateRun(const std::vector<Frame>& frames) {
   return best;
 }
 
+// A box that stays on its car moves by a fraction of its width from one
+// frame to the next (a car passing beside the camera at 30 fps: a few per
+// cent); one that moves farther has been handed to another object, and the
+// overlay draws its trail across the picture (issue 24, point 5). Counted
+// for tracks boxed on two frames in a row, confirmed on the second (on the
+// first also lost: reported at its predicted box, then found again).
+inline int boxJumps(const std::vector<Frame>& frames) {
+  std::map<uint64_t, std::pair<long, TrackBox>> last;  // id -> (frame, box)
+  int jumps = 0;
+  for (const Frame& f : frames)
+    for (const TrackBox& b : f.tracks) {
+      if (b.state == "tentative" || b.w <= 0 || b.h <= 0) continue;
+      auto it = last.find(b.id);
+      if (b.state == "confirmed" && it != last.end() && it->second.first == f.k - 1) {
+        const TrackBox& a = it->second.second;
+        const double dx = (b.x + b.w / 2.0) - (a.x + a.w / 2.0), dy = (b.y + b.h / 2.0) - (a.y + a.h / 2.0);
+        if (std::hypot(dx, dy) > std::max(a.w, b.w)) jumps++;
+      }
+      last[b.id] = {f.k, b};
+    }
+  return jumps;
+}
+
 inline ClipScore scoreClip(const RunInput& in) {
   const ClipLabel& L = in.label;
   ClipScore s;
@@ -250,6 +274,7 @@ inline ClipScore scoreClip(const RunInput& in) {
   }
   s.vehicles = L.vehicles;
   s.duplicate_frames = longestDuplicateRun(in.frames);
+  s.jumps = boxJumps(in.frames);
   return s;
 }
 

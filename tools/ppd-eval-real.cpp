@@ -78,7 +78,7 @@ std::string fmt(const char* f, double v) {
 
 struct Totals {
   int clips = 0, frames = 0, found = 0, missed = 0, false_events = 0, optional_matched = 0;
-  int band = 0, seconds = 0, ids_sized = 0, vehicles = 0, dup = 0;
+  int band = 0, seconds = 0, ids_sized = 0, vehicles = 0, dup = 0, jumps = 0;
   double minutes = 0, stopped = 0, sum_abs_dist = 0;
   int n_dist = 0;
   double sum_e2 = 0;  // frame-weighted speed RMS
@@ -97,6 +97,7 @@ struct Totals {
       vehicles += s.vehicles;
     }
     dup = std::max(dup, s.duplicate_frames);
+    jumps += s.jumps;
     minutes += s.duration / 60;
     if (std::isfinite(s.stopped)) stopped += s.stopped;
     if (std::isfinite(s.distance_pct)) {
@@ -111,8 +112,8 @@ struct Totals {
 };
 
 void printHeader() {
-  std::printf("%-24s %-4s %6s %7s %7s %8s %7s %8s %12s %7s %9s %5s\n", "clip", "set", "frames", "speed%", "rms%",
-              "80-125", "dist%", "stopped", "found/miss/F", "F/min", "ids/car", "dup");
+  std::printf("%-24s %-4s %6s %7s %7s %8s %7s %8s %12s %7s %9s %5s %5s\n", "clip", "set", "frames", "speed%", "rms%",
+              "80-125", "dist%", "stopped", "found/miss/F", "F/min", "ids/car", "dup", "jumps");
 }
 
 void printRow(const ClipScore& s) {
@@ -121,11 +122,11 @@ void printRow(const ClipScore& s) {
                                          std::to_string(s.track_ids_sized) + "/" + std::to_string(s.vehicles)
                                    : "- (" + std::to_string(s.track_ids_sized) + ")";
   std::string ev = std::to_string(s.found) + "/" + std::to_string(s.missed) + "/" + std::to_string(s.false_events);
-  std::printf("%-24s %-4s %6d %7s %7s %8s %7s %7ss %12s %7s %9s %5d\n", s.name.c_str(),
+  std::printf("%-24s %-4s %6d %7s %7s %8s %7s %7ss %12s %7s %9s %5d %5d\n", s.name.c_str(),
               s.set == "untouched" ? "U" : "D", s.frames, fmt("%+.1f", s.speed_mean_pct).c_str(),
               fmt("%.1f", s.speed_rms_pct).c_str(), band.c_str(), fmt("%+.1f", s.distance_pct).c_str(),
               fmt("%.1f", s.stopped).c_str(), ev.c_str(), fmt("%.2f", s.false_events / (s.duration / 60)).c_str(),
-              ids.c_str(), s.duplicate_frames);
+              ids.c_str(), s.duplicate_frames, s.jumps);
 }
 
 void printTotals(const char* what, const Totals& t) {
@@ -135,10 +136,10 @@ void printTotals(const char* what, const Totals& t) {
                                      "/" + std::to_string(t.vehicles)
                                : "-";
   std::string ev = std::to_string(t.found) + "/" + std::to_string(t.missed) + "/" + std::to_string(t.false_events);
-  std::printf("%-24s %-4s %6d %7s %7s %8s %7s %7ss %12s %7s %9s %5d\n", what, "", t.frames, "",
+  std::printf("%-24s %-4s %6d %7s %7s %8s %7s %7ss %12s %7s %9s %5d %5d\n", what, "", t.frames, "",
               fmt("%.1f", t.n_speed ? std::sqrt(t.sum_e2 / t.n_speed) : NAN).c_str(), band.c_str(),
               fmt("|%.1f|", t.n_dist ? t.sum_abs_dist / t.n_dist : NAN).c_str(), fmt("%.1f", t.stopped).c_str(),
-              ev.c_str(), fmt("%.2f", t.false_events / t.minutes).c_str(), ids.c_str(), t.dup);
+              ev.c_str(), fmt("%.2f", t.false_events / t.minutes).c_str(), ids.c_str(), t.dup, t.jumps);
 }
 
 int usage() {

@@ -123,6 +123,26 @@ TEST(EvalReal, ScoresSpeedDistanceSecondsAndTracks) {
   EXPECT_EQ(s.track_ids, 4);        // 1, 2, 4, 5 confirmed
   EXPECT_EQ(s.track_ids_sized, 3);  // 4 is narrower than 32 px
   EXPECT_EQ(s.duplicate_frames, 7);
+  EXPECT_EQ(s.jumps, 0);
+}
+
+TEST(EvalReal, ABoxHandedToAnotherObjectIsAJump) {
+  // Track 1 drifts 10 px a frame, then is handed to a box 300 px aside;
+  // track 2 disappears for a frame and comes back far away (not a jump: not
+  // boxed on two frames in a row); track 3 jumps but is tentative; track 4
+  // is lost at its predicted box, then found again 300 px aside (a jump).
+  std::vector<Frame> frames;
+  for (long k = 0; k < 6; k++) {
+    Frame f;
+    f.k = k;
+    const int x1 = k < 4 ? 100 + 10 * int(k) : 430;
+    f.tracks.push_back({1, x1, 50, 60, 40, "confirmed"});
+    if (k != 2) f.tracks.push_back({2, k < 2 ? 500 : 100, 50, 60, 40, "confirmed"});
+    f.tracks.push_back({3, k % 2 ? 0 : 400, 50, 60, 40, "tentative"});
+    f.tracks.push_back({4, k < 3 ? 700 : 1000, 200, 60, 40, k == 2 ? "lost" : "confirmed"});
+    frames.push_back(f);
+  }
+  EXPECT_EQ(boxJumps(frames), 2);
 }
 
 TEST(EvalReal, KittiPosesGiveSpeedPerFrameAndPathLength) {
