@@ -30,12 +30,18 @@ float overlapOfSmaller(const cv::Rect2f& a, const cv::Rect2f& b) {
 // is about square, a car seen from behind and aside up to twice as wide;
 // two cars in neighbouring lanes at one range are about a car's width
 // apart).
+// Two boxes' columns touch: less than `max_gap` of the narrower box's width
+// apart across (overlapping columns are a negative gap).
+bool columnsTouch(const cv::Rect2f& a, const cv::Rect2f& b, float max_gap) {
+  const float gap = std::max(a.x, b.x) - std::min(a.x + a.width, b.x + b.width);
+  return gap <= max_gap * std::min(a.width, b.width);
+}
+
 bool sideBySide(const cv::Rect2f& a, const cv::Rect2f& b, float max_gap) {
   const float hi = std::max(a.height, b.height), lo = std::min(a.height, b.height);
   if (!(lo > 0) || lo < 0.5f * hi) return false;
   if (std::abs((a.y + a.height) - (b.y + b.height)) > 0.35f * hi) return false;
-  const float gap = std::max(a.x, b.x) - std::min(a.x + a.width, b.x + b.width);
-  if (gap > max_gap * std::min(a.width, b.width)) return false;
+  if (!columnsTouch(a, b, max_gap)) return false;
   return std::max(a.x + a.width, b.x + b.width) - std::min(a.x, b.x) <= 2.5f * hi;
 }
 
@@ -311,8 +317,14 @@ void MultiObjectTracker::reacquire(const std::vector<det::Detection>& detections
       // box of another size there is something else (on the rendered
       // drive, HOG's false tracks on the scenery took 8 more boxes
       // without this).
+      // ... and lies in the car's columns or beside them: a road filter
+      // that misread a car's growing box as closing fast predicts it metres
+      // aside, where HOG's false boxes on the asphalt's shadows are
+      // (test_video: the white car's track, lost for a frame, took a box
+      // on the empty lane 450 px to the left and made a cut-in of it).
       const float height_ratio = detections[j].box.height / std::max(1.0f, t.box.height);
-      const bool wide = established && height_ratio >= 0.6f && height_ratio <= 1.6f;
+      const bool wide = established && height_ratio >= 0.6f && height_ratio <= 1.6f &&
+                        columnsTouch(t.box, detections[j].box, p_.part_gap);
       if (p_.max_range_ratio > 0 && rangeRatio(t, detections[j]) > p_.max_range_ratio) continue;
       const double m = roadSigmas(t, detections[j], wide ? p_.part_road_extent : 0);
       if (m <= p_.reacquire_sigmas) road_pairs_.push_back({m, i, j});

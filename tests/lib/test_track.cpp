@@ -1199,6 +1199,39 @@ TEST(Tracker, AnEstablishedCarFoundAgainByItsHalfKeepsItsId) {
   }
 }
 
+// ... but not by a box of its height in other columns of the picture: the
+// widened road gate is for a part of the car (test_video: the white car's
+// track, its road filter misled by a growing box, took a HOG box on the
+// empty lane 450 px to its left and reported a cut-in). The same road point
+// as the half above, 0.75 m across, the box 240 px left of the car's; with
+// the columns' rule off (any gap touches) the track takes it.
+TEST(Tracker, AnEstablishedCarIsNotFoundAgainInOtherColumns) {
+  for (const float part_gap : {0.15f, 100.0f}) {
+    TrackerParams p;
+    p.min_hits = 4;
+    p.part_gap = part_gap;
+    MultiObjectTracker tracker(p);
+    auto box = [](float x, float w, float h, double gx) {
+      Detection d = vehicle(x, 400 - h, w, h, 0.9f);
+      d.has_ground = true;
+      d.ground = {gx, 15.0};
+      return d;
+    };
+    int first = 0, frames_kept = 0;
+    for (int k = 0; k < 30; k++) {
+      std::vector<Detection> d;
+      if (k < 20) d.push_back(box(600, 160, 80, 0.0));
+      else d.push_back(box(300, 60, 56, -0.75));
+      for (const TrackedObject& o : tracker.update(k / 25.0, d)) {
+        if (k == 19) first = o.id;
+        if (k >= 20 && !o.predicted && o.id == first) frames_kept++;
+      }
+    }
+    ASSERT_NE(first, 0);
+    EXPECT_EQ(frames_kept, part_gap < 1 ? 0 : 10) << "part_gap " << part_gap;
+  }
+}
+
 // Issue 24, KITTI 00: HOG windows at other scale steps, or the next parked
 // car farther on, overlap a track's box enough to be matched while their
 // road points are far off the track's range (the road term in standard

@@ -91,7 +91,8 @@ struct TrackerParams {
   // A track detected on at least this share of the frames searched since it
   // started (and 2 x min_hits of them) is re-acquired with the road gate
   // widened by `part_road_extent` (a part of the car boxed instead of the
-  // whole) by a box of about its box's height (0.6-1.6 times); 0: never.
+  // whole) by a box of about its box's height (0.6-1.6 times) whose columns
+  // touch its box's (within `part_gap`, below); 0: never.
   float reacquire_established_ratio = 0.7f;
   int report_lost = 2;         // frames a Lost track is still reported, at its predicted box
   // Seconds a confirmed track that has left the picture (its predicted box
