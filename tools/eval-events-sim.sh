@@ -11,7 +11,11 @@
 #        DETECTOR (dnn | hog), SIZE (1280x720), INTERVAL (1; 0 auto), DETECT_PROPS (more ppddetect
 #        properties: max-interval=2 model-input-size=320), OUT (a temporary folder),
 #        TRACK (ppdtrack properties; with dnn, default birth-score=0.3: YOLOX
-#        scores the rendered cars 0.3-0.6, below the default 0.5 made for HOG)
+#        scores the rendered cars 0.3-0.6, below the default 0.5 made for HOG),
+#        VIDEOS (render each drive once into a file there and run the chain
+#        from it at its own pace: tools/sim-drive.sh; without it the
+#        renderer, slower than the chain, feeds it, and interval=0 detects
+#        on every frame)
 #
 # Each drive's records stay in OUT (drive-SEED.json, metas-SEED.jsonl), so
 # `ppd-eval-events --score --replay --model M ...` can try another model on
@@ -34,15 +38,16 @@ case ${DETECTOR:-dnn} in
   *) echo "DETECTOR is dnn or hog" >&2; exit 2 ;;
 esac
 export GST_PLUGIN_PATH=$BUILD/plugins
+# shellcheck source=tools/sim-drive.sh
+source "$ROOT/tools/sim-drive.sh"
 PAIRS=()
 # The simulator films with the element's default camera (60 degrees, 1.4 m): nothing to learn.
 ODOMETRY=$(gst-inspect-1.0 ppdodometry 2>/dev/null | grep -q '"self-calibrate"\|self-calibrate  ' && echo self-calibrate=false || true)
 for seed in ${SEEDS:-101 102}; do
   [ -s "$OUT/metas-$seed.jsonl" ] && [ "${REUSE:-0}" = 1 ] || {
+    sim_drive "$OUT/drive-$seed.json" "${SCENARIOS:-$ALL}" "$seed" "$W" "$H" "$OUT/split/vehicles-held-out.txt"
     start=$(date +%s)
-    gst-launch-1.0 -q ppdsimsrc scenario="${SCENARIOS:-$ALL}" seed="$seed" \
-        ground-truth="$OUT/drive-$seed.json" texture-folder="$OUT/split/vehicles-held-out.txt" \
-      ! "video/x-raw,width=$W,height=$H" ! videoconvert ! ppdodometry $ODOMETRY \
+    gst-launch-1.0 -q "${SIM_DRIVE[@]}" ! videoconvert ! ppdodometry $ODOMETRY \
       ! ppddetect interval="${INTERVAL:-1}" "${DETECT[@]}" ${DETECT_PROPS:-} ! ppdtrack ${TRACK-$TRACK_DEFAULT} ! ppdevents "$@" \
       ! ppdmetadump location="$OUT/metas-$seed.jsonl" ! fakesink
     echo "seed $seed: $(wc -l <"$OUT/metas-$seed.jsonl") frames in $(( $(date +%s) - start )) s" >&2

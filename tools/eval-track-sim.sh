@@ -5,7 +5,9 @@
 #   tools/eval-track-sim.sh [BUILD_DIR] [ppdtrack properties...]
 #   env: DETECTOR (dnn | hog), SCENARIOS (overtake,pedestrian-crossing), SEED (2),
 #        SIZE (1280x720), INTERVAL (1; 0 auto), DETECT_PROPS (more
-#        ppddetect properties: max-interval=2 model-input-size=320), OUT (a temporary folder)
+#        ppddetect properties: max-interval=2 model-input-size=320), OUT (a temporary folder),
+#        VIDEOS (render the drive once into a file there and run the chain
+#        from it at its own pace: tools/sim-drive.sh)
 #
 # Renders the drive with ppdsimsrc, runs ppdodometry ! ppddetect ! ppdtrack
 # on it, and scores the tracks against the drive's ground truth with
@@ -30,9 +32,11 @@ esac
 export GST_PLUGIN_PATH=$BUILD/plugins
 # The simulator films with the element's default camera (60 degrees, 1.4 m): nothing to learn.
 ODOMETRY=$(gst-inspect-1.0 ppdodometry 2>/dev/null | grep -q '"self-calibrate"\|self-calibrate  ' && echo self-calibrate=false || true)
-gst-launch-1.0 -q ppdsimsrc scenario="${SCENARIOS:-overtake,pedestrian-crossing}" seed="${SEED:-2}" \
-    ground-truth="$OUT/drive.json" texture-folder="$OUT/split/vehicles-held-out.txt" \
-  ! "video/x-raw,width=$W,height=$H" ! videoconvert ! ppdodometry $ODOMETRY \
+# shellcheck source=tools/sim-drive.sh
+source "$ROOT/tools/sim-drive.sh"
+sim_drive "$OUT/drive.json" "${SCENARIOS:-overtake,pedestrian-crossing}" "${SEED:-2}" "$W" "$H" \
+  "$OUT/split/vehicles-held-out.txt"
+gst-launch-1.0 -q "${SIM_DRIVE[@]}" ! videoconvert ! ppdodometry $ODOMETRY \
   ! ppddetect interval="${INTERVAL:-1}" "${DETECT[@]}" ${DETECT_PROPS:-} ! ppdtrack "$@" \
   ! ppdmetadump location="$OUT/tracks.jsonl" ! fakesink
 "$BUILD/tools/ppd-eval-mot" --sim "$OUT/drive.json" "$OUT/tracks.jsonl"
