@@ -1160,6 +1160,31 @@ TEST(Tracker, ATrackComingOntoAnothersCarIsNotConfirmedThatFrame) {
   EXPECT_EQ(tracker.tracks().size(), 1u);
 }
 
+// A car tracked on every frame for 20 frames, 15 m ahead, then boxed on the
+// next 10 frames only by `later_x`, 60x56, whose road point is 0.75 m across
+// from the filter's: the frames on which the car's track took that box.
+namespace {
+int framesTheCarKeepsItsIdByABox(const TrackerParams& p, float later_x) {
+  MultiObjectTracker tracker(p);
+  auto box = [](float x, float w, float h, double gx) {
+    Detection d = vehicle(x, 400 - h, w, h, 0.9f);
+    d.has_ground = true;
+    d.ground = {gx, 15.0};
+    return d;
+  };
+  int first = 0, frames_kept = 0;
+  for (int k = 0; k < 30; k++) {
+    const std::vector<Detection> d = {k < 20 ? box(600, 160, 80, 0.0) : box(later_x, 60, 56, -0.75)};
+    for (const TrackedObject& o : tracker.update(k / 25.0, d)) {
+      if (k == 19) first = o.id;
+      if (k >= 20 && !o.predicted && o.id == first) frames_kept++;
+    }
+  }
+  EXPECT_NE(first, 0);
+  return frames_kept;
+}
+}  // namespace
+
 // Issue 24, udacity-project-small2: a car tracked on every frame, then
 // boxed by its left half only (HOG's square window on a car seen aside),
 // whose box overlaps the predicted one too little and whose road point is
@@ -1169,67 +1194,25 @@ TEST(Tracker, ATrackComingOntoAnothersCarIsNotConfirmedThatFrame) {
 // goes unreported (a new track on it is a duplicate of the lost one) until
 // the lost track's road gate has grown enough.
 TEST(Tracker, AnEstablishedCarFoundAgainByItsHalfKeepsItsId) {
-  for (const float ratio : {0.7f, 0.0f}) {
-    TrackerParams p;
-    p.min_hits = 4;
-    p.reacquire_established_ratio = ratio;
-    MultiObjectTracker tracker(p);
-    auto box = [](float x, float w, float h, double gx) {
-      Detection d = vehicle(x, 400 - h, w, h, 0.9f);
-      d.has_ground = true;
-      d.ground = {gx, 15.0};
-      return d;
-    };
-    int first = 0, frames_kept = 0;
-    for (int k = 0; k < 30; k++) {
-      std::vector<Detection> d;
-      if (k < 20) d.push_back(box(600, 160, 80, 0.0));  // the whole car
-      else d.push_back(box(600, 60, 56, -0.75));  // its left half
-      for (const TrackedObject& o : tracker.update(k / 25.0, d)) {
-        if (k == 19) first = o.id;
-        if (k >= 20 && !o.predicted && o.id == first) frames_kept++;
-      }
-    }
-    ASSERT_NE(first, 0);
-    if (ratio > 0) {
-      EXPECT_EQ(frames_kept, 10);
-    } else {
-      EXPECT_LT(frames_kept, 10);
-    }
-  }
+  TrackerParams p;
+  p.min_hits = 4;
+  EXPECT_EQ(framesTheCarKeepsItsIdByABox(p, 600), 10);
+  p.reacquire_established_ratio = 0;
+  EXPECT_LT(framesTheCarKeepsItsIdByABox(p, 600), 10);
 }
 
 // ... but not by a box of its height in other columns of the picture: the
 // widened road gate is for a part of the car (test_video: the white car's
 // track, its road filter misled by a growing box, took a HOG box on the
 // empty lane 450 px to its left and reported a cut-in). The same road point
-// as the half above, 0.75 m across, the box 240 px left of the car's; with
-// the columns' rule off (any gap touches) the track takes it.
+// as the half above, the box 240 px left of the car's; with the columns'
+// rule off (any gap touches) the track takes it.
 TEST(Tracker, AnEstablishedCarIsNotFoundAgainInOtherColumns) {
-  for (const float part_gap : {0.15f, 100.0f}) {
-    TrackerParams p;
-    p.min_hits = 4;
-    p.part_gap = part_gap;
-    MultiObjectTracker tracker(p);
-    auto box = [](float x, float w, float h, double gx) {
-      Detection d = vehicle(x, 400 - h, w, h, 0.9f);
-      d.has_ground = true;
-      d.ground = {gx, 15.0};
-      return d;
-    };
-    int first = 0, frames_kept = 0;
-    for (int k = 0; k < 30; k++) {
-      std::vector<Detection> d;
-      if (k < 20) d.push_back(box(600, 160, 80, 0.0));
-      else d.push_back(box(300, 60, 56, -0.75));
-      for (const TrackedObject& o : tracker.update(k / 25.0, d)) {
-        if (k == 19) first = o.id;
-        if (k >= 20 && !o.predicted && o.id == first) frames_kept++;
-      }
-    }
-    ASSERT_NE(first, 0);
-    EXPECT_EQ(frames_kept, part_gap < 1 ? 0 : 10) << "part_gap " << part_gap;
-  }
+  TrackerParams p;
+  p.min_hits = 4;
+  EXPECT_EQ(framesTheCarKeepsItsIdByABox(p, 300), 0);
+  p.part_gap = 100;
+  EXPECT_EQ(framesTheCarKeepsItsIdByABox(p, 300), 10);
 }
 
 // Issue 24, KITTI 00: HOG windows at other scale steps, or the next parked
