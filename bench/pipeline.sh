@@ -7,10 +7,12 @@
 #
 #   bench/pipeline.sh [DETECTOR (hog)] [SECONDS (30)] [OUTDIR]
 #
-# DETECTOR hog is ppd-record's default; dnn takes YOLOX-nano (PPD_MODEL,
-# default ../shared/data/models/yolox-nano/yolox_nano.onnx) on a thread of
-# its own at 320x320, as ppd-record's pipelines run it. Extra options for the
-# tool in PPD_BENCH_ARGS, after those (for example "--interval 1": every frame).
+# DETECTOR hog is ppd-record's default, on a thread of its own and at least
+# every second frame; dnn takes YOLOX-nano (PPD_MODEL, default
+# ../shared/data/models/yolox-nano/yolox_nano.onnx) on a thread of its own at
+# 320x320; both as ppd-record's pipelines run them (pipelines/detectors.sh).
+# Extra options for the tool in PPD_BENCH_ARGS, after those (for example
+# "--interval 1": every frame).
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -19,15 +21,16 @@ DETECTOR=${1:-hog}
 SECONDS_=${2:-30}
 OUT=${3:-$(mktemp -d)}
 DATA=${PPD_SHARED_DATA:-$ROOT/../shared/data}
-# shellcheck source=pipelines/yolox.sh
-source "$ROOT/pipelines/yolox.sh"
+# shellcheck source=pipelines/detectors.sh
+source "$ROOT/pipelines/detectors.sh"
 mkdir -p "$OUT"
 export GST_PLUGIN_PATH=$BUILD/plugins${GST_PLUGIN_PATH:+:$GST_PLUGIN_PATH}
 
 args=(--detector "$DETECTOR")
-# The neural detector as the pipelines run it (pipelines/yolox.sh).
+# The detector as the pipelines run it (pipelines/detectors.sh).
 [ "$DETECTOR" = dnn ] && args+=(--model "$PPD_YOLOX_MODEL" --interval auto --threads "$PPD_YOLOX_THREADS"
                                 --detect-props "model-input-size=$PPD_YOLOX_INPUT_SIZE")
+[ "$DETECTOR" = hog ] && args+=(--interval auto --max-interval "$PPD_HOG_MAX_INTERVAL")
 # shellcheck disable=SC2206
 args+=(${PPD_BENCH_ARGS:-})
 

@@ -31,18 +31,18 @@ OUT=${1:-$ROOT/out/main-job}
 BUILD=${PPD_BUILD_DIR:-$ROOT/build}
 SCENARIOS=${PPD_SCENARIOS:-long-stopping,overtake,overtaken,sudden-acceleration,sudden-stop-pedestrian,sudden-stop-vehicle}
 SEED=${PPD_SEED:-201}
-# shellcheck source=pipelines/yolox.sh
-source "$ROOT/pipelines/yolox.sh"
+# shellcheck source=pipelines/detectors.sh
+source "$ROOT/pipelines/detectors.sh"
 YOLOX=$PPD_YOLOX_MODEL
 DETECTOR=${PPD_DETECTOR:-$([ -f "$YOLOX" ] && echo dnn || echo hog)}
 case $DETECTOR in
   # YOLOX scores the rendered cars 0.3-0.6: tracks start from 0.3 (ppdtrack's
   # default 0.5 suits the HOG detectors' scale).
   # On a thread of its own, as often as it keeps up, at 320x320, a core
-  # left to the stream (pipelines/yolox.sh).
+  # left to the stream (pipelines/detectors.sh).
   dnn) DETECT=(detector=dnn model="$YOLOX" interval=0 model-input-size="$PPD_YOLOX_INPUT_SIZE"
                threads="$PPD_YOLOX_THREADS"); TRACK=(birth-score="$PPD_YOLOX_BIRTH_SCORE") ;;
-  hog) DETECT=(); TRACK=() ;;
+  hog) DETECT=(interval="$PPD_HOG_INTERVAL" max-interval="$PPD_HOG_MAX_INTERVAL"); TRACK=() ;;
   *) echo "PPD_DETECTOR is dnn or hog" >&2; exit 2 ;;
 esac
 mkdir -p "$OUT"

@@ -25,14 +25,15 @@ export GST_PLUGIN_PATH="$BUILD/plugins${GST_PLUGIN_PATH:+:$GST_PLUGIN_PATH}"
 gst-inspect-1.0 ppdbin >/dev/null 2>&1 || { echo "no ppdbin in $BUILD/plugins: build first, or set PPD_BUILD_DIR" >&2; exit 1; }
 [ -f "$VIDEO" ] || { echo "no such file: $VIDEO" >&2; exit 1; }
 
-# shellcheck source=pipelines/yolox.sh
-source "$ROOT/pipelines/yolox.sh"
+# shellcheck source=pipelines/detectors.sh
+source "$ROOT/pipelines/detectors.sh"
 YOLOX=$PPD_YOLOX_MODEL
 DETECTOR=${PPD_DETECTOR:-$([ -f "$YOLOX" ] && echo dnn || echo hog)}
 FILTER="ppdbin overlay=true detector=$DETECTOR"
 # YOLOX scores rendered and real cars lower than HOG: tracks start from 0.3.
-# On a thread of its own at 320x320, as the recorder runs it (pipelines/yolox.sh).
+# On a thread of its own at 320x320, as the recorder runs it (pipelines/detectors.sh).
 [ "$DETECTOR" = dnn ] && FILTER+=" detector-model=$YOLOX detect-interval=0 detector-input-size=$PPD_YOLOX_INPUT_SIZE detect-threads=$PPD_YOLOX_THREADS track-birth-score=$PPD_YOLOX_BIRTH_SCORE"
+[ "$DETECTOR" = hog ] && FILTER+=" detect-interval=$PPD_HOG_INTERVAL detect-max-interval=$PPD_HOG_MAX_INTERVAL"
 # The caller's properties come last: the last of a repeated one wins.
 [ $# -gt 0 ] && FILTER+=" $*"
 URI="file://$(cd "$(dirname "$VIDEO")" && pwd)/$(basename "$VIDEO")"

@@ -17,8 +17,8 @@ record_into() {
     echo "no $BUILD/tools/ppd-record: build first (scripts/dev.sh setup), or set PPD_BUILD_DIR" >&2
     return 1
   fi
-  # shellcheck source=pipelines/yolox.sh
-  source "$ROOT/pipelines/yolox.sh"
+  # shellcheck source=pipelines/detectors.sh
+  source "$ROOT/pipelines/detectors.sh"
   local yolox=$PPD_YOLOX_MODEL
   local detector=${PPD_DETECTOR:-$([ -f "$yolox" ] && echo dnn || echo hog)}
   local detect=(--detector "$detector")

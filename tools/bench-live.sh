@@ -27,10 +27,10 @@ BUILD=${PPD_BUILD_DIR:-$ROOT/build}
 DURATION=${1:-300}
 SIZE=${2:-640x360}
 DETECTOR=${3:-dnn}
-# shellcheck source=pipelines/yolox.sh
-source "$ROOT/pipelines/yolox.sh"
+# shellcheck source=pipelines/detectors.sh
+source "$ROOT/pipelines/detectors.sh"
 model_args=()
-# As the pipelines run YOLOX (pipelines/yolox.sh).
+# As the pipelines run YOLOX (pipelines/detectors.sh).
 [ "$DETECTOR" = dnn ] && model_args=(--model "$PPD_YOLOX_MODEL" --model-input-size "$PPD_YOLOX_INPUT_SIZE"
                                      --detect-threads "$PPD_YOLOX_THREADS")
 OUT=${4:-$(mktemp -d)}
