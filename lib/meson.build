@@ -69,7 +69,7 @@ libppd_dep = declare_dependency(link_with : libppd,
 sqlite_dep = dependency('sqlite3', version : '>= 3.35')  # RETURNING, sqlite_schema
 libpq_dep = dependency('libpq', required : false)
 libppd_diary_sources = files('diary/diary.cpp', 'diary/sqlite_backend.cpp', 'diary/export.cpp',
-  'diary/import.cpp', 'diary/writer.cpp')
+  'diary/import.cpp', 'diary/writer.cpp', 'diary/recorder.cpp')
 libppd_diary_deps = [sqlite_dep, libppd_dep]
 if libpq_dep.found()
   libppd_diary_sources += files('diary/postgres_backend.cpp')

@@ -46,6 +46,7 @@ unit_tests = {
   'lib-events' : [files('lib/test_events.cpp'), [libppd_dep, gtest_dep]],
   'lib-diary' : [files('lib/test_diary.cpp'), [libppd_diary_dep, gtest_dep]],
   'lib-diary-writer' : [files('lib/test_diary_writer.cpp'), [libppd_diary_dep, gtest_dep]],
+  'lib-drive-recorder' : [files('lib/test_drive_recorder.cpp'), [libppd_diary_dep, gtest_dep]],
   'lib-overlay' : [files('lib/test_overlay.cpp'), [libppd_dep, gtest_dep]],
   'tool-eval-real' : [files('tools/test_eval_real.cpp'), [libppd_dep, gtest_dep]],
 }
