@@ -74,6 +74,27 @@ std::map<guint64, std::string> feed(const std::string& launch, const std::vector
   return posted;
 }
 
+// Feeds observed frames into `launch` (ending in ppddiarysink) with the
+// given events in PpdEventMetas, each complete on the first frame at or
+// after its end, as ppdevents would report them; then EOS.
+void feedWithEvents(const std::string& launch, const std::vector<ev::FrameObs>& frames,
+                    const std::vector<sim::LabelledEvent>& events) {
+  GstHarness* h = gst_harness_new_parse(launch.c_str());
+  gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=16,height=16,framerate=10/1");
+  std::size_t next = 0;
+  for (const ev::FrameObs& f : frames) {
+    GstBuffer* b = test::observedBuffer(f);
+    for (; next < events.size() && events[next].t_end <= f.t + 1e-9; next++) {
+      PpdEvent e = ppdEvent(next + 1, events[next].type.c_str(), events[next].t_start, events[next].t_end, TRUE);
+      ppd_event_meta_add_event(ppd_buffer_add_event_meta(b), &e);
+    }
+    EXPECT_EQ(gst_harness_push(h, b), GST_FLOW_OK);
+  }
+  EXPECT_EQ(next, events.size()) << "an event ends after the last frame";
+  gst_harness_push_event(h, gst_event_new_eos());
+  gst_harness_teardown(h);
+}
+
 struct Watched {
   PipelineResult result;
   std::map<guint64, std::string> events;
@@ -588,10 +609,8 @@ TEST(PpdDiarySink, SummaryMatchesTheSimulatorsGroundTruth) {
   const std::vector<std::string> chapters = {scenario("sudden-stop-vehicle"), scenario("overtake"),
                                              scenario("long-stopping"), scenario("sudden-acceleration"),
                                              scenario("overtaken"), scenario("cruise")};
-  // Seed 1: ppdevents finds each ground-truth event once, as with seeds 2
-  // and 4-8. (With seed 3 it reports the overtaken chapter twice: a
-  // recogniser matter, and the diary then holds both, as the posted-events
-  // check below demands.)
+  // The events are the ground truth's, fed as ppdevents would report
+  // them: the diary's figures do not depend on the recogniser's accuracy.
   const uint64_t seed = 1;
   sim::Drive observed = sim::Drive::sequence(chapters, seed);
   observed.setFps(10);
@@ -603,7 +622,9 @@ TEST(PpdDiarySink, SummaryMatchesTheSimulatorsGroundTruth) {
   const Truth truth = groundTruth(truth_drive);
 
   const std::string path = tempPath("diary.db");
-  const std::map<guint64, std::string> posted = feed("ppdevents ! ppddiarysink location=" + path, clip.frames);
+  std::vector<sim::LabelledEvent> events = truth_drive.events();
+  std::sort(events.begin(), events.end(), [](const auto& a, const auto& b) { return a.t_end < b.t_end; });
+  feedWithEvents("ppddiarysink location=" + path, clip.frames, events);
   diary::Diary d(path, diary::Diary::Mode::ReadOnly);
   const diary::Summary s = d.summary();
   std::printf("ground truth: %.1f s, %.1f m, %.1f s stopped, %zu events; diary: %.1f s, %.1f m, %.1f s stopped, "
@@ -615,8 +636,15 @@ TEST(PpdDiarySink, SummaryMatchesTheSimulatorsGroundTruth) {
   EXPECT_NEAR(s.stopped, truth.stopped, 0.02 * truth.stopped);
   EXPECT_NEAR(s.driving(), truth.duration - truth.stopped, 0.02 * (truth.duration - truth.stopped));
   ASSERT_GT(truth.stopped, 10);  // the drive does stop
-  // Every event ppdevents posted is in the diary, and they are the ground truth's.
-  EXPECT_EQ(std::size_t(s.events), posted.size());
+  // Every event is in the diary, once, with its type.
+  EXPECT_EQ(std::size_t(s.events), events.size());
+  for (const diary::Event& e : d.events()) {
+    ASSERT_LE(e.event_id, events.size());
+    const sim::LabelledEvent& want = events[e.event_id - 1];
+    EXPECT_EQ(e.type, want.type);
+    EXPECT_EQ(e.start_running_ns, int64_t(want.t_start * GST_SECOND)) << e.type;
+    EXPECT_EQ(e.end_running_ns, int64_t(want.t_end * GST_SECOND)) << e.type;
+  }
   for (const auto& [type, n] : truth.events) {
     const auto it = s.by_type.find(type);
     EXPECT_EQ(it == s.by_type.end() ? 0 : it->second, n) << type;
