@@ -366,10 +366,11 @@ take_custom_event (GstPpdDiarySink * self, GstEvent * event)
   } else if (ppd_diary_gap_event (event, &gap)) {
     if (!st->recorder->onGap (gap))
       GST_WARNING_OBJECT (self, "a ppd-gap without its times: not stored");
-  } else if (st->tag_uri.empty () && ppd_diary_location_tag (event, &st->tag_uri)) {
   } else if (GST_EVENT_TYPE (event) == GST_EVENT_EOS && st->recorder->writer ()) {
     st->recorder->endDrive ();
     return true;
+  } else if (st->tag_uri.empty ()) {
+    ppd_diary_location_tag (event, &st->tag_uri);
   }
   return false;
 }

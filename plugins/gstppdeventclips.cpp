@@ -341,9 +341,7 @@ start_recorder (GstPpdEventClips * self)
   if (!prefix) {
     /* Clips of many drives may share a folder: name them after the drive's
      * start unless told otherwise. */
-    GDateTime *now = g_date_time_new_now_local ();
-    prefix = g_date_time_format (now, "drive-%Y%m%d-%H%M%S-");
-    g_date_time_unref (now);
+    prefix = ppd_clip_recorder_drive_prefix ();
   }
   s.folder = folder;
   s.file_prefix = prefix;

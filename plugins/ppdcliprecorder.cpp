@@ -134,6 +134,15 @@ seconds_to_clock (gdouble s)
   return s <= 0 ? 0 : (GstClockTime) (s * GST_SECOND + 0.5);
 }
 
+gchar *
+ppd_clip_recorder_drive_prefix (void)
+{
+  GDateTime *now = g_date_time_new_now_local ();
+  gchar *prefix = g_date_time_format (now, "drive-%Y%m%d-%H%M%S-");
+  g_date_time_unref (now);
+  return prefix;
+}
+
 void
 ppd_clip_recorder_settings_init (PpdClipRecorderSettings * s)
 {

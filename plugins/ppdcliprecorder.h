@@ -117,6 +117,10 @@ typedef void (*PpdClipDoneFunc) (const PpdClipInfo * clip, gpointer user_data);
 
 void ppd_clip_recorder_settings_init (PpdClipRecorderSettings * settings);
 
+/* The file prefix of a drive's clips, "drive-YYYYmmdd-HHMMSS-" of now (local
+ * time): the clips of many drives may share a folder. Free with g_free(). */
+gchar *ppd_clip_recorder_drive_prefix (void);
+
 PpdClipRecorder *ppd_clip_recorder_new (const PpdClipRecorderSettings * settings,
     PpdClipDoneFunc done, gpointer user_data);
 GstElement *ppd_clip_recorder_get_bin (PpdClipRecorder * recorder);

@@ -32,9 +32,7 @@ DiaryClipFeed::create (GstElement * sink, const std::string & folder, double pre
   settings.post_roll = post_roll;
   settings.folder = folder.c_str ();
   /* One folder may take the clips of many drives, as one diary does. */
-  GDateTime *now = g_date_time_new_now_local ();
-  gchar *prefix = g_date_time_format (now, "drive-%Y%m%d-%H%M%S-");
-  g_date_time_unref (now);
+  gchar *prefix = ppd_clip_recorder_drive_prefix ();
   settings.file_prefix = prefix;
 
   auto *feed = new DiaryClipFeed ();
