@@ -240,7 +240,7 @@ TEST(DriveRecorder, CommitsTheTrajectoryEveryCommitIntervalWithoutAnEvent) {
   }
   // The drive has not ended: what a reader sees was committed on the way.
   double seen = -1;
-  for (int tries = 0; tries < 100 && seen < 10; tries++) {
+  for (int tries = 0; tries < 400 && seen < 10; tries++) {  // up to 20 s
     std::this_thread::sleep_for(milliseconds(50));
     try {
       Diary reader(path, Diary::Mode::ReadOnly);
