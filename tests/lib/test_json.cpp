@@ -42,6 +42,7 @@ TEST(Json, BadTextSaysWhereAndWhy) {
   }
   try {
     Json::parse("{\n  \"a\": [1, 2,\n   x]}");
+    ADD_FAILURE() << "accepted a bare x in an array";
   } catch (const JsonError& e) {
     EXPECT_EQ(e.line(), 3);
     EXPECT_EQ(e.column(), 4);
