@@ -134,7 +134,7 @@ endif
 test('tool-diary-serve',
   executable('test-tool-diary-serve', 'tools/test_diary_serve.cpp', '../tools/serve/clip_files.cpp',
     '../tools/serve/access.cpp', '../tools/serve/http_range.cpp',
-    include_directories : include_directories('../tools', 'support'), dependencies : [libppd_diary_dep, gtest_dep]),
+    include_directories : include_directories('../tools', 'support'), dependencies : [libppd_diary_dep, glib_dep, gtest_dep]),
   env : test_env, protocol : 'gtest', timeout : 120, depends : [ppd_diary_exe])
 
 # ppd-record as a child process: SIGINT mid-drive into a valid diary with

@@ -551,10 +551,11 @@ TEST_F(ServeTest, TheClipFolderRefusesEveryWayOutByItself) {
   ASSERT_TRUE(folder.exists());
   for (const char* forbidden : {"..", "../secret.webm", "%2e%2e/secret.webm", "%2E%2E/secret.webm", ".%2e/secret.webm",
                                 "..%2fsecret.webm", "%2e%2e%2fsecret.webm", "sub/..%2f..%2fsecret.webm",
-                                "%2fetc%2fpasswd", "/etc/passwd", "..%5csecret.webm", "event-1.webm%00.txt",
+                                "%2fetc%2fpasswd", "/etc/passwd", "..%5csecret.webm",
                                 ".hidden.webm", "sub//event%202.mp4", ""})
     EXPECT_EQ(folder.lookup(forbidden).refusal, serve::ClipRefusal::Forbidden) << forbidden;
-  for (const char* malformed : {"%zz.webm", "event-1.webm%2", "%"})
+  // A NUL is in no file name: an escape of one is malformed (GLib's decoder).
+  for (const char* malformed : {"%zz.webm", "event-1.webm%2", "%", "event-1.webm%00.txt"})
     EXPECT_EQ(folder.lookup(malformed).refusal, serve::ClipRefusal::Malformed) << malformed;
   for (const char* missing : {"escape.webm", "escape-dir/secret.webm", "notes.txt", "none.webm", "sub"})
     EXPECT_EQ(folder.lookup(missing).refusal, serve::ClipRefusal::NotFound) << missing;

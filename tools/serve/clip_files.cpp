@@ -1,5 +1,7 @@
 #include "clip_files.hpp"
 
+#include <glib.h>
+
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
@@ -12,13 +14,6 @@ namespace ppd::serve {
 
 namespace {
 
-int hexValue(char c) {
-  if (c >= '0' && c <= '9') return c - '0';
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-  return -1;
-}
-
 // Component-wise, so that "/srv/clips-old" is not taken as inside "/srv/clips".
 bool isInside(const fs::path& file, const fs::path& root) {
   auto f = file.begin();
@@ -30,35 +25,20 @@ bool isInside(const fs::path& file, const fs::path& root) {
 
 }  // namespace
 
+// GLib's: a truncated or non-hex escape, or one that decodes to a NUL
+// (which no file name holds), is refused.
 std::optional<std::string> percentDecode(const std::string& s) {
-  std::string out;
-  out.reserve(s.size());
-  for (std::size_t i = 0; i < s.size(); i++) {
-    if (s[i] != '%') {
-      out += s[i];
-      continue;
-    }
-    if (i + 2 >= s.size()) return std::nullopt;
-    const int hi = hexValue(s[i + 1]), lo = hexValue(s[i + 2]);
-    if (hi < 0 || lo < 0) return std::nullopt;
-    out += char(hi * 16 + lo);
-    i += 2;
-  }
+  gchar* decoded = g_uri_unescape_segment(s.c_str(), s.c_str() + s.size(), nullptr);
+  if (!decoded) return std::nullopt;
+  std::string out(decoded);
+  g_free(decoded);
   return out;
 }
 
 std::string percentEncode(const std::string& s) {
-  static const char* const kHex = "0123456789ABCDEF";
-  std::string out;
-  for (unsigned char c : s) {
-    if (std::isalnum(c) || c == '-' || c == '.' || c == '_' || c == '~') {
-      out += char(c);
-    } else {
-      out += '%';
-      out += kHex[c >> 4];
-      out += kHex[c & 15];
-    }
-  }
+  gchar* encoded = g_uri_escape_string(s.c_str(), nullptr, FALSE);
+  std::string out(encoded);
+  g_free(encoded);
   return out;
 }
 

@@ -48,7 +48,7 @@ class ClipFolder {
   std::string root_;  // resolved (no symlinks), "" when the folder is missing
 };
 
-// "%41b" -> "Ab"; nothing for a truncated or non-hex escape.
+// "%41b" -> "Ab"; nothing for a truncated or non-hex escape, or for %00.
 std::optional<std::string> percentDecode(const std::string& s);
 // Everything but unreserved characters escaped (RFC 3986 section 2.3).
 std::string percentEncode(const std::string& s);
