@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Issue 7's end-to-end figure: the nine held-out drives (seeds the bundled
-# event model was not trained on, two in other chapter orders) rendered and
+# Issue 7's end-to-end figure: nine drives (seeds the bundled event model was
+# not trained on, two in other chapter orders; a development set, since the
+# chain was changed after looking at them: the name is historical) rendered and
 # run through the whole chain by tools/eval-events-sim.sh, then scored
 # together (IoU 0.5, one to one). A drive takes 15-25 min on two cores; drives
 # already recorded in OUT are kept, so an interrupted run goes on where it
