@@ -244,6 +244,7 @@ void MultiObjectTracker::count(Track& t, const det::Detection& d, int index) {
   t.streak_evidence += std::min(std::log(score / (1 - score)), kMaxHitEvidence);
   t.misses = 0;
   t.undetected = 0;
+  t.missed_searches = 0;
   if (d.has_ground) {
     t.has_ground = true;
     t.ground = d.ground;
@@ -463,6 +464,7 @@ const std::vector<TrackedObject>& MultiObjectTracker::finish() {
     t.age++;
     if (searched_) t.searched++;
     if (t.detection < 0) t.undetected++;
+    if (searched_ && t.detection < 0) t.missed_searches++;
     if (!t.updated && leftPicture(t)) {
       // Out of sight, not lost: its road filter goes on alone for a while,
       // a vehicle in its lane (predictedPosition).

@@ -116,7 +116,9 @@ const std::vector<TrackedObject>& RoadUserTracker::update(double t, const std::v
       if (tr.detection >= 0) taken_.push_back(tr.box);
     for (int index : tracker_.unmatchedTracks()) {
       const Track& tr = tracks[index];
-      if (tr.state == TrackState::Tentative && detections) continue;
+      if (tr.state == TrackState::Tentative && detections &&
+          (tr.object_class != det::ObjectClass::Pedestrian || tr.missed_searches >= p_.tentative_bridge))
+        continue;
       if (tr.misses >= p_.search_misses) continue;  // not found for a while: it coasts
       if ((tr.box & whole).area() < 0.6f * tr.box.area()) continue;  // leaving the picture
       auto it = models_.find(tr.id);

@@ -700,6 +700,60 @@ TEST(RoadUserTracker, FramesTheDetectorSkippedAreNoMisses) {
   EXPECT_TRUE(empty.tracker().tracks().empty());
 }
 
+TEST(RoadUserTracker, OneMissBetweenSearchesDoesNotRestartATentativeTrack) {
+  // ppddetect every second frame: detected on searches 0, 1, then missed
+  // on search 2, then found on every search. Carried over the miss by its
+  // visual tracker, the track is confirmed by search 3's detection (three
+  // in a row, the miss in between not counted); without the bridge the
+  // miss ends it and a new track needs searches 3, 4 and 5. Two misses in
+  // a row end a tentative track either way.
+  for (int bridge : {1, 0}) {
+    RoadUserTrackerParams p;
+    p.tentative_bridge = bridge;
+    RoadUserTracker tracker(p);
+    const cv::Rect2f box(300, 100, 40, 100);
+    int first = -1;
+    for (int k = 0; k < 14; k++) {
+      const cv::Mat img = scene({cv::Rect(box)});
+      MatRegions frame(img);
+      std::vector<Detection> d;
+      const int search = k / 2;
+      if (k % 2 == 0 && search != 2) d.push_back(pedestrian(box.x, box.y, box.width, box.height));
+      const auto& report = tracker.update(k / 30.0, k % 2 == 0 ? &d : nullptr, &frame, nullptr, nullptr);
+      if (first < 0 && !report.empty()) first = k;
+    }
+    EXPECT_EQ(first, bridge ? 6 : 10) << "bridge " << bridge;
+  }
+  {
+    // A vehicle is not carried over: a miss ends it (HOG's part windows).
+    RoadUserTracker tracker;
+    const cv::Rect2f box(300, 200, 120, 70);
+    int first = -1;
+    for (int k = 0; k < 14; k++) {
+      const cv::Mat img = scene({cv::Rect(box)});
+      MatRegions frame(img);
+      std::vector<Detection> d;
+      if (k % 2 == 0 && k != 4) d.push_back(vehicle(box.x, box.y, box.width, box.height));
+      const auto& report = tracker.update(k / 30.0, k % 2 == 0 ? &d : nullptr, &frame, nullptr, nullptr);
+      if (first < 0 && !report.empty()) first = k;
+    }
+    EXPECT_EQ(first, 10);
+  }
+  RoadUserTracker tracker;
+  const cv::Rect2f box(300, 100, 40, 100);
+  for (int k = 0; k < 14; k++) {
+    const cv::Mat img = scene({cv::Rect(box)});
+    MatRegions frame(img);
+    std::vector<Detection> d;
+    if (k == 0 || k == 2 || k >= 8) d.push_back(pedestrian(box.x, box.y, box.width, box.height));
+    const auto& report = tracker.update(k / 30.0, k % 2 == 0 ? &d : nullptr, &frame, nullptr, nullptr);
+    // Searches 0 and 1 found it, 2 and 3 did not: it ends, and searches
+    // 4, 5 and 6 (frames 8, 10, 12) confirm a new track.
+    if (k < 12) EXPECT_TRUE(report.empty()) << "frame " << k;
+    else ASSERT_EQ(report.size(), 1u);
+  }
+}
+
 TEST(RoadUserTracker, RoadPositionsFollowTheEgoMotion) {
   // A car parked 20 m ahead while the ego car drives towards it at 10 m/s:
   // its world position stays put, its ego-relative one closes at 10 m/s.

@@ -192,6 +192,7 @@ struct Track {
   double first_seen = 0, last_seen = 0;  // s: times of the first and the latest detection
   int undetected = 0;  // frames in a row without a detection (visual measurements do not count)
   int searched = 0;    // frames the detector searched since the track started (the first included)
+  int missed_searches = 0;  // of those, the latest in a row without a detection
   int shared = 0;      // frames in a row its box has been on a track detected more often (a duplicate)
   bool has_ground = false;
   cv::Point2d ground;  // last measured road position (ego frame of that frame, metres)

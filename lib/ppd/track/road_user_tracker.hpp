@@ -12,8 +12,10 @@
 // (VisualTrackerParams::min_confidence, most of the box in the frame)
 // measures it like a detection that does not count towards confirming it,
 // unless the place is another track's (its detection or an earlier find).
-// Tentative tracks are not searched on frames the detector saw (a miss
-// there removes them), only on frames it did not search.
+// A Tentative pedestrian is searched on a frame the detector saw only if
+// the detector found it on the search before (`tentative_bridge`): one
+// missed detection does not end it, two in a row do. A Tentative vehicle
+// is not: a miss there removes it.
 #pragma once
 
 #include "ppd/track/flatness.hpp"
@@ -65,6 +67,18 @@ struct RoadUserTrackerParams {
   // A track neither detected nor found for this many frames in a row is no
   // longer searched for (it coasts, and is matched again if detected).
   int search_misses = 5;
+  // Searched frames in a row a Tentative pedestrian's visual tracker may
+  // carry it over a missed detection, its hit streak kept (0: a miss
+  // removes it). Why: with the detector on every second or third frame
+  // (interval=auto), the min_hits detections in a row that confirm a track
+  // span two or three times as many frames, and one miss among them
+  // restarted the count (rendered seed 4, YOLOX every second frame: a
+  // pedestrian detected on 778, 780, 784, 790 and 792 confirmed at 794, 14
+  // frames after detection on every frame did). Pedestrians only: HOG's
+  // windows on parts of a car come and go, and carried over their misses
+  // they were confirmed as second ids of one car (real clips, HOG every
+  // second frame: 14 ids for 9 cars against 12).
+  int tentative_bridge = 1;
   // The flatness test (flatness.hpp) of each detected track against its
   // oldest detection of the last `flat_frames` frames, on frames with
   // pixels, an ego pose and a road (none while the car has not moved enough
