@@ -20,7 +20,7 @@ fuzz_targets = {
     [opencv_dep, eigen_dep]],
   'event-model' : ['fuzz_event_model.cpp',
     files('../lib/json.cpp', '../lib/events/recogniser.cpp', '../lib/events/definitions.cpp',
-      '../lib/events/subevents.cpp',
+      '../lib/events/subevents.cpp', '../lib/vocabulary.cpp',
       '../lib/events/str_tree.cpp', '../lib/events/interval.cpp'),
     [opencv_dep, eigen_dep]],
   'calibration' : ['fuzz_calibration.cpp', files('../lib/odometry/kitti.cpp', '../lib/camera.cpp'),

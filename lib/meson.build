@@ -1,6 +1,7 @@
 # libppd: the algorithms, plain C++ over OpenCV and Eigen. No GStreamer or GLib here.
 libppd_sources = files(
   'camera.cpp',
+  'vocabulary.cpp',
   'json.cpp',
   'sim/scenario.cpp',
   'sim/world.cpp',

@@ -23,6 +23,7 @@
 #include "ppd/events/sim_input.hpp"
 #include "ppd/events/trajectories.hpp"
 #include "ppd/sim/scenario.hpp"
+#include "ppd/vocabulary.hpp"
 
 #include <algorithm>
 #include <cstdio>
@@ -41,8 +42,11 @@ namespace fs = std::filesystem;
 namespace {
 
 const std::vector<std::string> kLibraryEvents = {
-    "long-stopping", "overtake", "overtaken", "sudden-acceleration", "sudden-stop-pedestrian",
-    "sudden-stop-vehicle", "cut-in", "tailgating", "near-collision"};
+    ppd::event_type::kLongStopping,         ppd::event_type::kOvertake,
+    ppd::event_type::kOvertaken,            ppd::event_type::kSuddenAcceleration,
+    ppd::event_type::kSuddenStopPedestrian, ppd::event_type::kSuddenStopVehicle,
+    ppd::event_type::kCutIn,                ppd::event_type::kTailgating,
+    ppd::event_type::kNearCollision};
 
 [[noreturn]] void fail(const std::string& msg) {
   std::fprintf(stderr, "ppd-train: %s\n", msg.c_str());

@@ -1,6 +1,7 @@
 #include "ppd/events/definitions.hpp"
 
 #include "ppd/events/recogniser.hpp"
+#include "ppd/vocabulary.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -172,7 +173,8 @@ double offsetFromPath(const WorldHistory::ActorSample& a, const DefinitionSettin
 }
 
 bool isSuddenStop(const std::string& e) {
-  return e == "sudden-stop" || e == "sudden-stop-pedestrian" || e == "sudden-stop-vehicle";
+  return e == event_type::kSuddenStop || e == event_type::kSuddenStopPedestrian ||
+         e == event_type::kSuddenStopVehicle;
 }
 
 DefinitionFailure checkEgo(const Detection& d, const WorldHistory& w, const DefinitionSettings& s) {
@@ -196,7 +198,7 @@ DefinitionFailure checkEgo(const Detection& d, const WorldHistory& w, const Defi
       if (ego[i].speed < r.stop_speed) return DefinitionFailure::Holds;
     return DefinitionFailure::NoStandstill;
   }
-  if (d.event == "long-stopping") {
+  if (d.event == event_type::kLongStopping) {
     const double run = longestRun(ego, a, b, s.max_unseen, [&](std::size_t i) { return ego[i].speed < r.long_stop_speed; });
     return run >= r.long_stop_duration ? DefinitionFailure::Holds : DefinitionFailure::NotStoppedLongEnough;
   }
@@ -250,7 +252,7 @@ DefinitionFailure checkActor(const Detection& d, const WorldHistory& w, const De
   const double half_lane = 0.5 * s.lane_width;
   using A = WorldHistory::ActorSample;
 
-  if (d.event == "overtake" || d.event == "overtaken" || d.event == "cut-in") {
+  if (d.event == event_type::kOvertake || d.event == event_type::kOvertaken || d.event == event_type::kCutIn) {
     // Over the ground, in the ego's axes: relative plus the ego's own
     // velocity, as measured (KITTI 00 with HOG: a box on a parked car, its
     // velocity spoilt over seven missed frames to 5.1 m/s our way and
@@ -262,7 +264,7 @@ DefinitionFailure checkActor(const Detection& d, const WorldHistory& w, const De
     const double floor = std::max(s.same_direction_speed, s.same_direction_fraction * ego_speed);
     if (!(forward > floor && forward > std::abs(sideways))) return DefinitionFailure::NotSameDirection;
   }
-  if (d.event == "overtake" || d.event == "overtaken") {
+  if (d.event == event_type::kOvertake || d.event == event_type::kOvertaken) {
     // Which lane it is in is for its measured frames to say: a track coasted
     // by the tracker drifts with its last sideways velocity (KITTI 06: a car
     // 9-10 m to the left, lost at the frame's side 18 m ahead, coasted 5 m
@@ -271,7 +273,7 @@ DefinitionFailure checkActor(const Detection& d, const WorldHistory& w, const De
     const double offset = medianOf(measured, [](const A& x) { return std::abs(x.x); });
     if (!(offset <= s.max_pass_lanes * s.lane_width)) return DefinitionFailure::NotBeside;
     const double closing = medianOf(measured, [](const A& x) { return x.vz; });
-    const bool passing = d.event == "overtake" ? closing < 0 : closing > 0;
+    const bool passing = d.event == event_type::kOvertake ? closing < 0 : closing > 0;
     if (!passing) return DefinitionFailure::NotPassing;
     // An overtake's car gets from 15 m ahead to 5 m behind, measured or as
     // the tracker coasts it out of view; an overtaken car from behind to 15 m
@@ -279,17 +281,17 @@ DefinitionFailure checkActor(const Detection& d, const WorldHistory& w, const De
     // nearer than that (its near face: a car length of slack).
     double nearest = std::numeric_limits<double>::infinity();
     for (std::size_t i = a; i < b; i++) nearest = std::min(nearest, t[i].z);
-    const double near = d.event == "overtake" ? r.pass_near : r.pass_far;
+    const double near = d.event == event_type::kOvertake ? r.pass_near : r.pass_far;
     if (nearest < near) return DefinitionFailure::Holds;
     // Or an overtaken car comes into view beside us during the pass, nearer
     // than the camera can see a car in its lane plus the range's error.
-    if (d.event == "overtaken")
+    if (d.event == event_type::kOvertaken)
       if (const A* born = w.firstSeen(d.actors.front());
           born && born->t >= d.start - s.margin && born->t <= d.end + s.margin && born->z < s.pass_far_entering)
         return DefinitionFailure::Holds;
     return DefinitionFailure::NeverNear;
   }
-  if (d.event == "cut-in") {
+  if (d.event == event_type::kCutIn) {
     const A& last = t[b - 1];
     const double last_offset = offsetFromPath(last, s);
     if (!(last_offset < half_lane && last.z >= 0 && last.z <= r.cut_in_range))
@@ -330,7 +332,7 @@ DefinitionFailure checkActor(const Detection& d, const WorldHistory& w, const De
     return mean(i, [&](const A& x) { return offsetFromPath(x, s); }) < half_lane &&
            closing(i) <= m[i].ego_speed + s.max_oncoming_speed;
   };
-  if (d.event == "near-collision") {
+  if (d.event == event_type::kNearCollision) {
     auto ttcBelow = [&](std::size_t i) {
       const double c = closing(i);
       return leadInLane(i) && c > 0 && gap(i) < r.near_collision_ttc * c;
@@ -373,10 +375,10 @@ DefinitionFailure checkDefinition(Detection& d, const WorldHistory& world, const
   d.start = std::max(d.start, world.firstTime());
   d.end = std::min(d.end, world.lastTime());
   if (!(d.end > d.start)) return DefinitionFailure::ZeroLength;
-  if (isSuddenStop(d.event) || d.event == "long-stopping" || d.event == "sudden-acceleration")
+  if (isSuddenStop(d.event) || d.event == event_type::kLongStopping || d.event == event_type::kSuddenAcceleration)
     return checkEgo(d, world, s);
-  if (d.event == "overtake" || d.event == "overtaken" || d.event == "cut-in" || d.event == "near-collision" ||
-      d.event == "tailgating")
+  if (d.event == event_type::kOvertake || d.event == event_type::kOvertaken || d.event == event_type::kCutIn ||
+      d.event == event_type::kNearCollision || d.event == event_type::kTailgating)
     return checkActor(d, world, s);
   return DefinitionFailure::Holds;
 }

@@ -460,9 +460,9 @@ using fields::need;
 using fields::number;
 using fields::text;
 ObjectClass classFromName(const std::string& n) {
-  for (ObjectClass c : {ObjectClass::None, ObjectClass::Pedestrian, ObjectClass::Vehicle, ObjectClass::Cyclist})
-    if (n == objectClassName(c)) return c;
-  throw std::runtime_error("unknown object class \"" + n + "\"");
+  ObjectClass c;
+  if (!objectClassFromName(n, c)) throw std::runtime_error("unknown object class \"" + n + "\"");
+  return c;
 }
 }  // namespace
 

@@ -8,16 +8,6 @@
 
 namespace ppd::ev {
 
-const char* objectClassName(ObjectClass c) {
-  switch (c) {
-    case ObjectClass::None: return "none";
-    case ObjectClass::Pedestrian: return "pedestrian";
-    case ObjectClass::Vehicle: return "vehicle";
-    case ObjectClass::Cyclist: return "cyclist";
-  }
-  return "none";
-}
-
 namespace {
 
 enum Feature { kSpeed, kAccel, kYawRate, kX, kAbsX, kZ, kVxToward, kVz, kObjSpeed, kHeadway, kTtc };

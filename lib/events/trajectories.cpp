@@ -18,10 +18,9 @@ double num(const Json& o, const char* key, double fallback = 0) {
 
 ObjectClass classOf(const Json& o, const char* key = "class") {
   const Json* c = o.find(key);
-  if (!c || !c->isString()) return ObjectClass::None;
-  for (ObjectClass k : {ObjectClass::Pedestrian, ObjectClass::Vehicle, ObjectClass::Cyclist})
-    if (c->asString() == objectClassName(k)) return k;
-  return ObjectClass::None;
+  ObjectClass k = ObjectClass::None;
+  if (c && c->isString()) objectClassFromName(c->asString(), k);
+  return k;
 }
 
 // Every non-blank line of a JSON-lines file, parsed.

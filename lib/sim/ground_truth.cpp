@@ -1,6 +1,7 @@
 #include "ppd/sim/ground_truth.hpp"
 
 #include "ppd/json.hpp"
+#include "ppd/vocabulary.hpp"
 
 #include <cmath>
 #include <stdexcept>
@@ -24,13 +25,15 @@ void worldToCamera(double h, double p, double r[9]) {
 
 Json box(const cv::Rect& r) { return Json(Json::Array{r.x, r.y, r.width, r.height}); }
 
-const char* className(ActorKind k) { return k == ActorKind::Pedestrian ? "pedestrian" : "vehicle"; }
+const char* className(ActorKind k) {
+  return objectClassName(k == ActorKind::Pedestrian ? ObjectClass::Pedestrian : ObjectClass::Vehicle);
+}
 const char* vehicleType(ActorKind k) {
   switch (k) {
-    case ActorKind::Car: return "car";
-    case ActorKind::Bus: return "bus";
-    case ActorKind::Truck: return "truck";
-    default: return "none";
+    case ActorKind::Car: return vehicleTypeName(VehicleType::Car);
+    case ActorKind::Bus: return vehicleTypeName(VehicleType::Bus);
+    case ActorKind::Truck: return vehicleTypeName(VehicleType::Truck);
+    default: return vehicleTypeName(VehicleType::None);
   }
 }
 

@@ -1,5 +1,7 @@
 #include "ppd/sim/labels.hpp"
 
+#include "ppd/vocabulary.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -126,9 +128,9 @@ class Labeller {
           }
         }
       }
-      const std::string type = cause < 0 ? "sudden-stop"
-                               : cause_ped ? "sudden-stop-pedestrian"
-                                           : "sudden-stop-vehicle";
+      const std::string type = cause < 0 ? event_type::kSuddenStop
+                               : cause_ped ? event_type::kSuddenStopPedestrian
+                                           : event_type::kSuddenStopVehicle;
       LabelledEvent e = make(type, a, stop);
       if (cause >= 0) {
         addActor(e, cause);
@@ -142,7 +144,7 @@ class Labeller {
 
   void longStops(std::vector<LabelledEvent>& ev) const {
     for (auto [a, b] : runs(f_.size(), [&](std::size_t i) { return f_[i].ego.speed < r_.long_stop_speed; }))
-      if (f_[b].t - f_[a].t >= r_.long_stop_duration) ev.push_back(make("long-stopping", a, b));
+      if (f_[b].t - f_[a].t >= r_.long_stop_duration) ev.push_back(make(event_type::kLongStopping, a, b));
   }
 
   void suddenAccelerations(std::vector<LabelledEvent>& ev) const {
@@ -150,7 +152,7 @@ class Labeller {
       double hold = 0;
       for (std::size_t i = a; i <= b; i++)
         if (f_[i].ego.accel_long >= r_.sudden_accel_peak) hold += 1.0 / fps_;
-      if (hold + 1e-9 >= r_.sudden_accel_hold) ev.push_back(make("sudden-acceleration", a, b));
+      if (hold + 1e-9 >= r_.sudden_accel_hold) ev.push_back(make(event_type::kSuddenAcceleration, a, b));
     }
   }
 
@@ -192,7 +194,7 @@ class Labeller {
           was_near |= down ? z >= r_.pass_near : z <= -r_.pass_near;
         }
         if (!was_near) continue;
-        LabelledEvent le = make(down ? "overtake" : "overtaken", tr[s].first, tr[e].first);
+        LabelledEvent le = make(down ? event_type::kOvertake : event_type::kOvertaken, tr[s].first, tr[e].first);
         addActor(le, index);
         le.cause = "vehicle";
         ev.push_back(le);
@@ -215,7 +217,7 @@ class Labeller {
         const bool into_ego = std::abs(tr[b].second->d - fb.ego.d) < 0.5 * w_;
         const double z = ahead(fb, *tr[b].second);
         if (from_other && into_ego && z > 0 && z < r_.cut_in_range) {
-          LabelledEvent le = make("cut-in", tr[a].first, tr[b].first);
+          LabelledEvent le = make(event_type::kCutIn, tr[a].first, tr[b].first);
           addActor(le, index);
           le.cause = "vehicle";
           ev.push_back(le);
@@ -242,7 +244,7 @@ class Labeller {
     };
     for (auto [a, b] : runs(f_.size(), close)) {
       if (f_[b].t - f_[a].t + 1.0 / fps_ < r_.tailgate_duration) continue;
-      LabelledEvent le = make("tailgating", a, b);
+      LabelledEvent le = make(event_type::kTailgating, a, b);
       addActor(le, lead(a)->index);
       le.cause = "vehicle";
       ev.push_back(le);
@@ -278,7 +280,7 @@ class Labeller {
       if (f_[b].t - f_[a].t + 1.0 / fps_ < r_.near_collision_duration) continue;
       int who = -1;
       ttc(a, &who);
-      LabelledEvent le = make("near-collision", a, b);
+      LabelledEvent le = make(event_type::kNearCollision, a, b);
       if (who >= 0) {
         addActor(le, who);
         const ObjectState* o = findObject(f_[a], who);

@@ -2,15 +2,16 @@
 // COCO-to-road-user class map and non-maximum suppression.
 #pragma once
 
+#include "ppd/vocabulary.hpp"
+
 #include <opencv2/core.hpp>
 
 #include <vector>
 
 namespace ppd::det {
 
-// Values as PpdObjectClass and PpdVehicleType in the metadata library.
-enum class ObjectClass { None = 0, Pedestrian = 1, Vehicle = 2, Cyclist = 3 };
-enum class VehicleType { None = 0, Car = 1, Bus = 2, Truck = 3 };
+using ppd::ObjectClass;
+using ppd::VehicleType;
 
 struct Detection {
   cv::Rect2f box;  // pixels of the frame given to the detector

@@ -4,14 +4,15 @@
 // PpdEgoMotionMeta and PpdTracksMeta of a buffer.
 #pragma once
 
+#include "ppd/vocabulary.hpp"
+
 #include <cstdint>
 #include <vector>
 
 namespace ppd::ev {
 
-// The numbers are those of PpdObjectClass.
-enum class ObjectClass : uint8_t { None = 0, Pedestrian = 1, Vehicle = 2, Cyclist = 3 };
-const char* objectClassName(ObjectClass c);
+using ppd::ObjectClass;
+using ppd::objectClassName;
 
 struct TrackObs {
   uint64_t id = 0;

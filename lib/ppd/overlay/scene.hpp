@@ -7,6 +7,8 @@
 // scene on a frame of any 8-bit format.
 #pragma once
 
+#include "ppd/vocabulary.hpp"
+
 #include <cstdint>
 #include <deque>
 #include <iterator>
@@ -56,8 +58,8 @@ struct Scene {
   void clear() { prims.clear(); }
 };
 
-enum class ObjectClass { None = 0, Pedestrian = 1, Vehicle = 2, Cyclist = 3 };
-enum class VehicleType { None = 0, Car = 1, Bus = 2, Truck = 3 };
+using ppd::ObjectClass;
+using ppd::VehicleType;
 enum class TrackState { Tentative = 0, Confirmed = 1, Lost = 2 };
 
 // A box: a track (tracked) or, on frames without tracks, a detection.
