@@ -7,6 +7,8 @@ ppdmeta_headers = files(
   'ppd/ppdtracksmeta.h',
   'ppd/ppdeventmeta.h',
   'ppd/ppdmetajson.h',
+  'ppd/ppdgap.h',
+  'ppd/ppdclip.h',
 )
 ppdmeta_sources = files(
   'ppdmetacommon.c',
@@ -15,6 +17,8 @@ ppdmeta_sources = files(
   'ppdtracksmeta.c',
   'ppdeventmeta.c',
   'ppdmetajson.c',
+  'ppdgap.c',
+  'ppdclip.c',
 )
 
 gnome = import('gnome')

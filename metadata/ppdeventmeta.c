@@ -226,7 +226,7 @@ ppd_event_from_structure (const GstStructure * structure, PpdEvent * event)
   g_return_val_if_fail (structure != NULL && event != NULL, FALSE);
   ppd_event_init (event);
   type = gst_structure_get_string (structure, "type");
-  if (!gst_structure_has_name (structure, "ppd-event") || !type
+  if (!gst_structure_has_name (structure, PPD_EVENT_NAME) || !type
       || !gst_structure_get_uint64 (structure, "id", &event->id))
     return FALSE;
   ppd_event_set_event_type_name (event, type);
@@ -246,12 +246,8 @@ ppd_event_from_structure (const GstStructure * structure, PpdEvent * event)
   gst_structure_get_double (structure, "stop-distance", &event->stop_distance);
   gst_structure_get_double (structure, "peak-deceleration", &event->peak_deceleration);
   cause = gst_structure_get_string (structure, "cause");
-  if (cause) {
-    GEnumClass *klass = g_type_class_ref (ppd_object_class_get_type ());
-    GEnumValue *v = g_enum_get_value_by_nick (klass, cause);
-    event->cause = v ? (PpdObjectClass) v->value : PPD_OBJECT_CLASS_NONE;
-    g_type_class_unref (klass);
-  }
+  if (cause)
+    event->cause = ppd_object_class_from_nick (cause);
   actors = gst_structure_get_value (structure, "actors");
   if (actors && GST_VALUE_HOLDS_ARRAY (actors)) {
     for (i = 0; i < gst_value_array_get_size (actors); i++) {
@@ -261,4 +257,52 @@ ppd_event_from_structure (const GstStructure * structure, PpdEvent * event)
     }
   }
   return TRUE;
+}
+
+/**
+ * ppd_event_to_structure:
+ * @event: an event
+ *
+ * The `ppd-event` structure of ppdevents' element messages and of the
+ * custom downstream events it sends at end of stream: the fields
+ * ppd_event_from_structure() reads; `complete` only when it is %FALSE.
+ *
+ * Returns: (transfer full): the structure
+ */
+GstStructure *
+ppd_event_to_structure (const PpdEvent * event)
+{
+  GValue actors = G_VALUE_INIT;
+  GstStructure *s;
+  guint i;
+
+  g_return_val_if_fail (event != NULL, NULL);
+  gst_value_array_init (&actors, event->n_actors);
+  for (i = 0; i < event->n_actors; i++) {
+    GValue v = G_VALUE_INIT;
+    g_value_init (&v, G_TYPE_UINT64);
+    g_value_set_uint64 (&v, event->actors[i]);
+    gst_value_array_append_and_take_value (&actors, &v);
+  }
+  s = gst_structure_new (PPD_EVENT_NAME,
+      "id", G_TYPE_UINT64, event->id,
+      "type", G_TYPE_STRING, ppd_event_get_event_type_name (event),
+      "start", G_TYPE_UINT64, event->start_running_time,
+      "end", G_TYPE_UINT64, event->end_running_time,
+      "stream-start", G_TYPE_UINT64, event->start_stream_time,
+      "stream-end", G_TYPE_UINT64, event->end_stream_time,
+      "confidence", G_TYPE_DOUBLE, event->confidence,
+      "cause", G_TYPE_STRING, ppd_object_class_get_nick (event->cause),
+      "mean-speed", G_TYPE_DOUBLE, event->mean_speed,
+      "distance", G_TYPE_DOUBLE, event->distance,
+      "start-x", G_TYPE_DOUBLE, event->start_x,
+      "start-z", G_TYPE_DOUBLE, event->start_z,
+      "end-x", G_TYPE_DOUBLE, event->end_x,
+      "end-z", G_TYPE_DOUBLE, event->end_z,
+      "stop-distance", G_TYPE_DOUBLE, event->stop_distance,
+      "peak-deceleration", G_TYPE_DOUBLE, event->peak_deceleration, NULL);
+  if (!event->complete)
+    gst_structure_set (s, "complete", G_TYPE_BOOLEAN, FALSE, NULL);
+  gst_structure_take_value (s, "actors", &actors);
+  return s;
 }

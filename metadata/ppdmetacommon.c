@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: LGPL-2.1-or-later */
 #include "ppdmetaprivate.h"
 #include "ppd/ppdmetatypes.h"
+#include "ppd/ppdmeta-enumtypes.h"
 
 #include <math.h>
 #include <string.h>
@@ -153,4 +154,56 @@ ppd_add_roi_meta (GstBuffer * buffer, gint object_class, gint vehicle_type,
   if (is_track)
     gst_video_region_of_interest_meta_add_param (roi,
         gst_structure_new ("tracking", "id", G_TYPE_UINT64, track_id, NULL));
+}
+
+/* The nick of `value` in the enum `type`; "none" for a value it lacks. The
+ * nicks are static strings of the type. */
+static const gchar *
+enum_nick (GType type, gint value)
+{
+  GEnumClass *klass = (GEnumClass *) g_type_class_ref (type);
+  const GEnumValue *v = g_enum_get_value (klass, value);
+  const gchar *nick = v ? v->value_nick : "none";
+  g_type_class_unref (klass);
+  return nick;
+}
+
+/**
+ * ppd_object_class_get_nick:
+ * @object_class: a class
+ *
+ * Returns: its public name ("pedestrian", ...), "none" for none or an unknown value
+ */
+const gchar *
+ppd_object_class_get_nick (PpdObjectClass object_class)
+{
+  return enum_nick (ppd_object_class_get_type (), object_class);
+}
+
+/**
+ * ppd_object_class_from_nick:
+ * @nick: a public name, as ppd_object_class_get_nick() gives
+ *
+ * Returns: its class, %PPD_OBJECT_CLASS_NONE for a name it does not know
+ */
+PpdObjectClass
+ppd_object_class_from_nick (const gchar * nick)
+{
+  GEnumClass *klass = (GEnumClass *) g_type_class_ref (ppd_object_class_get_type ());
+  const GEnumValue *v = nick ? g_enum_get_value_by_nick (klass, nick) : NULL;
+  const PpdObjectClass c = v ? (PpdObjectClass) v->value : PPD_OBJECT_CLASS_NONE;
+  g_type_class_unref (klass);
+  return c;
+}
+
+/**
+ * ppd_vehicle_type_get_nick:
+ * @vehicle_type: a vehicle type
+ *
+ * Returns: its public name ("car", ...), "none" for none or an unknown value
+ */
+const gchar *
+ppd_vehicle_type_get_nick (PpdVehicleType vehicle_type)
+{
+  return enum_nick (ppd_vehicle_type_get_type (), vehicle_type);
 }

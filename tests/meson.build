@@ -52,6 +52,7 @@ unit_tests = {
 }
 gst_tests = {
   'meta-json' : files('metadata/test_meta_json.cpp'),
+  'meta-side-channels' : files('metadata/test_side_channels.cpp'),
   'meta-pipeline' : files('elements/test_meta_pipeline.cpp'),
   'element-metadump' : files('elements/test_metadump.cpp'),
   'element-simsrc' : files('elements/test_simsrc.cpp'),

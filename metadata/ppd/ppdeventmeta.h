@@ -101,6 +101,10 @@ void ppd_event_set_event_type_name (PpdEvent *event, const gchar *name);
 guint64 ppd_event_get_actor (const PpdEvent *event, guint index);
 gboolean ppd_event_add_actor (PpdEvent *event, guint64 track_id);
 
+/* The `ppd-event` structure of ppdevents' messages and end-of-stream events. */
+#define PPD_EVENT_NAME "ppd-event"
+
 gboolean ppd_event_from_structure (const GstStructure *structure, PpdEvent *event);
+GstStructure *ppd_event_to_structure (const PpdEvent *event);
 
 G_END_DECLS

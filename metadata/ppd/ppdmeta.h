@@ -8,4 +8,5 @@
 #include <ppd/ppdobjectsmeta.h>
 #include <ppd/ppdtracksmeta.h>
 #include <ppd/ppdeventmeta.h>
+#include <ppd/ppdclip.h>
 #include <ppd/ppdmetajson.h>

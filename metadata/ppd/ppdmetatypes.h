@@ -78,4 +78,10 @@ typedef enum {
 
 GQuark ppd_meta_error_quark (void);
 
+/* The vocabulary's public names: the nicks of the enums' GTypes
+ * ("pedestrian", "bus", ...), "none" for a value they lack. */
+const gchar *ppd_object_class_get_nick (PpdObjectClass object_class);
+PpdObjectClass ppd_object_class_from_nick (const gchar *nick);
+const gchar *ppd_vehicle_type_get_nick (PpdVehicleType vehicle_type);
+
 G_END_DECLS
