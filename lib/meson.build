@@ -2,6 +2,7 @@
 libppd_sources = files(
   'camera.cpp',
   'vocabulary.cpp',
+  'frame_clock.cpp',
   'json.cpp',
   'sim/scenario.cpp',
   'sim/world.cpp',

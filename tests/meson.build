@@ -34,6 +34,7 @@ gtest_nomain = dependency('gtest', main : false)
 unit_tests = {
   'lib-camera' : [files('lib/test_camera.cpp'), [libppd_dep, gtest_dep]],
   'lib-json' : [files('lib/test_json.cpp'), [libppd_dep, gtest_dep]],
+  'lib-frame-clock' : [files('lib/test_frame_clock.cpp'), [libppd_dep, gtest_dep]],
   'lib-sim' : [files('lib/test_sim.cpp'), [libppd_dep, gtest_dep]],
   'lib-planar' : [files('lib/test_planar.cpp'), [libppd_dep, gtest_dep]],
   'lib-odometry' : [files('lib/test_odometry.cpp'), [libppd_dep, gtest_dep]],
