@@ -63,7 +63,10 @@
  * ]|
  */
 #include "gstppddetect.h"
+#include "ppdbundled.h"
 #include "ppdcaps.h"
+#include "ppdframe.h"
+#include "ppdlibmeta.h"
 
 #include "ppd/detect/detection_worker.hpp"
 #include "ppd/detect/road_user_detector.hpp"
@@ -159,7 +162,7 @@ struct DetectState {
   bool warned_no_road = false;
   /* OpenCV's thread count before `threads` changed it, and what it set (-1: unchanged) */
   int opencv_threads_before = -1, opencv_threads_set = -1;
-  cv::Mat bgr, gray, yuv;  /* conversions, reused (by the worker, if any) */
+  PpdFrameScratch scratch;  /* conversions, reused (by the worker, if any) */
   std::vector<ppd::det::Detection> found;
 
   /* interval=0 */
@@ -336,16 +339,11 @@ gst_ppd_detect_start (GstBaseTransform * trans)
   /* The model trained by ppd-train-detector that comes with ppd: from the
    * source tree when uninstalled, else where meson installed it. */
   if (bundled && p.backend != ppd::det::Backend::Dnn) {
-    for (const char *dir : { PPD_MODEL_SOURCE_DIR, PPD_MODEL_INSTALL_DIR }) {
-      gchar *path = g_build_filename (dir, "vehicle-hog-svm.yaml", NULL);
-      if (g_file_test (path, G_FILE_TEST_EXISTS) && p.vehicle_model.empty ())
-        p.vehicle_model = path;
-      g_free (path);
-    }
+    p.vehicle_model = ppd_bundled_model ("vehicle-hog-svm.yaml");
     if (p.vehicle_model.empty ())
       GST_ELEMENT_WARNING (self, RESOURCE, NOT_FOUND,
           ("The bundled vehicle model is missing: detecting pedestrians only."),
-          ("looked in %s and %s", PPD_MODEL_SOURCE_DIR, PPD_MODEL_INSTALL_DIR));
+          ("looked in %s and %s", PPD_BUNDLED_MODEL_DIRS));
   }
 
   if (p.backend == ppd::det::Backend::Dnn && p.dnn.model.empty ()) {
@@ -410,70 +408,19 @@ gst_ppd_detect_stop (GstBaseTransform * trans)
   return TRUE;
 }
 
-static cv::Mat
-plane (GstVideoFrame * frame, int p, int type, int w, int h)
-{
-  return cv::Mat (h, w, type, GST_VIDEO_FRAME_PLANE_DATA (frame, p),
-      GST_VIDEO_FRAME_PLANE_STRIDE (frame, p));
-}
-
 /* The frame as grey (always) and BGR (when the backend wants colour),
  * without copies where the frame already is one of them. */
 static void
 frame_images (GstVideoFrame * frame, bool colour, DetectState * st, cv::Mat & bgr, cv::Mat & gray)
 {
-  const int w = GST_VIDEO_FRAME_WIDTH (frame), h = GST_VIDEO_FRAME_HEIGHT (frame);
-  switch (GST_VIDEO_FRAME_FORMAT (frame)) {
-    case GST_VIDEO_FORMAT_GRAY8:
-      gray = plane (frame, 0, CV_8UC1, w, h);
-      if (colour)
-        cv::cvtColor (gray, st->bgr, cv::COLOR_GRAY2BGR);
-      bgr = st->bgr;
-      return;
-    case GST_VIDEO_FORMAT_NV12:
-      gray = plane (frame, 0, CV_8UC1, w, h);
-      if (colour)
-        cv::cvtColorTwoPlane (gray, plane (frame, 1, CV_8UC2, (w + 1) / 2, (h + 1) / 2),
-            st->bgr, cv::COLOR_YUV2BGR_NV12);
-      bgr = st->bgr;
-      return;
-    case GST_VIDEO_FORMAT_I420:
-      gray = plane (frame, 0, CV_8UC1, w, h);
-      if (colour) {
-        /* OpenCV wants the three planes one after another, unpadded, and
-         * even sizes: an odd last row or column is repeated. */
-        const int ew = w & ~1, eh = h & ~1;
-        st->yuv.create (eh + eh / 2, ew, CV_8UC1);
-        gray (cv::Rect (0, 0, ew, eh)).copyTo (st->yuv.rowRange (0, eh));
-        const cv::Mat u = plane (frame, 1, CV_8UC1, ew / 2, eh / 2);
-        const cv::Mat v = plane (frame, 2, CV_8UC1, ew / 2, eh / 2);
-        u.copyTo (cv::Mat (eh / 2, ew / 2, CV_8UC1, st->yuv.ptr (eh)));
-        v.copyTo (cv::Mat (eh / 2, ew / 2, CV_8UC1, st->yuv.ptr (eh) + (eh / 2) * (ew / 2)));
-        cv::cvtColor (st->yuv, st->bgr, cv::COLOR_YUV2BGR_I420);
-        if (ew != w || eh != h)
-          cv::copyMakeBorder (st->bgr, st->bgr, 0, h - eh, 0, w - ew, cv::BORDER_REPLICATE);
-      }
-      bgr = st->bgr;
-      return;
-    case GST_VIDEO_FORMAT_BGR:
-      bgr = plane (frame, 0, CV_8UC3, w, h);
-      cv::cvtColor (bgr, st->gray, cv::COLOR_BGR2GRAY);
-      gray = st->gray;
-      return;
-    case GST_VIDEO_FORMAT_RGB:
-      cv::cvtColor (plane (frame, 0, CV_8UC3, w, h), st->bgr, cv::COLOR_RGB2BGR);
-      break;
-    case GST_VIDEO_FORMAT_BGRx:
-    case GST_VIDEO_FORMAT_BGRA:
-      cv::cvtColor (plane (frame, 0, CV_8UC4, w, h), st->bgr, cv::COLOR_BGRA2BGR);
-      break;
-    default: /* RGBx, RGBA */
-      cv::cvtColor (plane (frame, 0, CV_8UC4, w, h), st->bgr, cv::COLOR_RGBA2BGR);
-      break;
+  if (ppd_frame_has_luma (frame)) {
+    gray = ppd_frame_luma (frame, st->scratch);
+    bgr = colour ? ppd_frame_bgr (frame, st->scratch) : st->scratch.bgr;
+    return;
   }
-  bgr = st->bgr;
-  cv::cvtColor (bgr, st->gray, cv::COLOR_BGR2GRAY);
-  gray = st->gray;
+  bgr = ppd_frame_bgr (frame, st->scratch);
+  cv::cvtColor (bgr, st->scratch.grey, cv::COLOR_BGR2GRAY);
+  gray = st->scratch.grey;
 }
 
 /* The road, as ppdodometry saw it, mapped to a w x h frame; false (and a
@@ -482,13 +429,8 @@ static bool
 frame_road (GstPpdDetect * self, DetectState * st, GstBuffer * buf, int w, int h,
     ppd::GroundPlane & road)
 {
-  const PpdEgoMotionMeta *ego = ppd_buffer_get_ego_motion_meta (buf);
-  const gdouble *hm = ego ? ppd_ego_motion_meta_get_homography (ego) : NULL;
-  if (hm) {
-    road = ppd::GroundPlane (cv::Matx33d (hm)).scaled (
-        cv::Size (ego->homography_width, ego->homography_height), cv::Size (w, h));
+  if (ppd_lib_road (ppd_buffer_get_ego_motion_meta (buf), w, h, road))
     return true;
-  }
   if (!st->warned_no_road) {
     st->warned_no_road = true;
     GST_ELEMENT_WARNING (self, STREAM, FORMAT,
@@ -506,19 +448,7 @@ attach_objects (GstPpdDetect * self, DetectState * st, GstBuffer * buf,
   PpdObjectsMeta *meta = ppd_buffer_add_objects_meta (buf);
   guint id = 0;
   for (const ppd::det::Detection & d : found) {
-    PpdObject o = { };
-    o.id = id++;
-    o.object_class = PpdObjectClass (d.object_class);
-    o.vehicle_type = PpdVehicleType (d.vehicle_type);
-    o.x = int (std::lround (d.box.x));
-    o.y = int (std::lround (d.box.y));
-    o.w = int (std::lround (d.box.width));
-    o.h = int (std::lround (d.box.height));
-    o.score = d.score;
-    o.detector = st->detector_name;
-    o.has_ground = d.has_ground;
-    o.ground_x = d.ground.x;
-    o.ground_z = d.ground.y;
+    const PpdObject o = ppd_meta_object (d, id++, st->detector_name);
     ppd_objects_meta_add_object (meta, &o);
   }
   ppd_buffer_add_objects_roi_metas (buf, meta);
@@ -756,10 +686,8 @@ gst_ppd_detect_query (GstBaseTransform * trans, GstPadDirection direction,
   if (direction == GST_PAD_SINK && GST_QUERY_TYPE (query) == GST_QUERY_DRAIN && st
       && st->interval == 0)
     drain (self, st);
-  const gboolean ret = GST_BASE_TRANSFORM_CLASS (gst_ppd_detect_parent_class)->query (trans,
-      direction, query);
-  if (direction == GST_PAD_SINK && GST_QUERY_TYPE (query) == GST_QUERY_ACCEPT_CAPS)
-    ppd_caps_explain_refusal (GST_ELEMENT (trans), GST_BASE_TRANSFORM_SINK_PAD (trans), query);
+  const gboolean ret = ppd_caps_transform_query (trans,
+      GST_BASE_TRANSFORM_CLASS (gst_ppd_detect_parent_class), direction, query);
   if (ret && direction == GST_PAD_SRC && GST_QUERY_TYPE (query) == GST_QUERY_LATENCY) {
     GST_OBJECT_LOCK (self);
     const guint interval = self->interval, max_interval = self->max_interval;

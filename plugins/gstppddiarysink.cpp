@@ -25,6 +25,7 @@
  */
 #include "gstppddiarysink.h"
 
+#include "ppdclock.h"
 #include "ppddiaryclips.h"
 #include "ppddiarymeta.h"
 #include "ppddiarynotices.h"
@@ -60,7 +61,7 @@ struct DiarySinkState {
   std::unique_ptr < diary::DriveRecorder > recorder;
   bool drained = false;         /* EOS waited for the writer (or gave up waiting) */
   std::string tag_uri;
-  guint64 frames = 0;
+  PpdClock clock;
   std::string location, vehicle, driver;
   double drain_timeout = 30;
 };
@@ -283,18 +284,6 @@ gst_ppd_diary_sink_stop (GstBaseSink * sink)
   return TRUE;
 }
 
-/* Running time of a buffer, in seconds; frames without timestamps count as
- * 30 per second, as in ppdevents. */
-static double
-running_seconds (GstBaseSink * sink, GstBuffer * buf, guint64 frame, GstClockTime * rt_out)
-{
-  const GstClockTime pts = GST_BUFFER_PTS (buf);
-  GstClockTime rt = GST_CLOCK_TIME_IS_VALID (pts) && sink->segment.format == GST_FORMAT_TIME ?
-      gst_segment_to_running_time (&sink->segment, GST_FORMAT_TIME, pts) : GST_CLOCK_TIME_NONE;
-  *rt_out = rt;
-  return GST_CLOCK_TIME_IS_VALID (rt) ? (double) rt / GST_SECOND : frame / 30.0;
-}
-
 /* An event for the diary, and for the clip recorder. Under st->lock. */
 static void
 take_event (GstPpdDiarySink * self, const PpdEvent & p)
@@ -312,8 +301,10 @@ gst_ppd_diary_sink_render (GstBaseSink * sink, GstBuffer * buf)
   /* The lock is let go before the frame goes on to the clip recorder: its
    * queue may block the push, and its thread takes the lock to store clips. */
   std::unique_lock < std::mutex > g (st->lock);
-  GstClockTime rt;
-  const double t = running_seconds (sink, buf, st->frames++, &rt);
+  const ppd::FrameTime ft = ppd_clock_frame (st->clock, GST_ELEMENT (self), &sink->segment, buf,
+      "the diary takes the frames as they come");
+  const double t = ft.t;
+  const GstClockTime rt = ft.untimed ? GST_CLOCK_TIME_NONE : GstClockTime (ft.ns);
   diary::DriveRecorder & recorder = *st->recorder;
   if (!recorder.started ())     /* the drive, at its first frame */
     recorder.beginDrive (ppd_diary_drive_info (GST_BASE_SINK_PAD (self), st->tag_uri,
@@ -351,18 +342,20 @@ static bool
 take_custom_event (GstPpdDiarySink * self, GstEvent * event)
 {
   DiarySinkState *st = self->state;
+  ppd_clock_sink_event (st->clock, event);
   const GstStructure *s = gst_event_get_structure (event);
   const bool custom = GST_EVENT_TYPE (event) == GST_EVENT_CUSTOM_DOWNSTREAM && s;
-  guint64 clip_event;
+  std::vector < guint64 > clip_events;
   diary::Clip clip;
   diary::Gap gap;
-  if (custom && gst_structure_has_name (s, "ppd-event")) {
+  if (custom && gst_structure_has_name (s, PPD_EVENT_NAME)) {
     PpdEvent p;
     /* Events still going on at EOS come this way, just before it. */
     if (ppd_event_from_structure (s, &p))
       take_event (self, p);
-  } else if (custom && ppd_diary_clip_structure (s, &clip_event, &clip)) {
-    st->recorder->onClip (clip_event, clip);
+  } else if (custom && ppd_diary_clip_structure (s, &clip_events, &clip)) {
+    for (guint64 id : clip_events)
+      st->recorder->onClip (id, clip);
   } else if (ppd_diary_gap_event (event, &gap)) {
     if (!st->recorder->onGap (gap))
       GST_WARNING_OBJECT (self, "a ppd-gap without its times: not stored");

@@ -238,41 +238,21 @@ clip_done (const PpdClipInfo * clip, gpointer user_data)
 {
   GstPpdEventClips *self = GST_PPD_EVENT_CLIPS (user_data);
   GString *ids = g_string_new (NULL);
-  GValue id_array = G_VALUE_INIT;
-  gst_value_array_init (&id_array, clip->n_events);
-  for (guint i = 0; i < clip->n_events; i++) {
-    GValue v = G_VALUE_INIT;
-    g_value_init (&v, G_TYPE_UINT64);
-    g_value_set_uint64 (&v, clip->event_ids[i]);
-    gst_value_array_append_and_take_value (&id_array, &v);
+  for (guint i = 0; i < clip->n_events; i++)
     g_string_append_printf (ids, "%s%" G_GUINT64_FORMAT, i ? ", " : "", clip->event_ids[i]);
-  }
 
   if (clip->error) {
     GST_ELEMENT_WARNING (self, RESOURCE, WRITE,
         ("Could not write the clip of events %s.", ids->str),
-        ("%s: %s", clip->path ? clip->path : "(no file)", clip->error->message));
-    g_value_unset (&id_array);
+        ("%s: %s", clip->clip.path ? clip->clip.path : "(no file)", clip->error->message));
     g_string_free (ids, TRUE);
     return;
   }
-  const GstClockTime duration = clip->end_running_time - clip->start_running_time;
-  GstStructure *s = gst_structure_new ("ppd-clip",
-      "path", G_TYPE_STRING, clip->path,
-      "start", G_TYPE_UINT64, clip->start_running_time,
-      "end", G_TYPE_UINT64, clip->end_running_time,
-      "stream-start", G_TYPE_UINT64, clip->start_stream_time,
-      "stream-end", G_TYPE_UINT64, clip->end_stream_time,
-      "duration", G_TYPE_UINT64, duration,
-      "frames", G_TYPE_UINT64, clip->frames,
-      "bytes", G_TYPE_UINT64, clip->bytes,
-      "pre-roll-short", G_TYPE_BOOLEAN, clip->pre_roll_short,
-      "post-roll-short", G_TYPE_BOOLEAN, clip->post_roll_short,
-      "replaces", G_TYPE_BOOLEAN, clip->replaces, NULL);
-  gst_structure_take_value (s, "event-ids", &id_array);
+  const PpdClip & c = clip->clip;
+  const GstClockTime duration = c.end_running_time - c.start_running_time;
+  GstStructure *s = ppd_clip_structure_new (&c, clip->event_ids, clip->n_events);
   GST_INFO_OBJECT (self, "clip %s of events %s: %.2f s from %" GST_TIME_FORMAT,
-      clip->path, ids->str, (double) duration / GST_SECOND,
-      GST_TIME_ARGS (clip->start_stream_time));
+      c.path, ids->str, (double) duration / GST_SECOND, GST_TIME_ARGS (c.start_stream_time));
   g_string_free (ids, TRUE);
   gst_element_post_message (GST_ELEMENT (self), gst_message_new_element (GST_OBJECT (self), s));
 }
@@ -295,16 +275,10 @@ watch_events (GstPad * pad, GstPadProbeInfo * info, gpointer user_data)
   }
   GstEvent *ev = GST_PAD_PROBE_INFO_EVENT (info);
   const GstStructure *s = gst_event_get_structure (ev);
-  if (GST_EVENT_TYPE (ev) == GST_EVENT_CUSTOM_DOWNSTREAM && s &&
-      gst_structure_has_name (s, "ppd-event")) {
-    guint64 id = 0, start = GST_CLOCK_TIME_NONE, end = GST_CLOCK_TIME_NONE;
-    gboolean complete = TRUE;
-    gst_structure_get_uint64 (s, "id", &id);
-    gst_structure_get_uint64 (s, "start", &start);
-    gst_structure_get_uint64 (s, "end", &end);
-    gst_structure_get_boolean (s, "complete", &complete);
-    ppd_clip_recorder_request (self->recorder, id, start, end, complete);
-  }
+  PpdEvent e;
+  if (GST_EVENT_TYPE (ev) == GST_EVENT_CUSTOM_DOWNSTREAM && s && ppd_event_from_structure (s, &e))
+    ppd_clip_recorder_request (self->recorder, e.id, e.start_running_time, e.end_running_time,
+        e.complete);
   return GST_PAD_PROBE_OK;
 }
 

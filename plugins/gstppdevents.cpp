@@ -55,7 +55,9 @@
  * ]| writes the recognised events of a drive with the other metas.
  */
 #include "gstppdevents.h"
-#include "ppdgap.h"
+#include "ppdbundled.h"
+#include "ppdclock.h"
+#include "ppdlibmeta.h"
 
 #include "ppd/events/recogniser.hpp"
 
@@ -86,11 +88,8 @@ struct EventsState {
   ppd::ev::RecogniserOptions options;
   guint64 frames = 0;
   bool warned_no_ego = false;
-  /* The recogniser's clock only goes forward: the last frame's time, s. */
-  bool have_time = false;
-  double last_time = 0, last_step = 1.0 / 30;
-  guint64 backwards = 0;
-  bool warned_untimed = false;
+  /* The recogniser's clock only goes forward (ppdclock.h). */
+  PpdClock clock;
   /* Detections that failed their event's definition. */
   guint64 rejected = 0;
 };
@@ -186,17 +185,11 @@ gst_ppd_events_start (GstBaseTransform * trans)
   /* The model ppd-train built from the scenario library: from the source tree
    * when uninstalled, else where meson installed it. */
   if (path.empty ()) {
-    for (const char *dir : { PPD_MODEL_SOURCE_DIR, PPD_MODEL_INSTALL_DIR }) {
-      gchar *p = g_build_filename (dir, DEFAULT_MODEL_NAME, NULL);
-      if (path.empty () && g_file_test (p, G_FILE_TEST_EXISTS))
-        path = p;
-      g_free (p);
-    }
+    path = ppd_bundled_model (DEFAULT_MODEL_NAME);
     if (path.empty ()) {
       GST_ELEMENT_ERROR (self, RESOURCE, NOT_FOUND,
           ("The bundled events model is missing."),
-          ("looked for %s in %s and %s", DEFAULT_MODEL_NAME, PPD_MODEL_SOURCE_DIR,
-              PPD_MODEL_INSTALL_DIR));
+          ("looked for %s in %s and %s", DEFAULT_MODEL_NAME, PPD_BUNDLED_MODEL_DIRS));
       return FALSE;
     }
   }
@@ -230,45 +223,6 @@ gst_ppd_events_stop (GstBaseTransform * trans)
   return TRUE;
 }
 
-static ppd::ev::ObjectClass
-to_class (PpdObjectClass c)
-{
-  switch (c) {
-    case PPD_OBJECT_CLASS_PEDESTRIAN:
-      return ppd::ev::ObjectClass::Pedestrian;
-    case PPD_OBJECT_CLASS_VEHICLE:
-      return ppd::ev::ObjectClass::Vehicle;
-    case PPD_OBJECT_CLASS_CYCLIST:
-      return ppd::ev::ObjectClass::Cyclist;
-    default:
-      return ppd::ev::ObjectClass::None;
-  }
-}
-
-static PpdObjectClass
-to_meta_class (ppd::ev::ObjectClass c)
-{
-  return (PpdObjectClass) c;  /* the same numbers, see observation.hpp */
-}
-
-static GstClockTime
-to_clock (double seconds)
-{
-  return seconds <= 0 ? 0 : (GstClockTime) (seconds * GST_SECOND + 0.5);
-}
-
-/* Stream time of a running time, through the input segment. */
-static GstClockTime
-to_stream_time (GstBaseTransform * trans, GstClockTime running)
-{
-  const GstSegment *seg = &trans->segment;
-  if (seg->format != GST_FORMAT_TIME)
-    return GST_CLOCK_TIME_NONE;
-  const GstClockTime pos = gst_segment_position_from_running_time (seg, GST_FORMAT_TIME, running);
-  return GST_CLOCK_TIME_IS_VALID (pos) ?
-      gst_segment_to_stream_time (seg, GST_FORMAT_TIME, pos) : GST_CLOCK_TIME_NONE;
-}
-
 /* What the definitions turned down (docs/events.md, "Checks at report
  * time"): counted, and said why at debug level. */
 static void
@@ -294,56 +248,11 @@ report (GstPpdEvents * self, GstBuffer * buffer, const std::vector<ppd::ev::Dete
   GstBaseTransform *trans = GST_BASE_TRANSFORM (self);
   PpdEventMeta *meta = buffer && !found.empty () ? ppd_buffer_add_event_meta (buffer) : NULL;
   for (const ppd::ev::Detection & d : found) {
-    PpdEvent e;
-    ppd_event_init (&e);
-    e.id = d.id;
-    ppd_event_set_event_type_name (&e, d.event.c_str ());
-    e.complete = TRUE;
-    e.start_running_time = to_clock (d.start);
-    e.end_running_time = to_clock (d.end);
-    e.start_stream_time = to_stream_time (trans, e.start_running_time);
-    e.end_stream_time = to_stream_time (trans, e.end_running_time);
-    e.confidence = d.confidence;
-    for (guint64 a : d.actors)
-      ppd_event_add_actor (&e, a);
-    e.cause = to_meta_class (d.cause);
-    e.mean_speed = d.mean_speed;
-    e.distance = d.distance;
-    e.start_x = d.start_x;
-    e.start_z = d.start_z;
-    e.end_x = d.end_x;
-    e.end_z = d.end_z;
-    e.stop_distance = d.stop_distance;
-    e.peak_deceleration = d.peak_deceleration;
+    PpdEvent e = ppd_meta_event (d, &trans->segment);
     if (meta)
       ppd_event_meta_add_event (meta, &e);
 
-    GValue actors = G_VALUE_INIT;
-    gst_value_array_init (&actors, e.n_actors);
-    for (guint i = 0; i < e.n_actors; i++) {
-      GValue v = G_VALUE_INIT;
-      g_value_init (&v, G_TYPE_UINT64);
-      g_value_set_uint64 (&v, e.actors[i]);
-      gst_value_array_append_and_take_value (&actors, &v);
-    }
-    GstStructure *s = gst_structure_new ("ppd-event",
-        "id", G_TYPE_UINT64, e.id,
-        "type", G_TYPE_STRING, d.event.c_str (),
-        "start", G_TYPE_UINT64, e.start_running_time,
-        "end", G_TYPE_UINT64, e.end_running_time,
-        "stream-start", G_TYPE_UINT64, e.start_stream_time,
-        "stream-end", G_TYPE_UINT64, e.end_stream_time,
-        "confidence", G_TYPE_DOUBLE, d.confidence,
-        "cause", G_TYPE_STRING, ppd::ev::objectClassName (d.cause),
-        "mean-speed", G_TYPE_DOUBLE, d.mean_speed,
-        "distance", G_TYPE_DOUBLE, d.distance,
-        "start-x", G_TYPE_DOUBLE, d.start_x,
-        "start-z", G_TYPE_DOUBLE, d.start_z,
-        "end-x", G_TYPE_DOUBLE, d.end_x,
-        "end-z", G_TYPE_DOUBLE, d.end_z,
-        "stop-distance", G_TYPE_DOUBLE, d.stop_distance,
-        "peak-deceleration", G_TYPE_DOUBLE, d.peak_deceleration, NULL);
-    gst_structure_take_value (s, "actors", &actors);
+    GstStructure *s = ppd_event_to_structure (&e);
     /* At EOS no buffer is left to carry the event: it goes downstream as a
      * custom event too, so that downstream elements (ppddiarysink,
      * ppdeventclips) see it. */
@@ -374,66 +283,16 @@ gst_ppd_events_transform_ip (GstBaseTransform * trans, GstBuffer * buffer)
     }
     return GST_FLOW_OK;
   }
-  ppd::ev::FrameObs f;
-  f.index = (int64_t) n;
-  GstClockTime pts = GST_BUFFER_PTS (buffer);
-  GstClockTime rt = GST_CLOCK_TIME_IS_VALID (pts) && trans->segment.format == GST_FORMAT_TIME ?
-      gst_segment_to_running_time (&trans->segment, GST_FORMAT_TIME, pts) : GST_CLOCK_TIME_NONE;
-  /* A frame without a timestamp comes one frame step after the last (the
-   * first ones: 30 per second). */
-  if (GST_CLOCK_TIME_IS_VALID (rt)) {
-    f.t = (double) rt / GST_SECOND;
-  } else {
-    f.t = st->have_time ? st->last_time + st->last_step : n / 30.0;
-    if (!st->warned_untimed) {
-      st->warned_untimed = true;
-      GST_ELEMENT_WARNING (self, STREAM, FORMAT,
-          ("Frames without timestamps: each taken as %.3f s after the one before.",
-              st->last_step), ("first on frame %" G_GUINT64_FORMAT, n));
-    }
-  }
   /* Time that went back (or stood still) would give intervals that end
    * before they start: such frames are not used until time passes the
-   * last one again. */
-  if (st->have_time && f.t <= st->last_time) {
-    if (f.t < st->last_time && st->backwards++ == 0)
-      GST_ELEMENT_WARNING (self, STREAM, FORMAT,
-          ("Timestamps went backwards (from %.3f s to %.3f s): frames before the "
-              "latest time are not used for events.", st->last_time, f.t),
-          ("frame %" G_GUINT64_FORMAT, n));
+   * latest one again. */
+  const ppd::FrameTime ft = ppd_clock_frame (st->clock, GST_ELEMENT (self), &trans->segment,
+      buffer, "frames before the latest time are not used for events");
+  if (!ft.first && ft.behind)
     return GST_FLOW_OK;
-  }
-  if (st->have_time && f.t - st->last_time < 1.0)
-    st->last_step = f.t - st->last_time;
-  st->have_time = true;
-  st->last_time = f.t;
-  f.ego_valid = ego->valid;
-  f.x = ego->x;
-  f.z = ego->z;
-  f.yaw = ego->yaw;
-  f.speed = ego->speed;
-  f.accel = ego->accel_long;
-  f.yaw_rate = ego->yaw_rate;
-  PpdTracksMeta *tracks = ppd_buffer_get_tracks_meta (buffer);
-  for (guint i = 0; tracks && i < tracks->n_tracks; i++) {
-    const PpdTrack & t = tracks->tracks[i];
-    if (t.state == PPD_TRACK_STATE_TENTATIVE)
-      continue;
-    ppd::ev::TrackObs o;
-    o.id = t.id;
-    o.cls = to_class (t.object_class);
-    o.x = t.ego_x;
-    o.z = t.ego_z;
-    o.vx = t.ego_vx;
-    o.vz = t.ego_vz;
-    o.world_x = t.world_x;
-    o.world_z = t.world_z;
-    o.predicted = t.state == PPD_TRACK_STATE_LOST;
-    o.matched = t.missed == 0;
-    o.box_w = t.w;
-    o.box_h = t.h;
-    f.tracks.push_back (o);
-  }
+  const double t = ft.t;
+  const ppd::ev::FrameObs f = ppd_lib_frame_obs ((int64_t) n, t, *ego,
+      ppd_buffer_get_tracks_meta (buffer));
   report (self, buffer, st->recogniser->push (f));
   return GST_FLOW_OK;
 }
@@ -446,8 +305,8 @@ gst_ppd_events_sink_event (GstBaseTransform * trans, GstEvent * event)
   if (GST_EVENT_TYPE (event) == GST_EVENT_EOS && st)
     report (self, NULL, st->recogniser->finish ());
   /* A scene cut: what is going on ends before it, ahead of the gap event. */
-  if (st && ppd_gap_event_parse (event, NULL, NULL)) {
-    const gchar *reason = gst_structure_get_string (gst_event_get_structure (event), "reason");
+  const gchar *reason = NULL;
+  if (st && ppd_gap_event_parse (event, NULL, NULL, &reason)) {
     if (g_strcmp0 (reason, PPD_GAP_REASON_SCENE_CUT) == 0) {
       GST_INFO_OBJECT (self, "scene cut: the events going on end here");
       report (self, NULL, st->recogniser->cut ());
@@ -457,8 +316,9 @@ gst_ppd_events_sink_event (GstBaseTransform * trans, GstEvent * event)
   if (GST_EVENT_TYPE (event) == GST_EVENT_FLUSH_STOP && st) {
     const ppd::ev::Model model = st->recogniser->model ();
     st->recogniser = std::make_unique<ppd::ev::Recogniser> (model, st->options);
-    st->have_time = false;
   }
+  if (st)
+    ppd_clock_sink_event (st->clock, event);
   return GST_BASE_TRANSFORM_CLASS (gst_ppd_events_parent_class)->sink_event (trans, event);
 }
 

@@ -61,7 +61,8 @@
  */
 #include "gstppdodometry.h"
 #include "ppdcaps.h"
-#include "ppdgap.h"
+#include "ppdclock.h"
+#include "ppdframe.h"
 
 #include "ppd/camera.hpp"
 #include "ppd/odometry/ego_motion.hpp"
@@ -166,13 +167,11 @@ struct OdometryState {
   std::unique_ptr<ppd::odo::EgoMotionEstimator> ego;
   bool measured_ground = false;  /* from ground-calibration: fixed */
   ppd::GroundPlane ground;
-  cv::Mat luma;             /* for packed formats */
-  GstClockTime last_pts = GST_CLOCK_TIME_NONE;
+  PpdFrameScratch luma;     /* the luma of packed formats */
+  PpdClock clock;
   guint64 frames = 0;
   guint64 bad_frames = 0;
   guint64 gaps = 0;
-  bool warned_backwards = false;
-  bool warned_untimed = false;
   ppd::odo::SceneCutDetector cuts;
   GstClockTime cut_last_rt = GST_CLOCK_TIME_NONE;  /* the frame before, running time */
   /* Self-calibration: what was not given, and the last estimate posted. */
@@ -199,8 +198,6 @@ struct _GstPpdOdometry {
   gboolean height_set;  /* camera-height was set, not left at its default */
   gboolean pitch_set;   /* camera-pitch too */
 
-  /* streaming thread: a ppd-gap event came before the next frame */
-  gboolean gap_pending;
   OdometryState *state;
 };
 
@@ -418,25 +415,10 @@ gst_ppd_odometry_set_info (GstVideoFilter * filter, GstCaps * incaps,
   self->state->height_given = !p.self_calibrate_height;
   self->state->self_calibrating = p.self_calibrate_focal || p.self_calibrate_height;
   self->state->ground = self->state->measured_ground ? measured : ppd::GroundPlane (k, p.mount);
+  ppd_clock_set_caps (self->state->clock, incaps);
   GST_INFO_OBJECT (self, "fx %.1f fy %.1f cx %.1f cy %.1f, camera %.2f m, pitch %.2f deg",
       k.fx, k.fy, k.cx, k.cy, p.mount.height, p.mount.pitch * 180 / M_PI);
   return TRUE;
-}
-
-/* The luma of the frame as an 8-bit image, without copying where it is a plane. */
-static cv::Mat
-luma_of (GstVideoFrame * frame, cv::Mat & scratch)
-{
-  const int w = GST_VIDEO_FRAME_WIDTH (frame), h = GST_VIDEO_FRAME_HEIGHT (frame);
-  const GstVideoFormat f = GST_VIDEO_FRAME_FORMAT (frame);
-  if (f == GST_VIDEO_FORMAT_YUY2 || f == GST_VIDEO_FORMAT_UYVY) {
-    cv::Mat packed (h, w, CV_8UC2, GST_VIDEO_FRAME_PLANE_DATA (frame, 0),
-        GST_VIDEO_FRAME_PLANE_STRIDE (frame, 0));
-    cv::extractChannel (packed, scratch, f == GST_VIDEO_FORMAT_YUY2 ? 0 : 1);
-    return scratch;
-  }
-  return cv::Mat (h, w, CV_8UC1, GST_VIDEO_FRAME_PLANE_DATA (frame, 0),
-      GST_VIDEO_FRAME_PLANE_STRIDE (frame, 0));
 }
 
 /* Whether the picture jumped (a scene cut) since the frame before, `dt`
@@ -464,7 +446,7 @@ gst_ppd_odometry_scene_cut (GstPpdOdometry * self, GstVideoFrame * frame, double
 
   ppd::odo::SceneCut c;
   try {
-    c = st->cuts.push (luma_of (frame, st->luma), dt);
+    c = st->cuts.push (ppd_frame_luma (frame, st->luma), dt);
   } catch (const std::exception & e) {
     GST_WARNING_OBJECT (self, "scene cut detection: %s", e.what ());
     return other_gap;
@@ -569,55 +551,26 @@ gst_ppd_odometry_transform_frame_ip (GstVideoFilter * filter,
   if (!st)
     return GST_FLOW_NOT_NEGOTIATED;
 
-  /* Time since the last frame from the timestamps; the frame rate otherwise. */
-  double dt = 0;
-  const GstClockTime pts = GST_BUFFER_PTS (buf);
-  const double frame_dt = GST_VIDEO_INFO_FPS_N (&filter->in_info) > 0 ?
-      double (GST_VIDEO_INFO_FPS_D (&filter->in_info)) / GST_VIDEO_INFO_FPS_N (&filter->in_info) :
-      1.0 / 30;
-  if (GST_CLOCK_TIME_IS_VALID (pts) && GST_CLOCK_TIME_IS_VALID (st->last_pts) && pts > st->last_pts)
-    dt = double (pts - st->last_pts) / GST_SECOND;
-  else
-    dt = frame_dt;
-  if (GST_CLOCK_TIME_IS_VALID (pts) && GST_CLOCK_TIME_IS_VALID (st->last_pts) && pts <= st->last_pts) {
-    GST_DEBUG_OBJECT (self, "timestamp %" GST_TIME_FORMAT " not after %" GST_TIME_FORMAT
-        ": one frame's time", GST_TIME_ARGS (pts), GST_TIME_ARGS (st->last_pts));
-    if (!st->warned_backwards) {
-      st->warned_backwards = true;
-      GST_ELEMENT_WARNING (self, STREAM, FORMAT,
-          ("Timestamps went backwards (from %.3f s to %.3f s): that step is "
-              "taken as one frame's time.", double (st->last_pts) / GST_SECOND,
-              double (pts) / GST_SECOND), (NULL));
-    }
-  }
-  if (!GST_CLOCK_TIME_IS_VALID (pts) && !st->warned_untimed) {
-    st->warned_untimed = true;
-    GST_ELEMENT_WARNING (self, STREAM, FORMAT,
-        ("Frames without timestamps: taken as %.1f frames per second.", 1.0 / frame_dt),
-        ("first on frame %" G_GUINT64_FORMAT, st->frames));
-  }
+  /* Time since the last frame (ppdclock.h): a step back is taken as one
+   * frame's time. */
   GST_OBJECT_LOCK (self);
   const double max_gap = self->max_gap;
   GST_OBJECT_UNLOCK (self);
-  /* A gap: measure again after it instead of across it. */
+  st->clock.clock.setMaxGap (max_gap);
+  const ppd::FrameTime ft = ppd_clock_frame (st->clock, GST_ELEMENT (self),
+      &GST_BASE_TRANSFORM (self)->segment, buf, "that step is taken as one frame's time");
+  const double dt = ft.dt;
+  /* A gap (or a flush): measure again after it instead of across it. */
   const bool gap = gst_ppd_odometry_scene_cut (self, frame, dt,
-      st->frames > 0 && (self->gap_pending || dt > max_gap));
-  self->gap_pending = FALSE;
+      st->frames > 0 && (ft.gap || ft.first));
   if (gap) {
     st->gaps++;
     GST_INFO_OBJECT (self, "gap of %.3f s before %" GST_TIME_FORMAT ": motion measured "
-        "again from here", dt, GST_TIME_ARGS (pts));
+        "again from here", dt, GST_TIME_ARGS (GST_BUFFER_PTS (buf)));
     st->ego->gap ();
   }
-  /* Timestamps that went back restart the count from there (a camera that
-   * restarted); an untimed frame stands one frame after the last, so that
-   * the next timed frame's step is measured from it, not from before it. */
-  if (GST_CLOCK_TIME_IS_VALID (pts))
-    st->last_pts = pts;
-  else if (GST_CLOCK_TIME_IS_VALID (st->last_pts))
-    st->last_pts += GstClockTime (std::llround (dt * GST_SECOND));
 
-  const cv::Mat gray = luma_of (frame, st->luma);
+  const cv::Mat gray = ppd_frame_luma (frame, st->luma);
   ppd::odo::EgoMotion e;
   try {
     e = st->ego->process (gray, dt);
@@ -676,8 +629,8 @@ static gboolean
 gst_ppd_odometry_sink_event (GstBaseTransform * trans, GstEvent * event)
 {
   GstPpdOdometry *self = GST_PPD_ODOMETRY (trans);
-  if (ppd_gap_event_parse (event, NULL, NULL))
-    self->gap_pending = TRUE;
+  if (self->state)
+    ppd_clock_sink_event (self->state->clock, event);
   /* The stream's last word on the camera, before the application sees EOS. */
   if (GST_EVENT_TYPE (event) == GST_EVENT_EOS && self->state && self->state->self_calibrating &&
       self->state->frames > 0)
@@ -702,19 +655,6 @@ gst_ppd_odometry_finalize (GObject * object)
   g_free (self->ground_calibration);
   delete self->state;
   G_OBJECT_CLASS (gst_ppd_odometry_parent_class)->finalize (object);
-}
-
-/* A refused format or size: say which and why before the upstream element
- * reports the failed negotiation. */
-static gboolean
-gst_ppd_odometry_query (GstBaseTransform * trans, GstPadDirection direction,
-    GstQuery * query)
-{
-  const gboolean ret = GST_BASE_TRANSFORM_CLASS (gst_ppd_odometry_parent_class)->query (trans,
-      direction, query);
-  if (direction == GST_PAD_SINK && GST_QUERY_TYPE (query) == GST_QUERY_ACCEPT_CAPS)
-    ppd_caps_explain_refusal (GST_ELEMENT (trans), GST_BASE_TRANSFORM_SINK_PAD (trans), query);
-  return ret;
 }
 
 static void
@@ -809,7 +749,9 @@ gst_ppd_odometry_class_init (GstPpdOdometryClass * klass)
       "ppd developers");
 
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_odometry_stop);
-  trans_class->query = GST_DEBUG_FUNCPTR (gst_ppd_odometry_query);
+  /* A refused format or size: say which and why before the upstream element
+   * reports the failed negotiation. */
+  ppd_caps_install_transform_query (trans_class);
   trans_class->sink_event = GST_DEBUG_FUNCPTR (gst_ppd_odometry_sink_event);
   filter_class->set_info = GST_DEBUG_FUNCPTR (gst_ppd_odometry_set_info);
   filter_class->transform_frame_ip =

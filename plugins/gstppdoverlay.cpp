@@ -321,19 +321,6 @@ gst_ppd_overlay_finalize (GObject * object)
   G_OBJECT_CLASS (gst_ppd_overlay_parent_class)->finalize (object);
 }
 
-/* A refused format or size: say which and why before the upstream element
- * reports the failed negotiation. */
-static gboolean
-gst_ppd_overlay_query (GstBaseTransform * trans, GstPadDirection direction,
-    GstQuery * query)
-{
-  const gboolean ret = GST_BASE_TRANSFORM_CLASS (gst_ppd_overlay_parent_class)->query (trans,
-      direction, query);
-  if (direction == GST_PAD_SINK && GST_QUERY_TYPE (query) == GST_QUERY_ACCEPT_CAPS)
-    ppd_caps_explain_refusal (GST_ELEMENT (trans), GST_BASE_TRANSFORM_SINK_PAD (trans), query);
-  return ret;
-}
-
 static void
 gst_ppd_overlay_class_init (GstPpdOverlayClass * klass)
 {
@@ -394,7 +381,9 @@ gst_ppd_overlay_class_init (GstPpdOverlayClass * klass)
       "ppd developers");
 
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_overlay_stop);
-  trans_class->query = GST_DEBUG_FUNCPTR (gst_ppd_overlay_query);
+  /* A refused format or size: say which and why before the upstream element
+   * reports the failed negotiation. */
+  ppd_caps_install_transform_query (trans_class);
   trans_class->sink_event = GST_DEBUG_FUNCPTR (gst_ppd_overlay_sink_event);
   filter_class->transform_frame_ip = GST_DEBUG_FUNCPTR (gst_ppd_overlay_transform_frame_ip);
 

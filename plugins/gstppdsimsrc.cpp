@@ -30,6 +30,7 @@
  * counts as the pipeline's latency.
  */
 #include "gstppdsimsrc.h"
+#include "ppdframe.h"
 
 #include "ppd/sim/drive.hpp"
 #include "ppd/sim/ground_truth.hpp"
@@ -422,8 +423,7 @@ convert_frame (const cv::Mat & bgr, GstVideoFrame * frame)
   const GstVideoInfo *info = &frame->info;
   const int w = GST_VIDEO_INFO_WIDTH (info), h = GST_VIDEO_INFO_HEIGHT (info);
   auto plane = [&](int p, int type, int rows, int cols) {
-    return cv::Mat (rows, cols, type, GST_VIDEO_FRAME_PLANE_DATA (frame, p),
-        GST_VIDEO_FRAME_PLANE_STRIDE (frame, p));
+    return ppd_frame_plane (frame, p, type, rows, cols);
   };
   switch (GST_VIDEO_INFO_FORMAT (info)) {
     case GST_VIDEO_FORMAT_BGR:{

@@ -40,7 +40,8 @@
  * ]| records a network camera into the diary, reconnecting when it goes away.
  */
 #include "gstppdsrc.h"
-#include "ppdgap.h"
+
+#include <ppd/ppdgap.h>
 
 GST_DEBUG_CATEGORY_STATIC (gst_ppd_src_debug);
 #define GST_CAT_DEFAULT gst_ppd_src_debug

@@ -51,7 +51,9 @@
  */
 #include "gstppdtrack.h"
 #include "ppdcaps.h"
-#include "ppdgap.h"
+#include "ppdclock.h"
+#include "ppdframe.h"
+#include "ppdlibmeta.h"
 
 #include "ppd/track/road_user_tracker.hpp"
 
@@ -141,12 +143,10 @@ struct TrackState {
   std::vector<ppd::det::Detection> detections;  /* reused */
   guint64 id_base = 0;      /* ids of earlier tracker runs (after a reset) come below */
   guint64 max_id = 0;       /* highest id handed out */
-  bool have_time = false;
-  double last_time = 0;     /* s, running time of the last frame */
+  PpdClock clock;
   guint64 frames = 0;
-  bool warned_no_ego = false, warned_empty_box = false, warned_time = false,
-      warned_untimed = false;
-  cv::Mat yuv, bgr, out;    /* conversions of regions, reused */
+  bool warned_no_ego = false, warned_empty_box = false;
+  PpdFrameScratch scratch;  /* conversions of regions, reused */
   /* What min-hits=0 and confirm-score=-1 choose, by the detector once its
    * name is seen (until then 0 and -1). */
   int auto_min_hits = 0;
@@ -168,8 +168,6 @@ struct _GstPpdTrack {
   gdouble confirm_score;
   guint flat_votes;
 
-  /* streaming thread: a ppd-gap event came before the next frame */
-  gboolean gap_pending;
   TrackState *state;
 };
 
@@ -262,7 +260,6 @@ restart (GstPpdTrack * self, TrackState * st)
   GST_OBJECT_UNLOCK (self);
   st->tracker = std::make_unique<ppd::track::RoadUserTracker>(p);
   st->id_base = st->max_id;
-  st->have_time = false;
 }
 
 static gboolean
@@ -321,139 +318,34 @@ gst_ppd_track_sink_event (GstBaseTransform * trans, GstEvent * event)
     GST_DEBUG_OBJECT (self, "flushed: tracks start again");
     restart (self, self->state);
   }
-  if (ppd_gap_event_parse (event, NULL, NULL))
-    self->gap_pending = TRUE;
+  if (self->state)
+    ppd_clock_sink_event (self->state->clock, event);
   return GST_BASE_TRANSFORM_CLASS (gst_ppd_track_parent_class)->sink_event (trans, event);
 }
 
-static cv::Mat
-plane (GstVideoFrame * frame, int p, int type, int w, int h)
-{
-  return cv::Mat (h, w, type, GST_VIDEO_FRAME_PLANE_DATA (frame, p),
-      GST_VIDEO_FRAME_PLANE_STRIDE (frame, p));
-}
-
-/* The frame's pixels as BGR, converting only the regions asked for. YUV
- * regions are widened to even coordinates (chroma is subsampled 2x2). */
+/* The frame's pixels for the visual trackers, converting only the regions
+ * asked for (ppdframe.h). */
 class VideoFrameRegions : public ppd::track::FrameRegions {
  public:
-  VideoFrameRegions (GstVideoFrame * frame, TrackState * st) : frame_ (frame), st_ (st),
-      w_ (GST_VIDEO_FRAME_WIDTH (frame)), h_ (GST_VIDEO_FRAME_HEIGHT (frame)) {}
-  cv::Size size () const override { return cv::Size (w_, h_); }
-  cv::Mat bgr (const cv::Rect & r) override;
-  void grey (const cv::Rect & r, cv::Mat & out) override;
-
- private:
-  cv::Mat yuvRegion (const cv::Rect & r);
-  GstVideoFrame *frame_;
-  TrackState *st_;
-  int w_, h_;
-};
-
-cv::Mat
-VideoFrameRegions::yuvRegion (const cv::Rect & r)
-{
-  const bool nv12 = GST_VIDEO_FRAME_FORMAT (frame_) == GST_VIDEO_FORMAT_NV12;
-  const int x0 = r.x & ~1, y0 = r.y & ~1;
-  const int x1 = std::min ((r.x + r.width + 1) & ~1, w_ & ~1);
-  const int y1 = std::min ((r.y + r.height + 1) & ~1, h_ & ~1);
-  const int ew = x1 - x0, eh = y1 - y0;
-  if (ew < 2 || eh < 2) {
-    st_->out = cv::Mat (r.size (), CV_8UC3, cv::Scalar::all (0));
-    return st_->out;
+  VideoFrameRegions (GstVideoFrame * frame, TrackState * st) : frame_ (frame), st_ (st) {}
+  cv::Size size () const override
+  {
+    return cv::Size (GST_VIDEO_FRAME_WIDTH (frame_), GST_VIDEO_FRAME_HEIGHT (frame_));
   }
-  const cv::Mat y = plane (frame_, 0, CV_8UC1, w_, h_) (cv::Rect (x0, y0, ew, eh));
-  if (nv12) {
-    const cv::Mat uv = plane (frame_, 1, CV_8UC2, (w_ + 1) / 2, (h_ + 1) / 2)
-        (cv::Rect (x0 / 2, y0 / 2, ew / 2, eh / 2));
-    cv::cvtColorTwoPlane (y, uv, st_->bgr, cv::COLOR_YUV2BGR_NV12);
-  } else {
-    /* I420 as OpenCV wants it: the three planes one after another. */
-    st_->yuv.create (eh + eh / 2, ew, CV_8UC1);
-    y.copyTo (st_->yuv.rowRange (0, eh));
-    const cv::Rect c (x0 / 2, y0 / 2, ew / 2, eh / 2);
-    const cv::Mat u = plane (frame_, 1, CV_8UC1, (w_ + 1) / 2, (h_ + 1) / 2) (c);
-    const cv::Mat v = plane (frame_, 2, CV_8UC1, (w_ + 1) / 2, (h_ + 1) / 2) (c);
-    u.copyTo (cv::Mat (eh / 2, ew / 2, CV_8UC1, st_->yuv.ptr (eh)));
-    v.copyTo (cv::Mat (eh / 2, ew / 2, CV_8UC1, st_->yuv.ptr (eh) + (eh / 2) * (ew / 2)));
-    cv::cvtColor (st_->yuv, st_->bgr, cv::COLOR_YUV2BGR_I420);
-  }
-  /* An odd last row or column of the frame: repeat its neighbour. */
-  const int right = std::max (0, r.x + r.width - x1), bottom = std::max (0, r.y + r.height - y1);
-  if (right || bottom)
-    cv::copyMakeBorder (st_->bgr, st_->bgr, 0, bottom, 0, right, cv::BORDER_REPLICATE);
-  return st_->bgr (cv::Rect (r.x - x0, r.y - y0, r.width, r.height));
-}
-
-void
-VideoFrameRegions::grey (const cv::Rect & r, cv::Mat & out)
-{
-  switch (GST_VIDEO_FRAME_FORMAT (frame_)) {
-    case GST_VIDEO_FORMAT_I420:
-    case GST_VIDEO_FORMAT_NV12:
-    case GST_VIDEO_FORMAT_GRAY8:
-      /* The luma plane as it is: no colour conversion. */
-      plane (frame_, 0, CV_8UC1, w_, h_) (r).copyTo (out);
-      break;
-    default:
+  cv::Mat bgr (const cv::Rect & r) override { return ppd_frame_bgr (frame_, r, st_->scratch); }
+  void grey (const cv::Rect & r, cv::Mat & out) override
+  {
+    /* The luma plane as it is: no colour conversion. */
+    if (ppd_frame_has_luma (frame_))
+      ppd_frame_luma (frame_, st_->scratch) (r).copyTo (out);
+    else
       ppd::track::FrameRegions::grey (r, out);
   }
-}
 
-cv::Mat
-VideoFrameRegions::bgr (const cv::Rect & r)
-{
-  switch (GST_VIDEO_FRAME_FORMAT (frame_)) {
-    case GST_VIDEO_FORMAT_I420:
-    case GST_VIDEO_FORMAT_NV12:
-      return yuvRegion (r);
-    case GST_VIDEO_FORMAT_BGR:
-      return plane (frame_, 0, CV_8UC3, w_, h_) (r);
-    case GST_VIDEO_FORMAT_GRAY8:
-      cv::cvtColor (plane (frame_, 0, CV_8UC1, w_, h_) (r), st_->out, cv::COLOR_GRAY2BGR);
-      break;
-    case GST_VIDEO_FORMAT_RGB:
-      cv::cvtColor (plane (frame_, 0, CV_8UC3, w_, h_) (r), st_->out, cv::COLOR_RGB2BGR);
-      break;
-    case GST_VIDEO_FORMAT_BGRx:
-    case GST_VIDEO_FORMAT_BGRA:
-      cv::cvtColor (plane (frame_, 0, CV_8UC4, w_, h_) (r), st_->out, cv::COLOR_BGRA2BGR);
-      break;
-    default: /* RGBx, RGBA */
-      cv::cvtColor (plane (frame_, 0, CV_8UC4, w_, h_) (r), st_->out, cv::COLOR_RGBA2BGR);
-      break;
-  }
-  return st_->out;
-}
-
-/* The frame's time on the running clock, seconds; when the buffer has no
- * timestamp, one frame after the last (the first: frame count over the
- * frame rate). */
-static double
-frame_time (GstPpdTrack * self, TrackState * st, GstBuffer * buf)
-{
-  GstBaseTransform *trans = GST_BASE_TRANSFORM (self);
-  const GstVideoInfo *info = &GST_VIDEO_FILTER (self)->in_info;
-  GstClockTime rt = GST_CLOCK_TIME_NONE;
-  if (GST_BUFFER_PTS_IS_VALID (buf))
-    rt = gst_segment_to_running_time (&trans->segment, GST_FORMAT_TIME, GST_BUFFER_PTS (buf));
-  if (GST_CLOCK_TIME_IS_VALID (rt))
-    return double (rt) / GST_SECOND;
-  const double fps = info->fps_n > 0 && info->fps_d > 0 ? double (info->fps_n) / info->fps_d : 25.0;
-  if (!st->warned_untimed) {
-    st->warned_untimed = true;
-    GST_ELEMENT_WARNING (self, STREAM, FORMAT,
-        ("Frames without timestamps: taken as %.1f frames per second.", fps),
-        ("first on frame %" G_GUINT64_FORMAT, st->frames));
-  }
-  return st->have_time ? st->last_time + 1.0 / fps : double (st->frames) / fps;
-}
-
-static GstClockTime
-clock_time (double seconds)
-{
-  return seconds >= 0 ? GstClockTime (std::llround (seconds * GST_SECOND)) : GST_CLOCK_TIME_NONE;
-}
+ private:
+  GstVideoFrame *frame_;
+  TrackState *st_;
+};
 
 static GstFlowReturn
 gst_ppd_track_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * frame)
@@ -469,19 +361,10 @@ gst_ppd_track_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * frame
   /* The ego pose and the road, as ppdodometry gave them. */
   ppd::track::EgoPose pose;
   ppd::GroundPlane road;
-  bool have_road = false;
   const PpdEgoMotionMeta *ego = ppd_buffer_get_ego_motion_meta (buf);
+  const bool have_road = ppd_lib_road (ego, w, h, road);
   if (ego) {
-    pose.x = ego->x;
-    pose.z = ego->z;
-    pose.yaw = ego->yaw;
-    pose.speed = ego->speed;
-    pose.yaw_rate = ego->yaw_rate;
-    if (const gdouble * hm = ppd_ego_motion_meta_get_homography (ego)) {
-      road = ppd::GroundPlane (cv::Matx33d (hm)).scaled (
-          cv::Size (ego->homography_width, ego->homography_height), cv::Size (w, h));
-      have_road = true;
-    }
+    pose = ppd_lib_ego_pose (*ego);
   } else if (!st->warned_no_ego) {
     st->warned_no_ego = true;
     GST_ELEMENT_WARNING (self, STREAM, FORMAT,
@@ -494,15 +377,8 @@ gst_ppd_track_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * frame
   st->detections.clear ();
   int empty = 0;
   for (const PpdObject & o : ppd::meta::objects (objects)) {
-    ppd::det::Detection d;
-    d.box = cv::Rect2f (float (o.x), float (o.y), float (o.w), float (o.h));
-    d.object_class = ppd::det::ObjectClass (o.object_class);
-    d.vehicle_type = ppd::det::VehicleType (o.vehicle_type);
-    d.score = o.score;
-    d.has_ground = o.has_ground;
-    d.ground = cv::Point2d (o.ground_x, o.ground_z);
     empty += o.w <= 0 || o.h <= 0;
-    st->detections.push_back (d);
+    st->detections.push_back (ppd_lib_detection (o));
     const gchar *name = st->auto_min_hits ? NULL : ppd_object_get_detector_name (&o);
     if (name) {
       const bool hog = g_str_has_prefix (name, "hog");
@@ -526,26 +402,19 @@ gst_ppd_track_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * frame
         ("first on frame %" G_GUINT64_FORMAT, st->frames));
   }
 
-  double t = frame_time (self, st, buf);
-  if (st->have_time && t < st->last_time) {
-    if (!st->warned_time) {
-      st->warned_time = true;
-      GST_ELEMENT_WARNING (self, STREAM, FORMAT,
-          ("Time went back from %.3f s to %.3f s: tracks start again with new ids.",
-              st->last_time, t), (NULL));
-    }
-    restart (self, st);
-  }
+  /* Time that went back, or a gap: the tracks start again (ppdclock.h). */
   GST_OBJECT_LOCK (self);
-  const double max_gap = self->max_gap;
+  st->clock.clock.setMaxGap (self->max_gap);
   GST_OBJECT_UNLOCK (self);
-  if (st->have_time && (self->gap_pending || t - st->last_time > max_gap)) {
-    GST_INFO_OBJECT (self, "gap of %.3f s: tracks start again with new ids", t - st->last_time);
+  const ppd::FrameTime ft = ppd_clock_frame (st->clock, GST_ELEMENT (self),
+      &GST_BASE_TRANSFORM (self)->segment, buf, "tracks start again with new ids");
+  const double t = ft.t;
+  if (ft.backwards) {
+    restart (self, st);
+  } else if (ft.gap) {
+    GST_INFO_OBJECT (self, "gap of %.3f s: tracks start again with new ids", ft.dt);
     restart (self, st);
   }
-  self->gap_pending = FALSE;
-  st->have_time = true;
-  st->last_time = t;
   st->frames++;
 
   VideoFrameRegions regions (frame, st);
@@ -563,33 +432,9 @@ gst_ppd_track_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * frame
         "no longer reported", st->frames, st->tracker->visualStats ().flat_suppressed - suppressed);
 
   PpdTracksMeta *meta = ppd_buffer_add_tracks_meta (buf);
-  const double nan = std::numeric_limits<double>::quiet_NaN ();
   for (const ppd::track::TrackedObject & o : *report) {
-    PpdTrack tr;
-    ppd_track_init (&tr);
-    tr.id = st->id_base + guint64 (o.id);
+    const PpdTrack tr = ppd_meta_track (o, st->id_base);
     st->max_id = std::max (st->max_id, tr.id);
-    tr.object_class = PpdObjectClass (o.object_class);
-    tr.vehicle_type = PpdVehicleType (o.vehicle_type);
-    tr.x = int (std::lround (o.box.x));
-    tr.y = int (std::lround (o.box.y));
-    tr.w = int (std::lround (o.box.width));
-    tr.h = int (std::lround (o.box.height));
-    tr.score = o.score;
-    tr.state = PpdTrackState (o.state);
-    tr.age = guint (o.age);
-    tr.missed = guint (o.undetected);
-    tr.first_seen = clock_time (o.first_seen);
-    tr.last_seen = clock_time (o.last_seen);
-    const ppd::track::GroundState & m = o.motion;
-    tr.ego_x = o.has_motion ? m.ego[0] : nan;
-    tr.ego_z = o.has_motion ? m.ego[1] : nan;
-    tr.ego_vx = o.has_motion ? m.ego_velocity[0] : nan;
-    tr.ego_vz = o.has_motion ? m.ego_velocity[1] : nan;
-    tr.world_x = o.has_motion ? m.world[0] : nan;
-    tr.world_z = o.has_motion ? m.world[1] : nan;
-    tr.world_vx = o.has_motion ? m.world_velocity[0] : nan;
-    tr.world_vz = o.has_motion ? m.world_velocity[1] : nan;
     ppd_tracks_meta_add_track (meta, &tr);
   }
   ppd_buffer_add_tracks_roi_metas (buf, meta);
@@ -605,19 +450,6 @@ gst_ppd_track_finalize (GObject * object)
   GstPpdTrack *self = GST_PPD_TRACK (object);
   delete self->state;
   G_OBJECT_CLASS (gst_ppd_track_parent_class)->finalize (object);
-}
-
-/* A refused format or size: say which and why before the upstream element
- * reports the failed negotiation. */
-static gboolean
-gst_ppd_track_query (GstBaseTransform * trans, GstPadDirection direction,
-    GstQuery * query)
-{
-  const gboolean ret = GST_BASE_TRANSFORM_CLASS (gst_ppd_track_parent_class)->query (trans,
-      direction, query);
-  if (direction == GST_PAD_SINK && GST_QUERY_TYPE (query) == GST_QUERY_ACCEPT_CAPS)
-    ppd_caps_explain_refusal (GST_ELEMENT (trans), GST_BASE_TRANSFORM_SINK_PAD (trans), query);
-  return ret;
 }
 
 static void
@@ -708,7 +540,9 @@ gst_ppd_track_class_init (GstPpdTrackClass * klass)
 
   trans_class->start = GST_DEBUG_FUNCPTR (gst_ppd_track_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_track_stop);
-  trans_class->query = GST_DEBUG_FUNCPTR (gst_ppd_track_query);
+  /* A refused format or size: say which and why before the upstream element
+   * reports the failed negotiation. */
+  ppd_caps_install_transform_query (trans_class);
   trans_class->sink_event = GST_DEBUG_FUNCPTR (gst_ppd_track_sink_event);
   filter_class->set_info = GST_DEBUG_FUNCPTR (gst_ppd_track_set_info);
   filter_class->transform_frame_ip = GST_DEBUG_FUNCPTR (gst_ppd_track_transform_frame_ip);

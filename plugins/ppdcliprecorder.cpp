@@ -547,9 +547,9 @@ report (PpdClipRecorder * rec, const std::vector<FinishedClip> &finished)
     GError *err = f.error.empty () ? NULL :
         g_error_new_literal (GST_RESOURCE_ERROR, GST_RESOURCE_ERROR_WRITE, f.error.c_str ());
     PpdClipInfo info = {
-      f.path.c_str (), (guint) f.event_ids.size (), f.event_ids.data (),
-      f.start_running, f.end_running, f.start_stream, f.end_stream,
-      f.frames, f.bytes, f.pre_roll_short, f.post_roll_short, f.replaces, err
+      { f.path.c_str (), f.start_running, f.end_running, f.start_stream, f.end_stream,
+        f.frames, f.bytes, f.pre_roll_short, f.post_roll_short, f.replaces },
+      (guint) f.event_ids.size (), f.event_ids.data (), err
     };
     if (rec->done)
       rec->done (&info, rec->user_data);

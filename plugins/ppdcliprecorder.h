@@ -23,6 +23,8 @@
 
 #include <gst/gst.h>
 
+#include <ppd/ppdclip.h>
+
 G_BEGIN_DECLS
 
 typedef struct _PpdClipRecorder PpdClipRecorder;
@@ -55,39 +57,25 @@ typedef struct {
 
 /**
  * PpdClipInfo:
- * @path: the clip file; set even when @error is (the file is then removed)
+ * @clip: the clip as its `ppd-clip` structure describes it (<ppd/ppdclip.h>):
+ *   its path (set even when @error is; the file is then removed), times,
+ *   frames, bytes; `pre_roll_short`: it starts after the earliest event's
+ *   start minus the pre-roll (the stream began later, or the event was older
+ *   than the ring); `post_roll_short`: it ends before the latest event's end
+ *   plus the post-roll (EOS, a flush or a format change came first);
+ *   `replaces`: it rewrote the one already reported at its path (an event
+ *   reported after that clip was finished overlaps it; @event_ids holds the
+ *   earlier clip's events and the new ones)
  * @n_events: how many events the clip shows
  * @event_ids: (array length=n_events): their ids, as requested
- * @start_running_time: running time of the clip's first frame
- * @end_running_time: running time of the end of its last frame
- * @start_stream_time: stream time of the first frame (position in a file source)
- * @end_stream_time: stream time of the end of the last frame
- * @frames: frames in the clip
- * @bytes: encoded bytes in the clip
- * @pre_roll_short: the clip starts after the earliest event's start minus the
- *   pre-roll (the stream began later, or the event was older than the ring)
- * @post_roll_short: the clip ends before the latest event's end plus the
- *   post-roll (EOS, a flush or a format change came first)
- * @replaces: this clip rewrote the one already reported at @path: an event
- *   reported after that clip was finished overlaps it; @event_ids holds the
- *   earlier clip's events and the new ones
  * @error: why the clip could not be written; %NULL when it was
  *
  * A finished clip, as handed to the #PpdClipDoneFunc. Valid during the call only.
  */
 typedef struct {
-  const gchar *path;
+  PpdClip clip;
   guint n_events;
   const guint64 *event_ids;
-  GstClockTime start_running_time;
-  GstClockTime end_running_time;
-  GstClockTime start_stream_time;
-  GstClockTime end_stream_time;
-  guint64 frames;
-  guint64 bytes;
-  gboolean pre_roll_short;
-  gboolean post_roll_short;
-  gboolean replaces;
   const GError *error;
 } PpdClipInfo;
 

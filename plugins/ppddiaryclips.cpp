@@ -176,17 +176,18 @@ DiaryClipFeed::clip_done (const PpdClipInfo * clip, gpointer user_data)
   if (clip->error) {
     /* The partial file is gone: a full disk keeps its space for the diary. */
     GST_ELEMENT_WARNING (feed->sink_, RESOURCE, WRITE,
-        ("Could not write the clip \"%s\" of events %s: %s.", clip->path ? clip->path : "(no file)",
-            ids->str, clip->error->message), (NULL));
+        ("Could not write the clip \"%s\" of events %s: %s.",
+            clip->clip.path ? clip->clip.path : "(no file)", ids->str, clip->error->message),
+        (NULL));
     g_string_free (ids, TRUE);
     return;
   }
-  const std::string path = feed->stored_path (clip->path);
+  const std::string path = feed->stored_path (clip->clip.path);
   GST_INFO_OBJECT (feed->sink_, "clip %s of events %s%s", path.c_str (), ids->str,
-      clip->replaces ? " (rewritten)" : "");
+      clip->clip.replaces ? " (rewritten)" : "");
   g_string_free (ids, TRUE);
   for (guint i = 0; i < clip->n_events; i++)
-    feed->stored_ (clip->event_ids[i], path, clip->start_stream_time, clip->end_stream_time);
+    feed->stored_ (clip->event_ids[i], path, clip->clip.start_stream_time, clip->clip.end_stream_time);
 }
 
 /* No one reads the recorder pipeline's bus: every message is handled here,

@@ -1,101 +1,9 @@
 /* SPDX-License-Identifier: LGPL-2.1-or-later */
 #include "ppddiarymeta.h"
 
-#include "ppdgap.h"
-
 #include "ppd/json.hpp"
 
 namespace diary = ppd::diary;
-
-gint64
-ppd_diary_ns (GstClockTime t)
-{
-  return GST_CLOCK_TIME_IS_VALID (t) ? (gint64) t : diary::kNoTime;
-}
-
-/* The metadata library's nick of a value, the vocabulary's public form
- * ("pedestrian", "bus", ...); "none" for a value it does not have. The
- * nicks are static strings of the enum's type. */
-static const char *
-nick (GType type, gint value)
-{
-  GEnumClass *klass = (GEnumClass *) g_type_class_ref (type);
-  const GEnumValue *v = g_enum_get_value (klass, value);
-  const char *name = v ? v->value_nick : "none";
-  g_type_class_unref (klass);
-  return name;
-}
-
-static const char *
-class_name (PpdObjectClass c)
-{
-  return nick (PPD_TYPE_OBJECT_CLASS, c);
-}
-
-static const char *
-vehicle_name (PpdVehicleType v)
-{
-  return nick (PPD_TYPE_VEHICLE_TYPE, v);
-}
-
-diary::Event
-ppd_diary_event (const PpdEvent & p)
-{
-  diary::Event e;
-  e.event_id = p.id;
-  const gchar *type = ppd_event_get_event_type_name (&p);
-  e.type = type ? type : "";
-  e.complete = p.complete;
-  e.start_running_ns = ppd_diary_ns (p.start_running_time);
-  e.end_running_ns = ppd_diary_ns (p.end_running_time);
-  e.start_stream_ns = ppd_diary_ns (p.start_stream_time);
-  e.end_stream_ns = ppd_diary_ns (p.end_stream_time);
-  e.confidence = p.confidence;
-  e.cause = class_name (p.cause);
-  e.mean_speed = p.mean_speed;
-  e.distance = p.distance;
-  e.start_x = p.start_x;
-  e.start_z = p.start_z;
-  e.end_x = p.end_x;
-  e.end_z = p.end_z;
-  e.stop_distance = p.stop_distance;
-  e.peak_deceleration = p.peak_deceleration;
-  for (guint a = 0; a < p.n_actors && a < PPD_EVENT_MAX_ACTORS; a++)
-    e.actors.push_back (p.actors[a]);
-  return e;
-}
-
-diary::Pose
-ppd_diary_pose (const PpdEgoMotionMeta & ego)
-{
-  diary::Pose p;
-  p.x = ego.x;
-  p.z = ego.z;
-  p.yaw = ego.yaw;
-  p.speed = ego.speed;
-  p.valid = ego.valid;
-  return p;
-}
-
-std::vector < diary::TrackObservation >
-ppd_diary_tracks (const PpdTracksMeta * tm)
-{
-  std::vector < diary::TrackObservation > out;
-  for (guint i = 0; tm && i < tm->n_tracks; i++) {
-    const PpdTrack & t = tm->tracks[i];
-    diary::TrackObservation o;
-    o.id = t.id;
-    o.tentative = t.state == PPD_TRACK_STATE_TENTATIVE;
-    o.object_class = class_name (t.object_class);
-    o.vehicle_type = vehicle_name (t.vehicle_type);
-    o.first_seen_ns = ppd_diary_ns (t.first_seen);
-    o.last_seen_ns = ppd_diary_ns (t.last_seen);
-    o.world_x = t.world_x;
-    o.world_z = t.world_z;
-    out.push_back (o);
-  }
-  return out;
-}
 
 gint64
 ppd_diary_reference_wall_ns (GstBuffer * buf)
@@ -151,17 +59,17 @@ ppd_diary_source_uri (GstPad * sinkpad, const std::string & tag_uri)
 }
 
 gboolean
-ppd_diary_clip_structure (const GstStructure * s, guint64 * event_id, diary::Clip * clip)
+ppd_diary_clip_structure (const GstStructure * s, std::vector < guint64 > *event_ids,
+    diary::Clip * clip)
 {
-  if (!s || !gst_structure_has_name (s, "ppd-clip"))
+  PpdClip c;
+  if (!ppd_clip_from_structure (s, &c))
     return FALSE;
-  guint64 id = 0, start = GST_CLOCK_TIME_NONE, end = GST_CLOCK_TIME_NONE;
-  gst_structure_get_uint64 (s, "event-id", &id);
-  gst_structure_get_uint64 (s, "stream-start", &start);
-  gst_structure_get_uint64 (s, "stream-end", &end);
-  const gchar *location = gst_structure_get_string (s, "location");
-  *event_id = id;
-  *clip = {location ? location : "", ppd_diary_ns (start), ppd_diary_ns (end)};
+  event_ids->clear ();
+  for (guint i = 0; i < ppd_clip_structure_get_n_event_ids (s); i++)
+    event_ids->push_back (ppd_clip_structure_get_event_id (s, i));
+  *clip = {c.path ? c.path : "", ppd_diary_ns (c.start_stream_time),
+    ppd_diary_ns (c.end_stream_time)};
   return TRUE;
 }
 
@@ -169,11 +77,11 @@ gboolean
 ppd_diary_gap_event (GstEvent * event, diary::Gap * gap)
 {
   GstClockTime lost, resumed;
-  if (!ppd_gap_event_parse (event, &lost, &resumed))
+  const gchar *reason;
+  if (!ppd_gap_event_parse (event, &lost, &resumed, &reason))
     return FALSE;
   gap->start_running_ns = ppd_diary_ns (lost);
   gap->end_running_ns = ppd_diary_ns (resumed);
-  const gchar *reason = gst_structure_get_string (gst_event_get_structure (event), "reason");
   gap->reason = reason ? reason : "";
   return TRUE;
 }

@@ -1,7 +1,10 @@
 /* What ppddiarysink reads of a buffer, its caps and its events, as the
- * values of lib/diary's DriveRecorder (ppd/diary/recorder.hpp).
+ * values of lib/diary's DriveRecorder (ppd/diary/recorder.hpp); the metas'
+ * copies are ppdlibmeta.h's.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #pragma once
+
+#include "ppdlibmeta.h"
 
 #include "ppd/diary/recorder.hpp"
 
@@ -11,18 +14,6 @@
 
 #include <string>
 #include <vector>
-
-/* GST_CLOCK_TIME_NONE is the diary's kNoTime. */
-gint64 ppd_diary_ns (GstClockTime t);
-
-/* An event of the metas, or of ppdevents' `ppd-event` structure as the
- * metadata library reads it. */
-ppd::diary::Event ppd_diary_event (const PpdEvent & p);
-
-ppd::diary::Pose ppd_diary_pose (const PpdEgoMotionMeta & ego);
-
-/* Every track of the meta; none without one. */
-std::vector < ppd::diary::TrackObservation > ppd_diary_tracks (const PpdTracksMeta * tm);
 
 /* Unix time in ns of the buffer's reference timestamp (caps
  * `timestamp/x-unix` or `timestamp/x-ntp`), or kNoTime. */
@@ -35,13 +26,12 @@ std::string ppd_diary_camera_json (GstCaps * caps);
  * location tag seen earlier). */
 std::string ppd_diary_source_uri (GstPad * sinkpad, const std::string & tag_uri);
 
-/* TRUE when `s` is a `ppd-clip` structure (fields `event-id` guint64,
- * `location` string, `stream-start` and `stream-end` guint64 ns): its event
- * and clip into `event_id` and `clip`. */
-gboolean ppd_diary_clip_structure (const GstStructure * s, guint64 * event_id,
+/* TRUE when `s` is a `ppd-clip` structure (<ppd/ppdclip.h>): its events
+ * and clip into `event_ids` and `clip`. */
+gboolean ppd_diary_clip_structure (const GstStructure * s, std::vector < guint64 > *event_ids,
     ppd::diary::Clip * clip);
 
-/* TRUE when `event` is a `ppd-gap` event (ppdgap.h): the gap into `gap`. */
+/* TRUE when `event` is a `ppd-gap` event (<ppd/ppdgap.h>): the gap into `gap`. */
 gboolean ppd_diary_gap_event (GstEvent * event, ppd::diary::Gap * gap);
 
 /* TRUE when `event` is a tag event with a location: it into `location`. */

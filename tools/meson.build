@@ -89,7 +89,7 @@ executable('ppd-soak-clips', 'ppd-soak-clips.cpp',
 # The recorder: any file, URI, V4L2 camera or KITTI sequence through the
 # whole chain into the diary, stopped cleanly by Ctrl-C (docs/pipelines.md).
 ppd_record_exe = executable('ppd-record', 'ppd-record.cpp',
-  dependencies : [gst_dep, libppd_dep],
+  dependencies : [gst_dep, ppdmeta_dep, libppd_dep],
   install : true)
 # ppdoverlay's cost per frame and format, CPU time of one thread (docs/overlay.md).
 executable('ppd-bench-overlay', 'ppd-bench-overlay.cpp',

@@ -24,6 +24,7 @@
 
 #include <gst/app/gstappsrc.h>
 #include <gst/gst.h>
+#include <ppd/ppdmeta.h>
 
 #include <atomic>
 #include <chrono>
@@ -55,11 +56,10 @@ struct Car {
 GstBusSyncReply onMessage(GstBus*, GstMessage* m, gpointer data) {
   auto* car = static_cast<Car*>(data);
   const GstStructure* s = gst_message_get_structure(m);
-  if (GST_MESSAGE_TYPE(m) == GST_MESSAGE_ELEMENT && s && gst_structure_has_name(s, "ppd-event")) {
-    guint64 id = 0;
-    gst_structure_get_uint64(s, "id", &id);
+  PpdEvent e;
+  if (GST_MESSAGE_TYPE(m) == GST_MESSAGE_ELEMENT && s && ppd_event_from_structure(s, &e)) {
     std::lock_guard<std::mutex> lock(car->mutex);
-    if (car->recognised.insert(id).second) car->recognised_at.push_back(Clock::now());
+    if (car->recognised.insert(e.id).second) car->recognised_at.push_back(Clock::now());
   }
   if (GST_MESSAGE_TYPE(m) == GST_MESSAGE_ERROR) car->error = true;
   return GST_BUS_PASS;

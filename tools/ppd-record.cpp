@@ -90,6 +90,7 @@
 #include "ppd/odometry/kitti.hpp"
 
 #include <gst/gst.h>
+#include <ppd/ppdmeta.h>
 
 #include <glib-unix.h>
 #include <glib/gstdio.h>
@@ -486,22 +487,15 @@ GstPadProbeReturn atSink(GstPad *pad, GstPadProbeInfo *info, gpointer data) {
   return GST_PAD_PROBE_OK;
 }
 
-std::string eventLine(const GstStructure *s, bool update) {
-  guint64 id = 0, start = GST_CLOCK_TIME_NONE, end = GST_CLOCK_TIME_NONE;
-  double speed = 0, confidence = 0;
-  gst_structure_get_uint64(s, "id", &id);
-  gst_structure_get_uint64(s, "stream-start", &start);
-  gst_structure_get_uint64(s, "stream-end", &end);
-  gst_structure_get_double(s, "mean-speed", &speed);
-  gst_structure_get_double(s, "confidence", &confidence);
-  const char *type = gst_structure_get_string(s, "type");
-  const char *cause = gst_structure_get_string(s, "cause");
+std::string eventLine(const PpdEvent &e, bool update) {
+  const char *type = ppd_event_get_event_type_name(&e);
+  const char *cause = e.cause != PPD_OBJECT_CLASS_NONE ? ppd_object_class_get_nick(e.cause) : nullptr;
   char buf[256];
-  std::snprintf(buf, sizeof buf, "event %" G_GUINT64_FORMAT "%s: %s  %s - %s  %.0f km/h  P %.2f%s%s", id,
+  std::snprintf(buf, sizeof buf, "event %" G_GUINT64_FORMAT "%s: %s  %s - %s  %.0f km/h  P %.2f%s%s", e.id,
                 update ? " (updated)" : "", type ? type : "?",
-                clockString(GST_CLOCK_TIME_IS_VALID(start) ? gint64(start) : -1).c_str(),
-                clockString(GST_CLOCK_TIME_IS_VALID(end) ? gint64(end) : -1).c_str(), speed * 3.6, confidence,
-                cause && std::strcmp(cause, "none") ? "  cause: " : "", cause && std::strcmp(cause, "none") ? cause : "");
+                clockString(GST_CLOCK_TIME_IS_VALID(e.start_stream_time) ? gint64(e.start_stream_time) : -1).c_str(),
+                clockString(GST_CLOCK_TIME_IS_VALID(e.end_stream_time) ? gint64(e.end_stream_time) : -1).c_str(),
+                e.mean_speed * 3.6, e.confidence, cause ? "  cause: " : "", cause ? cause : "");
   return buf;
 }
 
@@ -612,10 +606,8 @@ gboolean onBus(GstBus *, GstMessage *msg, gpointer data) {
       break;
     case GST_MESSAGE_ELEMENT: {
       const GstStructure *s = gst_message_get_structure(msg);
-      if (s && gst_structure_has_name(s, "ppd-gap")) {
-        guint64 lost = 0, resumed = 0;
-        gst_structure_get_uint64(s, "lost", &lost);
-        gst_structure_get_uint64(s, "resumed", &resumed);
+      GstClockTime lost, resumed;
+      if (ppd_gap_from_structure(s, &lost, &resumed, nullptr)) {
         r.gaps++;
         char line[160];
         std::snprintf(line, sizeof line, "gap %d: no video from %s for %.1f s; recording again", r.gaps,
@@ -660,14 +652,13 @@ gboolean onBus(GstBus *, GstMessage *msg, gpointer data) {
         if ((final || news) && !r.opt.quiet) printLine(r, cameraLine(now));
         break;
       }
-      if (!s || !gst_structure_has_name(s, "ppd-event")) break;
-      guint64 id = 0;
-      gst_structure_get_uint64(s, "id", &id);
-      const char *type = gst_structure_get_string(s, "type");
-      const bool update = r.events.count(id) > 0;
+      PpdEvent e;
+      if (!s || !ppd_event_from_structure(s, &e)) break;
+      const char *type = ppd_event_get_event_type_name(&e);
+      const bool update = r.events.count(e.id) > 0;
       if (!update) r.per_type[type ? type : "?"]++;
-      r.events[id] = type ? type : "?";
-      if (!r.opt.quiet) printLine(r, eventLine(s, update));
+      r.events[e.id] = type ? type : "?";
+      if (!r.opt.quiet) printLine(r, eventLine(e, update));
       break;
     }
     case GST_MESSAGE_LATENCY:

@@ -296,10 +296,9 @@ int main(int argc, char** argv) {
       }
       case GST_MESSAGE_ELEMENT: {
         const GstStructure* s = gst_message_get_structure(m);
-        if (gst_structure_has_name(s, "ppd-clip")) {
-          guint64 bytes = 0;
-          gst_structure_get_uint64(s, "bytes", &bytes);
-          clip_bytes += bytes;
+        PpdClip clip;
+        if (ppd_clip_from_structure(s, &clip)) {
+          clip_bytes += clip.bytes;
           clip_files++;
         }
         break;

@@ -8,5 +8,6 @@
 #include <ppd/ppdobjectsmeta.h>
 #include <ppd/ppdtracksmeta.h>
 #include <ppd/ppdeventmeta.h>
+#include <ppd/ppdgap.h>
 #include <ppd/ppdclip.h>
 #include <ppd/ppdmetajson.h>

@@ -224,11 +224,18 @@ Decoded decode(const std::string& path) {
 }
 
 // Just before EOS reaches `clips`, announces an event as ppdevents does at
-// EOS: a custom downstream event.
+// EOS: a custom downstream event, the ppd-event structure of the metadata
+// library (with its type, which the library's parser asks for).
 void announceBeforeEos(GstElement* clips, guint64 id, GstClockTime start, GstClockTime end) {
   GstPad* sink = gst_element_get_static_pad(clips, "sink");
-  GstStructure* fields = gst_structure_new("ppd-event", "id", G_TYPE_UINT64, id, "start", G_TYPE_UINT64, start,
-                                           "end", G_TYPE_UINT64, end, nullptr);
+  PpdEvent e;
+  ppd_event_init(&e);
+  e.id = id;
+  ppd_event_set_event_type_name(&e, "overtake");
+  e.complete = TRUE;
+  e.start_running_time = start;
+  e.end_running_time = end;
+  GstStructure* fields = ppd_event_to_structure(&e);
   gst_pad_add_probe(
       sink, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM,
       [](GstPad* pad, GstPadProbeInfo* info, gpointer data) {

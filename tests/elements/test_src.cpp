@@ -8,7 +8,8 @@
 // GStreamer-CRITICAL, fatal under the suite's G_DEBUG).
 #include "child_process.hpp"
 #include "test_encoding.hpp"
-#include "../../plugins/ppdgap.h"
+
+#include <ppd/ppdgap.h>
 
 #include <gst/gst.h>
 #include <gtest/gtest.h>
@@ -52,7 +53,7 @@ GstPadProbeReturn onSinkData(GstPad*, GstPadProbeInfo* info, gpointer data) {
     GstEvent* e = GST_PAD_PROBE_INFO_EVENT(info);
     if (GST_EVENT_TYPE(e) == GST_EVENT_SEGMENT) {
       gst_event_copy_segment(e, &log.segment);
-    } else if (ppd_gap_event_parse(e, nullptr, nullptr)) {
+    } else if (ppd_gap_event_parse(e, nullptr, nullptr, nullptr)) {
       if (log.gaps == 0) log.rt_before_gap = log.last_rt;
       log.gaps++;
     }
