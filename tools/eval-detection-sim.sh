@@ -9,15 +9,8 @@
 # Renders the drive with ppdsimsrc, runs ppdodometry ! ppddetect on it and
 # scores the objects against the drive's ground truth with ppd-eval-detection.
 set -euo pipefail
-ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-BUILD=${1:-$ROOT/build}
-[ $# -gt 0 ] && shift
-DATA=${PPD_SHARED_DATA:-$ROOT/../shared/data}
-[ -d "$DATA/crops" ] || { echo "no $DATA/crops: nothing to texture vehicles with" >&2; exit 77; }
-OUT=${OUT:-$(mktemp -d)}
-mkdir -p "$OUT"
-W=${SIZE:-1280x720}; W=${W%x*}; H=${SIZE:-1280x720}; H=${H#*x}
-"$BUILD/tools/ppd-train-detector" "$DATA/crops" --write-split "$OUT/split" >/dev/null
+# shellcheck source=tools/sim-eval-setup.sh
+source "$(dirname "${BASH_SOURCE[0]}")/sim-eval-setup.sh"
 export GST_PLUGIN_PATH=$BUILD/plugins
 # The simulator films with the element's default camera (60 degrees, 1.4 m): nothing to learn.
 ODOMETRY=$(gst-inspect-1.0 ppdodometry 2>/dev/null | grep -q '"self-calibrate"\|self-calibrate  ' && echo self-calibrate=false || true)

@@ -21,16 +21,9 @@
 # `ppd-eval-events --score --replay --model M ...` can try another model on
 # them without rendering again.
 set -euo pipefail
-ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-BUILD=${1:-$ROOT/build}
-[ $# -gt 0 ] && shift
-DATA=${PPD_SHARED_DATA:-$ROOT/../shared/data}
-[ -d "$DATA/crops" ] || { echo "no $DATA/crops: nothing to texture vehicles with" >&2; exit 77; }
-OUT=${OUT:-$(mktemp -d)}
-mkdir -p "$OUT"
-W=${SIZE:-1280x720}; W=${W%x*}; H=${SIZE:-1280x720}; H=${H#*x}
+# shellcheck source=tools/sim-eval-setup.sh
+source "$(dirname "${BASH_SOURCE[0]}")/sim-eval-setup.sh"
 ALL=$(cd "$ROOT/scenarios" && ls *.json | sed 's/\.json$//' | paste -sd, -)
-"$BUILD/tools/ppd-train-detector" "$DATA/crops" --write-split "$OUT/split" >/dev/null
 
 case ${DETECTOR:-dnn} in
   dnn) DETECT=(detector=dnn model="$DATA/models/yolox-nano/yolox_nano.onnx"); TRACK_DEFAULT="birth-score=0.3" ;;

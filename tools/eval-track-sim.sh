@@ -13,16 +13,8 @@
 # on it, and scores the tracks against the drive's ground truth with
 # ppd-eval-mot --sim. DETECTOR=dnn is YOLOX-nano from shared/data/models.
 set -euo pipefail
-ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-BUILD=${1:-$ROOT/build}
-[ $# -gt 0 ] && shift
-DATA=${PPD_SHARED_DATA:-$ROOT/../shared/data}
-[ -d "$DATA/crops" ] || { echo "no $DATA/crops: nothing to texture vehicles with" >&2; exit 77; }
-OUT=${OUT:-$(mktemp -d)}
-mkdir -p "$OUT"
-W=${SIZE:-1280x720}; W=${W%x*}; H=${SIZE:-1280x720}; H=${H#*x}
-# The crops the vehicle model never saw, as ppd-train-detector splits them.
-"$BUILD/tools/ppd-train-detector" "$DATA/crops" --write-split "$OUT/split" >/dev/null
+# shellcheck source=tools/sim-eval-setup.sh
+source "$(dirname "${BASH_SOURCE[0]}")/sim-eval-setup.sh"
 
 case ${DETECTOR:-dnn} in
   dnn) DETECT=(detector=dnn model="$DATA/models/yolox-nano/yolox_nano.onnx") ;;
