@@ -4,20 +4,16 @@
 // must round-trip: what Model::save writes (toJson) reads back (fromJson)
 // to a model that writes the same JSON again.
 #include "fuzz_common.hpp"
+#include "fuzz_json_input.hpp"
 
 #include "ppd/events/recogniser.hpp"
 #include "ppd/json.hpp"
 
-#include <string_view>
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
-  const std::string_view text(reinterpret_cast<const char*>(data), size);
-  ppd::Json json;
-  try {
-    json = ppd::Json::parse(text);
-  } catch (const ppd::JsonError&) {
-    return 0;
-  }
+  const std::optional<ppd::Json> input = ppd::fuzz::jsonInput(data, size);
+  if (!input) return 0;
+  const ppd::Json& json = *input;
   ppd::ev::Model model;
   try {
     model = ppd::ev::Model::fromJson(json);

@@ -3,21 +3,17 @@
 // refused with JsonError or ScenarioError; a scenario that is accepted must
 // read the same with the same seed (sampling is a function of the seed).
 #include "fuzz_common.hpp"
+#include "fuzz_json_input.hpp"
 
 #include "ppd/json.hpp"
 #include "ppd/sim/scenario.hpp"
 
 #include <cmath>
-#include <string_view>
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
-  const std::string_view text(reinterpret_cast<const char*>(data), size);
-  ppd::Json json;
-  try {
-    json = ppd::Json::parse(text);
-  } catch (const ppd::JsonError&) {
-    return 0;
-  }
+  const std::optional<ppd::Json> input = ppd::fuzz::jsonInput(data, size);
+  if (!input) return 0;
+  const ppd::Json& json = *input;
   // The seed from the input's length: different inputs sample differently.
   const uint64_t seed = size * 2654435761u;
   try {
