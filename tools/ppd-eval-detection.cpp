@@ -27,6 +27,7 @@
 #include "ppd/json.hpp"
 #include "ppd/sim/drive.hpp"
 #include "ppd/sim/renderer.hpp"
+#include "ppd/vocabulary.hpp"
 #include "cpu_clock.hpp"
 
 #include <opencv2/imgcodecs.hpp>
@@ -53,10 +54,9 @@ std::string slurp(const std::string& path) {
 }
 
 ObjectClass classOf(const std::string& name) {
-  if (name == "pedestrian") return ObjectClass::Pedestrian;
-  if (name == "vehicle") return ObjectClass::Vehicle;
-  if (name == "cyclist") return ObjectClass::Cyclist;
-  return ObjectClass::None;
+  ObjectClass c = ObjectClass::None;
+  ppd::objectClassFromName(name, c);
+  return c;
 }
 
 cv::Rect2f boxOf(const ppd::Json& a) {
@@ -73,8 +73,8 @@ double num(const ppd::Json& o, const char* key, double fallback = 0) {
 void report(const std::vector<std::vector<Detection>>& dets, const std::vector<std::vector<TruthBox>>& truth) {
   std::printf("%zu frames\n%-12s %7s %7s %7s %8s %8s %8s\n", dets.size(), "class", "AP", "truths", "dets",
               "TP", "precision", "recall");
-  for (auto [name, c] : {std::pair{"pedestrian", ObjectClass::Pedestrian}, {"vehicle", ObjectClass::Vehicle},
-                         {"cyclist", ObjectClass::Cyclist}}) {
+  for (ObjectClass c : {ObjectClass::Pedestrian, ObjectClass::Vehicle, ObjectClass::Cyclist}) {
+    const char* name = ppd::objectClassName(c);
     const ApResult r = averagePrecision(dets, truth, c);
     if (r.truths == 0 && r.detections == 0) continue;
     std::printf("%-12s %7.3f %7d %7d %8d %8.3f %8.3f\n", name, r.ap, r.truths, r.detections, r.true_positives,

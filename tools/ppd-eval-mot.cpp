@@ -36,6 +36,7 @@
 #include "ppd/track/mot_metrics.hpp"
 #include "ppd/track/mot_sequence.hpp"
 #include "ppd/track/road_user_tracker.hpp"
+#include "ppd/vocabulary.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -163,8 +164,9 @@ double rms(const std::vector<double>& v) {
 }
 
 ppd::det::ObjectClass classNamed(const std::string& c) {
-  return c == "vehicle" ? ppd::det::ObjectClass::Vehicle : c == "pedestrian" ? ppd::det::ObjectClass::Pedestrian
-         : c == "cyclist" ? ppd::det::ObjectClass::Cyclist : ppd::det::ObjectClass::None;
+  ppd::ObjectClass k = ppd::ObjectClass::None;
+  ppd::objectClassFromName(c, k);
+  return k;
 }
 
 // The tracks of one recorded frame made again: its detections (if it has
