@@ -34,6 +34,7 @@ gtest_nomain = dependency('gtest', main : false)
 unit_tests = {
   'lib-camera' : [files('lib/test_camera.cpp'), [libppd_dep, gtest_dep]],
   'lib-json' : [files('lib/test_json.cpp'), [libppd_dep, gtest_dep]],
+  'lib-frame-clock' : [files('lib/test_frame_clock.cpp'), [libppd_dep, gtest_dep]],
   'lib-sim' : [files('lib/test_sim.cpp'), [libppd_dep, gtest_dep]],
   'lib-planar' : [files('lib/test_planar.cpp'), [libppd_dep, gtest_dep]],
   'lib-odometry' : [files('lib/test_odometry.cpp'), [libppd_dep, gtest_dep]],
@@ -52,6 +53,7 @@ unit_tests = {
 }
 gst_tests = {
   'meta-json' : files('metadata/test_meta_json.cpp'),
+  'meta-side-channels' : files('metadata/test_side_channels.cpp'),
   'meta-pipeline' : files('elements/test_meta_pipeline.cpp'),
   'element-metadump' : files('elements/test_metadump.cpp'),
   'element-simsrc' : files('elements/test_simsrc.cpp'),
