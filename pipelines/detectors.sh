@@ -4,7 +4,8 @@
 # itself when it is not told (its --detect-interval, --detect-max-interval).
 #
 # YOLOX-nano: the model from the shared data, on a thread of its own
-# (interval=0), at 320x320, and with a core left to the streaming thread.
+# (interval=0; at least every second frame, ppddetect's max-interval
+# default), at 320x320, and with a core left to the streaming thread.
 # 320 and threads=0 are chosen in docs/detection.md ("Choosing the
 # network") and docs/pipelines.md ("YOLOX at 320"); threads=0 goes with a
 # detector that keeps up, so a caller asking for 416 should also ask for

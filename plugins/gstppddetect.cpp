@@ -94,7 +94,10 @@ typedef enum {
 #define DEFAULT_CONFIDENCE 0.3
 #define DEFAULT_NMS 0.45
 #define DEFAULT_INTERVAL 1
-#define DEFAULT_MAX_INTERVAL 3
+/* At least every second frame: at three, YOLOX's vehicle MOTA on rendered
+ * drives read from H.264 files fell 0.057 below detection on every frame;
+ * at two, 0.012 (docs/pipelines.md, "max-interval=2 for YOLOX too"). */
+#define DEFAULT_MAX_INTERVAL 2
 #define DEFAULT_THREADS -1
 #define DEFAULT_GEOMETRY TRUE
 #define DEFAULT_ZOOM 2.5

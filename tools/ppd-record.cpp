@@ -39,7 +39,7 @@
 //                         frames; the status line says the rate reached.
 //                         Default: auto (no detector every frame is real
 //                         time at 720p on two cores)
-//   --detect-max-interval N   with auto (default 3 with dnn, 2 with hog)
+//   --detect-max-interval N   with auto (default 2)
 //   --model-input-size N  the DNN's input square (ppddetect
 //                         model-input-size; 0: the model's own)
 //   --detect-threads N    OpenCV's threads (ppddetect threads; 0: one core
@@ -892,11 +892,11 @@ bool build(Recorder &r) {
   gst_util_set_object_arg(G_OBJECT(detect), "detector", o.detector.c_str());
   if (!o.model.empty()) g_object_set(detect, "model", o.model.c_str(), nullptr);
   // No detector on every frame is real time at 720p on two cores
-  // (docs/pipelines.md): auto unless told; HOG at least every second frame
-  // (the element's 3 is YOLOX's). The scripts' same recipe:
+  // (docs/pipelines.md): auto unless told, at least every second frame (the
+  // element's max-interval default). The scripts' same recipe:
   // pipelines/detectors.sh.
   const int interval = o.detect_interval >= 0 ? o.detect_interval : 0;
-  const int max_interval = o.detect_max_interval > 0 ? o.detect_max_interval : o.detector == "dnn" ? 0 : 2;
+  const int max_interval = o.detect_max_interval;
   g_object_set(detect, "interval", guint(interval), nullptr);
   if (max_interval > 0) g_object_set(detect, "max-interval", guint(max_interval), nullptr);
   if (o.model_input_size >= 0) g_object_set(detect, "model-input-size", guint(o.model_input_size), nullptr);
