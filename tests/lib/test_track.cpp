@@ -700,58 +700,41 @@ TEST(RoadUserTracker, FramesTheDetectorSkippedAreNoMisses) {
   EXPECT_TRUE(empty.tracker().tracks().empty());
 }
 
+// Frames 0-13 with the detector on the even ones (ppddetect every second
+// frame), `box` detected on the even frames `seen` says yes to: the first
+// frame on which `tracker` reports a track, or -1.
+template <class Seen>
+int firstReported(RoadUserTracker& tracker, const Detection& box, Seen seen) {
+  for (int k = 0; k < 14; k++) {
+    const cv::Mat img = scene({cv::Rect(box.box)});
+    MatRegions frame(img);
+    std::vector<Detection> d;
+    if (k % 2 == 0 && seen(k)) d.push_back(box);
+    if (!tracker.update(k / 30.0, k % 2 == 0 ? &d : nullptr, &frame, nullptr, nullptr).empty()) return k;
+  }
+  return -1;
+}
+
 TEST(RoadUserTracker, OneMissBetweenSearchesDoesNotRestartATentativeTrack) {
-  // ppddetect every second frame: detected on searches 0, 1, then missed
-  // on search 2, then found on every search. Carried over the miss by its
-  // visual tracker, the track is confirmed by search 3's detection (three
-  // in a row, the miss in between not counted); without the bridge the
-  // miss ends it and a new track needs searches 3, 4 and 5. Two misses in
-  // a row end a tentative track either way.
+  // Detected on searches 0, 1, missed on search 2 (frame 4), then found on
+  // every search. Carried over the miss by its visual tracker, a pedestrian
+  // is confirmed by search 3's detection (three in a row, the miss in
+  // between not counted); without the bridge the miss ends it and a new
+  // track needs searches 3, 4 and 5 (frame 10).
+  const auto oneMiss = [](int k) { return k != 4; };
   for (int bridge : {1, 0}) {
     RoadUserTrackerParams p;
     p.tentative_bridge = bridge;
     RoadUserTracker tracker(p);
-    const cv::Rect2f box(300, 100, 40, 100);
-    int first = -1;
-    for (int k = 0; k < 14; k++) {
-      const cv::Mat img = scene({cv::Rect(box)});
-      MatRegions frame(img);
-      std::vector<Detection> d;
-      const int search = k / 2;
-      if (k % 2 == 0 && search != 2) d.push_back(pedestrian(box.x, box.y, box.width, box.height));
-      const auto& report = tracker.update(k / 30.0, k % 2 == 0 ? &d : nullptr, &frame, nullptr, nullptr);
-      if (first < 0 && !report.empty()) first = k;
-    }
-    EXPECT_EQ(first, bridge ? 6 : 10) << "bridge " << bridge;
+    EXPECT_EQ(firstReported(tracker, pedestrian(300, 100), oneMiss), bridge ? 6 : 10) << "bridge " << bridge;
   }
-  {
-    // A vehicle is not carried over: a miss ends it (HOG's part windows).
-    RoadUserTracker tracker;
-    const cv::Rect2f box(300, 200, 120, 70);
-    int first = -1;
-    for (int k = 0; k < 14; k++) {
-      const cv::Mat img = scene({cv::Rect(box)});
-      MatRegions frame(img);
-      std::vector<Detection> d;
-      if (k % 2 == 0 && k != 4) d.push_back(vehicle(box.x, box.y, box.width, box.height));
-      const auto& report = tracker.update(k / 30.0, k % 2 == 0 ? &d : nullptr, &frame, nullptr, nullptr);
-      if (first < 0 && !report.empty()) first = k;
-    }
-    EXPECT_EQ(first, 10);
-  }
-  RoadUserTracker tracker;
-  const cv::Rect2f box(300, 100, 40, 100);
-  for (int k = 0; k < 14; k++) {
-    const cv::Mat img = scene({cv::Rect(box)});
-    MatRegions frame(img);
-    std::vector<Detection> d;
-    if (k == 0 || k == 2 || k >= 8) d.push_back(pedestrian(box.x, box.y, box.width, box.height));
-    const auto& report = tracker.update(k / 30.0, k % 2 == 0 ? &d : nullptr, &frame, nullptr, nullptr);
-    // Searches 0 and 1 found it, 2 and 3 did not: it ends, and searches
-    // 4, 5 and 6 (frames 8, 10, 12) confirm a new track.
-    if (k < 12) EXPECT_TRUE(report.empty()) << "frame " << k;
-    else ASSERT_EQ(report.size(), 1u);
-  }
+  // A vehicle is not carried over: a miss ends it (HOG's part windows).
+  RoadUserTracker cars;
+  EXPECT_EQ(firstReported(cars, vehicle(300, 200), oneMiss), 10);
+  // Two misses in a row (searches 2 and 3) end a tentative pedestrian:
+  // searches 4, 5 and 6 (frames 8, 10, 12) confirm a new track.
+  RoadUserTracker people;
+  EXPECT_EQ(firstReported(people, pedestrian(300, 100), [](int k) { return k < 4 || k >= 8; }), 12);
 }
 
 TEST(RoadUserTracker, RoadPositionsFollowTheEgoMotion) {
