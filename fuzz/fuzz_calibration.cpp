@@ -1,4 +1,4 @@
-// lib/odometry/kitti.cpp: the calibration files a user hands to ppdodometry
+// lib/ppd/odometry/kitti.cpp: the calibration files a user hands to ppdodometry
 // and the tools: readCalibration (a KITTI calib.txt or an OpenCV
 // YAML/XML/JSON file) and readGroundCalibration (ppd-calibrate-ground's
 // homography). Both read only paths, so the input goes to one scratch file.

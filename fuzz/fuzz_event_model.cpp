@@ -1,4 +1,4 @@
-// lib/events/recogniser.cpp: an event model file's text through what
+// lib/ppd/events/recogniser.cpp: an event model file's text through what
 // Model::load does with it (Json::parse, then Model::fromJson). Bad input
 // must be refused with JsonError or ModelError; a model that is accepted
 // must round-trip: what Model::save writes (toJson) reads back (fromJson)

@@ -1,4 +1,4 @@
-// lib/json.cpp: ppd::Json::parse on any bytes. A text it accepts must write
+// lib/ppd/json.cpp: ppd::Json::parse on any bytes. A text it accepts must write
 // out (dump) to a text that parses to the same value and writes out the same
 // again; a text it refuses must be refused with JsonError and nothing else.
 #include "fuzz_common.hpp"

@@ -1,4 +1,4 @@
-// lib/sim/scenario.cpp: a scenario file's text through what Scenario::load
+// lib/ppd/sim/scenario.cpp: a scenario file's text through what Scenario::load
 // does with it (Json::parse, then Scenario::fromJson). Bad input must be
 // refused with JsonError or ScenarioError; a scenario that is accepted must
 // read the same with the same seed (sampling is a function of the seed).

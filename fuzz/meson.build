@@ -15,20 +15,20 @@ fuzz_meta_sources = ppdmeta_sources + [ppdmeta_enum_c, ppdmeta_enum_h]
 # compiled into each target rather than linked from libppd, so that only
 # the parser is instrumented for coverage and the targets build in minutes.
 fuzz_targets = {
-  'json' : ['fuzz_json.cpp', files('../lib/json.cpp'), []],
-  'scenario' : ['fuzz_scenario.cpp', files('../lib/json.cpp', '../lib/sim/scenario.cpp'),
+  'json' : ['fuzz_json.cpp', files('../lib/ppd/json.cpp'), []],
+  'scenario' : ['fuzz_scenario.cpp', files('../lib/ppd/json.cpp', '../lib/ppd/sim/scenario.cpp'),
     [opencv_dep, eigen_dep]],
   'event-model' : ['fuzz_event_model.cpp',
-    files('../lib/json.cpp', '../lib/events/recogniser.cpp', '../lib/events/definitions.cpp',
-      '../lib/events/subevents.cpp', '../lib/vocabulary.cpp',
-      '../lib/events/str_tree.cpp', '../lib/events/interval.cpp'),
+    files('../lib/ppd/json.cpp', '../lib/ppd/events/recogniser.cpp', '../lib/ppd/events/definitions.cpp',
+      '../lib/ppd/events/subevents.cpp', '../lib/ppd/vocabulary.cpp',
+      '../lib/ppd/events/str_tree.cpp', '../lib/ppd/events/interval.cpp'),
     [opencv_dep, eigen_dep]],
-  'calibration' : ['fuzz_calibration.cpp', files('../lib/odometry/kitti.cpp', '../lib/camera.cpp'),
+  'calibration' : ['fuzz_calibration.cpp', files('../lib/ppd/odometry/kitti.cpp', '../lib/ppd/camera.cpp'),
     [opencv_dep, eigen_dep]],
   'meta-json' : ['fuzz_meta_json.cpp', fuzz_meta_sources, ppdmeta_deps],
   'serve-api' : ['fuzz_serve_api.cpp',
-    files('../lib/json.cpp', '../lib/diary/diary.cpp', '../lib/diary/sqlite_backend.cpp',
-      '../lib/diary/postgres_absent.cpp', '../lib/diary/export.cpp',
+    files('../lib/ppd/json.cpp', '../lib/ppd/diary/diary.cpp', '../lib/ppd/diary/sqlite_backend.cpp',
+      '../lib/ppd/diary/postgres_absent.cpp', '../lib/ppd/diary/export.cpp', '../lib/ppd/diary/event_json.cpp',
       '../tools/serve/api.cpp', '../tools/serve/clip_files.cpp'),
     [sqlite_dep, opencv_dep, eigen_dep, soup_dep, glib_dep]],
 }

@@ -6,7 +6,7 @@
 //
 //   ppd-bench-events --duration 600 --tracks 20
 #include "ppd/events/recogniser.hpp"
-#include "ppd/events/sim_input.hpp"
+#include "ppd/eval/sim_input.hpp"
 #include "ppd/sim/scenario.hpp"
 
 #include <algorithm>

@@ -20,7 +20,7 @@
 //   ppd-eval-events --score drive1.json metas1.jsonl [drive2.json metas2.jsonl ...]
 #include "ppd/events/definitions.hpp"
 #include "ppd/events/evaluation.hpp"
-#include "ppd/events/sim_input.hpp"
+#include "ppd/eval/sim_input.hpp"
 #include "ppd/events/trajectories.hpp"
 #include "ppd/sim/scenario.hpp"
 

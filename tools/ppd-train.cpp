@@ -20,7 +20,7 @@
 // Build a model from the scenario library (how models/events-default.json is made):
 //   ppd-train --library scenarios --output models/events-default.json
 #include "ppd/events/evaluation.hpp"
-#include "ppd/events/sim_input.hpp"
+#include "ppd/eval/sim_input.hpp"
 #include "ppd/events/trajectories.hpp"
 #include "ppd/sim/scenario.hpp"
 #include "ppd/vocabulary.hpp"

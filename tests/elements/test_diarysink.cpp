@@ -8,7 +8,7 @@
 #include "test_paths.hpp"
 
 #include "ppd/diary/diary.hpp"
-#include "ppd/events/sim_input.hpp"
+#include "ppd/eval/sim_input.hpp"
 #include "ppd/json.hpp"
 #include "ppd/sim/drive.hpp"
 #include "ppd/sim/scenario.hpp"

@@ -8,7 +8,7 @@
 
 #include "ppd/events/evaluation.hpp"
 #include "ppd/events/recogniser.hpp"
-#include "ppd/events/sim_input.hpp"
+#include "ppd/eval/sim_input.hpp"
 #include "ppd/events/trajectories.hpp"
 #include "ppd/sim/drive.hpp"
 
@@ -264,7 +264,7 @@ TEST(PpdEvents, ReportsOnlyWhatMeetsItsDefinition) {
 }
 
 // The element hands ppdtrack's boxes and missed frames to the near-collision
-// check (lib/events/definitions.cpp): a stopped car approached at 8 m/s is
+// check (lib/ppd/events/definitions.cpp): a stopped car approached at 8 m/s is
 // one; a flat marking on the road at the same ranges, its box foreshortened,
 // is not, and neither is the car while the tracker only predicts it.
 TEST(PpdEvents, ANearCollisionIsWithAnUprightObjectTheTrackerSees) {

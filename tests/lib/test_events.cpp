@@ -5,7 +5,7 @@
 #include "ppd/events/definitions.hpp"
 #include "ppd/events/evaluation.hpp"
 #include "ppd/events/recogniser.hpp"
-#include "ppd/events/sim_input.hpp"
+#include "ppd/eval/sim_input.hpp"
 #include "ppd/sim/scenario.hpp"
 #include "test_paths.hpp"
 

@@ -3,7 +3,7 @@
 // two real clips spliced together or of a cut to a zoomed replay; and what
 // the events recogniser does at a cut.
 #include "ppd/events/recogniser.hpp"
-#include "ppd/events/sim_input.hpp"
+#include "ppd/eval/sim_input.hpp"
 #include "ppd/odometry/scene_cut.hpp"
 
 #include "test_paths.hpp"

@@ -4,7 +4,7 @@
 // last (a server that is down); and the writer's notices, collected.
 #pragma once
 
-#include "diary/backend.hpp"
+#include "ppd/diary/backend.hpp"
 #include "ppd/diary/writer.hpp"
 
 #include <condition_variable>

@@ -4,7 +4,7 @@
 // scenario run through the noise model), for elements after ppdtrack.
 #pragma once
 
-#include "ppd/events/sim_input.hpp"
+#include "ppd/eval/sim_input.hpp"
 
 #include <ppd/ppdmeta.h>
 

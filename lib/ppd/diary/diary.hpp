@@ -188,7 +188,7 @@ class Diary {
   // "postgres://...") for PostgreSQL. `max_bytes` > 0 caps an SQLite file's
   // size: writes beyond it fail as a full disk would (PostgreSQL: ignored).
   explicit Diary(const std::string& location, Mode mode = Mode::ReadWrite, int64_t max_bytes = 0);
-  // Over a backend of the caller's (lib/diary/backend.hpp): a test's that
+  // Over a backend of the caller's (lib/ppd/diary/backend.hpp): a test's that
   // stalls or fails as a server would. Its location is the backend's name.
   explicit Diary(std::unique_ptr<DiaryBackend> backend, Mode mode = Mode::ReadWrite);
   ~Diary();

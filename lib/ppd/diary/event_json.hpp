@@ -9,5 +9,7 @@
 namespace ppd::diary {
 
 Json eventToJson(const Event& e);
+// A wall-clock time as every export writes it: ISO 8601 UTC, null when unknown.
+Json wallTimeJson(int64_t wall_ns);
 
 }  // namespace ppd::diary

@@ -1,13 +1,13 @@
 // Checks at report time: a recognised event is reported only when the ego
 // motion and its actor's track satisfy the event's written definition
-// (docs/events.md, the thresholds of sim::EventRules). The trees learn events
+// (docs/events.md, the thresholds of ppd::EventRules). The trees learn events
 // from sub-events and can be fooled by what no training drive showed (a
 // parked car passed on a real street, steady freeway driving with a noisy
 // acceleration); the definition is the last word on what an event is.
 #pragma once
 
 #include "ppd/events/observation.hpp"
-#include "ppd/sim/labels.hpp"
+#include "ppd/event_rules.hpp"
 
 #include <cstdint>
 #include <deque>
@@ -56,7 +56,7 @@ class WorldHistory {
 };
 
 struct DefinitionSettings {
-  sim::EventRules rules;  // the thresholds of docs/events.md
+  EventRules rules;  // the thresholds of docs/events.md
   // m: "same lane" is |Δd| < half of it. The simulator's lanes are 3.3–3.6 m,
   // highway lanes 3.5–3.75 m; the ego-relative X of a track is all we have.
   double lane_width = 3.5;

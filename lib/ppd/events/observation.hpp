@@ -1,5 +1,5 @@
 // What the event recogniser sees of one frame: the ego state and the tracks.
-// Filled from simulator ground truth with a noise model (ppd/events/sim_input.hpp)
+// Filled from simulator ground truth with a noise model (ppd/eval/sim_input.hpp)
 // for training and evaluation, or by the ppdevents element from the
 // PpdEgoMotionMeta and PpdTracksMeta of a buffer.
 #pragma once

@@ -178,7 +178,7 @@ bool isSuddenStop(const std::string& e) {
 }
 
 DefinitionFailure checkEgo(const Detection& d, const WorldHistory& w, const DefinitionSettings& s) {
-  const sim::EventRules& r = s.rules;
+  const EventRules& r = s.rules;
   const auto& ego = w.ego();
   const auto [a, b] = within(ego, d.start - s.margin, d.end + s.margin);
   if (a >= b) return DefinitionFailure::NoEgoMotion;
@@ -243,7 +243,7 @@ Shape boxShape(const std::deque<WorldHistory::ActorSample>& m, std::size_t i, co
 }
 
 DefinitionFailure checkActor(const Detection& d, const WorldHistory& w, const DefinitionSettings& s) {
-  const sim::EventRules& r = s.rules;
+  const EventRules& r = s.rules;
   const std::deque<WorldHistory::ActorSample>* track = d.actors.empty() ? nullptr : w.actor(d.actors.front());
   if (!track) return DefinitionFailure::NoActor;
   const auto& t = *track;

@@ -1,6 +1,6 @@
 // The diary's exports: events as JSON and CSV, trajectories as GeoJSON.
 #include "ppd/diary/diary.hpp"
-#include "ppd/diary/event_json.hpp"
+#include "ppd/diary/event_json.hpp"  // eventToJson: the rows of each export
 #include "ppd/json.hpp"
 
 #include <cstdio>
@@ -25,50 +25,6 @@ std::string isoUtc(int64_t wall_ns) {
   const std::size_t n = std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", &tm);
   std::snprintf(buf + n, sizeof buf - n, ".%03dZ", int(rem / 1000000));
   return buf;
-}
-
-namespace {
-
-Json seconds(int64_t ns) { return ns == kNoTime ? Json() : Json(double(ns) / 1e9); }
-Json wall(int64_t ns) { return ns == kNoTime ? Json() : Json(isoUtc(ns)); }
-
-}  // namespace
-
-Json eventToJson(const Event& e) {
-  Json j = Json::object();
-  j["drive"] = e.drive_id;
-  j["id"] = e.event_id;
-  j["type"] = e.type;
-  j["complete"] = e.complete;
-  j["wall_start"] = wall(e.start_wall_ns);
-  j["wall_end"] = wall(e.end_wall_ns);
-  j["start"] = seconds(e.start_running_ns);
-  j["end"] = seconds(e.end_running_ns);
-  j["stream_start"] = seconds(e.start_stream_ns);
-  j["stream_end"] = seconds(e.end_stream_ns);
-  j["confidence"] = e.confidence;
-  j["cause"] = e.cause;
-  j["mean_speed"] = e.mean_speed;
-  j["distance"] = e.distance;
-  j["start_x"] = e.start_x;
-  j["start_z"] = e.start_z;
-  j["end_x"] = e.end_x;
-  j["end_z"] = e.end_z;
-  j["stop_distance"] = e.stop_distance;
-  j["peak_deceleration"] = e.peak_deceleration;
-  Json actors = Json::array();
-  for (uint64_t a : e.actors) actors.push(a);
-  j["actors"] = std::move(actors);
-  Json clips = Json::array();
-  for (const Clip& c : e.clips) {
-    Json cj = Json::object();
-    cj["path"] = c.path;
-    cj["stream_start"] = seconds(c.start_stream_ns);
-    cj["stream_end"] = seconds(c.end_stream_ns);
-    clips.push(std::move(cj));
-  }
-  j["clips"] = std::move(clips);
-  return j;
 }
 
 namespace {
@@ -141,7 +97,7 @@ std::string trajectoryToGeoJson(const std::vector<DriveTrajectory>& drives, cons
     f["properties"]["kind"] = "trajectory";
     f["properties"]["drive"] = d.drive.id;
     f["properties"]["source"] = d.drive.info.source_uri;
-    f["properties"]["wall_start"] = wall(d.drive.info.start_wall_ns);
+    f["properties"]["wall_start"] = wallTimeJson(d.drive.info.start_wall_ns);
     f["properties"]["distance"] = d.drive.totals.distance;
     f["properties"]["duration"] = d.drive.totals.duration;
     f["properties"]["t"] = std::move(times);

@@ -1,4 +1,4 @@
-#include "ppd/events/sim_input.hpp"
+#include "ppd/eval/sim_input.hpp"
 
 #include "ppd/sim/labels.hpp"
 
