@@ -1031,6 +1031,51 @@ TEST(Tracker, APartOfATrackedCarOrABoxAroundItStartsNoTrack) {
   }
 }
 
+// A car seen aside draws a window on its flank beside the one on its rear
+// (test_video: the white car's rear 130 px tall, a window on its far wheel
+// 56-65 px tall sharing a few columns). The flank, 0.8 m tall where it
+// stands, 5 m farther on, is part of the car: no track of its own. A whole
+// car (1.5 m tall) 12 m farther on in the same columns is another car and
+// gets one; with the rule off, so does the flank.
+TEST(Tracker, AWindowOnACarsFlankStartsNoTrackACarBesideItDoes) {
+  const ppd::GroundPlane road = testRoad();
+  struct Case {
+    double height_m, range, aside;
+    std::size_t tracks;
+  };
+  for (const Case c : {Case{0.8, 23, 0.7, 1}, Case{1.5, 30, 0.7, 2}, Case{0.8, 23, 0.0, 2}}) {
+    TrackerParams p;
+    p.part_aside_height = c.aside;
+    MultiObjectTracker tracker(p);
+    tracker.setFrameSize({1280, 720});
+    for (int k = 0; k < 20; k++) {
+      const double t = k / 25.0;
+      const EgoPose ego = driving(20.0, t);
+      tracker.setGeometry(&ego, &road);
+      const auto rear = carSeenAt(road, {7.0, 18.0});
+      ASSERT_TRUE(rear);
+      std::vector<Detection> d = {*rear};
+      if (k >= 3) {
+        // Its bottom farther on and 1 m nearer the lane's middle, its right
+        // edge 10 px into the rear's box.
+        const cv::Vec2d ground(6.0, c.range);
+        const auto bottom = road.groundToImage({ground[0], ground[1]});
+        ASSERT_TRUE(bottom);
+        const float h = float(c.height_m * 1000 / ground[1]);
+        Detection flank = *rear;
+        flank.score = 0.9f;
+        flank.box = cv::Rect2f(rear->box.x + 10 - 1.1f * h, float(bottom->y) - h, 1.1f * h, h);
+        flank.ground = {ground[0], ground[1]};
+        d.push_back(flank);
+      }
+      tracker.update(t, d);
+    }
+    std::size_t confirmed = 0;
+    for (const Track& t : tracker.tracks()) confirmed += t.state == TrackState::Confirmed;
+    EXPECT_EQ(confirmed, c.tracks) << c.height_m << " m tall " << c.range << " m ahead, rule " << c.aside;
+  }
+}
+
 // Another car beside the tracked one, a lane over (a car's width apart), or
 // a far car seen past a near one: other objects, their own tracks.
 TEST(Tracker, ACarInTheNextLaneOrFarBehindStartsItsOwnTrack) {

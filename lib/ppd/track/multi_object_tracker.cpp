@@ -391,6 +391,19 @@ bool MultiObjectTracker::apartOnRoad(const Track& t, const det::Detection& d) co
   return roadSigmas(t, d, p_.part_road_extent) > p_.part_road_sigmas;
 }
 
+bool MultiObjectTracker::partAside(const cv::Rect2f& whole, const cv::Rect2f& part) const {
+  if (!(p_.part_aside_height > 0) || !has_road_ || !(part.height < whole.height)) return false;
+  if (!columnsTouch(whole, part, p_.part_gap)) return false;
+  const float part_bottom = part.y + part.height, whole_bottom = whole.y + whole.height;
+  if (part_bottom < whole.y + 0.5f * whole.height || part_bottom > whole_bottom + 0.05f * whole.height) return false;
+  const auto gw = road_.imageToGround({whole.x + whole.width / 2.0, double(whole_bottom)});
+  const auto gp = road_.imageToGround({part.x + part.width / 2.0, double(part_bottom)});
+  if (!gw || !gp || !(gw->y > 0) || !(gp->y > 0)) return false;
+  if (std::abs(gp->x - gw->x) > p_.part_aside_lateral) return false;
+  // Heights in metres go as pixels times range (the same camera).
+  return double(part.height) * gp->y < p_.part_aside_height * double(whole.height) * gw->y;
+}
+
 bool MultiObjectTracker::inPicture(const Track& t) const {
   if (t.out_of_view || t.state == TrackState::Removed || !(t.box.area() > 0)) return false;
   if (frame_size_.empty()) return true;
@@ -407,6 +420,12 @@ void MultiObjectTracker::markDuplicates() {
       for (int j = 0; j < n && !shared; j++) {
         const Track& b = tracks_[j];
         if (j == i || b.object_class != a.object_class || !inPicture(b) || b.suppressed) continue;
+        // The flank of b's car, however small beside it and however often
+        // detected: the car's rear, once confirmed, holds the object.
+        if (b.state == TrackState::Confirmed && partAside(b.box, a.box)) {
+          shared = true;
+          continue;
+        }
         // The one detected more often keeps the object (the older on a tie).
         if (b.hits < a.hits || (b.hits == a.hits && b.id > a.id)) continue;
         const float small = std::min(a.box.area(), b.box.area()), large = std::max(a.box.area(), b.box.area());
@@ -443,7 +462,7 @@ void MultiObjectTracker::startTracks() {
         if (t.object_class != d.object_class || t.state == TrackState::Removed || t.out_of_view) continue;
         if (k < before && !t.updated) continue;  // a prediction alone holds no object
         taken = overlapOfSmaller(t.box, d.box) >= p_.birth_overlap ||
-                (sideBySide(t.box, d.box, p_.part_gap) && !apartOnRoad(t, d));
+                (sideBySide(t.box, d.box, p_.part_gap) && !apartOnRoad(t, d)) || partAside(t.box, d.box);
       }
     if (taken) continue;
     Track t;

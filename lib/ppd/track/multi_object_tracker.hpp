@@ -142,6 +142,19 @@ struct TrackerParams {
   double part_road_sigmas = 3.5;
   double part_road_extent = 1.0;  // m
   float part_min_overlap = 0.3f;
+  // A car seen aside draws a HOG window on its flank as well: beside the
+  // box of its rear, within its rows, the bottom on the far wheel
+  // (test_video: the white car's rear 130 px tall, its flank 56-65 px,
+  // 15-40 px of their columns shared, a track of its own for the whole
+  // clip). A vehicle box touching a vehicle track's across, its bottom in
+  // the lower half of the track's rows, its road point within
+  // `part_aside_lateral` metres of the track's across, and less than
+  // `part_aside_height` times as tall in metres where it stands (a whole
+  // car farther on, as tall as the near one, is another car) is part of
+  // the track's car: it starts no track, and a track on it is a duplicate.
+  // With road points only; 0: off.
+  double part_aside_height = 0.7;
+  double part_aside_lateral = 1.5;  // m
   // Two tracks on one object (vehicles): a track whose box shares at least
   // `duplicate_overlap` of the smaller box's area with a track detected more
   // often, boxes of comparable size (the smaller at least
@@ -301,6 +314,9 @@ class MultiObjectTracker {
   // (TrackerParams::part_road_sigmas).
   bool apartOnRoad(const Track& a, const Track& b) const;
   bool apartOnRoad(const Track& t, const det::Detection& d) const;
+  // Whether `part` is a window on the flank of the car whose box is `whole`
+  // (TrackerParams::part_aside_height).
+  bool partAside(const cv::Rect2f& whole, const cv::Rect2f& part) const;
   // The second, road-only chance of the unmatched confirmed tracks.
   void reacquire(const std::vector<det::Detection>& detections);
   // `t` (not measured this frame) has left the picture.
