@@ -66,25 +66,10 @@ Rgba classColour(ObjectClass c, TrackState s) {
 }
 
 const char* className(ObjectClass c, VehicleType v) {
-  switch (c) {
-    case ObjectClass::Pedestrian:
-      return "pedestrian";
-    case ObjectClass::Cyclist:
-      return "cyclist";
-    case ObjectClass::Vehicle:
-      switch (v) {
-        case VehicleType::Car:
-          return "car";
-        case VehicleType::Bus:
-          return "bus";
-        case VehicleType::Truck:
-          return "truck";
-        default:
-          return "vehicle";
-      }
-    default:
-      return "object";
-  }
+  // The most a label can say: a vehicle's type when known (the vocabulary's names).
+  if (c == ObjectClass::None) return "object";
+  if (c == ObjectClass::Vehicle && v != VehicleType::None) return vehicleTypeName(v);
+  return objectClassName(c);
 }
 
 Composer::Metrics Composer::metrics(int frame_height, double scale) {
