@@ -16,10 +16,10 @@ fuzz_meta_sources = ppdmeta_sources + [ppdmeta_enum_c, ppdmeta_enum_h]
 # the parser is instrumented for coverage and the targets build in minutes.
 fuzz_targets = {
   'json' : ['fuzz_json.cpp', files('../lib/ppd/json.cpp'), []],
-  'scenario' : ['fuzz_scenario.cpp', files('../lib/ppd/json.cpp', '../lib/ppd/sim/scenario.cpp'),
+  'scenario' : ['fuzz_scenario.cpp', files('../lib/ppd/json.cpp', '../lib/ppd/file.cpp', '../lib/ppd/sim/scenario.cpp'),
     [opencv_dep, eigen_dep]],
   'event-model' : ['fuzz_event_model.cpp',
-    files('../lib/ppd/json.cpp', '../lib/ppd/events/recogniser.cpp', '../lib/ppd/events/definitions.cpp',
+    files('../lib/ppd/json.cpp', '../lib/ppd/file.cpp', '../lib/ppd/events/recogniser.cpp', '../lib/ppd/events/definitions.cpp',
       '../lib/ppd/events/subevents.cpp', '../lib/ppd/vocabulary.cpp',
       '../lib/ppd/events/str_tree.cpp', '../lib/ppd/events/interval.cpp'),
     [opencv_dep, eigen_dep]],

@@ -4,6 +4,7 @@ libppd_sources = files(
   'ppd/vocabulary.cpp',
   'ppd/frame_clock.cpp',
   'ppd/json.cpp',
+  'ppd/file.cpp',
   'ppd/sim/scenario.cpp',
   'ppd/sim/world.cpp',
   'ppd/sim/labels.cpp',

@@ -1,11 +1,11 @@
 #include "ppd/events/recogniser.hpp"
+#include "ppd/file.hpp"
 
 #include "json_fields.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <sstream>
 
 namespace ppd::ev {
 
@@ -186,13 +186,11 @@ Model Model::fromJson(const Json& j) {
 }
 
 Model Model::load(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ModelError("cannot read " + path);
-  std::stringstream ss;
-  ss << in.rdbuf();
+  const std::optional<std::string> text = readFile(path);
+  if (!text) throw ModelError("cannot read " + path);
   Json j;
   try {
-    j = Json::parse(ss.str());
+    j = Json::parse(*text);
   } catch (const JsonError& e) {
     throw ModelError(path + ": not JSON (" + e.what() + ")");
   }

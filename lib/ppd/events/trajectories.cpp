@@ -1,4 +1,5 @@
 #include "ppd/events/trajectories.hpp"
+#include "ppd/file.hpp"
 
 #include "ppd/json.hpp"
 
@@ -125,9 +126,9 @@ std::vector<Detection> readRecordedEvents(const std::string& path) {
 }
 
 std::vector<LabelledInterval> readGroundTruthEvents(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot read " + path);
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::optional<std::string> read = readFile(path);
+  if (!read) throw std::runtime_error("cannot read " + path);
+  const std::string& text = *read;
   Json j;
   try {
     j = Json::parse(text);

@@ -1,11 +1,11 @@
 #include "ppd/odometry/trajectory_metrics.hpp"
+#include "ppd/file.hpp"
 
 #include "ppd/json.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 namespace ppd::odo {
@@ -59,11 +59,9 @@ std::vector<EgoSample> egoSamplesFromPoses(const std::vector<KittiPose>& poses, 
 namespace {
 
 std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read " + path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  std::optional<std::string> text = readFile(path);
+  if (!text) throw std::runtime_error("cannot read " + path);
+  return std::move(*text);
 }
 
 double number(const Json& o, const char* key, const std::string& where) {

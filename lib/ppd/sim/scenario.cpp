@@ -1,9 +1,9 @@
 #include "ppd/sim/scenario.hpp"
+#include "ppd/file.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <sstream>
 
@@ -380,12 +380,10 @@ std::vector<std::string> libraryScenarios(const std::vector<std::string>& dirs) 
 }
 
 Scenario Scenario::load(const std::string& path, uint64_t seed) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ScenarioError("cannot open scenario file \"" + path + "\"");
-  std::stringstream ss;
-  ss << in.rdbuf();
+  const std::optional<std::string> text = readFile(path);
+  if (!text) throw ScenarioError("cannot open scenario file \"" + path + "\"");
   try {
-    Scenario s = fromJson(Json::parse(ss.str()), seed);
+    Scenario s = fromJson(Json::parse(*text), seed);
     return s;
   } catch (const JsonError& e) {
     throw ScenarioError(path + ": not JSON: " + e.what());
