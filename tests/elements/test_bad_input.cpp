@@ -95,15 +95,16 @@ std::vector<DriveSnapshot> drivesIn(const std::string& db) {
 class DamagedVideo : public ::testing::Test {
  protected:
   static fs::path dir_;
+  static std::unique_ptr<TempDir> folder_;
   static std::string good_;     // 6 s of a simulated drive, VP8 in WebM
   static std::string diary_;    // a diary holding that drive
   static int good_frames_;
   static std::vector<DriveSnapshot> before_;
 
   static void SetUpTestSuite() {
-    gchar* d = g_dir_make_tmp("ppd-test-bad-XXXXXX", nullptr);
-    dir_ = d;
-    g_free(d);
+    folder_ = std::make_unique<TempDir>("ppd-test-bad");
+    ASSERT_FALSE(folder_->path().empty()) << "no temporary folder";
+    dir_ = folder_->path();
     good_ = (dir_ / "good.webm").string();
     GstElement* enc = parseLaunch(
         "ppdsimsrc scenario=sudden-stop seed=3 num-buffers=180 ! "
@@ -124,10 +125,7 @@ class DamagedVideo : public ::testing::Test {
     ASSERT_EQ(before_.size(), 1u);
     ASSERT_GT(before_[0].samples, 0u);
   }
-  static void TearDownTestSuite() {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
+  static void TearDownTestSuite() { folder_.reset(); }
 
   // A copy of the diary with the earlier drive, for one test to add to.
   std::string freshDiary(const char* name) {
@@ -161,6 +159,7 @@ class DamagedVideo : public ::testing::Test {
 };
 
 fs::path DamagedVideo::dir_;
+std::unique_ptr<TempDir> DamagedVideo::folder_;
 std::string DamagedVideo::good_;
 std::string DamagedVideo::diary_;
 int DamagedVideo::good_frames_ = 0;

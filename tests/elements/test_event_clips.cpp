@@ -269,13 +269,6 @@ std::pair<int, int> clipSize(const std::string& path) {
   return size;
 }
 
-std::string newFolder() {
-  gchar* dir = g_dir_make_tmp("ppd-clips-XXXXXX", nullptr);
-  std::string s = dir;
-  g_free(dir);
-  return s;
-}
-
 // The decoded frames are one unbroken run of source frames.
 void expectUnbroken(const Decoded& d) {
   ASSERT_FALSE(d.indices.empty());
@@ -293,7 +286,7 @@ double decodedSeconds(const Decoded& d) {
 // one clip from 5 s (or the keyframe just before) to 17 s, and the decoded
 // clip holds every frame in between.
 TEST(PpdEventClips, ClipCoversEventWithPreAndPostRoll) {
-  const std::string folder = newFolder();
+  const std::string folder = tempFolder("ppd-clips");
   Recording run;
   record(30, {{7, 10, 12, 13.5}}, folder, run);
   EXPECT_TRUE(run.eos);
@@ -322,7 +315,7 @@ TEST(PpdEventClips, ClipCoversEventWithPreAndPostRoll) {
 }
 
 TEST(PpdEventClips, KeyframesComeEveryIntervalOfRunningTime) {
-  const std::string folder = newFolder();
+  const std::string folder = tempFolder("ppd-clips");
   Recording run;
   record(20, {{1, 8, 9, 10}}, folder, run, "keyframe-interval=0.5");
   ASSERT_EQ(run.clips.size(), 1u);
@@ -337,7 +330,7 @@ TEST(PpdEventClips, KeyframesComeEveryIntervalOfRunningTime) {
 }
 
 TEST(PpdEventClips, OverlappingEventsShareOneClip) {
-  const std::string folder = newFolder();
+  const std::string folder = tempFolder("ppd-clips");
   Recording run;
   // 1 and 2 are 3 s apart (< pre + post roll): one clip [3, 18]; 2 is
   // reported while 1's clip is still being written. 3 is far: its own.
@@ -359,7 +352,7 @@ TEST(PpdEventClips, OverlappingEventsShareOneClip) {
 // A long event that began during an earlier clip but is reported after that
 // clip was finished rewrites it with both events, at the same path.
 TEST(PpdEventClips, ALateOverlappingEventRewritesTheClip) {
-  const std::string folder = newFolder();
+  const std::string folder = tempFolder("ppd-clips");
   Recording run;
   record(40, {{1, 8, 9, 10}, {2, 13, 20, 21}}, folder, run);
   EXPECT_TRUE(run.eos);
@@ -384,7 +377,7 @@ TEST(PpdEventClips, ALateOverlappingEventRewritesTheClip) {
 // An event reported a second time (not complete the first) keeps its clip
 // and lengthens it.
 TEST(PpdEventClips, AnUpdatedEventLengthensItsClip) {
-  const std::string folder = newFolder();
+  const std::string folder = tempFolder("ppd-clips");
   Recording run;
   Event first{4, 10, 11, 11.5};
   first.complete = false;
@@ -398,7 +391,7 @@ TEST(PpdEventClips, AnUpdatedEventLengthensItsClip) {
 }
 
 TEST(PpdEventClips, PreRollIsTruncatedToTheStreamStart) {
-  const std::string folder = newFolder();
+  const std::string folder = tempFolder("ppd-clips");
   Recording run;
   record(20, {{1, 2, 3, 4}}, folder, run);
   ASSERT_EQ(run.clips.size(), 1u);
@@ -413,7 +406,7 @@ TEST(PpdEventClips, PreRollIsTruncatedToTheStreamStart) {
 }
 
 TEST(PpdEventClips, EosBeforeThePostRollFinishesAPlayableClip) {
-  const std::string folder = newFolder();
+  const std::string folder = tempFolder("ppd-clips");
   Recording run;
   record(15, {{1, 12, 13, 14}}, folder, run);
   EXPECT_TRUE(run.eos);
@@ -431,7 +424,7 @@ TEST(PpdEventClips, EosBeforeThePostRollFinishesAPlayableClip) {
 // Every event reported on the last buffer (as ppdevents does at EOS through
 // a custom event) still gets its clip.
 TEST(PpdEventClips, TakesEventsAnnouncedByCustomEvents) {
-  const std::string folder = newFolder();
+  const std::string folder = tempFolder("ppd-clips");
   GstElement* p = parseLaunch("videotestsrc num-buffers=300 pattern=ball ! video/x-raw,width=320,height=240,"
                               "framerate=30/1 ! tee name=t t. ! queue ! fakesink t. ! queue ! "
                               "ppdeventclips name=clips file-prefix=v- folder=\"" + folder + "\"");
@@ -476,7 +469,7 @@ TEST(PpdEventClips, UnwritableFolderWarnsAndTheVideoFlowsToEos) {
 
 // The ring holds ring-duration (plus at most one keyframe group), not the drive.
 TEST(PpdEventClips, TheRingStaysWithinItsDuration) {
-  const std::string folder = newFolder();
+  const std::string folder = tempFolder("ppd-clips");
   Recording run;
   record(60, {}, folder, run, "ring-duration=8 pre-roll=3");
   ASSERT_NE(run.stats, nullptr);
@@ -494,7 +487,7 @@ TEST(PpdEventClips, WideFramesAreScaledDownKeepingTheirShape) {
   for (const std::string& source : {std::string("ppdsimsrc scenario=cruise num-buffers=45"),
                                      std::string("videotestsrc num-buffers=45 ! video/x-raw,width=1280,height=720,"
                                                  "framerate=30/1")}) {
-    const std::string folder = newFolder();
+    const std::string folder = tempFolder("ppd-clips");
     GstElement* p = parseLaunch(source + " ! ppdeventclips name=clips pre-roll=0.5 post-roll=0.5 max-width=640 "
                                          "file-prefix=s- folder=\"" + folder + "\"");
     ASSERT_NE(p, nullptr);

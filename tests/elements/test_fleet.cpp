@@ -113,8 +113,8 @@ std::string launch(const std::string& car, int seed, int broker_port, const std:
 TEST(Fleet, FourCarsIntoOneDiaryAndOneBrokerLoseNothingWhenEitherIsAwayFor20s) {
   if (!haveMosquitto()) GTEST_SKIP() << "no " << kMosquitto << " (Debian: mosquitto)";
   if (const std::string why = whyNoPostgres(); !why.empty()) GTEST_SKIP() << why;
-  char tmpl[] = "/tmp/ppd-fleet-test-XXXXXX";
-  const fs::path dir = mkdtemp(tmpl);
+  const TempDir folder("ppd-fleet-test");
+  const fs::path dir = folder.path();
   PostgresServer pg;
   ASSERT_TRUE(pg.started()) << pg.log();
   const std::string diary_uri = pg.freshDatabase("fleet");
@@ -263,7 +263,6 @@ TEST(Fleet, FourCarsIntoOneDiaryAndOneBrokerLoseNothingWhenEitherIsAwayFor20s) {
     EXPECT_GT(during_diary, 0) << "no event came while the diary was away";
   }
   for (Car& car : cars) gst_object_unref(car.pipeline);
-  fs::remove_all(dir);
 }
 
 TEST(Fleet, ADiaryServerThatStopsAnsweringNeverHoldsAFrame) {

@@ -86,10 +86,9 @@ class PpdMqtt : public ::testing::Test {
  protected:
   void SetUp() override {
     if (!haveMosquitto()) GTEST_SKIP() << "no " << kMosquitto << " (Debian: mosquitto)";
-    char tmpl[] = "/tmp/ppd-mqtt-test-XXXXXX";
-    dir_ = mkdtemp(tmpl);
+    dir_ = folder_.path();
   }
-  void TearDown() override { fs::remove_all(dir_); }
+  TempDir folder_{"ppd-mqtt-test"};
   fs::path dir_;
 };
 

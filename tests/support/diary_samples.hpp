@@ -3,6 +3,7 @@
 #pragma once
 
 #include "ppd/diary/diary.hpp"
+#include "temp_dir.hpp"
 
 #include <gtest/gtest.h>
 
@@ -17,10 +18,9 @@ constexpr int64_t kStart = 1765000000LL * kSecond;  // the drive's wall clock at
 
 // `name` in a new temporary folder.
 inline std::string freshDiaryPath(const std::string& name) {
-  char tmpl[] = "/tmp/ppd-diary-test-XXXXXX";
-  const char* dir = mkdtemp(tmpl);
-  EXPECT_NE(dir, nullptr);
-  return std::string(dir ? dir : "/tmp") + "/" + name;
+  const std::string path = tempPath(name, "ppd-diary-test");
+  EXPECT_FALSE(path.empty()) << "no temporary folder";
+  return path;
 }
 
 // A complete event from `start` to `end` s at `speed` m/s, from (x, z)

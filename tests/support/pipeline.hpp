@@ -4,6 +4,8 @@
 #include <gst/gst.h>
 #include <gtest/gtest.h>
 
+#include "temp_dir.hpp"
+
 #include <algorithm>
 #include <vector>
 #include <string>
@@ -78,14 +80,6 @@ inline PipelineResult runToEos(GstElement* pipeline, double timeout_s = 60) {
   gst_element_set_state(pipeline, GST_STATE_NULL);
   gst_object_unref(bus);
   return r;
-}
-
-// A path in a new temporary folder, for a test's output file.
-inline std::string tempPath(const char* name) {
-  gchar* dir = g_dir_make_tmp("ppd-test-XXXXXX", nullptr);
-  std::string p = std::string(dir) + "/" + name;
-  g_free(dir);
-  return p;
 }
 
 inline GstElement* parseLaunch(const std::string& desc) {

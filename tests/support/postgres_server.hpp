@@ -6,6 +6,7 @@
 #pragma once
 
 #include "child_process.hpp"
+#include "temp_dir.hpp"
 
 #include <libpq-fe.h>
 
@@ -40,10 +41,8 @@ inline std::string whyNoPostgres() {
 class PostgresServer {
  public:
   explicit PostgresServer(int port = freePort()) : port_(port) {
-    char tmpl[] = "/tmp/ppd-postgres-XXXXXX";
-    const char* dir = mkdtemp(tmpl);
-    if (!dir) return;
-    dir_ = dir;
+    if (folder_.path().empty()) return;
+    dir_ = folder_.path();
     if (geteuid() == 0) {
       const passwd* pw = getpwnam("postgres");
       if (!pw || chown(dir_.c_str(), pw->pw_uid, pw->pw_gid) != 0) return;
@@ -55,11 +54,7 @@ class PostgresServer {
     if (waitChild(initdb, 120) != 0) return;
     started_ = start();
   }
-  ~PostgresServer() {
-    stop();
-    std::error_code ec;
-    if (!dir_.empty()) std::filesystem::remove_all(dir_, ec);
-  }
+  ~PostgresServer() { stop(); }
   PostgresServer(const PostgresServer&) = delete;
   PostgresServer& operator=(const PostgresServer&) = delete;
 
@@ -149,6 +144,7 @@ class PostgresServer {
   }
 
   int port_;
+  TempDir folder_{"ppd-postgres"};  // removed after the destructor stopped the server
   std::filesystem::path dir_;
   Child child_;
   bool started_ = false;

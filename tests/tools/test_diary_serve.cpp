@@ -146,8 +146,8 @@ Event makeEvent(int64_t drive, uint64_t id, const std::string& type, double star
 class ServeTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    char tmpl[] = "/tmp/ppd-serve-test-XXXXXX";
-    dir_ = new fs::path(mkdtemp(tmpl));
+    folder_ = new ppd::test::TempDir("ppd-serve-test");
+    dir_ = new fs::path(folder_->path());
     const fs::path& d = *dir_;
     {
       Diary diary((d / "diary.db").string());
@@ -201,8 +201,8 @@ class ServeTest : public ::testing::Test {
     stop(*server_);
     EXPECT_EQ(server_->exit_status, 0) << "the server should stop cleanly on SIGTERM";
     delete server_;
-    fs::remove_all(*dir_);
     delete dir_;
+    delete folder_;
     delete webm_;
   }
 
@@ -293,11 +293,13 @@ class ServeTest : public ::testing::Test {
   static int port() { return server_->port; }
   static Diary diary() { return Diary((*dir_ / "diary.db").string(), Diary::Mode::ReadOnly); }
 
+  static ppd::test::TempDir* folder_;
   static fs::path* dir_;
   static std::string* webm_;
   static Server* server_;
 };
 
+ppd::test::TempDir* ServeTest::folder_ = nullptr;
 fs::path* ServeTest::dir_ = nullptr;
 std::string* ServeTest::webm_ = nullptr;
 ServeTest::Server* ServeTest::server_ = nullptr;
