@@ -3,6 +3,7 @@
 // calibrations, broken model files, bad scenarios and timestamps that jump.
 // Every case must end in a clear error or warning within a bounded time,
 // never a crash or a hang, and leave what the diary already held intact.
+#include "bus_harness.hpp"
 #include "pipeline.hpp"
 #include "test_encoding.hpp"
 #include "test_paths.hpp"
@@ -94,8 +95,8 @@ std::vector<DriveSnapshot> drivesIn(const std::string& db) {
 
 class DamagedVideo : public ::testing::Test {
  protected:
-  static fs::path dir_;
   static std::unique_ptr<TempDir> folder_;
+  static fs::path dir_;
   static std::string good_;     // 6 s of a simulated drive, VP8 in WebM
   static std::string diary_;    // a diary holding that drive
   static int good_frames_;
@@ -158,8 +159,8 @@ class DamagedVideo : public ::testing::Test {
   }
 };
 
-fs::path DamagedVideo::dir_;
 std::unique_ptr<TempDir> DamagedVideo::folder_;
+fs::path DamagedVideo::dir_;
 std::string DamagedVideo::good_;
 std::string DamagedVideo::diary_;
 int DamagedVideo::good_frames_ = 0;
@@ -610,10 +611,9 @@ std::vector<GstClockTime> jumpyTimes() {
 }  // namespace
 
 TEST(BadTimestamps, OdometryWarnsOnceForEachKindAndKeepsItsMetasSane) {
-  GstHarness* h = gst_harness_new("ppdodometry");
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
-  gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=320,height=240,framerate=10/1");
+  BusHarness harness(gst_harness_new("ppdodometry"), "video/x-raw,format=GRAY8,width=320,height=240,framerate=10/1");
+  GstHarness* h = harness.h;
+  GstBus* bus = harness.bus;
   const std::vector<GstClockTime> times = jumpyTimes();
   for (std::size_t i = 0; i < times.size(); i++) {
     GstBuffer* out = gst_harness_push_and_pull(h, texturedFrame(320, 240, int(i) * 2, times[i]));
@@ -631,9 +631,6 @@ TEST(BadTimestamps, OdometryWarnsOnceForEachKindAndKeepsItsMetasSane) {
   EXPECT_EQ(m.errors, 0);
   EXPECT_EQ(mentioning(m, "backwards"), 1);
   EXPECT_EQ(mentioning(m, "without timestamps"), 1);
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
-  gst_harness_teardown(h);
 }
 
 TEST(BadTimestamps, UntimedFramesInARenderedDriveKeepSpeedsRight) {
@@ -705,10 +702,10 @@ TEST(BadTimestamps, UntimedFramesInARenderedDriveKeepSpeedsRight) {
 }
 
 TEST(BadTimestamps, TrackKeepsItsTracksThroughUntimedFramesAndWarnsOnce) {
-  GstHarness* h = gst_harness_new_parse("ppdtrack min-hits=2");
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
-  gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=320,height=240,framerate=25/1");
+  BusHarness harness(gst_harness_new_parse("ppdtrack min-hits=2"),
+                     "video/x-raw,format=GRAY8,width=320,height=240,framerate=25/1");
+  GstHarness* h = harness.h;
+  GstBus* bus = harness.bus;
   std::vector<guint64> ids;
   for (int i = 0; i < 60; i++) {
     // From frame 20 on, every 3rd frame has no timestamp.
@@ -734,19 +731,15 @@ TEST(BadTimestamps, TrackKeepsItsTracksThroughUntimedFramesAndWarnsOnce) {
   EXPECT_EQ(ids.size(), 1u) << "the track started again " << ids.size() - 1 << " time(s)";
   EXPECT_EQ(mentioning(m, "went back"), 0);
   EXPECT_EQ(mentioning(m, "without timestamps"), 1);
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
-  gst_harness_teardown(h);
 }
 
 TEST(BadTimestamps, EventsIntervalsNeverRunBackwards) {
   // A standing car that drives off and stops again, timed with every kind
   // of bad timestamp: every interval reported starts at 0 or later and ends
   // no earlier than it starts; one warning of each kind.
-  GstHarness* h = gst_harness_new("ppdevents");
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
-  gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=16,height=16,framerate=10/1");
+  BusHarness harness(gst_harness_new("ppdevents"), "video/x-raw,format=GRAY8,width=16,height=16,framerate=10/1");
+  GstHarness* h = harness.h;
+  GstBus* bus = harness.bus;
   std::vector<GstClockTime> times;
   for (int i = 0; i < 300; i++) times.push_back(i * GST_SECOND / 10);
   times[80] = times[40];  // back 4 s, mid-brake
@@ -790,9 +783,6 @@ TEST(BadTimestamps, EventsIntervalsNeverRunBackwards) {
     EXPECT_GE(i.start, 0.0);
     EXPECT_GE(i.end, i.start);
   }
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
-  gst_harness_teardown(h);
 }
 
 // ---------------------------------------------------------------------------

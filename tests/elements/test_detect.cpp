@@ -1,5 +1,6 @@
 // ppddetect: road users found with the right road positions, every searched
 // frame metered, bad models refused at start, blank frames handled calmly.
+#include "bus_harness.hpp"
 #include "pipeline.hpp"
 #include "test_paths.hpp"
 #include "video_buffers.hpp"
@@ -104,10 +105,10 @@ TEST(PpdDetect, FindsTheKittiCarAtItsPlaceOnTheRoad) {
 }
 
 TEST(PpdDetect, BlankFramesGiveEmptyMetasOnEveryIntervalAndOneWarningWithoutARoad) {
-  GstHarness* h = gst_harness_new_parse("ppddetect interval=3");
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
-  gst_harness_set_src_caps_str(h, "video/x-raw,format=I420,width=320,height=240,framerate=30/1");
+  BusHarness harness(gst_harness_new_parse("ppddetect interval=3"),
+                     "video/x-raw,format=I420,width=320,height=240,framerate=30/1");
+  GstHarness* h = harness.h;
+  GstBus* bus = harness.bus;
   int searched = 0;
   for (int i = 0; i < 9; i++) {
     GstBuffer* in = gst_harness_create_buffer(h, 320 * 240 * 3 / 2);
@@ -126,9 +127,6 @@ TEST(PpdDetect, BlankFramesGiveEmptyMetasOnEveryIntervalAndOneWarningWithoutARoa
   countMessages(bus, warnings, errors);
   EXPECT_EQ(warnings, 1);  // no ego-motion meta: said once, not per frame
   EXPECT_EQ(errors, 0);
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
-  gst_harness_teardown(h);
 }
 
 TEST(PpdDetect, MissingOrCorruptModelIsAnErrorAtStart) {
@@ -217,9 +215,10 @@ TEST(PpdDetect, AutoIntervalLetsFramesPassWhileItDetectsAndKeepsTheirOrder) {
   if (!std::filesystem::exists(model)) GTEST_SKIP() << "no models under PPD_SHARED_DATA=" << sharedData();
   const cv::Mat bgr = cv::imread(sharedData() + "/detection/kitti-object/image_2/000002.png");
   ASSERT_FALSE(bgr.empty());
-  GstHarness* h = gst_harness_new_parse(("ppddetect interval=0 max-interval=3 detector=dnn model=" + model).c_str());
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
+  const std::string launch = "ppddetect interval=0 max-interval=3 detector=dnn model=" + model;
+  BusHarness harness(gst_harness_new_parse(launch.c_str()), nullptr);
+  GstHarness* h = harness.h;
+  GstBus* bus = harness.bus;
   setBgrCaps(h, bgr);
   const int n = 12;
   for (int i = 0; i < n; i++) ASSERT_EQ(gst_harness_push(h, kittiFrame(bgr, i)), GST_FLOW_OK);
@@ -262,9 +261,6 @@ TEST(PpdDetect, AutoIntervalLetsFramesPassWhileItDetectsAndKeepsTheirOrder) {
   }
   EXPECT_EQ(frames, guint(n));
   EXPECT_EQ(detections, guint(detected));
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
-  gst_harness_teardown(h);
 }
 
 // A flush (a seek) drops the frames waiting for the detector, and the

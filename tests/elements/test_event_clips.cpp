@@ -276,6 +276,16 @@ void expectUnbroken(const Decoded& d) {
     ASSERT_EQ(d.indices[i], d.indices[i - 1] + 1) << "frame " << i << " of the clip";
 }
 
+// The clip at `path` plays one unbroken run of source frames, from
+// `first` or a keyframe before it to `last`.
+void expectClipFrames(const std::string& path, int first, int last) {
+  const Decoded d = decode(path);
+  expectUnbroken(d);
+  if (d.indices.empty()) return;
+  EXPECT_LE(d.indices.front(), first) << path;
+  EXPECT_EQ(d.indices.back(), last) << path;
+}
+
 double decodedSeconds(const Decoded& d) {
   return double(d.pts.back() - d.pts.front() + frameTime(1)) / GST_SECOND;
 }
@@ -339,14 +349,8 @@ TEST(PpdEventClips, OverlappingEventsShareOneClip) {
   ASSERT_EQ(run.clips.size(), 2u);
   EXPECT_EQ(run.clips[0].ids, (std::vector<guint64>{1, 2}));
   EXPECT_EQ(run.clips[1].ids, std::vector<guint64>{3});
-  const Decoded a = decode(run.clips[0].path);
-  expectUnbroken(a);
-  EXPECT_LE(a.indices.front(), frameAt(3));
-  EXPECT_EQ(a.indices.back(), frameAt(18));
-  const Decoded b = decode(run.clips[1].path);
-  expectUnbroken(b);
-  EXPECT_LE(b.indices.front(), frameAt(25));
-  EXPECT_EQ(b.indices.back(), frameAt(36));
+  expectClipFrames(run.clips[0].path, frameAt(3), frameAt(18));
+  expectClipFrames(run.clips[1].path, frameAt(25), frameAt(36));
 }
 
 // A long event that began during an earlier clip but is reported after that
@@ -362,10 +366,7 @@ TEST(PpdEventClips, ALateOverlappingEventRewritesTheClip) {
   EXPECT_EQ(run.clips[1].path, run.clips[0].path);
   EXPECT_TRUE(run.clips[1].replaces);
   EXPECT_EQ(run.clips[1].ids, (std::vector<guint64>{1, 2}));
-  const Decoded d = decode(run.clips[1].path);
-  expectUnbroken(d);
-  EXPECT_LE(d.indices.front(), frameAt(3));
-  EXPECT_EQ(d.indices.back(), frameAt(25));
+  expectClipFrames(run.clips[1].path, frameAt(3), frameAt(25));
   // Only whole clips in the folder: the .part files were renamed.
   GDir* dir = g_dir_open(folder.c_str(), 0, nullptr);
   std::vector<std::string> names;
@@ -384,10 +385,7 @@ TEST(PpdEventClips, AnUpdatedEventLengthensItsClip) {
   record(30, {first, {4, 10, 16, 17}}, folder, run);
   ASSERT_EQ(run.clips.size(), 1u);
   EXPECT_EQ(run.clips[0].ids, std::vector<guint64>{4});
-  const Decoded d = decode(run.clips[0].path);
-  expectUnbroken(d);
-  EXPECT_LE(d.indices.front(), frameAt(5));
-  EXPECT_EQ(d.indices.back(), frameAt(21));
+  expectClipFrames(run.clips[0].path, frameAt(5), frameAt(21));
 }
 
 TEST(PpdEventClips, PreRollIsTruncatedToTheStreamStart) {

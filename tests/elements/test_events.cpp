@@ -2,6 +2,7 @@
 // PpdEventMeta and posted as ppd-event messages within 2 s of their end;
 // missing ego motion and a corrupt model handled; and a user-taught event
 // (ppd-train) found in unseen drives.
+#include "bus_harness.hpp"
 #include "observed_frames.hpp"
 #include "pipeline.hpp"
 #include "test_paths.hpp"
@@ -54,10 +55,10 @@ struct Output {
 // Feeds a clip's frames as buffers carrying the metas ppdodometry and
 // ppdtrack would attach, then EOS.
 void feed(const std::string& launch, const std::vector<ev::FrameObs>& frames, Output& run, bool with_metas = true) {
-  GstHarness* h = gst_harness_new_parse(launch.c_str());
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
-  gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=16,height=16,framerate=10/1");
+  BusHarness harness(gst_harness_new_parse(launch.c_str()),
+                     "video/x-raw,format=GRAY8,width=16,height=16,framerate=10/1");
+  GstHarness* h = harness.h;
+  GstBus* bus = harness.bus;
   for (const ev::FrameObs& f : frames) {
     GstBuffer* b = nullptr;
     if (with_metas) {
@@ -92,9 +93,6 @@ void feed(const std::string& launch, const std::vector<ev::FrameObs>& frames, Ou
       run.messages.push_back(gst_structure_copy(s));
     gst_message_unref(m);
   }
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
-  gst_harness_teardown(h);
 }
 
 double iou(double a0, double a1, double b0, double b1) {

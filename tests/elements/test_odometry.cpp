@@ -1,5 +1,6 @@
 // ppdodometry: a valid ego-motion meta on every buffer of a drive, right
 // speeds on a rendered drive, and blank or frozen video handled calmly.
+#include "bus_harness.hpp"
 #include "pipeline.hpp"
 #include "test_paths.hpp"
 
@@ -196,10 +197,9 @@ TEST(PpdOdometry, EveryBufferOfARenderedDriveGetsAValidMeta) {
 }
 
 TEST(PpdOdometry, BlackAndFrozenFramesWarnAndGiveInvalidMetas) {
-  GstHarness* h = gst_harness_new("ppdodometry");
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
-  gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=320,height=240,framerate=10/1");
+  BusHarness harness(gst_harness_new("ppdodometry"), "video/x-raw,format=GRAY8,width=320,height=240,framerate=10/1");
+  GstHarness* h = harness.h;
+  GstBus* bus = harness.bus;
   for (int i = 0; i < 5; i++) {
     GstBuffer* in = gst_harness_create_buffer(h, 320 * 240);
     gst_buffer_memset(in, 0, 0, 320 * 240);  // black
@@ -221,9 +221,6 @@ TEST(PpdOdometry, BlackAndFrozenFramesWarnAndGiveInvalidMetas) {
   }
   EXPECT_GE(warnings, 2);
   EXPECT_EQ(errors, 0);
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
-  gst_harness_teardown(h);
 }
 
 TEST(PpdOdometry, RefusesFramesTooSmallAtNegotiation) {

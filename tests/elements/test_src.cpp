@@ -8,6 +8,7 @@
 // GStreamer-CRITICAL, fatal under the suite's G_DEBUG).
 #include "child_process.hpp"
 #include "test_encoding.hpp"
+#include "video_suite.hpp"
 
 #include <ppd/ppdgap.h>
 
@@ -158,52 +159,27 @@ class Recording {
   std::string parse_error_;
 };
 
-class PpdSrc : public ::testing::Test {
- protected:
-  static fs::path dir_;
-  static fs::path video_;
+// 30 s of a test pattern at 15 fps, VP8 in WebM with a keyframe a second:
+// a camera's stream, small.
+class PpdSrc : public VideoSuite<PpdSrc> {
+ public:
+  static constexpr const char* kFolder = "ppd-test-src";
+  static constexpr const char* kVideo = "camera.webm";
+  static constexpr double kVideoTimeout = 120;
+  static std::string videoLine() {
+    return "videotestsrc num-buffers=450 ! video/x-raw,width=160,height=120,framerate=15/1 ! " +
+           std::string(kVp8Encoder) + " keyframe-max-dist=15 ! webmmux";
+  }
 
-  // 30 s of a test pattern at 15 fps, VP8 in WebM with a keyframe a second:
-  // a camera's stream, small.
-  static void SetUpTestSuite() {
-    gchar* d = g_dir_make_tmp("ppd-test-src-XXXXXX", nullptr);
-    ASSERT_NE(d, nullptr);
-    dir_ = d;
-    g_free(d);
-    video_ = dir_ / "camera.webm";
-    GError* err = nullptr;
-    GstElement* p = gst_parse_launch(("videotestsrc num-buffers=450 ! video/x-raw,width=160,height=120,framerate=15/1 "
-                                      "! " + std::string(kVp8Encoder) + " keyframe-max-dist=15 ! webmmux "
-                                      "! filesink location=" + video_.string())
-                                         .c_str(),
-                                     &err);
-    ASSERT_EQ(err, nullptr) << err->message;
-    gst_element_set_state(p, GST_STATE_PLAYING);
-    GstBus* bus = gst_element_get_bus(p);
-    GstMessage* m =
-        gst_bus_timed_pop_filtered(bus, 120 * GST_SECOND, GstMessageType(GST_MESSAGE_EOS | GST_MESSAGE_ERROR));
-    const bool eos = m && GST_MESSAGE_TYPE(m) == GST_MESSAGE_EOS;
-    if (m) gst_message_unref(m);
-    gst_object_unref(bus);
-    gst_element_set_state(p, GST_STATE_NULL);
-    gst_object_unref(p);
-    ASSERT_TRUE(eos) << "could not make the camera video";
-  }
-  static void TearDownTestSuite() {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
+ protected:
   void SetUp() override {
     GstElementFactory* f = gst_element_factory_find("ppdsrc");
     ASSERT_NE(f, nullptr) << "ppdsrc not found (GST_PLUGIN_PATH)";
     gst_object_unref(f);
-    if (video_.empty() || !fs::exists(video_)) GTEST_FAIL() << "no camera video";
+    VideoSuite::SetUp();
   }
 
 };
-
-fs::path PpdSrc::dir_;
-fs::path PpdSrc::video_;
 
 // Generous: the build may be instrumented, the machine a loaded 2-core one.
 constexpr double kFirstVideoS = 60;

@@ -2,6 +2,7 @@
 // the detector's interval, the metas through videoconvert ! queue ! tee,
 // and bad input (no detections ever, empty boxes, a new frame size) met
 // with clear warnings instead of crashes.
+#include "bus_harness.hpp"
 #include "pipeline.hpp"
 #include "video_buffers.hpp"
 
@@ -58,20 +59,10 @@ void addDetection(GstBuffer* b, const cv::Rect& box, PpdObjectClass cls = PPD_OB
   ppd_objects_meta_add_object(m, &o);
 }
 
-struct Harness {
-  GstHarness* h;
-  GstBus* bus;
-  explicit Harness(const char* desc, const char* caps = "video/x-raw,format=BGR,width=320,height=240,framerate=25/1") {
-    h = gst_harness_new_parse(desc);
-    bus = gst_bus_new();
-    gst_element_set_bus(h->element, bus);
-    gst_harness_set_src_caps_str(h, caps);
-  }
-  ~Harness() {
-    gst_element_set_bus(h->element, nullptr);
-    gst_object_unref(bus);
-    gst_harness_teardown(h);
-  }
+// The tracker's harness, fed BGR unless told otherwise.
+struct Harness : BusHarness {
+  explicit Harness(const char* desc, const char* caps = "video/x-raw,format=BGR,width=320,height=240,framerate=25/1")
+      : BusHarness(gst_harness_new_parse(desc), caps) {}
 };
 
 }  // namespace

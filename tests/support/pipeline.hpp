@@ -138,22 +138,12 @@ inline DecodedClip decodeClip(const std::string& file, double timeout_s = 60) {
     d.error = "cannot build the decoder";
     return d;
   }
-  GstElement* out = gst_bin_get_by_name(GST_BIN(p), "out");
-  GstPad* pad = gst_element_get_static_pad(out, "sink");
-  gst_pad_add_probe(
-      pad, GST_PAD_PROBE_TYPE_BUFFER,
-      [](GstPad*, GstPadProbeInfo* info, gpointer data) -> GstPadProbeReturn {
-        DecodedClip* dec = static_cast<DecodedClip*>(data);
-        GstBuffer* b = GST_PAD_PROBE_INFO_BUFFER(info);
-        dec->frames++;
-        if (!GST_CLOCK_TIME_IS_VALID(dec->first)) dec->first = GST_BUFFER_PTS(b);
-        const GstClockTime dur = GST_BUFFER_DURATION_IS_VALID(b) ? GST_BUFFER_DURATION(b) : 0;
-        dec->end = std::max(dec->end, GST_BUFFER_PTS(b) + dur);
-        return GST_PAD_PROBE_OK;
-      },
-      &d, nullptr);
-  gst_object_unref(pad);
-  gst_object_unref(out);
+  forEachBufferInto(p, "out", [&d](GstBuffer* b) {
+    d.frames++;
+    if (!GST_CLOCK_TIME_IS_VALID(d.first)) d.first = GST_BUFFER_PTS(b);
+    const GstClockTime dur = GST_BUFFER_DURATION_IS_VALID(b) ? GST_BUFFER_DURATION(b) : 0;
+    d.end = std::max(d.end, GST_BUFFER_PTS(b) + dur);
+  });
   const PipelineResult r = runToEos(p, timeout_s);
   gst_object_unref(p);
   d.eos = r.eos;

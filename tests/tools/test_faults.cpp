@@ -9,6 +9,7 @@
 #include "pipeline.hpp"
 #include "ppd/diary/diary.hpp"
 #include "test_paths.hpp"
+#include "video_suite.hpp"
 
 #include <gst/gst.h>
 #include <gtest/gtest.h>
@@ -137,42 +138,26 @@ std::size_t countFiles(const fs::path& dir, const std::string& ext) {
   return n;
 }
 
-class Faults : public ::testing::Test {
- protected:
-  static fs::path dir_;
-  static fs::path video_;
+// 61 s of simulated driving with three sudden accelerations, 640x360 VP8
+// in WebM, as a dashcam file would be: long enough for a clip to be
+// finished before the end under the sanitizers too.
+class Faults : public VideoSuite<Faults> {
+ public:
+  static constexpr const char* kFolder = "ppd-test-faults";
+  static constexpr const char* kVideo = "drive.webm";
+  static constexpr double kVideoTimeout = 300;
+  static std::string videoLine() {
+    return "ppdsimsrc scenario=sudden-acceleration,sudden-acceleration,sudden-acceleration seed=2 "
+           "! video/x-raw,width=640,height=360,framerate=30/1 ! videoconvert ! " + std::string(kVp8Encoder) +
+           " ! webmmux";
+  }
 
-  // 61 s of simulated driving with three sudden accelerations, 640x360 VP8
-  // in WebM, as a dashcam file would be: long enough for a clip to be
-  // finished before the end under the sanitizers too.
-  static void SetUpTestSuite() {
-    gchar* d = g_dir_make_tmp("ppd-test-faults-XXXXXX", nullptr);
-    ASSERT_NE(d, nullptr);
-    dir_ = d;
-    g_free(d);
-    video_ = dir_ / "drive.webm";
-    GstElement* p = parseLaunch(
-        "ppdsimsrc scenario=sudden-acceleration,sudden-acceleration,sudden-acceleration seed=2 "
-        "! video/x-raw,width=640,height=360,framerate=30/1 ! videoconvert ! " + std::string(kVp8Encoder) + " "
-        "! webmmux ! filesink location=" +
-        video_.string());
-    ASSERT_NE(p, nullptr);
-    const PipelineResult r = runToEos(p, 300);
-    gst_object_unref(p);
-    ASSERT_TRUE(r.eos) << "could not make the drive video: " << r.error;
-  }
-  static void TearDownTestSuite() {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
+ protected:
   void SetUp() override {
     if (!std::getenv("PPD_RECORD")) GTEST_SKIP() << "PPD_RECORD is not set (run through meson test)";
-    if (video_.empty() || !fs::exists(video_)) GTEST_FAIL() << "no drive video";
+    VideoSuite::SetUp();
   }
 };
-
-fs::path Faults::dir_;
-fs::path Faults::video_;
 
 // ---------------------------------------------------------------------------
 // SIGKILL mid-drive, after an event and a finished clip: the diary reopens
@@ -180,8 +165,7 @@ fs::path Faults::video_;
 // their end (the one being written is not among them), and a new drive goes
 // into the same diary beside the old one.
 TEST_F(Faults, KillNineMidDriveKeepsTheDiaryAndItsFinishedClips) {
-  const fs::path out = dir_ / "kill9";
-  fs::create_directories(out);
+  const fs::path out = testFolder("kill9");
   const fs::path db = out / "diary.db";
   Child c = startRecord(recordArgs(db, video_, true), out / "record.log");
   ASSERT_GT(c.pid, 0);
@@ -279,8 +263,7 @@ std::size_t fillUp(const fs::path& file, std::size_t max) {
 }
 
 TEST_F(Faults, ADiskThatFillsUpMidDriveWarnsAndKeepsTheDiary) {
-  const fs::path out = dir_ / "full";
-  fs::create_directories(out);
+  const fs::path out = testFolder("full");
   const bool mounted = mount("tmpfs", out.c_str(), "tmpfs", 0, "size=3m") == 0;
   struct Unmount {
     fs::path dir;
@@ -390,29 +373,15 @@ SinkRun runSim(const std::string& db, F at_pts, const std::string& line = kSimPi
   SinkRun r;
   GstElement* p = parseLaunch(line + db);
   if (!p) return r;
-  struct Ctx {
-    SinkRun* r;
-    F* at;
-    gint64 last_us = 0;
-  } ctx{&r, &at_pts};
-  GstElement* sink = gst_bin_get_by_name(GST_BIN(p), "diary");
-  GstPad* pad = gst_element_get_static_pad(sink, "sink");
-  gst_pad_add_probe(
-      pad, GST_PAD_PROBE_TYPE_BUFFER,
-      [](GstPad*, GstPadProbeInfo* info, gpointer data) -> GstPadProbeReturn {
-        Ctx* c = static_cast<Ctx*>(data);
-        GstBuffer* b = GST_PAD_PROBE_INFO_BUFFER(info);
-        const gint64 now = g_get_monotonic_time();
-        if (c->last_us) c->r->longest_stall = std::max(c->r->longest_stall, double(now - c->last_us) / G_USEC_PER_SEC);
-        if (PpdEventMeta* m = ppd_buffer_get_event_meta(b))
-          if (m->n_events > 0) c->r->event_pts.push_back(GST_BUFFER_PTS(b));
-        (*c->at)(GST_BUFFER_PTS(b));
-        c->last_us = g_get_monotonic_time();
-        return GST_PAD_PROBE_OK;
-      },
-      &ctx, nullptr);
-  gst_object_unref(pad);
-  gst_object_unref(sink);
+  gint64 last_us = 0;
+  forEachBufferInto(p, "diary", [&r, &at_pts, &last_us](GstBuffer* b) {
+    const gint64 now = g_get_monotonic_time();
+    if (last_us) r.longest_stall = std::max(r.longest_stall, double(now - last_us) / G_USEC_PER_SEC);
+    if (PpdEventMeta* m = ppd_buffer_get_event_meta(b))
+      if (m->n_events > 0) r.event_pts.push_back(GST_BUFFER_PTS(b));
+    at_pts(GST_BUFFER_PTS(b));
+    last_us = g_get_monotonic_time();
+  });
   const gint64 t0 = g_get_monotonic_time();
   GstBus* bus = gst_element_get_bus(p);
   if (gst_element_set_state(p, GST_STATE_PLAYING) == GST_STATE_CHANGE_FAILURE) r.error = "cannot start";
@@ -638,8 +607,7 @@ TEST(FaultsInProcess, TwoPipelinesWritingOneDiaryBothGetTheirDrive) {
 // Files that are not usable diaries, given to ppd-record: exit 1 at start
 // with the file and the reason, the file byte for byte as it was.
 TEST_F(Faults, ABadDiaryFileStopsPpdRecordAtStartAndIsLeftAsItWas) {
-  const fs::path out = dir_ / "bad";
-  fs::create_directories(out);
+  const fs::path out = testFolder("bad");
   auto raw = [](const fs::path& p, const char* sql) {
     sqlite3* db = nullptr;
     ASSERT_EQ(sqlite3_open(p.c_str(), &db), SQLITE_OK);

@@ -8,6 +8,7 @@
 #include "ppd/diary/diary.hpp"
 #include "ppd/json.hpp"
 #include "test_paths.hpp"
+#include "video_suite.hpp"
 
 #include <gst/gst.h>
 #include <gtest/gtest.h>
@@ -106,41 +107,27 @@ Child startRecord(const std::vector<std::string>& args, const fs::path& log) {
   return c;
 }
 
-class PpdRecord : public ::testing::Test {
- protected:
-  static fs::path dir_;
-  static fs::path video_;
+// One simulated drive for the suite: 14 s of the sudden-acceleration
+// scenario at 640x360, VP8 in WebM, as a dashcam file would be.
+class PpdRecord : public VideoSuite<PpdRecord> {
+ public:
+  static constexpr const char* kFolder = "ppd-test-record";
+  static constexpr const char* kVideo = "drive.webm";
+  static constexpr double kVideoTimeout = 300;
+  static std::string videoLine() {
+    return "ppdsimsrc scenario=sudden-acceleration seed=2 ! video/x-raw,width=640,height=360,framerate=30/1 "
+           "! videoconvert ! " + std::string(kVp8Encoder) + " ! webmmux";
+  }
 
-  // One simulated drive for the suite: 14 s of the sudden-acceleration
-  // scenario at 640x360, VP8 in WebM, as a dashcam file would be.
-  static void SetUpTestSuite() {
-    gchar* d = g_dir_make_tmp("ppd-test-record-XXXXXX", nullptr);
-    ASSERT_NE(d, nullptr);
-    dir_ = d;
-    g_free(d);
-    video_ = dir_ / "drive.webm";
-    const std::string err = runToEos(
-        "ppdsimsrc scenario=sudden-acceleration seed=2 ! video/x-raw,width=640,height=360,framerate=30/1 "
-        "! videoconvert ! " + std::string(kVp8Encoder) + " ! webmmux ! filesink location=" +
-        video_.string());
-    ASSERT_EQ(err, "") << "could not make the drive video";
-  }
-  static void TearDownTestSuite() {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
+ protected:
   void SetUp() override {
     if (!std::getenv("PPD_RECORD")) GTEST_SKIP() << "PPD_RECORD is not set (run through meson test)";
-    if (video_.empty() || !fs::exists(video_)) GTEST_FAIL() << "no drive video";
+    VideoSuite::SetUp();
   }
 };
 
-fs::path PpdRecord::dir_;
-fs::path PpdRecord::video_;
-
 TEST_F(PpdRecord, SigintMidDriveLeavesAValidDiaryAndPlayableClips) {
-  const fs::path out = dir_ / "sigint";
-  fs::create_directories(out);
+  const fs::path out = testFolder("sigint");
   const fs::path db = out / "diary.db";
   Child c = startRecord({"--diary", db.string(), "--fx", "554.256", "--fy", "554.256", "--camera-height", "1.4",
                          "--detector", "hog", "--realtime", video_.string()},
@@ -221,8 +208,7 @@ TEST_F(PpdRecord, SigintMidDriveLeavesAValidDiaryAndPlayableClips) {
 // A second Ctrl-C is the user who will not wait: out at once, status 130,
 // and the diary still as the last commit left it.
 TEST_F(PpdRecord, ASecondSigintAbortsAtOnce) {
-  const fs::path out = dir_ / "abort";
-  fs::create_directories(out);
+  const fs::path out = testFolder("abort");
   const fs::path db = out / "diary.db";
   Child c = startRecord({"--diary", db.string(), "--fx", "554.256", "--fy", "554.256", "--detector", "hog",
                          "--realtime", video_.string()},
@@ -280,8 +266,7 @@ std::string waitForTrajectory(Child& c, const fs::path& db, std::size_t samples)
 // 127.0.0.1, recorded, then SIGINT: exit 0, the drive with an rtsp:// URI.
 TEST_F(PpdRecord, AnRtspStreamIsRecordedUntilSigint) {
   if (!haveRtspServer()) GTEST_SKIP() << "no gst-rtsp-server for Python (Debian: gir1.2-gst-rtsp-server-1.0)";
-  const fs::path out = dir_ / "rtsp";
-  fs::create_directories(out);
+  const fs::path out = testFolder("rtsp");
   const int port = freePort();
   ASSERT_GT(port, 0);
 
@@ -348,8 +333,7 @@ std::string trimVideo(const fs::path& in, const fs::path& out, double from_s, do
 // event of the served drive outside them, in one drive.
 TEST_F(PpdRecord, AnRtspCameraThatGoesAwayTwiceIsReconnected) {
   if (!haveRtspServer()) GTEST_SKIP() << "no gst-rtsp-server for Python (Debian: gir1.2-gst-rtsp-server-1.0)";
-  const fs::path out = dir_ / "reconnect";
-  fs::create_directories(out);
+  const fs::path out = testFolder("reconnect");
   // 83 s with events only of the ego's own motion, which HOG-only chains
   // recognise reliably: sudden-acceleration 3.6-7.1 s, long-stopping
   // 25.0-44.4 s, sudden-acceleration 70.9-75.1 s. 15 fps, a keyframe a
@@ -500,8 +484,7 @@ TEST_F(PpdRecord, AnRtspCameraThatGoesAwayTwiceIsReconnected) {
 // queue, the chain, the diary. Not tested: v4l2src itself, a real device's
 // format negotiation and its clock.
 TEST_F(PpdRecord, AV4l2CameraLookAlikeIsRecordedLiveUntilSigint) {
-  const fs::path out = dir_ / "v4l2";
-  fs::create_directories(out);
+  const fs::path out = testFolder("v4l2");
   const fs::path db = out / "diary.db";
   g_setenv("PPD_RECORD_V4L2_SOURCE",
            "ppdsimsrc scenario=sudden-acceleration seed=2 is-live=true ! capsfilter "
@@ -527,8 +510,7 @@ TEST_F(PpdRecord, AV4l2CameraLookAlikeIsRecordedLiveUntilSigint) {
 }
 
 TEST_F(PpdRecord, AMissingSourceExitsOneAndSaysSo) {
-  const fs::path out = dir_ / "missing";
-  fs::create_directories(out);
+  const fs::path out = testFolder("missing");
   const fs::path missing = out / "no-such-drive.mp4";
   Child c = startRecord({"--diary", (out / "diary.db").string(), missing.string()}, out / "record.log");
   ASSERT_GT(c.pid, 0);
@@ -544,8 +526,7 @@ TEST_F(PpdRecord, AMissingSourceExitsOneAndSaysSo) {
 }
 
 TEST_F(PpdRecord, ASourceThatIsNotVideoExitsOne) {
-  const fs::path out = dir_ / "text";
-  fs::create_directories(out);
+  const fs::path out = testFolder("text");
   const fs::path text = out / "notes.txt";
   std::ofstream(text) << "This is not a video.\nIt is a shopping list: bread, milk, a dashcam.\n";
   Child c = startRecord({"--diary", (out / "diary.db").string(), text.string()}, out / "record.log");
@@ -591,8 +572,7 @@ TEST_F(PpdRecord, AKittiFolderRecordsToItsEnd) {
 // A diary folder that cannot be made: nothing would be saved, so the
 // recorder stops before the drive (the sink alone would only warn).
 TEST_F(PpdRecord, ADiaryThatCannotBeCreatedExitsOne) {
-  const fs::path out = dir_ / "unwritable";
-  fs::create_directories(out);
+  const fs::path out = testFolder("unwritable");
   std::ofstream(out / "a-file") << "x";
   Child c = startRecord({"--diary", (out / "a-file" / "diary.db").string(), video_.string()}, out / "record.log");
   EXPECT_EQ(waitChild(c, 60), 1);
@@ -600,8 +580,7 @@ TEST_F(PpdRecord, ADiaryThatCannotBeCreatedExitsOne) {
 }
 
 TEST_F(PpdRecord, UsageErrorsExitTwo) {
-  const fs::path out = dir_ / "usage";
-  fs::create_directories(out);
+  const fs::path out = testFolder("usage");
   Child none = startRecord({}, out / "none.log");
   EXPECT_EQ(waitChild(none, 60), 2);
   Child dnn = startRecord({"--detector", "dnn", video_.string()}, out / "dnn.log");
