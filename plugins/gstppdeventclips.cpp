@@ -66,9 +66,6 @@
 
 #include <ppd/ppdmeta.h>
 
-#include <glib/gstdio.h>
-
-#include <cerrno>
 #include <ctime>
 
 GST_DEBUG_CATEGORY_STATIC (gst_ppd_event_clips_debug);
@@ -282,19 +279,6 @@ watch_events (GstPad * pad, GstPadProbeInfo * info, gpointer user_data)
   return GST_PAD_PROBE_OK;
 }
 
-/* The folder must exist and take files before the first event needs it;
- * saying so at start gives the user a chance before clips are lost. */
-static void
-check_folder (GstPpdEventClips * self, const gchar * folder)
-{
-  if (g_mkdir_with_parents (folder, 0755) != 0 || g_access (folder, W_OK) != 0) {
-    const int err = errno;
-    GST_ELEMENT_WARNING (self, RESOURCE, OPEN_WRITE,
-        ("Cannot write clips into \"%s\": event clips will be lost.", folder),
-        ("%s", g_strerror (err)));
-  }
-}
-
 static gboolean
 start_recorder (GstPpdEventClips * self)
 {
@@ -319,14 +303,13 @@ start_recorder (GstPpdEventClips * self)
   }
   s.folder = folder;
   s.file_prefix = prefix;
-  check_folder (self, folder);
+  ppd_clip_recorder_check_folder (GST_ELEMENT (self), folder);
   self->recorder = ppd_clip_recorder_new (&s, clip_done, self);
   g_free (folder);
   g_free (prefix);
   if (!self->recorder) {
     GST_ELEMENT_ERROR (self, CORE, MISSING_PLUGIN,
-        ("The clip recorder needs videoconvert, videoscale, vp8enc, appsink, "
-            "appsrc, webmmux and filesink (gst-plugins-base and -good)."), (NULL));
+        ("The clip recorder needs " PPD_CLIP_RECORDER_NEEDS "."), (NULL));
     return FALSE;
   }
   GstElement *bin = ppd_clip_recorder_get_bin (self->recorder);

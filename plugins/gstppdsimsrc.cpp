@@ -416,6 +416,32 @@ gst_ppd_sim_src_get_times (GstBaseSrc * src, GstBuffer * buffer,
   }
 }
 
+/* The one-plane formats: the frame's pixel type and the conversion from
+ * the rendered BGR (-1: none, a copy). */
+struct PackedFormat {
+  GstVideoFormat format;
+  int type, conversion;
+};
+
+static const PackedFormat packed_formats[] = {
+  {GST_VIDEO_FORMAT_BGR, CV_8UC3, -1},
+  {GST_VIDEO_FORMAT_RGB, CV_8UC3, cv::COLOR_BGR2RGB},
+  {GST_VIDEO_FORMAT_BGRx, CV_8UC4, cv::COLOR_BGR2BGRA},
+  {GST_VIDEO_FORMAT_BGRA, CV_8UC4, cv::COLOR_BGR2BGRA},
+  {GST_VIDEO_FORMAT_RGBx, CV_8UC4, cv::COLOR_BGR2RGBA},
+  {GST_VIDEO_FORMAT_RGBA, CV_8UC4, cv::COLOR_BGR2RGBA},
+  {GST_VIDEO_FORMAT_GRAY8, CV_8UC1, cv::COLOR_BGR2GRAY},
+};
+
+static const PackedFormat *
+packed_format (GstVideoFormat format)
+{
+  for (const PackedFormat & p : packed_formats)
+    if (p.format == format)
+      return &p;
+  return NULL;
+}
+
 /* The rendered BGR frame into the negotiated format. */
 static void
 convert_frame (const cv::Mat & bgr, GstVideoFrame * frame)
@@ -426,31 +452,19 @@ convert_frame (const cv::Mat & bgr, GstVideoFrame * frame)
     return ppd_frame_plane (frame, p, type, rows, cols);
   };
   switch (GST_VIDEO_INFO_FORMAT (info)) {
-    case GST_VIDEO_FORMAT_BGR:{
-      cv::Mat out = plane (0, CV_8UC3, h, w);
-      bgr.copyTo (out);
-      break;
-    }
-    case GST_VIDEO_FORMAT_RGB:{
-      cv::Mat out = plane (0, CV_8UC3, h, w);
-      cv::cvtColor (bgr, out, cv::COLOR_BGR2RGB);
-      break;
-    }
+    case GST_VIDEO_FORMAT_BGR:
+    case GST_VIDEO_FORMAT_RGB:
     case GST_VIDEO_FORMAT_BGRx:
-    case GST_VIDEO_FORMAT_BGRA:{
-      cv::Mat out = plane (0, CV_8UC4, h, w);
-      cv::cvtColor (bgr, out, cv::COLOR_BGR2BGRA);
-      break;
-    }
+    case GST_VIDEO_FORMAT_BGRA:
     case GST_VIDEO_FORMAT_RGBx:
-    case GST_VIDEO_FORMAT_RGBA:{
-      cv::Mat out = plane (0, CV_8UC4, h, w);
-      cv::cvtColor (bgr, out, cv::COLOR_BGR2RGBA);
-      break;
-    }
+    case GST_VIDEO_FORMAT_RGBA:
     case GST_VIDEO_FORMAT_GRAY8:{
-      cv::Mat out = plane (0, CV_8UC1, h, w);
-      cv::cvtColor (bgr, out, cv::COLOR_BGR2GRAY);
+      const PackedFormat *packed = packed_format (GST_VIDEO_INFO_FORMAT (info));
+      cv::Mat out = plane (0, packed->type, h, w);
+      if (packed->conversion < 0)
+        bgr.copyTo (out);
+      else
+        cv::cvtColor (bgr, out, packed->conversion);
       break;
     }
     case GST_VIDEO_FORMAT_I420:

@@ -144,6 +144,17 @@ ppd_clip_recorder_drive_prefix (void)
 }
 
 void
+ppd_clip_recorder_check_folder (GstElement * element, const gchar * folder)
+{
+  if (g_mkdir_with_parents (folder, 0755) != 0 || g_access (folder, W_OK) != 0) {
+    const int err = errno;
+    GST_ELEMENT_WARNING (element, RESOURCE, OPEN_WRITE,
+        ("Cannot write clips into \"%s\": event clips will be lost.", folder),
+        ("%s", g_strerror (err)));
+  }
+}
+
+void
 ppd_clip_recorder_settings_init (PpdClipRecorderSettings * s)
 {
   s->folder = "clips";

@@ -109,6 +109,14 @@ void ppd_clip_recorder_settings_init (PpdClipRecorderSettings * settings);
  * time): the clips of many drives may share a folder. Free with g_free(). */
 gchar *ppd_clip_recorder_drive_prefix (void);
 
+/* Warns on `element` when `folder` cannot be made or written into: said at
+ * start, when the user can still do something before clips are lost. */
+void ppd_clip_recorder_check_folder (GstElement * element, const gchar * folder);
+
+/* What ppd_clip_recorder_new() needs, for the message when it fails. */
+#define PPD_CLIP_RECORDER_NEEDS "videoconvert, videoscale, vp8enc, appsink, appsrc, webmmux " \
+    "and filesink (gst-plugins-base and -good)"
+
 PpdClipRecorder *ppd_clip_recorder_new (const PpdClipRecorderSettings * settings,
     PpdClipDoneFunc done, gpointer user_data);
 GstElement *ppd_clip_recorder_get_bin (PpdClipRecorder * recorder);

@@ -1,9 +1,6 @@
 /* SPDX-License-Identifier: LGPL-2.1-or-later */
 #include "ppddiaryclips.h"
 
-#include <glib/gstdio.h>
-
-#include <cerrno>
 #include <chrono>
 
 GST_DEBUG_CATEGORY_EXTERN (gst_ppd_diary_sink_debug);
@@ -18,14 +15,8 @@ DiaryClipFeed *
 DiaryClipFeed::create (GstElement * sink, const std::string & folder, double pre_roll,
     double post_roll, const std::string & diary_location, Stored stored)
 {
-  /* Said at start, when the user can still do something; each lost clip
-   * is a warning of its own later. */
-  if (g_mkdir_with_parents (folder.c_str (), 0755) != 0 || g_access (folder.c_str (), W_OK) != 0) {
-    const int err = errno;
-    GST_ELEMENT_WARNING (sink, RESOURCE, OPEN_WRITE,
-        ("Cannot write clips into \"%s\": event clips will be lost.", folder.c_str ()),
-        ("%s", g_strerror (err)));
-  }
+  /* Each lost clip is a warning of its own later. */
+  ppd_clip_recorder_check_folder (sink, folder.c_str ());
   PpdClipRecorderSettings settings;
   ppd_clip_recorder_settings_init (&settings);
   settings.pre_roll = pre_roll;
@@ -48,8 +39,7 @@ DiaryClipFeed::create (GstElement * sink, const std::string & folder, double pre
   g_free (prefix);
   if (!feed->recorder_) {
     GST_ELEMENT_WARNING (sink, CORE, MISSING_PLUGIN,
-        ("Event clips are not being recorded: they need videoconvert, videoscale, vp8enc, "
-            "appsink, appsrc, webmmux and filesink (gst-plugins-base and -good)."), (NULL));
+        ("Event clips are not being recorded: they need " PPD_CLIP_RECORDER_NEEDS "."), (NULL));
     delete feed;
     return NULL;
   }
