@@ -67,6 +67,7 @@
 #include "ppdcaps.h"
 #include "ppdframe.h"
 #include "ppdlibmeta.h"
+#include "ppdproperties.h"
 
 #include "ppd/detect/detection_worker.hpp"
 #include "ppd/detect/road_user_detector.hpp"
@@ -230,50 +231,73 @@ inpainting_verification (GstPpdDetect * self)
   return self->backend != PPD_DETECT_BACKEND_DNN;
 }
 
-static void
-gst_ppd_detect_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
-{
-  GstPpdDetect *self = GST_PPD_DETECT (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_DETECTOR: self->backend = (PpdDetectBackend) g_value_get_enum (value); break;
-    case PROP_MODEL:
-      g_free (self->model);
-      self->model = g_value_dup_string (value);
-      break;
-    case PROP_CONFIG:
-      g_free (self->config);
-      self->config = g_value_dup_string (value);
-      break;
-    case PROP_CONFIDENCE: self->confidence = g_value_get_double (value); break;
-    case PROP_NMS: self->nms = g_value_get_double (value); break;
-    case PROP_ZOOM: self->zoom = g_value_get_double (value); break;
-    case PROP_MODEL_INPUT_SIZE: self->model_input_size = g_value_get_uint (value); break;
-    case PROP_MIN_HEIGHT: self->min_height = g_value_get_uint (value); break;
-    case PROP_SCALE_STEP: self->scale_step = g_value_get_double (value); break;
-    case PROP_INTERVAL: self->interval = g_value_get_uint (value); break;
-    case PROP_MAX_INTERVAL: self->max_interval = g_value_get_uint (value); break;
-    case PROP_THREADS: self->threads = g_value_get_int (value); break;
-    case PROP_GEOMETRY: self->geometry = g_value_get_boolean (value); break;
-    case PROP_VEHICLE_MODEL:
-      g_free (self->vehicle_model);
-      self->vehicle_model = g_value_dup_string (value);
-      break;
-    case PROP_INPAINTING_VERIFICATION:
-      self->inpainting_verification = g_value_get_boolean (value);
-      self->inpainting_verification_set = TRUE;
-      break;
-    case PROP_INPAINTING_THRESHOLD:
-      self->inpainting_threshold = g_value_get_double (value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
+#define DETECT(member) PPD_MEMBER (GstPpdDetect, member)
+static const PpdProperty properties[] = {
+  ppd_property_enum (PROP_DETECTOR, "detector", "Detector",
+      "The detection backend", DETECT (backend), ppd_detect_backend_get_type, DEFAULT_BACKEND),
+  ppd_property_string (PROP_MODEL, "model", "Model",
+      "For detector=dnn: a darknet .weights (its .cfg beside it, or config=) "
+      "or an ONNX file of Yolo-FastestV2, YOLOX or NanoDet", DETECT (model), NULL),
+  ppd_property_string (PROP_CONFIG, "config", "Config",
+      "Darknet .cfg of model (default: the model's name with .cfg)", DETECT (config), NULL),
+  ppd_property_double (PROP_CONFIDENCE, "confidence", "Confidence",
+      "Lowest detection score kept (detector=dnn)", DETECT (confidence), 0, 1, DEFAULT_CONFIDENCE),
+  ppd_property_double (PROP_NMS, "nms-threshold", "NMS threshold",
+      "Overlap (IoU) above which the weaker of two boxes of a class is dropped "
+      "(detector=dnn)", DETECT (nms), 0, 1, DEFAULT_NMS),
+  ppd_property_double (PROP_ZOOM, "zoom", "Zoom",
+      "For detector=dnn with the road known: search the region around the "
+      "horizon a second time at this magnification (1/zoom of the frame), "
+      "where far road users are too small for the network; 1: no second pass",
+      DETECT (zoom), 1, 8, DEFAULT_ZOOM),
+  ppd_property_uint (PROP_MODEL_INPUT_SIZE, "model-input-size", "Model input size",
+      "For detector=dnn: the side of the square the network runs at, a "
+      "multiple of 32 (another fails the start with the reason); smaller is "
+      "cheaper and misses more far objects; 0: the model's own",
+      DETECT (model_input_size), 0, 1280, DEFAULT_MODEL_INPUT_SIZE),
+  ppd_property_uint (PROP_MIN_HEIGHT, "min-height", "Minimum height",
+      "For the HOG detectors: the smallest object searched, in pixels; below "
+      "the model's own size (96 for Dalal-Triggs, 72 for Daimler, 56 for "
+      "vehicles) the frame is upsampled, at a cost; 0: the model's size",
+      DETECT (min_height), 0, 1024, DEFAULT_MIN_HEIGHT),
+  ppd_property_double (PROP_SCALE_STEP, "scale-step", "Scale step",
+      "For the HOG detectors: window growth between searched sizes "
+      "(vehicles use at least 1.1)", DETECT (scale_step), 1.01, 2.0, DEFAULT_SCALE_STEP),
+  ppd_property_uint (PROP_INTERVAL, "interval", "Interval",
+      "Run the detector on every N-th frame (the others get no PpdObjectsMeta); "
+      "0: auto, on a thread of its own, as often as it keeps up (see max-interval)",
+      DETECT (interval), 0, 1000, DEFAULT_INTERVAL),
+  ppd_property_uint (PROP_MAX_INTERVAL, "max-interval", "Maximum interval",
+      "With interval=0: detect at least every N-th frame, waiting for the "
+      "detector when it is slower", DETECT (max_interval), 1, 1000, DEFAULT_MAX_INTERVAL),
+  ppd_property_int (PROP_THREADS, "threads", "Threads",
+      "Threads of OpenCV's parallel loops (the DNN's layers), set for the whole process "
+      "when the element starts: -1 OpenCV's own setting left alone (every core); 0 one core "
+      "fewer than the machine has with interval=0, for a detector that keeps up within "
+      "max-interval on them (YOLOX at model-input-size=320), else OpenCV's own; N: N",
+      DETECT (threads), -1, 256, DEFAULT_THREADS),
+  ppd_property_boolean (PROP_GEOMETRY, "geometry", "Geometry",
+      "Search and keep only boxes that a road user standing on the road can "
+      "have (needs the ego-motion meta's homography)", DETECT (geometry), DEFAULT_GEOMETRY),
+  ppd_property_string (PROP_VEHICLE_MODEL, "vehicle-model", "Vehicle model",
+      "For the HOG detectors: the vehicle model ppd-train-detector wrote "
+      "(default: the one that comes with ppd; \"\": pedestrians only)",
+      DETECT (vehicle_model), NULL),
+  ppd_property_boolean (PROP_INPAINTING_VERIFICATION, "inpainting-verification", "Inpainting verification",
+      "Keep a pedestrian only if inpainting its box from the surroundings "
+      "gives something unlike it (paper section 5, equation 4; about 1 CPU ms a "
+      "candidate). Default: on for the HOG detectors (74.5 % of false "
+      "pedestrians removed, 3.4 % of true ones lost on rendered drives), "
+      "off for detector=dnn (YOLOX has few false ones and would lose "
+      "8.4 % of true ones); see docs/detection.md",
+      DETECT (inpainting_verification), DEFAULT_INPAINTING_VERIFICATION)
+      .marking (DETECT (inpainting_verification_set)),
+  ppd_property_double (PROP_INPAINTING_THRESHOLD, "inpainting-threshold", "Inpainting threshold",
+      "Dissimilarity between a pedestrian box and its inpainting (1 - d of "
+      "equation 4: 0 is the background itself) above which it is kept; "
+      "0 keeps all but perfect copies of the background, 1 none",
+      DETECT (inpainting_threshold), 0, 1, DEFAULT_INPAINTING_THRESHOLD),
+};
 
 static void
 gst_ppd_detect_get_property (GObject * object, guint prop_id, GValue * value,
@@ -281,32 +305,13 @@ gst_ppd_detect_get_property (GObject * object, guint prop_id, GValue * value,
 {
   GstPpdDetect *self = GST_PPD_DETECT (object);
 
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_DETECTOR: g_value_set_enum (value, self->backend); break;
-    case PROP_MODEL: g_value_set_string (value, self->model); break;
-    case PROP_CONFIG: g_value_set_string (value, self->config); break;
-    case PROP_CONFIDENCE: g_value_set_double (value, self->confidence); break;
-    case PROP_NMS: g_value_set_double (value, self->nms); break;
-    case PROP_ZOOM: g_value_set_double (value, self->zoom); break;
-    case PROP_MODEL_INPUT_SIZE: g_value_set_uint (value, self->model_input_size); break;
-    case PROP_MIN_HEIGHT: g_value_set_uint (value, self->min_height); break;
-    case PROP_SCALE_STEP: g_value_set_double (value, self->scale_step); break;
-    case PROP_INTERVAL: g_value_set_uint (value, self->interval); break;
-    case PROP_MAX_INTERVAL: g_value_set_uint (value, self->max_interval); break;
-    case PROP_THREADS: g_value_set_int (value, self->threads); break;
-    case PROP_GEOMETRY: g_value_set_boolean (value, self->geometry); break;
-    case PROP_VEHICLE_MODEL: g_value_set_string (value, self->vehicle_model); break;
-    case PROP_INPAINTING_VERIFICATION:
-      g_value_set_boolean (value, inpainting_verification (self));
-      break;
-    case PROP_INPAINTING_THRESHOLD:
-      g_value_set_double (value, self->inpainting_threshold);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
+  /* Not set, it is the detector's default. */
+  if (prop_id != PROP_INPAINTING_VERIFICATION) {
+    ppd_properties_get_property (object, prop_id, value, pspec);
+    return;
   }
+  GST_OBJECT_LOCK (self);
+  g_value_set_boolean (value, inpainting_verification (self));
   GST_OBJECT_UNLOCK (self);
 }
 
@@ -670,9 +675,7 @@ static void
 gst_ppd_detect_finalize (GObject * object)
 {
   GstPpdDetect *self = GST_PPD_DETECT (object);
-  g_free (self->model);
-  g_free (self->config);
-  g_free (self->vehicle_model);
+  ppd_properties_free (self);
   delete self->state;
   G_OBJECT_CLASS (gst_ppd_detect_parent_class)->finalize (object);
 }
@@ -718,93 +721,10 @@ gst_ppd_detect_class_init (GstPpdDetectClass * klass)
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
   GstBaseTransformClass *trans_class = GST_BASE_TRANSFORM_CLASS (klass);
   GstVideoFilterClass *filter_class = GST_VIDEO_FILTER_CLASS (klass);
-  const GParamFlags rw = (GParamFlags) (G_PARAM_READWRITE |
-      G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
 
-  gobject_class->set_property = gst_ppd_detect_set_property;
+  ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
   gobject_class->get_property = gst_ppd_detect_get_property;
   gobject_class->finalize = gst_ppd_detect_finalize;
-
-  g_object_class_install_property (gobject_class, PROP_DETECTOR,
-      g_param_spec_enum ("detector", "Detector", "The detection backend",
-          ppd_detect_backend_get_type (), DEFAULT_BACKEND, rw));
-  g_object_class_install_property (gobject_class, PROP_MODEL,
-      g_param_spec_string ("model", "Model",
-          "For detector=dnn: a darknet .weights (its .cfg beside it, or config=) "
-          "or an ONNX file of Yolo-FastestV2, YOLOX or NanoDet", NULL, rw));
-  g_object_class_install_property (gobject_class, PROP_CONFIG,
-      g_param_spec_string ("config", "Config",
-          "Darknet .cfg of model (default: the model's name with .cfg)", NULL, rw));
-  g_object_class_install_property (gobject_class, PROP_CONFIDENCE,
-      g_param_spec_double ("confidence", "Confidence",
-          "Lowest detection score kept (detector=dnn)", 0, 1, DEFAULT_CONFIDENCE, rw));
-  g_object_class_install_property (gobject_class, PROP_NMS,
-      g_param_spec_double ("nms-threshold", "NMS threshold",
-          "Overlap (IoU) above which the weaker of two boxes of a class is dropped "
-          "(detector=dnn)", 0, 1, DEFAULT_NMS, rw));
-  g_object_class_install_property (gobject_class, PROP_ZOOM,
-      g_param_spec_double ("zoom", "Zoom",
-          "For detector=dnn with the road known: search the region around the "
-          "horizon a second time at this magnification (1/zoom of the frame), "
-          "where far road users are too small for the network; 1: no second pass",
-          1, 8, DEFAULT_ZOOM, rw));
-  g_object_class_install_property (gobject_class, PROP_MODEL_INPUT_SIZE,
-      g_param_spec_uint ("model-input-size", "Model input size",
-          "For detector=dnn: the side of the square the network runs at, a "
-          "multiple of 32 (another fails the start with the reason); smaller is "
-          "cheaper and misses more far objects; 0: the model's own",
-          0, 1280, DEFAULT_MODEL_INPUT_SIZE, rw));
-  g_object_class_install_property (gobject_class, PROP_MIN_HEIGHT,
-      g_param_spec_uint ("min-height", "Minimum height",
-          "For the HOG detectors: the smallest object searched, in pixels; below "
-          "the model's own size (96 for Dalal-Triggs, 72 for Daimler, 56 for "
-          "vehicles) the frame is upsampled, at a cost; 0: the model's size",
-          0, 1024, DEFAULT_MIN_HEIGHT, rw));
-  g_object_class_install_property (gobject_class, PROP_SCALE_STEP,
-      g_param_spec_double ("scale-step", "Scale step",
-          "For the HOG detectors: window growth between searched sizes "
-          "(vehicles use at least 1.1)", 1.01, 2.0, DEFAULT_SCALE_STEP, rw));
-  g_object_class_install_property (gobject_class, PROP_INTERVAL,
-      g_param_spec_uint ("interval", "Interval",
-          "Run the detector on every N-th frame (the others get no PpdObjectsMeta); "
-          "0: auto, on a thread of its own, as often as it keeps up (see max-interval)",
-          0, 1000, DEFAULT_INTERVAL, rw));
-  g_object_class_install_property (gobject_class, PROP_MAX_INTERVAL,
-      g_param_spec_uint ("max-interval", "Maximum interval",
-          "With interval=0: detect at least every N-th frame, waiting for the "
-          "detector when it is slower", 1, 1000, DEFAULT_MAX_INTERVAL, rw));
-  g_object_class_install_property (gobject_class, PROP_THREADS,
-      g_param_spec_int ("threads", "Threads",
-          "Threads of OpenCV's parallel loops (the DNN's layers), set for the whole process "
-          "when the element starts: -1 OpenCV's own setting left alone (every core); 0 one core "
-          "fewer than the machine has with interval=0, for a detector that keeps up within "
-          "max-interval on them (YOLOX at model-input-size=320), else OpenCV's own; N: N",
-          -1, 256, DEFAULT_THREADS, rw));
-  g_object_class_install_property (gobject_class, PROP_GEOMETRY,
-      g_param_spec_boolean ("geometry", "Geometry",
-          "Search and keep only boxes that a road user standing on the road can "
-          "have (needs the ego-motion meta's homography)", DEFAULT_GEOMETRY, rw));
-
-  g_object_class_install_property (gobject_class, PROP_VEHICLE_MODEL,
-      g_param_spec_string ("vehicle-model", "Vehicle model",
-          "For the HOG detectors: the vehicle model ppd-train-detector wrote "
-          "(default: the one that comes with ppd; \"\": pedestrians only)", NULL, rw));
-
-  g_object_class_install_property (gobject_class, PROP_INPAINTING_VERIFICATION,
-      g_param_spec_boolean ("inpainting-verification", "Inpainting verification",
-          "Keep a pedestrian only if inpainting its box from the surroundings "
-          "gives something unlike it (paper section 5, equation 4; about 1 CPU ms a "
-          "candidate). Default: on for the HOG detectors (74.5 % of false "
-          "pedestrians removed, 3.4 % of true ones lost on rendered drives), "
-          "off for detector=dnn (YOLOX has few false ones and would lose "
-          "8.4 % of true ones); see docs/detection.md",
-          DEFAULT_INPAINTING_VERIFICATION, rw));
-  g_object_class_install_property (gobject_class, PROP_INPAINTING_THRESHOLD,
-      g_param_spec_double ("inpainting-threshold", "Inpainting threshold",
-          "Dissimilarity between a pedestrian box and its inpainting (1 - d of "
-          "equation 4: 0 is the background itself) above which it is kept; "
-          "0 keeps all but perfect copies of the background, 1 none", 0, 1,
-          DEFAULT_INPAINTING_THRESHOLD, rw));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -828,17 +748,5 @@ gst_ppd_detect_class_init (GstPpdDetectClass * klass)
 static void
 gst_ppd_detect_init (GstPpdDetect * self)
 {
-  self->backend = DEFAULT_BACKEND;
-  self->confidence = DEFAULT_CONFIDENCE;
-  self->nms = DEFAULT_NMS;
-  self->zoom = DEFAULT_ZOOM;
-  self->model_input_size = DEFAULT_MODEL_INPUT_SIZE;
-  self->min_height = DEFAULT_MIN_HEIGHT;
-  self->scale_step = DEFAULT_SCALE_STEP;
-  self->interval = DEFAULT_INTERVAL;
-  self->max_interval = DEFAULT_MAX_INTERVAL;
-  self->threads = DEFAULT_THREADS;
-  self->geometry = DEFAULT_GEOMETRY;
-  self->inpainting_verification = DEFAULT_INPAINTING_VERIFICATION;
-  self->inpainting_threshold = DEFAULT_INPAINTING_THRESHOLD;
+  ppd_properties_init (self);
 }

@@ -87,67 +87,52 @@ GST_ELEMENT_REGISTER_DEFINE (ppddiarysink, "ppddiarysink", GST_RANK_NONE,
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
     GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS_ANY);
 
-#define SINK(m) G_STRUCT_OFFSET (GstPpdDiarySink, m)
-/* The properties but drive-id and max-size; described in docs/diary.md. */
-static const PpdMemberProperty properties[] = {
-  PPD_STRING_PROPERTY (PROP_LOCATION, "location", "Location", "SQLite diary file (created when "
+#define SINK(member) PPD_MEMBER (GstPpdDiarySink, member)
+/* The properties but drive-id; described in docs/diary.md. */
+static const PpdProperty properties[] = {
+  ppd_property_string (PROP_LOCATION, "location", "Location", "SQLite diary file (created when "
       "missing) or postgresql:// URI to add the drive to", SINK (location), "diary.db"),
-  PPD_STRING_PROPERTY (PROP_CLIP_FOLDER, "clip-folder", "Clip folder",
+  ppd_property_string (PROP_CLIP_FOLDER, "clip-folder", "Clip folder",
       "Folder to write a WebM clip of every event into (empty: no clips)", SINK (clip_folder), NULL),
-  PPD_STRING_PROPERTY (PROP_VEHICLE, "vehicle", "Vehicle",
+  ppd_property_string (PROP_VEHICLE, "vehicle", "Vehicle",
       "The car, stored on the drive (default: the host name)", SINK (vehicle), NULL),
-  PPD_STRING_PROPERTY (PROP_DRIVER, "driver", "Driver",
+  ppd_property_string (PROP_DRIVER, "driver", "Driver",
       "Who drives, stored on the drive (default: not known)", SINK (driver), NULL),
-  PPD_DOUBLE_PROPERTY (PROP_SAMPLE_INTERVAL, "sample-interval", "Sample interval",
+  ppd_property_double (PROP_SAMPLE_INTERVAL, "sample-interval", "Sample interval",
       "A trajectory sample at least every this many seconds", SINK (sample_interval), 0.01, 60.0, 0.5),
-  PPD_DOUBLE_PROPERTY (PROP_SAMPLE_DISTANCE, "sample-distance", "Sample distance",
+  ppd_property_double (PROP_SAMPLE_DISTANCE, "sample-distance", "Sample distance",
       "A trajectory sample at least every this many metres travelled", SINK (sample_distance),
       0.1, 10000.0, 5.0),
-  PPD_DOUBLE_PROPERTY (PROP_COMMIT_INTERVAL, "commit-interval", "Commit interval",
+  ppd_property_double (PROP_COMMIT_INTERVAL, "commit-interval", "Commit interval",
       "Seconds of running time between trajectory commits", SINK (commit_interval), 0.0, 600.0, 2.0),
-  PPD_DOUBLE_PROPERTY (PROP_PRE_ROLL, "pre-roll", "Pre-roll",
+  ppd_property_double (PROP_PRE_ROLL, "pre-roll", "Pre-roll",
       "Seconds of video before the event's start in its clip", SINK (pre_roll), 0, 60, 5.0),
-  PPD_DOUBLE_PROPERTY (PROP_POST_ROLL, "post-roll", "Post-roll",
+  ppd_property_double (PROP_POST_ROLL, "post-roll", "Post-roll",
       "Seconds of video after the event's end in its clip", SINK (post_roll), 0, 60, 5.0),
-  PPD_DOUBLE_PROPERTY (PROP_DRAIN_TIMEOUT, "drain-timeout", "Drain timeout",
+  ppd_property_double (PROP_DRAIN_TIMEOUT, "drain-timeout", "Drain timeout",
       "Seconds to wait at the end of the stream for the diary to take what is queued",
       SINK (drain_timeout), 0.0, 3600.0, 30.0),
+  ppd_property_uint64 (PROP_MAX_SIZE, "max-size", "Maximum size",
+      "Largest diary file in bytes (0: unlimited)", SINK (max_size), 0, G_MAXINT64, 0),
 };
-
-static void
-gst_ppd_diary_sink_set_property (GObject * object, guint prop_id, const GValue * value,
-    GParamSpec * pspec)
-{
-  GstPpdDiarySink *self = GST_PPD_DIARY_SINK (object);
-  GST_OBJECT_LOCK (self);
-  if (prop_id == PROP_MAX_SIZE)
-    self->max_size = g_value_get_uint64 (value);
-  else if (!ppd_member_property_set (self, properties, G_N_ELEMENTS (properties), prop_id, value))
-    G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-  GST_OBJECT_UNLOCK (self);
-}
 
 static void
 gst_ppd_diary_sink_get_property (GObject * object, guint prop_id, GValue * value,
     GParamSpec * pspec)
 {
   GstPpdDiarySink *self = GST_PPD_DIARY_SINK (object);
-  if (prop_id == PROP_DRIVE_ID) {
-    gint64 id = 0;
-    if (self->state) {
-      std::lock_guard < std::mutex > g (self->state->lock);
-      if (self->state->recorder)
-        id = self->state->recorder->driveId ();
-    }
-    g_value_set_int64 (value, id);
+
+  if (prop_id != PROP_DRIVE_ID) {
+    ppd_properties_get_property (object, prop_id, value, pspec);
     return;
   }
-  GST_OBJECT_LOCK (self);
-  if (prop_id == PROP_MAX_SIZE)
-    g_value_set_uint64 (value, self->max_size);
-  else if (!ppd_member_property_get (self, properties, G_N_ELEMENTS (properties), prop_id, value))
-    G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-  GST_OBJECT_UNLOCK (self);
+  gint64 id = 0;
+  if (self->state) {
+    std::lock_guard < std::mutex > g (self->state->lock);
+    if (self->state->recorder)
+      id = self->state->recorder->driveId ();
+  }
+  g_value_set_int64 (value, id);
 }
 
 
@@ -399,7 +384,7 @@ static void
 gst_ppd_diary_sink_finalize (GObject * object)
 {
   GstPpdDiarySink *self = GST_PPD_DIARY_SINK (object);
-  ppd_member_properties_free (self, properties, G_N_ELEMENTS (properties));
+  ppd_properties_free (self);
   delete self->state;
   G_OBJECT_CLASS (gst_ppd_diary_sink_parent_class)->finalize (object);
 }
@@ -411,17 +396,11 @@ gst_ppd_diary_sink_class_init (GstPpdDiarySinkClass * klass)
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
   GstBaseSinkClass *sink_class = GST_BASE_SINK_CLASS (klass);
-  const GParamFlags rw = (GParamFlags) (G_PARAM_READWRITE |
-      G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
 
-  gobject_class->set_property = gst_ppd_diary_sink_set_property;
+  ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
   gobject_class->get_property = gst_ppd_diary_sink_get_property;
   gobject_class->finalize = gst_ppd_diary_sink_finalize;
 
-  ppd_member_properties_install (gobject_class, properties, G_N_ELEMENTS (properties), rw);
-  g_object_class_install_property (gobject_class, PROP_MAX_SIZE,
-      g_param_spec_uint64 ("max-size", "Maximum size",
-          "Largest diary file in bytes (0: unlimited)", 0, G_MAXINT64, 0, rw));
   g_object_class_install_property (gobject_class, PROP_DRIVE_ID,
       g_param_spec_int64 ("drive-id", "Drive id",
           "Id of the drive being written (0: none yet)", 0, G_MAXINT64, 0,
@@ -463,7 +442,7 @@ gst_ppd_diary_sink_class_init (GstPpdDiarySinkClass * klass)
 static void
 gst_ppd_diary_sink_init (GstPpdDiarySink * self)
 {
-  ppd_member_properties_init (self, properties, G_N_ELEMENTS (properties));
+  ppd_properties_init (self);
   /* A recorder, not a renderer: as fast as upstream goes (like filesink). */
   gst_base_sink_set_sync (GST_BASE_SINK (self), FALSE);
   /* Nothing reads our last frame; holding one would pin a video buffer. */

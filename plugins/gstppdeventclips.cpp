@@ -63,6 +63,7 @@
 #include "gstppdeventclips.h"
 
 #include "ppdcliprecorder.h"
+#include "ppdproperties.h"
 
 #include <ppd/ppdmeta.h>
 
@@ -121,49 +122,34 @@ GST_ELEMENT_REGISTER_DEFINE (ppdeventclips, "ppdeventclips", GST_RANK_NONE,
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
     GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS ("video/x-raw"));
 
-static void
-gst_ppd_event_clips_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
-{
-  GstPpdEventClips *self = GST_PPD_EVENT_CLIPS (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_FOLDER:
-      g_free (self->folder);
-      self->folder = g_value_dup_string (value);
-      break;
-    case PROP_FILE_PREFIX:
-      g_free (self->file_prefix);
-      self->file_prefix = g_value_dup_string (value);
-      break;
-    case PROP_PRE_ROLL:
-      self->pre_roll = g_value_get_double (value);
-      break;
-    case PROP_POST_ROLL:
-      self->post_roll = g_value_get_double (value);
-      break;
-    case PROP_KEYFRAME_INTERVAL:
-      self->keyframe_interval = g_value_get_double (value);
-      break;
-    case PROP_BITRATE:
-      self->bitrate = g_value_get_uint (value);
-      break;
-    case PROP_MAX_WIDTH:
-      self->max_width = g_value_get_uint (value);
-      break;
-    case PROP_RING_DURATION:
-      self->ring_duration = g_value_get_double (value);
-      break;
-    case PROP_RING_MAX_BYTES:
-      self->ring_max_bytes = g_value_get_uint64 (value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
+#define CLIPS(member) PPD_MEMBER (GstPpdEventClips, member)
+static const PpdProperty properties[] = {
+  ppd_property_string (PROP_FOLDER, "folder", "Folder",
+      "Folder the clips are written to, created if missing", CLIPS (folder), DEFAULT_FOLDER),
+  ppd_property_string (PROP_FILE_PREFIX, "file-prefix", "File prefix",
+      "Start of each clip's file name, before \"event-<id>.webm\" (default: "
+      "\"drive-<local start time YYYYmmdd-HHMMSS>-\")", CLIPS (file_prefix), NULL),
+  ppd_property_double (PROP_PRE_ROLL, "pre-roll", "Pre-roll",
+      "Seconds of video before the event's start", CLIPS (pre_roll), 0, 60, DEFAULT_PRE_ROLL),
+  ppd_property_double (PROP_POST_ROLL, "post-roll", "Post-roll",
+      "Seconds of video after the event's end", CLIPS (post_roll), 0, 60, DEFAULT_POST_ROLL),
+  ppd_property_double (PROP_KEYFRAME_INTERVAL, "keyframe-interval", "Keyframe interval",
+      "Seconds between forced keyframes; a clip may start up to this much "
+      "before its pre-roll", CLIPS (keyframe_interval), 0.1, 10, DEFAULT_KEYFRAME_INTERVAL),
+  ppd_property_uint (PROP_BITRATE, "bitrate", "Bitrate",
+      "VP8 target bitrate, kbit/s", CLIPS (bitrate), 16, 100000, DEFAULT_BITRATE),
+  ppd_property_uint (PROP_MAX_WIDTH, "max-width", "Maximum width",
+      "Wider frames are scaled down to this width, aspect kept (0: never)",
+      CLIPS (max_width), 0, 8192, DEFAULT_MAX_WIDTH),
+  ppd_property_double (PROP_RING_DURATION, "ring-duration", "Ring duration",
+      "Seconds of encoded video kept in memory to look back from an event "
+      "(at least pre-roll + keyframe-interval): must cover the pre-roll plus "
+      "how long after its start an event is reported",
+      CLIPS (ring_duration), 1, 3600, DEFAULT_RING_DURATION),
+  ppd_property_uint64 (PROP_RING_MAX_BYTES, "ring-max-bytes", "Ring maximum bytes",
+      "Bound of the encoded bytes kept in memory, whatever ring-duration says",
+      CLIPS (ring_max_bytes), 1024 * 1024, G_MAXUINT64, DEFAULT_RING_MAX_BYTES),
+};
 
 static GstStructure *
 stats_structure (GstPpdEventClips * self)
@@ -188,45 +174,12 @@ gst_ppd_event_clips_get_property (GObject * object, guint prop_id, GValue * valu
 {
   GstPpdEventClips *self = GST_PPD_EVENT_CLIPS (object);
 
-  if (prop_id == PROP_STATS) {
-    /* The recorder has its own lock; it only changes with the state. */
-    g_value_take_boxed (value, stats_structure (self));
+  if (prop_id != PROP_STATS) {
+    ppd_properties_get_property (object, prop_id, value, pspec);
     return;
   }
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_FOLDER:
-      g_value_set_string (value, self->folder);
-      break;
-    case PROP_FILE_PREFIX:
-      g_value_set_string (value, self->file_prefix);
-      break;
-    case PROP_PRE_ROLL:
-      g_value_set_double (value, self->pre_roll);
-      break;
-    case PROP_POST_ROLL:
-      g_value_set_double (value, self->post_roll);
-      break;
-    case PROP_KEYFRAME_INTERVAL:
-      g_value_set_double (value, self->keyframe_interval);
-      break;
-    case PROP_BITRATE:
-      g_value_set_uint (value, self->bitrate);
-      break;
-    case PROP_MAX_WIDTH:
-      g_value_set_uint (value, self->max_width);
-      break;
-    case PROP_RING_DURATION:
-      g_value_set_double (value, self->ring_duration);
-      break;
-    case PROP_RING_MAX_BYTES:
-      g_value_set_uint64 (value, self->ring_max_bytes);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
+  /* The recorder has its own lock; it only changes with the state. */
+  g_value_take_boxed (value, stats_structure (self));
 }
 
 /* Called by the recorder, from the streaming thread or the one changing state. */
@@ -367,8 +320,7 @@ static void
 gst_ppd_event_clips_finalize (GObject * object)
 {
   GstPpdEventClips *self = GST_PPD_EVENT_CLIPS (object);
-  g_free (self->folder);
-  g_free (self->file_prefix);
+  ppd_properties_free (self);
   G_OBJECT_CLASS (gst_ppd_event_clips_parent_class)->finalize (object);
 }
 
@@ -377,47 +329,10 @@ gst_ppd_event_clips_class_init (GstPpdEventClipsClass * klass)
 {
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
-  const GParamFlags rw = (GParamFlags) (G_PARAM_READWRITE |
-      G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
 
-  gobject_class->set_property = gst_ppd_event_clips_set_property;
+  ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
   gobject_class->get_property = gst_ppd_event_clips_get_property;
   gobject_class->finalize = gst_ppd_event_clips_finalize;
-
-  g_object_class_install_property (gobject_class, PROP_FOLDER,
-      g_param_spec_string ("folder", "Folder",
-          "Folder the clips are written to, created if missing", DEFAULT_FOLDER, rw));
-  g_object_class_install_property (gobject_class, PROP_FILE_PREFIX,
-      g_param_spec_string ("file-prefix", "File prefix",
-          "Start of each clip's file name, before \"event-<id>.webm\" (default: "
-          "\"drive-<local start time YYYYmmdd-HHMMSS>-\")", NULL, rw));
-  g_object_class_install_property (gobject_class, PROP_PRE_ROLL,
-      g_param_spec_double ("pre-roll", "Pre-roll",
-          "Seconds of video before the event's start", 0, 60, DEFAULT_PRE_ROLL, rw));
-  g_object_class_install_property (gobject_class, PROP_POST_ROLL,
-      g_param_spec_double ("post-roll", "Post-roll",
-          "Seconds of video after the event's end", 0, 60, DEFAULT_POST_ROLL, rw));
-  g_object_class_install_property (gobject_class, PROP_KEYFRAME_INTERVAL,
-      g_param_spec_double ("keyframe-interval", "Keyframe interval",
-          "Seconds between forced keyframes; a clip may start up to this much "
-          "before its pre-roll", 0.1, 10, DEFAULT_KEYFRAME_INTERVAL, rw));
-  g_object_class_install_property (gobject_class, PROP_BITRATE,
-      g_param_spec_uint ("bitrate", "Bitrate",
-          "VP8 target bitrate, kbit/s", 16, 100000, DEFAULT_BITRATE, rw));
-  g_object_class_install_property (gobject_class, PROP_MAX_WIDTH,
-      g_param_spec_uint ("max-width", "Maximum width",
-          "Wider frames are scaled down to this width, aspect kept (0: never)",
-          0, 8192, DEFAULT_MAX_WIDTH, rw));
-  g_object_class_install_property (gobject_class, PROP_RING_DURATION,
-      g_param_spec_double ("ring-duration", "Ring duration",
-          "Seconds of encoded video kept in memory to look back from an event "
-          "(at least pre-roll + keyframe-interval): must cover the pre-roll plus "
-          "how long after its start an event is reported", 1, 3600,
-          DEFAULT_RING_DURATION, rw));
-  g_object_class_install_property (gobject_class, PROP_RING_MAX_BYTES,
-      g_param_spec_uint64 ("ring-max-bytes", "Ring maximum bytes",
-          "Bound of the encoded bytes kept in memory, whatever ring-duration says",
-          1024 * 1024, G_MAXUINT64, DEFAULT_RING_MAX_BYTES, rw));
   g_object_class_install_property (gobject_class, PROP_STATS,
       g_param_spec_boxed ("stats", "Statistics",
           "ring-frames, ring-bytes, ring-span (ns), frames-encoded, clips-written, "
@@ -438,14 +353,7 @@ gst_ppd_event_clips_class_init (GstPpdEventClipsClass * klass)
 static void
 gst_ppd_event_clips_init (GstPpdEventClips * self)
 {
-  self->folder = g_strdup (DEFAULT_FOLDER);
-  self->pre_roll = DEFAULT_PRE_ROLL;
-  self->post_roll = DEFAULT_POST_ROLL;
-  self->keyframe_interval = DEFAULT_KEYFRAME_INTERVAL;
-  self->bitrate = DEFAULT_BITRATE;
-  self->max_width = DEFAULT_MAX_WIDTH;
-  self->ring_duration = DEFAULT_RING_DURATION;
-  self->ring_max_bytes = DEFAULT_RING_MAX_BYTES;
+  ppd_properties_init (self);
 
   GstPadTemplate *templ = gst_static_pad_template_get (&sink_template);
   self->sinkpad = gst_ghost_pad_new_no_target_from_template ("sink", templ);

@@ -58,6 +58,7 @@
 #include "ppdbundled.h"
 #include "ppdclock.h"
 #include "ppdlibmeta.h"
+#include "ppdproperties.h"
 
 #include "ppd/events/recogniser.hpp"
 
@@ -113,61 +114,6 @@ static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
     GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS_ANY);
 static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
     GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS_ANY);
-
-static void
-gst_ppd_events_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
-{
-  GstPpdEvents *self = GST_PPD_EVENTS (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_MODEL:
-      g_free (self->model);
-      self->model = g_value_dup_string (value);
-      break;
-    case PROP_THRESHOLD:
-      self->threshold = g_value_get_double (value);
-      break;
-    case PROP_LOOKBACK:
-      self->lookback = g_value_get_double (value);
-      break;
-    case PROP_PROBABILISTIC:
-      self->probabilistic = g_value_get_boolean (value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
-static void
-gst_ppd_events_get_property (GObject * object, guint prop_id, GValue * value,
-    GParamSpec * pspec)
-{
-  GstPpdEvents *self = GST_PPD_EVENTS (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_MODEL:
-      g_value_set_string (value, self->model);
-      break;
-    case PROP_THRESHOLD:
-      g_value_set_double (value, self->threshold);
-      break;
-    case PROP_LOOKBACK:
-      g_value_set_double (value, self->lookback);
-      break;
-    case PROP_PROBABILISTIC:
-      g_value_set_boolean (value, self->probabilistic);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
 
 static gboolean
 gst_ppd_events_start (GstBaseTransform * trans)
@@ -326,10 +272,26 @@ static void
 gst_ppd_events_finalize (GObject * object)
 {
   GstPpdEvents *self = GST_PPD_EVENTS (object);
-  g_free (self->model);
+  ppd_properties_free (self);
   delete self->state;
   G_OBJECT_CLASS (gst_ppd_events_parent_class)->finalize (object);
 }
+
+#define EVENTS(member) PPD_MEMBER (GstPpdEvents, member)
+static const PpdProperty properties[] = {
+  ppd_property_string (PROP_MODEL, "model", "Model",
+      "Events model written by ppd-train (default: the one that comes with ppd, "
+      "trained from the simulator's scenario library)", EVENTS (model), NULL),
+  ppd_property_double (PROP_THRESHOLD, "threshold", "Threshold",
+      "P(event | video) from which an event is reported, for every event "
+      "(-1: each event's own threshold in the model)", EVENTS (threshold), -1, 1, DEFAULT_THRESHOLD),
+  ppd_property_double (PROP_LOOKBACK, "look-back", "Look-back",
+      "Seconds of sub-events and ego motion kept (bounds memory; -1: the model's)",
+      EVENTS (lookback), -1, 3600, DEFAULT_LOOKBACK),
+  ppd_property_boolean (PROP_PROBABILISTIC, "probabilistic", "Probabilistic",
+      "Probabilistic trees (paper 7.3) with the threshold; FALSE: the "
+      "deterministic trees (7.2)", EVENTS (probabilistic), DEFAULT_PROBABILISTIC),
+};
 
 static void
 gst_ppd_events_class_init (GstPpdEventsClass * klass)
@@ -337,29 +299,9 @@ gst_ppd_events_class_init (GstPpdEventsClass * klass)
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
   GstBaseTransformClass *trans_class = GST_BASE_TRANSFORM_CLASS (klass);
-  const GParamFlags rw = (GParamFlags) (G_PARAM_READWRITE |
-      G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
 
-  gobject_class->set_property = gst_ppd_events_set_property;
-  gobject_class->get_property = gst_ppd_events_get_property;
+  ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
   gobject_class->finalize = gst_ppd_events_finalize;
-
-  g_object_class_install_property (gobject_class, PROP_MODEL,
-      g_param_spec_string ("model", "Model",
-          "Events model written by ppd-train (default: the one that comes with ppd, "
-          "trained from the simulator's scenario library)", NULL, rw));
-  g_object_class_install_property (gobject_class, PROP_THRESHOLD,
-      g_param_spec_double ("threshold", "Threshold",
-          "P(event | video) from which an event is reported, for every event "
-          "(-1: each event's own threshold in the model)", -1, 1, DEFAULT_THRESHOLD, rw));
-  g_object_class_install_property (gobject_class, PROP_LOOKBACK,
-      g_param_spec_double ("look-back", "Look-back",
-          "Seconds of sub-events and ego motion kept (bounds memory; -1: the model's)",
-          -1, 3600, DEFAULT_LOOKBACK, rw));
-  g_object_class_install_property (gobject_class, PROP_PROBABILISTIC,
-      g_param_spec_boolean ("probabilistic", "Probabilistic",
-          "Probabilistic trees (paper 7.3) with the threshold; FALSE: the "
-          "deterministic trees (7.2)", DEFAULT_PROBABILISTIC, rw));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -379,8 +321,6 @@ gst_ppd_events_class_init (GstPpdEventsClass * klass)
 static void
 gst_ppd_events_init (GstPpdEvents * self)
 {
-  self->threshold = DEFAULT_THRESHOLD;
-  self->lookback = DEFAULT_LOOKBACK;
-  self->probabilistic = DEFAULT_PROBABILISTIC;
+  ppd_properties_init (self);
   gst_base_transform_set_in_place (GST_BASE_TRANSFORM (self), TRUE);
 }

@@ -15,6 +15,7 @@
  * ]| writes the ego motion of 10 s of a simulated drive to metas.jsonl.
  */
 #include "gstppdmetadump.h"
+#include "ppdproperties.h"
 
 #include <ppd/ppdmeta.h>
 
@@ -44,46 +45,28 @@ static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
 static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
     GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS_ANY);
 
+/* location, documented in the class init. */
+#define DUMP(member) PPD_MEMBER (GstPpdMetaDump, member)
+static const PpdProperty properties[] = {
+  ppd_property_string (PROP_LOCATION, "location", "Location",
+      "File to write one JSON record per buffer to (default: standard output)",
+      DUMP (location), NULL),
+};
+
 static void
 gst_ppd_meta_dump_set_property (GObject * object, guint prop_id,
     const GValue * value, GParamSpec * pspec)
 {
   GstPpdMetaDump *self = GST_PPD_META_DUMP (object);
 
-  switch (prop_id) {
-    case PROP_LOCATION:
-      GST_OBJECT_LOCK (self);
-      if (self->file) {
-        GST_OBJECT_UNLOCK (self);
-        g_warning ("ppdmetadump: location cannot change while running");
-        return;
-      }
-      g_free (self->location);
-      self->location = g_value_dup_string (value);
-      GST_OBJECT_UNLOCK (self);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-}
-
-static void
-gst_ppd_meta_dump_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec)
-{
-  GstPpdMetaDump *self = GST_PPD_META_DUMP (object);
-
-  switch (prop_id) {
-    case PROP_LOCATION:
-      GST_OBJECT_LOCK (self);
-      g_value_set_string (value, self->location);
-      GST_OBJECT_UNLOCK (self);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
+  /* The file is opened at start with the location of then. */
+  GST_OBJECT_LOCK (self);
+  const gboolean running = self->file != NULL;
+  if (!running && !ppd_properties_store (object, prop_id, value, pspec))
+    G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+  GST_OBJECT_UNLOCK (self);
+  if (running)
+    g_warning ("ppdmetadump: location cannot change while running");
 }
 
 static gboolean
@@ -156,7 +139,7 @@ gst_ppd_meta_dump_finalize (GObject * object)
 {
   GstPpdMetaDump *self = GST_PPD_META_DUMP (object);
 
-  g_free (self->location);
+  ppd_properties_free (self);
   G_OBJECT_CLASS (gst_ppd_meta_dump_parent_class)->finalize (object);
 }
 
@@ -167,22 +150,15 @@ gst_ppd_meta_dump_class_init (GstPpdMetaDumpClass * klass)
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
   GstBaseTransformClass *trans_class = GST_BASE_TRANSFORM_CLASS (klass);
 
-  gobject_class->set_property = gst_ppd_meta_dump_set_property;
-  gobject_class->get_property = gst_ppd_meta_dump_get_property;
-  gobject_class->finalize = gst_ppd_meta_dump_finalize;
-
   /**
    * GstPpdMetaDump:location:
    *
    * File to write the JSON lines to; standard output when unset or empty.
    * The file is created anew (truncated) when the element starts.
    */
-  g_object_class_install_property (gobject_class, PROP_LOCATION,
-      g_param_spec_string ("location", "Location",
-          "File to write one JSON record per buffer to (default: standard "
-          "output)", NULL,
-          (GParamFlags) (G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-              GST_PARAM_MUTABLE_READY)));
+  ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
+  gobject_class->set_property = gst_ppd_meta_dump_set_property;
+  gobject_class->finalize = gst_ppd_meta_dump_finalize;
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -203,5 +179,6 @@ gst_ppd_meta_dump_class_init (GstPpdMetaDumpClass * klass)
 static void
 gst_ppd_meta_dump_init (GstPpdMetaDump * self)
 {
+  ppd_properties_init (self);
   gst_base_transform_set_passthrough (GST_BASE_TRANSFORM (self), TRUE);
 }

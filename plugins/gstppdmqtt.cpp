@@ -34,6 +34,7 @@
  * ]| records the diary and sends each event to broker.lan as `ppd/van-7/events`.
  */
 #include "gstppdmqtt.h"
+#include "ppdproperties.h"
 #include "ppdvehicle.h"
 
 #include "ppd/fleet/mqtt_publisher.hpp"
@@ -95,68 +96,6 @@ static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
     GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS_ANY);
 static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
     GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS_ANY);
-
-static gchar **
-string_field (GstPpdMqtt * self, guint prop_id)
-{
-  switch (prop_id) {
-    case PROP_HOST: return &self->host;
-    case PROP_VEHICLE: return &self->vehicle;
-    case PROP_TOPIC_PREFIX: return &self->topic_prefix;
-    case PROP_USERNAME: return &self->username;
-    case PROP_PASSWORD: return &self->password;
-    case PROP_TLS_CA_FILE: return &self->tls_ca_file;
-    case PROP_TLS_CERT_FILE: return &self->tls_cert_file;
-    case PROP_TLS_KEY_FILE: return &self->tls_key_file;
-    case PROP_SPOOL_LOCATION: return &self->spool_location;
-    default: return NULL;
-  }
-}
-
-static guint *
-uint_field (GstPpdMqtt * self, guint prop_id)
-{
-  switch (prop_id) {
-    case PROP_PORT: return &self->port;
-    case PROP_QOS: return &self->qos;
-    case PROP_KEEPALIVE: return &self->keepalive;
-    case PROP_MAX_QUEUE: return &self->max_queue;
-    case PROP_FLUSH_TIMEOUT: return &self->flush_timeout;
-    default: return NULL;
-  }
-}
-
-static void
-gst_ppd_mqtt_set_property (GObject * object, guint prop_id, const GValue * value, GParamSpec * pspec)
-{
-  GstPpdMqtt *self = GST_PPD_MQTT (object);
-
-  GST_OBJECT_LOCK (self);
-  if (gchar ** s = string_field (self, prop_id)) {
-    g_free (*s);
-    *s = g_value_dup_string (value);
-  } else if (guint * u = uint_field (self, prop_id)) {
-    *u = g_value_get_uint (value);
-  } else {
-    G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
-static void
-gst_ppd_mqtt_get_property (GObject * object, guint prop_id, GValue * value, GParamSpec * pspec)
-{
-  GstPpdMqtt *self = GST_PPD_MQTT (object);
-
-  GST_OBJECT_LOCK (self);
-  if (gchar ** s = string_field (self, prop_id))
-    g_value_set_string (value, *s);
-  else if (guint * u = uint_field (self, prop_id))
-    g_value_set_uint (value, *u);
-  else
-    G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-  GST_OBJECT_UNLOCK (self);
-}
 
 static std::string
 str (const gchar * s)
@@ -389,26 +328,56 @@ static void
 gst_ppd_mqtt_finalize (GObject * object)
 {
   GstPpdMqtt *self = GST_PPD_MQTT (object);
-  for (guint id = PROP_HOST; id <= PROP_FLUSH_TIMEOUT; id++)
-    if (gchar ** s = string_field (self, id))
-      g_free (*s);
+  ppd_properties_free (self);
   G_OBJECT_CLASS (gst_ppd_mqtt_parent_class)->finalize (object);
 }
 
-static void
-install_string (GObjectClass * klass, guint id, const char *name, const char *blurb, const char *def)
-{
-  g_object_class_install_property (klass, id, g_param_spec_string (name, name, blurb, def,
-          (GParamFlags) (G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY)));
-}
-
-static void
-install_uint (GObjectClass * klass, guint id, const char *name, const char *blurb, guint min, guint max,
-    guint def)
-{
-  g_object_class_install_property (klass, id, g_param_spec_uint (name, name, blurb, min, max, def,
-          (GParamFlags) (G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY)));
-}
+#define MQTT(member) PPD_MEMBER (GstPpdMqtt, member)
+/* Their nicks are their names. */
+static const PpdProperty properties[] = {
+  ppd_property_string (PROP_HOST, "host", "host",
+      "The MQTT broker's host name or address",
+      MQTT (host), DEFAULT_HOST),
+  ppd_property_uint (PROP_PORT, "port", "port",
+      "The broker's port (8883 is the usual one for TLS)",
+      MQTT (port), 1, 65535, DEFAULT_PORT),
+  ppd_property_string (PROP_VEHICLE, "vehicle", "vehicle",
+      "This car's name in the topics (default: the host name); no '/', '+' or '#'",
+      MQTT (vehicle), NULL),
+  ppd_property_string (PROP_TOPIC_PREFIX, "topic-prefix", "topic-prefix",
+      "The topics' first levels",
+      MQTT (topic_prefix), DEFAULT_TOPIC_PREFIX),
+  ppd_property_string (PROP_USERNAME, "username", "username",
+      "User name for the broker (none by default)",
+      MQTT (username), NULL),
+  ppd_property_string (PROP_PASSWORD, "password", "password",
+      "Password for the broker",
+      MQTT (password), NULL),
+  ppd_property_string (PROP_TLS_CA_FILE, "tls-ca-file", "tls-ca-file",
+      "CA certificates (PEM) to verify the broker with; set, the connection is TLS",
+      MQTT (tls_ca_file), NULL),
+  ppd_property_string (PROP_TLS_CERT_FILE, "tls-cert-file", "tls-cert-file",
+      "This client's certificate (PEM)",
+      MQTT (tls_cert_file), NULL),
+  ppd_property_string (PROP_TLS_KEY_FILE, "tls-key-file", "tls-key-file",
+      "This client's private key (PEM)",
+      MQTT (tls_key_file), NULL),
+  ppd_property_string (PROP_SPOOL_LOCATION, "spool-location", "spool-location",
+      "File that keeps the messages not yet acknowledged across runs (default: memory only)",
+      MQTT (spool_location), NULL),
+  ppd_property_uint (PROP_QOS, "qos", "qos",
+      "MQTT quality of service of the messages",
+      MQTT (qos), 0, 2, DEFAULT_QOS),
+  ppd_property_uint (PROP_KEEPALIVE, "keepalive", "keepalive",
+      "Seconds between keep-alive pings",
+      MQTT (keepalive), 5, 3600, DEFAULT_KEEPALIVE),
+  ppd_property_uint (PROP_MAX_QUEUE, "max-queue", "max-queue",
+      "Most messages waiting for the broker; past it the oldest is dropped",
+      MQTT (max_queue), 1, G_MAXINT, DEFAULT_MAX_QUEUE),
+  ppd_property_uint (PROP_FLUSH_TIMEOUT, "flush-timeout", "flush-timeout",
+      "Milliseconds the element waits at stop for the broker to take what is queued",
+      MQTT (flush_timeout), 0, 600000, DEFAULT_FLUSH_TIMEOUT),
+};
 
 static void
 gst_ppd_mqtt_class_init (GstPpdMqttClass * klass)
@@ -417,33 +386,8 @@ gst_ppd_mqtt_class_init (GstPpdMqttClass * klass)
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
   GstBaseTransformClass *trans_class = GST_BASE_TRANSFORM_CLASS (klass);
 
-  gobject_class->set_property = gst_ppd_mqtt_set_property;
-  gobject_class->get_property = gst_ppd_mqtt_get_property;
+  ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
   gobject_class->finalize = gst_ppd_mqtt_finalize;
-
-  install_string (gobject_class, PROP_HOST, "host", "The MQTT broker's host name or address", DEFAULT_HOST);
-  install_uint (gobject_class, PROP_PORT, "port", "The broker's port (8883 is the usual one for TLS)", 1, 65535,
-      DEFAULT_PORT);
-  install_string (gobject_class, PROP_VEHICLE, "vehicle",
-      "This car's name in the topics (default: the host name); no '/', '+' or '#'", NULL);
-  install_string (gobject_class, PROP_TOPIC_PREFIX, "topic-prefix", "The topics' first levels",
-      DEFAULT_TOPIC_PREFIX);
-  install_string (gobject_class, PROP_USERNAME, "username", "User name for the broker (none by default)", NULL);
-  install_string (gobject_class, PROP_PASSWORD, "password", "Password for the broker", NULL);
-  install_string (gobject_class, PROP_TLS_CA_FILE, "tls-ca-file",
-      "CA certificates (PEM) to verify the broker with; set, the connection is TLS", NULL);
-  install_string (gobject_class, PROP_TLS_CERT_FILE, "tls-cert-file", "This client's certificate (PEM)", NULL);
-  install_string (gobject_class, PROP_TLS_KEY_FILE, "tls-key-file", "This client's private key (PEM)", NULL);
-  install_string (gobject_class, PROP_SPOOL_LOCATION, "spool-location",
-      "File that keeps the messages not yet acknowledged across runs (default: memory only)", NULL);
-  install_uint (gobject_class, PROP_QOS, "qos", "MQTT quality of service of the messages", 0, 2, DEFAULT_QOS);
-  install_uint (gobject_class, PROP_KEEPALIVE, "keepalive", "Seconds between keep-alive pings", 5, 3600,
-      DEFAULT_KEEPALIVE);
-  install_uint (gobject_class, PROP_MAX_QUEUE, "max-queue",
-      "Most messages waiting for the broker; past it the oldest is dropped", 1, G_MAXINT, DEFAULT_MAX_QUEUE);
-  install_uint (gobject_class, PROP_FLUSH_TIMEOUT, "flush-timeout",
-      "Milliseconds the element waits at stop for the broker to take what is queued", 0, 600000,
-      DEFAULT_FLUSH_TIMEOUT);
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -463,12 +407,6 @@ gst_ppd_mqtt_class_init (GstPpdMqttClass * klass)
 static void
 gst_ppd_mqtt_init (GstPpdMqtt * self)
 {
-  self->host = g_strdup (DEFAULT_HOST);
-  self->topic_prefix = g_strdup (DEFAULT_TOPIC_PREFIX);
-  self->port = DEFAULT_PORT;
-  self->qos = DEFAULT_QOS;
-  self->keepalive = DEFAULT_KEEPALIVE;
-  self->max_queue = DEFAULT_MAX_QUEUE;
-  self->flush_timeout = DEFAULT_FLUSH_TIMEOUT;
+  ppd_properties_init (self);
   gst_base_transform_set_passthrough (GST_BASE_TRANSFORM (self), TRUE);
 }

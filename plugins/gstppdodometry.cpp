@@ -63,6 +63,7 @@
 #include "ppdcaps.h"
 #include "ppdclock.h"
 #include "ppdframe.h"
+#include "ppdproperties.h"
 
 #include "ppd/camera.hpp"
 #include "ppd/odometry/ego_motion.hpp"
@@ -215,83 +216,61 @@ static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
 static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
     GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS (ODO_CAPS));
 
-static void
-gst_ppd_odometry_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
-{
-  GstPpdOdometry *self = GST_PPD_ODOMETRY (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_CALIBRATION:
-      g_free (self->calibration);
-      self->calibration = g_value_dup_string (value);
-      break;
-    case PROP_GROUND_CALIBRATION:
-      g_free (self->ground_calibration);
-      self->ground_calibration = g_value_dup_string (value);
-      break;
-    case PROP_FX: self->fx = g_value_get_double (value); break;
-    case PROP_FY: self->fy = g_value_get_double (value); break;
-    case PROP_CX: self->cx = g_value_get_double (value); break;
-    case PROP_CY: self->cy = g_value_get_double (value); break;
-    case PROP_HFOV: self->hfov = g_value_get_double (value); break;
-    case PROP_CAMERA_HEIGHT:
-      self->height = g_value_get_double (value);
-      self->height_set = TRUE;
-      break;
-    case PROP_CAMERA_PITCH:
-      self->pitch_deg = g_value_get_double (value);
-      self->pitch_set = TRUE;
-      break;
-    case PROP_RANSAC_THRESHOLD: self->ransac_threshold = g_value_get_double (value); break;
-    case PROP_FAST_THRESHOLD: self->fast_threshold = g_value_get_int (value); break;
-    case PROP_RELATIVE_POSE:
-      self->relative_pose = (PpdOdometryRelativePose) g_value_get_enum (value);
-      break;
-    case PROP_REJECTION:
-      self->rejection = (PpdOdometryRejection) g_value_get_enum (value);
-      break;
-    case PROP_MAX_GAP: self->max_gap = g_value_get_double (value); break;
-    case PROP_DETECT_CUTS: self->detect_cuts = g_value_get_boolean (value); break;
-    case PROP_SELF_CALIBRATE: self->self_calibrate = g_value_get_boolean (value); break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
-static void
-gst_ppd_odometry_get_property (GObject * object, guint prop_id, GValue * value,
-    GParamSpec * pspec)
-{
-  GstPpdOdometry *self = GST_PPD_ODOMETRY (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_CALIBRATION: g_value_set_string (value, self->calibration); break;
-    case PROP_GROUND_CALIBRATION: g_value_set_string (value, self->ground_calibration); break;
-    case PROP_FX: g_value_set_double (value, self->fx); break;
-    case PROP_FY: g_value_set_double (value, self->fy); break;
-    case PROP_CX: g_value_set_double (value, self->cx); break;
-    case PROP_CY: g_value_set_double (value, self->cy); break;
-    case PROP_HFOV: g_value_set_double (value, self->hfov); break;
-    case PROP_CAMERA_HEIGHT: g_value_set_double (value, self->height); break;
-    case PROP_CAMERA_PITCH: g_value_set_double (value, self->pitch_deg); break;
-    case PROP_RANSAC_THRESHOLD: g_value_set_double (value, self->ransac_threshold); break;
-    case PROP_FAST_THRESHOLD: g_value_set_int (value, self->fast_threshold); break;
-    case PROP_RELATIVE_POSE: g_value_set_enum (value, self->relative_pose); break;
-    case PROP_REJECTION: g_value_set_enum (value, self->rejection); break;
-    case PROP_MAX_GAP: g_value_set_double (value, self->max_gap); break;
-    case PROP_DETECT_CUTS: g_value_set_boolean (value, self->detect_cuts); break;
-    case PROP_SELF_CALIBRATE: g_value_set_boolean (value, self->self_calibrate); break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
+#define ODO(member) PPD_MEMBER (GstPpdOdometry, member)
+static const PpdProperty properties[] = {
+  ppd_property_string (PROP_CALIBRATION, "calibration", "Calibration",
+      "Camera calibration: a KITTI calib.txt (its P0), or an OpenCV YAML/XML "
+      "file with camera_matrix (and image_width, image_height); overrides "
+      "fx, fy, cx, cy", ODO (calibration), NULL),
+  ppd_property_string (PROP_GROUND_CALIBRATION, "ground-calibration", "Ground calibration",
+      "The image-to-road homography measured with ppd-calibrate-ground (a "
+      "YAML file; scaled to the video's size); replaces the one from the "
+      "camera height and pitch in the meta", ODO (ground_calibration), NULL),
+  ppd_property_double (PROP_FX, "fx", "fx", "Focal length in pixels (0: from hfov)",
+      ODO (fx), 0, 100000, 0),
+  ppd_property_double (PROP_FY, "fy", "fy", "Vertical focal length in pixels (0: from hfov)",
+      ODO (fy), 0, 100000, 0),
+  ppd_property_double (PROP_CX, "cx", "cx", "Principal point column (0: the centre)",
+      ODO (cx), 0, 100000, 0),
+  ppd_property_double (PROP_CY, "cy", "cy", "Principal point row (0: the centre)",
+      ODO (cy), 0, 100000, 0),
+  ppd_property_double (PROP_HFOV, "hfov", "Horizontal field of view",
+      "Degrees, used when no focal length is given", ODO (hfov), 10, 170, DEFAULT_HFOV),
+  ppd_property_double (PROP_CAMERA_HEIGHT, "camera-height", "Camera height",
+      "Metres above the road; sets the scale of every distance (not set: "
+      "learnt from the lane width when self-calibrate is on)", ODO (height), 0.2, 10,
+      DEFAULT_HEIGHT).marking (ODO (height_set)),
+  ppd_property_double (PROP_CAMERA_PITCH, "camera-pitch", "Camera pitch",
+      "Degrees, positive looking down at the road", ODO (pitch_deg), -30, 30,
+      DEFAULT_PITCH).marking (ODO (pitch_set)),
+  ppd_property_double (PROP_RANSAC_THRESHOLD, "ransac-threshold", "RANSAC threshold",
+      "Sampson distance of an inlier, pixels (planar and 5-point models)",
+      ODO (ransac_threshold), 0.1, 20, DEFAULT_RANSAC_THRESHOLD),
+  ppd_property_int (PROP_FAST_THRESHOLD, "fast-threshold", "FAST threshold",
+      "Corner detector contrast threshold", ODO (fast_threshold), 1, 255,
+      DEFAULT_FAST_THRESHOLD),
+  ppd_property_enum (PROP_RELATIVE_POSE, "relative-pose", "Relative pose",
+      "How the frame-to-frame rotation and direction are taken from the inliers",
+      ODO (relative_pose), ppd_odometry_relative_pose_get_type, DEFAULT_RELATIVE_POSE),
+  ppd_property_enum (PROP_REJECTION, "outlier-rejection", "Outlier rejection",
+      "How matches that do not fit the car's motion are rejected", ODO (rejection),
+      ppd_odometry_rejection_get_type, DEFAULT_REJECTION),
+  ppd_property_double (PROP_MAX_GAP, "max-gap", "Maximum gap",
+      "Seconds between two frames above which they are not compared (a gap "
+      "in the video): the motion is measured again from the next frame on",
+      ODO (max_gap), 0.01, 3600, DEFAULT_MAX_GAP).with_flags (PPD_PROPERTY_PLAYING),
+  ppd_property_boolean (PROP_DETECT_CUTS, "detect-cuts", "Detect scene cuts",
+      "Find the cuts of an edited video (the picture jumps to another shot) "
+      "and treat each as a gap: measure again after it and send a ppd-gap "
+      "(reason \"scene cut\") downstream", ODO (detect_cuts),
+      DEFAULT_DETECT_CUTS).with_flags (PPD_PROPERTY_PLAYING),
+  ppd_property_boolean (PROP_SELF_CALIBRATE, "self-calibrate", "Self-calibrate",
+      "Learn from the video what is not given of the camera: the focal "
+      "length when there is no calibration (from turns), the height when "
+      "camera-height is not set (from the lane width), the pitch (from the "
+      "lane lines); posts ppd-camera messages", ODO (self_calibrate),
+      DEFAULT_SELF_CALIBRATE).with_flags (PPD_PROPERTY_READWRITE),
+};
 
 static gboolean
 gst_ppd_odometry_set_info (GstVideoFilter * filter, GstCaps * incaps,
@@ -651,8 +630,7 @@ static void
 gst_ppd_odometry_finalize (GObject * object)
 {
   GstPpdOdometry *self = GST_PPD_ODOMETRY (object);
-  g_free (self->calibration);
-  g_free (self->ground_calibration);
+  ppd_properties_free (self);
   delete self->state;
   G_OBJECT_CLASS (gst_ppd_odometry_parent_class)->finalize (object);
 }
@@ -664,82 +642,9 @@ gst_ppd_odometry_class_init (GstPpdOdometryClass * klass)
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
   GstBaseTransformClass *trans_class = GST_BASE_TRANSFORM_CLASS (klass);
   GstVideoFilterClass *filter_class = GST_VIDEO_FILTER_CLASS (klass);
-  const GParamFlags rw = (GParamFlags) (G_PARAM_READWRITE |
-      G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
 
-  gobject_class->set_property = gst_ppd_odometry_set_property;
-  gobject_class->get_property = gst_ppd_odometry_get_property;
+  ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
   gobject_class->finalize = gst_ppd_odometry_finalize;
-
-  g_object_class_install_property (gobject_class, PROP_CALIBRATION,
-      g_param_spec_string ("calibration", "Calibration",
-          "Camera calibration: a KITTI calib.txt (its P0), or an OpenCV YAML/XML "
-          "file with camera_matrix (and image_width, image_height); overrides "
-          "fx, fy, cx, cy",
-          NULL, rw));
-  g_object_class_install_property (gobject_class, PROP_GROUND_CALIBRATION,
-      g_param_spec_string ("ground-calibration", "Ground calibration",
-          "The image-to-road homography measured with ppd-calibrate-ground (a "
-          "YAML file; scaled to the video's size); replaces the one from the "
-          "camera height and pitch in the meta", NULL, rw));
-  g_object_class_install_property (gobject_class, PROP_FX,
-      g_param_spec_double ("fx", "fx", "Focal length in pixels (0: from hfov)",
-          0, 100000, 0, rw));
-  g_object_class_install_property (gobject_class, PROP_FY,
-      g_param_spec_double ("fy", "fy", "Vertical focal length in pixels (0: from hfov)",
-          0, 100000, 0, rw));
-  g_object_class_install_property (gobject_class, PROP_CX,
-      g_param_spec_double ("cx", "cx", "Principal point column (0: the centre)",
-          0, 100000, 0, rw));
-  g_object_class_install_property (gobject_class, PROP_CY,
-      g_param_spec_double ("cy", "cy", "Principal point row (0: the centre)",
-          0, 100000, 0, rw));
-  g_object_class_install_property (gobject_class, PROP_HFOV,
-      g_param_spec_double ("hfov", "Horizontal field of view",
-          "Degrees, used when no focal length is given", 10, 170, DEFAULT_HFOV, rw));
-  g_object_class_install_property (gobject_class, PROP_CAMERA_HEIGHT,
-      g_param_spec_double ("camera-height", "Camera height",
-          "Metres above the road; sets the scale of every distance (not set: "
-          "learnt from the lane width when self-calibrate is on)", 0.2, 10,
-          DEFAULT_HEIGHT, rw));
-  g_object_class_install_property (gobject_class, PROP_CAMERA_PITCH,
-      g_param_spec_double ("camera-pitch", "Camera pitch",
-          "Degrees, positive looking down at the road", -30, 30, DEFAULT_PITCH, rw));
-  g_object_class_install_property (gobject_class, PROP_RANSAC_THRESHOLD,
-      g_param_spec_double ("ransac-threshold", "RANSAC threshold",
-          "Sampson distance of an inlier, pixels (planar and 5-point models)", 0.1, 20,
-          DEFAULT_RANSAC_THRESHOLD, rw));
-  g_object_class_install_property (gobject_class, PROP_FAST_THRESHOLD,
-      g_param_spec_int ("fast-threshold", "FAST threshold",
-          "Corner detector contrast threshold", 1, 255, DEFAULT_FAST_THRESHOLD, rw));
-  g_object_class_install_property (gobject_class, PROP_RELATIVE_POSE,
-      g_param_spec_enum ("relative-pose", "Relative pose",
-          "How the frame-to-frame rotation and direction are taken from the inliers",
-          ppd_odometry_relative_pose_get_type (), DEFAULT_RELATIVE_POSE, rw));
-  g_object_class_install_property (gobject_class, PROP_REJECTION,
-      g_param_spec_enum ("outlier-rejection", "Outlier rejection",
-          "How matches that do not fit the car's motion are rejected",
-          ppd_odometry_rejection_get_type (), DEFAULT_REJECTION, rw));
-  g_object_class_install_property (gobject_class, PROP_MAX_GAP,
-      g_param_spec_double ("max-gap", "Maximum gap",
-          "Seconds between two frames above which they are not compared (a gap "
-          "in the video): the motion is measured again from the next frame on",
-          0.01, 3600, DEFAULT_MAX_GAP, (GParamFlags) (G_PARAM_READWRITE |
-              G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING)));
-  g_object_class_install_property (gobject_class, PROP_DETECT_CUTS,
-      g_param_spec_boolean ("detect-cuts", "Detect scene cuts",
-          "Find the cuts of an edited video (the picture jumps to another shot) "
-          "and treat each as a gap: measure again after it and send a ppd-gap "
-          "(reason \"scene cut\") downstream", DEFAULT_DETECT_CUTS,
-          (GParamFlags) (G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-              GST_PARAM_MUTABLE_PLAYING)));
-  g_object_class_install_property (gobject_class, PROP_SELF_CALIBRATE,
-      g_param_spec_boolean ("self-calibrate", "Self-calibrate",
-          "Learn from the video what is not given of the camera: the focal "
-          "length when there is no calibration (from turns), the height when "
-          "camera-height is not set (from the lane width), the pitch (from the "
-          "lane lines); posts ppd-camera messages", DEFAULT_SELF_CALIBRATE,
-          (GParamFlags) (G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS)));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -767,16 +672,5 @@ gst_ppd_odometry_class_init (GstPpdOdometryClass * klass)
 static void
 gst_ppd_odometry_init (GstPpdOdometry * self)
 {
-  self->hfov = DEFAULT_HFOV;
-  self->height = DEFAULT_HEIGHT;
-  self->pitch_deg = DEFAULT_PITCH;
-  self->ransac_threshold = DEFAULT_RANSAC_THRESHOLD;
-  self->fast_threshold = DEFAULT_FAST_THRESHOLD;
-  self->relative_pose = DEFAULT_RELATIVE_POSE;
-  self->rejection = DEFAULT_REJECTION;
-  self->max_gap = DEFAULT_MAX_GAP;
-  self->detect_cuts = DEFAULT_DETECT_CUTS;
-  self->self_calibrate = DEFAULT_SELF_CALIBRATE;
-  self->height_set = FALSE;
-  self->pitch_set = FALSE;
+  ppd_properties_init (self);
 }

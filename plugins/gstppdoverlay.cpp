@@ -29,6 +29,7 @@
  */
 #include "gstppdoverlay.h"
 #include "ppdcaps.h"
+#include "ppdproperties.h"
 
 #include "ppd/overlay/raster.hpp"
 #include "ppd/overlay/scene.hpp"
@@ -94,58 +95,6 @@ static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
     GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS (OVERLAY_CAPS));
 static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
     GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS (OVERLAY_CAPS));
-
-static void
-gst_ppd_overlay_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
-{
-  GstPpdOverlay *self = GST_PPD_OVERLAY (object);
-  ppd::overlay::Options & o = self->options;
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_DRAW_BOXES: o.boxes = g_value_get_boolean (value); break;
-    case PROP_DRAW_TRAILS: o.trails = g_value_get_boolean (value); break;
-    case PROP_DRAW_HUD: o.hud = g_value_get_boolean (value); break;
-    case PROP_DRAW_MAP: o.map = g_value_get_boolean (value); break;
-    case PROP_DRAW_EVENTS: o.events = g_value_get_boolean (value); break;
-    case PROP_TRAIL_LENGTH: o.trail_length = g_value_get_uint (value); break;
-    case PROP_EVENT_HOLD: o.event_hold = g_value_get_double (value); break;
-    case PROP_MAX_BANNERS: o.max_banners = g_value_get_uint (value); break;
-    case PROP_MAP_RANGE: o.map_range = g_value_get_double (value); break;
-    case PROP_SCALE: o.scale = g_value_get_double (value); break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
-static void
-gst_ppd_overlay_get_property (GObject * object, guint prop_id, GValue * value,
-    GParamSpec * pspec)
-{
-  GstPpdOverlay *self = GST_PPD_OVERLAY (object);
-  const ppd::overlay::Options & o = self->options;
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_DRAW_BOXES: g_value_set_boolean (value, o.boxes); break;
-    case PROP_DRAW_TRAILS: g_value_set_boolean (value, o.trails); break;
-    case PROP_DRAW_HUD: g_value_set_boolean (value, o.hud); break;
-    case PROP_DRAW_MAP: g_value_set_boolean (value, o.map); break;
-    case PROP_DRAW_EVENTS: g_value_set_boolean (value, o.events); break;
-    case PROP_TRAIL_LENGTH: g_value_set_uint (value, o.trail_length); break;
-    case PROP_EVENT_HOLD: g_value_set_double (value, o.event_hold); break;
-    case PROP_MAX_BANNERS: g_value_set_uint (value, o.max_banners); break;
-    case PROP_MAP_RANGE: g_value_set_double (value, o.map_range); break;
-    case PROP_SCALE: g_value_set_double (value, o.scale); break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
 
 static void
 reset_history (GstPpdOverlay * self)
@@ -317,9 +266,42 @@ static void
 gst_ppd_overlay_finalize (GObject * object)
 {
   GstPpdOverlay *self = GST_PPD_OVERLAY (object);
+  ppd_properties_free (self);
   delete self->state;
   G_OBJECT_CLASS (gst_ppd_overlay_parent_class)->finalize (object);
 }
+
+#define OVERLAY(member) PPD_MEMBER (GstPpdOverlay, member)
+static const PpdProperty properties[] = {
+  ppd_property_boolean (PROP_DRAW_BOXES, "draw-boxes", "Draw boxes",
+      "Draw the box of every track (or detection) with its class and track id",
+      OVERLAY (options.boxes), DEFAULT_DRAW),
+  ppd_property_boolean (PROP_DRAW_TRAILS, "draw-trails", "Draw trails",
+      "Draw the recent path of each track's foot point", OVERLAY (options.trails), DEFAULT_DRAW),
+  ppd_property_boolean (PROP_DRAW_HUD, "draw-hud", "Draw HUD",
+      "Draw the ego speed and acceleration (top left)", OVERLAY (options.hud), DEFAULT_DRAW),
+  ppd_property_boolean (PROP_DRAW_MAP, "draw-map", "Draw map",
+      "Draw a top-down map of the ego trajectory and the tracked objects (top right)",
+      OVERLAY (options.map), DEFAULT_DRAW),
+  ppd_property_boolean (PROP_DRAW_EVENTS, "draw-events", "Draw events",
+      "Draw a banner for each recognised event (type, cause, confidence; bottom)",
+      OVERLAY (options.events), DEFAULT_DRAW),
+  ppd_property_uint (PROP_TRAIL_LENGTH, "trail-length", "Trail length",
+      "Frames of history in a track's trail",
+      OVERLAY (options.trail_length), 1, MAX_TRAIL_LENGTH, DEFAULT_TRAIL_LENGTH),
+  ppd_property_double (PROP_EVENT_HOLD, "event-hold", "Event hold",
+      "Seconds an event's banner stays after the event was recognised or updated",
+      OVERLAY (options.event_hold), 0.1, 600, DEFAULT_EVENT_HOLD),
+  ppd_property_uint (PROP_MAX_BANNERS, "max-banners", "Maximum banners",
+      "Event banners stacked at once, the latest first (the others wait their turn)",
+      OVERLAY (options.max_banners), 0, 6, DEFAULT_MAX_BANNERS),
+  ppd_property_double (PROP_MAP_RANGE, "map-range", "Map range",
+      "Metres ahead of the ego car the map shows",
+      OVERLAY (options.map_range), 5, 2000, DEFAULT_MAP_RANGE),
+  ppd_property_double (PROP_SCALE, "scale", "Scale",
+      "Size of text, lines and panels relative to the default for the frame height",
+      OVERLAY (options.scale), 0.25, 4, DEFAULT_SCALE),
+};
 
 static void
 gst_ppd_overlay_class_init (GstPpdOverlayClass * klass)
@@ -328,50 +310,9 @@ gst_ppd_overlay_class_init (GstPpdOverlayClass * klass)
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
   GstBaseTransformClass *trans_class = GST_BASE_TRANSFORM_CLASS (klass);
   GstVideoFilterClass *filter_class = GST_VIDEO_FILTER_CLASS (klass);
-  const GParamFlags rw = (GParamFlags) (G_PARAM_READWRITE |
-      G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING);
 
-  gobject_class->set_property = gst_ppd_overlay_set_property;
-  gobject_class->get_property = gst_ppd_overlay_get_property;
+  ppd_properties_install (gobject_class, properties, PPD_PROPERTY_PLAYING);
   gobject_class->finalize = gst_ppd_overlay_finalize;
-
-  g_object_class_install_property (gobject_class, PROP_DRAW_BOXES,
-      g_param_spec_boolean ("draw-boxes", "Draw boxes",
-          "Draw the box of every track (or detection) with its class and track id",
-          DEFAULT_DRAW, rw));
-  g_object_class_install_property (gobject_class, PROP_DRAW_TRAILS,
-      g_param_spec_boolean ("draw-trails", "Draw trails",
-          "Draw the recent path of each track's foot point", DEFAULT_DRAW, rw));
-  g_object_class_install_property (gobject_class, PROP_DRAW_HUD,
-      g_param_spec_boolean ("draw-hud", "Draw HUD",
-          "Draw the ego speed and acceleration (top left)", DEFAULT_DRAW, rw));
-  g_object_class_install_property (gobject_class, PROP_DRAW_MAP,
-      g_param_spec_boolean ("draw-map", "Draw map",
-          "Draw a top-down map of the ego trajectory and the tracked objects (top right)",
-          DEFAULT_DRAW, rw));
-  g_object_class_install_property (gobject_class, PROP_DRAW_EVENTS,
-      g_param_spec_boolean ("draw-events", "Draw events",
-          "Draw a banner for each recognised event (type, cause, confidence; bottom)",
-          DEFAULT_DRAW, rw));
-  g_object_class_install_property (gobject_class, PROP_TRAIL_LENGTH,
-      g_param_spec_uint ("trail-length", "Trail length",
-          "Frames of history in a track's trail", 1, MAX_TRAIL_LENGTH,
-          DEFAULT_TRAIL_LENGTH, rw));
-  g_object_class_install_property (gobject_class, PROP_EVENT_HOLD,
-      g_param_spec_double ("event-hold", "Event hold",
-          "Seconds an event's banner stays after the event was recognised or updated",
-          0.1, 600, DEFAULT_EVENT_HOLD, rw));
-  g_object_class_install_property (gobject_class, PROP_MAX_BANNERS,
-      g_param_spec_uint ("max-banners", "Maximum banners",
-          "Event banners stacked at once, the latest first (the others wait their turn)",
-          0, 6, DEFAULT_MAX_BANNERS, rw));
-  g_object_class_install_property (gobject_class, PROP_MAP_RANGE,
-      g_param_spec_double ("map-range", "Map range",
-          "Metres ahead of the ego car the map shows", 5, 2000, DEFAULT_MAP_RANGE, rw));
-  g_object_class_install_property (gobject_class, PROP_SCALE,
-      g_param_spec_double ("scale", "Scale",
-          "Size of text, lines and panels relative to the default for the frame height",
-          0.25, 4, DEFAULT_SCALE, rw));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -393,12 +334,6 @@ gst_ppd_overlay_class_init (GstPpdOverlayClass * klass)
 static void
 gst_ppd_overlay_init (GstPpdOverlay * self)
 {
-  self->options.boxes = self->options.trails = self->options.hud = DEFAULT_DRAW;
-  self->options.map = self->options.events = DEFAULT_DRAW;
-  self->options.trail_length = DEFAULT_TRAIL_LENGTH;
-  self->options.event_hold = DEFAULT_EVENT_HOLD;
-  self->options.max_banners = DEFAULT_MAX_BANNERS;
-  self->options.map_range = DEFAULT_MAP_RANGE;
-  self->options.scale = DEFAULT_SCALE;
+  ppd_properties_init (self);
   self->state = new OverlayState ();
 }

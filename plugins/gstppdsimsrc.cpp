@@ -31,6 +31,7 @@
  */
 #include "gstppdsimsrc.h"
 #include "ppdframe.h"
+#include "ppdproperties.h"
 
 #include "ppd/sim/drive.hpp"
 #include "ppd/sim/ground_truth.hpp"
@@ -128,100 +129,48 @@ scenario_dirs ()
   return dirs;
 }
 
+#define SIMSRC(member) PPD_MEMBER (GstPpdSimSrc, member)
+static const PpdProperty properties[] = {
+  ppd_property_string (PROP_SCENARIO, "scenario", "Scenario",
+      "Scenario file or library name, a comma-separated list of them "
+      "(chapters of one drive), or \"drive\" for a random drive from the "
+      "library", SIMSRC (scenario), DEFAULT_SCENARIO),
+  ppd_property_uint64 (PROP_SEED, "seed", "Seed",
+      "Samples every range of the scenarios; the same seed gives the same "
+      "frames", SIMSRC (seed), 0, G_MAXUINT64, DEFAULT_SEED),
+  ppd_property_double (PROP_DRIVE_DURATION, "drive-duration", "Drive duration",
+      "Length of a random drive (scenario=drive), seconds",
+      SIMSRC (drive_duration), 1.0, 1e6, DEFAULT_DRIVE_DURATION),
+  ppd_property_string (PROP_GROUND_TRUTH, "ground-truth", "Ground truth",
+      "JSON file to write the ground truth to (and the KITTI poses beside "
+      "it, as NAME.poses.txt); none when unset", SIMSRC (ground_truth), NULL),
+  ppd_property_boolean (PROP_IS_LIVE, "is-live", "Is live",
+      "Act as a live camera: frames come at their time on the clock", SIMSRC (is_live), FALSE),
+  ppd_property_boolean (PROP_DROP_LATE, "drop-late", "Drop late",
+      "Live: skip the frames whose capture time passed while the last one "
+      "was rendered, as a camera does (their ground truth says "
+      "captured: false); FALSE renders every frame, late", SIMSRC (drop_late), DEFAULT_DROP_LATE),
+  ppd_property_string (PROP_TEXTURE_FOLDER, "texture-folder", "Texture folder",
+      "Folder of images (PNG, JPEG, searched recursively), or a text file "
+      "listing them one per line, used as the rears of vehicles; procedural "
+      "rears when unset", SIMSRC (texture_folder), NULL),
+  ppd_property_double (PROP_NOISE, "noise", "Noise",
+      "Sensor noise, standard deviation in grey levels", SIMSRC (noise), 0.0, 64.0, DEFAULT_NOISE),
+  ppd_property_double (PROP_EXPOSURE_WOBBLE, "exposure-wobble", "Exposure wobble",
+      "Slow automatic-exposure swings, relative gain amplitude "
+      "(0.05: +/- 5 %)", SIMSRC (exposure_wobble), 0.0, 0.5, 0.0),
+  ppd_property_boolean (PROP_MOTION_BLUR, "motion-blur", "Motion blur",
+      "Blend each frame with the last in proportion to the speed", SIMSRC (motion_blur), FALSE),
+};
+
 static void
 gst_ppd_sim_src_set_property (GObject * object, guint prop_id,
     const GValue * value, GParamSpec * pspec)
 {
-  GstPpdSimSrc *self = GST_PPD_SIM_SRC (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_SCENARIO:
-      g_free (self->scenario);
-      self->scenario = g_value_dup_string (value);
-      break;
-    case PROP_SEED:
-      self->seed = g_value_get_uint64 (value);
-      break;
-    case PROP_DRIVE_DURATION:
-      self->drive_duration = g_value_get_double (value);
-      break;
-    case PROP_GROUND_TRUTH:
-      g_free (self->ground_truth);
-      self->ground_truth = g_value_dup_string (value);
-      break;
-    case PROP_IS_LIVE:
-      /* gst_base_src_set_live() takes the object lock itself. */
-      self->is_live = g_value_get_boolean (value);
-      GST_OBJECT_UNLOCK (self);
-      gst_base_src_set_live (GST_BASE_SRC (self), g_value_get_boolean (value));
-      return;
-    case PROP_DROP_LATE:
-      self->drop_late = g_value_get_boolean (value);
-      break;
-    case PROP_TEXTURE_FOLDER:
-      g_free (self->texture_folder);
-      self->texture_folder = g_value_dup_string (value);
-      break;
-    case PROP_NOISE:
-      self->noise = g_value_get_double (value);
-      break;
-    case PROP_EXPOSURE_WOBBLE:
-      self->exposure_wobble = g_value_get_double (value);
-      break;
-    case PROP_MOTION_BLUR:
-      self->motion_blur = g_value_get_boolean (value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
-static void
-gst_ppd_sim_src_get_property (GObject * object, guint prop_id, GValue * value,
-    GParamSpec * pspec)
-{
-  GstPpdSimSrc *self = GST_PPD_SIM_SRC (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_SCENARIO:
-      g_value_set_string (value, self->scenario);
-      break;
-    case PROP_SEED:
-      g_value_set_uint64 (value, self->seed);
-      break;
-    case PROP_DRIVE_DURATION:
-      g_value_set_double (value, self->drive_duration);
-      break;
-    case PROP_GROUND_TRUTH:
-      g_value_set_string (value, self->ground_truth);
-      break;
-    case PROP_IS_LIVE:
-      g_value_set_boolean (value, self->is_live);
-      break;
-    case PROP_DROP_LATE:
-      g_value_set_boolean (value, self->drop_late);
-      break;
-    case PROP_TEXTURE_FOLDER:
-      g_value_set_string (value, self->texture_folder);
-      break;
-    case PROP_NOISE:
-      g_value_set_double (value, self->noise);
-      break;
-    case PROP_EXPOSURE_WOBBLE:
-      g_value_set_double (value, self->exposure_wobble);
-      break;
-    case PROP_MOTION_BLUR:
-      g_value_set_boolean (value, self->motion_blur);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
+  ppd_properties_set_property (object, prop_id, value, pspec);
+  /* Outside the object lock: gst_base_src_set_live() takes it itself. */
+  if (prop_id == PROP_IS_LIVE)
+    gst_base_src_set_live (GST_BASE_SRC (object), g_value_get_boolean (value));
 }
 
 /* Loads the drive the properties describe; posts an element error on failure. */
@@ -600,9 +549,7 @@ gst_ppd_sim_src_finalize (GObject * object)
 {
   GstPpdSimSrc *self = GST_PPD_SIM_SRC (object);
 
-  g_free (self->scenario);
-  g_free (self->ground_truth);
-  g_free (self->texture_folder);
+  ppd_properties_free (self);
   delete self->state;
   G_OBJECT_CLASS (gst_ppd_sim_src_parent_class)->finalize (object);
 }
@@ -614,57 +561,10 @@ gst_ppd_sim_src_class_init (GstPpdSimSrcClass * klass)
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
   GstBaseSrcClass *base_class = GST_BASE_SRC_CLASS (klass);
   GstPushSrcClass *push_class = GST_PUSH_SRC_CLASS (klass);
-  const GParamFlags rw = (GParamFlags) (G_PARAM_READWRITE |
-      G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
 
+  ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
   gobject_class->set_property = gst_ppd_sim_src_set_property;
-  gobject_class->get_property = gst_ppd_sim_src_get_property;
   gobject_class->finalize = gst_ppd_sim_src_finalize;
-
-  g_object_class_install_property (gobject_class, PROP_SCENARIO,
-      g_param_spec_string ("scenario", "Scenario",
-          "Scenario file or library name, a comma-separated list of them "
-          "(chapters of one drive), or \"drive\" for a random drive from the "
-          "library", DEFAULT_SCENARIO, rw));
-  g_object_class_install_property (gobject_class, PROP_SEED,
-      g_param_spec_uint64 ("seed", "Seed",
-          "Samples every range of the scenarios; the same seed gives the same "
-          "frames", 0, G_MAXUINT64, DEFAULT_SEED, rw));
-  g_object_class_install_property (gobject_class, PROP_DRIVE_DURATION,
-      g_param_spec_double ("drive-duration", "Drive duration",
-          "Length of a random drive (scenario=drive), seconds", 1.0, 1e6,
-          DEFAULT_DRIVE_DURATION, rw));
-  g_object_class_install_property (gobject_class, PROP_GROUND_TRUTH,
-      g_param_spec_string ("ground-truth", "Ground truth",
-          "JSON file to write the ground truth to (and the KITTI poses beside "
-          "it, as NAME.poses.txt); none when unset", NULL, rw));
-  g_object_class_install_property (gobject_class, PROP_IS_LIVE,
-      g_param_spec_boolean ("is-live", "Is live",
-          "Act as a live camera: frames come at their time on the clock",
-          FALSE, rw));
-  g_object_class_install_property (gobject_class, PROP_DROP_LATE,
-      g_param_spec_boolean ("drop-late", "Drop late",
-          "Live: skip the frames whose capture time passed while the last one "
-          "was rendered, as a camera does (their ground truth says "
-          "captured: false); FALSE renders every frame, late",
-          DEFAULT_DROP_LATE, rw));
-  g_object_class_install_property (gobject_class, PROP_TEXTURE_FOLDER,
-      g_param_spec_string ("texture-folder", "Texture folder",
-          "Folder of images (PNG, JPEG, searched recursively), or a text file "
-          "listing them one per line, used as the rears of vehicles; procedural "
-          "rears when unset", NULL, rw));
-  g_object_class_install_property (gobject_class, PROP_NOISE,
-      g_param_spec_double ("noise", "Noise",
-          "Sensor noise, standard deviation in grey levels", 0.0, 64.0,
-          DEFAULT_NOISE, rw));
-  g_object_class_install_property (gobject_class, PROP_EXPOSURE_WOBBLE,
-      g_param_spec_double ("exposure-wobble", "Exposure wobble",
-          "Slow automatic-exposure swings, relative gain amplitude "
-          "(0.05: +/- 5 %)", 0.0, 0.5, 0.0, rw));
-  g_object_class_install_property (gobject_class, PROP_MOTION_BLUR,
-      g_param_spec_boolean ("motion-blur", "Motion blur",
-          "Blend each frame with the last in proportion to the speed", FALSE,
-          rw));
 
   gst_element_class_add_static_pad_template (element_class, &src_template);
   gst_element_class_set_static_metadata (element_class,
@@ -687,11 +587,7 @@ gst_ppd_sim_src_class_init (GstPpdSimSrcClass * klass)
 static void
 gst_ppd_sim_src_init (GstPpdSimSrc * self)
 {
-  self->scenario = g_strdup (DEFAULT_SCENARIO);
-  self->seed = DEFAULT_SEED;
-  self->drive_duration = DEFAULT_DRIVE_DURATION;
-  self->noise = DEFAULT_NOISE;
-  self->drop_late = DEFAULT_DROP_LATE;
+  ppd_properties_init (self);
   gst_video_info_init (&self->info);
   gst_base_src_set_format (GST_BASE_SRC (self), GST_FORMAT_TIME);
   gst_base_src_set_live (GST_BASE_SRC (self), FALSE);

@@ -40,6 +40,7 @@
  * ]| records a network camera into the diary, reconnecting when it goes away.
  */
 #include "gstppdsrc.h"
+#include "ppdproperties.h"
 
 #include <ppd/ppdgap.h>
 
@@ -129,30 +130,31 @@ static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
 static GstStaticPadTemplate inner_template = GST_STATIC_PAD_TEMPLATE ("inner",
     GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS ("video/x-raw(ANY)"));
 
-static void
-gst_ppd_src_set_property (GObject * object, guint prop_id, const GValue * value,
-    GParamSpec * pspec)
-{
-  GstPpdSrc *self = GST_PPD_SRC (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_URI:
-      g_free (self->uri);
-      self->uri = g_value_dup_string (value);
-      break;
-    case PROP_TIMEOUT: self->timeout = g_value_get_double (value); break;
-    case PROP_CONNECT_TIMEOUT: self->connect_timeout = g_value_get_double (value); break;
-    case PROP_RETRY_DELAY: self->retry_delay = g_value_get_double (value); break;
-    case PROP_MAX_RETRY_DELAY: self->max_retry_delay = g_value_get_double (value); break;
-    case PROP_MAX_RETRIES: self->max_retries = g_value_get_int (value); break;
-    case PROP_LATENCY: self->latency = g_value_get_uint (value); break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
+#define SRC(member) PPD_MEMBER (GstPpdSrc, member)
+static const PpdProperty properties[] = {
+  ppd_property_string (PROP_URI, "uri", "URI",
+      "The video to read: rtsp://, http(s)://, file://", SRC (uri), NULL)
+      .with_flags (PPD_PROPERTY_READY),
+  ppd_property_double (PROP_TIMEOUT, "timeout", "Timeout",
+      "Seconds without video after which a live source that has delivered is "
+      "taken as lost and rebuilt", SRC (timeout), 0.1, 3600, DEFAULT_TIMEOUT),
+  ppd_property_double (PROP_CONNECT_TIMEOUT, "connect-timeout", "Connect timeout",
+      "Seconds a rebuilt source has to deliver its first frame before it is "
+      "taken as failed (at least `timeout`)",
+      SRC (connect_timeout), 0.1, 3600, DEFAULT_CONNECT_TIMEOUT),
+  ppd_property_double (PROP_RETRY_DELAY, "retry-delay", "Retry delay",
+      "Seconds between losing the source and the first attempt to rebuild it; "
+      "doubled after each failed attempt", SRC (retry_delay), 0.0, 600, DEFAULT_RETRY_DELAY),
+  ppd_property_double (PROP_MAX_RETRY_DELAY, "max-retry-delay", "Maximum retry delay",
+      "The longest wait between two attempts, seconds",
+      SRC (max_retry_delay), 0.0, 3600, DEFAULT_MAX_RETRY_DELAY),
+  ppd_property_int (PROP_MAX_RETRIES, "max-retries", "Maximum retries",
+      "Failed attempts in a row after which the element gives up with an "
+      "error (-1: never)", SRC (max_retries), -1, G_MAXINT, DEFAULT_MAX_RETRIES),
+  ppd_property_uint (PROP_LATENCY, "latency", "Latency",
+      "Jitter buffer of network sources (rtspsrc), milliseconds",
+      SRC (latency), 0, 60000, DEFAULT_LATENCY).with_flags (PPD_PROPERTY_READY),
+};
 
 static void
 gst_ppd_src_get_property (GObject * object, guint prop_id, GValue * value,
@@ -160,26 +162,13 @@ gst_ppd_src_get_property (GObject * object, guint prop_id, GValue * value,
 {
   GstPpdSrc *self = GST_PPD_SRC (object);
 
-  if (prop_id == PROP_RECONNECTIONS) {
-    g_mutex_lock (&self->lock);
-    g_value_set_uint (value, self->reconnections);
-    g_mutex_unlock (&self->lock);
+  if (prop_id != PROP_RECONNECTIONS) {
+    ppd_properties_get_property (object, prop_id, value, pspec);
     return;
   }
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_URI: g_value_set_string (value, self->uri); break;
-    case PROP_TIMEOUT: g_value_set_double (value, self->timeout); break;
-    case PROP_CONNECT_TIMEOUT: g_value_set_double (value, self->connect_timeout); break;
-    case PROP_RETRY_DELAY: g_value_set_double (value, self->retry_delay); break;
-    case PROP_MAX_RETRY_DELAY: g_value_set_double (value, self->max_retry_delay); break;
-    case PROP_MAX_RETRIES: g_value_set_int (value, self->max_retries); break;
-    case PROP_LATENCY: g_value_set_uint (value, self->latency); break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
+  g_mutex_lock (&self->lock);
+  g_value_set_uint (value, self->reconnections);
+  g_mutex_unlock (&self->lock);
 }
 
 /* --- the inner source ---------------------------------------------------- */
@@ -889,7 +878,7 @@ static void
 gst_ppd_src_finalize (GObject * object)
 {
   GstPpdSrc *self = GST_PPD_SRC (object);
-  g_free (self->uri);
+  ppd_properties_free (self);
   g_free (self->lost_reason);
   gst_object_unref (self->inner);
   g_mutex_clear (&self->lock);
@@ -904,43 +893,11 @@ gst_ppd_src_class_init (GstPpdSrcClass * klass)
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
   GstBinClass *bin_class = GST_BIN_CLASS (klass);
-  const GParamFlags rw = (GParamFlags) (G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS);
 
-  gobject_class->set_property = gst_ppd_src_set_property;
+  ppd_properties_install (gobject_class, properties, PPD_PROPERTY_PLAYING);
   gobject_class->get_property = gst_ppd_src_get_property;
   gobject_class->finalize = gst_ppd_src_finalize;
 
-  g_object_class_install_property (gobject_class, PROP_URI,
-      g_param_spec_string ("uri", "URI", "The video to read: rtsp://, http(s)://, file://",
-          NULL, (GParamFlags) (rw | GST_PARAM_MUTABLE_READY)));
-  g_object_class_install_property (gobject_class, PROP_TIMEOUT,
-      g_param_spec_double ("timeout", "Timeout",
-          "Seconds without video after which a live source that has delivered is "
-          "taken as lost and rebuilt", 0.1, 3600, DEFAULT_TIMEOUT,
-          (GParamFlags) (rw | GST_PARAM_MUTABLE_PLAYING)));
-  g_object_class_install_property (gobject_class, PROP_CONNECT_TIMEOUT,
-      g_param_spec_double ("connect-timeout", "Connect timeout",
-          "Seconds a rebuilt source has to deliver its first frame before it is "
-          "taken as failed (at least `timeout`)", 0.1, 3600, DEFAULT_CONNECT_TIMEOUT,
-          (GParamFlags) (rw | GST_PARAM_MUTABLE_PLAYING)));
-  g_object_class_install_property (gobject_class, PROP_RETRY_DELAY,
-      g_param_spec_double ("retry-delay", "Retry delay",
-          "Seconds between losing the source and the first attempt to rebuild it; "
-          "doubled after each failed attempt", 0.0, 600, DEFAULT_RETRY_DELAY,
-          (GParamFlags) (rw | GST_PARAM_MUTABLE_PLAYING)));
-  g_object_class_install_property (gobject_class, PROP_MAX_RETRY_DELAY,
-      g_param_spec_double ("max-retry-delay", "Maximum retry delay",
-          "The longest wait between two attempts, seconds", 0.0, 3600,
-          DEFAULT_MAX_RETRY_DELAY, (GParamFlags) (rw | GST_PARAM_MUTABLE_PLAYING)));
-  g_object_class_install_property (gobject_class, PROP_MAX_RETRIES,
-      g_param_spec_int ("max-retries", "Maximum retries",
-          "Failed attempts in a row after which the element gives up with an "
-          "error (-1: never)", -1, G_MAXINT, DEFAULT_MAX_RETRIES,
-          (GParamFlags) (rw | GST_PARAM_MUTABLE_PLAYING)));
-  g_object_class_install_property (gobject_class, PROP_LATENCY,
-      g_param_spec_uint ("latency", "Latency",
-          "Jitter buffer of network sources (rtspsrc), milliseconds", 0, 60000,
-          DEFAULT_LATENCY, (GParamFlags) (rw | GST_PARAM_MUTABLE_READY)));
   g_object_class_install_property (gobject_class, PROP_RECONNECTIONS,
       g_param_spec_uint ("reconnections", "Reconnections",
           "How many times the source came back after a gap", 0, G_MAXUINT, 0,
@@ -963,12 +920,7 @@ gst_ppd_src_class_init (GstPpdSrcClass * klass)
 static void
 gst_ppd_src_init (GstPpdSrc * self)
 {
-  self->timeout = DEFAULT_TIMEOUT;
-  self->connect_timeout = DEFAULT_CONNECT_TIMEOUT;
-  self->retry_delay = DEFAULT_RETRY_DELAY;
-  self->max_retry_delay = DEFAULT_MAX_RETRY_DELAY;
-  self->max_retries = DEFAULT_MAX_RETRIES;
-  self->latency = DEFAULT_LATENCY;
+  ppd_properties_init (self);
   g_mutex_init (&self->lock);
   g_mutex_init (&self->source_lock);
   g_cond_init (&self->cond);

@@ -54,6 +54,7 @@
 #include "ppdclock.h"
 #include "ppdframe.h"
 #include "ppdlibmeta.h"
+#include "ppdproperties.h"
 
 #include "ppd/track/road_user_tracker.hpp"
 
@@ -182,60 +183,6 @@ static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
     GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS (TRACK_CAPS));
 static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
     GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS (TRACK_CAPS));
-
-static void
-gst_ppd_track_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
-{
-  GstPpdTrack *self = GST_PPD_TRACK (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_MIN_HITS: self->min_hits = g_value_get_uint (value); break;
-    case PROP_MAX_AGE: self->max_age = g_value_get_uint (value); break;
-    case PROP_ASSOCIATION:
-      self->association = (PpdTrackAssociation) g_value_get_enum (value);
-      break;
-    case PROP_VISUAL_TRACKING: self->visual_tracking = g_value_get_boolean (value); break;
-    case PROP_BIRTH_SCORE: self->birth_score = g_value_get_double (value); break;
-    case PROP_OUT_OF_VIEW_COAST: self->out_of_view_coast = g_value_get_double (value); break;
-    case PROP_MAX_GAP: self->max_gap = g_value_get_double (value); break;
-    case PROP_REACQUIRE_SIGMAS: self->reacquire_sigmas = g_value_get_double (value); break;
-    case PROP_MAX_RANGE_RATIO: self->max_range_ratio = g_value_get_double (value); break;
-    case PROP_CONFIRM_SCORE: self->confirm_score = g_value_get_double (value); break;
-    case PROP_FLAT_VOTES: self->flat_votes = g_value_get_uint (value); break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
-static void
-gst_ppd_track_get_property (GObject * object, guint prop_id, GValue * value,
-    GParamSpec * pspec)
-{
-  GstPpdTrack *self = GST_PPD_TRACK (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_MIN_HITS: g_value_set_uint (value, self->min_hits); break;
-    case PROP_MAX_AGE: g_value_set_uint (value, self->max_age); break;
-    case PROP_ASSOCIATION: g_value_set_enum (value, self->association); break;
-    case PROP_VISUAL_TRACKING: g_value_set_boolean (value, self->visual_tracking); break;
-    case PROP_BIRTH_SCORE: g_value_set_double (value, self->birth_score); break;
-    case PROP_OUT_OF_VIEW_COAST: g_value_set_double (value, self->out_of_view_coast); break;
-    case PROP_MAX_GAP: g_value_set_double (value, self->max_gap); break;
-    case PROP_REACQUIRE_SIGMAS: g_value_set_double (value, self->reacquire_sigmas); break;
-    case PROP_MAX_RANGE_RATIO: g_value_set_double (value, self->max_range_ratio); break;
-    case PROP_CONFIRM_SCORE: g_value_set_double (value, self->confirm_score); break;
-    case PROP_FLAT_VOTES: g_value_set_uint (value, self->flat_votes); break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
 
 /* A new tracker run; ids go on from the last run's so that they stay
  * unique within the drive. */
@@ -448,9 +395,62 @@ static void
 gst_ppd_track_finalize (GObject * object)
 {
   GstPpdTrack *self = GST_PPD_TRACK (object);
+  ppd_properties_free (self);
   delete self->state;
   G_OBJECT_CLASS (gst_ppd_track_parent_class)->finalize (object);
 }
+
+#define TRACK(member) PPD_MEMBER (GstPpdTrack, member)
+static const PpdProperty properties[] = {
+  ppd_property_uint (PROP_MIN_HITS, "min-hits", "Min hits",
+      "Detections in a row (on frames the detector ran on) that confirm a track; "
+      "0: by the detector (4 for HOG, whose false alarms repeat, else 3)",
+      TRACK (min_hits), 0, 100, DEFAULT_MIN_HITS),
+  ppd_property_uint (PROP_MAX_AGE, "max-age", "Max age",
+      "Searched frames in a row a confirmed track may be missed by the detector "
+      "and the visual tracker before it is removed", TRACK (max_age), 0, 10000, DEFAULT_MAX_AGE),
+  ppd_property_enum (PROP_ASSOCIATION, "association", "Association",
+      "How detections are matched to tracks",
+      TRACK (association), ppd_track_association_get_type, DEFAULT_ASSOCIATION),
+  ppd_property_boolean (PROP_VISUAL_TRACKING, "visual-tracking", "Visual tracking",
+      "Search for tracks the detector missed by their appearance (pedestrians: "
+      "partition histograms, vehicles: HSV template)",
+      TRACK (visual_tracking), DEFAULT_VISUAL_TRACKING),
+  ppd_property_double (PROP_BIRTH_SCORE, "birth-score", "Birth score",
+      "Lowest detection score that starts a track (weaker detections still "
+      "feed existing tracks); in the detector's score scale",
+      TRACK (birth_score), 0, 1, DEFAULT_BIRTH_SCORE),
+  ppd_property_double (PROP_OUT_OF_VIEW_COAST, "out-of-view-coast", "Out-of-view coast",
+      "Seconds a track that left the picture (a car passed beside and "
+      "behind) is still reported from its road filter, with an empty box; "
+      "0: not at all", TRACK (out_of_view_coast), 0, 10, DEFAULT_OUT_OF_VIEW_COAST),
+  ppd_property_double (PROP_MAX_GAP, "max-gap", "Maximum gap",
+      "Seconds between two frames above which the tracks are not predicted "
+      "across (a gap in the video) but start again with new ids",
+      TRACK (max_gap), 0.01, 3600, DEFAULT_MAX_GAP).with_flags (PPD_PROPERTY_PLAYING),
+  ppd_property_double (PROP_REACQUIRE_SIGMAS, "reacquire-sigmas", "Re-acquisition gate",
+      "A confirmed track no detection overlaps enough takes an unmatched "
+      "detection of its class this many standard deviations or fewer from "
+      "its road filter's prediction (a car passing close by outruns its box "
+      "prediction), instead of the detection starting a new track; 0: off",
+      TRACK (reacquire_sigmas), 0, 100, DEFAULT_REACQUIRE_SIGMAS),
+  ppd_property_double (PROP_MAX_RANGE_RATIO, "max-range-ratio", "Range gate",
+      "A detection whose road point is more than this many times farther "
+      "or nearer than a track's predicted one never continues the track "
+      "(another object its box overlaps); 0: off",
+      TRACK (max_range_ratio), 0, 100, DEFAULT_MAX_RANGE_RATIO),
+  ppd_property_double (PROP_CONFIRM_SCORE, "confirm-score", "Confirmation score",
+      "A run of min-hits detections confirms a vehicle track only if they score "
+      "this on average (their log-odds summed; weaker runs need more "
+      "detections in a row): a detector's false alarms come back but "
+      "weakly. For probability-like scores; 0: off; -1: by the detector "
+      "(0.7 for HOG, else off)", TRACK (confirm_score), -1, 0.999, DEFAULT_CONFIRM_SCORE),
+  ppd_property_uint (PROP_FLAT_VOTES, "flat-votes", "Flatness votes",
+      "A track whose pixels moved as the road's do (a detector's window on "
+      "the asphalt, not an object standing on it) this many times more "
+      "than as an upright object's is no longer reported; needs ego motion. "
+      "0: off", TRACK (flat_votes), 0, 100, DEFAULT_FLAT_VOTES),
+};
 
 static void
 gst_ppd_track_class_init (GstPpdTrackClass * klass)
@@ -459,76 +459,9 @@ gst_ppd_track_class_init (GstPpdTrackClass * klass)
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
   GstBaseTransformClass *trans_class = GST_BASE_TRANSFORM_CLASS (klass);
   GstVideoFilterClass *filter_class = GST_VIDEO_FILTER_CLASS (klass);
-  const GParamFlags rw = (GParamFlags) (G_PARAM_READWRITE |
-      G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
 
-  gobject_class->set_property = gst_ppd_track_set_property;
-  gobject_class->get_property = gst_ppd_track_get_property;
+  ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
   gobject_class->finalize = gst_ppd_track_finalize;
-
-  g_object_class_install_property (gobject_class, PROP_MIN_HITS,
-      g_param_spec_uint ("min-hits", "Min hits",
-          "Detections in a row (on frames the detector ran on) that confirm a track; "
-          "0: by the detector (4 for HOG, whose false alarms repeat, else 3)",
-          0, 100, DEFAULT_MIN_HITS, rw));
-  g_object_class_install_property (gobject_class, PROP_MAX_AGE,
-      g_param_spec_uint ("max-age", "Max age",
-          "Searched frames in a row a confirmed track may be missed by the detector "
-          "and the visual tracker before it is removed", 0, 10000, DEFAULT_MAX_AGE, rw));
-  g_object_class_install_property (gobject_class, PROP_ASSOCIATION,
-      g_param_spec_enum ("association", "Association",
-          "How detections are matched to tracks", ppd_track_association_get_type (),
-          DEFAULT_ASSOCIATION, rw));
-  g_object_class_install_property (gobject_class, PROP_VISUAL_TRACKING,
-      g_param_spec_boolean ("visual-tracking", "Visual tracking",
-          "Search for tracks the detector missed by their appearance (pedestrians: "
-          "partition histograms, vehicles: HSV template)", DEFAULT_VISUAL_TRACKING, rw));
-  g_object_class_install_property (gobject_class, PROP_BIRTH_SCORE,
-      g_param_spec_double ("birth-score", "Birth score",
-          "Lowest detection score that starts a track (weaker detections still "
-          "feed existing tracks); in the detector's score scale", 0, 1,
-          DEFAULT_BIRTH_SCORE, rw));
-  g_object_class_install_property (gobject_class, PROP_OUT_OF_VIEW_COAST,
-      g_param_spec_double ("out-of-view-coast", "Out-of-view coast",
-          "Seconds a track that left the picture (a car passed beside and "
-          "behind) is still reported from its road filter, with an empty box; "
-          "0: not at all", 0, 10, DEFAULT_OUT_OF_VIEW_COAST, rw));
-  g_object_class_install_property (gobject_class, PROP_MAX_GAP,
-      g_param_spec_double ("max-gap", "Maximum gap",
-          "Seconds between two frames above which the tracks are not predicted "
-          "across (a gap in the video) but start again with new ids",
-          0.01, 3600, DEFAULT_MAX_GAP, (GParamFlags) (G_PARAM_READWRITE |
-              G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING)));
-
-  g_object_class_install_property (gobject_class, PROP_REACQUIRE_SIGMAS,
-      g_param_spec_double ("reacquire-sigmas", "Re-acquisition gate",
-          "A confirmed track no detection overlaps enough takes an unmatched "
-          "detection of its class this many standard deviations or fewer from "
-          "its road filter's prediction (a car passing close by outruns its box "
-          "prediction), instead of the detection starting a new track; 0: off",
-          0, 100, DEFAULT_REACQUIRE_SIGMAS, rw));
-
-  g_object_class_install_property (gobject_class, PROP_MAX_RANGE_RATIO,
-      g_param_spec_double ("max-range-ratio", "Range gate",
-          "A detection whose road point is more than this many times farther "
-          "or nearer than a track's predicted one never continues the track "
-          "(another object its box overlaps); 0: off",
-          0, 100, DEFAULT_MAX_RANGE_RATIO, rw));
-
-  g_object_class_install_property (gobject_class, PROP_CONFIRM_SCORE,
-      g_param_spec_double ("confirm-score", "Confirmation score",
-          "A run of min-hits detections confirms a vehicle track only if they score "
-          "this on average (their log-odds summed; weaker runs need more "
-          "detections in a row): a detector's false alarms come back but "
-          "weakly. For probability-like scores; 0: off; -1: by the detector "
-          "(0.7 for HOG, else off)", -1, 0.999, DEFAULT_CONFIRM_SCORE, rw));
-
-  g_object_class_install_property (gobject_class, PROP_FLAT_VOTES,
-      g_param_spec_uint ("flat-votes", "Flatness votes",
-          "A track whose pixels moved as the road's do (a detector's window on "
-          "the asphalt, not an object standing on it) this many times more "
-          "than as an upright object's is no longer reported; needs ego motion. "
-          "0: off", 0, 100, DEFAULT_FLAT_VOTES, rw));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -554,15 +487,5 @@ gst_ppd_track_class_init (GstPpdTrackClass * klass)
 static void
 gst_ppd_track_init (GstPpdTrack * self)
 {
-  self->min_hits = DEFAULT_MIN_HITS;
-  self->max_age = DEFAULT_MAX_AGE;
-  self->association = DEFAULT_ASSOCIATION;
-  self->visual_tracking = DEFAULT_VISUAL_TRACKING;
-  self->birth_score = DEFAULT_BIRTH_SCORE;
-  self->out_of_view_coast = DEFAULT_OUT_OF_VIEW_COAST;
-  self->max_gap = DEFAULT_MAX_GAP;
-  self->reacquire_sigmas = DEFAULT_REACQUIRE_SIGMAS;
-  self->max_range_ratio = DEFAULT_MAX_RANGE_RATIO;
-  self->confirm_score = DEFAULT_CONFIRM_SCORE;
-  self->flat_votes = DEFAULT_FLAT_VOTES;
+  ppd_properties_init (self);
 }

@@ -18,6 +18,7 @@ gstppd_sources = files(
   'ppdcaps.cpp',
   'ppdclock.cpp',
   'ppdbundled.cpp',
+  'ppdproperties.cpp',
   'gstppdoverlay.cpp',
   'gstppdbin.cpp',
   'gstppdsrc.cpp',

@@ -1,96 +1,198 @@
 /* SPDX-License-Identifier: LGPL-2.1-or-later */
-/* Properties that are plain members of an element's instance struct, a
- * string or a double each, described once in a table: installed, set to
- * their defaults, set, read and freed from it, under the caller's lock.
- * An element with many such properties keeps one table instead of a
- * switch per accessor. */
+/* An element's plain properties, described once in a table: each entry
+ * gives the name, nick and blurb, the range and default that gst-inspect-1.0
+ * shows, and the member of the instance struct that holds the value. From
+ * the table the class installs its properties and gets a set_property and a
+ * get_property that copy between the GValue and the member under the object
+ * lock; the instance takes the defaults in its init and frees the strings in
+ * its finalize.
+ *
+ * A property that does more than hold a value (a read-only statistic, one
+ * passed on to a child, one refused while running) stays out of the table,
+ * or is intercepted: the element installs its own set_property or
+ * get_property after ppd_properties_install, handles that id and hands the
+ * others on to ppd_properties_set_property or ppd_properties_get_property. */
 #pragma once
 
-#include <glib-object.h>
+#include <gst/gst.h>
 
-typedef struct {
+typedef enum {
+  PPD_PROPERTY_STRING,          /* gchar *, owned by the instance */
+  PPD_PROPERTY_BOOLEAN,         /* gboolean */
+  PPD_PROPERTY_BOOL,            /* bool, as lib/'s option structs have */
+  PPD_PROPERTY_INT,             /* gint */
+  PPD_PROPERTY_UINT,            /* guint */
+  PPD_PROPERTY_UINT64,          /* guint64 */
+  PPD_PROPERTY_DOUBLE,          /* gdouble */
+  PPD_PROPERTY_ENUM,            /* a registered enum, stored as a gint-sized enum */
+} PpdPropertyType;
+
+/* A member's offset in the instance struct, typed by the member's own type,
+ * so that an entry cannot point at a member of another type. */
+template < typename T > struct PpdMember {
+  gsize offset;
+};
+#define PPD_MEMBER(Instance, member) \
+  (PpdMember < decltype (((Instance *) nullptr)->member) > { G_STRUCT_OFFSET (Instance, member) })
+
+/* The usual flags: readable and writable, set before the element runs
+ * (READY at the latest), or also while it plays; or with no mutability
+ * said, as GObject properties are. */
+constexpr GParamFlags PPD_PROPERTY_READY = (GParamFlags) (G_PARAM_READWRITE |
+    G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
+constexpr GParamFlags PPD_PROPERTY_PLAYING = (GParamFlags) (G_PARAM_READWRITE |
+    G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING);
+constexpr GParamFlags PPD_PROPERTY_READWRITE = (GParamFlags) (G_PARAM_READWRITE |
+    G_PARAM_STATIC_STRINGS);
+
+/* A number property's range and default. */
+template < typename T > struct PpdRange {
+  T min, max, def;
+};
+
+struct PpdProperty {
   guint id;
   const char *name, *nick, *blurb;
-  gsize offset;                 /* G_STRUCT_OFFSET of a gchar * or a gdouble */
-  gboolean is_string;
-  gdouble min, max, def;        /* a double's range and default */
-  const char *def_string;       /* a string's default */
-} PpdMemberProperty;
+  PpdPropertyType type;
+  gsize offset;
+  PpdRange < gint64 > int_range;       /* boolean, int, uint, enum */
+  PpdRange < guint64 > uint64_range;
+  PpdRange < gdouble > double_range;
+  const char *string_default;
+  GType (*enum_type) (void);
+  GParamFlags flags;            /* 0: the flags the table is installed with */
+  gsize set_marker;             /* offset of a gboolean set TRUE when the property is; 0: none */
 
-/* `offset`: G_STRUCT_OFFSET of the member */
-#define PPD_STRING_PROPERTY(id, name, nick, blurb, offset, def) \
-  { id, name, nick, blurb, offset, TRUE, 0, 0, 0, def }
-#define PPD_DOUBLE_PROPERTY(id, name, nick, blurb, offset, min, max, def) \
-  { id, name, nick, blurb, offset, FALSE, min, max, def, NULL }
-
-static inline const PpdMemberProperty *
-ppd_member_property_find (const PpdMemberProperty * table, gsize n, guint id)
-{
-  for (gsize i = 0; i < n; i++)
-    if (table[i].id == id)
-      return &table[i];
-  return NULL;
-}
-
-static inline void
-ppd_member_properties_install (GObjectClass * klass, const PpdMemberProperty * table, gsize n,
-    GParamFlags flags)
-{
-  for (gsize i = 0; i < n; i++) {
-    const PpdMemberProperty *p = &table[i];
-    g_object_class_install_property (klass, p->id, p->is_string ?
-        g_param_spec_string (p->name, p->nick, p->blurb, p->def_string, flags) :
-        g_param_spec_double (p->name, p->nick, p->blurb, p->min, p->max, p->def, flags));
+  /* This property's own flags instead of the table's. */
+  constexpr PpdProperty with_flags (GParamFlags own) const {
+    PpdProperty p = *this;
+    p.flags = own;
+    return p;
   }
-}
-
-static inline void
-ppd_member_properties_init (gpointer instance, const PpdMemberProperty * table, gsize n)
-{
-  for (gsize i = 0; i < n; i++) {
-    if (table[i].is_string)
-      G_STRUCT_MEMBER (gchar *, instance, table[i].offset) = g_strdup (table[i].def_string);
-    else
-      G_STRUCT_MEMBER (gdouble, instance, table[i].offset) = table[i].def;
+  /* Sets `marker` TRUE when the property is set, so that the element can
+   * tell a value chosen from the default left alone. */
+  constexpr PpdProperty marking (PpdMember < gboolean > marker) const {
+    PpdProperty p = *this;
+    p.set_marker = marker.offset;
+    return p;
   }
+};
+
+constexpr PpdProperty
+ppd_property_entry (guint id, const char *name, const char *nick, const char *blurb,
+    PpdPropertyType type, gsize offset)
+{
+  return PpdProperty { id, name, nick, blurb, type, offset, {0, 0, 0}, {0, 0, 0}, {0, 0, 0},
+    nullptr, nullptr, (GParamFlags) 0, 0 };
 }
 
-static inline void
-ppd_member_properties_free (gpointer instance, const PpdMemberProperty * table, gsize n)
+constexpr PpdProperty
+ppd_property_string (guint id, const char *name, const char *nick, const char *blurb,
+    PpdMember < gchar * > member, const char *def)
 {
-  for (gsize i = 0; i < n; i++)
-    if (table[i].is_string)
-      g_clear_pointer (&G_STRUCT_MEMBER (gchar *, instance, table[i].offset), g_free);
+  PpdProperty p = ppd_property_entry (id, name, nick, blurb, PPD_PROPERTY_STRING, member.offset);
+  p.string_default = def;
+  return p;
 }
 
-/* FALSE when `id` is not in the table. */
-static inline gboolean
-ppd_member_property_set (gpointer instance, const PpdMemberProperty * table, gsize n, guint id,
-    const GValue * value)
+constexpr PpdProperty
+ppd_property_integer (guint id, const char *name, const char *nick, const char *blurb,
+    PpdPropertyType type, gsize offset, gint64 min, gint64 max, gint64 def)
 {
-  const PpdMemberProperty *p = ppd_member_property_find (table, n, id);
-  if (!p)
-    return FALSE;
-  if (p->is_string) {
-    gchar **member = &G_STRUCT_MEMBER (gchar *, instance, p->offset);
-    g_free (*member);
-    *member = g_value_dup_string (value);
-  } else {
-    G_STRUCT_MEMBER (gdouble, instance, p->offset) = g_value_get_double (value);
-  }
-  return TRUE;
+  PpdProperty p = ppd_property_entry (id, name, nick, blurb, type, offset);
+  p.int_range = { min, max, def };
+  return p;
 }
 
-static inline gboolean
-ppd_member_property_get (gpointer instance, const PpdMemberProperty * table, gsize n, guint id,
-    GValue * value)
+constexpr PpdProperty
+ppd_property_boolean (guint id, const char *name, const char *nick, const char *blurb,
+    PpdMember < gboolean > member, gboolean def)
 {
-  const PpdMemberProperty *p = ppd_member_property_find (table, n, id);
-  if (!p)
-    return FALSE;
-  if (p->is_string)
-    g_value_set_string (value, G_STRUCT_MEMBER (gchar *, instance, p->offset));
-  else
-    g_value_set_double (value, G_STRUCT_MEMBER (gdouble, instance, p->offset));
-  return TRUE;
+  return ppd_property_integer (id, name, nick, blurb, PPD_PROPERTY_BOOLEAN, member.offset,
+      FALSE, TRUE, def);
 }
+
+constexpr PpdProperty
+ppd_property_boolean (guint id, const char *name, const char *nick, const char *blurb,
+    PpdMember < bool > member, gboolean def)
+{
+  return ppd_property_integer (id, name, nick, blurb, PPD_PROPERTY_BOOL, member.offset,
+      FALSE, TRUE, def);
+}
+
+/* A gboolean is a gint: this takes a gint member only through its name. */
+constexpr PpdProperty
+ppd_property_int (guint id, const char *name, const char *nick, const char *blurb,
+    PpdMember < gint > member, gint min, gint max, gint def)
+{
+  return ppd_property_integer (id, name, nick, blurb, PPD_PROPERTY_INT, member.offset, min, max,
+      def);
+}
+
+constexpr PpdProperty
+ppd_property_uint (guint id, const char *name, const char *nick, const char *blurb,
+    PpdMember < guint > member, guint min, guint max, guint def)
+{
+  return ppd_property_integer (id, name, nick, blurb, PPD_PROPERTY_UINT, member.offset, min, max,
+      def);
+}
+
+constexpr PpdProperty
+ppd_property_uint64 (guint id, const char *name, const char *nick, const char *blurb,
+    PpdMember < guint64 > member, guint64 min, guint64 max, guint64 def)
+{
+  PpdProperty p = ppd_property_entry (id, name, nick, blurb, PPD_PROPERTY_UINT64, member.offset);
+  p.uint64_range = { min, max, def };
+  return p;
+}
+
+constexpr PpdProperty
+ppd_property_double (guint id, const char *name, const char *nick, const char *blurb,
+    PpdMember < gdouble > member, gdouble min, gdouble max, gdouble def)
+{
+  PpdProperty p = ppd_property_entry (id, name, nick, blurb, PPD_PROPERTY_DOUBLE, member.offset);
+  p.double_range = { min, max, def };
+  return p;
+}
+
+/* `enum_type`: the enum's get_type function, registered with these values. */
+template < typename E > constexpr PpdProperty
+ppd_property_enum (guint id, const char *name, const char *nick, const char *blurb,
+    PpdMember < E > member, GType (*enum_type) (void), E def)
+{
+  static_assert (sizeof (E) == sizeof (gint), "an enum property's member holds a gint");
+  PpdProperty p = ppd_property_integer (id, name, nick, blurb, PPD_PROPERTY_ENUM, member.offset,
+      0, 0, (gint) def);
+  p.enum_type = enum_type;
+  return p;
+}
+
+/* Installs the table's properties on `klass` with `flags` (where an entry
+ * has none of its own), and the generic set_property and get_property.
+ * The table must outlive the class: a static one. */
+void ppd_properties_install (GObjectClass * klass, const PpdProperty * table, guint n,
+    GParamFlags flags);
+
+template < gsize N > static inline void
+ppd_properties_install (GObjectClass * klass, const PpdProperty (&table)[N], GParamFlags flags)
+{
+  ppd_properties_install (klass, table, (guint) N, flags);
+}
+
+/* From the instance's init: every member to its default. */
+void ppd_properties_init (gpointer instance);
+/* From the instance's finalize: frees the strings. */
+void ppd_properties_free (gpointer instance);
+
+/* GObject's set_property and get_property for the table's properties, under
+ * the object lock; any other id is warned about as invalid. */
+void ppd_properties_set_property (GObject * object, guint prop_id, const GValue * value,
+    GParamSpec * pspec);
+void ppd_properties_get_property (GObject * object, guint prop_id, GValue * value,
+    GParamSpec * pspec);
+
+/* The same copy with the object lock already held by the caller, for an
+ * element that checks something under the same lock; FALSE when `pspec`
+ * is not the table's. */
+gboolean ppd_properties_store (GObject * object, guint prop_id, const GValue * value,
+    GParamSpec * pspec);
