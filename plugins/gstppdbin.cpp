@@ -45,6 +45,7 @@
 #include "gstppdodometry.h"
 #include "gstppdoverlay.h"
 #include "gstppdtrack.h"
+#include "ppdelement.h"
 
 GST_DEBUG_CATEGORY_STATIC (gst_ppd_bin_debug);
 #define GST_CAT_DEFAULT gst_ppd_bin_debug
@@ -113,10 +114,7 @@ struct _GstPpdBin {
 G_DEFINE_TYPE (GstPpdBin, gst_ppd_bin, GST_TYPE_BIN);
 GST_ELEMENT_REGISTER_DEFINE (ppdbin, "ppdbin", GST_RANK_NONE, GST_TYPE_PPD_BIN);
 
-static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
-    GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS ("video/x-raw"));
-static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
-    GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS ("video/x-raw"));
+PPD_FILTER_PAD_TEMPLATES ("video/x-raw");
 
 /* The same property as `s` under another name (range, default, nick and
  * blurb of the child's). */
@@ -269,13 +267,9 @@ gst_ppd_bin_class_init (GstPpdBinClass * klass)
           "(set in the NULL or READY state)", DEFAULT_OVERLAY,
           (GParamFlags) (G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY)));
 
-  gst_element_class_add_static_pad_template (element_class, &sink_template);
-  gst_element_class_add_static_pad_template (element_class, &src_template);
-  gst_element_class_set_static_metadata (element_class, "ppd analysis bin",
-      "Filter/Analyzer/Video",
-      "Visual odometry, detection, tracking and driving events (and optionally the "
-      "overlay) in one element",
-      "ppd developers");
+  ppd_element_class_describe (element_class, "ppd analysis bin", "Filter/Analyzer/Video",
+      "Visual odometry, detection, tracking and driving events (and optionally the " "overlay) in one element",
+      &sink_template, &src_template);
 
   GST_DEBUG_CATEGORY_INIT (gst_ppd_bin_debug, "ppdbin", 0, "ppd analysis bin");
 }

@@ -65,6 +65,7 @@
 #include "gstppddetect.h"
 #include "ppdbundled.h"
 #include "ppdcaps.h"
+#include "ppdelement.h"
 #include "ppdframe.h"
 #include "ppdlibmeta.h"
 #include "ppdproperties.h"
@@ -141,9 +142,7 @@ ppd_detect_backend_get_type (void)
         "A COCO detector run by OpenCV's dnn module (model=)", "dnn"},
     {0, NULL, NULL}
   };
-  if (g_once_init_enter (&type))
-    g_once_init_leave (&type, g_enum_register_static ("PpdDetectBackend", values));
-  return type;
+  return ppd_enum_type_once (&type, "PpdDetectBackend", values);
 }
 
 /* OpenCV's thread count is the process's: one element changes it at a time. */
@@ -215,10 +214,7 @@ GST_ELEMENT_REGISTER_DEFINE (ppddetect, "ppddetect", GST_RANK_NONE, GST_TYPE_PPD
     "BGRx, BGRA, RGBx, RGBA }, width = (int) [ 64, 4096 ], height = (int) [ 48, 4096 ], " \
     "framerate = (fraction) [ 0/1, MAX ]"
 
-static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
-    GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS (DETECT_CAPS));
-static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
-    GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS (DETECT_CAPS));
+PPD_FILTER_PAD_TEMPLATES (DETECT_CAPS);
 
 /* Unless set, verification is on for the HOG detectors and off for the
  * DNN: it removes most of HOG's false pedestrians, while YOLOX has few and
@@ -726,12 +722,9 @@ gst_ppd_detect_class_init (GstPpdDetectClass * klass)
   gobject_class->get_property = gst_ppd_detect_get_property;
   gobject_class->finalize = gst_ppd_detect_finalize;
 
-  gst_element_class_add_static_pad_template (element_class, &sink_template);
-  gst_element_class_add_static_pad_template (element_class, &src_template);
-  gst_element_class_set_static_metadata (element_class, "ppd road-user detector",
-      "Filter/Analyzer/Video",
+  ppd_element_class_describe (element_class, "ppd road-user detector", "Filter/Analyzer/Video",
       "Detects pedestrians and vehicles and attaches PpdObjectsMeta with their road positions",
-      "ppd developers");
+      &sink_template, &src_template);
 
   trans_class->start = GST_DEBUG_FUNCPTR (gst_ppd_detect_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_detect_stop);

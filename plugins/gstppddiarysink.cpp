@@ -29,6 +29,7 @@
 #include "ppddiaryclips.h"
 #include "ppddiarymeta.h"
 #include "ppddiarynotices.h"
+#include "ppdelement.h"
 #include "ppdproperties.h"
 #include "ppdvehicle.h"
 
@@ -420,11 +421,9 @@ gst_ppd_diary_sink_class_init (GstPpdDiarySinkClass * klass)
       G_CALLBACK (gst_ppd_diary_sink_add_clip), NULL, NULL, NULL,
       G_TYPE_BOOLEAN, 4, G_TYPE_UINT64, G_TYPE_STRING, G_TYPE_UINT64, G_TYPE_UINT64);
 
-  gst_element_class_add_static_pad_template (element_class, &sink_template);
-  gst_element_class_set_static_metadata (element_class, "ppd driving diary sink",
-      "Sink/Analyzer",
+  ppd_element_class_describe (element_class, "ppd driving diary sink", "Sink/Analyzer",
       "Stores the drive's trajectory, events and their actors in an SQLite diary",
-      "ppd developers");
+      &sink_template, NULL);
 
   sink_class->start = GST_DEBUG_FUNCPTR (gst_ppd_diary_sink_start);
   sink_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_diary_sink_stop);

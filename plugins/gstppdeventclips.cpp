@@ -63,6 +63,7 @@
 #include "gstppdeventclips.h"
 
 #include "ppdcliprecorder.h"
+#include "ppdelement.h"
 #include "ppdproperties.h"
 
 #include <ppd/ppdmeta.h>
@@ -339,11 +340,9 @@ gst_ppd_event_clips_class_init (GstPpdEventClipsClass * klass)
           "clips-failed, open-clips, pending-clips", GST_TYPE_STRUCTURE,
           (GParamFlags) (G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
 
-  gst_element_class_add_static_pad_template (element_class, &sink_template);
-  gst_element_class_set_static_metadata (element_class, "ppd event clips",
-      "Sink/Video",
+  ppd_element_class_describe (element_class, "ppd event clips", "Sink/Video",
       "Writes a WebM clip with pre- and post-roll of every event in PpdEventMeta",
-      "ppd developers");
+      &sink_template, NULL);
   element_class->change_state = GST_DEBUG_FUNCPTR (gst_ppd_event_clips_change_state);
 
   GST_DEBUG_CATEGORY_INIT (gst_ppd_event_clips_debug, "ppdeventclips", 0,

@@ -57,6 +57,7 @@
 #include "gstppdevents.h"
 #include "ppdbundled.h"
 #include "ppdclock.h"
+#include "ppdelement.h"
 #include "ppdlibmeta.h"
 #include "ppdproperties.h"
 
@@ -110,10 +111,7 @@ struct _GstPpdEvents {
 G_DEFINE_TYPE (GstPpdEvents, gst_ppd_events, GST_TYPE_BASE_TRANSFORM);
 GST_ELEMENT_REGISTER_DEFINE (ppdevents, "ppdevents", GST_RANK_NONE, GST_TYPE_PPD_EVENTS);
 
-static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
-    GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS_ANY);
-static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
-    GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS_ANY);
+PPD_FILTER_PAD_TEMPLATES ("ANY");
 
 static gboolean
 gst_ppd_events_start (GstBaseTransform * trans)
@@ -303,12 +301,9 @@ gst_ppd_events_class_init (GstPpdEventsClass * klass)
   ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
   gobject_class->finalize = gst_ppd_events_finalize;
 
-  gst_element_class_add_static_pad_template (element_class, &sink_template);
-  gst_element_class_add_static_pad_template (element_class, &src_template);
-  gst_element_class_set_static_metadata (element_class, "ppd driving events",
-      "Filter/Analyzer",
+  ppd_element_class_describe (element_class, "ppd driving events", "Filter/Analyzer",
       "Recognises driving events from ego-motion and track metas and attaches PpdEventMeta",
-      "ppd developers");
+      &sink_template, &src_template);
 
   trans_class->start = GST_DEBUG_FUNCPTR (gst_ppd_events_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_events_stop);

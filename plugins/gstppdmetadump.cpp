@@ -15,6 +15,7 @@
  * ]| writes the ego motion of 10 s of a simulated drive to metas.jsonl.
  */
 #include "gstppdmetadump.h"
+#include "ppdelement.h"
 #include "ppdproperties.h"
 
 #include <ppd/ppdmeta.h>
@@ -40,10 +41,7 @@ G_DEFINE_TYPE (GstPpdMetaDump, gst_ppd_meta_dump, GST_TYPE_BASE_TRANSFORM);
 GST_ELEMENT_REGISTER_DEFINE (ppdmetadump, "ppdmetadump", GST_RANK_NONE,
     GST_TYPE_PPD_META_DUMP);
 
-static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
-    GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS_ANY);
-static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
-    GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS_ANY);
+PPD_FILTER_PAD_TEMPLATES ("ANY");
 
 /* location, documented in the class init. */
 #define DUMP(member) PPD_MEMBER (GstPpdMetaDump, member)
@@ -160,11 +158,9 @@ gst_ppd_meta_dump_class_init (GstPpdMetaDumpClass * klass)
   gobject_class->set_property = gst_ppd_meta_dump_set_property;
   gobject_class->finalize = gst_ppd_meta_dump_finalize;
 
-  gst_element_class_add_static_pad_template (element_class, &sink_template);
-  gst_element_class_add_static_pad_template (element_class, &src_template);
-  gst_element_class_set_static_metadata (element_class, "ppd meta dump",
-      "Filter/Analyzer/Video", "Writes every ppd meta of every buffer as a "
-      "JSON line", "ppd developers");
+  ppd_element_class_describe (element_class, "ppd meta dump", "Filter/Analyzer/Video",
+      "Writes every ppd meta of every buffer as a " "JSON line",
+      &sink_template, &src_template);
 
   trans_class->start = GST_DEBUG_FUNCPTR (gst_ppd_meta_dump_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_meta_dump_stop);

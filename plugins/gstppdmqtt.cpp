@@ -34,6 +34,7 @@
  * ]| records the diary and sends each event to broker.lan as `ppd/van-7/events`.
  */
 #include "gstppdmqtt.h"
+#include "ppdelement.h"
 #include "ppdproperties.h"
 #include "ppdvehicle.h"
 
@@ -92,10 +93,7 @@ enum {
 G_DEFINE_TYPE (GstPpdMqtt, gst_ppd_mqtt, GST_TYPE_BASE_TRANSFORM);
 GST_ELEMENT_REGISTER_DEFINE (ppdmqtt, "ppdmqtt", GST_RANK_NONE, GST_TYPE_PPD_MQTT);
 
-static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
-    GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS_ANY);
-static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
-    GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS_ANY);
+PPD_FILTER_PAD_TEMPLATES ("ANY");
 
 static std::string
 str (const gchar * s)
@@ -389,10 +387,9 @@ gst_ppd_mqtt_class_init (GstPpdMqttClass * klass)
   ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
   gobject_class->finalize = gst_ppd_mqtt_finalize;
 
-  gst_element_class_add_static_pad_template (element_class, &sink_template);
-  gst_element_class_add_static_pad_template (element_class, &src_template);
-  gst_element_class_set_static_metadata (element_class, "ppd MQTT publisher", "Filter/Network",
-      "Publishes each driving event on an MQTT broker and passes the buffers through", "ppd developers");
+  ppd_element_class_describe (element_class, "ppd MQTT publisher", "Filter/Network",
+      "Publishes each driving event on an MQTT broker and passes the buffers through",
+      &sink_template, &src_template);
 
   trans_class->start = GST_DEBUG_FUNCPTR (gst_ppd_mqtt_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_mqtt_stop);

@@ -62,6 +62,7 @@
 #include "gstppdodometry.h"
 #include "ppdcaps.h"
 #include "ppdclock.h"
+#include "ppdelement.h"
 #include "ppdframe.h"
 #include "ppdproperties.h"
 
@@ -122,9 +123,7 @@ ppd_odometry_relative_pose_get_type (void)
         "The planar 4-DoF model refined by least squares (fastest)", "planar"},
     {0, NULL, NULL}
   };
-  if (g_once_init_enter (&type))
-    g_once_init_leave (&type, g_enum_register_static ("PpdOdometryRelativePose", values));
-  return type;
+  return ppd_enum_type_once (&type, "PpdOdometryRelativePose", values);
 }
 
 static GType
@@ -138,9 +137,7 @@ ppd_odometry_rejection_get_type (void)
         "OpenCV's general 5-point RANSAC (the baseline)", "5point"},
     {0, NULL, NULL}
   };
-  if (g_once_init_enter (&type))
-    g_once_init_leave (&type, g_enum_register_static ("PpdOdometryRejection", values));
-  return type;
+  return ppd_enum_type_once (&type, "PpdOdometryRejection", values);
 }
 
 enum {
@@ -211,10 +208,7 @@ GST_ELEMENT_REGISTER_DEFINE (ppdodometry, "ppdodometry", GST_RANK_NONE,
     "Y42B, Y444, YUY2, UYVY }, width = (int) [ 64, 4096 ], height = (int) [ 48, 4096 ], " \
     "framerate = (fraction) [ 0/1, MAX ]"
 
-static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
-    GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS (ODO_CAPS));
-static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
-    GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS (ODO_CAPS));
+PPD_FILTER_PAD_TEMPLATES (ODO_CAPS);
 
 #define ODO(member) PPD_MEMBER (GstPpdOdometry, member)
 static const PpdProperty properties[] = {
@@ -646,12 +640,9 @@ gst_ppd_odometry_class_init (GstPpdOdometryClass * klass)
   ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
   gobject_class->finalize = gst_ppd_odometry_finalize;
 
-  gst_element_class_add_static_pad_template (element_class, &sink_template);
-  gst_element_class_add_static_pad_template (element_class, &src_template);
-  gst_element_class_set_static_metadata (element_class, "ppd visual odometry",
-      "Filter/Analyzer/Video",
+  ppd_element_class_describe (element_class, "ppd visual odometry", "Filter/Analyzer/Video",
       "Measures the camera car's motion and attaches PpdEgoMotionMeta",
-      "ppd developers");
+      &sink_template, &src_template);
 
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_odometry_stop);
   /* A refused format or size: say which and why before the upstream element

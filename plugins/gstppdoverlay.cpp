@@ -29,6 +29,7 @@
  */
 #include "gstppdoverlay.h"
 #include "ppdcaps.h"
+#include "ppdelement.h"
 #include "ppdproperties.h"
 
 #include "ppd/overlay/raster.hpp"
@@ -91,10 +92,7 @@ GST_ELEMENT_REGISTER_DEFINE (ppdoverlay, "ppdoverlay", GST_RANK_NONE, GST_TYPE_P
     "YUY2, UYVY, YVYU, AYUV, RGBA, BGRA, ARGB, ABGR, RGBx, BGRx, xRGB, xBGR, RGB, BGR, GRAY8 }, " \
     "width = (int) [ 16, 16384 ], height = (int) [ 16, 16384 ], framerate = (fraction) [ 0/1, MAX ]"
 
-static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
-    GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS (OVERLAY_CAPS));
-static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
-    GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS (OVERLAY_CAPS));
+PPD_FILTER_PAD_TEMPLATES (OVERLAY_CAPS);
 
 static void
 reset_history (GstPpdOverlay * self)
@@ -314,12 +312,9 @@ gst_ppd_overlay_class_init (GstPpdOverlayClass * klass)
   ppd_properties_install (gobject_class, properties, PPD_PROPERTY_PLAYING);
   gobject_class->finalize = gst_ppd_overlay_finalize;
 
-  gst_element_class_add_static_pad_template (element_class, &sink_template);
-  gst_element_class_add_static_pad_template (element_class, &src_template);
-  gst_element_class_set_static_metadata (element_class, "ppd overlay",
-      "Filter/Effect/Video",
+  ppd_element_class_describe (element_class, "ppd overlay", "Filter/Effect/Video",
       "Draws the ppd metas (boxes, trails, ego speed, map, events) onto the video",
-      "ppd developers");
+      &sink_template, &src_template);
 
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_overlay_stop);
   /* A refused format or size: say which and why before the upstream element

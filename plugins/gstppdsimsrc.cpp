@@ -30,6 +30,7 @@
  * counts as the pipeline's latency.
  */
 #include "gstppdsimsrc.h"
+#include "ppdelement.h"
 #include "ppdframe.h"
 #include "ppdproperties.h"
 
@@ -566,11 +567,9 @@ gst_ppd_sim_src_class_init (GstPpdSimSrcClass * klass)
   gobject_class->set_property = gst_ppd_sim_src_set_property;
   gobject_class->finalize = gst_ppd_sim_src_finalize;
 
-  gst_element_class_add_static_pad_template (element_class, &src_template);
-  gst_element_class_set_static_metadata (element_class,
-      "ppd driving simulator", "Source/Video",
+  ppd_element_class_describe (element_class, "ppd driving simulator", "Source/Video",
       "Renders first-person driving scenarios with exact ground truth",
-      "ppd developers");
+      NULL, &src_template);
 
   base_class->start = GST_DEBUG_FUNCPTR (gst_ppd_sim_src_start);
   base_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_sim_src_stop);

@@ -40,6 +40,7 @@
  * ]| records a network camera into the diary, reconnecting when it goes away.
  */
 #include "gstppdsrc.h"
+#include "ppdelement.h"
 #include "ppdproperties.h"
 
 #include <ppd/ppdgap.h>
@@ -903,12 +904,9 @@ gst_ppd_src_class_init (GstPpdSrcClass * klass)
           "How many times the source came back after a gap", 0, G_MAXUINT, 0,
           (GParamFlags) (G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
 
-  gst_element_class_add_static_pad_template (element_class, &src_template);
-  gst_element_class_set_static_metadata (element_class, "ppd reconnecting source",
-      "Source/Video/Network",
-      "Decodes the video of a URI and rebuilds the source when a live camera "
-      "goes away, marking the gap with a ppd-gap event",
-      "ppd developers");
+  ppd_element_class_describe (element_class, "ppd reconnecting source", "Source/Video/Network",
+      "Decodes the video of a URI and rebuilds the source when a live camera " "goes away, marking the gap with a ppd-gap event",
+      NULL, &src_template);
 
   element_class->change_state = GST_DEBUG_FUNCPTR (gst_ppd_src_change_state);
   element_class->send_event = GST_DEBUG_FUNCPTR (gst_ppd_src_send_event);

@@ -52,6 +52,7 @@
 #include "gstppdtrack.h"
 #include "ppdcaps.h"
 #include "ppdclock.h"
+#include "ppdelement.h"
 #include "ppdframe.h"
 #include "ppdlibmeta.h"
 #include "ppdproperties.h"
@@ -133,9 +134,7 @@ ppd_track_association_get_type (void)
         "The optimal assignment (Hungarian)", "hungarian"},
     {0, NULL, NULL}
   };
-  if (g_once_init_enter (&type))
-    g_once_init_leave (&type, g_enum_register_static ("PpdTrackAssociation", values));
-  return type;
+  return ppd_enum_type_once (&type, "PpdTrackAssociation", values);
 }
 
 /* What the element keeps while running. */
@@ -179,10 +178,7 @@ GST_ELEMENT_REGISTER_DEFINE (ppdtrack, "ppdtrack", GST_RANK_NONE, GST_TYPE_PPD_T
     "BGRx, BGRA, RGBx, RGBA }, width = (int) [ 64, 8192 ], height = (int) [ 48, 8192 ], " \
     "framerate = (fraction) [ 0/1, MAX ]"
 
-static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
-    GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS (TRACK_CAPS));
-static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
-    GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS (TRACK_CAPS));
+PPD_FILTER_PAD_TEMPLATES (TRACK_CAPS);
 
 /* A new tracker run; ids go on from the last run's so that they stay
  * unique within the drive. */
@@ -463,13 +459,9 @@ gst_ppd_track_class_init (GstPpdTrackClass * klass)
   ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
   gobject_class->finalize = gst_ppd_track_finalize;
 
-  gst_element_class_add_static_pad_template (element_class, &sink_template);
-  gst_element_class_add_static_pad_template (element_class, &src_template);
-  gst_element_class_set_static_metadata (element_class, "ppd road-user tracker",
-      "Filter/Analyzer/Video",
-      "Tracks detected pedestrians and vehicles and attaches PpdTracksMeta with "
-      "their positions and velocities on the road",
-      "ppd developers");
+  ppd_element_class_describe (element_class, "ppd road-user tracker", "Filter/Analyzer/Video",
+      "Tracks detected pedestrians and vehicles and attaches PpdTracksMeta with " "their positions and velocities on the road",
+      &sink_template, &src_template);
 
   trans_class->start = GST_DEBUG_FUNCPTR (gst_ppd_track_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_track_stop);
