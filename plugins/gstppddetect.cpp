@@ -227,6 +227,14 @@ inpainting_verification (GstPpdDetect * self)
   return self->backend != PPD_DETECT_BACKEND_DNN;
 }
 
+static void
+read_inpainting_verification (GObject * object, GValue * value)
+{
+  GST_OBJECT_LOCK (object);
+  g_value_set_boolean (value, inpainting_verification (GST_PPD_DETECT (object)));
+  GST_OBJECT_UNLOCK (object);
+}
+
 #define DETECT(member) PPD_MEMBER (GstPpdDetect, member)
 static const PpdProperty properties[] = {
   ppd_property_enum (PROP_DETECTOR, "detector", "Detector",
@@ -287,29 +295,13 @@ static const PpdProperty properties[] = {
       "off for detector=dnn (YOLOX has few false ones and would lose "
       "8.4 % of true ones); see docs/detection.md",
       DETECT (inpainting_verification), DEFAULT_INPAINTING_VERIFICATION)
-      .marking (DETECT (inpainting_verification_set)),
+      .marking (DETECT (inpainting_verification_set)).read_by (read_inpainting_verification),
   ppd_property_double (PROP_INPAINTING_THRESHOLD, "inpainting-threshold", "Inpainting threshold",
       "Dissimilarity between a pedestrian box and its inpainting (1 - d of "
       "equation 4: 0 is the background itself) above which it is kept; "
       "0 keeps all but perfect copies of the background, 1 none",
       DETECT (inpainting_threshold), 0, 1, DEFAULT_INPAINTING_THRESHOLD),
 };
-
-static void
-gst_ppd_detect_get_property (GObject * object, guint prop_id, GValue * value,
-    GParamSpec * pspec)
-{
-  GstPpdDetect *self = GST_PPD_DETECT (object);
-
-  /* Not set, it is the detector's default. */
-  if (prop_id != PROP_INPAINTING_VERIFICATION) {
-    ppd_properties_get_property (object, prop_id, value, pspec);
-    return;
-  }
-  GST_OBJECT_LOCK (self);
-  g_value_set_boolean (value, inpainting_verification (self));
-  GST_OBJECT_UNLOCK (self);
-}
 
 /* Loads the detector when the element starts, so that a bad model fails the
  * state change with its reason instead of the first frame. */
@@ -719,7 +711,6 @@ gst_ppd_detect_class_init (GstPpdDetectClass * klass)
   GstVideoFilterClass *filter_class = GST_VIDEO_FILTER_CLASS (klass);
 
   ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
-  gobject_class->get_property = gst_ppd_detect_get_property;
   gobject_class->finalize = gst_ppd_detect_finalize;
 
   ppd_element_class_describe (element_class, "ppd road-user detector", "Filter/Analyzer/Video",

@@ -88,8 +88,23 @@ GST_ELEMENT_REGISTER_DEFINE (ppddiarysink, "ppddiarysink", GST_RANK_NONE,
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
     GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS_ANY);
 
+/* The drive the recorder writes; under the recorder's lock, since clips
+ * come from the clip recorder's thread. */
+static void
+read_drive_id (GObject * object, GValue * value)
+{
+  DiarySinkState *st = GST_PPD_DIARY_SINK (object)->state;
+  gint64 id = 0;
+  if (st) {
+    std::lock_guard < std::mutex > g (st->lock);
+    if (st->recorder)
+      id = st->recorder->driveId ();
+  }
+  g_value_set_int64 (value, id);
+}
+
 #define SINK(member) PPD_MEMBER (GstPpdDiarySink, member)
-/* The properties but drive-id; described in docs/diary.md. */
+/* Described in docs/diary.md. */
 static const PpdProperty properties[] = {
   ppd_property_string (PROP_LOCATION, "location", "Location", "SQLite diary file (created when "
       "missing) or postgresql:// URI to add the drive to", SINK (location), "diary.db"),
@@ -115,27 +130,10 @@ static const PpdProperty properties[] = {
       SINK (drain_timeout), 0.0, 3600.0, 30.0),
   ppd_property_uint64 (PROP_MAX_SIZE, "max-size", "Maximum size",
       "Largest diary file in bytes (0: unlimited)", SINK (max_size), 0, G_MAXINT64, 0),
+  ppd_property_int64 (PROP_DRIVE_ID, "drive-id", "Drive id",
+      "Id of the drive being written (0: none yet)", ppd_no_member < gint64 > (), 0, G_MAXINT64,
+      0).with_flags (PPD_PROPERTY_READONLY).read_by (read_drive_id),
 };
-
-static void
-gst_ppd_diary_sink_get_property (GObject * object, guint prop_id, GValue * value,
-    GParamSpec * pspec)
-{
-  GstPpdDiarySink *self = GST_PPD_DIARY_SINK (object);
-
-  if (prop_id != PROP_DRIVE_ID) {
-    ppd_properties_get_property (object, prop_id, value, pspec);
-    return;
-  }
-  gint64 id = 0;
-  if (self->state) {
-    std::lock_guard < std::mutex > g (self->state->lock);
-    if (self->state->recorder)
-      id = self->state->recorder->driveId ();
-  }
-  g_value_set_int64 (value, id);
-}
-
 
 /* A flush or a state change away from PAUSED must not wait on clips or the diary. */
 static gboolean
@@ -399,13 +397,7 @@ gst_ppd_diary_sink_class_init (GstPpdDiarySinkClass * klass)
   GstBaseSinkClass *sink_class = GST_BASE_SINK_CLASS (klass);
 
   ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
-  gobject_class->get_property = gst_ppd_diary_sink_get_property;
   gobject_class->finalize = gst_ppd_diary_sink_finalize;
-
-  g_object_class_install_property (gobject_class, PROP_DRIVE_ID,
-      g_param_spec_int64 ("drive-id", "Drive id",
-          "Id of the drive being written (0: none yet)", 0, G_MAXINT64, 0,
-          (GParamFlags) (G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
 
   /**
    * GstPpdDiarySink::add-clip:

@@ -101,16 +101,12 @@ struct _GstPpdEventClips {
 
   GstPad *sinkpad;              /* ghost pad onto the recorder's bin */
 
-  /* properties, under the object lock */
+  /* properties, under the object lock: the recorder's settings, but its
+   * folder, file prefix and bitrate (here in kbit/s), held as such */
   gchar *folder;
   gchar *file_prefix;
-  gdouble pre_roll;
-  gdouble post_roll;
-  gdouble keyframe_interval;
   guint bitrate;
-  guint max_width;
-  gdouble ring_duration;
-  guint64 ring_max_bytes;
+  PpdClipRecorderSettings settings;
 
   /* from READY to NULL; created and freed in change_state only */
   PpdClipRecorder *recorder;
@@ -123,6 +119,26 @@ GST_ELEMENT_REGISTER_DEFINE (ppdeventclips, "ppdeventclips", GST_RANK_NONE,
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
     GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS ("video/x-raw"));
 
+
+/* The recorder has its own lock; it only changes with the state. */
+static void
+read_stats (GObject * object, GValue * value)
+{
+  GstPpdEventClips *self = GST_PPD_EVENT_CLIPS (object);
+  PpdClipRecorderStats st = { };
+  if (self->recorder)
+    ppd_clip_recorder_get_stats (self->recorder, &st);
+  g_value_take_boxed (value, gst_structure_new ("ppd-clip-stats",
+      "ring-frames", G_TYPE_UINT64, st.ring_frames,
+      "ring-bytes", G_TYPE_UINT64, st.ring_bytes,
+      "ring-span", G_TYPE_UINT64, st.ring_span,
+      "frames-encoded", G_TYPE_UINT64, st.frames_encoded,
+      "clips-written", G_TYPE_UINT64, st.clips_written,
+      "clips-failed", G_TYPE_UINT64, st.clips_failed,
+      "open-clips", G_TYPE_UINT, st.open_clips,
+      "pending-clips", G_TYPE_UINT, st.pending_clips, NULL));
+}
+
 #define CLIPS(member) PPD_MEMBER (GstPpdEventClips, member)
 static const PpdProperty properties[] = {
   ppd_property_string (PROP_FOLDER, "folder", "Folder",
@@ -131,57 +147,29 @@ static const PpdProperty properties[] = {
       "Start of each clip's file name, before \"event-<id>.webm\" (default: "
       "\"drive-<local start time YYYYmmdd-HHMMSS>-\")", CLIPS (file_prefix), NULL),
   ppd_property_double (PROP_PRE_ROLL, "pre-roll", "Pre-roll",
-      "Seconds of video before the event's start", CLIPS (pre_roll), 0, 60, DEFAULT_PRE_ROLL),
+      "Seconds of video before the event's start", CLIPS (settings.pre_roll), 0, 60, DEFAULT_PRE_ROLL),
   ppd_property_double (PROP_POST_ROLL, "post-roll", "Post-roll",
-      "Seconds of video after the event's end", CLIPS (post_roll), 0, 60, DEFAULT_POST_ROLL),
+      "Seconds of video after the event's end", CLIPS (settings.post_roll), 0, 60, DEFAULT_POST_ROLL),
   ppd_property_double (PROP_KEYFRAME_INTERVAL, "keyframe-interval", "Keyframe interval",
       "Seconds between forced keyframes; a clip may start up to this much "
-      "before its pre-roll", CLIPS (keyframe_interval), 0.1, 10, DEFAULT_KEYFRAME_INTERVAL),
+      "before its pre-roll", CLIPS (settings.keyframe_interval), 0.1, 10, DEFAULT_KEYFRAME_INTERVAL),
   ppd_property_uint (PROP_BITRATE, "bitrate", "Bitrate",
       "VP8 target bitrate, kbit/s", CLIPS (bitrate), 16, 100000, DEFAULT_BITRATE),
   ppd_property_uint (PROP_MAX_WIDTH, "max-width", "Maximum width",
       "Wider frames are scaled down to this width, aspect kept (0: never)",
-      CLIPS (max_width), 0, 8192, DEFAULT_MAX_WIDTH),
+      CLIPS (settings.max_width), 0, 8192, DEFAULT_MAX_WIDTH),
   ppd_property_double (PROP_RING_DURATION, "ring-duration", "Ring duration",
       "Seconds of encoded video kept in memory to look back from an event "
       "(at least pre-roll + keyframe-interval): must cover the pre-roll plus "
       "how long after its start an event is reported",
-      CLIPS (ring_duration), 1, 3600, DEFAULT_RING_DURATION),
+      CLIPS (settings.ring_duration), 1, 3600, DEFAULT_RING_DURATION),
   ppd_property_uint64 (PROP_RING_MAX_BYTES, "ring-max-bytes", "Ring maximum bytes",
       "Bound of the encoded bytes kept in memory, whatever ring-duration says",
-      CLIPS (ring_max_bytes), 1024 * 1024, G_MAXUINT64, DEFAULT_RING_MAX_BYTES),
+      CLIPS (settings.ring_max_bytes), 1024 * 1024, G_MAXUINT64, DEFAULT_RING_MAX_BYTES),
+  ppd_property_structure (PROP_STATS, "stats", "Statistics",
+      "ring-frames, ring-bytes, ring-span (ns), frames-encoded, clips-written, "
+      "clips-failed, open-clips, pending-clips", read_stats),
 };
-
-static GstStructure *
-stats_structure (GstPpdEventClips * self)
-{
-  PpdClipRecorderStats st = { };
-  if (self->recorder)
-    ppd_clip_recorder_get_stats (self->recorder, &st);
-  return gst_structure_new ("ppd-clip-stats",
-      "ring-frames", G_TYPE_UINT64, st.ring_frames,
-      "ring-bytes", G_TYPE_UINT64, st.ring_bytes,
-      "ring-span", G_TYPE_UINT64, st.ring_span,
-      "frames-encoded", G_TYPE_UINT64, st.frames_encoded,
-      "clips-written", G_TYPE_UINT64, st.clips_written,
-      "clips-failed", G_TYPE_UINT64, st.clips_failed,
-      "open-clips", G_TYPE_UINT, st.open_clips,
-      "pending-clips", G_TYPE_UINT, st.pending_clips, NULL);
-}
-
-static void
-gst_ppd_event_clips_get_property (GObject * object, guint prop_id, GValue * value,
-    GParamSpec * pspec)
-{
-  GstPpdEventClips *self = GST_PPD_EVENT_CLIPS (object);
-
-  if (prop_id != PROP_STATS) {
-    ppd_properties_get_property (object, prop_id, value, pspec);
-    return;
-  }
-  /* The recorder has its own lock; it only changes with the state. */
-  g_value_take_boxed (value, stats_structure (self));
-}
 
 /* Called by the recorder, from the streaming thread or the one changing state. */
 static void
@@ -236,18 +224,11 @@ watch_events (GstPad * pad, GstPadProbeInfo * info, gpointer user_data)
 static gboolean
 start_recorder (GstPpdEventClips * self)
 {
-  PpdClipRecorderSettings s;
-  ppd_clip_recorder_settings_init (&s);
   GST_OBJECT_LOCK (self);
+  PpdClipRecorderSettings s = self->settings;
   gchar *folder = g_strdup (self->folder && *self->folder ? self->folder : ".");
   gchar *prefix = g_strdup (self->file_prefix);
-  s.pre_roll = self->pre_roll;
-  s.post_roll = self->post_roll;
-  s.keyframe_interval = self->keyframe_interval;
   s.bitrate = self->bitrate * 1000;
-  s.max_width = self->max_width;
-  s.ring_duration = self->ring_duration;
-  s.ring_max_bytes = self->ring_max_bytes;
   GST_OBJECT_UNLOCK (self);
 
   if (!prefix) {
@@ -332,13 +313,7 @@ gst_ppd_event_clips_class_init (GstPpdEventClipsClass * klass)
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
 
   ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
-  gobject_class->get_property = gst_ppd_event_clips_get_property;
   gobject_class->finalize = gst_ppd_event_clips_finalize;
-  g_object_class_install_property (gobject_class, PROP_STATS,
-      g_param_spec_boxed ("stats", "Statistics",
-          "ring-frames, ring-bytes, ring-span (ns), frames-encoded, clips-written, "
-          "clips-failed, open-clips, pending-clips", GST_TYPE_STRUCTURE,
-          (GParamFlags) (G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
 
   ppd_element_class_describe (element_class, "ppd event clips", "Sink/Video",
       "Writes a WebM clip with pre- and post-roll of every event in PpdEventMeta",

@@ -131,6 +131,15 @@ static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
 static GstStaticPadTemplate inner_template = GST_STATIC_PAD_TEMPLATE ("inner",
     GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS ("video/x-raw(ANY)"));
 
+static void
+read_reconnections (GObject * object, GValue * value)
+{
+  GstPpdSrc *self = GST_PPD_SRC (object);
+  g_mutex_lock (&self->lock);
+  g_value_set_uint (value, self->reconnections);
+  g_mutex_unlock (&self->lock);
+}
+
 #define SRC(member) PPD_MEMBER (GstPpdSrc, member)
 static const PpdProperty properties[] = {
   ppd_property_string (PROP_URI, "uri", "URI",
@@ -155,22 +164,10 @@ static const PpdProperty properties[] = {
   ppd_property_uint (PROP_LATENCY, "latency", "Latency",
       "Jitter buffer of network sources (rtspsrc), milliseconds",
       SRC (latency), 0, 60000, DEFAULT_LATENCY).with_flags (PPD_PROPERTY_READY),
+  ppd_property_uint (PROP_RECONNECTIONS, "reconnections", "Reconnections",
+      "How many times the source came back after a gap", ppd_no_member < guint > (), 0, G_MAXUINT,
+      0).with_flags (PPD_PROPERTY_READONLY).read_by (read_reconnections),
 };
-
-static void
-gst_ppd_src_get_property (GObject * object, guint prop_id, GValue * value,
-    GParamSpec * pspec)
-{
-  GstPpdSrc *self = GST_PPD_SRC (object);
-
-  if (prop_id != PROP_RECONNECTIONS) {
-    ppd_properties_get_property (object, prop_id, value, pspec);
-    return;
-  }
-  g_mutex_lock (&self->lock);
-  g_value_set_uint (value, self->reconnections);
-  g_mutex_unlock (&self->lock);
-}
 
 /* --- the inner source ---------------------------------------------------- */
 
@@ -896,13 +893,7 @@ gst_ppd_src_class_init (GstPpdSrcClass * klass)
   GstBinClass *bin_class = GST_BIN_CLASS (klass);
 
   ppd_properties_install (gobject_class, properties, PPD_PROPERTY_PLAYING);
-  gobject_class->get_property = gst_ppd_src_get_property;
   gobject_class->finalize = gst_ppd_src_finalize;
-
-  g_object_class_install_property (gobject_class, PROP_RECONNECTIONS,
-      g_param_spec_uint ("reconnections", "Reconnections",
-          "How many times the source came back after a gap", 0, G_MAXUINT, 0,
-          (GParamFlags) (G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
 
   ppd_element_class_describe (element_class, "ppd reconnecting source", "Source/Video/Network",
       "Decodes the video of a URI and rebuilds the source when a live camera " "goes away, marking the gap with a ppd-gap event",

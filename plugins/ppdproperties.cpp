@@ -66,9 +66,14 @@ param_spec_new (const PpdProperty & p, GParamFlags table_flags)
     case PPD_PROPERTY_UINT64:
       return g_param_spec_uint64 (p.name, p.nick, p.blurb, p.uint64_range.min, p.uint64_range.max,
           p.uint64_range.def, flags);
+    case PPD_PROPERTY_INT64:
+      return g_param_spec_int64 (p.name, p.nick, p.blurb, p.int_range.min, p.int_range.max,
+          p.int_range.def, flags);
     case PPD_PROPERTY_DOUBLE:
       return g_param_spec_double (p.name, p.nick, p.blurb, p.double_range.min, p.double_range.max,
           p.double_range.def, flags);
+    case PPD_PROPERTY_STRUCTURE:
+      return g_param_spec_boxed (p.name, p.nick, p.blurb, GST_TYPE_STRUCTURE, flags);
     case PPD_PROPERTY_ENUM:
       return g_param_spec_enum (p.name, p.nick, p.blurb, p.enum_type (), (gint) p.int_range.def,
           flags);
@@ -95,6 +100,8 @@ take (gpointer instance, const PpdProperty & p)
 void
 set_default (gpointer instance, const PpdProperty & p)
 {
+  if (p.offset == PPD_PROPERTY_NO_MEMBER)
+    return;
   switch (p.type) {
     case PPD_PROPERTY_STRING: put (instance, p, g_strdup (p.string_default)); break;
     case PPD_PROPERTY_BOOLEAN: put (instance, p, (gboolean) p.int_range.def); break;
@@ -102,14 +109,18 @@ set_default (gpointer instance, const PpdProperty & p)
     case PPD_PROPERTY_INT: put (instance, p, (gint) p.int_range.def); break;
     case PPD_PROPERTY_UINT: put (instance, p, (guint) p.int_range.def); break;
     case PPD_PROPERTY_UINT64: put (instance, p, p.uint64_range.def); break;
+    case PPD_PROPERTY_INT64: put (instance, p, p.int_range.def); break;
     case PPD_PROPERTY_DOUBLE: put (instance, p, p.double_range.def); break;
     case PPD_PROPERTY_ENUM: put (instance, p, (gint) p.int_range.def); break;
+    case PPD_PROPERTY_STRUCTURE: break;
   }
 }
 
 void
 store (gpointer instance, const PpdProperty & p, const GValue * value)
 {
+  if (p.offset == PPD_PROPERTY_NO_MEMBER)
+    return;
   switch (p.type) {
     case PPD_PROPERTY_STRING:
       g_free (take < gchar * >(instance, p));
@@ -120,8 +131,10 @@ store (gpointer instance, const PpdProperty & p, const GValue * value)
     case PPD_PROPERTY_INT: put (instance, p, g_value_get_int (value)); break;
     case PPD_PROPERTY_UINT: put (instance, p, g_value_get_uint (value)); break;
     case PPD_PROPERTY_UINT64: put (instance, p, g_value_get_uint64 (value)); break;
+    case PPD_PROPERTY_INT64: put (instance, p, g_value_get_int64 (value)); break;
     case PPD_PROPERTY_DOUBLE: put (instance, p, g_value_get_double (value)); break;
     case PPD_PROPERTY_ENUM: put (instance, p, g_value_get_enum (value)); break;
+    case PPD_PROPERTY_STRUCTURE: break;
   }
   if (p.set_marker)
     G_STRUCT_MEMBER (gboolean, instance, p.set_marker) = TRUE;
@@ -137,8 +150,10 @@ load (gpointer instance, const PpdProperty & p, GValue * value)
     case PPD_PROPERTY_INT: g_value_set_int (value, take < gint > (instance, p)); break;
     case PPD_PROPERTY_UINT: g_value_set_uint (value, take < guint > (instance, p)); break;
     case PPD_PROPERTY_UINT64: g_value_set_uint64 (value, take < guint64 > (instance, p)); break;
+    case PPD_PROPERTY_INT64: g_value_set_int64 (value, take < gint64 > (instance, p)); break;
     case PPD_PROPERTY_DOUBLE: g_value_set_double (value, take < gdouble > (instance, p)); break;
     case PPD_PROPERTY_ENUM: g_value_set_enum (value, take < gint > (instance, p)); break;
+    case PPD_PROPERTY_STRUCTURE: break;  /* always has a reader */
   }
 }
 
@@ -215,6 +230,11 @@ ppd_properties_set_property (GObject * object, guint prop_id, const GValue * val
 void
 ppd_properties_get_property (GObject * object, guint prop_id, GValue * value, GParamSpec * pspec)
 {
+  const PpdProperty *p = entry_of (pspec, prop_id);
+  if (p && p->reader) {
+    p->reader (object, value);
+    return;
+  }
   with_entry_locked (object, prop_id, pspec, [&](const PpdProperty & p) {
         load (object, p, value);
       });

@@ -7,11 +7,12 @@
  * lock; the instance takes the defaults in its init and frees the strings in
  * its finalize.
  *
- * A property that does more than hold a value (a read-only statistic, one
- * passed on to a child, one refused while running) stays out of the table,
- * or is intercepted: the element installs its own set_property or
- * get_property after ppd_properties_install, handles that id and hands the
- * others on to ppd_properties_set_property or ppd_properties_get_property. */
+ * A property whose value the element keeps elsewhere or works out (a
+ * statistic, a default that depends on another property) names a reader
+ * instead of, or as well as, a member. One that does more when it is set
+ * (passed on, refused while running) is intercepted: the element installs
+ * its own set_property after ppd_properties_install, handles that id and
+ * hands the others on to ppd_properties_set_property. */
 #pragma once
 
 #include <gst/gst.h>
@@ -23,9 +24,14 @@ typedef enum {
   PPD_PROPERTY_INT,             /* gint */
   PPD_PROPERTY_UINT,            /* guint */
   PPD_PROPERTY_UINT64,          /* guint64 */
+  PPD_PROPERTY_INT64,           /* gint64 */
   PPD_PROPERTY_DOUBLE,          /* gdouble */
   PPD_PROPERTY_ENUM,            /* a registered enum, stored as a gint-sized enum */
+  PPD_PROPERTY_STRUCTURE,       /* a GstStructure, only read (by its reader) */
 } PpdPropertyType;
+
+/* The offset of no member: the property is only read, by its reader. */
+constexpr gsize PPD_PROPERTY_NO_MEMBER = G_MAXSIZE;
 
 /* A member's offset in the instance struct, typed by the member's own type,
  * so that an entry cannot point at a member of another type. */
@@ -34,6 +40,12 @@ template < typename T > struct PpdMember {
 };
 #define PPD_MEMBER(Instance, member) \
   (PpdMember < decltype (((Instance *) nullptr)->member) > { G_STRUCT_OFFSET (Instance, member) })
+
+template < typename T > constexpr PpdMember < T >
+ppd_no_member (void)
+{
+  return PpdMember < T > { PPD_PROPERTY_NO_MEMBER };
+}
 
 /* The usual flags: readable and writable, set before the element runs
  * (READY at the latest), or also while it plays; or with no mutability
@@ -44,6 +56,12 @@ constexpr GParamFlags PPD_PROPERTY_PLAYING = (GParamFlags) (G_PARAM_READWRITE |
     G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING);
 constexpr GParamFlags PPD_PROPERTY_READWRITE = (GParamFlags) (G_PARAM_READWRITE |
     G_PARAM_STATIC_STRINGS);
+constexpr GParamFlags PPD_PROPERTY_READONLY = (GParamFlags) (G_PARAM_READABLE |
+    G_PARAM_STATIC_STRINGS);
+
+/* Reads a property the element keeps elsewhere or works out, taking the
+ * lock it needs (not the object lock, which is not held). */
+typedef void (*PpdPropertyReader) (GObject * object, GValue * value);
 
 /* A number property's range and default. */
 template < typename T > struct PpdRange {
@@ -62,6 +80,7 @@ struct PpdProperty {
   GType (*enum_type) (void);
   GParamFlags flags;            /* 0: the flags the table is installed with */
   gsize set_marker;             /* offset of a gboolean set TRUE when the property is; 0: none */
+  PpdPropertyReader reader;     /* NULL: read from the member */
 
   /* This property's own flags instead of the table's. */
   constexpr PpdProperty with_flags (GParamFlags own) const {
@@ -76,6 +95,12 @@ struct PpdProperty {
     p.set_marker = marker.offset;
     return p;
   }
+  /* Read with `read` instead of from the member. */
+  constexpr PpdProperty read_by (PpdPropertyReader read) const {
+    PpdProperty p = *this;
+    p.reader = read;
+    return p;
+  }
 };
 
 constexpr PpdProperty
@@ -83,7 +108,7 @@ ppd_property_entry (guint id, const char *name, const char *nick, const char *bl
     PpdPropertyType type, gsize offset)
 {
   return PpdProperty { id, name, nick, blurb, type, offset, {0, 0, 0}, {0, 0, 0}, {0, 0, 0},
-    nullptr, nullptr, (GParamFlags) 0, 0 };
+    nullptr, nullptr, (GParamFlags) 0, 0, nullptr };
 }
 
 constexpr PpdProperty
@@ -147,6 +172,23 @@ ppd_property_uint64 (guint id, const char *name, const char *nick, const char *b
 }
 
 constexpr PpdProperty
+ppd_property_int64 (guint id, const char *name, const char *nick, const char *blurb,
+    PpdMember < gint64 > member, gint64 min, gint64 max, gint64 def)
+{
+  return ppd_property_integer (id, name, nick, blurb, PPD_PROPERTY_INT64, member.offset, min, max,
+      def);
+}
+
+/* A read-only GstStructure that `read` makes when asked. */
+constexpr PpdProperty
+ppd_property_structure (guint id, const char *name, const char *nick, const char *blurb,
+    PpdPropertyReader read)
+{
+  return ppd_property_entry (id, name, nick, blurb, PPD_PROPERTY_STRUCTURE,
+      PPD_PROPERTY_NO_MEMBER).with_flags (PPD_PROPERTY_READONLY).read_by (read);
+}
+
+constexpr PpdProperty
 ppd_property_double (guint id, const char *name, const char *nick, const char *blurb,
     PpdMember < gdouble > member, gdouble min, gdouble max, gdouble def)
 {
@@ -185,7 +227,8 @@ void ppd_properties_init (gpointer instance);
 void ppd_properties_free (gpointer instance);
 
 /* GObject's set_property and get_property for the table's properties, under
- * the object lock; any other id is warned about as invalid. */
+ * the object lock (but for a reader's); any other id is warned about as
+ * invalid. */
 void ppd_properties_set_property (GObject * object, guint prop_id, const GValue * value,
     GParamSpec * pspec);
 void ppd_properties_get_property (GObject * object, guint prop_id, GValue * value,
