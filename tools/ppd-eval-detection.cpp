@@ -29,6 +29,7 @@
 #include "ppd/sim/renderer.hpp"
 #include "ppd/vocabulary.hpp"
 #include "cpu_clock.hpp"
+#include "tool_text.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -45,13 +46,7 @@ using namespace ppd::det;
 
 namespace {
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read " + path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using ppd::tools::readWholeFile;
 
 ObjectClass classOf(const std::string& name) {
   ObjectClass c = ObjectClass::None;
@@ -143,7 +138,7 @@ int main(int argc, char** argv) {
     std::vector<std::vector<Detection>> dets;
     std::vector<std::vector<TruthBox>> truth;
     if (mode == "--sim" && positional.size() == 2) {
-      const ppd::Json gt = ppd::Json::parse(slurp(positional[0]));
+      const ppd::Json gt = ppd::Json::parse(readWholeFile(positional[0]));
       const ppd::Json* frames = gt.find("frames");
       if (!frames || !frames->isArray()) throw std::runtime_error(positional[0] + ": no frames");
       std::ifstream in(positional[1]);

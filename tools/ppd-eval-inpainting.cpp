@@ -29,6 +29,7 @@
 #include "ppd/detect/road_user_detector.hpp"
 #include "ppd/sim/drive.hpp"
 #include "ppd/sim/renderer.hpp"
+#include "tool_text.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -49,6 +50,8 @@ using namespace ppd::det;
 
 namespace {
 
+using ppd::tools::splitList;
+
 // CPU time of this thread, ms: the machine is shared, and wall-clock time
 // would count the other jobs' share of it.
 struct Clock {
@@ -60,14 +63,6 @@ struct Clock {
   }
 };
 double msSince(double t0) { return Clock::now() - t0; }
-
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::istringstream in(s);
-  for (std::string item; std::getline(in, item, ',');)
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
 
 // One data set's frames: the candidates, their dissimilarities and the cost.
 struct Tally {
@@ -267,23 +262,23 @@ int main(int argc, char** argv) {
     else if (a == "--gray") gray_only = true;
     else if (a == "--no-shape") ip.shape_prior = false;
     else if (has && a == "--data") data = argv[++i];
-    else if (has && a == "--scenarios") scenarios = split(argv[++i]);
-    else if (has && a == "--seeds") seeds = split(argv[++i]);
+    else if (has && a == "--scenarios") scenarios = splitList(argv[++i]);
+    else if (has && a == "--seeds") seeds = splitList(argv[++i]);
     else if (has && a == "--every") every = std::max(1, std::atoi(argv[++i]));
     else if (has && a == "--clip-every") clip_every = std::max(1, std::atoi(argv[++i]));
     else if (has && a == "--model") rp.dnn.model = argv[++i];
     else if (has && a == "--hog-threshold") rp.people_threshold = std::atof(argv[++i]);
     else if (has && a == "--threshold") ip.threshold = float(std::atof(argv[++i]));
-    else if (has && a == "--working-height") heights = split(argv[++i]);
-    else if (has && a == "--shift") shifts = split(argv[++i]);
-    else if (has && a == "--tolerance") tolerances = split(argv[++i]);
+    else if (has && a == "--working-height") heights = splitList(argv[++i]);
+    else if (has && a == "--shift") shifts = splitList(argv[++i]);
+    else if (has && a == "--tolerance") tolerances = splitList(argv[++i]);
     else if (has && a == "--margin") ip.margin = float(std::atof(argv[++i]));
     else if (has && a == "--detector") {
       const std::string d = argv[++i];
       rp.backend = d == "dnn" ? Backend::Dnn : d == "hog-daimler" ? Backend::HogDaimler : Backend::HogDalalTriggs;
     } else if (has && a == "--method") {
       methods.clear();
-      for (const std::string& m : split(argv[++i]))
+      for (const std::string& m : splitList(argv[++i]))
         methods.push_back(m == "telea" ? InpaintMethod::Telea
                           : m == "navier-stokes" ? InpaintMethod::NavierStokes
                           : m == "shift-map" ? InpaintMethod::ShiftMap

@@ -11,6 +11,7 @@
 // table per mode: a row per clip, then totals over all clips, the
 // development set and the untouched set; then what each event matched.
 #include "eval_real.hpp"
+#include "tool_text.hpp"
 
 #include "ppd/diary/diary.hpp"
 
@@ -23,13 +24,7 @@ using namespace ppd::evalreal;
 
 namespace {
 
-std::string readFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read " + path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using ppd::tools::readWholeFile;
 
 struct Run {
   std::string clip, mode, metas, diary;
@@ -38,14 +33,14 @@ struct Run {
 RunInput load(const ClipLabel& L, const Run& r, const std::string& data) {
   RunInput in;
   in.label = L;
-  std::istringstream metas(readFile(r.metas));
+  std::istringstream metas(readWholeFile(r.metas));
   std::string line;
   while (std::getline(metas, line))
     if (!line.empty()) in.frames.push_back(parseMetaLine(ppd::Json::parse(line), L.fps));
   const int n = int(in.frames.size());
   if (L.kind == "kitti") {
     double dist = 0;
-    in.label_speed = posesSpeeds(readFile(data + "/" + L.poses), L.fps, std::max(n, 1), dist);
+    in.label_speed = posesSpeeds(readWholeFile(data + "/" + L.poses), L.fps, std::max(n, 1), dist);
     in.label_distance = dist;
   } else {
     in.label_speed.assign(std::size_t(std::max(n, 1)), L.speed_kmh / 3.6);
@@ -163,7 +158,7 @@ int main(int argc, char** argv) {
   }
   if (labels_path.empty()) return usage();
   try {
-    const auto labels = parseLabels(ppd::Json::parse(readFile(labels_path)));
+    const auto labels = parseLabels(ppd::Json::parse(readWholeFile(labels_path)));
     std::vector<std::string> modes;
     std::map<std::string, std::vector<ClipScore>> by_mode;
     for (const Run& r : runs) {

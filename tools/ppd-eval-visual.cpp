@@ -21,6 +21,7 @@
 #include "ppd/sim/scenario.hpp"
 #include "ppd/track/mot_metrics.hpp"
 #include "ppd/track/visual_trackers.hpp"
+#include "tool_text.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -36,6 +37,8 @@
 using namespace ppd;
 
 namespace {
+
+using ppd::tools::splitList;
 
 struct Sequence {
   int object = 0;
@@ -58,14 +61,6 @@ cv::Rect2f predict(const cv::Rect2f& previous, const cv::Rect2f& last, double mo
   const double cy = last.y + last.height / 2.0 + motion * ((last.y + last.height / 2.0) - (previous.y + previous.height / 2.0));
   const double w = last.width * grow, h = last.height * grow;
   return cv::Rect2f(float(cx - w / 2), float(cy - h / 2), float(w), float(h));
-}
-
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream in(s);
-  for (std::string item; std::getline(in, item, ',');)
-    if (!item.empty()) out.push_back(item);
-  return out;
 }
 
 }  // namespace
@@ -95,7 +90,7 @@ int main(int argc, char** argv) {
   cv::setNumThreads(1);
   try {
     std::vector<sim::Scenario> chapters;
-    for (const std::string& name : split(scenarios)) {
+    for (const std::string& name : splitList(scenarios)) {
       const std::string path = std::filesystem::exists(name) ? name : std::string(PPD_SCENARIO_SOURCE_DIR) + "/" + name + ".json";
       chapters.push_back(sim::Scenario::load(path, seed));
     }
