@@ -4,6 +4,7 @@
 // Every case must end in a clear error or warning within a bounded time,
 // never a crash or a hang, and leave what the diary already held intact.
 #include "bus_harness.hpp"
+#include "meta_samples.hpp"
 #include "pipeline.hpp"
 #include "test_encoding.hpp"
 #include "test_paths.hpp"
@@ -403,11 +404,7 @@ TEST(BadCaps, OverlayDrawsOnOddSizedYuvToTheEdge) {
       GstBuffer* b = gst_buffer_new_allocate(nullptr, GST_VIDEO_INFO_SIZE(&info), nullptr);
       gst_buffer_memset(b, 0, 90, GST_VIDEO_INFO_SIZE(&info));
       PpdTracksMeta* tm = ppd_buffer_add_tracks_meta(b);
-      PpdTrack t;
-      ppd_track_init(&t);
-      t.id = 1;
-      t.object_class = PPD_OBJECT_CLASS_VEHICLE;
-      t.state = PPD_TRACK_STATE_CONFIRMED;
+      PpdTrack t = confirmedTrack(1, PPD_OBJECT_CLASS_VEHICLE);
       t.x = w - 9;
       t.y = h - 9;
       t.w = 40;

@@ -3,6 +3,7 @@
 // sink records of them, end up in it (each clip decoded); a kill -9 mid-drive keeps every event committed before it; read-only,
 // corrupt and full locations are warnings and the pipeline reaches EOS; the
 // summary agrees with the simulator's ground truth; an hour's size.
+#include "meta_samples.hpp"
 #include "observed_frames.hpp"
 #include "pipeline.hpp"
 #include "test_paths.hpp"
@@ -134,12 +135,8 @@ TEST(PpdDiarySink, StoresTheDriveTrajectoryEventsActorsAndClips) {
     }
     if (i >= 50 && i <= 100) {  // a car alongside from 5 s to 10 s
       PpdTracksMeta* tm = ppd_buffer_add_tracks_meta(b);
-      PpdTrack tr;
-      ppd_track_init(&tr);
-      tr.id = 42;
-      tr.object_class = PPD_OBJECT_CLASS_VEHICLE;
+      PpdTrack tr = confirmedTrack(42, PPD_OBJECT_CLASS_VEHICLE);
       tr.vehicle_type = PPD_VEHICLE_TYPE_BUS;
-      tr.state = PPD_TRACK_STATE_CONFIRMED;
       tr.first_seen = 5 * GST_SECOND;
       tr.last_seen = GstClockTime(t * GST_SECOND);
       tr.world_x = -3.5;

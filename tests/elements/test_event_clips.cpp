@@ -248,6 +248,17 @@ void announceBeforeEos(GstElement* clips, guint64 id, GstClockTime start, GstClo
   gst_object_unref(sink);
 }
 
+// Plays `p` (its ppdeventclips named "clips") to its end into `run`, with
+// event `id` announced before EOS.
+void playAnnouncing(GstElement* p, guint64 id, GstClockTime start, GstClockTime end, Recording& run) {
+  GstElement* clips = gst_bin_get_by_name(GST_BIN(p), "clips");
+  announceBeforeEos(clips, id, start, end);
+  gst_element_set_state(p, GST_STATE_PLAYING);
+  collect(p, run);
+  gst_element_set_state(p, GST_STATE_NULL);
+  gst_object_unref(clips);
+}
+
 // Width and height of a clip's decoded frames.
 std::pair<int, int> clipSize(const std::string& path) {
   gchar* escaped = g_strescape(path.c_str(), nullptr);
@@ -427,13 +438,8 @@ TEST(PpdEventClips, TakesEventsAnnouncedByCustomEvents) {
                               "framerate=30/1 ! tee name=t t. ! queue ! fakesink t. ! queue ! "
                               "ppdeventclips name=clips file-prefix=v- folder=\"" + folder + "\"");
   ASSERT_NE(p, nullptr);
-  GstElement* clips = gst_bin_get_by_name(GST_BIN(p), "clips");
-  announceBeforeEos(clips, 9, 8 * GST_SECOND, 9 * GST_SECOND);
   Recording run;
-  gst_element_set_state(p, GST_STATE_PLAYING);
-  collect(p, run);
-  gst_element_set_state(p, GST_STATE_NULL);
-  gst_object_unref(clips);
+  playAnnouncing(p, 9, 8 * GST_SECOND, 9 * GST_SECOND, run);
   gst_object_unref(p);
   EXPECT_TRUE(run.eos);
   ASSERT_EQ(run.clips.size(), 1u);
@@ -489,13 +495,8 @@ TEST(PpdEventClips, WideFramesAreScaledDownKeepingTheirShape) {
     GstElement* p = parseLaunch(source + " ! ppdeventclips name=clips pre-roll=0.5 post-roll=0.5 max-width=640 "
                                          "file-prefix=s- folder=\"" + folder + "\"");
     ASSERT_NE(p, nullptr);
-    GstElement* clips = gst_bin_get_by_name(GST_BIN(p), "clips");
-    announceBeforeEos(clips, 1, GST_SECOND / 2, GST_SECOND);
     Recording run;
-    gst_element_set_state(p, GST_STATE_PLAYING);
-    collect(p, run);
-    gst_element_set_state(p, GST_STATE_NULL);
-    gst_object_unref(clips);
+    playAnnouncing(p, 1, GST_SECOND / 2, GST_SECOND, run);
     gst_object_unref(p);
     ASSERT_EQ(run.clips.size(), 1u) << source;
     EXPECT_EQ(clipSize(run.clips[0].path), std::make_pair(640, 360)) << source;

@@ -2,6 +2,8 @@
 // RGBA and BGRx (and the other layouts): every box outline drawn, pixels
 // far from any drawing left as they were; what the properties switch off
 // is not drawn; the properties' ranges and defaults.
+#include "meta_samples.hpp"
+
 #include <ppd/ppdmeta.h>
 
 #include <gst/check/gstharness.h>
@@ -13,6 +15,8 @@
 #include <string>
 #include <tuple>
 #include <vector>
+
+using ppd::test::confirmedTrack;
 
 namespace {
 
@@ -48,12 +52,8 @@ void addMetas(GstBuffer* b) {
   ego->accel_long = 1.5;
   PpdTracksMeta* tm = ppd_buffer_add_tracks_meta(b);
   for (guint i = 0; i < G_N_ELEMENTS(kBoxes); i++) {
-    PpdTrack t;
-    ppd_track_init(&t);
-    t.id = 40 + i;
-    t.object_class = i ? PPD_OBJECT_CLASS_PEDESTRIAN : PPD_OBJECT_CLASS_VEHICLE;
+    PpdTrack t = confirmedTrack(40 + i, i ? PPD_OBJECT_CLASS_PEDESTRIAN : PPD_OBJECT_CLASS_VEHICLE);
     t.vehicle_type = i ? PPD_VEHICLE_TYPE_NONE : PPD_VEHICLE_TYPE_CAR;
-    t.state = PPD_TRACK_STATE_CONFIRMED;
     t.x = kBoxes[i].x;
     t.y = kBoxes[i].y;
     t.w = kBoxes[i].w;
@@ -201,11 +201,7 @@ TEST(PpdOverlay, BoxesOutsideTheFrameAreCutNotACrash) {
                           {G_MININT / 2, 0, G_MAXINT / 2, 10}, {G_MAXINT, G_MAXINT, G_MAXINT, G_MAXINT},
                           {G_MININT, G_MININT, G_MAXINT, G_MAXINT}};
   for (const auto& x : boxes) {
-    PpdTrack t;
-    ppd_track_init(&t);
-    t.id = G_MAXUINT64;
-    t.state = PPD_TRACK_STATE_CONFIRMED;
-    t.object_class = (PpdObjectClass) 77;  // not a class: drawn as an object
+    PpdTrack t = confirmedTrack(G_MAXUINT64, (PpdObjectClass) 77);  // not a class: drawn as an object
     t.x = x[0];
     t.y = x[1];
     t.w = x[2];
@@ -232,11 +228,7 @@ TEST(PpdOverlay, TrailsFollowATrackOverFrames) {
     GstBuffer* b = greyBuffer(info);
     GST_BUFFER_PTS(b) = f * GST_SECOND / 30;
     PpdTracksMeta* tm = ppd_buffer_add_tracks_meta(b);
-    PpdTrack t;
-    ppd_track_init(&t);
-    t.id = 5;
-    t.state = PPD_TRACK_STATE_CONFIRMED;
-    t.object_class = PPD_OBJECT_CLASS_PEDESTRIAN;
+    PpdTrack t = confirmedTrack(5, PPD_OBJECT_CLASS_PEDESTRIAN);
     t.x = 50 + 10 * f;
     t.y = 100;
     t.w = 20;

@@ -163,12 +163,11 @@ class Recording {
 // a camera's stream, small.
 class PpdSrc : public VideoSuite<PpdSrc> {
  public:
-  static constexpr const char* kFolder = "ppd-test-src";
-  static constexpr const char* kVideo = "camera.webm";
-  static constexpr double kVideoTimeout = 120;
-  static std::string videoLine() {
-    return "videotestsrc num-buffers=450 ! video/x-raw,width=160,height=120,framerate=15/1 ! " +
-           std::string(kVp8Encoder) + " keyframe-max-dist=15 ! webmmux";
+  static SuiteVideo video() {
+    return {"ppd-test-src", "camera.webm",
+            "videotestsrc num-buffers=450 ! video/x-raw,width=160,height=120,framerate=15/1 ! " +
+                std::string(kVp8Encoder) + " keyframe-max-dist=15 ! webmmux",
+            120};
   }
 
  protected:

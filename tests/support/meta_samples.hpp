@@ -121,6 +121,17 @@ inline PpdObject sampleObject(guint i) {
   return o;
 }
 
+// A confirmed track of `cls`, as ppdtrack reports one; the rest as
+// ppd_track_init() leaves it.
+inline PpdTrack confirmedTrack(guint64 id, PpdObjectClass cls) {
+  PpdTrack t;
+  ppd_track_init(&t);
+  t.id = id;
+  t.object_class = cls;
+  t.state = PPD_TRACK_STATE_CONFIRMED;
+  return t;
+}
+
 inline PpdTrack sampleTrack(guint i) {
   PpdTrack t;
   ppd_track_init(&t);
@@ -193,6 +204,17 @@ inline void addSampleMetas(GstBuffer* buf, guint n = 3) {
   }
 }
 
+// Both metas or neither, with as many records, each equal (`extra`: what
+// expectEqual takes besides, the box scale).
+template <typename Meta, typename Record, typename... Extra>
+inline void expectSameRecords(const Meta* a, const Meta* b, guint Meta::*count, Record* Meta::*records,
+                              Extra... extra) {
+  ASSERT_EQ(a == nullptr, b == nullptr);
+  if (!a) return;
+  ASSERT_EQ(a->*count, b->*count);
+  for (guint i = 0; i < a->*count; i++) expectEqual((a->*records)[i], (b->*records)[i], extra...);
+}
+
 // Every meta of `a` is on `b` with equal fields; boxes of b scaled by box_scale.
 inline void expectSameMetas(GstBuffer* a, GstBuffer* b, double box_scale = 1.0) {
   PpdEgoMotionMeta* ea = ppd_buffer_get_ego_motion_meta(a);
@@ -200,27 +222,12 @@ inline void expectSameMetas(GstBuffer* a, GstBuffer* b, double box_scale = 1.0) 
   ASSERT_EQ(ea == nullptr, eb == nullptr);
   if (ea) expectEqual(*ea, *eb);
 
-  PpdObjectsMeta* oa = ppd_buffer_get_objects_meta(a);
-  PpdObjectsMeta* ob = ppd_buffer_get_objects_meta(b);
-  ASSERT_EQ(oa == nullptr, ob == nullptr);
-  if (oa) {
-    ASSERT_EQ(oa->n_objects, ob->n_objects);
-    for (guint i = 0; i < oa->n_objects; i++) expectEqual(oa->objects[i], ob->objects[i], box_scale);
-  }
-  PpdTracksMeta* ta = ppd_buffer_get_tracks_meta(a);
-  PpdTracksMeta* tb = ppd_buffer_get_tracks_meta(b);
-  ASSERT_EQ(ta == nullptr, tb == nullptr);
-  if (ta) {
-    ASSERT_EQ(ta->n_tracks, tb->n_tracks);
-    for (guint i = 0; i < ta->n_tracks; i++) expectEqual(ta->tracks[i], tb->tracks[i], box_scale);
-  }
-  PpdEventMeta* va = ppd_buffer_get_event_meta(a);
-  PpdEventMeta* vb = ppd_buffer_get_event_meta(b);
-  ASSERT_EQ(va == nullptr, vb == nullptr);
-  if (va) {
-    ASSERT_EQ(va->n_events, vb->n_events);
-    for (guint i = 0; i < va->n_events; i++) expectEqual(va->events[i], vb->events[i]);
-  }
+  expectSameRecords(ppd_buffer_get_objects_meta(a), ppd_buffer_get_objects_meta(b), &PpdObjectsMeta::n_objects,
+                    &PpdObjectsMeta::objects, box_scale);
+  expectSameRecords(ppd_buffer_get_tracks_meta(a), ppd_buffer_get_tracks_meta(b), &PpdTracksMeta::n_tracks,
+                    &PpdTracksMeta::tracks, box_scale);
+  expectSameRecords(ppd_buffer_get_event_meta(a), ppd_buffer_get_event_meta(b), &PpdEventMeta::n_events,
+                    &PpdEventMeta::events);
 }
 
 }  // namespace ppd::test

@@ -25,19 +25,26 @@ inline std::string makeVideo(const std::string& line, const std::filesystem::pat
   return r.error.empty() ? "no EOS" : r.error;
 }
 
-// The fixture of such a suite. `Suite` (the derived fixture) says what the
-// video is: kFolder, the folder's name prefix; kVideo, the video's file
-// name; videoLine(), the launch line that makes it; kVideoTimeout, the
-// seconds without progress after which making it has failed.
+// What a suite's video is.
+struct SuiteVideo {
+  std::string folder;  // the suite folder's name prefix
+  std::string file;    // the video's file name in it
+  std::string line;    // the launch line that makes it, up to its muxer
+  double timeout_s;    // seconds without progress after which making it failed
+};
+
+// The fixture of such a suite; `Suite`, the derived fixture, says what its
+// video is with a static SuiteVideo video().
 template <typename Suite>
 class VideoSuite : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    folder_ = std::make_unique<TempDir>(Suite::kFolder);
+    const SuiteVideo v = Suite::video();
+    folder_ = std::make_unique<TempDir>(v.folder);
     ASSERT_FALSE(folder_->path().empty()) << "no temporary folder";
     dir_ = folder_->path();
-    video_ = dir_ / Suite::kVideo;
-    const std::string err = makeVideo(Suite::videoLine(), video_, Suite::kVideoTimeout);
+    video_ = dir_ / v.file;
+    const std::string err = makeVideo(v.line, video_, v.timeout_s);
     ASSERT_EQ(err, "") << "could not make " << video_;
   }
   static void TearDownTestSuite() { folder_.reset(); }

@@ -5,11 +5,11 @@
 // every case: a clear error or warning, no crash, no hang, and what the
 // diary held is still there. Each test prints its figures ("[ figure ]").
 #include "child_process.hpp"
+#include "record_suite.hpp"
 #include "test_encoding.hpp"
 #include "pipeline.hpp"
 #include "ppd/diary/diary.hpp"
 #include "test_paths.hpp"
-#include "video_suite.hpp"
 
 #include <gst/gst.h>
 #include <gtest/gtest.h>
@@ -59,17 +59,6 @@ gchar** childEnv() {
     env = g_environ_setenv(env, "ASAN_OPTIONS", "detect_leaks=0:abort_on_error=1", TRUE);
   }
   return env;
-}
-
-Child startRecord(const std::vector<std::string>& args, const fs::path& log) {
-  const char* exe = std::getenv("PPD_RECORD");
-  std::vector<std::string> argv = {exe ? exe : "ppd-record"};
-  argv.insert(argv.end(), args.begin(), args.end());
-  gchar** env = g_get_environ();
-  if (const char* preload = g_getenv("PPD_SANITIZER_PRELOAD")) env = g_environ_setenv(env, "LD_PRELOAD", preload, TRUE);
-  Child c = spawn(argv, env, log);
-  g_strfreev(env);
-  return c;
 }
 
 std::vector<std::string> recordArgs(const fs::path& db, const fs::path& video, bool realtime) {
@@ -141,21 +130,14 @@ std::size_t countFiles(const fs::path& dir, const std::string& ext) {
 // 61 s of simulated driving with three sudden accelerations, 640x360 VP8
 // in WebM, as a dashcam file would be: long enough for a clip to be
 // finished before the end under the sanitizers too.
-class Faults : public VideoSuite<Faults> {
+class Faults : public RecordSuite<Faults> {
  public:
-  static constexpr const char* kFolder = "ppd-test-faults";
-  static constexpr const char* kVideo = "drive.webm";
-  static constexpr double kVideoTimeout = 300;
-  static std::string videoLine() {
-    return "ppdsimsrc scenario=sudden-acceleration,sudden-acceleration,sudden-acceleration seed=2 "
-           "! video/x-raw,width=640,height=360,framerate=30/1 ! videoconvert ! " + std::string(kVp8Encoder) +
-           " ! webmmux";
-  }
-
- protected:
-  void SetUp() override {
-    if (!std::getenv("PPD_RECORD")) GTEST_SKIP() << "PPD_RECORD is not set (run through meson test)";
-    VideoSuite::SetUp();
+  static SuiteVideo video() {
+    return {"ppd-test-faults", "drive.webm",
+            "ppdsimsrc scenario=sudden-acceleration,sudden-acceleration,sudden-acceleration seed=2 "
+            "! video/x-raw,width=640,height=360,framerate=30/1 ! videoconvert ! " + std::string(kVp8Encoder) +
+                " ! webmmux",
+            300};
   }
 };
 

@@ -4,11 +4,11 @@
 // playable clips, and exit 0; a missing source and one that is not video
 // must exit 1 with a message that says so.
 #include "child_process.hpp"
+#include "record_suite.hpp"
 #include "test_encoding.hpp"
 #include "ppd/diary/diary.hpp"
 #include "ppd/json.hpp"
 #include "test_paths.hpp"
-#include "video_suite.hpp"
 
 #include <gst/gst.h>
 #include <gtest/gtest.h>
@@ -91,38 +91,15 @@ std::string runToEos(const std::string& line, guint64* frames = nullptr, const c
   return result;
 }
 
-// Starts ppd-record with `args`, output to `log`.
-Child startRecord(const std::vector<std::string>& args, const fs::path& log) {
-  const char* exe = std::getenv("PPD_RECORD");
-  std::vector<std::string> argv = {exe ? exe : "ppd-record"};
-  argv.insert(argv.end(), args.begin(), args.end());
-  // Under the sanitizers the child gets their runtimes first, as the
-  // gst-launch-1.0 of test_diarysink does (ppd-record is instrumented
-  // itself, but what it starts need not be). The suite's ASAN_OPTIONS and
-  // LSan suppressions stay: a leak in ppd-record fails its exit status.
-  gchar** env = g_get_environ();
-  if (const char* preload = g_getenv("PPD_SANITIZER_PRELOAD")) env = g_environ_setenv(env, "LD_PRELOAD", preload, TRUE);
-  Child c = spawn(argv, env, log);
-  g_strfreev(env);
-  return c;
-}
-
 // One simulated drive for the suite: 14 s of the sudden-acceleration
 // scenario at 640x360, VP8 in WebM, as a dashcam file would be.
-class PpdRecord : public VideoSuite<PpdRecord> {
+class PpdRecord : public RecordSuite<PpdRecord> {
  public:
-  static constexpr const char* kFolder = "ppd-test-record";
-  static constexpr const char* kVideo = "drive.webm";
-  static constexpr double kVideoTimeout = 300;
-  static std::string videoLine() {
-    return "ppdsimsrc scenario=sudden-acceleration seed=2 ! video/x-raw,width=640,height=360,framerate=30/1 "
-           "! videoconvert ! " + std::string(kVp8Encoder) + " ! webmmux";
-  }
-
- protected:
-  void SetUp() override {
-    if (!std::getenv("PPD_RECORD")) GTEST_SKIP() << "PPD_RECORD is not set (run through meson test)";
-    VideoSuite::SetUp();
+  static SuiteVideo video() {
+    return {"ppd-test-record", "drive.webm",
+            "ppdsimsrc scenario=sudden-acceleration seed=2 ! video/x-raw,width=640,height=360,framerate=30/1 "
+            "! videoconvert ! " + std::string(kVp8Encoder) + " ! webmmux",
+            300};
   }
 };
 
