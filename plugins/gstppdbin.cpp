@@ -268,7 +268,8 @@ gst_ppd_bin_class_init (GstPpdBinClass * klass)
           (GParamFlags) (G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY)));
 
   ppd_element_class_describe (element_class, "ppd analysis bin", "Filter/Analyzer/Video",
-      "Visual odometry, detection, tracking and driving events (and optionally the " "overlay) in one element",
+      "Visual odometry, detection, tracking and driving events (and optionally the "
+      "overlay) in one element",
       &sink_template, &src_template);
 
   GST_DEBUG_CATEGORY_INIT (gst_ppd_bin_debug, "ppdbin", 0, "ppd analysis bin");

@@ -244,37 +244,37 @@ static const PpdProperty properties[] = {
       "or an ONNX file of Yolo-FastestV2, YOLOX or NanoDet", DETECT (model), NULL),
   ppd_property_string (PROP_CONFIG, "config", "Config",
       "Darknet .cfg of model (default: the model's name with .cfg)", DETECT (config), NULL),
-  ppd_property_double (PROP_CONFIDENCE, "confidence", "Confidence",
+  ppd_property_number (PROP_CONFIDENCE, "confidence", "Confidence",
       "Lowest detection score kept (detector=dnn)", DETECT (confidence), 0, 1, DEFAULT_CONFIDENCE),
-  ppd_property_double (PROP_NMS, "nms-threshold", "NMS threshold",
+  ppd_property_number (PROP_NMS, "nms-threshold", "NMS threshold",
       "Overlap (IoU) above which the weaker of two boxes of a class is dropped "
       "(detector=dnn)", DETECT (nms), 0, 1, DEFAULT_NMS),
-  ppd_property_double (PROP_ZOOM, "zoom", "Zoom",
+  ppd_property_number (PROP_ZOOM, "zoom", "Zoom",
       "For detector=dnn with the road known: search the region around the "
       "horizon a second time at this magnification (1/zoom of the frame), "
       "where far road users are too small for the network; 1: no second pass",
       DETECT (zoom), 1, 8, DEFAULT_ZOOM),
-  ppd_property_uint (PROP_MODEL_INPUT_SIZE, "model-input-size", "Model input size",
+  ppd_property_number (PROP_MODEL_INPUT_SIZE, "model-input-size", "Model input size",
       "For detector=dnn: the side of the square the network runs at, a "
       "multiple of 32 (another fails the start with the reason); smaller is "
       "cheaper and misses more far objects; 0: the model's own",
       DETECT (model_input_size), 0, 1280, DEFAULT_MODEL_INPUT_SIZE),
-  ppd_property_uint (PROP_MIN_HEIGHT, "min-height", "Minimum height",
+  ppd_property_number (PROP_MIN_HEIGHT, "min-height", "Minimum height",
       "For the HOG detectors: the smallest object searched, in pixels; below "
       "the model's own size (96 for Dalal-Triggs, 72 for Daimler, 56 for "
       "vehicles) the frame is upsampled, at a cost; 0: the model's size",
       DETECT (min_height), 0, 1024, DEFAULT_MIN_HEIGHT),
-  ppd_property_double (PROP_SCALE_STEP, "scale-step", "Scale step",
+  ppd_property_number (PROP_SCALE_STEP, "scale-step", "Scale step",
       "For the HOG detectors: window growth between searched sizes "
       "(vehicles use at least 1.1)", DETECT (scale_step), 1.01, 2.0, DEFAULT_SCALE_STEP),
-  ppd_property_uint (PROP_INTERVAL, "interval", "Interval",
+  ppd_property_number (PROP_INTERVAL, "interval", "Interval",
       "Run the detector on every N-th frame (the others get no PpdObjectsMeta); "
       "0: auto, on a thread of its own, as often as it keeps up (see max-interval)",
       DETECT (interval), 0, 1000, DEFAULT_INTERVAL),
-  ppd_property_uint (PROP_MAX_INTERVAL, "max-interval", "Maximum interval",
+  ppd_property_number (PROP_MAX_INTERVAL, "max-interval", "Maximum interval",
       "With interval=0: detect at least every N-th frame, waiting for the "
       "detector when it is slower", DETECT (max_interval), 1, 1000, DEFAULT_MAX_INTERVAL),
-  ppd_property_int (PROP_THREADS, "threads", "Threads",
+  ppd_property_number (PROP_THREADS, "threads", "Threads",
       "Threads of OpenCV's parallel loops (the DNN's layers), set for the whole process "
       "when the element starts: -1 OpenCV's own setting left alone (every core); 0 one core "
       "fewer than the machine has with interval=0, for a detector that keeps up within "
@@ -287,7 +287,8 @@ static const PpdProperty properties[] = {
       "For the HOG detectors: the vehicle model ppd-train-detector wrote "
       "(default: the one that comes with ppd; \"\": pedestrians only)",
       DETECT (vehicle_model), NULL),
-  ppd_property_boolean (PROP_INPAINTING_VERIFICATION, "inpainting-verification", "Inpainting verification",
+  ppd_property_boolean (PROP_INPAINTING_VERIFICATION, "inpainting-verification",
+      "Inpainting verification",
       "Keep a pedestrian only if inpainting its box from the surroundings "
       "gives something unlike it (paper section 5, equation 4; about 1 CPU ms a "
       "candidate). Default: on for the HOG detectors (74.5 % of false "
@@ -296,7 +297,7 @@ static const PpdProperty properties[] = {
       "8.4 % of true ones); see docs/detection.md",
       DETECT (inpainting_verification), DEFAULT_INPAINTING_VERIFICATION)
       .marking (DETECT (inpainting_verification_set)).read_by (read_inpainting_verification),
-  ppd_property_double (PROP_INPAINTING_THRESHOLD, "inpainting-threshold", "Inpainting threshold",
+  ppd_property_number (PROP_INPAINTING_THRESHOLD, "inpainting-threshold", "Inpainting threshold",
       "Dissimilarity between a pedestrian box and its inpainting (1 - d of "
       "equation 4: 0 is the background itself) above which it is kept; "
       "0 keeps all but perfect copies of the background, 1 none",

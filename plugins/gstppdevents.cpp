@@ -280,10 +280,11 @@ static const PpdProperty properties[] = {
   ppd_property_string (PROP_MODEL, "model", "Model",
       "Events model written by ppd-train (default: the one that comes with ppd, "
       "trained from the simulator's scenario library)", EVENTS (model), NULL),
-  ppd_property_double (PROP_THRESHOLD, "threshold", "Threshold",
+  ppd_property_number (PROP_THRESHOLD, "threshold", "Threshold",
       "P(event | video) from which an event is reported, for every event "
-      "(-1: each event's own threshold in the model)", EVENTS (threshold), -1, 1, DEFAULT_THRESHOLD),
-  ppd_property_double (PROP_LOOKBACK, "look-back", "Look-back",
+      "(-1: each event's own threshold in the model)",
+      EVENTS (threshold), -1, 1, DEFAULT_THRESHOLD),
+  ppd_property_number (PROP_LOOKBACK, "look-back", "Look-back",
       "Seconds of sub-events and ego motion kept (bounds memory; -1: the model's)",
       EVENTS (lookback), -1, 3600, DEFAULT_LOOKBACK),
   ppd_property_boolean (PROP_PROBABILISTIC, "probabilistic", "Probabilistic",

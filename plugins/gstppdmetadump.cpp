@@ -159,7 +159,8 @@ gst_ppd_meta_dump_class_init (GstPpdMetaDumpClass * klass)
   gobject_class->finalize = gst_ppd_meta_dump_finalize;
 
   ppd_element_class_describe (element_class, "ppd meta dump", "Filter/Analyzer/Video",
-      "Writes every ppd meta of every buffer as a " "JSON line",
+      "Writes every ppd meta of every buffer as a "
+      "JSON line",
       &sink_template, &src_template);
 
   trans_class->start = GST_DEBUG_FUNCPTR (gst_ppd_meta_dump_start);

@@ -136,10 +136,10 @@ static const PpdProperty properties[] = {
       "Scenario file or library name, a comma-separated list of them "
       "(chapters of one drive), or \"drive\" for a random drive from the "
       "library", SIMSRC (scenario), DEFAULT_SCENARIO),
-  ppd_property_uint64 (PROP_SEED, "seed", "Seed",
+  ppd_property_number (PROP_SEED, "seed", "Seed",
       "Samples every range of the scenarios; the same seed gives the same "
       "frames", SIMSRC (seed), 0, G_MAXUINT64, DEFAULT_SEED),
-  ppd_property_double (PROP_DRIVE_DURATION, "drive-duration", "Drive duration",
+  ppd_property_number (PROP_DRIVE_DURATION, "drive-duration", "Drive duration",
       "Length of a random drive (scenario=drive), seconds",
       SIMSRC (drive_duration), 1.0, 1e6, DEFAULT_DRIVE_DURATION),
   ppd_property_string (PROP_GROUND_TRUTH, "ground-truth", "Ground truth",
@@ -155,9 +155,9 @@ static const PpdProperty properties[] = {
       "Folder of images (PNG, JPEG, searched recursively), or a text file "
       "listing them one per line, used as the rears of vehicles; procedural "
       "rears when unset", SIMSRC (texture_folder), NULL),
-  ppd_property_double (PROP_NOISE, "noise", "Noise",
+  ppd_property_number (PROP_NOISE, "noise", "Noise",
       "Sensor noise, standard deviation in grey levels", SIMSRC (noise), 0.0, 64.0, DEFAULT_NOISE),
-  ppd_property_double (PROP_EXPOSURE_WOBBLE, "exposure-wobble", "Exposure wobble",
+  ppd_property_number (PROP_EXPOSURE_WOBBLE, "exposure-wobble", "Exposure wobble",
       "Slow automatic-exposure swings, relative gain amplitude "
       "(0.05: +/- 5 %)", SIMSRC (exposure_wobble), 0.0, 0.5, 0.0),
   ppd_property_boolean (PROP_MOTION_BLUR, "motion-blur", "Motion blur",

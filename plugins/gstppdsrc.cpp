@@ -145,26 +145,26 @@ static const PpdProperty properties[] = {
   ppd_property_string (PROP_URI, "uri", "URI",
       "The video to read: rtsp://, http(s)://, file://", SRC (uri), NULL)
       .with_flags (PPD_PROPERTY_READY),
-  ppd_property_double (PROP_TIMEOUT, "timeout", "Timeout",
+  ppd_property_number (PROP_TIMEOUT, "timeout", "Timeout",
       "Seconds without video after which a live source that has delivered is "
       "taken as lost and rebuilt", SRC (timeout), 0.1, 3600, DEFAULT_TIMEOUT),
-  ppd_property_double (PROP_CONNECT_TIMEOUT, "connect-timeout", "Connect timeout",
+  ppd_property_number (PROP_CONNECT_TIMEOUT, "connect-timeout", "Connect timeout",
       "Seconds a rebuilt source has to deliver its first frame before it is "
       "taken as failed (at least `timeout`)",
       SRC (connect_timeout), 0.1, 3600, DEFAULT_CONNECT_TIMEOUT),
-  ppd_property_double (PROP_RETRY_DELAY, "retry-delay", "Retry delay",
+  ppd_property_number (PROP_RETRY_DELAY, "retry-delay", "Retry delay",
       "Seconds between losing the source and the first attempt to rebuild it; "
       "doubled after each failed attempt", SRC (retry_delay), 0.0, 600, DEFAULT_RETRY_DELAY),
-  ppd_property_double (PROP_MAX_RETRY_DELAY, "max-retry-delay", "Maximum retry delay",
+  ppd_property_number (PROP_MAX_RETRY_DELAY, "max-retry-delay", "Maximum retry delay",
       "The longest wait between two attempts, seconds",
       SRC (max_retry_delay), 0.0, 3600, DEFAULT_MAX_RETRY_DELAY),
-  ppd_property_int (PROP_MAX_RETRIES, "max-retries", "Maximum retries",
+  ppd_property_number (PROP_MAX_RETRIES, "max-retries", "Maximum retries",
       "Failed attempts in a row after which the element gives up with an "
       "error (-1: never)", SRC (max_retries), -1, G_MAXINT, DEFAULT_MAX_RETRIES),
-  ppd_property_uint (PROP_LATENCY, "latency", "Latency",
+  ppd_property_number (PROP_LATENCY, "latency", "Latency",
       "Jitter buffer of network sources (rtspsrc), milliseconds",
       SRC (latency), 0, 60000, DEFAULT_LATENCY).with_flags (PPD_PROPERTY_READY),
-  ppd_property_uint (PROP_RECONNECTIONS, "reconnections", "Reconnections",
+  ppd_property_number (PROP_RECONNECTIONS, "reconnections", "Reconnections",
       "How many times the source came back after a gap", ppd_no_member < guint > (), 0, G_MAXUINT,
       0).with_flags (PPD_PROPERTY_READONLY).read_by (read_reconnections),
 };
@@ -896,7 +896,8 @@ gst_ppd_src_class_init (GstPpdSrcClass * klass)
   gobject_class->finalize = gst_ppd_src_finalize;
 
   ppd_element_class_describe (element_class, "ppd reconnecting source", "Source/Video/Network",
-      "Decodes the video of a URI and rebuilds the source when a live camera " "goes away, marking the gap with a ppd-gap event",
+      "Decodes the video of a URI and rebuilds the source when a live camera "
+      "goes away, marking the gap with a ppd-gap event",
       NULL, &src_template);
 
   element_class->change_state = GST_DEBUG_FUNCPTR (gst_ppd_src_change_state);

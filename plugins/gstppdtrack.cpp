@@ -398,11 +398,11 @@ gst_ppd_track_finalize (GObject * object)
 
 #define TRACK(member) PPD_MEMBER (GstPpdTrack, member)
 static const PpdProperty properties[] = {
-  ppd_property_uint (PROP_MIN_HITS, "min-hits", "Min hits",
+  ppd_property_number (PROP_MIN_HITS, "min-hits", "Min hits",
       "Detections in a row (on frames the detector ran on) that confirm a track; "
       "0: by the detector (4 for HOG, whose false alarms repeat, else 3)",
       TRACK (min_hits), 0, 100, DEFAULT_MIN_HITS),
-  ppd_property_uint (PROP_MAX_AGE, "max-age", "Max age",
+  ppd_property_number (PROP_MAX_AGE, "max-age", "Max age",
       "Searched frames in a row a confirmed track may be missed by the detector "
       "and the visual tracker before it is removed", TRACK (max_age), 0, 10000, DEFAULT_MAX_AGE),
   ppd_property_enum (PROP_ASSOCIATION, "association", "Association",
@@ -412,36 +412,36 @@ static const PpdProperty properties[] = {
       "Search for tracks the detector missed by their appearance (pedestrians: "
       "partition histograms, vehicles: HSV template)",
       TRACK (visual_tracking), DEFAULT_VISUAL_TRACKING),
-  ppd_property_double (PROP_BIRTH_SCORE, "birth-score", "Birth score",
+  ppd_property_number (PROP_BIRTH_SCORE, "birth-score", "Birth score",
       "Lowest detection score that starts a track (weaker detections still "
       "feed existing tracks); in the detector's score scale",
       TRACK (birth_score), 0, 1, DEFAULT_BIRTH_SCORE),
-  ppd_property_double (PROP_OUT_OF_VIEW_COAST, "out-of-view-coast", "Out-of-view coast",
+  ppd_property_number (PROP_OUT_OF_VIEW_COAST, "out-of-view-coast", "Out-of-view coast",
       "Seconds a track that left the picture (a car passed beside and "
       "behind) is still reported from its road filter, with an empty box; "
       "0: not at all", TRACK (out_of_view_coast), 0, 10, DEFAULT_OUT_OF_VIEW_COAST),
-  ppd_property_double (PROP_MAX_GAP, "max-gap", "Maximum gap",
+  ppd_property_number (PROP_MAX_GAP, "max-gap", "Maximum gap",
       "Seconds between two frames above which the tracks are not predicted "
       "across (a gap in the video) but start again with new ids",
       TRACK (max_gap), 0.01, 3600, DEFAULT_MAX_GAP).with_flags (PPD_PROPERTY_PLAYING),
-  ppd_property_double (PROP_REACQUIRE_SIGMAS, "reacquire-sigmas", "Re-acquisition gate",
+  ppd_property_number (PROP_REACQUIRE_SIGMAS, "reacquire-sigmas", "Re-acquisition gate",
       "A confirmed track no detection overlaps enough takes an unmatched "
       "detection of its class this many standard deviations or fewer from "
       "its road filter's prediction (a car passing close by outruns its box "
       "prediction), instead of the detection starting a new track; 0: off",
       TRACK (reacquire_sigmas), 0, 100, DEFAULT_REACQUIRE_SIGMAS),
-  ppd_property_double (PROP_MAX_RANGE_RATIO, "max-range-ratio", "Range gate",
+  ppd_property_number (PROP_MAX_RANGE_RATIO, "max-range-ratio", "Range gate",
       "A detection whose road point is more than this many times farther "
       "or nearer than a track's predicted one never continues the track "
       "(another object its box overlaps); 0: off",
       TRACK (max_range_ratio), 0, 100, DEFAULT_MAX_RANGE_RATIO),
-  ppd_property_double (PROP_CONFIRM_SCORE, "confirm-score", "Confirmation score",
+  ppd_property_number (PROP_CONFIRM_SCORE, "confirm-score", "Confirmation score",
       "A run of min-hits detections confirms a vehicle track only if they score "
       "this on average (their log-odds summed; weaker runs need more "
       "detections in a row): a detector's false alarms come back but "
       "weakly. For probability-like scores; 0: off; -1: by the detector "
       "(0.7 for HOG, else off)", TRACK (confirm_score), -1, 0.999, DEFAULT_CONFIRM_SCORE),
-  ppd_property_uint (PROP_FLAT_VOTES, "flat-votes", "Flatness votes",
+  ppd_property_number (PROP_FLAT_VOTES, "flat-votes", "Flatness votes",
       "A track whose pixels moved as the road's do (a detector's window on "
       "the asphalt, not an object standing on it) this many times more "
       "than as an upright object's is no longer reported; needs ego motion. "
@@ -460,7 +460,8 @@ gst_ppd_track_class_init (GstPpdTrackClass * klass)
   gobject_class->finalize = gst_ppd_track_finalize;
 
   ppd_element_class_describe (element_class, "ppd road-user tracker", "Filter/Analyzer/Video",
-      "Tracks detected pedestrians and vehicles and attaches PpdTracksMeta with " "their positions and velocities on the road",
+      "Tracks detected pedestrians and vehicles and attaches PpdTracksMeta with "
+      "their positions and velocities on the road",
       &sink_template, &src_template);
 
   trans_class->start = GST_DEBUG_FUNCPTR (gst_ppd_track_start);

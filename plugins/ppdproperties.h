@@ -120,12 +120,43 @@ ppd_property_string (guint id, const char *name, const char *nick, const char *b
   return p;
 }
 
-constexpr PpdProperty
-ppd_property_integer (guint id, const char *name, const char *nick, const char *blurb,
-    PpdPropertyType type, gsize offset, gint64 min, gint64 max, gint64 def)
+/* The number properties: what a member of each type is. */
+template < typename T > struct PpdNumber;
+template <> struct PpdNumber < gint > {
+  static constexpr PpdPropertyType type = PPD_PROPERTY_INT;
+};
+template <> struct PpdNumber < guint > {
+  static constexpr PpdPropertyType type = PPD_PROPERTY_UINT;
+};
+template <> struct PpdNumber < gint64 > {
+  static constexpr PpdPropertyType type = PPD_PROPERTY_INT64;
+};
+template <> struct PpdNumber < guint64 > {
+  static constexpr PpdPropertyType type = PPD_PROPERTY_UINT64;
+};
+template <> struct PpdNumber < gdouble > {
+  static constexpr PpdPropertyType type = PPD_PROPERTY_DOUBLE;
+};
+
+/* `T` as given, so that the range is taken in the member's type. */
+template < typename T > struct PpdAsMember {
+  typedef T type;
+};
+
+/* An int, uint, int64, uint64 or double property, as its member is: a
+ * gboolean member is a gint, so boolean properties have their own. */
+template < typename T > constexpr PpdProperty
+ppd_property_number (guint id, const char *name, const char *nick, const char *blurb,
+    PpdMember < T > member, typename PpdAsMember < T >::type min,
+    typename PpdAsMember < T >::type max, typename PpdAsMember < T >::type def)
 {
-  PpdProperty p = ppd_property_entry (id, name, nick, blurb, type, offset);
-  p.int_range = { min, max, def };
+  PpdProperty p = ppd_property_entry (id, name, nick, blurb, PpdNumber < T >::type, member.offset);
+  if constexpr (PpdNumber < T >::type == PPD_PROPERTY_DOUBLE)
+    p.double_range = { min, max, def };
+  else if constexpr (PpdNumber < T >::type == PPD_PROPERTY_UINT64)
+    p.uint64_range = { min, max, def };
+  else
+    p.int_range = { min, max, def };
   return p;
 }
 
@@ -133,50 +164,18 @@ constexpr PpdProperty
 ppd_property_boolean (guint id, const char *name, const char *nick, const char *blurb,
     PpdMember < gboolean > member, gboolean def)
 {
-  return ppd_property_integer (id, name, nick, blurb, PPD_PROPERTY_BOOLEAN, member.offset,
-      FALSE, TRUE, def);
+  PpdProperty p = ppd_property_entry (id, name, nick, blurb, PPD_PROPERTY_BOOLEAN, member.offset);
+  p.int_range = { FALSE, TRUE, def };
+  return p;
 }
 
 constexpr PpdProperty
 ppd_property_boolean (guint id, const char *name, const char *nick, const char *blurb,
     PpdMember < bool > member, gboolean def)
 {
-  return ppd_property_integer (id, name, nick, blurb, PPD_PROPERTY_BOOL, member.offset,
-      FALSE, TRUE, def);
-}
-
-/* A gboolean is a gint: this takes a gint member only through its name. */
-constexpr PpdProperty
-ppd_property_int (guint id, const char *name, const char *nick, const char *blurb,
-    PpdMember < gint > member, gint min, gint max, gint def)
-{
-  return ppd_property_integer (id, name, nick, blurb, PPD_PROPERTY_INT, member.offset, min, max,
-      def);
-}
-
-constexpr PpdProperty
-ppd_property_uint (guint id, const char *name, const char *nick, const char *blurb,
-    PpdMember < guint > member, guint min, guint max, guint def)
-{
-  return ppd_property_integer (id, name, nick, blurb, PPD_PROPERTY_UINT, member.offset, min, max,
-      def);
-}
-
-constexpr PpdProperty
-ppd_property_uint64 (guint id, const char *name, const char *nick, const char *blurb,
-    PpdMember < guint64 > member, guint64 min, guint64 max, guint64 def)
-{
-  PpdProperty p = ppd_property_entry (id, name, nick, blurb, PPD_PROPERTY_UINT64, member.offset);
-  p.uint64_range = { min, max, def };
+  PpdProperty p = ppd_property_entry (id, name, nick, blurb, PPD_PROPERTY_BOOL, member.offset);
+  p.int_range = { FALSE, TRUE, def };
   return p;
-}
-
-constexpr PpdProperty
-ppd_property_int64 (guint id, const char *name, const char *nick, const char *blurb,
-    PpdMember < gint64 > member, gint64 min, gint64 max, gint64 def)
-{
-  return ppd_property_integer (id, name, nick, blurb, PPD_PROPERTY_INT64, member.offset, min, max,
-      def);
 }
 
 /* A read-only GstStructure that `read` makes when asked. */
@@ -188,23 +187,14 @@ ppd_property_structure (guint id, const char *name, const char *nick, const char
       PPD_PROPERTY_NO_MEMBER).with_flags (PPD_PROPERTY_READONLY).read_by (read);
 }
 
-constexpr PpdProperty
-ppd_property_double (guint id, const char *name, const char *nick, const char *blurb,
-    PpdMember < gdouble > member, gdouble min, gdouble max, gdouble def)
-{
-  PpdProperty p = ppd_property_entry (id, name, nick, blurb, PPD_PROPERTY_DOUBLE, member.offset);
-  p.double_range = { min, max, def };
-  return p;
-}
-
 /* `enum_type`: the enum's get_type function, registered with these values. */
 template < typename E > constexpr PpdProperty
 ppd_property_enum (guint id, const char *name, const char *nick, const char *blurb,
     PpdMember < E > member, GType (*enum_type) (void), E def)
 {
   static_assert (sizeof (E) == sizeof (gint), "an enum property's member holds a gint");
-  PpdProperty p = ppd_property_integer (id, name, nick, blurb, PPD_PROPERTY_ENUM, member.offset,
-      0, 0, (gint) def);
+  PpdProperty p = ppd_property_entry (id, name, nick, blurb, PPD_PROPERTY_ENUM, member.offset);
+  p.int_range = { 0, 0, (gint) def };
   p.enum_type = enum_type;
   return p;
 }
