@@ -374,20 +374,12 @@ TEST(BadCaps, OddSizesAreTakenAndEveryFrameGetsItsMeta) {
       "! video/x-raw,format=I420,width=641,height=359 ! ppdodometry ! ppddetect ! ppdtrack "
       "! ppdevents ! ppdoverlay ! fakesink name=sink");
   ASSERT_NE(p, nullptr);
-  struct Seen {
-    int buffers = 0, with_ego = 0, with_tracks = 0;
-  } seen;
-  forEachBufferInto(p, "sink", [&seen](GstBuffer* b) {
-    seen.buffers++;
-    seen.with_ego += ppd_buffer_get_ego_motion_meta(b) != nullptr;
-    seen.with_tracks += ppd_buffer_get_tracks_meta(b) != nullptr;
-  });
+  AnalysedFrames seen;
+  forEachBufferInto(p, "sink", [&seen](GstBuffer* b) { seen.count(b); });
   const PipelineResult r = runToEos(p, 120);
   gst_object_unref(p);
   EXPECT_TRUE(r.eos) << r.error;
-  EXPECT_EQ(seen.buffers, 40);
-  EXPECT_EQ(seen.with_ego, 40);
-  EXPECT_EQ(seen.with_tracks, 40);
+  expectAllAnalysed(seen, 40);
 }
 
 TEST(BadCaps, OverlayDrawsOnOddSizedYuvToTheEdge) {

@@ -3,6 +3,7 @@
 // puts ppdoverlay in and out, any raw format goes in, and as playbin's
 // video filter on a rendered drive it runs to EOS with event metas on the
 // buffers the sink gets.
+#include "meta_samples.hpp"
 #include "pipeline.hpp"
 #include "test_encoding.hpp"
 
@@ -48,27 +49,16 @@ void expectSameSpec(GParamSpec* a, GParamSpec* b, const std::string& what) {
   }
 }
 
-struct Seen {
-  std::mutex lock;
-  int buffers = 0, with_ego = 0, with_tracks = 0;
-  std::set<std::string> events;
-};
-
-GstPadProbeReturn countMetas(GstPad*, GstPadProbeInfo* info, gpointer data) {
-  Seen* s = static_cast<Seen*>(data);
-  GstBuffer* b = GST_PAD_PROBE_INFO_BUFFER(info);
-  std::lock_guard<std::mutex> g(s->lock);
-  s->buffers++;
-  s->with_ego += ppd_buffer_get_ego_motion_meta(b) != nullptr;
-  s->with_tracks += ppd_buffer_get_tracks_meta(b) != nullptr;
-  if (PpdEventMeta* em = ppd_buffer_get_event_meta(b))
-    for (guint i = 0; i < em->n_events; i++) s->events.insert(ppd_event_get_event_type_name(&em->events[i]));
-  return GST_PAD_PROBE_OK;
-}
-
-void probeSink(GstElement* sink, Seen& seen) {
+// Counts what reaches `sink` into `seen`.
+void probeSink(GstElement* sink, AnalysedFrames& seen) {
   GstPad* pad = gst_element_get_static_pad(sink, "sink");
-  gst_pad_add_probe(pad, GST_PAD_PROBE_TYPE_BUFFER, countMetas, &seen, nullptr);
+  gst_pad_add_probe(
+      pad, GST_PAD_PROBE_TYPE_BUFFER,
+      [](GstPad*, GstPadProbeInfo* info, gpointer data) {
+        static_cast<AnalysedFrames*>(data)->count(GST_PAD_PROBE_INFO_BUFFER(info));
+        return GST_PAD_PROBE_OK;
+      },
+      &seen, nullptr);
   gst_object_unref(pad);
 }
 
@@ -157,16 +147,12 @@ TEST(PpdBin, AnyRawFormatGoesInAndMetasComeOut) {
                     "framerate=10/1 ! ppdbin overlay=") +
         overlay + " fx=277.1 fy=277.1 ! fakesink name=sink");
     ASSERT_NE(p, nullptr);
-    Seen seen;
-    GstElement* sink = gst_bin_get_by_name(GST_BIN(p), "sink");
-    probeSink(sink, seen);
-    gst_object_unref(sink);
+    AnalysedFrames seen;
+    forEachBufferInto(p, "sink", [&seen](GstBuffer* b) { seen.count(b); });
     const PipelineResult r = runToEos(p, 60);
     gst_object_unref(p);
     EXPECT_TRUE(r.eos) << r.error;
-    EXPECT_EQ(seen.buffers, 6);
-    EXPECT_EQ(seen.with_ego, 6);
-    EXPECT_EQ(seen.with_tracks, 6);
+    expectAllAnalysed(seen, 6);
   }
 }
 
@@ -189,7 +175,7 @@ TEST(PpdBin, AsPlaybinsVideoFilterEventsReachTheSink) {
   g_object_set(filter, "fx", 554.256, "fy", 554.256, "camera-height", 1.4, "overlay", TRUE, nullptr);
   GstElement* sink = gst_element_factory_make("fakesink", nullptr);
   g_object_set(sink, "sync", FALSE, nullptr);
-  Seen seen;
+  AnalysedFrames seen;
   probeSink(sink, seen);
   gchar* uri = gst_filename_to_uri(video.c_str(), nullptr);
   g_object_set(play, "uri", uri, "video-filter", filter, "video-sink", sink, "audio-sink",

@@ -7,6 +7,9 @@
 
 #include <cmath>
 #include <cstring>
+#include <mutex>
+#include <set>
+#include <string>
 
 namespace ppd::test {
 
@@ -119,6 +122,31 @@ inline PpdObject sampleObject(guint i) {
   o.ground_x = -2.5 + i;
   o.ground_z = 12.0 + 0.5 * i;
   return o;
+}
+
+// What passed a point of a pipeline: the buffers, those with the ego
+// motion and the tracks the analysis attaches, and the event types named.
+// Counted from the streaming thread.
+struct AnalysedFrames {
+  std::mutex lock;
+  int buffers = 0, with_ego = 0, with_tracks = 0;
+  std::set<std::string> events;
+
+  void count(GstBuffer* b) {
+    std::lock_guard<std::mutex> g(lock);
+    buffers++;
+    with_ego += ppd_buffer_get_ego_motion_meta(b) != nullptr;
+    with_tracks += ppd_buffer_get_tracks_meta(b) != nullptr;
+    if (PpdEventMeta* em = ppd_buffer_get_event_meta(b))
+      for (guint i = 0; i < em->n_events; i++) events.insert(ppd_event_get_event_type_name(&em->events[i]));
+  }
+};
+
+// `n` buffers passed, every one with both metas.
+inline void expectAllAnalysed(const AnalysedFrames& seen, int n) {
+  EXPECT_EQ(seen.buffers, n);
+  EXPECT_EQ(seen.with_ego, n);
+  EXPECT_EQ(seen.with_tracks, n);
 }
 
 // A confirmed track of `cls`, as ppdtrack reports one; the rest as
