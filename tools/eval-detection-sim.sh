@@ -11,9 +11,6 @@
 set -euo pipefail
 # shellcheck source=tools/sim-eval-setup.sh
 source "$(dirname "${BASH_SOURCE[0]}")/sim-eval-setup.sh"
-export GST_PLUGIN_PATH=$BUILD/plugins
-# The simulator films with the element's default camera (60 degrees, 1.4 m): nothing to learn.
-ODOMETRY=$(gst-inspect-1.0 ppdodometry 2>/dev/null | grep -q '"self-calibrate"\|self-calibrate  ' && echo self-calibrate=false || true)
 gst-launch-1.0 -q ppdsimsrc scenario="${SCENARIOS:-overtake,pedestrian-crossing}" seed="${SEED:-2}" \
     ground-truth="$OUT/drive.json" texture-folder="$OUT/split/vehicles-held-out.txt" \
   ! "video/x-raw,width=$W,height=$H" ! videoconvert ! ppdodometry $ODOMETRY \

@@ -25,17 +25,12 @@ set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/sim-eval-setup.sh"
 ALL=$(cd "$ROOT/scenarios" && ls *.json | sed 's/\.json$//' | paste -sd, -)
 
-case ${DETECTOR:-dnn} in
-  dnn) DETECT=(detector=dnn model="$DATA/models/yolox-nano/yolox_nano.onnx"); TRACK_DEFAULT="birth-score=0.3" ;;
-  hog) DETECT=(); TRACK_DEFAULT="" ;;
-  *) echo "DETECTOR is dnn or hog" >&2; exit 2 ;;
-esac
-export GST_PLUGIN_PATH=$BUILD/plugins
+detector_props
+TRACK_DEFAULT=""
+if [ "${DETECTOR:-dnn}" = dnn ]; then TRACK_DEFAULT="birth-score=0.3"; fi
 # shellcheck source=tools/sim-drive.sh
 source "$ROOT/tools/sim-drive.sh"
 PAIRS=()
-# The simulator films with the element's default camera (60 degrees, 1.4 m): nothing to learn.
-ODOMETRY=$(gst-inspect-1.0 ppdodometry 2>/dev/null | grep -q '"self-calibrate"\|self-calibrate  ' && echo self-calibrate=false || true)
 for seed in ${SEEDS:-101 102}; do
   [ -s "$OUT/metas-$seed.jsonl" ] && [ "${REUSE:-0}" = 1 ] || {
     sim_drive "$OUT/drive-$seed.json" "${SCENARIOS:-$ALL}" "$seed" "$W" "$H" "$OUT/split/vehicles-held-out.txt"

@@ -15,15 +15,7 @@
 set -euo pipefail
 # shellcheck source=tools/sim-eval-setup.sh
 source "$(dirname "${BASH_SOURCE[0]}")/sim-eval-setup.sh"
-
-case ${DETECTOR:-dnn} in
-  dnn) DETECT=(detector=dnn model="$DATA/models/yolox-nano/yolox_nano.onnx") ;;
-  hog) DETECT=() ;;
-  *) echo "DETECTOR is dnn or hog" >&2; exit 2 ;;
-esac
-export GST_PLUGIN_PATH=$BUILD/plugins
-# The simulator films with the element's default camera (60 degrees, 1.4 m): nothing to learn.
-ODOMETRY=$(gst-inspect-1.0 ppdodometry 2>/dev/null | grep -q '"self-calibrate"\|self-calibrate  ' && echo self-calibrate=false || true)
+detector_props
 # shellcheck source=tools/sim-drive.sh
 source "$ROOT/tools/sim-drive.sh"
 sim_drive "$OUT/drive.json" "${SCENARIOS:-overtake,pedestrian-crossing}" "${SEED:-2}" "$W" "$H" \
