@@ -660,15 +660,6 @@ gst_ppd_detect_sink_event (GstBaseTransform * trans, GstEvent * event)
   return GST_BASE_TRANSFORM_CLASS (gst_ppd_detect_parent_class)->sink_event (trans, event);
 }
 
-static void
-gst_ppd_detect_finalize (GObject * object)
-{
-  GstPpdDetect *self = GST_PPD_DETECT (object);
-  ppd_properties_free (self);
-  delete self->state;
-  G_OBJECT_CLASS (gst_ppd_detect_parent_class)->finalize (object);
-}
-
 /* A refused format or size: say which and why before the upstream element
  * reports the failed negotiation. With interval=0: a drain query drains the
  * held frames, and the latency query counts the frames held. */
@@ -712,7 +703,7 @@ gst_ppd_detect_class_init (GstPpdDetectClass * klass)
   GstVideoFilterClass *filter_class = GST_VIDEO_FILTER_CLASS (klass);
 
   ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
-  gobject_class->finalize = gst_ppd_detect_finalize;
+  gobject_class->finalize = ppd_properties_finalize_deleting < &GstPpdDetect::state >;
 
   ppd_element_class_describe (element_class, "ppd road-user detector", "Filter/Analyzer/Video",
       "Detects pedestrians and vehicles and attaches PpdObjectsMeta with their road positions",

@@ -382,15 +382,6 @@ gst_ppd_diary_sink_event (GstBaseSink * sink, GstEvent * event)
   return GST_BASE_SINK_CLASS (gst_ppd_diary_sink_parent_class)->event (sink, event);
 }
 
-static void
-gst_ppd_diary_sink_finalize (GObject * object)
-{
-  GstPpdDiarySink *self = GST_PPD_DIARY_SINK (object);
-  ppd_properties_free (self);
-  delete self->state;
-  G_OBJECT_CLASS (gst_ppd_diary_sink_parent_class)->finalize (object);
-}
-
 /* The properties, described in docs/diary.md ("ppddiarysink"). */
 static void
 gst_ppd_diary_sink_class_init (GstPpdDiarySinkClass * klass)
@@ -400,7 +391,7 @@ gst_ppd_diary_sink_class_init (GstPpdDiarySinkClass * klass)
   GstBaseSinkClass *sink_class = GST_BASE_SINK_CLASS (klass);
 
   ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
-  gobject_class->finalize = gst_ppd_diary_sink_finalize;
+  gobject_class->finalize = ppd_properties_finalize_deleting < &GstPpdDiarySink::state >;
 
   /**
    * GstPpdDiarySink::add-clip:

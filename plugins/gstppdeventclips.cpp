@@ -302,21 +302,12 @@ gst_ppd_event_clips_change_state (GstElement * element, GstStateChange transitio
 }
 
 static void
-gst_ppd_event_clips_finalize (GObject * object)
-{
-  GstPpdEventClips *self = GST_PPD_EVENT_CLIPS (object);
-  ppd_properties_free (self);
-  G_OBJECT_CLASS (gst_ppd_event_clips_parent_class)->finalize (object);
-}
-
-static void
 gst_ppd_event_clips_class_init (GstPpdEventClipsClass * klass)
 {
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
 
   ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
-  gobject_class->finalize = gst_ppd_event_clips_finalize;
 
   ppd_element_class_describe (element_class, "ppd event clips", "Sink/Video",
       "Writes a WebM clip with pre- and post-roll of every event in PpdEventMeta",

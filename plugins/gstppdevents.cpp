@@ -266,15 +266,6 @@ gst_ppd_events_sink_event (GstBaseTransform * trans, GstEvent * event)
   return GST_BASE_TRANSFORM_CLASS (gst_ppd_events_parent_class)->sink_event (trans, event);
 }
 
-static void
-gst_ppd_events_finalize (GObject * object)
-{
-  GstPpdEvents *self = GST_PPD_EVENTS (object);
-  ppd_properties_free (self);
-  delete self->state;
-  G_OBJECT_CLASS (gst_ppd_events_parent_class)->finalize (object);
-}
-
 #define EVENTS(member) PPD_MEMBER (GstPpdEvents, member)
 static const PpdProperty properties[] = {
   ppd_property_string (PROP_MODEL, "model", "Model",
@@ -300,7 +291,7 @@ gst_ppd_events_class_init (GstPpdEventsClass * klass)
   GstBaseTransformClass *trans_class = GST_BASE_TRANSFORM_CLASS (klass);
 
   ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
-  gobject_class->finalize = gst_ppd_events_finalize;
+  gobject_class->finalize = ppd_properties_finalize_deleting < &GstPpdEvents::state >;
 
   ppd_element_class_describe (element_class, "ppd driving events", "Filter/Analyzer",
       "Recognises driving events from ego-motion and track metas and attaches PpdEventMeta",

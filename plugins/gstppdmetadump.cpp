@@ -133,15 +133,6 @@ gst_ppd_meta_dump_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
 }
 
 static void
-gst_ppd_meta_dump_finalize (GObject * object)
-{
-  GstPpdMetaDump *self = GST_PPD_META_DUMP (object);
-
-  ppd_properties_free (self);
-  G_OBJECT_CLASS (gst_ppd_meta_dump_parent_class)->finalize (object);
-}
-
-static void
 gst_ppd_meta_dump_class_init (GstPpdMetaDumpClass * klass)
 {
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
@@ -156,7 +147,6 @@ gst_ppd_meta_dump_class_init (GstPpdMetaDumpClass * klass)
    */
   ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
   gobject_class->set_property = gst_ppd_meta_dump_set_property;
-  gobject_class->finalize = gst_ppd_meta_dump_finalize;
 
   ppd_element_class_describe (element_class, "ppd meta dump", "Filter/Analyzer/Video",
       "Writes every ppd meta of every buffer as a "

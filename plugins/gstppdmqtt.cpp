@@ -322,14 +322,6 @@ gst_ppd_mqtt_stop (GstBaseTransform * trans)
   return TRUE;
 }
 
-static void
-gst_ppd_mqtt_finalize (GObject * object)
-{
-  GstPpdMqtt *self = GST_PPD_MQTT (object);
-  ppd_properties_free (self);
-  G_OBJECT_CLASS (gst_ppd_mqtt_parent_class)->finalize (object);
-}
-
 #define MQTT(member) PPD_MEMBER (GstPpdMqtt, member)
 /* Their nicks are their names. */
 static const PpdProperty properties[] = {
@@ -385,7 +377,6 @@ gst_ppd_mqtt_class_init (GstPpdMqttClass * klass)
   GstBaseTransformClass *trans_class = GST_BASE_TRANSFORM_CLASS (klass);
 
   ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
-  gobject_class->finalize = gst_ppd_mqtt_finalize;
 
   ppd_element_class_describe (element_class, "ppd MQTT publisher", "Filter/Network",
       "Publishes each driving event on an MQTT broker and passes the buffers through",

@@ -621,15 +621,6 @@ gst_ppd_odometry_stop (GstBaseTransform * trans)
 }
 
 static void
-gst_ppd_odometry_finalize (GObject * object)
-{
-  GstPpdOdometry *self = GST_PPD_ODOMETRY (object);
-  ppd_properties_free (self);
-  delete self->state;
-  G_OBJECT_CLASS (gst_ppd_odometry_parent_class)->finalize (object);
-}
-
-static void
 gst_ppd_odometry_class_init (GstPpdOdometryClass * klass)
 {
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
@@ -638,7 +629,7 @@ gst_ppd_odometry_class_init (GstPpdOdometryClass * klass)
   GstVideoFilterClass *filter_class = GST_VIDEO_FILTER_CLASS (klass);
 
   ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
-  gobject_class->finalize = gst_ppd_odometry_finalize;
+  gobject_class->finalize = ppd_properties_finalize_deleting < &GstPpdOdometry::state >;
 
   ppd_element_class_describe (element_class, "ppd visual odometry", "Filter/Analyzer/Video",
       "Measures the camera car's motion and attaches PpdEgoMotionMeta",

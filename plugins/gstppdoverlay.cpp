@@ -260,15 +260,6 @@ gst_ppd_overlay_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * fra
   return GST_FLOW_OK;
 }
 
-static void
-gst_ppd_overlay_finalize (GObject * object)
-{
-  GstPpdOverlay *self = GST_PPD_OVERLAY (object);
-  ppd_properties_free (self);
-  delete self->state;
-  G_OBJECT_CLASS (gst_ppd_overlay_parent_class)->finalize (object);
-}
-
 #define OVERLAY(member) PPD_MEMBER (GstPpdOverlay, member)
 static const PpdProperty properties[] = {
   ppd_property_boolean (PROP_DRAW_BOXES, "draw-boxes", "Draw boxes",
@@ -310,7 +301,7 @@ gst_ppd_overlay_class_init (GstPpdOverlayClass * klass)
   GstVideoFilterClass *filter_class = GST_VIDEO_FILTER_CLASS (klass);
 
   ppd_properties_install (gobject_class, properties, PPD_PROPERTY_PLAYING);
-  gobject_class->finalize = gst_ppd_overlay_finalize;
+  gobject_class->finalize = ppd_properties_finalize_deleting < &GstPpdOverlay::state >;
 
   ppd_element_class_describe (element_class, "ppd overlay", "Filter/Effect/Video",
       "Draws the ppd metas (boxes, trails, ego speed, map, events) onto the video",

@@ -546,16 +546,6 @@ gst_ppd_sim_src_is_seekable (GstBaseSrc * src)
 }
 
 static void
-gst_ppd_sim_src_finalize (GObject * object)
-{
-  GstPpdSimSrc *self = GST_PPD_SIM_SRC (object);
-
-  ppd_properties_free (self);
-  delete self->state;
-  G_OBJECT_CLASS (gst_ppd_sim_src_parent_class)->finalize (object);
-}
-
-static void
 gst_ppd_sim_src_class_init (GstPpdSimSrcClass * klass)
 {
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
@@ -565,7 +555,7 @@ gst_ppd_sim_src_class_init (GstPpdSimSrcClass * klass)
 
   ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
   gobject_class->set_property = gst_ppd_sim_src_set_property;
-  gobject_class->finalize = gst_ppd_sim_src_finalize;
+  gobject_class->finalize = ppd_properties_finalize_deleting < &GstPpdSimSrc::state >;
 
   ppd_element_class_describe (element_class, "ppd driving simulator", "Source/Video",
       "Renders first-person driving scenarios with exact ground truth",

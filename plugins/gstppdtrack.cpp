@@ -387,15 +387,6 @@ gst_ppd_track_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * frame
   return GST_FLOW_OK;
 }
 
-static void
-gst_ppd_track_finalize (GObject * object)
-{
-  GstPpdTrack *self = GST_PPD_TRACK (object);
-  ppd_properties_free (self);
-  delete self->state;
-  G_OBJECT_CLASS (gst_ppd_track_parent_class)->finalize (object);
-}
-
 #define TRACK(member) PPD_MEMBER (GstPpdTrack, member)
 static const PpdProperty properties[] = {
   ppd_property_number (PROP_MIN_HITS, "min-hits", "Min hits",
@@ -457,7 +448,7 @@ gst_ppd_track_class_init (GstPpdTrackClass * klass)
   GstVideoFilterClass *filter_class = GST_VIDEO_FILTER_CLASS (klass);
 
   ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
-  gobject_class->finalize = gst_ppd_track_finalize;
+  gobject_class->finalize = ppd_properties_finalize_deleting < &GstPpdTrack::state >;
 
   ppd_element_class_describe (element_class, "ppd road-user tracker", "Filter/Analyzer/Video",
       "Tracks detected pedestrians and vehicles and attaches PpdTracksMeta with "

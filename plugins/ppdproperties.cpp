@@ -9,6 +9,7 @@ namespace {
 struct PropertyTable {
   const PpdProperty *entries;
   guint n;
+  GObjectClass *parent_class;   /* of the class that installed the table */
 };
 
 GQuark
@@ -175,6 +176,14 @@ with_entry_locked (GObject * object, guint prop_id, GParamSpec * pspec, Copy cop
 }  // namespace
 
 void
+ppd_properties_finalize (GObject * object)
+{
+  const PropertyTable *t = table_of (G_TYPE_FROM_INSTANCE (object));
+  ppd_properties_free (object);
+  t->parent_class->finalize (object);
+}
+
+void
 ppd_properties_install (GObjectClass * klass, const PpdProperty * table, guint n,
     GParamFlags flags)
 {
@@ -182,10 +191,12 @@ ppd_properties_install (GObjectClass * klass, const PpdProperty * table, guint n
   PropertyTable *t = g_new (PropertyTable, 1);
   t->entries = table;
   t->n = n;
+  t->parent_class = G_OBJECT_CLASS (g_type_class_peek_parent (klass));
   g_type_set_qdata (G_OBJECT_CLASS_TYPE (klass), table_quark (), t);
   /* GObject wants the accessors before any property. */
   klass->set_property = ppd_properties_set_property;
   klass->get_property = ppd_properties_get_property;
+  klass->finalize = ppd_properties_finalize;
   for (guint i = 0; i < n; i++)
     g_object_class_install_property (klass, table[i].id, param_spec_new (table[i], flags));
 }

@@ -4,8 +4,8 @@
  * shows, and the member of the instance struct that holds the value. From
  * the table the class installs its properties and gets a set_property and a
  * get_property that copy between the GValue and the member under the object
- * lock; the instance takes the defaults in its init and frees the strings in
- * its finalize.
+ * lock, and a finalize that frees them; the instance takes the defaults in
+ * its init.
  *
  * A property whose value the element keeps elsewhere or works out (a
  * statistic, a default that depends on another property) names a reader
@@ -160,20 +160,20 @@ ppd_property_number (guint id, const char *name, const char *nick, const char *b
   return p;
 }
 
-constexpr PpdProperty
-ppd_property_boolean (guint id, const char *name, const char *nick, const char *blurb,
-    PpdMember < gboolean > member, gboolean def)
-{
-  PpdProperty p = ppd_property_entry (id, name, nick, blurb, PPD_PROPERTY_BOOLEAN, member.offset);
-  p.int_range = { FALSE, TRUE, def };
-  return p;
-}
+/* A boolean held in a gboolean or, in lib/'s option structs, a bool. */
+template < typename T > struct PpdBoolean;
+template <> struct PpdBoolean < gboolean > {
+  static constexpr PpdPropertyType type = PPD_PROPERTY_BOOLEAN;
+};
+template <> struct PpdBoolean < bool > {
+  static constexpr PpdPropertyType type = PPD_PROPERTY_BOOL;
+};
 
-constexpr PpdProperty
+template < typename T > constexpr PpdProperty
 ppd_property_boolean (guint id, const char *name, const char *nick, const char *blurb,
-    PpdMember < bool > member, gboolean def)
+    PpdMember < T > member, gboolean def)
 {
-  PpdProperty p = ppd_property_entry (id, name, nick, blurb, PPD_PROPERTY_BOOL, member.offset);
+  PpdProperty p = ppd_property_entry (id, name, nick, blurb, PpdBoolean < T >::type, member.offset);
   p.int_range = { FALSE, TRUE, def };
   return p;
 }
@@ -200,8 +200,9 @@ ppd_property_enum (guint id, const char *name, const char *nick, const char *blu
 }
 
 /* Installs the table's properties on `klass` with `flags` (where an entry
- * has none of its own), and the generic set_property and get_property.
- * The table must outlive the class: a static one. */
+ * has none of its own), the generic set_property and get_property, and
+ * ppd_properties_finalize as its finalize. The table must outlive the
+ * class: a static one. */
 void ppd_properties_install (GObjectClass * klass, const PpdProperty * table, guint n,
     GParamFlags flags);
 
@@ -215,6 +216,26 @@ ppd_properties_install (GObjectClass * klass, const PpdProperty (&table)[N], GPa
 void ppd_properties_init (gpointer instance);
 /* From the instance's finalize: frees the strings. */
 void ppd_properties_free (gpointer instance);
+
+/* The finalize of an element that holds nothing but its properties: frees
+ * them and chains up to the class above the table's. */
+void ppd_properties_finalize (GObject * object);
+
+template < typename T > struct PpdOwner;
+template < typename Self, typename State > struct PpdOwner < State * Self::* > {
+  typedef Self self;
+};
+
+/* The finalize of an element that owns, besides its properties, the C++
+ * object at `member` (&GstPpdFoo::state; deleted, null or not). */
+template < auto member > void
+ppd_properties_finalize_deleting (GObject * object)
+{
+  typedef typename PpdOwner < decltype (member) >::self Self;
+  Self *self = reinterpret_cast < Self * >(object);
+  delete (self->*member);
+  ppd_properties_finalize (object);
+}
 
 /* GObject's set_property and get_property for the table's properties, under
  * the object lock (but for a reader's); any other id is warned about as
