@@ -17,6 +17,8 @@
 
 #include <gst/gst.h>
 
+#include <type_traits>
+
 typedef enum {
   PPD_PROPERTY_STRING,          /* gchar *, owned by the instance */
   PPD_PROPERTY_BOOLEAN,         /* gboolean */
@@ -120,23 +122,18 @@ ppd_property_string (guint id, const char *name, const char *nick, const char *b
   return p;
 }
 
-/* The number properties: what a member of each type is. */
-template < typename T > struct PpdNumber;
-template <> struct PpdNumber < gint > {
-  static constexpr PpdPropertyType type = PPD_PROPERTY_INT;
-};
-template <> struct PpdNumber < guint > {
-  static constexpr PpdPropertyType type = PPD_PROPERTY_UINT;
-};
-template <> struct PpdNumber < gint64 > {
-  static constexpr PpdPropertyType type = PPD_PROPERTY_INT64;
-};
-template <> struct PpdNumber < guint64 > {
-  static constexpr PpdPropertyType type = PPD_PROPERTY_UINT64;
-};
-template <> struct PpdNumber < gdouble > {
-  static constexpr PpdPropertyType type = PPD_PROPERTY_DOUBLE;
-};
+/* The property type of a number member: int, uint, int64, uint64 or double. */
+template < typename T > constexpr PpdPropertyType
+ppd_number_type (void)
+{
+  static_assert (std::is_same < T, gint >::value || std::is_same < T, guint >::value ||
+      std::is_same < T, gint64 >::value || std::is_same < T, guint64 >::value ||
+      std::is_same < T, gdouble >::value, "a number property's member is a number");
+  return std::is_same < T, gint >::value ? PPD_PROPERTY_INT :
+      std::is_same < T, guint >::value ? PPD_PROPERTY_UINT :
+      std::is_same < T, gint64 >::value ? PPD_PROPERTY_INT64 :
+      std::is_same < T, guint64 >::value ? PPD_PROPERTY_UINT64 : PPD_PROPERTY_DOUBLE;
+}
 
 /* `T` as given, so that the range is taken in the member's type. */
 template < typename T > struct PpdAsMember {
@@ -150,10 +147,10 @@ ppd_property_number (guint id, const char *name, const char *nick, const char *b
     PpdMember < T > member, typename PpdAsMember < T >::type min,
     typename PpdAsMember < T >::type max, typename PpdAsMember < T >::type def)
 {
-  PpdProperty p = ppd_property_entry (id, name, nick, blurb, PpdNumber < T >::type, member.offset);
-  if constexpr (PpdNumber < T >::type == PPD_PROPERTY_DOUBLE)
+  PpdProperty p = ppd_property_entry (id, name, nick, blurb, ppd_number_type < T > (), member.offset);
+  if constexpr (ppd_number_type < T > () == PPD_PROPERTY_DOUBLE)
     p.double_range = { min, max, def };
-  else if constexpr (PpdNumber < T >::type == PPD_PROPERTY_UINT64)
+  else if constexpr (ppd_number_type < T > () == PPD_PROPERTY_UINT64)
     p.uint64_range = { min, max, def };
   else
     p.int_range = { min, max, def };
@@ -161,19 +158,14 @@ ppd_property_number (guint id, const char *name, const char *nick, const char *b
 }
 
 /* A boolean held in a gboolean or, in lib/'s option structs, a bool. */
-template < typename T > struct PpdBoolean;
-template <> struct PpdBoolean < gboolean > {
-  static constexpr PpdPropertyType type = PPD_PROPERTY_BOOLEAN;
-};
-template <> struct PpdBoolean < bool > {
-  static constexpr PpdPropertyType type = PPD_PROPERTY_BOOL;
-};
-
 template < typename T > constexpr PpdProperty
 ppd_property_boolean (guint id, const char *name, const char *nick, const char *blurb,
     PpdMember < T > member, gboolean def)
 {
-  PpdProperty p = ppd_property_entry (id, name, nick, blurb, PpdBoolean < T >::type, member.offset);
+  static_assert (std::is_same < T, gboolean >::value || std::is_same < T, bool >::value,
+      "a boolean property's member is a gboolean or a bool");
+  PpdProperty p = ppd_property_entry (id, name, nick, blurb,
+      std::is_same < T, bool >::value ? PPD_PROPERTY_BOOL : PPD_PROPERTY_BOOLEAN, member.offset);
   p.int_range = { FALSE, TRUE, def };
   return p;
 }
