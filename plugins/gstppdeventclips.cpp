@@ -63,12 +63,11 @@
 #include "gstppdeventclips.h"
 
 #include "ppdcliprecorder.h"
+#include "ppdelement.h"
+#include "ppdproperties.h"
 
 #include <ppd/ppdmeta.h>
 
-#include <glib/gstdio.h>
-
-#include <cerrno>
 #include <ctime>
 
 GST_DEBUG_CATEGORY_STATIC (gst_ppd_event_clips_debug);
@@ -102,16 +101,12 @@ struct _GstPpdEventClips {
 
   GstPad *sinkpad;              /* ghost pad onto the recorder's bin */
 
-  /* properties, under the object lock */
+  /* properties, under the object lock: the recorder's settings, but its
+   * folder, file prefix and bitrate (here in kbit/s), held as such */
   gchar *folder;
   gchar *file_prefix;
-  gdouble pre_roll;
-  gdouble post_roll;
-  gdouble keyframe_interval;
   guint bitrate;
-  guint max_width;
-  gdouble ring_duration;
-  guint64 ring_max_bytes;
+  PpdClipRecorderSettings settings;
 
   /* from READY to NULL; created and freed in change_state only */
   PpdClipRecorder *recorder;
@@ -124,57 +119,16 @@ GST_ELEMENT_REGISTER_DEFINE (ppdeventclips, "ppdeventclips", GST_RANK_NONE,
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
     GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS ("video/x-raw"));
 
+
+/* The recorder has its own lock; it only changes with the state. */
 static void
-gst_ppd_event_clips_set_property (GObject * object, guint prop_id,
-    const GValue * value, GParamSpec * pspec)
+read_stats (GObject * object, GValue * value)
 {
   GstPpdEventClips *self = GST_PPD_EVENT_CLIPS (object);
-
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_FOLDER:
-      g_free (self->folder);
-      self->folder = g_value_dup_string (value);
-      break;
-    case PROP_FILE_PREFIX:
-      g_free (self->file_prefix);
-      self->file_prefix = g_value_dup_string (value);
-      break;
-    case PROP_PRE_ROLL:
-      self->pre_roll = g_value_get_double (value);
-      break;
-    case PROP_POST_ROLL:
-      self->post_roll = g_value_get_double (value);
-      break;
-    case PROP_KEYFRAME_INTERVAL:
-      self->keyframe_interval = g_value_get_double (value);
-      break;
-    case PROP_BITRATE:
-      self->bitrate = g_value_get_uint (value);
-      break;
-    case PROP_MAX_WIDTH:
-      self->max_width = g_value_get_uint (value);
-      break;
-    case PROP_RING_DURATION:
-      self->ring_duration = g_value_get_double (value);
-      break;
-    case PROP_RING_MAX_BYTES:
-      self->ring_max_bytes = g_value_get_uint64 (value);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
-
-static GstStructure *
-stats_structure (GstPpdEventClips * self)
-{
   PpdClipRecorderStats st = { };
   if (self->recorder)
     ppd_clip_recorder_get_stats (self->recorder, &st);
-  return gst_structure_new ("ppd-clip-stats",
+  g_value_take_boxed (value, gst_structure_new ("ppd-clip-stats",
       "ring-frames", G_TYPE_UINT64, st.ring_frames,
       "ring-bytes", G_TYPE_UINT64, st.ring_bytes,
       "ring-span", G_TYPE_UINT64, st.ring_span,
@@ -182,55 +136,43 @@ stats_structure (GstPpdEventClips * self)
       "clips-written", G_TYPE_UINT64, st.clips_written,
       "clips-failed", G_TYPE_UINT64, st.clips_failed,
       "open-clips", G_TYPE_UINT, st.open_clips,
-      "pending-clips", G_TYPE_UINT, st.pending_clips, NULL);
+      "pending-clips", G_TYPE_UINT, st.pending_clips, NULL));
 }
 
-static void
-gst_ppd_event_clips_get_property (GObject * object, guint prop_id, GValue * value,
-    GParamSpec * pspec)
-{
-  GstPpdEventClips *self = GST_PPD_EVENT_CLIPS (object);
-
-  if (prop_id == PROP_STATS) {
-    /* The recorder has its own lock; it only changes with the state. */
-    g_value_take_boxed (value, stats_structure (self));
-    return;
-  }
-  GST_OBJECT_LOCK (self);
-  switch (prop_id) {
-    case PROP_FOLDER:
-      g_value_set_string (value, self->folder);
-      break;
-    case PROP_FILE_PREFIX:
-      g_value_set_string (value, self->file_prefix);
-      break;
-    case PROP_PRE_ROLL:
-      g_value_set_double (value, self->pre_roll);
-      break;
-    case PROP_POST_ROLL:
-      g_value_set_double (value, self->post_roll);
-      break;
-    case PROP_KEYFRAME_INTERVAL:
-      g_value_set_double (value, self->keyframe_interval);
-      break;
-    case PROP_BITRATE:
-      g_value_set_uint (value, self->bitrate);
-      break;
-    case PROP_MAX_WIDTH:
-      g_value_set_uint (value, self->max_width);
-      break;
-    case PROP_RING_DURATION:
-      g_value_set_double (value, self->ring_duration);
-      break;
-    case PROP_RING_MAX_BYTES:
-      g_value_set_uint64 (value, self->ring_max_bytes);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-  GST_OBJECT_UNLOCK (self);
-}
+#define CLIPS(member) PPD_MEMBER (GstPpdEventClips, member)
+static const PpdProperty properties[] = {
+  ppd_property_string (PROP_FOLDER, "folder", "Folder",
+      "Folder the clips are written to, created if missing", CLIPS (folder), DEFAULT_FOLDER),
+  ppd_property_string (PROP_FILE_PREFIX, "file-prefix", "File prefix",
+      "Start of each clip's file name, before \"event-<id>.webm\" (default: "
+      "\"drive-<local start time YYYYmmdd-HHMMSS>-\")", CLIPS (file_prefix), NULL),
+  ppd_property_number (PROP_PRE_ROLL, "pre-roll", "Pre-roll",
+      "Seconds of video before the event's start",
+      CLIPS (settings.pre_roll), 0, 60, DEFAULT_PRE_ROLL),
+  ppd_property_number (PROP_POST_ROLL, "post-roll", "Post-roll",
+      "Seconds of video after the event's end",
+      CLIPS (settings.post_roll), 0, 60, DEFAULT_POST_ROLL),
+  ppd_property_number (PROP_KEYFRAME_INTERVAL, "keyframe-interval", "Keyframe interval",
+      "Seconds between forced keyframes; a clip may start up to this much "
+      "before its pre-roll",
+      CLIPS (settings.keyframe_interval), 0.1, 10, DEFAULT_KEYFRAME_INTERVAL),
+  ppd_property_number (PROP_BITRATE, "bitrate", "Bitrate",
+      "VP8 target bitrate, kbit/s", CLIPS (bitrate), 16, 100000, DEFAULT_BITRATE),
+  ppd_property_number (PROP_MAX_WIDTH, "max-width", "Maximum width",
+      "Wider frames are scaled down to this width, aspect kept (0: never)",
+      CLIPS (settings.max_width), 0, 8192, DEFAULT_MAX_WIDTH),
+  ppd_property_number (PROP_RING_DURATION, "ring-duration", "Ring duration",
+      "Seconds of encoded video kept in memory to look back from an event "
+      "(at least pre-roll + keyframe-interval): must cover the pre-roll plus "
+      "how long after its start an event is reported",
+      CLIPS (settings.ring_duration), 1, 3600, DEFAULT_RING_DURATION),
+  ppd_property_number (PROP_RING_MAX_BYTES, "ring-max-bytes", "Ring maximum bytes",
+      "Bound of the encoded bytes kept in memory, whatever ring-duration says",
+      CLIPS (settings.ring_max_bytes), 1024 * 1024, G_MAXUINT64, DEFAULT_RING_MAX_BYTES),
+  ppd_property_structure (PROP_STATS, "stats", "Statistics",
+      "ring-frames, ring-bytes, ring-span (ns), frames-encoded, clips-written, "
+      "clips-failed, open-clips, pending-clips", read_stats),
+};
 
 /* Called by the recorder, from the streaming thread or the one changing state. */
 static void
@@ -282,34 +224,14 @@ watch_events (GstPad * pad, GstPadProbeInfo * info, gpointer user_data)
   return GST_PAD_PROBE_OK;
 }
 
-/* The folder must exist and take files before the first event needs it;
- * saying so at start gives the user a chance before clips are lost. */
-static void
-check_folder (GstPpdEventClips * self, const gchar * folder)
-{
-  if (g_mkdir_with_parents (folder, 0755) != 0 || g_access (folder, W_OK) != 0) {
-    const int err = errno;
-    GST_ELEMENT_WARNING (self, RESOURCE, OPEN_WRITE,
-        ("Cannot write clips into \"%s\": event clips will be lost.", folder),
-        ("%s", g_strerror (err)));
-  }
-}
-
 static gboolean
 start_recorder (GstPpdEventClips * self)
 {
-  PpdClipRecorderSettings s;
-  ppd_clip_recorder_settings_init (&s);
   GST_OBJECT_LOCK (self);
+  PpdClipRecorderSettings s = self->settings;
   gchar *folder = g_strdup (self->folder && *self->folder ? self->folder : ".");
   gchar *prefix = g_strdup (self->file_prefix);
-  s.pre_roll = self->pre_roll;
-  s.post_roll = self->post_roll;
-  s.keyframe_interval = self->keyframe_interval;
   s.bitrate = self->bitrate * 1000;
-  s.max_width = self->max_width;
-  s.ring_duration = self->ring_duration;
-  s.ring_max_bytes = self->ring_max_bytes;
   GST_OBJECT_UNLOCK (self);
 
   if (!prefix) {
@@ -319,14 +241,13 @@ start_recorder (GstPpdEventClips * self)
   }
   s.folder = folder;
   s.file_prefix = prefix;
-  check_folder (self, folder);
+  ppd_clip_recorder_check_folder (GST_ELEMENT (self), folder);
   self->recorder = ppd_clip_recorder_new (&s, clip_done, self);
   g_free (folder);
   g_free (prefix);
   if (!self->recorder) {
     GST_ELEMENT_ERROR (self, CORE, MISSING_PLUGIN,
-        ("The clip recorder needs videoconvert, videoscale, vp8enc, appsink, "
-            "appsrc, webmmux and filesink (gst-plugins-base and -good)."), (NULL));
+        ("The clip recorder needs " PPD_CLIP_RECORDER_NEEDS "."), (NULL));
     return FALSE;
   }
   GstElement *bin = ppd_clip_recorder_get_bin (self->recorder);
@@ -381,71 +302,16 @@ gst_ppd_event_clips_change_state (GstElement * element, GstStateChange transitio
 }
 
 static void
-gst_ppd_event_clips_finalize (GObject * object)
-{
-  GstPpdEventClips *self = GST_PPD_EVENT_CLIPS (object);
-  g_free (self->folder);
-  g_free (self->file_prefix);
-  G_OBJECT_CLASS (gst_ppd_event_clips_parent_class)->finalize (object);
-}
-
-static void
 gst_ppd_event_clips_class_init (GstPpdEventClipsClass * klass)
 {
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
-  const GParamFlags rw = (GParamFlags) (G_PARAM_READWRITE |
-      G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
 
-  gobject_class->set_property = gst_ppd_event_clips_set_property;
-  gobject_class->get_property = gst_ppd_event_clips_get_property;
-  gobject_class->finalize = gst_ppd_event_clips_finalize;
+  ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
 
-  g_object_class_install_property (gobject_class, PROP_FOLDER,
-      g_param_spec_string ("folder", "Folder",
-          "Folder the clips are written to, created if missing", DEFAULT_FOLDER, rw));
-  g_object_class_install_property (gobject_class, PROP_FILE_PREFIX,
-      g_param_spec_string ("file-prefix", "File prefix",
-          "Start of each clip's file name, before \"event-<id>.webm\" (default: "
-          "\"drive-<local start time YYYYmmdd-HHMMSS>-\")", NULL, rw));
-  g_object_class_install_property (gobject_class, PROP_PRE_ROLL,
-      g_param_spec_double ("pre-roll", "Pre-roll",
-          "Seconds of video before the event's start", 0, 60, DEFAULT_PRE_ROLL, rw));
-  g_object_class_install_property (gobject_class, PROP_POST_ROLL,
-      g_param_spec_double ("post-roll", "Post-roll",
-          "Seconds of video after the event's end", 0, 60, DEFAULT_POST_ROLL, rw));
-  g_object_class_install_property (gobject_class, PROP_KEYFRAME_INTERVAL,
-      g_param_spec_double ("keyframe-interval", "Keyframe interval",
-          "Seconds between forced keyframes; a clip may start up to this much "
-          "before its pre-roll", 0.1, 10, DEFAULT_KEYFRAME_INTERVAL, rw));
-  g_object_class_install_property (gobject_class, PROP_BITRATE,
-      g_param_spec_uint ("bitrate", "Bitrate",
-          "VP8 target bitrate, kbit/s", 16, 100000, DEFAULT_BITRATE, rw));
-  g_object_class_install_property (gobject_class, PROP_MAX_WIDTH,
-      g_param_spec_uint ("max-width", "Maximum width",
-          "Wider frames are scaled down to this width, aspect kept (0: never)",
-          0, 8192, DEFAULT_MAX_WIDTH, rw));
-  g_object_class_install_property (gobject_class, PROP_RING_DURATION,
-      g_param_spec_double ("ring-duration", "Ring duration",
-          "Seconds of encoded video kept in memory to look back from an event "
-          "(at least pre-roll + keyframe-interval): must cover the pre-roll plus "
-          "how long after its start an event is reported", 1, 3600,
-          DEFAULT_RING_DURATION, rw));
-  g_object_class_install_property (gobject_class, PROP_RING_MAX_BYTES,
-      g_param_spec_uint64 ("ring-max-bytes", "Ring maximum bytes",
-          "Bound of the encoded bytes kept in memory, whatever ring-duration says",
-          1024 * 1024, G_MAXUINT64, DEFAULT_RING_MAX_BYTES, rw));
-  g_object_class_install_property (gobject_class, PROP_STATS,
-      g_param_spec_boxed ("stats", "Statistics",
-          "ring-frames, ring-bytes, ring-span (ns), frames-encoded, clips-written, "
-          "clips-failed, open-clips, pending-clips", GST_TYPE_STRUCTURE,
-          (GParamFlags) (G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)));
-
-  gst_element_class_add_static_pad_template (element_class, &sink_template);
-  gst_element_class_set_static_metadata (element_class, "ppd event clips",
-      "Sink/Video",
+  ppd_element_class_describe (element_class, "ppd event clips", "Sink/Video",
       "Writes a WebM clip with pre- and post-roll of every event in PpdEventMeta",
-      "ppd developers");
+      &sink_template, NULL);
   element_class->change_state = GST_DEBUG_FUNCPTR (gst_ppd_event_clips_change_state);
 
   GST_DEBUG_CATEGORY_INIT (gst_ppd_event_clips_debug, "ppdeventclips", 0,
@@ -455,14 +321,7 @@ gst_ppd_event_clips_class_init (GstPpdEventClipsClass * klass)
 static void
 gst_ppd_event_clips_init (GstPpdEventClips * self)
 {
-  self->folder = g_strdup (DEFAULT_FOLDER);
-  self->pre_roll = DEFAULT_PRE_ROLL;
-  self->post_roll = DEFAULT_POST_ROLL;
-  self->keyframe_interval = DEFAULT_KEYFRAME_INTERVAL;
-  self->bitrate = DEFAULT_BITRATE;
-  self->max_width = DEFAULT_MAX_WIDTH;
-  self->ring_duration = DEFAULT_RING_DURATION;
-  self->ring_max_bytes = DEFAULT_RING_MAX_BYTES;
+  ppd_properties_init (self);
 
   GstPadTemplate *templ = gst_static_pad_template_get (&sink_template);
   self->sinkpad = gst_ghost_pad_new_no_target_from_template ("sink", templ);

@@ -15,6 +15,8 @@
  * ]| writes the ego motion of 10 s of a simulated drive to metas.jsonl.
  */
 #include "gstppdmetadump.h"
+#include "ppdelement.h"
+#include "ppdproperties.h"
 
 #include <ppd/ppdmeta.h>
 
@@ -39,10 +41,15 @@ G_DEFINE_TYPE (GstPpdMetaDump, gst_ppd_meta_dump, GST_TYPE_BASE_TRANSFORM);
 GST_ELEMENT_REGISTER_DEFINE (ppdmetadump, "ppdmetadump", GST_RANK_NONE,
     GST_TYPE_PPD_META_DUMP);
 
-static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
-    GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS_ANY);
-static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
-    GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS_ANY);
+PPD_FILTER_PAD_TEMPLATES ("ANY");
+
+/* location, documented in the class init. */
+#define DUMP(member) PPD_MEMBER (GstPpdMetaDump, member)
+static const PpdProperty properties[] = {
+  ppd_property_string (PROP_LOCATION, "location", "Location",
+      "File to write one JSON record per buffer to (default: standard output)",
+      DUMP (location), NULL),
+};
 
 static void
 gst_ppd_meta_dump_set_property (GObject * object, guint prop_id,
@@ -50,40 +57,14 @@ gst_ppd_meta_dump_set_property (GObject * object, guint prop_id,
 {
   GstPpdMetaDump *self = GST_PPD_META_DUMP (object);
 
-  switch (prop_id) {
-    case PROP_LOCATION:
-      GST_OBJECT_LOCK (self);
-      if (self->file) {
-        GST_OBJECT_UNLOCK (self);
-        g_warning ("ppdmetadump: location cannot change while running");
-        return;
-      }
-      g_free (self->location);
-      self->location = g_value_dup_string (value);
-      GST_OBJECT_UNLOCK (self);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
-}
-
-static void
-gst_ppd_meta_dump_get_property (GObject * object, guint prop_id,
-    GValue * value, GParamSpec * pspec)
-{
-  GstPpdMetaDump *self = GST_PPD_META_DUMP (object);
-
-  switch (prop_id) {
-    case PROP_LOCATION:
-      GST_OBJECT_LOCK (self);
-      g_value_set_string (value, self->location);
-      GST_OBJECT_UNLOCK (self);
-      break;
-    default:
-      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
-      break;
-  }
+  /* The file is opened at start with the location of then. */
+  GST_OBJECT_LOCK (self);
+  const gboolean running = self->file != NULL;
+  if (!running && !ppd_properties_store (object, prop_id, value, pspec))
+    G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+  GST_OBJECT_UNLOCK (self);
+  if (running)
+    g_warning ("ppdmetadump: location cannot change while running");
 }
 
 static gboolean
@@ -152,24 +133,11 @@ gst_ppd_meta_dump_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
 }
 
 static void
-gst_ppd_meta_dump_finalize (GObject * object)
-{
-  GstPpdMetaDump *self = GST_PPD_META_DUMP (object);
-
-  g_free (self->location);
-  G_OBJECT_CLASS (gst_ppd_meta_dump_parent_class)->finalize (object);
-}
-
-static void
 gst_ppd_meta_dump_class_init (GstPpdMetaDumpClass * klass)
 {
   GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
   GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
   GstBaseTransformClass *trans_class = GST_BASE_TRANSFORM_CLASS (klass);
-
-  gobject_class->set_property = gst_ppd_meta_dump_set_property;
-  gobject_class->get_property = gst_ppd_meta_dump_get_property;
-  gobject_class->finalize = gst_ppd_meta_dump_finalize;
 
   /**
    * GstPpdMetaDump:location:
@@ -177,18 +145,13 @@ gst_ppd_meta_dump_class_init (GstPpdMetaDumpClass * klass)
    * File to write the JSON lines to; standard output when unset or empty.
    * The file is created anew (truncated) when the element starts.
    */
-  g_object_class_install_property (gobject_class, PROP_LOCATION,
-      g_param_spec_string ("location", "Location",
-          "File to write one JSON record per buffer to (default: standard "
-          "output)", NULL,
-          (GParamFlags) (G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
-              GST_PARAM_MUTABLE_READY)));
+  ppd_properties_install (gobject_class, properties, PPD_PROPERTY_READY);
+  gobject_class->set_property = gst_ppd_meta_dump_set_property;
 
-  gst_element_class_add_static_pad_template (element_class, &sink_template);
-  gst_element_class_add_static_pad_template (element_class, &src_template);
-  gst_element_class_set_static_metadata (element_class, "ppd meta dump",
-      "Filter/Analyzer/Video", "Writes every ppd meta of every buffer as a "
-      "JSON line", "ppd developers");
+  ppd_element_class_describe (element_class, "ppd meta dump", "Filter/Analyzer/Video",
+      "Writes every ppd meta of every buffer as a "
+      "JSON line",
+      &sink_template, &src_template);
 
   trans_class->start = GST_DEBUG_FUNCPTR (gst_ppd_meta_dump_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_ppd_meta_dump_stop);
@@ -203,5 +166,6 @@ gst_ppd_meta_dump_class_init (GstPpdMetaDumpClass * klass)
 static void
 gst_ppd_meta_dump_init (GstPpdMetaDump * self)
 {
+  ppd_properties_init (self);
   gst_base_transform_set_passthrough (GST_BASE_TRANSFORM (self), TRUE);
 }

@@ -3,6 +3,8 @@
 // calibrations, broken model files, bad scenarios and timestamps that jump.
 // Every case must end in a clear error or warning within a bounded time,
 // never a crash or a hang, and leave what the diary already held intact.
+#include "bus_harness.hpp"
+#include "meta_samples.hpp"
 #include "pipeline.hpp"
 #include "test_encoding.hpp"
 #include "test_paths.hpp"
@@ -94,6 +96,7 @@ std::vector<DriveSnapshot> drivesIn(const std::string& db) {
 
 class DamagedVideo : public ::testing::Test {
  protected:
+  static std::unique_ptr<TempDir> folder_;
   static fs::path dir_;
   static std::string good_;     // 6 s of a simulated drive, VP8 in WebM
   static std::string diary_;    // a diary holding that drive
@@ -101,9 +104,9 @@ class DamagedVideo : public ::testing::Test {
   static std::vector<DriveSnapshot> before_;
 
   static void SetUpTestSuite() {
-    gchar* d = g_dir_make_tmp("ppd-test-bad-XXXXXX", nullptr);
-    dir_ = d;
-    g_free(d);
+    folder_ = std::make_unique<TempDir>("ppd-test-bad");
+    ASSERT_FALSE(folder_->path().empty()) << "no temporary folder";
+    dir_ = folder_->path();
     good_ = (dir_ / "good.webm").string();
     GstElement* enc = parseLaunch(
         "ppdsimsrc scenario=sudden-stop seed=3 num-buffers=180 ! "
@@ -124,10 +127,7 @@ class DamagedVideo : public ::testing::Test {
     ASSERT_EQ(before_.size(), 1u);
     ASSERT_GT(before_[0].samples, 0u);
   }
-  static void TearDownTestSuite() {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
+  static void TearDownTestSuite() { folder_.reset(); }
 
   // A copy of the diary with the earlier drive, for one test to add to.
   std::string freshDiary(const char* name) {
@@ -160,6 +160,7 @@ class DamagedVideo : public ::testing::Test {
   }
 };
 
+std::unique_ptr<TempDir> DamagedVideo::folder_;
 fs::path DamagedVideo::dir_;
 std::string DamagedVideo::good_;
 std::string DamagedVideo::diary_;
@@ -373,20 +374,12 @@ TEST(BadCaps, OddSizesAreTakenAndEveryFrameGetsItsMeta) {
       "! video/x-raw,format=I420,width=641,height=359 ! ppdodometry ! ppddetect ! ppdtrack "
       "! ppdevents ! ppdoverlay ! fakesink name=sink");
   ASSERT_NE(p, nullptr);
-  struct Seen {
-    int buffers = 0, with_ego = 0, with_tracks = 0;
-  } seen;
-  forEachBufferInto(p, "sink", [&seen](GstBuffer* b) {
-    seen.buffers++;
-    seen.with_ego += ppd_buffer_get_ego_motion_meta(b) != nullptr;
-    seen.with_tracks += ppd_buffer_get_tracks_meta(b) != nullptr;
-  });
+  AnalysedFrames seen;
+  forEachBufferInto(p, "sink", [&seen](GstBuffer* b) { seen.count(b); });
   const PipelineResult r = runToEos(p, 120);
   gst_object_unref(p);
   EXPECT_TRUE(r.eos) << r.error;
-  EXPECT_EQ(seen.buffers, 40);
-  EXPECT_EQ(seen.with_ego, 40);
-  EXPECT_EQ(seen.with_tracks, 40);
+  expectAllAnalysed(seen, 40);
 }
 
 TEST(BadCaps, OverlayDrawsOnOddSizedYuvToTheEdge) {
@@ -403,11 +396,7 @@ TEST(BadCaps, OverlayDrawsOnOddSizedYuvToTheEdge) {
       GstBuffer* b = gst_buffer_new_allocate(nullptr, GST_VIDEO_INFO_SIZE(&info), nullptr);
       gst_buffer_memset(b, 0, 90, GST_VIDEO_INFO_SIZE(&info));
       PpdTracksMeta* tm = ppd_buffer_add_tracks_meta(b);
-      PpdTrack t;
-      ppd_track_init(&t);
-      t.id = 1;
-      t.object_class = PPD_OBJECT_CLASS_VEHICLE;
-      t.state = PPD_TRACK_STATE_CONFIRMED;
+      PpdTrack t = confirmedTrack(1, PPD_OBJECT_CLASS_VEHICLE);
       t.x = w - 9;
       t.y = h - 9;
       t.w = 40;
@@ -611,10 +600,9 @@ std::vector<GstClockTime> jumpyTimes() {
 }  // namespace
 
 TEST(BadTimestamps, OdometryWarnsOnceForEachKindAndKeepsItsMetasSane) {
-  GstHarness* h = gst_harness_new("ppdodometry");
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
-  gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=320,height=240,framerate=10/1");
+  BusHarness harness(gst_harness_new("ppdodometry"), "video/x-raw,format=GRAY8,width=320,height=240,framerate=10/1");
+  GstHarness* h = harness.h;
+  GstBus* bus = harness.bus;
   const std::vector<GstClockTime> times = jumpyTimes();
   for (std::size_t i = 0; i < times.size(); i++) {
     GstBuffer* out = gst_harness_push_and_pull(h, texturedFrame(320, 240, int(i) * 2, times[i]));
@@ -632,9 +620,6 @@ TEST(BadTimestamps, OdometryWarnsOnceForEachKindAndKeepsItsMetasSane) {
   EXPECT_EQ(m.errors, 0);
   EXPECT_EQ(mentioning(m, "backwards"), 1);
   EXPECT_EQ(mentioning(m, "without timestamps"), 1);
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
-  gst_harness_teardown(h);
 }
 
 TEST(BadTimestamps, UntimedFramesInARenderedDriveKeepSpeedsRight) {
@@ -706,10 +691,10 @@ TEST(BadTimestamps, UntimedFramesInARenderedDriveKeepSpeedsRight) {
 }
 
 TEST(BadTimestamps, TrackKeepsItsTracksThroughUntimedFramesAndWarnsOnce) {
-  GstHarness* h = gst_harness_new_parse("ppdtrack min-hits=2");
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
-  gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=320,height=240,framerate=25/1");
+  BusHarness harness(gst_harness_new_parse("ppdtrack min-hits=2"),
+                     "video/x-raw,format=GRAY8,width=320,height=240,framerate=25/1");
+  GstHarness* h = harness.h;
+  GstBus* bus = harness.bus;
   std::vector<guint64> ids;
   for (int i = 0; i < 60; i++) {
     // From frame 20 on, every 3rd frame has no timestamp.
@@ -735,19 +720,15 @@ TEST(BadTimestamps, TrackKeepsItsTracksThroughUntimedFramesAndWarnsOnce) {
   EXPECT_EQ(ids.size(), 1u) << "the track started again " << ids.size() - 1 << " time(s)";
   EXPECT_EQ(mentioning(m, "went back"), 0);
   EXPECT_EQ(mentioning(m, "without timestamps"), 1);
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
-  gst_harness_teardown(h);
 }
 
 TEST(BadTimestamps, EventsIntervalsNeverRunBackwards) {
   // A standing car that drives off and stops again, timed with every kind
   // of bad timestamp: every interval reported starts at 0 or later and ends
   // no earlier than it starts; one warning of each kind.
-  GstHarness* h = gst_harness_new("ppdevents");
-  GstBus* bus = gst_bus_new();
-  gst_element_set_bus(h->element, bus);
-  gst_harness_set_src_caps_str(h, "video/x-raw,format=GRAY8,width=16,height=16,framerate=10/1");
+  BusHarness harness(gst_harness_new("ppdevents"), "video/x-raw,format=GRAY8,width=16,height=16,framerate=10/1");
+  GstHarness* h = harness.h;
+  GstBus* bus = harness.bus;
   std::vector<GstClockTime> times;
   for (int i = 0; i < 300; i++) times.push_back(i * GST_SECOND / 10);
   times[80] = times[40];  // back 4 s, mid-brake
@@ -791,9 +772,6 @@ TEST(BadTimestamps, EventsIntervalsNeverRunBackwards) {
     EXPECT_GE(i.start, 0.0);
     EXPECT_GE(i.end, i.start);
   }
-  gst_element_set_bus(h->element, nullptr);
-  gst_object_unref(bus);
-  gst_harness_teardown(h);
 }
 
 // ---------------------------------------------------------------------------

@@ -248,6 +248,17 @@ void announceBeforeEos(GstElement* clips, guint64 id, GstClockTime start, GstClo
   gst_object_unref(sink);
 }
 
+// Plays `p` (its ppdeventclips named "clips") to its end into `run`, with
+// event `id` announced before EOS.
+void playAnnouncing(GstElement* p, guint64 id, GstClockTime start, GstClockTime end, Recording& run) {
+  GstElement* clips = gst_bin_get_by_name(GST_BIN(p), "clips");
+  announceBeforeEos(clips, id, start, end);
+  gst_element_set_state(p, GST_STATE_PLAYING);
+  collect(p, run);
+  gst_element_set_state(p, GST_STATE_NULL);
+  gst_object_unref(clips);
+}
+
 // Width and height of a clip's decoded frames.
 std::pair<int, int> clipSize(const std::string& path) {
   gchar* escaped = g_strescape(path.c_str(), nullptr);
@@ -269,18 +280,21 @@ std::pair<int, int> clipSize(const std::string& path) {
   return size;
 }
 
-std::string newFolder() {
-  gchar* dir = g_dir_make_tmp("ppd-clips-XXXXXX", nullptr);
-  std::string s = dir;
-  g_free(dir);
-  return s;
-}
-
 // The decoded frames are one unbroken run of source frames.
 void expectUnbroken(const Decoded& d) {
   ASSERT_FALSE(d.indices.empty());
   for (size_t i = 1; i < d.indices.size(); i++)
     ASSERT_EQ(d.indices[i], d.indices[i - 1] + 1) << "frame " << i << " of the clip";
+}
+
+// The clip at `path` plays one unbroken run of source frames, from
+// `first` or a keyframe before it to `last`.
+void expectClipFrames(const std::string& path, int first, int last) {
+  const Decoded d = decode(path);
+  expectUnbroken(d);
+  if (d.indices.empty()) return;
+  EXPECT_LE(d.indices.front(), first) << path;
+  EXPECT_EQ(d.indices.back(), last) << path;
 }
 
 double decodedSeconds(const Decoded& d) {
@@ -293,7 +307,7 @@ double decodedSeconds(const Decoded& d) {
 // one clip from 5 s (or the keyframe just before) to 17 s, and the decoded
 // clip holds every frame in between.
 TEST(PpdEventClips, ClipCoversEventWithPreAndPostRoll) {
-  const std::string folder = newFolder();
+  const std::string folder = tempFolder("ppd-clips");
   Recording run;
   record(30, {{7, 10, 12, 13.5}}, folder, run);
   EXPECT_TRUE(run.eos);
@@ -322,7 +336,7 @@ TEST(PpdEventClips, ClipCoversEventWithPreAndPostRoll) {
 }
 
 TEST(PpdEventClips, KeyframesComeEveryIntervalOfRunningTime) {
-  const std::string folder = newFolder();
+  const std::string folder = tempFolder("ppd-clips");
   Recording run;
   record(20, {{1, 8, 9, 10}}, folder, run, "keyframe-interval=0.5");
   ASSERT_EQ(run.clips.size(), 1u);
@@ -337,7 +351,7 @@ TEST(PpdEventClips, KeyframesComeEveryIntervalOfRunningTime) {
 }
 
 TEST(PpdEventClips, OverlappingEventsShareOneClip) {
-  const std::string folder = newFolder();
+  const std::string folder = tempFolder("ppd-clips");
   Recording run;
   // 1 and 2 are 3 s apart (< pre + post roll): one clip [3, 18]; 2 is
   // reported while 1's clip is still being written. 3 is far: its own.
@@ -346,20 +360,14 @@ TEST(PpdEventClips, OverlappingEventsShareOneClip) {
   ASSERT_EQ(run.clips.size(), 2u);
   EXPECT_EQ(run.clips[0].ids, (std::vector<guint64>{1, 2}));
   EXPECT_EQ(run.clips[1].ids, std::vector<guint64>{3});
-  const Decoded a = decode(run.clips[0].path);
-  expectUnbroken(a);
-  EXPECT_LE(a.indices.front(), frameAt(3));
-  EXPECT_EQ(a.indices.back(), frameAt(18));
-  const Decoded b = decode(run.clips[1].path);
-  expectUnbroken(b);
-  EXPECT_LE(b.indices.front(), frameAt(25));
-  EXPECT_EQ(b.indices.back(), frameAt(36));
+  expectClipFrames(run.clips[0].path, frameAt(3), frameAt(18));
+  expectClipFrames(run.clips[1].path, frameAt(25), frameAt(36));
 }
 
 // A long event that began during an earlier clip but is reported after that
 // clip was finished rewrites it with both events, at the same path.
 TEST(PpdEventClips, ALateOverlappingEventRewritesTheClip) {
-  const std::string folder = newFolder();
+  const std::string folder = tempFolder("ppd-clips");
   Recording run;
   record(40, {{1, 8, 9, 10}, {2, 13, 20, 21}}, folder, run);
   EXPECT_TRUE(run.eos);
@@ -369,10 +377,7 @@ TEST(PpdEventClips, ALateOverlappingEventRewritesTheClip) {
   EXPECT_EQ(run.clips[1].path, run.clips[0].path);
   EXPECT_TRUE(run.clips[1].replaces);
   EXPECT_EQ(run.clips[1].ids, (std::vector<guint64>{1, 2}));
-  const Decoded d = decode(run.clips[1].path);
-  expectUnbroken(d);
-  EXPECT_LE(d.indices.front(), frameAt(3));
-  EXPECT_EQ(d.indices.back(), frameAt(25));
+  expectClipFrames(run.clips[1].path, frameAt(3), frameAt(25));
   // Only whole clips in the folder: the .part files were renamed.
   GDir* dir = g_dir_open(folder.c_str(), 0, nullptr);
   std::vector<std::string> names;
@@ -384,21 +389,18 @@ TEST(PpdEventClips, ALateOverlappingEventRewritesTheClip) {
 // An event reported a second time (not complete the first) keeps its clip
 // and lengthens it.
 TEST(PpdEventClips, AnUpdatedEventLengthensItsClip) {
-  const std::string folder = newFolder();
+  const std::string folder = tempFolder("ppd-clips");
   Recording run;
   Event first{4, 10, 11, 11.5};
   first.complete = false;
   record(30, {first, {4, 10, 16, 17}}, folder, run);
   ASSERT_EQ(run.clips.size(), 1u);
   EXPECT_EQ(run.clips[0].ids, std::vector<guint64>{4});
-  const Decoded d = decode(run.clips[0].path);
-  expectUnbroken(d);
-  EXPECT_LE(d.indices.front(), frameAt(5));
-  EXPECT_EQ(d.indices.back(), frameAt(21));
+  expectClipFrames(run.clips[0].path, frameAt(5), frameAt(21));
 }
 
 TEST(PpdEventClips, PreRollIsTruncatedToTheStreamStart) {
-  const std::string folder = newFolder();
+  const std::string folder = tempFolder("ppd-clips");
   Recording run;
   record(20, {{1, 2, 3, 4}}, folder, run);
   ASSERT_EQ(run.clips.size(), 1u);
@@ -413,7 +415,7 @@ TEST(PpdEventClips, PreRollIsTruncatedToTheStreamStart) {
 }
 
 TEST(PpdEventClips, EosBeforeThePostRollFinishesAPlayableClip) {
-  const std::string folder = newFolder();
+  const std::string folder = tempFolder("ppd-clips");
   Recording run;
   record(15, {{1, 12, 13, 14}}, folder, run);
   EXPECT_TRUE(run.eos);
@@ -431,18 +433,13 @@ TEST(PpdEventClips, EosBeforeThePostRollFinishesAPlayableClip) {
 // Every event reported on the last buffer (as ppdevents does at EOS through
 // a custom event) still gets its clip.
 TEST(PpdEventClips, TakesEventsAnnouncedByCustomEvents) {
-  const std::string folder = newFolder();
+  const std::string folder = tempFolder("ppd-clips");
   GstElement* p = parseLaunch("videotestsrc num-buffers=300 pattern=ball ! video/x-raw,width=320,height=240,"
                               "framerate=30/1 ! tee name=t t. ! queue ! fakesink t. ! queue ! "
                               "ppdeventclips name=clips file-prefix=v- folder=\"" + folder + "\"");
   ASSERT_NE(p, nullptr);
-  GstElement* clips = gst_bin_get_by_name(GST_BIN(p), "clips");
-  announceBeforeEos(clips, 9, 8 * GST_SECOND, 9 * GST_SECOND);
   Recording run;
-  gst_element_set_state(p, GST_STATE_PLAYING);
-  collect(p, run);
-  gst_element_set_state(p, GST_STATE_NULL);
-  gst_object_unref(clips);
+  playAnnouncing(p, 9, 8 * GST_SECOND, 9 * GST_SECOND, run);
   gst_object_unref(p);
   EXPECT_TRUE(run.eos);
   ASSERT_EQ(run.clips.size(), 1u);
@@ -476,7 +473,7 @@ TEST(PpdEventClips, UnwritableFolderWarnsAndTheVideoFlowsToEos) {
 
 // The ring holds ring-duration (plus at most one keyframe group), not the drive.
 TEST(PpdEventClips, TheRingStaysWithinItsDuration) {
-  const std::string folder = newFolder();
+  const std::string folder = tempFolder("ppd-clips");
   Recording run;
   record(60, {}, folder, run, "ring-duration=8 pre-roll=3");
   ASSERT_NE(run.stats, nullptr);
@@ -494,17 +491,12 @@ TEST(PpdEventClips, WideFramesAreScaledDownKeepingTheirShape) {
   for (const std::string& source : {std::string("ppdsimsrc scenario=cruise num-buffers=45"),
                                      std::string("videotestsrc num-buffers=45 ! video/x-raw,width=1280,height=720,"
                                                  "framerate=30/1")}) {
-    const std::string folder = newFolder();
+    const std::string folder = tempFolder("ppd-clips");
     GstElement* p = parseLaunch(source + " ! ppdeventclips name=clips pre-roll=0.5 post-roll=0.5 max-width=640 "
                                          "file-prefix=s- folder=\"" + folder + "\"");
     ASSERT_NE(p, nullptr);
-    GstElement* clips = gst_bin_get_by_name(GST_BIN(p), "clips");
-    announceBeforeEos(clips, 1, GST_SECOND / 2, GST_SECOND);
     Recording run;
-    gst_element_set_state(p, GST_STATE_PLAYING);
-    collect(p, run);
-    gst_element_set_state(p, GST_STATE_NULL);
-    gst_object_unref(clips);
+    playAnnouncing(p, 1, GST_SECOND / 2, GST_SECOND, run);
     gst_object_unref(p);
     ASSERT_EQ(run.clips.size(), 1u) << source;
     EXPECT_EQ(clipSize(run.clips[0].path), std::make_pair(640, 360)) << source;
