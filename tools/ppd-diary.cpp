@@ -19,6 +19,7 @@
 #include "ppd/diary/diary.hpp"
 #include "ppd/json.hpp"
 #include "serve/server.hpp"
+#include "ppd/file.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -380,11 +381,10 @@ void writeTrajectories(const std::string& path, const std::vector<TrajectorySamp
 // The labels already in `path` (none when it does not exist yet).
 Json existingLabels(const std::string& path) {
   Json all = Json::array();
-  std::ifstream in(path);
-  if (!in) return all;
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::optional<std::string> text = ppd::readFile(path);
+  if (!text) return all;
   try {
-    Json old = Json::parse(text);
+    Json old = Json::parse(*text);
     if (!old.isArray()) fail(path + " exists and is not a JSON list of labels");
     all = old;
   } catch (const JsonError&) {

@@ -13,6 +13,7 @@
 #include "ppd/events/interval.hpp"
 #include "ppd/events/trajectories.hpp"
 #include "ppd/json.hpp"
+#include "tool_text.hpp"
 
 #include <gst/gst.h>
 
@@ -55,10 +56,7 @@ double number(const Json& j, const char* key) {
 // The figures of the drive by the diary's definitions (docs/diary.md): each
 // frame's interval to the next is stopped when its speed is below 0.5 m/s.
 Truth readTruth(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot read " + path);
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const Json j = Json::parse(text);
+  const Json j = Json::parse(ppd::tools::readWholeFile(path));
   Truth t;
   if (const Json* cam = j.find("camera")) t.fps = std::max(1.0, number(*cam, "fps"));
   const Json* frames = j.find("frames");

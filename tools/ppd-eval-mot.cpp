@@ -37,6 +37,7 @@
 #include "ppd/track/mot_sequence.hpp"
 #include "ppd/track/road_user_tracker.hpp"
 #include "ppd/vocabulary.hpp"
+#include "tool_text.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -231,11 +232,7 @@ ppd::Json replayFrame(ppd::track::RoadUserTracker& tracker, const ppd::Json& met
 
 int simulated(const std::string& drive_path, const std::string& tracks_path, double min_height, double max_occlusion,
               double max_range, ppd::track::RoadUserTracker* replay) {
-  std::ifstream gin(drive_path);
-  if (!gin) throw std::runtime_error("cannot read " + drive_path);
-  std::stringstream buffer;
-  buffer << gin.rdbuf();
-  const ppd::Json gt = ppd::Json::parse(buffer.str());
+  const ppd::Json gt = ppd::Json::parse(ppd::tools::readWholeFile(drive_path));
   const ppd::Json* frames = gt.find("frames");
   if (!frames || !frames->isArray() || frames->size() == 0) throw std::runtime_error(drive_path + ": no frames");
   std::ifstream tin(tracks_path);

@@ -24,6 +24,7 @@
 #include "ppd/events/trajectories.hpp"
 #include "ppd/sim/scenario.hpp"
 #include "ppd/vocabulary.hpp"
+#include "ppd/file.hpp"
 
 #include <algorithm>
 #include <cstdio>
@@ -137,13 +138,11 @@ int main(int argc, char** argv) {
     if (output.empty()) output = model_path;
     Model model = Model::load(start_path);
 
-    std::ifstream in(labels_path);
-    if (!in) fail("cannot read " + labels_path);
-    std::stringstream ss;
-    ss << in.rdbuf();
+    const std::optional<std::string> text = ppd::readFile(labels_path);
+    if (!text) fail("cannot read " + labels_path);
     Json labels;
     try {
-      labels = Json::parse(ss.str());
+      labels = Json::parse(*text);
     } catch (const JsonError& e) {
       fail(labels_path + ": not JSON (" + e.what() + ")");
     }

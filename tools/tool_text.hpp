@@ -1,7 +1,8 @@
 // Text the evaluation tools read: a whole file, a comma-separated list.
 #pragma once
 
-#include <fstream>
+#include "ppd/file.hpp"
+
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -9,13 +10,11 @@
 
 namespace ppd::tools {
 
-// The bytes of `path`; throws when it cannot be read.
+// The bytes of `path` (ppd::readFile); throws when it cannot be read.
 inline std::string readWholeFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read " + path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  std::optional<std::string> text = readFile(path);
+  if (!text) throw std::runtime_error("cannot read " + path);
+  return std::move(*text);
 }
 
 // "a,b,,c" as {"a", "b", "c"}: the items of a command-line list.
