@@ -62,6 +62,7 @@
 #include "gstppdodometry.h"
 #include "ppdcaps.h"
 #include "ppdclock.h"
+#include "ppdlibmeta.h"
 #include "ppdelement.h"
 #include "ppdframe.h"
 #include "ppdproperties.h"
@@ -569,19 +570,7 @@ gst_ppd_odometry_transform_frame_ip (GstVideoFilter * filter,
   st->frames++;
 
   PpdEgoMotionMeta *m = ppd_buffer_add_ego_motion_meta (buf);
-  m->valid = step.valid;
-  m->x = e.x;
-  m->y = e.y;
-  m->z = e.z;
-  m->yaw = e.yaw;
-  m->pitch = e.pitch;
-  m->roll = e.roll;
-  m->speed = e.speed;
-  m->accel_long = e.accel_long;
-  m->accel_lat = e.accel_lat;
-  m->yaw_rate = e.yaw_rate;
-  m->inliers = guint (std::max (0, step.inliers));
-  m->quality = e.quality;
+  ppd_meta_set_ego_motion (m, e);
   /* The road as the camera sees it now: its learnt pitch (and, learning the
    * camera, its focal length and height), unless measured. */
   const ppd::odo::VisualOdometry & vo = st->ego->odometry ();

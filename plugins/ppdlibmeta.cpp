@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: LGPL-2.1-or-later */
 #include "ppdlibmeta.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -93,6 +94,24 @@ ppd_meta_object (const ppd::det::Detection & d, guint id, GQuark detector)
   o.ground_x = d.ground.x;
   o.ground_z = d.ground.y;
   return o;
+}
+
+void
+ppd_meta_set_ego_motion (PpdEgoMotionMeta * m, const ppd::odo::EgoMotion & e)
+{
+  m->valid = e.step.valid;
+  m->x = e.x;
+  m->y = e.y;
+  m->z = e.z;
+  m->yaw = e.yaw;
+  m->pitch = e.pitch;
+  m->roll = e.roll;
+  m->speed = e.speed;
+  m->accel_long = e.accel_long;
+  m->accel_lat = e.accel_lat;
+  m->yaw_rate = e.yaw_rate;
+  m->inliers = guint (std::max (0, e.step.inliers));
+  m->quality = e.quality;
 }
 
 ppd::track::EgoPose

@@ -13,6 +13,7 @@
 #include "ppd/detect/detection.hpp"
 #include "ppd/diary/recorder.hpp"
 #include "ppd/events/recogniser.hpp"
+#include "ppd/odometry/ego_motion.hpp"
 #include "ppd/track/multi_object_tracker.hpp"
 
 #include <ppd/ppdmeta.h>
@@ -30,6 +31,10 @@ GstClockTime ppd_clock_time (double seconds);
 /* The road of the ego-motion meta mapped to a `w` x `h` frame; false
  * without a meta or without its homography. */
 bool ppd_lib_road (const PpdEgoMotionMeta * ego, int w, int h, ppd::GroundPlane & road);
+
+/* Ego motion: ppdodometry writes it (the homography apart, which needs
+ * the frame's size). */
+void ppd_meta_set_ego_motion (PpdEgoMotionMeta * m, const ppd::odo::EgoMotion & e);
 
 /* Objects: ppddetect writes them, ppdtrack reads them. */
 ppd::det::Detection ppd_lib_detection (const PpdObject & o);
